@@ -1,0 +1,9 @@
+//! The library behind the `haptic` command: scenarios, argument parsing, and running a
+//! scenario on the simulated handle. Integration tests and benchmarks use it directly.
+#![forbid(unsafe_code)]
+#![warn(missing_docs)]
+
+pub mod args;
+pub mod report;
+pub mod scenario;
+pub mod simulate;

@@ -1,0 +1,71 @@
+//! The readable summary `haptic run` prints.
+
+use haptic_driver::summary::RunSummary;
+use std::fmt::Write;
+
+/// Formats a summary for people: what was run, the verdict, then the figures.
+#[must_use]
+pub fn readable(s: &RunSummary, downsample: &str, b: f64, damping: f64) -> String {
+    let mut out = String::new();
+    let params = match s.scheme {
+        "wave" => format!("b = {b} N·m·s/rad, downsample = {downsample}"),
+        "conventional" => format!("damping B = {damping} N·m·s/rad, downsample = {downsample}"),
+        _ => "VE at the haptic rate".to_owned(),
+    };
+    let _ = writeln!(
+        out,
+        "scheme {}: T = {} ms, T_ve = {} ms (n = {}), {params}",
+        s.scheme,
+        s.period_s * 1e3,
+        s.ve_period_s * 1e3,
+        s.n
+    );
+    let _ = writeln!(
+        out,
+        "verdict            {}{}",
+        if s.stable { "STABLE" } else { "UNSTABLE" },
+        if s.stable {
+            String::new()
+        } else {
+            format!(" ({})", s.verdict)
+        }
+    );
+    let mrad = |x: f64| format!("{:>10.3} mrad", x * 1e3);
+    let mj = |x: f64| format!("{:>10.3} mJ", x * 1e3);
+    let rows = [
+        ("max penetration", mrad(s.max_penetration_rad)),
+        ("final penetration", mrad(s.final_penetration_rad)),
+        ("residual oscillation", mrad(s.residual_oscillation_rad)),
+        ("position drift (VE − handle)", mrad(s.position_drift_rad)),
+        (
+            "drift rate",
+            format!("{:>10.3} mrad/s", s.drift_rate_rad_s * 1e3),
+        ),
+        ("device energy, minimum", mj(s.device_energy_min_j)),
+        ("device energy, final", mj(s.device_energy_final_j)),
+        ("VE energy, final", mj(s.ve_energy_final_j)),
+        ("transform energy, final", mj(s.transform_energy_final_j)),
+        ("hold energy, final", mj(s.hold_energy_final_j)),
+    ];
+    for (name, value) in rows {
+        let _ = writeln!(out, "{name:<30}{value}");
+    }
+    if let Some(drag) = s.free_space_drag_nm {
+        let _ = writeln!(out, "{:<30}{:>10.4} N·m", "free-space drag", drag);
+    }
+    if s.saturated_steps > 0 {
+        let _ = writeln!(
+            out,
+            "{:<30}{:>10} steps",
+            "torque saturated", s.saturated_steps
+        );
+    }
+    let _ = writeln!(
+        out,
+        "simulated {:.3} s in {:.3} s ({:.0}× real time)",
+        s.sim_seconds,
+        s.wall_seconds,
+        s.sim_seconds / s.wall_seconds.max(1e-9)
+    );
+    out
+}

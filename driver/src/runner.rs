@@ -1,0 +1,235 @@
+//! The virtual-time runner: the whole loop on one thread, as fast as the CPU allows.
+//!
+//! Time is integer ticks: step `k` happens at exactly `k·T` ns on a [`VirtualClock`] that
+//! the runner advances and the device reads, so a run is bit-for-bit deterministic. The
+//! link between the halves is ideal: a message sent is delivered within the same step,
+//! which runs the VE half inside the haptic step once per VE period.
+//!
+//! The control step is allocation-free and statically dispatched: device, halves and sink
+//! are generic parameters.
+
+use crate::energy::EnergyLedger;
+use crate::scheme::{HapticHalf, Port, VeHalf};
+use crate::telemetry::{TelemetrySink, TickSample, VeSample};
+use haptic_hal::{encoder, motor, Clock, Encoder, GroundTruth, Motor, NewtonMeters, VirtualClock};
+
+/// Why a run stopped early. The motor has been disabled in every case.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum RunError {
+    /// The encoder failed at control step `tick`.
+    Encoder {
+        /// Control step.
+        tick: u64,
+        /// What failed.
+        kind: encoder::ErrorKind,
+    },
+    /// The motor failed at control step `tick`.
+    Motor {
+        /// Control step.
+        tick: u64,
+        /// What failed.
+        kind: motor::ErrorKind,
+    },
+    /// The controller produced a non-finite force at control step `tick`.
+    NonFiniteForce {
+        /// Control step.
+        tick: u64,
+    },
+}
+
+impl core::fmt::Display for RunError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            Self::Encoder { tick, kind } => write!(f, "{kind} at control step {tick}"),
+            Self::Motor { tick, kind } => write!(f, "{kind} at control step {tick}"),
+            Self::NonFiniteForce { tick } => write!(f, "non-finite force at control step {tick}"),
+        }
+    }
+}
+
+impl core::error::Error for RunError {}
+
+/// What a completed run reports besides its telemetry.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RunOutcome {
+    /// Control steps run.
+    pub ticks: u64,
+    /// Energy totals, including the displacement after the last step.
+    pub energy: EnergyLedger,
+    /// Control steps whose torque was clamped at the motor's limit.
+    pub saturated_ticks: u64,
+    /// The last measured angle (one period after the last step), rad.
+    pub final_angle_rad: f64,
+}
+
+/// Runs a scheme's halves against a device in virtual time.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct VirtualTimeRunner {
+    period_ns: u64,
+    ticks: u64,
+}
+
+/// The ideal link: a message sent is handled by the VE half at once and its answer is
+/// waiting for the haptic half's next `recv`.
+struct IdealPort<'a, V: VeHalf, S> {
+    ve: &'a mut V,
+    sink: &'a mut S,
+    energy: &'a mut EnergyLedger,
+    pending: Option<V::Down>,
+    tick: u64,
+    time_ns: u64,
+}
+
+impl<V: VeHalf, S: TelemetrySink> Port<V::Up, V::Down> for IdealPort<'_, V, S> {
+    #[inline]
+    fn send(&mut self, message: V::Up) {
+        let (down, ve) = self.ve.step(message);
+        self.energy
+            .ve_update(ve.velocity_rad_s, ve.force_nm, self.ve.period_s());
+        self.sink.ve(&VeSample {
+            tick: self.tick,
+            time_ns: self.time_ns,
+            ve,
+        });
+        self.pending = Some(down);
+    }
+
+    #[inline]
+    fn recv(&mut self) -> Option<V::Down> {
+        self.pending.take()
+    }
+}
+
+impl VirtualTimeRunner {
+    /// A runner of `ticks` control steps of `period_ns` each.
+    #[must_use]
+    pub fn new(period_ns: u64, ticks: u64) -> Self {
+        Self { period_ns, ticks }
+    }
+
+    /// A runner lasting `duration_s` (rounded down to whole periods).
+    #[must_use]
+    pub fn for_duration(period_ns: u64, duration_s: f64) -> Self {
+        Self::new(period_ns, (duration_s * 1e9 / period_ns as f64) as u64)
+    }
+
+    /// The number of control steps.
+    #[must_use]
+    pub fn ticks(&self) -> u64 {
+        self.ticks
+    }
+
+    /// Runs the loop from the clock's current time. Enables the motor first and disables it
+    /// last, also when a step fails.
+    ///
+    /// # Errors
+    /// [`RunError`] on a device failure or a non-finite force.
+    pub fn run<D, H, V, S>(
+        &self,
+        device: &mut D,
+        clock: &VirtualClock,
+        haptic: &mut H,
+        ve: &mut V,
+        sink: &mut S,
+    ) -> Result<RunOutcome, RunError>
+    where
+        D: Encoder + Motor + GroundTruth,
+        H: HapticHalf,
+        V: VeHalf<Up = H::Up, Down = H::Down>,
+        S: TelemetrySink,
+    {
+        let result = self.run_enabled(device, clock, haptic, ve, sink);
+        let disabled = device.disable();
+        let outcome = result?;
+        disabled.map_err(|e| RunError::Motor {
+            tick: outcome.ticks,
+            kind: motor::Error::kind(&e),
+        })?;
+        Ok(outcome)
+    }
+
+    fn run_enabled<D, H, V, S>(
+        &self,
+        device: &mut D,
+        clock: &VirtualClock,
+        haptic: &mut H,
+        ve: &mut V,
+        sink: &mut S,
+    ) -> Result<RunOutcome, RunError>
+    where
+        D: Encoder + Motor + GroundTruth,
+        H: HapticHalf,
+        V: VeHalf<Up = H::Up, Down = H::Down>,
+        S: TelemetrySink,
+    {
+        let origin_ns = clock.now_ns();
+        let period_s = self.period_ns as f64 * 1e-9;
+        let read = |device: &mut D, tick| {
+            device.read_angle().map_err(|e| RunError::Encoder {
+                tick,
+                kind: encoder::Error::kind(&e),
+            })
+        };
+        let motor_error = |tick| {
+            move |e: <D as motor::ErrorType>::Error| RunError::Motor {
+                tick,
+                kind: motor::Error::kind(&e),
+            }
+        };
+        device.enable().map_err(motor_error(0))?;
+        let start = read(device, 0)?.0;
+        haptic.start(start);
+        ve.start(start);
+        let mut energy = EnergyLedger::new(start);
+        let limit = device.torque_limit();
+        let mut saturated_ticks = 0;
+        for tick in 0..self.ticks {
+            let time_ns = tick * self.period_ns;
+            clock.set_ns(origin_ns + time_ns);
+            let angle_rad = if tick == 0 {
+                start
+            } else {
+                read(device, tick)?.0
+            };
+            energy.measure(angle_rad);
+            let mut port = IdealPort {
+                ve: &mut *ve,
+                sink: &mut *sink,
+                energy: &mut energy,
+                pending: None,
+                tick,
+                time_ns,
+            };
+            let out = haptic.step(angle_rad, &mut port);
+            if !out.force_nm.is_finite() {
+                return Err(RunError::NonFiniteForce { tick });
+            }
+            let torque = NewtonMeters(-out.force_nm).saturate(limit);
+            let saturated = torque.0 != -out.force_nm;
+            saturated_ticks += u64::from(saturated);
+            device.set_torque(torque).map_err(motor_error(tick))?;
+            energy.apply(out.force_nm, -torque.0, out.velocity_rad_s, period_s);
+            sink.tick(&TickSample {
+                tick,
+                time_ns,
+                angle_rad,
+                velocity_rad_s: out.velocity_rad_s,
+                force_nm: out.force_nm,
+                torque_nm: torque.0,
+                saturated,
+                wave: out.wave,
+                truth: device.truth(),
+                energy: energy.sample(),
+            });
+        }
+        clock.set_ns(origin_ns + self.ticks * self.period_ns);
+        let final_angle_rad = read(device, self.ticks)?.0;
+        energy.measure(final_angle_rad);
+        Ok(RunOutcome {
+            ticks: self.ticks,
+            energy,
+            saturated_ticks,
+            final_angle_rad,
+        })
+    }
+}

@@ -1,0 +1,116 @@
+//! The conventional multirate scheme (paper Fig. 1): velocity and position go to the VE
+//! through a downsampler, the VE's force comes back through a hold, and a controller damper
+//! `B` adds `B·ẋ` every control period to dissipate what the rate transitions generate.
+//!
+//! A force that arrives takes effect in the same control step (the paper's
+//! `f(k_ve, 0) = f_ve(k_ve, 0)`): over an ideal link the VE half runs inside the step. With
+//! `n = 1` and `B = 0` this is the single-rate reference: the wall computed from the
+//! current sample every period.
+
+use super::{BackwardDifference, HapticHalf, HapticOutput, Port, VeHalf, VeOutput};
+use crate::rate::{DownsampleRule, Downsampler, Hold, RateRatio};
+use crate::ve::{Environment, VirtualWall};
+
+/// A sampled handle state sent to the VE.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct PowerSample {
+    /// Position at the moment of sending, rad.
+    pub position_rad: f64,
+    /// Velocity through the downsampler (first sample or period mean), rad/s.
+    pub velocity_rad_s: f64,
+}
+
+/// Haptic side of the conventional scheme.
+#[derive(Clone, Copy, Debug)]
+pub struct PowerHaptic {
+    velocity: BackwardDifference,
+    downsampler: Downsampler,
+    hold: Hold,
+    damping: f64,
+}
+
+impl PowerHaptic {
+    /// The haptic half at control period `period_s`, ratio `n`, controller damper `damping`.
+    #[must_use]
+    pub fn new(
+        period_s: f64,
+        n: RateRatio,
+        rule: DownsampleRule,
+        damping_nms_per_rad: f64,
+    ) -> Self {
+        Self {
+            velocity: BackwardDifference::new(period_s),
+            downsampler: Downsampler::new(rule, n),
+            hold: Hold::new(0.0),
+            damping: damping_nms_per_rad,
+        }
+    }
+}
+
+impl HapticHalf for PowerHaptic {
+    type Up = PowerSample;
+    /// The VE's force, N·m.
+    type Down = f64;
+
+    fn start(&mut self, position_rad: f64) {
+        self.velocity.start(position_rad);
+        self.hold.set(0.0);
+    }
+
+    #[inline]
+    fn step<P: Port<PowerSample, f64>>(&mut self, position_rad: f64, port: &mut P) -> HapticOutput {
+        let velocity = self.velocity.update(position_rad);
+        if let Some(velocity_rad_s) = self.downsampler.push(velocity) {
+            port.send(PowerSample {
+                position_rad,
+                velocity_rad_s,
+            });
+        }
+        if let Some(force) = port.recv() {
+            self.hold.set(force);
+        }
+        HapticOutput {
+            force_nm: self.hold.get() + self.damping * velocity,
+            velocity_rad_s: velocity,
+            wave: None,
+        }
+    }
+}
+
+/// VE side of the conventional scheme: the wall at the sampled position and velocity.
+#[derive(Clone, Copy, Debug)]
+pub struct PowerVe {
+    period_s: f64,
+    wall: VirtualWall,
+}
+
+impl PowerVe {
+    /// The VE half with VE period `period_s`.
+    #[must_use]
+    pub fn new(period_s: f64, wall: VirtualWall) -> Self {
+        Self { period_s, wall }
+    }
+}
+
+impl VeHalf for PowerVe {
+    type Up = PowerSample;
+    type Down = f64;
+
+    fn start(&mut self, _position_rad: f64) {}
+
+    fn step(&mut self, sample: PowerSample) -> (f64, VeOutput) {
+        let force = self.wall.force(sample.position_rad, sample.velocity_rad_s);
+        let output = VeOutput {
+            position_rad: sample.position_rad,
+            velocity_rad_s: sample.velocity_rad_s,
+            force_nm: force,
+            penetration_rad: self.wall.penetration(sample.position_rad),
+            wave: None,
+        };
+        (force, output)
+    }
+
+    fn period_s(&self) -> f64 {
+        self.period_s
+    }
+}

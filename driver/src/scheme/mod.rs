@@ -1,0 +1,251 @@
+//! Control schemes: each is a haptic half (every T) and a VE half (every `T_ve = n·T`)
+//! exchanging small `Copy` messages through a [`Port`].
+//!
+//! ```text
+//!  encoder ─► HapticHalf::step(θ, port) ─► force ─► motor (−f)
+//!                    │ port.send(up)          ▲ port.recv() → down
+//!                    ▼                        │
+//!                  link (ideal | delayed | lossy) ◄──► VeHalf::step(up) → down
+//! ```
+//!
+//! * [`wave`]: the paper's multirate wave transform (Fig. 4): `u` downsampled up, `v` held.
+//! * [`conventional`]: power variables through the rate transitions (Fig. 1), plus a
+//!   controller damper; with `n = 1` and no damper it is the single-rate ideal reference.
+//!
+//! A scheme is chosen at run time from a [`SchemeConfig`], but dispatched statically: the
+//! caller passes a [`SchemeVisitor`] that receives the concrete halves.
+
+pub mod conventional;
+pub mod wave;
+
+use crate::error::{non_negative, ConfigError};
+use crate::rate::{DownsampleRule, RateRatio};
+use crate::ve::VirtualWall;
+use crate::wave::{Wave, WaveImpedance};
+
+/// The haptic half's view of the link to the VE half.
+pub trait Port<Up, Down> {
+    /// Sends a message towards the VE half.
+    fn send(&mut self, message: Up);
+    /// The message from the VE half that has arrived since the last call, if any.
+    fn recv(&mut self) -> Option<Down>;
+}
+
+/// What a haptic half decided in one control step.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct HapticOutput {
+    /// The reaction force to display, N·m (the motor applies its negative).
+    pub force_nm: f64,
+    /// The velocity estimate the step used, rad/s.
+    pub velocity_rad_s: f64,
+    /// The haptic-side waves `(u_l, v_l)`, for wave schemes.
+    pub wave: Option<Wave>,
+}
+
+/// What a VE half computed in one update.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct VeOutput {
+    /// The VE's position of the handle, rad.
+    pub position_rad: f64,
+    /// The VE's velocity of the handle, rad/s.
+    pub velocity_rad_s: f64,
+    /// The environment's force, N·m.
+    pub force_nm: f64,
+    /// Penetration into the wall, rad.
+    pub penetration_rad: f64,
+    /// The VE-side waves `(u_r, v_r)`, for wave schemes.
+    pub wave: Option<Wave>,
+}
+
+/// The half of a scheme that runs every control period T.
+pub trait HapticHalf {
+    /// Message to the VE half.
+    type Up: Copy;
+    /// Message from the VE half.
+    type Down: Copy;
+    /// Resets to rest at the first measured position.
+    fn start(&mut self, position_rad: f64);
+    /// One control step at a newly measured position. Allocation-free and non-blocking.
+    fn step<P: Port<Self::Up, Self::Down>>(
+        &mut self,
+        position_rad: f64,
+        port: &mut P,
+    ) -> HapticOutput;
+}
+
+/// The half of a scheme that runs once per VE period, on each message from the haptic half.
+pub trait VeHalf {
+    /// Message from the haptic half.
+    type Up: Copy;
+    /// Message to the haptic half.
+    type Down: Copy;
+    /// Resets to rest at the handle's initial position.
+    fn start(&mut self, position_rad: f64);
+    /// One VE update.
+    fn step(&mut self, message: Self::Up) -> (Self::Down, VeOutput);
+    /// The VE period, s.
+    fn period_s(&self) -> f64;
+}
+
+/// Which scheme to run.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[cfg_attr(feature = "std", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "std", serde(rename_all = "kebab-case"))]
+pub enum SchemeKind {
+    /// The multirate wave transform (the paper).
+    #[default]
+    Wave,
+    /// Power variables through the rate transitions, with a controller damper.
+    Conventional,
+    /// The VE updated every control period, no damper: the ideal reference.
+    SingleRate,
+}
+
+impl SchemeKind {
+    /// The name used on the command line and in summaries.
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Wave => "wave",
+            Self::Conventional => "conventional",
+            Self::SingleRate => "single-rate",
+        }
+    }
+}
+
+/// Everything that selects and parameterizes a scheme.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SchemeConfig {
+    /// Which scheme.
+    pub kind: SchemeKind,
+    /// Control period T, ns.
+    pub period_ns: u64,
+    /// Rate ratio `n = T_ve / T` (forced to 1 for single-rate).
+    pub n: RateRatio,
+    /// Wave impedance (wave scheme).
+    pub b: WaveImpedance,
+    /// Controller damper, N·m·s/rad (conventional scheme).
+    pub damping_nms_per_rad: f64,
+    /// Downsampling rule on u (wave) or velocity (conventional).
+    pub downsample: DownsampleRule,
+}
+
+impl SchemeConfig {
+    /// Validates and assembles a configuration.
+    ///
+    /// # Errors
+    /// [`ConfigError`] naming the first invalid parameter: `period` (T must be at least 1 ns),
+    /// `n` (>= 1), `b` (> 0), `damping` (>= 0).
+    pub fn new(
+        kind: SchemeKind,
+        period_s: f64,
+        n: u32,
+        b: f64,
+        damping_nms_per_rad: f64,
+        downsample: DownsampleRule,
+    ) -> Result<Self, ConfigError> {
+        let period_ns = period_s * 1e9;
+        if !(period_ns.is_finite() && period_ns >= 1.0 && period_ns < 1e15) {
+            return Err(ConfigError::new(
+                "period",
+                period_s,
+                "finite, >= 1e-9 s and < 1e6 s",
+            ));
+        }
+        Ok(Self {
+            kind,
+            period_ns: period_ns.round() as u64,
+            n: RateRatio::new(n)?,
+            b: WaveImpedance::new(b)?,
+            damping_nms_per_rad: non_negative("damping", damping_nms_per_rad)?,
+            downsample,
+        })
+    }
+
+    /// The paper's experiment: wave scheme, T = 1 ms, n = 50, b = 1.5 N·m·s/rad.
+    #[must_use]
+    pub fn paper() -> Self {
+        Self::new(SchemeKind::Wave, 1e-3, 50, 1.5, 0.0, DownsampleRule::Mean)
+            .unwrap_or_else(|_| unreachable!("the paper's parameters are valid"))
+    }
+
+    /// The rate ratio in effect (1 for single-rate).
+    #[must_use]
+    pub fn effective_n(&self) -> u32 {
+        match self.kind {
+            SchemeKind::SingleRate => 1,
+            _ => self.n.get(),
+        }
+    }
+
+    /// The control period T, s.
+    #[must_use]
+    pub fn period_s(&self) -> f64 {
+        self.period_ns as f64 * 1e-9
+    }
+
+    /// Builds the two halves for `wall` and hands them to `visitor`.
+    pub fn build<V: SchemeVisitor>(&self, wall: VirtualWall, visitor: V) -> V::Output {
+        let t = self.period_s();
+        match self.kind {
+            SchemeKind::Wave => visitor.visit(
+                wave::WaveHaptic::new(self.b, t, self.n, self.downsample),
+                wave::WaveVe::new(self.b, t * f64::from(self.n.get()), wall),
+            ),
+            SchemeKind::Conventional => visitor.visit(
+                conventional::PowerHaptic::new(
+                    t,
+                    self.n,
+                    self.downsample,
+                    self.damping_nms_per_rad,
+                ),
+                conventional::PowerVe::new(t * f64::from(self.n.get()), wall),
+            ),
+            SchemeKind::SingleRate => {
+                let one = RateRatio::new(1).unwrap_or_else(|_| unreachable!("1 is a valid ratio"));
+                visitor.visit(
+                    conventional::PowerHaptic::new(t, one, DownsampleRule::First, 0.0),
+                    conventional::PowerVe::new(t, wall),
+                )
+            }
+        }
+    }
+}
+
+/// Receives the concrete halves of the scheme a [`SchemeConfig`] selects.
+pub trait SchemeVisitor {
+    /// What the visit returns.
+    type Output;
+    /// Called once with the haptic and VE halves.
+    fn visit<H, V>(self, haptic: H, ve: V) -> Self::Output
+    where
+        H: HapticHalf,
+        V: VeHalf<Up = H::Up, Down = H::Down>;
+}
+
+/// Backward-difference velocity estimate `(θ_k − θ_{k−1})/T`, the only causal form of (12).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct BackwardDifference {
+    previous_rad: f64,
+    inv_period: f64,
+}
+
+impl BackwardDifference {
+    pub(crate) fn new(period_s: f64) -> Self {
+        Self {
+            previous_rad: 0.0,
+            inv_period: 1.0 / period_s,
+        }
+    }
+
+    pub(crate) fn start(&mut self, position_rad: f64) {
+        self.previous_rad = position_rad;
+    }
+
+    #[inline]
+    pub(crate) fn update(&mut self, position_rad: f64) -> f64 {
+        let velocity = (position_rad - self.previous_rad) * self.inv_period;
+        self.previous_rad = position_rad;
+        velocity
+    }
+}

@@ -1,0 +1,122 @@
+//! The multirate wave transform (paper Fig. 4): the haptic side encodes `u_l` every T, the
+//! downsampler sends one `u_r` per VE period, the VE side answers with `v_r`, and the haptic
+//! side holds it as `v_l` until the next one.
+//!
+//! Timing: a returning `v_r` takes effect from the control step after it arrives, because
+//! the step that emitted `u_l` had already used the old `v_l` (the wave identity
+//! `ẋ·f = (u_l² − v_l²)/2` holds step by step). That one-step latency is a delay on a wave
+//! variable, which is passive.
+
+use super::{BackwardDifference, HapticHalf, HapticOutput, Port, VeHalf, VeOutput};
+use crate::rate::{DownsampleRule, Downsampler, Hold, RateRatio};
+use crate::ve::{Environment, VirtualWall};
+use crate::wave::{Wave, WaveImpedance};
+
+/// Haptic side of the wave scheme: transform I, downsampler on `u`, hold on `v`.
+#[derive(Clone, Copy, Debug)]
+pub struct WaveHaptic {
+    b: WaveImpedance,
+    velocity: BackwardDifference,
+    downsampler: Downsampler,
+    hold: Hold,
+}
+
+impl WaveHaptic {
+    /// The haptic half at impedance `b`, control period `period_s`, ratio `n`.
+    #[must_use]
+    pub fn new(b: WaveImpedance, period_s: f64, n: RateRatio, rule: DownsampleRule) -> Self {
+        Self {
+            b,
+            velocity: BackwardDifference::new(period_s),
+            downsampler: Downsampler::new(rule, n),
+            hold: Hold::new(0.0),
+        }
+    }
+}
+
+impl HapticHalf for WaveHaptic {
+    /// `u_r`, one per VE period.
+    type Up = f64;
+    /// `v_r`, one per VE period.
+    type Down = f64;
+
+    fn start(&mut self, position_rad: f64) {
+        self.velocity.start(position_rad);
+        self.hold.set(0.0);
+    }
+
+    #[inline]
+    fn step<P: Port<f64, f64>>(&mut self, position_rad: f64, port: &mut P) -> HapticOutput {
+        let velocity = self.velocity.update(position_rad);
+        let v_l = self.hold.get();
+        let (force_nm, u_l) = self.b.haptic_side(velocity, v_l);
+        if let Some(u_r) = self.downsampler.push(u_l) {
+            port.send(u_r);
+        }
+        if let Some(v_r) = port.recv() {
+            self.hold.set(v_r);
+        }
+        HapticOutput {
+            force_nm,
+            velocity_rad_s: velocity,
+            wave: Some(Wave { u: u_l, v: v_l }),
+        }
+    }
+}
+
+/// VE side of the wave scheme: transform II around the wall, with the VE's own position.
+///
+/// The algebraic loop (the wall's force depends on the velocity the wave implies, and that
+/// velocity on the force) is solved exactly by [`Environment::wave_response`], with the
+/// spring evaluated at the end of the VE step (implicit, hence passive). The VE position
+/// then advances by `ẋ_ve·T_ve`.
+#[derive(Clone, Copy, Debug)]
+pub struct WaveVe {
+    b: WaveImpedance,
+    period_s: f64,
+    wall: VirtualWall,
+    position_rad: f64,
+}
+
+impl WaveVe {
+    /// The VE half at impedance `b` and VE period `period_s`.
+    #[must_use]
+    pub fn new(b: WaveImpedance, period_s: f64, wall: VirtualWall) -> Self {
+        Self {
+            b,
+            period_s,
+            wall,
+            position_rad: 0.0,
+        }
+    }
+}
+
+impl VeHalf for WaveVe {
+    type Up = f64;
+    type Down = f64;
+
+    fn start(&mut self, position_rad: f64) {
+        self.position_rad = position_rad;
+    }
+
+    fn step(&mut self, u_r: f64) -> (f64, VeOutput) {
+        let w = self.b.sqrt_2b() * u_r;
+        let (velocity, force) =
+            self.wall
+                .wave_response(self.position_rad, w, self.b.b(), self.period_s);
+        let (_, v_r) = self.b.environment_side(u_r, force);
+        self.position_rad += velocity * self.period_s;
+        let output = VeOutput {
+            position_rad: self.position_rad,
+            velocity_rad_s: velocity,
+            force_nm: force,
+            penetration_rad: self.wall.penetration(self.position_rad),
+            wave: Some(Wave { u: u_r, v: v_r }),
+        };
+        (v_r, output)
+    }
+
+    fn period_s(&self) -> f64 {
+        self.period_s
+    }
+}

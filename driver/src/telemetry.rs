@@ -1,0 +1,101 @@
+//! Plain telemetry records the runner emits, and the sinks that take them.
+//!
+//! Sinks are called from the control step, so they must not block: the in-memory
+//! [`Recorder`] appends to a pre-reserved buffer; a file writer belongs on its own thread
+//! behind a channel (the logger crate).
+
+use crate::energy::EnergySample;
+use crate::scheme::VeOutput;
+use crate::wave::Wave;
+use haptic_hal::HandleTruth;
+
+/// Everything about one control step.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct TickSample {
+    /// Control step index from the start of the run.
+    pub tick: u64,
+    /// Time of the measurement, ns since the run's start.
+    pub time_ns: u64,
+    /// Measured (encoder) angle, rad.
+    pub angle_rad: f64,
+    /// The controller's velocity estimate, rad/s.
+    pub velocity_rad_s: f64,
+    /// The reaction force the controller decided, N·m.
+    pub force_nm: f64,
+    /// The torque commanded to the motor after saturation, N·m (`−force`, clamped).
+    pub torque_nm: f64,
+    /// Whether the command was clamped at the motor's torque limit.
+    pub saturated: bool,
+    /// Haptic-side waves `(u_l, v_l)`, for wave schemes.
+    pub wave: Option<Wave>,
+    /// Ground truth, when the device knows it.
+    pub truth: Option<HandleTruth>,
+    /// Energy totals after the measurement of this step.
+    pub energy: EnergySample,
+}
+
+/// One VE update.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct VeSample {
+    /// Control step during which the VE updated.
+    pub tick: u64,
+    /// Its time, ns since the run's start.
+    pub time_ns: u64,
+    /// What the VE computed.
+    pub ve: VeOutput,
+}
+
+/// Receives telemetry. Both methods default to doing nothing.
+pub trait TelemetrySink {
+    /// Called once per control step.
+    fn tick(&mut self, _sample: &TickSample) {}
+    /// Called once per VE update.
+    fn ve(&mut self, _sample: &VeSample) {}
+}
+
+impl<T: TelemetrySink + ?Sized> TelemetrySink for &mut T {
+    fn tick(&mut self, sample: &TickSample) {
+        T::tick(self, sample);
+    }
+    fn ve(&mut self, sample: &VeSample) {
+        T::ve(self, sample);
+    }
+}
+
+/// A sink that drops everything (benchmarks, fast sweeps).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct NullSink;
+
+impl TelemetrySink for NullSink {}
+
+/// A sink that keeps every record in memory.
+#[cfg(feature = "std")]
+#[derive(Clone, Debug, Default)]
+pub struct Recorder {
+    /// Every control step.
+    pub ticks: std::vec::Vec<TickSample>,
+    /// Every VE update.
+    pub ve: std::vec::Vec<VeSample>,
+}
+
+#[cfg(feature = "std")]
+impl Recorder {
+    /// A recorder with room for `ticks` control steps and `ve` VE updates.
+    #[must_use]
+    pub fn with_capacity(ticks: usize, ve: usize) -> Self {
+        Self {
+            ticks: std::vec::Vec::with_capacity(ticks),
+            ve: std::vec::Vec::with_capacity(ve),
+        }
+    }
+}
+
+#[cfg(feature = "std")]
+impl TelemetrySink for Recorder {
+    fn tick(&mut self, sample: &TickSample) {
+        self.ticks.push(*sample);
+    }
+    fn ve(&mut self, sample: &VeSample) {
+        self.ve.push(*sample);
+    }
+}

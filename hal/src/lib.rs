@@ -1,0 +1,48 @@
+//! Hardware-abstraction traits for a one-degree-of-freedom haptic device.
+//!
+//! The layer is shaped like `embedded-hal` 1.0: every peripheral module pairs an
+//! `ErrorType` supertrait with an `Error` trait whose [`kind`](encoder::Error::kind)
+//! returns a `#[non_exhaustive]` `ErrorKind`; `core::convert::Infallible` implements
+//! `Error`, so infallible (simulated) peripherals cost nothing; every trait has a blanket
+//! impl for `&mut T`, so a runner can borrow a device instead of owning it. Quantities use
+//! concrete unit types ([`Radians`], [`NewtonMeters`]) instead of open associated types,
+//! which is what keeps generic controllers possible.
+//!
+//! # For controller authors
+//! Write against [`Encoder`] + [`Motor`] (and a [`Clock`] when time matters):
+//!
+//! ```
+//! use haptic_hal::{Encoder, Motor, NewtonMeters};
+//!
+//! /// A stiff spring to zero, rendered once.
+//! fn spring_step<D: Encoder + Motor>(device: &mut D, k_nm_per_rad: f64) {
+//!     let angle = device.read_angle().expect("encoder");
+//!     device.set_torque(NewtonMeters(-k_nm_per_rad * angle.0)).expect("motor");
+//! }
+//! # let clock = haptic_hal::VirtualClock::new();
+//! # let mut device = haptic_sim::SimHandle::builder().build(&clock);
+//! # device.enable().unwrap();
+//! # spring_step(&mut device, 10.0);
+//! ```
+//!
+//! # For backend authors
+//! Implement [`Encoder`] on whatever reads the position and [`Motor`] on whatever drives
+//! the torque, then join them with [`Device`] so the runner sees one value. `haptic-sim`
+//! implements both traits on its simulated handle.
+#![no_std]
+#![forbid(unsafe_code)]
+#![warn(missing_docs)]
+
+pub mod clock;
+pub mod device;
+pub mod encoder;
+pub mod motor;
+pub mod probe;
+pub mod units;
+
+pub use clock::{Clock, VirtualClock};
+pub use device::Device;
+pub use encoder::Encoder;
+pub use motor::Motor;
+pub use probe::{GroundTruth, HandleTruth};
+pub use units::{NewtonMeters, Radians, RadiansPerSecond};

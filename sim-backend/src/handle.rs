@@ -1,0 +1,353 @@
+//! The simulated handle: lazy, exact, deterministic integration behind the hal traits.
+
+use crate::dynamics::HeldInputMap;
+use crate::hand::Intent;
+use crate::noise::SplitMix64;
+use crate::params::{finite, positive, DeviceParams, HandParams, ParamError};
+use core::f64::consts::TAU;
+use haptic_hal::{encoder, motor, Clock, Encoder, GroundTruth, HandleTruth, Motor, NewtonMeters};
+
+/// Builds a [`SimHandle`]; every setter has a documented default.
+#[derive(Clone, Debug)]
+#[must_use]
+pub struct SimBuilder {
+    device: DeviceParams,
+    hand: HandParams,
+    intent: Intent,
+    initial_angle_rad: f64,
+    initial_velocity_rad_s: f64,
+    substep_ns: u64,
+    seed: u64,
+}
+
+impl Default for SimBuilder {
+    fn default() -> Self {
+        Self {
+            device: DeviceParams::default(),
+            hand: HandParams::default(),
+            intent: Intent::default(),
+            initial_angle_rad: 0.0,
+            initial_velocity_rad_s: 0.0,
+            substep_ns: 100_000,
+            seed: 0,
+        }
+    }
+}
+
+impl SimBuilder {
+    /// Device parameters. Default [`DeviceParams::default`].
+    pub fn device(mut self, device: DeviceParams) -> Self {
+        self.device = device;
+        self
+    }
+
+    /// Hand parameters. Default [`HandParams::default`].
+    pub fn hand(mut self, hand: HandParams) -> Self {
+        self.hand = hand;
+        self
+    }
+
+    /// The hand's intent. Default: a constant 0.5 N·m push.
+    pub fn intent(mut self, intent: Intent) -> Self {
+        self.intent = intent;
+        self
+    }
+
+    /// Angle at time zero, rad. Default 0.
+    pub fn initial_angle_rad(mut self, angle_rad: f64) -> Self {
+        self.initial_angle_rad = angle_rad;
+        self
+    }
+
+    /// Velocity at time zero, rad/s. Default 0.
+    pub fn initial_velocity_rad_s(mut self, velocity_rad_s: f64) -> Self {
+        self.initial_velocity_rad_s = velocity_rad_s;
+        self
+    }
+
+    /// Physics sub-step, ns. Default 100 000 (0.1 ms: ten sub-steps per 1 ms control period).
+    pub fn substep_ns(mut self, substep_ns: u64) -> Self {
+        self.substep_ns = substep_ns;
+        self
+    }
+
+    /// Seed of the encoder noise. Default 0.
+    pub fn seed(mut self, seed: u64) -> Self {
+        self.seed = seed;
+        self
+    }
+
+    /// Builds the handle on `clock`, at the clock's current time.
+    ///
+    /// # Errors
+    /// A parameter out of its physical range.
+    pub fn try_build<C: Clock>(self, clock: C) -> Result<SimHandle<C>, ParamError> {
+        self.device.validate()?;
+        self.hand.validate()?;
+        self.intent.validate()?;
+        finite("initial_angle_rad", self.initial_angle_rad)?;
+        finite("initial_velocity_rad_s", self.initial_velocity_rad_s)?;
+        positive("substep_ns", self.substep_ns as f64)?;
+        let inertia = self.device.inertia_kgm2 + self.hand.inertia_kgm2;
+        let damping = self.device.viscous_nms_per_rad + self.hand.damping_nms_per_rad;
+        let stiffness = if self.intent.has_reference() {
+            self.hand.stiffness_nm_per_rad
+        } else {
+            0.0
+        };
+        let substep_s = self.substep_ns as f64 * 1e-9;
+        let t_ns = clock.now_ns();
+        Ok(SimHandle {
+            substep: HeldInputMap::new(inertia, damping, stiffness, substep_s),
+            composed: [None; 32],
+            stiffness,
+            counts_per_rad: f64::from(self.device.counts_per_rev) / TAU,
+            clock,
+            device: self.device,
+            hand: self.hand,
+            intent: self.intent,
+            start_ns: t_ns,
+            start_angle_rad: self.initial_angle_rad,
+            t_ns,
+            substep_ns: self.substep_ns,
+            angle_rad: self.initial_angle_rad,
+            velocity_rad_s: self.initial_velocity_rad_s,
+            motor_nm: 0.0,
+            enabled: false,
+            rng: SplitMix64::new(self.seed),
+        })
+    }
+
+    /// Builds the handle on `clock`.
+    ///
+    /// # Panics
+    /// On a parameter out of range; use [`try_build`](Self::try_build) to handle that.
+    pub fn build<C: Clock>(self, clock: C) -> SimHandle<C> {
+        self.try_build(clock)
+            .unwrap_or_else(|e| panic!("invalid simulator parameter: {e}"))
+    }
+}
+
+/// A simulated 1-DOF handle gripped by a hand; see the [crate docs](crate) for the model.
+#[derive(Debug)]
+pub struct SimHandle<C> {
+    clock: C,
+    device: DeviceParams,
+    hand: HandParams,
+    intent: Intent,
+    substep: HeldInputMap,
+    /// `substep` composed `i` times at index `i`, filled on first use.
+    composed: [Option<HeldInputMap>; 32],
+    stiffness: f64,
+    counts_per_rad: f64,
+    start_ns: u64,
+    start_angle_rad: f64,
+    t_ns: u64,
+    substep_ns: u64,
+    angle_rad: f64,
+    velocity_rad_s: f64,
+    motor_nm: f64,
+    enabled: bool,
+    rng: SplitMix64,
+}
+
+impl SimHandle<()> {
+    /// A builder with the documented defaults.
+    pub fn builder() -> SimBuilder {
+        SimBuilder::default()
+    }
+}
+
+impl<C: Clock> SimHandle<C> {
+    /// The torque the motor applies now (after saturation; zero while disabled).
+    pub fn applied_torque(&self) -> NewtonMeters {
+        NewtonMeters(self.motor_nm)
+    }
+
+    /// The device parameters.
+    pub fn device(&self) -> &DeviceParams {
+        &self.device
+    }
+
+    /// Torque on the handle from everything but friction and the grasp's motion-dependent
+    /// terms, at the current sub-step.
+    fn input_torque(&self, t_s: f64) -> f64 {
+        let hand = self.intent.at(t_s);
+        self.motor_nm
+            + hand.feedforward_nm
+            + self.stiffness * (self.start_angle_rad + hand.reference_rad)
+            + self.hand.damping_nms_per_rad * hand.reference_rad_s
+    }
+
+    fn elapsed_s(&self) -> f64 {
+        (self.t_ns - self.start_ns) as f64 * 1e-9
+    }
+
+    /// One sub-step with Coulomb friction: sticks when the other torques cannot break it.
+    fn substep(&mut self) {
+        let (x, v) = (self.angle_rad, self.velocity_rad_s);
+        let u = self.input_torque(self.elapsed_s());
+        let coulomb = self.device.coulomb_nm;
+        let friction = if v != 0.0 {
+            -coulomb * v.signum()
+        } else {
+            let net = u - self.stiffness * x;
+            if net.abs() <= coulomb {
+                self.t_ns += self.substep_ns;
+                return;
+            }
+            -coulomb * net.signum()
+        };
+        let (x1, mut v1) = self.substep.step(x, v, u + friction);
+        if v != 0.0 && v1.signum() != v.signum() {
+            v1 = 0.0; // came to rest within the sub-step; stick or slip is decided next step
+        }
+        self.angle_rad = x1;
+        self.velocity_rad_s = v1;
+        self.t_ns += self.substep_ns;
+    }
+
+    /// `substep` composed `count` times, from the cache when it is there.
+    #[inline]
+    fn composed(&mut self, count: u64) -> HeldInputMap {
+        let Some(slot) = self.composed.get_mut(count as usize) else {
+            return self.substep.repeated(count);
+        };
+        *slot.get_or_insert_with(|| self.substep.repeated(count))
+    }
+
+    /// Integrates up to the clock's time (whole sub-steps; a remainder shorter than one
+    /// sub-step waits for the next call).
+    fn advance(&mut self) {
+        let now = self.clock.now_ns();
+        let steps = now.saturating_sub(self.t_ns) / self.substep_ns;
+        if steps == 0 {
+            return;
+        }
+        if self.intent.is_constant() && self.stiffness == 0.0 {
+            self.advance_held(steps);
+        } else {
+            for _ in 0..steps {
+                self.substep();
+            }
+        }
+    }
+
+    /// `steps` sub-steps under a constant input without a grasp spring, composed where the
+    /// result is the same. The velocity is then first order, hence monotone between friction
+    /// sign changes: from rest it moves off in the direction of the net torque (or stays, if
+    /// friction holds it) and never comes back, and while moving, an unchanged sign at the
+    /// end means friction kept its sign throughout. Only a stretch that crosses zero is
+    /// sub-stepped one by one, up to the crossing.
+    fn advance_held(&mut self, steps: u64) {
+        let input = self.input_torque(0.0);
+        let coulomb = self.device.coulomb_nm;
+        let mut remaining = steps;
+        while remaining > 0 {
+            let (x, v) = (self.angle_rad, self.velocity_rad_s);
+            if v == 0.0 {
+                if input.abs() > coulomb {
+                    let map = self.composed(remaining);
+                    (self.angle_rad, self.velocity_rad_s) =
+                        map.step(x, 0.0, input - coulomb * input.signum());
+                }
+                self.t_ns += remaining * self.substep_ns;
+                return;
+            }
+            let map = self.composed(remaining);
+            let (x1, v1) = map.step(x, v, input - coulomb * v.signum());
+            if v1.signum() == v.signum() && v1 != 0.0 {
+                (self.angle_rad, self.velocity_rad_s) = (x1, v1);
+                self.t_ns += remaining * self.substep_ns;
+                return;
+            }
+            // The velocity alone follows v ↦ Φ₁₁·v + Γ₁·u: find the sub-step that crosses
+            // zero, take the steps before it in one, and that one as a plain sub-step.
+            let before =
+                self.substep
+                    .steps_before_sign_change(v, input - coulomb * v.signum(), remaining);
+            if before > 0 {
+                let map = self.composed(before);
+                (self.angle_rad, self.velocity_rad_s) =
+                    map.step(x, v, input - coulomb * v.signum());
+                self.t_ns += before * self.substep_ns;
+                remaining -= before;
+            }
+            if remaining > 0 {
+                self.substep();
+                remaining -= 1;
+            }
+        }
+    }
+}
+
+impl<C> encoder::ErrorType for SimHandle<C> {
+    type Error = encoder::ErrorKind;
+}
+
+impl<C: Clock> Encoder for SimHandle<C> {
+    fn read_counts(&mut self) -> Result<i64, Self::Error> {
+        self.advance();
+        let mut counts = self.angle_rad * self.counts_per_rad;
+        if self.device.encoder_noise_counts > 0.0 {
+            counts += self.device.encoder_noise_counts * self.rng.next_gaussian();
+        }
+        // floor without a libm call: truncate, then step down for negative fractions
+        let truncated = counts as i64;
+        Ok(truncated - i64::from((truncated as f64) > counts))
+    }
+
+    fn counts_per_rev(&self) -> u32 {
+        self.device.counts_per_rev
+    }
+}
+
+impl<C> motor::ErrorType for SimHandle<C> {
+    type Error = motor::ErrorKind;
+}
+
+impl<C: Clock> Motor for SimHandle<C> {
+    fn set_torque(&mut self, torque: NewtonMeters) -> Result<(), Self::Error> {
+        self.advance();
+        if torque.0.is_nan() {
+            return Err(motor::ErrorKind::InvalidCommand);
+        }
+        if !self.enabled {
+            return Err(motor::ErrorKind::Disabled);
+        }
+        self.motor_nm = torque.saturate(self.torque_limit()).0;
+        Ok(())
+    }
+
+    fn torque_limit(&self) -> NewtonMeters {
+        NewtonMeters(self.device.torque_limit_nm)
+    }
+
+    fn enable(&mut self) -> Result<(), Self::Error> {
+        self.advance();
+        self.enabled = true;
+        Ok(())
+    }
+
+    fn disable(&mut self) -> Result<(), Self::Error> {
+        self.advance();
+        self.enabled = false;
+        self.motor_nm = 0.0;
+        Ok(())
+    }
+}
+
+impl<C: Clock> GroundTruth for SimHandle<C> {
+    fn truth(&self) -> Option<HandleTruth> {
+        let hand = self.intent.at(self.elapsed_s());
+        let reference = self.start_angle_rad + hand.reference_rad;
+        Some(HandleTruth {
+            angle_rad: self.angle_rad,
+            velocity_rad_s: self.velocity_rad_s,
+            hand_torque_nm: hand.feedforward_nm
+                + self.stiffness * (reference - self.angle_rad)
+                + self.hand.damping_nms_per_rad * (hand.reference_rad_s - self.velocity_rad_s),
+            motor_torque_nm: self.motor_nm,
+        })
+    }
+}
