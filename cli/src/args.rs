@@ -44,6 +44,7 @@ pub enum DownsampleArg {
 
 /// `haptic run` options. Every option overrides the same parameter of `--config`.
 #[derive(Debug, Args, Default)]
+#[command(allow_negative_numbers = true)]
 pub struct RunArgs {
     /// Control scheme.
     #[arg(long, value_enum)]

@@ -62,9 +62,9 @@ pub fn readable(s: &RunSummary, downsample: &str, b: f64, damping: f64) -> Strin
     }
     let _ = writeln!(
         out,
-        "simulated {:.3} s in {:.3} s ({:.0}× real time)",
+        "simulated {:.3} s in {:.1} ms ({:.0}× real time)",
         s.sim_seconds,
-        s.wall_seconds,
+        s.wall_seconds * 1e3,
         s.sim_seconds / s.wall_seconds.max(1e-9)
     );
     out

@@ -174,7 +174,7 @@ pub fn classify(
     result.max_excursion_rad = angles_rad
         .iter()
         .fold(0.0_f64, |m, &x| m.max((x - start).abs()));
-    let one_second = (1.0 / period_s).round().max(2.0) as usize;
+    let one_second = libm::round(1.0 / period_s).max(2.0) as usize;
     let window = one_second.min(angles_rad.len() / 2);
     let len = angles_rad.len();
     let last = detrended_rms(&angles_rad[len - window..]);

@@ -11,7 +11,7 @@ use crate::ve::{Environment, VirtualWall};
 pub struct RunSummary {
     /// Scheme name: `wave`, `conventional` or `single-rate`.
     pub scheme: &'static str,
-    /// The verdict of [`classify`](crate::classify::classify).
+    /// The verdict of [`classify`].
     pub stable: bool,
     /// The verdict's name (`stable`, `oscillating`, `growing`, `runaway`, `non-finite`).
     pub verdict: &'static str,

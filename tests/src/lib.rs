@@ -1,1 +1,28 @@
-//! placeholder
+//! Shared fixtures of the cross-crate integration tests and benchmarks.
+#![forbid(unsafe_code)]
+#![warn(missing_docs)]
+
+use haptic_cli::scenario::Scenario;
+use haptic_cli::simulate::{simulate, Experiment};
+use haptic_driver::scheme::SchemeKind;
+
+/// The paper's experiment (Sec. V) with `scheme`, adjusted by `edit`.
+#[must_use]
+pub fn paper_with(scheme: SchemeKind, edit: impl FnOnce(&mut Scenario)) -> Scenario {
+    let mut scenario = Scenario {
+        scheme,
+        ..Scenario::default()
+    };
+    edit(&mut scenario);
+    scenario
+}
+
+/// Runs a scenario on the simulated handle.
+///
+/// # Panics
+/// If the scenario is invalid or the run faults: fixtures are meant to be valid.
+#[must_use]
+pub fn run(scenario: &Scenario) -> Experiment {
+    let resolved = scenario.resolve().expect("valid scenario");
+    simulate(&resolved).expect("run completes")
+}

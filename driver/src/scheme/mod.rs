@@ -145,7 +145,7 @@ impl SchemeConfig {
         downsample: DownsampleRule,
     ) -> Result<Self, ConfigError> {
         let period_ns = period_s * 1e9;
-        if !(period_ns.is_finite() && period_ns >= 1.0 && period_ns < 1e15) {
+        if !(1.0..1e15).contains(&period_ns) {
             return Err(ConfigError::new(
                 "period",
                 period_s,
@@ -154,7 +154,7 @@ impl SchemeConfig {
         }
         Ok(Self {
             kind,
-            period_ns: period_ns.round() as u64,
+            period_ns: libm::round(period_ns) as u64,
             n: RateRatio::new(n)?,
             b: WaveImpedance::new(b)?,
             damping_nms_per_rad: non_negative("damping", damping_nms_per_rad)?,

@@ -1,0 +1,192 @@
+//! The `haptic` binary as a user runs it.
+
+use std::io::Write;
+use std::process::{Command, Output};
+
+fn haptic(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_haptic"))
+        .args(args)
+        .output()
+        .expect("haptic runs")
+}
+
+fn json(args: &[&str]) -> serde_json::Value {
+    let out = haptic(args);
+    assert!(
+        out.status.success(),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).expect("one JSON object")
+}
+
+fn temp_file(name: &str, text: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("haptic-cli-test-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join(name);
+    std::fs::File::create(&path)
+        .unwrap()
+        .write_all(text.as_bytes())
+        .unwrap();
+    path
+}
+
+#[test]
+fn the_default_run_is_the_papers_experiment_and_reports_every_figure() {
+    let v = json(&["run", "--json"]);
+    for key in [
+        "scheme",
+        "stable",
+        "max_penetration_rad",
+        "final_penetration_rad",
+        "residual_oscillation_rad",
+        "device_energy_min_j",
+        "device_energy_final_j",
+        "ve_energy_final_j",
+        "position_drift_rad",
+        "sim_seconds",
+        "wall_seconds",
+    ] {
+        assert!(v.get(key).is_some(), "missing {key} in {v}");
+    }
+    assert_eq!(v["scheme"], "wave");
+    assert_eq!(v["stable"], true);
+    assert_eq!(v["n"], 50);
+    assert_eq!(v["period_s"], 0.001);
+    assert_eq!(v["sim_seconds"], 5.0);
+    assert!(v.get("free_space_drag_nm").is_none());
+}
+
+#[test]
+fn the_readable_summary_names_the_verdict() {
+    let out = haptic(&["run", "--scheme", "conventional", "--duration", "2"]);
+    assert!(out.status.success());
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(text.contains("scheme conventional"), "{text}");
+    assert!(text.contains("UNSTABLE"), "{text}");
+}
+
+#[test]
+fn free_space_reports_drag() {
+    let v = json(&[
+        "run",
+        "--scenario",
+        "free-space",
+        "--duration",
+        "2",
+        "--json",
+    ]);
+    assert!(
+        v["free_space_drag_nm"].as_f64().unwrap().abs() < 0.05,
+        "{v}"
+    );
+}
+
+#[test]
+fn flags_override_the_config_file_which_overrides_defaults() {
+    let file = temp_file(
+        "override.toml",
+        "scheme = \"conventional\"\nn = 10\nduration_s = 1.0\n",
+    );
+    let path = file.to_str().unwrap();
+    let v = json(&["run", "--config", path, "--json"]);
+    assert_eq!(
+        (
+            v["scheme"].as_str(),
+            v["n"].as_u64(),
+            v["sim_seconds"].as_f64()
+        ),
+        (Some("conventional"), Some(10), Some(1.0))
+    );
+    let v = json(&["run", "--config", path, "--scheme", "wave", "--json"]);
+    assert_eq!(
+        (v["scheme"].as_str(), v["n"].as_u64()),
+        (Some("wave"), Some(10))
+    );
+}
+
+#[test]
+fn the_example_config_is_the_default_run() {
+    let example = concat!(env!("CARGO_MANIFEST_DIR"), "/../examples/paper-wall.toml");
+    let mut from_file = json(&["run", "--config", example, "--json"]);
+    let mut default = json(&["run", "--json"]);
+    from_file["wall_seconds"] = 0.into();
+    default["wall_seconds"] = 0.into();
+    assert_eq!(from_file, default);
+}
+
+/// Bad input: one line on stderr naming the parameter, exit status 2, no panic.
+fn assert_bad_input(args: &[&str], names: &str) {
+    let out = haptic(args);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{args:?}: {stderr}");
+    assert_eq!(
+        stderr.trim_end().lines().count(),
+        1,
+        "{args:?}: not one line: {stderr}"
+    );
+    assert!(
+        stderr.contains(names),
+        "{args:?}: {stderr} does not name {names}"
+    );
+    assert!(!stderr.contains("panicked"), "{args:?}: {stderr}");
+    assert!(out.stdout.is_empty(), "{args:?}");
+}
+
+#[test]
+fn bad_parameters_exit_2_naming_the_parameter() {
+    for (args, name) in [
+        (&["run", "--b", "0"][..], "b = 0"),
+        (&["run", "--b", "-1.5"], "b = -1.5"),
+        (&["run", "--b", "NaN"], "b = NaN"),
+        (&["run", "--b", "inf"], "b = inf"),
+        (&["run", "--n", "0"], "n = 0"),
+        (&["run", "--n", "-3"], "--n"),
+        (&["run", "--period", "0"], "period = 0"),
+        (&["run", "--period", "-0.001"], "period"),
+        (&["run", "--period", "nan"], "period"),
+        (&["run", "--stiffness", "-100"], "stiffness"),
+        (&["run", "--wall-damping", "inf"], "wall-damping"),
+        (&["run", "--damping", "-2"], "damping"),
+        (&["run", "--duration", "0"], "duration"),
+        (&["run", "--duration", "NaN"], "duration"),
+        (&["run", "--scheme", "magic"], "--scheme"),
+        (&["run", "--downsample", "last"], "--downsample"),
+        (&["run", "--scenario", "moon"], "--scenario"),
+        (&["run", "--b", "one"], "--b"),
+    ] {
+        assert_bad_input(args, name);
+    }
+}
+
+#[test]
+fn bad_config_files_exit_2_with_one_line() {
+    assert_bad_input(
+        &["run", "--config", "/nonexistent/haptic.toml"],
+        "cannot read config",
+    );
+    let garbage = temp_file("garbage.toml", "b = [1, 2\nthis is not toml");
+    assert_bad_input(
+        &["run", "--config", garbage.to_str().unwrap()],
+        "invalid config",
+    );
+    let unknown = temp_file("unknown.toml", "wave_impedance = 1.5\n");
+    assert_bad_input(
+        &["run", "--config", unknown.to_str().unwrap()],
+        "wave_impedance",
+    );
+    let wrong_type = temp_file("type.toml", "n = \"fifty\"\n");
+    assert_bad_input(&["run", "--config", wrong_type.to_str().unwrap()], "line 1");
+    let bad_device = temp_file("device.toml", "[device]\ninertia_kgm2 = -1e-3\n");
+    assert_bad_input(
+        &["run", "--config", bad_device.to_str().unwrap()],
+        "device.inertia_kgm2",
+    );
+    let bad_intent = temp_file("intent.toml", "intent = { kind = \"teleport\" }\n");
+    assert_bad_input(
+        &["run", "--config", bad_intent.to_str().unwrap()],
+        "invalid config",
+    );
+    let binary = temp_file("binary.toml", "\u{0}\u{1}\u{2}\u{ff}");
+    assert_bad_input(&["run", "--config", binary.to_str().unwrap()], "config");
+}

@@ -1,0 +1,98 @@
+//! The paper's claims at its own parameters (Sec. V: T = 1 ms, T_ve = 50 ms, K = 100 N·m/rad,
+//! D = 0.5 N·m·s/rad, b = 1.5 N·m·s/rad), on the default simulated device and hand.
+
+use haptic_driver::rate::DownsampleRule;
+use haptic_driver::scheme::SchemeKind;
+use haptic_tests::{paper_with, run};
+
+/// Rounding of an energy sum over 5 000 steps of ≈0.1 J.
+const ENERGY_ROUNDING_J: f64 = 1e-12;
+
+#[test]
+fn the_wave_scheme_renders_the_wall_stably_and_passively() {
+    for rule in [DownsampleRule::Mean, DownsampleRule::First] {
+        let e = run(&paper_with(SchemeKind::Wave, |s| s.downsample = rule));
+        let s = &e.summary;
+        assert!(s.stable, "{rule:?}: {s:#?}");
+        assert!(
+            s.device_energy_min_j >= -ENERGY_ROUNDING_J,
+            "{rule:?}: {s:#?}"
+        );
+        for tick in &e.recording.ticks {
+            assert!(
+                tick.energy.device_j >= -ENERGY_ROUNDING_J,
+                "{rule:?}: E_dev < 0 at {tick:?}"
+            );
+        }
+        // It is a wall: the handle is held near the surface, not pushed through. (Position
+        // drift lets the wall be felt a little off its surface: with the paper's downsampler
+        // about 15 mrad before it on the default device.)
+        let off_surface = e.outcome.final_angle_rad - std::f64::consts::FRAC_PI_2;
+        assert!(
+            off_surface.abs() < 0.05,
+            "{rule:?}: {off_surface} rad from the surface"
+        );
+        assert_eq!(s.saturated_steps, e.outcome.saturated_ticks);
+    }
+}
+
+#[test]
+fn the_conventional_scheme_without_damping_is_unstable() {
+    let e = run(&paper_with(SchemeKind::Conventional, |s| {
+        s.damping_nms_per_rad = 0.0
+    }));
+    let s = &e.summary;
+    assert!(!s.stable, "{s:#?}");
+    // and it is active: the device hands the operator energy it never received
+    assert!(s.device_energy_min_j < -0.1, "{s:#?}");
+}
+
+#[test]
+fn the_conventional_scheme_with_enough_damping_is_stable() {
+    // B = 2 N·m·s/rad: below about 1.5 the contact chatters (see README's table).
+    let e = run(&paper_with(SchemeKind::Conventional, |s| {
+        s.damping_nms_per_rad = 2.0
+    }));
+    assert!(e.summary.stable, "{:#?}", e.summary);
+}
+
+#[test]
+fn the_single_rate_reference_is_stable() {
+    let e = run(&paper_with(SchemeKind::SingleRate, |_| {}));
+    let s = &e.summary;
+    assert!(s.stable, "{s:#?}");
+    assert_eq!(s.n, 1);
+    // it settles where the wall's spring balances the 0.5 N·m push: 5 mrad
+    assert!((s.final_penetration_rad - 0.005).abs() < 1e-3, "{s:#?}");
+}
+
+#[test]
+fn the_mean_downsampler_drifts_and_chatters_less_than_the_papers() {
+    let mean = run(&paper_with(SchemeKind::Wave, |s| {
+        s.downsample = DownsampleRule::Mean
+    }))
+    .summary;
+    let first = run(&paper_with(SchemeKind::Wave, |s| {
+        s.downsample = DownsampleRule::First
+    }))
+    .summary;
+    assert!(
+        mean.residual_oscillation_rad < first.residual_oscillation_rad,
+        "{mean:#?}\n{first:#?}"
+    );
+    assert!(
+        mean.position_drift_rad.abs() < first.position_drift_rad.abs(),
+        "{mean:#?}\n{first:#?}"
+    );
+}
+
+#[test]
+fn the_sample_and_hold_limit_on_b_t_over_j_shows() {
+    // NOTES.md: with J = 0.5e-3 kg·m² (b·T/J = 3) the wave scheme loses the wall.
+    let light = run(&paper_with(SchemeKind::Wave, |s| {
+        s.downsample = DownsampleRule::First;
+        s.device.inertia_kgm2 = 0.25e-3;
+        s.hand.inertia_kgm2 = 0.25e-3;
+    }));
+    assert!(!light.summary.stable, "{:#?}", light.summary);
+}
