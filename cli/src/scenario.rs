@@ -3,8 +3,8 @@
 use haptic_driver::rate::DownsampleRule;
 use haptic_driver::scheme::{SchemeConfig, SchemeKind};
 use haptic_driver::ve::VirtualWall;
-use haptic_driver::ConfigError;
-use haptic_sim::{DeviceParams, HandParams, Intent, ParamError};
+use haptic_hal::OutOfRange;
+use haptic_sim::{DeviceParams, HandParams, Intent};
 use serde::{Deserialize, Serialize};
 use std::f64::consts::FRAC_PI_2;
 
@@ -142,33 +142,12 @@ pub struct Resolved {
     pub substep_ns: u64,
 }
 
-/// A scenario parameter out of range.
-#[derive(Debug, thiserror::Error)]
-pub enum InvalidScenario {
-    /// A controller parameter.
-    #[error("{0}")]
-    Controller(#[from] ConfigError),
-    /// A device or hand parameter.
-    #[error("{0}")]
-    Device(#[from] ParamError),
-    /// Anything else.
-    #[error("{name} = {value} is invalid: must be {requirement}")]
-    Other {
-        /// Parameter name.
-        name: &'static str,
-        /// Its value.
-        value: f64,
-        /// What it must be.
-        requirement: &'static str,
-    },
-}
-
 impl Scenario {
     /// Validates every parameter and builds the run's parts.
     ///
     /// # Errors
     /// The first parameter out of range, by name.
-    pub fn resolve(&self) -> Result<Resolved, InvalidScenario> {
+    pub fn resolve(&self) -> Result<Resolved, OutOfRange> {
         let scheme = SchemeConfig::new(
             self.scheme,
             self.period_s,
@@ -183,25 +162,25 @@ impl Scenario {
             self.wall.damping_nms_per_rad,
         )?;
         if !(self.duration_s.is_finite() && self.duration_s > 0.0 && self.duration_s <= 1e6) {
-            return Err(InvalidScenario::Other {
-                name: "duration",
-                value: self.duration_s,
-                requirement: "finite, > 0 and <= 1e6 s",
-            });
+            return Err(OutOfRange::new(
+                "duration",
+                self.duration_s,
+                "finite, > 0 and <= 1e6 s",
+            ));
         }
         if self.duration_s < scheme.period_s() * 4.0 {
-            return Err(InvalidScenario::Other {
-                name: "duration",
-                value: self.duration_s,
-                requirement: "at least four control periods",
-            });
+            return Err(OutOfRange::new(
+                "duration",
+                self.duration_s,
+                "at least four control periods",
+            ));
         }
         if self.substeps == 0 || scheme.period_ns < u64::from(self.substeps) {
-            return Err(InvalidScenario::Other {
-                name: "substeps",
-                value: f64::from(self.substeps),
-                requirement: ">= 1 and at most one per nanosecond of the period",
-            });
+            return Err(OutOfRange::new(
+                "substeps",
+                f64::from(self.substeps),
+                ">= 1 and at most one per nanosecond of the period",
+            ));
         }
         self.device.validate()?;
         self.hand.validate()?;
@@ -211,11 +190,11 @@ impl Scenario {
             .initial_angle_rad
             .unwrap_or(self.wall.surface_rad + self.scenario.start_from_surface_rad());
         if !initial_angle_rad.is_finite() {
-            return Err(InvalidScenario::Other {
-                name: "initial_angle_rad",
-                value: initial_angle_rad,
-                requirement: "finite",
-            });
+            return Err(OutOfRange::new(
+                "initial_angle_rad",
+                initial_angle_rad,
+                "finite",
+            ));
         }
         Ok(Resolved {
             scenario: self.clone(),

@@ -53,7 +53,6 @@ extern crate std;
 
 pub mod classify;
 pub mod energy;
-pub mod error;
 pub mod rate;
 pub mod runner;
 pub mod scheme;
@@ -63,4 +62,4 @@ pub mod telemetry;
 pub mod ve;
 pub mod wave;
 
-pub use error::ConfigError;
+pub use haptic_hal::OutOfRange;

@@ -15,7 +15,7 @@
 //! domain, although its frequency-domain scattering norm is one (see NOTES.md and the
 //! property tests). The hold sends exactly what it receives (`n·T·v²/2` both ways).
 
-use crate::error::ConfigError;
+use haptic_hal::OutOfRange;
 
 /// Which sample of a slow period the downsampler emits.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -37,10 +37,10 @@ impl RateRatio {
     /// A ratio of `n` fast periods per slow period.
     ///
     /// # Errors
-    /// [`ConfigError`] for `n = 0`.
-    pub fn new(n: u32) -> Result<Self, ConfigError> {
+    /// [`OutOfRange`] for `n = 0`.
+    pub fn new(n: u32) -> Result<Self, OutOfRange> {
         if n == 0 {
-            Err(ConfigError::new("n", 0.0, "an integer >= 1"))
+            Err(OutOfRange::new("n", 0.0, "an integer >= 1"))
         } else {
             Ok(Self(n))
         }

@@ -138,7 +138,78 @@ impl VirtualTimeRunner {
         V: VeHalf<Up = H::Up, Down = H::Down>,
         S: TelemetrySink,
     {
-        let result = self.run_enabled(device, clock, haptic, ve, sink);
+        let mut enabled = || -> Result<RunOutcome, RunError> {
+            let origin_ns = clock.now_ns();
+            let period_s = self.period_ns as f64 * 1e-9;
+            let read = |device: &mut D, tick| {
+                device.read_angle().map_err(|e| RunError::Encoder {
+                    tick,
+                    kind: encoder::Error::kind(&e),
+                })
+            };
+            let motor_error = |tick| {
+                move |e: <D as motor::ErrorType>::Error| RunError::Motor {
+                    tick,
+                    kind: motor::Error::kind(&e),
+                }
+            };
+            device.enable().map_err(motor_error(0))?;
+            let start = read(device, 0)?.0;
+            haptic.start(start);
+            ve.start(start);
+            let mut energy = EnergyLedger::new(start);
+            let limit = device.torque_limit();
+            let mut saturated_ticks = 0;
+            for tick in 0..self.ticks {
+                let time_ns = tick * self.period_ns;
+                clock.set_ns(origin_ns + time_ns);
+                let angle_rad = if tick == 0 {
+                    start
+                } else {
+                    read(device, tick)?.0
+                };
+                energy.measure(angle_rad);
+                let mut port = IdealPort {
+                    ve: &mut *ve,
+                    sink: &mut *sink,
+                    energy: &mut energy,
+                    pending: None,
+                    tick,
+                    time_ns,
+                };
+                let out = haptic.step(angle_rad, &mut port);
+                if !out.force_nm.is_finite() {
+                    return Err(RunError::NonFiniteForce { tick });
+                }
+                let torque = NewtonMeters(-out.force_nm).saturate(limit);
+                let saturated = torque.0 != -out.force_nm;
+                saturated_ticks += u64::from(saturated);
+                device.set_torque(torque).map_err(motor_error(tick))?;
+                energy.apply(out.force_nm, -torque.0, out.velocity_rad_s, period_s);
+                sink.tick(&TickSample {
+                    tick,
+                    time_ns,
+                    angle_rad,
+                    velocity_rad_s: out.velocity_rad_s,
+                    force_nm: out.force_nm,
+                    torque_nm: torque.0,
+                    saturated,
+                    wave: out.wave,
+                    truth: device.truth(),
+                    energy: energy.sample(),
+                });
+            }
+            clock.set_ns(origin_ns + self.ticks * self.period_ns);
+            let final_angle_rad = read(device, self.ticks)?.0;
+            energy.measure(final_angle_rad);
+            Ok(RunOutcome {
+                ticks: self.ticks,
+                energy,
+                saturated_ticks,
+                final_angle_rad,
+            })
+        };
+        let result = enabled();
         let disabled = device.disable();
         let outcome = result?;
         disabled.map_err(|e| RunError::Motor {
@@ -146,90 +217,5 @@ impl VirtualTimeRunner {
             kind: motor::Error::kind(&e),
         })?;
         Ok(outcome)
-    }
-
-    fn run_enabled<D, H, V, S>(
-        &self,
-        device: &mut D,
-        clock: &VirtualClock,
-        haptic: &mut H,
-        ve: &mut V,
-        sink: &mut S,
-    ) -> Result<RunOutcome, RunError>
-    where
-        D: Encoder + Motor + GroundTruth,
-        H: HapticHalf,
-        V: VeHalf<Up = H::Up, Down = H::Down>,
-        S: TelemetrySink,
-    {
-        let origin_ns = clock.now_ns();
-        let period_s = self.period_ns as f64 * 1e-9;
-        let read = |device: &mut D, tick| {
-            device.read_angle().map_err(|e| RunError::Encoder {
-                tick,
-                kind: encoder::Error::kind(&e),
-            })
-        };
-        let motor_error = |tick| {
-            move |e: <D as motor::ErrorType>::Error| RunError::Motor {
-                tick,
-                kind: motor::Error::kind(&e),
-            }
-        };
-        device.enable().map_err(motor_error(0))?;
-        let start = read(device, 0)?.0;
-        haptic.start(start);
-        ve.start(start);
-        let mut energy = EnergyLedger::new(start);
-        let limit = device.torque_limit();
-        let mut saturated_ticks = 0;
-        for tick in 0..self.ticks {
-            let time_ns = tick * self.period_ns;
-            clock.set_ns(origin_ns + time_ns);
-            let angle_rad = if tick == 0 {
-                start
-            } else {
-                read(device, tick)?.0
-            };
-            energy.measure(angle_rad);
-            let mut port = IdealPort {
-                ve: &mut *ve,
-                sink: &mut *sink,
-                energy: &mut energy,
-                pending: None,
-                tick,
-                time_ns,
-            };
-            let out = haptic.step(angle_rad, &mut port);
-            if !out.force_nm.is_finite() {
-                return Err(RunError::NonFiniteForce { tick });
-            }
-            let torque = NewtonMeters(-out.force_nm).saturate(limit);
-            let saturated = torque.0 != -out.force_nm;
-            saturated_ticks += u64::from(saturated);
-            device.set_torque(torque).map_err(motor_error(tick))?;
-            energy.apply(out.force_nm, -torque.0, out.velocity_rad_s, period_s);
-            sink.tick(&TickSample {
-                tick,
-                time_ns,
-                angle_rad,
-                velocity_rad_s: out.velocity_rad_s,
-                force_nm: out.force_nm,
-                torque_nm: torque.0,
-                saturated,
-                wave: out.wave,
-                truth: device.truth(),
-                energy: energy.sample(),
-            });
-        }
-        clock.set_ns(origin_ns + self.ticks * self.period_ns);
-        let final_angle_rad = read(device, self.ticks)?.0;
-        energy.measure(final_angle_rad);
-        Ok(RunOutcome {
-            ticks: self.ticks,
-            energy,
-            saturated_ticks,
-            final_angle_rad,
-        })
     }
 }

@@ -1,6 +1,6 @@
 //! The virtual environment: the paper's spring-damper wall (Sec. V-A).
 
-use crate::error::{finite, non_negative, ConfigError};
+use haptic_hal::range::{finite, non_negative, OutOfRange};
 
 /// A virtual environment as the two kinds of rate-transition scheme see it.
 pub trait Environment {
@@ -42,8 +42,8 @@ impl VirtualWall {
     /// A wall at `surface_rad` with stiffness `K` (N·m/rad) and damping `D` (N·m·s/rad).
     ///
     /// # Errors
-    /// [`ConfigError`] for a non-finite surface or a negative or non-finite `K` or `D`.
-    pub fn new(surface_rad: f64, stiffness: f64, damping: f64) -> Result<Self, ConfigError> {
+    /// [`OutOfRange`] for a non-finite surface or a negative or non-finite `K` or `D`.
+    pub fn new(surface_rad: f64, stiffness: f64, damping: f64) -> Result<Self, OutOfRange> {
         Ok(Self {
             surface_rad: finite("wall-surface", surface_rad)?,
             stiffness: non_negative("stiffness", stiffness)?,

@@ -8,7 +8,7 @@
 //! (positive while pressing into the wall in +θ), so `ẋ·f` is power flowing from the operator
 //! into the environment.
 
-use crate::error::ConfigError;
+use haptic_hal::OutOfRange;
 use libm::sqrt;
 
 /// A wave impedance `b > 0`, N·m·s/rad, with `√(2b)` precomputed.
@@ -38,15 +38,15 @@ impl WaveImpedance {
     /// ```
     ///
     /// # Errors
-    /// [`ConfigError`] unless `b` is finite and strictly positive.
-    pub fn new(b_nms_per_rad: f64) -> Result<Self, ConfigError> {
+    /// [`OutOfRange`] unless `b` is finite and strictly positive.
+    pub fn new(b_nms_per_rad: f64) -> Result<Self, OutOfRange> {
         if b_nms_per_rad.is_finite() && b_nms_per_rad > 0.0 {
             Ok(Self {
                 b: b_nms_per_rad,
                 sqrt_2b: sqrt(2.0 * b_nms_per_rad),
             })
         } else {
-            Err(ConfigError::new("b", b_nms_per_rad, "finite and > 0"))
+            Err(OutOfRange::new("b", b_nms_per_rad, "finite and > 0"))
         }
     }
 

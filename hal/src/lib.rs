@@ -38,6 +38,7 @@ pub mod device;
 pub mod encoder;
 pub mod motor;
 pub mod probe;
+pub mod range;
 pub mod units;
 
 pub use clock::{Clock, VirtualClock};
@@ -45,4 +46,5 @@ pub use device::Device;
 pub use encoder::Encoder;
 pub use motor::Motor;
 pub use probe::{GroundTruth, HandleTruth};
+pub use range::OutOfRange;
 pub use units::{NewtonMeters, Radians, RadiansPerSecond};

@@ -1,6 +1,7 @@
 //! What the hand intends: the torque it pushes with, or the motion it tries to make.
 
-use crate::params::{finite, non_negative, ParamError};
+use haptic_hal::range::{finite, non_negative};
+use haptic_hal::OutOfRange;
 
 /// The hand's intent over time, measured from the start of the run.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -76,7 +77,7 @@ impl Intent {
     ///
     /// # Errors
     /// The first field out of range.
-    pub fn validate(&self) -> Result<(), ParamError> {
+    pub fn validate(&self) -> Result<(), OutOfRange> {
         match *self {
             Self::ConstantPush { torque_nm } => {
                 finite("hand.intent.torque_nm", torque_nm).map(drop)

@@ -3,8 +3,10 @@
 use crate::dynamics::HeldInputMap;
 use crate::hand::Intent;
 use crate::noise::SplitMix64;
-use crate::params::{finite, positive, DeviceParams, HandParams, ParamError};
+use crate::params::{DeviceParams, HandParams};
 use core::f64::consts::TAU;
+use haptic_hal::range::{finite, positive};
+use haptic_hal::OutOfRange;
 use haptic_hal::{encoder, motor, Clock, Encoder, GroundTruth, HandleTruth, Motor, NewtonMeters};
 
 /// Builds a [`SimHandle`]; every setter has a documented default.
@@ -81,7 +83,7 @@ impl SimBuilder {
     ///
     /// # Errors
     /// A parameter out of its physical range.
-    pub fn try_build<C: Clock>(self, clock: C) -> Result<SimHandle<C>, ParamError> {
+    pub fn try_build<C: Clock>(self, clock: C) -> Result<SimHandle<C>, OutOfRange> {
         self.device.validate()?;
         self.hand.validate()?;
         self.intent.validate()?;

@@ -56,4 +56,4 @@ pub mod params;
 
 pub use hand::Intent;
 pub use handle::{SimBuilder, SimHandle};
-pub use params::{DeviceParams, HandParams, ParamError};
+pub use params::{DeviceParams, HandParams};

@@ -67,74 +67,15 @@ impl Default for HandParams {
     }
 }
 
-/// A parameter that is out of its physical range.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct ParamError {
-    /// The parameter's name, as in the configuration file.
-    pub name: &'static str,
-    /// The offending value.
-    pub value: f64,
-    /// What the value must be.
-    pub requirement: &'static str,
-}
-
-impl core::fmt::Display for ParamError {
-    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
-        write!(
-            f,
-            "{} = {} is invalid: must be {}",
-            self.name, self.value, self.requirement
-        )
-    }
-}
-
-impl std::error::Error for ParamError {}
-
-/// Checks that `value` is finite and strictly positive.
-pub(crate) fn positive(name: &'static str, value: f64) -> Result<f64, ParamError> {
-    if value.is_finite() && value > 0.0 {
-        Ok(value)
-    } else {
-        Err(ParamError {
-            name,
-            value,
-            requirement: "finite and > 0",
-        })
-    }
-}
-
-/// Checks that `value` is finite and not negative.
-pub(crate) fn non_negative(name: &'static str, value: f64) -> Result<f64, ParamError> {
-    if value.is_finite() && value >= 0.0 {
-        Ok(value)
-    } else {
-        Err(ParamError {
-            name,
-            value,
-            requirement: "finite and >= 0",
-        })
-    }
-}
-
-/// Checks that `value` is finite.
-pub(crate) fn finite(name: &'static str, value: f64) -> Result<f64, ParamError> {
-    if value.is_finite() {
-        Ok(value)
-    } else {
-        Err(ParamError {
-            name,
-            value,
-            requirement: "finite",
-        })
-    }
-}
+use haptic_hal::range::{non_negative, positive};
+use haptic_hal::OutOfRange;
 
 impl DeviceParams {
     /// Checks every field's physical range.
     ///
     /// # Errors
     /// The first field out of range.
-    pub fn validate(&self) -> Result<(), ParamError> {
+    pub fn validate(&self) -> Result<(), OutOfRange> {
         positive("device.inertia_kgm2", self.inertia_kgm2)?;
         non_negative("device.viscous_nms_per_rad", self.viscous_nms_per_rad)?;
         non_negative("device.coulomb_nm", self.coulomb_nm)?;
@@ -150,7 +91,7 @@ impl HandParams {
     ///
     /// # Errors
     /// The first field out of range.
-    pub fn validate(&self) -> Result<(), ParamError> {
+    pub fn validate(&self) -> Result<(), OutOfRange> {
         non_negative("hand.inertia_kgm2", self.inertia_kgm2)?;
         non_negative("hand.damping_nms_per_rad", self.damping_nms_per_rad)?;
         non_negative("hand.stiffness_nm_per_rad", self.stiffness_nm_per_rad)?;

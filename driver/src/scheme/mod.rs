@@ -18,10 +18,10 @@
 pub mod conventional;
 pub mod wave;
 
-use crate::error::{non_negative, ConfigError};
 use crate::rate::{DownsampleRule, RateRatio};
 use crate::ve::VirtualWall;
 use crate::wave::{Wave, WaveImpedance};
+use haptic_hal::range::{non_negative, OutOfRange};
 
 /// The haptic half's view of the link to the VE half.
 pub trait Port<Up, Down> {
@@ -134,7 +134,7 @@ impl SchemeConfig {
     /// Validates and assembles a configuration.
     ///
     /// # Errors
-    /// [`ConfigError`] naming the first invalid parameter: `period` (T must be at least 1 ns),
+    /// [`OutOfRange`] naming the first invalid parameter: `period` (T must be at least 1 ns),
     /// `n` (>= 1), `b` (> 0), `damping` (>= 0).
     pub fn new(
         kind: SchemeKind,
@@ -143,10 +143,10 @@ impl SchemeConfig {
         b: f64,
         damping_nms_per_rad: f64,
         downsample: DownsampleRule,
-    ) -> Result<Self, ConfigError> {
+    ) -> Result<Self, OutOfRange> {
         let period_ns = period_s * 1e9;
         if !(1.0..1e15).contains(&period_ns) {
-            return Err(ConfigError::new(
+            return Err(OutOfRange::new(
                 "period",
                 period_s,
                 "finite, >= 1e-9 s and < 1e6 s",
