@@ -4,13 +4,14 @@ use crate::scenario::{Preset, Resolved};
 use haptic_driver::classify::StabilityCriteria;
 use haptic_driver::runner::{RunError, RunOutcome, VirtualTimeRunner};
 use haptic_driver::scheme::{HapticHalf, SchemeVisitor, VeHalf};
-use haptic_driver::summary::{free_space_drag_nm, RunSummary};
+use haptic_driver::summary::{RunSummary, SummarySink};
 use haptic_driver::telemetry::{Recorder, TelemetrySink};
 use haptic_hal::VirtualClock;
 use haptic_sim::SimHandle;
+use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
-/// A finished simulated run: everything recorded, and its summary.
+/// A finished simulated run, recorded in memory.
 #[derive(Clone, Debug)]
 pub struct Experiment {
     /// Every control step and VE update.
@@ -24,7 +25,9 @@ pub struct Experiment {
 /// Runs the scheme's halves on a freshly built simulated handle.
 struct OnSimHandle<'a, S> {
     resolved: &'a Resolved,
+    runner: VirtualTimeRunner,
     sink: S,
+    stop: &'a AtomicBool,
 }
 
 impl<S: TelemetrySink> SchemeVisitor for OnSimHandle<'_, S> {
@@ -45,46 +48,54 @@ impl<S: TelemetrySink> SchemeVisitor for OnSimHandle<'_, S> {
             .substep_ns(r.substep_ns)
             .seed(r.scenario.seed)
             .build(&clock);
-        let runner = VirtualTimeRunner::for_duration(r.scheme.period_ns, r.scenario.duration_s);
-        runner.run(&mut handle, &clock, &mut haptic, &mut ve, &mut self.sink)
+        self.runner.run_until(&mut handle, &clock, &mut haptic, &mut ve, &mut self.sink, self.stop)
     }
 }
 
-/// Runs `resolved` into `sink` and returns the runner's totals.
+/// The runner of a resolved scenario.
+#[must_use]
+pub fn runner(resolved: &Resolved) -> VirtualTimeRunner {
+    VirtualTimeRunner::for_duration(resolved.scheme.period_ns, resolved.scenario.duration_s)
+}
+
+/// Runs `resolved` into `sink` only (no summary): the cheapest run, for benchmarks.
 ///
 /// # Errors
 /// [`RunError`] if the run faulted.
 pub fn run_into<S: TelemetrySink>(resolved: &Resolved, sink: S) -> Result<RunOutcome, RunError> {
-    resolved
-        .scheme
-        .build(resolved.wall, OnSimHandle { resolved, sink })
+    let stop = AtomicBool::new(false);
+    resolved.scheme.build(resolved.wall, OnSimHandle { resolved, runner: runner(resolved), sink, stop: &stop })
 }
 
-/// Runs `resolved`, records it in memory, and summarizes it.
+/// Runs `resolved` into `sink` until it ends or `stop` is set, and summarizes it.
+///
+/// # Errors
+/// [`RunError`] if the run faulted.
+pub fn run_summarized<S: TelemetrySink>(
+    resolved: &Resolved,
+    sink: S,
+    stop: &AtomicBool,
+) -> Result<(RunOutcome, RunSummary), RunError> {
+    let runner = runner(resolved);
+    let mut summary = SummarySink::new(&resolved.scheme, resolved.wall, runner.ticks());
+    let started = Instant::now();
+    let outcome =
+        resolved.scheme.build(resolved.wall, OnSimHandle { resolved, runner, sink: (&mut summary, sink), stop })?;
+    let mut figures = summary.finish(&resolved.scheme, &outcome, &StabilityCriteria::default());
+    figures.wall_seconds = started.elapsed().as_secs_f64();
+    if resolved.scenario.scenario != Preset::FreeSpace {
+        figures.free_space_drag_nm = None;
+    }
+    Ok((outcome, figures))
+}
+
+/// Runs `resolved`, keeps every record in memory, and summarizes it.
 ///
 /// # Errors
 /// [`RunError`] if the run faulted.
 pub fn simulate(resolved: &Resolved) -> Result<Experiment, RunError> {
-    let ticks = (resolved.scenario.duration_s / resolved.scheme.period_s()) as usize + 1;
-    let mut recording =
-        Recorder::with_capacity(ticks, ticks / resolved.scheme.effective_n() as usize + 1);
-    let started = Instant::now();
-    let outcome = run_into(resolved, &mut recording)?;
-    let wall_seconds = started.elapsed().as_secs_f64();
-    let mut summary = RunSummary::of(
-        &resolved.scheme,
-        &resolved.wall,
-        &recording,
-        &outcome,
-        &StabilityCriteria::default(),
-    );
-    summary.wall_seconds = wall_seconds;
-    if resolved.scenario.scenario == Preset::FreeSpace {
-        summary.free_space_drag_nm = free_space_drag_nm(&recording);
-    }
-    Ok(Experiment {
-        recording,
-        outcome,
-        summary,
-    })
+    let ticks = runner(resolved).ticks() as usize;
+    let mut recording = Recorder::with_capacity(ticks, ticks / resolved.scheme.effective_n() as usize + 1);
+    let (outcome, summary) = run_summarized(resolved, &mut recording, &AtomicBool::new(false))?;
+    Ok(Experiment { recording, outcome, summary })
 }

@@ -140,49 +140,69 @@ pub fn detrended_rms(samples: &[f64]) -> f64 {
     line_fit(samples.iter().enumerate().map(|(i, &y)| (i as f64, y))).1
 }
 
+/// What the classification needs of a run; it can be gathered in one pass without keeping
+/// the run (see `summary::SummarySink`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Trace<'a> {
+    /// Angle samples in the whole run.
+    pub samples: usize,
+    /// The last angles, rad: at least the last two seconds (or the whole run).
+    pub tail_rad: &'a [f64],
+    /// Largest distance of any angle from the first, rad.
+    pub max_excursion_rad: f64,
+    /// Whether every angle and drift sample was finite.
+    pub all_finite: bool,
+    /// Position drift samples `(time_s, drift_rad)`, at least those of the last second.
+    pub drift: &'a [(f64, f64)],
+    /// Control period, s.
+    pub period_s: f64,
+}
+
 /// Classifies a run from its measured angles, one per control period `period_s`, and its
 /// position drift samples `(time_s, drift_rad)` (one per VE update; may be empty).
 #[must_use]
-pub fn classify(
-    angles_rad: &[f64],
-    period_s: f64,
-    drift: &[(f64, f64)],
-    criteria: &StabilityCriteria,
-) -> Stability {
+pub fn classify(angles_rad: &[f64], period_s: f64, drift: &[(f64, f64)], criteria: &StabilityCriteria) -> Stability {
+    let start = angles_rad.first().copied().unwrap_or(0.0);
+    let trace = Trace {
+        samples: angles_rad.len(),
+        tail_rad: angles_rad,
+        max_excursion_rad: angles_rad.iter().fold(0.0_f64, |m, &x| m.max((x - start).abs())),
+        all_finite: angles_rad.iter().chain(drift.iter().map(|(_, d)| d)).all(|x| x.is_finite()),
+        drift,
+        period_s,
+    };
+    classify_trace(&trace, criteria)
+}
+
+/// Classifies a run from its [`Trace`].
+#[must_use]
+pub fn classify_trace(trace: &Trace<'_>, criteria: &StabilityCriteria) -> Stability {
     let mut result = Stability {
         stable: false,
         verdict: Verdict::TooShort,
         residual_oscillation_rad: 0.0,
         growth_ratio: 0.0,
-        max_excursion_rad: 0.0,
+        max_excursion_rad: trace.max_excursion_rad,
         drift_rate_rad_s: 0.0,
     };
-    if angles_rad.len() < 4 {
+    if trace.samples < 4 {
         return result;
     }
-    if angles_rad
-        .iter()
-        .chain(drift.iter().map(|(_, d)| d))
-        .any(|x| !x.is_finite())
-    {
+    if !trace.all_finite || !trace.max_excursion_rad.is_finite() {
         result.verdict = Verdict::NonFinite;
         result.residual_oscillation_rad = f64::INFINITY;
         result.max_excursion_rad = f64::INFINITY;
         return result;
     }
-    let start = angles_rad[0];
-    result.max_excursion_rad = angles_rad
-        .iter()
-        .fold(0.0_f64, |m, &x| m.max((x - start).abs()));
-    let one_second = libm::round(1.0 / period_s).max(2.0) as usize;
-    let window = one_second.min(angles_rad.len() / 2);
-    let len = angles_rad.len();
-    let last = detrended_rms(&angles_rad[len - window..]);
-    let previous = detrended_rms(&angles_rad[len - 2 * window..len - window]);
+    let one_second = libm::round(1.0 / trace.period_s).max(2.0) as usize;
+    let window = one_second.min(trace.samples / 2).min(trace.tail_rad.len() / 2);
+    let len = trace.tail_rad.len();
+    let last = detrended_rms(&trace.tail_rad[len - window..]);
+    let previous = detrended_rms(&trace.tail_rad[len - 2 * window..len - window]);
     result.residual_oscillation_rad = last;
     result.growth_ratio = last / previous.max(criteria.growth_floor_rad);
-    let window_start_s = (len - window) as f64 * period_s;
-    let recent = drift.iter().copied().filter(|&(t, _)| t >= window_start_s);
+    let window_start_s = (trace.samples - window) as f64 * trace.period_s;
+    let recent = trace.drift.iter().copied().filter(|&(t, _)| t >= window_start_s);
     if recent.clone().count() >= 3 {
         result.drift_rate_rad_s = line_fit(recent).0;
     }

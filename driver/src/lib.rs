@@ -16,33 +16,34 @@
 //! * [`telemetry`], [`classify`], `summary`: what a run reports and how "stable" is decided.
 //!
 //! ```
-//! use haptic_driver::{runner::VirtualTimeRunner, scheme::SchemeConfig, telemetry::Recorder,
-//!     ve::VirtualWall, classify::StabilityCriteria, summary::RunSummary};
-//! use haptic_driver::scheme::{HapticHalf, SchemeVisitor, VeHalf};
+//! use haptic_driver::classify::StabilityCriteria;
+//! use haptic_driver::runner::{RunOutcome, VirtualTimeRunner};
+//! use haptic_driver::scheme::{HapticHalf, SchemeConfig, SchemeVisitor, VeHalf};
+//! use haptic_driver::summary::SummarySink;
+//! use haptic_driver::ve::VirtualWall;
 //! use haptic_hal::VirtualClock;
 //! use haptic_sim::SimHandle;
 //!
-//! struct Run<'a>(&'a VirtualClock, VirtualTimeRunner);
-//! impl SchemeVisitor for Run<'_> {
-//!     type Output = (Recorder, haptic_driver::runner::RunOutcome);
-//!     fn visit<H: HapticHalf, V: VeHalf<Up = H::Up, Down = H::Down>>(self, mut h: H, mut v: V) -> Self::Output {
+//! /// Runs whichever halves the configuration selects on a simulated handle.
+//! struct OnSim<'a>(&'a VirtualClock, VirtualTimeRunner, &'a mut SummarySink);
+//! impl SchemeVisitor for OnSim<'_> {
+//!     type Output = RunOutcome;
+//!     fn visit<H: HapticHalf, V: VeHalf<Up = H::Up, Down = H::Down>>(self, mut h: H, mut v: V) -> RunOutcome {
 //!         let mut handle = SimHandle::builder()
-//!             .initial_angle_rad(core::f64::consts::FRAC_PI_2 - 0.2)
+//!             .initial_angle_rad(core::f64::consts::FRAC_PI_2 - 0.2) // 0.2 rad outside the wall
 //!             .build(self.0);
-//!         let mut rec = Recorder::default();
-//!         let outcome = self.1.run(&mut handle, self.0, &mut h, &mut v, &mut rec).unwrap();
-//!         (rec, outcome)
+//!         self.1.run(&mut handle, self.0, &mut h, &mut v, self.2).unwrap()
 //!     }
 //! }
 //!
-//! let config = SchemeConfig::paper();
+//! let (config, wall) = (SchemeConfig::paper(), VirtualWall::paper());
 //! let clock = VirtualClock::new();
 //! let runner = VirtualTimeRunner::for_duration(config.period_ns, 3.0);
-//! let (recording, outcome) = config.build(VirtualWall::paper(), Run(&clock, runner));
-//! let summary = RunSummary::of(&config, &VirtualWall::paper(), &recording, &outcome,
-//!     &StabilityCriteria::default());
-//! assert!(summary.stable);
-//! assert!(summary.device_energy_min_j >= -1e-12);
+//! let mut summary = SummarySink::new(&config, wall, runner.ticks());
+//! let outcome = config.build(wall, OnSim(&clock, runner, &mut summary));
+//! let figures = summary.finish(&config, &outcome, &StabilityCriteria::default());
+//! assert!(figures.stable);
+//! assert!(figures.device_energy_min_j >= -1e-12);
 //! ```
 #![cfg_attr(not(feature = "std"), no_std)]
 #![forbid(unsafe_code)]

@@ -10,7 +10,8 @@
 
 use crate::energy::EnergyLedger;
 use crate::scheme::{HapticHalf, Port, VeHalf};
-use crate::telemetry::{TelemetrySink, TickSample, VeSample};
+use crate::telemetry::{RunEnd, TelemetrySink, TickSample, VeSample};
+use core::sync::atomic::{AtomicBool, Ordering};
 use haptic_hal::{encoder, motor, Clock, Encoder, GroundTruth, Motor, NewtonMeters, VirtualClock};
 
 /// Why a run stopped early. The motor has been disabled in every case.
@@ -60,6 +61,8 @@ pub struct RunOutcome {
     pub saturated_ticks: u64,
     /// The last measured angle (one period after the last step), rad.
     pub final_angle_rad: f64,
+    /// Whether the run was stopped before its last step.
+    pub interrupted: bool,
 }
 
 /// Runs a scheme's halves against a device in virtual time.
@@ -119,8 +122,8 @@ impl VirtualTimeRunner {
         self.ticks
     }
 
-    /// Runs the loop from the clock's current time. Enables the motor first and disables it
-    /// last, also when a step fails.
+    /// Runs the loop from the clock's current time to the end. Enables the motor first and
+    /// disables it last, also when a step fails.
     ///
     /// # Errors
     /// [`RunError`] on a device failure or a non-finite force.
@@ -138,9 +141,36 @@ impl VirtualTimeRunner {
         V: VeHalf<Up = H::Up, Down = H::Down>,
         S: TelemetrySink,
     {
-        let mut enabled = || -> Result<RunOutcome, RunError> {
-            let origin_ns = clock.now_ns();
-            let period_s = self.period_ns as f64 * 1e-9;
+        self.run_until(device, clock, haptic, ve, sink, &AtomicBool::new(false))
+    }
+
+    /// As [`run`](Self::run), but stops early, after the current step, once `stop` is set
+    /// (by a signal handler, say); the outcome then says it was interrupted. The sink's
+    /// [`end`](TelemetrySink::end) is called last in every case, failures included.
+    ///
+    /// # Errors
+    /// [`RunError`] on a device failure or a non-finite force.
+    pub fn run_until<D, H, V, S>(
+        &self,
+        device: &mut D,
+        clock: &VirtualClock,
+        haptic: &mut H,
+        ve: &mut V,
+        sink: &mut S,
+        stop: &AtomicBool,
+    ) -> Result<RunOutcome, RunError>
+    where
+        D: Encoder + Motor + GroundTruth,
+        H: HapticHalf,
+        V: VeHalf<Up = H::Up, Down = H::Down>,
+        S: TelemetrySink,
+    {
+        let origin_ns = clock.now_ns();
+        let period_s = self.period_ns as f64 * 1e-9;
+        let mut energy = EnergyLedger::new(0.0);
+        let mut ticks_done = 0;
+        let mut saturated_ticks = 0;
+        let mut enabled = || -> Result<f64, RunError> {
             let read = |device: &mut D, tick| {
                 device.read_angle().map_err(|e| RunError::Encoder {
                     tick,
@@ -157,10 +187,12 @@ impl VirtualTimeRunner {
             let start = read(device, 0)?.0;
             haptic.start(start);
             ve.start(start);
-            let mut energy = EnergyLedger::new(start);
+            energy = EnergyLedger::new(start);
             let limit = device.torque_limit();
-            let mut saturated_ticks = 0;
             for tick in 0..self.ticks {
+                if stop.load(Ordering::Relaxed) {
+                    break;
+                }
                 let time_ns = tick * self.period_ns;
                 clock.set_ns(origin_ns + time_ns);
                 let angle_rad = if tick == 0 {
@@ -186,6 +218,7 @@ impl VirtualTimeRunner {
                 saturated_ticks += u64::from(saturated);
                 device.set_torque(torque).map_err(motor_error(tick))?;
                 energy.apply(out.force_nm, -torque.0, out.velocity_rad_s, period_s);
+                ticks_done = tick + 1;
                 sink.tick(&TickSample {
                     tick,
                     time_ns,
@@ -199,23 +232,34 @@ impl VirtualTimeRunner {
                     energy: energy.sample(),
                 });
             }
-            clock.set_ns(origin_ns + self.ticks * self.period_ns);
-            let final_angle_rad = read(device, self.ticks)?.0;
+            clock.set_ns(origin_ns + ticks_done * self.period_ns);
+            let final_angle_rad = read(device, ticks_done)?.0;
             energy.measure(final_angle_rad);
-            Ok(RunOutcome {
-                ticks: self.ticks,
-                energy,
-                saturated_ticks,
-                final_angle_rad,
-            })
+            Ok(final_angle_rad)
         };
         let result = enabled();
-        let disabled = device.disable();
-        let outcome = result?;
-        disabled.map_err(|e| RunError::Motor {
-            tick: outcome.ticks,
+        let disabled = device.disable().map_err(|e| RunError::Motor {
+            tick: ticks_done,
             kind: motor::Error::kind(&e),
-        })?;
-        Ok(outcome)
+        });
+        let result = result.and_then(|angle| disabled.map(|()| angle));
+        let interrupted = ticks_done < self.ticks && result.is_ok();
+        sink.end(&RunEnd {
+            ticks: ticks_done,
+            time_ns: ticks_done * self.period_ns,
+            final_angle_rad: result.as_ref().ok().copied(),
+            energy: energy.sample(),
+            device_min_j: energy.device_min_j(),
+            interrupted,
+            error: result.as_ref().err().copied(),
+        });
+        let final_angle_rad = result?;
+        Ok(RunOutcome {
+            ticks: ticks_done,
+            energy,
+            saturated_ticks,
+            final_angle_rad,
+            interrupted,
+        })
     }
 }

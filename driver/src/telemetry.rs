@@ -5,6 +5,7 @@
 //! behind a channel (the logger crate).
 
 use crate::energy::EnergySample;
+use crate::runner::RunError;
 use crate::scheme::VeOutput;
 use crate::wave::Wave;
 use haptic_hal::HandleTruth;
@@ -45,12 +46,33 @@ pub struct VeSample {
     pub ve: VeOutput,
 }
 
-/// Receives telemetry. Both methods default to doing nothing.
+/// How a run ended, told to the sink once, after the motor was disabled.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RunEnd {
+    /// Control steps completed.
+    pub ticks: u64,
+    /// Time of the final measurement, ns since the run's start.
+    pub time_ns: u64,
+    /// The angle measured one period after the last step (`None` if the run failed).
+    pub final_angle_rad: Option<f64>,
+    /// Energy totals at the end.
+    pub energy: EnergySample,
+    /// The lowest device energy of the run, J.
+    pub device_min_j: f64,
+    /// Whether the run was stopped before its last step.
+    pub interrupted: bool,
+    /// The failure that ended the run, if one did.
+    pub error: Option<RunError>,
+}
+
+/// Receives telemetry. Every method defaults to doing nothing.
 pub trait TelemetrySink {
     /// Called once per control step.
     fn tick(&mut self, _sample: &TickSample) {}
     /// Called once per VE update.
     fn ve(&mut self, _sample: &VeSample) {}
+    /// Called once when the run ends, however it ends.
+    fn end(&mut self, _end: &RunEnd) {}
 }
 
 impl<T: TelemetrySink + ?Sized> TelemetrySink for &mut T {
@@ -59,6 +81,25 @@ impl<T: TelemetrySink + ?Sized> TelemetrySink for &mut T {
     }
     fn ve(&mut self, sample: &VeSample) {
         T::ve(self, sample);
+    }
+    fn end(&mut self, end: &RunEnd) {
+        T::end(self, end);
+    }
+}
+
+/// Both sinks receive everything, `A` first.
+impl<A: TelemetrySink, B: TelemetrySink> TelemetrySink for (A, B) {
+    fn tick(&mut self, sample: &TickSample) {
+        self.0.tick(sample);
+        self.1.tick(sample);
+    }
+    fn ve(&mut self, sample: &VeSample) {
+        self.0.ve(sample);
+        self.1.ve(sample);
+    }
+    fn end(&mut self, end: &RunEnd) {
+        self.0.end(end);
+        self.1.end(end);
     }
 }
 

@@ -1,9 +1,14 @@
-//! MCAP energy traces of haptic runs, readable by Foxglove and any MCAP reader.
+//! MCAP recordings of haptic runs, readable by Foxglove and any MCAP reader.
 //!
-//! Not written yet: this crate will own the recording format (channels, schemas derived
-//! from the driver's telemetry types, Foxglove conventions) and the writer thread that
-//! takes [`haptic_driver::telemetry::TelemetrySink`] records off the control loop through a
-//! bounded channel. Until then, runs are summarized in memory by the driver's
-//! `telemetry::Recorder`.
+//! * [`writer::McapSink`]: a telemetry sink that records on its own thread;
+//! * [`channels`]: the channels (`/handle`, `/ve`, `/wave`, `/energy`, `/events`, `/tf`,
+//!   `/scene`) and their schemas, derived from [`messages`] by [`schema`];
+//! * [`read`]: opening, checking and auditing a recording, and exporting it to CSV.
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
+
+pub mod channels;
+pub mod messages;
+pub mod read;
+pub mod schema;
+pub mod writer;

@@ -1,0 +1,334 @@
+//! Opening a recording: checks, inspection, the energy audit, CSV export.
+//!
+//! A file is checked whole when it is opened (magic, summary, every chunk's CRC, every
+//! message's JSON), so a truncated, corrupt or foreign file is refused with one line instead
+//! of failing half-way through a command.
+
+use crate::channels;
+use crate::messages::HandleMessage;
+use mcap::read::{MessageStream, Options, Summary};
+use serde::Serialize;
+use serde_json::Value;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+/// Why a recording could not be read.
+#[derive(Debug, thiserror::Error)]
+pub enum ReadError {
+    /// The file could not be read at all.
+    #[error("cannot read {path}: {source}")]
+    Io {
+        /// The file.
+        path: String,
+        /// Why.
+        source: std::io::Error,
+    },
+    /// It does not start like an MCAP file.
+    #[error("{path} is not an MCAP file")]
+    NotMcap {
+        /// The file.
+        path: String,
+    },
+    /// It starts like one but is damaged.
+    #[error("{path} is truncated or corrupt: {detail}")]
+    Corrupt {
+        /// The file.
+        path: String,
+        /// What is wrong.
+        detail: String,
+    },
+}
+
+/// One message, decoded.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Decoded {
+    /// Topic.
+    pub topic: String,
+    /// Log time, ns since the Unix epoch.
+    pub log_time_ns: u64,
+    /// The JSON payload.
+    pub value: Value,
+}
+
+/// A checked recording in memory.
+#[derive(Debug)]
+pub struct Recording {
+    path: String,
+    summary: Summary,
+    messages: Vec<Decoded>,
+    metadata: BTreeMap<String, BTreeMap<String, String>>,
+    attachments: Vec<AttachmentInfo>,
+}
+
+/// A channel as `inspect` reports it.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize)]
+pub struct ChannelInfo {
+    /// Topic.
+    pub topic: String,
+    /// Schema name.
+    pub schema: String,
+    /// Schema encoding.
+    pub schema_encoding: String,
+    /// Message encoding.
+    pub message_encoding: String,
+    /// Messages on the channel.
+    pub messages: u64,
+}
+
+/// An attachment as `inspect` reports it.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize)]
+pub struct AttachmentInfo {
+    /// File name.
+    pub name: String,
+    /// Media type.
+    pub media_type: String,
+    /// Size, bytes.
+    pub bytes: usize,
+}
+
+/// The device energy recomputed from `/handle`, against what the run reported.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct EnergyAudit {
+    /// `min Σ f·Δθ` recomputed from the recorded angles and torques, J.
+    pub device_energy_min_j: f64,
+    /// `Σ f·Δθ` at the end, recomputed, J.
+    pub device_energy_final_j: f64,
+    /// What the run reported (metadata `summary`), if it did.
+    pub reported_min_j: Option<f64>,
+    /// What the run reported, if it did.
+    pub reported_final_j: Option<f64>,
+    /// Whether both agree to 1e-12 J.
+    pub matches: bool,
+}
+
+/// Everything `haptic inspect` reports.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Inspection {
+    /// The file.
+    pub path: String,
+    /// Channels in id order.
+    pub channels: Vec<ChannelInfo>,
+    /// All messages.
+    pub message_count: u64,
+    /// First log time, ns since the epoch.
+    pub start_ns: u64,
+    /// Last log time, ns since the epoch.
+    pub end_ns: u64,
+    /// `end − start`, s.
+    pub duration_s: f64,
+    /// Metadata records by name.
+    pub metadata: BTreeMap<String, BTreeMap<String, String>>,
+    /// Attachments.
+    pub attachments: Vec<AttachmentInfo>,
+    /// The energy audit.
+    pub energy_audit: EnergyAudit,
+}
+
+impl Recording {
+    /// Reads and checks a recording.
+    ///
+    /// # Errors
+    /// [`ReadError`] naming the file and what is wrong.
+    pub fn open(path: &Path) -> Result<Self, ReadError> {
+        let shown = path.display().to_string();
+        let bytes = std::fs::read(path).map_err(|source| ReadError::Io { path: shown.clone(), source })?;
+        Self::from_bytes(&shown, &bytes)
+    }
+
+    /// Checks a recording held in memory; `path` is only for messages.
+    ///
+    /// # Errors
+    /// [`ReadError`] naming the file and what is wrong.
+    pub fn from_bytes(path: &str, bytes: &[u8]) -> Result<Self, ReadError> {
+        if !bytes.starts_with(mcap::MAGIC) {
+            return Err(ReadError::NotMcap { path: path.into() });
+        }
+        let corrupt = |detail: String| ReadError::Corrupt { path: path.into(), detail };
+        let summary = Summary::read(bytes)
+            .map_err(|e| corrupt(e.to_string()))?
+            .ok_or_else(|| corrupt("no summary section (was the writer killed? `mcap recover` salvages its chunks)".into()))?;
+        let mut messages = Vec::new();
+        let stream = MessageStream::new_with_options(bytes, Options::ValidateChunkCrcs.into())
+            .map_err(|e| corrupt(e.to_string()))?;
+        for message in stream {
+            let message = message.map_err(|e| corrupt(e.to_string()))?;
+            let value: Value = serde_json::from_slice(&message.data).map_err(|e| {
+                corrupt(format!("message {} on {} is not JSON: {e}", message.sequence, message.channel.topic))
+            })?;
+            messages.push(Decoded { topic: message.channel.topic.clone(), log_time_ns: message.log_time, value });
+        }
+        let mut metadata = BTreeMap::new();
+        for index in &summary.metadata_indexes {
+            let record = mcap::read::metadata(bytes, index).map_err(|e| corrupt(e.to_string()))?;
+            metadata.insert(record.name, record.metadata);
+        }
+        let mut attachments = Vec::new();
+        for index in &summary.attachment_indexes {
+            let attachment = mcap::read::attachment(bytes, index).map_err(|e| corrupt(e.to_string()))?;
+            attachments.push(AttachmentInfo {
+                name: attachment.name,
+                media_type: attachment.media_type,
+                bytes: attachment.data.len(),
+            });
+        }
+        Ok(Self { path: path.into(), summary, messages, metadata, attachments })
+    }
+
+    /// Every message, in file order.
+    #[must_use]
+    pub fn messages(&self) -> &[Decoded] {
+        &self.messages
+    }
+
+    /// The messages of one topic, in file order.
+    pub fn topic<'a>(&'a self, topic: &'a str) -> impl Iterator<Item = &'a Decoded> + 'a {
+        self.messages.iter().filter(move |m| m.topic == topic)
+    }
+
+    /// Metadata records by name.
+    #[must_use]
+    pub fn metadata(&self) -> &BTreeMap<String, BTreeMap<String, String>> {
+        &self.metadata
+    }
+
+    /// The channels, in id order.
+    #[must_use]
+    pub fn channels(&self) -> Vec<ChannelInfo> {
+        let counts = self.summary.stats.as_ref().map(|s| s.channel_message_counts.clone()).unwrap_or_default();
+        let mut ids: Vec<_> = self.summary.channels.keys().copied().collect();
+        ids.sort_unstable();
+        ids.into_iter()
+            .map(|id| {
+                let channel = &self.summary.channels[&id];
+                let (schema, schema_encoding) =
+                    channel.schema.as_ref().map_or((String::new(), String::new()), |s| (s.name.clone(), s.encoding.clone()));
+                ChannelInfo {
+                    topic: channel.topic.clone(),
+                    schema,
+                    schema_encoding,
+                    message_encoding: channel.message_encoding.clone(),
+                    messages: counts.get(&id).copied().unwrap_or(0),
+                }
+            })
+            .collect()
+    }
+
+    /// Recomputes the device energy from `/handle` and compares it with the run's report.
+    #[must_use]
+    pub fn energy_audit(&self) -> EnergyAudit {
+        let mut device = 0.0_f64;
+        let mut minimum = 0.0_f64;
+        let mut previous: Option<HandleMessage> = None;
+        for message in self.topic(channels::HANDLE.topic) {
+            let Ok(handle) = serde_json::from_value::<HandleMessage>(message.value.clone()) else { continue };
+            if let Some(p) = previous {
+                device += -p.torque_nm * (handle.angle_rad - p.angle_rad);
+                minimum = minimum.min(device);
+            }
+            previous = Some(handle);
+        }
+        let reported = |key: &str| self.metadata.get("summary").and_then(|m| m.get(key)).and_then(|v| v.parse::<f64>().ok());
+        let (reported_min_j, reported_final_j) = (reported("device_energy_min_j"), reported("device_energy_final_j"));
+        let close = |a: f64, b: Option<f64>| b.is_some_and(|b| (a - b).abs() <= 1e-12);
+        EnergyAudit {
+            device_energy_min_j: minimum,
+            device_energy_final_j: device,
+            reported_min_j,
+            reported_final_j,
+            matches: close(minimum, reported_min_j) && close(device, reported_final_j),
+        }
+    }
+
+    /// Everything `haptic inspect` reports.
+    #[must_use]
+    pub fn inspect(&self) -> Inspection {
+        let stats = self.summary.stats.as_ref();
+        let (start_ns, end_ns) = stats.map_or((0, 0), |s| (s.message_start_time, s.message_end_time));
+        Inspection {
+            path: self.path.clone(),
+            channels: self.channels(),
+            message_count: stats.map_or(self.messages.len() as u64, |s| s.message_count),
+            start_ns,
+            end_ns,
+            duration_s: end_ns.saturating_sub(start_ns) as f64 * 1e-9,
+            metadata: self.metadata.clone(),
+            attachments: self.attachments.clone(),
+            energy_audit: self.energy_audit(),
+        }
+    }
+
+    /// Writes one CSV per channel into `dir` (created if needed), columns flattened from the
+    /// JSON (`timestamp.sec`, `entities.0.cubes.0.size.x`, ...), `log_time_ns` first.
+    ///
+    /// # Errors
+    /// An I/O error, with the file it concerns.
+    pub fn export_csv(&self, dir: &Path) -> Result<Vec<PathBuf>, ReadError> {
+        let io = |path: &Path| {
+            let shown = path.display().to_string();
+            move |source| ReadError::Io { path: shown, source }
+        };
+        std::fs::create_dir_all(dir).map_err(io(dir))?;
+        let mut written = Vec::new();
+        for channel in self.channels() {
+            let rows: Vec<(u64, Vec<(String, String)>)> = self
+                .topic(&channel.topic)
+                .map(|m| {
+                    let mut cells = Vec::new();
+                    flatten("", &m.value, &mut cells);
+                    (m.log_time_ns, cells)
+                })
+                .collect();
+            let mut columns: Vec<String> = Vec::new();
+            for (_, cells) in &rows {
+                for (key, _) in cells {
+                    if !columns.contains(key) {
+                        columns.push(key.clone());
+                    }
+                }
+            }
+            let mut text = String::from("log_time_ns");
+            for column in &columns {
+                text.push(',');
+                text.push_str(&csv_field(column));
+            }
+            text.push('\n');
+            for (log_time, cells) in rows {
+                text.push_str(&log_time.to_string());
+                let cells: BTreeMap<String, String> = cells.into_iter().collect();
+                for column in &columns {
+                    text.push(',');
+                    if let Some(cell) = cells.get(column) {
+                        text.push_str(&csv_field(cell));
+                    }
+                }
+                text.push('\n');
+            }
+            let name = channel.topic.trim_start_matches('/').replace('/', "_");
+            let path = dir.join(format!("{}.csv", if name.is_empty() { "root" } else { &name }));
+            std::fs::write(&path, text).map_err(io(&path))?;
+            written.push(path);
+        }
+        Ok(written)
+    }
+}
+
+/// Flattens a JSON value into `(dotted.path, text)` cells.
+fn flatten(prefix: &str, value: &Value, out: &mut Vec<(String, String)>) {
+    let join = |key: &str| if prefix.is_empty() { key.to_owned() } else { format!("{prefix}.{key}") };
+    match value {
+        Value::Object(map) => map.iter().for_each(|(k, v)| flatten(&join(k), v, out)),
+        Value::Array(items) => items.iter().enumerate().for_each(|(i, v)| flatten(&join(&i.to_string()), v, out)),
+        Value::String(s) => out.push((prefix.to_owned(), s.clone())),
+        Value::Null => out.push((prefix.to_owned(), String::new())),
+        other => out.push((prefix.to_owned(), other.to_string())),
+    }
+}
+
+/// Quotes a CSV field when it needs it.
+fn csv_field(text: &str) -> String {
+    if text.contains([',', '"', '\n']) {
+        format!("\"{}\"", text.replace('"', "\"\""))
+    } else {
+        text.to_owned()
+    }
+}

@@ -1,0 +1,517 @@
+//! The recorder: a [`TelemetrySink`] that hands records to a writer thread over a bounded
+//! channel, so the control step never waits on serialization, compression or the disk.
+//!
+//! In virtual time the channel applies backpressure (a full queue blocks the runner, nothing
+//! is dropped). The file is chunked, zstd-compressed, indexed, with summary and statistics.
+//! It is finalized when the sink is [finished](McapSink::finish) or dropped (an error, a
+//! panic unwinding through the run): either way a reader gets a complete file. Completed
+//! chunks go straight to the file, so a killed process leaves every one of them recoverable.
+
+use crate::channels::{self, ChannelSpec};
+use crate::messages::{
+    level, Color, CubePrimitive, Duration, EnergyMessage, FrameTransform, HandleMessage, Log, Pose, Quaternion,
+    SceneEntity, SceneUpdate, Time, Vector3, VeMessage, WaveMessage,
+};
+use crossbeam_channel::{bounded, Receiver, Sender};
+use haptic_driver::telemetry::{RunEnd, TelemetrySink, TickSample, VeSample};
+use mcap::records::MessageHeader;
+use mcap::{Attachment, Compression, WriteOptions};
+use serde::Serialize;
+use std::collections::BTreeMap;
+use std::fs::File;
+use std::path::{Path, PathBuf};
+use std::thread::JoinHandle;
+
+/// Why a recording could not be written.
+#[derive(Debug, thiserror::Error)]
+pub enum LogError {
+    /// The file could not be created.
+    #[error("cannot create recording {path}: {source}")]
+    Create {
+        /// The file.
+        path: String,
+        /// Why.
+        source: std::io::Error,
+    },
+    /// Writing failed (disk full, ...).
+    #[error("writing the recording failed: {0}")]
+    Write(#[from] mcap::McapError),
+    /// The writer thread died.
+    #[error("the recording's writer thread panicked")]
+    WriterPanicked,
+}
+
+/// How the file is written. Defaults chosen by measurement (`cargo bench -p haptic-logger`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[must_use]
+pub struct RecordingOptions {
+    /// zstd level. Default 1.
+    pub compression_level: u32,
+    /// Uncompressed chunk size that closes a chunk, bytes. Default 1 MiB.
+    pub chunk_size: u64,
+    /// zstd worker threads (0: compress on the writer thread). Default 0.
+    pub compression_threads: u32,
+    /// Records the control loop may queue ahead of the writer. Default 16 384.
+    pub queue_capacity: usize,
+    /// Rate of the purely visual channels `/tf` and `/scene`, Hz. Default 60.
+    pub display_rate_hz: f64,
+}
+
+impl Default for RecordingOptions {
+    fn default() -> Self {
+        Self {
+            compression_level: 1,
+            chunk_size: 1 << 20,
+            compression_threads: 0,
+            queue_capacity: 16_384,
+            display_rate_hz: 60.0,
+        }
+    }
+}
+
+/// A file attached to the recording (the scenario, say).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct AttachedFile {
+    /// File name.
+    pub name: String,
+    /// Media type, e.g. `application/toml`.
+    pub media_type: String,
+    /// Contents.
+    pub data: Vec<u8>,
+}
+
+/// What the recording says about its run besides the telemetry.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RunInfo {
+    /// Wall-clock time of the run's start, ns since the Unix epoch: log times are this plus
+    /// the run's own time, so none is zero.
+    pub start_epoch_ns: u64,
+    /// Scheme name, for the start event.
+    pub scheme: String,
+    /// The wall's surface angle, rad, for the 3D scene.
+    pub wall_surface_rad: f64,
+    /// Every parameter of the run, written as the MCAP metadata record `run`.
+    pub parameters: BTreeMap<String, String>,
+    /// Files to attach.
+    pub attachments: Vec<AttachedFile>,
+}
+
+/// What was written.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct WriteStats {
+    /// The file.
+    pub path: PathBuf,
+    /// Messages per topic.
+    pub messages: BTreeMap<String, u64>,
+    /// Records the control loop could not queue (always 0 with backpressure).
+    pub dropped: u64,
+}
+
+enum Record {
+    Tick(TickSample),
+    Ve(VeSample),
+    End(RunEnd),
+    Event(u8, String),
+    Metadata(String, BTreeMap<String, String>),
+}
+
+/// A [`TelemetrySink`] that records to an MCAP file on its own thread.
+#[derive(Debug)]
+pub struct McapSink {
+    sender: Option<Sender<Record>>,
+    writer: Option<JoinHandle<Result<WriteStats, LogError>>>,
+}
+
+impl McapSink {
+    /// Creates the file and starts the writer thread.
+    ///
+    /// # Errors
+    /// [`LogError`] if the file cannot be created or its header written.
+    pub fn create(path: &Path, info: RunInfo, options: RecordingOptions) -> Result<Self, LogError> {
+        let file =
+            File::create(path).map_err(|source| LogError::Create { path: path.display().to_string(), source })?;
+        let mut encoder = Encoder::new(file, path.to_path_buf(), info, options)?;
+        let (sender, receiver) = bounded(options.queue_capacity);
+        let writer = std::thread::Builder::new()
+            .name("mcap-writer".into())
+            .spawn(move || encoder.run(&receiver))
+            .map_err(|source| LogError::Create { path: path.display().to_string(), source })?;
+        Ok(Self { sender: Some(sender), writer: Some(writer) })
+    }
+
+    fn send(&self, record: Record) {
+        if let Some(sender) = &self.sender {
+            // A closed channel means the writer already failed; finish() reports why.
+            let _ = sender.send(record);
+        }
+    }
+
+    /// Records an event on `/events` at the current end of the recording.
+    pub fn log(&self, level: u8, message: impl Into<String>) {
+        self.send(Record::Event(level, message.into()));
+    }
+
+    /// Writes an MCAP metadata record.
+    pub fn metadata(&self, name: impl Into<String>, values: BTreeMap<String, String>) {
+        self.send(Record::Metadata(name.into(), values));
+    }
+
+    /// Waits for the writer to drain the queue and finalize the file.
+    ///
+    /// # Errors
+    /// The first [`LogError`] the writer met.
+    pub fn finish(mut self) -> Result<WriteStats, LogError> {
+        self.close()
+    }
+
+    fn close(&mut self) -> Result<WriteStats, LogError> {
+        drop(self.sender.take());
+        match self.writer.take() {
+            Some(writer) => writer.join().map_err(|_| LogError::WriterPanicked)?,
+            None => Err(LogError::WriterPanicked),
+        }
+    }
+}
+
+impl Drop for McapSink {
+    fn drop(&mut self) {
+        if self.writer.is_some() {
+            let _ = self.close();
+        }
+    }
+}
+
+impl TelemetrySink for McapSink {
+    fn tick(&mut self, sample: &TickSample) {
+        self.send(Record::Tick(*sample));
+    }
+    fn ve(&mut self, sample: &VeSample) {
+        self.send(Record::Ve(*sample));
+    }
+    fn end(&mut self, end: &RunEnd) {
+        self.send(Record::End(*end));
+    }
+}
+
+/// Channel ids in the order of [`channels::ALL`].
+const HANDLE: usize = 0;
+const VE: usize = 1;
+const WAVE: usize = 2;
+const ENERGY: usize = 3;
+const EVENTS: usize = 4;
+const TF: usize = 5;
+const SCENE: usize = 6;
+
+/// The writer thread's state: the MCAP writer, and what it remembers between records.
+struct Encoder {
+    writer: mcap::Writer<File>,
+    path: PathBuf,
+    info: RunInfo,
+    ids: [u16; 7],
+    sequences: [u32; 7],
+    buffer: Vec<u8>,
+    display_period_ns: u64,
+    next_display_ns: u64,
+    /// The VE update of the current step, written with the step (it needs the step's angle).
+    pending_ve: Option<VeSample>,
+    wave_r: (f64, f64),
+    in_contact: bool,
+    last_tick: Option<TickSample>,
+    warned_saturation: bool,
+    warned_energy: bool,
+    period_ns: u64,
+}
+
+/// Device energy below which the run is reported as generating energy, J.
+const ACTIVE_ENERGY_J: f64 = -1e-3;
+
+impl Encoder {
+    fn new(file: File, path: PathBuf, info: RunInfo, options: RecordingOptions) -> Result<Self, LogError> {
+        let mut writer = WriteOptions::new()
+            .compression(Some(Compression::Zstd))
+            .compression_level(options.compression_level)
+            .compression_threads(options.compression_threads)
+            .chunk_size(Some(options.chunk_size))
+            .profile("")
+            .library(concat!("haptic-logger ", env!("CARGO_PKG_VERSION")))
+            .create(file)?;
+        let mut ids = [0; 7];
+        for (id, spec) in ids.iter_mut().zip(channels::ALL) {
+            *id = add_channel(&mut writer, spec)?;
+        }
+        writer.write_metadata(&mcap::records::Metadata { name: "run".into(), metadata: info.parameters.clone() })?;
+        for file in &info.attachments {
+            writer.attach(&Attachment {
+                log_time: info.start_epoch_ns,
+                create_time: info.start_epoch_ns,
+                name: file.name.clone(),
+                media_type: file.media_type.clone(),
+                data: std::borrow::Cow::Borrowed(&file.data),
+            })?;
+        }
+        let display_period_ns = (1e9 / options.display_rate_hz.max(1e-3)) as u64;
+        Ok(Self {
+            writer,
+            path,
+            info,
+            ids,
+            sequences: [0; 7],
+            buffer: Vec::with_capacity(512),
+            display_period_ns,
+            next_display_ns: 0,
+            pending_ve: None,
+            wave_r: (0.0, 0.0),
+            in_contact: false,
+            last_tick: None,
+            warned_saturation: false,
+            warned_energy: false,
+            period_ns: 0,
+        })
+    }
+
+    fn run(&mut self, receiver: &Receiver<Record>) -> Result<WriteStats, LogError> {
+        let started = format!("run start: scheme {}", self.info.scheme);
+        let mut result = self.event(0, level::INFO, &started);
+        for record in receiver {
+            if result.is_ok() {
+                result = self.record(record);
+            }
+        }
+        result?;
+        let summary = self.writer.finish()?;
+        let stats = summary.stats.unwrap_or_default();
+        let messages = channels::ALL
+            .iter()
+            .zip(self.ids)
+            .map(|(spec, id)| {
+                (spec.topic.to_owned(), stats.channel_message_counts.get(&id).copied().unwrap_or(0))
+            })
+            .collect();
+        Ok(WriteStats { path: self.path.clone(), messages, dropped: 0 })
+    }
+
+    fn record(&mut self, record: Record) -> Result<(), LogError> {
+        match record {
+            Record::Tick(tick) => self.tick(&tick),
+            Record::Ve(ve) => {
+                self.wave_r = ve.ve.wave.map_or((0.0, 0.0), |w| (w.u, w.v));
+                self.pending_ve = Some(ve);
+                Ok(())
+            }
+            Record::End(end) => self.end(&end),
+            Record::Event(level, message) => {
+                let at = self.last_tick.map_or(0, |t| t.time_ns + self.period_ns);
+                self.event(at, level, &message)
+            }
+            Record::Metadata(name, metadata) => {
+                self.writer.write_metadata(&mcap::records::Metadata { name, metadata })?;
+                Ok(())
+            }
+        }
+    }
+
+    fn write<T: Serialize>(&mut self, channel: usize, time_ns: u64, message: &T) -> Result<(), LogError> {
+        self.buffer.clear();
+        serde_json::to_writer(&mut self.buffer, message)
+            .unwrap_or_else(|e| unreachable!("telemetry messages serialize: {e}"));
+        let log_time = self.info.start_epoch_ns + time_ns;
+        self.sequences[channel] += 1;
+        let header = MessageHeader {
+            channel_id: self.ids[channel],
+            sequence: self.sequences[channel],
+            log_time,
+            publish_time: log_time,
+        };
+        self.writer.write_to_known_channel(&header, &self.buffer)?;
+        Ok(())
+    }
+
+    fn stamp(&self, time_ns: u64) -> Time {
+        Time::from_ns(self.info.start_epoch_ns + time_ns)
+    }
+
+    fn event(&mut self, time_ns: u64, level: u8, message: &str) -> Result<(), LogError> {
+        let log = Log {
+            timestamp: self.stamp(time_ns),
+            level,
+            message: message.to_owned(),
+            name: "haptic".into(),
+            file: String::new(),
+            line: 0,
+        };
+        self.write(EVENTS, time_ns, &log)
+    }
+
+    fn tick(&mut self, tick: &TickSample) -> Result<(), LogError> {
+        if let Some(previous) = self.last_tick {
+            self.period_ns = tick.time_ns - previous.time_ns;
+        }
+        let t = tick.time_ns;
+        let truth = tick.truth;
+        let handle = HandleMessage {
+            timestamp: self.stamp(t),
+            tick: tick.tick,
+            angle_rad: tick.angle_rad,
+            velocity_rad_s: tick.velocity_rad_s,
+            torque_nm: tick.torque_nm,
+            force_nm: tick.force_nm,
+            saturated: tick.saturated,
+            true_angle_rad: truth.map_or(f64::NAN, |x| x.angle_rad),
+            true_velocity_rad_s: truth.map_or(f64::NAN, |x| x.velocity_rad_s),
+            hand_torque_nm: truth.map_or(f64::NAN, |x| x.hand_torque_nm),
+        };
+        self.write(HANDLE, t, &handle)?;
+        if let Some(ve) = self.pending_ve.take() {
+            self.ve(&ve, tick.angle_rad)?;
+        }
+        if let Some(wave) = tick.wave {
+            let (u_r, v_r) = self.wave_r;
+            self.write(WAVE, t, &WaveMessage { timestamp: self.stamp(t), u_l: wave.u, v_l: wave.v, u_r, v_r })?;
+        }
+        let e = tick.energy;
+        self.write(ENERGY, t, &energy_message(self.stamp(t), &e))?;
+        if t >= self.next_display_ns {
+            self.next_display_ns = t + self.display_period_ns;
+            self.display(t, tick.angle_rad)?;
+        }
+        if tick.saturated && !self.warned_saturation {
+            self.warned_saturation = true;
+            self.event(t, level::WARNING, "torque saturated at the motor's limit")?;
+        }
+        if e.device_j < ACTIVE_ENERGY_J && !self.warned_energy {
+            self.warned_energy = true;
+            let text = format!("instability detected: device energy {:.4} J < 0, the interface is generating energy", e.device_j);
+            self.event(t, level::WARNING, &text)?;
+        }
+        self.last_tick = Some(*tick);
+        Ok(())
+    }
+
+    fn ve(&mut self, ve: &VeSample, angle_rad: f64) -> Result<(), LogError> {
+        let t = ve.time_ns;
+        let out = ve.ve;
+        let message = VeMessage {
+            timestamp: self.stamp(t),
+            tick: ve.tick,
+            position_rad: out.position_rad,
+            velocity_rad_s: out.velocity_rad_s,
+            force_nm: out.force_nm,
+            penetration_rad: out.penetration_rad,
+            drift_rad: out.position_rad - angle_rad,
+        };
+        self.write(VE, t, &message)?;
+        let contact = out.force_nm > 0.0;
+        if contact != self.in_contact {
+            self.in_contact = contact;
+            let text = if contact { "contact begin" } else { "contact end" };
+            self.event(t, level::INFO, text)?;
+        }
+        Ok(())
+    }
+
+    fn display(&mut self, t: u64, angle_rad: f64) -> Result<(), LogError> {
+        let transform = FrameTransform {
+            timestamp: self.stamp(t),
+            parent_frame_id: "world".into(),
+            child_frame_id: "handle".into(),
+            translation: Vector3::default(),
+            rotation: Quaternion::about_z(angle_rad),
+        };
+        self.write(TF, t, &transform)?;
+        let scene = scene(self.stamp(t), self.info.wall_surface_rad, self.in_contact);
+        self.write(SCENE, t, &scene)
+    }
+
+    fn end(&mut self, end: &RunEnd) -> Result<(), LogError> {
+        let t = end.time_ns;
+        if let (Some(angle), Some(last)) = (end.final_angle_rad, self.last_tick) {
+            // the handle one period after the last step, the motor off
+            let dt_s = (t - last.time_ns) as f64 * 1e-9;
+            let handle = HandleMessage {
+                timestamp: self.stamp(t),
+                tick: end.ticks,
+                angle_rad: angle,
+                velocity_rad_s: if dt_s > 0.0 { (angle - last.angle_rad) / dt_s } else { 0.0 },
+                torque_nm: 0.0,
+                force_nm: 0.0,
+                saturated: false,
+                true_angle_rad: f64::NAN,
+                true_velocity_rad_s: f64::NAN,
+                hand_torque_nm: f64::NAN,
+            };
+            self.write(HANDLE, t, &handle)?;
+            self.write(ENERGY, t, &energy_message(self.stamp(t), &end.energy))?;
+        }
+        let (level, text) = match (&end.error, end.interrupted) {
+            (Some(error), _) => (level::ERROR, format!("fault: {error}; motor disabled after {} steps", end.ticks)),
+            (None, true) => (level::WARNING, format!("run interrupted after {} steps; motor disabled", end.ticks)),
+            (None, false) => (level::INFO, format!("run end: {} steps completed", end.ticks)),
+        };
+        self.event(t, level, &text)
+    }
+}
+
+fn energy_message(timestamp: Time, e: &haptic_driver::energy::EnergySample) -> EnergyMessage {
+    EnergyMessage {
+        timestamp,
+        device_j: e.device_j,
+        ve_j: e.ve_j,
+        transform_j: e.transform_j,
+        hold_j: e.hold_j,
+        passivity_margin_j: e.device_j,
+    }
+}
+
+fn add_channel(writer: &mut mcap::Writer<File>, spec: ChannelSpec) -> Result<u16, LogError> {
+    let schema = writer.add_schema(spec.schema_name, "jsonschema", &(spec.schema)())?;
+    Ok(writer.add_channel(schema, spec.topic, "json", &BTreeMap::new())?)
+}
+
+/// Length of the simulated handle, m (the paper's device: about 12 cm).
+const HANDLE_LENGTH_M: f64 = 0.12;
+const HANDLE_WIDTH_M: f64 = 0.015;
+
+/// The handle (a bar in its own frame) and the wall (a plate along the surface angle).
+fn scene(timestamp: Time, wall_surface_rad: f64, in_contact: bool) -> SceneUpdate {
+    let entity = |id: &str, frame: &str, cube: CubePrimitive| SceneEntity {
+        timestamp,
+        frame_id: frame.into(),
+        id: id.into(),
+        lifetime: Duration::default(),
+        frame_locked: true,
+        metadata: Vec::new(),
+        arrows: Vec::new(),
+        cubes: vec![cube],
+        spheres: Vec::new(),
+        cylinders: Vec::new(),
+        lines: Vec::new(),
+        triangles: Vec::new(),
+        texts: Vec::new(),
+        models: Vec::new(),
+    };
+    let handle = CubePrimitive {
+        pose: Pose {
+            position: Vector3 { x: HANDLE_LENGTH_M / 2.0, y: 0.0, z: 0.0 },
+            orientation: Quaternion::about_z(0.0),
+        },
+        size: Vector3 { x: HANDLE_LENGTH_M, y: HANDLE_WIDTH_M, z: HANDLE_WIDTH_M },
+        color: Color { r: 0.75, g: 0.77, b: 0.8, a: 1.0 },
+    };
+    // The wall's face lies where the handle's leading side is at θ = θ_w.
+    let thickness = 0.004;
+    let (radial, tangential) = (HANDLE_LENGTH_M / 2.0, HANDLE_WIDTH_M / 2.0 + thickness / 2.0);
+    let (s, c) = wall_surface_rad.sin_cos();
+    let wall = CubePrimitive {
+        pose: Pose {
+            position: Vector3 { x: radial * c - tangential * s, y: radial * s + tangential * c, z: 0.0 },
+            orientation: Quaternion::about_z(wall_surface_rad),
+        },
+        size: Vector3 { x: HANDLE_LENGTH_M * 1.2, y: thickness, z: 0.04 },
+        color: if in_contact {
+            Color { r: 0.9, g: 0.2, b: 0.15, a: 0.9 }
+        } else {
+            Color { r: 0.3, g: 0.5, b: 0.9, a: 0.6 }
+        },
+    };
+    SceneUpdate { deletions: Vec::new(), entities: vec![entity("handle", "handle", handle), entity("wall", "world", wall)] }
+}
