@@ -18,8 +18,44 @@ pub struct Cli {
 /// The subcommands.
 #[derive(Debug, Subcommand)]
 pub enum Command {
-    /// Run an experiment (default: the paper's virtual wall) and print its summary.
+    /// Run an experiment (default: the paper's virtual wall), record it, print its summary.
     Run(RunArgs),
+    /// Channels, counts, time range, metadata and the energy audit of a recording.
+    Inspect(InspectArgs),
+    /// Write one CSV per channel of a recording.
+    Export(ExportArgs),
+    /// Draw a recording in the style of the paper's Fig. 6.
+    Plot(PlotArgs),
+}
+
+/// `haptic inspect` options.
+#[derive(Debug, Args)]
+pub struct InspectArgs {
+    /// The recording.
+    pub file: PathBuf,
+    /// Print one JSON object.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// `haptic export` options.
+#[derive(Debug, Args)]
+pub struct ExportArgs {
+    /// The recording.
+    pub file: PathBuf,
+    /// Folder for the CSV files (created if needed).
+    #[arg(long, value_name = "DIR")]
+    pub csv: PathBuf,
+}
+
+/// `haptic plot` options.
+#[derive(Debug, Args)]
+pub struct PlotArgs {
+    /// The recording.
+    pub file: PathBuf,
+    /// The figure: `.png` or `.svg`.
+    #[arg(short = 'o', long = "output", value_name = "FIG.png|FIG.svg")]
+    pub output: PathBuf,
 }
 
 /// Scheme as named on the command line.
@@ -43,7 +79,7 @@ pub enum DownsampleArg {
 }
 
 /// `haptic run` options. Every option overrides the same parameter of `--config`.
-#[derive(Debug, Args, Default)]
+#[derive(Debug, Args)]
 #[command(allow_negative_numbers = true)]
 pub struct RunArgs {
     /// Control scheme.
@@ -85,6 +121,12 @@ pub struct RunArgs {
     /// Print one JSON object instead of the readable summary.
     #[arg(long)]
     pub json: bool,
+    /// Where to record the run (MCAP).
+    #[arg(long, value_name = "PATH", default_value = "run.mcap")]
+    pub out: PathBuf,
+    /// Do not record.
+    #[arg(long)]
+    pub no_record: bool,
 }
 
 /// The config file could not be used.

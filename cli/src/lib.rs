@@ -4,6 +4,7 @@
 #![warn(missing_docs)]
 
 pub mod args;
+pub mod commands;
 pub mod report;
 pub mod scenario;
 pub mod simulate;

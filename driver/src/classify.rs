@@ -161,13 +161,23 @@ pub struct Trace<'a> {
 /// Classifies a run from its measured angles, one per control period `period_s`, and its
 /// position drift samples `(time_s, drift_rad)` (one per VE update; may be empty).
 #[must_use]
-pub fn classify(angles_rad: &[f64], period_s: f64, drift: &[(f64, f64)], criteria: &StabilityCriteria) -> Stability {
+pub fn classify(
+    angles_rad: &[f64],
+    period_s: f64,
+    drift: &[(f64, f64)],
+    criteria: &StabilityCriteria,
+) -> Stability {
     let start = angles_rad.first().copied().unwrap_or(0.0);
     let trace = Trace {
         samples: angles_rad.len(),
         tail_rad: angles_rad,
-        max_excursion_rad: angles_rad.iter().fold(0.0_f64, |m, &x| m.max((x - start).abs())),
-        all_finite: angles_rad.iter().chain(drift.iter().map(|(_, d)| d)).all(|x| x.is_finite()),
+        max_excursion_rad: angles_rad
+            .iter()
+            .fold(0.0_f64, |m, &x| m.max((x - start).abs())),
+        all_finite: angles_rad
+            .iter()
+            .chain(drift.iter().map(|(_, d)| d))
+            .all(|x| x.is_finite()),
         drift,
         period_s,
     };
@@ -195,14 +205,20 @@ pub fn classify_trace(trace: &Trace<'_>, criteria: &StabilityCriteria) -> Stabil
         return result;
     }
     let one_second = libm::round(1.0 / trace.period_s).max(2.0) as usize;
-    let window = one_second.min(trace.samples / 2).min(trace.tail_rad.len() / 2);
+    let window = one_second
+        .min(trace.samples / 2)
+        .min(trace.tail_rad.len() / 2);
     let len = trace.tail_rad.len();
     let last = detrended_rms(&trace.tail_rad[len - window..]);
     let previous = detrended_rms(&trace.tail_rad[len - 2 * window..len - window]);
     result.residual_oscillation_rad = last;
     result.growth_ratio = last / previous.max(criteria.growth_floor_rad);
     let window_start_s = (trace.samples - window) as f64 * trace.period_s;
-    let recent = trace.drift.iter().copied().filter(|&(t, _)| t >= window_start_s);
+    let recent = trace
+        .drift
+        .iter()
+        .copied()
+        .filter(|&(t, _)| t >= window_start_s);
     if recent.clone().count() >= 3 {
         result.drift_rate_rad_s = line_fit(recent).0;
     }

@@ -87,6 +87,25 @@ impl<T: TelemetrySink + ?Sized> TelemetrySink for &mut T {
     }
 }
 
+/// `None` records nothing.
+impl<T: TelemetrySink> TelemetrySink for Option<T> {
+    fn tick(&mut self, sample: &TickSample) {
+        if let Some(sink) = self {
+            sink.tick(sample);
+        }
+    }
+    fn ve(&mut self, sample: &VeSample) {
+        if let Some(sink) = self {
+            sink.ve(sample);
+        }
+    }
+    fn end(&mut self, end: &RunEnd) {
+        if let Some(sink) = self {
+            sink.end(end);
+        }
+    }
+}
+
 /// Both sinks receive everything, `A` first.
 impl<A: TelemetrySink, B: TelemetrySink> TelemetrySink for (A, B) {
     fn tick(&mut self, sample: &TickSample) {

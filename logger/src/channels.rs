@@ -1,6 +1,8 @@
 //! The channels of a recording: topic, schema name, and the derived schema.
 
-use crate::messages::{EnergyMessage, FrameTransform, HandleMessage, Log, SceneUpdate, VeMessage, WaveMessage};
+use crate::messages::{
+    EnergyMessage, FrameTransform, HandleMessage, Log, SceneUpdate, VeMessage, WaveMessage,
+};
 use crate::schema::schema_bytes;
 
 /// One channel of a recording.
@@ -15,20 +17,35 @@ pub struct ChannelSpec {
 }
 
 /// `/handle`: the device every control step.
-pub const HANDLE: ChannelSpec =
-    ChannelSpec { topic: "/handle", schema_name: "haptic.Handle", schema: || schema_bytes::<HandleMessage>("haptic.Handle") };
+pub const HANDLE: ChannelSpec = ChannelSpec {
+    topic: "/handle",
+    schema_name: "haptic.Handle",
+    schema: || schema_bytes::<HandleMessage>("haptic.Handle"),
+};
 /// `/ve`: the virtual environment every VE update.
-pub const VE: ChannelSpec =
-    ChannelSpec { topic: "/ve", schema_name: "haptic.Ve", schema: || schema_bytes::<VeMessage>("haptic.Ve") };
+pub const VE: ChannelSpec = ChannelSpec {
+    topic: "/ve",
+    schema_name: "haptic.Ve",
+    schema: || schema_bytes::<VeMessage>("haptic.Ve"),
+};
 /// `/wave`: wave variables every control step.
-pub const WAVE: ChannelSpec =
-    ChannelSpec { topic: "/wave", schema_name: "haptic.Wave", schema: || schema_bytes::<WaveMessage>("haptic.Wave") };
+pub const WAVE: ChannelSpec = ChannelSpec {
+    topic: "/wave",
+    schema_name: "haptic.Wave",
+    schema: || schema_bytes::<WaveMessage>("haptic.Wave"),
+};
 /// `/energy`: the energy ledger every control step.
-pub const ENERGY: ChannelSpec =
-    ChannelSpec { topic: "/energy", schema_name: "haptic.Energy", schema: || schema_bytes::<EnergyMessage>("haptic.Energy") };
+pub const ENERGY: ChannelSpec = ChannelSpec {
+    topic: "/energy",
+    schema_name: "haptic.Energy",
+    schema: || schema_bytes::<EnergyMessage>("haptic.Energy"),
+};
 /// `/events`: what happened, for Foxglove's Log panel.
-pub const EVENTS: ChannelSpec =
-    ChannelSpec { topic: "/events", schema_name: "foxglove.Log", schema: || schema_bytes::<Log>("foxglove.Log") };
+pub const EVENTS: ChannelSpec = ChannelSpec {
+    topic: "/events",
+    schema_name: "foxglove.Log",
+    schema: || schema_bytes::<Log>("foxglove.Log"),
+};
 /// `/tf`: the handle's frame, for the 3D panel.
 pub const TF: ChannelSpec = ChannelSpec {
     topic: "/tf",
@@ -62,7 +79,12 @@ mod tests {
     #[test]
     fn unknown_values_are_optional_and_known_ones_required() {
         let schema: serde_json::Value = serde_json::from_slice(&(HANDLE.schema)()).unwrap();
-        let required: Vec<&str> = schema["required"].as_array().unwrap().iter().filter_map(|v| v.as_str()).collect();
+        let required: Vec<&str> = schema["required"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter_map(|v| v.as_str())
+            .collect();
         assert!(required.contains(&"angle_rad") && required.contains(&"timestamp"));
         assert!(!required.contains(&"true_angle_rad"));
         assert_eq!(schema["properties"]["true_angle_rad"]["type"], "number");

@@ -8,6 +8,7 @@
 #![warn(missing_docs)]
 
 pub mod channels;
+pub mod flat;
 pub mod messages;
 pub mod read;
 pub mod schema;

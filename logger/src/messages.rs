@@ -31,7 +31,10 @@ impl Time {
     /// The time `ns` nanoseconds after the epoch.
     #[must_use]
     pub fn from_ns(ns: u64) -> Self {
-        Self { sec: u32::try_from(ns / 1_000_000_000).unwrap_or(u32::MAX), nsec: (ns % 1_000_000_000) as u32 }
+        Self {
+            sec: u32::try_from(ns / 1_000_000_000).unwrap_or(u32::MAX),
+            nsec: (ns % 1_000_000_000) as u32,
+        }
     }
 }
 
@@ -40,18 +43,12 @@ impl Time {
 pub struct HandleMessage {
     /// When the angle was measured.
     pub timestamp: Time,
-    /// Control step index.
-    pub tick: u64,
     /// Measured (encoder) angle, rad.
     pub angle_rad: f64,
     /// The controller's velocity estimate, rad/s.
     pub velocity_rad_s: f64,
-    /// Torque commanded to the motor, N·m.
+    /// Torque commanded to the motor (after saturation), N·m.
     pub torque_nm: f64,
-    /// The reaction force the controller decided (before saturation), N·m.
-    pub force_nm: f64,
-    /// Whether the torque was clamped at the motor's limit.
-    pub saturated: bool,
     /// True angle, rad (simulated devices only).
     #[serde(default = "nan", skip_serializing_if = "is_unknown")]
     pub true_angle_rad: f64,
@@ -171,7 +168,12 @@ impl Quaternion {
     #[must_use]
     pub fn about_z(angle_rad: f64) -> Self {
         let half = 0.5 * angle_rad;
-        Self { x: 0.0, y: 0.0, z: half.sin(), w: half.cos() }
+        Self {
+            x: 0.0,
+            y: 0.0,
+            z: half.sin(),
+            w: half.cos(),
+        }
     }
 }
 

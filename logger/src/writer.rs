@@ -7,10 +7,10 @@
 //! panic unwinding through the run): either way a reader gets a complete file. Completed
 //! chunks go straight to the file, so a killed process leaves every one of them recoverable.
 
-use crate::channels::{self, ChannelSpec};
+use crate::channels;
 use crate::messages::{
-    level, Color, CubePrimitive, Duration, EnergyMessage, FrameTransform, HandleMessage, Log, Pose, Quaternion,
-    SceneEntity, SceneUpdate, Time, Vector3, VeMessage, WaveMessage,
+    level, Color, CubePrimitive, Duration, EnergyMessage, FrameTransform, HandleMessage, Log, Pose,
+    Quaternion, SceneEntity, SceneUpdate, Time, VeMessage, Vector3, WaveMessage,
 };
 use crossbeam_channel::{bounded, Receiver, Sender};
 use haptic_driver::telemetry::{RunEnd, TelemetrySink, TickSample, VeSample};
@@ -128,15 +128,23 @@ impl McapSink {
     /// # Errors
     /// [`LogError`] if the file cannot be created or its header written.
     pub fn create(path: &Path, info: RunInfo, options: RecordingOptions) -> Result<Self, LogError> {
-        let file =
-            File::create(path).map_err(|source| LogError::Create { path: path.display().to_string(), source })?;
+        let file = File::create(path).map_err(|source| LogError::Create {
+            path: path.display().to_string(),
+            source,
+        })?;
         let mut encoder = Encoder::new(file, path.to_path_buf(), info, options)?;
         let (sender, receiver) = bounded(options.queue_capacity);
         let writer = std::thread::Builder::new()
             .name("mcap-writer".into())
             .spawn(move || encoder.run(&receiver))
-            .map_err(|source| LogError::Create { path: path.display().to_string(), source })?;
-        Ok(Self { sender: Some(sender), writer: Some(writer) })
+            .map_err(|source| LogError::Create {
+                path: path.display().to_string(),
+                source,
+            })?;
+        Ok(Self {
+            sender: Some(sender),
+            writer: Some(writer),
+        })
     }
 
     fn send(&self, record: Record) {
@@ -193,8 +201,8 @@ impl TelemetrySink for McapSink {
     }
 }
 
-/// Channel ids in the order of [`channels::ALL`].
-const HANDLE: usize = 0;
+/// Index of `/handle` in [`channels::ALL`].
+pub const HANDLE: usize = 0;
 const VE: usize = 1;
 const WAVE: usize = 2;
 const ENERGY: usize = 3;
@@ -202,14 +210,117 @@ const EVENTS: usize = 4;
 const TF: usize = 5;
 const SCENE: usize = 6;
 
-/// The writer thread's state: the MCAP writer, and what it remembers between records.
-struct Encoder {
-    writer: mcap::Writer<File>,
-    path: PathBuf,
-    info: RunInfo,
+/// JSON messages onto the recording's channels: the MCAP writer, channel ids, sequence
+/// numbers and a reused serialization buffer. Public for the writer benchmark.
+pub struct ChannelWriter<W: std::io::Write + std::io::Seek> {
+    writer: mcap::Writer<W>,
+    start_epoch_ns: u64,
     ids: [u16; 7],
     sequences: [u32; 7],
     buffer: Vec<u8>,
+}
+
+impl<W: std::io::Write + std::io::Seek> ChannelWriter<W> {
+    /// Starts a recording on `w`: `preamble` writes what precedes the messages (metadata,
+    /// attachments), then every channel of [`channels::ALL`] is added.
+    ///
+    /// The order matters: metadata and attachments close the current chunk, and a chunk that
+    /// held only schema and channel records would have no messages, no time range and no
+    /// message index, which Foxglove refuses.
+    ///
+    /// # Errors
+    /// [`LogError`] if the header cannot be written.
+    pub fn new(
+        w: W,
+        start_epoch_ns: u64,
+        options: &RecordingOptions,
+        preamble: impl FnOnce(&mut mcap::Writer<W>) -> Result<(), mcap::McapError>,
+    ) -> Result<Self, LogError> {
+        let mut writer = WriteOptions::new()
+            .compression(Some(Compression::Zstd))
+            .compression_level(options.compression_level)
+            .compression_threads(options.compression_threads)
+            .chunk_size(Some(options.chunk_size))
+            .profile("")
+            .library(concat!("haptic-logger ", env!("CARGO_PKG_VERSION")))
+            .create(w)?;
+        preamble(&mut writer)?;
+        let mut ids = [0; 7];
+        for (id, spec) in ids.iter_mut().zip(channels::ALL) {
+            let schema = writer.add_schema(spec.schema_name, "jsonschema", &(spec.schema)())?;
+            *id = writer.add_channel(schema, spec.topic, "json", &BTreeMap::new())?;
+        }
+        Ok(Self {
+            writer,
+            start_epoch_ns,
+            ids,
+            sequences: [0; 7],
+            buffer: Vec::with_capacity(512),
+        })
+    }
+
+    /// The `{sec, nsec}` stamp of run time `time_ns`.
+    #[must_use]
+    pub fn stamp(&self, time_ns: u64) -> Time {
+        Time::from_ns(self.start_epoch_ns + time_ns)
+    }
+
+    /// Writes `message` on channel `channel` (an index into [`channels::ALL`]) at run time
+    /// `time_ns`.
+    ///
+    /// # Errors
+    /// [`LogError`] if writing fails.
+    pub fn write<T: Serialize>(
+        &mut self,
+        channel: usize,
+        time_ns: u64,
+        message: &T,
+    ) -> Result<(), LogError> {
+        self.buffer.clear();
+        serde_json::to_writer(&mut self.buffer, message)
+            .unwrap_or_else(|e| unreachable!("telemetry messages serialize: {e}"));
+        let log_time = self.start_epoch_ns + time_ns;
+        self.sequences[channel] += 1;
+        let header = MessageHeader {
+            channel_id: self.ids[channel],
+            sequence: self.sequences[channel],
+            log_time,
+            publish_time: log_time,
+        };
+        self.writer.write_to_known_channel(&header, &self.buffer)?;
+        Ok(())
+    }
+
+    /// Finishes the file; returns the message count per topic.
+    ///
+    /// # Errors
+    /// [`LogError`] if writing the summary fails.
+    pub fn finish(&mut self) -> Result<BTreeMap<String, u64>, LogError> {
+        let summary = self.writer.finish()?;
+        let stats = summary.stats.unwrap_or_default();
+        Ok(channels::ALL
+            .iter()
+            .zip(self.ids)
+            .map(|(spec, id)| {
+                (
+                    spec.topic.to_owned(),
+                    stats.channel_message_counts.get(&id).copied().unwrap_or(0),
+                )
+            })
+            .collect())
+    }
+
+    /// The underlying MCAP writer, for metadata and attachments.
+    pub fn mcap(&mut self) -> &mut mcap::Writer<W> {
+        &mut self.writer
+    }
+}
+
+/// The writer thread's state: the channel writer, and what it remembers between records.
+struct Encoder {
+    out: ChannelWriter<File>,
+    path: PathBuf,
+    info: RunInfo,
     display_period_ns: u64,
     next_display_ns: u64,
     /// The VE update of the current step, written with the step (it needs the step's angle).
@@ -226,37 +337,33 @@ struct Encoder {
 const ACTIVE_ENERGY_J: f64 = -1e-3;
 
 impl Encoder {
-    fn new(file: File, path: PathBuf, info: RunInfo, options: RecordingOptions) -> Result<Self, LogError> {
-        let mut writer = WriteOptions::new()
-            .compression(Some(Compression::Zstd))
-            .compression_level(options.compression_level)
-            .compression_threads(options.compression_threads)
-            .chunk_size(Some(options.chunk_size))
-            .profile("")
-            .library(concat!("haptic-logger ", env!("CARGO_PKG_VERSION")))
-            .create(file)?;
-        let mut ids = [0; 7];
-        for (id, spec) in ids.iter_mut().zip(channels::ALL) {
-            *id = add_channel(&mut writer, spec)?;
-        }
-        writer.write_metadata(&mcap::records::Metadata { name: "run".into(), metadata: info.parameters.clone() })?;
-        for file in &info.attachments {
-            writer.attach(&Attachment {
-                log_time: info.start_epoch_ns,
-                create_time: info.start_epoch_ns,
-                name: file.name.clone(),
-                media_type: file.media_type.clone(),
-                data: std::borrow::Cow::Borrowed(&file.data),
+    fn new(
+        file: File,
+        path: PathBuf,
+        info: RunInfo,
+        options: RecordingOptions,
+    ) -> Result<Self, LogError> {
+        let out = ChannelWriter::new(file, info.start_epoch_ns, &options, |writer| {
+            writer.write_metadata(&mcap::records::Metadata {
+                name: "run".into(),
+                metadata: info.parameters.clone(),
             })?;
-        }
+            for file in &info.attachments {
+                writer.attach(&Attachment {
+                    log_time: info.start_epoch_ns,
+                    create_time: info.start_epoch_ns,
+                    name: file.name.clone(),
+                    media_type: file.media_type.clone(),
+                    data: std::borrow::Cow::Borrowed(&file.data),
+                })?;
+            }
+            Ok(())
+        })?;
         let display_period_ns = (1e9 / options.display_rate_hz.max(1e-3)) as u64;
         Ok(Self {
-            writer,
+            out,
             path,
             info,
-            ids,
-            sequences: [0; 7],
-            buffer: Vec::with_capacity(512),
             display_period_ns,
             next_display_ns: 0,
             pending_ve: None,
@@ -278,16 +385,12 @@ impl Encoder {
             }
         }
         result?;
-        let summary = self.writer.finish()?;
-        let stats = summary.stats.unwrap_or_default();
-        let messages = channels::ALL
-            .iter()
-            .zip(self.ids)
-            .map(|(spec, id)| {
-                (spec.topic.to_owned(), stats.channel_message_counts.get(&id).copied().unwrap_or(0))
-            })
-            .collect();
-        Ok(WriteStats { path: self.path.clone(), messages, dropped: 0 })
+        let messages = self.out.finish()?;
+        Ok(WriteStats {
+            path: self.path.clone(),
+            messages,
+            dropped: 0,
+        })
     }
 
     fn record(&mut self, record: Record) -> Result<(), LogError> {
@@ -304,30 +407,25 @@ impl Encoder {
                 self.event(at, level, &message)
             }
             Record::Metadata(name, metadata) => {
-                self.writer.write_metadata(&mcap::records::Metadata { name, metadata })?;
+                self.out
+                    .mcap()
+                    .write_metadata(&mcap::records::Metadata { name, metadata })?;
                 Ok(())
             }
         }
     }
 
-    fn write<T: Serialize>(&mut self, channel: usize, time_ns: u64, message: &T) -> Result<(), LogError> {
-        self.buffer.clear();
-        serde_json::to_writer(&mut self.buffer, message)
-            .unwrap_or_else(|e| unreachable!("telemetry messages serialize: {e}"));
-        let log_time = self.info.start_epoch_ns + time_ns;
-        self.sequences[channel] += 1;
-        let header = MessageHeader {
-            channel_id: self.ids[channel],
-            sequence: self.sequences[channel],
-            log_time,
-            publish_time: log_time,
-        };
-        self.writer.write_to_known_channel(&header, &self.buffer)?;
-        Ok(())
+    fn write<T: Serialize>(
+        &mut self,
+        channel: usize,
+        time_ns: u64,
+        message: &T,
+    ) -> Result<(), LogError> {
+        self.out.write(channel, time_ns, message)
     }
 
     fn stamp(&self, time_ns: u64) -> Time {
-        Time::from_ns(self.info.start_epoch_ns + time_ns)
+        self.out.stamp(time_ns)
     }
 
     fn event(&mut self, time_ns: u64, level: u8, message: &str) -> Result<(), LogError> {
@@ -350,12 +448,9 @@ impl Encoder {
         let truth = tick.truth;
         let handle = HandleMessage {
             timestamp: self.stamp(t),
-            tick: tick.tick,
             angle_rad: tick.angle_rad,
             velocity_rad_s: tick.velocity_rad_s,
             torque_nm: tick.torque_nm,
-            force_nm: tick.force_nm,
-            saturated: tick.saturated,
             true_angle_rad: truth.map_or(f64::NAN, |x| x.angle_rad),
             true_velocity_rad_s: truth.map_or(f64::NAN, |x| x.velocity_rad_s),
             hand_torque_nm: truth.map_or(f64::NAN, |x| x.hand_torque_nm),
@@ -366,12 +461,24 @@ impl Encoder {
         }
         if let Some(wave) = tick.wave {
             let (u_r, v_r) = self.wave_r;
-            self.write(WAVE, t, &WaveMessage { timestamp: self.stamp(t), u_l: wave.u, v_l: wave.v, u_r, v_r })?;
+            self.write(
+                WAVE,
+                t,
+                &WaveMessage {
+                    timestamp: self.stamp(t),
+                    u_l: wave.u,
+                    v_l: wave.v,
+                    u_r,
+                    v_r,
+                },
+            )?;
         }
         let e = tick.energy;
         self.write(ENERGY, t, &energy_message(self.stamp(t), &e))?;
         if t >= self.next_display_ns {
-            self.next_display_ns = t + self.display_period_ns;
+            while self.next_display_ns <= t {
+                self.next_display_ns += self.display_period_ns;
+            }
             self.display(t, tick.angle_rad)?;
         }
         if tick.saturated && !self.warned_saturation {
@@ -403,7 +510,11 @@ impl Encoder {
         let contact = out.force_nm > 0.0;
         if contact != self.in_contact {
             self.in_contact = contact;
-            let text = if contact { "contact begin" } else { "contact end" };
+            let text = if contact {
+                "contact begin"
+            } else {
+                "contact end"
+            };
             self.event(t, level::INFO, text)?;
         }
         Ok(())
@@ -429,12 +540,13 @@ impl Encoder {
             let dt_s = (t - last.time_ns) as f64 * 1e-9;
             let handle = HandleMessage {
                 timestamp: self.stamp(t),
-                tick: end.ticks,
                 angle_rad: angle,
-                velocity_rad_s: if dt_s > 0.0 { (angle - last.angle_rad) / dt_s } else { 0.0 },
+                velocity_rad_s: if dt_s > 0.0 {
+                    (angle - last.angle_rad) / dt_s
+                } else {
+                    0.0
+                },
                 torque_nm: 0.0,
-                force_nm: 0.0,
-                saturated: false,
                 true_angle_rad: f64::NAN,
                 true_velocity_rad_s: f64::NAN,
                 hand_torque_nm: f64::NAN,
@@ -443,9 +555,18 @@ impl Encoder {
             self.write(ENERGY, t, &energy_message(self.stamp(t), &end.energy))?;
         }
         let (level, text) = match (&end.error, end.interrupted) {
-            (Some(error), _) => (level::ERROR, format!("fault: {error}; motor disabled after {} steps", end.ticks)),
-            (None, true) => (level::WARNING, format!("run interrupted after {} steps; motor disabled", end.ticks)),
-            (None, false) => (level::INFO, format!("run end: {} steps completed", end.ticks)),
+            (Some(error), _) => (
+                level::ERROR,
+                format!("fault: {error}; motor disabled after {} steps", end.ticks),
+            ),
+            (None, true) => (
+                level::WARNING,
+                format!("run interrupted after {} steps; motor disabled", end.ticks),
+            ),
+            (None, false) => (
+                level::INFO,
+                format!("run end: {} steps completed", end.ticks),
+            ),
         };
         self.event(t, level, &text)
     }
@@ -460,11 +581,6 @@ fn energy_message(timestamp: Time, e: &haptic_driver::energy::EnergySample) -> E
         hold_j: e.hold_j,
         passivity_margin_j: e.device_j,
     }
-}
-
-fn add_channel(writer: &mut mcap::Writer<File>, spec: ChannelSpec) -> Result<u16, LogError> {
-    let schema = writer.add_schema(spec.schema_name, "jsonschema", &(spec.schema)())?;
-    Ok(writer.add_channel(schema, spec.topic, "json", &BTreeMap::new())?)
 }
 
 /// Length of the simulated handle, m (the paper's device: about 12 cm).
@@ -491,27 +607,67 @@ fn scene(timestamp: Time, wall_surface_rad: f64, in_contact: bool) -> SceneUpdat
     };
     let handle = CubePrimitive {
         pose: Pose {
-            position: Vector3 { x: HANDLE_LENGTH_M / 2.0, y: 0.0, z: 0.0 },
+            position: Vector3 {
+                x: HANDLE_LENGTH_M / 2.0,
+                y: 0.0,
+                z: 0.0,
+            },
             orientation: Quaternion::about_z(0.0),
         },
-        size: Vector3 { x: HANDLE_LENGTH_M, y: HANDLE_WIDTH_M, z: HANDLE_WIDTH_M },
-        color: Color { r: 0.75, g: 0.77, b: 0.8, a: 1.0 },
+        size: Vector3 {
+            x: HANDLE_LENGTH_M,
+            y: HANDLE_WIDTH_M,
+            z: HANDLE_WIDTH_M,
+        },
+        color: Color {
+            r: 0.75,
+            g: 0.77,
+            b: 0.8,
+            a: 1.0,
+        },
     };
     // The wall's face lies where the handle's leading side is at θ = θ_w.
     let thickness = 0.004;
-    let (radial, tangential) = (HANDLE_LENGTH_M / 2.0, HANDLE_WIDTH_M / 2.0 + thickness / 2.0);
+    let (radial, tangential) = (
+        HANDLE_LENGTH_M / 2.0,
+        HANDLE_WIDTH_M / 2.0 + thickness / 2.0,
+    );
     let (s, c) = wall_surface_rad.sin_cos();
     let wall = CubePrimitive {
         pose: Pose {
-            position: Vector3 { x: radial * c - tangential * s, y: radial * s + tangential * c, z: 0.0 },
+            position: Vector3 {
+                x: radial * c - tangential * s,
+                y: radial * s + tangential * c,
+                z: 0.0,
+            },
             orientation: Quaternion::about_z(wall_surface_rad),
         },
-        size: Vector3 { x: HANDLE_LENGTH_M * 1.2, y: thickness, z: 0.04 },
+        size: Vector3 {
+            x: HANDLE_LENGTH_M * 1.2,
+            y: thickness,
+            z: 0.04,
+        },
         color: if in_contact {
-            Color { r: 0.9, g: 0.2, b: 0.15, a: 0.9 }
+            Color {
+                r: 0.9,
+                g: 0.2,
+                b: 0.15,
+                a: 0.9,
+            }
         } else {
-            Color { r: 0.3, g: 0.5, b: 0.9, a: 0.6 }
+            Color {
+                r: 0.3,
+                g: 0.5,
+                b: 0.9,
+                a: 0.6,
+            }
         },
     };
-    SceneUpdate { deletions: Vec::new(), entities: vec![entity("handle", "handle", handle), entity("wall", "world", wall)] }
+    SceneUpdate {
+        deletions: Vec::new(),
+        entities: vec![
+            entity("handle", "handle", handle),
+            entity("wall", "world", wall),
+        ],
+    }
 }

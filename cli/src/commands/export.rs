@@ -1,0 +1,18 @@
+//! `haptic export FILE --csv DIR`.
+
+use super::{open, Failure};
+use crate::args::ExportArgs;
+
+/// Writes one CSV per channel.
+///
+/// # Errors
+/// [`Failure::BadInput`] if the file is not a valid recording or the folder cannot be written.
+pub fn export(args: &ExportArgs) -> Result<(), Failure> {
+    let written = open(&args.file)?
+        .export_csv(&args.csv)
+        .map_err(|e| Failure::BadInput(e.to_string()))?;
+    for path in written {
+        println!("{}", path.display());
+    }
+    Ok(())
+}

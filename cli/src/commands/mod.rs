@@ -1,0 +1,46 @@
+//! The subcommands, each returning what went wrong as a [`Failure`] with its exit status.
+
+pub mod export;
+pub mod inspect;
+pub mod plot;
+pub mod run;
+
+/// Why a command did not succeed.
+#[derive(Debug)]
+pub enum Failure {
+    /// Bad input: a parameter, a file that cannot be read or is not a valid recording. Exit 2.
+    BadInput(String),
+    /// The run itself failed (a device fault, a recording that could not be written). Exit 1.
+    Failed(String),
+    /// Stopped by a signal: exit 130 (SIGINT) or 143 (SIGTERM).
+    Interrupted(u8),
+}
+
+impl Failure {
+    /// The process exit status.
+    #[must_use]
+    pub fn exit_code(&self) -> u8 {
+        match self {
+            Self::BadInput(_) => 2,
+            Self::Failed(_) => 1,
+            Self::Interrupted(code) => *code,
+        }
+    }
+
+    /// The one-line message for stderr, if any.
+    #[must_use]
+    pub fn message(&self) -> Option<&str> {
+        match self {
+            Self::BadInput(m) | Self::Failed(m) => Some(m),
+            Self::Interrupted(_) => None,
+        }
+    }
+}
+
+/// Opens a recording, or says in one line why not.
+///
+/// # Errors
+/// [`Failure::BadInput`] for a missing, truncated, corrupt or non-MCAP file.
+pub fn open(path: &std::path::Path) -> Result<haptic_logger::read::Recording, Failure> {
+    haptic_logger::read::Recording::open(path).map_err(|e| Failure::BadInput(e.to_string()))
+}

@@ -1,0 +1,81 @@
+//! Raw writer throughput: `/handle`-kind JSON messages (six numbers and a timestamp) into a
+//! zstd-chunked, indexed MCAP file, on one thread. Target: at least 1 000 000 messages/s.
+//!
+//! Also the options the defaults were chosen from: zstd level, chunk size, compression
+//! threads.
+
+use criterion::{black_box, criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
+use haptic_logger::messages::HandleMessage;
+use haptic_logger::writer::{ChannelWriter, RecordingOptions, HANDLE};
+use std::io::Cursor;
+
+const MESSAGES: u64 = 300_000;
+
+fn write_handles(options: &RecordingOptions) -> usize {
+    let mut out = ChannelWriter::new(
+        Cursor::new(Vec::with_capacity(16 << 20)),
+        1_700_000_000_000_000_000,
+        options,
+        |_| Ok(()),
+    )
+    .expect("header");
+    for k in 0..MESSAGES {
+        let t = k * 1_000_000;
+        let x = 1.57 + 1e-3 * (k as f64 * 0.01).sin();
+        let message = HandleMessage {
+            timestamp: out.stamp(t),
+            angle_rad: x,
+            velocity_rad_s: 0.157 * (k % 3) as f64,
+            torque_nm: -0.4712 + 1e-4 * k as f64,
+            true_angle_rad: x + 3.1e-5,
+            true_velocity_rad_s: 0.01 * (k as f64 * 0.02).cos(),
+            hand_torque_nm: 0.5,
+        };
+        out.write(HANDLE, t, &message).expect("write");
+    }
+    out.finish().expect("finish");
+    black_box(out.mcap().finish().is_ok());
+    0
+}
+
+fn writer(c: &mut Criterion) {
+    let mut group = c.benchmark_group("mcap_writer");
+    group.throughput(Throughput::Elements(MESSAGES));
+    group.sample_size(10);
+    group.bench_function("default", |b| {
+        b.iter(|| write_handles(&RecordingOptions::default()))
+    });
+    for level in [1, 3] {
+        let options = RecordingOptions {
+            compression_level: level,
+            ..RecordingOptions::default()
+        };
+        group.bench_with_input(BenchmarkId::new("zstd_level", level), &options, |b, o| {
+            b.iter(|| write_handles(o))
+        });
+    }
+    for chunk in [256 << 10, 4 << 20] {
+        let options = RecordingOptions {
+            chunk_size: chunk,
+            ..RecordingOptions::default()
+        };
+        group.bench_with_input(BenchmarkId::new("chunk_bytes", chunk), &options, |b, o| {
+            b.iter(|| write_handles(o))
+        });
+    }
+    for (threads, chunk) in [(1, 1 << 20), (1, 8 << 20), (2, 8 << 20)] {
+        let options = RecordingOptions {
+            compression_threads: threads,
+            chunk_size: chunk,
+            ..RecordingOptions::default()
+        };
+        let name = format!("compression_threads_{threads}_chunk");
+        group.bench_with_input(BenchmarkId::new(name, chunk), &options, |b, o| {
+            b.iter(|| write_handles(o))
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, writer);
+criterion_main!(benches);

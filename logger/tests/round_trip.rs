@@ -1,0 +1,202 @@
+//! Write telemetry through the sink, read the file back with the `mcap` crate.
+
+use haptic_driver::energy::EnergySample;
+use haptic_driver::scheme::VeOutput;
+use haptic_driver::telemetry::{RunEnd, TelemetrySink, TickSample, VeSample};
+use haptic_driver::wave::Wave;
+use haptic_hal::HandleTruth;
+use haptic_logger::read::Recording;
+use haptic_logger::writer::{McapSink, RecordingOptions, RunInfo};
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+
+const START_NS: u64 = 1_700_000_000_000_000_000;
+
+fn temp(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("haptic-logger-test-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir.join(name)
+}
+
+fn info() -> RunInfo {
+    RunInfo {
+        start_epoch_ns: START_NS,
+        scheme: "wave".into(),
+        wall_surface_rad: core::f64::consts::FRAC_PI_2,
+        parameters: BTreeMap::from([("b".to_owned(), "1.5".to_owned())]),
+        attachments: Vec::new(),
+    }
+}
+
+fn tick(k: u64) -> TickSample {
+    let x = 1.3 + 1e-4 * (k as f64).sin() + k as f64 * 1.234_567_890_123e-7;
+    TickSample {
+        tick: k,
+        time_ns: k * 1_000_000,
+        angle_rad: x,
+        velocity_rad_s: 0.1 * k as f64,
+        force_nm: -0.3 + k as f64 * 1e-3,
+        torque_nm: 0.3 - k as f64 * 1e-3,
+        saturated: false,
+        wave: Some(Wave {
+            u: 0.25 / (k as f64 + 1.0),
+            v: -1.0 / 3.0,
+        }),
+        truth: (k % 2 == 0).then_some(HandleTruth {
+            angle_rad: x,
+            velocity_rad_s: 0.2,
+            hand_torque_nm: 0.5,
+            motor_torque_nm: 0.1,
+        }),
+        energy: EnergySample {
+            device_j: k as f64 * 1e-4,
+            ve_j: 0.0,
+            transform_j: 0.0,
+            hold_j: 0.0,
+        },
+    }
+}
+
+/// Writes `ticks` steps (a VE update every 10th) and an end.
+fn write(path: &std::path::Path, ticks: u64) {
+    let mut sink = McapSink::create(path, info(), RecordingOptions::default()).unwrap();
+    for k in 0..ticks {
+        if k % 10 == 0 {
+            sink.ve(&VeSample {
+                tick: k,
+                time_ns: k * 1_000_000,
+                ve: VeOutput {
+                    position_rad: 1.3,
+                    velocity_rad_s: 0.0,
+                    force_nm: if k > 50 { 0.2 } else { 0.0 },
+                    penetration_rad: 0.0,
+                    wave: Some(Wave { u: 0.5, v: 0.25 }),
+                },
+            });
+        }
+        sink.tick(&tick(k));
+    }
+    let last = tick(ticks - 1);
+    sink.end(&RunEnd {
+        ticks,
+        time_ns: ticks * 1_000_000,
+        final_angle_rad: Some(last.angle_rad),
+        energy: last.energy,
+        device_min_j: 0.0,
+        interrupted: false,
+        error: None,
+    });
+    sink.finish().unwrap();
+}
+
+#[test]
+fn messages_come_back_exactly() {
+    let path = temp("round_trip.mcap");
+    write(&path, 100);
+    let recording = Recording::open(&path).unwrap();
+    let handles: Vec<_> = recording.topic("/handle").collect();
+    assert_eq!(handles.len(), 101, "every step and the final measurement");
+    for (k, m) in handles.iter().take(100).enumerate() {
+        let expected = tick(k as u64);
+        let v = &m.value;
+        assert_eq!(
+            v["angle_rad"].as_f64().unwrap().to_bits(),
+            expected.angle_rad.to_bits(),
+            "step {k}"
+        );
+        assert_eq!(
+            v["torque_nm"].as_f64().unwrap().to_bits(),
+            expected.torque_nm.to_bits()
+        );
+        // unknown ground truth is absent, never null
+        assert_eq!(
+            v.get("true_angle_rad").is_some(),
+            k % 2 == 0,
+            "step {k}: {v}"
+        );
+        // log time: the run's start plus the step's time; the message's own timestamp agrees
+        let log_time = START_NS + k as u64 * 1_000_000;
+        assert_eq!(m.log_time_ns, log_time);
+        assert_eq!(
+            v["timestamp"]["sec"].as_u64(),
+            Some(log_time / 1_000_000_000)
+        );
+        assert_eq!(
+            v["timestamp"]["nsec"].as_u64(),
+            Some(log_time % 1_000_000_000)
+        );
+    }
+    let counts: BTreeMap<_, _> = recording
+        .channels()
+        .into_iter()
+        .map(|c| (c.topic, c.messages))
+        .collect();
+    assert_eq!(counts["/ve"], 10);
+    assert_eq!(counts["/wave"], 100);
+    assert_eq!(counts["/energy"], 101);
+    let events: Vec<String> = recording
+        .topic("/events")
+        .map(|m| m.value["message"].as_str().unwrap().to_owned())
+        .collect();
+    assert_eq!(
+        events.first().map(String::as_str),
+        Some("run start: scheme wave")
+    );
+    assert!(events.contains(&"contact begin".to_owned()), "{events:?}");
+    assert_eq!(
+        events.last().map(String::as_str),
+        Some("run end: 100 steps completed")
+    );
+    assert_eq!(recording.metadata()["run"]["b"], "1.5");
+    // the VE's drift uses the angle of the step it updated in
+    let ve: Vec<_> = recording.topic("/ve").collect();
+    let drift = ve[3].value["drift_rad"].as_f64().unwrap();
+    assert_eq!(drift.to_bits(), (1.3 - tick(30).angle_rad).to_bits());
+}
+
+/// Foxglove refuses a chunk without messages (no time range, no message index).
+#[test]
+fn every_chunk_has_messages_a_time_range_and_an_index() {
+    let path = temp("chunks.mcap");
+    write(&path, 100);
+    let bytes = std::fs::read(&path).unwrap();
+    let summary = mcap::read::Summary::read(&bytes)
+        .unwrap()
+        .expect("a summary");
+    assert!(!summary.chunk_indexes.is_empty());
+    for chunk in &summary.chunk_indexes {
+        assert!(chunk.message_start_time >= START_NS, "{chunk:?}");
+        assert!(!chunk.message_index_offsets.is_empty(), "{chunk:?}");
+    }
+    assert!(summary
+        .stats
+        .is_some_and(|s| s.message_start_time == START_NS));
+}
+
+#[test]
+fn log_times_never_go_backwards_and_are_never_zero() {
+    let path = temp("monotone.mcap");
+    write(&path, 300);
+    let recording = Recording::open(&path).unwrap();
+    let mut last: BTreeMap<&str, u64> = BTreeMap::new();
+    for m in recording.messages() {
+        assert!(m.log_time_ns > 0);
+        let previous = last.insert(m.topic.as_str(), m.log_time_ns).unwrap_or(0);
+        assert!(m.log_time_ns >= previous, "{} went back in time", m.topic);
+    }
+}
+
+#[test]
+fn a_panic_while_recording_still_leaves_a_finalized_file() {
+    let path = temp("panic.mcap");
+    let result = std::panic::catch_unwind(|| {
+        let mut sink = McapSink::create(&path, info(), RecordingOptions::default()).unwrap();
+        for k in 0..50 {
+            sink.tick(&tick(k));
+        }
+        panic!("the controller failed");
+    });
+    assert!(result.is_err());
+    let recording = Recording::open(&path).expect("finalized by the sink's drop");
+    assert_eq!(recording.topic("/handle").count(), 50);
+}
