@@ -156,14 +156,10 @@ pub enum ConfigFileError {
 /// [`ConfigFileError`] with a one-line message.
 pub fn load_scenario(path: &Path) -> Result<Scenario, ConfigFileError> {
     let shown = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|source| ConfigFileError::Read {
-        path: shown.clone(),
-        source,
-    })?;
+    let text = std::fs::read_to_string(path)
+        .map_err(|source| ConfigFileError::Read { path: shown.clone(), source })?;
     toml::from_str(&text).map_err(|e: toml::de::Error| {
-        let line = e
-            .span()
-            .map(|span| text[..span.start].lines().count().max(1));
+        let line = e.span().map(|span| text[..span.start].lines().count().max(1));
         let message = e.message().lines().collect::<Vec<_>>().join(" ");
         ConfigFileError::Parse {
             path: shown,

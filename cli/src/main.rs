@@ -19,13 +19,7 @@ fn main() -> ExitCode {
         Err(e) => {
             // one line: clap's first line names the argument and the bad value
             let rendered = e.to_string();
-            eprintln!(
-                "{}",
-                rendered
-                    .lines()
-                    .next()
-                    .unwrap_or("error: invalid arguments")
-            );
+            eprintln!("{}", rendered.lines().next().unwrap_or("error: invalid arguments"));
             return ExitCode::from(2);
         }
     };

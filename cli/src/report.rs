@@ -24,11 +24,7 @@ pub fn readable(s: &RunSummary, downsample: &str, b: f64, damping: f64) -> Strin
         out,
         "verdict            {}{}",
         if s.stable { "STABLE" } else { "UNSTABLE" },
-        if s.stable {
-            String::new()
-        } else {
-            format!(" ({})", s.verdict)
-        }
+        if s.stable { String::new() } else { format!(" ({})", s.verdict) }
     );
     let mrad = |x: f64| format!("{:>10.3} mrad", x * 1e3);
     let mj = |x: f64| format!("{:>10.3} mJ", x * 1e3);
@@ -37,10 +33,7 @@ pub fn readable(s: &RunSummary, downsample: &str, b: f64, damping: f64) -> Strin
         ("final penetration", mrad(s.final_penetration_rad)),
         ("residual oscillation", mrad(s.residual_oscillation_rad)),
         ("position drift (VE − handle)", mrad(s.position_drift_rad)),
-        (
-            "drift rate",
-            format!("{:>10.3} mrad/s", s.drift_rate_rad_s * 1e3),
-        ),
+        ("drift rate", format!("{:>10.3} mrad/s", s.drift_rate_rad_s * 1e3)),
         ("device energy, minimum", mj(s.device_energy_min_j)),
         ("device energy, final", mj(s.device_energy_final_j)),
         ("VE energy, final", mj(s.ve_energy_final_j)),
@@ -54,11 +47,7 @@ pub fn readable(s: &RunSummary, downsample: &str, b: f64, damping: f64) -> Strin
         let _ = writeln!(out, "{:<30}{:>10.4} N·m", "free-space drag", drag);
     }
     if s.saturated_steps > 0 {
-        let _ = writeln!(
-            out,
-            "{:<30}{:>10} steps",
-            "torque saturated", s.saturated_steps
-        );
+        let _ = writeln!(out, "{:<30}{:>10} steps", "torque saturated", s.saturated_steps);
     }
     let _ = writeln!(
         out,

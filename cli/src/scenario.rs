@@ -26,12 +26,9 @@ impl Preset {
     fn intent(self) -> Intent {
         match self {
             Self::PaperWall => Intent::ConstantPush { torque_nm: 0.5 },
-            Self::PushRelease => Intent::RampPushHoldRelease {
-                peak_nm: 0.5,
-                ramp_s: 0.5,
-                hold_s: 2.0,
-                release_s: 0.5,
-            },
+            Self::PushRelease => {
+                Intent::RampPushHoldRelease { peak_nm: 0.5, ramp_s: 0.5, hold_s: 2.0, release_s: 0.5 }
+            }
             Self::FreeSpace => Intent::ConstantSpeed { speed_rad_s: -0.5 },
         }
     }
@@ -59,11 +56,7 @@ pub struct WallParams {
 
 impl Default for WallParams {
     fn default() -> Self {
-        Self {
-            surface_rad: FRAC_PI_2,
-            stiffness_nm_per_rad: 100.0,
-            damping_nms_per_rad: 0.5,
-        }
+        Self { surface_rad: FRAC_PI_2, stiffness_nm_per_rad: 100.0, damping_nms_per_rad: 0.5 }
     }
 }
 
@@ -162,18 +155,10 @@ impl Scenario {
             self.wall.damping_nms_per_rad,
         )?;
         if !(self.duration_s.is_finite() && self.duration_s > 0.0 && self.duration_s <= 1e6) {
-            return Err(OutOfRange::new(
-                "duration",
-                self.duration_s,
-                "finite, > 0 and <= 1e6 s",
-            ));
+            return Err(OutOfRange::new("duration", self.duration_s, "finite, > 0 and <= 1e6 s"));
         }
         if self.duration_s < scheme.period_s() * 4.0 {
-            return Err(OutOfRange::new(
-                "duration",
-                self.duration_s,
-                "at least four control periods",
-            ));
+            return Err(OutOfRange::new("duration", self.duration_s, "at least four control periods"));
         }
         if self.substeps == 0 || scheme.period_ns < u64::from(self.substeps) {
             return Err(OutOfRange::new(
@@ -186,15 +171,10 @@ impl Scenario {
         self.hand.validate()?;
         let intent = self.intent.unwrap_or_else(|| self.scenario.intent());
         intent.validate()?;
-        let initial_angle_rad = self
-            .initial_angle_rad
-            .unwrap_or(self.wall.surface_rad + self.scenario.start_from_surface_rad());
+        let initial_angle_rad =
+            self.initial_angle_rad.unwrap_or(self.wall.surface_rad + self.scenario.start_from_surface_rad());
         if !initial_angle_rad.is_finite() {
-            return Err(OutOfRange::new(
-                "initial_angle_rad",
-                initial_angle_rad,
-                "finite",
-            ));
+            return Err(OutOfRange::new("initial_angle_rad", initial_angle_rad, "finite"));
         }
         Ok(Resolved {
             scenario: self.clone(),

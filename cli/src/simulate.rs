@@ -48,14 +48,7 @@ impl<S: TelemetrySink> SchemeVisitor for OnSimHandle<'_, S> {
             .substep_ns(r.substep_ns)
             .seed(r.scenario.seed)
             .build(&clock);
-        self.runner.run_until(
-            &mut handle,
-            &clock,
-            &mut haptic,
-            &mut ve,
-            &mut self.sink,
-            self.stop,
-        )
+        self.runner.run_until(&mut handle, &clock, &mut haptic, &mut ve, &mut self.sink, self.stop)
     }
 }
 
@@ -71,15 +64,9 @@ pub fn runner(resolved: &Resolved) -> VirtualTimeRunner {
 /// [`RunError`] if the run faulted.
 pub fn run_into<S: TelemetrySink>(resolved: &Resolved, sink: S) -> Result<RunOutcome, RunError> {
     let stop = AtomicBool::new(false);
-    resolved.scheme.build(
-        resolved.wall,
-        OnSimHandle {
-            resolved,
-            runner: runner(resolved),
-            sink,
-            stop: &stop,
-        },
-    )
+    resolved
+        .scheme
+        .build(resolved.wall, OnSimHandle { resolved, runner: runner(resolved), sink, stop: &stop })
 }
 
 /// Runs `resolved` into `sink` until it ends or `stop` is set, and summarizes it.
@@ -94,15 +81,9 @@ pub fn run_summarized<S: TelemetrySink>(
     let runner = runner(resolved);
     let mut summary = SummarySink::new(&resolved.scheme, resolved.wall, runner.ticks());
     let started = Instant::now();
-    let outcome = resolved.scheme.build(
-        resolved.wall,
-        OnSimHandle {
-            resolved,
-            runner,
-            sink: (&mut summary, sink),
-            stop,
-        },
-    )?;
+    let outcome = resolved
+        .scheme
+        .build(resolved.wall, OnSimHandle { resolved, runner, sink: (&mut summary, sink), stop })?;
     let mut figures = summary.finish(&resolved.scheme, &outcome, &StabilityCriteria::default());
     figures.wall_seconds = started.elapsed().as_secs_f64();
     if resolved.scenario.scenario != Preset::FreeSpace {
@@ -117,12 +98,7 @@ pub fn run_summarized<S: TelemetrySink>(
 /// [`RunError`] if the run faulted.
 pub fn simulate(resolved: &Resolved) -> Result<Experiment, RunError> {
     let ticks = runner(resolved).ticks() as usize;
-    let mut recording =
-        Recorder::with_capacity(ticks, ticks / resolved.scheme.effective_n() as usize + 1);
+    let mut recording = Recorder::with_capacity(ticks, ticks / resolved.scheme.effective_n() as usize + 1);
     let (outcome, summary) = run_summarized(resolved, &mut recording, &AtomicBool::new(false))?;
-    Ok(Experiment {
-        recording,
-        outcome,
-        summary,
-    })
+    Ok(Experiment { recording, outcome, summary })
 }

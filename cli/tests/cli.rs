@@ -4,19 +4,12 @@ use std::io::Write;
 use std::process::{Command, Output};
 
 fn haptic(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_haptic"))
-        .args(args)
-        .output()
-        .expect("haptic runs")
+    Command::new(env!("CARGO_BIN_EXE_haptic")).args(args).output().expect("haptic runs")
 }
 
 fn json(args: &[&str]) -> serde_json::Value {
     let out = haptic(args);
-    assert!(
-        out.status.success(),
-        "{args:?}: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert!(out.status.success(), "{args:?}: {}", String::from_utf8_lossy(&out.stderr));
     serde_json::from_slice(&out.stdout).expect("one JSON object")
 }
 
@@ -24,10 +17,7 @@ fn temp_file(name: &str, text: &str) -> std::path::PathBuf {
     let dir = std::env::temp_dir().join(format!("haptic-cli-test-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let path = dir.join(name);
-    std::fs::File::create(&path)
-        .unwrap()
-        .write_all(text.as_bytes())
-        .unwrap();
+    std::fs::File::create(&path).unwrap().write_all(text.as_bytes()).unwrap();
     path
 }
 
@@ -68,41 +58,21 @@ fn the_readable_summary_names_the_verdict() {
 
 #[test]
 fn free_space_reports_drag() {
-    let v = json(&[
-        "run",
-        "--scenario",
-        "free-space",
-        "--duration",
-        "2",
-        "--json",
-    ]);
-    assert!(
-        v["free_space_drag_nm"].as_f64().unwrap().abs() < 0.05,
-        "{v}"
-    );
+    let v = json(&["run", "--scenario", "free-space", "--duration", "2", "--json"]);
+    assert!(v["free_space_drag_nm"].as_f64().unwrap().abs() < 0.05, "{v}");
 }
 
 #[test]
 fn flags_override_the_config_file_which_overrides_defaults() {
-    let file = temp_file(
-        "override.toml",
-        "scheme = \"conventional\"\nn = 10\nduration_s = 1.0\n",
-    );
+    let file = temp_file("override.toml", "scheme = \"conventional\"\nn = 10\nduration_s = 1.0\n");
     let path = file.to_str().unwrap();
     let v = json(&["run", "--config", path, "--json"]);
     assert_eq!(
-        (
-            v["scheme"].as_str(),
-            v["n"].as_u64(),
-            v["sim_seconds"].as_f64()
-        ),
+        (v["scheme"].as_str(), v["n"].as_u64(), v["sim_seconds"].as_f64()),
         (Some("conventional"), Some(10), Some(1.0))
     );
     let v = json(&["run", "--config", path, "--scheme", "wave", "--json"]);
-    assert_eq!(
-        (v["scheme"].as_str(), v["n"].as_u64()),
-        (Some("wave"), Some(10))
-    );
+    assert_eq!((v["scheme"].as_str(), v["n"].as_u64()), (Some("wave"), Some(10)));
 }
 
 #[test]
@@ -120,15 +90,8 @@ fn assert_bad_input(args: &[&str], names: &str) {
     let out = haptic(args);
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "{args:?}: {stderr}");
-    assert_eq!(
-        stderr.trim_end().lines().count(),
-        1,
-        "{args:?}: not one line: {stderr}"
-    );
-    assert!(
-        stderr.contains(names),
-        "{args:?}: {stderr} does not name {names}"
-    );
+    assert_eq!(stderr.trim_end().lines().count(), 1, "{args:?}: not one line: {stderr}");
+    assert!(stderr.contains(names), "{args:?}: {stderr} does not name {names}");
     assert!(!stderr.contains("panicked"), "{args:?}: {stderr}");
     assert!(out.stdout.is_empty(), "{args:?}");
 }
@@ -161,32 +124,17 @@ fn bad_parameters_exit_2_naming_the_parameter() {
 
 #[test]
 fn bad_config_files_exit_2_with_one_line() {
-    assert_bad_input(
-        &["run", "--config", "/nonexistent/haptic.toml"],
-        "cannot read config",
-    );
+    assert_bad_input(&["run", "--config", "/nonexistent/haptic.toml"], "cannot read config");
     let garbage = temp_file("garbage.toml", "b = [1, 2\nthis is not toml");
-    assert_bad_input(
-        &["run", "--config", garbage.to_str().unwrap()],
-        "invalid config",
-    );
+    assert_bad_input(&["run", "--config", garbage.to_str().unwrap()], "invalid config");
     let unknown = temp_file("unknown.toml", "wave_impedance = 1.5\n");
-    assert_bad_input(
-        &["run", "--config", unknown.to_str().unwrap()],
-        "wave_impedance",
-    );
+    assert_bad_input(&["run", "--config", unknown.to_str().unwrap()], "wave_impedance");
     let wrong_type = temp_file("type.toml", "n = \"fifty\"\n");
     assert_bad_input(&["run", "--config", wrong_type.to_str().unwrap()], "line 1");
     let bad_device = temp_file("device.toml", "[device]\ninertia_kgm2 = -1e-3\n");
-    assert_bad_input(
-        &["run", "--config", bad_device.to_str().unwrap()],
-        "device.inertia_kgm2",
-    );
+    assert_bad_input(&["run", "--config", bad_device.to_str().unwrap()], "device.inertia_kgm2");
     let bad_intent = temp_file("intent.toml", "intent = { kind = \"teleport\" }\n");
-    assert_bad_input(
-        &["run", "--config", bad_intent.to_str().unwrap()],
-        "invalid config",
-    );
+    assert_bad_input(&["run", "--config", bad_intent.to_str().unwrap()], "invalid config");
     let binary = temp_file("binary.toml", "\u{0}\u{1}\u{2}\u{ff}");
     assert_bad_input(&["run", "--config", binary.to_str().unwrap()], "config");
 }

@@ -25,11 +25,7 @@ fn record(name: &str, extra: &[&str]) -> (PathBuf, serde_json::Value) {
     let mut args = vec!["run", "--json", "--out", path.to_str().unwrap()];
     args.extend_from_slice(extra);
     let out = haptic(&args);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     (path, serde_json::from_slice(&out.stdout).unwrap())
 }
 
@@ -38,32 +34,16 @@ fn a_recorded_run_reads_back_as_the_run() {
     let (path, summary) = record("paper.mcap", &["--duration", "2"]);
     let recording = Recording::open(&path).unwrap();
     // the same scenario in memory, for comparison
-    let scenario = Scenario {
-        duration_s: 2.0,
-        ..Scenario::default()
-    };
+    let scenario = Scenario { duration_s: 2.0, ..Scenario::default() };
     let experiment = simulate(&scenario.resolve().unwrap()).unwrap();
     let handles: Vec<_> = recording.topic("/handle").collect();
-    assert_eq!(
-        handles.len(),
-        experiment.recording.ticks.len() + 1,
-        "every step and the final measurement"
-    );
+    assert_eq!(handles.len(), experiment.recording.ticks.len() + 1, "every step and the final measurement");
     for (message, tick) in handles.iter().zip(&experiment.recording.ticks) {
-        assert_eq!(
-            message.value["angle_rad"].as_f64().unwrap().to_bits(),
-            tick.angle_rad.to_bits()
-        );
-        assert_eq!(
-            message.value["torque_nm"].as_f64().unwrap().to_bits(),
-            tick.torque_nm.to_bits()
-        );
+        assert_eq!(message.value["angle_rad"].as_f64().unwrap().to_bits(), tick.angle_rad.to_bits());
+        assert_eq!(message.value["torque_nm"].as_f64().unwrap().to_bits(), tick.torque_nm.to_bits());
     }
-    let counts: std::collections::BTreeMap<_, _> = recording
-        .channels()
-        .into_iter()
-        .map(|c| (c.topic, c.messages))
-        .collect();
+    let counts: std::collections::BTreeMap<_, _> =
+        recording.channels().into_iter().map(|c| (c.topic, c.messages)).collect();
     assert_eq!(counts["/ve"], experiment.recording.ve.len() as u64);
     assert_eq!(counts["/wave"], 2000);
     assert_eq!(counts["/energy"], 2001);
@@ -71,52 +51,26 @@ fn a_recorded_run_reads_back_as_the_run() {
     assert!((119..=121).contains(&counts["/tf"]), "{counts:?}");
     let audit = recording.energy_audit();
     assert!(audit.matches, "{audit:?}");
-    assert_eq!(
-        audit.device_energy_final_j,
-        summary["device_energy_final_j"].as_f64().unwrap()
-    );
-    assert_eq!(
-        audit.device_energy_min_j,
-        summary["device_energy_min_j"].as_f64().unwrap()
-    );
+    assert_eq!(audit.device_energy_final_j, summary["device_energy_final_j"].as_f64().unwrap());
+    assert_eq!(audit.device_energy_min_j, summary["device_energy_min_j"].as_f64().unwrap());
     let run = &recording.metadata()["run"];
     assert_eq!(run["b"], "1.5");
     assert_eq!(run["wall.stiffness_nm_per_rad"], "100.0");
-    let events: Vec<_> = recording
-        .topic("/events")
-        .filter_map(|m| m.value["message"].as_str().map(str::to_owned))
-        .collect();
-    for expected in [
-        "run start: scheme wave",
-        "contact begin",
-        "classified stable",
-    ] {
-        assert!(
-            events.iter().any(|e| e == expected),
-            "{expected} missing from {events:?}"
-        );
+    let events: Vec<_> =
+        recording.topic("/events").filter_map(|m| m.value["message"].as_str().map(str::to_owned)).collect();
+    for expected in ["run start: scheme wave", "contact begin", "classified stable"] {
+        assert!(events.iter().any(|e| e == expected), "{expected} missing from {events:?}");
     }
 }
 
 #[test]
 fn an_unstable_run_says_so_in_its_events() {
-    let (path, _) = record(
-        "conventional.mcap",
-        &["--scheme", "conventional", "--duration", "2"],
-    );
+    let (path, _) = record("conventional.mcap", &["--scheme", "conventional", "--duration", "2"]);
     let recording = Recording::open(&path).unwrap();
-    let events: Vec<_> = recording
-        .topic("/events")
-        .filter_map(|m| m.value["message"].as_str().map(str::to_owned))
-        .collect();
-    assert!(
-        events.iter().any(|e| e.starts_with("instability detected")),
-        "{events:?}"
-    );
-    assert!(
-        recording.topic("/wave").next().is_none(),
-        "no waves in the conventional scheme"
-    );
+    let events: Vec<_> =
+        recording.topic("/events").filter_map(|m| m.value["message"].as_str().map(str::to_owned)).collect();
+    assert!(events.iter().any(|e| e.starts_with("instability detected")), "{events:?}");
+    assert!(recording.topic("/wave").next().is_none(), "no waves in the conventional scheme");
 }
 
 #[test]
@@ -127,37 +81,23 @@ fn inspect_export_and_plot_read_a_recording() {
     assert!(out.status.success());
     let report: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(report["energy_audit"]["matches"], true);
-    assert_eq!(
-        report["energy_audit"]["device_energy_final_j"],
-        summary["device_energy_final_j"]
-    );
+    assert_eq!(report["energy_audit"]["device_energy_final_j"], summary["device_energy_final_j"]);
     assert_eq!(report["attachments"][0]["name"], "scenario.toml");
     let text = String::from_utf8(haptic(&["inspect", file]).stdout).unwrap();
     assert!(text.contains("matches the run's report"), "{text}");
 
     let csv = scratch().join("csv");
-    assert!(haptic(&["export", file, "--csv", csv.to_str().unwrap()])
-        .status
-        .success());
+    assert!(haptic(&["export", file, "--csv", csv.to_str().unwrap()]).status.success());
     let handle = std::fs::read_to_string(csv.join("handle.csv")).unwrap();
     let header = handle.lines().next().unwrap();
-    assert!(
-        header.starts_with("log_time_ns,timestamp.sec,timestamp.nsec,angle_rad"),
-        "{header}"
-    );
+    assert!(header.starts_with("log_time_ns,timestamp.sec,timestamp.nsec,angle_rad"), "{header}");
     assert_eq!(handle.lines().count(), 1 + 1001);
-    assert!(std::fs::read_to_string(csv.join("scene.csv"))
-        .unwrap()
-        .contains("entities.1.cubes.0.size.x"));
+    assert!(std::fs::read_to_string(csv.join("scene.csv")).unwrap().contains("entities.1.cubes.0.size.x"));
 
     for figure in ["fig.png", "fig.svg"] {
         let output = scratch().join(figure);
         let out = haptic(&["plot", file, "-o", output.to_str().unwrap()]);
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
         let bytes = std::fs::read(&output).unwrap();
         if figure.ends_with("png") {
             assert!(bytes.starts_with(b"\x89PNG"));
@@ -180,11 +120,7 @@ fn assert_refused(file: &Path, what: &str) {
         let out = haptic(&args);
         let stderr = String::from_utf8_lossy(&out.stderr);
         assert_eq!(out.status.code(), Some(2), "{what} {args:?}: {stderr}");
-        assert_eq!(
-            stderr.trim_end().lines().count(),
-            1,
-            "{what} {args:?}: {stderr}"
-        );
+        assert_eq!(stderr.trim_end().lines().count(), 1, "{what} {args:?}: {stderr}");
         assert!(!stderr.contains("panicked"), "{what}: {stderr}");
     }
 }
@@ -194,16 +130,7 @@ fn truncated_corrupt_empty_and_foreign_files_are_refused() {
     let (path, _) = record("victim.mcap", &["--duration", "1"]);
     let bytes = std::fs::read(&path).unwrap();
     let dir = scratch();
-    for cut in [
-        0,
-        4,
-        8,
-        100,
-        bytes.len() / 3,
-        bytes.len() / 2,
-        bytes.len() - 30,
-        bytes.len() - 1,
-    ] {
+    for cut in [0, 4, 8, 100, bytes.len() / 3, bytes.len() / 2, bytes.len() - 30, bytes.len() - 1] {
         let truncated = dir.join(format!("truncated-{cut}.mcap"));
         std::fs::write(&truncated, &bytes[..cut]).unwrap();
         assert_refused(&truncated, &format!("truncated at {cut}"));
@@ -214,9 +141,7 @@ fn truncated_corrupt_empty_and_foreign_files_are_refused() {
     let corrupt = dir.join("corrupt.mcap");
     std::fs::write(&corrupt, &flipped).unwrap();
     assert_refused(&corrupt, "one flipped byte");
-    let random: Vec<u8> = (0..4096_u32)
-        .map(|i| (i.wrapping_mul(2_654_435_761) >> 13) as u8)
-        .collect();
+    let random: Vec<u8> = (0..4096_u32).map(|i| (i.wrapping_mul(2_654_435_761) >> 13) as u8).collect();
     let noise = dir.join("random.mcap");
     std::fs::write(&noise, random).unwrap();
     assert_refused(&noise, "random bytes");
@@ -233,42 +158,18 @@ fn a_figure_must_be_png_or_svg() {
 
 #[test]
 fn no_record_writes_nothing_and_a_bad_out_path_is_bad_input() {
-    let out = haptic(&[
-        "run",
-        "--duration",
-        "1",
-        "--no-record",
-        "--out",
-        "never.mcap",
-    ]);
+    let out = haptic(&["run", "--duration", "1", "--no-record", "--out", "never.mcap"]);
     assert!(out.status.success());
     assert!(!scratch().join("never.mcap").exists());
-    let out = haptic(&[
-        "run",
-        "--duration",
-        "1",
-        "--out",
-        "/nonexistent-dir/run.mcap",
-    ]);
-    assert_eq!(
-        out.status.code(),
-        Some(2),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let out = haptic(&["run", "--duration", "1", "--out", "/nonexistent-dir/run.mcap"]);
+    assert_eq!(out.status.code(), Some(2), "{}", String::from_utf8_lossy(&out.stderr));
 }
 
 #[cfg(unix)]
 fn interrupt(signal: &str, expected_code: i32) {
     let path = scratch().join(format!("interrupted-{signal}.mcap"));
     let mut child = Command::new(env!("CARGO_BIN_EXE_haptic"))
-        .args([
-            "run",
-            "--duration",
-            "30000",
-            "--out",
-            path.to_str().unwrap(),
-        ])
+        .args(["run", "--duration", "30000", "--out", path.to_str().unwrap()])
         .current_dir(scratch())
         .stdout(std::process::Stdio::null())
         .spawn()
@@ -279,24 +180,16 @@ fn interrupt(signal: &str, expected_code: i32) {
         assert!(started.elapsed().as_secs() < 60, "the run never got going");
         std::thread::sleep(std::time::Duration::from_millis(20));
     }
-    let status = Command::new("kill")
-        .args([signal, &child.id().to_string()])
-        .status()
-        .unwrap();
+    let status = Command::new("kill").args([signal, &child.id().to_string()]).status().unwrap();
     assert!(status.success());
     let status = child.wait().unwrap();
     assert_eq!(status.code(), Some(expected_code), "{signal}");
     let recording = Recording::open(&path).expect("a finalized recording");
     let summary = &recording.metadata()["summary"];
     assert_eq!(summary["interrupted"], "true");
-    let events: Vec<_> = recording
-        .topic("/events")
-        .filter_map(|m| m.value["message"].as_str().map(str::to_owned))
-        .collect();
-    assert!(
-        events.iter().any(|e| e.starts_with("run interrupted")),
-        "{events:?}"
-    );
+    let events: Vec<_> =
+        recording.topic("/events").filter_map(|m| m.value["message"].as_str().map(str::to_owned)).collect();
+    assert!(events.iter().any(|e| e.starts_with("run interrupted")), "{events:?}");
     assert!(recording.energy_audit().matches);
 }
 

@@ -33,21 +33,9 @@ fn step<H: HapticHalf<Down = f64>>(c: &mut Criterion, name: &str, mut haptic: H)
 fn controller_step(c: &mut Criterion) {
     let n = RateRatio::new(50).expect("valid");
     let b = WaveImpedance::new(1.5).expect("valid");
-    step(
-        c,
-        "wave_haptic_step_mean",
-        WaveHaptic::new(b, 1e-3, n, DownsampleRule::Mean),
-    );
-    step(
-        c,
-        "wave_haptic_step_first",
-        WaveHaptic::new(b, 1e-3, n, DownsampleRule::First),
-    );
-    step(
-        c,
-        "conventional_haptic_step",
-        PowerHaptic::new(1e-3, n, DownsampleRule::First, 2.0),
-    );
+    step(c, "wave_haptic_step_mean", WaveHaptic::new(b, 1e-3, n, DownsampleRule::Mean));
+    step(c, "wave_haptic_step_first", WaveHaptic::new(b, 1e-3, n, DownsampleRule::First));
+    step(c, "conventional_haptic_step", PowerHaptic::new(1e-3, n, DownsampleRule::First, 2.0));
 }
 
 criterion_group!(benches, controller_step);

@@ -128,9 +128,7 @@ fn line_fit(points: impl Iterator<Item = (f64, f64)> + Clone) -> (f64, f64) {
         stt += (t - mt) * (t - mt);
     }
     let slope = if stt > 0.0 { sty / stt } else { 0.0 };
-    let sum_sq: f64 = points
-        .map(|(t, y)| (y - my - slope * (t - mt)) * (y - my - slope * (t - mt)))
-        .sum();
+    let sum_sq: f64 = points.map(|(t, y)| (y - my - slope * (t - mt)) * (y - my - slope * (t - mt))).sum();
     (slope, sqrt(sum_sq / n))
 }
 
@@ -171,13 +169,8 @@ pub fn classify(
     let trace = Trace {
         samples: angles_rad.len(),
         tail_rad: angles_rad,
-        max_excursion_rad: angles_rad
-            .iter()
-            .fold(0.0_f64, |m, &x| m.max((x - start).abs())),
-        all_finite: angles_rad
-            .iter()
-            .chain(drift.iter().map(|(_, d)| d))
-            .all(|x| x.is_finite()),
+        max_excursion_rad: angles_rad.iter().fold(0.0_f64, |m, &x| m.max((x - start).abs())),
+        all_finite: angles_rad.iter().chain(drift.iter().map(|(_, d)| d)).all(|x| x.is_finite()),
         drift,
         period_s,
     };
@@ -205,20 +198,14 @@ pub fn classify_trace(trace: &Trace<'_>, criteria: &StabilityCriteria) -> Stabil
         return result;
     }
     let one_second = libm::round(1.0 / trace.period_s).max(2.0) as usize;
-    let window = one_second
-        .min(trace.samples / 2)
-        .min(trace.tail_rad.len() / 2);
+    let window = one_second.min(trace.samples / 2).min(trace.tail_rad.len() / 2);
     let len = trace.tail_rad.len();
     let last = detrended_rms(&trace.tail_rad[len - window..]);
     let previous = detrended_rms(&trace.tail_rad[len - 2 * window..len - window]);
     result.residual_oscillation_rad = last;
     result.growth_ratio = last / previous.max(criteria.growth_floor_rad);
     let window_start_s = (trace.samples - window) as f64 * trace.period_s;
-    let recent = trace
-        .drift
-        .iter()
-        .copied()
-        .filter(|&(t, _)| t >= window_start_s);
+    let recent = trace.drift.iter().copied().filter(|&(t, _)| t >= window_start_s);
     if recent.clone().count() >= 3 {
         result.drift_rate_rad_s = line_fit(recent).0;
     }
@@ -247,12 +234,7 @@ mod tests {
 
     #[test]
     fn a_straight_line_has_no_residual() {
-        let s = classify(
-            &series(|t| 0.3 - 0.5 * t),
-            1e-3,
-            &[],
-            &StabilityCriteria::default(),
-        );
+        let s = classify(&series(|t| 0.3 - 0.5 * t), 1e-3, &[], &StabilityCriteria::default());
         assert!(s.stable && s.residual_oscillation_rad < 1e-12, "{s:?}");
     }
 
@@ -269,12 +251,8 @@ mod tests {
 
     #[test]
     fn a_large_limit_cycle_is_unstable() {
-        let s = classify(
-            &series(|t| 1.5 + 0.05 * (40.0 * t).sin()),
-            1e-3,
-            &[],
-            &StabilityCriteria::default(),
-        );
+        let s =
+            classify(&series(|t| 1.5 + 0.05 * (40.0 * t).sin()), 1e-3, &[], &StabilityCriteria::default());
         assert_eq!(s.verdict, Verdict::Oscillating, "{s:?}");
     }
 
@@ -282,18 +260,14 @@ mod tests {
     fn nan_is_never_stable() {
         let mut x = series(|_| 1.0);
         x[10] = f64::NAN;
-        assert_eq!(
-            classify(&x, 1e-3, &[], &StabilityCriteria::default()).verdict,
-            Verdict::NonFinite
-        );
+        assert_eq!(classify(&x, 1e-3, &[], &StabilityCriteria::default()).verdict, Verdict::NonFinite);
     }
 
     #[test]
     fn a_handle_creeping_away_from_the_ve_is_unstable() {
         let angles = series(|t| 1.6 + 0.03 * t);
-        let drift: std::vec::Vec<(f64, f64)> = (0..60)
-            .map(|m| (f64::from(m) * 0.05, -0.03 * f64::from(m) * 0.05))
-            .collect();
+        let drift: std::vec::Vec<(f64, f64)> =
+            (0..60).map(|m| (f64::from(m) * 0.05, -0.03 * f64::from(m) * 0.05)).collect();
         let s = classify(&angles, 1e-3, &drift, &StabilityCriteria::default());
         assert_eq!(s.verdict, Verdict::Drifting, "{s:?}");
         assert!((s.drift_rate_rad_s + 0.03).abs() < 1e-9);
@@ -301,12 +275,7 @@ mod tests {
 
     #[test]
     fn a_runaway_is_unstable() {
-        let s = classify(
-            &series(|t| 4.0 * t),
-            1e-3,
-            &[],
-            &StabilityCriteria::default(),
-        );
+        let s = classify(&series(|t| 4.0 * t), 1e-3, &[], &StabilityCriteria::default());
         assert_eq!(s.verdict, Verdict::Runaway);
     }
 }

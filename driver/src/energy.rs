@@ -40,10 +40,7 @@ impl EnergyLedger {
     /// A ledger at rest at the first measured position.
     #[must_use]
     pub fn new(position_rad: f64) -> Self {
-        Self {
-            previous_position_rad: position_rad,
-            ..Self::default()
-        }
+        Self { previous_position_rad: position_rad, ..Self::default() }
     }
 
     /// A new position was measured: credits the force held since the last one.
@@ -57,13 +54,7 @@ impl EnergyLedger {
     /// The controller decided force `force_nm` at velocity estimate `velocity_rad_s`, and the
     /// motor applies `applied_force_nm` (after saturation) until the next measurement.
     #[inline]
-    pub fn apply(
-        &mut self,
-        force_nm: f64,
-        applied_force_nm: f64,
-        velocity_rad_s: f64,
-        period_s: f64,
-    ) {
+    pub fn apply(&mut self, force_nm: f64, applied_force_nm: f64, velocity_rad_s: f64, period_s: f64) {
         self.sampled_j += force_nm * velocity_rad_s * period_s;
         self.applied_force_nm = applied_force_nm;
     }

@@ -77,13 +77,7 @@ impl Downsampler {
     /// A downsampler by `n` with the given rule, at the start of a period.
     #[must_use]
     pub fn new(rule: DownsampleRule, n: RateRatio) -> Self {
-        Self {
-            rule,
-            n: n.get(),
-            inv_n: 1.0 / f64::from(n.get()),
-            index: 0,
-            sum: 0.0,
-        }
+        Self { rule, n: n.get(), inv_n: 1.0 / f64::from(n.get()), index: 0, sum: 0.0 }
     }
 
     /// Takes one fast sample; returns the slow sample when this one completes it.

@@ -87,13 +87,8 @@ impl<V: VeHalf, S: TelemetrySink> Port<V::Up, V::Down> for IdealPort<'_, V, S> {
     #[inline]
     fn send(&mut self, message: V::Up) {
         let (down, ve) = self.ve.step(message);
-        self.energy
-            .ve_update(ve.velocity_rad_s, ve.force_nm, self.ve.period_s());
-        self.sink.ve(&VeSample {
-            tick: self.tick,
-            time_ns: self.time_ns,
-            ve,
-        });
+        self.energy.ve_update(ve.velocity_rad_s, ve.force_nm, self.ve.period_s());
+        self.sink.ve(&VeSample { tick: self.tick, time_ns: self.time_ns, ve });
         self.pending = Some(down);
     }
 
@@ -172,10 +167,7 @@ impl VirtualTimeRunner {
         let mut saturated_ticks = 0;
         let mut enabled = || -> Result<f64, RunError> {
             let read = |device: &mut D, tick| {
-                device.read_angle().map_err(|e| RunError::Encoder {
-                    tick,
-                    kind: encoder::Error::kind(&e),
-                })
+                device.read_angle().map_err(|e| RunError::Encoder { tick, kind: encoder::Error::kind(&e) })
             };
             let motor_error = |tick| {
                 move |e: <D as motor::ErrorType>::Error| RunError::Motor {
@@ -195,11 +187,7 @@ impl VirtualTimeRunner {
                 }
                 let time_ns = tick * self.period_ns;
                 clock.set_ns(origin_ns + time_ns);
-                let angle_rad = if tick == 0 {
-                    start
-                } else {
-                    read(device, tick)?.0
-                };
+                let angle_rad = if tick == 0 { start } else { read(device, tick)?.0 };
                 energy.measure(angle_rad);
                 let mut port = IdealPort {
                     ve: &mut *ve,
@@ -238,10 +226,8 @@ impl VirtualTimeRunner {
             Ok(final_angle_rad)
         };
         let result = enabled();
-        let disabled = device.disable().map_err(|e| RunError::Motor {
-            tick: ticks_done,
-            kind: motor::Error::kind(&e),
-        });
+        let disabled =
+            device.disable().map_err(|e| RunError::Motor { tick: ticks_done, kind: motor::Error::kind(&e) });
         let result = result.and_then(|angle| disabled.map(|()| angle));
         let interrupted = ticks_done < self.ticks && result.is_ok();
         sink.end(&RunEnd {
@@ -254,12 +240,6 @@ impl VirtualTimeRunner {
             error: result.as_ref().err().copied(),
         });
         let final_angle_rad = result?;
-        Ok(RunOutcome {
-            ticks: ticks_done,
-            energy,
-            saturated_ticks,
-            final_angle_rad,
-            interrupted,
-        })
+        Ok(RunOutcome { ticks: ticks_done, energy, saturated_ticks, final_angle_rad, interrupted })
     }
 }

@@ -132,11 +132,8 @@ impl SummarySink {
         );
         let last_100ms = (libm::round(0.1 / self.period_s) as usize).clamp(1, tail.len().max(1));
         let recent = &tail[tail.len().saturating_sub(last_100ms)..];
-        let final_penetration_rad = recent
-            .iter()
-            .map(|&x| self.wall.penetration(x))
-            .sum::<f64>()
-            / recent.len().max(1) as f64;
+        let final_penetration_rad =
+            recent.iter().map(|&x| self.wall.penetration(x)).sum::<f64>() / recent.len().max(1) as f64;
         let energy = outcome.energy.sample();
         let (torque, velocity, count) = self.drag_sums;
         let n = config.effective_n();
@@ -156,9 +153,7 @@ impl SummarySink {
             ve_energy_final_j: energy.ve_j,
             transform_energy_final_j: energy.transform_j,
             hold_energy_final_j: energy.hold_j,
-            position_drift_rad: self
-                .last_ve_position_rad
-                .map_or(0.0, |x| x - outcome.final_angle_rad),
+            position_drift_rad: self.last_ve_position_rad.map_or(0.0, |x| x - outcome.final_angle_rad),
             drift_rate_rad_s: stability.drift_rate_rad_s,
             saturated_steps: outcome.saturated_ticks,
             free_space_drag_nm: (count > 0 && !self.truth_missing && velocity != 0.0)

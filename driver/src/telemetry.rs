@@ -143,10 +143,7 @@ impl Recorder {
     /// A recorder with room for `ticks` control steps and `ve` VE updates.
     #[must_use]
     pub fn with_capacity(ticks: usize, ve: usize) -> Self {
-        Self {
-            ticks: std::vec::Vec::with_capacity(ticks),
-            ve: std::vec::Vec::with_capacity(ve),
-        }
+        Self { ticks: std::vec::Vec::with_capacity(ticks), ve: std::vec::Vec::with_capacity(ve) }
     }
 }
 

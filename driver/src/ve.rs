@@ -54,11 +54,7 @@ impl VirtualWall {
     /// The paper's wall: `θ_w = 90°`, `K = 100 N·m/rad`, `D = 0.5 N·m·s/rad`.
     #[must_use]
     pub fn paper() -> Self {
-        Self {
-            surface_rad: core::f64::consts::FRAC_PI_2,
-            stiffness: 100.0,
-            damping: 0.5,
-        }
+        Self { surface_rad: core::f64::consts::FRAC_PI_2, stiffness: 100.0, damping: 0.5 }
     }
 
     /// The surface angle `θ_w`, rad.
@@ -133,10 +129,7 @@ mod tests {
     /// surface with a force inside the damper's jump.
     fn check(wall: &VirtualWall, x: f64, w: f64, b: f64, dt: f64) {
         let (v, f) = wall.wave_response(x, w, b, dt);
-        assert!(
-            (b * v + f - w).abs() < 1e-9 * (1.0 + w.abs()),
-            "balance at x={x} w={w}"
-        );
+        assert!((b * v + f - w).abs() < 1e-9 * (1.0 + w.abs()), "balance at x={x} w={w}");
         let end = x + v * dt - wall.surface_rad();
         if end.abs() > 1e-12 {
             let expected = wall.force(x + v * dt, v);
@@ -145,10 +138,7 @@ mod tests {
                 "branch at x={x} w={w}: {f} vs {expected}"
             );
         } else {
-            assert!(
-                f >= -1e-12 && f <= wall.damping() * v.max(0.0) + 1e-9,
-                "jump at x={x} w={w}"
-            );
+            assert!(f >= -1e-12 && f <= wall.damping() * v.max(0.0) + 1e-9, "jump at x={x} w={w}");
         }
     }
 

@@ -41,10 +41,7 @@ impl WaveImpedance {
     /// [`OutOfRange`] unless `b` is finite and strictly positive.
     pub fn new(b_nms_per_rad: f64) -> Result<Self, OutOfRange> {
         if b_nms_per_rad.is_finite() && b_nms_per_rad > 0.0 {
-            Ok(Self {
-                b: b_nms_per_rad,
-                sqrt_2b: sqrt(2.0 * b_nms_per_rad),
-            })
+            Ok(Self { b: b_nms_per_rad, sqrt_2b: sqrt(2.0 * b_nms_per_rad) })
         } else {
             Err(OutOfRange::new("b", b_nms_per_rad, "finite and > 0"))
         }
@@ -66,20 +63,14 @@ impl WaveImpedance {
     #[inline]
     #[must_use]
     pub fn encode(&self, velocity: f64, force: f64) -> Wave {
-        Wave {
-            u: (self.b * velocity + force) / self.sqrt_2b,
-            v: (self.b * velocity - force) / self.sqrt_2b,
-        }
+        Wave { u: (self.b * velocity + force) / self.sqrt_2b, v: (self.b * velocity - force) / self.sqrt_2b }
     }
 
     /// Transform (9): waves to power variables `(velocity, force)`.
     #[inline]
     #[must_use]
     pub fn decode(&self, wave: Wave) -> (f64, f64) {
-        (
-            (wave.u + wave.v) / self.sqrt_2b,
-            self.b * (wave.u - wave.v) / self.sqrt_2b,
-        )
+        ((wave.u + wave.v) / self.sqrt_2b, self.b * (wave.u - wave.v) / self.sqrt_2b)
     }
 
     /// The haptic side (transform I): given the measured velocity and the held incoming wave
@@ -88,10 +79,7 @@ impl WaveImpedance {
     #[inline]
     #[must_use]
     pub fn haptic_side(&self, velocity: f64, v_l: f64) -> (f64, f64) {
-        (
-            self.b * velocity - self.sqrt_2b * v_l,
-            self.sqrt_2b * velocity - v_l,
-        )
+        (self.b * velocity - self.sqrt_2b * v_l, self.sqrt_2b * velocity - v_l)
     }
 
     /// The environment side (transform II) once the environment's force is known: the
@@ -100,10 +88,7 @@ impl WaveImpedance {
     #[inline]
     #[must_use]
     pub fn environment_side(&self, u_r: f64, f_ve: f64) -> (f64, f64) {
-        (
-            (self.sqrt_2b * u_r - f_ve) / self.b,
-            u_r - 2.0 * f_ve / self.sqrt_2b,
-        )
+        ((self.sqrt_2b * u_r - f_ve) / self.b, u_r - 2.0 * f_ve / self.sqrt_2b)
     }
 }
 

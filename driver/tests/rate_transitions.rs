@@ -59,10 +59,7 @@ fn the_first_sample_downsampler_can_send_more_than_it_received() {
     let mut pulse = vec![0.0; 50];
     pulse[0] = 1.0;
     let excess = worst_excess(DownsampleRule::First, n, &pulse);
-    assert!(
-        (excess - 49.0).abs() < 1e-12,
-        "sent {excess} T/2 more than received"
-    );
+    assert!((excess - 49.0).abs() < 1e-12, "sent {excess} T/2 more than received");
     // The same pulse through the mean downsampler sends 1/n of what came in.
     assert!(worst_excess(DownsampleRule::Mean, n, &pulse) < 0.0);
 }

@@ -39,9 +39,7 @@ impl VirtualClock {
     /// A clock at time zero.
     #[must_use]
     pub const fn new() -> Self {
-        Self {
-            now_ns: Cell::new(0),
-        }
+        Self { now_ns: Cell::new(0) }
     }
 
     /// Moves the clock to `t_ns`.

@@ -87,9 +87,7 @@ pub trait Encoder: ErrorType {
     /// As for [`read_counts`](Encoder::read_counts).
     fn read_angle(&mut self) -> Result<Radians, Self::Error> {
         let counts = self.read_counts()?;
-        Ok(Radians(
-            counts as f64 * TAU / f64::from(self.counts_per_rev()),
-        ))
+        Ok(Radians(counts as f64 * TAU / f64::from(self.counts_per_rev())))
     }
 }
 

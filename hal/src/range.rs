@@ -19,21 +19,13 @@ impl OutOfRange {
     /// An error for parameter `name` with `value`, which must be `requirement`.
     #[must_use]
     pub const fn new(name: &'static str, value: f64, requirement: &'static str) -> Self {
-        Self {
-            name,
-            value,
-            requirement,
-        }
+        Self { name, value, requirement }
     }
 }
 
 impl core::fmt::Display for OutOfRange {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
-        write!(
-            f,
-            "{} = {} is invalid: must be {}",
-            self.name, self.value, self.requirement
-        )
+        write!(f, "{} = {} is invalid: must be {}", self.name, self.value, self.requirement)
     }
 }
 

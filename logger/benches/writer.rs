@@ -42,23 +42,15 @@ fn writer(c: &mut Criterion) {
     let mut group = c.benchmark_group("mcap_writer");
     group.throughput(Throughput::Elements(MESSAGES));
     group.sample_size(10);
-    group.bench_function("default", |b| {
-        b.iter(|| write_handles(&RecordingOptions::default()))
-    });
+    group.bench_function("default", |b| b.iter(|| write_handles(&RecordingOptions::default())));
     for level in [1, 3] {
-        let options = RecordingOptions {
-            compression_level: level,
-            ..RecordingOptions::default()
-        };
+        let options = RecordingOptions { compression_level: level, ..RecordingOptions::default() };
         group.bench_with_input(BenchmarkId::new("zstd_level", level), &options, |b, o| {
             b.iter(|| write_handles(o))
         });
     }
     for chunk in [256 << 10, 4 << 20] {
-        let options = RecordingOptions {
-            chunk_size: chunk,
-            ..RecordingOptions::default()
-        };
+        let options = RecordingOptions { chunk_size: chunk, ..RecordingOptions::default() };
         group.bench_with_input(BenchmarkId::new("chunk_bytes", chunk), &options, |b, o| {
             b.iter(|| write_handles(o))
         });
@@ -70,9 +62,7 @@ fn writer(c: &mut Criterion) {
             ..RecordingOptions::default()
         };
         let name = format!("compression_threads_{threads}_chunk");
-        group.bench_with_input(BenchmarkId::new(name, chunk), &options, |b, o| {
-            b.iter(|| write_handles(o))
-        });
+        group.bench_with_input(BenchmarkId::new(name, chunk), &options, |b, o| b.iter(|| write_handles(o)));
     }
     group.finish();
 }

@@ -23,11 +23,8 @@ pub const HANDLE: ChannelSpec = ChannelSpec {
     schema: || schema_bytes::<HandleMessage>("haptic.Handle"),
 };
 /// `/ve`: the virtual environment every VE update.
-pub const VE: ChannelSpec = ChannelSpec {
-    topic: "/ve",
-    schema_name: "haptic.Ve",
-    schema: || schema_bytes::<VeMessage>("haptic.Ve"),
-};
+pub const VE: ChannelSpec =
+    ChannelSpec { topic: "/ve", schema_name: "haptic.Ve", schema: || schema_bytes::<VeMessage>("haptic.Ve") };
 /// `/wave`: wave variables every control step.
 pub const WAVE: ChannelSpec = ChannelSpec {
     topic: "/wave",
@@ -79,12 +76,8 @@ mod tests {
     #[test]
     fn unknown_values_are_optional_and_known_ones_required() {
         let schema: serde_json::Value = serde_json::from_slice(&(HANDLE.schema)()).unwrap();
-        let required: Vec<&str> = schema["required"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .filter_map(|v| v.as_str())
-            .collect();
+        let required: Vec<&str> =
+            schema["required"].as_array().unwrap().iter().filter_map(|v| v.as_str()).collect();
         assert!(required.contains(&"angle_rad") && required.contains(&"timestamp"));
         assert!(!required.contains(&"true_angle_rad"));
         assert_eq!(schema["properties"]["true_angle_rad"]["type"], "number");

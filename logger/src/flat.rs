@@ -27,10 +27,9 @@ fn walk(prefix: &str, value: &Value, out: &mut Vec<(String, String)>) {
     };
     match value {
         Value::Object(map) => map.iter().for_each(|(k, v)| walk(&join(k), v, out)),
-        Value::Array(items) => items
-            .iter()
-            .enumerate()
-            .for_each(|(i, v)| walk(&join(&i.to_string()), v, out)),
+        Value::Array(items) => {
+            items.iter().enumerate().for_each(|(i, v)| walk(&join(&i.to_string()), v, out))
+        }
         Value::String(s) => out.push((prefix.to_owned(), s.clone())),
         Value::Null => out.push((prefix.to_owned(), String::new())),
         other => out.push((prefix.to_owned(), other.to_string())),

@@ -9,6 +9,7 @@
 
 pub mod channels;
 pub mod flat;
+pub mod json;
 pub mod messages;
 pub mod read;
 pub mod schema;

@@ -31,10 +31,7 @@ impl Time {
     /// The time `ns` nanoseconds after the epoch.
     #[must_use]
     pub fn from_ns(ns: u64) -> Self {
-        Self {
-            sec: u32::try_from(ns / 1_000_000_000).unwrap_or(u32::MAX),
-            nsec: (ns % 1_000_000_000) as u32,
-        }
+        Self { sec: u32::try_from(ns / 1_000_000_000).unwrap_or(u32::MAX), nsec: (ns % 1_000_000_000) as u32 }
     }
 }
 
@@ -168,12 +165,7 @@ impl Quaternion {
     #[must_use]
     pub fn about_z(angle_rad: f64) -> Self {
         let half = 0.5 * angle_rad;
-        Self {
-            x: 0.0,
-            y: 0.0,
-            z: half.sin(),
-            w: half.cos(),
-        }
+        Self { x: 0.0, y: 0.0, z: half.sin(), w: half.cos() }
     }
 }
 

@@ -132,10 +132,7 @@ impl Recording {
     /// [`ReadError`] naming the file and what is wrong.
     pub fn open(path: &Path) -> Result<Self, ReadError> {
         let shown = path.display().to_string();
-        let bytes = std::fs::read(path).map_err(|source| ReadError::Io {
-            path: shown.clone(),
-            source,
-        })?;
+        let bytes = std::fs::read(path).map_err(|source| ReadError::Io { path: shown.clone(), source })?;
         Self::from_bytes(&shown, &bytes)
     }
 
@@ -147,23 +144,17 @@ impl Recording {
         if !bytes.starts_with(mcap::MAGIC) {
             return Err(ReadError::NotMcap { path: path.into() });
         }
-        let corrupt = |detail: String| ReadError::Corrupt {
-            path: path.into(),
-            detail,
-        };
-        let summary = Summary::read(bytes)
-            .map_err(|e| corrupt(e.to_string()))?
-            .ok_or_else(|| corrupt("no summary section (was the writer killed? `mcap recover` salvages its chunks)".into()))?;
+        let corrupt = |detail: String| ReadError::Corrupt { path: path.into(), detail };
+        let summary = Summary::read(bytes).map_err(|e| corrupt(e.to_string()))?.ok_or_else(|| {
+            corrupt("no summary section (was the writer killed? `mcap recover` salvages its chunks)".into())
+        })?;
         let mut messages = Vec::new();
         let stream = MessageStream::new_with_options(bytes, Options::ValidateChunkCrcs.into())
             .map_err(|e| corrupt(e.to_string()))?;
         for message in stream {
             let message = message.map_err(|e| corrupt(e.to_string()))?;
             let value: Value = serde_json::from_slice(&message.data).map_err(|e| {
-                corrupt(format!(
-                    "message {} on {} is not JSON: {e}",
-                    message.sequence, message.channel.topic
-                ))
+                corrupt(format!("message {} on {} is not JSON: {e}", message.sequence, message.channel.topic))
             })?;
             messages.push(Decoded {
                 topic: message.channel.topic.clone(),
@@ -178,21 +169,14 @@ impl Recording {
         }
         let mut attachments = Vec::new();
         for index in &summary.attachment_indexes {
-            let attachment =
-                mcap::read::attachment(bytes, index).map_err(|e| corrupt(e.to_string()))?;
+            let attachment = mcap::read::attachment(bytes, index).map_err(|e| corrupt(e.to_string()))?;
             attachments.push(AttachmentInfo {
                 name: attachment.name,
                 media_type: attachment.media_type,
                 bytes: attachment.data.len(),
             });
         }
-        Ok(Self {
-            path: path.into(),
-            summary,
-            messages,
-            metadata,
-            attachments,
-        })
+        Ok(Self { path: path.into(), summary, messages, metadata, attachments })
     }
 
     /// Every message, in file order.
@@ -215,12 +199,8 @@ impl Recording {
     /// The channels, in id order.
     #[must_use]
     pub fn channels(&self) -> Vec<ChannelInfo> {
-        let counts = self
-            .summary
-            .stats
-            .as_ref()
-            .map(|s| s.channel_message_counts.clone())
-            .unwrap_or_default();
+        let counts =
+            self.summary.stats.as_ref().map(|s| s.channel_message_counts.clone()).unwrap_or_default();
         let mut ids: Vec<_> = self.summary.channels.keys().copied().collect();
         ids.sort_unstable();
         ids.into_iter()
@@ -229,9 +209,7 @@ impl Recording {
                 let (schema, schema_encoding) = channel
                     .schema
                     .as_ref()
-                    .map_or((String::new(), String::new()), |s| {
-                        (s.name.clone(), s.encoding.clone())
-                    });
+                    .map_or((String::new(), String::new()), |s| (s.name.clone(), s.encoding.clone()));
                 ChannelInfo {
                     topic: channel.topic.clone(),
                     schema,
@@ -260,15 +238,10 @@ impl Recording {
             previous = Some(handle);
         }
         let reported = |key: &str| {
-            self.metadata
-                .get("summary")
-                .and_then(|m| m.get(key))
-                .and_then(|v| v.parse::<f64>().ok())
+            self.metadata.get("summary").and_then(|m| m.get(key)).and_then(|v| v.parse::<f64>().ok())
         };
-        let (reported_min_j, reported_final_j) = (
-            reported("device_energy_min_j"),
-            reported("device_energy_final_j"),
-        );
+        let (reported_min_j, reported_final_j) =
+            (reported("device_energy_min_j"), reported("device_energy_final_j"));
         let close = |a: f64, b: Option<f64>| b.is_some_and(|b| (a - b).abs() <= 1e-12);
         EnergyAudit {
             device_energy_min_j: minimum,
@@ -283,8 +256,7 @@ impl Recording {
     #[must_use]
     pub fn inspect(&self) -> Inspection {
         let stats = self.summary.stats.as_ref();
-        let (start_ns, end_ns) =
-            stats.map_or((0, 0), |s| (s.message_start_time, s.message_end_time));
+        let (start_ns, end_ns) = stats.map_or((0, 0), |s| (s.message_start_time, s.message_end_time));
         Inspection {
             path: self.path.clone(),
             channels: self.channels(),
@@ -306,18 +278,13 @@ impl Recording {
     pub fn export_csv(&self, dir: &Path) -> Result<Vec<PathBuf>, ReadError> {
         let io = |path: &Path| {
             let shown = path.display().to_string();
-            move |source| ReadError::Io {
-                path: shown,
-                source,
-            }
+            move |source| ReadError::Io { path: shown, source }
         };
         std::fs::create_dir_all(dir).map_err(io(dir))?;
         let mut written = Vec::new();
         for channel in self.channels() {
-            let rows: Vec<(u64, Vec<(String, String)>)> = self
-                .topic(&channel.topic)
-                .map(|m| (m.log_time_ns, flatten(&m.value)))
-                .collect();
+            let rows: Vec<(u64, Vec<(String, String)>)> =
+                self.topic(&channel.topic).map(|m| (m.log_time_ns, flatten(&m.value))).collect();
             let mut columns: Vec<String> = Vec::new();
             for (_, cells) in &rows {
                 for (key, _) in cells {
@@ -344,10 +311,7 @@ impl Recording {
                 text.push('\n');
             }
             let name = channel.topic.trim_start_matches('/').replace('/', "_");
-            let path = dir.join(format!(
-                "{}.csv",
-                if name.is_empty() { "root" } else { &name }
-            ));
+            let path = dir.join(format!("{}.csv", if name.is_empty() { "root" } else { &name }));
             std::fs::write(&path, text).map_err(io(&path))?;
             written.push(path);
         }

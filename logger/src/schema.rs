@@ -25,9 +25,7 @@ pub fn schema_bytes<T: JsonSchema>(name: &str) -> Vec<u8> {
 /// The schema of `T`, titled `name`.
 #[must_use]
 pub fn schema_value<T: JsonSchema>(name: &str) -> Value {
-    let generator = SchemaSettings::draft07()
-        .with(|s| s.inline_subschemas = true)
-        .into_generator();
+    let generator = SchemaSettings::draft07().with(|s| s.inline_subschemas = true).into_generator();
     let mut schema = generator.into_root_schema_for::<T>().to_value();
     if let Value::Object(map) = &mut schema {
         map.remove("$schema");
@@ -66,15 +64,9 @@ fn check_property(property: &Value, path: &str) -> Result<(), String> {
     }
     if let Some(one_of) = property.get("oneOf") {
         let numeric_consts = one_of.as_array().is_some_and(|alternatives| {
-            alternatives
-                .iter()
-                .all(|a| a.get("const").is_some_and(Value::is_number))
+            alternatives.iter().all(|a| a.get("const").is_some_and(Value::is_number))
         });
-        return if numeric_consts {
-            Ok(())
-        } else {
-            Err(format!("{path}: oneOf must list numeric consts"))
-        };
+        return if numeric_consts { Ok(()) } else { Err(format!("{path}: oneOf must list numeric consts")) };
     }
     let kind = match property.get("type") {
         Some(Value::String(kind)) => kind.as_str(),
@@ -87,9 +79,7 @@ fn check_property(property: &Value, path: &str) -> Result<(), String> {
     match kind {
         "object" => check_object(property, path),
         "array" => match property.get("items") {
-            Some(items @ Value::Object(_))
-                if items.get("type").and_then(Value::as_str) == Some("object") =>
-            {
+            Some(items @ Value::Object(_)) if items.get("type").and_then(Value::as_str) == Some("object") => {
                 check_object(items, &format!("{path}[]"))
             }
             Some(items @ Value::Object(_)) => check_property(items, &format!("{path}[]")),
@@ -112,19 +102,14 @@ mod tests {
     fn the_rules_catch_what_serde_and_schemars_produce_by_default() {
         let nullable = json!({"type": "object", "properties": {"x": {"type": ["number", "null"]}}});
         assert!(check_foxglove_rules(&nullable).unwrap_err().contains("$.x"));
-        let reference =
-            json!({"type": "object", "properties": {"t": {"$ref": "#/definitions/Time"}}});
-        assert!(check_foxglove_rules(&reference)
-            .unwrap_err()
-            .contains("$ref"));
-        let map = json!({"type": "object", "properties": {"m": {"type": "object", "additionalProperties": true}}});
-        assert!(check_foxglove_rules(&map)
-            .unwrap_err()
-            .contains("properties"));
+        let reference = json!({"type": "object", "properties": {"t": {"$ref": "#/definitions/Time"}}});
+        assert!(check_foxglove_rules(&reference).unwrap_err().contains("$ref"));
+        let map =
+            json!({"type": "object", "properties": {"m": {"type": "object", "additionalProperties": true}}});
+        assert!(check_foxglove_rules(&map).unwrap_err().contains("properties"));
         let tagged = json!({"type": "object", "properties": {"k": {"oneOf": [{"const": "a"}]}}});
         assert!(check_foxglove_rules(&tagged).is_err());
-        let untyped_items =
-            json!({"type": "object", "properties": {"a": {"type": "array", "items": true}}});
+        let untyped_items = json!({"type": "object", "properties": {"a": {"type": "array", "items": true}}});
         assert!(check_foxglove_rules(&untyped_items).is_err());
     }
 }

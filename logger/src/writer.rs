@@ -8,6 +8,7 @@
 //! chunks go straight to the file, so a killed process leaves every one of them recoverable.
 
 use crate::channels;
+use crate::json::JsonMessage;
 use crate::messages::{
     level, Color, CubePrimitive, Duration, EnergyMessage, FrameTransform, HandleMessage, Log, Pose,
     Quaternion, SceneEntity, SceneUpdate, Time, VeMessage, Vector3, WaveMessage,
@@ -16,7 +17,6 @@ use crossbeam_channel::{bounded, Receiver, Sender};
 use haptic_driver::telemetry::{RunEnd, TelemetrySink, TickSample, VeSample};
 use mcap::records::MessageHeader;
 use mcap::{Attachment, Compression, WriteOptions};
-use serde::Serialize;
 use std::collections::BTreeMap;
 use std::fs::File;
 use std::path::{Path, PathBuf};
@@ -128,23 +128,15 @@ impl McapSink {
     /// # Errors
     /// [`LogError`] if the file cannot be created or its header written.
     pub fn create(path: &Path, info: RunInfo, options: RecordingOptions) -> Result<Self, LogError> {
-        let file = File::create(path).map_err(|source| LogError::Create {
-            path: path.display().to_string(),
-            source,
-        })?;
+        let file = File::create(path)
+            .map_err(|source| LogError::Create { path: path.display().to_string(), source })?;
         let mut encoder = Encoder::new(file, path.to_path_buf(), info, options)?;
         let (sender, receiver) = bounded(options.queue_capacity);
         let writer = std::thread::Builder::new()
             .name("mcap-writer".into())
             .spawn(move || encoder.run(&receiver))
-            .map_err(|source| LogError::Create {
-                path: path.display().to_string(),
-                source,
-            })?;
-        Ok(Self {
-            sender: Some(sender),
-            writer: Some(writer),
-        })
+            .map_err(|source| LogError::Create { path: path.display().to_string(), source })?;
+        Ok(Self { sender: Some(sender), writer: Some(writer) })
     }
 
     fn send(&self, record: Record) {
@@ -218,6 +210,7 @@ pub struct ChannelWriter<W: std::io::Write + std::io::Seek> {
     ids: [u16; 7],
     sequences: [u32; 7],
     buffer: Vec<u8>,
+    non_finite: u64,
 }
 
 impl<W: std::io::Write + std::io::Seek> ChannelWriter<W> {
@@ -256,6 +249,7 @@ impl<W: std::io::Write + std::io::Seek> ChannelWriter<W> {
             ids,
             sequences: [0; 7],
             buffer: Vec::with_capacity(512),
+            non_finite: 0,
         })
     }
 
@@ -268,17 +262,19 @@ impl<W: std::io::Write + std::io::Seek> ChannelWriter<W> {
     /// Writes `message` on channel `channel` (an index into [`channels::ALL`]) at run time
     /// `time_ns`.
     ///
+    /// A non-finite number (JSON has none) is written as `null` and counted in
+    /// [`non_finite`](Self::non_finite), so it never reaches the file silently.
+    ///
     /// # Errors
     /// [`LogError`] if writing fails.
-    pub fn write<T: Serialize>(
+    pub fn write<T: JsonMessage>(
         &mut self,
         channel: usize,
         time_ns: u64,
         message: &T,
     ) -> Result<(), LogError> {
         self.buffer.clear();
-        serde_json::to_writer(&mut self.buffer, message)
-            .unwrap_or_else(|e| unreachable!("telemetry messages serialize: {e}"));
+        self.non_finite += u64::from(message.encode(&mut self.buffer));
         let log_time = self.start_epoch_ns + time_ns;
         self.sequences[channel] += 1;
         let header = MessageHeader {
@@ -302,12 +298,15 @@ impl<W: std::io::Write + std::io::Seek> ChannelWriter<W> {
             .iter()
             .zip(self.ids)
             .map(|(spec, id)| {
-                (
-                    spec.topic.to_owned(),
-                    stats.channel_message_counts.get(&id).copied().unwrap_or(0),
-                )
+                (spec.topic.to_owned(), stats.channel_message_counts.get(&id).copied().unwrap_or(0))
             })
             .collect())
+    }
+
+    /// Messages written so far that held a non-finite number.
+    #[must_use]
+    pub fn non_finite(&self) -> u64 {
+        self.non_finite
     }
 
     /// The underlying MCAP writer, for metadata and attachments.
@@ -330,6 +329,7 @@ struct Encoder {
     last_tick: Option<TickSample>,
     warned_saturation: bool,
     warned_energy: bool,
+    warned_non_finite: bool,
     period_ns: u64,
 }
 
@@ -337,12 +337,7 @@ struct Encoder {
 const ACTIVE_ENERGY_J: f64 = -1e-3;
 
 impl Encoder {
-    fn new(
-        file: File,
-        path: PathBuf,
-        info: RunInfo,
-        options: RecordingOptions,
-    ) -> Result<Self, LogError> {
+    fn new(file: File, path: PathBuf, info: RunInfo, options: RecordingOptions) -> Result<Self, LogError> {
         let out = ChannelWriter::new(file, info.start_epoch_ns, &options, |writer| {
             writer.write_metadata(&mcap::records::Metadata {
                 name: "run".into(),
@@ -372,6 +367,7 @@ impl Encoder {
             last_tick: None,
             warned_saturation: false,
             warned_energy: false,
+            warned_non_finite: false,
             period_ns: 0,
         })
     }
@@ -386,11 +382,7 @@ impl Encoder {
         }
         result?;
         let messages = self.out.finish()?;
-        Ok(WriteStats {
-            path: self.path.clone(),
-            messages,
-            dropped: 0,
-        })
+        Ok(WriteStats { path: self.path.clone(), messages, dropped: 0 })
     }
 
     fn record(&mut self, record: Record) -> Result<(), LogError> {
@@ -407,21 +399,28 @@ impl Encoder {
                 self.event(at, level, &message)
             }
             Record::Metadata(name, metadata) => {
-                self.out
-                    .mcap()
-                    .write_metadata(&mcap::records::Metadata { name, metadata })?;
+                self.out.mcap().write_metadata(&mcap::records::Metadata { name, metadata })?;
                 Ok(())
             }
         }
     }
 
-    fn write<T: Serialize>(
-        &mut self,
-        channel: usize,
-        time_ns: u64,
-        message: &T,
-    ) -> Result<(), LogError> {
-        self.out.write(channel, time_ns, message)
+    fn write<T: JsonMessage>(&mut self, channel: usize, time_ns: u64, message: &T) -> Result<(), LogError> {
+        let before = self.out.non_finite();
+        self.out.write(channel, time_ns, message)?;
+        if self.out.non_finite() > before && !self.warned_non_finite {
+            self.warned_non_finite = true;
+            let log = Log {
+                timestamp: self.out.stamp(time_ns),
+                level: level::ERROR,
+                message: format!("non-finite value on {} written as null", channels::ALL[channel].topic),
+                name: "haptic".into(),
+                file: String::new(),
+                line: 0,
+            };
+            self.out.write(EVENTS, time_ns, &log)?;
+        }
+        Ok(())
     }
 
     fn stamp(&self, time_ns: u64) -> Time {
@@ -464,13 +463,7 @@ impl Encoder {
             self.write(
                 WAVE,
                 t,
-                &WaveMessage {
-                    timestamp: self.stamp(t),
-                    u_l: wave.u,
-                    v_l: wave.v,
-                    u_r,
-                    v_r,
-                },
+                &WaveMessage { timestamp: self.stamp(t), u_l: wave.u, v_l: wave.v, u_r, v_r },
             )?;
         }
         let e = tick.energy;
@@ -487,7 +480,10 @@ impl Encoder {
         }
         if e.device_j < ACTIVE_ENERGY_J && !self.warned_energy {
             self.warned_energy = true;
-            let text = format!("instability detected: device energy {:.4} J < 0, the interface is generating energy", e.device_j);
+            let text = format!(
+                "instability detected: device energy {:.4} J < 0, the interface is generating energy",
+                e.device_j
+            );
             self.event(t, level::WARNING, &text)?;
         }
         self.last_tick = Some(*tick);
@@ -510,11 +506,7 @@ impl Encoder {
         let contact = out.force_nm > 0.0;
         if contact != self.in_contact {
             self.in_contact = contact;
-            let text = if contact {
-                "contact begin"
-            } else {
-                "contact end"
-            };
+            let text = if contact { "contact begin" } else { "contact end" };
             self.event(t, level::INFO, text)?;
         }
         Ok(())
@@ -541,11 +533,7 @@ impl Encoder {
             let handle = HandleMessage {
                 timestamp: self.stamp(t),
                 angle_rad: angle,
-                velocity_rad_s: if dt_s > 0.0 {
-                    (angle - last.angle_rad) / dt_s
-                } else {
-                    0.0
-                },
+                velocity_rad_s: if dt_s > 0.0 { (angle - last.angle_rad) / dt_s } else { 0.0 },
                 torque_nm: 0.0,
                 true_angle_rad: f64::NAN,
                 true_velocity_rad_s: f64::NAN,
@@ -555,18 +543,13 @@ impl Encoder {
             self.write(ENERGY, t, &energy_message(self.stamp(t), &end.energy))?;
         }
         let (level, text) = match (&end.error, end.interrupted) {
-            (Some(error), _) => (
-                level::ERROR,
-                format!("fault: {error}; motor disabled after {} steps", end.ticks),
-            ),
-            (None, true) => (
-                level::WARNING,
-                format!("run interrupted after {} steps; motor disabled", end.ticks),
-            ),
-            (None, false) => (
-                level::INFO,
-                format!("run end: {} steps completed", end.ticks),
-            ),
+            (Some(error), _) => {
+                (level::ERROR, format!("fault: {error}; motor disabled after {} steps", end.ticks))
+            }
+            (None, true) => {
+                (level::WARNING, format!("run interrupted after {} steps; motor disabled", end.ticks))
+            }
+            (None, false) => (level::INFO, format!("run end: {} steps completed", end.ticks)),
         };
         self.event(t, level, &text)
     }
@@ -607,67 +590,30 @@ fn scene(timestamp: Time, wall_surface_rad: f64, in_contact: bool) -> SceneUpdat
     };
     let handle = CubePrimitive {
         pose: Pose {
-            position: Vector3 {
-                x: HANDLE_LENGTH_M / 2.0,
-                y: 0.0,
-                z: 0.0,
-            },
+            position: Vector3 { x: HANDLE_LENGTH_M / 2.0, y: 0.0, z: 0.0 },
             orientation: Quaternion::about_z(0.0),
         },
-        size: Vector3 {
-            x: HANDLE_LENGTH_M,
-            y: HANDLE_WIDTH_M,
-            z: HANDLE_WIDTH_M,
-        },
-        color: Color {
-            r: 0.75,
-            g: 0.77,
-            b: 0.8,
-            a: 1.0,
-        },
+        size: Vector3 { x: HANDLE_LENGTH_M, y: HANDLE_WIDTH_M, z: HANDLE_WIDTH_M },
+        color: Color { r: 0.75, g: 0.77, b: 0.8, a: 1.0 },
     };
     // The wall's face lies where the handle's leading side is at θ = θ_w.
     let thickness = 0.004;
-    let (radial, tangential) = (
-        HANDLE_LENGTH_M / 2.0,
-        HANDLE_WIDTH_M / 2.0 + thickness / 2.0,
-    );
+    let (radial, tangential) = (HANDLE_LENGTH_M / 2.0, HANDLE_WIDTH_M / 2.0 + thickness / 2.0);
     let (s, c) = wall_surface_rad.sin_cos();
     let wall = CubePrimitive {
         pose: Pose {
-            position: Vector3 {
-                x: radial * c - tangential * s,
-                y: radial * s + tangential * c,
-                z: 0.0,
-            },
+            position: Vector3 { x: radial * c - tangential * s, y: radial * s + tangential * c, z: 0.0 },
             orientation: Quaternion::about_z(wall_surface_rad),
         },
-        size: Vector3 {
-            x: HANDLE_LENGTH_M * 1.2,
-            y: thickness,
-            z: 0.04,
-        },
+        size: Vector3 { x: HANDLE_LENGTH_M * 1.2, y: thickness, z: 0.04 },
         color: if in_contact {
-            Color {
-                r: 0.9,
-                g: 0.2,
-                b: 0.15,
-                a: 0.9,
-            }
+            Color { r: 0.9, g: 0.2, b: 0.15, a: 0.9 }
         } else {
-            Color {
-                r: 0.3,
-                g: 0.5,
-                b: 0.9,
-                a: 0.6,
-            }
+            Color { r: 0.3, g: 0.5, b: 0.9, a: 0.6 }
         },
     };
     SceneUpdate {
         deletions: Vec::new(),
-        entities: vec![
-            entity("handle", "handle", handle),
-            entity("wall", "world", wall),
-        ],
+        entities: vec![entity("handle", "handle", handle), entity("wall", "world", wall)],
     }
 }

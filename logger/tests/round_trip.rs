@@ -38,22 +38,14 @@ fn tick(k: u64) -> TickSample {
         force_nm: -0.3 + k as f64 * 1e-3,
         torque_nm: 0.3 - k as f64 * 1e-3,
         saturated: false,
-        wave: Some(Wave {
-            u: 0.25 / (k as f64 + 1.0),
-            v: -1.0 / 3.0,
-        }),
+        wave: Some(Wave { u: 0.25 / (k as f64 + 1.0), v: -1.0 / 3.0 }),
         truth: (k % 2 == 0).then_some(HandleTruth {
             angle_rad: x,
             velocity_rad_s: 0.2,
             hand_torque_nm: 0.5,
             motor_torque_nm: 0.1,
         }),
-        energy: EnergySample {
-            device_j: k as f64 * 1e-4,
-            ve_j: 0.0,
-            transform_j: 0.0,
-            hold_j: 0.0,
-        },
+        energy: EnergySample { device_j: k as f64 * 1e-4, ve_j: 0.0, transform_j: 0.0, hold_j: 0.0 },
     }
 }
 
@@ -99,54 +91,25 @@ fn messages_come_back_exactly() {
     for (k, m) in handles.iter().take(100).enumerate() {
         let expected = tick(k as u64);
         let v = &m.value;
-        assert_eq!(
-            v["angle_rad"].as_f64().unwrap().to_bits(),
-            expected.angle_rad.to_bits(),
-            "step {k}"
-        );
-        assert_eq!(
-            v["torque_nm"].as_f64().unwrap().to_bits(),
-            expected.torque_nm.to_bits()
-        );
+        assert_eq!(v["angle_rad"].as_f64().unwrap().to_bits(), expected.angle_rad.to_bits(), "step {k}");
+        assert_eq!(v["torque_nm"].as_f64().unwrap().to_bits(), expected.torque_nm.to_bits());
         // unknown ground truth is absent, never null
-        assert_eq!(
-            v.get("true_angle_rad").is_some(),
-            k % 2 == 0,
-            "step {k}: {v}"
-        );
+        assert_eq!(v.get("true_angle_rad").is_some(), k % 2 == 0, "step {k}: {v}");
         // log time: the run's start plus the step's time; the message's own timestamp agrees
         let log_time = START_NS + k as u64 * 1_000_000;
         assert_eq!(m.log_time_ns, log_time);
-        assert_eq!(
-            v["timestamp"]["sec"].as_u64(),
-            Some(log_time / 1_000_000_000)
-        );
-        assert_eq!(
-            v["timestamp"]["nsec"].as_u64(),
-            Some(log_time % 1_000_000_000)
-        );
+        assert_eq!(v["timestamp"]["sec"].as_u64(), Some(log_time / 1_000_000_000));
+        assert_eq!(v["timestamp"]["nsec"].as_u64(), Some(log_time % 1_000_000_000));
     }
-    let counts: BTreeMap<_, _> = recording
-        .channels()
-        .into_iter()
-        .map(|c| (c.topic, c.messages))
-        .collect();
+    let counts: BTreeMap<_, _> = recording.channels().into_iter().map(|c| (c.topic, c.messages)).collect();
     assert_eq!(counts["/ve"], 10);
     assert_eq!(counts["/wave"], 100);
     assert_eq!(counts["/energy"], 101);
-    let events: Vec<String> = recording
-        .topic("/events")
-        .map(|m| m.value["message"].as_str().unwrap().to_owned())
-        .collect();
-    assert_eq!(
-        events.first().map(String::as_str),
-        Some("run start: scheme wave")
-    );
+    let events: Vec<String> =
+        recording.topic("/events").map(|m| m.value["message"].as_str().unwrap().to_owned()).collect();
+    assert_eq!(events.first().map(String::as_str), Some("run start: scheme wave"));
     assert!(events.contains(&"contact begin".to_owned()), "{events:?}");
-    assert_eq!(
-        events.last().map(String::as_str),
-        Some("run end: 100 steps completed")
-    );
+    assert_eq!(events.last().map(String::as_str), Some("run end: 100 steps completed"));
     assert_eq!(recording.metadata()["run"]["b"], "1.5");
     // the VE's drift uses the angle of the step it updated in
     let ve: Vec<_> = recording.topic("/ve").collect();
@@ -160,17 +123,13 @@ fn every_chunk_has_messages_a_time_range_and_an_index() {
     let path = temp("chunks.mcap");
     write(&path, 100);
     let bytes = std::fs::read(&path).unwrap();
-    let summary = mcap::read::Summary::read(&bytes)
-        .unwrap()
-        .expect("a summary");
+    let summary = mcap::read::Summary::read(&bytes).unwrap().expect("a summary");
     assert!(!summary.chunk_indexes.is_empty());
     for chunk in &summary.chunk_indexes {
         assert!(chunk.message_start_time >= START_NS, "{chunk:?}");
         assert!(!chunk.message_index_offsets.is_empty(), "{chunk:?}");
     }
-    assert!(summary
-        .stats
-        .is_some_and(|s| s.message_start_time == START_NS));
+    assert!(summary.stats.is_some_and(|s| s.message_start_time == START_NS));
 }
 
 #[test]

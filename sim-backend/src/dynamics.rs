@@ -28,15 +28,10 @@ fn mul3(a: &M3, b: &M3) -> M3 {
 /// needed for the small, well-conditioned matrices of a sub-step.
 fn expm3(m: &M3) -> M3 {
     let norm = m.iter().flatten().fold(0.0_f64, |acc, x| acc.max(x.abs()));
-    let squarings = if norm > 0.25 {
-        (norm / 0.25).log2().ceil() as u32
-    } else {
-        0
-    };
+    let squarings = if norm > 0.25 { (norm / 0.25).log2().ceil() as u32 } else { 0 };
     let scale = 0.5_f64.powi(squarings as i32);
     let scaled: M3 = core::array::from_fn(|i| core::array::from_fn(|j| m[i][j] * scale));
-    let mut sum: M3 =
-        core::array::from_fn(|i| core::array::from_fn(|j| f64::from(u8::from(i == j))));
+    let mut sum: M3 = core::array::from_fn(|i| core::array::from_fn(|j| f64::from(u8::from(i == j))));
     let mut term = sum;
     for n in 1..=20 {
         term = mul3(&term, &scaled);
@@ -57,16 +52,10 @@ impl HeldInputMap {
     /// The exact map over `h_s` seconds for inertia `j`, damping `b` and stiffness `k`
     /// (all at the handle axis).
     pub(crate) fn new(j_kgm2: f64, b_nms: f64, k_nm: f64, h_s: f64) -> Self {
-        let m: M3 = [
-            [0.0, h_s, 0.0],
-            [-k_nm / j_kgm2 * h_s, -b_nms / j_kgm2 * h_s, h_s / j_kgm2],
-            [0.0, 0.0, 0.0],
-        ];
+        let m: M3 =
+            [[0.0, h_s, 0.0], [-k_nm / j_kgm2 * h_s, -b_nms / j_kgm2 * h_s, h_s / j_kgm2], [0.0, 0.0, 0.0]];
         let e = expm3(&m);
-        Self {
-            phi: [[e[0][0], e[0][1]], [e[1][0], e[1][1]]],
-            gamma: [e[0][2], e[1][2]],
-        }
+        Self { phi: [[e[0][0], e[0][1]], [e[1][0], e[1][1]]], gamma: [e[0][2], e[1][2]] }
     }
 
     /// Applies the map to `(θ, θ̇)` with input torque `u`.
@@ -94,23 +83,14 @@ impl HeldInputMap {
 
     /// The map of `count` consecutive steps with the same input: `Φᵐ` and `Σ Φⁱ·Γ`.
     pub(crate) fn repeated(&self, count: u64) -> Self {
-        let mut out = Self {
-            phi: [[1.0, 0.0], [0.0, 1.0]],
-            gamma: [0.0, 0.0],
-        };
+        let mut out = Self { phi: [[1.0, 0.0], [0.0, 1.0]], gamma: [0.0, 0.0] };
         for _ in 0..count {
             let (g0, g1) = self.step(out.gamma[0], out.gamma[1], 1.0);
             let p = &self.phi;
             let q = out.phi;
             out.phi = [
-                [
-                    p[0][0] * q[0][0] + p[0][1] * q[1][0],
-                    p[0][0] * q[0][1] + p[0][1] * q[1][1],
-                ],
-                [
-                    p[1][0] * q[0][0] + p[1][1] * q[1][0],
-                    p[1][0] * q[0][1] + p[1][1] * q[1][1],
-                ],
+                [p[0][0] * q[0][0] + p[0][1] * q[1][0], p[0][0] * q[0][1] + p[0][1] * q[1][1]],
+                [p[1][0] * q[0][0] + p[1][1] * q[1][0], p[1][0] * q[0][1] + p[1][1] * q[1][1]],
             ];
             out.gamma = [g0, g1];
         }
@@ -146,10 +126,7 @@ mod tests {
         }
         let energy = 0.5 * k * x * x + 0.5 * j * v * v;
         let initial = 0.5 * k * 0.01;
-        assert!(
-            (energy - initial).abs() / initial < 1e-9,
-            "{energy} vs {initial}"
-        );
+        assert!((energy - initial).abs() / initial < 1e-9, "{energy} vs {initial}");
     }
 
     #[test]

@@ -6,10 +6,7 @@ use haptic_hal::OutOfRange;
 /// The hand's intent over time, measured from the start of the run.
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-#[cfg_attr(
-    feature = "serde",
-    serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)
-)]
+#[cfg_attr(feature = "serde", serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields))]
 pub enum Intent {
     /// Push with a constant torque (the paper's experiment: 0.5 N·m into the wall).
     ConstantPush {
@@ -79,50 +76,28 @@ impl Intent {
     /// The first field out of range.
     pub fn validate(&self) -> Result<(), OutOfRange> {
         match *self {
-            Self::ConstantPush { torque_nm } => {
-                finite("hand.intent.torque_nm", torque_nm).map(drop)
-            }
-            Self::RampPushHoldRelease {
-                peak_nm,
-                ramp_s,
-                hold_s,
-                release_s,
-            } => {
+            Self::ConstantPush { torque_nm } => finite("hand.intent.torque_nm", torque_nm).map(drop),
+            Self::RampPushHoldRelease { peak_nm, ramp_s, hold_s, release_s } => {
                 finite("hand.intent.peak_nm", peak_nm)?;
                 non_negative("hand.intent.ramp_s", ramp_s)?;
                 non_negative("hand.intent.hold_s", hold_s)?;
                 non_negative("hand.intent.release_s", release_s).map(drop)
             }
-            Self::Sinusoid {
-                offset_nm,
-                amplitude_nm,
-                frequency_hz,
-            } => {
+            Self::Sinusoid { offset_nm, amplitude_nm, frequency_hz } => {
                 finite("hand.intent.offset_nm", offset_nm)?;
                 finite("hand.intent.amplitude_nm", amplitude_nm)?;
                 non_negative("hand.intent.frequency_hz", frequency_hz).map(drop)
             }
-            Self::ConstantSpeed { speed_rad_s } => {
-                finite("hand.intent.speed_rad_s", speed_rad_s).map(drop)
-            }
+            Self::ConstantSpeed { speed_rad_s } => finite("hand.intent.speed_rad_s", speed_rad_s).map(drop),
         }
     }
 
     /// The hand's input at `t_s` seconds after the start.
     pub(crate) fn at(&self, t_s: f64) -> HandInput {
-        let push = |feedforward_nm| HandInput {
-            feedforward_nm,
-            reference_rad: 0.0,
-            reference_rad_s: 0.0,
-        };
+        let push = |feedforward_nm| HandInput { feedforward_nm, reference_rad: 0.0, reference_rad_s: 0.0 };
         match *self {
             Self::ConstantPush { torque_nm } => push(torque_nm),
-            Self::RampPushHoldRelease {
-                peak_nm,
-                ramp_s,
-                hold_s,
-                release_s,
-            } => {
+            Self::RampPushHoldRelease { peak_nm, ramp_s, hold_s, release_s } => {
                 let fraction = if t_s < ramp_s {
                     t_s / ramp_s
                 } else if t_s < ramp_s + hold_s {
@@ -134,11 +109,7 @@ impl Intent {
                 };
                 push(peak_nm * fraction)
             }
-            Self::Sinusoid {
-                offset_nm,
-                amplitude_nm,
-                frequency_hz,
-            } => {
+            Self::Sinusoid { offset_nm, amplitude_nm, frequency_hz } => {
                 push(offset_nm + amplitude_nm * (core::f64::consts::TAU * frequency_hz * t_s).sin())
             }
             Self::ConstantSpeed { speed_rad_s } => HandInput {
@@ -156,12 +127,7 @@ mod tests {
 
     #[test]
     fn ramp_push_hold_release_is_continuous_and_ends_at_zero() {
-        let intent = Intent::RampPushHoldRelease {
-            peak_nm: 1.0,
-            ramp_s: 0.5,
-            hold_s: 1.0,
-            release_s: 0.5,
-        };
+        let intent = Intent::RampPushHoldRelease { peak_nm: 1.0, ramp_s: 0.5, hold_s: 1.0, release_s: 0.5 };
         assert_eq!(intent.at(0.0).feedforward_nm, 0.0);
         assert!((intent.at(0.25).feedforward_nm - 0.5).abs() < 1e-12);
         assert_eq!(intent.at(1.0).feedforward_nm, 1.0);

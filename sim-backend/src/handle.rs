@@ -92,11 +92,7 @@ impl SimBuilder {
         positive("substep_ns", self.substep_ns as f64)?;
         let inertia = self.device.inertia_kgm2 + self.hand.inertia_kgm2;
         let damping = self.device.viscous_nms_per_rad + self.hand.damping_nms_per_rad;
-        let stiffness = if self.intent.has_reference() {
-            self.hand.stiffness_nm_per_rad
-        } else {
-            0.0
-        };
+        let stiffness = if self.intent.has_reference() { self.hand.stiffness_nm_per_rad } else { 0.0 };
         let substep_s = self.substep_ns as f64 * 1e-9;
         let t_ns = clock.now_ns();
         Ok(SimHandle {
@@ -125,8 +121,7 @@ impl SimBuilder {
     /// # Panics
     /// On a parameter out of range; use [`try_build`](Self::try_build) to handle that.
     pub fn build<C: Clock>(self, clock: C) -> SimHandle<C> {
-        self.try_build(clock)
-            .unwrap_or_else(|e| panic!("invalid simulator parameter: {e}"))
+        self.try_build(clock).unwrap_or_else(|e| panic!("invalid simulator parameter: {e}"))
     }
 }
 
@@ -265,13 +260,10 @@ impl<C: Clock> SimHandle<C> {
             }
             // The velocity alone follows v ↦ Φ₁₁·v + Γ₁·u: find the sub-step that crosses
             // zero, take the steps before it in one, and that one as a plain sub-step.
-            let before =
-                self.substep
-                    .steps_before_sign_change(v, input - coulomb * v.signum(), remaining);
+            let before = self.substep.steps_before_sign_change(v, input - coulomb * v.signum(), remaining);
             if before > 0 {
                 let map = self.composed(before);
-                (self.angle_rad, self.velocity_rad_s) =
-                    map.step(x, v, input - coulomb * v.signum());
+                (self.angle_rad, self.velocity_rad_s) = map.step(x, v, input - coulomb * v.signum());
                 self.t_ns += before * self.substep_ns;
                 remaining -= before;
             }

@@ -59,11 +59,7 @@ pub struct HandParams {
 
 impl Default for HandParams {
     fn default() -> Self {
-        Self {
-            inertia_kgm2: 5.0e-4,
-            damping_nms_per_rad: 0.03,
-            stiffness_nm_per_rad: 5.0,
-        }
+        Self { inertia_kgm2: 5.0e-4, damping_nms_per_rad: 0.03, stiffness_nm_per_rad: 5.0 }
     }
 }
 

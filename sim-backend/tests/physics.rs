@@ -6,10 +6,7 @@ use haptic_sim::{DeviceParams, HandParams, Intent, SimHandle};
 const MS: u64 = 1_000_000;
 
 fn frictionless() -> DeviceParams {
-    DeviceParams {
-        coulomb_nm: 0.0,
-        ..DeviceParams::default()
-    }
+    DeviceParams { coulomb_nm: 0.0, ..DeviceParams::default() }
 }
 
 #[test]
@@ -37,11 +34,7 @@ fn a_constant_push_accelerates_as_a_damped_inertia() {
             "v at {t_ms} ms: {} vs {v}",
             truth.velocity_rad_s
         );
-        assert!(
-            (truth.angle_rad - x).abs() < 1e-9 * v_inf,
-            "x at {t_ms} ms: {} vs {x}",
-            truth.angle_rad
-        );
+        assert!((truth.angle_rad - x).abs() < 1e-9 * v_inf, "x at {t_ms} ms: {} vs {x}", truth.angle_rad);
     }
 }
 
@@ -52,25 +45,11 @@ fn a_constant_push_accelerates_as_a_damped_inertia() {
 fn composed_sub_steps_equal_plain_sub_steps() {
     let clock_a = VirtualClock::new();
     let clock_b = VirtualClock::new();
-    let device = DeviceParams {
-        coulomb_nm: 0.05,
-        ..DeviceParams::default()
-    };
-    let build = |clock, intent| {
-        SimHandle::builder()
-            .device(device)
-            .intent(intent)
-            .build(clock)
-    };
+    let device = DeviceParams { coulomb_nm: 0.05, ..DeviceParams::default() };
+    let build = |clock, intent| SimHandle::builder().device(device).intent(intent).build(clock);
     let mut fast = build(&clock_a, Intent::ConstantPush { torque_nm: 0.1 });
-    let mut plain = build(
-        &clock_b,
-        Intent::Sinusoid {
-            offset_nm: 0.1,
-            amplitude_nm: 0.0,
-            frequency_hz: 0.0,
-        },
-    );
+    let mut plain =
+        build(&clock_b, Intent::Sinusoid { offset_nm: 0.1, amplitude_nm: 0.0, frequency_hz: 0.0 });
     fast.enable().unwrap();
     plain.enable().unwrap();
     let mut stuck_steps = 0;
@@ -86,33 +65,19 @@ fn composed_sub_steps_equal_plain_sub_steps() {
             handle.set_torque(NewtonMeters(command)).unwrap();
         }
         let (a, b) = (fast.truth().unwrap(), plain.truth().unwrap());
-        assert!(
-            (a.angle_rad - b.angle_rad).abs() < 1e-9,
-            "angle at step {k}: {a:?} vs {b:?}"
-        );
-        assert!(
-            (a.velocity_rad_s - b.velocity_rad_s).abs() < 1e-6,
-            "velocity at step {k}: {a:?} vs {b:?}"
-        );
+        assert!((a.angle_rad - b.angle_rad).abs() < 1e-9, "angle at step {k}: {a:?} vs {b:?}");
+        assert!((a.velocity_rad_s - b.velocity_rad_s).abs() < 1e-6, "velocity at step {k}: {a:?} vs {b:?}");
         stuck_steps += u32::from(a.velocity_rad_s == 0.0);
     }
-    assert!(
-        stuck_steps > 100,
-        "the test must exercise sticking ({stuck_steps} stuck steps)"
-    );
+    assert!(stuck_steps > 100, "the test must exercise sticking ({stuck_steps} stuck steps)");
 }
 
 #[test]
 fn coulomb_friction_holds_a_push_it_can_resist() {
     let clock = VirtualClock::new();
-    let device = DeviceParams {
-        coulomb_nm: 0.05,
-        ..DeviceParams::default()
-    };
-    let mut handle = SimHandle::builder()
-        .device(device)
-        .intent(Intent::ConstantPush { torque_nm: 0.04 })
-        .build(&clock);
+    let device = DeviceParams { coulomb_nm: 0.05, ..DeviceParams::default() };
+    let mut handle =
+        SimHandle::builder().device(device).intent(Intent::ConstantPush { torque_nm: 0.04 }).build(&clock);
     clock.set_ns(2_000 * MS);
     assert_eq!(handle.read_counts().unwrap(), 0);
     assert_eq!(handle.truth().unwrap().velocity_rad_s, 0.0);
@@ -122,22 +87,12 @@ fn coulomb_friction_holds_a_push_it_can_resist() {
 fn torque_is_saturated_refused_when_nan_and_zero_while_disabled() {
     let clock = VirtualClock::new();
     let mut handle = SimHandle::builder().build(&clock);
-    assert_eq!(
-        handle.set_torque(NewtonMeters(0.1)),
-        Err(haptic_hal::motor::ErrorKind::Disabled)
-    );
+    assert_eq!(handle.set_torque(NewtonMeters(0.1)), Err(haptic_hal::motor::ErrorKind::Disabled));
     handle.enable().unwrap();
     handle.set_torque(NewtonMeters(-50.0)).unwrap();
     assert_eq!(handle.applied_torque(), NewtonMeters(-2.0));
-    assert_eq!(
-        handle.set_torque(NewtonMeters(f64::NAN)),
-        Err(haptic_hal::motor::ErrorKind::InvalidCommand)
-    );
-    assert_eq!(
-        handle.applied_torque(),
-        NewtonMeters(-2.0),
-        "a refused command changes nothing"
-    );
+    assert_eq!(handle.set_torque(NewtonMeters(f64::NAN)), Err(haptic_hal::motor::ErrorKind::InvalidCommand));
+    assert_eq!(handle.applied_torque(), NewtonMeters(-2.0), "a refused command changes nothing");
     handle.disable().unwrap();
     assert_eq!(handle.applied_torque(), NewtonMeters(0.0));
 }
@@ -145,50 +100,33 @@ fn torque_is_saturated_refused_when_nan_and_zero_while_disabled() {
 #[test]
 fn the_encoder_floors_the_true_angle_to_counts() {
     let clock = VirtualClock::new();
-    let mut handle = SimHandle::builder()
-        .intent(Intent::ConstantPush { torque_nm: -0.3 })
-        .build(&clock);
+    let mut handle = SimHandle::builder().intent(Intent::ConstantPush { torque_nm: -0.3 }).build(&clock);
     let per_count = core::f64::consts::TAU / f64::from(handle.counts_per_rev());
     for t_ms in 1..200 {
         clock.set_ns(t_ms * MS);
         let counts = handle.read_counts().unwrap();
         let angle = handle.truth().unwrap().angle_rad;
-        assert_eq!(
-            counts,
-            (angle / per_count).floor() as i64,
-            "at {t_ms} ms, angle {angle}"
-        );
+        assert_eq!(counts, (angle / per_count).floor() as i64, "at {t_ms} ms, angle {angle}");
     }
-    assert!(
-        handle.read_counts().unwrap() < -100,
-        "the handle moved in the negative direction"
-    );
+    assert!(handle.read_counts().unwrap() < -100, "the handle moved in the negative direction");
 }
 
 #[test]
 fn encoder_noise_is_seeded() {
     let reads = |seed| {
         let clock = VirtualClock::new();
-        let device = DeviceParams {
-            encoder_noise_counts: 2.0,
-            ..DeviceParams::default()
-        };
+        let device = DeviceParams { encoder_noise_counts: 2.0, ..DeviceParams::default() };
         let mut handle = SimHandle::builder()
             .device(device)
             .intent(Intent::ConstantPush { torque_nm: 0.0 })
             .seed(seed)
             .build(&clock);
-        (0..100)
-            .map(|_| handle.read_counts().unwrap())
-            .collect::<Vec<_>>()
+        (0..100).map(|_| handle.read_counts().unwrap()).collect::<Vec<_>>()
     };
     assert_eq!(reads(1), reads(1));
     assert_ne!(reads(1), reads(2));
     let spread = reads(3).iter().map(|&c| c * c).sum::<i64>() as f64 / 100.0;
-    assert!(
-        spread > 1.0 && spread < 10.0,
-        "noise of 2 counts has a mean square of about 4.25: {spread}"
-    );
+    assert!(spread > 1.0 && spread < 10.0, "noise of 2 counts has a mean square of about 4.25: {spread}");
 }
 
 #[test]
@@ -205,40 +143,21 @@ fn the_hand_tracks_a_constant_speed_motion() {
     // It pulls just hard enough to overcome the device's friction, in the direction of motion.
     let device = DeviceParams::default();
     let friction = device.coulomb_nm + device.viscous_nms_per_rad * 0.5;
-    assert!(
-        (truth.hand_torque_nm + friction).abs() < 0.2 * friction,
-        "{truth:?}"
-    );
+    assert!((truth.hand_torque_nm + friction).abs() < 0.2 * friction, "{truth:?}");
 }
 
 #[test]
 fn out_of_range_parameters_are_refused_by_name() {
     let clock = VirtualClock::new();
-    let bad = DeviceParams {
-        inertia_kgm2: -1.0,
-        ..DeviceParams::default()
-    };
-    let error = SimHandle::builder()
-        .device(bad)
-        .try_build(&clock)
-        .unwrap_err();
+    let bad = DeviceParams { inertia_kgm2: -1.0, ..DeviceParams::default() };
+    let error = SimHandle::builder().device(bad).try_build(&clock).unwrap_err();
     assert_eq!(error.name, "device.inertia_kgm2");
-    let bad = HandParams {
-        damping_nms_per_rad: f64::NAN,
-        ..HandParams::default()
-    };
+    let bad = HandParams { damping_nms_per_rad: f64::NAN, ..HandParams::default() };
     assert_eq!(
-        SimHandle::builder()
-            .hand(bad)
-            .try_build(&clock)
-            .unwrap_err()
-            .name,
+        SimHandle::builder().hand(bad).try_build(&clock).unwrap_err().name,
         "hand.damping_nms_per_rad"
     );
-    let error = SimHandle::builder()
-        .intent(Intent::ConstantPush {
-            torque_nm: f64::INFINITY,
-        })
-        .try_build(&clock);
+    let error =
+        SimHandle::builder().intent(Intent::ConstantPush { torque_nm: f64::INFINITY }).try_build(&clock);
     assert_eq!(error.unwrap_err().name, "hand.intent.torque_nm");
 }

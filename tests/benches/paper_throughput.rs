@@ -8,35 +8,56 @@ use haptic_cli::simulate::run_into;
 use haptic_driver::rate::DownsampleRule;
 use haptic_driver::scheme::SchemeKind;
 use haptic_driver::telemetry::NullSink;
+use haptic_logger::writer::{McapSink, RecordingOptions, RunInfo};
 use haptic_tests::paper_with;
+use std::collections::BTreeMap;
 
 fn paper_experiment(c: &mut Criterion) {
     let mut group = c.benchmark_group("paper_experiment_5s");
     let cases = [
-        (
-            "wave_mean",
-            paper_with(SchemeKind::Wave, |s| s.downsample = DownsampleRule::Mean),
-        ),
-        (
-            "wave_first",
-            paper_with(SchemeKind::Wave, |s| s.downsample = DownsampleRule::First),
-        ),
-        (
-            "conventional_b2",
-            paper_with(SchemeKind::Conventional, |s| s.damping_nms_per_rad = 2.0),
-        ),
+        ("wave_mean", paper_with(SchemeKind::Wave, |s| s.downsample = DownsampleRule::Mean)),
+        ("wave_first", paper_with(SchemeKind::Wave, |s| s.downsample = DownsampleRule::First)),
+        ("conventional_b2", paper_with(SchemeKind::Conventional, |s| s.damping_nms_per_rad = 2.0)),
         ("single_rate", paper_with(SchemeKind::SingleRate, |_| {})),
     ];
     for (name, scenario) in cases {
         let resolved = scenario.resolve().expect("valid scenario");
         let ticks = (scenario.duration_s / scenario.period_s).round() as u64;
         group.throughput(Throughput::Elements(ticks));
-        group.bench_function(name, |b| {
-            b.iter(|| run_into(black_box(&resolved), NullSink).expect("run"))
-        });
+        group.bench_function(name, |b| b.iter(|| run_into(black_box(&resolved), NullSink).expect("run")));
     }
     group.finish();
 }
 
-criterion_group!(benches, paper_experiment);
+/// The paper's experiment recorded with the default options (`/handle`, `/wave`, `/energy` at
+/// 1 kHz, `/tf` and `/scene` at 60 Hz), file finalized. Target: at least 250× real time.
+fn recorded(c: &mut Criterion) {
+    let scenario = paper_with(SchemeKind::Wave, |_| {});
+    let resolved = scenario.resolve().expect("valid scenario");
+    let path = std::env::temp_dir().join(format!("haptic-bench-{}.mcap", std::process::id()));
+    let mut group = c.benchmark_group("paper_experiment_5s_recorded");
+    group.sample_size(20);
+    group.throughput(Throughput::Elements((scenario.duration_s / scenario.period_s).round() as u64));
+    group.bench_function("wave_mean_mcap", |b| {
+        b.iter(|| {
+            let info = RunInfo {
+                start_epoch_ns: 1_700_000_000_000_000_000,
+                scheme: "wave".into(),
+                wall_surface_rad: resolved.wall.surface_rad(),
+                parameters: BTreeMap::new(),
+                attachments: Vec::new(),
+            };
+            let mut sink = McapSink::create(&path, info, RecordingOptions::default()).expect("create");
+            run_into(&resolved, &mut sink).expect("run");
+            sink.finish().expect("finish")
+        });
+    });
+    group.finish();
+    if let Ok(meta) = std::fs::metadata(&path) {
+        println!("recording size: {} bytes for {} simulated s", meta.len(), scenario.duration_s);
+    }
+    let _ = std::fs::remove_file(&path);
+}
+
+criterion_group!(benches, paper_experiment, recorded);
 criterion_main!(benches);

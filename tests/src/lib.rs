@@ -9,10 +9,7 @@ use haptic_driver::scheme::SchemeKind;
 /// The paper's experiment (Sec. V) with `scheme`, adjusted by `edit`.
 #[must_use]
 pub fn paper_with(scheme: SchemeKind, edit: impl FnOnce(&mut Scenario)) -> Scenario {
-    let mut scenario = Scenario {
-        scheme,
-        ..Scenario::default()
-    };
+    let mut scenario = Scenario { scheme, ..Scenario::default() };
     edit(&mut scenario);
     scenario
 }

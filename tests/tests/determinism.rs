@@ -27,11 +27,7 @@ fn bits(tick: &TickSample) -> Vec<u64> {
 
 #[test]
 fn two_runs_with_the_same_seed_are_identical() {
-    for scheme in [
-        SchemeKind::Wave,
-        SchemeKind::Conventional,
-        SchemeKind::SingleRate,
-    ] {
+    for scheme in [SchemeKind::Wave, SchemeKind::Conventional, SchemeKind::SingleRate] {
         let scenario = paper_with(scheme, |s| {
             s.device.encoder_noise_counts = 0.7;
             s.seed = 42;
@@ -56,10 +52,5 @@ fn a_different_seed_gives_a_different_run() {
         }))
     };
     let (a, b) = (with_seed(1), with_seed(2));
-    assert!(a
-        .recording
-        .ticks
-        .iter()
-        .zip(&b.recording.ticks)
-        .any(|(x, y)| bits(x) != bits(y)));
+    assert!(a.recording.ticks.iter().zip(&b.recording.ticks).any(|(x, y)| bits(x) != bits(y)));
 }

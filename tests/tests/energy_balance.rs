@@ -25,29 +25,15 @@ fn wave_energies_match_the_power_identity_on_both_sides() {
         let e = run(&paper_with(SchemeKind::Wave, |s| s.downsample = rule));
         let (t, t_ve) = (e.summary.period_s, e.summary.ve_period_s);
         // haptic side: Σ T·(u_l² − v_l²)/2 is the sampled power Σ f·ẋ·T
-        let haptic: f64 = e
-            .recording
-            .ticks
-            .iter()
-            .map(|k| t * wave_power(k.wave.unwrap()))
-            .sum();
+        let haptic: f64 = e.recording.ticks.iter().map(|k| t * wave_power(k.wave.unwrap())).sum();
         assert!(
             (haptic - e.outcome.energy.sampled_j()).abs() < 1e-9,
             "{haptic} vs {}",
             e.outcome.energy.sampled_j()
         );
         // VE side: Σ T_ve·(u_r² − v_r²)/2 is the VE energy Σ ẋ_ve·f_ve·T_ve
-        let ve: f64 = e
-            .recording
-            .ve
-            .iter()
-            .map(|s| t_ve * wave_power(s.ve.wave.unwrap()))
-            .sum();
-        assert!(
-            (ve - e.summary.ve_energy_final_j).abs() < 1e-9,
-            "{ve} vs {}",
-            e.summary.ve_energy_final_j
-        );
+        let ve: f64 = e.recording.ve.iter().map(|s| t_ve * wave_power(s.ve.wave.unwrap())).sum();
+        assert!((ve - e.summary.ve_energy_final_j).abs() < 1e-9, "{ve} vs {}", e.summary.ve_energy_final_j);
         // and the ledger closes: device = VE + transform + hold
         let s = &e.summary;
         let sum = s.ve_energy_final_j + s.transform_energy_final_j + s.hold_energy_final_j;
@@ -61,14 +47,9 @@ fn wave_energies_match_the_power_identity_on_both_sides() {
 /// (≥ 0). So with the mean downsampler it is never negative, at any step.
 #[test]
 fn the_mean_rate_transitions_never_create_energy() {
-    let e = run(&paper_with(SchemeKind::Wave, |s| {
-        s.downsample = DownsampleRule::Mean
-    }));
+    let e = run(&paper_with(SchemeKind::Wave, |s| s.downsample = DownsampleRule::Mean));
     for tick in &e.recording.ticks {
-        assert!(
-            tick.energy.transform_j >= -1e-12,
-            "E_transform < 0 at {tick:?}"
-        );
+        assert!(tick.energy.transform_j >= -1e-12, "E_transform < 0 at {tick:?}");
     }
 }
 
@@ -81,11 +62,6 @@ fn the_first_sample_rate_transitions_create_energy_in_push_release() {
         s.downsample = DownsampleRule::First;
         s.scenario = haptic_cli::scenario::Preset::PushRelease;
     }));
-    let min = e
-        .recording
-        .ticks
-        .iter()
-        .map(|t| t.energy.transform_j)
-        .fold(f64::INFINITY, f64::min);
+    let min = e.recording.ticks.iter().map(|t| t.energy.transform_j).fold(f64::INFINITY, f64::min);
     assert!(min < -1e-3, "min E_transform = {min} J");
 }

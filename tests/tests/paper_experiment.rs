@@ -14,33 +14,22 @@ fn the_wave_scheme_renders_the_wall_stably_and_passively() {
         let e = run(&paper_with(SchemeKind::Wave, |s| s.downsample = rule));
         let s = &e.summary;
         assert!(s.stable, "{rule:?}: {s:#?}");
-        assert!(
-            s.device_energy_min_j >= -ENERGY_ROUNDING_J,
-            "{rule:?}: {s:#?}"
-        );
+        assert!(s.device_energy_min_j >= -ENERGY_ROUNDING_J, "{rule:?}: {s:#?}");
         for tick in &e.recording.ticks {
-            assert!(
-                tick.energy.device_j >= -ENERGY_ROUNDING_J,
-                "{rule:?}: E_dev < 0 at {tick:?}"
-            );
+            assert!(tick.energy.device_j >= -ENERGY_ROUNDING_J, "{rule:?}: E_dev < 0 at {tick:?}");
         }
         // It is a wall: the handle is held near the surface, not pushed through. (Position
         // drift lets the wall be felt a little off its surface: with the paper's downsampler
         // about 15 mrad before it on the default device.)
         let off_surface = e.outcome.final_angle_rad - std::f64::consts::FRAC_PI_2;
-        assert!(
-            off_surface.abs() < 0.05,
-            "{rule:?}: {off_surface} rad from the surface"
-        );
+        assert!(off_surface.abs() < 0.05, "{rule:?}: {off_surface} rad from the surface");
         assert_eq!(s.saturated_steps, e.outcome.saturated_ticks);
     }
 }
 
 #[test]
 fn the_conventional_scheme_without_damping_is_unstable() {
-    let e = run(&paper_with(SchemeKind::Conventional, |s| {
-        s.damping_nms_per_rad = 0.0
-    }));
+    let e = run(&paper_with(SchemeKind::Conventional, |s| s.damping_nms_per_rad = 0.0));
     let s = &e.summary;
     assert!(!s.stable, "{s:#?}");
     // and it is active: the device hands the operator energy it never received
@@ -50,9 +39,7 @@ fn the_conventional_scheme_without_damping_is_unstable() {
 #[test]
 fn the_conventional_scheme_with_enough_damping_is_stable() {
     // B = 2 N·m·s/rad: below about 1.5 the contact chatters (see README's table).
-    let e = run(&paper_with(SchemeKind::Conventional, |s| {
-        s.damping_nms_per_rad = 2.0
-    }));
+    let e = run(&paper_with(SchemeKind::Conventional, |s| s.damping_nms_per_rad = 2.0));
     assert!(e.summary.stable, "{:#?}", e.summary);
 }
 
@@ -68,22 +55,10 @@ fn the_single_rate_reference_is_stable() {
 
 #[test]
 fn the_mean_downsampler_drifts_and_chatters_less_than_the_papers() {
-    let mean = run(&paper_with(SchemeKind::Wave, |s| {
-        s.downsample = DownsampleRule::Mean
-    }))
-    .summary;
-    let first = run(&paper_with(SchemeKind::Wave, |s| {
-        s.downsample = DownsampleRule::First
-    }))
-    .summary;
-    assert!(
-        mean.residual_oscillation_rad < first.residual_oscillation_rad,
-        "{mean:#?}\n{first:#?}"
-    );
-    assert!(
-        mean.position_drift_rad.abs() < first.position_drift_rad.abs(),
-        "{mean:#?}\n{first:#?}"
-    );
+    let mean = run(&paper_with(SchemeKind::Wave, |s| s.downsample = DownsampleRule::Mean)).summary;
+    let first = run(&paper_with(SchemeKind::Wave, |s| s.downsample = DownsampleRule::First)).summary;
+    assert!(mean.residual_oscillation_rad < first.residual_oscillation_rad, "{mean:#?}\n{first:#?}");
+    assert!(mean.position_drift_rad.abs() < first.position_drift_rad.abs(), "{mean:#?}\n{first:#?}");
 }
 
 #[test]

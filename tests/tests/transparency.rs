@@ -10,9 +10,7 @@ fn drag(scheme: SchemeKind, damping: f64) -> f64 {
         s.damping_nms_per_rad = damping;
     }));
     assert!(e.summary.stable, "{scheme:?}: {:#?}", e.summary);
-    e.summary
-        .free_space_drag_nm
-        .expect("free-space runs report drag")
+    e.summary.free_space_drag_nm.expect("free-space runs report drag")
 }
 
 #[test]
@@ -21,14 +19,8 @@ fn the_wave_scheme_adds_no_drag_the_conventional_damper_does() {
     let single_rate = drag(SchemeKind::SingleRate, 0.0);
     let wave = drag(SchemeKind::Wave, 0.0);
     let conventional = drag(SchemeKind::Conventional, 2.0);
-    assert!(
-        (single_rate - friction).abs() < 0.2 * friction,
-        "single-rate {single_rate}"
-    );
+    assert!((single_rate - friction).abs() < 0.2 * friction, "single-rate {single_rate}");
     assert!(wave.abs() < 2.0 * friction, "wave {wave}");
     // the damper's B·ẋ = 2 × 0.5 = 1 N·m, on top of friction
-    assert!(
-        (conventional - 1.0 - friction).abs() < 0.05,
-        "conventional {conventional}"
-    );
+    assert!((conventional - 1.0 - friction).abs() < 0.05, "conventional {conventional}");
 }

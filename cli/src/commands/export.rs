@@ -8,9 +8,7 @@ use crate::args::ExportArgs;
 /// # Errors
 /// [`Failure::BadInput`] if the file is not a valid recording or the folder cannot be written.
 pub fn export(args: &ExportArgs) -> Result<(), Failure> {
-    let written = open(&args.file)?
-        .export_csv(&args.csv)
-        .map_err(|e| Failure::BadInput(e.to_string()))?;
+    let written = open(&args.file)?.export_csv(&args.csv).map_err(|e| Failure::BadInput(e.to_string()))?;
     for path in written {
         println!("{}", path.display());
     }

@@ -11,18 +11,12 @@ use std::fmt::Write;
 pub fn inspect(args: &InspectArgs) -> Result<(), Failure> {
     let report = open(&args.file)?.inspect();
     if args.json {
-        println!(
-            "{}",
-            serde_json::to_string_pretty(&report).map_err(|e| Failure::Failed(e.to_string()))?
-        );
+        println!("{}", serde_json::to_string_pretty(&report).map_err(|e| Failure::Failed(e.to_string()))?);
         return Ok(());
     }
     let mut out = String::new();
-    let _ = writeln!(
-        out,
-        "{}: {} messages over {:.3} s",
-        report.path, report.message_count, report.duration_s
-    );
+    let _ =
+        writeln!(out, "{}: {} messages over {:.3} s", report.path, report.message_count, report.duration_s);
     for c in &report.channels {
         let _ = writeln!(
             out,
@@ -34,18 +28,11 @@ pub fn inspect(args: &InspectArgs) -> Result<(), Failure> {
         let _ = writeln!(out, "metadata {name}: {} entries", values.len());
     }
     for a in &report.attachments {
-        let _ = writeln!(
-            out,
-            "attachment {} ({}, {} bytes)",
-            a.name, a.media_type, a.bytes
-        );
+        let _ = writeln!(out, "attachment {} ({}, {} bytes)", a.name, a.media_type, a.bytes);
     }
     let audit = &report.energy_audit;
     let reported = |x: Option<f64>| {
-        x.map_or_else(
-            || "not reported".to_owned(),
-            |x| format!("{:.6} mJ reported", x * 1e3),
-        )
+        x.map_or_else(|| "not reported".to_owned(), |x| format!("{:.6} mJ reported", x * 1e3))
     };
     let _ = writeln!(out, "energy audit (recomputed from /handle):");
     let _ = writeln!(
@@ -63,11 +50,7 @@ pub fn inspect(args: &InspectArgs) -> Result<(), Failure> {
     let _ = writeln!(
         out,
         "  {}",
-        if audit.matches {
-            "matches the run's report"
-        } else {
-            "DOES NOT match the run's report"
-        }
+        if audit.matches { "matches the run's report" } else { "DOES NOT match the run's report" }
     );
     print!("{out}");
     Ok(())

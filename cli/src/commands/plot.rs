@@ -33,10 +33,7 @@ fn series(
         .topic(topic)
         .filter_map(|m| {
             let y = m.value.get(field)?.as_f64()?;
-            Some((
-                (m.log_time_ns.saturating_sub(t0)) as f64 * 1e-9,
-                (y - offset) * scale,
-            ))
+            Some(((m.log_time_ns.saturating_sub(t0)) as f64 * 1e-9, (y - offset) * scale))
         })
         .collect();
     let step = all.len().div_ceil(MAX_POINTS).max(1);
@@ -53,9 +50,7 @@ fn panel<DB: DrawingBackend>(
     let (mut lo, mut hi) = lines
         .iter()
         .flat_map(|l| l.points.iter().map(|p| p.1))
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), y| {
-            (lo.min(y), hi.max(y))
-        });
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), y| (lo.min(y), hi.max(y)));
     if !lo.is_finite() {
         (lo, hi) = (-1.0, 1.0);
     }
@@ -77,15 +72,10 @@ fn panel<DB: DrawingBackend>(
     for line in lines {
         let color = line.color;
         chart
-            .draw_series(LineSeries::new(
-                line.points.iter().copied(),
-                color.stroke_width(2),
-            ))
+            .draw_series(LineSeries::new(line.points.iter().copied(), color.stroke_width(2)))
             .map_err(|e| e.to_string())?
             .label(line.label)
-            .legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2))
-            });
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2)));
     }
     chart
         .configure_series_labels()
@@ -96,29 +86,14 @@ fn panel<DB: DrawingBackend>(
         .map_err(|e| e.to_string())
 }
 
-fn draw<DB: DrawingBackend>(
-    root: &DrawingArea<DB, Shift>,
-    recording: &Recording,
-) -> Result<(), String> {
+fn draw<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, recording: &Recording) -> Result<(), String> {
     root.fill(&WHITE).map_err(|e| e.to_string())?;
     let run = recording.metadata().get("run");
     let parameter = |key: &str| run.and_then(|m| m.get(key)).cloned().unwrap_or_default();
-    let surface: f64 = parameter("wall.surface_rad")
-        .parse()
-        .unwrap_or(core::f64::consts::FRAC_PI_2);
-    let t0 = recording
-        .messages()
-        .iter()
-        .map(|m| m.log_time_ns)
-        .min()
-        .unwrap_or(0);
-    let t_end = recording
-        .messages()
-        .iter()
-        .map(|m| m.log_time_ns)
-        .max()
-        .unwrap_or(0)
-        .saturating_sub(t0) as f64
+    let surface: f64 = parameter("wall.surface_rad").parse().unwrap_or(core::f64::consts::FRAC_PI_2);
+    let t0 = recording.messages().iter().map(|m| m.log_time_ns).min().unwrap_or(0);
+    let t_end = recording.messages().iter().map(|m| m.log_time_ns).max().unwrap_or(0).saturating_sub(t0)
+        as f64
         * 1e-9;
     let title = format!(
         "{} scheme: T = {} s, n = {}, b = {}, K = {}, D = {}",
@@ -129,10 +104,7 @@ fn draw<DB: DrawingBackend>(
         parameter("wall.stiffness_nm_per_rad"),
         parameter("wall.damping_nms_per_rad"),
     );
-    let areas = root
-        .titled(&title, ("sans-serif", 20))
-        .map_err(|e| e.to_string())?
-        .split_evenly((3, 1));
+    let areas = root.titled(&title, ("sans-serif", 20)).map_err(|e| e.to_string())?.split_evenly((3, 1));
     let blue = RGBColor(31, 119, 180);
     let orange = RGBColor(255, 127, 14);
     panel(
@@ -176,16 +148,8 @@ fn draw<DB: DrawingBackend>(
         "wave variables (haptic side)",
         "√W",
         &[
-            Line {
-                label: "u_l",
-                color: blue,
-                points: series(recording, "/wave", "u_l", 0.0, 1.0, t0),
-            },
-            Line {
-                label: "v_l",
-                color: orange,
-                points: series(recording, "/wave", "v_l", 0.0, 1.0, t0),
-            },
+            Line { label: "u_l", color: blue, points: series(recording, "/wave", "u_l", 0.0, 1.0, t0) },
+            Line { label: "v_l", color: orange, points: series(recording, "/wave", "v_l", 0.0, 1.0, t0) },
         ],
         t_end,
     )?;
@@ -198,11 +162,7 @@ fn draw<DB: DrawingBackend>(
 /// [`Failure::BadInput`] for an unreadable recording or an output that is not `.png`/`.svg`;
 /// [`Failure::Failed`] if drawing fails.
 pub fn plot(args: &PlotArgs) -> Result<(), Failure> {
-    let extension = args
-        .output
-        .extension()
-        .and_then(|e| e.to_str())
-        .map(str::to_ascii_lowercase);
+    let extension = args.output.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
     if !matches!(extension.as_deref(), Some("png" | "svg")) {
         return Err(Failure::BadInput(format!(
             "{}: the figure must end in .png or .svg",
@@ -211,19 +171,12 @@ pub fn plot(args: &PlotArgs) -> Result<(), Failure> {
     }
     let recording = open(&args.file)?;
     // The font ships inside the binary, so figures look the same on every machine.
-    let _ =
-        plotters::style::register_font("sans-serif", FontStyle::Normal, dejavu::sans::regular());
+    let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, dejavu::sans::regular());
     let size = (1100, 1000);
     let drawn = if extension.as_deref() == Some("png") {
-        draw(
-            &BitMapBackend::new(&args.output, size).into_drawing_area(),
-            &recording,
-        )
+        draw(&BitMapBackend::new(&args.output, size).into_drawing_area(), &recording)
     } else {
-        draw(
-            &SVGBackend::new(&args.output, size).into_drawing_area(),
-            &recording,
-        )
+        draw(&SVGBackend::new(&args.output, size).into_drawing_area(), &recording)
     };
     drawn.map_err(|e| Failure::Failed(format!("cannot draw {}: {e}", args.output.display())))?;
     println!("{}", args.output.display());

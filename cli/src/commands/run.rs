@@ -54,24 +54,13 @@ impl Signals {
 /// What the recording says about the run: every parameter, and the scenario as a file.
 fn run_info(resolved: &Resolved) -> RunInfo {
     let scenario = &resolved.scenario;
-    let mut parameters: BTreeMap<String, String> = serde_json::to_value(scenario)
-        .map(|v| flatten(&v).into_iter().collect())
-        .unwrap_or_default();
+    let mut parameters: BTreeMap<String, String> =
+        serde_json::to_value(scenario).map(|v| flatten(&v).into_iter().collect()).unwrap_or_default();
     parameters.insert("version".into(), env!("CARGO_PKG_VERSION").into());
-    parameters.insert(
-        "resolved.initial_angle_rad".into(),
-        resolved.initial_angle_rad.to_string(),
-    );
-    parameters.insert(
-        "resolved.substep_ns".into(),
-        resolved.substep_ns.to_string(),
-    );
+    parameters.insert("resolved.initial_angle_rad".into(), resolved.initial_angle_rad.to_string());
+    parameters.insert("resolved.substep_ns".into(), resolved.substep_ns.to_string());
     if let Ok(intent) = serde_json::to_value(resolved.intent) {
-        parameters.extend(
-            flatten(&intent)
-                .into_iter()
-                .map(|(k, v)| (format!("resolved.intent.{k}"), v)),
-        );
+        parameters.extend(flatten(&intent).into_iter().map(|(k, v)| (format!("resolved.intent.{k}"), v)));
     }
     let toml = toml::to_string(scenario).unwrap_or_default();
     RunInfo {
@@ -96,22 +85,11 @@ fn close_recording(sink: McapSink, summary: Option<&RunSummary>) -> Result<Write
         let text = if summary.stable {
             "classified stable".to_owned()
         } else {
-            format!(
-                "instability detected: run classified unstable ({})",
-                summary.verdict
-            )
+            format!("instability detected: run classified unstable ({})", summary.verdict)
         };
-        sink.log(
-            if summary.stable {
-                level::INFO
-            } else {
-                level::WARNING
-            },
-            text,
-        );
-        let values = serde_json::to_value(summary)
-            .map(|v| flatten(&v).into_iter().collect())
-            .unwrap_or_default();
+        sink.log(if summary.stable { level::INFO } else { level::WARNING }, text);
+        let values =
+            serde_json::to_value(summary).map(|v| flatten(&v).into_iter().collect()).unwrap_or_default();
         sink.metadata("summary", values);
     }
     sink.finish().map_err(|e| Failure::Failed(e.to_string()))
@@ -122,12 +100,8 @@ fn close_recording(sink: McapSink, summary: Option<&RunSummary>) -> Result<Write
 /// # Errors
 /// [`Failure`] with the exit status to use.
 pub fn run(args: &RunArgs) -> Result<(), Failure> {
-    let scenario = args
-        .scenario()
-        .map_err(|e| Failure::BadInput(e.to_string()))?;
-    let resolved = scenario
-        .resolve()
-        .map_err(|e| Failure::BadInput(e.to_string()))?;
+    let scenario = args.scenario().map_err(|e| Failure::BadInput(e.to_string()))?;
+    let resolved = scenario.resolve().map_err(|e| Failure::BadInput(e.to_string()))?;
     let signals = Signals::register()?;
     let sink = if args.no_record {
         None
@@ -143,26 +117,16 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
         (Some(sink), Err(_)) => Some(close_recording(sink, None)?),
         (None, _) => None,
     };
-    let (_, summary) =
-        result.map_err(|e| Failure::Failed(format!("run failed: {e}; motor disabled")))?;
+    let (_, summary) = result.map_err(|e| Failure::Failed(format!("run failed: {e}; motor disabled")))?;
     if args.json {
-        let json =
-            serde_json::to_string_pretty(&summary).map_err(|e| Failure::Failed(e.to_string()))?;
+        let json = serde_json::to_string_pretty(&summary).map_err(|e| Failure::Failed(e.to_string()))?;
         println!("{json}");
     } else {
         let downsample = match scenario.downsample {
             DownsampleRule::First => "first",
             DownsampleRule::Mean => "mean",
         };
-        print!(
-            "{}",
-            report::readable(
-                &summary,
-                downsample,
-                scenario.b,
-                scenario.damping_nms_per_rad
-            )
-        );
+        print!("{}", report::readable(&summary, downsample, scenario.b, scenario.damping_nms_per_rad));
         if let Some(stats) = &stats {
             let total: u64 = stats.messages.values().sum();
             println!("recorded {} ({total} messages)", stats.path.display());

@@ -32,12 +32,7 @@ pub struct PowerHaptic {
 impl PowerHaptic {
     /// The haptic half at control period `period_s`, ratio `n`, controller damper `damping`.
     #[must_use]
-    pub fn new(
-        period_s: f64,
-        n: RateRatio,
-        rule: DownsampleRule,
-        damping_nms_per_rad: f64,
-    ) -> Self {
+    pub fn new(period_s: f64, n: RateRatio, rule: DownsampleRule, damping_nms_per_rad: f64) -> Self {
         Self {
             velocity: BackwardDifference::new(period_s),
             downsampler: Downsampler::new(rule, n),
@@ -61,10 +56,7 @@ impl HapticHalf for PowerHaptic {
     fn step<P: Port<PowerSample, f64>>(&mut self, position_rad: f64, port: &mut P) -> HapticOutput {
         let velocity = self.velocity.update(position_rad);
         if let Some(velocity_rad_s) = self.downsampler.push(velocity) {
-            port.send(PowerSample {
-                position_rad,
-                velocity_rad_s,
-            });
+            port.send(PowerSample { position_rad, velocity_rad_s });
         }
         if let Some(force) = port.recv() {
             self.hold.set(force);

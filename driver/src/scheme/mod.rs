@@ -66,11 +66,7 @@ pub trait HapticHalf {
     /// Resets to rest at the first measured position.
     fn start(&mut self, position_rad: f64);
     /// One control step at a newly measured position. Allocation-free and non-blocking.
-    fn step<P: Port<Self::Up, Self::Down>>(
-        &mut self,
-        position_rad: f64,
-        port: &mut P,
-    ) -> HapticOutput;
+    fn step<P: Port<Self::Up, Self::Down>>(&mut self, position_rad: f64, port: &mut P) -> HapticOutput;
 }
 
 /// The half of a scheme that runs once per VE period, on each message from the haptic half.
@@ -146,11 +142,7 @@ impl SchemeConfig {
     ) -> Result<Self, OutOfRange> {
         let period_ns = period_s * 1e9;
         if !(1.0..1e15).contains(&period_ns) {
-            return Err(OutOfRange::new(
-                "period",
-                period_s,
-                "finite, >= 1e-9 s and < 1e6 s",
-            ));
+            return Err(OutOfRange::new("period", period_s, "finite, >= 1e-9 s and < 1e6 s"));
         }
         Ok(Self {
             kind,
@@ -193,12 +185,7 @@ impl SchemeConfig {
                 wave::WaveVe::new(self.b, t * f64::from(self.n.get()), wall),
             ),
             SchemeKind::Conventional => visitor.visit(
-                conventional::PowerHaptic::new(
-                    t,
-                    self.n,
-                    self.downsample,
-                    self.damping_nms_per_rad,
-                ),
+                conventional::PowerHaptic::new(t, self.n, self.downsample, self.damping_nms_per_rad),
                 conventional::PowerVe::new(t * f64::from(self.n.get()), wall),
             ),
             SchemeKind::SingleRate => {
@@ -232,10 +219,7 @@ pub(crate) struct BackwardDifference {
 
 impl BackwardDifference {
     pub(crate) fn new(period_s: f64) -> Self {
-        Self {
-            previous_rad: 0.0,
-            inv_period: 1.0 / period_s,
-        }
+        Self { previous_rad: 0.0, inv_period: 1.0 / period_s }
     }
 
     pub(crate) fn start(&mut self, position_rad: f64) {

@@ -56,11 +56,7 @@ impl HapticHalf for WaveHaptic {
         if let Some(v_r) = port.recv() {
             self.hold.set(v_r);
         }
-        HapticOutput {
-            force_nm,
-            velocity_rad_s: velocity,
-            wave: Some(Wave { u: u_l, v: v_l }),
-        }
+        HapticOutput { force_nm, velocity_rad_s: velocity, wave: Some(Wave { u: u_l, v: v_l }) }
     }
 }
 
@@ -82,12 +78,7 @@ impl WaveVe {
     /// The VE half at impedance `b` and VE period `period_s`.
     #[must_use]
     pub fn new(b: WaveImpedance, period_s: f64, wall: VirtualWall) -> Self {
-        Self {
-            b,
-            period_s,
-            wall,
-            position_rad: 0.0,
-        }
+        Self { b, period_s, wall, position_rad: 0.0 }
     }
 }
 
@@ -101,9 +92,7 @@ impl VeHalf for WaveVe {
 
     fn step(&mut self, u_r: f64) -> (f64, VeOutput) {
         let w = self.b.sqrt_2b() * u_r;
-        let (velocity, force) =
-            self.wall
-                .wave_response(self.position_rad, w, self.b.b(), self.period_s);
+        let (velocity, force) = self.wall.wave_response(self.position_rad, w, self.b.b(), self.period_s);
         let (_, v_r) = self.b.environment_side(u_r, force);
         self.position_rad += velocity * self.period_s;
         let output = VeOutput {

@@ -1,0 +1,76 @@
+"""Independent check of haptic recordings with the PyPI `mcap` reader and `jsonschema`.
+
+For each file: it reads with CRC validation; every chunk has messages, a time range and a
+message index (Foxglove refuses others); log times are never 0 and never go backwards on a
+channel; every message validates against its channel's own schema; every foxglove.* message
+also validates against Foxglove's published schema of that name.
+
+usage: python3 check_recording.py FOXGLOVE_SCHEMA_DIR FILE.mcap...
+"""
+
+import json
+import sys
+from pathlib import Path
+
+import jsonschema
+from mcap.reader import make_reader
+
+
+def check(path: Path, published: dict) -> list:
+    problems = []
+    with path.open("rb") as f:
+        reader = make_reader(f, validate_crcs=True)
+        summary = reader.get_summary()
+        if summary is None or not summary.chunk_indexes:
+            return [f"{path}: no summary or no chunk index"]
+        for chunk in summary.chunk_indexes:
+            if chunk.message_start_time == 0 or not chunk.message_index_offsets:
+                problems.append(f"{path}: chunk at {chunk.chunk_start_offset} has no messages or time range")
+        validators = {}
+        last_time = {}
+        count = 0
+        for schema, channel, message in reader.iter_messages(log_time_order=False):
+            count += 1
+            if message.log_time == 0:
+                problems.append(f"{path}: {channel.topic} #{message.sequence} has log time 0")
+            if message.log_time < last_time.get(channel.id, 0):
+                problems.append(f"{path}: {channel.topic} goes back in time at #{message.sequence}")
+            last_time[channel.id] = message.log_time
+            if channel.id not in validators:
+                own = json.loads(schema.data)
+                checks = [("own schema", jsonschema.Draft7Validator(own))]
+                if schema.name.startswith("foxglove."):
+                    if schema.name not in published:
+                        problems.append(f"{path}: no published Foxglove schema named {schema.name}")
+                    else:
+                        checks.append(("Foxglove's schema", jsonschema.Draft7Validator(published[schema.name])))
+                validators[channel.id] = checks
+            data = json.loads(message.data)
+            for what, validator in validators[channel.id]:
+                for error in validator.iter_errors(data):
+                    problems.append(f"{path}: {channel.topic} #{message.sequence} fails {what}: {error.message}")
+                    break
+            if len(problems) > 20:
+                return problems
+        stats = summary.statistics
+        if stats is None or stats.message_count != count:
+            problems.append(f"{path}: statistics say {stats and stats.message_count} messages, read {count}")
+        print(f"{path}: {count} messages in {len(summary.chunk_indexes)} chunks, {len(validators)} channels checked")
+    return problems
+
+
+def main() -> int:
+    schema_dir, files = Path(sys.argv[1]), [Path(p) for p in sys.argv[2:]]
+    published = {p.stem: json.loads(p.read_text()) for p in schema_dir.glob("foxglove.*.json")}
+    failed = 0
+    for path in files:
+        problems = check(path, published)
+        for problem in problems:
+            print(problem)
+        failed += bool(problems)
+    print(f"{len(files) - failed} passed, {failed} failed")
+    return 1 if failed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
