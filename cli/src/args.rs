@@ -26,6 +26,175 @@ pub enum Command {
     Export(ExportArgs),
     /// Draw a recording in the style of the paper's Fig. 6.
     Plot(PlotArgs),
+    /// Passivity of the rate transitions: scattering norms and energy audits.
+    #[command(subcommand)]
+    Analyze(AnalyzeCommand),
+    /// Many runs: stability maps and Z-width.
+    #[command(subcommand)]
+    Sweep(SweepCommand),
+}
+
+/// `haptic analyze` subcommands.
+#[derive(Debug, Subcommand)]
+pub enum AnalyzeCommand {
+    /// sup λ_max(S*S) of the rate transitions' scattering matrix (paper Fig. 2, Appendix).
+    Scattering(ScatteringArgs),
+    /// Most negative energy the rate-transition block absorbs, under random and adversarial input.
+    Energy(EnergyArgs),
+}
+
+/// `haptic sweep` subcommands.
+#[derive(Debug, Subcommand)]
+pub enum SweepCommand {
+    /// Classify runs over a grid of b, n and T.
+    Stability(StabilityArgs),
+    /// The stiffest stable wall for each wall damping (Colgate & Brown's Z-width).
+    Zwidth(ZwidthArgs),
+}
+
+/// The variables the rate transitions act on.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum VariablesArg {
+    /// Velocity and force (the conventional scheme).
+    Power,
+    /// Wave variables (the multirate wave transform).
+    Wave,
+}
+
+/// `haptic analyze scattering` options.
+#[derive(Debug, Args)]
+#[command(allow_negative_numbers = true)]
+pub struct ScatteringArgs {
+    /// Which rate transitions.
+    #[arg(long, value_enum)]
+    pub scheme: VariablesArg,
+    /// Rate ratio n.
+    #[arg(long, default_value_t = 50)]
+    pub n: u32,
+    /// Control period T, s.
+    #[arg(long, default_value_t = 1e-3)]
+    pub period: f64,
+    /// Wave impedance b, N·m·s/rad (wave only).
+    #[arg(long, default_value_t = 1.5)]
+    pub b: f64,
+    /// Frequencies evaluated, evenly spaced on (0, ω_max].
+    #[arg(long, default_value_t = 2000)]
+    pub points: usize,
+    /// Highest frequency, rad/s (default: the fast Nyquist frequency π/T).
+    #[arg(long)]
+    pub omega_max: Option<f64>,
+    /// Skip the dense cross-check (done by default for n <= 64).
+    #[arg(long)]
+    pub no_dense: bool,
+    /// Write ω and λ_max of both paths as CSV.
+    #[arg(long, value_name = "FILE")]
+    pub csv: Option<PathBuf>,
+    /// Draw Fig. 2 (λ_max against ω for T_ve = 2, 5, 10, 50 ms and n), `.png` or `.svg`.
+    #[arg(long, value_name = "FILE")]
+    pub plot: Option<PathBuf>,
+    /// Print one JSON object.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// `haptic analyze energy` options.
+#[derive(Debug, Args)]
+pub struct EnergyArgs {
+    /// Downsampling rule (default: both).
+    #[arg(long, value_enum)]
+    pub downsample: Option<DownsampleArg>,
+    /// Rate ratio n.
+    #[arg(long, default_value_t = 50)]
+    pub n: u32,
+    /// Random input sequences per block and rule.
+    #[arg(long, default_value_t = 1000)]
+    pub trials: usize,
+    /// Seed of the random inputs.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Print one JSON object.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Where a sweep writes, and how it runs.
+#[derive(Debug, Args)]
+pub struct SweepOutput {
+    /// The results, as CSV.
+    #[arg(long, value_name = "FILE.csv")]
+    pub out: PathBuf,
+    /// A figure, `.png` or `.svg`.
+    #[arg(long, value_name = "FILE")]
+    pub plot: Option<PathBuf>,
+    /// Print the results as JSON too.
+    #[arg(long)]
+    pub json: bool,
+    /// Worker threads (default: one per core). Results do not depend on it.
+    #[arg(long)]
+    pub threads: Option<usize>,
+}
+
+/// `haptic sweep stability` options.
+#[derive(Debug, Args)]
+#[command(allow_negative_numbers = true)]
+pub struct StabilityArgs {
+    /// Wave impedance: B or LO:HI:COUNT.
+    #[arg(long, value_name = "B|LO:HI:COUNT")]
+    pub b: Option<String>,
+    /// Rate ratio: N or LO:HI:COUNT (integers).
+    #[arg(long, value_name = "N|LO:HI:COUNT")]
+    pub n: Option<String>,
+    /// Control period, s: T or LO:HI:COUNT.
+    #[arg(long, value_name = "T|LO:HI:COUNT")]
+    pub period: Option<String>,
+    /// Control scheme.
+    #[arg(long, value_enum)]
+    pub scheme: Option<SchemeArg>,
+    /// Wall stiffness K, N·m/rad.
+    #[arg(long)]
+    pub stiffness: Option<f64>,
+    /// Wall damping D, N·m·s/rad.
+    #[arg(long = "wall-damping")]
+    pub wall_damping: Option<f64>,
+    /// The parameters every simulating command shares.
+    #[command(flatten)]
+    pub common: ScenarioArgs,
+    /// Output and threads.
+    #[command(flatten)]
+    pub output: SweepOutput,
+}
+
+/// `haptic sweep zwidth` options.
+#[derive(Debug, Args)]
+#[command(allow_negative_numbers = true)]
+pub struct ZwidthArgs {
+    /// Schemes to compare (comma-separated).
+    #[arg(long, value_enum, value_delimiter = ',', default_value = "wave")]
+    pub scheme: Vec<SchemeArg>,
+    /// Wall damping values, N·m·s/rad: D or LO:HI:COUNT.
+    #[arg(long = "wall-damping", value_name = "D|LO:HI:COUNT", default_value = "0:2:9")]
+    pub wall_damping: String,
+    /// Lowest stiffness searched, N·m/rad (softer walls take longer than a run to settle).
+    #[arg(long, default_value_t = 10.0)]
+    pub min_stiffness: f64,
+    /// Highest stiffness searched, N·m/rad.
+    #[arg(long, default_value_t = 1e4)]
+    pub max_stiffness: f64,
+    /// Wave impedance b, N·m·s/rad.
+    #[arg(long)]
+    pub b: Option<f64>,
+    /// Rate ratio n.
+    #[arg(long)]
+    pub n: Option<u32>,
+    /// Control period T, s.
+    #[arg(long)]
+    pub period: Option<f64>,
+    /// The parameters every simulating command shares.
+    #[command(flatten)]
+    pub common: ScenarioArgs,
+    /// Output and threads.
+    #[command(flatten)]
+    pub output: SweepOutput,
 }
 
 /// `haptic inspect` options.
@@ -78,31 +247,14 @@ pub enum DownsampleArg {
     Mean,
 }
 
-/// `haptic run` options. Every option overrides the same parameter of `--config`.
-#[derive(Debug, Args)]
+/// Parameters every simulating command shares. Each overrides the same parameter of
+/// `--config`.
+#[derive(Debug, Args, Default)]
 #[command(allow_negative_numbers = true)]
-pub struct RunArgs {
-    /// Control scheme.
-    #[arg(long, value_enum)]
-    pub scheme: Option<SchemeArg>,
+pub struct ScenarioArgs {
     /// Built-in experiment.
     #[arg(long, value_enum)]
     pub scenario: Option<Preset>,
-    /// Wave impedance b, N·m·s/rad (> 0).
-    #[arg(long)]
-    pub b: Option<f64>,
-    /// Rate ratio n = T_ve / T (integer >= 1).
-    #[arg(long)]
-    pub n: Option<u32>,
-    /// Control period T, s.
-    #[arg(long)]
-    pub period: Option<f64>,
-    /// Wall stiffness K, N·m/rad.
-    #[arg(long)]
-    pub stiffness: Option<f64>,
-    /// Wall damping D, N·m·s/rad.
-    #[arg(long = "wall-damping")]
-    pub wall_damping: Option<f64>,
     /// Controller damper B of the conventional scheme, N·m·s/rad.
     #[arg(long)]
     pub damping: Option<f64>,
@@ -118,6 +270,33 @@ pub struct RunArgs {
     /// TOML file with every parameter (see `examples/paper-wall.toml`).
     #[arg(long, value_name = "FILE.toml")]
     pub config: Option<PathBuf>,
+}
+
+/// `haptic run` options. Every option overrides the same parameter of `--config`.
+#[derive(Debug, Args)]
+#[command(allow_negative_numbers = true)]
+pub struct RunArgs {
+    /// Control scheme.
+    #[arg(long, value_enum)]
+    pub scheme: Option<SchemeArg>,
+    /// Wave impedance b, N·m·s/rad (> 0).
+    #[arg(long)]
+    pub b: Option<f64>,
+    /// Rate ratio n = T_ve / T (integer >= 1).
+    #[arg(long)]
+    pub n: Option<u32>,
+    /// Control period T, s.
+    #[arg(long)]
+    pub period: Option<f64>,
+    /// Wall stiffness K, N·m/rad.
+    #[arg(long)]
+    pub stiffness: Option<f64>,
+    /// Wall damping D, N·m·s/rad.
+    #[arg(long = "wall-damping")]
+    pub wall_damping: Option<f64>,
+    /// The parameters every simulating command shares.
+    #[command(flatten)]
+    pub common: ScenarioArgs,
     /// Print one JSON object instead of the readable summary.
     #[arg(long)]
     pub json: bool,
@@ -171,8 +350,27 @@ pub fn load_scenario(path: &Path) -> Result<Scenario, ConfigFileError> {
     })
 }
 
-impl RunArgs {
-    /// The scenario: the config file (or the defaults), then every flag given.
+impl SchemeArg {
+    /// The scheme it names.
+    #[must_use]
+    pub fn kind(self) -> SchemeKind {
+        match self {
+            Self::Wave => SchemeKind::Wave,
+            Self::Conventional => SchemeKind::Conventional,
+            Self::SingleRate => SchemeKind::SingleRate,
+        }
+    }
+}
+
+/// Sets `target` when `value` is given.
+pub fn set<T: Copy>(target: &mut T, value: Option<T>) {
+    if let Some(v) = value {
+        *target = v;
+    }
+}
+
+impl ScenarioArgs {
+    /// The scenario: the config file (or the defaults), then every shared flag given.
     ///
     /// # Errors
     /// [`ConfigFileError`] if the config file is unreadable or invalid.
@@ -181,33 +379,33 @@ impl RunArgs {
             Some(path) => load_scenario(path)?,
             None => Scenario::default(),
         };
-        if let Some(scheme) = self.scheme {
-            s.scheme = match scheme {
-                SchemeArg::Wave => SchemeKind::Wave,
-                SchemeArg::Conventional => SchemeKind::Conventional,
-                SchemeArg::SingleRate => SchemeKind::SingleRate,
-            };
-        }
         if let Some(rule) = self.downsample {
             s.downsample = match rule {
                 DownsampleArg::First => DownsampleRule::First,
                 DownsampleArg::Mean => DownsampleRule::Mean,
             };
         }
-        let set = |target: &mut f64, value: Option<f64>| {
-            if let Some(v) = value {
-                *target = v;
-            }
-        };
+        set(&mut s.scenario, self.scenario);
+        set(&mut s.damping_nms_per_rad, self.damping);
+        set(&mut s.duration_s, self.duration);
+        set(&mut s.seed, self.seed);
+        Ok(s)
+    }
+}
+
+impl RunArgs {
+    /// The scenario: the config file (or the defaults), then every flag given.
+    ///
+    /// # Errors
+    /// [`ConfigFileError`] if the config file is unreadable or invalid.
+    pub fn scenario(&self) -> Result<Scenario, ConfigFileError> {
+        let mut s = self.common.scenario()?;
+        set(&mut s.scheme, self.scheme.map(SchemeArg::kind));
         set(&mut s.b, self.b);
+        set(&mut s.n, self.n);
         set(&mut s.period_s, self.period);
         set(&mut s.wall.stiffness_nm_per_rad, self.stiffness);
         set(&mut s.wall.damping_nms_per_rad, self.wall_damping);
-        set(&mut s.damping_nms_per_rad, self.damping);
-        set(&mut s.duration_s, self.duration);
-        s.scenario = self.scenario.unwrap_or(s.scenario);
-        s.n = self.n.unwrap_or(s.n);
-        s.seed = self.seed.unwrap_or(s.seed);
         Ok(s)
     }
 }

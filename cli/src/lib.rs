@@ -4,7 +4,10 @@
 #![warn(missing_docs)]
 
 pub mod args;
+pub mod axis;
 pub mod commands;
+pub mod figures;
 pub mod report;
 pub mod scenario;
 pub mod simulate;
+pub mod sweep;

@@ -4,8 +4,8 @@
 //! interrupted by SIGINT/SIGTERM (the recording is finalized first).
 
 use clap::Parser;
-use haptic_cli::args::{Cli, Command};
-use haptic_cli::commands::{export, inspect, plot, run};
+use haptic_cli::args::{AnalyzeCommand, Cli, Command, SweepCommand};
+use haptic_cli::commands::{analyze, export, inspect, plot, run, sweep};
 use std::process::ExitCode;
 
 fn main() -> ExitCode {
@@ -28,6 +28,10 @@ fn main() -> ExitCode {
         Command::Inspect(args) => inspect::inspect(args),
         Command::Export(args) => export::export(args),
         Command::Plot(args) => plot::plot(args),
+        Command::Analyze(AnalyzeCommand::Scattering(args)) => analyze::scattering(args),
+        Command::Analyze(AnalyzeCommand::Energy(args)) => analyze::energy(args),
+        Command::Sweep(SweepCommand::Stability(args)) => sweep::stability(args),
+        Command::Sweep(SweepCommand::Zwidth(args)) => sweep::zwidth(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -204,3 +204,38 @@ fn sigint_stops_the_run_and_leaves_a_valid_file() {
 fn sigterm_stops_the_run_and_leaves_a_valid_file() {
     interrupt("-TERM", 143);
 }
+
+/// A killed process cannot finalize anything, but every chunk it completed is on disk and
+/// readable (what `mcap recover` salvages).
+#[cfg(unix)]
+#[test]
+fn a_killed_run_leaves_its_completed_chunks_readable() {
+    let path = scratch().join("killed.mcap");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_haptic"))
+        .args(["run", "--duration", "30000", "--out", path.to_str().unwrap()])
+        .current_dir(scratch())
+        .stdout(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let started = std::time::Instant::now();
+    while std::fs::metadata(&path).map_or(0, |m| m.len()) < 2 << 20 {
+        assert!(started.elapsed().as_secs() < 60, "the run never got going");
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+    let bytes = std::fs::read(&path).unwrap();
+    assert!(Recording::from_bytes("killed.mcap", &bytes).is_err(), "not finalized, so refused whole");
+    let reader =
+        mcap::read::LinearReader::new_with_options(&bytes, mcap::read::Options::IgnoreEndMagic.into())
+            .unwrap();
+    let mut messages = 0;
+    for record in reader {
+        let Ok(record) = record else { break };
+        if let mcap::records::Record::Chunk { header, data } = record {
+            let chunk = mcap::read::ChunkReader::new(header, &data).expect("a complete chunk decompresses");
+            messages += chunk.filter(|r| matches!(r, Ok(mcap::records::Record::Message { .. }))).count();
+        }
+    }
+    assert!(messages > 10_000, "only {messages} messages salvaged from {} bytes", bytes.len());
+}

@@ -21,10 +21,13 @@
 //!   [`StabilityCriteria::max_excursion_rad`], the residual oscillation is at most
 //!   [`StabilityCriteria::max_residual_rad`], the oscillation is not growing (growth
 //!   ratio at most [`StabilityCriteria::max_growth_ratio`], unless the residual is below the
-//!   growth floor), and the drift rate is at most [`StabilityCriteria::max_drift_rate_rad_s`]
-//!   in magnitude. A diverging run either grows (caught by the ratio), has already saturated
+//!   growth floor), the drift rate is at most [`StabilityCriteria::max_drift_rate_rad_s`]
+//!   in magnitude, and the device never gave the operator more than
+//!   [`StabilityCriteria::max_generated_j`] beyond what it took (`min E_dev`, when known). A diverging run either grows (caught by the ratio), has already saturated
 //!   into a large limit cycle (caught by the residual bound), or creeps away from the VE
-//!   (caught by the drift rate), so it cannot be reported stable.
+//!   (caught by the drift rate); and a wall that kicks the hand away and lets it come back
+//!   slowly, which looks calm in the last second, has handed out energy (caught by the
+//!   energy bound). So a diverging run cannot be reported stable.
 
 use libm::sqrt;
 
@@ -44,6 +47,10 @@ pub struct StabilityCriteria {
     /// Largest magnitude of the drift rate, rad/s. Default 0.01 (a wall giving way by
     /// 0.6° per second is not holding).
     pub max_drift_rate_rad_s: f64,
+    /// Most energy the device may have given the operator beyond what it received
+    /// (`−min E_dev`), J. Default 0.1: about the kinetic energy of the paper experiment's
+    /// impact, and far above rounding and encoder-quantization effects over a few seconds.
+    pub max_generated_j: f64,
 }
 
 impl Default for StabilityCriteria {
@@ -54,6 +61,7 @@ impl Default for StabilityCriteria {
             growth_floor_rad: 5e-4,
             max_excursion_rad: core::f64::consts::PI,
             max_drift_rate_rad_s: 0.01,
+            max_generated_j: 0.1,
         }
     }
 }
@@ -73,6 +81,8 @@ pub enum Verdict {
     Growing,
     /// The handle and the VE's idea of it keep separating.
     Drifting,
+    /// The device gave the operator more energy than it received (beyond the bound).
+    Active,
     /// Fewer than four samples: nothing to judge.
     TooShort,
 }
@@ -88,6 +98,7 @@ impl Verdict {
             Self::Oscillating => "oscillating",
             Self::Growing => "growing",
             Self::Drifting => "drifting",
+            Self::Active => "active",
             Self::TooShort => "too-short",
         }
     }
@@ -154,10 +165,13 @@ pub struct Trace<'a> {
     pub drift: &'a [(f64, f64)],
     /// Control period, s.
     pub period_s: f64,
+    /// The lowest device energy of the run, J (0 when unknown).
+    pub device_energy_min_j: f64,
 }
 
 /// Classifies a run from its measured angles, one per control period `period_s`, and its
-/// position drift samples `(time_s, drift_rad)` (one per VE update; may be empty).
+/// position drift samples `(time_s, drift_rad)` (one per VE update; may be empty), when its
+/// energy is not known (the energy bound is then not applied).
 #[must_use]
 pub fn classify(
     angles_rad: &[f64],
@@ -173,6 +187,7 @@ pub fn classify(
         all_finite: angles_rad.iter().chain(drift.iter().map(|(_, d)| d)).all(|x| x.is_finite()),
         drift,
         period_s,
+        device_energy_min_j: 0.0,
     };
     classify_trace(&trace, criteria)
 }
@@ -217,6 +232,8 @@ pub fn classify_trace(trace: &Trace<'_>, criteria: &StabilityCriteria) -> Stabil
         Verdict::Growing
     } else if result.drift_rate_rad_s.abs() > criteria.max_drift_rate_rad_s {
         Verdict::Drifting
+    } else if -trace.device_energy_min_j > criteria.max_generated_j {
+        Verdict::Active
     } else {
         Verdict::Stable
     };

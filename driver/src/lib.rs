@@ -52,6 +52,8 @@
 #[cfg(feature = "std")]
 extern crate std;
 
+#[cfg(feature = "std")]
+pub mod analysis;
 pub mod classify;
 pub mod energy;
 pub mod rate;

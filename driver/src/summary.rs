@@ -18,8 +18,8 @@ pub struct RunSummary {
     pub scheme: &'static str,
     /// The verdict of [`classify`](crate::classify::classify).
     pub stable: bool,
-    /// The verdict's name (`stable`, `oscillating`, `growing`, `drifting`, `runaway`,
-    /// `non-finite`).
+    /// The verdict's name (`stable`, `oscillating`, `growing`, `drifting`, `active`,
+    /// `runaway`, `non-finite`).
     pub verdict: &'static str,
     /// Control period T, s.
     pub period_s: f64,
@@ -127,6 +127,7 @@ impl SummarySink {
                 all_finite: self.all_finite,
                 drift,
                 period_s: self.period_s,
+                device_energy_min_j: outcome.energy.device_min_j(),
             },
             criteria,
         );

@@ -1,9 +1,11 @@
 //! The subcommands, each returning what went wrong as a [`Failure`] with its exit status.
 
+pub mod analyze;
 pub mod export;
 pub mod inspect;
 pub mod plot;
 pub mod run;
+pub mod sweep;
 
 /// Why a command did not succeed.
 #[derive(Debug)]

@@ -1,0 +1,207 @@
+//! `haptic sweep stability` and `haptic sweep zwidth`.
+
+use super::Failure;
+use crate::args::{set, StabilityArgs, SweepOutput, ZwidthArgs};
+use crate::axis::{self, Axis};
+use crate::figures::{heat_map, is_figure, line_chart, render, Cell, Figure, Line, PALETTE};
+use crate::sweep::{stability_map, z_width, MapPoint, Parallelism, ZWidthPoint, ZWidthSearch};
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use std::fmt::Write as _;
+use std::io::IsTerminal;
+
+fn bad(e: impl ToString) -> Failure {
+    Failure::BadInput(e.to_string())
+}
+
+fn check_output(output: &SweepOutput) -> Result<Parallelism, Failure> {
+    if let Some(plot) = &output.plot {
+        if !is_figure(plot) {
+            return Err(bad(format!("{}: the figure must end in .png or .svg", plot.display())));
+        }
+    }
+    if output.threads == Some(0) {
+        return Err(bad("threads = 0 is invalid: must be >= 1"));
+    }
+    Ok(Parallelism { threads: output.threads, progress: std::io::stderr().is_terminal() })
+}
+
+fn write(path: &std::path::Path, text: &str) -> Result<(), Failure> {
+    std::fs::write(path, text).map_err(|e| bad(format!("cannot write {}: {e}", path.display())))
+}
+
+/// A heat map of a stability map: stable region outlined, colour by residual oscillation.
+struct MapFigure<'a> {
+    title: String,
+    x: &'a Axis,
+    y: &'a Axis,
+    cells: Vec<Cell>,
+}
+
+impl Figure for MapFigure<'_> {
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
+        heat_map(root, &self.title, (self.x.name, &self.x.values), (self.y.name, &self.y.values), &self.cells)
+    }
+}
+
+/// Runs a stability map.
+///
+/// # Errors
+/// [`Failure::BadInput`] for an invalid axis or parameter.
+pub fn stability(args: &StabilityArgs) -> Result<(), Failure> {
+    let how = check_output(&args.output)?;
+    let mut base = args.common.scenario().map_err(bad)?;
+    set(&mut base.scheme, args.scheme.map(crate::args::SchemeArg::kind));
+    set(&mut base.wall.stiffness_nm_per_rad, args.stiffness);
+    set(&mut base.wall.damping_nms_per_rad, args.wall_damping);
+    let axis_or = |name, text: &Option<String>, default: f64, integers: bool| -> Result<Axis, Failure> {
+        match text {
+            Some(text) if integers => axis::parse_integers(name, text).map_err(bad),
+            Some(text) => axis::parse(name, text).map_err(bad),
+            None => Ok(Axis { name, values: vec![default] }),
+        }
+    };
+    let period = axis_or("period", &args.period, base.period_s, false)?;
+    let n = axis_or("n", &args.n, f64::from(base.n), true)?;
+    let b = axis_or("b", &args.b, base.b, false)?;
+    let ranges: Vec<&Axis> = [&period, &n, &b].into_iter().filter(|a| a.is_range()).collect();
+    if ranges.len() > 2 {
+        return Err(bad("sweep over at most two of --b, --n, --period at once"));
+    }
+    let points = stability_map(&base, &period, &n, &b, how).map_err(bad)?;
+    let mut csv = String::from(
+        "period_s,n,b,stable,verdict,residual_oscillation_rad,max_penetration_rad,device_energy_min_j,position_drift_rad,drift_rate_rad_s\n",
+    );
+    for p in &points {
+        let s = &p.summary;
+        let _ = writeln!(
+            csv,
+            "{},{},{},{},{},{},{},{},{},{}",
+            p.period_s,
+            p.n,
+            p.b,
+            s.stable,
+            s.verdict,
+            s.residual_oscillation_rad,
+            s.max_penetration_rad,
+            s.device_energy_min_j,
+            s.position_drift_rad,
+            s.drift_rate_rad_s
+        );
+    }
+    write(&args.output.out, &csv)?;
+    if let Some(path) = &args.output.plot {
+        // x: the last range axis (b before n before period), y: the other (or a single row)
+        let single = Axis { name: "", values: vec![0.0] };
+        let (x, y) = match ranges.as_slice() {
+            [only] => (*only, &single),
+            [first, second] => (*second, *first),
+            _ => (&b, &single),
+        };
+        let index = |axis: &Axis, value: f64| axis.values.iter().position(|&v| v == value).unwrap_or(0);
+        let coordinate = |axis: &Axis, p: &MapPoint| match axis.name {
+            "period" => index(axis, p.period_s),
+            "n" => index(axis, f64::from(p.n)),
+            "b" => index(axis, p.b),
+            _ => 0,
+        };
+        let cells = points
+            .iter()
+            .map(|p| Cell {
+                column: coordinate(x, p),
+                row: coordinate(y, p),
+                // log10 residual from 1e-5 rad (0) to 1 rad (1)
+                shade: ((p.summary.residual_oscillation_rad.max(1e-5)).log10() + 5.0) / 5.0,
+                inside: p.summary.stable,
+            })
+            .collect();
+        let title = format!(
+            "{} scheme: stable region outlined; colour = log residual oscillation",
+            base.scheme.name()
+        );
+        render(path, (1000, 800), &MapFigure { title, x, y, cells }).map_err(Failure::Failed)?;
+    }
+    let stable = points.iter().filter(|p| p.summary.stable).count();
+    if args.output.json {
+        let report = serde_json::json!({ "points": points, "stable": stable, "total": points.len() });
+        println!("{}", serde_json::to_string_pretty(&report).map_err(|e| Failure::Failed(e.to_string()))?);
+    } else {
+        println!("{stable} of {} points stable; wrote {}", points.len(), args.output.out.display());
+    }
+    Ok(())
+}
+
+/// Z-width curves, one per scheme.
+struct ZWidthFigure {
+    lines: Vec<Line>,
+}
+
+impl Figure for ZWidthFigure {
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
+        line_chart(
+            root,
+            "Z-width: stiffest stable wall",
+            "wall damping D (N·m·s/rad)",
+            "K (N·m/rad)",
+            &self.lines,
+            true,
+        )
+    }
+}
+
+/// Runs the Z-width search.
+///
+/// # Errors
+/// [`Failure::BadInput`] for an invalid axis or parameter.
+pub fn zwidth(args: &ZwidthArgs) -> Result<(), Failure> {
+    let how = check_output(&args.output)?;
+    let mut base = args.common.scenario().map_err(bad)?;
+    set(&mut base.b, args.b);
+    set(&mut base.n, args.n);
+    set(&mut base.period_s, args.period);
+    let damping = axis::parse("wall-damping", &args.wall_damping).map_err(bad)?;
+    let min = haptic_hal::range::positive("min-stiffness", args.min_stiffness).map_err(bad)?;
+    let max = haptic_hal::range::positive("max-stiffness", args.max_stiffness).map_err(bad)?;
+    if min >= max {
+        return Err(bad(format!("min-stiffness = {min} is invalid: must be < max-stiffness = {max}")));
+    }
+    let schemes: Vec<_> = args.scheme.iter().map(|s| s.kind()).collect();
+    let search = ZWidthSearch { min_stiffness: min, max_stiffness: max, ..ZWidthSearch::default() };
+    let points = z_width(&base, &schemes, &damping, search, how).map_err(bad)?;
+    let mut csv = String::from("scheme,wall_damping,max_stable_stiffness,at_search_limit\n");
+    for p in &points {
+        let _ =
+            writeln!(csv, "{},{},{},{}", p.scheme, p.wall_damping, p.max_stable_stiffness, p.at_search_limit);
+    }
+    write(&args.output.out, &csv)?;
+    if let Some(path) = &args.output.plot {
+        let lines = schemes
+            .iter()
+            .enumerate()
+            .map(|(k, scheme)| Line {
+                label: scheme.name().into(),
+                color: PALETTE[k % PALETTE.len()],
+                points: points
+                    .iter()
+                    .filter(|p| p.scheme == scheme.name())
+                    .map(|p: &ZWidthPoint| (p.wall_damping, p.max_stable_stiffness))
+                    .collect(),
+            })
+            .collect();
+        render(path, (900, 600), &ZWidthFigure { lines }).map_err(Failure::Failed)?;
+    }
+    if args.output.json {
+        println!("{}", serde_json::to_string_pretty(&points).map_err(|e| Failure::Failed(e.to_string()))?);
+    } else {
+        for p in &points {
+            println!(
+                "{:<13} D = {:<6} K_max = {:>9.2}{}",
+                p.scheme,
+                p.wall_damping,
+                p.max_stable_stiffness,
+                if p.at_search_limit { " (search limit)" } else { "" }
+            );
+        }
+    }
+    Ok(())
+}

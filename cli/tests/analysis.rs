@@ -1,0 +1,240 @@
+//! `haptic analyze` and `haptic sweep` as a user runs them.
+
+use std::path::PathBuf;
+use std::process::{Command, Output};
+
+fn scratch() -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("haptic-analysis-test-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn haptic(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_haptic"))
+        .args(args)
+        .current_dir(scratch())
+        .output()
+        .expect("haptic runs")
+}
+
+fn json(args: &[&str]) -> serde_json::Value {
+    let out = haptic(args);
+    assert!(out.status.success(), "{args:?}: {}", String::from_utf8_lossy(&out.stderr));
+    serde_json::from_slice(&out.stdout).unwrap()
+}
+
+#[test]
+fn scattering_reports_both_paths_and_the_verdict() {
+    let wave = json(&["analyze", "scattering", "--scheme", "wave", "--n", "50", "--points", "400", "--json"]);
+    assert_eq!(wave["passive"], true);
+    assert!((wave["block"]["sup_lambda_max"].as_f64().unwrap() - 1.0).abs() < 1e-9, "{wave}");
+    assert!(wave["max_disagreement"].as_f64().unwrap() < 1e-9, "{wave}");
+    let power =
+        json(&["analyze", "scattering", "--scheme", "power", "--n", "50", "--points", "400", "--json"]);
+    assert_eq!(power["passive"], false);
+    assert!(power["block"]["sup_lambda_max"].as_f64().unwrap() > 1.0);
+    // ω = π/T is on the grid and is a pole: counted, not given a number
+    assert!(power["block"]["singular_frequencies"].as_u64().unwrap() > 0, "{power}");
+    let big = json(&["analyze", "scattering", "--scheme", "wave", "--n", "1000", "--points", "50", "--json"]);
+    assert!(big["dense"].is_null(), "no dense path beyond n = 64 by default");
+}
+
+#[test]
+fn scattering_writes_csv_and_fig2() {
+    let csv = scratch().join("scattering.csv");
+    let fig = scratch().join("fig2.png");
+    let out = haptic(&[
+        "analyze",
+        "scattering",
+        "--scheme",
+        "power",
+        "--n",
+        "10",
+        "--points",
+        "300",
+        "--csv",
+        csv.to_str().unwrap(),
+        "--plot",
+        fig.to_str().unwrap(),
+    ]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let text = std::fs::read_to_string(&csv).unwrap();
+    assert_eq!(text.lines().count(), 301);
+    assert!(text.starts_with("omega_rad_s,lambda_block,lambda_dense"));
+    assert!(std::fs::read(&fig).unwrap().starts_with(b"\x89PNG"));
+}
+
+#[test]
+fn the_energy_audit_finds_what_the_notes_say() {
+    let report = json(&["analyze", "energy", "--trials", "100", "--json"]);
+    let verdict = |variables: &str, rule: &str| {
+        report["audits"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|a| a["variables"] == variables && a["downsample"] == rule)
+            .unwrap()["passive"]
+            .clone()
+    };
+    assert_eq!(verdict("wave", "mean"), true);
+    assert_eq!(verdict("wave", "first"), false);
+    assert_eq!(verdict("power", "mean"), false);
+    assert_eq!(verdict("power", "first"), false);
+}
+
+#[test]
+fn a_stability_map_does_not_depend_on_the_thread_count() {
+    let (one, two) = (scratch().join("map1.csv"), scratch().join("map2.csv"));
+    for (path, threads) in [(&one, "1"), (&two, "2")] {
+        let out = haptic(&[
+            "sweep",
+            "stability",
+            "--b",
+            "0.5:3:4",
+            "--n",
+            "10:50:4",
+            "--duration",
+            "2",
+            "--threads",
+            threads,
+            "--out",
+            path.to_str().unwrap(),
+        ]);
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    }
+    let text = std::fs::read_to_string(&one).unwrap();
+    assert_eq!(text, std::fs::read_to_string(&two).unwrap());
+    assert_eq!(text.lines().count(), 1 + 16);
+}
+
+#[test]
+fn the_map_agrees_with_haptic_run_at_the_papers_point() {
+    let wave = json(&[
+        "sweep",
+        "stability",
+        "--b",
+        "1.5",
+        "--n",
+        "50",
+        "--out",
+        scratch().join("w.csv").to_str().unwrap(),
+        "--json",
+    ]);
+    assert_eq!(wave["points"][0]["summary"]["stable"], true);
+    let conventional = json(&[
+        "sweep",
+        "stability",
+        "--scheme",
+        "conventional",
+        "--damping",
+        "0",
+        "--n",
+        "50",
+        "--out",
+        scratch().join("c.csv").to_str().unwrap(),
+        "--json",
+    ]);
+    assert_eq!(conventional["points"][0]["summary"]["stable"], false);
+    let run = json(&["run", "--no-record", "--json"]);
+    assert_eq!(run, {
+        let mut s = wave["points"][0]["summary"].clone();
+        s["wall_seconds"] = run["wall_seconds"].clone();
+        s
+    });
+}
+
+#[test]
+fn sweeps_over_t_and_b_and_draw_a_map() {
+    let fig = scratch().join("map.png");
+    let out = haptic(&[
+        "sweep",
+        "stability",
+        "--period",
+        "0.0005:0.002:3",
+        "--b",
+        "0.5:3:3",
+        "--n",
+        "50",
+        "--duration",
+        "2",
+        "--out",
+        scratch().join("tb.csv").to_str().unwrap(),
+        "--plot",
+        fig.to_str().unwrap(),
+    ]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(std::fs::read(&fig).unwrap().starts_with(b"\x89PNG"));
+}
+
+#[test]
+fn zwidth_compares_schemes() {
+    let csv = scratch().join("zwidth.csv");
+    let fig = scratch().join("zwidth.svg");
+    let out = haptic(&[
+        "sweep",
+        "zwidth",
+        "--scheme",
+        "conventional,single-rate",
+        "--damping",
+        "2",
+        "--wall-damping",
+        "0:1:3",
+        "--out",
+        csv.to_str().unwrap(),
+        "--plot",
+        fig.to_str().unwrap(),
+    ]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let rows: Vec<Vec<String>> = std::fs::read_to_string(&csv)
+        .unwrap()
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(str::to_owned).collect())
+        .collect();
+    assert_eq!(rows.len(), 6);
+    for row in &rows {
+        let k: f64 = row[2].parse().unwrap();
+        assert!(k > 10.0 && k < 1e4, "{row:?}");
+    }
+    assert!(std::fs::read_to_string(&fig).unwrap().contains("<svg"));
+}
+
+#[test]
+fn bad_analysis_and_sweep_input_exits_2_with_one_line() {
+    let out_csv = scratch().join("bad.csv");
+    let out = out_csv.to_str().unwrap();
+    for args in [
+        vec!["analyze", "scattering", "--scheme", "wave", "--n", "0"],
+        vec!["analyze", "scattering", "--scheme", "wave", "--b", "0"],
+        vec!["analyze", "scattering", "--scheme", "wave", "--b", "-1"],
+        vec!["analyze", "scattering", "--scheme", "wave", "--points", "0"],
+        vec!["analyze", "scattering", "--scheme", "magic"],
+        vec!["analyze", "energy", "--n", "0"],
+        vec!["sweep", "stability", "--b", "3:1:4", "--out", out],
+        vec!["sweep", "stability", "--b", "1:3:0", "--out", out],
+        vec!["sweep", "stability", "--b", "a:b:c", "--out", out],
+        vec!["sweep", "stability", "--n", "0:10:3", "--out", out],
+        vec!["sweep", "stability", "--b", "0:1:3", "--out", out],
+        vec![
+            "sweep",
+            "stability",
+            "--b",
+            "1:2:2",
+            "--n",
+            "10:20:2",
+            "--period",
+            "0.001:0.002:2",
+            "--out",
+            out,
+        ],
+        vec!["sweep", "stability", "--b", "1", "--out", out, "--plot", "map.jpg"],
+        vec!["sweep", "zwidth", "--wall-damping", "2:1:3", "--out", out],
+        vec!["sweep", "zwidth", "--min-stiffness", "10", "--max-stiffness", "5", "--out", out],
+    ] {
+        let result = haptic(&args);
+        let stderr = String::from_utf8_lossy(&result.stderr);
+        assert_eq!(result.status.code(), Some(2), "{args:?}: {stderr}");
+        assert_eq!(stderr.trim_end().lines().count(), 1, "{args:?}: {stderr}");
+        assert!(!stderr.contains("panicked"), "{args:?}: {stderr}");
+    }
+}
