@@ -116,7 +116,7 @@ pub fn stability(args: &StabilityArgs) -> Result<(), Failure> {
             })
             .collect();
         let title = format!(
-            "{} scheme: stable region outlined; colour = log residual oscillation",
+            "{} scheme: stable region outlined; colour: residual oscillation, green 1e-5 rad to red 1 rad (log)",
             base.scheme.name()
         );
         render(path, (1000, 800), &MapFigure { title, x, y, cells }).map_err(Failure::Failed)?;
