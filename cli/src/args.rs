@@ -1,6 +1,6 @@
 //! Command-line arguments, and how they override a scenario file.
 
-use crate::scenario::{Preset, Scenario};
+use crate::scenario::{Backend, Preset, Scenario};
 use clap::{Args, Parser, Subcommand};
 use haptic_driver::rate::DownsampleRule;
 use haptic_driver::scheme::SchemeKind;
@@ -276,6 +276,9 @@ pub struct ScenarioArgs {
 #[derive(Debug, Args)]
 #[command(allow_negative_numbers = true)]
 pub struct RunArgs {
+    /// The device to drive.
+    #[arg(long, value_enum)]
+    pub backend: Option<Backend>,
     /// Control scheme.
     #[arg(long, value_enum)]
     pub scheme: Option<SchemeArg>,
@@ -400,6 +403,7 @@ impl RunArgs {
     /// [`ConfigFileError`] if the config file is unreadable or invalid.
     pub fn scenario(&self) -> Result<Scenario, ConfigFileError> {
         let mut s = self.common.scenario()?;
+        set(&mut s.backend, self.backend);
         set(&mut s.scheme, self.scheme.map(SchemeArg::kind));
         set(&mut s.b, self.b);
         set(&mut s.n, self.n);

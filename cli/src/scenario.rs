@@ -42,6 +42,20 @@ impl Preset {
     }
 }
 
+/// Which device the run drives.
+///
+/// Only the built-in simulated handle can be selected from the command line; a real device
+/// is a small crate implementing `haptic_hal::Encoder` and `haptic_hal::Motor` (see
+/// `examples/embedded_adapters.rs` and `docs/bringing-up-a-real-device.md`), driven by the
+/// same runner and controller.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
+pub enum Backend {
+    /// The simulated handle and hand (`[device]`, `[hand]`).
+    #[default]
+    Sim,
+}
+
 /// The virtual wall's parameters.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -88,6 +102,8 @@ pub struct Scenario {
     pub initial_angle_rad: Option<f64>,
     /// The hand's intent (default: the preset's).
     pub intent: Option<Intent>,
+    /// The device backend (`[backend]`, `kind = "sim"`).
+    pub backend: Backend,
     /// The virtual wall.
     pub wall: WallParams,
     /// The device.
@@ -111,6 +127,7 @@ impl Default for Scenario {
             substeps: 10,
             initial_angle_rad: None,
             intent: None,
+            backend: Backend::Sim,
             wall: WallParams::default(),
             device: DeviceParams::default(),
             hand: HandParams::default(),

@@ -71,7 +71,7 @@ fn flags_override_the_config_file_which_overrides_defaults() {
         (v["scheme"].as_str(), v["n"].as_u64(), v["sim_seconds"].as_f64()),
         (Some("conventional"), Some(10), Some(1.0))
     );
-    let v = json(&["run", "--config", path, "--scheme", "wave", "--json"]);
+    let v = json(&["run", "--config", path, "--scheme", "wave", "--backend", "sim", "--json"]);
     assert_eq!((v["scheme"].as_str(), v["n"].as_u64()), (Some("wave"), Some(10)));
 }
 
@@ -117,6 +117,7 @@ fn bad_parameters_exit_2_naming_the_parameter() {
         (&["run", "--downsample", "last"], "--downsample"),
         (&["run", "--scenario", "moon"], "--scenario"),
         (&["run", "--b", "one"], "--b"),
+        (&["run", "--backend", "ethercat"], "--backend"),
     ] {
         assert_bad_input(args, name);
     }
@@ -133,6 +134,8 @@ fn bad_config_files_exit_2_with_one_line() {
     assert_bad_input(&["run", "--config", wrong_type.to_str().unwrap()], "line 1");
     let bad_device = temp_file("device.toml", "[device]\ninertia_kgm2 = -1e-3\n");
     assert_bad_input(&["run", "--config", bad_device.to_str().unwrap()], "device.inertia_kgm2");
+    let bad_backend = temp_file("backend.toml", "[backend]\nkind = \"usb\"\n");
+    assert_bad_input(&["run", "--config", bad_backend.to_str().unwrap()], "unknown variant");
     let bad_intent = temp_file("intent.toml", "intent = { kind = \"teleport\" }\n");
     assert_bad_input(&["run", "--config", bad_intent.to_str().unwrap()], "invalid config");
     let binary = temp_file("binary.toml", "\u{0}\u{1}\u{2}\u{ff}");
