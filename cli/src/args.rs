@@ -147,15 +147,9 @@ pub struct StabilityArgs {
     /// Control period, s: T or LO:HI:COUNT.
     #[arg(long, value_name = "T|LO:HI:COUNT")]
     pub period: Option<String>,
-    /// Control scheme.
-    #[arg(long, value_enum)]
-    pub scheme: Option<SchemeArg>,
-    /// Wall stiffness K, N·m/rad.
-    #[arg(long)]
-    pub stiffness: Option<f64>,
-    /// Wall damping D, N·m·s/rad.
-    #[arg(long = "wall-damping")]
-    pub wall_damping: Option<f64>,
+    /// Scheme and wall.
+    #[command(flatten)]
+    pub model: ModelArgs,
     /// The parameters every simulating command shares.
     #[command(flatten)]
     pub common: ScenarioArgs,
@@ -272,6 +266,30 @@ pub struct ScenarioArgs {
     pub config: Option<PathBuf>,
 }
 
+/// The scheme and the wall, for commands that run one of each.
+#[derive(Debug, Args, Default)]
+#[command(allow_negative_numbers = true)]
+pub struct ModelArgs {
+    /// Control scheme.
+    #[arg(long, value_enum)]
+    pub scheme: Option<SchemeArg>,
+    /// Wall stiffness K, N·m/rad.
+    #[arg(long)]
+    pub stiffness: Option<f64>,
+    /// Wall damping D, N·m·s/rad.
+    #[arg(long = "wall-damping")]
+    pub wall_damping: Option<f64>,
+}
+
+impl ModelArgs {
+    /// Applies every flag given to `scenario`.
+    pub fn apply(&self, scenario: &mut Scenario) {
+        set(&mut scenario.scheme, self.scheme.map(SchemeArg::kind));
+        set(&mut scenario.wall.stiffness_nm_per_rad, self.stiffness);
+        set(&mut scenario.wall.damping_nms_per_rad, self.wall_damping);
+    }
+}
+
 /// `haptic run` options. Every option overrides the same parameter of `--config`.
 #[derive(Debug, Args)]
 #[command(allow_negative_numbers = true)]
@@ -279,9 +297,9 @@ pub struct RunArgs {
     /// The device to drive.
     #[arg(long, value_enum)]
     pub backend: Option<Backend>,
-    /// Control scheme.
-    #[arg(long, value_enum)]
-    pub scheme: Option<SchemeArg>,
+    /// Scheme and wall.
+    #[command(flatten)]
+    pub model: ModelArgs,
     /// Wave impedance b, N·m·s/rad (> 0).
     #[arg(long)]
     pub b: Option<f64>,
@@ -291,12 +309,6 @@ pub struct RunArgs {
     /// Control period T, s.
     #[arg(long)]
     pub period: Option<f64>,
-    /// Wall stiffness K, N·m/rad.
-    #[arg(long)]
-    pub stiffness: Option<f64>,
-    /// Wall damping D, N·m·s/rad.
-    #[arg(long = "wall-damping")]
-    pub wall_damping: Option<f64>,
     /// The parameters every simulating command shares.
     #[command(flatten)]
     pub common: ScenarioArgs,
@@ -404,12 +416,10 @@ impl RunArgs {
     pub fn scenario(&self) -> Result<Scenario, ConfigFileError> {
         let mut s = self.common.scenario()?;
         set(&mut s.backend, self.backend);
-        set(&mut s.scheme, self.scheme.map(SchemeArg::kind));
+        self.model.apply(&mut s);
         set(&mut s.b, self.b);
         set(&mut s.n, self.n);
         set(&mut s.period_s, self.period);
-        set(&mut s.wall.stiffness_nm_per_rad, self.stiffness);
-        set(&mut s.wall.damping_nms_per_rad, self.wall_damping);
         Ok(s)
     }
 }

@@ -1,27 +1,7 @@
 //! `haptic analyze` and `haptic sweep` as a user runs them.
 
-use std::path::PathBuf;
-use std::process::{Command, Output};
-
-fn scratch() -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("haptic-analysis-test-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-fn haptic(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_haptic"))
-        .args(args)
-        .current_dir(scratch())
-        .output()
-        .expect("haptic runs")
-}
-
-fn json(args: &[&str]) -> serde_json::Value {
-    let out = haptic(args);
-    assert!(out.status.success(), "{args:?}: {}", String::from_utf8_lossy(&out.stderr));
-    serde_json::from_slice(&out.stdout).unwrap()
-}
+mod common;
+use common::*;
 
 #[test]
 fn scattering_reports_both_paths_and_the_verdict() {

@@ -1,17 +1,9 @@
 //! The `haptic` binary as a user runs it.
 
+mod common;
+use common::*;
+
 use std::io::Write;
-use std::process::{Command, Output};
-
-fn haptic(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_haptic")).args(args).output().expect("haptic runs")
-}
-
-fn json(args: &[&str]) -> serde_json::Value {
-    let out = haptic(args);
-    assert!(out.status.success(), "{args:?}: {}", String::from_utf8_lossy(&out.stderr));
-    serde_json::from_slice(&out.stdout).expect("one JSON object")
-}
 
 fn temp_file(name: &str, text: &str) -> std::path::PathBuf {
     let dir = std::env::temp_dir().join(format!("haptic-cli-test-{}", std::process::id()));

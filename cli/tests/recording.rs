@@ -1,24 +1,13 @@
 //! `haptic run` records; `inspect`, `export` and `plot` read it back; bad files are refused.
 
+mod common;
+use common::*;
+
 use haptic_cli::scenario::Scenario;
 use haptic_cli::simulate::simulate;
 use haptic_logger::read::Recording;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-fn scratch() -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("haptic-recording-test-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-fn haptic(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_haptic"))
-        .args(args)
-        .current_dir(scratch())
-        .output()
-        .expect("haptic runs")
-}
+use std::process::Command;
 
 fn record(name: &str, extra: &[&str]) -> (PathBuf, serde_json::Value) {
     let path = scratch().join(name);
@@ -168,18 +157,7 @@ fn no_record_writes_nothing_and_a_bad_out_path_is_bad_input() {
 #[cfg(unix)]
 fn interrupt(signal: &str, expected_code: i32) {
     let path = scratch().join(format!("interrupted-{signal}.mcap"));
-    let mut child = Command::new(env!("CARGO_BIN_EXE_haptic"))
-        .args(["run", "--duration", "30000", "--out", path.to_str().unwrap()])
-        .current_dir(scratch())
-        .stdout(std::process::Stdio::null())
-        .spawn()
-        .unwrap();
-    // let it record a while (the file grows as chunks complete)
-    let started = std::time::Instant::now();
-    while std::fs::metadata(&path).map_or(0, |m| m.len()) < 2 << 20 {
-        assert!(started.elapsed().as_secs() < 60, "the run never got going");
-        std::thread::sleep(std::time::Duration::from_millis(20));
-    }
+    let mut child = long_recorded_run(&path);
     let status = Command::new("kill").args([signal, &child.id().to_string()]).status().unwrap();
     assert!(status.success());
     let status = child.wait().unwrap();
@@ -211,17 +189,7 @@ fn sigterm_stops_the_run_and_leaves_a_valid_file() {
 #[test]
 fn a_killed_run_leaves_its_completed_chunks_readable() {
     let path = scratch().join("killed.mcap");
-    let mut child = Command::new(env!("CARGO_BIN_EXE_haptic"))
-        .args(["run", "--duration", "30000", "--out", path.to_str().unwrap()])
-        .current_dir(scratch())
-        .stdout(std::process::Stdio::null())
-        .spawn()
-        .unwrap();
-    let started = std::time::Instant::now();
-    while std::fs::metadata(&path).map_or(0, |m| m.len()) < 2 << 20 {
-        assert!(started.elapsed().as_secs() < 60, "the run never got going");
-        std::thread::sleep(std::time::Duration::from_millis(20));
-    }
+    let mut child = long_recorded_run(&path);
     child.kill().unwrap();
     child.wait().unwrap();
     let bytes = std::fs::read(&path).unwrap();

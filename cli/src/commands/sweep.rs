@@ -51,9 +51,7 @@ impl Figure for MapFigure<'_> {
 pub fn stability(args: &StabilityArgs) -> Result<(), Failure> {
     let how = check_output(&args.output)?;
     let mut base = args.common.scenario().map_err(bad)?;
-    set(&mut base.scheme, args.scheme.map(crate::args::SchemeArg::kind));
-    set(&mut base.wall.stiffness_nm_per_rad, args.stiffness);
-    set(&mut base.wall.damping_nms_per_rad, args.wall_damping);
+    args.model.apply(&mut base);
     let axis_or = |name, text: &Option<String>, default: f64, integers: bool| -> Result<Axis, Failure> {
         match text {
             Some(text) if integers => axis::parse_integers(name, text).map_err(bad),

@@ -1,0 +1,44 @@
+//! What the command-line test files share: a scratch folder per test binary, and `haptic`.
+#![allow(dead_code)] // each test file uses its own subset
+
+use std::path::PathBuf;
+use std::process::{Child, Command, Output, Stdio};
+
+/// A folder of this test process's own (commands run in it, so default files land there).
+pub fn scratch() -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("haptic-cli-test-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// Runs `haptic` in the scratch folder.
+pub fn haptic(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_haptic"))
+        .args(args)
+        .current_dir(scratch())
+        .output()
+        .expect("haptic runs")
+}
+
+/// Runs `haptic` and parses its stdout as one JSON object.
+pub fn json(args: &[&str]) -> serde_json::Value {
+    let out = haptic(args);
+    assert!(out.status.success(), "{args:?}: {}", String::from_utf8_lossy(&out.stderr));
+    serde_json::from_slice(&out.stdout).expect("one JSON object")
+}
+
+/// Starts a long recorded run and returns once its file holds 2 MiB (many chunks).
+pub fn long_recorded_run(path: &std::path::Path) -> Child {
+    let child = Command::new(env!("CARGO_BIN_EXE_haptic"))
+        .args(["run", "--duration", "30000", "--out", path.to_str().unwrap()])
+        .current_dir(scratch())
+        .stdout(Stdio::null())
+        .spawn()
+        .unwrap();
+    let started = std::time::Instant::now();
+    while std::fs::metadata(path).map_or(0, |m| m.len()) < 2 << 20 {
+        assert!(started.elapsed().as_secs() < 60, "the run never got going");
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    child
+}
