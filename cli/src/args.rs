@@ -264,6 +264,18 @@ pub struct ScenarioArgs {
     /// TOML file with every parameter (see `examples/paper-wall.toml`).
     #[arg(long, value_name = "FILE.toml")]
     pub config: Option<PathBuf>,
+    /// One-way delay on the link between haptic side and VE, each direction, ms.
+    #[arg(long = "delay-ms")]
+    pub delay_ms: Option<f64>,
+    /// Probability that a message on the link is lost (seeded).
+    #[arg(long)]
+    pub loss: Option<f64>,
+    /// Inject a fault: `encoder@SECONDS`, `motor@SECONDS` or `nan-ve@SECONDS` (repeatable).
+    #[arg(long = "inject-fault", value_name = "KIND@SECONDS")]
+    pub inject_fault: Vec<crate::scenario::Fault>,
+    /// Velocity watchdog, rad/s: beyond it the run stops safely.
+    #[arg(long, value_name = "RAD_S")]
+    pub watchdog: Option<f64>,
 }
 
 /// The scheme and the wall, for commands that run one of each.
@@ -404,6 +416,12 @@ impl ScenarioArgs {
         set(&mut s.damping_nms_per_rad, self.damping);
         set(&mut s.duration_s, self.duration);
         set(&mut s.seed, self.seed);
+        set(&mut s.link.delay_ms, self.delay_ms);
+        set(&mut s.link.loss, self.loss);
+        s.faults.extend(self.inject_fault.iter().copied());
+        if self.watchdog.is_some() {
+            s.watchdog_rad_s = self.watchdog;
+        }
         Ok(s)
     }
 }

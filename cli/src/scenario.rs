@@ -56,6 +56,54 @@ pub enum Backend {
     Sim,
 }
 
+/// The channel between the haptic side and the VE, in both runners.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct LinkParams {
+    /// One-way delay, each direction, ms (rounded to whole control periods). Default 0.
+    pub delay_ms: f64,
+    /// Probability that a message is lost, 0 to 1 (seeded by `seed`). Default 0.
+    pub loss: f64,
+}
+
+/// What fails, for fault injection.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum FaultKind {
+    /// Encoder reads fail (not responding).
+    Encoder,
+    /// The motor driver reports a fault on every torque command.
+    Motor,
+    /// The VE answers NaN.
+    NanVe,
+}
+
+/// A fault injected at a time.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Fault {
+    /// What fails.
+    pub kind: FaultKind,
+    /// When, s after the start.
+    pub at_s: f64,
+}
+
+impl std::str::FromStr for Fault {
+    type Err = String;
+    /// `encoder@1.5`, `motor@2`, `nan-ve@0.8`.
+    fn from_str(text: &str) -> Result<Self, String> {
+        let (kind, at) = text.split_once('@').ok_or_else(|| format!("'{text}' is not KIND@SECONDS"))?;
+        let kind = match kind {
+            "encoder" => FaultKind::Encoder,
+            "motor" => FaultKind::Motor,
+            "nan-ve" => FaultKind::NanVe,
+            other => return Err(format!("unknown fault '{other}' (encoder, motor, nan-ve)")),
+        };
+        let at_s: f64 = at.parse().map_err(|_| format!("'{at}' is not a time in seconds"))?;
+        Ok(Self { kind, at_s })
+    }
+}
+
 /// The virtual wall's parameters.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -104,6 +152,12 @@ pub struct Scenario {
     pub intent: Option<Intent>,
     /// The device backend (`[backend]`, `kind = "sim"`).
     pub backend: Backend,
+    /// The channel between the halves (`[link]`).
+    pub link: LinkParams,
+    /// Faults to inject (`faults = [{ kind = "motor", at_s = 2.0 }]`).
+    pub faults: Vec<Fault>,
+    /// Velocity watchdog, rad/s: the run stops safely beyond it. Default: none.
+    pub watchdog_rad_s: Option<f64>,
     /// The virtual wall.
     pub wall: WallParams,
     /// The device.
@@ -128,6 +182,9 @@ impl Default for Scenario {
             initial_angle_rad: None,
             intent: None,
             backend: Backend::Sim,
+            link: LinkParams::default(),
+            faults: Vec::new(),
+            watchdog_rad_s: None,
             wall: WallParams::default(),
             device: DeviceParams::default(),
             hand: HandParams::default(),
@@ -150,6 +207,8 @@ pub struct Resolved {
     pub initial_angle_rad: f64,
     /// Physics sub-step, ns.
     pub substep_ns: u64,
+    /// One-way link delay, control periods.
+    pub delay_ticks: u64,
 }
 
 impl Scenario {
@@ -193,7 +252,19 @@ impl Scenario {
         if !initial_angle_rad.is_finite() {
             return Err(OutOfRange::new("initial_angle_rad", initial_angle_rad, "finite"));
         }
+        let delay_ms = haptic_hal::range::non_negative("delay-ms", self.link.delay_ms)?;
+        let delay_ticks = (delay_ms * 1e6 / scheme.period_ns as f64).round() as u64;
+        if !(0.0..=1.0).contains(&self.link.loss) {
+            return Err(OutOfRange::new("loss", self.link.loss, "a probability from 0 to 1"));
+        }
+        for fault in &self.faults {
+            haptic_hal::range::non_negative("inject-fault time", fault.at_s)?;
+        }
+        if let Some(limit) = self.watchdog_rad_s {
+            haptic_hal::range::positive("watchdog", limit)?;
+        }
         Ok(Resolved {
+            delay_ticks,
             scenario: self.clone(),
             scheme,
             wall,

@@ -1,13 +1,17 @@
 //! Runs a resolved scenario on the simulated handle in virtual time.
 
-use crate::scenario::{Preset, Resolved};
+use crate::scenario::{FaultKind, Preset, Resolved};
 use haptic_driver::classify::StabilityCriteria;
+use haptic_driver::faults::PoisonedVe;
+use haptic_driver::link::IdealLink;
+use haptic_driver::link::LossyDelayLink;
 use haptic_driver::runner::{RunError, RunOutcome, VirtualTimeRunner};
 use haptic_driver::scheme::{HapticHalf, SchemeVisitor, VeHalf};
 use haptic_driver::summary::{RunSummary, SummarySink};
 use haptic_driver::telemetry::{Recorder, TelemetrySink};
 use haptic_hal::VirtualClock;
 use haptic_sim::SimHandle;
+use std::cell::Cell;
 use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
@@ -28,34 +32,64 @@ struct OnSimHandle<'a, S> {
     runner: VirtualTimeRunner,
     sink: S,
     stop: &'a AtomicBool,
+    /// Messages the link lost (haptic → VE, VE → haptic).
+    lost: &'a Cell<(u64, u64)>,
 }
 
 impl<S: TelemetrySink> SchemeVisitor for OnSimHandle<'_, S> {
     type Output = Result<RunOutcome, RunError>;
 
-    fn visit<H, V>(mut self, mut haptic: H, mut ve: V) -> Self::Output
+    fn visit<H, V>(mut self, mut haptic: H, ve: V) -> Self::Output
     where
         H: HapticHalf,
         V: VeHalf<Up = H::Up, Down = H::Down>,
     {
         let r = self.resolved;
         let clock = VirtualClock::new();
-        let mut handle = SimHandle::builder()
+        let mut builder = SimHandle::builder()
             .device(r.scenario.device)
             .hand(r.scenario.hand)
             .intent(r.intent)
             .initial_angle_rad(r.initial_angle_rad)
             .substep_ns(r.substep_ns)
-            .seed(r.scenario.seed)
-            .build(&clock);
-        self.runner.run_until(&mut handle, &clock, &mut haptic, &mut ve, &mut self.sink, self.stop)
+            .seed(r.scenario.seed);
+        let mut poison_from_update = None;
+        for fault in &r.scenario.faults {
+            let at_ns = (fault.at_s * 1e9).round() as u64;
+            builder = match fault.kind {
+                FaultKind::Encoder => builder.encoder_fault_at_ns(at_ns),
+                FaultKind::Motor => builder.motor_fault_at_ns(at_ns),
+                FaultKind::NanVe => {
+                    // the first VE update at or after the fault time answers NaN
+                    let period = ve.period_s();
+                    poison_from_update = Some((fault.at_s / period).ceil() as u64);
+                    builder
+                }
+            };
+        }
+        let mut handle = builder.build(&clock);
+        let mut ve = PoisonedVe::new(ve, poison_from_update.unwrap_or(u64::MAX));
+        let (runner, sink, stop) = (self.runner, &mut self.sink, self.stop);
+        let link = &r.scenario.link;
+        if r.delay_ticks == 0 && link.loss == 0.0 {
+            runner.run_until(&mut handle, &clock, &mut haptic, &mut ve, &mut IdealLink::default(), sink, stop)
+        } else {
+            let mut lossy = LossyDelayLink::new(r.delay_ticks, link.loss, r.scenario.seed);
+            let outcome = runner.run_until(&mut handle, &clock, &mut haptic, &mut ve, &mut lossy, sink, stop);
+            self.lost.set(lossy.lost());
+            outcome
+        }
     }
 }
 
 /// The runner of a resolved scenario.
 #[must_use]
 pub fn runner(resolved: &Resolved) -> VirtualTimeRunner {
-    VirtualTimeRunner::for_duration(resolved.scheme.period_ns, resolved.scenario.duration_s)
+    let runner = VirtualTimeRunner::for_duration(resolved.scheme.period_ns, resolved.scenario.duration_s);
+    match resolved.scenario.watchdog_rad_s {
+        Some(limit) => runner.with_velocity_limit(limit),
+        None => runner,
+    }
 }
 
 /// Runs `resolved` into `sink` only (no summary): the cheapest run, for benchmarks.
@@ -63,10 +97,9 @@ pub fn runner(resolved: &Resolved) -> VirtualTimeRunner {
 /// # Errors
 /// [`RunError`] if the run faulted.
 pub fn run_into<S: TelemetrySink>(resolved: &Resolved, sink: S) -> Result<RunOutcome, RunError> {
-    let stop = AtomicBool::new(false);
-    resolved
-        .scheme
-        .build(resolved.wall, OnSimHandle { resolved, runner: runner(resolved), sink, stop: &stop })
+    let (stop, lost) = (AtomicBool::new(false), Cell::new((0, 0)));
+    let visitor = OnSimHandle { resolved, runner: runner(resolved), sink, stop: &stop, lost: &lost };
+    resolved.scheme.build(resolved.wall, visitor)
 }
 
 /// Runs `resolved` into `sink` until it ends or `stop` is set, and summarizes it.
@@ -81,11 +114,12 @@ pub fn run_summarized<S: TelemetrySink>(
     let runner = runner(resolved);
     let mut summary = SummarySink::new(&resolved.scheme, resolved.wall, runner.ticks());
     let started = Instant::now();
-    let outcome = resolved
-        .scheme
-        .build(resolved.wall, OnSimHandle { resolved, runner, sink: (&mut summary, sink), stop })?;
+    let lost = Cell::new((0, 0));
+    let visitor = OnSimHandle { resolved, runner, sink: (&mut summary, sink), stop, lost: &lost };
+    let outcome = resolved.scheme.build(resolved.wall, visitor)?;
     let mut figures = summary.finish(&resolved.scheme, &outcome, &StabilityCriteria::default());
     figures.wall_seconds = started.elapsed().as_secs_f64();
+    (figures.lost_up, figures.lost_down) = lost.get();
     if resolved.scenario.scenario != Preset::FreeSpace {
         figures.free_space_drag_nm = None;
     }

@@ -207,3 +207,31 @@ fn a_killed_run_leaves_its_completed_chunks_readable() {
     }
     assert!(messages > 10_000, "only {messages} messages salvaged from {} bytes", bytes.len());
 }
+
+#[test]
+fn a_fault_exits_1_and_leaves_a_recording_that_says_so() {
+    for (fault, expected) in [
+        ("encoder@1", "encoder not responding"),
+        ("motor@0.5", "motor driver fault"),
+        ("nan-ve@1", "non-finite force"),
+    ] {
+        let path = scratch().join(format!("fault-{fault}.mcap"));
+        let out = haptic(&["run", "--inject-fault", fault, "--out", path.to_str().unwrap()]);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{fault}: {stderr}");
+        assert_eq!(stderr.trim_end().lines().count(), 1, "{fault}: {stderr}");
+        assert!(stderr.contains(expected) && stderr.contains("motor disabled"), "{fault}: {stderr}");
+        let recording = Recording::open(&path).expect("finalized");
+        let errors: Vec<_> = recording
+            .topic("/events")
+            .filter(|m| m.value["level"] == 4)
+            .filter_map(|m| m.value["message"].as_str().map(str::to_owned))
+            .collect();
+        assert!(
+            errors.iter().any(|e| e.starts_with("fault: ") && e.contains(expected)),
+            "{fault}: {errors:?}"
+        );
+    }
+    let out = haptic(&["run", "--inject-fault", "gremlin@1", "--no-record"]);
+    assert_eq!(out.status.code(), Some(2));
+}

@@ -12,14 +12,17 @@ use haptic_driver::wave::WaveImpedance;
 /// A link whose VE answers every message at once with a constant.
 struct Echo;
 
-impl<U> Port<U, f64> for Echo {
+impl<U, D: From<f64>> Port<U, D> for Echo {
     fn send(&mut self, _message: U) {}
-    fn recv(&mut self) -> Option<f64> {
-        Some(black_box(0.1))
+    fn recv(&mut self) -> Option<D> {
+        Some(D::from(black_box(0.1)))
     }
 }
 
-fn step<H: HapticHalf<Down = f64>>(c: &mut Criterion, name: &str, mut haptic: H) {
+fn step<H: HapticHalf>(c: &mut Criterion, name: &str, mut haptic: H)
+where
+    H::Down: From<f64>,
+{
     haptic.start(1.5);
     let mut position = 1.5;
     c.bench_function(name, |b| {

@@ -56,6 +56,8 @@ extern crate std;
 pub mod analysis;
 pub mod classify;
 pub mod energy;
+pub mod faults;
+pub mod link;
 pub mod rate;
 pub mod runner;
 pub mod scheme;

@@ -9,6 +9,7 @@
 //! are generic parameters.
 
 use crate::energy::EnergyLedger;
+use crate::link::{IdealLink, Link};
 use crate::scheme::{HapticHalf, Port, VeHalf};
 use crate::telemetry::{RunEnd, TelemetrySink, TickSample, VeSample};
 use core::sync::atomic::{AtomicBool, Ordering};
@@ -36,6 +37,13 @@ pub enum RunError {
         /// Control step.
         tick: u64,
     },
+    /// The velocity watchdog tripped at control step `tick`.
+    Watchdog {
+        /// Control step.
+        tick: u64,
+        /// The velocity estimate that tripped it, rad/s.
+        velocity_rad_s: f64,
+    },
 }
 
 impl core::fmt::Display for RunError {
@@ -44,6 +52,9 @@ impl core::fmt::Display for RunError {
             Self::Encoder { tick, kind } => write!(f, "{kind} at control step {tick}"),
             Self::Motor { tick, kind } => write!(f, "{kind} at control step {tick}"),
             Self::NonFiniteForce { tick } => write!(f, "non-finite force at control step {tick}"),
+            Self::Watchdog { tick, velocity_rad_s } => {
+                write!(f, "velocity watchdog tripped at control step {tick} ({velocity_rad_s:.2} rad/s)")
+            }
         }
     }
 }
@@ -66,35 +77,40 @@ pub struct RunOutcome {
 }
 
 /// Runs a scheme's halves against a device in virtual time.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct VirtualTimeRunner {
     period_ns: u64,
     ticks: u64,
+    velocity_limit_rad_s: f64,
 }
 
-/// The ideal link: a message sent is handled by the VE half at once and its answer is
-/// waiting for the haptic half's next `recv`.
-struct IdealPort<'a, V: VeHalf, S> {
+/// The haptic half's port in virtual time: what it sends goes onto the link; when it asks
+/// for an answer, every message that has reached the VE half by now is handled there first
+/// (so over an ideal link the VE runs within the step that sent to it).
+struct LinkPort<'a, V: VeHalf, L, S> {
     ve: &'a mut V,
+    link: &'a mut L,
     sink: &'a mut S,
     energy: &'a mut EnergyLedger,
-    pending: Option<V::Down>,
     tick: u64,
     time_ns: u64,
 }
 
-impl<V: VeHalf, S: TelemetrySink> Port<V::Up, V::Down> for IdealPort<'_, V, S> {
+impl<V: VeHalf, L: Link<V::Up, V::Down>, S: TelemetrySink> Port<V::Up, V::Down> for LinkPort<'_, V, L, S> {
     #[inline]
     fn send(&mut self, message: V::Up) {
-        let (down, ve) = self.ve.step(message);
-        self.energy.ve_update(ve.velocity_rad_s, ve.force_nm, self.ve.period_s());
-        self.sink.ve(&VeSample { tick: self.tick, time_ns: self.time_ns, ve });
-        self.pending = Some(down);
+        self.link.send_up(self.tick, message);
     }
 
     #[inline]
     fn recv(&mut self) -> Option<V::Down> {
-        self.pending.take()
+        while let Some(message) = self.link.take_up(self.tick) {
+            let (down, ve) = self.ve.step(message);
+            self.energy.ve_update(ve.velocity_rad_s, ve.force_nm, self.ve.period_s());
+            self.sink.ve(&VeSample { tick: self.tick, time_ns: self.time_ns, ve });
+            self.link.send_down(self.tick, down);
+        }
+        self.link.take_down(self.tick)
     }
 }
 
@@ -102,7 +118,15 @@ impl VirtualTimeRunner {
     /// A runner of `ticks` control steps of `period_ns` each.
     #[must_use]
     pub fn new(period_ns: u64, ticks: u64) -> Self {
-        Self { period_ns, ticks }
+        Self { period_ns, ticks, velocity_limit_rad_s: f64::INFINITY }
+    }
+
+    /// Stops the run safely (motor disabled, [`RunError::Watchdog`]) when the velocity
+    /// estimate exceeds `limit_rad_s` in magnitude. Default: no limit.
+    #[must_use]
+    pub fn with_velocity_limit(mut self, limit_rad_s: f64) -> Self {
+        self.velocity_limit_rad_s = limit_rad_s;
+        self
     }
 
     /// A runner lasting `duration_s` (rounded down to whole periods).
@@ -136,21 +160,24 @@ impl VirtualTimeRunner {
         V: VeHalf<Up = H::Up, Down = H::Down>,
         S: TelemetrySink,
     {
-        self.run_until(device, clock, haptic, ve, sink, &AtomicBool::new(false))
+        self.run_until(device, clock, haptic, ve, &mut IdealLink::default(), sink, &AtomicBool::new(false))
     }
 
-    /// As [`run`](Self::run), but stops early, after the current step, once `stop` is set
-    /// (by a signal handler, say); the outcome then says it was interrupted. The sink's
-    /// [`end`](TelemetrySink::end) is called last in every case, failures included.
+    /// As [`run`](Self::run), over `link`, and stopping early, after the current step, once
+    /// `stop` is set (by a signal handler, say); the outcome then says it was interrupted.
+    /// The sink's [`end`](TelemetrySink::end) is called last in every case, failures
+    /// included.
     ///
     /// # Errors
-    /// [`RunError`] on a device failure or a non-finite force.
-    pub fn run_until<D, H, V, S>(
+    /// [`RunError`] on a device failure, a non-finite force, or the velocity watchdog.
+    #[allow(clippy::too_many_arguments)]
+    pub fn run_until<D, H, V, L, S>(
         &self,
         device: &mut D,
         clock: &VirtualClock,
         haptic: &mut H,
         ve: &mut V,
+        link: &mut L,
         sink: &mut S,
         stop: &AtomicBool,
     ) -> Result<RunOutcome, RunError>
@@ -158,6 +185,7 @@ impl VirtualTimeRunner {
         D: Encoder + Motor + GroundTruth,
         H: HapticHalf,
         V: VeHalf<Up = H::Up, Down = H::Down>,
+        L: Link<H::Up, H::Down>,
         S: TelemetrySink,
     {
         let origin_ns = clock.now_ns();
@@ -189,17 +217,20 @@ impl VirtualTimeRunner {
                 clock.set_ns(origin_ns + time_ns);
                 let angle_rad = if tick == 0 { start } else { read(device, tick)?.0 };
                 energy.measure(angle_rad);
-                let mut port = IdealPort {
+                let mut port = LinkPort {
                     ve: &mut *ve,
+                    link: &mut *link,
                     sink: &mut *sink,
                     energy: &mut energy,
-                    pending: None,
                     tick,
                     time_ns,
                 };
                 let out = haptic.step(angle_rad, &mut port);
                 if !out.force_nm.is_finite() {
                     return Err(RunError::NonFiniteForce { tick });
+                }
+                if out.velocity_rad_s.abs() > self.velocity_limit_rad_s {
+                    return Err(RunError::Watchdog { tick, velocity_rad_s: out.velocity_rad_s });
                 }
                 let torque = NewtonMeters(-out.force_nm).saturate(limit);
                 let saturated = torque.0 != -out.force_nm;

@@ -58,6 +58,10 @@ pub struct RunSummary {
     pub free_space_drag_nm: Option<f64>,
     /// Whether the run was stopped before its end.
     pub interrupted: bool,
+    /// Messages the link lost, haptic → VE (filled in by the caller).
+    pub lost_up: u64,
+    /// Messages the link lost, VE → haptic (filled in by the caller).
+    pub lost_down: u64,
     /// Simulated (virtual) time, s.
     pub sim_seconds: f64,
     /// Wall-clock time the run took, s (filled in by the caller).
@@ -160,6 +164,8 @@ impl SummarySink {
             free_space_drag_nm: (count > 0 && !self.truth_missing && velocity != 0.0)
                 .then(|| torque / count as f64 * velocity.signum()),
             interrupted: outcome.interrupted,
+            lost_up: 0,
+            lost_down: 0,
             sim_seconds: outcome.ticks as f64 * self.period_s,
             wall_seconds: 0.0,
         }

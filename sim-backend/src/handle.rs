@@ -20,6 +20,8 @@ pub struct SimBuilder {
     initial_velocity_rad_s: f64,
     substep_ns: u64,
     seed: u64,
+    encoder_fault_ns: Option<u64>,
+    motor_fault_ns: Option<u64>,
 }
 
 impl Default for SimBuilder {
@@ -32,6 +34,8 @@ impl Default for SimBuilder {
             initial_velocity_rad_s: 0.0,
             substep_ns: 100_000,
             seed: 0,
+            encoder_fault_ns: None,
+            motor_fault_ns: None,
         }
     }
 }
@@ -79,6 +83,20 @@ impl SimBuilder {
         self
     }
 
+    /// Fault injection: from `t_ns` after the start on, every encoder read fails with
+    /// `ErrorKind::NotResponding`. Default: never.
+    pub fn encoder_fault_at_ns(mut self, t_ns: u64) -> Self {
+        self.encoder_fault_ns = Some(t_ns);
+        self
+    }
+
+    /// Fault injection: from `t_ns` after the start on, every torque command fails with
+    /// `ErrorKind::DriverFault` (disabling still works). Default: never.
+    pub fn motor_fault_at_ns(mut self, t_ns: u64) -> Self {
+        self.motor_fault_ns = Some(t_ns);
+        self
+    }
+
     /// Builds the handle on `clock`, at the clock's current time.
     ///
     /// # Errors
@@ -113,6 +131,8 @@ impl SimBuilder {
             motor_nm: 0.0,
             enabled: false,
             rng: SplitMix64::new(self.seed),
+            encoder_fault_ns: self.encoder_fault_ns.map(|t| t_ns + t),
+            motor_fault_ns: self.motor_fault_ns.map(|t| t_ns + t),
         })
     }
 
@@ -146,6 +166,8 @@ pub struct SimHandle<C> {
     motor_nm: f64,
     enabled: bool,
     rng: SplitMix64,
+    encoder_fault_ns: Option<u64>,
+    motor_fault_ns: Option<u64>,
 }
 
 impl SimHandle<()> {
@@ -159,6 +181,11 @@ impl<C: Clock> SimHandle<C> {
     /// The torque the motor applies now (after saturation; zero while disabled).
     pub fn applied_torque(&self) -> NewtonMeters {
         NewtonMeters(self.motor_nm)
+    }
+
+    /// Whether the motor is enabled.
+    pub fn is_enabled(&self) -> bool {
+        self.enabled
     }
 
     /// The device parameters.
@@ -282,6 +309,9 @@ impl<C> encoder::ErrorType for SimHandle<C> {
 impl<C: Clock> Encoder for SimHandle<C> {
     fn read_counts(&mut self) -> Result<i64, Self::Error> {
         self.advance();
+        if self.encoder_fault_ns.is_some_and(|t| self.clock.now_ns() >= t) {
+            return Err(encoder::ErrorKind::NotResponding);
+        }
         let mut counts = self.angle_rad * self.counts_per_rad;
         if self.device.encoder_noise_counts > 0.0 {
             counts += self.device.encoder_noise_counts * self.rng.next_gaussian();
@@ -308,6 +338,9 @@ impl<C: Clock> Motor for SimHandle<C> {
         }
         if !self.enabled {
             return Err(motor::ErrorKind::Disabled);
+        }
+        if self.motor_fault_ns.is_some_and(|t| self.clock.now_ns() >= t) {
+            return Err(motor::ErrorKind::DriverFault);
         }
         self.motor_nm = torque.saturate(self.torque_limit()).0;
         Ok(())

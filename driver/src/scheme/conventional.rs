@@ -7,7 +7,7 @@
 //! `n = 1` and `B = 0` this is the single-rate reference: the wall computed from the
 //! current sample every period.
 
-use super::{BackwardDifference, HapticHalf, HapticOutput, Port, VeHalf, VeOutput};
+use super::{BackwardDifference, HapticHalf, HapticOutput, Message, Port, VeHalf, VeOutput};
 use crate::rate::{DownsampleRule, Downsampler, Hold, RateRatio};
 use crate::ve::{Environment, VirtualWall};
 
@@ -18,6 +18,36 @@ pub struct PowerSample {
     pub position_rad: f64,
     /// Velocity through the downsampler (first sample or period mean), rad/s.
     pub velocity_rad_s: f64,
+}
+
+impl Message for PowerSample {
+    /// A lost sample is dropped: the VE keeps its last force.
+    fn on_loss() -> Option<Self> {
+        None
+    }
+    fn poisoned() -> Self {
+        Self { position_rad: f64::NAN, velocity_rad_s: f64::NAN }
+    }
+}
+
+/// The VE's force on the link, N·m.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ForceSample(pub f64);
+
+impl From<f64> for ForceSample {
+    fn from(value: f64) -> Self {
+        Self(value)
+    }
+}
+
+impl Message for ForceSample {
+    /// A lost force is dropped: the haptic side keeps holding the last one.
+    fn on_loss() -> Option<Self> {
+        None
+    }
+    fn poisoned() -> Self {
+        Self(f64::NAN)
+    }
 }
 
 /// Haptic side of the conventional scheme.
@@ -44,8 +74,8 @@ impl PowerHaptic {
 
 impl HapticHalf for PowerHaptic {
     type Up = PowerSample;
-    /// The VE's force, N·m.
-    type Down = f64;
+    /// The VE's force.
+    type Down = ForceSample;
 
     fn start(&mut self, position_rad: f64) {
         self.velocity.start(position_rad);
@@ -53,12 +83,12 @@ impl HapticHalf for PowerHaptic {
     }
 
     #[inline]
-    fn step<P: Port<PowerSample, f64>>(&mut self, position_rad: f64, port: &mut P) -> HapticOutput {
+    fn step<P: Port<PowerSample, ForceSample>>(&mut self, position_rad: f64, port: &mut P) -> HapticOutput {
         let velocity = self.velocity.update(position_rad);
         if let Some(velocity_rad_s) = self.downsampler.push(velocity) {
             port.send(PowerSample { position_rad, velocity_rad_s });
         }
-        if let Some(force) = port.recv() {
+        if let Some(ForceSample(force)) = port.recv() {
             self.hold.set(force);
         }
         HapticOutput {
@@ -86,11 +116,11 @@ impl PowerVe {
 
 impl VeHalf for PowerVe {
     type Up = PowerSample;
-    type Down = f64;
+    type Down = ForceSample;
 
     fn start(&mut self, _position_rad: f64) {}
 
-    fn step(&mut self, sample: PowerSample) -> (f64, VeOutput) {
+    fn step(&mut self, sample: PowerSample) -> (ForceSample, VeOutput) {
         let force = self.wall.force(sample.position_rad, sample.velocity_rad_s);
         let output = VeOutput {
             position_rad: sample.position_rad,
@@ -99,7 +129,7 @@ impl VeHalf for PowerVe {
             penetration_rad: self.wall.penetration(sample.position_rad),
             wave: None,
         };
-        (force, output)
+        (ForceSample(force), output)
     }
 
     fn period_s(&self) -> f64 {

@@ -23,6 +23,14 @@ use crate::ve::VirtualWall;
 use crate::wave::{Wave, WaveImpedance};
 use haptic_hal::range::{non_negative, OutOfRange};
 
+/// A message between the halves, and what a lost or failed one becomes.
+pub trait Message: Copy {
+    /// What the receiver uses in place of a lost message; `None` keeps what it holds.
+    fn on_loss() -> Option<Self>;
+    /// The message a failed environment sends: NaN in every number (fault injection).
+    fn poisoned() -> Self;
+}
+
 /// The haptic half's view of the link to the VE half.
 pub trait Port<Up, Down> {
     /// Sends a message towards the VE half.
@@ -60,9 +68,9 @@ pub struct VeOutput {
 /// The half of a scheme that runs every control period T.
 pub trait HapticHalf {
     /// Message to the VE half.
-    type Up: Copy;
+    type Up: Message;
     /// Message from the VE half.
-    type Down: Copy;
+    type Down: Message;
     /// Resets to rest at the first measured position.
     fn start(&mut self, position_rad: f64);
     /// One control step at a newly measured position. Allocation-free and non-blocking.
@@ -72,9 +80,9 @@ pub trait HapticHalf {
 /// The half of a scheme that runs once per VE period, on each message from the haptic half.
 pub trait VeHalf {
     /// Message from the haptic half.
-    type Up: Copy;
+    type Up: Message;
     /// Message to the haptic half.
-    type Down: Copy;
+    type Down: Message;
     /// Resets to rest at the handle's initial position.
     fn start(&mut self, position_rad: f64);
     /// One VE update.

@@ -7,10 +7,31 @@
 //! `ẋ·f = (u_l² − v_l²)/2` holds step by step). That one-step latency is a delay on a wave
 //! variable, which is passive.
 
-use super::{BackwardDifference, HapticHalf, HapticOutput, Port, VeHalf, VeOutput};
+use super::{BackwardDifference, HapticHalf, HapticOutput, Message, Port, VeHalf, VeOutput};
 use crate::rate::{DownsampleRule, Downsampler, Hold, RateRatio};
 use crate::ve::{Environment, VirtualWall};
 use crate::wave::{Wave, WaveImpedance};
+
+/// One wave sample on the link (`u_r` up, `v_r` down).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct WaveSample(pub f64);
+
+impl From<f64> for WaveSample {
+    fn from(value: f64) -> Self {
+        Self(value)
+    }
+}
+
+impl Message for WaveSample {
+    /// A lost wave sample is replaced by zero, which carries no energy (Secchi et al.): a
+    /// lossy wave channel stays passive.
+    fn on_loss() -> Option<Self> {
+        Some(Self(0.0))
+    }
+    fn poisoned() -> Self {
+        Self(f64::NAN)
+    }
+}
 
 /// Haptic side of the wave scheme: transform I, downsampler on `u`, hold on `v`.
 #[derive(Clone, Copy, Debug)]
@@ -36,9 +57,9 @@ impl WaveHaptic {
 
 impl HapticHalf for WaveHaptic {
     /// `u_r`, one per VE period.
-    type Up = f64;
+    type Up = WaveSample;
     /// `v_r`, one per VE period.
-    type Down = f64;
+    type Down = WaveSample;
 
     fn start(&mut self, position_rad: f64) {
         self.velocity.start(position_rad);
@@ -46,14 +67,14 @@ impl HapticHalf for WaveHaptic {
     }
 
     #[inline]
-    fn step<P: Port<f64, f64>>(&mut self, position_rad: f64, port: &mut P) -> HapticOutput {
+    fn step<P: Port<WaveSample, WaveSample>>(&mut self, position_rad: f64, port: &mut P) -> HapticOutput {
         let velocity = self.velocity.update(position_rad);
         let v_l = self.hold.get();
         let (force_nm, u_l) = self.b.haptic_side(velocity, v_l);
         if let Some(u_r) = self.downsampler.push(u_l) {
-            port.send(u_r);
+            port.send(WaveSample(u_r));
         }
-        if let Some(v_r) = port.recv() {
+        if let Some(WaveSample(v_r)) = port.recv() {
             self.hold.set(v_r);
         }
         HapticOutput { force_nm, velocity_rad_s: velocity, wave: Some(Wave { u: u_l, v: v_l }) }
@@ -83,14 +104,14 @@ impl WaveVe {
 }
 
 impl VeHalf for WaveVe {
-    type Up = f64;
-    type Down = f64;
+    type Up = WaveSample;
+    type Down = WaveSample;
 
     fn start(&mut self, position_rad: f64) {
         self.position_rad = position_rad;
     }
 
-    fn step(&mut self, u_r: f64) -> (f64, VeOutput) {
+    fn step(&mut self, WaveSample(u_r): WaveSample) -> (WaveSample, VeOutput) {
         let w = self.b.sqrt_2b() * u_r;
         let (velocity, force) = self.wall.wave_response(self.position_rad, w, self.b.b(), self.period_s);
         let (_, v_r) = self.b.environment_side(u_r, force);
@@ -102,7 +123,7 @@ impl VeHalf for WaveVe {
             penetration_rad: self.wall.penetration(self.position_rad),
             wave: Some(Wave { u: u_r, v: v_r }),
         };
-        (v_r, output)
+        (WaveSample(v_r), output)
     }
 
     fn period_s(&self) -> f64 {

@@ -1,0 +1,183 @@
+//! The communication channel between the haptic half and the VE half.
+//!
+//! [`IdealLink`] delivers every message within the step it was sent in. [`LossyDelayLink`]
+//! (std) delays each direction by a whole number of control steps and loses messages with a
+//! seeded probability; what a lost message becomes is the message type's
+//! [`Message::on_loss`]: a lost wave sample is zero (passive), a lost power-variable sample is
+//! dropped. Both runners use the same links, so delay and loss cost one type, not a rewrite.
+
+#[cfg(feature = "std")]
+use crate::scheme::Message;
+
+/// A channel, indexed by control step.
+pub trait Link<Up, Down> {
+    /// The haptic half sends `message` at step `tick`.
+    fn send_up(&mut self, tick: u64, message: Up);
+    /// The next message that has reached the VE half by step `tick`.
+    fn take_up(&mut self, tick: u64) -> Option<Up>;
+    /// The VE half answers with `message` at step `tick`.
+    fn send_down(&mut self, tick: u64, message: Down);
+    /// The newest message that has reached the haptic half by step `tick` (older ones that
+    /// arrived in the same step are superseded, as a hold would).
+    fn take_down(&mut self, tick: u64) -> Option<Down>;
+}
+
+/// No delay, no loss: a message is there within the step it was sent in.
+#[derive(Clone, Copy, Debug)]
+pub struct IdealLink<Up, Down> {
+    up: Option<Up>,
+    down: Option<Down>,
+}
+
+impl<Up, Down> Default for IdealLink<Up, Down> {
+    fn default() -> Self {
+        Self { up: None, down: None }
+    }
+}
+
+impl<Up, Down> Link<Up, Down> for IdealLink<Up, Down> {
+    #[inline]
+    fn send_up(&mut self, _tick: u64, message: Up) {
+        self.up = Some(message);
+    }
+    #[inline]
+    fn take_up(&mut self, _tick: u64) -> Option<Up> {
+        self.up.take()
+    }
+    #[inline]
+    fn send_down(&mut self, _tick: u64, message: Down) {
+        self.down = Some(message);
+    }
+    #[inline]
+    fn take_down(&mut self, _tick: u64) -> Option<Down> {
+        self.down.take()
+    }
+}
+
+/// Delay and loss on both directions, deterministic for a seed.
+#[cfg(feature = "std")]
+#[derive(Clone, Debug)]
+pub struct LossyDelayLink<Up, Down> {
+    delay_ticks: u64,
+    loss: f64,
+    rng: rand_pcg::Pcg64,
+    up: std::collections::VecDeque<(u64, Up)>,
+    down: std::collections::VecDeque<(u64, Down)>,
+    lost_up: u64,
+    lost_down: u64,
+}
+
+#[cfg(feature = "std")]
+impl<Up: Message, Down: Message> LossyDelayLink<Up, Down> {
+    /// A channel that delays each direction by `delay_ticks` steps and loses each message
+    /// with probability `loss` (0 to 1), drawn from `seed`. Room for every message in flight
+    /// is reserved here, so sending never allocates.
+    #[must_use]
+    pub fn new(delay_ticks: u64, loss: f64, seed: u64) -> Self {
+        use rand::SeedableRng;
+        let room = usize::try_from(delay_ticks).unwrap_or(usize::MAX / 2).saturating_add(2);
+        Self {
+            delay_ticks,
+            loss: loss.clamp(0.0, 1.0),
+            rng: rand_pcg::Pcg64::seed_from_u64(seed),
+            up: std::collections::VecDeque::with_capacity(room),
+            down: std::collections::VecDeque::with_capacity(room),
+            lost_up: 0,
+            lost_down: 0,
+        }
+    }
+
+    /// Messages lost so far, haptic → VE and VE → haptic.
+    #[must_use]
+    pub fn lost(&self) -> (u64, u64) {
+        (self.lost_up, self.lost_down)
+    }
+
+    fn lose(&mut self) -> bool {
+        use rand::Rng;
+        self.loss > 0.0 && self.rng.random::<f64>() < self.loss
+    }
+}
+
+#[cfg(feature = "std")]
+impl<Up: Message, Down: Message> Link<Up, Down> for LossyDelayLink<Up, Down> {
+    fn send_up(&mut self, tick: u64, message: Up) {
+        let message = if self.lose() {
+            self.lost_up += 1;
+            Up::on_loss()
+        } else {
+            Some(message)
+        };
+        if let Some(message) = message {
+            self.up.push_back((tick + self.delay_ticks, message));
+        }
+    }
+    fn take_up(&mut self, tick: u64) -> Option<Up> {
+        match self.up.front() {
+            Some(&(arrival, _)) if arrival <= tick => self.up.pop_front().map(|(_, m)| m),
+            _ => None,
+        }
+    }
+    fn send_down(&mut self, tick: u64, message: Down) {
+        let message = if self.lose() {
+            self.lost_down += 1;
+            Down::on_loss()
+        } else {
+            Some(message)
+        };
+        if let Some(message) = message {
+            self.down.push_back((tick + self.delay_ticks, message));
+        }
+    }
+    fn take_down(&mut self, tick: u64) -> Option<Down> {
+        let mut newest = None;
+        while let Some(&(arrival, _)) = self.down.front() {
+            if arrival > tick {
+                break;
+            }
+            newest = self.down.pop_front().map(|(_, m)| m);
+        }
+        newest
+    }
+}
+
+#[cfg(all(test, feature = "std"))]
+mod tests {
+    use super::*;
+    use crate::scheme::conventional::ForceSample;
+    use crate::scheme::wave::WaveSample;
+
+    #[test]
+    fn a_delayed_message_arrives_exactly_delay_steps_later() {
+        let mut link: LossyDelayLink<WaveSample, WaveSample> = LossyDelayLink::new(100, 0.0, 0);
+        link.send_up(7, WaveSample(1.0));
+        assert_eq!(link.take_up(106), None);
+        assert_eq!(link.take_up(107), Some(WaveSample(1.0)));
+        link.send_down(10, WaveSample(2.0));
+        link.send_down(11, WaveSample(3.0));
+        assert_eq!(link.take_down(111), Some(WaveSample(3.0)), "the newer of two arrivals wins");
+        assert_eq!(link.take_down(200), None);
+    }
+
+    #[test]
+    fn lost_waves_are_zero_and_lost_forces_are_dropped() {
+        let mut waves: LossyDelayLink<WaveSample, WaveSample> = LossyDelayLink::new(0, 1.0, 0);
+        waves.send_down(0, WaveSample(5.0));
+        assert_eq!(waves.take_down(0), Some(WaveSample(0.0)));
+        let mut forces: LossyDelayLink<ForceSample, ForceSample> = LossyDelayLink::new(0, 1.0, 0);
+        forces.send_down(0, ForceSample(5.0));
+        assert_eq!(forces.take_down(0), None);
+        assert_eq!(forces.lost(), (0, 1));
+    }
+
+    #[test]
+    fn the_loss_rate_is_the_probability() {
+        let mut link: LossyDelayLink<ForceSample, ForceSample> = LossyDelayLink::new(0, 0.2, 42);
+        for tick in 0..10_000 {
+            link.send_up(tick, ForceSample(1.0));
+            let _ = link.take_up(tick);
+        }
+        let (lost, _) = link.lost();
+        assert!((1_800..2_200).contains(&lost), "{lost} of 10 000");
+    }
+}

@@ -1,0 +1,148 @@
+//! Delay and loss on the wave channel, and faults: what the schemes do with them, in virtual
+//! time where every bound can be checked exactly.
+
+use haptic_cli::scenario::{Fault, FaultKind};
+use haptic_driver::faults::PoisonedVe;
+use haptic_driver::link::IdealLink;
+use haptic_driver::runner::{RunError, VirtualTimeRunner};
+use haptic_driver::scheme::{HapticHalf, SchemeConfig, SchemeKind, SchemeVisitor, VeHalf};
+use haptic_driver::telemetry::{TelemetrySink, VeSample};
+use haptic_driver::ve::VirtualWall;
+use haptic_hal::{Clock, GroundTruth, VirtualClock};
+use haptic_sim::SimHandle;
+use haptic_tests::{paper_with, run};
+use std::sync::atomic::AtomicBool;
+
+#[test]
+fn a_100_ms_delay_leaves_the_wave_scheme_stable_and_passive() {
+    let e = run(&paper_with(SchemeKind::Wave, |s| s.link.delay_ms = 100.0));
+    assert!(e.summary.stable, "{:#?}", e.summary);
+    assert!(e.recording.ticks.iter().all(|t| t.energy.device_j >= -1e-12));
+}
+
+#[test]
+fn the_same_delay_defeats_the_conventional_scheme_and_its_damper() {
+    let e = run(&paper_with(SchemeKind::Conventional, |s| {
+        s.damping_nms_per_rad = 2.0; // enough without delay (paper_experiment.rs)
+        s.link.delay_ms = 100.0;
+    }));
+    assert!(!e.summary.stable, "{:#?}", e.summary);
+    assert!(e.summary.device_energy_min_j < -0.1, "it hands out energy: {:#?}", e.summary);
+}
+
+/// With 20 % of the wave samples lost and replaced by zero (Secchi et al.), the interface
+/// stays passive and does not oscillate; but the handle sinks into the wall while the VE
+/// believes it rests on it (a zero wave is "no news", and the position drifts). So the
+/// classifier, which counts a growing drift as a failure, does not call it stable; see the
+/// closing notes of the session that added this.
+#[test]
+fn with_20_percent_loss_the_wave_scheme_stays_passive_and_calm_but_drifts() {
+    let e = run(&paper_with(SchemeKind::Wave, |s| s.link.loss = 0.2));
+    let s = &e.summary;
+    assert!(s.lost_up + s.lost_down > 20, "{s:#?}");
+    assert!(e.recording.ticks.iter().all(|t| t.energy.device_j >= -1e-12), "passive");
+    assert!(s.residual_oscillation_rad < 0.01, "no oscillation: {s:#?}");
+    assert!(s.drift_rate_rad_s.abs() > 0.01 || s.final_penetration_rad > 0.1, "the drift: {s:#?}");
+}
+
+#[test]
+fn loss_is_seeded() {
+    let with_seed = |seed| {
+        let mut summary = run(&paper_with(SchemeKind::Wave, |s| {
+            s.link.loss = 0.2;
+            s.seed = seed;
+            s.duration_s = 2.0;
+        }))
+        .summary;
+        summary.wall_seconds = 0.0;
+        summary
+    };
+    assert_eq!(with_seed(5), with_seed(5));
+    assert_ne!(
+        (with_seed(5).lost_up, with_seed(5).lost_down),
+        (with_seed(6).lost_up, with_seed(6).lost_down)
+    );
+}
+
+/// Remembers when the VE first answered NaN.
+#[derive(Default)]
+struct FirstNan(Option<u64>);
+
+impl TelemetrySink for FirstNan {
+    fn ve(&mut self, sample: &VeSample) {
+        if sample.ve.force_nm.is_nan() && self.0.is_none() {
+            self.0 = Some(sample.time_ns);
+        }
+    }
+}
+
+/// Runs the paper's wave experiment with a fault and returns the error, when the fault
+/// showed (the fault time, or the VE's first NaN answer), the clock's time when the run
+/// returned, and whether the motor was left disabled with zero torque.
+struct Faulty {
+    fault: Fault,
+}
+
+impl SchemeVisitor for Faulty {
+    type Output = (RunError, u64, u64, bool);
+    fn visit<H: HapticHalf, V: VeHalf<Up = H::Up, Down = H::Down>>(self, mut h: H, v: V) -> Self::Output {
+        let clock = VirtualClock::new();
+        let at_ns = (self.fault.at_s * 1e9) as u64;
+        let builder = SimHandle::builder().initial_angle_rad(VirtualWall::paper().surface_rad() - 0.2);
+        let builder = match self.fault.kind {
+            FaultKind::Encoder => builder.encoder_fault_at_ns(at_ns),
+            FaultKind::Motor => builder.motor_fault_at_ns(at_ns),
+            FaultKind::NanVe => builder,
+        };
+        let mut handle = builder.build(&clock);
+        let from_update = match self.fault.kind {
+            FaultKind::NanVe => (self.fault.at_s / v.period_s()).ceil() as u64,
+            _ => u64::MAX,
+        };
+        let mut ve = PoisonedVe::new(v, from_update);
+        let runner = VirtualTimeRunner::for_duration(1_000_000, 5.0);
+        let stop = AtomicBool::new(false);
+        let mut nan = FirstNan::default();
+        let error = runner
+            .run_until(&mut handle, &clock, &mut h, &mut ve, &mut IdealLink::default(), &mut nan, &stop)
+            .expect_err("the fault ends the run");
+        let safe = !handle.is_enabled()
+            && handle.applied_torque().0 == 0.0
+            && handle.truth().unwrap().motor_torque_nm == 0.0;
+        (error, nan.0.unwrap_or(at_ns), clock.now_ns(), safe)
+    }
+}
+
+#[test]
+fn every_fault_disables_the_motor_within_one_control_period() {
+    let period_ns = 1_000_000;
+    for (kind, at_s) in [(FaultKind::Encoder, 1.0), (FaultKind::Motor, 1.5), (FaultKind::NanVe, 2.0)] {
+        let fault = Fault { kind, at_s };
+        let (error, showed_ns, stopped_ns, safe) =
+            SchemeConfig::paper().build(VirtualWall::paper(), Faulty { fault });
+        assert!(safe, "{kind:?}: motor left enabled or with torque");
+        assert!(showed_ns >= (at_s * 1e9) as u64, "{kind:?}");
+        let delay = stopped_ns - showed_ns;
+        assert!(delay <= period_ns, "{kind:?}: disabled {delay} ns after the fault showed");
+        match (kind, error) {
+            (FaultKind::Encoder, RunError::Encoder { tick, .. })
+            | (FaultKind::Motor, RunError::Motor { tick, .. }) => {
+                assert_eq!(tick * period_ns, showed_ns, "{kind:?}: the failing step itself");
+            }
+            // the VE answers NaN at its update; the haptic side meets it at the next step
+            (FaultKind::NanVe, RunError::NonFiniteForce { tick }) => {
+                assert_eq!(tick * period_ns, showed_ns + period_ns);
+            }
+            other => panic!("unexpected {other:?}"),
+        }
+    }
+}
+
+#[test]
+fn the_velocity_watchdog_stops_the_run_safely() {
+    let scenario = paper_with(SchemeKind::Wave, |s| s.watchdog_rad_s = Some(1.0));
+    match haptic_cli::simulate::simulate(&scenario.resolve().unwrap()).map(|e| e.summary) {
+        Err(RunError::Watchdog { velocity_rad_s, .. }) => assert!(velocity_rad_s.abs() > 1.0),
+        other => panic!("expected the watchdog, got {other:?}"),
+    }
+}
