@@ -174,15 +174,9 @@ pub struct ZwidthArgs {
     /// Highest stiffness searched, N·m/rad.
     #[arg(long, default_value_t = 1e4)]
     pub max_stiffness: f64,
-    /// Wave impedance b, N·m·s/rad.
-    #[arg(long)]
-    pub b: Option<f64>,
-    /// Rate ratio n.
-    #[arg(long)]
-    pub n: Option<u32>,
-    /// Control period T, s.
-    #[arg(long)]
-    pub period: Option<f64>,
+    /// Impedance, rate ratio and period.
+    #[command(flatten)]
+    pub rates: RateArgs,
     /// The parameters every simulating command shares.
     #[command(flatten)]
     pub common: ScenarioArgs,
@@ -302,6 +296,30 @@ impl ModelArgs {
     }
 }
 
+/// The wave impedance, rate ratio and control period, as single values.
+#[derive(Debug, Args, Default)]
+#[command(allow_negative_numbers = true)]
+pub struct RateArgs {
+    /// Wave impedance b, N·m·s/rad (> 0).
+    #[arg(long)]
+    pub b: Option<f64>,
+    /// Rate ratio n = T_ve / T (integer >= 1).
+    #[arg(long)]
+    pub n: Option<u32>,
+    /// Control period T, s.
+    #[arg(long)]
+    pub period: Option<f64>,
+}
+
+impl RateArgs {
+    /// Applies every flag given to `scenario`.
+    pub fn apply(&self, scenario: &mut Scenario) {
+        set(&mut scenario.b, self.b);
+        set(&mut scenario.n, self.n);
+        set(&mut scenario.period_s, self.period);
+    }
+}
+
 /// `haptic run` options. Every option overrides the same parameter of `--config`.
 #[derive(Debug, Args)]
 #[command(allow_negative_numbers = true)]
@@ -312,15 +330,9 @@ pub struct RunArgs {
     /// Scheme and wall.
     #[command(flatten)]
     pub model: ModelArgs,
-    /// Wave impedance b, N·m·s/rad (> 0).
-    #[arg(long)]
-    pub b: Option<f64>,
-    /// Rate ratio n = T_ve / T (integer >= 1).
-    #[arg(long)]
-    pub n: Option<u32>,
-    /// Control period T, s.
-    #[arg(long)]
-    pub period: Option<f64>,
+    /// Impedance, rate ratio and period.
+    #[command(flatten)]
+    pub rates: RateArgs,
     /// The parameters every simulating command shares.
     #[command(flatten)]
     pub common: ScenarioArgs,
@@ -435,9 +447,7 @@ impl RunArgs {
         let mut s = self.common.scenario()?;
         set(&mut s.backend, self.backend);
         self.model.apply(&mut s);
-        set(&mut s.b, self.b);
-        set(&mut s.n, self.n);
-        set(&mut s.period_s, self.period);
+        self.rates.apply(&mut s);
         Ok(s)
     }
 }

@@ -1,7 +1,7 @@
 //! `haptic sweep stability` and `haptic sweep zwidth`.
 
 use super::Failure;
-use crate::args::{set, StabilityArgs, SweepOutput, ZwidthArgs};
+use crate::args::{StabilityArgs, SweepOutput, ZwidthArgs};
 use crate::axis::{self, Axis};
 use crate::figures::{heat_map, is_figure, line_chart, render, Cell, Figure, Line, PALETTE};
 use crate::sweep::{stability_map, z_width, MapPoint, Parallelism, ZWidthPoint, ZWidthSearch};
@@ -154,9 +154,7 @@ impl Figure for ZWidthFigure {
 pub fn zwidth(args: &ZwidthArgs) -> Result<(), Failure> {
     let how = check_output(&args.output)?;
     let mut base = args.common.scenario().map_err(bad)?;
-    set(&mut base.b, args.b);
-    set(&mut base.n, args.n);
-    set(&mut base.period_s, args.period);
+    args.rates.apply(&mut base);
     let damping = axis::parse("wall-damping", &args.wall_damping).map_err(bad)?;
     let min = haptic_hal::range::positive("min-stiffness", args.min_stiffness).map_err(bad)?;
     let max = haptic_hal::range::positive("max-stiffness", args.max_stiffness).map_err(bad)?;
