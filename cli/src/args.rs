@@ -339,6 +339,12 @@ pub struct RunArgs {
     /// Print one JSON object instead of the readable summary.
     #[arg(long)]
     pub json: bool,
+    /// Run in wall-clock time: haptic loop, VE and writer on their own threads.
+    #[arg(long)]
+    pub realtime: bool,
+    /// Emulated cost of each VE update in real time (heavy physics), ms.
+    #[arg(long = "ve-cost-ms")]
+    pub ve_cost_ms: Option<f64>,
     /// Where to record the run (MCAP).
     #[arg(long, value_name = "PATH", default_value = "run.mcap")]
     pub out: PathBuf,
@@ -448,6 +454,8 @@ impl RunArgs {
         set(&mut s.backend, self.backend);
         self.model.apply(&mut s);
         self.rates.apply(&mut s);
+        s.realtime |= self.realtime;
+        set(&mut s.ve_cost_ms, self.ve_cost_ms);
         Ok(s)
     }
 }

@@ -46,6 +46,33 @@ pub fn readable(s: &RunSummary, downsample: &str, b: f64, damping: f64) -> Strin
     if let Some(drag) = s.free_space_drag_nm {
         let _ = writeln!(out, "{:<30}{:>10.4} N·m", "free-space drag", drag);
     }
+    if let Some(t) = &s.timing {
+        let _ = writeln!(
+            out,
+            "{:<30}p50 {:.1} µs, p99 {:.1} µs, p99.9 {:.1} µs, max {:.1} µs",
+            "step lateness", t.lateness.p50_us, t.lateness.p99_us, t.lateness.p999_us, t.lateness.max_us
+        );
+        let _ = writeln!(
+            out,
+            "{:<30}p50 {:.1} µs, p99 {:.1} µs, p99.9 {:.1} µs, max {:.1} µs",
+            "period error",
+            t.period_error.p50_us,
+            t.period_error.p99_us,
+            t.period_error.p999_us,
+            t.period_error.max_us
+        );
+        let _ = writeln!(
+            out,
+            "{:<30}{} misses of {} steps; VE latency p50 {:.0} µs, {} stalls; recorder queue max {}",
+            "deadlines", t.deadline_misses, t.steps, t.ve_latency.p50_us, t.ve_stalls, t.max_sink_queue
+        );
+    }
+    if s.recording_dropped > 0 {
+        let _ = writeln!(out, "{:<30}{:>10} records", "recording dropped", s.recording_dropped);
+    }
+    if s.lost_up + s.lost_down > 0 {
+        let _ = writeln!(out, "{:<30}{} up, {} down", "link lost", s.lost_up, s.lost_down);
+    }
     if s.saturated_steps > 0 {
         let _ = writeln!(out, "{:<30}{:>10} steps", "torque saturated", s.saturated_steps);
     }

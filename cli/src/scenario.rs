@@ -158,6 +158,10 @@ pub struct Scenario {
     pub faults: Vec<Fault>,
     /// Velocity watchdog, rad/s: the run stops safely beyond it. Default: none.
     pub watchdog_rad_s: Option<f64>,
+    /// Run in wall-clock time (threads, deadlines) instead of virtual time. Default off.
+    pub realtime: bool,
+    /// Emulated cost of each VE update in real time, ms. Default 0.
+    pub ve_cost_ms: f64,
     /// The virtual wall.
     pub wall: WallParams,
     /// The device.
@@ -185,6 +189,8 @@ impl Default for Scenario {
             link: LinkParams::default(),
             faults: Vec::new(),
             watchdog_rad_s: None,
+            realtime: false,
+            ve_cost_ms: 0.0,
             wall: WallParams::default(),
             device: DeviceParams::default(),
             hand: HandParams::default(),
@@ -263,6 +269,7 @@ impl Scenario {
         if let Some(limit) = self.watchdog_rad_s {
             haptic_hal::range::positive("watchdog", limit)?;
         }
+        haptic_hal::range::non_negative("ve-cost-ms", self.ve_cost_ms)?;
         Ok(Resolved {
             delay_ticks,
             scenario: self.clone(),

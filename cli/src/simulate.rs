@@ -4,15 +4,18 @@ use crate::scenario::{FaultKind, Preset, Resolved};
 use haptic_driver::classify::StabilityCriteria;
 use haptic_driver::faults::PoisonedVe;
 use haptic_driver::link::IdealLink;
+use haptic_driver::link::Link;
 use haptic_driver::link::LossyDelayLink;
+use haptic_driver::realtime::{MonotonicClock, RealTimeRunner, TimingStats};
 use haptic_driver::runner::{RunError, RunOutcome, VirtualTimeRunner};
 use haptic_driver::scheme::{HapticHalf, SchemeVisitor, VeHalf};
 use haptic_driver::summary::{RunSummary, SummarySink};
 use haptic_driver::telemetry::{Recorder, TelemetrySink};
 use haptic_hal::VirtualClock;
-use haptic_sim::SimHandle;
+use haptic_sim::{SimBuilder, SimHandle};
 use std::cell::Cell;
 use std::sync::atomic::AtomicBool;
+use std::time::Duration;
 use std::time::Instant;
 
 /// A finished simulated run, recorded in memory.
@@ -34,6 +37,68 @@ struct OnSimHandle<'a, S> {
     stop: &'a AtomicBool,
     /// Messages the link lost (haptic → VE, VE → haptic).
     lost: &'a Cell<(u64, u64)>,
+    /// How a real-time run kept time.
+    timing: &'a Cell<Option<TimingStats>>,
+}
+
+/// The simulated handle the scenario describes, with its faults, and the VE update from
+/// which a `nan-ve` fault makes the VE answer NaN.
+fn sim_builder(r: &Resolved, ve_period_s: f64) -> (SimBuilder, u64) {
+    let mut builder = SimHandle::builder()
+        .device(r.scenario.device)
+        .hand(r.scenario.hand)
+        .intent(r.intent)
+        .initial_angle_rad(r.initial_angle_rad)
+        .substep_ns(r.substep_ns)
+        .seed(r.scenario.seed);
+    let mut poison_from_update = u64::MAX;
+    for fault in &r.scenario.faults {
+        let at_ns = (fault.at_s * 1e9).round() as u64;
+        builder = match fault.kind {
+            FaultKind::Encoder => builder.encoder_fault_at_ns(at_ns),
+            FaultKind::Motor => builder.motor_fault_at_ns(at_ns),
+            FaultKind::NanVe => {
+                // the first VE update at or after the fault time answers NaN
+                poison_from_update = poison_from_update.min((fault.at_s / ve_period_s).ceil() as u64);
+                builder
+            }
+        };
+    }
+    (builder, poison_from_update)
+}
+
+impl<S: TelemetrySink> OnSimHandle<'_, S> {
+    /// Runs over `link`, in virtual or real time as the scenario says.
+    fn drive<H, V, L>(
+        &mut self,
+        builder: SimBuilder,
+        haptic: &mut H,
+        ve: &mut V,
+        link: &mut L,
+    ) -> Result<RunOutcome, RunError>
+    where
+        H: HapticHalf,
+        H::Up: Send,
+        H::Down: Send,
+        V: VeHalf<Up = H::Up, Down = H::Down> + Send,
+        L: Link<H::Up, H::Down>,
+    {
+        let r = self.resolved;
+        if r.scenario.realtime {
+            let clock = MonotonicClock::new();
+            let mut handle = builder.build(clock);
+            let runner = RealTimeRunner::new(r.scheme.period_ns, self.runner.ticks())
+                .with_velocity_limit(r.scenario.watchdog_rad_s.unwrap_or(f64::INFINITY))
+                .with_ve_cost(Duration::from_secs_f64(r.scenario.ve_cost_ms * 1e-3));
+            let result = runner.run(&mut handle, &clock, haptic, ve, link, &mut self.sink, self.stop)?;
+            self.timing.set(Some(result.timing));
+            Ok(result.outcome)
+        } else {
+            let clock = VirtualClock::new();
+            let mut handle = builder.build(&clock);
+            self.runner.run_until(&mut handle, &clock, haptic, ve, link, &mut self.sink, self.stop)
+        }
+    }
 }
 
 impl<S: TelemetrySink> SchemeVisitor for OnSimHandle<'_, S> {
@@ -41,41 +106,20 @@ impl<S: TelemetrySink> SchemeVisitor for OnSimHandle<'_, S> {
 
     fn visit<H, V>(mut self, mut haptic: H, ve: V) -> Self::Output
     where
-        H: HapticHalf,
-        V: VeHalf<Up = H::Up, Down = H::Down>,
+        H: HapticHalf + Send,
+        H::Up: Send,
+        H::Down: Send,
+        V: VeHalf<Up = H::Up, Down = H::Down> + Send,
     {
         let r = self.resolved;
-        let clock = VirtualClock::new();
-        let mut builder = SimHandle::builder()
-            .device(r.scenario.device)
-            .hand(r.scenario.hand)
-            .intent(r.intent)
-            .initial_angle_rad(r.initial_angle_rad)
-            .substep_ns(r.substep_ns)
-            .seed(r.scenario.seed);
-        let mut poison_from_update = None;
-        for fault in &r.scenario.faults {
-            let at_ns = (fault.at_s * 1e9).round() as u64;
-            builder = match fault.kind {
-                FaultKind::Encoder => builder.encoder_fault_at_ns(at_ns),
-                FaultKind::Motor => builder.motor_fault_at_ns(at_ns),
-                FaultKind::NanVe => {
-                    // the first VE update at or after the fault time answers NaN
-                    let period = ve.period_s();
-                    poison_from_update = Some((fault.at_s / period).ceil() as u64);
-                    builder
-                }
-            };
-        }
-        let mut handle = builder.build(&clock);
-        let mut ve = PoisonedVe::new(ve, poison_from_update.unwrap_or(u64::MAX));
-        let (runner, sink, stop) = (self.runner, &mut self.sink, self.stop);
+        let (builder, poison_from_update) = sim_builder(r, ve.period_s());
+        let mut ve = PoisonedVe::new(ve, poison_from_update);
         let link = &r.scenario.link;
         if r.delay_ticks == 0 && link.loss == 0.0 {
-            runner.run_until(&mut handle, &clock, &mut haptic, &mut ve, &mut IdealLink::default(), sink, stop)
+            self.drive(builder, &mut haptic, &mut ve, &mut IdealLink::default())
         } else {
             let mut lossy = LossyDelayLink::new(r.delay_ticks, link.loss, r.scenario.seed);
-            let outcome = runner.run_until(&mut handle, &clock, &mut haptic, &mut ve, &mut lossy, sink, stop);
+            let outcome = self.drive(builder, &mut haptic, &mut ve, &mut lossy);
             self.lost.set(lossy.lost());
             outcome
         }
@@ -97,8 +141,9 @@ pub fn runner(resolved: &Resolved) -> VirtualTimeRunner {
 /// # Errors
 /// [`RunError`] if the run faulted.
 pub fn run_into<S: TelemetrySink>(resolved: &Resolved, sink: S) -> Result<RunOutcome, RunError> {
-    let (stop, lost) = (AtomicBool::new(false), Cell::new((0, 0)));
-    let visitor = OnSimHandle { resolved, runner: runner(resolved), sink, stop: &stop, lost: &lost };
+    let (stop, lost, timing) = (AtomicBool::new(false), Cell::new((0, 0)), Cell::new(None));
+    let visitor =
+        OnSimHandle { resolved, runner: runner(resolved), sink, stop: &stop, lost: &lost, timing: &timing };
     resolved.scheme.build(resolved.wall, visitor)
 }
 
@@ -114,12 +159,14 @@ pub fn run_summarized<S: TelemetrySink>(
     let runner = runner(resolved);
     let mut summary = SummarySink::new(&resolved.scheme, resolved.wall, runner.ticks());
     let started = Instant::now();
-    let lost = Cell::new((0, 0));
-    let visitor = OnSimHandle { resolved, runner, sink: (&mut summary, sink), stop, lost: &lost };
+    let (lost, timing) = (Cell::new((0, 0)), Cell::new(None));
+    let visitor =
+        OnSimHandle { resolved, runner, sink: (&mut summary, sink), stop, lost: &lost, timing: &timing };
     let outcome = resolved.scheme.build(resolved.wall, visitor)?;
     let mut figures = summary.finish(&resolved.scheme, &outcome, &StabilityCriteria::default());
     figures.wall_seconds = started.elapsed().as_secs_f64();
     (figures.lost_up, figures.lost_down) = lost.get();
+    figures.timing = timing.get();
     if resolved.scenario.scenario != Preset::FreeSpace {
         figures.free_space_drag_nm = None;
     }

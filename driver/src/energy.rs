@@ -65,6 +65,12 @@ impl EnergyLedger {
         self.ve_j += velocity_rad_s * force_nm * period_s;
     }
 
+    /// Adds VE energy `Σ ẋ_ve·f_ve·T_ve` accounted elsewhere, J.
+    #[inline]
+    pub fn add_ve(&mut self, energy_j: f64) {
+        self.ve_j += energy_j;
+    }
+
     /// The current totals.
     #[must_use]
     pub fn sample(&self) -> EnergySample {

@@ -59,6 +59,8 @@ pub mod energy;
 pub mod faults;
 pub mod link;
 pub mod rate;
+#[cfg(feature = "std")]
+pub mod realtime;
 pub mod runner;
 pub mod scheme;
 #[cfg(feature = "std")]

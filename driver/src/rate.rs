@@ -139,3 +139,50 @@ impl Hold {
         self.value
     }
 }
+
+/// The hold upsampler for wave variables: each sample is held for at most `n` control steps
+/// (one VE period), then zero until the next one arrives.
+///
+/// Held exactly `n` steps, a sample delivers exactly the energy `n·T·v²/2` the VE side paid
+/// for it, which is the energy neutrality of the plain [`Hold`]. Held longer (a VE answering
+/// late, or stalled), it would deliver more than was paid: not passive. Zero carries no
+/// energy, so a late VE costs the operator some rendering, never stability. With answers on
+/// time (virtual time, or a healthy real-time VE) the two holds are identical.
+///
+/// ```
+/// use haptic_driver::rate::{RateRatio, WaveHold};
+/// let mut hold = WaveHold::new(RateRatio::new(2).unwrap());
+/// hold.set(3.0);
+/// assert_eq!([hold.take(), hold.take(), hold.take()], [3.0, 3.0, 0.0]);
+/// ```
+#[derive(Clone, Copy, Debug)]
+pub struct WaveHold {
+    value: f64,
+    remaining: u32,
+    n: u32,
+}
+
+impl WaveHold {
+    /// A hold for VE periods of `n` steps, starting at zero.
+    #[must_use]
+    pub fn new(n: RateRatio) -> Self {
+        Self { value: 0.0, remaining: 0, n: n.get() }
+    }
+
+    /// A new sample, to be held for the next `n` steps.
+    #[inline]
+    pub fn set(&mut self, value: f64) {
+        self.value = value;
+        self.remaining = self.n;
+    }
+
+    /// The sample for this step (zero once it has been held `n` steps).
+    #[inline]
+    pub fn take(&mut self) -> f64 {
+        if self.remaining == 0 {
+            return 0.0;
+        }
+        self.remaining -= 1;
+        self.value
+    }
+}

@@ -84,6 +84,15 @@ pub struct VirtualTimeRunner {
     velocity_limit_rad_s: f64,
 }
 
+/// A port that also hands back the VE energy it accounted during the step, and records
+/// the step's telemetry into the sink it feeds VE samples to.
+pub(crate) trait StepPort<Up, Down>: Port<Up, Down> {
+    /// `Σ ẋ_ve·f_ve·T_ve` of the VE updates seen since the last call, J.
+    fn take_ve_energy(&mut self) -> f64;
+    /// Records the step.
+    fn record(&mut self, sample: &TickSample);
+}
+
 /// The haptic half's port in virtual time: what it sends goes onto the link; when it asks
 /// for an answer, every message that has reached the VE half by now is handled there first
 /// (so over an ideal link the VE runs within the step that sent to it).
@@ -91,7 +100,7 @@ struct LinkPort<'a, V: VeHalf, L, S> {
     ve: &'a mut V,
     link: &'a mut L,
     sink: &'a mut S,
-    energy: &'a mut EnergyLedger,
+    ve_energy_j: f64,
     tick: u64,
     time_ns: u64,
 }
@@ -106,11 +115,155 @@ impl<V: VeHalf, L: Link<V::Up, V::Down>, S: TelemetrySink> Port<V::Up, V::Down> 
     fn recv(&mut self) -> Option<V::Down> {
         while let Some(message) = self.link.take_up(self.tick) {
             let (down, ve) = self.ve.step(message);
-            self.energy.ve_update(ve.velocity_rad_s, ve.force_nm, self.ve.period_s());
+            self.ve_energy_j += ve.velocity_rad_s * ve.force_nm * self.ve.period_s();
             self.sink.ve(&VeSample { tick: self.tick, time_ns: self.time_ns, ve });
             self.link.send_down(self.tick, down);
         }
         self.link.take_down(self.tick)
+    }
+}
+
+impl<V: VeHalf, L: Link<V::Up, V::Down>, S: TelemetrySink> StepPort<V::Up, V::Down>
+    for LinkPort<'_, V, L, S>
+{
+    fn take_ve_energy(&mut self) -> f64 {
+        core::mem::take(&mut self.ve_energy_j)
+    }
+    fn record(&mut self, sample: &TickSample) {
+        self.sink.tick(sample);
+    }
+}
+
+/// What both runners do around the haptic half: enable and start, one control step, stop.
+pub(crate) struct Core {
+    energy: EnergyLedger,
+    limit: NewtonMeters,
+    period_s: f64,
+    velocity_limit_rad_s: f64,
+    saturated_ticks: u64,
+    /// Control steps completed.
+    pub(crate) ticks_done: u64,
+}
+
+/// Reads the angle, naming the step on failure.
+pub(crate) fn read<D: Encoder>(device: &mut D, tick: u64) -> Result<f64, RunError> {
+    device.read_angle().map(|a| a.0).map_err(|e| RunError::Encoder { tick, kind: encoder::Error::kind(&e) })
+}
+
+fn motor_error<E: motor::Error>(tick: u64) -> impl Fn(E) -> RunError {
+    move |e| RunError::Motor { tick, kind: e.kind() }
+}
+
+impl Core {
+    /// Enables the motor, reads the first angle and starts both halves at it.
+    pub(crate) fn begin<D, H, V>(
+        device: &mut D,
+        haptic: &mut H,
+        ve: &mut V,
+        period_s: f64,
+        velocity_limit_rad_s: f64,
+    ) -> Result<(Self, f64), RunError>
+    where
+        D: Encoder + Motor,
+        H: HapticHalf,
+        V: VeHalf,
+    {
+        device.enable().map_err(motor_error(0))?;
+        let start = read(device, 0)?;
+        haptic.start(start);
+        ve.start(start);
+        let core = Self {
+            energy: EnergyLedger::new(start),
+            limit: device.torque_limit(),
+            period_s,
+            velocity_limit_rad_s,
+            saturated_ticks: 0,
+            ticks_done: 0,
+        };
+        Ok((core, start))
+    }
+
+    /// One control step at a measured angle: the haptic half, the checks that stop a run
+    /// safely, the saturated torque command, the energy ledger and the telemetry.
+    #[allow(clippy::too_many_arguments)]
+    #[inline]
+    pub(crate) fn step<D, H, P>(
+        &mut self,
+        device: &mut D,
+        haptic: &mut H,
+        port: &mut P,
+        tick: u64,
+        time_ns: u64,
+        angle_rad: f64,
+    ) -> Result<(), RunError>
+    where
+        D: Encoder + Motor + GroundTruth,
+        H: HapticHalf,
+        P: StepPort<H::Up, H::Down>,
+    {
+        self.energy.measure(angle_rad);
+        let out = haptic.step(angle_rad, port);
+        self.energy.add_ve(port.take_ve_energy());
+        if !out.force_nm.is_finite() {
+            return Err(RunError::NonFiniteForce { tick });
+        }
+        if out.velocity_rad_s.abs() > self.velocity_limit_rad_s {
+            return Err(RunError::Watchdog { tick, velocity_rad_s: out.velocity_rad_s });
+        }
+        let torque = NewtonMeters(-out.force_nm).saturate(self.limit);
+        let saturated = torque.0 != -out.force_nm;
+        self.saturated_ticks += u64::from(saturated);
+        device.set_torque(torque).map_err(motor_error(tick))?;
+        self.energy.apply(out.force_nm, -torque.0, out.velocity_rad_s, self.period_s);
+        self.ticks_done = tick + 1;
+        port.record(&TickSample {
+            tick,
+            time_ns,
+            angle_rad,
+            velocity_rad_s: out.velocity_rad_s,
+            force_nm: out.force_nm,
+            torque_nm: torque.0,
+            saturated,
+            wave: out.wave,
+            truth: device.truth(),
+            energy: self.energy.sample(),
+        });
+        Ok(())
+    }
+
+    /// The last measurement, one period after the last step.
+    pub(crate) fn measure_final<D: Encoder>(&mut self, device: &mut D) -> Result<f64, RunError> {
+        let angle = read(device, self.ticks_done)?;
+        self.energy.measure(angle);
+        Ok(angle)
+    }
+
+    /// Disables the motor (whatever `result` is), tells the sink how the run ended, and
+    /// returns the outcome.
+    pub(crate) fn finish<D: Motor, S: TelemetrySink>(
+        core: Option<Self>,
+        device: &mut D,
+        sink: &mut S,
+        result: Result<f64, RunError>,
+        planned_ticks: u64,
+        period_ns: u64,
+    ) -> Result<RunOutcome, RunError> {
+        let (ticks, energy, saturated_ticks) =
+            core.map_or((0, EnergyLedger::new(0.0), 0), |c| (c.ticks_done, c.energy, c.saturated_ticks));
+        let disabled = device.disable().map_err(motor_error(ticks));
+        let result = result.and_then(|angle| disabled.map(|()| angle));
+        let interrupted = ticks < planned_ticks && result.is_ok();
+        sink.end(&RunEnd {
+            ticks,
+            time_ns: ticks * period_ns,
+            final_angle_rad: result.as_ref().ok().copied(),
+            energy: energy.sample(),
+            device_min_j: energy.device_min_j(),
+            interrupted,
+            error: result.as_ref().err().copied(),
+        });
+        let final_angle_rad = result?;
+        Ok(RunOutcome { ticks, energy, saturated_ticks, final_angle_rad, interrupted })
     }
 }
 
@@ -190,87 +343,31 @@ impl VirtualTimeRunner {
     {
         let origin_ns = clock.now_ns();
         let period_s = self.period_ns as f64 * 1e-9;
-        let mut energy = EnergyLedger::new(0.0);
-        let mut ticks_done = 0;
-        let mut saturated_ticks = 0;
-        let mut enabled = || -> Result<f64, RunError> {
-            let read = |device: &mut D, tick| {
-                device.read_angle().map_err(|e| RunError::Encoder { tick, kind: encoder::Error::kind(&e) })
-            };
-            let motor_error = |tick| {
-                move |e: <D as motor::ErrorType>::Error| RunError::Motor {
-                    tick,
-                    kind: motor::Error::kind(&e),
-                }
-            };
-            device.enable().map_err(motor_error(0))?;
-            let start = read(device, 0)?.0;
-            haptic.start(start);
-            ve.start(start);
-            energy = EnergyLedger::new(start);
-            let limit = device.torque_limit();
+        let mut core = None;
+        let mut run = || -> Result<f64, RunError> {
+            let (core, start) =
+                core.insert(Core::begin(device, haptic, ve, period_s, self.velocity_limit_rad_s)?);
             for tick in 0..self.ticks {
                 if stop.load(Ordering::Relaxed) {
                     break;
                 }
                 let time_ns = tick * self.period_ns;
                 clock.set_ns(origin_ns + time_ns);
-                let angle_rad = if tick == 0 { start } else { read(device, tick)?.0 };
-                energy.measure(angle_rad);
+                let angle_rad = if tick == 0 { *start } else { read(device, tick)? };
                 let mut port = LinkPort {
                     ve: &mut *ve,
                     link: &mut *link,
                     sink: &mut *sink,
-                    energy: &mut energy,
+                    ve_energy_j: 0.0,
                     tick,
                     time_ns,
                 };
-                let out = haptic.step(angle_rad, &mut port);
-                if !out.force_nm.is_finite() {
-                    return Err(RunError::NonFiniteForce { tick });
-                }
-                if out.velocity_rad_s.abs() > self.velocity_limit_rad_s {
-                    return Err(RunError::Watchdog { tick, velocity_rad_s: out.velocity_rad_s });
-                }
-                let torque = NewtonMeters(-out.force_nm).saturate(limit);
-                let saturated = torque.0 != -out.force_nm;
-                saturated_ticks += u64::from(saturated);
-                device.set_torque(torque).map_err(motor_error(tick))?;
-                energy.apply(out.force_nm, -torque.0, out.velocity_rad_s, period_s);
-                ticks_done = tick + 1;
-                sink.tick(&TickSample {
-                    tick,
-                    time_ns,
-                    angle_rad,
-                    velocity_rad_s: out.velocity_rad_s,
-                    force_nm: out.force_nm,
-                    torque_nm: torque.0,
-                    saturated,
-                    wave: out.wave,
-                    truth: device.truth(),
-                    energy: energy.sample(),
-                });
+                core.step(device, haptic, &mut port, tick, time_ns, angle_rad)?;
             }
-            clock.set_ns(origin_ns + ticks_done * self.period_ns);
-            let final_angle_rad = read(device, ticks_done)?.0;
-            energy.measure(final_angle_rad);
-            Ok(final_angle_rad)
+            clock.set_ns(origin_ns + core.ticks_done * self.period_ns);
+            core.measure_final(device)
         };
-        let result = enabled();
-        let disabled =
-            device.disable().map_err(|e| RunError::Motor { tick: ticks_done, kind: motor::Error::kind(&e) });
-        let result = result.and_then(|angle| disabled.map(|()| angle));
-        let interrupted = ticks_done < self.ticks && result.is_ok();
-        sink.end(&RunEnd {
-            ticks: ticks_done,
-            time_ns: ticks_done * self.period_ns,
-            final_angle_rad: result.as_ref().ok().copied(),
-            energy: energy.sample(),
-            device_min_j: energy.device_min_j(),
-            interrupted,
-            error: result.as_ref().err().copied(),
-        });
-        let final_angle_rad = result?;
-        Ok(RunOutcome { ticks: ticks_done, energy, saturated_ticks, final_angle_rad, interrupted })
+        let result = run();
+        Core::finish(core.map(|(core, _)| core), device, sink, result, self.ticks, self.period_ns)
     }
 }

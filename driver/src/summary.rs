@@ -62,6 +62,12 @@ pub struct RunSummary {
     pub lost_up: u64,
     /// Messages the link lost, VE → haptic (filled in by the caller).
     pub lost_down: u64,
+    /// Telemetry records the recorder dropped because it fell behind (real time only; filled
+    /// in by the caller).
+    pub recording_dropped: u64,
+    /// How a real-time run kept time (filled in by the caller; absent in virtual time).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub timing: Option<crate::realtime::TimingStats>,
     /// Simulated (virtual) time, s.
     pub sim_seconds: f64,
     /// Wall-clock time the run took, s (filled in by the caller).
@@ -166,6 +172,8 @@ impl SummarySink {
             interrupted: outcome.interrupted,
             lost_up: 0,
             lost_down: 0,
+            recording_dropped: 0,
+            timing: None,
             sim_seconds: outcome.ticks as f64 * self.period_s,
             wall_seconds: 0.0,
         }

@@ -46,6 +46,21 @@ pub struct VeSample {
     pub ve: VeOutput,
 }
 
+/// How one real-time step kept time.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct TimingSample {
+    /// Control step.
+    pub tick: u64,
+    /// Its deadline, ns since the run's start.
+    pub time_ns: u64,
+    /// How late the step started, ns.
+    pub lateness_ns: u64,
+    /// `|period − T|` since the previous step's start, ns.
+    pub period_error_ns: u64,
+    /// Records the sink had queued after the step.
+    pub sink_queue: u64,
+}
+
 /// How a run ended, told to the sink once, after the motor was disabled.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RunEnd {
@@ -73,6 +88,12 @@ pub trait TelemetrySink {
     fn ve(&mut self, _sample: &VeSample) {}
     /// Called once when the run ends, however it ends.
     fn end(&mut self, _end: &RunEnd) {}
+    /// Records waiting to be written, for sinks that queue them (`None`: not a queue).
+    fn queued(&self) -> Option<usize> {
+        None
+    }
+    /// Called once per real-time step.
+    fn timing(&mut self, _sample: &TimingSample) {}
 }
 
 impl<T: TelemetrySink + ?Sized> TelemetrySink for &mut T {
@@ -84,6 +105,12 @@ impl<T: TelemetrySink + ?Sized> TelemetrySink for &mut T {
     }
     fn end(&mut self, end: &RunEnd) {
         T::end(self, end);
+    }
+    fn queued(&self) -> Option<usize> {
+        T::queued(self)
+    }
+    fn timing(&mut self, sample: &TimingSample) {
+        T::timing(self, sample);
     }
 }
 
@@ -104,6 +131,14 @@ impl<T: TelemetrySink> TelemetrySink for Option<T> {
             sink.end(end);
         }
     }
+    fn queued(&self) -> Option<usize> {
+        self.as_ref().and_then(T::queued)
+    }
+    fn timing(&mut self, sample: &TimingSample) {
+        if let Some(sink) = self {
+            sink.timing(sample);
+        }
+    }
 }
 
 /// Both sinks receive everything, `A` first.
@@ -119,6 +154,16 @@ impl<A: TelemetrySink, B: TelemetrySink> TelemetrySink for (A, B) {
     fn end(&mut self, end: &RunEnd) {
         self.0.end(end);
         self.1.end(end);
+    }
+    fn queued(&self) -> Option<usize> {
+        match (self.0.queued(), self.1.queued()) {
+            (None, None) => None,
+            (a, b) => Some(a.unwrap_or(0).max(b.unwrap_or(0))),
+        }
+    }
+    fn timing(&mut self, sample: &TimingSample) {
+        self.0.timing(sample);
+        self.1.timing(sample);
     }
 }
 

@@ -1,7 +1,7 @@
 //! The channels of a recording: topic, schema name, and the derived schema.
 
 use crate::messages::{
-    EnergyMessage, FrameTransform, HandleMessage, Log, SceneUpdate, VeMessage, WaveMessage,
+    EnergyMessage, FrameTransform, HandleMessage, Log, SceneUpdate, TimingMessage, VeMessage, WaveMessage,
 };
 use crate::schema::schema_bytes;
 
@@ -56,8 +56,15 @@ pub const SCENE: ChannelSpec = ChannelSpec {
     schema: || schema_bytes::<SceneUpdate>("foxglove.SceneUpdate"),
 };
 
+/// `/timing`: how each real-time step kept time.
+pub const TIMING: ChannelSpec = ChannelSpec {
+    topic: "/timing",
+    schema_name: "haptic.Timing",
+    schema: || schema_bytes::<TimingMessage>("haptic.Timing"),
+};
+
 /// Every channel, in the order they are created.
-pub const ALL: [ChannelSpec; 7] = [HANDLE, VE, WAVE, ENERGY, EVENTS, TF, SCENE];
+pub const ALL: [ChannelSpec; 8] = [HANDLE, VE, WAVE, ENERGY, EVENTS, TF, SCENE, TIMING];
 
 #[cfg(test)]
 mod tests {

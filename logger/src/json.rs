@@ -21,6 +21,7 @@ pub trait JsonMessage: Serialize {
 }
 
 impl JsonMessage for VeMessage {}
+impl JsonMessage for crate::messages::TimingMessage {}
 impl JsonMessage for Log {}
 impl JsonMessage for FrameTransform {}
 impl JsonMessage for SceneUpdate {}

@@ -109,6 +109,19 @@ pub struct EnergyMessage {
     pub passivity_margin_j: f64,
 }
 
+/// `/timing`: how a real-time step kept time (real-time runs only).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct TimingMessage {
+    /// The step's deadline.
+    pub timestamp: Time,
+    /// How late the step started, µs.
+    pub lateness_us: f64,
+    /// `|period − T|` since the previous step, µs.
+    pub period_error_us: f64,
+    /// Telemetry records waiting for the writer.
+    pub sink_queue: u64,
+}
+
 /// `foxglove.Log` levels.
 pub mod level {
     /// Information.

@@ -11,10 +11,10 @@ use crate::channels;
 use crate::json::JsonMessage;
 use crate::messages::{
     level, Color, CubePrimitive, Duration, EnergyMessage, FrameTransform, HandleMessage, Log, Pose,
-    Quaternion, SceneEntity, SceneUpdate, Time, VeMessage, Vector3, WaveMessage,
+    Quaternion, SceneEntity, SceneUpdate, Time, TimingMessage, VeMessage, Vector3, WaveMessage,
 };
 use crossbeam_channel::{bounded, Receiver, Sender};
-use haptic_driver::telemetry::{RunEnd, TelemetrySink, TickSample, VeSample};
+use haptic_driver::telemetry::{RunEnd, TelemetrySink, TickSample, TimingSample, VeSample};
 use mcap::records::MessageHeader;
 use mcap::{Attachment, Compression, WriteOptions};
 use std::collections::BTreeMap;
@@ -55,6 +55,10 @@ pub struct RecordingOptions {
     pub queue_capacity: usize,
     /// Rate of the purely visual channels `/tf` and `/scene`, Hz. Default 60.
     pub display_rate_hz: f64,
+    /// Drop records when the queue is full instead of waiting (real time: the control loop
+    /// must never wait on the writer). Drops are counted, reported and logged. Default off
+    /// (virtual time: backpressure, nothing dropped).
+    pub drop_when_full: bool,
 }
 
 impl Default for RecordingOptions {
@@ -65,6 +69,7 @@ impl Default for RecordingOptions {
             compression_threads: 0,
             queue_capacity: 16_384,
             display_rate_hz: 60.0,
+            drop_when_full: false,
         }
     }
 }
@@ -109,6 +114,7 @@ pub struct WriteStats {
 
 enum Record {
     Tick(TickSample),
+    Timing(TimingSample),
     Ve(VeSample),
     End(RunEnd),
     Event(u8, String),
@@ -120,6 +126,8 @@ enum Record {
 pub struct McapSink {
     sender: Option<Sender<Record>>,
     writer: Option<JoinHandle<Result<WriteStats, LogError>>>,
+    drop_when_full: bool,
+    dropped: std::sync::Arc<std::sync::atomic::AtomicU64>,
 }
 
 impl McapSink {
@@ -130,20 +138,39 @@ impl McapSink {
     pub fn create(path: &Path, info: RunInfo, options: RecordingOptions) -> Result<Self, LogError> {
         let file = File::create(path)
             .map_err(|source| LogError::Create { path: path.display().to_string(), source })?;
-        let mut encoder = Encoder::new(file, path.to_path_buf(), info, options)?;
+        let dropped = std::sync::Arc::new(std::sync::atomic::AtomicU64::new(0));
+        let mut encoder =
+            Encoder::new(file, path.to_path_buf(), info, options, std::sync::Arc::clone(&dropped))?;
         let (sender, receiver) = bounded(options.queue_capacity);
         let writer = std::thread::Builder::new()
             .name("mcap-writer".into())
             .spawn(move || encoder.run(&receiver))
             .map_err(|source| LogError::Create { path: path.display().to_string(), source })?;
-        Ok(Self { sender: Some(sender), writer: Some(writer) })
+        Ok(Self {
+            sender: Some(sender),
+            writer: Some(writer),
+            drop_when_full: options.drop_when_full,
+            dropped,
+        })
     }
 
     fn send(&self, record: Record) {
         if let Some(sender) = &self.sender {
             // A closed channel means the writer already failed; finish() reports why.
-            let _ = sender.send(record);
+            if self.drop_when_full {
+                if let Err(crossbeam_channel::TrySendError::Full(_)) = sender.try_send(record) {
+                    self.dropped.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                }
+            } else {
+                let _ = sender.send(record);
+            }
         }
+    }
+
+    /// Records dropped so far because the queue was full.
+    #[must_use]
+    pub fn dropped(&self) -> u64 {
+        self.dropped.load(std::sync::atomic::Ordering::Relaxed)
     }
 
     /// Records an event on `/events` at the current end of the recording.
@@ -189,7 +216,16 @@ impl TelemetrySink for McapSink {
         self.send(Record::Ve(*sample));
     }
     fn end(&mut self, end: &RunEnd) {
-        self.send(Record::End(*end));
+        // the end must get through, dropping or not
+        if let Some(sender) = &self.sender {
+            let _ = sender.send(Record::End(*end));
+        }
+    }
+    fn queued(&self) -> Option<usize> {
+        self.sender.as_ref().map(Sender::len)
+    }
+    fn timing(&mut self, sample: &TimingSample) {
+        self.send(Record::Timing(*sample));
     }
 }
 
@@ -201,14 +237,15 @@ const ENERGY: usize = 3;
 const EVENTS: usize = 4;
 const TF: usize = 5;
 const SCENE: usize = 6;
+const TIMING: usize = 7;
 
 /// JSON messages onto the recording's channels: the MCAP writer, channel ids, sequence
 /// numbers and a reused serialization buffer. Public for the writer benchmark.
 pub struct ChannelWriter<W: std::io::Write + std::io::Seek> {
     writer: mcap::Writer<W>,
     start_epoch_ns: u64,
-    ids: [u16; 7],
-    sequences: [u32; 7],
+    ids: [u16; 8],
+    sequences: [u32; 8],
     buffer: Vec<u8>,
     non_finite: u64,
 }
@@ -238,7 +275,7 @@ impl<W: std::io::Write + std::io::Seek> ChannelWriter<W> {
             .library(concat!("haptic-logger ", env!("CARGO_PKG_VERSION")))
             .create(w)?;
         preamble(&mut writer)?;
-        let mut ids = [0; 7];
+        let mut ids = [0; 8];
         for (id, spec) in ids.iter_mut().zip(channels::ALL) {
             let schema = writer.add_schema(spec.schema_name, "jsonschema", &(spec.schema)())?;
             *id = writer.add_channel(schema, spec.topic, "json", &BTreeMap::new())?;
@@ -247,7 +284,7 @@ impl<W: std::io::Write + std::io::Seek> ChannelWriter<W> {
             writer,
             start_epoch_ns,
             ids,
-            sequences: [0; 7],
+            sequences: [0; 8],
             buffer: Vec::with_capacity(512),
             non_finite: 0,
         })
@@ -331,13 +368,20 @@ struct Encoder {
     warned_energy: bool,
     warned_non_finite: bool,
     period_ns: u64,
+    dropped: std::sync::Arc<std::sync::atomic::AtomicU64>,
 }
 
 /// Device energy below which the run is reported as generating energy, J.
 const ACTIVE_ENERGY_J: f64 = -1e-3;
 
 impl Encoder {
-    fn new(file: File, path: PathBuf, info: RunInfo, options: RecordingOptions) -> Result<Self, LogError> {
+    fn new(
+        file: File,
+        path: PathBuf,
+        info: RunInfo,
+        options: RecordingOptions,
+        dropped: std::sync::Arc<std::sync::atomic::AtomicU64>,
+    ) -> Result<Self, LogError> {
         let out = ChannelWriter::new(file, info.start_epoch_ns, &options, |writer| {
             writer.write_metadata(&mcap::records::Metadata {
                 name: "run".into(),
@@ -369,6 +413,7 @@ impl Encoder {
             warned_energy: false,
             warned_non_finite: false,
             period_ns: 0,
+            dropped,
         })
     }
 
@@ -382,12 +427,22 @@ impl Encoder {
         }
         result?;
         let messages = self.out.finish()?;
-        Ok(WriteStats { path: self.path.clone(), messages, dropped: 0 })
+        let dropped = self.dropped.load(std::sync::atomic::Ordering::Relaxed);
+        Ok(WriteStats { path: self.path.clone(), messages, dropped })
     }
 
     fn record(&mut self, record: Record) -> Result<(), LogError> {
         match record {
             Record::Tick(tick) => self.tick(&tick),
+            Record::Timing(t) => {
+                let message = TimingMessage {
+                    timestamp: self.stamp(t.time_ns),
+                    lateness_us: t.lateness_ns as f64 * 1e-3,
+                    period_error_us: t.period_error_ns as f64 * 1e-3,
+                    sink_queue: t.sink_queue,
+                };
+                self.write(TIMING, t.time_ns, &message)
+            }
             Record::Ve(ve) => {
                 self.wave_r = ve.ve.wave.map_or((0.0, 0.0), |w| (w.u, w.v));
                 self.pending_ve = Some(ve);
@@ -541,6 +596,12 @@ impl Encoder {
             };
             self.write(HANDLE, t, &handle)?;
             self.write(ENERGY, t, &energy_message(self.stamp(t), &end.energy))?;
+        }
+        let dropped = self.dropped.load(std::sync::atomic::Ordering::Relaxed);
+        if dropped > 0 {
+            let text =
+                format!("{dropped} telemetry records dropped: the writer fell behind the control loop");
+            self.event(t, level::WARNING, &text)?;
         }
         let (level, text) = match (&end.error, end.interrupted) {
             (Some(error), _) => {

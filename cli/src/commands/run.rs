@@ -106,7 +106,10 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
     let sink = if args.no_record {
         None
     } else {
-        let sink = McapSink::create(&args.out, run_info(&resolved), RecordingOptions::default())
+        // in real time the control loop must never wait for the writer: drop and count instead
+        let options =
+            RecordingOptions { drop_when_full: resolved.scenario.realtime, ..RecordingOptions::default() };
+        let sink = McapSink::create(&args.out, run_info(&resolved), options)
             .map_err(|e| Failure::BadInput(e.to_string()))?;
         Some(sink)
     };
@@ -117,7 +120,8 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
         (Some(sink), Err(_)) => Some(close_recording(sink, None)?),
         (None, _) => None,
     };
-    let (_, summary) = result.map_err(|e| Failure::Failed(format!("run failed: {e}; motor disabled")))?;
+    let (_, mut summary) = result.map_err(|e| Failure::Failed(format!("run failed: {e}; motor disabled")))?;
+    summary.recording_dropped = stats.as_ref().map_or(0, |s| s.dropped);
     if args.json {
         let json = serde_json::to_string_pretty(&summary).map_err(|e| Failure::Failed(e.to_string()))?;
         println!("{json}");

@@ -211,11 +211,13 @@ impl SchemeConfig {
 pub trait SchemeVisitor {
     /// What the visit returns.
     type Output;
-    /// Called once with the haptic and VE halves.
+    /// Called once with the haptic and VE halves (plain data: they can move to threads).
     fn visit<H, V>(self, haptic: H, ve: V) -> Self::Output
     where
-        H: HapticHalf,
-        V: VeHalf<Up = H::Up, Down = H::Down>;
+        H: HapticHalf + Send,
+        H::Up: Send,
+        H::Down: Send,
+        V: VeHalf<Up = H::Up, Down = H::Down> + Send;
 }
 
 /// Backward-difference velocity estimate `(θ_k − θ_{k−1})/T`, the only causal form of (12).

@@ -2,13 +2,16 @@
 //! downsampler sends one `u_r` per VE period, the VE side answers with `v_r`, and the haptic
 //! side holds it as `v_l` until the next one.
 //!
+//! The returning wave is held at most one VE period ([`WaveHold`]): a late or stalled VE
+//! leaves zero, not a stale `v` delivering energy nobody paid for.
+//!
 //! Timing: a returning `v_r` takes effect from the control step after it arrives, because
 //! the step that emitted `u_l` had already used the old `v_l` (the wave identity
 //! `ẋ·f = (u_l² − v_l²)/2` holds step by step). That one-step latency is a delay on a wave
 //! variable, which is passive.
 
 use super::{BackwardDifference, HapticHalf, HapticOutput, Message, Port, VeHalf, VeOutput};
-use crate::rate::{DownsampleRule, Downsampler, Hold, RateRatio};
+use crate::rate::{DownsampleRule, Downsampler, RateRatio, WaveHold};
 use crate::ve::{Environment, VirtualWall};
 use crate::wave::{Wave, WaveImpedance};
 
@@ -39,7 +42,8 @@ pub struct WaveHaptic {
     b: WaveImpedance,
     velocity: BackwardDifference,
     downsampler: Downsampler,
-    hold: Hold,
+    hold: WaveHold,
+    n: RateRatio,
 }
 
 impl WaveHaptic {
@@ -50,7 +54,8 @@ impl WaveHaptic {
             b,
             velocity: BackwardDifference::new(period_s),
             downsampler: Downsampler::new(rule, n),
-            hold: Hold::new(0.0),
+            hold: WaveHold::new(n),
+            n,
         }
     }
 }
@@ -63,13 +68,13 @@ impl HapticHalf for WaveHaptic {
 
     fn start(&mut self, position_rad: f64) {
         self.velocity.start(position_rad);
-        self.hold.set(0.0);
+        self.hold = WaveHold::new(self.n);
     }
 
     #[inline]
     fn step<P: Port<WaveSample, WaveSample>>(&mut self, position_rad: f64, port: &mut P) -> HapticOutput {
         let velocity = self.velocity.update(position_rad);
-        let v_l = self.hold.get();
+        let v_l = self.hold.take();
         let (force_nm, u_l) = self.b.haptic_side(velocity, v_l);
         if let Some(u_r) = self.downsampler.push(u_l) {
             port.send(WaveSample(u_r));

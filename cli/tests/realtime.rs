@@ -1,0 +1,41 @@
+//! `haptic run --realtime`: short runs with generous bounds (a loaded 2-core machine must not
+//! make them flaky); exact bounds are checked in virtual time.
+
+mod common;
+use common::*;
+
+#[test]
+fn a_two_second_realtime_run_keeps_time_and_stays_stable() {
+    let path = scratch().join("realtime.mcap");
+    let v = json(&["run", "--realtime", "--duration", "2", "--out", path.to_str().unwrap(), "--json"]);
+    assert_eq!(v["stable"], true, "{v}");
+    let timing = &v["timing"];
+    assert_eq!(timing["steps"], 2000, "{v}");
+    for key in ["p50_us", "p99_us", "p999_us", "max_us"] {
+        assert!(timing["lateness"][key].as_f64().is_some_and(|x| x >= 0.0), "{key}: {v}");
+    }
+    assert!(timing["deadline_misses"].as_u64().unwrap() < 200, "more than 10 % missed: {v}");
+    assert!(v["sim_seconds"].as_f64().unwrap() == 2.0);
+    let recording = haptic_logger::read::Recording::open(&path).unwrap();
+    assert_eq!(recording.topic("/timing").count(), 2000);
+    assert!(recording.energy_audit().matches);
+}
+
+#[test]
+fn a_stalled_ve_never_stalls_the_haptic_loop() {
+    // each VE update takes 80 ms, longer than its 50 ms period
+    let v = json(&["run", "--realtime", "--duration", "2", "--ve-cost-ms", "80", "--no-record", "--json"]);
+    let timing = &v["timing"];
+    assert_eq!(timing["steps"], 2000, "{v}");
+    assert!(timing["ve_stalls"].as_u64().unwrap() > 5, "{v}");
+    assert!(timing["deadline_misses"].as_u64().unwrap() < 200, "{v}");
+    assert!(v["device_energy_min_j"].as_f64().unwrap() >= -1e-9, "holding the last v is passive: {v}");
+}
+
+#[test]
+fn a_realtime_fault_exits_1_with_the_motor_disabled() {
+    let out = haptic(&["run", "--realtime", "--duration", "2", "--inject-fault", "motor@0.5", "--no-record"]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("motor driver fault") && stderr.contains("motor disabled"), "{stderr}");
+}

@@ -1,0 +1,337 @@
+//! The real-time runner: the haptic loop on the calling thread at absolute deadlines, the VE
+//! half on a thread of its own, the halves talking over crossbeam channels.
+//!
+//! The controller is the same as in virtual time (the runners share one step); only time and the
+//! link differ. Each step waits for its deadline `start + k·T` (sleep, then spin for the last
+//! stretch, so sleep errors never accumulate), and the simulated handle, read through a
+//! [`MonotonicClock`], advances by the real time that passed, so a late step is felt as it
+//! would be on hardware. The VE thread answers each message after an optional emulated cost;
+//! the haptic side never waits for it: messages go with `try_send`, answers are taken when
+//! they have arrived, and until then the haptic half keeps holding the last one (for the wave
+//! scheme, the last `v`: passive). A VE period whose answer had not come back when the next
+//! message was due counts as a stall.
+
+use crate::link::Link;
+use crate::runner::{read, Core, RunError, RunOutcome, StepPort};
+use crate::scheme::{HapticHalf, Port, VeHalf, VeOutput};
+use crate::telemetry::{TelemetrySink, TickSample, TimingSample, VeSample};
+use crossbeam_channel::{bounded, Receiver, Sender, TrySendError};
+use haptic_hal::{Clock, Encoder, GroundTruth, Motor};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+
+/// The monotonic clock of the operating system, from a fixed origin.
+#[derive(Clone, Copy, Debug)]
+pub struct MonotonicClock {
+    origin: Instant,
+}
+
+impl MonotonicClock {
+    /// A clock whose zero is now.
+    #[must_use]
+    pub fn new() -> Self {
+        Self { origin: Instant::now() }
+    }
+
+    /// The instant `t_ns` after the origin.
+    #[must_use]
+    pub fn instant(&self, t_ns: u64) -> Instant {
+        self.origin + Duration::from_nanos(t_ns)
+    }
+}
+
+impl Default for MonotonicClock {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl Clock for MonotonicClock {
+    fn now_ns(&self) -> u64 {
+        u64::try_from(self.origin.elapsed().as_nanos()).unwrap_or(u64::MAX)
+    }
+}
+
+/// Percentiles of a distribution of durations, µs.
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize)]
+pub struct Percentiles {
+    /// Median.
+    pub p50_us: f64,
+    /// 99th percentile.
+    pub p99_us: f64,
+    /// 99.9th percentile.
+    pub p999_us: f64,
+    /// Largest.
+    pub max_us: f64,
+}
+
+impl Percentiles {
+    fn of(samples: &mut [u64]) -> Self {
+        if samples.is_empty() {
+            return Self::default();
+        }
+        samples.sort_unstable();
+        let at = |q: f64| samples[((samples.len() - 1) as f64 * q).round() as usize] as f64 * 1e-3;
+        Self { p50_us: at(0.5), p99_us: at(0.99), p999_us: at(0.999), max_us: at(1.0) }
+    }
+}
+
+/// How well the loop kept time.
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize)]
+pub struct TimingStats {
+    /// Control steps run.
+    pub steps: u64,
+    /// How late each step started after its deadline.
+    pub lateness: Percentiles,
+    /// `|period − T|` between consecutive step starts (the jitter).
+    pub period_error: Percentiles,
+    /// Steps that started a whole period or more late.
+    pub deadline_misses: u64,
+    /// From sending a message to the VE to taking its answer.
+    pub ve_latency: Percentiles,
+    /// VE periods whose answer was not back when the next message was due.
+    pub ve_stalls: u64,
+    /// Messages the VE thread's queue had no room for (lost, as on a congested link).
+    pub ve_queue_full: u64,
+    /// The most records the telemetry sink had queued.
+    pub max_sink_queue: u64,
+}
+
+/// Runs a scheme's halves against a device in real time.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RealTimeRunner {
+    period_ns: u64,
+    ticks: u64,
+    velocity_limit_rad_s: f64,
+    ve_cost: Duration,
+    spin: Duration,
+}
+
+/// What a real-time run reports besides its telemetry.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RealTimeOutcome {
+    /// As in virtual time.
+    pub outcome: RunOutcome,
+    /// How the loop kept time.
+    pub timing: TimingStats,
+}
+
+type Answer<D> = (D, VeOutput, Instant);
+
+/// The haptic side's port: the link model on this thread, the VE on the other.
+struct ThreadPort<'a, Up, Down, L, S> {
+    link: &'a mut L,
+    sink: &'a mut S,
+    to_ve: &'a Sender<(Up, Instant)>,
+    from_ve: &'a Receiver<Answer<Down>>,
+    ve_period_s: f64,
+    ve_energy_j: f64,
+    tick: u64,
+    time_ns: u64,
+    awaiting: &'a mut bool,
+    latencies: &'a mut Vec<u64>,
+    stalls: &'a mut u64,
+    queue_full: &'a mut u64,
+}
+
+impl<Up, Down, L: Link<Up, Down>, S: TelemetrySink> Port<Up, Down> for ThreadPort<'_, Up, Down, L, S> {
+    fn send(&mut self, message: Up) {
+        self.link.send_up(self.tick, message);
+    }
+
+    fn recv(&mut self) -> Option<Down> {
+        while let Some(message) = self.link.take_up(self.tick) {
+            if std::mem::replace(self.awaiting, true) {
+                *self.stalls += 1;
+            }
+            if let Err(TrySendError::Full(_) | TrySendError::Disconnected(_)) =
+                self.to_ve.try_send((message, Instant::now()))
+            {
+                *self.queue_full += 1;
+            }
+        }
+        while let Ok((down, ve, sent)) = self.from_ve.try_recv() {
+            *self.awaiting = false;
+            if self.latencies.len() < self.latencies.capacity() {
+                self.latencies.push(u64::try_from(sent.elapsed().as_nanos()).unwrap_or(u64::MAX));
+            }
+            self.ve_energy_j += ve.velocity_rad_s * ve.force_nm * self.ve_period_s;
+            self.sink.ve(&VeSample { tick: self.tick, time_ns: self.time_ns, ve });
+            self.link.send_down(self.tick, down);
+        }
+        self.link.take_down(self.tick)
+    }
+}
+
+impl<Up, Down, L: Link<Up, Down>, S: TelemetrySink> StepPort<Up, Down> for ThreadPort<'_, Up, Down, L, S> {
+    fn take_ve_energy(&mut self) -> f64 {
+        std::mem::take(&mut self.ve_energy_j)
+    }
+    fn record(&mut self, sample: &TickSample) {
+        self.sink.tick(sample);
+    }
+}
+
+impl RealTimeRunner {
+    /// A runner of `ticks` control steps of `period_ns` each.
+    #[must_use]
+    pub fn new(period_ns: u64, ticks: u64) -> Self {
+        Self {
+            period_ns,
+            ticks,
+            velocity_limit_rad_s: f64::INFINITY,
+            ve_cost: Duration::ZERO,
+            spin: Duration::from_micros(200),
+        }
+    }
+
+    /// As [`VirtualTimeRunner::with_velocity_limit`](crate::runner::VirtualTimeRunner::with_velocity_limit).
+    #[must_use]
+    pub fn with_velocity_limit(mut self, limit_rad_s: f64) -> Self {
+        self.velocity_limit_rad_s = limit_rad_s;
+        self
+    }
+
+    /// Makes every VE update take at least `cost` (heavy physics). Default: none.
+    #[must_use]
+    pub fn with_ve_cost(mut self, cost: Duration) -> Self {
+        self.ve_cost = cost;
+        self
+    }
+
+    /// Waits until `deadline`: sleeps until shortly before it, then spins.
+    fn wait_until(&self, deadline: Instant) {
+        let now = Instant::now();
+        if deadline > now + self.spin {
+            std::thread::sleep(deadline - now - self.spin);
+        }
+        while Instant::now() < deadline {
+            std::hint::spin_loop();
+        }
+    }
+
+    /// Runs the loop. The VE half runs on its own thread for the duration of the call.
+    ///
+    /// # Errors
+    /// [`RunError`] on a device failure, a non-finite force or the velocity watchdog; the
+    /// motor is disabled in every case.
+    #[allow(clippy::too_many_arguments)]
+    pub fn run<D, H, V, L, S>(
+        &self,
+        device: &mut D,
+        clock: &MonotonicClock,
+        haptic: &mut H,
+        ve: &mut V,
+        link: &mut L,
+        sink: &mut S,
+        stop: &AtomicBool,
+    ) -> Result<RealTimeOutcome, RunError>
+    where
+        D: Encoder + Motor + GroundTruth,
+        H: HapticHalf,
+        H::Up: Send,
+        H::Down: Send,
+        V: VeHalf<Up = H::Up, Down = H::Down> + Send,
+        L: Link<H::Up, H::Down>,
+        S: TelemetrySink,
+    {
+        let period_s = self.period_ns as f64 * 1e-9;
+        let ve_period_s = ve.period_s();
+        let steps = usize::try_from(self.ticks).unwrap_or(usize::MAX).min(10_000_000);
+        let mut lateness = Vec::with_capacity(steps);
+        let mut period_error = Vec::with_capacity(steps);
+        let mut latencies = Vec::with_capacity(steps / 2 + 1);
+        let (mut stalls, mut queue_full, mut misses, mut max_queue) = (0, 0, 0, 0_u64);
+        let mut core = None;
+        let (to_ve, ve_inbox) = bounded::<(H::Up, Instant)>(4);
+        let (ve_outbox, from_ve) = bounded::<Answer<H::Down>>(4);
+        let result = std::thread::scope(|scope| {
+            let run = || -> Result<f64, RunError> {
+                let (core, start) =
+                    core.insert(Core::begin(device, haptic, ve, period_s, self.velocity_limit_rad_s)?);
+                let cost = self.ve_cost;
+                let ve = &mut *ve;
+                scope.spawn(move || {
+                    for (message, sent) in ve_inbox {
+                        let (down, out) = ve.step(message);
+                        if !cost.is_zero() {
+                            std::thread::sleep(cost);
+                        }
+                        if ve_outbox.send((down, out, sent)).is_err() {
+                            break;
+                        }
+                    }
+                });
+                let origin_ns = clock.now_ns();
+                let mut previous_start: Option<Instant> = None;
+                let mut awaiting = false;
+                for tick in 0..self.ticks {
+                    if stop.load(Ordering::Relaxed) {
+                        break;
+                    }
+                    let time_ns = tick * self.period_ns;
+                    let deadline = clock.instant(origin_ns + time_ns);
+                    self.wait_until(deadline);
+                    let started = Instant::now();
+                    let late = u64::try_from((started - deadline).as_nanos()).unwrap_or(u64::MAX);
+                    misses += u64::from(late >= self.period_ns);
+                    if lateness.len() < lateness.capacity() {
+                        lateness.push(late);
+                        if let Some(p) = previous_start {
+                            let period = i128::try_from((started - p).as_nanos()).unwrap_or(i128::MAX);
+                            period_error.push(
+                                u64::try_from((period - i128::from(self.period_ns)).abs()).unwrap_or(0),
+                            );
+                        }
+                    }
+                    previous_start = Some(started);
+                    let angle_rad = if tick == 0 { *start } else { read(device, tick)? };
+                    let mut port = ThreadPort {
+                        link: &mut *link,
+                        sink: &mut *sink,
+                        to_ve: &to_ve,
+                        from_ve: &from_ve,
+                        ve_period_s,
+                        ve_energy_j: 0.0,
+                        tick,
+                        time_ns,
+                        awaiting: &mut awaiting,
+                        latencies: &mut latencies,
+                        stalls: &mut stalls,
+                        queue_full: &mut queue_full,
+                    };
+                    core.step(device, haptic, &mut port, tick, time_ns, angle_rad)?;
+                    let queued = sink.queued().unwrap_or(0) as u64;
+                    max_queue = max_queue.max(queued);
+                    sink.timing(&TimingSample {
+                        tick,
+                        time_ns,
+                        lateness_ns: late,
+                        period_error_ns: period_error.last().copied().unwrap_or(0),
+                        sink_queue: queued,
+                    });
+                }
+                self.wait_until(clock.instant(origin_ns + core.ticks_done * self.period_ns));
+                core.measure_final(device)
+            };
+            let result = run();
+            // ends the VE thread: it sees no more messages, and cannot block on answering
+            drop(to_ve);
+            drop(from_ve);
+            result
+        });
+        let outcome =
+            Core::finish(core.map(|(core, _)| core), device, sink, result, self.ticks, self.period_ns)?;
+        let timing = TimingStats {
+            steps: outcome.ticks,
+            lateness: Percentiles::of(&mut lateness),
+            period_error: Percentiles::of(&mut period_error),
+            deadline_misses: misses,
+            ve_latency: Percentiles::of(&mut latencies),
+            ve_stalls: stalls,
+            ve_queue_full: queue_full,
+            max_sink_queue: max_queue,
+        };
+        Ok(RealTimeOutcome { outcome, timing })
+    }
+}
