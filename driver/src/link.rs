@@ -93,22 +93,23 @@ impl<Up: Message, Down: Message> LossyDelayLink<Up, Down> {
         (self.lost_up, self.lost_down)
     }
 
-    fn lose(&mut self) -> bool {
+    /// What of `message` goes on the wire: itself, or (when lost, counted in `lost`) what a
+    /// lost one becomes.
+    fn admit<M: Message>(&mut self, message: M, lost: fn(&mut Self) -> &mut u64) -> Option<M> {
         use rand::Rng;
-        self.loss > 0.0 && self.rng.random::<f64>() < self.loss
+        if self.loss > 0.0 && self.rng.random::<f64>() < self.loss {
+            *lost(self) += 1;
+            M::on_loss()
+        } else {
+            Some(message)
+        }
     }
 }
 
 #[cfg(feature = "std")]
 impl<Up: Message, Down: Message> Link<Up, Down> for LossyDelayLink<Up, Down> {
     fn send_up(&mut self, tick: u64, message: Up) {
-        let message = if self.lose() {
-            self.lost_up += 1;
-            Up::on_loss()
-        } else {
-            Some(message)
-        };
-        if let Some(message) = message {
+        if let Some(message) = self.admit(message, |link| &mut link.lost_up) {
             self.up.push_back((tick + self.delay_ticks, message));
         }
     }
@@ -119,13 +120,7 @@ impl<Up: Message, Down: Message> Link<Up, Down> for LossyDelayLink<Up, Down> {
         }
     }
     fn send_down(&mut self, tick: u64, message: Down) {
-        let message = if self.lose() {
-            self.lost_down += 1;
-            Down::on_loss()
-        } else {
-            Some(message)
-        };
-        if let Some(message) = message {
+        if let Some(message) = self.admit(message, |link| &mut link.lost_down) {
             self.down.push_back((tick + self.delay_ticks, message));
         }
     }
