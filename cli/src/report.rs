@@ -29,14 +29,44 @@ pub fn readable(s: &RunSummary, downsample: &str, b: f64, damping: f64) -> Strin
     );
     let mrad = |x: f64| format!("{:>10.3} mrad", x * 1e3);
     let mj = |x: f64| format!("{:>10.3} mJ", x * 1e3);
+    let optional = |x: Option<f64>, scale: f64, unit: &str| {
+        x.map_or_else(|| format!("{:>10}", "—"), |x| format!("{:>10.3}{unit}", x * scale))
+    };
+    let felt = s.felt_stiffness_nm_per_rad.map_or_else(|| "—".to_owned(), |k| format!("{k:.1}"));
+    let ripple_at = s.ripple_frequency_hz.map_or_else(String::new, |f| format!(" at {f:.0} Hz"));
     let rows = [
+        ("stiffness felt / commanded", format!("{felt:>10} / {} N·m/rad", s.commanded_stiffness_nm_per_rad)),
+        ("steady penetration, handle", mrad(s.steady_penetration_rad)),
+        ("steady penetration, VE", optional(s.ve_penetration_rad, 1e3, " mrad")),
         ("max penetration", mrad(s.max_penetration_rad)),
         ("final penetration", mrad(s.final_penetration_rad)),
         ("residual oscillation", mrad(s.residual_oscillation_rad)),
         ("position drift (VE − handle)", mrad(s.position_drift_rad)),
         ("drift rate", format!("{:>10.3} mrad/s", s.drift_rate_rad_s * 1e3)),
-        ("device energy, minimum", mj(s.device_energy_min_j)),
-        ("device energy, final", mj(s.device_energy_final_j)),
+        ("steady force", format!("{:>10.3} N·m", s.steady_force_nm)),
+        (
+            "torque ripple SD, peak-peak",
+            format!(
+                "{:>10.3} N·m, {:.3} N·m{ripple_at}",
+                s.torque_ripple_sd_nm, s.torque_ripple_peak_to_peak_nm
+            ),
+        ),
+        (
+            "torque saturated",
+            format!(
+                "{:>10} steps ({:.2} % of the run, {:.2} % of the last second)",
+                s.saturated_steps,
+                s.saturated_fraction * 100.0,
+                s.window_saturated_fraction * 100.0
+            ),
+        ),
+        ("device energy min, measured", mj(s.device_energy_min_j)),
+        ("device energy min, estimate", mj(s.device_energy_estimate_min_j)),
+        ("device energy min, true", optional(s.device_energy_true_min_j, 1e3, " mJ")),
+        ("device energy final, measured", mj(s.device_energy_final_j)),
+        ("device energy final, estimate", mj(s.device_energy_estimate_final_j)),
+        ("device energy final, true", optional(s.device_energy_true_final_j, 1e3, " mJ")),
+        ("steady device power", format!("{:>10.3} mW", s.steady_device_power_w * 1e3)),
         ("VE energy, final", mj(s.ve_energy_final_j)),
         ("transform energy, final", mj(s.transform_energy_final_j)),
         ("hold energy, final", mj(s.hold_energy_final_j)),
@@ -44,6 +74,16 @@ pub fn readable(s: &RunSummary, downsample: &str, b: f64, damping: f64) -> Strin
     for (name, value) in rows {
         let _ = writeln!(out, "{name:<30}{value}");
     }
+    let _ = writeln!(
+        out,
+        "{:<30}{}",
+        "verdict judged on",
+        if s.basis == "true" {
+            "the true angle (simulation)"
+        } else {
+            "the quantization-aware estimate (no ground truth)"
+        }
+    );
     if let Some(drag) = s.free_space_drag_nm {
         let _ = writeln!(out, "{:<30}{:>10.4} N·m", "free-space drag", drag);
     }
@@ -74,9 +114,6 @@ pub fn readable(s: &RunSummary, downsample: &str, b: f64, damping: f64) -> Strin
     }
     if s.lost_up + s.lost_down > 0 {
         let _ = writeln!(out, "{:<30}{} up, {} down", "link lost", s.lost_up, s.lost_down);
-    }
-    if s.saturated_steps > 0 {
-        let _ = writeln!(out, "{:<30}{:>10} steps", "torque saturated", s.saturated_steps);
     }
     let _ = writeln!(
         out,

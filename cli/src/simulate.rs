@@ -168,7 +168,7 @@ pub fn run_summarized<S: TelemetrySink>(
     let visitor =
         OnSimHandle { resolved, runner, sink: (&mut summary, sink), stop, lost: &lost, timing: &timing };
     let outcome = resolved.scheme.build(resolved.wall, visitor)?;
-    let mut figures = summary.finish(&resolved.scheme, &outcome, &StabilityCriteria::default());
+    let mut figures = summary.finish(&StabilityCriteria::default());
     figures.wall_seconds = started.elapsed().as_secs_f64();
     (figures.lost_up, figures.lost_down) = lost.get();
     figures.timing = timing.get();

@@ -1,4 +1,5 @@
-//! Energy accounting as the paper measures it (Sec. V), decomposed so the balance closes.
+//! Energy accounting as the paper measures it (Sec. V), decomposed so the balance closes, and
+//! estimated three ways so it stays honest at any run length.
 //!
 //! * Device port: `E_dev = Σ f_k·(θ_{k+1} − θ_k)`, the force held over `[kT, (k+1)T)` times
 //!   the displacement over it (eq. 12). `E_dev ≥ 0` throughout means the device never gave
@@ -11,23 +12,133 @@
 //! `E_transform = E_s − E_ve` (what the controller and the rate transitions stored or
 //! dissipated) and `E_hold = E_dev − E_s = Σ (f_{k−1} − f_k)·(θ_k − θ_{k−1})` (what the
 //! zero-order hold of the force, and torque saturation, generated or absorbed).
+//!
+//! # The device energy three ways
+//! The displacement in `E_dev` can come from three positions:
+//!
+//! * **measured** ([`EnergySample::device_j`]): the encoder's reading, what hardware sees.
+//! * **true** ([`EnergySample::true_j`]): the device's ground truth, when it knows it (the
+//!   simulator). The motor holds its torque over the period, so `Σ f_k·Δθ_true` is exactly
+//!   the work the operator did on the motor.
+//! * **estimate** ([`EnergySample::estimate_j`]): the reading corrected for quantization
+//!   ([`EdgeEstimate`]): what a run on hardware is judged by.
+//!
+//! ## Why the measured sum drifts
+//! Write the reading as `θ_k = x_k + e_k` (true angle plus quantization error, `|e_k| < q`,
+//! `q = 2π/counts`). Summing by parts,
+//! `Σ f_k·(θ_{k+1} − θ_k) = [f·θ] − Σ_k (f_k − f_{k−1})·θ_k`, so the measured sum errs by
+//! `−Σ (f_k − f_{k−1})·e_k` plus two bounded end terms. The controller's force reacts to the
+//! same reading: with the backward-difference velocity, `f_k` holds `b·(θ_k − θ_{k−1})/T`
+//! (the wave scheme; `B/T` for the conventional damper, `D/T + K` for a wall at the haptic
+//! rate), so `f_k − f_{k−1}` carries `+(b/T)·e_k` and the error sum has the systematic part
+//! `−(b/T)·Σ e_k²`-like: it grows linearly with the run, always downwards. For a white error
+//! uniform over one count it would be `−b·q²/(12T)` per step (3.1 mJ/s at the paper's
+//! b = 1.5 N·m·s/rad, T = 1 ms, 40 000 counts/rev). Measured against the simulator's truth
+//! the slope is −2.9 mJ/s there, but the white model fails elsewhere: +0.17 mJ/s at b = 3,
+//! −20 mJ/s at T = 0.5 ms (model −12), and none at all where the handle comes to rest on
+//! one count (b ≤ 1, or 100 000 counts), where the model would invent +1 mJ/s. The error is a
+//! deterministic limit cycle of the loop about an encoder edge, not white noise, so a fixed
+//! `q²/12` correction is wrong in both directions.
+//!
+//! ## The edge estimate
+//! An encoder knows the position exactly at one kind of instant: when it crosses an edge.
+//! [`EdgeEstimate`] takes the last edge crossed as the position: after a reading went up it
+//! is the reading (the lower edge of the new count's cell), after it went down the reading
+//! plus one count (the cell's upper edge). For monotone motion it is the reading; when the
+//! handle dithers across one edge, as it does resting against a wave-rendered wall, it
+//! stays on that edge, which is where the handle is. The force changes the controller makes
+//! at a count change then meet a position error of only the distance travelled since the
+//! crossing (sub-count), not the count the reading jumped. What it cannot see is motion
+//! that crosses no new edge: the energy of a sub-count limit cycle is invisible to any
+//! encoder. Measured over 600 s against the truth: within 0.09 J at the paper's parameters
+//! (measured sum: −1.7 J), 0.21 J at T = 0.5 ms (−12 J), 0.23 J at 20 000 counts/rev (−8 J);
+//! the tests hold it to that (`tests/tests/energy_estimates.rs`). Gaussian encoder noise
+//! makes crossings that are not motion, and then the estimate errs like the reading
+//! (−0.5 J over 60 s at one count of noise, against −2.4 J measured).
+
+/// The position as an encoder knows it best: the edge last crossed.
+///
+/// ```
+/// use haptic_driver::energy::EdgeEstimate;
+/// let q = 0.001;
+/// let mut edge = EdgeEstimate::new(q, 10.0 * q);
+/// // dithering across the edge at 10 counts: the reading flips 10, 9, 10, 9 …
+/// let estimates: Vec<f64> = [10.0, 9.0, 10.0, 9.0].iter().map(|c| edge.update(c * q)).collect();
+/// for e in estimates {
+///     assert!((e - 10.0 * q).abs() < 1e-12); // the estimate stays on the edge
+/// }
+/// ```
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct EdgeEstimate {
+    resolution_rad: f64,
+    reading_rad: f64,
+    offset_rad: f64,
+}
+
+impl EdgeEstimate {
+    /// An estimate for an encoder of resolution `resolution_rad` (one count; 0 when unknown,
+    /// and the estimate is then the reading), starting at reading `reading_rad`.
+    #[must_use]
+    pub fn new(resolution_rad: f64, reading_rad: f64) -> Self {
+        Self { resolution_rad, reading_rad, offset_rad: 0.0 }
+    }
+
+    /// A new reading; returns the estimate.
+    #[inline]
+    pub fn update(&mut self, reading_rad: f64) -> f64 {
+        if reading_rad > self.reading_rad {
+            self.offset_rad = 0.0;
+        } else if reading_rad < self.reading_rad {
+            self.offset_rad = self.resolution_rad;
+        }
+        self.reading_rad = reading_rad;
+        reading_rad + self.offset_rad
+    }
+}
+
+/// One estimate of the device energy: its running sum and lowest value.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+struct PortSum {
+    total_j: f64,
+    min_j: f64,
+    previous_rad: f64,
+}
+
+impl PortSum {
+    fn at(position_rad: f64) -> Self {
+        Self { total_j: 0.0, min_j: 0.0, previous_rad: position_rad }
+    }
+
+    #[inline]
+    fn measure(&mut self, force_nm: f64, position_rad: f64) {
+        self.total_j += force_nm * (position_rad - self.previous_rad);
+        self.min_j = self.min_j.min(self.total_j);
+        self.previous_rad = position_rad;
+    }
+}
 
 /// Running energy totals of one run, J.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct EnergyLedger {
-    device_j: f64,
-    device_min_j: f64,
+    measured: PortSum,
+    estimated: PortSum,
+    edge: EdgeEstimate,
+    /// `None` once a step came without ground truth.
+    truth: Option<PortSum>,
     sampled_j: f64,
     ve_j: f64,
-    previous_position_rad: f64,
     applied_force_nm: f64,
 }
 
 /// A snapshot of the ledger.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct EnergySample {
-    /// Energy into the device port, `Σ f·Δθ`, J.
+    /// Energy into the device port from the measured angles, `Σ f·Δθ`, J.
     pub device_j: f64,
+    /// The same from the quantization-aware estimate of the angle ([`EdgeEstimate`]), J.
+    pub estimate_j: f64,
+    /// The same from the true angle, J, when the device knows it.
+    pub true_j: Option<f64>,
     /// Energy into the VE port, `Σ ẋ_ve·f_ve·T_ve`, J.
     pub ve_j: f64,
     /// Stored or dissipated by controller and rate transitions, `E_s − E_ve`, J.
@@ -36,19 +147,75 @@ pub struct EnergySample {
     pub hold_j: f64,
 }
 
-impl EnergyLedger {
-    /// A ledger at rest at the first measured position.
+impl EnergySample {
+    /// The best device energy known: the true one when known, else the estimate. This is
+    /// what passivity is judged by.
     #[must_use]
-    pub fn new(position_rad: f64) -> Self {
-        Self { previous_position_rad: position_rad, ..Self::default() }
+    pub fn passivity_j(&self) -> f64 {
+        self.true_j.unwrap_or(self.estimate_j)
+    }
+}
+
+/// The lowest values of the device energy over a run, J.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct EnergyMinima {
+    /// Of the measured sum.
+    pub device_j: f64,
+    /// Of the estimate.
+    pub estimate_j: f64,
+    /// Of the true sum, when known.
+    pub true_j: Option<f64>,
+}
+
+impl EnergyMinima {
+    /// The lowest best-known device energy (see [`EnergySample::passivity_j`]).
+    #[must_use]
+    pub fn passivity_j(&self) -> f64 {
+        self.true_j.unwrap_or(self.estimate_j)
+    }
+}
+
+impl EnergyLedger {
+    /// A ledger at rest at the first measured position, for an encoder of resolution
+    /// `resolution_rad` (0 if unknown), with the true position if the device knows it.
+    ///
+    /// The measured and estimated sums pair each force with the displacement between the
+    /// measurements around it; the true one with the true displacement between the instants
+    /// the force changed ([`true_position`](Self::true_position)): the same in virtual time,
+    /// and exactly the motor's work when a real-time step's command comes late.
+    #[must_use]
+    pub fn new(position_rad: f64, resolution_rad: f64, true_position_rad: Option<f64>) -> Self {
+        let edge = EdgeEstimate::new(resolution_rad, position_rad);
+        Self {
+            measured: PortSum::at(position_rad),
+            estimated: PortSum::at(position_rad),
+            edge,
+            truth: true_position_rad.map(PortSum::at),
+            ..Self::default()
+        }
     }
 
     /// A new position was measured: credits the force held since the last one.
     #[inline]
     pub fn measure(&mut self, position_rad: f64) {
-        self.device_j += self.applied_force_nm * (position_rad - self.previous_position_rad);
-        self.device_min_j = self.device_min_j.min(self.device_j);
-        self.previous_position_rad = position_rad;
+        let force = self.applied_force_nm;
+        self.measured.measure(force, position_rad);
+        self.estimated.measure(force, self.edge.update(position_rad));
+    }
+
+    /// The true position (`None`: unknown) at the instant the applied force is about to
+    /// change, or at the end: credits the force held since the last one. Call it before
+    /// [`apply`](Self::apply).
+    #[inline]
+    pub fn true_position(&mut self, true_position_rad: Option<f64>) {
+        let force = self.applied_force_nm;
+        self.truth = match (self.truth, true_position_rad) {
+            (Some(mut sum), Some(x)) => {
+                sum.measure(force, x);
+                Some(sum)
+            }
+            _ => None,
+        };
     }
 
     /// The controller decided force `force_nm` at velocity estimate `velocity_rad_s`, and the
@@ -74,23 +241,98 @@ impl EnergyLedger {
     /// The current totals.
     #[must_use]
     pub fn sample(&self) -> EnergySample {
+        let device_j = self.measured.total_j;
         EnergySample {
-            device_j: self.device_j,
+            device_j,
+            estimate_j: self.estimated.total_j,
+            true_j: self.truth.map(|t| t.total_j),
             ve_j: self.ve_j,
             transform_j: self.sampled_j - self.ve_j,
-            hold_j: self.device_j - self.sampled_j,
+            hold_j: device_j - self.sampled_j,
         }
     }
 
-    /// The lowest device energy seen so far (zero at the start), J.
+    /// The lowest device energies seen so far (zero at the start), J.
+    #[must_use]
+    pub fn minima(&self) -> EnergyMinima {
+        EnergyMinima {
+            device_j: self.measured.min_j,
+            estimate_j: self.estimated.min_j,
+            true_j: self.truth.map(|t| t.min_j),
+        }
+    }
+
+    /// The lowest measured device energy seen so far (zero at the start), J.
     #[must_use]
     pub fn device_min_j(&self) -> f64 {
-        self.device_min_j
+        self.measured.min_j
     }
 
     /// The sampled power integral `Σ f_k·ẋ_k·T`, J.
     #[must_use]
     pub fn sampled_j(&self) -> f64 {
         self.sampled_j
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_edge_estimate_is_the_reading_in_monotone_motion_and_the_edge_when_dithering() {
+        let q = 0.5;
+        let mut edge = EdgeEstimate::new(q, 0.0);
+        // rising through three counts: the reading
+        for c in [0.0, 1.0, 1.0, 2.0, 3.0] {
+            assert_eq!(edge.update(c * q), c * q);
+        }
+        // falling: the upper edge of the new cell, which is the edge just crossed
+        assert_eq!(edge.update(2.0 * q), 3.0 * q);
+        assert_eq!(edge.update(1.0 * q), 2.0 * q);
+        // a bounce back up across the same edge: on the edge again
+        assert_eq!(edge.update(2.0 * q), 2.0 * q);
+        // unknown resolution: the reading
+        let mut plain = EdgeEstimate::new(0.0, 0.0);
+        assert_eq!(plain.update(-3.0), -3.0);
+    }
+
+    #[test]
+    fn a_force_dithering_with_the_reading_costs_nothing_on_the_edge_estimate() {
+        // The reading flips between two counts and the force follows the count change, as a
+        // backward-difference damper makes it: the measured sum falls every flip, the edge
+        // estimate sees no displacement.
+        let (q, b_over_t) = (1e-3, 1.0e3);
+        let mut ledger = EnergyLedger::new(0.0, q, None);
+        let mut previous = 0.0;
+        for k in 0..100 {
+            let reading = if k % 2 == 0 { q } else { 0.0 };
+            ledger.measure(reading);
+            let force = b_over_t * (reading - previous);
+            previous = reading;
+            ledger.apply(force, force, 0.0, 1e-3);
+        }
+        let e = ledger.sample();
+        assert!(e.device_j < -0.04, "{e:?}");
+        assert!(e.estimate_j.abs() < 1e-12, "{e:?}");
+        assert_eq!(e.true_j, None);
+        assert_eq!(e.passivity_j(), e.estimate_j);
+    }
+
+    #[test]
+    fn truth_is_kept_only_while_every_step_has_it() {
+        let mut ledger = EnergyLedger::new(0.0, 1e-3, Some(0.0));
+        ledger.apply(2.0, 2.0, 0.0, 1e-3);
+        ledger.true_position(Some(0.25));
+        assert_eq!(ledger.sample().true_j, Some(0.5));
+        assert_eq!(ledger.minima().true_j, Some(0.0));
+        ledger.apply(-2.0, -2.0, 0.0, 1e-3);
+        ledger.true_position(Some(0.75));
+        assert_eq!(ledger.minima().true_j, Some(-0.5));
+        assert_eq!(ledger.minima().passivity_j(), -0.5);
+        ledger.true_position(None);
+        assert_eq!(ledger.sample().true_j, None);
+        ledger.true_position(Some(1.0));
+        assert_eq!(ledger.sample().true_j, None, "once unknown, unknown");
     }
 }

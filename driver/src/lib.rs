@@ -13,7 +13,9 @@
 //!   reference, each as a haptic half and a VE half;
 //! * [`energy`]: the paper's energy measures, decomposed so the balance closes;
 //! * [`runner`]: the deterministic virtual-time runner, generic over the hal traits;
-//! * [`telemetry`], [`classify`], `summary`: what a run reports and how "stable" is decided.
+//! * [`telemetry`], [`classify`], `summary`: what a run reports and how "stable" is decided:
+//!   the energy three ways (measured, quantization-aware estimate, true), the force ripple and
+//!   saturation, the wall as the hand feels it.
 //!
 //! ```
 //! use haptic_driver::classify::StabilityCriteria;
@@ -41,9 +43,11 @@
 //! let runner = VirtualTimeRunner::for_duration(config.period_ns, 3.0);
 //! let mut summary = SummarySink::new(&config, wall, runner.ticks());
 //! let outcome = config.build(wall, OnSim(&clock, runner, &mut summary));
-//! let figures = summary.finish(&config, &outcome, &StabilityCriteria::default());
+//! let _ = outcome;
+//! let figures = summary.finish(&StabilityCriteria::default());
 //! assert!(figures.stable);
-//! assert!(figures.device_energy_min_j >= -1e-12);
+//! assert_eq!(figures.basis, "true"); // the simulator knows its true angle
+//! assert!(figures.device_energy_true_min_j.unwrap() >= -1e-12);
 //! ```
 #![cfg_attr(not(feature = "std"), no_std)]
 #![forbid(unsafe_code)]
@@ -63,6 +67,8 @@ pub mod rate;
 pub mod realtime;
 pub mod runner;
 pub mod scheme;
+#[cfg(feature = "std")]
+pub mod spectrum;
 #[cfg(feature = "std")]
 pub mod summary;
 pub mod telemetry;

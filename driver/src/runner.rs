@@ -164,7 +164,7 @@ impl Core {
         velocity_limit_rad_s: f64,
     ) -> Result<(Self, f64), RunError>
     where
-        D: Encoder + Motor,
+        D: Encoder + Motor + GroundTruth,
         H: HapticHalf,
         V: VeHalf,
     {
@@ -172,8 +172,9 @@ impl Core {
         let start = read(device, 0)?;
         haptic.start(start);
         ve.start(start);
+        let resolution_rad = core::f64::consts::TAU / f64::from(device.counts_per_rev().max(1));
         let core = Self {
-            energy: EnergyLedger::new(start),
+            energy: EnergyLedger::new(start, resolution_rad, device.truth().map(|t| t.angle_rad)),
             limit: device.torque_limit(),
             period_s,
             velocity_limit_rad_s,
@@ -214,6 +215,8 @@ impl Core {
         let saturated = torque.0 != -out.force_nm;
         self.saturated_ticks += u64::from(saturated);
         device.set_torque(torque).map_err(motor_error(tick))?;
+        let truth = device.truth();
+        self.energy.true_position(truth.map(|t| t.angle_rad));
         self.energy.apply(out.force_nm, -torque.0, out.velocity_rad_s, self.period_s);
         self.ticks_done = tick + 1;
         port.record(&TickSample {
@@ -225,16 +228,20 @@ impl Core {
             torque_nm: torque.0,
             saturated,
             wave: out.wave,
-            truth: device.truth(),
+            truth,
             energy: self.energy.sample(),
         });
         Ok(())
     }
 
     /// The last measurement, one period after the last step.
-    pub(crate) fn measure_final<D: Encoder>(&mut self, device: &mut D) -> Result<f64, RunError> {
+    pub(crate) fn measure_final<D: Encoder + GroundTruth>(
+        &mut self,
+        device: &mut D,
+    ) -> Result<f64, RunError> {
         let angle = read(device, self.ticks_done)?;
         self.energy.measure(angle);
+        self.energy.true_position(device.truth().map(|t| t.angle_rad));
         Ok(angle)
     }
 
@@ -249,7 +256,7 @@ impl Core {
         period_ns: u64,
     ) -> Result<RunOutcome, RunError> {
         let (ticks, energy, saturated_ticks) =
-            core.map_or((0, EnergyLedger::new(0.0), 0), |c| (c.ticks_done, c.energy, c.saturated_ticks));
+            core.map_or((0, EnergyLedger::default(), 0), |c| (c.ticks_done, c.energy, c.saturated_ticks));
         let disabled = device.disable().map_err(motor_error(ticks));
         let result = result.and_then(|angle| disabled.map(|()| angle));
         let interrupted = ticks < planned_ticks && result.is_ok();
@@ -258,7 +265,7 @@ impl Core {
             time_ns: ticks * period_ns,
             final_angle_rad: result.as_ref().ok().copied(),
             energy: energy.sample(),
-            device_min_j: energy.device_min_j(),
+            minima: energy.minima(),
             interrupted,
             error: result.as_ref().err().copied(),
         });

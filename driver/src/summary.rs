@@ -1,15 +1,19 @@
 //! The figures users judge a run by, gathered while it runs.
 //!
-//! [`SummarySink`] keeps only what the figures need (the last two seconds of angles, the
-//! last second of drift, running extremes and sums), with every buffer reserved up front, so
-//! a run of any length is summarized in constant memory without allocating in the loop.
+//! [`SummarySink`] keeps only what the figures need (the last two seconds of steps, the
+//! last second of VE updates, running extremes and sums), with every buffer reserved up
+//! front, so a run of any length is summarized in constant memory without allocating in the
+//! loop. It is the one place the figures are computed: simulated runs, sweeps and recordings
+//! read back from a file (`haptic inspect`) all go through it, and through
+//! [`classify`](crate::classify::classify).
 
-use crate::classify::{classify_trace, StabilityCriteria, Trace};
-use crate::runner::RunOutcome;
+use crate::classify::{classify, StabilityCriteria, Step, Trace};
 use crate::scheme::SchemeConfig;
-use crate::telemetry::{TelemetrySink, TickSample, VeSample};
+use crate::spectrum::dominant_frequency_hz;
+use crate::telemetry::{RunEnd, TelemetrySink, TickSample, VeSample};
 use crate::ve::{Environment, VirtualWall};
 use std::collections::VecDeque;
+use std::vec::Vec;
 
 /// A run's summary: what `haptic run` prints (and `--json` serializes).
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
@@ -18,8 +22,8 @@ pub struct RunSummary {
     pub scheme: &'static str,
     /// The verdict of [`classify`](crate::classify::classify).
     pub stable: bool,
-    /// The verdict's name (`stable`, `oscillating`, `growing`, `drifting`, `active`,
-    /// `runaway`, `non-finite`).
+    /// The verdict's name (`stable`, `through-wall`, `oscillating`, `growing`, `saturated`,
+    /// `drifting`, `active`, `runaway`, `non-finite`, `too-short`).
     pub verdict: &'static str,
     /// Control period T, s.
     pub period_s: f64,
@@ -27,18 +31,47 @@ pub struct RunSummary {
     pub n: u32,
     /// VE period `n·T`, s.
     pub ve_period_s: f64,
+    /// Where the energy and penetration figures the verdict uses come from: `true` (the
+    /// device's ground truth, in simulation) or `estimate` (the encoder, corrected for
+    /// quantization: hardware).
+    pub basis: &'static str,
     /// Largest measured penetration into the wall, rad.
     pub max_penetration_rad: f64,
     /// Mean measured penetration over the last 0.1 s, rad.
     pub final_penetration_rad: f64,
+    /// Mean penetration of the handle over the last second (on the basis), rad.
+    pub steady_penetration_rad: f64,
+    /// Mean penetration of the VE's position of the handle at its updates over the last
+    /// second, rad (absent without VE updates there).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub ve_penetration_rad: Option<f64>,
+    /// The wall's stiffness K as commanded, N·m/rad.
+    pub commanded_stiffness_nm_per_rad: f64,
+    /// The stiffness the hand feels: mean force over mean penetration over the last second,
+    /// N·m/rad (absent out of contact).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub felt_stiffness_nm_per_rad: Option<f64>,
     /// RMS of the angle about its best line over the last second, rad.
     pub residual_oscillation_rad: f64,
     /// Residual of the last second over that of the second before.
     pub growth_ratio: f64,
-    /// Lowest device energy `Σ f·Δθ` during the run, J (≥ 0 for a passive run).
+    /// Lowest measured device energy `Σ f·Δθ` during the run, J: what hardware sees.
     pub device_energy_min_j: f64,
-    /// Device energy at the end, J.
+    /// Measured device energy at the end, J.
     pub device_energy_final_j: f64,
+    /// Lowest device energy from the quantization-aware estimate of the angle, J.
+    pub device_energy_estimate_min_j: f64,
+    /// Estimated device energy at the end, J.
+    pub device_energy_estimate_final_j: f64,
+    /// Lowest true device energy, J (devices that know their true angle).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub device_energy_true_min_j: Option<f64>,
+    /// True device energy at the end, J.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub device_energy_true_final_j: Option<f64>,
+    /// The device energy's change over the last second, on the basis, per second, W
+    /// (negative: the device hands out energy in steady state).
+    pub steady_device_power_w: f64,
     /// VE energy `Σ ẋ_ve·f_ve·T_ve` at the end, J.
     pub ve_energy_final_j: f64,
     /// Energy stored or dissipated by controller and rate transitions at the end, J.
@@ -49,8 +82,22 @@ pub struct RunSummary {
     pub position_drift_rad: f64,
     /// How fast that drift grew over the last second, rad/s.
     pub drift_rate_rad_s: f64,
+    /// Mean force the device displayed over the last second, N·m.
+    pub steady_force_nm: f64,
+    /// Standard deviation of the displayed torque over the last second: the ripple, N·m.
+    pub torque_ripple_sd_nm: f64,
+    /// Peak-to-peak of the displayed torque over the last second, N·m.
+    pub torque_ripple_peak_to_peak_nm: f64,
+    /// Frequency of the ripple's largest spectral peak over the last second, Hz (absent
+    /// when the torque does not vary).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub ripple_frequency_hz: Option<f64>,
     /// Control steps whose torque hit the motor's limit.
     pub saturated_steps: u64,
+    /// Saturated steps over all steps.
+    pub saturated_fraction: f64,
+    /// Saturated steps over the steps of the last second.
+    pub window_saturated_fraction: f64,
     /// Mean torque the hand spends along its motion over the second half of the run, N·m:
     /// `mean(τ_hand)·sgn(mean(θ̇))`, positive when the device resists being moved (free-space
     /// scenarios; needs ground truth).
@@ -77,21 +124,27 @@ pub struct RunSummary {
 /// A sink that gathers a [`RunSummary`] while the run goes.
 #[derive(Clone, Debug)]
 pub struct SummarySink {
+    scheme: &'static str,
+    n: u32,
     wall: VirtualWall,
     period_s: f64,
     one_second: usize,
     samples: usize,
-    tail: VecDeque<f64>,
+    tail: VecDeque<Step>,
     start_rad: Option<f64>,
     max_excursion_rad: f64,
     all_finite: bool,
     max_penetration_rad: f64,
+    saturated_steps: u64,
     drift: VecDeque<(f64, f64)>,
-    pending_ve_rad: Option<(u64, f64)>,
+    ve_penetration: VecDeque<(f64, f64)>,
+    pending_ve: Option<(u64, f64, f64)>,
     last_ve_position_rad: Option<f64>,
+    last_angle_rad: f64,
     drag_from_tick: u64,
     drag_sums: (f64, f64, u64),
     truth_missing: bool,
+    end: Option<RunEnd>,
 }
 
 impl SummarySink {
@@ -101,6 +154,8 @@ impl SummarySink {
         let period_s = config.period_s();
         let one_second = libm::round(1.0 / period_s).max(2.0) as usize;
         Self {
+            scheme: config.kind.name(),
+            n: config.effective_n(),
             wall,
             period_s,
             one_second,
@@ -110,95 +165,135 @@ impl SummarySink {
             max_excursion_rad: 0.0,
             all_finite: true,
             max_penetration_rad: 0.0,
+            saturated_steps: 0,
             drift: VecDeque::with_capacity(one_second + 1),
-            pending_ve_rad: None,
+            ve_penetration: VecDeque::with_capacity(one_second + 1),
+            pending_ve: None,
             last_ve_position_rad: None,
+            last_angle_rad: 0.0,
             drag_from_tick: ticks / 2,
             drag_sums: (0.0, 0.0, 0),
             truth_missing: false,
+            end: None,
         }
     }
 
-    /// The summary, once the run is over.
+    /// The summary, once the run is over (after the sink was told how it ended).
     #[must_use]
-    pub fn finish(
-        &mut self,
-        config: &SchemeConfig,
-        outcome: &RunOutcome,
-        criteria: &StabilityCriteria,
-    ) -> RunSummary {
+    pub fn finish(&mut self, criteria: &StabilityCriteria) -> RunSummary {
+        let end = self.end.unwrap_or_default();
         let tail = self.tail.make_contiguous();
         let drift = self.drift.make_contiguous();
-        let stability = classify_trace(
+        let minima = end.minima;
+        let stability = classify(
             &Trace {
                 samples: self.samples,
-                tail_rad: tail,
+                tail,
                 max_excursion_rad: self.max_excursion_rad,
                 all_finite: self.all_finite,
                 drift,
                 period_s: self.period_s,
-                device_energy_min_j: outcome.energy.device_min_j(),
+                energy_min_j: minima.passivity_j(),
+                saturated_steps: self.saturated_steps,
+                stiffness_nm_per_rad: Some(self.wall.stiffness()),
             },
             criteria,
         );
         let last_100ms = (libm::round(0.1 / self.period_s) as usize).clamp(1, tail.len().max(1));
         let recent = &tail[tail.len().saturating_sub(last_100ms)..];
-        let final_penetration_rad =
-            recent.iter().map(|&x| self.wall.penetration(x)).sum::<f64>() / recent.len().max(1) as f64;
-        let energy = outcome.energy.sample();
+        let final_penetration_rad = recent.iter().map(|s| self.wall.penetration(s.angle_rad)).sum::<f64>()
+            / recent.len().max(1) as f64;
+        let window = self.one_second.min(self.samples / 2).min(tail.len() / 2).max(1);
+        let forces: Vec<f64> = tail[tail.len().saturating_sub(window)..].iter().map(|s| s.force_nm).collect();
+        let window_start_s = (self.samples.saturating_sub(window)) as f64 * self.period_s;
+        let ve_recent: Vec<f64> =
+            self.ve_penetration.iter().filter(|&&(t, _)| t >= window_start_s).map(|&(_, p)| p).collect();
+        let energy = end.energy;
         let (torque, velocity, count) = self.drag_sums;
-        let n = config.effective_n();
+        let final_angle_rad = end.final_angle_rad.unwrap_or(self.last_angle_rad);
         RunSummary {
-            scheme: config.kind.name(),
+            scheme: self.scheme,
             stable: stability.stable,
             verdict: stability.verdict.name(),
             period_s: self.period_s,
-            n,
-            ve_period_s: self.period_s * f64::from(n),
+            n: self.n,
+            ve_period_s: self.period_s * f64::from(self.n),
+            basis: if minima.true_j.is_some() { "true" } else { "estimate" },
             max_penetration_rad: self.max_penetration_rad,
             final_penetration_rad,
+            steady_penetration_rad: stability.steady_penetration_rad,
+            ve_penetration_rad: (!ve_recent.is_empty())
+                .then(|| ve_recent.iter().sum::<f64>() / ve_recent.len() as f64),
+            commanded_stiffness_nm_per_rad: self.wall.stiffness(),
+            felt_stiffness_nm_per_rad: stability.felt_stiffness_nm_per_rad,
             residual_oscillation_rad: stability.residual_oscillation_rad,
             growth_ratio: stability.growth_ratio,
-            device_energy_min_j: outcome.energy.device_min_j(),
+            device_energy_min_j: minima.device_j,
             device_energy_final_j: energy.device_j,
+            device_energy_estimate_min_j: minima.estimate_j,
+            device_energy_estimate_final_j: energy.estimate_j,
+            device_energy_true_min_j: minima.true_j,
+            device_energy_true_final_j: energy.true_j,
+            steady_device_power_w: stability.steady_power_w,
             ve_energy_final_j: energy.ve_j,
             transform_energy_final_j: energy.transform_j,
             hold_energy_final_j: energy.hold_j,
-            position_drift_rad: self.last_ve_position_rad.map_or(0.0, |x| x - outcome.final_angle_rad),
+            position_drift_rad: self.last_ve_position_rad.map_or(0.0, |x| x - final_angle_rad),
             drift_rate_rad_s: stability.drift_rate_rad_s,
-            saturated_steps: outcome.saturated_ticks,
+            steady_force_nm: stability.force.mean_nm,
+            torque_ripple_sd_nm: stability.force.sd_nm,
+            torque_ripple_peak_to_peak_nm: stability.force.peak_to_peak_nm,
+            ripple_frequency_hz: dominant_frequency_hz(&forces, self.period_s),
+            saturated_steps: self.saturated_steps,
+            saturated_fraction: stability.saturated_fraction,
+            window_saturated_fraction: stability.window_saturated_fraction,
             free_space_drag_nm: (count > 0 && !self.truth_missing && velocity != 0.0)
                 .then(|| torque / count as f64 * velocity.signum()),
-            interrupted: outcome.interrupted,
+            interrupted: end.interrupted,
             lost_up: 0,
             lost_down: 0,
             recording_dropped: 0,
             timing: None,
-            sim_seconds: outcome.ticks as f64 * self.period_s,
+            sim_seconds: end.ticks as f64 * self.period_s,
             wall_seconds: 0.0,
         }
+    }
+
+    fn push_bounded<T>(queue: &mut VecDeque<T>, item: T) {
+        if queue.len() == queue.capacity() {
+            queue.pop_front();
+        }
+        queue.push_back(item);
     }
 }
 
 impl TelemetrySink for SummarySink {
     fn tick(&mut self, sample: &TickSample) {
         let angle = sample.angle_rad;
+        let force = -sample.torque_nm;
         self.samples += 1;
+        self.last_angle_rad = angle;
+        let best_angle = sample.truth.map_or(angle, |t| t.angle_rad);
         if self.tail.len() == 2 * self.one_second {
             self.tail.pop_front();
         }
-        self.tail.push_back(angle);
+        self.tail.push_back(Step {
+            angle_rad: angle,
+            force_nm: force,
+            penetration_rad: self.wall.penetration(best_angle),
+            saturated: sample.saturated,
+            energy_j: sample.energy.passivity_j(),
+        });
         let start = *self.start_rad.get_or_insert(angle);
         self.max_excursion_rad = self.max_excursion_rad.max((angle - start).abs());
-        self.all_finite &= angle.is_finite();
+        self.all_finite &= angle.is_finite() && force.is_finite();
         self.max_penetration_rad = self.max_penetration_rad.max(self.wall.penetration(angle));
-        if let Some((tick, position)) = self.pending_ve_rad.take() {
+        self.saturated_steps += u64::from(sample.saturated);
+        if let Some((tick, position, penetration)) = self.pending_ve.take() {
             if tick == sample.tick {
                 let time_s = sample.time_ns as f64 * 1e-9;
-                if self.drift.len() == self.drift.capacity() {
-                    self.drift.pop_front();
-                }
-                self.drift.push_back((time_s, position - angle));
+                Self::push_bounded(&mut self.drift, (time_s, position - angle));
+                Self::push_bounded(&mut self.ve_penetration, (time_s, penetration));
                 self.all_finite &= position.is_finite();
             }
         }
@@ -215,7 +310,11 @@ impl TelemetrySink for SummarySink {
     }
 
     fn ve(&mut self, sample: &VeSample) {
-        self.pending_ve_rad = Some((sample.tick, sample.ve.position_rad));
+        self.pending_ve = Some((sample.tick, sample.ve.position_rad, sample.ve.penetration_rad));
         self.last_ve_position_rad = Some(sample.ve.position_rad);
+    }
+
+    fn end(&mut self, end: &RunEnd) {
+        self.end = Some(*end);
     }
 }

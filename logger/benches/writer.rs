@@ -27,6 +27,7 @@ fn write_handles(options: &RecordingOptions) -> usize {
             angle_rad: x,
             velocity_rad_s: 0.157 * (k % 3) as f64,
             torque_nm: -0.4712 + 1e-4 * k as f64,
+            saturated: false,
             true_angle_rad: x + 3.1e-5,
             true_velocity_rad_s: 0.01 * (k as f64 * 0.02).cos(),
             hand_torque_nm: 0.5,

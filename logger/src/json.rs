@@ -72,6 +72,11 @@ impl<'a> Object<'a> {
         }
     }
 
+    fn boolean(&mut self, key: &str, value: bool) {
+        self.key(key);
+        self.out.extend_from_slice(if value { b"true" } else { b"false" });
+    }
+
     /// An optional number: left out when unknown (NaN), as the serde attributes say.
     fn known(&mut self, key: &str, value: f64) {
         if !value.is_nan() {
@@ -92,6 +97,7 @@ impl JsonMessage for HandleMessage {
         o.number("angle_rad", self.angle_rad);
         o.number("velocity_rad_s", self.velocity_rad_s);
         o.number("torque_nm", self.torque_nm);
+        o.boolean("saturated", self.saturated);
         o.known("true_angle_rad", self.true_angle_rad);
         o.known("true_velocity_rad_s", self.true_velocity_rad_s);
         o.known("hand_torque_nm", self.hand_torque_nm);
@@ -116,6 +122,8 @@ impl JsonMessage for EnergyMessage {
         let mut o = Object::open(out);
         o.time("timestamp", self.timestamp);
         o.number("device_j", self.device_j);
+        o.number("device_estimate_j", self.device_estimate_j);
+        o.known("device_true_j", self.device_true_j);
         o.number("ve_j", self.ve_j);
         o.number("transform_j", self.transform_j);
         o.number("hold_j", self.hold_j);
@@ -149,9 +157,9 @@ mod tests {
 
     proptest! {
         #[test]
-        fn handle_bytes_match_serde(t in time(), a in value(), b in value(), c in value(), d in value(), e in value(), unknown in any::<bool>()) {
+        fn handle_bytes_match_serde(t in time(), a in value(), b in value(), c in value(), d in value(), e in value(), unknown in any::<bool>(), saturated in any::<bool>()) {
             let m = HandleMessage {
-                timestamp: t, angle_rad: a, velocity_rad_s: b, torque_nm: c,
+                timestamp: t, angle_rad: a, velocity_rad_s: b, torque_nm: c, saturated,
                 true_angle_rad: if unknown { f64::NAN } else { d },
                 true_velocity_rad_s: e,
                 hand_torque_nm: if unknown { f64::NAN } else { a },
@@ -160,10 +168,13 @@ mod tests {
         }
 
         #[test]
-        fn wave_and_energy_bytes_match_serde(t in time(), a in value(), b in value(), c in value(), d in value(), e in value()) {
+        fn wave_and_energy_bytes_match_serde(t in time(), a in value(), b in value(), c in value(), d in value(), e in value(), unknown in any::<bool>()) {
             let w = WaveMessage { timestamp: t, u_l: a, v_l: b, u_r: c, v_r: d };
             prop_assert_eq!(fast_bytes(&w), serde_bytes(&w));
-            let m = EnergyMessage { timestamp: t, device_j: a, ve_j: b, transform_j: c, hold_j: d, passivity_margin_j: e };
+            let m = EnergyMessage {
+                timestamp: t, device_j: a, device_estimate_j: e, device_true_j: if unknown { f64::NAN } else { c },
+                ve_j: b, transform_j: c, hold_j: d, passivity_margin_j: e,
+            };
             prop_assert_eq!(fast_bytes(&m), serde_bytes(&m));
         }
     }

@@ -505,6 +505,7 @@ impl Encoder {
             angle_rad: tick.angle_rad,
             velocity_rad_s: tick.velocity_rad_s,
             torque_nm: tick.torque_nm,
+            saturated: tick.saturated,
             true_angle_rad: truth.map_or(f64::NAN, |x| x.angle_rad),
             true_velocity_rad_s: truth.map_or(f64::NAN, |x| x.velocity_rad_s),
             hand_torque_nm: truth.map_or(f64::NAN, |x| x.hand_torque_nm),
@@ -533,11 +534,12 @@ impl Encoder {
             self.warned_saturation = true;
             self.event(t, level::WARNING, "torque saturated at the motor's limit")?;
         }
-        if e.device_j < ACTIVE_ENERGY_J && !self.warned_energy {
+        if e.passivity_j() < ACTIVE_ENERGY_J && !self.warned_energy {
             self.warned_energy = true;
+            let basis = if e.true_j.is_some() { "true" } else { "estimated" };
             let text = format!(
-                "instability detected: device energy {:.4} J < 0, the interface is generating energy",
-                e.device_j
+                "instability detected: {basis} device energy {:.4} J < 0, the interface is generating energy",
+                e.passivity_j()
             );
             self.event(t, level::WARNING, &text)?;
         }
@@ -590,6 +592,7 @@ impl Encoder {
                 angle_rad: angle,
                 velocity_rad_s: if dt_s > 0.0 { (angle - last.angle_rad) / dt_s } else { 0.0 },
                 torque_nm: 0.0,
+                saturated: false,
                 true_angle_rad: f64::NAN,
                 true_velocity_rad_s: f64::NAN,
                 hand_torque_nm: f64::NAN,
@@ -620,10 +623,12 @@ fn energy_message(timestamp: Time, e: &haptic_driver::energy::EnergySample) -> E
     EnergyMessage {
         timestamp,
         device_j: e.device_j,
+        device_estimate_j: e.estimate_j,
+        device_true_j: e.true_j.unwrap_or(f64::NAN),
         ve_j: e.ve_j,
         transform_j: e.transform_j,
         hold_j: e.hold_j,
-        passivity_margin_j: e.device_j,
+        passivity_margin_j: e.passivity_j(),
     }
 }
 

@@ -45,7 +45,14 @@ fn tick(k: u64) -> TickSample {
             hand_torque_nm: 0.5,
             motor_torque_nm: 0.1,
         }),
-        energy: EnergySample { device_j: k as f64 * 1e-4, ve_j: 0.0, transform_j: 0.0, hold_j: 0.0 },
+        energy: EnergySample {
+            device_j: k as f64 * 1e-4,
+            estimate_j: k as f64 * 2e-4,
+            true_j: (k % 2 == 0).then_some(k as f64 * 3e-4),
+            ve_j: 0.0,
+            transform_j: 0.0,
+            hold_j: 0.0,
+        },
     }
 }
 
@@ -76,7 +83,7 @@ fn write(path: &std::path::Path, ticks: u64) {
         time_ns: ticks * 1_000_000,
         final_angle_rad: Some(last.angle_rad),
         energy: last.energy,
-        device_min_j: 0.0,
+        minima: haptic_driver::energy::EnergyMinima::default(),
         interrupted: false,
         error: None,
     });
@@ -95,6 +102,7 @@ fn messages_come_back_exactly() {
         let v = &m.value;
         assert_eq!(v["angle_rad"].as_f64().unwrap().to_bits(), expected.angle_rad.to_bits(), "step {k}");
         assert_eq!(v["torque_nm"].as_f64().unwrap().to_bits(), expected.torque_nm.to_bits());
+        assert_eq!(v["saturated"].as_bool(), Some(false), "step {k}: {v}");
         // unknown ground truth is absent, never null
         assert_eq!(v.get("true_angle_rad").is_some(), k % 2 == 0, "step {k}: {v}");
         // log time: the run's start plus the step's time; the message's own timestamp agrees
@@ -102,6 +110,13 @@ fn messages_come_back_exactly() {
         assert_eq!(m.log_time_ns, log_time);
         assert_eq!(v["timestamp"]["sec"].as_u64(), Some(log_time / 1_000_000_000));
         assert_eq!(v["timestamp"]["nsec"].as_u64(), Some(log_time % 1_000_000_000));
+    }
+    for (k, m) in recording.topic("/energy").take(100).enumerate() {
+        let expected = tick(k as u64).energy;
+        let v = &m.value;
+        assert_eq!(v["device_estimate_j"].as_f64(), Some(expected.estimate_j), "step {k}: {v}");
+        assert_eq!(v["device_true_j"].as_f64(), expected.true_j, "step {k}: {v}");
+        assert_eq!(v["passivity_margin_j"].as_f64(), Some(expected.passivity_j()), "step {k}: {v}");
     }
     let counts: BTreeMap<_, _> = recording.channels().into_iter().map(|c| (c.topic, c.messages)).collect();
     assert_eq!(counts["/ve"], 10);

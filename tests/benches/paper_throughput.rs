@@ -4,13 +4,14 @@
 //! at T = 1 ms) that is the real-time factor. Target: at least 20 000× for the wave scheme.
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion, Throughput};
-use haptic_cli::simulate::run_into;
+use haptic_cli::simulate::{run_into, run_summarized};
 use haptic_driver::rate::DownsampleRule;
 use haptic_driver::scheme::SchemeKind;
 use haptic_driver::telemetry::NullSink;
 use haptic_logger::writer::{McapSink, RecordingOptions, RunInfo};
 use haptic_tests::paper_with;
 use std::collections::BTreeMap;
+use std::sync::atomic::AtomicBool;
 
 fn paper_experiment(c: &mut Criterion) {
     let mut group = c.benchmark_group("paper_experiment_5s");
@@ -26,6 +27,24 @@ fn paper_experiment(c: &mut Criterion) {
         group.throughput(Throughput::Elements(ticks));
         group.bench_function(name, |b| b.iter(|| run_into(black_box(&resolved), NullSink).expect("run")));
     }
+    group.finish();
+}
+
+/// A 60-s paper run as `haptic run --no-record` does it: the runner and the summary sink that
+/// gathers every figure the verdict needs (energy estimates, ripple, felt stiffness). Target:
+/// within 10 % of the runner alone.
+fn summarized(c: &mut Criterion) {
+    let scenario = paper_with(SchemeKind::Wave, |s| s.duration_s = 60.0);
+    let resolved = scenario.resolve().expect("valid scenario");
+    let mut group = c.benchmark_group("paper_experiment_60s");
+    group.sample_size(30);
+    group.throughput(Throughput::Elements((scenario.duration_s / scenario.period_s).round() as u64));
+    group.bench_function("wave_mean_runner_only", |b| {
+        b.iter(|| run_into(black_box(&resolved), NullSink).expect("run"));
+    });
+    group.bench_function("wave_mean_summarized", |b| {
+        b.iter(|| run_summarized(black_box(&resolved), NullSink, &AtomicBool::new(false)).expect("run"));
+    });
     group.finish();
 }
 
@@ -59,5 +78,5 @@ fn recorded(c: &mut Criterion) {
     let _ = std::fs::remove_file(&path);
 }
 
-criterion_group!(benches, paper_experiment, recorded);
+criterion_group!(benches, paper_experiment, summarized, recorded);
 criterion_main!(benches);

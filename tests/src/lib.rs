@@ -23,3 +23,16 @@ pub fn run(scenario: &Scenario) -> Experiment {
     let resolved = scenario.resolve().expect("valid scenario");
     simulate(&resolved).expect("run completes")
 }
+
+/// Runs a scenario on the simulated handle without keeping its steps (long runs).
+///
+/// # Panics
+/// If the scenario is invalid or the run faults: fixtures are meant to be valid.
+#[must_use]
+pub fn summarize(scenario: &Scenario) -> haptic_driver::summary::RunSummary {
+    let resolved = scenario.resolve().expect("valid scenario");
+    let stop = std::sync::atomic::AtomicBool::new(false);
+    haptic_cli::simulate::run_summarized(&resolved, haptic_driver::telemetry::NullSink, &stop)
+        .expect("run completes")
+        .1
+}

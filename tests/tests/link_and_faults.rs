@@ -50,9 +50,11 @@ fn with_20_percent_loss_the_wave_scheme_stays_stable() {
 }
 
 /// Over twenty loss patterns: never active, and the handle stays near the surface in most.
-/// (Where it does not, a gap of several VE periods came during the impact: the handle,
+/// Where it does not, a gap of several VE periods came during the impact: the handle,
 /// without news of the wall, went in deep, and wave variables carry no position to pull it
-/// back; the offset then stays, it does not grow.)
+/// back; the offset then stays, it does not grow. Measured: 12 of 20 stable, 6 through the
+/// wall (resting 55 to 285 mrad deep under a force that the commanded wall holds at 5 mrad),
+/// one oscillating, one growing; none active.
 #[test]
 fn over_many_loss_patterns_the_wave_scheme_is_passive_and_mostly_stable() {
     let runs: Vec<_> = (0..20)
@@ -64,11 +66,14 @@ fn over_many_loss_patterns_the_wave_scheme_is_passive_and_mostly_stable() {
         })
         .collect();
     for e in &runs {
-        assert!(e.summary.device_energy_min_j >= -1e-12, "{:#?}", e.summary);
-        assert!(e.summary.max_penetration_rad < 0.5, "{:#?}", e.summary);
+        let s = &e.summary;
+        assert!(s.device_energy_true_min_j.unwrap() >= -1e-12, "{s:#?}");
+        assert!(s.max_penetration_rad < 0.5, "{s:#?}");
+        assert!(["stable", "through-wall", "oscillating", "growing"].contains(&s.verdict), "{s:#?}");
     }
-    let stable = runs.iter().filter(|e| e.summary.stable).count();
-    assert!(stable >= 15, "{stable} of 20 stable");
+    let count = |verdict: &str| runs.iter().filter(|e| e.summary.verdict == verdict).count();
+    assert!(count("stable") >= 10, "{} of 20 stable", count("stable"));
+    assert!(count("through-wall") <= 8, "{} of 20 through the wall", count("through-wall"));
     let mut finals: Vec<f64> = runs.iter().map(|e| e.summary.final_penetration_rad).collect();
     finals.sort_by(f64::total_cmp);
     assert!(finals[10] < 0.05, "median final penetration {} rad", finals[10]);

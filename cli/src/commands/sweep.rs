@@ -68,13 +68,14 @@ pub fn stability(args: &StabilityArgs) -> Result<(), Failure> {
     }
     let points = stability_map(&base, &period, &n, &b, how).map_err(bad)?;
     let mut csv = String::from(
-        "period_s,n,b,stable,verdict,residual_oscillation_rad,max_penetration_rad,device_energy_min_j,position_drift_rad,drift_rate_rad_s\n",
+        "period_s,n,b,stable,verdict,residual_oscillation_rad,max_penetration_rad,steady_penetration_rad,felt_stiffness_nm_per_rad,torque_ripple_sd_nm,saturated_fraction,device_energy_min_j,device_energy_estimate_min_j,device_energy_true_min_j,position_drift_rad,drift_rate_rad_s\n",
     );
+    let cell = |x: Option<f64>| x.map_or_else(String::new, |x| x.to_string());
     for p in &points {
         let s = &p.summary;
         let _ = writeln!(
             csv,
-            "{},{},{},{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
             p.period_s,
             p.n,
             p.b,
@@ -82,7 +83,13 @@ pub fn stability(args: &StabilityArgs) -> Result<(), Failure> {
             s.verdict,
             s.residual_oscillation_rad,
             s.max_penetration_rad,
+            s.steady_penetration_rad,
+            cell(s.felt_stiffness_nm_per_rad),
+            s.torque_ripple_sd_nm,
+            s.saturated_fraction,
             s.device_energy_min_j,
+            s.device_energy_estimate_min_j,
+            cell(s.device_energy_true_min_j),
             s.position_drift_rad,
             s.drift_rate_rad_s
         );
