@@ -77,10 +77,19 @@ pub struct ScatteringArgs {
     /// Wave impedance b, N·m·s/rad (wave only).
     #[arg(long, default_value_t = 1.5)]
     pub b: f64,
-    /// Frequencies evaluated, evenly spaced on (0, ω_max].
+    /// Which map: the paper's lifted model (eqs. 5, 23), or the downsampler and hold as the
+    /// schemes implement them (`--downsample`).
+    #[arg(long, value_enum, default_value = "paper")]
+    pub model: ModelArg,
+    /// Downsampling rule of the implemented map.
+    #[arg(long, value_enum, default_value = "mean")]
+    pub downsample: DownsampleArg,
+    /// Frequencies evaluated, evenly spaced on (0, ω_max]; the supremum is refined between
+    /// them.
     #[arg(long, default_value_t = 2000)]
     pub points: usize,
-    /// Highest frequency, rad/s (default: the fast Nyquist frequency π/T).
+    /// Highest frequency, rad/s (default: the slow Nyquist frequency π/T_ve = π/(nT), below
+    /// the first pole of the power map; up to π/T the power map is unbounded).
     #[arg(long)]
     pub omega_max: Option<f64>,
     /// Skip the dense cross-check (done by default for n <= 64).
@@ -95,6 +104,15 @@ pub struct ScatteringArgs {
     /// Print one JSON object.
     #[arg(long)]
     pub json: bool,
+}
+
+/// Which map of the rate transitions `analyze scattering` evaluates.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum ModelArg {
+    /// The paper's lifted model: every sample delayed to the period's start (P).
+    Paper,
+    /// The downsampler and hold as the schemes run them.
+    Implemented,
 }
 
 /// `haptic analyze energy` options.
@@ -233,6 +251,17 @@ pub enum DownsampleArg {
     First,
     /// The mean over the VE period (passive).
     Mean,
+}
+
+impl DownsampleArg {
+    /// The rule it names.
+    #[must_use]
+    pub fn rule(self) -> DownsampleRule {
+        match self {
+            Self::First => DownsampleRule::First,
+            Self::Mean => DownsampleRule::Mean,
+        }
+    }
 }
 
 /// Parameters every simulating command shares. Each overrides the same parameter of
@@ -433,10 +462,7 @@ impl ScenarioArgs {
             None => Scenario::default(),
         };
         if let Some(rule) = self.downsample {
-            s.downsample = match rule {
-                DownsampleArg::First => DownsampleRule::First,
-                DownsampleArg::Mean => DownsampleRule::Mean,
-            };
+            s.downsample = rule.rule();
         }
         set(&mut s.scenario, self.scenario);
         set(&mut s.damping_nms_per_rad, self.damping);

@@ -13,10 +13,72 @@ fn scattering_reports_both_paths_and_the_verdict() {
         json(&["analyze", "scattering", "--scheme", "power", "--n", "50", "--points", "400", "--json"]);
     assert_eq!(power["passive"], false);
     assert!(power["block"]["sup_lambda_max"].as_f64().unwrap() > 1.0);
-    // ω = π/T is on the grid and is a pole: counted, not given a number
-    assert!(power["block"]["singular_frequencies"].as_u64().unwrap() > 0, "{power}");
+    // the default range ends at π/T_ve, below the first pole π/((n−1)T)
+    assert_eq!(power["block"]["pole_count"], 0, "{power}");
+    let t = 1e-3;
+    assert!((power["omega_max_rad_s"].as_f64().unwrap() - std::f64::consts::PI / (50.0 * t)).abs() < 1e-9);
     let big = json(&["analyze", "scattering", "--scheme", "wave", "--n", "1000", "--points", "50", "--json"]);
     assert!(big["dense"].is_null(), "no dense path beyond n = 64 by default");
+}
+
+/// The grid artifact of old: up to π/T the power map has poles, and the largest grid value
+/// only measured how close a grid point fell to one (the same 6.48e6 for every n, scaling
+/// with the grid density squared). Now: unbounded, with the poles' locations, whatever the
+/// grid; and on the default range a number that converges and grows with n (Fig. 2).
+#[test]
+fn scattering_on_power_variables_grows_with_n_and_does_not_depend_on_the_grid() {
+    let sup = |n: &str, points: &str, extra: &[&str]| {
+        let mut args =
+            vec!["analyze", "scattering", "--scheme", "power", "--n", n, "--points", points, "--json"];
+        args.extend_from_slice(extra);
+        json(&args)["block"].clone()
+    };
+    let (five, fifty) = (sup("5", "2000", &[]), sup("50", "2000", &[]));
+    let (five, fifty) = (five["sup_lambda_max"].as_f64().unwrap(), fifty["sup_lambda_max"].as_f64().unwrap());
+    assert!(fifty > 50.0 * five, "n = 5: {five}, n = 50: {fifty}");
+    let coarse = sup("50", "100", &[])["sup_lambda_max"].as_f64().unwrap();
+    assert!((coarse - fifty).abs() <= 1e-9 * fifty, "{coarse} vs {fifty}");
+    for points in ["2000", "8000"] {
+        let unbounded = sup("50", points, &["--omega-max", "3141.5926535897932"]);
+        assert!(unbounded["sup_lambda_max"].is_null(), "{unbounded}");
+        assert_eq!(unbounded["unbounded"], true);
+        assert_eq!(unbounded["pole_count"], 625, "{unbounded}");
+        let lowest = unbounded["lowest_poles_rad_s"][0].as_f64().unwrap();
+        assert!((lowest - std::f64::consts::PI / 49e-3).abs() < 1e-9, "{unbounded}");
+    }
+}
+
+/// Analysed as implemented, the scattering norm says what the time-domain audit says: the
+/// mean rule on waves is passive, the first-sample rule gains n.
+#[test]
+fn scattering_of_the_rules_as_implemented_agrees_with_the_energy_audit() {
+    let implemented = |rule: &str| {
+        json(&[
+            "analyze",
+            "scattering",
+            "--scheme",
+            "wave",
+            "--model",
+            "implemented",
+            "--downsample",
+            rule,
+            "--n",
+            "50",
+            "--json",
+        ])
+    };
+    let (mean, first) = (implemented("mean"), implemented("first"));
+    assert_eq!(mean["passive"], true, "{mean}");
+    assert!((mean["block"]["sup_lambda_max"].as_f64().unwrap() - 1.0).abs() < 1e-12, "{mean}");
+    assert_eq!(first["passive"], false, "{first}");
+    assert!((first["block"]["sup_lambda_max"].as_f64().unwrap() - 50.0).abs() < 1e-9, "{first}");
+    // the paper's model of the same first-sample rule reads passive
+    let paper = json(&["analyze", "scattering", "--scheme", "wave", "--n", "50", "--json"]);
+    assert_eq!(paper["passive"], true, "{paper}");
+    let audit = json(&["analyze", "energy", "--downsample", "first", "--trials", "10", "--json"]);
+    let wave_first =
+        audit["audits"].as_array().unwrap().iter().find(|a| a["variables"] == "wave").unwrap().clone();
+    assert_eq!(wave_first["passive"], false, "{wave_first}");
 }
 
 #[test]

@@ -1,7 +1,7 @@
 //! Block-path scattering sweep: n = 1000 over 10 000 frequencies. Target: under 1 s.
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
-use haptic_driver::analysis::scattering::{Path, Sweep, Variables};
+use haptic_driver::analysis::scattering::{Path, Setup, Sweep, Variables};
 
 fn scattering(c: &mut Criterion) {
     let mut group = c.benchmark_group("scattering_block_n1000_10000_frequencies");
@@ -9,8 +9,8 @@ fn scattering(c: &mut Criterion) {
     for (name, variables) in [("wave", Variables::Wave { b: 1.5 }), ("power", Variables::Power)] {
         group.bench_function(name, |b| {
             b.iter(|| {
-                Sweep::run(black_box(variables), 1000, 1e-3, 10_000, std::f64::consts::PI / 1e-3, Path::Block)
-                    .supremum()
+                let setup = Setup::paper(black_box(variables), 1000, 1e-3);
+                Sweep::run(setup, 10_000, std::f64::consts::PI / 1e-3, Path::Block).supremum()
             })
         });
     }

@@ -1,10 +1,10 @@
 //! `haptic analyze scattering` and `haptic analyze energy`.
 
 use super::Failure;
-use crate::args::{DownsampleArg, EnergyArgs, ScatteringArgs, VariablesArg};
+use crate::args::{EnergyArgs, ModelArg, ScatteringArgs, VariablesArg};
 use crate::figures::{is_figure, line_chart, render, Figure, Line, PALETTE};
 use haptic_driver::analysis::energy_audit::{audit, Block};
-use haptic_driver::analysis::scattering::{Path as Method, Supremum, Sweep, Variables};
+use haptic_driver::analysis::scattering::{Model, Path as Method, Setup, Supremum, Sweep, Variables};
 use haptic_driver::rate::{DownsampleRule, RateRatio};
 use haptic_driver::wave::WaveImpedance;
 use plotters::coord::Shift;
@@ -21,9 +21,11 @@ const DENSE_POINTS: usize = 200;
 
 fn supremum_json(s: &Supremum) -> serde_json::Value {
     json!({
-        "sup_lambda_max": if s.value.is_finite() { json!(s.value) } else { json!(null) },
-        "at_omega_rad_s": if s.omega.is_finite() { json!(s.omega) } else { json!(null) },
-        "singular_frequencies": s.singular,
+        "sup_lambda_max": s.value,
+        "at_omega_rad_s": s.value.map(|_| s.omega),
+        "unbounded": s.value.is_none(),
+        "pole_count": s.pole_count,
+        "lowest_poles_rad_s": s.poles,
     })
 }
 
@@ -56,20 +58,24 @@ pub fn scattering(args: &ScatteringArgs) -> Result<(), Failure> {
     if args.points == 0 {
         return Err(bad("points = 0 is invalid: must be >= 1".into()));
     }
-    let omega_max = args.omega_max.unwrap_or(std::f64::consts::PI / period);
+    let model = match args.model {
+        ModelArg::Paper => Model::Paper,
+        ModelArg::Implemented => Model::Implemented(args.downsample.rule()),
+    };
+    let omega_max = args.omega_max.unwrap_or(std::f64::consts::PI / (period * f64::from(args.n)));
     haptic_hal::range::positive("omega-max", omega_max).map_err(|e| bad(e.to_string()))?;
     if let Some(plot) = &args.plot {
         if !is_figure(plot) {
             return Err(bad(format!("{}: the figure must end in .png or .svg", plot.display())));
         }
     }
-    let n_usize = n.get() as usize;
-    let block = Sweep::run(variables, n_usize, period, args.points, omega_max, Method::Block);
+    let setup = Setup { variables, model, n: n.get() as usize, period_s: period };
+    let block = Sweep::run(setup, args.points, omega_max, Method::Block);
     let stride = args.points.div_ceil(DENSE_POINTS);
     let dense = (!args.no_dense && args.n <= DENSE_MAX_N)
-        .then(|| Sweep::run_every(variables, n_usize, period, args.points, omega_max, Method::Dense, stride));
+        .then(|| Sweep::run_every(setup, args.points, omega_max, Method::Dense, stride));
     let sup = block.supremum();
-    let passive = sup.singular == 0 && sup.value <= 1.0 + TOLERANCE;
+    let passive = sup.value.is_some_and(|v| v <= 1.0 + TOLERANCE);
     let disagreement = dense.as_ref().map(|d| block.max_disagreement(d));
     if let Some(path) = &args.csv {
         let mut text = String::from("omega_rad_s,lambda_block,lambda_dense\n");
@@ -81,6 +87,11 @@ pub fn scattering(args: &ScatteringArgs) -> Result<(), Failure> {
         }
         std::fs::write(path, text).map_err(|e| bad(format!("cannot write {}: {e}", path.display())))?;
     }
+    let model_name = match model {
+        Model::Paper => "the paper's lifted model".to_owned(),
+        Model::Implemented(DownsampleRule::First) => "as implemented, first-sample rule".to_owned(),
+        Model::Implemented(DownsampleRule::Mean) => "as implemented, mean rule".to_owned(),
+    };
     if let Some(path) = &args.plot {
         let mut ratios = vec![2, 5, 10, 50];
         if !ratios.contains(&args.n) {
@@ -91,7 +102,7 @@ pub fn scattering(args: &ScatteringArgs) -> Result<(), Failure> {
             .enumerate()
             .map(|(k, &ratio)| {
                 let sweep =
-                    Sweep::run(variables, ratio as usize, period, args.points, omega_max, Method::Block);
+                    Sweep::run(Setup { n: ratio as usize, ..setup }, args.points, omega_max, Method::Block);
                 Line {
                     label: format!("T_ve = {} ms (n = {ratio})", period * f64::from(ratio) * 1e3),
                     color: PALETTE[k % PALETTE.len()],
@@ -103,7 +114,7 @@ pub fn scattering(args: &ScatteringArgs) -> Result<(), Failure> {
             VariablesArg::Power => "power variables".to_owned(),
             VariablesArg::Wave => format!("wave variables, b = {}", args.b),
         };
-        let title = format!("Norm of the scattering matrix, {name} (T = {} s)", period);
+        let title = format!("Norm of the scattering matrix, {name}, {model_name} (T = {period} s)");
         render(path, (1000, 650), &Fig2 { title, lines }).map_err(Failure::Failed)?;
     }
     let scheme = match args.scheme {
@@ -113,6 +124,8 @@ pub fn scattering(args: &ScatteringArgs) -> Result<(), Failure> {
     if args.json {
         let report = json!({
             "scheme": scheme,
+            "model": match model { Model::Paper => "paper", Model::Implemented(_) => "implemented" },
+            "downsample": match model { Model::Paper => None, Model::Implemented(rule) => Some(rule_name(rule)) },
             "n": args.n,
             "period_s": period,
             "ve_period_s": period * f64::from(args.n),
@@ -131,10 +144,17 @@ pub fn scattering(args: &ScatteringArgs) -> Result<(), Failure> {
         });
         println!("{}", serde_json::to_string_pretty(&report).map_err(|e| Failure::Failed(e.to_string()))?);
     } else {
-        println!("rate transitions on {scheme} variables, n = {}, T = {period} s, {} frequencies up to {omega_max:.1} rad/s", args.n, args.points);
-        println!("  sup λ_max(S*S) = {:.12} at ω = {:.3} rad/s (block path)", sup.value, sup.omega);
-        if sup.singular > 0 {
-            println!("  unbounded at {} frequencies (I + H singular: some e^(-jωiT) = -1)", sup.singular);
+        println!(
+            "rate transitions on {scheme} variables ({model_name}), n = {}, T = {period} s, {} frequencies up to {omega_max:.1} rad/s",
+            args.n, args.points
+        );
+        match sup.value {
+            Some(value) => println!("  sup λ_max(S*S) = {value:.12} at ω = {:.3} rad/s (block path, refined)", sup.omega),
+            None => println!(
+                "  sup λ_max(S*S) unbounded: {} poles in range (I + H singular where e^(-jωiT) = -1), the lowest at ω = {} rad/s",
+                sup.pole_count,
+                sup.poles.iter().map(|w| format!("{w:.3}")).collect::<Vec<_>>().join(", ")
+            ),
         }
         if let (Some(d), Some(dense)) = (disagreement, &dense) {
             println!("  dense path agrees to {d:.2e} at {} of the frequencies", dense.samples.len());
@@ -144,6 +164,13 @@ pub fn scattering(args: &ScatteringArgs) -> Result<(), Failure> {
     Ok(())
 }
 
+fn rule_name(rule: DownsampleRule) -> &'static str {
+    match rule {
+        DownsampleRule::First => "first",
+        DownsampleRule::Mean => "mean",
+    }
+}
+
 /// Runs the time-domain energy audit.
 ///
 /// # Errors
@@ -151,8 +178,7 @@ pub fn scattering(args: &ScatteringArgs) -> Result<(), Failure> {
 pub fn energy(args: &EnergyArgs) -> Result<(), Failure> {
     let n = RateRatio::new(args.n).map_err(|e| Failure::BadInput(e.to_string()))?;
     let rules: Vec<DownsampleRule> = match args.downsample {
-        Some(DownsampleArg::First) => vec![DownsampleRule::First],
-        Some(DownsampleArg::Mean) => vec![DownsampleRule::Mean],
+        Some(rule) => vec![rule.rule()],
         None => vec![DownsampleRule::Mean, DownsampleRule::First],
     };
     let mut rows = Vec::new();
@@ -161,7 +187,7 @@ pub fn energy(args: &EnergyArgs) -> Result<(), Failure> {
             let finding = audit(block, rule, n, args.trials, args.seed);
             rows.push(json!({
                 "variables": if block == Block::Wave { "wave" } else { "power" },
-                "downsample": if rule == DownsampleRule::First { "first" } else { "mean" },
+                "downsample": rule_name(rule),
                 "min_absorbed_energy_t": finding.min_absorbed,
                 "worst_input": finding.input,
                 "inputs": finding.inputs,

@@ -13,13 +13,41 @@
 //! builds the full (2n)×(2n) `H` from `P` with nalgebra, inverts `I + H` and takes the
 //! largest singular value of `S`: an independent cross-check of the block algebra.
 //!
-//! Errata implemented here (see `shared/reference/NOTES.md`): the last entry of `P` in
-//! `z_ve` form is `z_ve^{−(n−1)/n}` (the code uses `z^{−(i−1)}` directly); the lower-right
-//! entry of each wave block (24)/(25) is `+(w − 1)/(b(w + 1))`, `w = z^{i−1}`, as (23) gives,
-//! not the printed minus.
+//! Errata implemented here (re-derived from (4) and (23)): the last entry of `P` in `z_ve`
+//! form is `z_ve^{−(n−1)/n}` (the code uses `z^{−(i−1)}` directly); the lower-right entry of
+//! each wave block (24)/(25) is `+(w − 1)/(b(w + 1))`, `w = z^{i−1}`, as (23) gives, not the
+//! printed minus.
 //!
-//! Where `I + H` is singular (for power variables, where some `e^{−jω(i−1)T} = −1`) the norm
-//! is unbounded: such frequencies are reported as singular, never given a number.
+//! # Poles, and the range that shows Fig. 2
+//! For power variables `I + H` is singular wherever some `e^{−jωiT} = −1`, at
+//! `ω = (2m+1)π/(iT)` for `i = 1, …, n−1` ([`poles`]). Near each one `λ_max` grows without
+//! bound, so over a range that holds a pole the supremum is infinite, and the largest value
+//! on a grid only says how close a grid point fell to it (it grows with the square of the
+//! grid density). [`Sweep::supremum`] therefore reports the poles in range (analytically,
+//! not from the grid) and a number only where there are none, refined between grid points
+//! so that it converges as the grid grows. The lowest pole is `π/((n−1)T)`, just above the
+//! slow Nyquist frequency `π/T_ve`; on `(0, π/T_ve]` the power map is bounded and its
+//! supremum grows with `n` (5.8 at n = 2, 161 at n = 10, 4 052 at n = 50 for T = 1 ms): the
+//! trend of Fig. 2. That is the default range of `haptic analyze scattering`.
+//!
+//! # The paper's model and the rules as implemented
+//! The lifted model (4) writes the downsampled signal as `P·x̃`, each sample delayed to the
+//! start of the period: a diagonal, lossless map in which every sample reaches the VE. The
+//! real downsample-and-hold does not do that. The first-sample rule sends sample 0 in all `n`
+//! slots of the period (the lifted map is the rank-one `1·e₀ᵀ`, not `P`), so it can send `n`
+//! times the energy it received; the mean rule sends `(1/n)·1ᵀx̃`. [`Model::Implemented`]
+//! analyses those maps, with the schemes' own timing (the mean is emitted at the last
+//! sample; a returning wave acts from the next step, a returning force from the same one),
+//! between the lifted haptic port and the VE port (weighted by its period `n·T`):
+//!
+//! * wave variables, in the waves themselves: `λ_max(Σ*Σ)` of the map from incoming
+//!   `(ũ_l, √n·v_r)` to outgoing `(√n·u_r, ṽ_l)`: exactly 1 for the mean (passive), `n`
+//!   for the first sample: the energy gain the time-domain audit (`energy_audit`) finds;
+//! * power variables, as (5)–(7) with the VE port scaled by `√n`: above 1 for both rules.
+//!
+//! So the frequency-domain and the time-domain tools agree once they analyse the same
+//! rule; the paper's diagonal `P` is the model under which the first-sample rule looks
+//! passive.
 
 use nalgebra::{Complex, DMatrix};
 
@@ -42,6 +70,70 @@ pub enum Path {
     Block,
     /// The dense (2n)×(2n) matrices: O(n³) per frequency, for cross-checking.
     Dense,
+}
+
+/// Which map of the rate transitions is analysed.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Model {
+    /// The paper's lifted model, eqs. (5) and (23): every sample delayed to the period's
+    /// start (`P`).
+    Paper,
+    /// The downsampler and hold as the schemes implement them, with this rule.
+    Implemented(crate::rate::DownsampleRule),
+}
+
+/// A pole within this fraction above the top of a range counts as in it (the top is often
+/// exactly a pole, `π/T`, and rounding must not decide).
+const IN_RANGE: f64 = 1e-12;
+
+/// The frequencies on `(0, omega_max]` where the paper's map is unbounded, in increasing
+/// order: for power variables `ω = (2m+1)π/(iT)`, `i = 1, …, n−1` (none for wave variables,
+/// none for the implemented maps). At most `limit` are listed; [`pole_count`] counts them all.
+#[must_use]
+pub fn poles(variables: Variables, n: usize, period_s: f64, omega_max: f64, limit: usize) -> Vec<f64> {
+    if variables != Variables::Power || limit == 0 {
+        return Vec::new();
+    }
+    let pi = core::f64::consts::PI;
+    // The `limit` poles π/(iT) of the largest delays i are each below π/((n − limit)T), and
+    // a pole (2m+1)π/(iT) below that bound needs i >= n − limit: only those delays matter.
+    let lowest_i = n.saturating_sub(limit).max(1);
+    let bound = if n > limit { pi / ((n - limit) as f64 * period_s) } else { f64::INFINITY };
+    let cap = bound.min(omega_max) * (1.0 + IN_RANGE);
+    let mut found = Vec::new();
+    for i in lowest_i..n {
+        for m in 0..limit as u64 {
+            let omega = (2 * m + 1) as f64 * pi / (i as f64 * period_s);
+            if omega > cap {
+                break;
+            }
+            found.push(omega);
+        }
+    }
+    found.sort_by(f64::total_cmp);
+    found.dedup_by(|a, b| (*a - *b).abs() <= 1e-12 * b.abs());
+    found.truncate(limit);
+    found
+}
+
+/// How many frequencies on `(0, omega_max]` the paper's map is unbounded at (with
+/// multiplicity: two delays `i` sharing a pole count twice).
+#[must_use]
+pub fn pole_count(variables: Variables, n: usize, period_s: f64, omega_max: f64) -> u64 {
+    if variables != Variables::Power {
+        return 0;
+    }
+    (1..n)
+        .map(|i| {
+            // (2m+1)π/(iT) <= ω_max  ⇔  m <= (ω_max·i·T/π − 1)/2
+            let top = omega_max * i as f64 * period_s / core::f64::consts::PI * (1.0 + IN_RANGE);
+            if top < 1.0 {
+                0
+            } else {
+                ((top - 1.0) / 2.0).floor() as u64 + 1
+            }
+        })
+        .sum()
 }
 
 /// `I + H` whose smallest singular value is below this counts as singular: the norm there
@@ -154,6 +246,57 @@ pub fn lambda_dense(variables: Variables, n: usize, period_s: f64, omega: f64) -
     Some(sigma * sigma)
 }
 
+/// What is analysed: the variables, the model, the rate ratio and the control period.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Setup {
+    /// Power or wave variables.
+    pub variables: Variables,
+    /// The paper's lifted model or the rules as implemented.
+    pub model: Model,
+    /// Rate ratio n.
+    pub n: usize,
+    /// Control period T, s.
+    pub period_s: f64,
+}
+
+impl Setup {
+    /// The paper's model of `variables` at ratio `n` and period `period_s`.
+    #[must_use]
+    pub fn paper(variables: Variables, n: usize, period_s: f64) -> Self {
+        Self { variables, model: Model::Paper, n, period_s }
+    }
+
+    /// `λ_max(S*S)` at `ω`, or `None` where it is unbounded.
+    #[must_use]
+    pub fn lambda(&self, omega: f64, path: Path) -> Option<f64> {
+        match (self.model, path) {
+            (Model::Paper, Path::Block) => lambda_block(self.variables, self.n, self.period_s, omega),
+            (Model::Paper, Path::Dense) => lambda_dense(self.variables, self.n, self.period_s, omega),
+            (Model::Implemented(rule), _) => {
+                super::implemented::lambda(self.variables, rule, self.n, self.period_s, omega, path)
+            }
+        }
+    }
+
+    /// The lowest `limit` frequencies on `(0, omega_max]` where the map is unbounded.
+    #[must_use]
+    pub fn poles(&self, omega_max: f64, limit: usize) -> Vec<f64> {
+        match self.model {
+            Model::Paper => poles(self.variables, self.n, self.period_s, omega_max, limit),
+            Model::Implemented(_) => Vec::new(),
+        }
+    }
+
+    /// How many frequencies on `(0, omega_max]` the map is unbounded at.
+    #[must_use]
+    pub fn pole_count(&self, omega_max: f64) -> u64 {
+        match self.model {
+            Model::Paper => pole_count(self.variables, self.n, self.period_s, omega_max),
+            Model::Implemented(_) => 0,
+        }
+    }
+}
+
 /// One evaluated frequency.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Sample {
@@ -166,76 +309,101 @@ pub struct Sample {
 /// A sweep of `λ_max(S*S)` over a frequency grid.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Sweep {
+    /// What was analysed.
+    pub setup: Setup,
+    /// Which path evaluated it.
+    pub path: Path,
+    /// The top of the range, rad/s.
+    pub omega_max: f64,
     /// Every frequency, in increasing order.
     pub samples: Vec<Sample>,
 }
 
-/// The result of a sweep, summarized.
-#[derive(Clone, Copy, Debug, PartialEq)]
+/// How many of the lowest poles a [`Supremum`] lists.
+pub const POLES_LISTED: usize = 8;
+
+/// The supremum of `λ_max(S*S)` over a sweep's range.
+#[derive(Clone, Debug, PartialEq)]
 pub struct Supremum {
-    /// `sup λ_max(S*S)` over the bounded frequencies.
-    pub value: f64,
-    /// Where it occurs, rad/s.
+    /// `sup λ_max(S*S)` over `(0, ω_max]`; `None` when the range holds a pole (unbounded).
+    pub value: Option<f64>,
+    /// Where it occurs, rad/s (NaN when unbounded).
     pub omega: f64,
-    /// Frequencies where `I + H` is singular (the norm is unbounded there).
-    pub singular: usize,
+    /// The lowest poles in range (at most [`POLES_LISTED`]), rad/s.
+    pub poles: Vec<f64>,
+    /// How many poles the range holds.
+    pub pole_count: u64,
 }
+
+/// Golden-section steps of the refinement: the bracket of two grid spacings shrinks by
+/// 0.618 each, to 1e-12 of itself.
+const REFINE_STEPS: usize = 58;
 
 impl Sweep {
     /// Evaluates `K = points` frequencies evenly spaced on `(0, omega_max]`.
     #[must_use]
-    pub fn run(
-        variables: Variables,
-        n: usize,
-        period_s: f64,
-        points: usize,
-        omega_max: f64,
-        path: Path,
-    ) -> Self {
-        Self::run_every(variables, n, period_s, points, omega_max, path, 1)
+    pub fn run(setup: Setup, points: usize, omega_max: f64, path: Path) -> Self {
+        Self::run_every(setup, points, omega_max, path, 1)
     }
 
     /// As [`run`](Self::run), evaluating only every `stride`-th frequency of the same grid
     /// (so two sweeps of different strides meet at the frequencies they share).
     #[must_use]
-    pub fn run_every(
-        variables: Variables,
-        n: usize,
-        period_s: f64,
-        points: usize,
-        omega_max: f64,
-        path: Path,
-        stride: usize,
-    ) -> Self {
+    pub fn run_every(setup: Setup, points: usize, omega_max: f64, path: Path, stride: usize) -> Self {
         let samples = (1..=points)
             .step_by(stride.max(1))
             .map(|k| {
                 let omega = omega_max * k as f64 / points as f64;
-                let lambda = match path {
-                    Path::Block => lambda_block(variables, n, period_s, omega),
-                    Path::Dense => lambda_dense(variables, n, period_s, omega),
-                };
-                Sample { omega, lambda }
+                Sample { omega, lambda: setup.lambda(omega, path) }
             })
             .collect();
-        Self { samples }
+        Self { setup, path, omega_max, samples }
     }
 
-    /// The supremum over the bounded frequencies, and how many were singular.
+    /// The supremum over the range: unbounded (with the poles' locations) when the range
+    /// holds a pole, found analytically, never from the grid; else the largest grid value,
+    /// refined between its neighbours by golden-section search, so that it converges as the
+    /// grid grows.
     #[must_use]
     pub fn supremum(&self) -> Supremum {
-        let mut best = Supremum { value: f64::NEG_INFINITY, omega: f64::NAN, singular: 0 };
-        for s in &self.samples {
-            match s.lambda {
-                Some(l) if l > best.value => {
-                    best.value = l;
-                    best.omega = s.omega;
-                }
-                Some(_) => {}
-                None => best.singular += 1,
+        let poles = self.setup.poles(self.omega_max, POLES_LISTED);
+        let pole_count = self.setup.pole_count(self.omega_max);
+        if pole_count > 0 {
+            return Supremum { value: None, omega: f64::NAN, poles, pole_count };
+        }
+        let best = self
+            .samples
+            .iter()
+            .enumerate()
+            .filter_map(|(k, s)| Some((k, s.omega, s.lambda?)))
+            .max_by(|a, b| a.2.total_cmp(&b.2));
+        let Some((k, mut omega, mut value)) = best else {
+            return Supremum { value: None, omega: f64::NAN, poles, pole_count };
+        };
+        let lo = if k > 0 { self.samples[k - 1].omega } else { 0.0 };
+        let hi = self.samples.get(k + 1).map_or(self.omega_max, |s| s.omega);
+        let at = |w: f64| self.setup.lambda(w, self.path).unwrap_or(f64::NEG_INFINITY);
+        let ratio = 0.5 * (5.0_f64.sqrt() - 1.0);
+        let (mut a, mut b) = (lo, hi);
+        let (mut c, mut d) = (b - ratio * (b - a), a + ratio * (b - a));
+        let (mut fc, mut fd) = (at(c), at(d));
+        for _ in 0..REFINE_STEPS {
+            if fc > fd {
+                (b, d, fd) = (d, c, fc);
+                c = b - ratio * (b - a);
+                fc = at(c);
+            } else {
+                (a, c, fc) = (c, d, fd);
+                d = a + ratio * (b - a);
+                fd = at(d);
             }
         }
-        best
+        for (w, f) in [(c, fc), (d, fd)] {
+            if f > value {
+                (omega, value) = (w, f);
+            }
+        }
+        Supremum { value: Some(value), omega, poles, pole_count }
     }
 
     /// The largest `|λ_self − λ_other|` at frequencies both evaluated.
