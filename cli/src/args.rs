@@ -183,6 +183,10 @@ pub struct ZwidthArgs {
     /// Schemes to compare (comma-separated).
     #[arg(long, value_enum, value_delimiter = ',', default_value = "wave")]
     pub scheme: Vec<SchemeArg>,
+    /// Where the VE evaluates its spring (comma-separated): the schemes compare on equal
+    /// discretization, and both are reported.
+    #[arg(long = "ve-integration", value_enum, value_delimiter = ',', default_value = "implicit,explicit")]
+    pub ve_integration: Vec<IntegrationArg>,
     /// Wall damping values, N·m·s/rad: D or LO:HI:COUNT.
     #[arg(long = "wall-damping", value_name = "D|LO:HI:COUNT", default_value = "0:2:9")]
     pub wall_damping: String,
@@ -314,6 +318,9 @@ pub struct ModelArgs {
     /// Wall damping D, N·m·s/rad.
     #[arg(long = "wall-damping")]
     pub wall_damping: Option<f64>,
+    /// Where the VE evaluates its spring (default: implicit for wave, explicit otherwise).
+    #[arg(long = "ve-integration", value_enum)]
+    pub ve_integration: Option<IntegrationArg>,
 }
 
 impl ModelArgs {
@@ -322,6 +329,29 @@ impl ModelArgs {
         set(&mut scenario.scheme, self.scheme.map(SchemeArg::kind));
         set(&mut scenario.wall.stiffness_nm_per_rad, self.stiffness);
         set(&mut scenario.wall.damping_nms_per_rad, self.wall_damping);
+        if let Some(integration) = self.ve_integration {
+            scenario.ve_integration = Some(integration.integration());
+        }
+    }
+}
+
+/// Where the VE evaluates its spring, as named on the command line.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum IntegrationArg {
+    /// At the end of the VE step (backward Euler: dissipates).
+    Implicit,
+    /// At the start of the VE step (forward Euler: generates).
+    Explicit,
+}
+
+impl IntegrationArg {
+    /// The integration it names.
+    #[must_use]
+    pub fn integration(self) -> haptic_driver::ve::Integration {
+        match self {
+            Self::Implicit => haptic_driver::ve::Integration::Implicit,
+            Self::Explicit => haptic_driver::ve::Integration::Explicit,
+        }
     }
 }
 

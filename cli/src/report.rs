@@ -15,11 +15,12 @@ pub fn readable(s: &RunSummary, downsample: &str, b: f64, damping: f64) -> Strin
     };
     let _ = writeln!(
         out,
-        "scheme {}: T = {} ms, T_ve = {} ms (n = {}), {params}",
+        "scheme {}: T = {} ms, T_ve = {} ms (n = {}), {params}, VE spring {}",
         s.scheme,
         s.period_s * 1e3,
         s.ve_period_s * 1e3,
-        s.n
+        s.n,
+        s.ve_integration
     );
     let _ = writeln!(
         out,

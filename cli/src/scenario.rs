@@ -2,7 +2,7 @@
 
 use haptic_driver::rate::DownsampleRule;
 use haptic_driver::scheme::{SchemeConfig, SchemeKind};
-use haptic_driver::ve::VirtualWall;
+use haptic_driver::ve::{Integration, VirtualWall};
 use haptic_hal::OutOfRange;
 use haptic_sim::{DeviceParams, HandParams, Intent};
 use serde::{Deserialize, Serialize};
@@ -212,6 +212,9 @@ pub struct Scenario {
     pub damping_nms_per_rad: f64,
     /// Downsampling rule.
     pub downsample: DownsampleRule,
+    /// Where the VE evaluates its spring: `"implicit"` (end of the VE step) or
+    /// `"explicit"` (start). Default: implicit for the wave scheme, explicit for the others.
+    pub ve_integration: Option<Integration>,
     /// Duration of the run, s (default 5).
     pub duration_s: f64,
     /// Seed of everything random.
@@ -259,6 +262,7 @@ impl Default for Scenario {
             b: 1.5,
             damping_nms_per_rad: 0.0,
             downsample: DownsampleRule::Mean,
+            ve_integration: None,
             duration_s: 5.0,
             seed: 0,
             substeps: 10,
@@ -312,6 +316,10 @@ impl Scenario {
             self.damping_nms_per_rad,
             self.downsample,
         )?;
+        let scheme = match self.ve_integration {
+            Some(integration) => scheme.with_integration(integration),
+            None => scheme,
+        };
         let wall = VirtualWall::new(
             self.wall.surface_rad,
             self.wall.stiffness_nm_per_rad,

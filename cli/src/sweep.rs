@@ -11,6 +11,7 @@ use crate::simulate::run_summarized;
 use haptic_driver::scheme::SchemeKind;
 use haptic_driver::summary::RunSummary;
 use haptic_driver::telemetry::NullSink;
+use haptic_driver::ve::Integration;
 use indicatif::{ParallelProgressIterator, ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 use std::sync::atomic::AtomicBool;
@@ -105,11 +106,14 @@ pub struct ZWidthSearch {
     pub max_stiffness: f64,
     /// Bisection steps (on a log scale).
     pub steps: u32,
+    /// Stiffnesses, log-spaced from the lowest to the stiffest stable one, at which the felt
+    /// stiffness is measured besides the bisection's own.
+    pub felt_points: u32,
 }
 
 impl Default for ZWidthSearch {
     fn default() -> Self {
-        Self { min_stiffness: 10.0, max_stiffness: 1e4, steps: 14 }
+        Self { min_stiffness: 10.0, max_stiffness: 1e4, steps: 14, felt_points: 8 }
     }
 }
 
@@ -118,69 +122,101 @@ impl Default for ZWidthSearch {
 pub struct ZWidthPoint {
     /// Scheme name.
     pub scheme: &'static str,
+    /// Where the VE evaluated its spring: `implicit` or `explicit`.
+    pub ve_integration: &'static str,
     /// Wall damping D, N·m·s/rad.
     pub wall_damping: f64,
-    /// The largest stiffness found stable, N·m/rad (0 if even the lowest is not).
+    /// The largest commanded stiffness found stable, N·m/rad (0 if even the lowest is not).
     pub max_stable_stiffness: f64,
     /// Whether the highest stiffness tried was still stable (the true limit is above).
     pub at_search_limit: bool,
+    /// The highest stiffness the hand felt in a stable run, N·m/rad (absent if none was
+    /// stable, or none in contact).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub max_felt_stiffness: Option<f64>,
+    /// The commanded stiffness of that run, N·m/rad.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub commanded_at_max_felt: Option<f64>,
 }
 
-/// The largest stable stiffness of `base` for each scheme and wall damping, by bisection on
-/// `log K` (assuming stability is lost once, as K grows).
+/// The largest stable stiffness of `base` for each scheme, VE integration and wall damping,
+/// by bisection on `log K` (assuming stability is lost once, as K grows), and the highest
+/// stiffness felt in a stable run on the way and on a log grid below the limit.
 ///
 /// # Errors
 /// A one-line message if the scenario is invalid at the search's bounds.
 pub fn z_width(
     base: &Scenario,
     schemes: &[SchemeKind],
+    integrations: &[Integration],
     wall_damping: &Axis,
     search: ZWidthSearch,
     how: Parallelism,
 ) -> Result<Vec<ZWidthPoint>, String> {
-    let at = |scheme: SchemeKind, damping: f64, stiffness: f64| {
-        let mut s = Scenario { scheme, ..base.clone() };
+    let at = |scheme: SchemeKind, integration: Integration, damping: f64, stiffness: f64| {
+        let mut s = Scenario { scheme, ve_integration: Some(integration), ..base.clone() };
         s.wall.damping_nms_per_rad = damping;
         s.wall.stiffness_nm_per_rad = stiffness;
         s
     };
     let mut jobs = Vec::new();
     for &scheme in schemes {
-        for &damping in &wall_damping.values {
-            resolve_all(&[
-                at(scheme, damping, search.min_stiffness),
-                at(scheme, damping, search.max_stiffness),
-            ])?;
-            jobs.push((scheme, damping));
-        }
-    }
-    let stable = |scheme, damping, stiffness| {
-        let resolved =
-            at(scheme, damping, stiffness).resolve().unwrap_or_else(|e| unreachable!("checked: {e}"));
-        run(&resolved).stable
-    };
-    Ok(parallel(&jobs, how, |&(scheme, damping)| {
-        let (mut lo, mut hi) = (search.min_stiffness.ln(), search.max_stiffness.ln());
-        let point = |k: f64, limit| ZWidthPoint {
-            scheme: scheme.name(),
-            wall_damping: damping,
-            max_stable_stiffness: k,
-            at_search_limit: limit,
-        };
-        if stable(scheme, damping, search.max_stiffness) {
-            return point(search.max_stiffness, true);
-        }
-        if !stable(scheme, damping, search.min_stiffness) {
-            return point(0.0, false);
-        }
-        for _ in 0..search.steps {
-            let mid = 0.5 * (lo + hi);
-            if stable(scheme, damping, mid.exp()) {
-                lo = mid;
-            } else {
-                hi = mid;
+        for &integration in integrations {
+            for &damping in &wall_damping.values {
+                resolve_all(&[
+                    at(scheme, integration, damping, search.min_stiffness),
+                    at(scheme, integration, damping, search.max_stiffness),
+                ])?;
+                jobs.push((scheme, integration, damping));
             }
         }
-        point(lo.exp(), false)
+    }
+    Ok(parallel(&jobs, how, |&(scheme, integration, damping)| {
+        // every stable run's felt stiffness, with its commanded one
+        let mut felt: Vec<(f64, f64)> = Vec::new();
+        let mut stable = |stiffness: f64| {
+            let resolved = at(scheme, integration, damping, stiffness)
+                .resolve()
+                .unwrap_or_else(|e| unreachable!("checked: {e}"));
+            let summary = run(&resolved);
+            if summary.stable {
+                if let Some(k) = summary.felt_stiffness_nm_per_rad {
+                    felt.push((k, stiffness));
+                }
+            }
+            summary.stable
+        };
+        let (mut lo, mut hi) = (search.min_stiffness.ln(), search.max_stiffness.ln());
+        let (limit, at_search_limit) = if stable(search.max_stiffness) {
+            (search.max_stiffness, true)
+        } else if !stable(search.min_stiffness) {
+            (0.0, false)
+        } else {
+            for _ in 0..search.steps {
+                let mid = 0.5 * (lo + hi);
+                if stable(mid.exp()) {
+                    lo = mid;
+                } else {
+                    hi = mid;
+                }
+            }
+            (lo.exp(), false)
+        };
+        if limit > 0.0 && search.felt_points > 1 {
+            let (a, b) = (search.min_stiffness.ln(), limit.ln());
+            for k in 0..search.felt_points {
+                stable((a + (b - a) * f64::from(k) / f64::from(search.felt_points - 1)).exp());
+            }
+        }
+        let best = felt.iter().copied().max_by(|x, y| x.0.total_cmp(&y.0));
+        ZWidthPoint {
+            scheme: scheme.name(),
+            ve_integration: integration.name(),
+            wall_damping: damping,
+            max_stable_stiffness: limit,
+            at_search_limit,
+            max_felt_stiffness: best.map(|b| b.0),
+            commanded_at_max_felt: best.map(|b| b.1),
+        }
     }))
 }

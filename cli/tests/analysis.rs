@@ -208,35 +208,48 @@ fn sweeps_over_t_and_b_and_draw_a_map() {
     assert!(std::fs::read(&fig).unwrap().starts_with(b"\x89PNG"));
 }
 
+/// Z-width in what the hand feels, on both VE integrations: the wave scheme is stable up to
+/// the search limit with the implicit spring but feels no stiffer than about 60 N·m/rad; the
+/// single-rate reference feels what it is commanded; with an explicit spring the wave scheme
+/// loses most of its range.
 #[test]
-fn zwidth_compares_schemes() {
+fn zwidth_reports_commanded_and_felt_stiffness_on_both_integrations() {
     let csv = scratch().join("zwidth.csv");
     let fig = scratch().join("zwidth.svg");
     let out = haptic(&[
         "sweep",
         "zwidth",
         "--scheme",
-        "conventional,single-rate",
-        "--damping",
-        "2",
+        "wave,single-rate",
         "--wall-damping",
-        "0:1:3",
+        "0.5:1:2",
         "--out",
         csv.to_str().unwrap(),
         "--plot",
         fig.to_str().unwrap(),
     ]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    let rows: Vec<Vec<String>> = std::fs::read_to_string(&csv)
-        .unwrap()
-        .lines()
-        .skip(1)
-        .map(|l| l.split(',').map(str::to_owned).collect())
-        .collect();
-    assert_eq!(rows.len(), 6);
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let mut lines = text.lines();
+    assert_eq!(
+        lines.next(),
+        Some("scheme,ve_integration,wall_damping,max_stable_stiffness,at_search_limit,max_felt_stiffness,commanded_at_max_felt")
+    );
+    let rows: Vec<Vec<String>> = lines.map(|l| l.split(',').map(str::to_owned).collect()).collect();
+    assert_eq!(rows.len(), 8, "2 schemes × 2 integrations × 2 dampings");
+    let number = |row: &[String], column: usize| row[column].parse::<f64>().unwrap();
     for row in &rows {
-        let k: f64 = row[2].parse().unwrap();
-        assert!(k > 10.0 && k < 1e4, "{row:?}");
+        let (k_max, felt, at) = (number(row, 3), number(row, 5), number(row, 6));
+        assert!(at <= k_max * (1.0 + 1e-9) && felt > 0.0, "{row:?}");
+        match (row[0].as_str(), row[1].as_str()) {
+            ("wave", "implicit") => {
+                assert_eq!(row[4], "true", "{row:?}");
+                assert!(felt < 80.0, "stable to 1e4 commanded, felt {felt}: {row:?}");
+            }
+            ("wave", "explicit") => assert!(k_max < 100.0, "{row:?}"),
+            ("single-rate", "explicit") => assert!((felt / at - 1.0).abs() < 0.2, "{row:?}"),
+            _ => {}
+        }
     }
     assert!(std::fs::read_to_string(&fig).unwrap().contains("<svg"));
 }

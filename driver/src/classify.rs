@@ -28,8 +28,9 @@
 //!   run and over the window. A saturating controller is not rendering the environment any
 //!   more, whatever the position does.
 //! * **Steady penetration** `p̄` and **felt stiffness** `F̄/p̄`: the mean penetration of the
-//!   handle into the environment over the window and the mean force over it. Next to the
-//!   commanded stiffness `K` it says how hard the wall feels.
+//!   handle into the environment over the window and the mean force over it, when the handle
+//!   stayed inside throughout the window (a contact that chatters in and out has no steady
+//!   stiffness). Next to the commanded stiffness `K` it says how hard the wall feels.
 //! * **Through the wall**: `p̄` exceeds both [`StabilityCriteria::through_wall_depth_rad`] and
 //!   [`StabilityCriteria::through_wall_softening`] times the depth `F̄/K` at which the
 //!   commanded wall would hold the displayed force. A wall rendered soft is reported by its
@@ -201,7 +202,8 @@ pub struct Stability {
     pub force: ForceStats,
     /// Mean penetration of the handle over the window, rad.
     pub steady_penetration_rad: f64,
-    /// Mean force over mean penetration, N·m/rad, when the handle is in the environment.
+    /// Mean force over mean penetration, N·m/rad, when the handle stayed in the environment
+    /// throughout the window.
     pub felt_stiffness_nm_per_rad: Option<f64>,
     /// The best-known device energy's change over the window, per second, W.
     pub steady_power_w: f64,
@@ -315,8 +317,9 @@ pub fn classify(trace: &Trace<'_>, criteria: &StabilityCriteria) -> Stability {
     result.force = force_stats(last_steps);
     let penetration = last_steps.iter().map(|s| s.penetration_rad).sum::<f64>() / w;
     result.steady_penetration_rad = penetration;
+    let steady_contact = last_steps.iter().all(|s| s.penetration_rad > 0.0);
     result.felt_stiffness_nm_per_rad =
-        (penetration > 0.0 && result.force.mean_nm > 0.0).then(|| result.force.mean_nm / penetration);
+        (steady_contact && result.force.mean_nm > 0.0).then(|| result.force.mean_nm / penetration);
     let energy_before = previous_steps.last().map_or(0.0, |s| s.energy_j);
     result.steady_power_w = (last_steps[window - 1].energy_j - energy_before) / (w * trace.period_s);
     let held_depth = trace.stiffness_nm_per_rad.map_or(f64::INFINITY, |k| result.force.mean_nm / k);
@@ -460,6 +463,14 @@ mod tests {
             s.penetration_rad = 0.045;
         }
         assert!(judge(&x, &[]).stable);
+    }
+
+    #[test]
+    fn a_contact_that_leaves_the_wall_in_the_window_has_no_felt_stiffness() {
+        let mut x = steps(|_| 1.6);
+        x[2990].penetration_rad = 0.0;
+        let s = judge(&x, &[]);
+        assert!(s.stable && s.felt_stiffness_nm_per_rad.is_none(), "{s:?}");
     }
 
     #[test]

@@ -31,6 +31,8 @@ pub struct RunSummary {
     pub n: u32,
     /// VE period `n·T`, s.
     pub ve_period_s: f64,
+    /// Where the VE evaluated its spring: `implicit` or `explicit`.
+    pub ve_integration: &'static str,
     /// Where the energy and penetration figures the verdict uses come from: `true` (the
     /// device's ground truth, in simulation) or `estimate` (the encoder, corrected for
     /// quantization: hardware).
@@ -48,7 +50,7 @@ pub struct RunSummary {
     /// The wall's stiffness K as commanded, N·m/rad.
     pub commanded_stiffness_nm_per_rad: f64,
     /// The stiffness the hand feels: mean force over mean penetration over the last second,
-    /// N·m/rad (absent out of contact).
+    /// N·m/rad (absent unless the handle stayed in contact all that second).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub felt_stiffness_nm_per_rad: Option<f64>,
     /// RMS of the angle about its best line over the last second, rad.
@@ -126,6 +128,7 @@ pub struct RunSummary {
 pub struct SummarySink {
     scheme: &'static str,
     n: u32,
+    integration: &'static str,
     wall: VirtualWall,
     period_s: f64,
     one_second: usize,
@@ -156,6 +159,7 @@ impl SummarySink {
         Self {
             scheme: config.kind.name(),
             n: config.effective_n(),
+            integration: config.integration.name(),
             wall,
             period_s,
             one_second,
@@ -218,6 +222,7 @@ impl SummarySink {
             period_s: self.period_s,
             n: self.n,
             ve_period_s: self.period_s * f64::from(self.n),
+            ve_integration: self.integration,
             basis: if minima.true_j.is_some() { "true" } else { "estimate" },
             max_penetration_rad: self.max_penetration_rad,
             final_penetration_rad,

@@ -1,6 +1,46 @@
-//! The virtual environment: the paper's spring-damper wall (Sec. V-A).
+//! The virtual environment: the paper's spring-damper wall (Sec. V-A), and where the VE
+//! evaluates its spring during an update.
 
 use haptic_hal::range::{finite, non_negative, OutOfRange};
+
+/// Where a VE update evaluates the environment's spring: at the end of the VE step
+/// (implicit, backward Euler) or at its start (explicit, forward Euler).
+///
+/// The choice moves the comparison between schemes as much as the rate transitions do. An
+/// implicit spring `K·(x + ẋ·T_ve)` dissipates `K·Δx²/2` per update (a damper `K·T_ve` in
+/// disguise: 5 N·m·s/rad for the paper's wall), an explicit one `K·x` generates as much. The
+/// schemes' defaults keep their history: the wave VE solves its loop implicitly (passive by
+/// construction), the conventional VE evaluates the paper's `K(θ − θ_w) + D·θ̇` at the
+/// sample it receives (explicit). `haptic sweep zwidth` reports both.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "std", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "std", serde(rename_all = "kebab-case"))]
+pub enum Integration {
+    /// The spring at the end of the VE step.
+    Implicit,
+    /// The spring at the start of the VE step.
+    Explicit,
+}
+
+impl Integration {
+    /// The name used on the command line and in summaries.
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Implicit => "implicit",
+            Self::Explicit => "explicit",
+        }
+    }
+
+    /// How far ahead of the sample the spring is evaluated, as a fraction of the VE step.
+    #[must_use]
+    pub fn lookahead(self, period_s: f64) -> f64 {
+        match self {
+            Self::Implicit => period_s,
+            Self::Explicit => 0.0,
+        }
+    }
+}
 
 /// A virtual environment as the two kinds of rate-transition scheme see it.
 pub trait Environment {
@@ -10,7 +50,8 @@ pub trait Environment {
 
     /// The velocity and force the environment takes on when driven through a wave port:
     /// the solution `ẋ` of `b·ẋ + f(x + ẋ·dt, ẋ) = w`, where `w = √(2b)·u_r` and the force
-    /// is evaluated at the end of the step (implicit in position).
+    /// is evaluated `dt` into the step (`dt = T_ve`: at its end, implicit; `dt = 0`: at its
+    /// start, explicit).
     fn wave_response(&self, position_rad: f64, w: f64, b: f64, dt_s: f64) -> (f64, f64);
 
     /// How far the position is inside the environment's surface, rad (zero outside).
@@ -112,6 +153,11 @@ impl Environment for VirtualWall {
         if depth + contact * dt_s > 0.0 && force >= 0.0 {
             return (contact, force);
         }
+        if dt_s <= 0.0 {
+            // explicit: inside, f is continuous in ẋ (no jump), so the contact solution holds;
+            // only rounding can put its force a hair below zero
+            return (contact, force.max(0.0));
+        }
         let on_surface = -depth / dt_s;
         (on_surface, w - b * on_surface)
     }
@@ -150,6 +196,7 @@ mod tests {
             for i in -40..=40 {
                 check(&wall, x, f64::from(i) * 0.1, 1.5, 0.05);
                 check(&wall, x, f64::from(i) * 0.1, 0.2, 0.001);
+                check(&wall, x, f64::from(i) * 0.1, 1.5, 0.0);
             }
         }
     }

@@ -136,19 +136,30 @@ pub fn stability(args: &StabilityArgs) -> Result<(), Failure> {
     Ok(())
 }
 
-/// Z-width curves, one per scheme.
+/// Z-width curves, one per scheme and VE integration: the stiffest stable wall commanded,
+/// and the stiffest felt.
 struct ZWidthFigure {
-    lines: Vec<Line>,
+    commanded: Vec<Line>,
+    felt: Vec<Line>,
 }
 
 impl Figure for ZWidthFigure {
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
+        let areas = root.split_evenly((1, 2));
         line_chart(
-            root,
-            "Z-width: stiffest stable wall",
+            &areas[0],
+            "Z-width: stiffest stable wall, as commanded",
             "wall damping D (N·m·s/rad)",
             "K (N·m/rad)",
-            &self.lines,
+            &self.commanded,
+            true,
+        )?;
+        line_chart(
+            &areas[1],
+            "stiffest wall felt in a stable run",
+            "wall damping D (N·m·s/rad)",
+            "felt stiffness (N·m/rad)",
+            &self.felt,
             true,
         )
     }
@@ -169,40 +180,65 @@ pub fn zwidth(args: &ZwidthArgs) -> Result<(), Failure> {
         return Err(bad(format!("min-stiffness = {min} is invalid: must be < max-stiffness = {max}")));
     }
     let schemes: Vec<_> = args.scheme.iter().map(|s| s.kind()).collect();
+    let integrations: Vec<_> = args.ve_integration.iter().map(|i| i.integration()).collect();
     let search = ZWidthSearch { min_stiffness: min, max_stiffness: max, ..ZWidthSearch::default() };
-    let points = z_width(&base, &schemes, &damping, search, how).map_err(bad)?;
-    let mut csv = String::from("scheme,wall_damping,max_stable_stiffness,at_search_limit\n");
+    let points = z_width(&base, &schemes, &integrations, &damping, search, how).map_err(bad)?;
+    let mut csv = String::from(
+        "scheme,ve_integration,wall_damping,max_stable_stiffness,at_search_limit,max_felt_stiffness,commanded_at_max_felt\n",
+    );
+    let cell = |x: Option<f64>| x.map_or_else(String::new, |x| x.to_string());
     for p in &points {
-        let _ =
-            writeln!(csv, "{},{},{},{}", p.scheme, p.wall_damping, p.max_stable_stiffness, p.at_search_limit);
+        let _ = writeln!(
+            csv,
+            "{},{},{},{},{},{},{}",
+            p.scheme,
+            p.ve_integration,
+            p.wall_damping,
+            p.max_stable_stiffness,
+            p.at_search_limit,
+            cell(p.max_felt_stiffness),
+            cell(p.commanded_at_max_felt)
+        );
     }
     write(&args.output.out, &csv)?;
     if let Some(path) = &args.output.plot {
-        let lines = schemes
-            .iter()
-            .enumerate()
-            .map(|(k, scheme)| Line {
-                label: scheme.name().into(),
-                color: PALETTE[k % PALETTE.len()],
-                points: points
-                    .iter()
-                    .filter(|p| p.scheme == scheme.name())
-                    .map(|p: &ZWidthPoint| (p.wall_damping, p.max_stable_stiffness))
-                    .collect(),
-            })
-            .collect();
-        render(path, (900, 600), &ZWidthFigure { lines }).map_err(Failure::Failed)?;
+        let mut curves = Vec::new();
+        for scheme in &schemes {
+            for integration in &integrations {
+                curves.push((scheme.name(), integration.name()));
+            }
+        }
+        let line = |k: usize,
+                    &(scheme, integration): &(&str, &str),
+                    value: &dyn Fn(&ZWidthPoint) -> Option<f64>| Line {
+            label: format!("{scheme}, {integration} VE"),
+            color: PALETTE[k % PALETTE.len()],
+            points: points
+                .iter()
+                .filter(|p| p.scheme == scheme && p.ve_integration == integration)
+                .filter_map(|p| Some((p.wall_damping, value(p)?)))
+                .collect(),
+        };
+        let commanded =
+            curves.iter().enumerate().map(|(k, c)| line(k, c, &|p| Some(p.max_stable_stiffness))).collect();
+        let felt = curves.iter().enumerate().map(|(k, c)| line(k, c, &|p| p.max_felt_stiffness)).collect();
+        render(path, (1400, 600), &ZWidthFigure { commanded, felt }).map_err(Failure::Failed)?;
     }
     if args.output.json {
         println!("{}", serde_json::to_string_pretty(&points).map_err(|e| Failure::Failed(e.to_string()))?);
     } else {
         for p in &points {
             println!(
-                "{:<13} D = {:<6} K_max = {:>9.2}{}",
+                "{:<13} {:<9} D = {:<6} K_max = {:>9.2}{}  felt up to {}",
                 p.scheme,
+                p.ve_integration,
                 p.wall_damping,
                 p.max_stable_stiffness,
-                if p.at_search_limit { " (search limit)" } else { "" }
+                if p.at_search_limit { " (search limit)" } else { "" },
+                match (p.max_felt_stiffness, p.commanded_at_max_felt) {
+                    (Some(felt), Some(k)) => format!("{felt:.1} (at K = {k:.1})"),
+                    _ => "—".to_owned(),
+                }
             );
         }
     }

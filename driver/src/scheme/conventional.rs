@@ -9,7 +9,7 @@
 
 use super::{BackwardDifference, HapticHalf, HapticOutput, Message, Port, VeHalf, VeOutput};
 use crate::rate::{DownsampleRule, Downsampler, Hold, RateRatio};
-use crate::ve::{Environment, VirtualWall};
+use crate::ve::{Environment, Integration, VirtualWall};
 
 /// A sampled handle state sent to the VE.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -91,18 +91,27 @@ impl HapticHalf for PowerHaptic {
     }
 }
 
-/// VE side of the conventional scheme: the wall at the sampled position and velocity.
+/// VE side of the conventional scheme: the wall at the sampled position and velocity (the
+/// paper's `K(θ − θ_w) + D·θ̇`, explicit), or with its spring at the end of the VE step,
+/// `θ + θ̇·T_ve` ([`Integration::Implicit`]).
 #[derive(Clone, Copy, Debug)]
 pub struct PowerVe {
     period_s: f64,
+    lookahead_s: f64,
     wall: VirtualWall,
 }
 
 impl PowerVe {
-    /// The VE half with VE period `period_s`.
+    /// The VE half with VE period `period_s`, its spring explicit.
     #[must_use]
     pub fn new(period_s: f64, wall: VirtualWall) -> Self {
-        Self { period_s, wall }
+        Self::with_integration(period_s, wall, Integration::Explicit)
+    }
+
+    /// The VE half evaluating its spring as `integration` says.
+    #[must_use]
+    pub fn with_integration(period_s: f64, wall: VirtualWall, integration: Integration) -> Self {
+        Self { period_s, lookahead_s: integration.lookahead(period_s), wall }
     }
 }
 
@@ -113,7 +122,8 @@ impl VeHalf for PowerVe {
     fn start(&mut self, _position_rad: f64) {}
 
     fn step(&mut self, sample: PowerSample) -> (ForceSample, VeOutput) {
-        let force = self.wall.force(sample.position_rad, sample.velocity_rad_s);
+        let spring_at = sample.position_rad + sample.velocity_rad_s * self.lookahead_s;
+        let force = self.wall.force(spring_at, sample.velocity_rad_s);
         let output = VeOutput {
             position_rad: sample.position_rad,
             velocity_rad_s: sample.velocity_rad_s,

@@ -19,7 +19,7 @@ pub mod conventional;
 pub mod wave;
 
 use crate::rate::{DownsampleRule, RateRatio};
-use crate::ve::VirtualWall;
+use crate::ve::{Integration, VirtualWall};
 use crate::wave::{Wave, WaveImpedance};
 use haptic_hal::range::{non_negative, OutOfRange};
 
@@ -137,6 +137,9 @@ pub struct SchemeConfig {
     pub damping_nms_per_rad: f64,
     /// Downsampling rule on u (wave) or velocity (conventional).
     pub downsample: DownsampleRule,
+    /// Where the VE evaluates its spring (default: implicit for the wave scheme, explicit
+    /// for the others; see [`Integration`]).
+    pub integration: Integration,
 }
 
 impl SchemeConfig {
@@ -164,7 +167,25 @@ impl SchemeConfig {
             b: WaveImpedance::new(b)?,
             damping_nms_per_rad: non_negative("damping", damping_nms_per_rad)?,
             downsample,
+            integration: Self::default_integration(kind),
         })
+    }
+
+    /// The VE integration a scheme uses unless told otherwise: implicit for the wave scheme,
+    /// explicit for the conventional and single-rate schemes.
+    #[must_use]
+    pub fn default_integration(kind: SchemeKind) -> Integration {
+        match kind {
+            SchemeKind::Wave => Integration::Implicit,
+            SchemeKind::Conventional | SchemeKind::SingleRate => Integration::Explicit,
+        }
+    }
+
+    /// The same configuration with the VE's spring evaluated as `integration` says.
+    #[must_use]
+    pub fn with_integration(mut self, integration: Integration) -> Self {
+        self.integration = integration;
+        self
     }
 
     /// The paper's experiment: wave scheme, T = 1 ms, n = 50, b = 1.5 N·m·s/rad.
@@ -195,17 +216,17 @@ impl SchemeConfig {
         match self.kind {
             SchemeKind::Wave => visitor.visit(
                 wave::WaveHaptic::new(self.b, t, self.n, self.downsample),
-                wave::WaveVe::new(self.b, t * f64::from(self.n.get()), wall),
+                wave::WaveVe::with_integration(self.b, t * f64::from(self.n.get()), wall, self.integration),
             ),
             SchemeKind::Conventional => visitor.visit(
                 conventional::PowerHaptic::new(t, self.n, self.downsample, self.damping_nms_per_rad),
-                conventional::PowerVe::new(t * f64::from(self.n.get()), wall),
+                conventional::PowerVe::with_integration(t * f64::from(self.n.get()), wall, self.integration),
             ),
             SchemeKind::SingleRate => {
                 let one = RateRatio::new(1).unwrap_or_else(|_| unreachable!("1 is a valid ratio"));
                 visitor.visit(
                     conventional::PowerHaptic::new(t, one, DownsampleRule::First, 0.0),
-                    conventional::PowerVe::new(t, wall),
+                    conventional::PowerVe::with_integration(t, wall, self.integration),
                 )
             }
         }

@@ -28,7 +28,7 @@
 
 use super::{BackwardDifference, HapticHalf, HapticOutput, Message, Port, VeHalf, VeOutput};
 use crate::rate::{DownsampleRule, Downsampler, RateRatio, WaveHold};
-use crate::ve::{Environment, VirtualWall};
+use crate::ve::{Environment, Integration, VirtualWall};
 use crate::wave::{Wave, WaveImpedance};
 
 /// `v_r` on its way down, with the energy account the haptic side's hold settles against.
@@ -124,13 +124,14 @@ impl HapticHalf for WaveHaptic {
 ///
 /// The algebraic loop (the wall's force depends on the velocity the wave implies, and that
 /// velocity on the force) is solved exactly by [`Environment::wave_response`], with the
-/// spring evaluated at the end of the VE step (implicit, hence passive). The VE position
-/// then advances by `ẋ_ve·T_ve`. Updates missed for lost `u_r` are replayed first (see the
+/// spring evaluated at the end of the VE step by default (implicit, hence passive; see
+/// [`Integration`]). The VE position then advances by `ẋ_ve·T_ve`. Updates missed for lost `u_r` are replayed first (see the
 /// module's notes on loss).
 #[derive(Clone, Copy, Debug)]
 pub struct WaveVe {
     b: WaveImpedance,
     period_s: f64,
+    lookahead_s: f64,
     wall: VirtualWall,
     position_rad: f64,
     expected: u64,
@@ -142,17 +143,29 @@ pub struct WaveVe {
 pub const MAX_REPLAY: u64 = 100_000;
 
 impl WaveVe {
-    /// The VE half at impedance `b` and VE period `period_s`.
+    /// The VE half at impedance `b` and VE period `period_s`, its spring implicit.
     #[must_use]
     pub fn new(b: WaveImpedance, period_s: f64, wall: VirtualWall) -> Self {
-        Self { b, period_s, wall, position_rad: 0.0, expected: 0, sum: 0.0, emitted: 0.0 }
+        Self::with_integration(b, period_s, wall, Integration::Implicit)
+    }
+
+    /// The VE half evaluating its spring as `integration` says.
+    #[must_use]
+    pub fn with_integration(
+        b: WaveImpedance,
+        period_s: f64,
+        wall: VirtualWall,
+        integration: Integration,
+    ) -> Self {
+        let lookahead_s = integration.lookahead(period_s);
+        Self { b, period_s, lookahead_s, wall, position_rad: 0.0, expected: 0, sum: 0.0, emitted: 0.0 }
     }
 
     /// One update with `u_r`: the wall's answer `(ẋ_ve, f_ve, v_r)`, and the position advanced.
     #[inline]
     fn advance(&mut self, u_r: f64) -> (f64, f64, f64) {
         let w = self.b.sqrt_2b() * u_r;
-        let (velocity, force) = self.wall.wave_response(self.position_rad, w, self.b.b(), self.period_s);
+        let (velocity, force) = self.wall.wave_response(self.position_rad, w, self.b.b(), self.lookahead_s);
         let (_, v_r) = self.b.environment_side(u_r, force);
         self.position_rad += velocity * self.period_s;
         (velocity, force, v_r)
