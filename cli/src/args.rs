@@ -41,6 +41,8 @@ pub enum AnalyzeCommand {
     Scattering(ScatteringArgs),
     /// Most negative energy the rate-transition block absorbs, under random and adversarial input.
     Energy(EnergyArgs),
+    /// The impedance each scheme renders at the handle, against the commanded wall.
+    Impedance(Box<ImpedanceArgs>),
 }
 
 /// `haptic sweep` subcommands.
@@ -133,6 +135,51 @@ pub struct EnergyArgs {
     /// Print one JSON object.
     #[arg(long)]
     pub json: bool,
+}
+
+/// `haptic analyze impedance` options.
+#[derive(Debug, Args)]
+#[command(allow_negative_numbers = true)]
+pub struct ImpedanceArgs {
+    /// Schemes to measure (comma-separated).
+    #[arg(long, value_enum, value_delimiter = ',', default_value = "wave,conventional,single-rate")]
+    pub scheme: Vec<SchemeArg>,
+    /// Frequencies of the hand's push, Hz: F or LO:HI:COUNT (log-spaced).
+    #[arg(long, value_name = "F|LO:HI:COUNT", default_value = "0.5:30:12")]
+    pub frequencies: String,
+    /// Mean push into the wall, N·m.
+    #[arg(long = "offset-nm", default_value_t = 0.5)]
+    pub offset_nm: f64,
+    /// Amplitude of the sinusoidal push, N·m.
+    #[arg(long = "amplitude-nm", default_value_t = 0.2)]
+    pub amplitude_nm: f64,
+    /// Time the contact settles before the measurement, s.
+    #[arg(long = "settle-s", default_value_t = 3.0)]
+    pub settle_s: f64,
+    /// Whole periods measured (at least one second's worth).
+    #[arg(long, default_value_t = 10)]
+    pub cycles: u32,
+    /// The wall.
+    #[command(flatten)]
+    pub wall: WallArgs,
+    /// Impedance, rate ratio and period.
+    #[command(flatten)]
+    pub rates: RateArgs,
+    /// The parameters every simulating command shares (`--duration` is set per frequency).
+    #[command(flatten)]
+    pub common: ScenarioArgs,
+    /// Write the results as CSV.
+    #[arg(long, value_name = "FILE.csv")]
+    pub csv: Option<PathBuf>,
+    /// Draw |Z| and its phase against frequency, `.png` or `.svg`.
+    #[arg(long, value_name = "FILE")]
+    pub plot: Option<PathBuf>,
+    /// Print one JSON object.
+    #[arg(long)]
+    pub json: bool,
+    /// Worker threads (default: one per core). Results do not depend on it.
+    #[arg(long)]
+    pub threads: Option<usize>,
 }
 
 /// Where a sweep writes, and how it runs.
@@ -312,6 +359,23 @@ pub struct ModelArgs {
     /// Control scheme.
     #[arg(long, value_enum)]
     pub scheme: Option<SchemeArg>,
+    /// The wall.
+    #[command(flatten)]
+    pub wall: WallArgs,
+}
+
+impl ModelArgs {
+    /// Applies every flag given to `scenario`.
+    pub fn apply(&self, scenario: &mut Scenario) {
+        set(&mut scenario.scheme, self.scheme.map(SchemeArg::kind));
+        self.wall.apply(scenario);
+    }
+}
+
+/// The wall and how the VE integrates it.
+#[derive(Debug, Args, Default)]
+#[command(allow_negative_numbers = true)]
+pub struct WallArgs {
     /// Wall stiffness K, N·m/rad.
     #[arg(long)]
     pub stiffness: Option<f64>,
@@ -323,10 +387,9 @@ pub struct ModelArgs {
     pub ve_integration: Option<IntegrationArg>,
 }
 
-impl ModelArgs {
+impl WallArgs {
     /// Applies every flag given to `scenario`.
     pub fn apply(&self, scenario: &mut Scenario) {
-        set(&mut scenario.scheme, self.scheme.map(SchemeArg::kind));
         set(&mut scenario.wall.stiffness_nm_per_rad, self.stiffness);
         set(&mut scenario.wall.damping_nms_per_rad, self.wall_damping);
         if let Some(integration) = self.ve_integration {

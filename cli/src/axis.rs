@@ -58,6 +58,25 @@ pub fn parse(name: &'static str, text: &str) -> Result<Axis, String> {
     Ok(Axis { name, values })
 }
 
+/// Parses `X` or `LO:HI:COUNT` with the values spaced evenly on a log scale (frequencies).
+///
+/// # Errors
+/// As [`parse`], and for a bound that is not positive.
+pub fn parse_log(name: &'static str, text: &str) -> Result<Axis, String> {
+    let linear = parse(name, text)?;
+    let (lo, hi) = (linear.values[0], linear.values[linear.values.len() - 1]);
+    if lo <= 0.0 {
+        return Err(format!("{name}: {lo} is not positive (the values are spaced on a log scale)"));
+    }
+    let count = linear.values.len();
+    let values = if count == 1 {
+        vec![lo]
+    } else {
+        (0..count).map(|k| lo * (hi / lo).powf(k as f64 / (count - 1) as f64)).collect()
+    };
+    Ok(Axis { name, values })
+}
+
 /// Parses an integer axis (the rate ratio): values rounded, which must stay distinct.
 ///
 /// # Errors

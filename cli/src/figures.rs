@@ -77,7 +77,20 @@ fn range(values: impl Iterator<Item = f64>) -> (f64, f64) {
     }
 }
 
-/// A line chart on `area`; `log_y` for a logarithmic y axis (non-positive values skipped).
+/// The scales of a line chart's axes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Scale {
+    /// Both linear.
+    Linear,
+    /// Logarithmic y.
+    LogY,
+    /// Logarithmic x.
+    LogX,
+    /// Both logarithmic.
+    LogLog,
+}
+
+/// A line chart on `area`; on a logarithmic axis non-positive values are skipped.
 ///
 /// # Errors
 /// A drawing failure.
@@ -87,9 +100,16 @@ pub fn line_chart<DB: DrawingBackend>(
     x_label: &str,
     y_label: &str,
     lines: &[Line],
-    log_y: bool,
+    scale: Scale,
 ) -> Result<(), String> {
-    let keep = |&(x, y): &(f64, f64)| x.is_finite() && y.is_finite() && (!log_y || y > 0.0);
+    let (log_x, log_y) = match scale {
+        Scale::Linear => (false, false),
+        Scale::LogY => (false, true),
+        Scale::LogX => (true, false),
+        Scale::LogLog => (true, true),
+    };
+    let keep =
+        |&(x, y): &(f64, f64)| x.is_finite() && y.is_finite() && (!log_y || y > 0.0) && (!log_x || x > 0.0);
     let (x_lo, x_hi) = range(lines.iter().flat_map(|l| l.points.iter().filter(|p| keep(p)).map(|p| p.0)));
     let (y_lo, y_hi) = range(lines.iter().flat_map(|l| l.points.iter().filter(|p| keep(p)).map(|p| p.1)));
     let x_range = x_lo..x_hi.max(x_lo + 1e-12);
@@ -102,6 +122,7 @@ pub fn line_chart<DB: DrawingBackend>(
                 .configure_mesh()
                 .x_desc(x_label)
                 .y_desc(y_label)
+                .x_labels(8)
                 .label_style(("sans-serif", 13))
                 .draw()
                 .map_err(|e| e.to_string())?;
@@ -125,12 +146,20 @@ pub fn line_chart<DB: DrawingBackend>(
                 .map_err(|e| e.to_string())
         }};
     }
-    if log_y {
-        let (lo, hi) = (y_lo * 0.8, (y_hi * 1.25).max(y_lo * 1.01));
-        draw!(builder.build_cartesian_2d(x_range, (lo..hi).log_scale()).map_err(|e| e.to_string())?)
-    } else {
-        let pad = ((y_hi - y_lo) * 0.08).max(1e-9);
-        draw!(builder.build_cartesian_2d(x_range, (y_lo - pad)..(y_hi + pad)).map_err(|e| e.to_string())?)
+    let log_range = |lo: f64, hi: f64| (lo * 0.8)..(hi * 1.25).max(lo * 1.01);
+    let pad = ((y_hi - y_lo) * 0.08).max(1e-9);
+    let linear_y = (y_lo - pad)..(y_hi + pad);
+    match (log_x, log_y) {
+        (false, true) => draw!(builder
+            .build_cartesian_2d(x_range, log_range(y_lo, y_hi).log_scale())
+            .map_err(|e| e.to_string())?),
+        (false, false) => draw!(builder.build_cartesian_2d(x_range, linear_y).map_err(|e| e.to_string())?),
+        (true, true) => draw!(builder
+            .build_cartesian_2d(log_range(x_lo, x_hi).log_scale(), log_range(y_lo, y_hi).log_scale())
+            .map_err(|e| e.to_string())?),
+        (true, false) => draw!(builder
+            .build_cartesian_2d(log_range(x_lo, x_hi).log_scale(), linear_y)
+            .map_err(|e| e.to_string())?),
     }
 }
 

@@ -5,7 +5,7 @@
 
 use clap::Parser;
 use haptic_cli::args::{AnalyzeCommand, Cli, Command, SweepCommand};
-use haptic_cli::commands::{analyze, export, inspect, plot, run, sweep};
+use haptic_cli::commands::{analyze, export, impedance, inspect, plot, run, sweep};
 use std::process::ExitCode;
 
 fn main() -> ExitCode {
@@ -30,6 +30,7 @@ fn main() -> ExitCode {
         Command::Plot(args) => plot::plot(args),
         Command::Analyze(AnalyzeCommand::Scattering(args)) => analyze::scattering(args),
         Command::Analyze(AnalyzeCommand::Energy(args)) => analyze::energy(args),
+        Command::Analyze(AnalyzeCommand::Impedance(args)) => impedance::impedance(args),
         Command::Sweep(SweepCommand::Stability(args)) => sweep::stability(args),
         Command::Sweep(SweepCommand::Zwidth(args)) => sweep::zwidth(args),
     };

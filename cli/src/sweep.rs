@@ -7,7 +7,8 @@
 
 use crate::axis::Axis;
 use crate::scenario::{Resolved, Scenario};
-use crate::simulate::run_summarized;
+use crate::simulate::{run_summarized, runner};
+use haptic_driver::analysis::impedance::{Impedance, ImpedanceProbe};
 use haptic_driver::scheme::SchemeKind;
 use haptic_driver::summary::RunSummary;
 use haptic_driver::telemetry::NullSink;
@@ -46,7 +47,11 @@ fn run(resolved: &Resolved) -> RunSummary {
 }
 
 /// Runs `jobs` in parallel, in order.
-fn parallel<T: Sync, R: Send>(jobs: &[T], how: Parallelism, work: impl Fn(&T) -> R + Sync + Send) -> Vec<R> {
+pub(crate) fn parallel<T: Sync, R: Send>(
+    jobs: &[T],
+    how: Parallelism,
+    work: impl Fn(&T) -> R + Sync + Send,
+) -> Vec<R> {
     let bar = if how.progress { ProgressBar::new(jobs.len() as u64) } else { ProgressBar::hidden() };
     bar.set_style(
         ProgressStyle::with_template("{bar:40} {pos}/{len} runs, {elapsed} (eta {eta})")
@@ -217,6 +222,115 @@ pub fn z_width(
             at_search_limit,
             max_felt_stiffness: best.map(|b| b.0),
             commanded_at_max_felt: best.map(|b| b.1),
+        }
+    }))
+}
+
+/// How the hand drives the handle for an impedance measurement: it pushes with
+/// `offset + amplitude·sin(2π·f·t)`, from rest where the commanded wall holds the offset.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Drive {
+    /// Mean push, N·m (keeps the handle in the wall).
+    pub offset_nm: f64,
+    /// Amplitude of the sinusoid, N·m.
+    pub amplitude_nm: f64,
+    /// Time before the measurement, s (the contact settles).
+    pub settle_s: f64,
+    /// Whole periods measured (at least one second's worth).
+    pub cycles: u32,
+}
+
+impl Default for Drive {
+    fn default() -> Self {
+        Self { offset_nm: 0.5, amplitude_nm: 0.2, settle_s: 3.0, cycles: 10 }
+    }
+}
+
+/// The impedance a scheme rendered at one frequency, next to the commanded one.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct ImpedancePoint {
+    /// Scheme name.
+    pub scheme: &'static str,
+    /// Frequency of the push, Hz.
+    pub frequency_hz: f64,
+    /// `|Z|` rendered, N·m·s/rad.
+    pub magnitude_nms_per_rad: f64,
+    /// Phase of `Z` rendered, degrees.
+    pub phase_deg: f64,
+    /// The stiffness felt at that frequency, `−ω·Im Z`, N·m/rad.
+    pub stiffness_nm_per_rad: f64,
+    /// The damping felt at that frequency, `Re Z`, N·m·s/rad.
+    pub damping_nms_per_rad: f64,
+    /// `|D + K/(jω)|` commanded, N·m·s/rad.
+    pub commanded_magnitude_nms_per_rad: f64,
+    /// Its phase, degrees.
+    pub commanded_phase_deg: f64,
+    /// Whether the handle stayed inside the wall throughout the measurement (else the
+    /// figures are not those of a wall).
+    pub in_contact: bool,
+    /// Saturated steps over all steps of the run.
+    pub saturated_fraction: f64,
+    /// The lowest best-known device energy of the run, J (negative: it handed out energy).
+    pub device_energy_min_j: f64,
+}
+
+/// Measures the rendered impedance of each scheme at each frequency (Hz): one run per pair,
+/// the hand pushing as `drive` says; in parallel, in order.
+///
+/// # Errors
+/// A one-line message if a run's scenario is invalid.
+pub fn impedance(
+    base: &Scenario,
+    schemes: &[SchemeKind],
+    frequencies_hz: &Axis,
+    drive: Drive,
+    how: Parallelism,
+) -> Result<Vec<ImpedancePoint>, String> {
+    let mut jobs = Vec::new();
+    for &scheme in schemes {
+        for &frequency_hz in &frequencies_hz.values {
+            let omega = std::f64::consts::TAU * frequency_hz;
+            let cycles = f64::from(drive.cycles).max(frequency_hz).ceil();
+            let mut s = Scenario { scheme, ..base.clone() };
+            s.intent = Some(haptic_sim::Intent::Sinusoid {
+                offset_nm: drive.offset_nm,
+                amplitude_nm: drive.amplitude_nm,
+                frequency_hz,
+            });
+            s.duration_s = drive.settle_s + cycles / frequency_hz;
+            if s.initial_angle_rad.is_none() {
+                s.initial_angle_rad =
+                    Some(s.wall.surface_rad + drive.offset_nm / s.wall.stiffness_nm_per_rad.max(1e-9));
+            }
+            let resolved = s.resolve().map_err(|e| e.to_string())?;
+            jobs.push((scheme, frequency_hz, omega, cycles as u32, resolved));
+        }
+    }
+    Ok(parallel(&jobs, how, |(scheme, frequency_hz, omega, cycles, resolved)| {
+        let ticks = runner(resolved).ticks();
+        let mut probe = ImpedanceProbe::new(*omega, resolved.scheme.period_s(), ticks, *cycles);
+        let summary = match run_summarized(resolved, &mut probe, &AtomicBool::new(false)) {
+            Ok((_, summary)) => summary,
+            Err(e) => unreachable!("the simulated device does not fault: {e}"),
+        };
+        let (wall, k, d) = (resolved.wall, resolved.wall.stiffness(), resolved.wall.damping());
+        let commanded = Impedance::commanded(*omega, k, d);
+        let z = probe.impedance();
+        let of = |f: fn(&Impedance) -> f64| z.as_ref().map_or(f64::NAN, f);
+        ImpedancePoint {
+            scheme: scheme.name(),
+            frequency_hz: *frequency_hz,
+            magnitude_nms_per_rad: of(Impedance::magnitude),
+            phase_deg: of(Impedance::phase_deg),
+            stiffness_nm_per_rad: of(Impedance::stiffness_nm_per_rad),
+            damping_nms_per_rad: of(Impedance::damping_nms_per_rad),
+            commanded_magnitude_nms_per_rad: commanded.magnitude(),
+            commanded_phase_deg: commanded.phase_deg(),
+            in_contact: probe.lowest_position_rad() > wall.surface_rad(),
+            saturated_fraction: summary.saturated_fraction,
+            device_energy_min_j: summary
+                .device_energy_true_min_j
+                .unwrap_or(summary.device_energy_estimate_min_j),
         }
     }))
 }

@@ -254,6 +254,48 @@ fn zwidth_reports_commanded_and_felt_stiffness_on_both_integrations() {
     assert!(std::fs::read_to_string(&fig).unwrap().contains("<svg"));
 }
 
+/// The single-rate reference renders the commanded spring; the wave scheme a softer one at
+/// low frequency, the stiffness it feels at rest.
+#[test]
+fn the_rendered_impedance_is_the_commanded_wall_at_single_rate_and_softer_with_waves() {
+    let csv = scratch().join("impedance.csv");
+    let fig = scratch().join("impedance.png");
+    let report = json(&[
+        "analyze",
+        "impedance",
+        "--scheme",
+        "wave,single-rate",
+        "--frequencies",
+        "0.5:5:4",
+        "--csv",
+        csv.to_str().unwrap(),
+        "--plot",
+        fig.to_str().unwrap(),
+        "--json",
+    ]);
+    let points = report["points"].as_array().unwrap();
+    assert_eq!(points.len(), 8);
+    for p in points {
+        let get = |key: &str| p[key].as_f64().unwrap();
+        assert_eq!(p["in_contact"], true, "{p}");
+        let (k, cmd, phase) =
+            (get("stiffness_nm_per_rad"), get("commanded_magnitude_nms_per_rad"), get("phase_deg"));
+        match p["scheme"].as_str().unwrap() {
+            "single-rate" => {
+                assert!((k - 100.0).abs() < 3.0, "{p}");
+                assert!((get("magnitude_nms_per_rad") / cmd - 1.0).abs() < 0.03, "{p}");
+                assert!((phase - get("commanded_phase_deg")).abs() < 2.0, "{p}");
+            }
+            _ if get("frequency_hz") < 1.0 => assert!((25.0..50.0).contains(&k), "{p}"),
+            _ => assert!(k < 50.0, "{p}"),
+        }
+    }
+    let text = std::fs::read_to_string(&csv).unwrap();
+    assert_eq!(text.lines().count(), 9);
+    assert!(text.starts_with("scheme,frequency_hz,magnitude_nms_per_rad,phase_deg"));
+    assert!(std::fs::read(&fig).unwrap().starts_with(b"\x89PNG"));
+}
+
 #[test]
 fn bad_analysis_and_sweep_input_exits_2_with_one_line() {
     let out_csv = scratch().join("bad.csv");
@@ -265,6 +307,10 @@ fn bad_analysis_and_sweep_input_exits_2_with_one_line() {
         vec!["analyze", "scattering", "--scheme", "wave", "--points", "0"],
         vec!["analyze", "scattering", "--scheme", "magic"],
         vec!["analyze", "energy", "--n", "0"],
+        vec!["analyze", "impedance", "--duration", "5"],
+        vec!["analyze", "impedance", "--frequencies", "0:2:3"],
+        vec!["analyze", "impedance", "--cycles", "0"],
+        vec!["analyze", "impedance", "--amplitude-nm", "-1"],
         vec!["sweep", "stability", "--b", "3:1:4", "--out", out],
         vec!["sweep", "stability", "--b", "1:3:0", "--out", out],
         vec!["sweep", "stability", "--b", "a:b:c", "--out", out],

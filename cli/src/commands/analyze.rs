@@ -2,7 +2,7 @@
 
 use super::Failure;
 use crate::args::{EnergyArgs, ModelArg, ScatteringArgs, VariablesArg};
-use crate::figures::{is_figure, line_chart, render, Figure, Line, PALETTE};
+use crate::figures::{is_figure, line_chart, render, Figure, Line, Scale, PALETTE};
 use haptic_driver::analysis::energy_audit::{audit, Block};
 use haptic_driver::analysis::scattering::{Model, Path as Method, Setup, Supremum, Sweep, Variables};
 use haptic_driver::rate::{DownsampleRule, RateRatio};
@@ -37,7 +37,7 @@ struct Fig2 {
 
 impl Figure for Fig2 {
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
-        line_chart(root, &self.title, "ω (rad/s)", "λ_max(S*S)", &self.lines, true)
+        line_chart(root, &self.title, "ω (rad/s)", "λ_max(S*S)", &self.lines, Scale::LogY)
     }
 }
 

@@ -2,6 +2,7 @@
 
 pub mod analyze;
 pub mod export;
+pub mod impedance;
 pub mod inspect;
 pub mod plot;
 pub mod run;

@@ -5,7 +5,7 @@
 
 use super::{open, Failure};
 use crate::args::PlotArgs;
-use crate::figures::{is_figure, line_chart, render, Figure, Line, PALETTE};
+use crate::figures::{is_figure, line_chart, render, Figure, Line, Scale, PALETTE};
 use haptic_logger::read::Recording;
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -67,17 +67,17 @@ impl Figure for Fig6<'_> {
             self.line("handle (encoder)", 0, ("/handle", "angle_rad"), surface, 1e3, t0),
             self.line("VE", 1, ("/ve", "position_rad"), surface, 1e3, t0),
         ];
-        line_chart(&areas[0], "penetration θ − θ_w", "time (s)", "mrad", &penetration, false)?;
+        line_chart(&areas[0], "penetration θ − θ_w", "time (s)", "mrad", &penetration, Scale::Linear)?;
         let energy = [
             self.line("device Σ f·Δθ", 0, ("/energy", "device_j"), 0.0, 1e3, t0),
             self.line("VE Σ ẋ_ve·f_ve·T_ve", 1, ("/energy", "ve_j"), 0.0, 1e3, t0),
         ];
-        line_chart(&areas[1], "energy", "time (s)", "mJ", &energy, false)?;
+        line_chart(&areas[1], "energy", "time (s)", "mJ", &energy, Scale::Linear)?;
         let waves = [
             self.line("u_l", 0, ("/wave", "u_l"), 0.0, 1.0, t0),
             self.line("v_l", 1, ("/wave", "v_l"), 0.0, 1.0, t0),
         ];
-        line_chart(&areas[2], "wave variables (haptic side)", "time (s)", "√W", &waves, false)
+        line_chart(&areas[2], "wave variables (haptic side)", "time (s)", "√W", &waves, Scale::Linear)
     }
 }
 

@@ -3,7 +3,7 @@
 use super::Failure;
 use crate::args::{StabilityArgs, SweepOutput, ZwidthArgs};
 use crate::axis::{self, Axis};
-use crate::figures::{heat_map, is_figure, line_chart, render, Cell, Figure, Line, PALETTE};
+use crate::figures::{heat_map, is_figure, line_chart, render, Cell, Figure, Line, Scale, PALETTE};
 use crate::sweep::{stability_map, z_width, MapPoint, Parallelism, ZWidthPoint, ZWidthSearch};
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -152,7 +152,7 @@ impl Figure for ZWidthFigure {
             "wall damping D (N·m·s/rad)",
             "K (N·m/rad)",
             &self.commanded,
-            true,
+            Scale::LogY,
         )?;
         line_chart(
             &areas[1],
@@ -160,7 +160,7 @@ impl Figure for ZWidthFigure {
             "wall damping D (N·m·s/rad)",
             "felt stiffness (N·m/rad)",
             &self.felt,
-            true,
+            Scale::LogY,
         )
     }
 }

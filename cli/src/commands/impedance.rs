@@ -1,0 +1,165 @@
+//! `haptic analyze impedance`: the impedance each scheme renders at the handle, against the
+//! commanded wall `D + K/(jω)`, as CSV, JSON and a Bode plot.
+
+use super::Failure;
+use crate::args::ImpedanceArgs;
+use crate::axis;
+use crate::figures::{is_figure, line_chart, render, Figure, Line, Scale, PALETTE};
+use crate::sweep::{impedance as measure, Drive, ImpedancePoint, Parallelism};
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use std::fmt::Write as _;
+use std::io::IsTerminal;
+
+fn bad(e: impl ToString) -> Failure {
+    Failure::BadInput(e.to_string())
+}
+
+/// |Z| and its phase against frequency, each scheme and the commanded wall.
+struct Bode {
+    magnitude: Vec<Line>,
+    phase: Vec<Line>,
+}
+
+impl Figure for Bode {
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
+        let areas = root.split_evenly((2, 1));
+        line_chart(
+            &areas[0],
+            "rendered impedance |Z| = |F/V| at the handle",
+            "frequency (Hz)",
+            "N·m·s/rad",
+            &self.magnitude,
+            Scale::LogLog,
+        )?;
+        line_chart(&areas[1], "phase of Z", "frequency (Hz)", "degrees", &self.phase, Scale::LogX)
+    }
+}
+
+/// Measures and reports the rendered impedance.
+///
+/// # Errors
+/// [`Failure::BadInput`] for an invalid parameter or output path.
+pub fn impedance(args: &ImpedanceArgs) -> Result<(), Failure> {
+    if args.common.duration.is_some() {
+        return Err(bad("duration: analyze impedance sets each run's length from --settle-s and --cycles"));
+    }
+    if let Some(plot) = &args.plot {
+        if !is_figure(plot) {
+            return Err(bad(format!("{}: the figure must end in .png or .svg", plot.display())));
+        }
+    }
+    if args.threads == Some(0) {
+        return Err(bad("threads = 0 is invalid: must be >= 1"));
+    }
+    let mut base = args.common.scenario().map_err(bad)?;
+    args.wall.apply(&mut base);
+    args.rates.apply(&mut base);
+    let frequencies = axis::parse_log("frequencies", &args.frequencies).map_err(bad)?;
+    haptic_hal::range::non_negative("amplitude-nm", args.amplitude_nm).map_err(bad)?;
+    haptic_hal::range::finite("offset-nm", args.offset_nm).map_err(bad)?;
+    haptic_hal::range::non_negative("settle-s", args.settle_s).map_err(bad)?;
+    if args.cycles == 0 {
+        return Err(bad("cycles = 0 is invalid: must be >= 1"));
+    }
+    let drive = Drive {
+        offset_nm: args.offset_nm,
+        amplitude_nm: args.amplitude_nm,
+        settle_s: args.settle_s,
+        cycles: args.cycles,
+    };
+    let schemes: Vec<_> = args.scheme.iter().map(|s| s.kind()).collect();
+    let how = Parallelism { threads: args.threads, progress: std::io::stderr().is_terminal() };
+    let points = measure(&base, &schemes, &frequencies, drive, how).map_err(bad)?;
+    if let Some(path) = &args.csv {
+        let mut text = String::from("scheme,frequency_hz,magnitude_nms_per_rad,phase_deg,stiffness_nm_per_rad,damping_nms_per_rad,commanded_magnitude_nms_per_rad,commanded_phase_deg,in_contact,saturated_fraction,device_energy_min_j\n");
+        for p in &points {
+            let _ = writeln!(
+                text,
+                "{},{},{},{},{},{},{},{},{},{},{}",
+                p.scheme,
+                p.frequency_hz,
+                p.magnitude_nms_per_rad,
+                p.phase_deg,
+                p.stiffness_nm_per_rad,
+                p.damping_nms_per_rad,
+                p.commanded_magnitude_nms_per_rad,
+                p.commanded_phase_deg,
+                p.in_contact,
+                p.saturated_fraction,
+                p.device_energy_min_j
+            );
+        }
+        std::fs::write(path, text).map_err(|e| bad(format!("cannot write {}: {e}", path.display())))?;
+    }
+    if let Some(path) = &args.plot {
+        let curve =
+            |k: usize, label: String, of: &dyn Fn(&ImpedancePoint) -> f64, scheme: Option<&str>| Line {
+                label,
+                color: PALETTE[k % PALETTE.len()],
+                points: points
+                    .iter()
+                    .filter(|p| scheme.map_or(true, |s| p.scheme == s))
+                    .map(|p| (p.frequency_hz, of(p)))
+                    .collect(),
+            };
+        let first = points.first().map(|p| p.scheme);
+        let mut magnitude =
+            vec![curve(0, "commanded D + K/(jω)".into(), &|p| p.commanded_magnitude_nms_per_rad, first)];
+        let mut phase = vec![curve(0, "commanded D + K/(jω)".into(), &|p| p.commanded_phase_deg, first)];
+        for (k, scheme) in schemes.iter().enumerate() {
+            magnitude.push(curve(
+                k + 1,
+                scheme.name().into(),
+                &|p| p.magnitude_nms_per_rad,
+                Some(scheme.name()),
+            ));
+            phase.push(curve(k + 1, scheme.name().into(), &|p| p.phase_deg, Some(scheme.name())));
+        }
+        render(path, (1000, 900), &Bode { magnitude, phase }).map_err(Failure::Failed)?;
+    }
+    if args.json {
+        let report = serde_json::json!({
+            "stiffness_nm_per_rad": base.wall.stiffness_nm_per_rad,
+            "wall_damping_nms_per_rad": base.wall.damping_nms_per_rad,
+            "offset_nm": args.offset_nm,
+            "amplitude_nm": args.amplitude_nm,
+            "points": points,
+        });
+        println!("{}", serde_json::to_string_pretty(&report).map_err(|e| Failure::Failed(e.to_string()))?);
+    } else {
+        println!(
+            "rendered impedance at the handle (K = {} N·m/rad, D = {} N·m·s/rad; push {} ± {} N·m)",
+            base.wall.stiffness_nm_per_rad, base.wall.damping_nms_per_rad, args.offset_nm, args.amplitude_nm
+        );
+        println!(
+            "{:<13} {:>8} {:>11} {:>8} {:>11} {:>9} {:>11} {:>8}",
+            "scheme", "f (Hz)", "|Z|", "phase", "stiffness", "damping", "|Z| cmd", "phase"
+        );
+        for p in &points {
+            let mut notes = Vec::new();
+            if !p.in_contact {
+                notes.push("left the wall".to_owned());
+            }
+            if p.saturated_fraction > 0.01 {
+                notes.push(format!("saturated {:.0} %", p.saturated_fraction * 100.0));
+            }
+            if p.device_energy_min_j < -0.1 {
+                notes.push(format!("active: {:.2} J", p.device_energy_min_j));
+            }
+            println!(
+                "{:<13} {:>8.3} {:>11.4} {:>8.1} {:>11.2} {:>9.3} {:>11.4} {:>8.1}  {}",
+                p.scheme,
+                p.frequency_hz,
+                p.magnitude_nms_per_rad,
+                p.phase_deg,
+                p.stiffness_nm_per_rad,
+                p.damping_nms_per_rad,
+                p.commanded_magnitude_nms_per_rad,
+                p.commanded_phase_deg,
+                notes.join(", ")
+            );
+        }
+    }
+    Ok(())
+}
