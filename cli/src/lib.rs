@@ -7,6 +7,7 @@ pub mod args;
 pub mod axis;
 pub mod commands;
 pub mod figures;
+pub mod judge;
 pub mod report;
 pub mod scenario;
 pub mod simulate;

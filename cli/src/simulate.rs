@@ -168,14 +168,22 @@ pub fn run_summarized<S: TelemetrySink>(
     let visitor =
         OnSimHandle { resolved, runner, sink: (&mut summary, sink), stop, lost: &lost, timing: &timing };
     let outcome = resolved.scheme.build(resolved.wall, visitor)?;
-    let mut figures = summary.finish(&StabilityCriteria::default());
+    let mut figures = summarize(&mut summary, &resolved.scenario);
     figures.wall_seconds = started.elapsed().as_secs_f64();
     (figures.lost_up, figures.lost_down) = lost.get();
     figures.timing = timing.get();
-    if resolved.scenario.scenario != Preset::FreeSpace {
+    Ok((outcome, figures))
+}
+
+/// The figures of a run of `scenario` that `sink` gathered, judged by the default criteria;
+/// the free-space drag only for the free-space experiment.
+#[must_use]
+pub fn summarize(sink: &mut SummarySink, scenario: &crate::scenario::Scenario) -> RunSummary {
+    let mut figures = sink.finish(&StabilityCriteria::default());
+    if scenario.scenario != Preset::FreeSpace {
         figures.free_space_drag_nm = None;
     }
-    Ok((outcome, figures))
+    figures
 }
 
 /// Runs `resolved`, keeps every record in memory, and summarizes it.

@@ -52,6 +52,37 @@ fn a_recorded_run_reads_back_as_the_run() {
     }
 }
 
+/// A recording judged again from its telemetry gets the run's own figures and verdict: one
+/// summary sink and one classification for live runs and recordings.
+#[test]
+fn a_recording_is_judged_as_its_run_was() {
+    let cases: [(&str, &[&str]); 5] = [
+        ("judged-wave.mcap", &["--duration", "3"]),
+        ("judged-first.mcap", &["--duration", "12", "--downsample", "first"]),
+        ("judged-conventional.mcap", &["--duration", "3", "--scheme", "conventional"]),
+        ("judged-saturated.mcap", &["--duration", "2", "--b", "10"]),
+        (
+            "judged-free.mcap",
+            &["--duration", "3", "--scenario", "free-space", "--scheme", "conventional", "--damping", "2"],
+        ),
+    ];
+    let mut verdicts = Vec::new();
+    for (name, extra) in cases {
+        let (path, mut run) = record(name, extra);
+        let report = json(&["inspect", path.to_str().unwrap(), "--json"]);
+        assert_eq!(report["judged_agrees"], true, "{name}: {report}");
+        let mut judged = report["judged"].clone();
+        // what only the live run knows: its wall-clock time and the link's losses
+        for key in ["wall_seconds", "lost_up", "lost_down", "recording_dropped"] {
+            judged[key] = serde_json::Value::Null;
+            run[key] = serde_json::Value::Null;
+        }
+        assert_eq!(judged, run, "{name}");
+        verdicts.push(run["verdict"].as_str().unwrap().to_owned());
+    }
+    assert_eq!(verdicts, ["stable", "through-wall", "oscillating", "saturated", "stable"]);
+}
+
 #[test]
 fn an_unstable_run_says_so_in_its_events() {
     let (path, _) = record("conventional.mcap", &["--scheme", "conventional", "--duration", "2"]);

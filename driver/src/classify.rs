@@ -39,15 +39,16 @@
 //! * **Steady power** (`steady_power_w`): the best-known device energy's change over the
 //!   window, per second: negative while the device hands out energy in steady state.
 //! * **Stable** iff every sample is finite, the angle never left the start by more than
-//!   [`StabilityCriteria::max_excursion_rad`], the handle is not through the wall, the
-//!   residual oscillation is at most [`StabilityCriteria::max_residual_rad`], the
-//!   oscillation is not growing (growth ratio at most [`StabilityCriteria::max_growth_ratio`],
-//!   unless the residual is below the growth floor), the torque saturated in at most
+//!   [`StabilityCriteria::max_excursion_rad`], the residual oscillation is at most
+//!   [`StabilityCriteria::max_residual_rad`], the oscillation is not growing (growth ratio at
+//!   most [`StabilityCriteria::max_growth_ratio`], unless the residual is below the growth
+//!   floor), the handle is not through the wall, the torque saturated in at most
 //!   [`StabilityCriteria::max_saturated_fraction`] of the steps (of the run and of the
 //!   window), the drift rate is at most [`StabilityCriteria::max_drift_rate_rad_s`] in
 //!   magnitude, and the device never gave the operator more than
 //!   [`StabilityCriteria::max_generated_j`] beyond what it took (the lowest best-known device
-//!   energy). A diverging run either grows (caught by the ratio), has already saturated into a
+//!   energy); the verdict names the first criterion that fails, in that order. A diverging
+//!   run either grows (caught by the ratio), has already saturated into a
 //!   large limit cycle (caught by the residual bound or the saturation), or creeps away from
 //!   the VE (caught by the drift rate); and a wall that kicks the hand away and lets it come
 //!   back slowly, which looks calm in the last second, has handed out energy (caught by the
@@ -329,12 +330,12 @@ pub fn classify(trace: &Trace<'_>, criteria: &StabilityCriteria) -> Stability {
         || result.window_saturated_fraction > criteria.max_saturated_fraction;
     result.verdict = if result.max_excursion_rad > criteria.max_excursion_rad {
         Verdict::Runaway
-    } else if through_wall {
-        Verdict::ThroughWall
     } else if last > criteria.max_residual_rad {
         Verdict::Oscillating
     } else if last > criteria.growth_floor_rad && result.growth_ratio > criteria.max_growth_ratio {
         Verdict::Growing
+    } else if through_wall {
+        Verdict::ThroughWall
     } else if saturated {
         Verdict::Saturated
     } else if result.drift_rate_rad_s.abs() > criteria.max_drift_rate_rad_s {

@@ -3,7 +3,9 @@
 //! * [`writer::McapSink`]: a telemetry sink that records on its own thread;
 //! * [`channels`]: the channels (`/handle`, `/ve`, `/wave`, `/energy`, `/events`, `/tf`,
 //!   `/scene`) and their schemas, derived from [`messages`] by [`schema`];
-//! * [`read`]: opening, checking and auditing a recording, and exporting it to CSV.
+//! * [`read`]: opening, checking and auditing a recording, and exporting it to CSV;
+//! * [`replay`]: a recording fed back to any telemetry sink, so a recorded run is judged as a
+//!   live one is.
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
@@ -12,5 +14,6 @@ pub mod flat;
 pub mod json;
 pub mod messages;
 pub mod read;
+pub mod replay;
 pub mod schema;
 pub mod writer;

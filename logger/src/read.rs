@@ -59,6 +59,7 @@ pub struct Recording {
     messages: Vec<Decoded>,
     metadata: BTreeMap<String, BTreeMap<String, String>>,
     attachments: Vec<AttachmentInfo>,
+    attachment_data: BTreeMap<String, Vec<u8>>,
 }
 
 /// A channel as `inspect` reports it.
@@ -168,15 +169,17 @@ impl Recording {
             metadata.insert(record.name, record.metadata);
         }
         let mut attachments = Vec::new();
+        let mut attachment_data = BTreeMap::new();
         for index in &summary.attachment_indexes {
             let attachment = mcap::read::attachment(bytes, index).map_err(|e| corrupt(e.to_string()))?;
             attachments.push(AttachmentInfo {
-                name: attachment.name,
+                name: attachment.name.clone(),
                 media_type: attachment.media_type,
                 bytes: attachment.data.len(),
             });
+            attachment_data.insert(attachment.name, attachment.data.into_owned());
         }
-        Ok(Self { path: path.into(), summary, messages, metadata, attachments })
+        Ok(Self { path: path.into(), summary, messages, metadata, attachments, attachment_data })
     }
 
     /// Every message, in file order.
@@ -194,6 +197,12 @@ impl Recording {
     #[must_use]
     pub fn metadata(&self) -> &BTreeMap<String, BTreeMap<String, String>> {
         &self.metadata
+    }
+
+    /// The contents of the attachment named `name`, if there is one.
+    #[must_use]
+    pub fn attachment(&self, name: &str) -> Option<&[u8]> {
+        self.attachment_data.get(name).map(Vec::as_slice)
     }
 
     /// The channels, in id order.

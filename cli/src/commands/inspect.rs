@@ -2,16 +2,31 @@
 
 use super::{open, Failure};
 use crate::args::InspectArgs;
+use crate::judge::judge;
 use std::fmt::Write;
 
-/// Prints what a recording holds and its energy audit.
+/// Prints what a recording holds, its energy audit, and the run judged again from its
+/// telemetry.
 ///
 /// # Errors
 /// [`Failure::BadInput`] if the file is not a valid recording.
 pub fn inspect(args: &InspectArgs) -> Result<(), Failure> {
-    let report = open(&args.file)?.inspect();
+    let recording = open(&args.file)?;
+    let report = recording.inspect();
+    let judged = judge(&recording);
+    let reported_verdict = report.metadata.get("summary").and_then(|m| m.get("verdict")).cloned();
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&report).map_err(|e| Failure::Failed(e.to_string()))?);
+        let mut value = serde_json::to_value(&report).map_err(|e| Failure::Failed(e.to_string()))?;
+        match &judged {
+            Ok(summary) => {
+                value["judged"] =
+                    serde_json::to_value(summary).map_err(|e| Failure::Failed(e.to_string()))?;
+                value["judged_agrees"] =
+                    serde_json::json!(reported_verdict.as_deref().map(|v| v == summary.verdict));
+            }
+            Err(why) => value["judged"] = serde_json::json!({ "error": why }),
+        }
+        println!("{}", serde_json::to_string_pretty(&value).map_err(|e| Failure::Failed(e.to_string()))?);
         return Ok(());
     }
     let mut out = String::new();
@@ -52,6 +67,32 @@ pub fn inspect(args: &InspectArgs) -> Result<(), Failure> {
         "  {}",
         if audit.matches { "matches the run's report" } else { "DOES NOT match the run's report" }
     );
+    match &judged {
+        Ok(s) => {
+            let felt = s.felt_stiffness_nm_per_rad.map_or_else(|| "—".to_owned(), |k| format!("{k:.1}"));
+            let faulted = recording
+                .topic("/events")
+                .any(|m| m.value["message"].as_str().is_some_and(|t| t.starts_with("fault:")));
+            let until = if faulted { " (up to the fault)" } else { "" };
+            let _ = writeln!(out, "judged from the recording{until}: {}", s.verdict);
+            let _ = writeln!(
+                out,
+                "  felt stiffness {felt} of {} N·m/rad; torque ripple SD {:.3} N·m; {:.2} % saturated",
+                s.commanded_stiffness_nm_per_rad,
+                s.torque_ripple_sd_nm,
+                s.saturated_fraction * 100.0
+            );
+            let energy_min = s.device_energy_true_min_j.unwrap_or(s.device_energy_estimate_min_j);
+            let _ = writeln!(out, "  device energy min {:.3} mJ ({} basis)", energy_min * 1e3, s.basis);
+            if let Some(verdict) = &reported_verdict {
+                let agrees = if *verdict == s.verdict { "agrees" } else { "DISAGREES" };
+                let _ = writeln!(out, "  the run itself said: {verdict} ({agrees})");
+            }
+        }
+        Err(why) => {
+            let _ = writeln!(out, "not judged: {why}");
+        }
+    }
     print!("{out}");
     Ok(())
 }

@@ -1,7 +1,9 @@
 //! `haptic plot FILE -o fig.png|fig.svg`: the paper's Fig. 6 from a recording.
 //!
-//! Three panels against time: the handle's penetration into the wall (measured, and the VE's
-//! own), the device and VE energies, and the wave variables `u` and `v` on the haptic side.
+//! Four panels against time: the handle's penetration into the wall (measured, and the VE's
+//! own), the device energy (measured, estimated, true) and the VE's, the wave variables `u`
+//! and `v` on the haptic side, and the force the hand feels, with the summary's ripple,
+//! saturation and felt stiffness in its title.
 
 use super::{open, Failure};
 use crate::args::PlotArgs;
@@ -62,14 +64,16 @@ impl Figure for Fig6<'_> {
             parameter("wall.stiffness_nm_per_rad"),
             parameter("wall.damping_nms_per_rad"),
         );
-        let areas = root.titled(&title, ("sans-serif", 20)).map_err(|e| e.to_string())?.split_evenly((3, 1));
+        let areas = root.titled(&title, ("sans-serif", 20)).map_err(|e| e.to_string())?.split_evenly((4, 1));
         let penetration = [
             self.line("handle (encoder)", 0, ("/handle", "angle_rad"), surface, 1e3, t0),
             self.line("VE", 1, ("/ve", "position_rad"), surface, 1e3, t0),
         ];
         line_chart(&areas[0], "penetration θ − θ_w", "time (s)", "mrad", &penetration, Scale::Linear)?;
         let energy = [
-            self.line("device Σ f·Δθ", 0, ("/energy", "device_j"), 0.0, 1e3, t0),
+            self.line("device Σ f·Δθ, measured", 0, ("/energy", "device_j"), 0.0, 1e3, t0),
+            self.line("device, estimate", 2, ("/energy", "device_estimate_j"), 0.0, 1e3, t0),
+            self.line("device, true", 3, ("/energy", "device_true_j"), 0.0, 1e3, t0),
             self.line("VE Σ ẋ_ve·f_ve·T_ve", 1, ("/energy", "ve_j"), 0.0, 1e3, t0),
         ];
         line_chart(&areas[1], "energy", "time (s)", "mJ", &energy, Scale::Linear)?;
@@ -77,7 +81,26 @@ impl Figure for Fig6<'_> {
             self.line("u_l", 0, ("/wave", "u_l"), 0.0, 1.0, t0),
             self.line("v_l", 1, ("/wave", "v_l"), 0.0, 1.0, t0),
         ];
-        line_chart(&areas[2], "wave variables (haptic side)", "time (s)", "√W", &waves, Scale::Linear)
+        line_chart(&areas[2], "wave variables (haptic side)", "time (s)", "√W", &waves, Scale::Linear)?;
+        let summary = self.0.metadata().get("summary");
+        let figure = |key: &str| summary.and_then(|m| m.get(key)).and_then(|v| v.parse::<f64>().ok());
+        let mut caption = "force the hand feels (−torque)".to_owned();
+        if let (Some(sd), Some(p2p)) =
+            (figure("torque_ripple_sd_nm"), figure("torque_ripple_peak_to_peak_nm"))
+        {
+            caption += &format!(": ripple SD {sd:.3} N·m, peak-to-peak {p2p:.3} N·m");
+            if let Some(f) = figure("ripple_frequency_hz") {
+                caption += &format!(" at {f:.0} Hz");
+            }
+        }
+        if let Some(fraction) = figure("saturated_fraction") {
+            caption += &format!(", {:.2} % saturated", fraction * 100.0);
+        }
+        if let Some(felt) = figure("felt_stiffness_nm_per_rad") {
+            caption += &format!(", felt {felt:.1} N·m/rad");
+        }
+        let force = [self.line("displayed force", 0, ("/handle", "torque_nm"), 0.0, -1.0, t0)];
+        line_chart(&areas[3], &caption, "time (s)", "N·m", &force, Scale::Linear)
     }
 }
 
@@ -94,7 +117,7 @@ pub fn plot(args: &PlotArgs) -> Result<(), Failure> {
         )));
     }
     let recording = open(&args.file)?;
-    render(&args.output, (1100, 1000), &Fig6(&recording)).map_err(Failure::Failed)?;
+    render(&args.output, (1100, 1300), &Fig6(&recording)).map_err(Failure::Failed)?;
     println!("{}", args.output.display());
     Ok(())
 }

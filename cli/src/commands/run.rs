@@ -72,7 +72,7 @@ fn run_info(resolved: &Resolved) -> RunInfo {
         wall_surface_rad: resolved.wall.surface_rad(),
         parameters,
         attachments: vec![AttachedFile {
-            name: "scenario.toml".into(),
+            name: crate::judge::SCENARIO_ATTACHMENT.into(),
             media_type: "application/toml".into(),
             data: toml.into_bytes(),
         }],

@@ -1,0 +1,30 @@
+//! Judging a recording: the scenario it carries, and its telemetry replayed through the same
+//! summary sink and classification as a live run, so a recorded run (simulated or from
+//! hardware) gets the verdict and the figures it would have got live.
+
+use crate::scenario::Scenario;
+use crate::simulate::summarize;
+use haptic_driver::summary::{RunSummary, SummarySink};
+use haptic_logger::read::Recording;
+use haptic_logger::replay::replay;
+
+/// The name of the attachment that holds a recording's scenario.
+pub const SCENARIO_ATTACHMENT: &str = "scenario.toml";
+
+/// The summary of a recorded run, recomputed from its telemetry.
+///
+/// # Errors
+/// A one-line message when the recording carries no scenario, or one that is not valid.
+pub fn judge(recording: &Recording) -> Result<RunSummary, String> {
+    let text = recording
+        .attachment(SCENARIO_ATTACHMENT)
+        .ok_or_else(|| format!("the recording has no {SCENARIO_ATTACHMENT} to judge it by"))?;
+    let text = std::str::from_utf8(text).map_err(|_| format!("{SCENARIO_ATTACHMENT} is not UTF-8"))?;
+    let scenario: Scenario = toml::from_str(text)
+        .map_err(|e| format!("{SCENARIO_ATTACHMENT}: {}", e.message().replace('\n', " ")))?;
+    let resolved = scenario.resolve().map_err(|e| format!("{SCENARIO_ATTACHMENT}: {e}"))?;
+    let ticks = recording.topic("/handle").count().saturating_sub(1) as u64;
+    let mut sink = SummarySink::new(&resolved.scheme, resolved.wall, ticks);
+    replay(recording, &mut sink);
+    Ok(summarize(&mut sink, &scenario))
+}
