@@ -44,10 +44,8 @@ fn energy(message: &EnergyMessage) -> EnergySample {
 /// `/handle` or `/energy` message does not decode ends the replay there. The failure of a
 /// run that faulted is not rebuilt (the `/events` say what it was): its end carries no error.
 pub fn replay<S: TelemetrySink>(recording: &Recording, sink: &mut S) -> Replayed {
-    let handles: Vec<HandleMessage> =
-        recording.topic(channels::HANDLE.topic).map_while(decode).collect();
-    let energies: Vec<EnergyMessage> =
-        recording.topic(channels::ENERGY.topic).map_while(decode).collect();
+    let handles: Vec<HandleMessage> = recording.topic(channels::HANDLE.topic).map_while(decode).collect();
+    let energies: Vec<EnergyMessage> = recording.topic(channels::ENERGY.topic).map_while(decode).collect();
     let ves: Vec<VeMessage> = recording.topic(channels::VE.topic).filter_map(decode).collect();
     let origin = recording.topic(channels::HANDLE.topic).next().map_or(0, |m| m.log_time_ns);
     let times: Vec<u64> =
