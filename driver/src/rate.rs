@@ -12,7 +12,7 @@
 //! `n·ū² ≤ Σ uᵢ²` (Cauchy–Schwarz), so it never sends more than it received: it is passive
 //! for every input sequence. For `First`, `n·u₀²` exceeds `Σ uᵢ²` whenever the first sample
 //! is larger than the period's RMS: the paper's downsampler is *not* passive in the time
-//! domain, although its frequency-domain scattering norm is one (see NOTES.md and the
+//! domain, although its frequency-domain scattering norm is one (see `analysis::scattering` on the paper's model and the
 //! property tests). The hold sends exactly what it receives (`n·T·v²/2` both ways).
 
 use haptic_hal::OutOfRange;

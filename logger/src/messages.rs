@@ -1,7 +1,7 @@
 //! The messages of a recording, one type per channel. Their JSON schemas are derived from
 //! these types ([`crate::schema`]), so schema and data cannot drift apart.
 //!
-//! Foxglove conventions (see `shared/reference/FOXGLOVE.md`): no `Option` (a nullable type is
+//! Foxglove conventions (checked by [`crate::schema::check_foxglove_rules`]): no `Option` (a nullable type is
 //! refused), so a value that is not known is left out of the message (`NaN` in Rust, never
 //! written); times are `{sec, nsec}`; nothing a user may plot is inside an array.
 

@@ -2,7 +2,8 @@
 //!
 //! `schemars` output is adjusted in two ways Foxglove needs: every `$ref` is inlined (its
 //! parser does not resolve them), and the draft's bookkeeping keys are dropped. Then
-//! [`check_foxglove_rules`] enforces the rest of `shared/reference/FOXGLOVE.md` on the result,
+//! [`check_foxglove_rules`] enforces the rest of Foxglove's rules for JSON-schema channels
+//! (object roots with properties, single-type properties, numeric `oneOf` only) on the result,
 //! so a type that would break a channel fails a unit test instead of a user's replay.
 
 use schemars::generate::SchemaSettings;

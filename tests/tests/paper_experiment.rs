@@ -63,11 +63,52 @@ fn the_mean_downsampler_drifts_and_chatters_less_than_the_papers() {
 
 #[test]
 fn the_sample_and_hold_limit_on_b_t_over_j_shows() {
-    // NOTES.md: with J = 0.5e-3 kg·m² (b·T/J = 3) the wave scheme loses the wall.
+    // The sampled damper b·ẋ bounds b·T/J near 1.5: with J = 0.5e-3 kg·m² (b·T/J = 3) the
+    // wave scheme loses the wall.
     let light = run(&paper_with(SchemeKind::Wave, |s| {
         s.downsample = DownsampleRule::First;
         s.device.inertia_kgm2 = 0.25e-3;
         s.hand.inertia_kgm2 = 0.25e-3;
     }));
     assert!(!light.summary.stable, "{:#?}", light.summary);
+}
+
+/// The README's tables at 60 s, row by row: the verdict, and that the ones read stable are
+/// passive in truth (the damped conventional scheme: within the 0.1 J bound, not above zero).
+#[test]
+fn the_readme_verdicts_hold_at_60_s() {
+    use haptic_tests::summarize;
+    let first = |s: &mut haptic_cli::scenario::Scenario| s.downsample = DownsampleRule::First;
+    let rows: [(&str, haptic_cli::scenario::Scenario, &str); 7] = [
+        ("wave", paper_with(SchemeKind::Wave, |_| {}), "stable"),
+        ("wave, first sample", paper_with(SchemeKind::Wave, first), "through-wall"),
+        ("conventional B = 0", paper_with(SchemeKind::Conventional, |_| {}), "oscillating"),
+        (
+            "conventional B = 1",
+            paper_with(SchemeKind::Conventional, |s| s.damping_nms_per_rad = 1.0),
+            "oscillating",
+        ),
+        (
+            "conventional B = 2",
+            paper_with(SchemeKind::Conventional, |s| s.damping_nms_per_rad = 2.0),
+            "stable",
+        ),
+        (
+            "conventional B = 2, first sample",
+            paper_with(SchemeKind::Conventional, |s| {
+                s.damping_nms_per_rad = 2.0;
+                first(s);
+            }),
+            "stable",
+        ),
+        ("single rate", paper_with(SchemeKind::SingleRate, |_| {}), "stable"),
+    ];
+    for (name, mut scenario, verdict) in rows {
+        scenario.duration_s = 60.0;
+        let s = summarize(&scenario);
+        assert_eq!(s.verdict, verdict, "{name}: {s:#?}");
+        if s.stable {
+            assert!(s.device_energy_true_min_j.unwrap() > -0.1, "{name}: {s:#?}");
+        }
+    }
 }
