@@ -53,8 +53,8 @@
 //! encoder. Measured over 600 s against the truth: within 0.09 J at the paper's parameters
 //! (measured sum: −1.7 J), 0.21 J at T = 0.5 ms (−12 J), 0.23 J at 20 000 counts/rev (−8 J);
 //! the tests hold it to that (`tests/tests/energy_estimates.rs`). Gaussian encoder noise
-//! makes crossings that are not motion, and then the estimate errs like the reading
-//! (−0.5 J over 60 s at one count of noise, against −2.4 J measured).
+//! makes crossings that are not motion, and then the estimate drifts too, if less: over 60 s
+//! at one count of noise, −0.51 J where the truth is −0.02 J and the measured sum −2.4 J.
 
 /// The position as an encoder knows it best: the edge last crossed.
 ///

@@ -5,7 +5,7 @@
 //! front, so a run of any length is summarized in constant memory without allocating in the
 //! loop. It is the one place the figures are computed: simulated runs, sweeps and recordings
 //! read back from a file (`haptic inspect`) all go through it, and through
-//! [`classify`](crate::classify::classify).
+//! [`classify`].
 
 use crate::classify::{classify, StabilityCriteria, Step, Trace};
 use crate::scheme::SchemeConfig;
@@ -20,7 +20,7 @@ use std::vec::Vec;
 pub struct RunSummary {
     /// Scheme name: `wave`, `conventional` or `single-rate`.
     pub scheme: &'static str,
-    /// The verdict of [`classify`](crate::classify::classify).
+    /// The verdict of [`classify`].
     pub stable: bool,
     /// The verdict's name (`stable`, `through-wall`, `oscillating`, `growing`, `saturated`,
     /// `drifting`, `active`, `runaway`, `non-finite`, `too-short`).
