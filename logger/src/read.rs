@@ -5,7 +5,7 @@
 //! of failing half-way through a command.
 
 use crate::channels;
-use crate::flat::flatten;
+use crate::flat::{flatten, to_csv};
 use crate::messages::HandleMessage;
 use mcap::read::{MessageStream, Options, Summary};
 use serde::Serialize;
@@ -292,47 +292,20 @@ impl Recording {
         std::fs::create_dir_all(dir).map_err(io(dir))?;
         let mut written = Vec::new();
         for channel in self.channels() {
-            let rows: Vec<(u64, Vec<(String, String)>)> =
-                self.topic(&channel.topic).map(|m| (m.log_time_ns, flatten(&m.value))).collect();
-            let mut columns: Vec<String> = Vec::new();
-            for (_, cells) in &rows {
-                for (key, _) in cells {
-                    if !columns.contains(key) {
-                        columns.push(key.clone());
-                    }
-                }
-            }
-            let mut text = String::from("log_time_ns");
-            for column in &columns {
-                text.push(',');
-                text.push_str(&csv_field(column));
-            }
-            text.push('\n');
-            for (log_time, cells) in rows {
-                text.push_str(&log_time.to_string());
-                let cells: BTreeMap<String, String> = cells.into_iter().collect();
-                for column in &columns {
-                    text.push(',');
-                    if let Some(cell) = cells.get(column) {
-                        text.push_str(&csv_field(cell));
-                    }
-                }
-                text.push('\n');
-            }
+            let rows: Vec<Vec<(String, String)>> = self
+                .topic(&channel.topic)
+                .map(|m| {
+                    let mut cells = vec![("log_time_ns".to_owned(), m.log_time_ns.to_string())];
+                    cells.extend(flatten(&m.value));
+                    cells
+                })
+                .collect();
+            let text = to_csv(&rows, &["log_time_ns"]);
             let name = channel.topic.trim_start_matches('/').replace('/', "_");
             let path = dir.join(format!("{}.csv", if name.is_empty() { "root" } else { &name }));
             std::fs::write(&path, text).map_err(io(&path))?;
             written.push(path);
         }
         Ok(written)
-    }
-}
-
-/// Quotes a CSV field when it needs it.
-fn csv_field(text: &str) -> String {
-    if text.contains([',', '"', '\n']) {
-        format!("\"{}\"", text.replace('"', "\"\""))
-    } else {
-        text.to_owned()
     }
 }

@@ -1,14 +1,13 @@
 //! `haptic analyze impedance`: the impedance each scheme renders at the handle, against the
 //! commanded wall `D + K/(jω)`, as CSV, JSON and a Bode plot.
 
-use super::Failure;
+use super::{table, Failure};
 use crate::args::ImpedanceArgs;
 use crate::axis;
 use crate::figures::{is_figure, line_chart, render, Figure, Line, Scale, PALETTE};
 use crate::sweep::{impedance as measure, Drive, ImpedancePoint, Parallelism};
 use plotters::coord::Shift;
 use plotters::prelude::*;
-use std::fmt::Write as _;
 use std::io::IsTerminal;
 
 fn bad(e: impl ToString) -> Failure {
@@ -72,25 +71,8 @@ pub fn impedance(args: &ImpedanceArgs) -> Result<(), Failure> {
     let how = Parallelism { threads: args.threads, progress: std::io::stderr().is_terminal() };
     let points = measure(&base, &schemes, &frequencies, drive, how).map_err(bad)?;
     if let Some(path) = &args.csv {
-        let mut text = String::from("scheme,frequency_hz,magnitude_nms_per_rad,phase_deg,stiffness_nm_per_rad,damping_nms_per_rad,commanded_magnitude_nms_per_rad,commanded_phase_deg,in_contact,saturated_fraction,device_energy_min_j\n");
-        for p in &points {
-            let _ = writeln!(
-                text,
-                "{},{},{},{},{},{},{},{},{},{},{}",
-                p.scheme,
-                p.frequency_hz,
-                p.magnitude_nms_per_rad,
-                p.phase_deg,
-                p.stiffness_nm_per_rad,
-                p.damping_nms_per_rad,
-                p.commanded_magnitude_nms_per_rad,
-                p.commanded_phase_deg,
-                p.in_contact,
-                p.saturated_fraction,
-                p.device_energy_min_j
-            );
-        }
-        std::fs::write(path, text).map_err(|e| bad(format!("cannot write {}: {e}", path.display())))?;
+        std::fs::write(path, table(&points)?)
+            .map_err(|e| bad(format!("cannot write {}: {e}", path.display())))?;
     }
     if let Some(path) = &args.plot {
         let curve =

@@ -47,3 +47,16 @@ impl Failure {
 pub fn open(path: &std::path::Path) -> Result<haptic_logger::read::Recording, Failure> {
     haptic_logger::read::Recording::open(path).map_err(|e| Failure::BadInput(e.to_string()))
 }
+
+/// Rows of serializable records as CSV, one column per field, in declaration order.
+///
+/// # Errors
+/// [`Failure::Failed`] if a record does not serialize (it always does).
+pub fn table<T: serde::Serialize>(rows: &[T]) -> Result<String, Failure> {
+    let rows = rows
+        .iter()
+        .map(|r| serde_json::to_value(r).map(|v| haptic_logger::flat::flatten(&v)))
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(|e| Failure::Failed(e.to_string()))?;
+    Ok(haptic_logger::flat::to_csv(&rows, &[]))
+}

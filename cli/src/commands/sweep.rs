@@ -183,23 +183,7 @@ pub fn zwidth(args: &ZwidthArgs) -> Result<(), Failure> {
     let integrations: Vec<_> = args.ve_integration.iter().map(|i| i.integration()).collect();
     let search = ZWidthSearch { min_stiffness: min, max_stiffness: max, ..ZWidthSearch::default() };
     let points = z_width(&base, &schemes, &integrations, &damping, search, how).map_err(bad)?;
-    let mut csv = String::from(
-        "scheme,ve_integration,wall_damping,max_stable_stiffness,at_search_limit,max_felt_stiffness,commanded_at_max_felt\n",
-    );
-    let cell = |x: Option<f64>| x.map_or_else(String::new, |x| x.to_string());
-    for p in &points {
-        let _ = writeln!(
-            csv,
-            "{},{},{},{},{},{},{}",
-            p.scheme,
-            p.ve_integration,
-            p.wall_damping,
-            p.max_stable_stiffness,
-            p.at_search_limit,
-            cell(p.max_felt_stiffness),
-            cell(p.commanded_at_max_felt)
-        );
-    }
+    let csv = super::table(&points)?;
     write(&args.output.out, &csv)?;
     if let Some(path) = &args.output.plot {
         let mut curves = Vec::new();
