@@ -37,11 +37,13 @@ pub enum Command {
 /// `haptic analyze` subcommands.
 #[derive(Debug, Subcommand)]
 pub enum AnalyzeCommand {
-    /// sup λ_max(S*S) of the rate transitions' scattering matrix (paper Fig. 2, Appendix).
+    /// sup λ_max(S*S) of the rate transitions' scattering matrix (paper Fig. 2, Appendix);
+    /// `--plot` draws Fig. 2, `--csv` writes ω and λ_max of both paths.
     Scattering(ScatteringArgs),
     /// Most negative energy the rate-transition block absorbs, under random and adversarial input.
     Energy(EnergyArgs),
-    /// The impedance each scheme renders at the handle, against the commanded wall.
+    /// The impedance each scheme renders at the handle, against the commanded wall;
+    /// `--plot` draws |Z| and its phase against frequency.
     Impedance(Box<ImpedanceArgs>),
 }
 
@@ -97,13 +99,21 @@ pub struct ScatteringArgs {
     /// Skip the dense cross-check (done by default for n <= 64).
     #[arg(long)]
     pub no_dense: bool,
-    /// Write ω and λ_max of both paths as CSV.
-    #[arg(long, value_name = "FILE")]
+    /// CSV, figure and JSON.
+    #[command(flatten)]
+    pub report: Report,
+}
+
+/// What an analysis writes besides its readable summary.
+#[derive(Debug, Args)]
+pub struct Report {
+    /// Write the results as CSV.
+    #[arg(long, value_name = "FILE.csv")]
     pub csv: Option<PathBuf>,
-    /// Draw Fig. 2 (λ_max against ω for T_ve = 2, 5, 10, 50 ms and n), `.png` or `.svg`.
+    /// Draw the results, `.png` or `.svg`.
     #[arg(long, value_name = "FILE")]
     pub plot: Option<PathBuf>,
-    /// Print one JSON object.
+    /// Print one JSON object instead of the readable summary.
     #[arg(long)]
     pub json: bool,
 }
@@ -168,15 +178,9 @@ pub struct ImpedanceArgs {
     /// The parameters every simulating command shares (`--duration` is set per frequency).
     #[command(flatten)]
     pub common: ScenarioArgs,
-    /// Write the results as CSV.
-    #[arg(long, value_name = "FILE.csv")]
-    pub csv: Option<PathBuf>,
-    /// Draw |Z| and its phase against frequency, `.png` or `.svg`.
-    #[arg(long, value_name = "FILE")]
-    pub plot: Option<PathBuf>,
-    /// Print one JSON object.
-    #[arg(long)]
-    pub json: bool,
+    /// CSV, figure and JSON.
+    #[command(flatten)]
+    pub report: Report,
     /// Worker threads (default: one per core). Results do not depend on it.
     #[arg(long)]
     pub threads: Option<usize>,

@@ -64,7 +64,7 @@ pub fn scattering(args: &ScatteringArgs) -> Result<(), Failure> {
     };
     let omega_max = args.omega_max.unwrap_or(std::f64::consts::PI / (period * f64::from(args.n)));
     haptic_hal::range::positive("omega-max", omega_max).map_err(|e| bad(e.to_string()))?;
-    if let Some(plot) = &args.plot {
+    if let Some(plot) = &args.report.plot {
         if !is_figure(plot) {
             return Err(bad(format!("{}: the figure must end in .png or .svg", plot.display())));
         }
@@ -77,7 +77,7 @@ pub fn scattering(args: &ScatteringArgs) -> Result<(), Failure> {
     let sup = block.supremum();
     let passive = sup.value.is_some_and(|v| v <= 1.0 + TOLERANCE);
     let disagreement = dense.as_ref().map(|d| block.max_disagreement(d));
-    if let Some(path) = &args.csv {
+    if let Some(path) = &args.report.csv {
         let mut text = String::from("omega_rad_s,lambda_block,lambda_dense\n");
         let cell = |l: Option<f64>| l.map_or_else(String::new, |l| l.to_string());
         for (k, s) in block.samples.iter().enumerate() {
@@ -92,7 +92,7 @@ pub fn scattering(args: &ScatteringArgs) -> Result<(), Failure> {
         Model::Implemented(DownsampleRule::First) => "as implemented, first-sample rule".to_owned(),
         Model::Implemented(DownsampleRule::Mean) => "as implemented, mean rule".to_owned(),
     };
-    if let Some(path) = &args.plot {
+    if let Some(path) = &args.report.plot {
         let mut ratios = vec![2, 5, 10, 50];
         if !ratios.contains(&args.n) {
             ratios.push(args.n);
@@ -121,7 +121,7 @@ pub fn scattering(args: &ScatteringArgs) -> Result<(), Failure> {
         VariablesArg::Power => "power",
         VariablesArg::Wave => "wave",
     };
-    if args.json {
+    if args.report.json {
         let report = json!({
             "scheme": scheme,
             "model": match model { Model::Paper => "paper", Model::Implemented(_) => "implemented" },

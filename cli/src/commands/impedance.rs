@@ -43,7 +43,7 @@ pub fn impedance(args: &ImpedanceArgs) -> Result<(), Failure> {
     if args.common.duration.is_some() {
         return Err(bad("duration: analyze impedance sets each run's length from --settle-s and --cycles"));
     }
-    if let Some(plot) = &args.plot {
+    if let Some(plot) = &args.report.plot {
         if !is_figure(plot) {
             return Err(bad(format!("{}: the figure must end in .png or .svg", plot.display())));
         }
@@ -70,11 +70,11 @@ pub fn impedance(args: &ImpedanceArgs) -> Result<(), Failure> {
     let schemes: Vec<_> = args.scheme.iter().map(|s| s.kind()).collect();
     let how = Parallelism { threads: args.threads, progress: std::io::stderr().is_terminal() };
     let points = measure(&base, &schemes, &frequencies, drive, how).map_err(bad)?;
-    if let Some(path) = &args.csv {
+    if let Some(path) = &args.report.csv {
         std::fs::write(path, table(&points)?)
             .map_err(|e| bad(format!("cannot write {}: {e}", path.display())))?;
     }
-    if let Some(path) = &args.plot {
+    if let Some(path) = &args.report.plot {
         let curve =
             |k: usize, label: String, of: &dyn Fn(&ImpedancePoint) -> f64, scheme: Option<&str>| Line {
                 label,
@@ -100,7 +100,7 @@ pub fn impedance(args: &ImpedanceArgs) -> Result<(), Failure> {
         }
         render(path, (1000, 900), &Bode { magnitude, phase }).map_err(Failure::Failed)?;
     }
-    if args.json {
+    if args.report.json {
         let report = serde_json::json!({
             "stiffness_nm_per_rad": base.wall.stiffness_nm_per_rad,
             "wall_damping_nms_per_rad": base.wall.damping_nms_per_rad,
