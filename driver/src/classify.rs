@@ -208,6 +208,8 @@ pub struct Stability {
     pub felt_stiffness_nm_per_rad: Option<f64>,
     /// The best-known device energy's change over the window, per second, W.
     pub steady_power_w: f64,
+    /// Steps in the window.
+    pub window_steps: usize,
 }
 
 /// Least-squares line through `(t, y)` points: `(slope, rms of the residuals)`.
@@ -289,6 +291,7 @@ pub fn classify(trace: &Trace<'_>, criteria: &StabilityCriteria) -> Stability {
         steady_penetration_rad: 0.0,
         felt_stiffness_nm_per_rad: None,
         steady_power_w: 0.0,
+        window_steps: 0,
     };
     if trace.samples < 4 || trace.tail.len() < 4 {
         return result;
@@ -302,6 +305,7 @@ pub fn classify(trace: &Trace<'_>, criteria: &StabilityCriteria) -> Stability {
     let one_second = libm::round(1.0 / trace.period_s).max(2.0) as usize;
     let window = one_second.min(trace.samples / 2).min(trace.tail.len() / 2);
     let len = trace.tail.len();
+    result.window_steps = window;
     let (previous_steps, last_steps) =
         (&trace.tail[len - 2 * window..len - window], &trace.tail[len - window..]);
     let rms = |steps: &[Step]| line_fit(steps.iter().enumerate().map(|(i, s)| (i as f64, s.angle_rad))).1;

@@ -207,7 +207,7 @@ impl SummarySink {
         let recent = &tail[tail.len().saturating_sub(last_100ms)..];
         let final_penetration_rad = recent.iter().map(|s| self.wall.penetration(s.angle_rad)).sum::<f64>()
             / recent.len().max(1) as f64;
-        let window = self.one_second.min(self.samples / 2).min(tail.len() / 2).max(1);
+        let window = stability.window_steps;
         let forces: Vec<f64> = tail[tail.len().saturating_sub(window)..].iter().map(|s| s.force_nm).collect();
         let window_start_s = (self.samples.saturating_sub(window)) as f64 * self.period_s;
         let ve_recent: Vec<f64> =
