@@ -28,6 +28,20 @@ fn the_default_run_is_the_papers_experiment_and_reports_every_figure() {
         "position_drift_rad",
         "sim_seconds",
         "wall_seconds",
+        "basis",
+        "device_energy_estimate_min_j",
+        "device_energy_true_min_j",
+        "steady_device_power_w",
+        "felt_stiffness_nm_per_rad",
+        "commanded_stiffness_nm_per_rad",
+        "steady_penetration_rad",
+        "ve_penetration_rad",
+        "torque_ripple_sd_nm",
+        "torque_ripple_peak_to_peak_nm",
+        "ripple_frequency_hz",
+        "saturated_fraction",
+        "window_saturated_fraction",
+        "ve_integration",
     ] {
         assert!(v.get(key).is_some(), "missing {key} in {v}");
     }
@@ -46,6 +60,16 @@ fn the_readable_summary_names_the_verdict() {
     let text = String::from_utf8(out.stdout).unwrap();
     assert!(text.contains("scheme conventional"), "{text}");
     assert!(text.contains("UNSTABLE"), "{text}");
+    let text = String::from_utf8(haptic(&["run", "--no-record"]).stdout).unwrap();
+    for line in [
+        "stiffness felt / commanded",
+        "torque ripple SD",
+        "torque saturated",
+        "device energy min, true",
+        "verdict judged on",
+    ] {
+        assert!(text.contains(line), "{line} missing from {text}");
+    }
 }
 
 #[test]

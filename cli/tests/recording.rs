@@ -42,6 +42,17 @@ fn a_recorded_run_reads_back_as_the_run() {
     assert!(audit.matches, "{audit:?}");
     assert_eq!(audit.device_energy_final_j, summary["device_energy_final_j"].as_f64().unwrap());
     assert_eq!(audit.device_energy_min_j, summary["device_energy_min_j"].as_f64().unwrap());
+    let figures = &recording.metadata()["summary"];
+    for key in [
+        "torque_ripple_sd_nm",
+        "ripple_frequency_hz",
+        "saturated_fraction",
+        "felt_stiffness_nm_per_rad",
+        "device_energy_true_min_j",
+    ] {
+        assert_eq!(figures[key], summary[key].to_string(), "{key}");
+    }
+    assert_eq!(figures["basis"], "true");
     let run = &recording.metadata()["run"];
     assert_eq!(run["b"], "1.5");
     assert_eq!(run["wall.stiffness_nm_per_rad"], "100.0");
