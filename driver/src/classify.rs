@@ -204,7 +204,7 @@ pub struct Stability {
     /// Mean penetration of the handle over the window, rad.
     pub steady_penetration_rad: f64,
     /// Mean force over mean penetration, N·m/rad, when the handle stayed in the environment
-    /// throughout the window.
+    /// throughout the window (zero if it displayed no force there).
     pub felt_stiffness_nm_per_rad: Option<f64>,
     /// The best-known device energy's change over the window, per second, W.
     pub steady_power_w: f64,
@@ -232,12 +232,6 @@ fn line_fit(points: impl Iterator<Item = (f64, f64)> + Clone) -> (f64, f64) {
     let slope = if stt > 0.0 { sty / stt } else { 0.0 };
     let sum_sq: f64 = points.map(|(t, y)| (y - my - slope * (t - mt)) * (y - my - slope * (t - mt))).sum();
     (slope, sqrt(sum_sq / n))
-}
-
-/// RMS of `samples` about their least-squares line (index as abscissa).
-#[must_use]
-pub fn detrended_rms(samples: &[f64]) -> f64 {
-    line_fit(samples.iter().enumerate().map(|(i, &y)| (i as f64, y))).1
 }
 
 fn force_stats(window: &[Step]) -> ForceStats {
@@ -303,7 +297,8 @@ pub fn classify(trace: &Trace<'_>, criteria: &StabilityCriteria) -> Stability {
         return result;
     }
     let one_second = libm::round(1.0 / trace.period_s).max(2.0) as usize;
-    let window = one_second.min(trace.samples / 2).min(trace.tail.len() / 2);
+    // the tail is at most the run, so half of it is at most half the run
+    let window = one_second.min(trace.tail.len() / 2);
     let len = trace.tail.len();
     result.window_steps = window;
     let (previous_steps, last_steps) =
@@ -323,8 +318,7 @@ pub fn classify(trace: &Trace<'_>, criteria: &StabilityCriteria) -> Stability {
     let penetration = last_steps.iter().map(|s| s.penetration_rad).sum::<f64>() / w;
     result.steady_penetration_rad = penetration;
     let steady_contact = last_steps.iter().all(|s| s.penetration_rad > 0.0);
-    result.felt_stiffness_nm_per_rad =
-        (steady_contact && result.force.mean_nm > 0.0).then(|| result.force.mean_nm / penetration);
+    result.felt_stiffness_nm_per_rad = steady_contact.then(|| result.force.mean_nm / penetration);
     let energy_before = previous_steps.last().map_or(0.0, |s| s.energy_j);
     result.steady_power_w = (last_steps[window - 1].energy_j - energy_before) / (w * trace.period_s);
     let held_depth = trace.stiffness_nm_per_rad.map_or(f64::INFINITY, |k| result.force.mean_nm / k);
@@ -455,6 +449,33 @@ mod tests {
     }
 
     #[test]
+    fn saturation_in_the_window_alone_or_in_the_run_alone_is_enough() {
+        // 20 s: 15 saturated steps in the last second only (1.5 % of it, 0.075 % of the run)
+        let mut late = vec![steps(|_| 1.6)[0]; 20_000];
+        for s in &mut late[19_985..] {
+            s.saturated = true;
+        }
+        let s = judge(&late, &[]);
+        assert_eq!(s.verdict, Verdict::Saturated, "{s:?}");
+        assert!(s.saturated_fraction < 0.01 && s.window_saturated_fraction > 0.01, "{s:?}");
+        // 600 saturated steps early on (3 % of the run), none in the window
+        let mut early = late;
+        for (k, s) in early.iter_mut().enumerate() {
+            s.saturated = k < 600;
+        }
+        let s = judge(&early, &[]);
+        assert_eq!(s.verdict, Verdict::Saturated, "{s:?}");
+        assert!(s.saturated_fraction > 0.01 && s.window_saturated_fraction == 0.0, "{s:?}");
+    }
+
+    #[test]
+    fn a_line_through_two_points_is_exact() {
+        let (slope, rms) = line_fit([(1.0, 2.0), (3.0, 8.0)].into_iter());
+        assert_eq!((slope, rms), (3.0, 0.0));
+        assert_eq!(line_fit([(1.0, 2.0)].into_iter()), (0.0, 0.0));
+    }
+
+    #[test]
     fn a_handle_far_deeper_than_its_force_says_is_through_the_wall() {
         let mut x = steps(|_| 2.6);
         for s in &mut x {
@@ -480,14 +501,24 @@ mod tests {
 
     #[test]
     fn the_ripple_and_the_steady_power_are_measured_over_the_window() {
+        // 1.2 s: the window is the last 0.6 s
         let mut x = steps(|_| 1.6);
+        x.truncate(1200);
         for (k, s) in x.iter_mut().enumerate() {
             s.force_nm = if k % 2 == 0 { 0.4 } else { 0.6 };
             s.energy_j = 0.05 - 1e-3 * k as f64 * 1e-3; // losing 1 mW
         }
         let s = judge(&x, &[]);
+        assert_eq!(s.window_steps, 600);
         assert!((s.force.sd_nm - 0.1).abs() < 1e-12, "{s:?}");
         assert!((s.force.peak_to_peak_nm - 0.2).abs() < 1e-12, "{s:?}");
         assert!((s.steady_power_w + 1e-3).abs() < 1e-9, "{s:?}");
+    }
+
+    #[test]
+    fn four_steps_are_judged_three_are_too_short() {
+        let x = steps(|_| 1.6);
+        assert_eq!(judge(&x[..3], &[]).verdict, Verdict::TooShort);
+        assert_eq!(judge(&x[..4], &[]).verdict, Verdict::Stable);
     }
 }

@@ -226,12 +226,6 @@ impl EnergyLedger {
         self.applied_force_nm = applied_force_nm;
     }
 
-    /// The VE updated with velocity `velocity_rad_s` and force `force_nm` for `period_s`.
-    #[inline]
-    pub fn ve_update(&mut self, velocity_rad_s: f64, force_nm: f64, period_s: f64) {
-        self.ve_j += velocity_rad_s * force_nm * period_s;
-    }
-
     /// Adds VE energy `Σ ẋ_ve·f_ve·T_ve` accounted elsewhere, J.
     #[inline]
     pub fn add_ve(&mut self, energy_j: f64) {
@@ -260,12 +254,6 @@ impl EnergyLedger {
             estimate_j: self.estimated.min_j,
             true_j: self.truth.map(|t| t.min_j),
         }
-    }
-
-    /// The lowest measured device energy seen so far (zero at the start), J.
-    #[must_use]
-    pub fn device_min_j(&self) -> f64 {
-        self.measured.min_j
     }
 
     /// The sampled power integral `Σ f_k·ẋ_k·T`, J.
@@ -317,6 +305,16 @@ mod tests {
         assert!(e.estimate_j.abs() < 1e-12, "{e:?}");
         assert_eq!(e.true_j, None);
         assert_eq!(e.passivity_j(), e.estimate_j);
+    }
+
+    #[test]
+    fn the_first_displacement_counts_from_the_start() {
+        let mut ledger = EnergyLedger::new(1.0, 0.0, Some(1.0));
+        ledger.apply(2.0, 2.0, 0.0, 1e-3);
+        ledger.measure(1.25);
+        ledger.true_position(Some(1.5));
+        let e = ledger.sample();
+        assert_eq!((e.device_j, e.estimate_j, e.true_j), (0.5, 0.5, Some(1.0)));
     }
 
     #[test]
