@@ -323,3 +323,83 @@ impl TelemetrySink for SummarySink {
         self.end = Some(*end);
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scheme::VeOutput;
+    use haptic_hal::HandleTruth;
+
+    /// A summary of `ticks` steps at 1 kHz: the handle at `angle(k)`, a VE update every 50
+    /// steps at `ve(k)`, and the ground truth `truth(k)`.
+    fn summarize(
+        ticks: u64,
+        angle: impl Fn(u64) -> f64,
+        ve: impl Fn(u64) -> f64,
+        truth: impl Fn(u64) -> Option<HandleTruth>,
+    ) -> RunSummary {
+        let wall = VirtualWall::paper();
+        let mut sink = SummarySink::new(&SchemeConfig::paper(), wall, ticks);
+        for k in 0..ticks {
+            if k % 50 == 49 {
+                let position_rad = ve(k);
+                sink.ve(&VeSample {
+                    tick: k,
+                    time_ns: k * 1_000_000,
+                    ve: VeOutput {
+                        position_rad,
+                        penetration_rad: wall.penetration(position_rad),
+                        ..VeOutput::default()
+                    },
+                });
+            }
+            sink.tick(&TickSample {
+                tick: k,
+                time_ns: k * 1_000_000,
+                angle_rad: angle(k),
+                torque_nm: -0.5,
+                truth: truth(k),
+                ..TickSample::default()
+            });
+        }
+        sink.end(&RunEnd { ticks, final_angle_rad: Some(angle(ticks)), ..RunEnd::default() });
+        sink.finish(&StabilityCriteria::default())
+    }
+
+    const SURFACE: f64 = core::f64::consts::FRAC_PI_2;
+
+    /// The hand pushing 0.2 N·m at `velocity_rad_s`.
+    fn hand(velocity_rad_s: f64) -> Option<HandleTruth> {
+        Some(HandleTruth { angle_rad: 1.0, velocity_rad_s, hand_torque_nm: 0.2, motor_torque_nm: -0.5 })
+    }
+
+    #[test]
+    fn the_final_penetration_is_the_mean_of_the_last_tenth_of_a_second() {
+        // 10 mrad deep, and 20 mrad for the last 50 steps
+        let angle = |k| SURFACE + if k >= 2950 { 0.02 } else { 0.01 };
+        let s = summarize(3000, angle, |_| SURFACE + 0.005, |_| None);
+        assert!((s.final_penetration_rad - 0.015).abs() < 1e-12, "{s:#?}");
+    }
+
+    #[test]
+    fn the_ve_penetration_and_the_drift_are_those_of_the_last_second() {
+        // the VE's idea of the handle: 2 mrad deep until 2 s, then 6 mrad
+        let ve = |k| SURFACE + if k >= 2000 { 0.006 } else { 0.002 };
+        let s = summarize(3000, |_| SURFACE + 0.01, ve, |_| None);
+        assert!((s.ve_penetration_rad.unwrap() - 0.006).abs() < 1e-12, "{s:#?}");
+        assert!((s.position_drift_rad - (0.006 - 0.01)).abs() < 1e-12, "{s:#?}");
+    }
+
+    #[test]
+    fn the_free_space_drag_is_the_hand_torque_along_the_motion_when_known() {
+        let moving = summarize(3000, |k| 1.0 - 1e-4 * k as f64, |_| 1.0, |_| hand(-0.5));
+        assert!((moving.free_space_drag_nm.unwrap() + 0.2).abs() < 1e-12, "{moving:#?}");
+        // unknown: without ground truth, with it only part of the time, or with no motion
+        let never = summarize(3000, |_| 1.0, |_| 1.0, |_| None);
+        let partly = summarize(3000, |_| 1.0, |_| 1.0, |k| if k % 2 == 0 { hand(0.5) } else { None });
+        let resting = summarize(3000, |_| 1.0, |_| 1.0, |_| hand(0.0));
+        for s in [never, partly, resting] {
+            assert_eq!(s.free_space_drag_nm, None, "{s:#?}");
+        }
+    }
+}
