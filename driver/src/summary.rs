@@ -388,6 +388,15 @@ mod tests {
         let s = summarize(3000, |_| SURFACE + 0.01, ve, |_| None);
         assert!((s.ve_penetration_rad.unwrap() - 0.006).abs() < 1e-12, "{s:#?}");
         assert!((s.position_drift_rad - (0.006 - 0.01)).abs() < 1e-12, "{s:#?}");
+        assert_eq!(s.sim_seconds, 3.0);
+    }
+
+    #[test]
+    fn a_ve_that_creeps_away_from_the_handle_is_seen_drifting() {
+        // the VE's position moves 30 mrad/s; the handle rests
+        let s = summarize(3000, |_| SURFACE + 0.01, |k| SURFACE + 0.03 * k as f64 * 1e-3, |_| None);
+        assert!((s.drift_rate_rad_s - 0.03).abs() < 1e-9, "{s:#?}");
+        assert_eq!(s.verdict, "drifting");
     }
 
     #[test]
