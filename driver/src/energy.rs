@@ -209,13 +209,10 @@ impl EnergyLedger {
     #[inline]
     pub fn true_position(&mut self, true_position_rad: Option<f64>) {
         let force = self.applied_force_nm;
-        self.truth = match (self.truth, true_position_rad) {
-            (Some(mut sum), Some(x)) => {
-                sum.measure(force, x);
-                Some(sum)
-            }
-            _ => None,
-        };
+        match (self.truth.as_mut(), true_position_rad) {
+            (Some(sum), Some(x)) => sum.measure(force, x),
+            _ => self.truth = None,
+        }
     }
 
     /// The controller decided force `force_nm` at velocity estimate `velocity_rad_s`, and the

@@ -39,7 +39,7 @@ fn fft(re: &mut [f64], im: &mut [f64]) {
 }
 
 /// The frequency of the largest peak of the spectrum of `samples`, taken every `period_s`,
-/// Hz: mean removed, Hann window, zero-padded to four times the next power of two, the peak
+/// Hz: mean removed, Hann window, zero-padded to twice the next power of two, the peak
 /// placed between bins by a parabola through the log magnitudes. `None` for fewer than
 /// eight samples or a signal that does not vary.
 ///
@@ -61,7 +61,7 @@ pub fn dominant_frequency_hz(samples: &[f64], period_s: f64) -> Option<f64> {
     if spread.is_nan() || spread <= 1e-12 * (1.0 + mean.abs()) {
         return None;
     }
-    let n = 4 * len.next_power_of_two();
+    let n = 2 * len.next_power_of_two();
     let mut re = Vec::with_capacity(n);
     re.extend(samples.iter().enumerate().map(|(k, x)| {
         let hann = 0.5 - 0.5 * (core::f64::consts::TAU * k as f64 / (len - 1) as f64).cos();

@@ -278,21 +278,23 @@ impl TelemetrySink for SummarySink {
         let force = -sample.torque_nm;
         self.samples += 1;
         self.last_angle_rad = angle;
-        let best_angle = sample.truth.map_or(angle, |t| t.angle_rad);
+        let measured_penetration = self.wall.penetration(angle);
+        let penetration_rad =
+            sample.truth.map_or(measured_penetration, |t| self.wall.penetration(t.angle_rad));
         if self.tail.len() == 2 * self.one_second {
             self.tail.pop_front();
         }
         self.tail.push_back(Step {
             angle_rad: angle,
             force_nm: force,
-            penetration_rad: self.wall.penetration(best_angle),
+            penetration_rad,
             saturated: sample.saturated,
             energy_j: sample.energy.passivity_j(),
         });
         let start = *self.start_rad.get_or_insert(angle);
         self.max_excursion_rad = self.max_excursion_rad.max((angle - start).abs());
         self.all_finite &= angle.is_finite() && force.is_finite();
-        self.max_penetration_rad = self.max_penetration_rad.max(self.wall.penetration(angle));
+        self.max_penetration_rad = self.max_penetration_rad.max(measured_penetration);
         self.saturated_steps += u64::from(sample.saturated);
         if let Some((tick, position, penetration)) = self.pending_ve.take() {
             if tick == sample.tick {
