@@ -31,8 +31,8 @@ fn paper_experiment(c: &mut Criterion) {
 }
 
 /// A 60-s paper run as `haptic run --no-record` does it: the runner and the summary sink that
-/// gathers every figure the verdict needs (energy estimates, ripple, felt stiffness). Target:
-/// within 10 % of the runner alone.
+/// gathers every figure the verdict needs (energy estimates, ripple, felt stiffness), next to
+/// the runner alone; the difference is what the figures cost.
 fn summarized(c: &mut Criterion) {
     let scenario = paper_with(SchemeKind::Wave, |s| s.duration_s = 60.0);
     let resolved = scenario.resolve().expect("valid scenario");
