@@ -4,7 +4,7 @@
 //! ripple's spectrum).
 //!
 //! Measured on the project's 2-core VM: about 19 ns a step for the sink, 11 ns for the
-//! ledger, 0.1 ms to finish; a 60-s run is 60 000 steps, so the figures cost about 1.8 ms
+//! ledger, 0.1 ms to finish; a 60-s run is 60 000 steps, so the summary costs about 1 ms
 //! of a run's ~4 ms (`cargo bench -p haptic-tests -- paper_experiment_60s`).
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
