@@ -3,7 +3,7 @@
 //! hardware) gets the verdict and the figures it would have got live.
 
 use crate::scenario::Scenario;
-use crate::simulate::summarize;
+use crate::simulate::{runner, summarize};
 use haptic_driver::summary::{RunSummary, SummarySink};
 use haptic_logger::read::Recording;
 use haptic_logger::replay::replay;
@@ -23,8 +23,17 @@ pub fn judge(recording: &Recording) -> Result<RunSummary, String> {
     let scenario: Scenario = toml::from_str(text)
         .map_err(|e| format!("{SCENARIO_ATTACHMENT}: {}", e.message().replace('\n', " ")))?;
     let resolved = scenario.resolve().map_err(|e| format!("{SCENARIO_ATTACHMENT}: {e}"))?;
-    let ticks = recording.topic("/handle").count().saturating_sub(1) as u64;
-    let mut sink = SummarySink::new(&resolved.scheme, resolved.wall, ticks);
+    let estimated = recording
+        .topic(haptic_logger::channels::ENERGY.topic)
+        .next()
+        .is_some_and(|m| m.value.get("device_estimate_j").is_some());
+    if !estimated {
+        return Err(
+            "recorded before the estimated device energy was: cannot be judged as a run is now".into()
+        );
+    }
+    // the sink of the live run was made for the planned steps, whatever the run then did
+    let mut sink = SummarySink::new(&resolved.scheme, resolved.wall, runner(&resolved).ticks());
     replay(recording, &mut sink);
     Ok(summarize(&mut sink, &scenario))
 }

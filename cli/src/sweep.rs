@@ -11,8 +11,8 @@ use crate::simulate::{run_summarized, runner};
 use haptic_driver::analysis::impedance::{Impedance, ImpedanceProbe};
 use haptic_driver::scheme::SchemeKind;
 use haptic_driver::summary::RunSummary;
-use haptic_driver::telemetry::NullSink;
-use haptic_driver::ve::Integration;
+use haptic_driver::telemetry::{NullSink, TelemetrySink};
+use haptic_driver::ve::{Environment, Integration};
 use indicatif::{ParallelProgressIterator, ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 use std::sync::atomic::AtomicBool;
@@ -40,9 +40,16 @@ pub struct MapPoint {
 }
 
 fn run(resolved: &Resolved) -> RunSummary {
-    match run_summarized(resolved, NullSink, &AtomicBool::new(false)) {
+    run_with(resolved, NullSink)
+}
+
+/// Runs a resolved sweep point into `sink` and summarizes it.
+fn run_with<S: TelemetrySink>(resolved: &Resolved, sink: S) -> RunSummary {
+    match run_summarized(resolved, sink, &AtomicBool::new(false)) {
         Ok((_, summary)) => summary,
-        Err(e) => unreachable!("the simulated device does not fault: {e}"),
+        Err(e) => {
+            unreachable!("sweeps refuse faults and watchdogs, and the simulated device has no others: {e}")
+        }
     }
 }
 
@@ -69,9 +76,23 @@ pub(crate) fn parallel<T: Sync, R: Send>(
     results
 }
 
+/// Resolves a scenario for a sweep: runs that can stop early (injected faults, a watchdog)
+/// have no figures to compare, so sweeps refuse them.
+fn resolve(scenario: &Scenario) -> Result<Resolved, String> {
+    if !scenario.faults.is_empty() {
+        return Err(
+            "inject-fault: sweeps and analyses compare whole runs; inject faults in haptic run".into()
+        );
+    }
+    if scenario.watchdog_rad_s.is_some() {
+        return Err("watchdog: sweeps and analyses compare whole runs; set a watchdog in haptic run".into());
+    }
+    scenario.resolve().map_err(|e| e.to_string())
+}
+
 /// Resolves every scenario first, so a bad point is reported before any run.
 fn resolve_all(scenarios: &[Scenario]) -> Result<Vec<Resolved>, String> {
-    scenarios.iter().map(|s| s.resolve().map_err(|e| e.to_string())).collect()
+    scenarios.iter().map(resolve).collect()
 }
 
 /// The stability map of `base` over the grid `period × n × b` (each axis may be one value).
@@ -302,17 +323,13 @@ pub fn impedance(
                 s.initial_angle_rad =
                     Some(s.wall.surface_rad + drive.offset_nm / s.wall.stiffness_nm_per_rad.max(1e-9));
             }
-            let resolved = s.resolve().map_err(|e| e.to_string())?;
-            jobs.push((scheme, frequency_hz, omega, cycles as u32, resolved));
+            jobs.push((scheme, frequency_hz, omega, cycles as u32, resolve(&s)?));
         }
     }
     Ok(parallel(&jobs, how, |(scheme, frequency_hz, omega, cycles, resolved)| {
         let ticks = runner(resolved).ticks();
         let mut probe = ImpedanceProbe::new(*omega, resolved.scheme.period_s(), ticks, *cycles);
-        let summary = match run_summarized(resolved, &mut probe, &AtomicBool::new(false)) {
-            Ok((_, summary)) => summary,
-            Err(e) => unreachable!("the simulated device does not fault: {e}"),
-        };
+        let summary = run_with(resolved, &mut probe);
         let (wall, k, d) = (resolved.wall, resolved.wall.stiffness(), resolved.wall.damping());
         let commanded = Impedance::commanded(*omega, k, d);
         let z = probe.impedance();
@@ -326,11 +343,9 @@ pub fn impedance(
             damping_nms_per_rad: of(Impedance::damping_nms_per_rad),
             commanded_magnitude_nms_per_rad: commanded.magnitude(),
             commanded_phase_deg: commanded.phase_deg(),
-            in_contact: probe.lowest_position_rad() > wall.surface_rad(),
+            in_contact: wall.penetration(probe.lowest_position_rad()) > 0.0,
             saturated_fraction: summary.saturated_fraction,
-            device_energy_min_j: summary
-                .device_energy_true_min_j
-                .unwrap_or(summary.device_energy_estimate_min_j),
+            device_energy_min_j: summary.passivity_energy_min_j(),
         }
     }))
 }

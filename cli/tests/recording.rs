@@ -273,6 +273,12 @@ fn a_fault_exits_1_and_leaves_a_recording_that_says_so() {
             errors.iter().any(|e| e.starts_with("fault: ") && e.contains(expected)),
             "{fault}: {errors:?}"
         );
+        // judged up to the fault: every step the run took, none invented after it
+        let report = json(&["inspect", path.to_str().unwrap(), "--json"]);
+        let steps = recording.topic("/handle").count() as f64;
+        assert_eq!(report["judged"]["sim_seconds"].as_f64(), Some(steps * 1e-3), "{fault}: {report}");
+        let text = String::from_utf8(haptic(&["inspect", path.to_str().unwrap()]).stdout).unwrap();
+        assert!(text.contains("judged from the recording (up to the fault)"), "{fault}: {text}");
     }
     let out = haptic(&["run", "--inject-fault", "gremlin@1", "--no-record"]);
     assert_eq!(out.status.code(), Some(2));

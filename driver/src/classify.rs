@@ -3,9 +3,9 @@
 //!
 //! A run is classified from what a device reports every control period (the measured angle,
 //! the force it displayed, whether the torque saturated) and the best-known device energy and
-//! penetration (true in simulation, estimated from the encoder on hardware: see
-//! [`energy`](crate::energy)), so the same criterion applies to recordings from real
-//! hardware.
+//! penetration (from the true angle in simulation; on hardware the energy from the
+//! quantization-aware estimate, see [`energy`](crate::energy), and the penetration from the
+//! measured angle), so the same criterion applies to recordings from real hardware.
 //!
 //! # Definitions
 //! * **Window**: the last second of the run (or the last half, if the run is shorter than

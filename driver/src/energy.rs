@@ -96,23 +96,21 @@ impl EdgeEstimate {
     }
 }
 
-/// One estimate of the device energy: its running sum and lowest value.
+/// One estimate of the device energy: its running sum.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 struct PortSum {
     total_j: f64,
-    min_j: f64,
     previous_rad: f64,
 }
 
 impl PortSum {
     fn at(position_rad: f64) -> Self {
-        Self { total_j: 0.0, min_j: 0.0, previous_rad: position_rad }
+        Self { total_j: 0.0, previous_rad: position_rad }
     }
 
     #[inline]
     fn measure(&mut self, force_nm: f64, position_rad: f64) {
         self.total_j += force_nm * (position_rad - self.previous_rad);
-        self.min_j = self.min_j.min(self.total_j);
         self.previous_rad = position_rad;
     }
 }
@@ -156,18 +154,43 @@ impl EnergySample {
     }
 }
 
-/// The lowest values of the device energy over a run, J.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+/// The lowest values of the device energy over a run, J, from zero at its start: gathered
+/// from the samples by whoever needs them (the run summary), not in the control step.
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct EnergyMinima {
     /// Of the measured sum.
     pub device_j: f64,
     /// Of the estimate.
     pub estimate_j: f64,
-    /// Of the true sum, when known.
+    /// Of the true sum, while every sample knew it.
     pub true_j: Option<f64>,
 }
 
+impl Default for EnergyMinima {
+    /// At the start of a run: zero, the truth known until a sample says otherwise.
+    fn default() -> Self {
+        Self { device_j: 0.0, estimate_j: 0.0, true_j: Some(0.0) }
+    }
+}
+
+/// The lower of two energies, NaN winning: a sum that became NaN must not be hidden.
+fn lower(a: f64, b: f64) -> f64 {
+    if b < a || b.is_nan() {
+        b
+    } else {
+        a
+    }
+}
+
 impl EnergyMinima {
+    /// Takes in one sample.
+    #[inline]
+    pub fn observe(&mut self, sample: &EnergySample) {
+        self.device_j = lower(self.device_j, sample.device_j);
+        self.estimate_j = lower(self.estimate_j, sample.estimate_j);
+        self.true_j = self.true_j.zip(sample.true_j).map(|(m, t)| lower(m, t));
+    }
+
     /// The lowest best-known device energy (see [`EnergySample::passivity_j`]).
     #[must_use]
     pub fn passivity_j(&self) -> f64 {
@@ -243,16 +266,6 @@ impl EnergyLedger {
         }
     }
 
-    /// The lowest device energies seen so far (zero at the start), J.
-    #[must_use]
-    pub fn minima(&self) -> EnergyMinima {
-        EnergyMinima {
-            device_j: self.measured.min_j,
-            estimate_j: self.estimated.min_j,
-            true_j: self.truth.map(|t| t.min_j),
-        }
-    }
-
     /// The sampled power integral `Σ f_k·ẋ_k·T`, J.
     #[must_use]
     pub fn sampled_j(&self) -> f64 {
@@ -317,17 +330,31 @@ mod tests {
     #[test]
     fn truth_is_kept_only_while_every_step_has_it() {
         let mut ledger = EnergyLedger::new(0.0, 1e-3, Some(0.0));
+        let mut minima = EnergyMinima::default();
         ledger.apply(2.0, 2.0, 0.0, 1e-3);
         ledger.true_position(Some(0.25));
+        minima.observe(&ledger.sample());
         assert_eq!(ledger.sample().true_j, Some(0.5));
-        assert_eq!(ledger.minima().true_j, Some(0.0));
+        assert_eq!(minima.true_j, Some(0.0));
         ledger.apply(-2.0, -2.0, 0.0, 1e-3);
         ledger.true_position(Some(0.75));
-        assert_eq!(ledger.minima().true_j, Some(-0.5));
-        assert_eq!(ledger.minima().passivity_j(), -0.5);
+        minima.observe(&ledger.sample());
+        assert_eq!(minima.true_j, Some(-0.5));
+        assert_eq!(minima.passivity_j(), -0.5);
         ledger.true_position(None);
-        assert_eq!(ledger.sample().true_j, None);
+        minima.observe(&ledger.sample());
+        assert_eq!((ledger.sample().true_j, minima.true_j), (None, None));
         ledger.true_position(Some(1.0));
         assert_eq!(ledger.sample().true_j, None, "once unknown, unknown");
+        assert_eq!(minima.passivity_j(), minima.estimate_j);
+    }
+
+    #[test]
+    fn a_sum_gone_nan_is_the_minimum() {
+        let mut minima = EnergyMinima::default();
+        minima.observe(&EnergySample { device_j: f64::NAN, estimate_j: -1.0, ..EnergySample::default() });
+        minima.observe(&EnergySample { device_j: -2.0, estimate_j: -0.5, ..EnergySample::default() });
+        assert!(minima.device_j.is_nan());
+        assert_eq!(minima.estimate_j, -1.0);
     }
 }

@@ -30,6 +30,17 @@ pub enum DownsampleRule {
     Mean,
 }
 
+impl DownsampleRule {
+    /// The name used on the command line and in summaries: `first` or `mean`.
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::First => "first",
+            Self::Mean => "mean",
+        }
+    }
+}
+
 /// A rate ratio `n = T_ve / T >= 1`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct RateRatio(u32);

@@ -265,7 +265,6 @@ impl Core {
             time_ns: ticks * period_ns,
             final_angle_rad: result.as_ref().ok().copied(),
             energy: energy.sample(),
-            minima: energy.minima(),
             interrupted,
             error: result.as_ref().err().copied(),
         });

@@ -40,8 +40,9 @@ fn fft(re: &mut [f64], im: &mut [f64]) {
 
 /// The frequency of the largest peak of the spectrum of `samples`, taken every `period_s`,
 /// Hz: mean removed, Hann window, zero-padded to twice the next power of two, the peak
-/// placed between bins by a parabola through the log magnitudes. `None` for fewer than
-/// eight samples or a signal that does not vary.
+/// placed between bins by a parabola through the log magnitudes; nothing below `2/(len·T)`
+/// (2 Hz over one second) is reported, where the window's main lobe holds the removed mean.
+/// `None` for fewer than eight samples, a non-finite one, or a signal that does not vary.
 ///
 /// ```
 /// use haptic_driver::spectrum::dominant_frequency_hz;
@@ -56,9 +57,12 @@ pub fn dominant_frequency_hz(samples: &[f64], period_s: f64) -> Option<f64> {
     if len < 8 {
         return None;
     }
+    if samples.iter().any(|x| !x.is_finite()) {
+        return None;
+    }
     let mean = samples.iter().sum::<f64>() / len as f64;
     let spread = samples.iter().map(|x| (x - mean).abs()).fold(0.0, f64::max);
-    if spread.is_nan() || spread <= 1e-12 * (1.0 + mean.abs()) {
+    if spread <= 1e-12 * (1.0 + mean.abs()) {
         return None;
     }
     let n = 2 * len.next_power_of_two();
@@ -71,8 +75,9 @@ pub fn dominant_frequency_hz(samples: &[f64], period_s: f64) -> Option<f64> {
     let mut im = std::vec![0.0; n];
     fft(&mut re, &mut im);
     let magnitude: Vec<f64> = (0..=n / 2).map(|k| (re[k] * re[k] + im[k] * im[k]).sqrt()).collect();
-    // skip the bins the window's main lobe smears the (removed) mean into
-    let first = 4;
+    // skip the bins the Hann window's main lobe (two bins of the unpadded length on either
+    // side) smears the removed mean into: nothing below 2/(len·T) is reported
+    let first = (2 * n).div_ceil(len);
     let peak = (first..magnitude.len()).max_by(|&a, &b| magnitude[a].total_cmp(&magnitude[b]))?;
     let offset = if peak + 1 < magnitude.len() && peak > first {
         let (a, b, c) = (magnitude[peak - 1].ln(), magnitude[peak].ln(), magnitude[peak + 1].ln());

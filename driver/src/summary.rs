@@ -8,6 +8,7 @@
 //! [`classify`].
 
 use crate::classify::{classify, StabilityCriteria, Step, Trace};
+use crate::energy::EnergyMinima;
 use crate::scheme::SchemeConfig;
 use crate::spectrum::dominant_frequency_hz;
 use crate::telemetry::{RunEnd, TelemetrySink, TickSample, VeSample};
@@ -34,8 +35,8 @@ pub struct RunSummary {
     /// Where the VE evaluated its spring: `implicit` or `explicit`.
     pub ve_integration: &'static str,
     /// Where the energy and penetration figures the verdict uses come from: `true` (the
-    /// device's ground truth, in simulation) or `estimate` (the encoder, corrected for
-    /// quantization: hardware).
+    /// device's ground truth, in simulation) or `estimate` (hardware: the energy from the
+    /// quantization-aware estimate, the penetration from the measured angle).
     pub basis: &'static str,
     /// Largest measured penetration into the wall, rad.
     pub max_penetration_rad: f64,
@@ -123,6 +124,14 @@ pub struct RunSummary {
     pub wall_seconds: f64,
 }
 
+impl RunSummary {
+    /// The lowest device energy on the basis the verdict judged passivity by, J.
+    #[must_use]
+    pub fn passivity_energy_min_j(&self) -> f64 {
+        self.device_energy_true_min_j.unwrap_or(self.device_energy_estimate_min_j)
+    }
+}
+
 /// A sink that gathers a [`RunSummary`] while the run goes.
 #[derive(Clone, Debug)]
 pub struct SummarySink {
@@ -143,10 +152,10 @@ pub struct SummarySink {
     ve_penetration: VecDeque<(f64, f64)>,
     pending_ve: Option<(u64, f64, f64)>,
     last_ve_position_rad: Option<f64>,
-    last_angle_rad: f64,
     drag_from_tick: u64,
     drag_sums: (f64, f64, u64),
     truth_missing: bool,
+    minima: EnergyMinima,
     end: Option<RunEnd>,
 }
 
@@ -174,10 +183,10 @@ impl SummarySink {
             ve_penetration: VecDeque::with_capacity(one_second + 1),
             pending_ve: None,
             last_ve_position_rad: None,
-            last_angle_rad: 0.0,
             drag_from_tick: ticks / 2,
             drag_sums: (0.0, 0.0, 0),
             truth_missing: false,
+            minima: EnergyMinima::default(),
             end: None,
         }
     }
@@ -188,7 +197,7 @@ impl SummarySink {
         let end = self.end.unwrap_or_default();
         let tail = self.tail.make_contiguous();
         let drift = self.drift.make_contiguous();
-        let minima = end.minima;
+        let minima = self.minima;
         let stability = classify(
             &Trace {
                 samples: self.samples,
@@ -214,7 +223,7 @@ impl SummarySink {
             self.ve_penetration.iter().filter(|&&(t, _)| t >= window_start_s).map(|&(_, p)| p).collect();
         let energy = end.energy;
         let (torque, velocity, count) = self.drag_sums;
-        let final_angle_rad = end.final_angle_rad.unwrap_or(self.last_angle_rad);
+        let final_angle_rad = end.final_angle_rad.or(tail.last().map(|s| s.angle_rad)).unwrap_or(0.0);
         RunSummary {
             scheme: self.scheme,
             stable: stability.stable,
@@ -277,7 +286,6 @@ impl TelemetrySink for SummarySink {
         let angle = sample.angle_rad;
         let force = -sample.torque_nm;
         self.samples += 1;
-        self.last_angle_rad = angle;
         let measured_penetration = self.wall.penetration(angle);
         let penetration_rad =
             sample.truth.map_or(measured_penetration, |t| self.wall.penetration(t.angle_rad));
@@ -293,7 +301,11 @@ impl TelemetrySink for SummarySink {
         });
         let start = *self.start_rad.get_or_insert(angle);
         self.max_excursion_rad = self.max_excursion_rad.max((angle - start).abs());
-        self.all_finite &= angle.is_finite() && force.is_finite();
+        self.minima.observe(&sample.energy);
+        self.all_finite &= angle.is_finite()
+            && force.is_finite()
+            && penetration_rad.is_finite()
+            && sample.energy.passivity_j().is_finite();
         self.max_penetration_rad = self.max_penetration_rad.max(measured_penetration);
         self.saturated_steps += u64::from(sample.saturated);
         if let Some((tick, position, penetration)) = self.pending_ve.take() {
@@ -322,6 +334,7 @@ impl TelemetrySink for SummarySink {
     }
 
     fn end(&mut self, end: &RunEnd) {
+        self.minima.observe(&end.energy);
         self.end = Some(*end);
     }
 }

@@ -4,7 +4,7 @@
 //! [`Recorder`] appends to a pre-reserved buffer; a file writer belongs on its own thread
 //! behind a channel (the logger crate).
 
-use crate::energy::{EnergyMinima, EnergySample};
+use crate::energy::EnergySample;
 use crate::runner::RunError;
 use crate::scheme::VeOutput;
 use crate::wave::Wave;
@@ -72,8 +72,6 @@ pub struct RunEnd {
     pub final_angle_rad: Option<f64>,
     /// Energy totals at the end.
     pub energy: EnergySample,
-    /// The lowest device energies of the run.
-    pub minima: EnergyMinima,
     /// Whether the run was stopped before its last step.
     pub interrupted: bool,
     /// The failure that ended the run, if one did.

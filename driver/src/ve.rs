@@ -32,7 +32,7 @@ impl Integration {
         }
     }
 
-    /// How far ahead of the sample the spring is evaluated, as a fraction of the VE step.
+    /// How far ahead of the sample the spring is evaluated, s, in a VE step of `period_s`.
     #[must_use]
     pub fn lookahead(self, period_s: f64) -> f64 {
         match self {

@@ -122,7 +122,7 @@ impl JsonMessage for EnergyMessage {
         let mut o = Object::open(out);
         o.time("timestamp", self.timestamp);
         o.number("device_j", self.device_j);
-        o.number("device_estimate_j", self.device_estimate_j);
+        o.known("device_estimate_j", self.device_estimate_j);
         o.known("device_true_j", self.device_true_j);
         o.number("ve_j", self.ve_j);
         o.number("transform_j", self.transform_j);

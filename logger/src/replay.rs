@@ -11,19 +11,10 @@
 use crate::channels;
 use crate::messages::{EnergyMessage, HandleMessage, VeMessage};
 use crate::read::{Decoded, Recording};
-use haptic_driver::energy::{EnergyMinima, EnergySample};
+use haptic_driver::energy::EnergySample;
 use haptic_driver::scheme::VeOutput;
 use haptic_driver::telemetry::{RunEnd, TelemetrySink, TickSample, VeSample};
 use haptic_hal::HandleTruth;
-
-/// What replaying a recording found.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct Replayed {
-    /// Control steps delivered.
-    pub ticks: u64,
-    /// VE updates delivered.
-    pub ve_updates: u64,
-}
 
 fn decode<T: serde::de::DeserializeOwned>(message: &Decoded) -> Option<T> {
     serde_json::from_value(message.value.clone()).ok()
@@ -40,42 +31,38 @@ fn energy(message: &EnergyMessage) -> EnergySample {
     }
 }
 
-/// Feeds `sink` every step and VE update of `recording`, then its end. A step whose
-/// `/handle` or `/energy` message does not decode ends the replay there. The failure of a
-/// run that faulted is not rebuilt (the `/events` say what it was): its end carries no error.
-pub fn replay<S: TelemetrySink>(recording: &Recording, sink: &mut S) -> Replayed {
+/// Whether the recording's events say its run ended in a fault.
+#[must_use]
+pub fn ended_in_fault(recording: &Recording) -> bool {
+    has_event(recording, "fault:")
+}
+
+fn has_event(recording: &Recording, prefix: &str) -> bool {
+    recording
+        .topic(channels::EVENTS.topic)
+        .any(|m| m.value["message"].as_str().is_some_and(|t| t.starts_with(prefix)))
+}
+
+/// Feeds `sink` every step and VE update of `recording`, then its end. A number written as
+/// `null` (not finite) comes back as NaN; a step whose `/handle` or `/energy` message does not
+/// decode at all ends the replay there. The failure of a run that faulted is not rebuilt (the
+/// `/events` say what it was): its end carries no error.
+pub fn replay<S: TelemetrySink>(recording: &Recording, sink: &mut S) {
     let handles: Vec<HandleMessage> = recording.topic(channels::HANDLE.topic).map_while(decode).collect();
     let energies: Vec<EnergyMessage> = recording.topic(channels::ENERGY.topic).map_while(decode).collect();
-    let ves: Vec<VeMessage> = recording.topic(channels::VE.topic).filter_map(decode).collect();
+    let ves: Vec<VeMessage> = recording.topic(channels::VE.topic).map_while(decode).collect();
     let origin = recording.topic(channels::HANDLE.topic).next().map_or(0, |m| m.log_time_ns);
     let times: Vec<u64> =
         recording.topic(channels::HANDLE.topic).map(|m| m.log_time_ns.saturating_sub(origin)).collect();
     let steps = handles.len().min(energies.len());
-    let event = |prefix: &str| {
-        recording
-            .topic(channels::EVENTS.topic)
-            .any(|m| m.value["message"].as_str().is_some_and(|t| t.starts_with(prefix)))
-    };
     // a run that ended (not one that faulted) wrote its end: one more /handle–/energy pair,
     // one period after the last step
-    let faulted = event("fault:");
+    let faulted = ended_in_fault(recording);
     let ticks = if faulted { steps } else { steps.saturating_sub(1) };
-    let mut minima = EnergyMinima { true_j: Some(0.0), ..EnergyMinima::default() };
     let mut next_ve = ves.iter().peekable();
-    let mut ve_updates = 0;
-    for k in 0..steps {
-        let (handle, e) = (&handles[k], energy(&energies[k]));
-        minima.device_j = minima.device_j.min(e.device_j);
-        minima.estimate_j = minima.estimate_j.min(e.estimate_j);
-        minima.true_j = match (minima.true_j, e.true_j) {
-            (Some(m), Some(t)) => Some(m.min(t)),
-            _ => None,
-        };
-        if k == ticks {
-            break;
-        }
+    for k in 0..ticks {
+        let handle = &handles[k];
         while let Some(ve) = next_ve.next_if(|ve| ve.tick <= k as u64) {
-            ve_updates += 1;
             sink.ve(&VeSample {
                 tick: ve.tick,
                 time_ns: times[k],
@@ -104,7 +91,7 @@ pub fn replay<S: TelemetrySink>(recording: &Recording, sink: &mut S) -> Replayed
             saturated: handle.saturated,
             wave: None,
             truth,
-            energy: e,
+            energy: energy(&energies[k]),
         });
     }
     let last = (steps > 0).then(|| steps - 1);
@@ -113,9 +100,7 @@ pub fn replay<S: TelemetrySink>(recording: &Recording, sink: &mut S) -> Replayed
         time_ns: last.map_or(0, |k| times[k]),
         final_angle_rad: last.filter(|_| !faulted).map(|k| handles[k].angle_rad),
         energy: last.map_or_else(EnergySample::default, |k| energy(&energies[k])),
-        minima,
-        interrupted: event("run interrupted"),
+        interrupted: has_event(recording, "run interrupted"),
         error: None,
     });
-    Replayed { ticks: ticks as u64, ve_updates }
 }

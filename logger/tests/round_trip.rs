@@ -83,7 +83,6 @@ fn write(path: &std::path::Path, ticks: u64) {
         time_ns: ticks * 1_000_000,
         final_angle_rad: Some(last.angle_rad),
         energy: last.energy,
-        minima: haptic_driver::energy::EnergyMinima::default(),
         interrupted: false,
         error: None,
     });

@@ -73,42 +73,41 @@ fn the_sample_and_hold_limit_on_b_t_over_j_shows() {
     assert!(!light.summary.stable, "{:#?}", light.summary);
 }
 
-/// The README's tables at 60 s, row by row: the verdict, and that the ones read stable are
-/// passive in truth (the damped conventional scheme: within the 0.1 J bound, not above zero).
+/// The README's tables at 60 s, row by row: the verdict, and the lowest true device energy
+/// (zero for the passive rows; the damped conventional scheme already about −92 mJ).
 #[test]
 fn the_readme_verdicts_hold_at_60_s() {
     use haptic_tests::summarize;
     let first = |s: &mut haptic_cli::scenario::Scenario| s.downsample = DownsampleRule::First;
-    let rows: [(&str, haptic_cli::scenario::Scenario, &str); 7] = [
-        ("wave", paper_with(SchemeKind::Wave, |_| {}), "stable"),
-        ("wave, first sample", paper_with(SchemeKind::Wave, first), "through-wall"),
-        ("conventional B = 0", paper_with(SchemeKind::Conventional, |_| {}), "oscillating"),
+    let damped = |b: f64| move |s: &mut haptic_cli::scenario::Scenario| s.damping_nms_per_rad = b;
+    let passive = 0.0..=0.0;
+    let rows: [(&str, haptic_cli::scenario::Scenario, &str, std::ops::RangeInclusive<f64>); 7] = [
+        ("wave", paper_with(SchemeKind::Wave, |_| {}), "stable", passive.clone()),
+        ("wave, first sample", paper_with(SchemeKind::Wave, first), "through-wall", passive.clone()),
         (
-            "conventional B = 1",
-            paper_with(SchemeKind::Conventional, |s| s.damping_nms_per_rad = 1.0),
+            "conventional B = 0",
+            paper_with(SchemeKind::Conventional, |_| {}),
             "oscillating",
+            f64::MIN..=-100.0,
         ),
-        (
-            "conventional B = 2",
-            paper_with(SchemeKind::Conventional, |s| s.damping_nms_per_rad = 2.0),
-            "stable",
-        ),
+        ("conventional B = 1", paper_with(SchemeKind::Conventional, damped(1.0)), "oscillating", -2.0..=-0.5),
+        ("conventional B = 2", paper_with(SchemeKind::Conventional, damped(2.0)), "stable", -0.1..=-0.08),
         (
             "conventional B = 2, first sample",
             paper_with(SchemeKind::Conventional, |s| {
-                s.damping_nms_per_rad = 2.0;
+                damped(2.0)(s);
                 first(s);
             }),
             "stable",
+            -0.03..=-0.02,
         ),
-        ("single rate", paper_with(SchemeKind::SingleRate, |_| {}), "stable"),
+        ("single rate", paper_with(SchemeKind::SingleRate, |_| {}), "stable", passive),
     ];
-    for (name, mut scenario, verdict) in rows {
+    for (name, mut scenario, verdict, energy) in rows {
         scenario.duration_s = 60.0;
         let s = summarize(&scenario);
         assert_eq!(s.verdict, verdict, "{name}: {s:#?}");
-        if s.stable {
-            assert!(s.device_energy_true_min_j.unwrap() > -0.1, "{name}: {s:#?}");
-        }
+        let lowest = s.device_energy_true_min_j.unwrap();
+        assert!(energy.contains(&lowest), "{name}: {lowest} J not in {energy:?}");
     }
 }

@@ -101,12 +101,19 @@ pub fn scattering(args: &ScatteringArgs) -> Result<(), Failure> {
             .iter()
             .enumerate()
             .map(|(k, &ratio)| {
-                let sweep =
-                    Sweep::run(Setup { n: ratio as usize, ..setup }, args.points, omega_max, Method::Block);
+                let at = Setup { n: ratio as usize, ..setup };
+                let sweep = Sweep::run(at, args.points, omega_max, Method::Block);
+                // each curve up to its first pole: beyond it the grid only samples spikes
+                let pole = at.poles(omega_max, 1).first().copied().unwrap_or(f64::INFINITY);
                 Line {
                     label: format!("T_ve = {} ms (n = {ratio})", period * f64::from(ratio) * 1e3),
                     color: PALETTE[k % PALETTE.len()],
-                    points: sweep.samples.iter().filter_map(|s| Some((s.omega, s.lambda?))).collect(),
+                    points: sweep
+                        .samples
+                        .iter()
+                        .filter(|s| s.omega < pole)
+                        .filter_map(|s| Some((s.omega, s.lambda?)))
+                        .collect(),
                 }
             })
             .collect();
@@ -125,7 +132,7 @@ pub fn scattering(args: &ScatteringArgs) -> Result<(), Failure> {
         let report = json!({
             "scheme": scheme,
             "model": match model { Model::Paper => "paper", Model::Implemented(_) => "implemented" },
-            "downsample": match model { Model::Paper => None, Model::Implemented(rule) => Some(rule_name(rule)) },
+            "downsample": match model { Model::Paper => None, Model::Implemented(rule) => Some(rule.name()) },
             "n": args.n,
             "period_s": period,
             "ve_period_s": period * f64::from(args.n),
@@ -151,7 +158,7 @@ pub fn scattering(args: &ScatteringArgs) -> Result<(), Failure> {
         match sup.value {
             Some(value) => println!("  sup λ_max(S*S) = {value:.12} at ω = {:.3} rad/s (block path, refined)", sup.omega),
             None => println!(
-                "  sup λ_max(S*S) unbounded: {} poles in range (I + H singular where e^(-jωiT) = -1), the lowest at ω = {} rad/s",
+                "  sup λ_max(S*S) unbounded: {} poles in range, with multiplicity (I + H singular where e^(-jωiT) = -1), the lowest at ω = {} rad/s",
                 sup.pole_count,
                 sup.poles.iter().map(|w| format!("{w:.3}")).collect::<Vec<_>>().join(", ")
             ),
@@ -162,13 +169,6 @@ pub fn scattering(args: &ScatteringArgs) -> Result<(), Failure> {
         println!("  {}", if passive { "passive" } else { "NOT passive (generates energy)" });
     }
     Ok(())
-}
-
-fn rule_name(rule: DownsampleRule) -> &'static str {
-    match rule {
-        DownsampleRule::First => "first",
-        DownsampleRule::Mean => "mean",
-    }
 }
 
 /// Runs the time-domain energy audit.
@@ -187,7 +187,7 @@ pub fn energy(args: &EnergyArgs) -> Result<(), Failure> {
             let finding = audit(block, rule, n, args.trials, args.seed);
             rows.push(json!({
                 "variables": if block == Block::Wave { "wave" } else { "power" },
-                "downsample": rule_name(rule),
+                "downsample": rule.name(),
                 "min_absorbed_energy_t": finding.min_absorbed,
                 "worst_input": finding.input,
                 "inputs": finding.inputs,

@@ -3,6 +3,7 @@
 use super::{open, Failure};
 use crate::args::InspectArgs;
 use crate::judge::judge;
+use haptic_logger::replay::ended_in_fault;
 use std::fmt::Write;
 
 /// Prints what a recording holds, its energy audit, and the run judged again from its
@@ -70,10 +71,7 @@ pub fn inspect(args: &InspectArgs) -> Result<(), Failure> {
     match &judged {
         Ok(s) => {
             let felt = s.felt_stiffness_nm_per_rad.map_or_else(|| "—".to_owned(), |k| format!("{k:.1}"));
-            let faulted = recording
-                .topic("/events")
-                .any(|m| m.value["message"].as_str().is_some_and(|t| t.starts_with("fault:")));
-            let until = if faulted { " (up to the fault)" } else { "" };
+            let until = if ended_in_fault(&recording) { " (up to the fault)" } else { "" };
             let _ = writeln!(out, "judged from the recording{until}: {}", s.verdict);
             let _ = writeln!(
                 out,
@@ -82,7 +80,7 @@ pub fn inspect(args: &InspectArgs) -> Result<(), Failure> {
                 s.torque_ripple_sd_nm,
                 s.saturated_fraction * 100.0
             );
-            let energy_min = s.device_energy_true_min_j.unwrap_or(s.device_energy_estimate_min_j);
+            let energy_min = s.passivity_energy_min_j();
             let _ = writeln!(out, "  device energy min {:.3} mJ ({} basis)", energy_min * 1e3, s.basis);
             if let Some(verdict) = &reported_verdict {
                 let agrees = if *verdict == s.verdict { "agrees" } else { "DISAGREES" };

@@ -5,7 +5,6 @@ use crate::args::RunArgs;
 use crate::report;
 use crate::scenario::Resolved;
 use crate::simulate::run_summarized;
-use haptic_driver::rate::DownsampleRule;
 use haptic_driver::summary::RunSummary;
 use haptic_logger::flat::flatten;
 use haptic_logger::messages::level;
@@ -129,10 +128,7 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
         let json = serde_json::to_string_pretty(&summary).map_err(|e| Failure::Failed(e.to_string()))?;
         println!("{json}");
     } else {
-        let downsample = match scenario.downsample {
-            DownsampleRule::First => "first",
-            DownsampleRule::Mean => "mean",
-        };
+        let downsample = scenario.downsample.name();
         print!("{}", report::readable(&summary, downsample, scenario.b, scenario.damping_nms_per_rad));
         if let Some(stats) = &stats {
             let total: u64 = stats.messages.values().sum();

@@ -97,12 +97,6 @@ impl ImpedanceProbe {
         self.lowest_rad
     }
 
-    /// The control step the window starts at.
-    #[must_use]
-    pub fn window_start(&self) -> u64 {
-        self.from_tick
-    }
-
     /// `Z(jω)` over the window, or `None` if the window saw no motion.
     #[must_use]
     pub fn impedance(&self) -> Option<Impedance> {

@@ -88,7 +88,8 @@ const IN_RANGE: f64 = 1e-12;
 
 /// The frequencies on `(0, omega_max]` where the paper's map is unbounded, in increasing
 /// order: for power variables `ω = (2m+1)π/(iT)`, `i = 1, …, n−1` (none for wave variables,
-/// none for the implemented maps). At most `limit` are listed; [`pole_count`] counts them all.
+/// none for the implemented maps), each once. At most `limit` are listed; [`pole_count`]
+/// counts them all, with multiplicity.
 #[must_use]
 pub fn poles(variables: Variables, n: usize, period_s: f64, omega_max: f64, limit: usize) -> Vec<f64> {
     if variables != Variables::Power || limit == 0 {
@@ -331,7 +332,8 @@ pub struct Supremum {
     pub omega: f64,
     /// The lowest poles in range (at most [`POLES_LISTED`]), rad/s.
     pub poles: Vec<f64>,
-    /// How many poles the range holds.
+    /// How many poles the range holds, with multiplicity (one per block `i` and odd multiple
+    /// `2m + 1`: two blocks sharing a frequency count twice).
     pub pole_count: u64,
 }
 
