@@ -354,6 +354,14 @@ pub struct ScenarioArgs {
     /// Velocity watchdog, rad/s: beyond it the run stops safely.
     #[arg(long, value_name = "RAD_S")]
     pub watchdog: Option<f64>,
+    /// The haptic side's velocity estimator: `backward` (the paper's), `lowpass:HZ`, or
+    /// `foaw[:WINDOW[:NOISE_RAD]]` (adaptive window; default 32 periods, one encoder count).
+    #[arg(long, value_name = "backward|lowpass:HZ|foaw[:W[:D]]")]
+    pub velocity: Option<crate::render::VelocityChoice>,
+    /// The wave VE's drift compensation: `off` (the paper's) or `tank[:GAIN[:CAPACITY_J]]`
+    /// (the VE pulled to the handle, paid from an energy tank; default 1 and 0.05 J).
+    #[arg(long = "drift-compensation", value_name = "off|tank[:GAIN[:CAPACITY_J]]")]
+    pub drift_compensation: Option<crate::render::DriftChoice>,
 }
 
 /// The scheme and the wall, for commands that run one of each.
@@ -571,6 +579,8 @@ impl ScenarioArgs {
         if self.watchdog.is_some() {
             s.watchdog_rad_s = self.watchdog;
         }
+        set(&mut s.velocity, self.velocity);
+        set(&mut s.drift_compensation, self.drift_compensation);
         Ok(s)
     }
 }

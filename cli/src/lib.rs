@@ -8,6 +8,7 @@ pub mod axis;
 pub mod commands;
 pub mod figures;
 pub mod judge;
+pub mod render;
 pub mod report;
 pub mod scenario;
 pub mod simulate;

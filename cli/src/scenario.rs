@@ -1,5 +1,6 @@
 //! A scenario: every parameter of a run, from presets, a TOML file and flags, validated.
 
+use crate::render::{DriftChoice, VelocityChoice};
 use haptic_driver::rate::DownsampleRule;
 use haptic_driver::scheme::{SchemeConfig, SchemeKind};
 use haptic_driver::ve::{Integration, VirtualWall};
@@ -215,6 +216,12 @@ pub struct Scenario {
     /// Where the VE evaluates its spring: `"implicit"` (end of the VE step) or
     /// `"explicit"` (start). Default: implicit for the wave scheme, explicit for the others.
     pub ve_integration: Option<Integration>,
+    /// The haptic side's velocity estimator: `"backward"` (default, the paper's),
+    /// `"lowpass:HZ"` or `"foaw[:WINDOW[:NOISE_RAD]]"` (noise bound default: one count).
+    pub velocity: VelocityChoice,
+    /// The wave VE's drift compensation: `"off"` (default, the paper's) or
+    /// `"tank[:GAIN[:CAPACITY_J]]"` (default gain 1, capacity 0.05 J).
+    pub drift_compensation: DriftChoice,
     /// Duration of the run, s (default 5).
     pub duration_s: f64,
     /// Seed of everything random.
@@ -263,6 +270,8 @@ impl Default for Scenario {
             damping_nms_per_rad: 0.0,
             downsample: DownsampleRule::Mean,
             ve_integration: None,
+            velocity: VelocityChoice::Backward,
+            drift_compensation: DriftChoice::default(),
             duration_s: 5.0,
             seed: 0,
             substeps: 10,
@@ -320,6 +329,10 @@ impl Scenario {
             Some(integration) => scheme.with_integration(integration),
             None => scheme,
         };
+        let count_rad = core::f64::consts::TAU / f64::from(self.device.counts_per_rev.max(1));
+        let scheme = scheme
+            .with_velocity(self.velocity.filter(count_rad))?
+            .with_drift_compensation(self.drift_compensation.0)?;
         let wall = VirtualWall::new(
             self.wall.surface_rad,
             self.wall.stiffness_nm_per_rad,

@@ -41,6 +41,9 @@ impl<V: VeHalf> VeHalf for PoisonedVe<V> {
                 wave: None,
                 work_j: nan,
                 replayed: 0,
+                stored_j: nan,
+                tank_j: None,
+                correction_rad: nan,
             };
             (V::Down::poisoned(), poisoned)
         } else {

@@ -9,6 +9,10 @@
 //! * [`rate`]: the downsampler (the paper's first-sample rule and a passive mean) and the
 //!   hold upsampler;
 //! * [`ve`]: the paper's virtual wall, with the wave loop solved exactly;
+//! * [`drift`]: passive drift compensation (an energy tank pays for pulling the VE to the
+//!   handle);
+//! * [`velocity`]: the haptic side's velocity estimators (backward difference, low-pass,
+//!   adaptive window);
 //! * [`scheme`]: the wave scheme, the conventional multirate baseline, and the single-rate
 //!   reference, each as a haptic half and a VE half;
 //! * [`energy`]: the paper's energy measures, decomposed so the balance closes;
@@ -59,6 +63,7 @@ extern crate std;
 #[cfg(feature = "std")]
 pub mod analysis;
 pub mod classify;
+pub mod drift;
 pub mod energy;
 pub mod faults;
 pub mod link;
@@ -73,6 +78,7 @@ pub mod spectrum;
 pub mod summary;
 pub mod telemetry;
 pub mod ve;
+pub mod velocity;
 pub mod wave;
 
 pub use haptic_hal::OutOfRange;

@@ -56,6 +56,10 @@ pub trait Environment {
 
     /// How far the position is inside the environment's surface, rad (zero outside).
     fn penetration(&self, position_rad: f64) -> f64;
+
+    /// The energy the environment stores at a position, J (its potential; zero at rest in
+    /// free space).
+    fn stored_energy(&self, position_rad: f64) -> f64;
 }
 
 /// A unilateral spring-damper wall: `f = K·(θ − θ_w) + D·θ̇` while `θ > θ_w`, else 0.
@@ -164,6 +168,12 @@ impl Environment for VirtualWall {
 
     fn penetration(&self, position_rad: f64) -> f64 {
         (position_rad - self.surface_rad).max(0.0)
+    }
+
+    /// The spring's `K·p²/2` at penetration `p`.
+    fn stored_energy(&self, position_rad: f64) -> f64 {
+        let p = self.penetration(position_rad);
+        0.5 * self.stiffness * p * p
     }
 }
 

@@ -24,7 +24,7 @@ fn messages(samples: &[f64]) -> Vec<UpWave> {
         .enumerate()
         .map(|(seq, &u)| {
             sum += u;
-            UpWave { u, seq: seq as u64, sum }
+            UpWave { u, seq: seq as u64, sum, position_rad: 0.0 }
         })
         .collect()
 }

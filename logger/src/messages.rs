@@ -92,6 +92,17 @@ pub struct VeMessage {
     /// The VE's position minus the measured angle at that step, rad.
     #[serde(deserialize_with = "number_or_nan")]
     pub drift_rad: f64,
+    /// The energy the environment stores, J (the wall's `K·p²/2`; absent from recordings
+    /// made before it was recorded).
+    #[serde(default = "nan", skip_serializing_if = "is_unknown")]
+    pub stored_j: f64,
+    /// The drift compensation's energy tank, J (absent without compensation).
+    #[serde(default = "nan", skip_serializing_if = "is_unknown")]
+    pub tank_j: f64,
+    /// How far the drift compensation moved the VE's position in this update, rad (absent
+    /// without compensation).
+    #[serde(default = "nan", skip_serializing_if = "is_unknown")]
+    pub correction_rad: f64,
 }
 
 /// `/wave`: the wave variables, every control step (wave scheme only).

@@ -71,6 +71,9 @@ pub fn replay<S: TelemetrySink>(recording: &Recording, sink: &mut S) {
                     velocity_rad_s: ve.velocity_rad_s,
                     force_nm: ve.force_nm,
                     penetration_rad: ve.penetration_rad,
+                    stored_j: ve.stored_j,
+                    tank_j: (!ve.tank_j.is_nan()).then_some(ve.tank_j),
+                    correction_rad: if ve.correction_rad.is_nan() { 0.0 } else { ve.correction_rad },
                     ..VeOutput::default()
                 },
             });

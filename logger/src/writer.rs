@@ -558,6 +558,9 @@ impl Encoder {
             force_nm: out.force_nm,
             penetration_rad: out.penetration_rad,
             drift_rad: out.position_rad - angle_rad,
+            stored_j: out.stored_j,
+            tank_j: out.tank_j.unwrap_or(f64::NAN),
+            correction_rad: out.tank_j.map_or(f64::NAN, |_| out.correction_rad),
         };
         self.write(VE, t, &message)?;
         let contact = out.force_nm > 0.0;

@@ -71,7 +71,7 @@ fn write(path: &std::path::Path, ticks: u64) {
                     penetration_rad: 0.0,
                     wave: Some(Wave { u: 0.5, v: 0.25 }),
                     work_j: 0.0,
-                    replayed: 0,
+                    ..VeOutput::default()
                 },
             });
         }

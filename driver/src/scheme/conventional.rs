@@ -7,9 +7,10 @@
 //! `n = 1` and `B = 0` this is the single-rate reference: the wall computed from the
 //! current sample every period.
 
-use super::{BackwardDifference, HapticHalf, HapticOutput, Message, Port, VeHalf, VeOutput};
+use super::{HapticHalf, HapticOutput, Message, Port, VeHalf, VeOutput};
 use crate::rate::{DownsampleRule, Downsampler, Hold, RateRatio};
 use crate::ve::{Environment, Integration, VirtualWall};
+use crate::velocity::{VelocityEstimator, VelocityFilter};
 
 /// A sampled handle state sent to the VE.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -45,7 +46,8 @@ impl Message for ForceSample {
 /// Haptic side of the conventional scheme.
 #[derive(Clone, Copy, Debug)]
 pub struct PowerHaptic {
-    velocity: BackwardDifference,
+    velocity: VelocityEstimator,
+    period_s: f64,
     downsampler: Downsampler,
     hold: Hold,
     damping: f64,
@@ -56,11 +58,19 @@ impl PowerHaptic {
     #[must_use]
     pub fn new(period_s: f64, n: RateRatio, rule: DownsampleRule, damping_nms_per_rad: f64) -> Self {
         Self {
-            velocity: BackwardDifference::new(period_s),
+            velocity: VelocityEstimator::new(VelocityFilter::Backward, period_s),
+            period_s,
             downsampler: Downsampler::new(rule, n),
             hold: Hold::new(0.0),
             damping: damping_nms_per_rad,
         }
+    }
+
+    /// The same half estimating velocity with `filter` (see [`crate::velocity`]).
+    #[must_use]
+    pub fn with_velocity(mut self, filter: VelocityFilter) -> Self {
+        self.velocity = VelocityEstimator::new(filter, self.period_s);
+        self
     }
 }
 
@@ -132,6 +142,9 @@ impl VeHalf for PowerVe {
             wave: None,
             work_j: sample.velocity_rad_s * force * self.period_s,
             replayed: 0,
+            stored_j: self.wall.stored_energy(sample.position_rad),
+            tank_j: None,
+            correction_rad: 0.0,
         };
         (ForceSample(force), output)
     }

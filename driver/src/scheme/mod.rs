@@ -18,8 +18,10 @@
 pub mod conventional;
 pub mod wave;
 
+use crate::drift::DriftCompensation;
 use crate::rate::{DownsampleRule, RateRatio};
 use crate::ve::{Integration, VirtualWall};
+use crate::velocity::VelocityFilter;
 use crate::wave::{Wave, WaveImpedance};
 use haptic_hal::range::{non_negative, OutOfRange};
 
@@ -68,6 +70,12 @@ pub struct VeOutput {
     pub work_j: f64,
     /// Updates replayed before this one, for messages lost on the way (wave scheme).
     pub replayed: u64,
+    /// The energy the environment stores after the update, J.
+    pub stored_j: f64,
+    /// The drift compensation's tank after the update, J (`None` without compensation).
+    pub tank_j: Option<f64>,
+    /// How far the drift compensation moved the VE's position in this update, rad.
+    pub correction_rad: f64,
 }
 
 /// The half of a scheme that runs every control period T.
@@ -140,6 +148,10 @@ pub struct SchemeConfig {
     /// Where the VE evaluates its spring (default: implicit for the wave scheme, explicit
     /// for the others; see [`Integration`]).
     pub integration: Integration,
+    /// The haptic side's velocity estimator (default: the backward difference).
+    pub velocity: VelocityFilter,
+    /// The wave VE's drift compensation (default: off; ignored by the other schemes).
+    pub drift: DriftCompensation,
 }
 
 impl SchemeConfig {
@@ -168,6 +180,8 @@ impl SchemeConfig {
             damping_nms_per_rad: non_negative("damping", damping_nms_per_rad)?,
             downsample,
             integration: Self::default_integration(kind),
+            velocity: VelocityFilter::Backward,
+            drift: DriftCompensation::Off,
         })
     }
 
@@ -186,6 +200,24 @@ impl SchemeConfig {
     pub fn with_integration(mut self, integration: Integration) -> Self {
         self.integration = integration;
         self
+    }
+
+    /// The same configuration with the velocity estimator `velocity`.
+    ///
+    /// # Errors
+    /// [`OutOfRange`] for an estimator's invalid parameter (see [`VelocityFilter::validate`]).
+    pub fn with_velocity(mut self, velocity: VelocityFilter) -> Result<Self, OutOfRange> {
+        self.velocity = velocity.validate()?;
+        Ok(self)
+    }
+
+    /// The same configuration with the wave VE's drift compensation `drift`.
+    ///
+    /// # Errors
+    /// [`OutOfRange`] for an invalid gain or capacity (see [`DriftCompensation::validate`]).
+    pub fn with_drift_compensation(mut self, drift: DriftCompensation) -> Result<Self, OutOfRange> {
+        self.drift = drift.validate()?;
+        Ok(self)
     }
 
     /// The paper's experiment: wave scheme, T = 1 ms, n = 50, b = 1.5 N·m·s/rad.
@@ -215,17 +247,20 @@ impl SchemeConfig {
         let t = self.period_s();
         match self.kind {
             SchemeKind::Wave => visitor.visit(
-                wave::WaveHaptic::new(self.b, t, self.n, self.downsample),
-                wave::WaveVe::with_integration(self.b, t * f64::from(self.n.get()), wall, self.integration),
+                wave::WaveHaptic::new(self.b, t, self.n, self.downsample).with_velocity(self.velocity),
+                wave::WaveVe::with_integration(self.b, t * f64::from(self.n.get()), wall, self.integration)
+                    .with_drift_compensation(self.drift),
             ),
             SchemeKind::Conventional => visitor.visit(
-                conventional::PowerHaptic::new(t, self.n, self.downsample, self.damping_nms_per_rad),
+                conventional::PowerHaptic::new(t, self.n, self.downsample, self.damping_nms_per_rad)
+                    .with_velocity(self.velocity),
                 conventional::PowerVe::with_integration(t * f64::from(self.n.get()), wall, self.integration),
             ),
             SchemeKind::SingleRate => {
                 let one = RateRatio::new(1).unwrap_or_else(|_| unreachable!("1 is a valid ratio"));
                 visitor.visit(
-                    conventional::PowerHaptic::new(t, one, DownsampleRule::First, 0.0),
+                    conventional::PowerHaptic::new(t, one, DownsampleRule::First, 0.0)
+                        .with_velocity(self.velocity),
                     conventional::PowerVe::with_integration(t, wall, self.integration),
                 )
             }
@@ -244,28 +279,4 @@ pub trait SchemeVisitor {
         H::Up: Send,
         H::Down: Send,
         V: VeHalf<Up = H::Up, Down = H::Down> + Send;
-}
-
-/// Backward-difference velocity estimate `(θ_k − θ_{k−1})/T`, the only causal form of (12).
-#[derive(Clone, Copy, Debug)]
-pub(crate) struct BackwardDifference {
-    previous_rad: f64,
-    inv_period: f64,
-}
-
-impl BackwardDifference {
-    pub(crate) fn new(period_s: f64) -> Self {
-        Self { previous_rad: 0.0, inv_period: 1.0 / period_s }
-    }
-
-    pub(crate) fn start(&mut self, position_rad: f64) {
-        self.previous_rad = position_rad;
-    }
-
-    #[inline]
-    pub(crate) fn update(&mut self, position_rad: f64) -> f64 {
-        let velocity = (position_rad - self.previous_rad) * self.inv_period;
-        self.previous_rad = position_rad;
-        velocity
-    }
 }

@@ -26,9 +26,11 @@
 //! `ẋ·f = (u_l² − v_l²)/2` holds step by step). That one-step latency is a delay on a wave
 //! variable, which is passive.
 
-use super::{BackwardDifference, HapticHalf, HapticOutput, Message, Port, VeHalf, VeOutput};
+use super::{HapticHalf, HapticOutput, Message, Port, VeHalf, VeOutput};
+use crate::drift::{DriftCompensation, DriftTank};
 use crate::rate::{DownsampleRule, Downsampler, RateRatio, WaveHold};
 use crate::ve::{Environment, Integration, VirtualWall};
+use crate::velocity::{VelocityEstimator, VelocityFilter};
 use crate::wave::{Wave, WaveImpedance};
 
 /// `v_r` on its way down, with the energy account the haptic side's hold settles against.
@@ -49,11 +51,13 @@ pub struct UpWave {
     pub seq: u64,
     /// The sum of every `u_r` sent so far, this one included.
     pub sum: f64,
+    /// The handle's measured angle when this was sent, rad (for drift compensation).
+    pub position_rad: f64,
 }
 
 impl Message for UpWave {
     fn poisoned() -> Self {
-        Self { u: f64::NAN, seq: 0, sum: f64::NAN }
+        Self { u: f64::NAN, seq: 0, sum: f64::NAN, position_rad: f64::NAN }
     }
 }
 
@@ -67,7 +71,8 @@ impl Message for DownWave {
 #[derive(Clone, Copy, Debug)]
 pub struct WaveHaptic {
     b: WaveImpedance,
-    velocity: BackwardDifference,
+    period_s: f64,
+    velocity: VelocityEstimator,
     downsampler: Downsampler,
     hold: WaveHold,
     n: RateRatio,
@@ -81,13 +86,21 @@ impl WaveHaptic {
     pub fn new(b: WaveImpedance, period_s: f64, n: RateRatio, rule: DownsampleRule) -> Self {
         Self {
             b,
-            velocity: BackwardDifference::new(period_s),
+            period_s,
+            velocity: VelocityEstimator::new(VelocityFilter::Backward, period_s),
             downsampler: Downsampler::new(rule, n),
             hold: WaveHold::new(n),
             n,
             sent: 0,
             sum: 0.0,
         }
+    }
+
+    /// The same half estimating velocity with `filter` (see [`crate::velocity`]).
+    #[must_use]
+    pub fn with_velocity(mut self, filter: VelocityFilter) -> Self {
+        self.velocity = VelocityEstimator::new(filter, self.period_s);
+        self
     }
 }
 
@@ -110,7 +123,7 @@ impl HapticHalf for WaveHaptic {
         let (force_nm, u_l) = self.b.haptic_side(velocity, v_l);
         if let Some(u_r) = self.downsampler.push(u_l) {
             self.sum += u_r;
-            port.send(UpWave { u: u_r, seq: self.sent, sum: self.sum });
+            port.send(UpWave { u: u_r, seq: self.sent, sum: self.sum, position_rad });
             self.sent += 1;
         }
         if let Some(DownWave { v, emitted_before }) = port.recv() {
@@ -137,6 +150,7 @@ pub struct WaveVe {
     expected: u64,
     sum: f64,
     emitted: f64,
+    tank: Option<DriftTank>,
 }
 
 /// The most missed updates one message replays; a longer gap replays its last ones.
@@ -158,16 +172,40 @@ impl WaveVe {
         integration: Integration,
     ) -> Self {
         let lookahead_s = integration.lookahead(period_s);
-        Self { b, period_s, lookahead_s, wall, position_rad: 0.0, expected: 0, sum: 0.0, emitted: 0.0 }
+        Self {
+            b,
+            period_s,
+            lookahead_s,
+            wall,
+            position_rad: 0.0,
+            expected: 0,
+            sum: 0.0,
+            emitted: 0.0,
+            tank: None,
+        }
     }
 
-    /// One update with `u_r`: the wall's answer `(ẋ_ve, f_ve, v_r)`, and the position advanced.
+    /// The same half correcting its drift from the handle as `drift` says (see
+    /// [`crate::drift`]).
+    #[must_use]
+    pub fn with_drift_compensation(mut self, drift: DriftCompensation) -> Self {
+        self.tank = DriftTank::new(drift);
+        self
+    }
+
+    /// One update with `u_r`: the wall's answer `(ẋ_ve, f_ve, v_r)`, and the position advanced
+    /// (what the wall dissipated credited to the drift tank, if there is one).
     #[inline]
     fn advance(&mut self, u_r: f64) -> (f64, f64, f64) {
         let w = self.b.sqrt_2b() * u_r;
         let (velocity, force) = self.wall.wave_response(self.position_rad, w, self.b.b(), self.lookahead_s);
         let (_, v_r) = self.b.environment_side(u_r, force);
+        let before = self.position_rad;
         self.position_rad += velocity * self.period_s;
+        if let Some(tank) = &mut self.tank {
+            let work_j = velocity * force * self.period_s;
+            tank.credit(work_j, self.wall.stored_energy(before), self.wall.stored_energy(self.position_rad));
+        }
         (velocity, force, v_r)
     }
 }
@@ -179,6 +217,9 @@ impl VeHalf for WaveVe {
     fn start(&mut self, position_rad: f64) {
         self.position_rad = position_rad;
         (self.expected, self.sum, self.emitted) = (0, 0.0, 0.0);
+        if let Some(tank) = &mut self.tank {
+            tank.reset();
+        }
     }
 
     fn step(&mut self, up: UpWave) -> (DownWave, VeOutput) {
@@ -202,6 +243,14 @@ impl VeHalf for WaveVe {
         work_j += velocity * force * self.period_s;
         let down = DownWave { v: v_r, emitted_before: self.emitted };
         self.emitted += v_r * v_r;
+        let correction_rad = match &mut self.tank {
+            Some(tank) => {
+                let correction = tank.correct(&self.wall, self.position_rad, up.position_rad);
+                self.position_rad = correction.position_rad;
+                correction.moved_rad
+            }
+            None => 0.0,
+        };
         let output = VeOutput {
             position_rad: self.position_rad,
             velocity_rad_s: velocity,
@@ -210,6 +259,9 @@ impl VeHalf for WaveVe {
             wave: Some(Wave { u: u_r, v: v_r }),
             work_j,
             replayed: missed.min(MAX_REPLAY),
+            stored_j: self.wall.stored_energy(self.position_rad),
+            tank_j: self.tank.map(|tank| tank.level_j()),
+            correction_rad,
         };
         (down, output)
     }

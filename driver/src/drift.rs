@@ -1,0 +1,252 @@
+//! Passive drift compensation for the wave scheme: the VE pulls its position towards the
+//! handle's, paying for every joule the pull adds with energy the VE has already dissipated.
+//!
+//! # Why the wall feels soft without it
+//! Wave variables carry power, not position: the VE integrates its own velocity
+//! `ẋ_ve = (√(2b)·u_r − f_ve)/b`, which matches the handle's mean velocity only in steady
+//! state. During an impact the two part (Niemeyer & Slotine, "Telemanipulation with time
+//! delays", IJRR 23(9), 2004, on position drift in wave-variable systems), and once the
+//! handle rests the wall pushes with `K` times the VE's penetration, not the handle's: the
+//! paper's run rests 13.2 mrad deep under 0.5 N·m with the VE 8.3 mrad shallower, a felt
+//! stiffness of 38 N·m/rad for K = 100.
+//!
+//! # The correction
+//! Every `u_r` carries the handle's measured angle when it was sent ([`UpWave`]). After each
+//! update the VE moves its position by `gain·(θ_h − x_ve)`. The two positions describe the
+//! same instant whatever the link's delay: the VE's position after the update of `u_r(k)` has
+//! integrated exactly the waves the handle emitted up to `u_r(k)`'s send. A lost `u_r` is
+//! replayed (see the wave scheme's notes on loss) and the next one brings a newer angle.
+//!
+//! Moving the VE's position changes the energy stored in the environment without any power
+//! crossing the port, by `ΔE = E(x_new) − E(x_old)` ([`Environment::stored_energy`]): for the
+//! wall, `K·(p_new² − p_old²)/2`. Unpaid, that energy would come back to the hand as work the
+//! hand never put in. So the correction spends from an **energy tank** (Secchi, Stramigioli &
+//! Fantuzzi, "Control of Interactive Robotic Interfaces: A Port-Hamiltonian Approach",
+//! Springer 2007; Ryu & Hannaford's passivity observer, IEEE TCST 10(1), 2002, is the same
+//! ledger seen from outside): the tank's level is the VE's passivity margin,
+//!
+//! `level = Σ (port work − ΔE_stored by the dynamics) − Σ ΔE_corrections − discarded`,
+//!
+//! i.e. what the VE has dissipated (the implicit spring's `K·Δx²/2` per update, the wall's
+//! damper) less what corrections spent. A correction that releases stored energy (moving the
+//! VE out of the wall) refills the tank; one that adds is made only as far as the level pays
+//! for it (the largest fraction of the step whose cost fits, by bisection); the level is
+//! capped at `capacity_j` (the excess is simply dissipated), so a long run cannot bank energy
+//! for a large burst later. Hence, with `E_0` the energy stored at the start,
+//!
+//! `Σ port work = ΔE_stored + level + discarded ≥ −E_0`:
+//!
+//! the VE with its compensation is passive at its port whatever the correction does, and the
+//! rest of the wave channel (mean downsampler, hold on its credit) is passive on its own; the
+//! delay and loss rules are untouched.
+//!
+//! [`UpWave`]: crate::scheme::wave::UpWave
+
+use crate::ve::Environment;
+use haptic_hal::range::{non_negative, OutOfRange};
+
+/// Whether and how the wave VE corrects its drift from the handle.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[cfg_attr(feature = "std", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "std", serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields))]
+pub enum DriftCompensation {
+    /// No correction (the paper's scheme).
+    #[default]
+    Off,
+    /// Correction towards the handle paid from an energy tank.
+    Tank {
+        /// The fraction of the drift corrected per VE update, 0 to 1.
+        gain: f64,
+        /// The most energy the tank holds, J.
+        capacity_j: f64,
+    },
+}
+
+impl DriftCompensation {
+    /// The default tank: the whole drift each update, at most 50 mJ banked.
+    pub const TANK: Self = Self::Tank { gain: 1.0, capacity_j: 0.05 };
+
+    /// Checks the parameters.
+    ///
+    /// # Errors
+    /// [`OutOfRange`] naming `drift gain` (0 to 1) or `drift capacity` (finite, >= 0).
+    pub fn validate(self) -> Result<Self, OutOfRange> {
+        if let Self::Tank { gain, capacity_j } = self {
+            if !(0.0..=1.0).contains(&gain) {
+                return Err(OutOfRange::new("drift gain", gain, "from 0 to 1"));
+            }
+            non_negative("drift capacity", capacity_j)?;
+        }
+        Ok(self)
+    }
+
+    /// A short name with the parameters, as on the command line (`off`, `tank:1:0.05`).
+    #[cfg(feature = "std")]
+    #[must_use]
+    pub fn label(self) -> std::string::String {
+        match self {
+            Self::Off => "off".into(),
+            Self::Tank { gain, capacity_j } => std::format!("tank:{gain}:{capacity_j}"),
+        }
+    }
+}
+
+/// The energy tank's state.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct DriftTank {
+    gain: f64,
+    capacity_j: f64,
+    level_j: f64,
+}
+
+/// What one correction did.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Correction {
+    /// The VE's position after the correction, rad.
+    pub position_rad: f64,
+    /// How far the position moved, rad.
+    pub moved_rad: f64,
+}
+
+impl DriftTank {
+    /// The tank `compensation` describes, or `None` for [`DriftCompensation::Off`].
+    #[must_use]
+    pub fn new(compensation: DriftCompensation) -> Option<Self> {
+        match compensation {
+            DriftCompensation::Off => None,
+            DriftCompensation::Tank { gain, capacity_j } => {
+                Some(Self { gain: gain.clamp(0.0, 1.0), capacity_j: capacity_j.max(0.0), level_j: 0.0 })
+            }
+        }
+    }
+
+    /// Empties the tank (a new run).
+    pub fn reset(&mut self) {
+        self.level_j = 0.0;
+    }
+
+    /// The energy in the tank, J.
+    #[must_use]
+    pub fn level_j(&self) -> f64 {
+        self.level_j
+    }
+
+    /// Credits what the environment dissipated in an update: the work into its port less the
+    /// change of its stored energy, J (negative if the update generated energy).
+    #[inline]
+    pub fn credit(&mut self, work_j: f64, stored_before_j: f64, stored_after_j: f64) {
+        let dissipated = work_j - (stored_after_j - stored_before_j);
+        if dissipated.is_finite() {
+            self.level_j = (self.level_j + dissipated).min(self.capacity_j);
+        }
+    }
+
+    /// Moves `position_rad` towards `target_rad` by the gain, as far as the tank pays for the
+    /// energy the move stores in `environment`.
+    pub fn correct<E: Environment>(
+        &mut self,
+        environment: &E,
+        position_rad: f64,
+        target_rad: f64,
+    ) -> Correction {
+        let unchanged = Correction { position_rad, moved_rad: 0.0 };
+        let step = self.gain * (target_rad - position_rad);
+        if !(step.is_finite() && position_rad.is_finite()) || step == 0.0 {
+            return unchanged;
+        }
+        let before = environment.stored_energy(position_rad);
+        let cost = |fraction: f64| environment.stored_energy(position_rad + fraction * step) - before;
+        let affordable = |c: f64| c <= 0.0 || c <= self.level_j;
+        let fraction = if affordable(cost(1.0)) {
+            1.0
+        } else {
+            // the largest affordable fraction: keep `low` affordable, `high` not
+            let (mut low, mut high) = (0.0, 1.0);
+            for _ in 0..40 {
+                let mid = 0.5 * (low + high);
+                if affordable(cost(mid)) {
+                    low = mid;
+                } else {
+                    high = mid;
+                }
+            }
+            low
+        };
+        if fraction == 0.0 {
+            return unchanged;
+        }
+        let spent = cost(fraction);
+        self.level_j = (self.level_j - spent).min(self.capacity_j);
+        let moved_rad = fraction * step;
+        Correction { position_rad: position_rad + moved_rad, moved_rad }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::ve::VirtualWall;
+
+    fn tank(level_j: f64) -> DriftTank {
+        let mut tank = DriftTank::new(DriftCompensation::TANK).unwrap();
+        tank.credit(level_j, 0.0, 0.0);
+        tank
+    }
+
+    #[test]
+    fn a_correction_into_the_wall_is_made_only_as_far_as_the_tank_pays() {
+        let wall = VirtualWall::paper();
+        let s = wall.surface_rad();
+        // from 5 mrad deep to 13 mrad deep stores 100/2·(0.013² − 0.005²) = 7.2 mJ
+        let mut full = tank(0.01);
+        let moved = full.correct(&wall, s + 0.005, s + 0.013);
+        assert!((moved.position_rad - (s + 0.013)).abs() < 1e-15);
+        assert!((full.level_j() - (0.01 - 0.0072)).abs() < 1e-12, "{}", full.level_j());
+        // with 2 mJ: p² = 0.005² + 2·0.002/100, p = 7.9 mrad, and the tank is empty
+        let mut partial = tank(0.002);
+        let moved = partial.correct(&wall, s + 0.005, s + 0.013);
+        let expected = (0.005_f64.powi(2) + 2.0 * 0.002 / 100.0).sqrt();
+        assert!((moved.position_rad - s - expected).abs() < 1e-9, "{}", moved.position_rad - s);
+        assert!(partial.level_j() >= 0.0 && partial.level_j() < 1e-9);
+        // an empty tank moves nothing into the wall
+        let mut empty = tank(0.0);
+        assert_eq!(empty.correct(&wall, s + 0.005, s + 0.013).moved_rad, 0.0);
+    }
+
+    #[test]
+    fn a_correction_out_of_the_wall_or_in_free_space_is_free_and_refills() {
+        let wall = VirtualWall::paper();
+        let s = wall.surface_rad();
+        let mut t = tank(0.0);
+        let out = t.correct(&wall, s + 0.01, s + 0.004);
+        assert!((out.position_rad - (s + 0.004)).abs() < 1e-15);
+        assert!((t.level_j() - 50.0 * (0.01_f64.powi(2) - 0.004_f64.powi(2))).abs() < 1e-12);
+        let free = t.correct(&wall, s - 0.2, s - 0.1);
+        assert!((free.moved_rad - 0.1).abs() < 1e-15);
+    }
+
+    #[test]
+    fn the_level_is_capped_and_a_gain_moves_a_fraction() {
+        let mut t = DriftTank::new(DriftCompensation::Tank { gain: 0.25, capacity_j: 0.001 }).unwrap();
+        t.credit(1.0, 0.0, 0.0);
+        assert_eq!(t.level_j(), 0.001);
+        t.credit(0.0, 0.0, 0.5); // the dynamics generated 0.5 J: the observer goes negative
+        assert!((t.level_j() + 0.499).abs() < 1e-12);
+        let wall = VirtualWall::paper();
+        let moved = t.correct(&wall, 0.0, 0.4);
+        assert!((moved.moved_rad - 0.1).abs() < 1e-15, "free space: a quarter of the drift");
+        assert_eq!(t.correct(&wall, wall.surface_rad(), f64::NAN).moved_rad, 0.0);
+    }
+
+    #[test]
+    fn validation_names_the_parameter() {
+        for (bad, name) in [
+            (DriftCompensation::Tank { gain: 1.5, capacity_j: 0.1 }, "drift gain"),
+            (DriftCompensation::Tank { gain: f64::NAN, capacity_j: 0.1 }, "drift gain"),
+            (DriftCompensation::Tank { gain: 0.5, capacity_j: -1.0 }, "drift capacity"),
+        ] {
+            assert!(std::format!("{}", bad.validate().unwrap_err()).contains(name));
+        }
+        assert_eq!(DriftTank::new(DriftCompensation::Off), None);
+    }
+}
