@@ -54,6 +54,9 @@ pub enum SweepCommand {
     Stability(StabilityArgs),
     /// The stiffest stable wall for each wall damping (Colgate & Brown's Z-width).
     Zwidth(ZwidthArgs),
+    /// What the hand feels over velocity estimators, drift compensations and b: felt
+    /// stiffness against torque ripple; `--plot` draws the trade-off.
+    Rendering(RenderingArgs),
 }
 
 /// The variables the rate transitions act on.
@@ -250,6 +253,40 @@ pub struct ZwidthArgs {
     /// Impedance, rate ratio and period.
     #[command(flatten)]
     pub rates: RateArgs,
+    /// The parameters every simulating command shares.
+    #[command(flatten)]
+    pub common: ScenarioArgs,
+    /// Output and threads.
+    #[command(flatten)]
+    pub output: SweepOutput,
+}
+
+/// `haptic sweep rendering` options.
+#[derive(Debug, Args)]
+#[command(allow_negative_numbers = true)]
+pub struct RenderingArgs {
+    /// Velocity estimators to compare (comma-separated; replaces `--velocity`).
+    #[arg(
+        long,
+        value_delimiter = ',',
+        value_name = "LIST",
+        default_value = "backward,lowpass:10,lowpass:20,lowpass:50,foaw:32"
+    )]
+    pub estimators: Vec<crate::render::VelocityChoice>,
+    /// Drift compensations to compare (comma-separated; replaces `--drift-compensation`).
+    #[arg(
+        long,
+        value_delimiter = ',',
+        value_name = "LIST",
+        default_value = "off,tank:0.05:0.02,tank:0.1:0.02,tank:0.15:0.02,tank:0.3:0.02,tank:1:0.02"
+    )]
+    pub compensations: Vec<crate::render::DriftChoice>,
+    /// Wave impedance: B or LO:HI:COUNT.
+    #[arg(long, value_name = "B|LO:HI:COUNT")]
+    pub b: Option<String>,
+    /// Scheme and wall.
+    #[command(flatten)]
+    pub model: ModelArgs,
     /// The parameters every simulating command shares.
     #[command(flatten)]
     pub common: ScenarioArgs,

@@ -102,6 +102,31 @@ pub fn line_chart<DB: DrawingBackend>(
     lines: &[Line],
     scale: Scale,
 ) -> Result<(), String> {
+    chart(area, (title, x_label, y_label), lines, scale, false)
+}
+
+/// The same as [`line_chart`], each line's points drawn as dots, unjoined.
+///
+/// # Errors
+/// A drawing failure.
+pub fn scatter_chart<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+    lines: &[Line],
+    scale: Scale,
+) -> Result<(), String> {
+    chart(area, (title, x_label, y_label), lines, scale, true)
+}
+
+fn chart<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    (title, x_label, y_label): (&str, &str, &str),
+    lines: &[Line],
+    scale: Scale,
+    dots: bool,
+) -> Result<(), String> {
     let (log_x, log_y) = match scale {
         Scale::Linear => (false, false),
         Scale::LogY => (false, true),
@@ -128,17 +153,24 @@ pub fn line_chart<DB: DrawingBackend>(
                 .map_err(|e| e.to_string())?;
             for line in lines {
                 let color = line.color;
-                chart
-                    .draw_series(LineSeries::new(
-                        line.points.iter().copied().filter(keep),
-                        color.stroke_width(2),
-                    ))
+                let points = line.points.iter().copied().filter(keep);
+                let drawn = if dots {
+                    chart.draw_series(points.map(|p| Circle::new(p, 5, color.filled())))
+                } else {
+                    chart.draw_series(LineSeries::new(points, color.stroke_width(2)))
+                };
+                drawn
                     .map_err(|e| e.to_string())?
                     .label(line.label.clone())
                     .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2)));
             }
             chart
                 .configure_series_labels()
+                .position(if dots {
+                    SeriesLabelPosition::UpperLeft
+                } else {
+                    SeriesLabelPosition::MiddleRight
+                })
                 .background_style(WHITE.mix(0.85))
                 .border_style(BLACK)
                 .label_font(("sans-serif", 13))

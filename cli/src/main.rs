@@ -33,6 +33,7 @@ fn main() -> ExitCode {
         Command::Analyze(AnalyzeCommand::Impedance(args)) => impedance::impedance(args),
         Command::Sweep(SweepCommand::Stability(args)) => sweep::stability(args),
         Command::Sweep(SweepCommand::Zwidth(args)) => sweep::zwidth(args),
+        Command::Sweep(SweepCommand::Rendering(args)) => sweep::rendering(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

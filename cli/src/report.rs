@@ -15,12 +15,14 @@ pub fn readable(s: &RunSummary, downsample: &str, b: f64, damping: f64) -> Strin
     };
     let _ = writeln!(
         out,
-        "scheme {}: T = {} ms, T_ve = {} ms (n = {}), {params}, VE spring {}",
+        "scheme {}: T = {} ms, T_ve = {} ms (n = {}), {params}, VE spring {}, velocity {}, drift compensation {}",
         s.scheme,
         s.period_s * 1e3,
         s.ve_period_s * 1e3,
         s.n,
-        s.ve_integration
+        s.ve_integration,
+        s.velocity,
+        s.drift_compensation
     );
     let _ = writeln!(
         out,

@@ -6,6 +6,7 @@
 //! `haptic run` uses.
 
 use crate::axis::Axis;
+use crate::render::{DriftChoice, VelocityChoice};
 use crate::scenario::{Resolved, Scenario};
 use crate::simulate::{run_summarized, runner};
 use haptic_driver::analysis::impedance::{Impedance, ImpedanceProbe};
@@ -123,6 +124,52 @@ pub fn stability_map(
         .collect())
 }
 
+/// One point of a rendering sweep.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct RenderingPoint {
+    /// The velocity estimator, as given (the summary has it with its defaults filled in).
+    pub velocity: String,
+    /// The drift compensation, as given.
+    pub drift_compensation: String,
+    /// Wave impedance b, N·m·s/rad.
+    pub b: f64,
+    /// The run's summary.
+    pub summary: RunSummary,
+}
+
+/// `base` run with every velocity estimator × drift compensation × b.
+///
+/// # Errors
+/// A one-line message if any point is not a valid scenario.
+pub fn rendering_map(
+    base: &Scenario,
+    estimators: &[VelocityChoice],
+    compensations: &[DriftChoice],
+    b: &Axis,
+    how: Parallelism,
+) -> Result<Vec<RenderingPoint>, String> {
+    let mut scenarios = Vec::new();
+    for &velocity in estimators {
+        for &drift_compensation in compensations {
+            for &impedance in &b.values {
+                scenarios.push(Scenario { velocity, drift_compensation, b: impedance, ..base.clone() });
+            }
+        }
+    }
+    let resolved = resolve_all(&scenarios)?;
+    let summaries = parallel(&resolved, how, run);
+    Ok(scenarios
+        .iter()
+        .zip(summaries)
+        .map(|(s, summary)| RenderingPoint {
+            velocity: s.velocity.to_string(),
+            drift_compensation: s.drift_compensation.to_string(),
+            b: s.b,
+            summary,
+        })
+        .collect())
+}
+
 /// The Z-width search: the stiffest wall a scheme renders stably, for each wall damping.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ZWidthSearch {
@@ -150,6 +197,10 @@ pub struct ZWidthPoint {
     pub scheme: &'static str,
     /// Where the VE evaluated its spring: `implicit` or `explicit`.
     pub ve_integration: &'static str,
+    /// The velocity estimator.
+    pub velocity: String,
+    /// The drift compensation (wave scheme; `off` for the others).
+    pub drift_compensation: String,
     /// Wall damping D, N·m·s/rad.
     pub wall_damping: f64,
     /// The largest commanded stiffness found stable, N·m/rad (0 if even the lowest is not).
@@ -238,6 +289,11 @@ pub fn z_width(
         ZWidthPoint {
             scheme: scheme.name(),
             ve_integration: integration.name(),
+            velocity: base.velocity.to_string(),
+            drift_compensation: match scheme {
+                SchemeKind::Wave => base.drift_compensation.to_string(),
+                SchemeKind::Conventional | SchemeKind::SingleRate => "off".to_owned(),
+            },
             wall_damping: damping,
             max_stable_stiffness: limit,
             at_search_limit,

@@ -9,11 +9,12 @@
 
 use crate::classify::{classify, StabilityCriteria, Step, Trace};
 use crate::energy::EnergyMinima;
-use crate::scheme::SchemeConfig;
+use crate::scheme::{SchemeConfig, SchemeKind};
 use crate::spectrum::dominant_frequency_hz;
 use crate::telemetry::{RunEnd, TelemetrySink, TickSample, VeSample};
 use crate::ve::{Environment, VirtualWall};
 use std::collections::VecDeque;
+use std::string::String;
 use std::vec::Vec;
 
 /// A run's summary: what `haptic run` prints (and `--json` serializes).
@@ -34,6 +35,11 @@ pub struct RunSummary {
     pub ve_period_s: f64,
     /// Where the VE evaluated its spring: `implicit` or `explicit`.
     pub ve_integration: &'static str,
+    /// The haptic side's velocity estimator, as on the command line (`backward`,
+    /// `lowpass:HZ`, `foaw:WINDOW:NOISE_RAD`).
+    pub velocity: String,
+    /// The wave VE's drift compensation, as on the command line (`off`, `tank:GAIN:CAPACITY_J`).
+    pub drift_compensation: String,
     /// Where the energy and penetration figures the verdict uses come from: `true` (the
     /// device's ground truth, in simulation) or `estimate` (hardware: the energy from the
     /// quantization-aware estimate, the penetration from the measured angle).
@@ -138,6 +144,8 @@ pub struct SummarySink {
     scheme: &'static str,
     n: u32,
     integration: &'static str,
+    velocity: String,
+    drift_compensation: String,
     wall: VirtualWall,
     period_s: f64,
     one_second: usize,
@@ -169,6 +177,11 @@ impl SummarySink {
             scheme: config.kind.name(),
             n: config.effective_n(),
             integration: config.integration.name(),
+            velocity: config.velocity.label(),
+            drift_compensation: match config.kind {
+                SchemeKind::Wave => config.drift.label(),
+                SchemeKind::Conventional | SchemeKind::SingleRate => "off".into(),
+            },
             wall,
             period_s,
             one_second,
@@ -232,6 +245,8 @@ impl SummarySink {
             n: self.n,
             ve_period_s: self.period_s * f64::from(self.n),
             ve_integration: self.integration,
+            velocity: self.velocity.clone(),
+            drift_compensation: self.drift_compensation.clone(),
             basis: if minima.true_j.is_some() { "true" } else { "estimate" },
             max_penetration_rad: self.max_penetration_rad,
             final_penetration_rad,

@@ -1,10 +1,12 @@
 //! `haptic sweep stability` and `haptic sweep zwidth`.
 
 use super::Failure;
-use crate::args::{StabilityArgs, SweepOutput, ZwidthArgs};
+use crate::args::{RenderingArgs, StabilityArgs, SweepOutput, ZwidthArgs};
 use crate::axis::{self, Axis};
-use crate::figures::{heat_map, is_figure, line_chart, render, Cell, Figure, Line, Scale, PALETTE};
-use crate::sweep::{stability_map, z_width, MapPoint, Parallelism, ZWidthPoint, ZWidthSearch};
+use crate::figures::{
+    heat_map, is_figure, line_chart, render, scatter_chart, Cell, Figure, Line, Scale, PALETTE,
+};
+use crate::sweep::{rendering_map, stability_map, z_width, MapPoint, Parallelism, ZWidthPoint, ZWidthSearch};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::fmt::Write as _;
@@ -68,14 +70,16 @@ pub fn stability(args: &StabilityArgs) -> Result<(), Failure> {
     }
     let points = stability_map(&base, &period, &n, &b, how).map_err(bad)?;
     let mut csv = String::from(
-        "period_s,n,b,stable,verdict,residual_oscillation_rad,max_penetration_rad,steady_penetration_rad,felt_stiffness_nm_per_rad,torque_ripple_sd_nm,saturated_fraction,device_energy_min_j,device_energy_estimate_min_j,device_energy_true_min_j,position_drift_rad,drift_rate_rad_s\n",
+        "velocity,drift_compensation,period_s,n,b,stable,verdict,residual_oscillation_rad,max_penetration_rad,steady_penetration_rad,felt_stiffness_nm_per_rad,torque_ripple_sd_nm,saturated_fraction,device_energy_min_j,device_energy_estimate_min_j,device_energy_true_min_j,position_drift_rad,drift_rate_rad_s\n",
     );
     let cell = |x: Option<f64>| x.map_or_else(String::new, |x| x.to_string());
     for p in &points {
         let s = &p.summary;
         let _ = writeln!(
             csv,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            s.velocity,
+            s.drift_compensation,
             p.period_s,
             p.n,
             p.b,
@@ -223,6 +227,104 @@ pub fn zwidth(args: &ZwidthArgs) -> Result<(), Failure> {
                     (Some(felt), Some(k)) => format!("{felt:.1} (at K = {k:.1})"),
                     _ => "—".to_owned(),
                 }
+            );
+        }
+    }
+    Ok(())
+}
+
+/// The rendering trade-off: torque ripple against felt stiffness, one line per velocity
+/// estimator (and b), through the drift compensations in the order given.
+struct RenderingFigure {
+    title: String,
+    lines: Vec<Line>,
+}
+
+impl Figure for RenderingFigure {
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
+        scatter_chart(
+            root,
+            &self.title,
+            "felt stiffness (N·m/rad)",
+            "torque ripple SD in steady contact (N·m; 1e-4: none)",
+            &self.lines,
+            Scale::LogY,
+        )
+    }
+}
+
+/// Runs the rendering sweep.
+///
+/// # Errors
+/// [`Failure::BadInput`] for an invalid list, axis or parameter.
+pub fn rendering(args: &RenderingArgs) -> Result<(), Failure> {
+    let how = check_output(&args.output)?;
+    if args.common.velocity.is_some() || args.common.drift_compensation.is_some() {
+        return Err(bad("sweep rendering takes --estimators and --compensations (lists), not --velocity or --drift-compensation"));
+    }
+    if args.estimators.is_empty() || args.compensations.is_empty() {
+        return Err(bad("estimators and compensations must each name at least one"));
+    }
+    let mut base = args.common.scenario().map_err(bad)?;
+    args.model.apply(&mut base);
+    let b = match &args.b {
+        Some(text) => axis::parse("b", text).map_err(bad)?,
+        None => Axis { name: "b", values: vec![base.b] },
+    };
+    let points = rendering_map(&base, &args.estimators, &args.compensations, &b, how).map_err(bad)?;
+    write(&args.output.out, &super::table(&points)?)?;
+    if let Some(path) = &args.output.plot {
+        let mut lines = Vec::new();
+        for (k, estimator) in args.estimators.iter().enumerate() {
+            for (j, &impedance) in b.values.iter().enumerate() {
+                let label = estimator.to_string();
+                lines.push(Line {
+                    label: if b.values.len() > 1 {
+                        format!("{label}, b = {impedance}")
+                    } else {
+                        label.clone()
+                    },
+                    color: PALETTE[(k * b.values.len() + j) % PALETTE.len()],
+                    points: points
+                        .iter()
+                        .filter(|p| p.b == impedance && p.velocity == label && p.summary.stable)
+                        .filter_map(|p| {
+                            Some((
+                                p.summary.felt_stiffness_nm_per_rad?,
+                                p.summary.torque_ripple_sd_nm.max(1e-4),
+                            ))
+                        })
+                        .collect(),
+                });
+            }
+        }
+        let title = format!(
+            "{} scheme, K = {} N·m/rad, {} s: what the hand feels, each drift compensation (stable runs in contact)",
+            base.scheme.name(),
+            base.wall.stiffness_nm_per_rad,
+            base.duration_s,
+        );
+        render(path, (1200, 800), &RenderingFigure { title, lines }).map_err(Failure::Failed)?;
+    }
+    if args.output.json {
+        println!("{}", serde_json::to_string_pretty(&points).map_err(|e| Failure::Failed(e.to_string()))?);
+    } else {
+        println!(
+            "{:<22} {:<16} {:>5} {:<12} {:>9} {:>9} {:>9} {:>10}",
+            "velocity", "compensation", "b", "verdict", "felt", "ripple", "drift", "E_true min"
+        );
+        for p in &points {
+            let s = &p.summary;
+            println!(
+                "{:<22} {:<16} {:>5} {:<12} {:>9} {:>9.4} {:>8.3}m {:>10}",
+                p.velocity,
+                p.drift_compensation,
+                p.b,
+                s.verdict,
+                s.felt_stiffness_nm_per_rad.map_or_else(|| "—".to_owned(), |k| format!("{k:.1}")),
+                s.torque_ripple_sd_nm,
+                s.position_drift_rad * 1e3,
+                s.device_energy_true_min_j.map_or_else(|| "—".to_owned(), |e| format!("{:.4}", e)),
             );
         }
     }

@@ -1,0 +1,140 @@
+//! The wall rendered as well as single rate: the shipped best configuration
+//! (`examples/best-wall.toml`: a 20 Hz low-passed velocity and the drift compensation's
+//! energy tank) against the targets, at 5 s and 60 s, at n = 50 and 100, K = 100 and 1 000,
+//! with 100 ms of delay and with 20 % loss; and what each of its two parts does.
+
+use haptic_cli::render::{DriftChoice, VelocityChoice};
+use haptic_cli::scenario::Scenario;
+use haptic_driver::drift::DriftCompensation;
+use haptic_driver::summary::RunSummary;
+use haptic_tests::summarize;
+use std::path::Path;
+
+fn best(edit: impl FnOnce(&mut Scenario)) -> Scenario {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/best-wall.toml");
+    let mut scenario = haptic_cli::args::load_scenario(&path).expect("the example loads");
+    edit(&mut scenario);
+    scenario
+}
+
+/// What keeps a run from the targets, if anything: it must be stable, feel at least
+/// `min_felt`, not buzz (ripple SD <= 0.01 N·m), not drift (< 1 mrad), and the device must
+/// never be active (in truth, and by the hardware estimate within 1 mJ).
+fn shortfall(s: &RunSummary, min_felt: f64) -> Option<String> {
+    let felt = s.felt_stiffness_nm_per_rad.unwrap_or(0.0);
+    let true_min = s.device_energy_true_min_j.unwrap_or(f64::NAN);
+    [
+        (s.verdict != "stable", format!("verdict {}", s.verdict)),
+        (felt < min_felt, format!("felt {felt} < {min_felt}")),
+        (s.torque_ripple_sd_nm > 0.01, format!("ripple SD {}", s.torque_ripple_sd_nm)),
+        (s.position_drift_rad.abs() >= 1e-3, format!("drift {}", s.position_drift_rad)),
+        (!(true_min >= -1e-9), format!("the device gave out {true_min} J")),
+        (s.device_energy_estimate_min_j < -1e-3, format!("estimate {}", s.device_energy_estimate_min_j)),
+    ]
+    .into_iter()
+    .filter_map(|(failed, what)| failed.then_some(what))
+    .reduce(|a, b| format!("{a}; {b}"))
+}
+
+fn meets_the_targets(name: &str, s: &RunSummary, min_felt: f64) {
+    if let Some(what) = shortfall(s, min_felt) {
+        panic!("{name}: {what}");
+    }
+}
+
+#[test]
+fn the_best_configuration_meets_the_targets_at_k_100_and_1000_at_5_and_60_s() {
+    for duration_s in [5.0, 60.0] {
+        for (stiffness, min_felt) in [(100.0, 90.0), (1000.0, 500.0)] {
+            let s = summarize(&best(|s| {
+                s.duration_s = duration_s;
+                s.wall.stiffness_nm_per_rad = stiffness;
+            }));
+            meets_the_targets(&format!("K = {stiffness}, {duration_s} s"), &s, min_felt);
+        }
+    }
+}
+
+#[test]
+fn the_best_configuration_meets_the_targets_at_n_100() {
+    for duration_s in [5.0, 60.0] {
+        let s = summarize(&best(|s| {
+            s.n = 100;
+            s.duration_s = duration_s;
+        }));
+        meets_the_targets(&format!("n = 100, {duration_s} s"), &s, 90.0);
+    }
+}
+
+/// With 100 ms each way the wave loop takes longer than 5 s to settle (the README says so);
+/// once it has, the wall is as stiff as without delay.
+#[test]
+fn the_best_configuration_meets_the_targets_with_100_ms_of_delay_once_settled() {
+    let s = summarize(&best(|s| {
+        s.link.delay_ms = 100.0;
+        s.duration_s = 60.0;
+    }));
+    meets_the_targets("100 ms delay, 60 s", &s, 90.0);
+}
+
+/// 20 % loss each way, ten seeds, 5 s. The loss rules' hold bridges four missing `v_r` in a
+/// row; a longer gap leaves zero and the handle sinks about `f·T_ve/b` per empty VE period,
+/// further than the tank can pay to follow (the README: 6 of 10 seeds meet the targets, 3 go
+/// through the wall). Without compensation none of the ten meets them.
+#[test]
+fn with_20_percent_loss_the_compensation_meets_the_targets_on_most_seeds() {
+    let count = |drift: DriftCompensation| {
+        (0..10)
+            .filter(|&seed| {
+                let s = summarize(&best(|s| {
+                    s.link.loss = 0.2;
+                    s.seed = seed;
+                    s.drift_compensation = DriftChoice(drift);
+                }));
+                assert!(s.lost_up > 10 && s.lost_down > 10, "{s:#?}");
+                assert!(s.device_energy_true_min_j.unwrap() >= -1e-9, "seed {seed}: {s:#?}");
+                shortfall(&s, 90.0).is_none()
+            })
+            .count()
+    };
+    let DriftChoice(compensation) = best(|_| {}).drift_compensation;
+    let (with, without) = (count(compensation), count(DriftCompensation::Off));
+    assert!(with >= 6, "{with} of 10 seeds");
+    assert_eq!(without, 0);
+}
+
+/// Without the compensation the low-passed wall is quiet but as soft as the paper's (the
+/// drift); without the low-pass the compensated wall at K = 1 000 buzzes (one count is
+/// K·q = 0.16 N·m, and b times a backward difference of it is 0.24 N·m).
+#[test]
+fn each_half_of_the_best_configuration_does_its_own_job() {
+    let uncompensated = summarize(&best(|s| s.drift_compensation = DriftChoice(DriftCompensation::Off)));
+    assert!(uncompensated.torque_ripple_sd_nm < 1e-3, "{uncompensated:#?}");
+    assert!(uncompensated.felt_stiffness_nm_per_rad.unwrap() < 50.0, "{uncompensated:#?}");
+    assert!(uncompensated.position_drift_rad < -5e-3, "{uncompensated:#?}");
+
+    let unfiltered = summarize(&best(|s| {
+        s.velocity = VelocityChoice::Backward;
+        s.wall.stiffness_nm_per_rad = 1000.0;
+    }));
+    assert!(unfiltered.felt_stiffness_nm_per_rad.unwrap() > 500.0, "{unfiltered:#?}");
+    assert!(unfiltered.torque_ripple_sd_nm > 0.03, "{unfiltered:#?}");
+}
+
+/// The estimate's lag in the `b·ẋ` term: at b = 3 the adaptive window (32 periods) cannot
+/// follow the handle's 250 Hz oscillation, and the motor saturates; the backward difference
+/// buzzes without saturating, and the 20 Hz low-pass is quiet. The energy the sampled
+/// estimate and the zero-order hold generate unseen by the wave identity (the ledger's hold
+/// term) is largest for the adaptive window.
+#[test]
+fn a_lagging_estimate_at_a_large_b_oscillates_and_generates_energy_the_wave_identity_does_not_see() {
+    let at = |velocity: &str| {
+        summarize(&Scenario { b: 3.0, velocity: velocity.parse().unwrap(), ..Scenario::default() })
+    };
+    let (backward, lowpass, foaw) = (at("backward"), at("lowpass:20"), at("foaw:32"));
+    assert_eq!(foaw.verdict, "saturated", "{foaw:#?}");
+    assert!(backward.stable && lowpass.stable, "{backward:#?} {lowpass:#?}");
+    assert!(lowpass.torque_ripple_sd_nm < 1e-3 && backward.torque_ripple_sd_nm > 0.1);
+    assert!(foaw.hold_energy_final_j < 2.0 * backward.hold_energy_final_j, "{foaw:#?} {backward:#?}");
+    assert!(lowpass.hold_energy_final_j > 0.5 * backward.hold_energy_final_j, "{lowpass:#?}");
+}
