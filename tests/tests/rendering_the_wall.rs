@@ -28,7 +28,7 @@ fn shortfall(s: &RunSummary, min_felt: f64) -> Option<String> {
         (felt < min_felt, format!("felt {felt} < {min_felt}")),
         (s.torque_ripple_sd_nm > 0.01, format!("ripple SD {}", s.torque_ripple_sd_nm)),
         (s.position_drift_rad.abs() >= 1e-3, format!("drift {}", s.position_drift_rad)),
-        (!(true_min >= -1e-9), format!("the device gave out {true_min} J")),
+        (true_min.is_nan() || true_min < -1e-9, format!("the device gave out {true_min} J")),
         (s.device_energy_estimate_min_j < -1e-3, format!("estimate {}", s.device_energy_estimate_min_j)),
     ]
     .into_iter()
