@@ -233,17 +233,18 @@ fn zwidth_reports_commanded_and_felt_stiffness_on_both_integrations() {
     let mut lines = text.lines();
     assert_eq!(
         lines.next(),
-        Some("scheme,ve_integration,wall_damping,max_stable_stiffness,at_search_limit,max_felt_stiffness,commanded_at_max_felt")
+        Some("scheme,ve_integration,velocity,drift_compensation,wall_damping,max_stable_stiffness,at_search_limit,max_felt_stiffness,commanded_at_max_felt")
     );
     let rows: Vec<Vec<String>> = lines.map(|l| l.split(',').map(str::to_owned).collect()).collect();
     assert_eq!(rows.len(), 8, "2 schemes × 2 integrations × 2 dampings");
     let number = |row: &[String], column: usize| row[column].parse::<f64>().unwrap();
     for row in &rows {
-        let (k_max, felt, at) = (number(row, 3), number(row, 5), number(row, 6));
+        assert_eq!((row[2].as_str(), row[3].as_str()), ("backward", "off"), "{row:?}");
+        let (k_max, felt, at) = (number(row, 5), number(row, 7), number(row, 8));
         assert!(at <= k_max * (1.0 + 1e-9) && felt > 0.0, "{row:?}");
         match (row[0].as_str(), row[1].as_str()) {
             ("wave", "implicit") => {
-                assert_eq!(row[4], "true", "{row:?}");
+                assert_eq!(row[6], "true", "{row:?}");
                 assert!(felt < 80.0, "stable to 1e4 commanded, felt {felt}: {row:?}");
             }
             ("wave", "explicit") => assert!(k_max < 100.0, "{row:?}"),
@@ -252,6 +253,25 @@ fn zwidth_reports_commanded_and_felt_stiffness_on_both_integrations() {
         }
     }
     assert!(std::fs::read_to_string(&fig).unwrap().contains("<svg"));
+    // with drift compensation and the low-passed velocity the wall is felt as commanded, up to
+    // the encoder's resolution
+    let best = haptic(&[
+        "sweep",
+        "zwidth",
+        "--config",
+        concat!(env!("CARGO_MANIFEST_DIR"), "/../examples/best-wall.toml"),
+        "--ve-integration",
+        "implicit",
+        "--wall-damping",
+        "0.5",
+        "--out",
+        csv.to_str().unwrap(),
+    ]);
+    assert!(best.status.success(), "{}", String::from_utf8_lossy(&best.stderr));
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let row: Vec<&str> = text.lines().nth(1).unwrap().split(',').collect();
+    assert_eq!((row[2], row[3]), ("lowpass:20", "tank:0.15:0.02"), "{row:?}");
+    assert!(row[7].parse::<f64>().unwrap() > 1000.0, "{row:?}");
 }
 
 /// The single-rate reference renders the commanded spring; the wave scheme a softer one at
@@ -296,6 +316,48 @@ fn the_rendered_impedance_is_the_commanded_wall_at_single_rate_and_softer_with_w
     assert!(std::fs::read(&fig).unwrap().starts_with(b"\x89PNG"));
 }
 
+/// The rendering sweep: every estimator × compensation, the figures the run reports, and the
+/// trade-off it exists to show (at K = 1 000: without compensation the wall is soft, with it
+/// stiff; the backward difference then buzzes, the low-pass does not).
+#[test]
+fn the_rendering_sweep_shows_what_each_option_does() {
+    let (csv, fig) = (scratch().join("rendering.csv"), scratch().join("rendering.png"));
+    let args = [
+        "sweep",
+        "rendering",
+        "--stiffness",
+        "1000",
+        "--estimators",
+        "backward,lowpass:20",
+        "--compensations",
+        "off,tank:0.15:0.02",
+        "--out",
+        csv.to_str().unwrap(),
+        "--plot",
+        fig.to_str().unwrap(),
+        "--json",
+    ];
+    let points = json(&args);
+    let points = points.as_array().unwrap();
+    assert_eq!(points.len(), 4);
+    let at = |velocity: &str, drift: &str| {
+        let p =
+            points.iter().find(|p| p["velocity"] == velocity && p["drift_compensation"] == drift).unwrap();
+        let s = &p["summary"];
+        assert_eq!(s["verdict"], "stable", "{p}");
+        (s["felt_stiffness_nm_per_rad"].as_f64().unwrap(), s["torque_ripple_sd_nm"].as_f64().unwrap())
+    };
+    let (soft, _) = at("backward", "off");
+    let (stiff_buzzing, buzz) = at("backward", "tank:0.15:0.02");
+    let (stiff_quiet, quiet) = at("lowpass:20", "tank:0.15:0.02");
+    assert!(soft < 100.0 && stiff_buzzing > 500.0 && stiff_quiet > 500.0, "{points:?}");
+    assert!(buzz > 0.03 && quiet < 0.01, "{buzz} {quiet}");
+    let text = std::fs::read_to_string(&csv).unwrap();
+    assert!(text.starts_with("velocity,drift_compensation,b,summary.scheme"), "{text}");
+    assert_eq!(text.lines().count(), 5);
+    assert!(std::fs::read(&fig).unwrap().starts_with(b"\x89PNG"));
+}
+
 #[test]
 fn bad_analysis_and_sweep_input_exits_2_with_one_line() {
     let out_csv = scratch().join("bad.csv");
@@ -334,6 +396,11 @@ fn bad_analysis_and_sweep_input_exits_2_with_one_line() {
         vec!["sweep", "stability", "--b", "1", "--out", out, "--plot", "map.jpg"],
         vec!["sweep", "zwidth", "--wall-damping", "2:1:3", "--out", out],
         vec!["sweep", "zwidth", "--min-stiffness", "10", "--max-stiffness", "5", "--out", out],
+        vec!["sweep", "rendering", "--velocity", "lowpass:20", "--out", out],
+        vec!["sweep", "rendering", "--estimators", "lowpass:0", "--out", out],
+        vec!["sweep", "rendering", "--compensations", "tank:2", "--out", out],
+        vec!["sweep", "rendering", "--b", "0:1:3", "--out", out],
+        vec!["sweep", "stability", "--velocity", "foaw:500", "--out", out],
     ] {
         let result = haptic(&args);
         let stderr = String::from_utf8_lossy(&result.stderr);

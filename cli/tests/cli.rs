@@ -137,6 +137,17 @@ fn bad_parameters_exit_2_naming_the_parameter() {
         (&["run", "--rt-priority", "120"], "rt-priority = 120"),
         (&["run", "--rt-priority", "-1"], "--rt-priority"),
         (&["run", "--cpu", "fast"], "--cpu"),
+        (&["run", "--velocity", "lowpass:0"], "velocity cutoff = 0"),
+        (&["run", "--velocity", "lowpass:-5"], "velocity cutoff"),
+        (&["run", "--velocity", "lowpass"], "--velocity"),
+        (&["run", "--velocity", "foaw:0"], "velocity window = 0"),
+        (&["run", "--velocity", "foaw:129"], "velocity window = 129"),
+        (&["run", "--velocity", "foaw:8:-1"], "velocity noise"),
+        (&["run", "--velocity", "kalman"], "--velocity"),
+        (&["run", "--drift-compensation", "tank:1.5"], "drift gain = 1.5"),
+        (&["run", "--drift-compensation", "tank:0.5:-1"], "drift capacity = -1"),
+        (&["run", "--drift-compensation", "tank:nan"], "drift gain"),
+        (&["run", "--drift-compensation", "on"], "--drift-compensation"),
     ] {
         assert_bad_input(args, name);
     }

@@ -67,8 +67,10 @@ fn a_recorded_run_reads_back_as_the_run() {
 /// summary sink and one classification for live runs and recordings.
 #[test]
 fn a_recording_is_judged_as_its_run_was() {
-    let cases: [(&str, &[&str]); 5] = [
+    let best = concat!(env!("CARGO_MANIFEST_DIR"), "/../examples/best-wall.toml");
+    let cases: [(&str, &[&str]); 6] = [
         ("judged-wave.mcap", &["--duration", "3"]),
+        ("judged-best.mcap", &["--duration", "3", "--config", best]),
         ("judged-first.mcap", &["--duration", "12", "--downsample", "first"]),
         ("judged-conventional.mcap", &["--duration", "3", "--scheme", "conventional"]),
         ("judged-saturated.mcap", &["--duration", "2", "--b", "10"]),
@@ -91,7 +93,61 @@ fn a_recording_is_judged_as_its_run_was() {
         assert_eq!(judged, run, "{name}");
         verdicts.push(run["verdict"].as_str().unwrap().to_owned());
     }
-    assert_eq!(verdicts, ["stable", "through-wall", "oscillating", "saturated", "stable"]);
+    assert_eq!(verdicts, ["stable", "stable", "through-wall", "oscillating", "saturated", "stable"]);
+}
+
+/// With drift compensation `/ve` carries the tank and the corrections, bit for bit as the run
+/// computed them, and every path the shipped Foxglove layout plots is a field the recording
+/// has.
+#[test]
+fn a_compensated_run_records_its_tank_and_the_layout_plots_only_recorded_fields() {
+    let extra = ["--duration", "2", "--velocity", "lowpass:20", "--drift-compensation", "tank:0.15:0.02"];
+    let (path, summary) = record("compensated.mcap", &extra);
+    assert_eq!(summary["velocity"], "lowpass:20");
+    assert_eq!(summary["drift_compensation"], "tank:0.15:0.02");
+    let recording = Recording::open(&path).unwrap();
+    let scenario = Scenario {
+        duration_s: 2.0,
+        velocity: "lowpass:20".parse().unwrap(),
+        drift_compensation: "tank:0.15:0.02".parse().unwrap(),
+        ..Scenario::default()
+    };
+    let experiment = simulate(&scenario.resolve().unwrap()).unwrap();
+    let ves: Vec<_> = recording.topic("/ve").collect();
+    assert_eq!(ves.len(), experiment.recording.ve.len());
+    let mut corrected = 0;
+    for (message, sample) in ves.iter().zip(&experiment.recording.ve) {
+        let field = |key: &str| message.value[key].as_f64().unwrap().to_bits();
+        assert_eq!(field("tank_j"), sample.ve.tank_j.unwrap().to_bits());
+        assert_eq!(field("correction_rad"), sample.ve.correction_rad.to_bits());
+        assert_eq!(field("stored_j"), sample.ve.stored_j.to_bits());
+        corrected += usize::from(sample.ve.correction_rad != 0.0);
+    }
+    assert!(corrected > 10, "{corrected} corrections");
+    let handles: Vec<_> = recording.topic("/handle").collect();
+    for (message, tick) in handles.iter().zip(&experiment.recording.ticks) {
+        assert_eq!(
+            message.value["velocity_rad_s"].as_f64().unwrap().to_bits(),
+            tick.velocity_rad_s.to_bits()
+        );
+    }
+    // every plotted path, `/topic.field`, is a number in the messages of its topic
+    let layout: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../foxglove/haptic-layout.json"))
+            .unwrap(),
+    )
+    .unwrap();
+    let mut plotted = 0;
+    for (panel, config) in layout["configById"].as_object().unwrap() {
+        for path in config["paths"].as_array().into_iter().flatten() {
+            let value = path["value"].as_str().unwrap();
+            let (topic, field) = value.split_once('.').unwrap();
+            let first = recording.topic(topic).next().unwrap_or_else(|| panic!("{panel}: no {topic}"));
+            assert!(first.value[field].is_number(), "{panel}: {value} is not in {topic}: {}", first.value);
+            plotted += 1;
+        }
+    }
+    assert!(plotted >= 15, "{plotted} paths");
 }
 
 #[test]

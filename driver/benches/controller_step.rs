@@ -1,12 +1,19 @@
-//! The cost of one control step of each haptic half alone (no device, no VE work).
+//! The cost of one control step of each haptic half alone (no device, no VE work), with each
+//! velocity estimator; and of one VE update of the wave scheme, with and without the drift
+//! compensation's tank.
 //!
-//! Target: under 20 ns for the wave scheme's haptic half.
+//! Target: under 20 ns for the wave scheme's haptic half with every estimator. The adaptive
+//! window is measured at its worst: on a smooth ramp every sample fits the line, so each step
+//! scans the whole window.
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
+use haptic_driver::drift::DriftCompensation;
 use haptic_driver::rate::{DownsampleRule, RateRatio};
 use haptic_driver::scheme::conventional::{ForceSample, PowerHaptic};
-use haptic_driver::scheme::wave::{DownWave, WaveHaptic};
-use haptic_driver::scheme::{HapticHalf, Port};
+use haptic_driver::scheme::wave::{DownWave, UpWave, WaveHaptic, WaveVe};
+use haptic_driver::scheme::{HapticHalf, Port, VeHalf};
+use haptic_driver::ve::VirtualWall;
+use haptic_driver::velocity::VelocityFilter;
 use haptic_driver::wave::WaveImpedance;
 
 /// An answer carrying `value`.
@@ -57,7 +64,39 @@ fn controller_step(c: &mut Criterion) {
     step(c, "wave_haptic_step_mean", WaveHaptic::new(b, 1e-3, n, DownsampleRule::Mean));
     step(c, "wave_haptic_step_first", WaveHaptic::new(b, 1e-3, n, DownsampleRule::First));
     step(c, "conventional_haptic_step", PowerHaptic::new(1e-3, n, DownsampleRule::First, 2.0));
+    let wave = WaveHaptic::new(b, 1e-3, n, DownsampleRule::Mean);
+    let count = core::f64::consts::TAU / 40_000.0;
+    for (name, filter) in [
+        ("wave_haptic_step_lowpass20", VelocityFilter::LowPass { cutoff_hz: 20.0 }),
+        ("wave_haptic_step_foaw32", VelocityFilter::Foaw { max_window: 32, noise_rad: count }),
+        ("wave_haptic_step_foaw128", VelocityFilter::Foaw { max_window: 128, noise_rad: count }),
+    ] {
+        step(c, name, wave.with_velocity(filter));
+    }
 }
 
-criterion_group!(benches, controller_step);
+fn ve_update(c: &mut Criterion) {
+    let b = WaveImpedance::new(1.5).expect("valid");
+    let wall = VirtualWall::paper();
+    for (name, drift) in [
+        ("wave_ve_update", DriftCompensation::Off),
+        ("wave_ve_update_tank", DriftCompensation::Tank { gain: 0.15, capacity_j: 0.02 }),
+    ] {
+        let mut ve = WaveVe::new(b, 0.05, wall).with_drift_compensation(drift);
+        ve.start(wall.surface_rad());
+        let (mut seq, mut sum) = (0, 0.0);
+        c.bench_function(name, |bench| {
+            bench.iter(|| {
+                // pressing in with a handle a little deeper than the VE: the tank pays a correction
+                let u = black_box(0.3);
+                sum += u;
+                seq += 1;
+                let up = UpWave { u, seq, sum, position_rad: wall.surface_rad() + black_box(0.006) };
+                black_box(ve.step(up))
+            });
+        });
+    }
+}
+
+criterion_group!(benches, controller_step, ve_update);
 criterion_main!(benches);

@@ -134,7 +134,8 @@ enum Filter {
 struct Window {
     max_window: usize,
     noise_rad: f64,
-    period_s: f64,
+    /// `1/(w·T)` for each window length `w` (index 0 unused).
+    inverse_runs: [f64; FOAW_CAPACITY + 1],
     angles: [f64; FOAW_CAPACITY + 1],
     newest: usize,
     filled: usize,
@@ -154,7 +155,7 @@ impl VelocityEstimator {
             VelocityFilter::Foaw { max_window, noise_rad } => Filter::Foaw(Window {
                 max_window: (max_window as usize).clamp(1, FOAW_CAPACITY),
                 noise_rad: noise_rad.max(0.0),
-                period_s,
+                inverse_runs: core::array::from_fn(|w| 1.0 / (w.max(1) as f64 * period_s)),
                 angles: [0.0; FOAW_CAPACITY + 1],
                 newest: 0,
                 filled: 1,
@@ -207,14 +208,14 @@ impl Window {
         for w in 1..=longest {
             index = if index == 0 { len - 1 } else { index - 1 };
             let rise = position_rad - self.angles[index];
-            let run = w as f64 * self.period_s;
-            let slope = rise / run;
+            let inverse_run = self.inverse_runs[w];
+            let slope = rise * inverse_run;
             if slope < low || slope > high {
                 break;
             }
             best = slope;
-            low = low.max((rise - self.noise_rad) / run);
-            high = high.min((rise + self.noise_rad) / run);
+            low = low.max((rise - self.noise_rad) * inverse_run);
+            high = high.min((rise + self.noise_rad) * inverse_run);
         }
         best
     }

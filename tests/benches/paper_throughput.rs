@@ -13,6 +13,12 @@ use haptic_tests::paper_with;
 use std::collections::BTreeMap;
 use std::sync::atomic::AtomicBool;
 
+/// `examples/best-wall.toml`: low-passed velocity and drift compensation.
+fn best_wall() -> haptic_cli::scenario::Scenario {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/best-wall.toml");
+    haptic_cli::args::load_scenario(&path).expect("the example loads")
+}
+
 fn paper_experiment(c: &mut Criterion) {
     let mut group = c.benchmark_group("paper_experiment_5s");
     let cases = [
@@ -20,6 +26,7 @@ fn paper_experiment(c: &mut Criterion) {
         ("wave_first", paper_with(SchemeKind::Wave, |s| s.downsample = DownsampleRule::First)),
         ("conventional_b2", paper_with(SchemeKind::Conventional, |s| s.damping_nms_per_rad = 2.0)),
         ("single_rate", paper_with(SchemeKind::SingleRate, |_| {})),
+        ("wave_best_wall", best_wall()),
     ];
     for (name, scenario) in cases {
         let resolved = scenario.resolve().expect("valid scenario");
