@@ -46,6 +46,38 @@ impl VelocityChoice {
     }
 }
 
+/// Splits `KIND[:A[:B]]` into the kind and up to two fields.
+fn fields(text: &str) -> Result<(&str, Option<&str>, Option<&str>), String> {
+    let mut fields = text.split(':');
+    let kind = fields.next().unwrap_or_default();
+    let (first, second) = (fields.next(), fields.next());
+    if fields.next().is_some() {
+        return Err(format!("too many fields in '{text}'"));
+    }
+    Ok((kind, first, second))
+}
+
+/// Reads and writes a type as its command-line text in TOML and JSON.
+macro_rules! as_text {
+    ($type:ty) => {
+        impl TryFrom<String> for $type {
+            type Error = String;
+            fn try_from(text: String) -> Result<Self, String> {
+                text.parse()
+            }
+        }
+
+        impl From<$type> for String {
+            fn from(choice: $type) -> Self {
+                choice.to_string()
+            }
+        }
+    };
+}
+
+as_text!(VelocityChoice);
+as_text!(DriftChoice);
+
 /// Parses the `:`-separated number `field` of `text`, naming `what` if it is not one.
 fn number<T: FromStr>(field: Option<&str>, what: &str, text: &str) -> Result<Option<T>, String> {
     field.map(|f| f.parse().map_err(|_| format!("'{f}' in '{text}' is not {what}"))).transpose()
@@ -54,12 +86,7 @@ fn number<T: FromStr>(field: Option<&str>, what: &str, text: &str) -> Result<Opt
 impl FromStr for VelocityChoice {
     type Err = String;
     fn from_str(text: &str) -> Result<Self, String> {
-        let mut fields = text.split(':');
-        let kind = fields.next().unwrap_or_default();
-        let (first, second) = (fields.next(), fields.next());
-        if fields.next().is_some() {
-            return Err(format!("too many fields in '{text}'"));
-        }
+        let (kind, first, second) = fields(text)?;
         let choice = match kind {
             "backward" if first.is_none() => Self::Backward,
             "lowpass" => Self::LowPass(
@@ -93,19 +120,6 @@ impl fmt::Display for VelocityChoice {
     }
 }
 
-impl TryFrom<String> for VelocityChoice {
-    type Error = String;
-    fn try_from(text: String) -> Result<Self, String> {
-        text.parse()
-    }
-}
-
-impl From<VelocityChoice> for String {
-    fn from(choice: VelocityChoice) -> Self {
-        choice.to_string()
-    }
-}
-
 /// The drift compensation: `off` or `tank[:GAIN[:CAPACITY_J]]`.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(try_from = "String", into = "String")]
@@ -114,12 +128,7 @@ pub struct DriftChoice(pub DriftCompensation);
 impl FromStr for DriftChoice {
     type Err = String;
     fn from_str(text: &str) -> Result<Self, String> {
-        let mut fields = text.split(':');
-        let kind = fields.next().unwrap_or_default();
-        let (first, second) = (fields.next(), fields.next());
-        if fields.next().is_some() {
-            return Err(format!("too many fields in '{text}'"));
-        }
+        let (kind, first, second) = fields(text)?;
         match kind {
             "off" if first.is_none() => Ok(Self(DriftCompensation::Off)),
             "tank" => {
@@ -139,19 +148,6 @@ impl FromStr for DriftChoice {
 impl fmt::Display for DriftChoice {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         f.write_str(&self.0.label())
-    }
-}
-
-impl TryFrom<String> for DriftChoice {
-    type Error = String;
-    fn try_from(text: String) -> Result<Self, String> {
-        text.parse()
-    }
-}
-
-impl From<DriftChoice> for String {
-    fn from(choice: DriftChoice) -> Self {
-        choice.to_string()
     }
 }
 

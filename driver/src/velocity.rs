@@ -21,17 +21,28 @@
 //!
 //! # What the wave identity then guarantees
 //! The haptic side's identity `ẋ·f = (u_l² − v_l²)/2` holds for the velocity *estimate* `ẋ`:
-//! the channel and the VE see exactly the energy `Σ ẋ·f·T`. What the device delivers to the
-//! hand is `Σ f·Δθ` over the true motion. The two agree over time only to the extent that
-//! `Σ ẋ·T` follows the angle: for the backward difference it telescopes to the measured
-//! angle exactly (only quantization separates them, the energy ledger's "measured" vs
-//! "true"); a low-pass or an adaptive window integrates to a lagged angle, and the difference
-//! `Σ (Δθ − ẋ·T)·f` is energy the estimate did not account for. In continuous time the
-//! low-passed damper `b·ωc/(s + ωc)` is positive real (a damper and a spring in series), so
-//! the `b·ẋ` term stays dissipative at every frequency; sampled, the extra lag of the filter
-//! adds to the period's, and a stiff `b` on a light handle can then oscillate at high
-//! frequency (measured in the README's estimator sweep and in
-//! `tests/tests/rendering_the_wall.rs`).
+//! the channel and the VE see exactly the energy `Σ ẋ·f·T`, and their passivity bounds that
+//! sum. What the device delivers to the hand is `Σ f·Δθ` over the true motion; the difference
+//! is what the estimate and the torque's zero-order hold generate unseen by the identity (the
+//! energy ledger's `hold` term). Per estimator:
+//!
+//! * backward difference: `Σ ẋ·T` telescopes to the measured angle exactly, so the identity's
+//!   energy is the measured device energy but for the hold of the force over the period (and
+//!   the encoder's quantization, the ledger's "measured" against "true");
+//! * low-pass: `Σ ẋ·T` is the low-passed angle, which trails the measured one by about
+//!   `ẋ/(2π f_c)` and catches up at rest: the gap is bounded, but at high frequency the lag
+//!   turns part of the `b·ẋ` damping into a spring. In continuous time `b·ω_c/(s + ω_c)` is
+//!   positive real (a damper and a spring in series), so it stays dissipative; sampled, its lag
+//!   adds to the period's;
+//! * adaptive window: `Σ ẋ·T` follows no angle at all (each step's slope spans a different
+//!   window); it is within `±noise_rad` of the measured motion over each window, and its lag
+//!   grows with the window, so against fast motion (a limit cycle at a large `b`) it generates
+//!   the most.
+//!
+//! Measured (README, "Rendering the wall as well as single rate"; asserted in
+//! `tests/tests/rendering_the_wall.rs`): at b = 3 the adaptive window saturates the motor at
+//! 250 Hz and generates about 1.2 J unseen in 5 s, the backward difference 0.5 J, the 20 Hz
+//! low-pass 0.16 J.
 
 use haptic_hal::range::OutOfRange;
 
