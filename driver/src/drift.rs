@@ -239,6 +239,16 @@ mod tests {
     }
 
     #[test]
+    fn labels_and_reset() {
+        assert_eq!(DriftCompensation::Off.label(), "off");
+        assert_eq!(DriftCompensation::TANK.label(), "tank:1:0.05");
+        let mut t = tank(0.01);
+        assert_eq!(t.level_j(), 0.01);
+        t.reset();
+        assert_eq!(t.level_j(), 0.0);
+    }
+
+    #[test]
     fn validation_names_the_parameter() {
         for (bad, name) in [
             (DriftCompensation::Tank { gain: 1.5, capacity_j: 0.1 }, "drift gain"),

@@ -41,7 +41,7 @@
 //!
 //! Measured (README, "Rendering the wall as well as single rate"; asserted in
 //! `tests/tests/rendering_the_wall.rs`): at b = 3 the adaptive window saturates the motor at
-//! 250 Hz and generates about 1.2 J unseen in 5 s, the backward difference 0.5 J, the 20 Hz
+//! 235 Hz and generates about 1.25 J unseen in 5 s, the backward difference 0.5 J, the 20 Hz
 //! low-pass 0.16 J.
 
 use haptic_hal::range::OutOfRange;
@@ -140,7 +140,8 @@ enum Filter {
     Foaw(Window),
 }
 
-/// The adaptive window's history: a ring of the newest angles.
+/// The adaptive window's history: a ring of the newest angles (before the first ones, the
+/// handle is taken to have rested at its start).
 #[derive(Clone, Copy, Debug)]
 struct Window {
     max_window: usize,
@@ -149,7 +150,6 @@ struct Window {
     inverse_runs: [f64; FOAW_CAPACITY + 1],
     angles: [f64; FOAW_CAPACITY + 1],
     newest: usize,
-    filled: usize,
 }
 
 impl VelocityEstimator {
@@ -169,7 +169,6 @@ impl VelocityEstimator {
                 inverse_runs: core::array::from_fn(|w| 1.0 / (w.max(1) as f64 * period_s)),
                 angles: [0.0; FOAW_CAPACITY + 1],
                 newest: 0,
-                filled: 1,
             }),
         };
         Self { filter, previous_rad: 0.0, inv_period: 1.0 / period_s }
@@ -183,7 +182,7 @@ impl VelocityEstimator {
             Filter::LowPass { state, .. } => *state = 0.0,
             Filter::Foaw(window) => {
                 window.angles = [position_rad; FOAW_CAPACITY + 1];
-                (window.newest, window.filled) = (0, 1);
+                window.newest = 0;
             }
         }
     }
@@ -210,13 +209,11 @@ impl Window {
         let len = self.angles.len();
         self.newest = (self.newest + 1) % len;
         self.angles[self.newest] = position_rad;
-        self.filled = (self.filled + 1).min(len);
-        let longest = self.max_window.min(self.filled - 1);
         // slopes through the newest sample that pass within ±d of every inner sample so far
         let (mut low, mut high) = (f64::NEG_INFINITY, f64::INFINITY);
         let mut best = backward;
         let mut index = self.newest;
-        for w in 1..=longest {
+        for w in 1..=self.max_window {
             index = if index == 0 { len - 1 } else { index - 1 };
             let rise = position_rad - self.angles[index];
             let inverse_run = self.inverse_runs[w];
@@ -327,6 +324,47 @@ mod tests {
         let estimates = run(LOWPASS, 1_000, |t| speed * t);
         let (mean, _) = mean_sd(&estimates[500..]);
         assert!((mean - speed).abs() < 0.005, "{mean}");
+    }
+
+    #[test]
+    fn a_sample_exactly_the_noise_bound_from_the_line_is_inside_the_window() {
+        // T = 1 s, d = 1: 0, 0, 2. The line through the newest and the oldest (slope 1) passes
+        // 1 from the middle sample: within the bound, so the window is 2 periods long
+        let mut foaw = VelocityEstimator::new(VelocityFilter::Foaw { max_window: 2, noise_rad: 1.0 }, 1.0);
+        foaw.start(0.0);
+        assert_eq!(foaw.update(0.0), 0.0);
+        assert_eq!(foaw.update(2.0), 1.0, "the backward difference would say 2");
+        // just beyond the bound the window stops at one period
+        let mut tight = VelocityEstimator::new(VelocityFilter::Foaw { max_window: 2, noise_rad: 0.999 }, 1.0);
+        tight.start(0.0);
+        let _ = tight.update(0.0);
+        assert_eq!(tight.update(2.0), 2.0);
+        // and a sample 1 on the other side of the line is inside too: 0, 2, 2 → slope 1
+        let mut other = VelocityEstimator::new(VelocityFilter::Foaw { max_window: 2, noise_rad: 1.0 }, 1.0);
+        other.start(0.0);
+        let _ = other.update(2.0);
+        assert_eq!(other.update(2.0), 1.0);
+    }
+
+    #[test]
+    fn the_longest_window_is_usable_and_before_the_start_the_handle_rested() {
+        let full = VelocityFilter::Foaw { max_window: FOAW_CAPACITY as u32, noise_rad: Q };
+        // a slow ramp, one count every 20 periods: only the full window resolves it
+        let estimates = run(full, 2_000, |t| 0.3 + Q / 20e-3 * t);
+        let (mean, sd) = mean_sd(&estimates[500..]);
+        assert!((mean - Q / 20e-3).abs() < 2e-3 && sd < 5e-3, "{mean} {sd}");
+        // right after the start, at rest, a first count reads as a slope over the whole window
+        let mut estimator = VelocityEstimator::new(full, T);
+        estimator.start(0.0);
+        let v = estimator.update(Q);
+        assert!((v - Q / (T * FOAW_CAPACITY as f64)).abs() < 1e-12, "{v}");
+    }
+
+    #[test]
+    fn labels_name_the_estimator_with_its_parameters() {
+        assert_eq!(VelocityFilter::Backward.label(), "backward");
+        assert_eq!(LOWPASS.label(), "lowpass:20");
+        assert_eq!(VelocityFilter::Foaw { max_window: 16, noise_rad: 0.5 }.label(), "foaw:16:0.5");
     }
 
     #[test]

@@ -122,7 +122,7 @@ fn each_half_of_the_best_configuration_does_its_own_job() {
 }
 
 /// The estimate's lag in the `b·ẋ` term: at b = 3 the adaptive window (32 periods) cannot
-/// follow the handle's 250 Hz oscillation, and the motor saturates; the backward difference
+/// follow the handle's 235 Hz oscillation, and the motor saturates; the backward difference
 /// buzzes without saturating, and the 20 Hz low-pass is quiet. The energy the sampled
 /// estimate and the zero-order hold generate unseen by the wave identity (the ledger's hold
 /// term) is largest for the adaptive window.
