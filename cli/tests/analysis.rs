@@ -183,6 +183,24 @@ fn the_map_agrees_with_haptic_run_at_the_papers_point() {
         s["wall_seconds"] = run["wall_seconds"].clone();
         s
     });
+    // the same with the rendering options, which the map's CSV names
+    let csv = scratch().join("wb.csv");
+    let options = ["--velocity", "lowpass:20", "--drift-compensation", "tank:0.15:0.02"];
+    let mut args = vec!["sweep", "stability", "--b", "1.5", "--out", csv.to_str().unwrap(), "--json"];
+    args.extend_from_slice(&options);
+    let best = json(&args);
+    let mut args = vec!["run", "--no-record", "--json"];
+    args.extend_from_slice(&options);
+    let run = json(&args);
+    let summary = &best["points"][0]["summary"];
+    assert_eq!(summary["felt_stiffness_nm_per_rad"], run["felt_stiffness_nm_per_rad"]);
+    assert!(summary["felt_stiffness_nm_per_rad"].as_f64().unwrap() > 90.0, "{summary}");
+    let text = std::fs::read_to_string(&csv).unwrap();
+    assert!(text.starts_with("velocity,drift_compensation,period_s"), "{text}");
+    assert!(
+        text.lines().nth(1).unwrap().starts_with("lowpass:20,tank:0.15:0.02,0.001,50,1.5,true,stable"),
+        "{text}"
+    );
 }
 
 #[test]

@@ -1,12 +1,20 @@
 //! The drift compensation never makes the VE's port active: whatever the waves, the handle
 //! angles it is pulled towards, the messages lost on the way and the integration, the energy
 //! into the port covers the energy the environment stores (`Σ work ≥ E_stored − E_0`), with
-//! the tank's level and what its cap discarded in between.
+//! the tank's level and what its cap discarded in between. (The VE sees messages in order,
+//! whatever their delay: delay matters to the whole chain, tested below.)
+//!
+//! And the whole wave chain with it: a haptic half with any estimator, a link with delay and
+//! loss, and the compensated VE absorb at the haptic port at least `−(E_0 + credit)`, the
+//! hold's bounded credit of the loss rules, whatever the handle does.
 
 use haptic_driver::drift::DriftCompensation;
-use haptic_driver::scheme::wave::{UpWave, WaveVe};
-use haptic_driver::scheme::VeHalf;
+use haptic_driver::link::{Link, LossyDelayLink};
+use haptic_driver::rate::{DownsampleRule, RateRatio, WaveHold};
+use haptic_driver::scheme::wave::{DownWave, UpWave, WaveHaptic, WaveVe};
+use haptic_driver::scheme::{HapticHalf, Port, VeHalf};
 use haptic_driver::ve::{Environment, Integration, VirtualWall};
+use haptic_driver::velocity::VelocityFilter;
 use haptic_driver::wave::WaveImpedance;
 use proptest::prelude::*;
 
@@ -59,6 +67,78 @@ proptest! {
                 prop_assert!(tank_j >= -slack, "tank {tank_j}");
                 prop_assert!(work_j >= -stored_0 - slack, "work {work_j}");
             }
+        }
+    }
+}
+
+/// The haptic half's port: the link, with the VE half answering what reaches it.
+struct Chain<'a> {
+    link: &'a mut LossyDelayLink<UpWave, DownWave>,
+    ve: &'a mut WaveVe,
+    tick: u64,
+}
+
+impl Port<UpWave, DownWave> for Chain<'_> {
+    fn send(&mut self, message: UpWave) {
+        self.link.send_up(self.tick, message);
+    }
+    fn recv(&mut self) -> Option<DownWave> {
+        while let Some(up) = self.link.take_up(self.tick) {
+            let (down, _) = self.ve.step(up);
+            self.link.send_down(self.tick, down);
+        }
+        self.link.take_down(self.tick)
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(150))]
+
+    #[test]
+    fn the_wave_chain_with_compensation_is_passive_up_to_the_holds_credit(
+        // per-step motion: slow (a hand resting against the wall) to fast, biased outwards
+        steps in prop::collection::vec(-1.0..0.6_f64, 50..1500),
+        speed in prop::sample::select(vec![1e-5, 1e-4, 1e-3, 3e-3]),
+        n in 1u32..60,
+        delay in 0u64..150,
+        loss in 0.0..0.3_f64,
+        seed in any::<u64>(),
+        estimator in 0usize..3,
+        gain in 0.0..=1.0_f64,
+        start in 1.5..1.65_f64,
+        ve_start in 1.5..1.65_f64,
+    ) {
+        let period_s = 1e-3;
+        let b = WaveImpedance::new(1.5).unwrap();
+        let ratio = RateRatio::new(n).unwrap();
+        let velocity = [
+            VelocityFilter::Backward,
+            VelocityFilter::LowPass { cutoff_hz: 20.0 },
+            VelocityFilter::Foaw { max_window: 32, noise_rad: 1.6e-4 },
+        ][estimator];
+        let wall = VirtualWall::paper();
+        let mut haptic = WaveHaptic::new(b, period_s, ratio, DownsampleRule::Mean).with_velocity(velocity);
+        let mut ve = WaveVe::new(b, period_s * f64::from(n), wall)
+            .with_drift_compensation(DriftCompensation::Tank { gain, capacity_j: 0.05 });
+        let mut link = LossyDelayLink::new(delay, loss, seed);
+        let mut position = start;
+        haptic.start(position);
+        // the VE may start apart from the handle: the compensation then has a drift to pull in
+        ve.start(ve_start);
+        let stored_0 = wall.stored_energy(ve_start);
+        let (mut absorbed_j, mut largest_v2) = (0.0, 0.0_f64);
+        for (tick, step) in steps.iter().enumerate() {
+            position += step * speed;
+            let out = haptic.step(position, &mut Chain { link: &mut link, ve: &mut ve, tick: tick as u64 });
+            absorbed_j += out.force_nm * out.velocity_rad_s * period_s;
+            let v_l = out.wave.unwrap().v;
+            largest_v2 = largest_v2.max(v_l * v_l);
+            // the hold may deliver on credit up to CREDIT_PERIODS·n periods of its largest sample
+            let credit_j = f64::from(WaveHold::CREDIT_PERIODS * n) * period_s * largest_v2 / 2.0;
+            prop_assert!(
+                absorbed_j >= -(stored_0 + credit_j) * (1.0 + 1e-9) - 1e-9,
+                "tick {tick}: absorbed {absorbed_j} J, stored at start {stored_0}, credit {credit_j}"
+            );
         }
     }
 }
