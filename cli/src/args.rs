@@ -396,7 +396,7 @@ pub struct ScenarioArgs {
     #[arg(long, value_name = "backward|lowpass:HZ|foaw[:W[:D]]")]
     pub velocity: Option<crate::render::VelocityChoice>,
     /// The wave VE's drift compensation: `off` (the paper's) or `tank[:GAIN[:CAPACITY_J]]`
-    /// (the VE pulled to the handle, paid from an energy tank; default 1 and 0.05 J).
+    /// (the VE pulled to the handle, paid from an energy tank; default 0.15 and 0.02 J).
     #[arg(long = "drift-compensation", value_name = "off|tank[:GAIN[:CAPACITY_J]]")]
     pub drift_compensation: Option<crate::render::DriftChoice>,
 }

@@ -220,7 +220,7 @@ pub struct Scenario {
     /// `"lowpass:HZ"` or `"foaw[:WINDOW[:NOISE_RAD]]"` (noise bound default: one count).
     pub velocity: VelocityChoice,
     /// The wave VE's drift compensation: `"off"` (default, the paper's) or
-    /// `"tank[:GAIN[:CAPACITY_J]]"` (default gain 1, capacity 0.05 J).
+    /// `"tank[:GAIN[:CAPACITY_J]]"` (default gain 0.15, capacity 0.02 J).
     pub drift_compensation: DriftChoice,
     /// Duration of the run, s (default 5).
     pub duration_s: f64,

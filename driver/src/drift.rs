@@ -63,8 +63,10 @@ pub enum DriftCompensation {
 }
 
 impl DriftCompensation {
-    /// The default tank: the whole drift each update, at most 50 mJ banked.
-    pub const TANK: Self = Self::Tank { gain: 1.0, capacity_j: 0.05 };
+    /// The default tank, the best point measured on the paper's experiment (README,
+    /// "Rendering the wall as well as single rate"): 15 % of the drift each update, at most
+    /// 20 mJ banked.
+    pub const TANK: Self = Self::Tank { gain: 0.15, capacity_j: 0.02 };
 
     /// Checks the parameters.
     ///
@@ -80,7 +82,7 @@ impl DriftCompensation {
         Ok(self)
     }
 
-    /// A short name with the parameters, as on the command line (`off`, `tank:1:0.05`).
+    /// A short name with the parameters, as on the command line (`off`, `tank:0.15:0.02`).
     #[cfg(feature = "std")]
     #[must_use]
     pub fn label(self) -> std::string::String {
@@ -188,7 +190,7 @@ mod tests {
     use crate::ve::VirtualWall;
 
     fn tank(level_j: f64) -> DriftTank {
-        let mut tank = DriftTank::new(DriftCompensation::TANK).unwrap();
+        let mut tank = DriftTank::new(DriftCompensation::Tank { gain: 1.0, capacity_j: 0.05 }).unwrap();
         tank.credit(level_j, 0.0, 0.0);
         tank
     }
@@ -241,7 +243,7 @@ mod tests {
     #[test]
     fn labels_and_reset() {
         assert_eq!(DriftCompensation::Off.label(), "off");
-        assert_eq!(DriftCompensation::TANK.label(), "tank:1:0.05");
+        assert_eq!(DriftCompensation::TANK.label(), "tank:0.15:0.02");
         let mut t = tank(0.01);
         assert_eq!(t.level_j(), 0.01);
         t.reset();

@@ -151,7 +151,8 @@ fn the_ve_follows_the_handle_in_free_space_and_into_the_wall_as_far_as_paid() {
     let wall = VirtualWall::paper();
     let b = WaveImpedance::new(1.5).unwrap();
     let s = wall.surface_rad();
-    let mut ve = WaveVe::new(b, 0.05, wall).with_drift_compensation(DriftCompensation::TANK);
+    let mut ve = WaveVe::new(b, 0.05, wall)
+        .with_drift_compensation(DriftCompensation::Tank { gain: 1.0, capacity_j: 0.05 });
     ve.start(s - 0.2);
     let (_, out) = ve.step(UpWave { u: 0.0, seq: 0, sum: 0.0, position_rad: s - 0.1 });
     assert!((out.position_rad - (s - 0.1)).abs() < 1e-15, "{out:?}");

@@ -91,3 +91,46 @@ fn in_free_space_any_gap_is_closed_exactly() {
         assert!((last.0 - last.1).abs() < 1e-12, "gap {gap}: {last:?}");
     }
 }
+
+/// What the haptic half puts on each `u_r`: its sequence number, the running sum the VE
+/// rebuilds lost ones from, and the angle the drift compensation pulls towards.
+#[test]
+fn the_haptic_half_numbers_sums_and_locates_every_u_it_sends() {
+    use haptic_driver::rate::{DownsampleRule, RateRatio};
+    use haptic_driver::scheme::wave::{DownWave, WaveHaptic};
+    use haptic_driver::scheme::{HapticHalf, Port};
+
+    #[derive(Default)]
+    struct Sent(Vec<UpWave>);
+    impl Port<UpWave, DownWave> for Sent {
+        fn send(&mut self, message: UpWave) {
+            self.0.push(message);
+        }
+        fn recv(&mut self) -> Option<DownWave> {
+            None
+        }
+    }
+    let n = 5;
+    let mut haptic = WaveHaptic::new(
+        WaveImpedance::new(1.5).unwrap(),
+        1e-3,
+        RateRatio::new(n).unwrap(),
+        DownsampleRule::Mean,
+    );
+    haptic.start(1.0);
+    let mut port = Sent::default();
+    let angle = |k: u32| 1.0 + 1e-3 * f64::from(k * k);
+    for k in 1..=4 * n {
+        let _ = haptic.step(angle(k), &mut port);
+    }
+    assert_eq!(port.0.len(), 4);
+    let mut sum = 0.0;
+    for (seq, up) in port.0.iter().enumerate() {
+        sum += up.u;
+        assert_eq!(up.seq, seq as u64);
+        assert!((up.sum - sum).abs() < 1e-12, "{up:?}");
+        assert!(up.u > 0.0, "moving in: {up:?}");
+        // sent with the period's last sample (mean rule): the angle measured then
+        assert_eq!(up.position_rad, angle((seq as u32 + 1) * n));
+    }
+}
