@@ -206,6 +206,22 @@ pub struct SweepOutput {
     pub threads: Option<usize>,
 }
 
+/// What a sweep of one scheme and wall shares: the scheme and the wall, every simulating
+/// parameter, and where it writes.
+#[derive(Debug, Args)]
+#[command(allow_negative_numbers = true)]
+pub struct SweepArgs {
+    /// Scheme and wall.
+    #[command(flatten)]
+    pub model: ModelArgs,
+    /// The parameters every simulating command shares.
+    #[command(flatten)]
+    pub common: ScenarioArgs,
+    /// Output and threads.
+    #[command(flatten)]
+    pub output: SweepOutput,
+}
+
 /// `haptic sweep stability` options.
 #[derive(Debug, Args)]
 #[command(allow_negative_numbers = true)]
@@ -219,15 +235,9 @@ pub struct StabilityArgs {
     /// Control period, s: T or LO:HI:COUNT.
     #[arg(long, value_name = "T|LO:HI:COUNT")]
     pub period: Option<String>,
-    /// Scheme and wall.
+    /// Scheme, wall, every shared parameter, output and threads.
     #[command(flatten)]
-    pub model: ModelArgs,
-    /// The parameters every simulating command shares.
-    #[command(flatten)]
-    pub common: ScenarioArgs,
-    /// Output and threads.
-    #[command(flatten)]
-    pub output: SweepOutput,
+    pub sweep: SweepArgs,
 }
 
 /// `haptic sweep zwidth` options.
@@ -284,15 +294,9 @@ pub struct RenderingArgs {
     /// Wave impedance: B or LO:HI:COUNT.
     #[arg(long, value_name = "B|LO:HI:COUNT")]
     pub b: Option<String>,
-    /// Scheme and wall.
+    /// Scheme, wall, every shared parameter, output and threads.
     #[command(flatten)]
-    pub model: ModelArgs,
-    /// The parameters every simulating command shares.
-    #[command(flatten)]
-    pub common: ScenarioArgs,
-    /// Output and threads.
-    #[command(flatten)]
-    pub output: SweepOutput,
+    pub sweep: SweepArgs,
 }
 
 /// `haptic inspect` options.

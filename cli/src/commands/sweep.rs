@@ -1,11 +1,12 @@
 //! `haptic sweep stability` and `haptic sweep zwidth`.
 
 use super::Failure;
-use crate::args::{RenderingArgs, StabilityArgs, SweepOutput, ZwidthArgs};
+use crate::args::{RenderingArgs, StabilityArgs, SweepArgs, SweepOutput, ZwidthArgs};
 use crate::axis::{self, Axis};
 use crate::figures::{
     heat_map, is_figure, line_chart, render, scatter_chart, Cell, Figure, Line, Scale, PALETTE,
 };
+use crate::scenario::Scenario;
 use crate::sweep::{rendering_map, stability_map, z_width, MapPoint, Parallelism, ZWidthPoint, ZWidthSearch};
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -32,6 +33,15 @@ fn write(path: &std::path::Path, text: &str) -> Result<(), Failure> {
     std::fs::write(path, text).map_err(|e| bad(format!("cannot write {}: {e}", path.display())))
 }
 
+/// The base scenario of a sweep (the config file, the shared flags, the scheme and wall
+/// flags) and how to run it.
+fn prepare(args: &SweepArgs) -> Result<(Scenario, Parallelism), Failure> {
+    let how = check_output(&args.output)?;
+    let mut base = args.common.scenario().map_err(bad)?;
+    args.model.apply(&mut base);
+    Ok((base, how))
+}
+
 /// A heat map of a stability map: stable region outlined, colour by residual oscillation.
 struct MapFigure<'a> {
     title: String,
@@ -51,9 +61,8 @@ impl Figure for MapFigure<'_> {
 /// # Errors
 /// [`Failure::BadInput`] for an invalid axis or parameter.
 pub fn stability(args: &StabilityArgs) -> Result<(), Failure> {
-    let how = check_output(&args.output)?;
-    let mut base = args.common.scenario().map_err(bad)?;
-    args.model.apply(&mut base);
+    let (base, how) = prepare(&args.sweep)?;
+    let output = &args.sweep.output;
     let axis_or = |name, text: &Option<String>, default: f64, integers: bool| -> Result<Axis, Failure> {
         match text {
             Some(text) if integers => axis::parse_integers(name, text).map_err(bad),
@@ -98,8 +107,8 @@ pub fn stability(args: &StabilityArgs) -> Result<(), Failure> {
             s.drift_rate_rad_s
         );
     }
-    write(&args.output.out, &csv)?;
-    if let Some(path) = &args.output.plot {
+    write(&output.out, &csv)?;
+    if let Some(path) = &output.plot {
         // x: the last range axis (b before n before period), y: the other (or a single row)
         let single = Axis { name: "", values: vec![0.0] };
         let (x, y) = match ranges.as_slice() {
@@ -131,11 +140,11 @@ pub fn stability(args: &StabilityArgs) -> Result<(), Failure> {
         render(path, (1000, 800), &MapFigure { title, x, y, cells }).map_err(Failure::Failed)?;
     }
     let stable = points.iter().filter(|p| p.summary.stable).count();
-    if args.output.json {
+    if output.json {
         let report = serde_json::json!({ "points": points, "stable": stable, "total": points.len() });
         println!("{}", serde_json::to_string_pretty(&report).map_err(|e| Failure::Failed(e.to_string()))?);
     } else {
-        println!("{stable} of {} points stable; wrote {}", points.len(), args.output.out.display());
+        println!("{stable} of {} points stable; wrote {}", points.len(), output.out.display());
     }
     Ok(())
 }
@@ -258,22 +267,22 @@ impl Figure for RenderingFigure {
 /// # Errors
 /// [`Failure::BadInput`] for an invalid list, axis or parameter.
 pub fn rendering(args: &RenderingArgs) -> Result<(), Failure> {
-    let how = check_output(&args.output)?;
-    if args.common.velocity.is_some() || args.common.drift_compensation.is_some() {
+    let common = &args.sweep.common;
+    if common.velocity.is_some() || common.drift_compensation.is_some() {
         return Err(bad("sweep rendering takes --estimators and --compensations (lists), not --velocity or --drift-compensation"));
     }
     if args.estimators.is_empty() || args.compensations.is_empty() {
         return Err(bad("estimators and compensations must each name at least one"));
     }
-    let mut base = args.common.scenario().map_err(bad)?;
-    args.model.apply(&mut base);
+    let (base, how) = prepare(&args.sweep)?;
+    let output = &args.sweep.output;
     let b = match &args.b {
         Some(text) => axis::parse("b", text).map_err(bad)?,
         None => Axis { name: "b", values: vec![base.b] },
     };
     let points = rendering_map(&base, &args.estimators, &args.compensations, &b, how).map_err(bad)?;
-    write(&args.output.out, &super::table(&points)?)?;
-    if let Some(path) = &args.output.plot {
+    write(&output.out, &super::table(&points)?)?;
+    if let Some(path) = &output.plot {
         let mut lines = Vec::new();
         for (k, estimator) in args.estimators.iter().enumerate() {
             for (j, &impedance) in b.values.iter().enumerate() {
@@ -306,7 +315,7 @@ pub fn rendering(args: &RenderingArgs) -> Result<(), Failure> {
         );
         render(path, (1200, 800), &RenderingFigure { title, lines }).map_err(Failure::Failed)?;
     }
-    if args.output.json {
+    if output.json {
         println!("{}", serde_json::to_string_pretty(&points).map_err(|e| Failure::Failed(e.to_string()))?);
     } else {
         println!(
