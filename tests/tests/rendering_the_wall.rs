@@ -138,3 +138,26 @@ fn a_lagging_estimate_at_a_large_b_oscillates_and_generates_energy_the_wave_iden
     assert!(foaw.hold_energy_final_j < 2.0 * backward.hold_energy_final_j, "{foaw:#?} {backward:#?}");
     assert!(lowpass.hold_energy_final_j > 0.5 * backward.hold_energy_final_j, "{lowpass:#?}");
 }
+
+/// Away from the defaults, one change at a time (5 s): the best configuration still meets the
+/// targets, the felt stiffness at least 90 % of K up to K = 300.
+#[test]
+fn the_best_configuration_holds_away_from_the_defaults() {
+    let cases: [(&str, fn(&mut Scenario)); 10] = [
+        ("T = 0.5 ms, n = 100", |s| (s.period_s, s.n) = (0.5e-3, 100)),
+        ("T = 2 ms, n = 25", |s| (s.period_s, s.n) = (2e-3, 25)),
+        ("n = 20", |s| s.n = 20),
+        ("b = 0.75", |s| s.b = 0.75),
+        ("b = 3", |s| s.b = 3.0),
+        ("K = 300", |s| s.wall.stiffness_nm_per_rad = 300.0),
+        ("a lighter handle", |s| s.device.inertia_kgm2 = 0.5e-3),
+        ("a heavier handle", |s| s.device.inertia_kgm2 = 2e-3),
+        ("100 000 counts/rev", |s| s.device.counts_per_rev = 100_000),
+        ("4× the Coulomb friction", |s| s.device.coulomb_nm *= 4.0),
+    ];
+    for (name, edit) in cases {
+        let scenario = best(edit);
+        let s = summarize(&scenario);
+        meets_the_targets(name, &s, 0.9 * scenario.wall.stiffness_nm_per_rad);
+    }
+}
