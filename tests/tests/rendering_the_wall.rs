@@ -143,7 +143,8 @@ fn a_lagging_estimate_at_a_large_b_oscillates_and_generates_energy_the_wave_iden
 /// targets, the felt stiffness at least 90 % of K up to K = 300.
 #[test]
 fn the_best_configuration_holds_away_from_the_defaults() {
-    let cases: [(&str, fn(&mut Scenario)); 10] = [
+    type Edit = fn(&mut Scenario);
+    let cases: [(&str, Edit); 10] = [
         ("T = 0.5 ms, n = 100", |s| (s.period_s, s.n) = (0.5e-3, 100)),
         ("T = 2 ms, n = 25", |s| (s.period_s, s.n) = (2e-3, 25)),
         ("n = 20", |s| s.n = 20),
