@@ -147,7 +147,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut haptic = WaveHaptic::new(config.b, config.period_s(), config.n, config.downsample);
     let mut ve = WaveVe::new(config.b, config.period_s() * 50.0, wall);
     let runner = VirtualTimeRunner::new(config.period_ns, 3000);
-    let mut summary = SummarySink::new(&config, wall, runner.ticks());
+    let mut summary = SummarySink::new(&config, &wall, runner.ticks());
     let outcome = runner.run(&mut device, &clock, &mut haptic, &mut ve, &mut summary)?;
     let figures = summary.finish(&StabilityCriteria::default());
     // no ground truth on a real device: passivity is judged on the quantization-aware estimate

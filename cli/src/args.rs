@@ -403,6 +403,9 @@ pub struct ScenarioArgs {
     /// (the VE pulled to the handle, paid from an energy tank; default 0.15 and 0.02 J).
     #[arg(long = "drift-compensation", value_name = "off|tank[:GAIN[:CAPACITY_J]]")]
     pub drift_compensation: Option<crate::render::DriftChoice>,
+    /// The virtual environment and its parameters.
+    #[command(flatten)]
+    pub ve: crate::environment::VeArgs,
 }
 
 /// The scheme and the wall, for commands that run one of each.
@@ -547,6 +550,9 @@ pub enum ConfigFileError {
         /// Why.
         source: std::io::Error,
     },
+    /// A flag does not fit the scenario (one line).
+    #[error("{0}")]
+    Flag(String),
     /// It is not a valid scenario.
     #[error("invalid config {path}: {message}")]
     Parse {
@@ -622,6 +628,7 @@ impl ScenarioArgs {
         }
         set(&mut s.velocity, self.velocity);
         set(&mut s.drift_compensation, self.drift_compensation);
+        self.ve.apply(&mut s.ve).map_err(ConfigFileError::Flag)?;
         Ok(s)
     }
 }

@@ -33,7 +33,7 @@ pub fn judge(recording: &Recording) -> Result<RunSummary, String> {
         );
     }
     // the sink of the live run was made for the planned steps, whatever the run then did
-    let mut sink = SummarySink::new(&resolved.scheme, resolved.wall, runner(&resolved).ticks());
+    let mut sink = SummarySink::new(&resolved.scheme, &resolved.environment, runner(&resolved).ticks());
     replay(recording, &mut sink);
     Ok(summarize(&mut sink, &scenario))
 }

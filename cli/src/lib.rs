@@ -6,6 +6,7 @@
 pub mod args;
 pub mod axis;
 pub mod commands;
+pub mod environment;
 pub mod figures;
 pub mod judge;
 pub mod render;

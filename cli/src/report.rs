@@ -37,8 +37,10 @@ pub fn readable(s: &RunSummary, downsample: &str, b: f64, damping: f64) -> Strin
     };
     let felt = s.felt_stiffness_nm_per_rad.map_or_else(|| "—".to_owned(), |k| format!("{k:.1}"));
     let ripple_at = s.ripple_frequency_hz.map_or_else(String::new, |f| format!(" at {f:.0} Hz"));
+    let commanded = s.commanded_stiffness_nm_per_rad.map_or_else(|| "—".to_owned(), |k| k.to_string());
     let rows = [
-        ("stiffness felt / commanded", format!("{felt:>10} / {} N·m/rad", s.commanded_stiffness_nm_per_rad)),
+        ("environment", format!("{:>10}", s.environment)),
+        ("stiffness felt / commanded", format!("{felt:>10} / {commanded} N·m/rad")),
         ("steady penetration, handle", mrad(s.steady_penetration_rad)),
         ("steady penetration, VE", optional(s.ve_penetration_rad, 1e3, " mrad")),
         ("max penetration", mrad(s.max_penetration_rad)),

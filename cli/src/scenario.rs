@@ -251,8 +251,10 @@ pub struct Scenario {
     /// The CPU to pin the haptic thread to in real time: an index, `"auto"` (default: the
     /// last CPU, when there are two or more) or `"none"`.
     pub cpu: CpuChoice,
-    /// The virtual wall.
+    /// The virtual wall (and the block's face and contact).
     pub wall: WallParams,
+    /// The virtual environment (`[ve]`, `kind = "wall"` by default).
+    pub ve: crate::environment::VeParams,
     /// The device.
     pub device: DeviceParams,
     /// The hand.
@@ -286,6 +288,7 @@ impl Default for Scenario {
             rt_priority: 80,
             cpu: CpuChoice::default(),
             wall: WallParams::default(),
+            ve: crate::environment::VeParams::default(),
             device: DeviceParams::default(),
             hand: HandParams::default(),
         }
@@ -299,8 +302,10 @@ pub struct Resolved {
     pub scenario: Scenario,
     /// The validated scheme.
     pub scheme: SchemeConfig,
-    /// The validated wall.
+    /// The validated wall (the `[wall]` table, whatever the environment).
     pub wall: VirtualWall,
+    /// The validated environment, at rest.
+    pub environment: crate::environment::Environment,
     /// The hand's intent in effect.
     pub intent: Intent,
     /// Start angle, rad.
@@ -338,6 +343,7 @@ impl Scenario {
             self.wall.stiffness_nm_per_rad,
             self.wall.damping_nms_per_rad,
         )?;
+        let environment = self.ve.build(&self.wall)?;
         if !(self.duration_s.is_finite() && self.duration_s > 0.0 && self.duration_s <= 1e6) {
             return Err(OutOfRange::new("duration", self.duration_s, "finite, > 0 and <= 1e6 s"));
         }
@@ -380,6 +386,7 @@ impl Scenario {
             scenario: self.clone(),
             scheme,
             wall,
+            environment,
             intent,
             initial_angle_rad,
             substep_ns: scheme.period_ns / u64::from(self.substeps),

@@ -149,7 +149,7 @@ pub fn run_into<S: TelemetrySink>(resolved: &Resolved, sink: S) -> Result<RunOut
     let (stop, lost, timing) = (AtomicBool::new(false), Cell::new((0, 0)), Cell::new(None));
     let visitor =
         OnSimHandle { resolved, runner: runner(resolved), sink, stop: &stop, lost: &lost, timing: &timing };
-    resolved.scheme.build(resolved.wall, visitor)
+    resolved.scheme.build(resolved.environment.clone(), visitor)
 }
 
 /// Runs `resolved` into `sink` until it ends or `stop` is set, and summarizes it.
@@ -162,12 +162,12 @@ pub fn run_summarized<S: TelemetrySink>(
     stop: &AtomicBool,
 ) -> Result<(RunOutcome, RunSummary), RunError> {
     let runner = runner(resolved);
-    let mut summary = SummarySink::new(&resolved.scheme, resolved.wall, runner.ticks());
+    let mut summary = SummarySink::new(&resolved.scheme, &resolved.environment, runner.ticks());
     let started = Instant::now();
     let (lost, timing) = (Cell::new((0, 0)), Cell::new(None));
     let visitor =
         OnSimHandle { resolved, runner, sink: (&mut summary, sink), stop, lost: &lost, timing: &timing };
-    let outcome = resolved.scheme.build(resolved.wall, visitor)?;
+    let outcome = resolved.scheme.build(resolved.environment.clone(), visitor)?;
     let mut figures = summarize(&mut summary, &resolved.scenario);
     figures.wall_seconds = started.elapsed().as_secs_f64();
     (figures.lost_up, figures.lost_down) = lost.get();

@@ -32,7 +32,7 @@ fn sample(k: u64) -> TickSample {
 fn summary(c: &mut Criterion) {
     let config = SchemeConfig::paper();
     let wall = VirtualWall::paper();
-    let mut sink = SummarySink::new(&config, wall, 60_000);
+    let mut sink = SummarySink::new(&config, &wall, 60_000);
     let mut k = 0;
     c.bench_function("summary_sink_tick", |b| {
         b.iter(|| {
@@ -52,7 +52,7 @@ fn summary(c: &mut Criterion) {
             black_box(ledger.sample())
         });
     });
-    let mut full = SummarySink::new(&config, wall, 60_000);
+    let mut full = SummarySink::new(&config, &wall, 60_000);
     for k in 0..60_000 {
         full.tick(&sample(k));
     }

@@ -42,8 +42,10 @@ impl<V: VeHalf> VeHalf for PoisonedVe<V> {
                 work_j: nan,
                 replayed: 0,
                 stored_j: nan,
+                stored_before_j: nan,
                 tank_j: None,
                 correction_rad: nan,
+                state: out.state,
             };
             (V::Down::poisoned(), poisoned)
         } else {

@@ -45,7 +45,7 @@
 //! let (config, wall) = (SchemeConfig::paper(), VirtualWall::paper());
 //! let clock = VirtualClock::new();
 //! let runner = VirtualTimeRunner::for_duration(config.period_ns, 3.0);
-//! let mut summary = SummarySink::new(&config, wall, runner.ticks());
+//! let mut summary = SummarySink::new(&config, &wall, runner.ticks());
 //! let outcome = config.build(wall, OnSim(&clock, runner, &mut summary));
 //! let _ = outcome;
 //! let figures = summary.finish(&StabilityCriteria::default());

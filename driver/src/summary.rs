@@ -12,7 +12,7 @@ use crate::energy::EnergyMinima;
 use crate::scheme::{SchemeConfig, SchemeKind};
 use crate::spectrum::dominant_frequency_hz;
 use crate::telemetry::{RunEnd, TelemetrySink, TickSample, VeSample};
-use crate::ve::{Environment, VirtualWall};
+use crate::ve::Environment;
 use std::collections::VecDeque;
 use std::string::String;
 use std::vec::Vec;
@@ -22,6 +22,8 @@ use std::vec::Vec;
 pub struct RunSummary {
     /// Scheme name: `wave`, `conventional` or `single-rate`.
     pub scheme: &'static str,
+    /// The virtual environment (`wall`, `detents`, `block`, `friction`, `spring`, ...).
+    pub environment: &'static str,
     /// The verdict of [`classify`].
     pub stable: bool,
     /// The verdict's name (`stable`, `through-wall`, `oscillating`, `growing`, `saturated`,
@@ -44,7 +46,8 @@ pub struct RunSummary {
     /// device's ground truth, in simulation) or `estimate` (hardware: the energy from the
     /// quantization-aware estimate, the penetration from the measured angle).
     pub basis: &'static str,
-    /// Largest measured penetration into the wall, rad.
+    /// Largest measured penetration into the environment's surface, rad (zero for
+    /// environments without one).
     pub max_penetration_rad: f64,
     /// Mean measured penetration over the last 0.1 s, rad.
     pub final_penetration_rad: f64,
@@ -54,8 +57,10 @@ pub struct RunSummary {
     /// second, rad (absent without VE updates there).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub ve_penetration_rad: Option<f64>,
-    /// The wall's stiffness K as commanded, N·m/rad.
-    pub commanded_stiffness_nm_per_rad: f64,
+    /// The stiffness of the environment's surface as commanded (the wall's K), N·m/rad
+    /// (absent for environments without a surface).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub commanded_stiffness_nm_per_rad: Option<f64>,
     /// The stiffness the hand feels: mean force over mean penetration over the last second,
     /// N·m/rad (absent unless the handle stayed in contact all that second).
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -83,6 +88,11 @@ pub struct RunSummary {
     pub steady_device_power_w: f64,
     /// VE energy `Σ ẋ_ve·f_ve·T_ve` at the end, J.
     pub ve_energy_final_j: f64,
+    /// The energy the environment stores at the end, J (at its last update).
+    pub ve_stored_final_j: f64,
+    /// What the environment dissipated: its port energy less the change of its stored
+    /// energy, `E_ve − ΔE_stored`, J (negative: the environment generated energy).
+    pub ve_dissipated_j: f64,
     /// Energy stored or dissipated by controller and rate transitions at the end, J.
     pub transform_energy_final_j: f64,
     /// Energy of the force's zero-order hold (and saturation) at the end, J.
@@ -142,11 +152,14 @@ impl RunSummary {
 #[derive(Clone, Debug)]
 pub struct SummarySink {
     scheme: &'static str,
+    environment: &'static str,
+    surface_rad: Option<f64>,
+    stiffness: Option<f64>,
+    stored_j: Option<(f64, f64)>,
     n: u32,
     integration: &'static str,
     velocity: String,
     drift_compensation: String,
-    wall: VirtualWall,
     period_s: f64,
     one_second: usize,
     samples: usize,
@@ -168,13 +181,18 @@ pub struct SummarySink {
 }
 
 impl SummarySink {
-    /// A sink for a run of `ticks` control steps of `config` against `wall`.
+    /// A sink for a run of `ticks` control steps of `config` against `environment` (as it is
+    /// at the start; its surface and stored energy follow the VE's updates).
     #[must_use]
-    pub fn new(config: &SchemeConfig, wall: VirtualWall, ticks: u64) -> Self {
+    pub fn new<E: Environment>(config: &SchemeConfig, environment: &E, ticks: u64) -> Self {
         let period_s = config.period_s();
         let one_second = libm::round(1.0 / period_s).max(2.0) as usize;
         Self {
             scheme: config.kind.name(),
+            environment: environment.name(),
+            surface_rad: environment.state().surface_rad,
+            stiffness: environment.surface_stiffness(),
+            stored_j: None,
             n: config.effective_n(),
             integration: config.integration.name(),
             velocity: config.velocity.label(),
@@ -182,7 +200,6 @@ impl SummarySink {
                 SchemeKind::Wave => config.drift.label(),
                 SchemeKind::Conventional | SchemeKind::SingleRate => "off".into(),
             },
-            wall,
             period_s,
             one_second,
             samples: 0,
@@ -204,6 +221,11 @@ impl SummarySink {
         }
     }
 
+    /// How far `angle_rad` is inside the environment's surface as last seen, rad.
+    fn penetration(&self, angle_rad: f64) -> f64 {
+        depth(self.surface_rad, angle_rad)
+    }
+
     /// The summary, once the run is over (after the sink was told how it ended).
     #[must_use]
     pub fn finish(&mut self, criteria: &StabilityCriteria) -> RunSummary {
@@ -221,13 +243,13 @@ impl SummarySink {
                 period_s: self.period_s,
                 energy_min_j: minima.passivity_j(),
                 saturated_steps: self.saturated_steps,
-                stiffness_nm_per_rad: Some(self.wall.stiffness()),
+                stiffness_nm_per_rad: self.stiffness,
             },
             criteria,
         );
         let last_100ms = (libm::round(0.1 / self.period_s) as usize).clamp(1, tail.len().max(1));
         let recent = &tail[tail.len().saturating_sub(last_100ms)..];
-        let final_penetration_rad = recent.iter().map(|s| self.wall.penetration(s.angle_rad)).sum::<f64>()
+        let final_penetration_rad = recent.iter().map(|s| depth(self.surface_rad, s.angle_rad)).sum::<f64>()
             / recent.len().max(1) as f64;
         let window = stability.window_steps;
         let forces: Vec<f64> = tail[tail.len().saturating_sub(window)..].iter().map(|s| s.force_nm).collect();
@@ -239,6 +261,7 @@ impl SummarySink {
         let final_angle_rad = end.final_angle_rad.or(tail.last().map(|s| s.angle_rad)).unwrap_or(0.0);
         RunSummary {
             scheme: self.scheme,
+            environment: self.environment,
             stable: stability.stable,
             verdict: stability.verdict.name(),
             period_s: self.period_s,
@@ -253,7 +276,7 @@ impl SummarySink {
             steady_penetration_rad: stability.steady_penetration_rad,
             ve_penetration_rad: (!ve_recent.is_empty())
                 .then(|| ve_recent.iter().sum::<f64>() / ve_recent.len() as f64),
-            commanded_stiffness_nm_per_rad: self.wall.stiffness(),
+            commanded_stiffness_nm_per_rad: self.stiffness,
             felt_stiffness_nm_per_rad: stability.felt_stiffness_nm_per_rad,
             residual_oscillation_rad: stability.residual_oscillation_rad,
             growth_ratio: stability.growth_ratio,
@@ -265,6 +288,8 @@ impl SummarySink {
             device_energy_true_final_j: energy.true_j,
             steady_device_power_w: stability.steady_power_w,
             ve_energy_final_j: energy.ve_j,
+            ve_stored_final_j: self.stored_j.map_or(0.0, |(_, last)| last),
+            ve_dissipated_j: energy.ve_j - self.stored_j.map_or(0.0, |(first, last)| last - first),
             transform_energy_final_j: energy.transform_j,
             hold_energy_final_j: energy.hold_j,
             position_drift_rad: self.last_ve_position_rad.map_or(0.0, |x| x - final_angle_rad),
@@ -296,14 +321,18 @@ impl SummarySink {
     }
 }
 
+/// How far `angle_rad` is inside a surface at `surface_rad` (met from below), rad.
+fn depth(surface_rad: Option<f64>, angle_rad: f64) -> f64 {
+    surface_rad.map_or(0.0, |surface| (angle_rad - surface).max(0.0))
+}
+
 impl TelemetrySink for SummarySink {
     fn tick(&mut self, sample: &TickSample) {
         let angle = sample.angle_rad;
         let force = -sample.torque_nm;
         self.samples += 1;
-        let measured_penetration = self.wall.penetration(angle);
-        let penetration_rad =
-            sample.truth.map_or(measured_penetration, |t| self.wall.penetration(t.angle_rad));
+        let measured_penetration = self.penetration(angle);
+        let penetration_rad = sample.truth.map_or(measured_penetration, |t| self.penetration(t.angle_rad));
         if self.tail.len() == 2 * self.one_second {
             self.tail.pop_front();
         }
@@ -346,6 +375,11 @@ impl TelemetrySink for SummarySink {
     fn ve(&mut self, sample: &VeSample) {
         self.pending_ve = Some((sample.tick, sample.ve.position_rad, sample.ve.penetration_rad));
         self.last_ve_position_rad = Some(sample.ve.position_rad);
+        if let Some(surface) = sample.ve.state.surface_rad {
+            self.surface_rad = Some(surface);
+        }
+        let first = self.stored_j.map_or(sample.ve.stored_before_j, |(first, _)| first);
+        self.stored_j = Some((first, sample.ve.stored_j));
     }
 
     fn end(&mut self, end: &RunEnd) {
@@ -358,6 +392,7 @@ impl TelemetrySink for SummarySink {
 mod tests {
     use super::*;
     use crate::scheme::VeOutput;
+    use crate::ve::VirtualWall;
     use haptic_hal::HandleTruth;
 
     /// A summary of `ticks` steps at 1 kHz: the handle at `angle(k)`, a VE update every 50
@@ -369,7 +404,7 @@ mod tests {
         truth: impl Fn(u64) -> Option<HandleTruth>,
     ) -> RunSummary {
         let wall = VirtualWall::paper();
-        let mut sink = SummarySink::new(&SchemeConfig::paper(), wall, ticks);
+        let mut sink = SummarySink::new(&SchemeConfig::paper(), &wall, ticks);
         for k in 0..ticks {
             if k % 50 == 49 {
                 let position_rad = ve(k);

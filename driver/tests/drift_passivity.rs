@@ -74,7 +74,7 @@ proptest! {
 /// The haptic half's port: the link, with the VE half answering what reaches it.
 struct Chain<'a> {
     link: &'a mut LossyDelayLink<UpWave, DownWave>,
-    ve: &'a mut WaveVe,
+    ve: &'a mut WaveVe<VirtualWall>,
     tick: u64,
 }
 

@@ -10,7 +10,7 @@ use haptic_driver::wave::WaveImpedance;
 
 const T_VE: f64 = 0.05;
 
-fn ve(wall: VirtualWall) -> WaveVe {
+fn ve(wall: VirtualWall) -> WaveVe<VirtualWall> {
     let mut ve = WaveVe::new(WaveImpedance::new(1.5).unwrap(), T_VE, wall);
     ve.start(1.5);
     ve

@@ -15,5 +15,6 @@ pub mod json;
 pub mod messages;
 pub mod read;
 pub mod replay;
+pub mod scene;
 pub mod schema;
 pub mod writer;

@@ -71,7 +71,7 @@ pub struct HandleMessage {
 }
 
 /// `/ve`: the virtual environment, every VE update.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct VeMessage {
     /// When the VE updated.
     pub timestamp: Time,
@@ -96,6 +96,10 @@ pub struct VeMessage {
     /// made before it was recorded).
     #[serde(default = "nan", skip_serializing_if = "is_unknown")]
     pub stored_j: f64,
+    /// The energy it stored before the update, J (absent from recordings made before it
+    /// was recorded).
+    #[serde(default = "nan", skip_serializing_if = "is_unknown")]
+    pub stored_before_j: f64,
     /// The drift compensation's energy tank, J (absent without compensation).
     #[serde(default = "nan", skip_serializing_if = "is_unknown")]
     pub tank_j: f64,
@@ -103,6 +107,45 @@ pub struct VeMessage {
     /// without compensation).
     #[serde(default = "nan", skip_serializing_if = "is_unknown")]
     pub correction_rad: f64,
+    /// The angle of the environment's surface, rad (absent for environments without one).
+    #[serde(default = "nan", skip_serializing_if = "is_unknown")]
+    pub surface_rad: f64,
+    /// The angle of the environment's own body (the block's face), rad (absent without one).
+    #[serde(default = "nan", skip_serializing_if = "is_unknown")]
+    pub body_rad: f64,
+    /// Its velocity, rad/s (absent without one).
+    #[serde(default = "nan", skip_serializing_if = "is_unknown")]
+    pub body_velocity_rad_s: f64,
+    /// A physics engine's bodies in the handle's plane (absent for 1-DOF environments).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub bodies: Vec<BodyMessage>,
+}
+
+/// A body in the handle's plane: the origin at the pivot, `x` along the handle at angle 0.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct BodyMessage {
+    /// Centre, m.
+    pub x_m: f64,
+    /// Centre, m.
+    pub y_m: f64,
+    /// Orientation, rad.
+    pub angle_rad: f64,
+    /// Half its width, m.
+    pub half_width_m: f64,
+    /// Half its height, m.
+    pub half_height_m: f64,
+}
+
+impl From<&haptic_driver::ve::PlanarBody> for BodyMessage {
+    fn from(body: &haptic_driver::ve::PlanarBody) -> Self {
+        Self {
+            x_m: f64::from(body.x_m),
+            y_m: f64::from(body.y_m),
+            angle_rad: f64::from(body.angle_rad),
+            half_width_m: f64::from(body.half_width_m),
+            half_height_m: f64::from(body.half_height_m),
+        }
+    }
 }
 
 /// `/wave`: the wave variables, every control step (wave scheme only).
@@ -349,7 +392,7 @@ pub struct SceneEntityDeletion {
 pub struct SceneUpdate {
     /// Always empty.
     pub deletions: Vec<SceneEntityDeletion>,
-    /// The handle and the wall.
+    /// The handle and the environment.
     pub entities: Vec<SceneEntity>,
 }
 

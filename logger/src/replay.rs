@@ -14,6 +14,7 @@ use crate::read::{Decoded, Recording};
 use haptic_driver::energy::EnergySample;
 use haptic_driver::scheme::VeOutput;
 use haptic_driver::telemetry::{RunEnd, TelemetrySink, TickSample, VeSample};
+use haptic_driver::ve::EnvironmentState;
 use haptic_hal::HandleTruth;
 
 fn decode<T: serde::de::DeserializeOwned>(message: &Decoded) -> Option<T> {
@@ -35,6 +36,11 @@ fn energy(message: &EnergyMessage) -> EnergySample {
 #[must_use]
 pub fn ended_in_fault(recording: &Recording) -> bool {
     has_event(recording, "fault:")
+}
+
+/// `Some(x)` unless `x` is NaN (a value the recording left out).
+fn known(x: f64) -> Option<f64> {
+    (!x.is_nan()).then_some(x)
 }
 
 fn has_event(recording: &Recording, prefix: &str) -> bool {
@@ -72,7 +78,14 @@ pub fn replay<S: TelemetrySink>(recording: &Recording, sink: &mut S) {
                     force_nm: ve.force_nm,
                     penetration_rad: ve.penetration_rad,
                     stored_j: ve.stored_j,
-                    tank_j: (!ve.tank_j.is_nan()).then_some(ve.tank_j),
+                    stored_before_j: ve.stored_before_j,
+                    state: EnvironmentState {
+                        surface_rad: known(ve.surface_rad),
+                        body_rad: known(ve.body_rad),
+                        body_velocity_rad_s: known(ve.body_velocity_rad_s),
+                        ..EnvironmentState::default()
+                    },
+                    tank_j: known(ve.tank_j),
                     correction_rad: if ve.correction_rad.is_nan() { 0.0 } else { ve.correction_rad },
                     ..VeOutput::default()
                 },

@@ -10,11 +10,13 @@
 use crate::channels;
 use crate::json::JsonMessage;
 use crate::messages::{
-    level, Color, CubePrimitive, Duration, EnergyMessage, FrameTransform, HandleMessage, Log, Pose,
-    Quaternion, SceneEntity, SceneUpdate, Time, TimingMessage, VeMessage, Vector3, WaveMessage,
+    level, BodyMessage, EnergyMessage, FrameTransform, HandleMessage, Log, Quaternion, Time, TimingMessage,
+    VeMessage, Vector3, WaveMessage,
 };
+use crate::scene::scene;
 use crossbeam_channel::{bounded, Receiver, Sender};
 use haptic_driver::telemetry::{RunEnd, TelemetrySink, TickSample, TimingSample, VeSample};
+use haptic_driver::ve::EnvironmentState;
 use mcap::records::MessageHeader;
 use mcap::{Attachment, Compression, WriteOptions};
 use std::collections::BTreeMap;
@@ -93,8 +95,10 @@ pub struct RunInfo {
     pub start_epoch_ns: u64,
     /// Scheme name, for the start event.
     pub scheme: String,
-    /// The wall's surface angle, rad, for the 3D scene.
-    pub wall_surface_rad: f64,
+    /// The environment as it is at the start, for the 3D scene until its first update.
+    pub initial_state: EnvironmentState,
+    /// The environment's fixed marks (detents, a set point), rad, for the 3D scene.
+    pub marks_rad: Vec<f64>,
     /// Every parameter of the run, written as the MCAP metadata record `run`.
     pub parameters: BTreeMap<String, String>,
     /// Files to attach.
@@ -112,6 +116,9 @@ pub struct WriteStats {
     pub dropped: u64,
 }
 
+// A VE update carries the environment's planar bodies (a few hundred bytes): boxing it would
+// allocate in the control loop, so every slot of the queue (reserved once) is that large.
+#[allow(clippy::large_enum_variant)]
 enum Record {
     Tick(TickSample),
     Timing(TimingSample),
@@ -363,6 +370,7 @@ struct Encoder {
     pending_ve: Option<VeSample>,
     wave_r: (f64, f64),
     in_contact: bool,
+    state: EnvironmentState,
     last_tick: Option<TickSample>,
     warned_saturation: bool,
     warned_energy: bool,
@@ -399,6 +407,7 @@ impl Encoder {
             Ok(())
         })?;
         let display_period_ns = (1e9 / options.display_rate_hz.max(1e-3)) as u64;
+        let state = info.initial_state;
         Ok(Self {
             out,
             path,
@@ -408,6 +417,7 @@ impl Encoder {
             pending_ve: None,
             wave_r: (0.0, 0.0),
             in_contact: false,
+            state,
             last_tick: None,
             warned_saturation: false,
             warned_energy: false,
@@ -559,11 +569,18 @@ impl Encoder {
             penetration_rad: out.penetration_rad,
             drift_rad: out.position_rad - angle_rad,
             stored_j: out.stored_j,
+            stored_before_j: out.stored_before_j,
             tank_j: out.tank_j.unwrap_or(f64::NAN),
             correction_rad: out.tank_j.map_or(f64::NAN, |_| out.correction_rad),
+            surface_rad: out.state.surface_rad.unwrap_or(f64::NAN),
+            body_rad: out.state.body_rad.unwrap_or(f64::NAN),
+            body_velocity_rad_s: out.state.body_velocity_rad_s.unwrap_or(f64::NAN),
+            bodies: out.state.bodies().iter().map(BodyMessage::from).collect(),
         };
         self.write(VE, t, &message)?;
-        let contact = out.force_nm > 0.0;
+        self.state = out.state;
+        // contact is with a surface: environments without one (a spring, friction) have none
+        let contact = out.force_nm > 0.0 && self.info.initial_state.surface_rad.is_some();
         if contact != self.in_contact {
             self.in_contact = contact;
             let text = if contact { "contact begin" } else { "contact end" };
@@ -581,7 +598,7 @@ impl Encoder {
             rotation: Quaternion::about_z(angle_rad),
         };
         self.write(TF, t, &transform)?;
-        let scene = scene(self.stamp(t), self.info.wall_surface_rad, self.in_contact);
+        let scene = scene(self.stamp(t), &self.state, &self.info.marks_rad, self.in_contact);
         self.write(SCENE, t, &scene)
     }
 
@@ -632,57 +649,5 @@ fn energy_message(timestamp: Time, e: &haptic_driver::energy::EnergySample) -> E
         transform_j: e.transform_j,
         hold_j: e.hold_j,
         passivity_margin_j: e.passivity_j(),
-    }
-}
-
-/// Length of the simulated handle, m (the paper's device: about 12 cm).
-const HANDLE_LENGTH_M: f64 = 0.12;
-const HANDLE_WIDTH_M: f64 = 0.015;
-
-/// The handle (a bar in its own frame) and the wall (a plate along the surface angle).
-fn scene(timestamp: Time, wall_surface_rad: f64, in_contact: bool) -> SceneUpdate {
-    let entity = |id: &str, frame: &str, cube: CubePrimitive| SceneEntity {
-        timestamp,
-        frame_id: frame.into(),
-        id: id.into(),
-        lifetime: Duration::default(),
-        frame_locked: true,
-        metadata: Vec::new(),
-        arrows: Vec::new(),
-        cubes: vec![cube],
-        spheres: Vec::new(),
-        cylinders: Vec::new(),
-        lines: Vec::new(),
-        triangles: Vec::new(),
-        texts: Vec::new(),
-        models: Vec::new(),
-    };
-    let handle = CubePrimitive {
-        pose: Pose {
-            position: Vector3 { x: HANDLE_LENGTH_M / 2.0, y: 0.0, z: 0.0 },
-            orientation: Quaternion::about_z(0.0),
-        },
-        size: Vector3 { x: HANDLE_LENGTH_M, y: HANDLE_WIDTH_M, z: HANDLE_WIDTH_M },
-        color: Color { r: 0.75, g: 0.77, b: 0.8, a: 1.0 },
-    };
-    // The wall's face lies where the handle's leading side is at θ = θ_w.
-    let thickness = 0.004;
-    let (radial, tangential) = (HANDLE_LENGTH_M / 2.0, HANDLE_WIDTH_M / 2.0 + thickness / 2.0);
-    let (s, c) = wall_surface_rad.sin_cos();
-    let wall = CubePrimitive {
-        pose: Pose {
-            position: Vector3 { x: radial * c - tangential * s, y: radial * s + tangential * c, z: 0.0 },
-            orientation: Quaternion::about_z(wall_surface_rad),
-        },
-        size: Vector3 { x: HANDLE_LENGTH_M * 1.2, y: thickness, z: 0.04 },
-        color: if in_contact {
-            Color { r: 0.9, g: 0.2, b: 0.15, a: 0.9 }
-        } else {
-            Color { r: 0.3, g: 0.5, b: 0.9, a: 0.6 }
-        },
-    };
-    SceneUpdate {
-        deletions: Vec::new(),
-        entities: vec![entity("handle", "handle", handle), entity("wall", "world", wall)],
     }
 }

@@ -22,7 +22,8 @@ fn info() -> RunInfo {
     RunInfo {
         start_epoch_ns: START_NS,
         scheme: "wave".into(),
-        wall_surface_rad: core::f64::consts::FRAC_PI_2,
+        initial_state: haptic_driver::ve::Environment::state(&haptic_driver::ve::VirtualWall::paper()),
+        marks_rad: Vec::new(),
         parameters: BTreeMap::from([("b".to_owned(), "1.5".to_owned())]),
         attachments: Vec::new(),
     }

@@ -81,7 +81,7 @@ pub fn impedance(args: &ImpedanceArgs) -> Result<(), Failure> {
                 color: PALETTE[k % PALETTE.len()],
                 points: points
                     .iter()
-                    .filter(|p| scheme.map_or(true, |s| p.scheme == s))
+                    .filter(|p| scheme.is_none_or(|s| p.scheme == s))
                     .map(|p| (p.frequency_hz, of(p)))
                     .collect(),
             };

@@ -73,10 +73,11 @@ pub fn inspect(args: &InspectArgs) -> Result<(), Failure> {
             let felt = s.felt_stiffness_nm_per_rad.map_or_else(|| "—".to_owned(), |k| format!("{k:.1}"));
             let until = if ended_in_fault(&recording) { " (up to the fault)" } else { "" };
             let _ = writeln!(out, "judged from the recording{until}: {}", s.verdict);
+            let commanded =
+                s.commanded_stiffness_nm_per_rad.map_or_else(|| "—".to_owned(), |k| k.to_string());
             let _ = writeln!(
                 out,
-                "  felt stiffness {felt} of {} N·m/rad; torque ripple SD {:.3} N·m; {:.2} % saturated",
-                s.commanded_stiffness_nm_per_rad,
+                "  felt stiffness {felt} of {commanded} N·m/rad; torque ripple SD {:.3} N·m; {:.2} % saturated",
                 s.torque_ripple_sd_nm,
                 s.saturated_fraction * 100.0
             );

@@ -6,6 +6,7 @@ use crate::report;
 use crate::scenario::Resolved;
 use crate::simulate::run_summarized;
 use haptic_driver::summary::RunSummary;
+use haptic_driver::ve::Environment as _;
 use haptic_logger::flat::flatten;
 use haptic_logger::messages::level;
 use haptic_logger::writer::{AttachedFile, McapSink, RecordingOptions, RunInfo, WriteStats};
@@ -68,7 +69,8 @@ fn run_info(resolved: &Resolved) -> RunInfo {
             .map_or(1, |d| d.as_nanos() as u64)
             .max(1),
         scheme: resolved.scheme.kind.name().into(),
-        wall_surface_rad: resolved.wall.surface_rad(),
+        initial_state: resolved.environment.state(),
+        marks_rad: crate::environment::marks(&resolved.environment),
         parameters,
         attachments: vec![AttachedFile {
             name: crate::judge::SCENARIO_ATTACHMENT.into(),

@@ -9,7 +9,7 @@
 
 use super::{HapticHalf, HapticOutput, Message, Port, VeHalf, VeOutput};
 use crate::rate::{DownsampleRule, Downsampler, Hold, RateRatio};
-use crate::ve::{Environment, Integration, VirtualWall};
+use crate::ve::{Environment, Integration, Step};
 use crate::velocity::{VelocityEstimator, VelocityFilter};
 
 /// A sampled handle state sent to the VE.
@@ -101,55 +101,66 @@ impl HapticHalf for PowerHaptic {
     }
 }
 
-/// VE side of the conventional scheme: the wall at the sampled position and velocity (the
-/// paper's `K(θ − θ_w) + D·θ̇`, explicit), or with its spring at the end of the VE step,
-/// `θ + θ̇·T_ve` ([`Integration::Implicit`]).
+/// VE side of the conventional scheme: the environment at the sampled position and velocity
+/// (for the wall the paper's `K(θ − θ_w) + D·θ̇`, explicit), or evaluated at the end of the VE
+/// step, `θ + θ̇·T_ve` ([`Integration::Implicit`]).
 #[derive(Clone, Copy, Debug)]
-pub struct PowerVe {
-    period_s: f64,
-    lookahead_s: f64,
-    wall: VirtualWall,
+pub struct PowerVe<E> {
+    step: Step,
+    environment: E,
+    stored_j: f64,
 }
 
-impl PowerVe {
-    /// The VE half with VE period `period_s`, its spring explicit.
+impl<E: Environment> PowerVe<E> {
+    /// The VE half with VE period `period_s`, its environment explicit.
     #[must_use]
-    pub fn new(period_s: f64, wall: VirtualWall) -> Self {
-        Self::with_integration(period_s, wall, Integration::Explicit)
+    pub fn new(period_s: f64, environment: E) -> Self {
+        Self::with_integration(period_s, environment, Integration::Explicit)
     }
 
-    /// The VE half evaluating its spring as `integration` says.
+    /// The VE half evaluating its environment as `integration` says.
     #[must_use]
-    pub fn with_integration(period_s: f64, wall: VirtualWall, integration: Integration) -> Self {
-        Self { period_s, lookahead_s: integration.lookahead(period_s), wall }
+    pub fn with_integration(period_s: f64, environment: E, integration: Integration) -> Self {
+        Self { step: Step::new(period_s, integration), environment, stored_j: 0.0 }
+    }
+
+    /// The environment.
+    #[must_use]
+    pub fn environment(&self) -> &E {
+        &self.environment
     }
 }
 
-impl VeHalf for PowerVe {
+impl<E: Environment> VeHalf for PowerVe<E> {
     type Up = PowerSample;
     type Down = ForceSample;
 
-    fn start(&mut self, _position_rad: f64) {}
+    fn start(&mut self, position_rad: f64) {
+        self.environment.reset(position_rad);
+        self.stored_j = self.environment.stored_energy(position_rad);
+    }
 
     fn step(&mut self, sample: PowerSample) -> (ForceSample, VeOutput) {
-        let spring_at = sample.position_rad + sample.velocity_rad_s * self.lookahead_s;
-        let force = self.wall.force(spring_at, sample.velocity_rad_s);
+        let force = self.environment.power_step(sample.position_rad, sample.velocity_rad_s, self.step);
         let output = VeOutput {
             position_rad: sample.position_rad,
             velocity_rad_s: sample.velocity_rad_s,
             force_nm: force,
-            penetration_rad: self.wall.penetration(sample.position_rad),
+            penetration_rad: self.environment.penetration(sample.position_rad),
             wave: None,
-            work_j: sample.velocity_rad_s * force * self.period_s,
+            work_j: sample.velocity_rad_s * force * self.step.duration_s,
             replayed: 0,
-            stored_j: self.wall.stored_energy(sample.position_rad),
+            stored_j: self.environment.stored_energy(sample.position_rad),
+            stored_before_j: self.stored_j,
             tank_j: None,
             correction_rad: 0.0,
+            state: self.environment.state(),
         };
+        self.stored_j = output.stored_j;
         (ForceSample(force), output)
     }
 
     fn period_s(&self) -> f64 {
-        self.period_s
+        self.step.duration_s
     }
 }

@@ -20,7 +20,7 @@ pub mod wave;
 
 use crate::drift::DriftCompensation;
 use crate::rate::{DownsampleRule, RateRatio};
-use crate::ve::{Integration, VirtualWall};
+use crate::ve::{Environment, EnvironmentState, Integration};
 use crate::velocity::VelocityFilter;
 use crate::wave::{Wave, WaveImpedance};
 use haptic_hal::range::{non_negative, OutOfRange};
@@ -72,10 +72,16 @@ pub struct VeOutput {
     pub replayed: u64,
     /// The energy the environment stores after the update, J.
     pub stored_j: f64,
+    /// The energy it stored before the update, J (at the end of the previous one, or at the
+    /// start): `work_j − (stored_j − stored_before_j)` is what the update dissipated, less
+    /// what a drift correction moved.
+    pub stored_before_j: f64,
     /// The drift compensation's tank after the update, J (`None` without compensation).
     pub tank_j: Option<f64>,
     /// How far the drift compensation moved the VE's position in this update, rad.
     pub correction_rad: f64,
+    /// What the environment shows of itself after the update.
+    pub state: EnvironmentState,
 }
 
 /// The half of a scheme that runs every control period T.
@@ -242,26 +248,39 @@ impl SchemeConfig {
         self.period_ns as f64 * 1e-9
     }
 
-    /// Builds the two halves for `wall` and hands them to `visitor`.
-    pub fn build<V: SchemeVisitor>(&self, wall: VirtualWall, visitor: V) -> V::Output {
+    /// Builds the two halves around `environment` and hands them to `visitor`.
+    pub fn build<E, V>(&self, environment: E, visitor: V) -> V::Output
+    where
+        E: Environment + Send,
+        V: SchemeVisitor,
+    {
         let t = self.period_s();
         match self.kind {
             SchemeKind::Wave => visitor.visit(
                 wave::WaveHaptic::new(self.b, t, self.n, self.downsample).with_velocity(self.velocity),
-                wave::WaveVe::with_integration(self.b, t * f64::from(self.n.get()), wall, self.integration)
-                    .with_drift_compensation(self.drift),
+                wave::WaveVe::with_integration(
+                    self.b,
+                    t * f64::from(self.n.get()),
+                    environment,
+                    self.integration,
+                )
+                .with_drift_compensation(self.drift),
             ),
             SchemeKind::Conventional => visitor.visit(
                 conventional::PowerHaptic::new(t, self.n, self.downsample, self.damping_nms_per_rad)
                     .with_velocity(self.velocity),
-                conventional::PowerVe::with_integration(t * f64::from(self.n.get()), wall, self.integration),
+                conventional::PowerVe::with_integration(
+                    t * f64::from(self.n.get()),
+                    environment,
+                    self.integration,
+                ),
             ),
             SchemeKind::SingleRate => {
                 let one = RateRatio::new(1).unwrap_or_else(|_| unreachable!("1 is a valid ratio"));
                 visitor.visit(
                     conventional::PowerHaptic::new(t, one, DownsampleRule::First, 0.0)
                         .with_velocity(self.velocity),
-                    conventional::PowerVe::with_integration(t, wall, self.integration),
+                    conventional::PowerVe::with_integration(t, environment, self.integration),
                 )
             }
         }

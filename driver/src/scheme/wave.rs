@@ -29,7 +29,7 @@
 use super::{HapticHalf, HapticOutput, Message, Port, VeHalf, VeOutput};
 use crate::drift::{DriftCompensation, DriftTank};
 use crate::rate::{DownsampleRule, Downsampler, RateRatio, WaveHold};
-use crate::ve::{Environment, Integration, VirtualWall};
+use crate::ve::{Environment, Integration, Step};
 use crate::velocity::{VelocityEstimator, VelocityFilter};
 use crate::wave::{Wave, WaveImpedance};
 
@@ -133,19 +133,20 @@ impl HapticHalf for WaveHaptic {
     }
 }
 
-/// VE side of the wave scheme: transform II around the wall, with the VE's own position.
+/// VE side of the wave scheme: transform II around the environment `E`, with the VE's own
+/// position of the handle.
 ///
-/// The algebraic loop (the wall's force depends on the velocity the wave implies, and that
-/// velocity on the force) is solved exactly by [`Environment::wave_response`], with the
-/// spring evaluated at the end of the VE step by default (implicit, hence passive; see
-/// [`Integration`]). The VE position then advances by `ẋ_ve·T_ve`. Updates missed for lost `u_r` are replayed first (see the
-/// module's notes on loss).
+/// The algebraic loop (the environment's force depends on the velocity the wave implies, and
+/// that velocity on the force) is solved by [`Environment::wave_step`]: exactly for the
+/// environments that know their structure (the wall), by the generic solver otherwise; with
+/// the environment evaluated at the end of the VE step by default (implicit, hence passive;
+/// see [`Integration`]). The VE position then advances by `ẋ_ve·T_ve`. Updates missed for
+/// lost `u_r` are replayed first (see the module's notes on loss).
 #[derive(Clone, Copy, Debug)]
-pub struct WaveVe {
+pub struct WaveVe<E> {
     b: WaveImpedance,
-    period_s: f64,
-    lookahead_s: f64,
-    wall: VirtualWall,
+    step: Step,
+    environment: E,
     position_rad: f64,
     expected: u64,
     sum: f64,
@@ -156,27 +157,25 @@ pub struct WaveVe {
 /// The most missed updates one message replays; a longer gap replays its last ones.
 pub const MAX_REPLAY: u64 = 100_000;
 
-impl WaveVe {
-    /// The VE half at impedance `b` and VE period `period_s`, its spring implicit.
+impl<E: Environment> WaveVe<E> {
+    /// The VE half at impedance `b` and VE period `period_s`, its environment implicit.
     #[must_use]
-    pub fn new(b: WaveImpedance, period_s: f64, wall: VirtualWall) -> Self {
-        Self::with_integration(b, period_s, wall, Integration::Implicit)
+    pub fn new(b: WaveImpedance, period_s: f64, environment: E) -> Self {
+        Self::with_integration(b, period_s, environment, Integration::Implicit)
     }
 
-    /// The VE half evaluating its spring as `integration` says.
+    /// The VE half evaluating its environment as `integration` says.
     #[must_use]
     pub fn with_integration(
         b: WaveImpedance,
         period_s: f64,
-        wall: VirtualWall,
+        environment: E,
         integration: Integration,
     ) -> Self {
-        let lookahead_s = integration.lookahead(period_s);
         Self {
             b,
-            period_s,
-            lookahead_s,
-            wall,
+            step: Step::new(period_s, integration),
+            environment,
             position_rad: 0.0,
             expected: 0,
             sum: 0.0,
@@ -193,29 +192,37 @@ impl WaveVe {
         self
     }
 
-    /// One update with `u_r`: the wall's answer `(ẋ_ve, f_ve, v_r)`, and the position advanced
-    /// (what the wall dissipated credited to the drift tank, if there is one).
+    /// The environment.
+    #[must_use]
+    pub fn environment(&self) -> &E {
+        &self.environment
+    }
+
+    /// One update with `u_r`: the environment's answer `(ẋ_ve, f_ve, v_r)`, and the position
+    /// advanced (what the environment dissipated credited to the drift tank, if there is one).
     #[inline]
     fn advance(&mut self, u_r: f64) -> (f64, f64, f64) {
         let w = self.b.sqrt_2b() * u_r;
-        let (velocity, force) = self.wall.wave_response(self.position_rad, w, self.b.b(), self.lookahead_s);
-        let (_, v_r) = self.b.environment_side(u_r, force);
         let before = self.position_rad;
-        self.position_rad += velocity * self.period_s;
-        if let Some(tank) = &mut self.tank {
-            let work_j = velocity * force * self.period_s;
-            tank.credit(work_j, self.wall.stored_energy(before), self.wall.stored_energy(self.position_rad));
+        let stored_before = self.tank.map(|_| self.environment.stored_energy(before));
+        let (velocity, force) = self.environment.wave_step(before, w, self.b.b(), self.step);
+        let (_, v_r) = self.b.environment_side(u_r, force);
+        self.position_rad += velocity * self.step.duration_s;
+        if let (Some(tank), Some(stored_before)) = (&mut self.tank, stored_before) {
+            let work_j = velocity * force * self.step.duration_s;
+            tank.credit(work_j, stored_before, self.environment.stored_energy(self.position_rad));
         }
         (velocity, force, v_r)
     }
 }
 
-impl VeHalf for WaveVe {
+impl<E: Environment> VeHalf for WaveVe<E> {
     type Up = UpWave;
     type Down = DownWave;
 
     fn start(&mut self, position_rad: f64) {
         self.position_rad = position_rad;
+        self.environment.reset(position_rad);
         (self.expected, self.sum, self.emitted) = (0, 0.0, 0.0);
         if let Some(tank) = &mut self.tank {
             tank.reset();
@@ -223,6 +230,7 @@ impl VeHalf for WaveVe {
     }
 
     fn step(&mut self, up: UpWave) -> (DownWave, VeOutput) {
+        let stored_before_j = self.environment.stored_energy(self.position_rad);
         let missed = up.seq.saturating_sub(self.expected);
         let mut work_j = 0.0;
         if missed > 0 {
@@ -230,7 +238,7 @@ impl VeHalf for WaveVe {
             for _ in 0..missed.min(MAX_REPLAY) {
                 // the answer is dropped, as if lost on the way: emitted, never delivered
                 let (velocity, force, dropped) = self.advance(mean);
-                work_j += velocity * force * self.period_s;
+                work_j += velocity * force * self.step.duration_s;
                 self.emitted += dropped * dropped;
             }
         }
@@ -240,12 +248,12 @@ impl VeHalf for WaveVe {
         }
         let u_r = up.u;
         let (velocity, force, v_r) = self.advance(u_r);
-        work_j += velocity * force * self.period_s;
+        work_j += velocity * force * self.step.duration_s;
         let down = DownWave { v: v_r, emitted_before: self.emitted };
         self.emitted += v_r * v_r;
         let correction_rad = match &mut self.tank {
             Some(tank) => {
-                let correction = tank.correct(&self.wall, self.position_rad, up.position_rad);
+                let correction = tank.correct(&self.environment, self.position_rad, up.position_rad);
                 self.position_rad = correction.position_rad;
                 correction.moved_rad
             }
@@ -255,18 +263,20 @@ impl VeHalf for WaveVe {
             position_rad: self.position_rad,
             velocity_rad_s: velocity,
             force_nm: force,
-            penetration_rad: self.wall.penetration(self.position_rad),
+            penetration_rad: self.environment.penetration(self.position_rad),
             wave: Some(Wave { u: u_r, v: v_r }),
             work_j,
             replayed: missed.min(MAX_REPLAY),
-            stored_j: self.wall.stored_energy(self.position_rad),
+            stored_j: self.environment.stored_energy(self.position_rad),
+            stored_before_j,
             tank_j: self.tank.map(|tank| tank.level_j()),
             correction_rad,
+            state: self.environment.state(),
         };
         (down, output)
     }
 
     fn period_s(&self) -> f64 {
-        self.period_s
+        self.step.duration_s
     }
 }

@@ -1,66 +1,7 @@
-//! The virtual environment: the paper's spring-damper wall (Sec. V-A), and where the VE
-//! evaluates its spring during an update.
+//! The paper's wall (Sec. V-A): a unilateral spring-damper.
 
+use super::{Environment, EnvironmentState, Step};
 use haptic_hal::range::{finite, non_negative, OutOfRange};
-
-/// Where a VE update evaluates the environment's spring: at the end of the VE step
-/// (implicit, backward Euler) or at its start (explicit, forward Euler).
-///
-/// The choice moves the comparison between schemes as much as the rate transitions do. An
-/// implicit spring `K·(x + ẋ·T_ve)` dissipates `K·Δx²/2` per update (a damper `K·T_ve` in
-/// disguise: 5 N·m·s/rad for the paper's wall), an explicit one `K·x` generates as much. The
-/// schemes' defaults keep their history: the wave VE solves its loop implicitly (passive by
-/// construction), the conventional VE evaluates the paper's `K(θ − θ_w) + D·θ̇` at the
-/// sample it receives (explicit). `haptic sweep zwidth` reports both.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-#[cfg_attr(feature = "std", derive(serde::Serialize, serde::Deserialize))]
-#[cfg_attr(feature = "std", serde(rename_all = "kebab-case"))]
-pub enum Integration {
-    /// The spring at the end of the VE step.
-    Implicit,
-    /// The spring at the start of the VE step.
-    Explicit,
-}
-
-impl Integration {
-    /// The name used on the command line and in summaries.
-    #[must_use]
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::Implicit => "implicit",
-            Self::Explicit => "explicit",
-        }
-    }
-
-    /// How far ahead of the sample the spring is evaluated, s, in a VE step of `period_s`.
-    #[must_use]
-    pub fn lookahead(self, period_s: f64) -> f64 {
-        match self {
-            Self::Implicit => period_s,
-            Self::Explicit => 0.0,
-        }
-    }
-}
-
-/// A virtual environment as the two kinds of rate-transition scheme see it.
-pub trait Environment {
-    /// The reaction force (N·m) at a sampled position and velocity: what a power-variable
-    /// scheme (conventional, single-rate) computes each VE update.
-    fn force(&self, position_rad: f64, velocity_rad_s: f64) -> f64;
-
-    /// The velocity and force the environment takes on when driven through a wave port:
-    /// the solution `ẋ` of `b·ẋ + f(x + ẋ·dt, ẋ) = w`, where `w = √(2b)·u_r` and the force
-    /// is evaluated `dt` into the step (`dt = T_ve`: at its end, implicit; `dt = 0`: at its
-    /// start, explicit).
-    fn wave_response(&self, position_rad: f64, w: f64, b: f64, dt_s: f64) -> (f64, f64);
-
-    /// How far the position is inside the environment's surface, rad (zero outside).
-    fn penetration(&self, position_rad: f64) -> f64;
-
-    /// The energy the environment stores at a position, J (its potential; zero at rest in
-    /// free space).
-    fn stored_energy(&self, position_rad: f64) -> f64;
-}
 
 /// A unilateral spring-damper wall: `f = K·(θ − θ_w) + D·θ̇` while `θ > θ_w`, else 0.
 ///
@@ -69,12 +10,17 @@ pub trait Environment {
 /// enough that `D·θ̇ < −K·(θ − θ_w)`; the clamp keeps the wall passive and makes
 /// `b·ẋ + f(ẋ)` non-decreasing in `ẋ`, so the wave loop has exactly one solution.
 ///
+/// Passive with the spring evaluated at the end of the step: the stored energy
+/// `E(p) = K·max(p, 0)²/2` is convex, so `E(p') − E(p) ≤ K·p'·(p' − p)`, the spring's work
+/// over the step, and the damper and the clamp only take energy out.
+///
 /// ```
-/// use haptic_driver::ve::{Environment, VirtualWall};
+/// use haptic_driver::ve::{Environment, Integration, Step, VirtualWall};
 /// let wall = VirtualWall::paper();
-/// assert_eq!(wall.force(1.0, 5.0), 0.0);                      // outside: no force
+/// let explicit = Step::new(0.05, Integration::Explicit);
+/// assert_eq!(wall.force(1.0, 5.0, explicit), 0.0);                   // outside: no force
 /// let inside = wall.surface_rad() + 0.01;
-/// assert!((wall.force(inside, 0.0) - 1.0).abs() < 1e-12);    // 100 N·m/rad × 10 mrad
+/// assert!((wall.force(inside, 0.0, explicit) - 1.0).abs() < 1e-12); // 100 N·m/rad × 10 mrad
 /// ```
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct VirtualWall {
@@ -130,8 +76,14 @@ impl VirtualWall {
 }
 
 impl Environment for VirtualWall {
-    fn force(&self, position_rad: f64, velocity_rad_s: f64) -> f64 {
-        self.contact_force(position_rad - self.surface_rad, velocity_rad_s)
+    fn name(&self) -> &'static str {
+        "wall"
+    }
+
+    /// `K·p + D·ẋ` (not below zero) at the penetration `p` of `x + ẋ·lookahead`.
+    fn force(&self, position_rad: f64, velocity_rad_s: f64, step: Step) -> f64 {
+        let spring_at = position_rad + velocity_rad_s * step.lookahead_s;
+        self.contact_force(spring_at - self.surface_rad, velocity_rad_s)
     }
 
     /// Solves the wave loop exactly, branch by branch.
@@ -144,7 +96,8 @@ impl Environment for VirtualWall {
     /// 3. else `w` falls in the jump of `f` at the surface (the damper switching on), and the
     ///    answer is the velocity that ends the step exactly on the surface, with
     ///    `f = w − b·ẋ`, which lies inside the jump.
-    fn wave_response(&self, position_rad: f64, w: f64, b: f64, dt_s: f64) -> (f64, f64) {
+    fn wave_response(&self, position_rad: f64, w: f64, b: f64, step: Step) -> (f64, f64) {
+        let dt_s = step.lookahead_s;
         let depth = position_rad - self.surface_rad;
         let free = w / b;
         if self.contact_force(depth + free * dt_s, free) == 0.0 {
@@ -175,6 +128,14 @@ impl Environment for VirtualWall {
         let p = self.penetration(position_rad);
         0.5 * self.stiffness * p * p
     }
+
+    fn surface_stiffness(&self) -> Option<f64> {
+        Some(self.stiffness)
+    }
+
+    fn state(&self) -> EnvironmentState {
+        EnvironmentState { surface_rad: Some(self.surface_rad), ..EnvironmentState::default() }
+    }
 }
 
 #[cfg(test)]
@@ -184,11 +145,12 @@ mod tests {
     /// `b·ẋ + f(x + ẋ·dt, ẋ) = w` holds at the returned solution, or the solution is on the
     /// surface with a force inside the damper's jump.
     fn check(wall: &VirtualWall, x: f64, w: f64, b: f64, dt: f64) {
-        let (v, f) = wall.wave_response(x, w, b, dt);
+        let step = Step { duration_s: 0.05, lookahead_s: dt };
+        let (v, f) = wall.wave_response(x, w, b, step);
         assert!((b * v + f - w).abs() < 1e-9 * (1.0 + w.abs()), "balance at x={x} w={w}");
         let end = x + v * dt - wall.surface_rad();
         if end.abs() > 1e-12 {
-            let expected = wall.force(x + v * dt, v);
+            let expected = wall.force(x, v, step);
             assert!(
                 (f - expected).abs() < 1e-9 * (1.0 + f.abs()),
                 "branch at x={x} w={w}: {f} vs {expected}"

@@ -1,0 +1,275 @@
+//! The virtual environment a run renders: `--ve NAME` and its flags, the `[ve]` table of a
+//! scenario, and the environment built from them.
+
+use crate::scenario::WallParams;
+use haptic_driver::ve::{Block, BlockParams, Detents, FrictionField, Library, Spring, VirtualWall};
+use haptic_driver::OutOfRange;
+use haptic_ve_rapier::{Boxes, BoxesParams};
+use serde::{Deserialize, Serialize};
+
+/// Every environment a run can render: the driver's library and the rapier2d world.
+pub type Environment = Library<Boxes>;
+
+/// Which environment, with its parameters: the `[ve]` table (`kind = "block"`, then the
+/// kind's fields). The wall takes its parameters from the `[wall]` table, and the block its
+/// face's rest angle and its contact's stiffness and damping from there too.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "kebab-case")]
+pub enum VeParams {
+    /// The paper's wall (default).
+    #[default]
+    Wall,
+    /// Detents: a periodic potential.
+    Detents(DetentParams),
+    /// A movable block the handle pushes.
+    Block(BlockVeParams),
+    /// A viscous and Coulomb friction field.
+    Friction(FrictionParams),
+    /// A spring to a set point.
+    Spring(SpringParams),
+    /// A lever in a rapier2d world of boxes under gravity.
+    RapierBoxes(BoxesParams),
+}
+
+/// The environments' names, as `--ve` takes them.
+pub const NAMES: [&str; 6] = ["wall", "detents", "block", "friction", "spring", "rapier-boxes"];
+
+/// Detents' parameters.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct DetentParams {
+    /// Detents per revolution. Default 12.
+    pub count: u32,
+    /// Peak torque between notches, N·m. Default 0.1.
+    pub torque_nm: f64,
+    /// The angle of a notch, rad. Default π/2.
+    pub phase_rad: f64,
+    /// Damping, N·m·s/rad. Default 0.
+    pub damping_nms_per_rad: f64,
+}
+
+impl Default for DetentParams {
+    fn default() -> Self {
+        Self { count: 12, torque_nm: 0.1, phase_rad: core::f64::consts::FRAC_PI_2, damping_nms_per_rad: 0.0 }
+    }
+}
+
+/// The block's own parameters (its rest angle and contact come from `[wall]`).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct BlockVeParams {
+    /// Inertia about the pivot, kg·m². Default 0.01.
+    pub mass_kg_m2: f64,
+    /// Spring to its rest angle, N·m/rad. Default 5.
+    pub spring_nm_per_rad: f64,
+    /// Viscous friction with the ground, N·m·s/rad. Default 0.05.
+    pub viscous_nms_per_rad: f64,
+    /// Coulomb friction with the ground, N·m. Default 0.1.
+    pub coulomb_nm: f64,
+}
+
+impl Default for BlockVeParams {
+    fn default() -> Self {
+        let p = BlockParams::default();
+        Self {
+            mass_kg_m2: p.mass_kg_m2,
+            spring_nm_per_rad: p.ground_stiffness_nm_per_rad,
+            viscous_nms_per_rad: p.viscous_nms_per_rad,
+            coulomb_nm: p.coulomb_nm,
+        }
+    }
+}
+
+/// The friction field's parameters.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct FrictionParams {
+    /// Viscous coefficient, N·m·s/rad. Default 0.2.
+    pub viscous_nms_per_rad: f64,
+    /// Coulomb level, N·m. Default 0.1.
+    pub coulomb_nm: f64,
+}
+
+impl Default for FrictionParams {
+    fn default() -> Self {
+        Self { viscous_nms_per_rad: 0.2, coulomb_nm: 0.1 }
+    }
+}
+
+/// The spring's parameters.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct SpringParams {
+    /// Set point, rad. Default π/2.
+    pub set_point_rad: f64,
+    /// Stiffness, N·m/rad. Default 5.
+    pub stiffness_nm_per_rad: f64,
+    /// Damping, N·m·s/rad. Default 0.05.
+    pub damping_nms_per_rad: f64,
+}
+
+impl Default for SpringParams {
+    fn default() -> Self {
+        Self {
+            set_point_rad: core::f64::consts::FRAC_PI_2,
+            stiffness_nm_per_rad: 5.0,
+            damping_nms_per_rad: 0.05,
+        }
+    }
+}
+
+impl VeParams {
+    /// The environment's name, as `--ve` takes it.
+    #[must_use]
+    pub fn name(&self) -> &'static str {
+        match self {
+            Self::Wall => NAMES[0],
+            Self::Detents(_) => NAMES[1],
+            Self::Block(_) => NAMES[2],
+            Self::Friction(_) => NAMES[3],
+            Self::Spring(_) => NAMES[4],
+            Self::RapierBoxes(_) => NAMES[5],
+        }
+    }
+
+    /// The environment `name` with its default parameters.
+    ///
+    /// # Errors
+    /// A one-line message listing the names, for an unknown one.
+    pub fn named(name: &str) -> Result<Self, String> {
+        Ok(match name {
+            "wall" => Self::Wall,
+            "detents" => Self::Detents(DetentParams::default()),
+            "block" => Self::Block(BlockVeParams::default()),
+            "friction" => Self::Friction(FrictionParams::default()),
+            "spring" => Self::Spring(SpringParams::default()),
+            "rapier-boxes" => Self::RapierBoxes(BoxesParams::default()),
+            other => return Err(format!("unknown environment '{other}' (one of: {})", NAMES.join(", "))),
+        })
+    }
+
+    /// Validates the parameters and builds the environment; `wall` is the `[wall]` table.
+    ///
+    /// # Errors
+    /// [`OutOfRange`] naming the first invalid parameter.
+    pub fn build(&self, wall: &WallParams) -> Result<Environment, OutOfRange> {
+        let paper_wall =
+            || VirtualWall::new(wall.surface_rad, wall.stiffness_nm_per_rad, wall.damping_nms_per_rad);
+        Ok(match self {
+            Self::Wall => Library::Wall(paper_wall()?),
+            Self::Detents(d) => {
+                Library::Detents(Detents::new(d.count, d.torque_nm, d.phase_rad, d.damping_nms_per_rad)?)
+            }
+            Self::Block(b) => {
+                paper_wall()?;
+                Library::Block(Block::new(BlockParams {
+                    rest_rad: wall.surface_rad,
+                    mass_kg_m2: b.mass_kg_m2,
+                    ground_stiffness_nm_per_rad: b.spring_nm_per_rad,
+                    viscous_nms_per_rad: b.viscous_nms_per_rad,
+                    coulomb_nm: b.coulomb_nm,
+                    contact_stiffness_nm_per_rad: wall.stiffness_nm_per_rad,
+                    contact_damping_nms_per_rad: wall.damping_nms_per_rad,
+                })?)
+            }
+            Self::Friction(f) => Library::Friction(FrictionField::new(f.viscous_nms_per_rad, f.coulomb_nm)?),
+            Self::Spring(s) => {
+                Library::Spring(Spring::new(s.set_point_rad, s.stiffness_nm_per_rad, s.damping_nms_per_rad)?)
+            }
+            Self::RapierBoxes(p) => Library::Other(Boxes::new(*p)?),
+        })
+    }
+}
+
+/// The environment's fixed marks (detents, a set point), rad.
+#[must_use]
+pub fn marks(environment: &Environment) -> Vec<f64> {
+    let mut marks = Vec::new();
+    haptic_driver::ve::Environment::marks(environment, &mut |m| marks.push(m));
+    marks
+}
+
+/// `--ve NAME` and each environment's parameters as flags. A flag of another environment
+/// than the one selected is refused, naming both.
+#[derive(Debug, clap::Args, Default)]
+#[command(allow_negative_numbers = true)]
+pub struct VeArgs {
+    /// The virtual environment: wall (the paper's), detents, block, friction, spring,
+    /// rapier-boxes.
+    #[arg(long = "ve", value_name = "NAME", value_parser = parse_name)]
+    pub ve: Option<String>,
+    /// Detents per revolution (--ve detents).
+    #[arg(long)]
+    pub detents: Option<u32>,
+    /// Peak detent torque, N·m (--ve detents).
+    #[arg(long = "detent-torque")]
+    pub detent_torque: Option<f64>,
+    /// The block's inertia about the pivot, kg·m² (--ve block).
+    #[arg(long = "block-mass")]
+    pub block_mass: Option<f64>,
+    /// The block's spring to its rest angle, N·m/rad (--ve block).
+    #[arg(long = "block-spring")]
+    pub block_spring: Option<f64>,
+    /// The block's Coulomb friction, N·m (--ve block).
+    #[arg(long = "block-coulomb")]
+    pub block_coulomb: Option<f64>,
+    /// Viscous friction of the field, N·m·s/rad (--ve friction).
+    #[arg(long)]
+    pub viscous: Option<f64>,
+    /// Coulomb friction of the field, N·m (--ve friction).
+    #[arg(long)]
+    pub coulomb: Option<f64>,
+    /// The spring's set point, rad (--ve spring).
+    #[arg(long = "set-point")]
+    pub set_point: Option<f64>,
+    /// The spring's stiffness, N·m/rad (--ve spring).
+    #[arg(long = "spring-stiffness")]
+    pub spring_stiffness: Option<f64>,
+    /// Boxes in the rapier world (--ve rapier-boxes).
+    #[arg(long)]
+    pub boxes: Option<u32>,
+}
+
+fn parse_name(name: &str) -> Result<String, String> {
+    VeParams::named(name).map(|_| name.to_owned())
+}
+
+impl VeArgs {
+    /// Applies `--ve` (keeping the scenario's parameters if it names the same environment),
+    /// then every parameter flag given.
+    ///
+    /// # Errors
+    /// A one-line message for a flag that belongs to another environment.
+    pub fn apply(&self, ve: &mut VeParams) -> Result<(), String> {
+        if let Some(name) = &self.ve {
+            if ve.name() != name {
+                *ve = VeParams::named(name)?;
+            }
+        }
+        let current = ve.name();
+        let wrong = |flag: &str, owner: &str| {
+            Err(format!("--{flag} applies to --ve {owner}, and the environment is {current}"))
+        };
+        macro_rules! flag {
+            ($value:expr, $flag:literal, $variant:ident, $owner:literal, |$p:ident, $v:ident| $set:expr) => {
+                if let Some($v) = $value {
+                    match ve {
+                        VeParams::$variant($p) => $set,
+                        _ => return wrong($flag, $owner),
+                    }
+                }
+            };
+        }
+        flag!(self.detents, "detents", Detents, "detents", |p, v| p.count = v);
+        flag!(self.detent_torque, "detent-torque", Detents, "detents", |p, v| p.torque_nm = v);
+        flag!(self.block_mass, "block-mass", Block, "block", |p, v| p.mass_kg_m2 = v);
+        flag!(self.block_spring, "block-spring", Block, "block", |p, v| p.spring_nm_per_rad = v);
+        flag!(self.block_coulomb, "block-coulomb", Block, "block", |p, v| p.coulomb_nm = v);
+        flag!(self.viscous, "viscous", Friction, "friction", |p, v| p.viscous_nms_per_rad = v);
+        flag!(self.coulomb, "coulomb", Friction, "friction", |p, v| p.coulomb_nm = v);
+        flag!(self.set_point, "set-point", Spring, "spring", |p, v| p.set_point_rad = v);
+        flag!(self.spring_stiffness, "spring-stiffness", Spring, "spring", |p, v| p.stiffness_nm_per_rad = v);
+        flag!(self.boxes, "boxes", RapierBoxes, "rapier-boxes", |p, v| p.boxes = v);
+        Ok(())
+    }
+}

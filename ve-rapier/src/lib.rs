@@ -1,0 +1,61 @@
+//! A slowly updated virtual environment backed by a real rigid-body engine, [rapier2d]: the
+//! handle is a lever on a revolute joint in a 2-D world of boxes under gravity, stepped once
+//! per VE update (`T_ve`, 50 ms in the paper's experiment).
+//!
+//! This is the paper's premise made concrete: a contact-rich world that cannot be stepped at
+//! 1 kHz, rendered through the multirate wave transform. [`Boxes`] implements
+//! [`haptic_driver::ve::Environment`], so every scheme renders it unchanged.
+//!
+//! # The world
+//! The plane is the handle's: the pivot at the origin, `x` along the handle at angle zero,
+//! gravity along `−y`, so the paper's wall angle (90°) points the lever straight up. A shelf
+//! to the lever's left carries a stack of boxes whose right faces stand just beyond the
+//! lever's left side at 90°: the lever meets the stack where the paper's wall is, and pushes
+//! it along the shelf (against the boxes' friction) once its torque beats it. The lever has
+//! no gravity and does not collide with the shelf.
+//!
+//! # Coupling through the wave port
+//! The wave port (eq. 9) is a force source `w = √(2b)·u_r` behind the impedance `b`. It is
+//! applied to the lever's body as it is: the torque `w` for the step, and the impedance as
+//! the lever's angular damping `b/I_l` (rapier applies damping implicitly,
+//! `ω ← ω/(1 + T·b/I_l)`, so a large `b` costs no stability). The engine's step gives the
+//! lever's new angular velocity `ω'`, which is the port's velocity, and the port's force is
+//! `f = w − b·ω'`: the loop equation `b·ẋ + f = w` holds by construction, and `f` is what the
+//! lever's inertia and the contacts took. The VE position the wave VE integrates
+//! (`x += ω'·T_ve`) is the lever's angle up to the engine's sub-stepping.
+//!
+//! Through the power port (conventional, single-rate schemes) the sampled handle is coupled
+//! to the lever by a virtual coupling, a spring-damper `K_c·(θ − θ_l) + D_c·(θ̇ − ω_l)`
+//! evaluated at the start of the step (explicit), applied to the lever for the step and
+//! returned as the force on the handle.
+//!
+//! # Passivity limits
+//! The engine is not passive by construction: its contact solver corrects penetrations by
+//! moving bodies apart (which can add energy), restitution is set to zero, friction and
+//! inelastic impacts take energy out, and a stack settling under gravity releases potential
+//! energy. [`Environment::stored_energy`] reports the bodies' kinetic energy plus their
+//! gravitational potential relative to the start, so a run's ledger shows what the engine
+//! dissipated (`E_ve − ΔE_stored`, positive: it took energy out) and any energy it added; the
+//! README gives the measured figures. The wave channel around it stays passive whatever the
+//! engine does; an engine that generates energy shows up as a negative dissipation, not as an
+//! unstable channel.
+//!
+//! ```
+//! use haptic_driver::ve::{Environment, Integration, Step};
+//! use haptic_ve_rapier::{Boxes, BoxesParams};
+//! let mut world = Boxes::new(BoxesParams::default()).unwrap();
+//! world.reset(core::f64::consts::FRAC_PI_2 - 0.2);
+//! let step = Step::new(0.05, Integration::Implicit);
+//! let (b, w) = (1.5, 0.5);
+//! let (velocity, force) = world.wave_step(core::f64::consts::FRAC_PI_2 - 0.2, w, b, step);
+//! assert!(velocity > 0.0 && (b * velocity + force - w).abs() < 1e-12);
+//! ```
+//!
+//! [rapier2d]: https://rapier.rs
+
+#![forbid(unsafe_code)]
+#![warn(missing_docs)]
+
+mod world;
+
+pub use world::{Boxes, BoxesParams};
