@@ -15,6 +15,9 @@ const COLUMN: u32 = 3;
 const SHELF_TOP_M: f64 = 0.06;
 /// Gravity, m/s².
 const GRAVITY_M_S2: f64 = 9.81;
+/// The settling before a run: steps and their length, s.
+const SETTLE_STEPS: u32 = 40;
+const SETTLE_STEP_S: f64 = 0.05;
 
 /// The world's parameters (`[ve]` with `kind = "rapier-boxes"`).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -24,7 +27,7 @@ pub struct BoxesParams {
     pub boxes: u32,
     /// Each box's mass, kg. Default 0.5.
     pub box_mass_kg: f64,
-    /// Each box's edge, m. Default 0.03.
+    /// Each box's edge, m. Default 0.06.
     pub box_size_m: f64,
     /// Friction coefficient of every contact. Default 0.5.
     pub friction: f64,
@@ -34,7 +37,8 @@ pub struct BoxesParams {
     pub coupling_stiffness_nm_per_rad: f64,
     /// Damping of the virtual coupling, N·m·s/rad. Default 0.5.
     pub coupling_damping_nms_per_rad: f64,
-    /// Solver sub-steps per engine step. Default 4.
+    /// Solver sub-steps per engine step. Default 16 (fewer let the stack sag and the
+    /// contacts add energy at 50-ms steps; see the crate's notes).
     pub substeps: u32,
 }
 
@@ -46,12 +50,12 @@ impl Default for BoxesParams {
         Self {
             boxes: 3,
             box_mass_kg: 0.5,
-            box_size_m: 0.03,
+            box_size_m: 0.06,
             friction: 0.5,
             lever_inertia_kg_m2: 2e-4,
             coupling_stiffness_nm_per_rad: 100.0,
             coupling_damping_nms_per_rad: 0.5,
-            substeps: 4,
+            substeps: 16,
         }
     }
 }
@@ -192,6 +196,16 @@ impl Boxes {
             boxes.push(handle);
             heights_m.push(y);
         }
+        // let the stack settle into its contacts before the run: the potential energy is
+        // counted from the settled heights, so settling is not booked as dissipation
+        world.integration_parameters.dt = SETTLE_STEP_S;
+        for _ in 0..SETTLE_STEPS {
+            world.step();
+        }
+        for (height, &h) in heights_m.iter_mut().zip(&boxes) {
+            *height = world.bodies[h].translation().y;
+        }
+        let lever_rad = lever_rad + wrap(world.bodies[lever].rotation().angle() - lever_rad);
         let shelf = PlanarBody {
             x_m: shelf_centre.x as f32,
             y_m: shelf_centre.y as f32,
@@ -220,23 +234,62 @@ impl Boxes {
         self.boxes.len()
     }
 
-    /// Steps the engine once over `step` with the torque `torque_nm` on the lever and its
-    /// angular damping `damping_per_s`, and follows the lever's angle.
-    fn step_engine(&mut self, torque_nm: f64, damping_per_s: f64, step: Step) {
+    /// Steps the engine once over `step` with the torque `torque_nm` on the lever, and
+    /// follows the lever's angle.
+    fn step_engine(&mut self, torque_nm: f64, step: Step) {
         self.world.integration_parameters.dt = step.duration_s;
         let lever = &mut self.world.bodies[self.lever];
-        lever.set_angular_damping(damping_per_s);
         lever.reset_torques(true);
         lever.add_torque(torque_nm, true);
         let before = lever.rotation().angle();
         self.world.step();
         let lever = &mut self.world.bodies[self.lever];
         lever.reset_torques(false);
-        lever.set_angular_damping(0.0);
         let turned = lever.rotation().angle() - before;
         self.lever_rad += wrap(turned);
     }
+
+    /// The lever's angular velocity after a trial step (on a copy) under `torque_nm`.
+    fn trial_velocity(&self, torque_nm: f64, step: Step) -> f64 {
+        let mut trial = self.clone();
+        trial.step_engine(torque_nm, step);
+        trial.lever_velocity_rad_s()
+    }
+
+    /// The lever's velocity `ω'` at the end of the step in which the port drives it with
+    /// `w − b·ω'`: the root of `h(ω) = ω_end(w − b·ω) − ω`, which falls with slope at most
+    /// −1 (the lever turns no slower under more torque), found by the Illinois method on the
+    /// bracket `[ω₀, ω₀ + h(ω₀)]` that this slope guarantees.
+    fn port_velocity(&self, w: f64, b: f64, step: Step) -> f64 {
+        let h = |omega: f64| self.trial_velocity(w - b * omega, step) - omega;
+        let a = self.lever_velocity_rad_s();
+        let ha = h(a);
+        if ha == 0.0 || !ha.is_finite() {
+            return a;
+        }
+        let ((mut a, mut ha), c) = ((a, ha), a + ha);
+        let (mut c, mut hc) = (c, h(c));
+        let tolerance = |omega: f64| 1e-12 * (1.0 + omega.abs());
+        for _ in 0..MAX_PORT_ITERATIONS {
+            if hc.abs() <= tolerance(c) || !hc.is_finite() || (c - a).abs() <= tolerance(c) {
+                break;
+            }
+            let next = (a * hc - c * ha) / (hc - ha);
+            let h_next = h(next);
+            if h_next * hc < 0.0 {
+                (a, ha) = (c, hc);
+            } else {
+                // the same end again: halve the other's weight (Illinois)
+                ha *= 0.5;
+            }
+            (c, hc) = (next, h_next);
+        }
+        c
+    }
 }
+
+/// Most trial steps one port solution takes (each is a copy and a step of the world).
+const MAX_PORT_ITERATIONS: u32 = 60;
 
 /// `angle` wrapped into `(−π, π]`.
 fn wrap(angle: f64) -> f64 {
@@ -259,7 +312,7 @@ impl Environment for Boxes {
 
     /// Steps the engine with the coupling's force on the lever.
     fn advance(&mut self, _position_rad: f64, _velocity_rad_s: f64, force_nm: f64, step: Step) {
-        self.step_engine(force_nm, 0.0, step);
+        self.step_engine(force_nm, step);
     }
 
     /// A trial step on a copy of the world.
@@ -267,12 +320,13 @@ impl Environment for Boxes {
         self.clone().wave_step(position_rad, w, b, step)
     }
 
-    /// The torque `w` and the damping `b/I_l` on the lever for one engine step; `ẋ = ω'`,
-    /// `f = w − b·ω'`.
+    /// The port's torque `f = w − b·ω'` on the lever for one engine step, `ω'` the lever's
+    /// velocity at its end (found on trial steps); `ẋ = ω'`.
     fn wave_step(&mut self, _position_rad: f64, w: f64, b: f64, step: Step) -> (f64, f64) {
-        self.step_engine(w, b / self.params.lever_inertia_kg_m2, step);
-        let velocity = self.lever_velocity_rad_s();
-        (velocity, w - b * velocity)
+        let velocity = self.port_velocity(w, b, step);
+        let force = w - b * velocity;
+        self.step_engine(force, step);
+        (velocity, force)
     }
 
     /// Kinetic energy of the lever and the boxes, plus the boxes' potential energy relative

@@ -1,0 +1,70 @@
+//! The control step allocates nothing, whatever the environment: a whole virtual-time run
+//! (haptic half, link, VE half with the generic solver, energy ledger) under a counting
+//! allocator, once the halves and the device are built.
+
+use haptic_driver::runner::VirtualTimeRunner;
+use haptic_driver::scheme::{HapticHalf, SchemeConfig, SchemeKind, SchemeVisitor, VeHalf};
+use haptic_driver::telemetry::NullSink;
+use haptic_driver::ve::{Block, BlockParams, Detents, FrictionField, Library, Spring, VirtualWall};
+use haptic_hal::VirtualClock;
+use haptic_sim::SimHandle;
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+
+struct Counting;
+
+static COUNTING: AtomicBool = AtomicBool::new(false);
+static ALLOCATIONS: AtomicU64 = AtomicU64::new(0);
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        if COUNTING.load(Ordering::Relaxed) {
+            ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        }
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+}
+
+#[global_allocator]
+static ALLOCATOR: Counting = Counting;
+
+/// Allocations during the run itself.
+struct Counted<'a>(&'a VirtualClock);
+
+impl SchemeVisitor for Counted<'_> {
+    type Output = u64;
+    fn visit<H: HapticHalf, V: VeHalf<Up = H::Up, Down = H::Down>>(self, mut haptic: H, mut ve: V) -> u64 {
+        let mut handle =
+            SimHandle::builder().initial_angle_rad(core::f64::consts::FRAC_PI_2 - 0.05).build(self.0);
+        let runner = VirtualTimeRunner::for_duration(1_000_000, 2.0);
+        ALLOCATIONS.store(0, Ordering::Relaxed);
+        COUNTING.store(true, Ordering::Relaxed);
+        let outcome = runner.run(&mut handle, self.0, &mut haptic, &mut ve, &mut NullSink);
+        COUNTING.store(false, Ordering::Relaxed);
+        assert!(outcome.is_ok());
+        ALLOCATIONS.load(Ordering::Relaxed)
+    }
+}
+
+#[test]
+fn no_scheme_allocates_in_its_steps_with_any_environment() {
+    let environments: [Library; 5] = [
+        VirtualWall::paper().into(),
+        Detents::new(12, 0.1, 0.0, 0.0).unwrap().into(),
+        Block::new(BlockParams::default()).unwrap().into(),
+        FrictionField::new(0.2, 0.1).unwrap().into(),
+        Spring::new(1.6, 5.0, 0.05).unwrap().into(),
+    ];
+    for kind in [SchemeKind::Wave, SchemeKind::Conventional, SchemeKind::SingleRate] {
+        let mut config = SchemeConfig::paper();
+        config.kind = kind;
+        for environment in environments {
+            let clock = VirtualClock::new();
+            let allocations = config.build(environment, Counted(&clock));
+            assert_eq!(allocations, 0, "{kind:?} with {environment:?}");
+        }
+    }
+}
