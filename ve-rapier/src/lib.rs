@@ -25,9 +25,16 @@
 //! (`x += ω'·T_ve`) is the lever's angle up to the engine's sub-stepping.
 //!
 //! Through the power port (conventional, single-rate schemes) the sampled handle is coupled
-//! to the lever by a virtual coupling, a spring-damper `K_c·(θ − θ_l) + D_c·(θ̇ − ω_l)`
-//! evaluated at the start of the step (explicit), applied to the lever for the step and
-//! returned as the force on the handle.
+//! to the lever by a virtual coupling (Colgate, Stanley & Brown 1995), a spring-damper
+//! `K_c·(θ − θ_l) + D_c·(θ̇ − ω_l)` applied to the lever for the step and returned as the force
+//! on the handle. Its damper acts on the lever's end-of-step velocity (explicit, it would
+//! destabilize the light lever by itself: `D_c·T/I_l = 2.5` at 1 ms), its spring at the start
+//! of the step ([`Integration::Explicit`], the power schemes' default) or at its end
+//! ([`Integration::Implicit`]); the lever's end-of-step velocity is found on trial steps as
+//! for the wave port.
+//!
+//! [`Integration::Explicit`]: haptic_driver::ve::Integration::Explicit
+//! [`Integration::Implicit`]: haptic_driver::ve::Integration::Implicit
 //!
 //! # Passivity limits
 //! The engine is not passive by construction: its contact solver corrects penetrations by

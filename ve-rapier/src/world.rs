@@ -256,12 +256,14 @@ impl Boxes {
         trial.lever_velocity_rad_s()
     }
 
-    /// The lever's velocity `ω'` at the end of the step in which the port drives it with
-    /// `w − b·ω'`: the root of `h(ω) = ω_end(w − b·ω) − ω`, which falls with slope at most
-    /// −1 (the lever turns no slower under more torque), found by the Illinois method on the
-    /// bracket `[ω₀, ω₀ + h(ω₀)]` that this slope guarantees.
-    fn port_velocity(&self, w: f64, b: f64, step: Step) -> f64 {
-        let h = |omega: f64| self.trial_velocity(w - b * omega, step) - omega;
+    /// The lever's velocity `ω'` at the end of a step in which it is driven by the torque
+    /// `a − c·ω'` (the wave port: `w − b·ω'`; the power port's coupling: its spring and damper
+    /// at the lever's end-of-step state): the root of `h(ω) = ω_end(a − c·ω) − ω`, which
+    /// falls with slope at most −1 for `c ≥ 0` (the lever turns no slower under more torque),
+    /// found by the Illinois method on the bracket `[ω₀, ω₀ + h(ω₀)]` that this slope
+    /// guarantees.
+    fn driven_velocity(&self, a: f64, c: f64, step: Step) -> f64 {
+        let h = |omega: f64| self.trial_velocity(a - c * omega, step) - omega;
         let a = self.lever_velocity_rad_s();
         let ha = h(a);
         if ha == 0.0 || !ha.is_finite() {
@@ -286,6 +288,16 @@ impl Boxes {
         }
         c
     }
+
+    /// The virtual coupling's torque on the lever as `a − c·ω'` in the lever's end-of-step
+    /// velocity: the damper `D_c·(θ̇ − ω')` always, the spring `K_c·(θ + θ̇·T − θ_l − ω'·T)` at
+    /// the end of the step when implicit, `K_c·(θ − θ_l)` at its start when explicit.
+    fn coupling(&self, position_rad: f64, velocity_rad_s: f64, step: Step) -> (f64, f64) {
+        let (k, d) = (self.params.coupling_stiffness_nm_per_rad, self.params.coupling_damping_nms_per_rad);
+        let spring_at = position_rad + velocity_rad_s * step.lookahead_s;
+        let a = k * (spring_at - self.lever_rad) + d * velocity_rad_s;
+        (a, d + k * step.lookahead_s)
+    }
 }
 
 /// Most trial steps one port solution takes (each is a copy and a step of the world).
@@ -302,12 +314,10 @@ impl Environment for Boxes {
         "rapier-boxes"
     }
 
-    /// The virtual coupling's force, `K_c·(θ + θ̇·lookahead − θ_l) + D_c·(θ̇ − ω_l)`.
+    /// The virtual coupling's force over a trial step (on a copy of the world).
     fn force(&self, position_rad: f64, velocity_rad_s: f64, step: Step) -> f64 {
-        let p = &self.params;
-        let spring_at = position_rad + velocity_rad_s * step.lookahead_s;
-        p.coupling_stiffness_nm_per_rad * (spring_at - self.lever_rad)
-            + p.coupling_damping_nms_per_rad * (velocity_rad_s - self.lever_velocity_rad_s())
+        let (a, c) = self.coupling(position_rad, velocity_rad_s, step);
+        a - c * self.driven_velocity(a, c, step)
     }
 
     /// Steps the engine with the coupling's force on the lever.
@@ -323,7 +333,7 @@ impl Environment for Boxes {
     /// The port's torque `f = w − b·ω'` on the lever for one engine step, `ω'` the lever's
     /// velocity at its end (found on trial steps); `ẋ = ω'`.
     fn wave_step(&mut self, _position_rad: f64, w: f64, b: f64, step: Step) -> (f64, f64) {
-        let velocity = self.port_velocity(w, b, step);
+        let velocity = self.driven_velocity(w, b, step);
         let force = w - b * velocity;
         self.step_engine(force, step);
         (velocity, force)

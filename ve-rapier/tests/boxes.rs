@@ -106,3 +106,21 @@ fn bad_parameters_are_named() {
         assert_eq!(Boxes::new(params).unwrap_err().name, name);
     }
 }
+
+#[test]
+fn the_virtual_coupling_pulls_the_lever_to_the_sampled_handle() {
+    // the power port at 1 kHz: the handle held 0.1 rad outside the stack, the lever starting
+    // 0.2 rad outside; the coupling's spring pulls it there and its damper settles it
+    for integration in [Integration::Explicit, Integration::Implicit] {
+        let step = Step::new(1e-3, integration);
+        let mut world = Boxes::new(BoxesParams::default()).unwrap();
+        world.reset(WALL_RAD - 0.2);
+        let held = WALL_RAD - 0.1;
+        let mut force = 0.0;
+        for _ in 0..500 {
+            force = world.power_step(held, 0.0, step);
+        }
+        assert!((world.lever_rad() - held).abs() < 1e-3, "{integration:?}: lever at {}", world.lever_rad());
+        assert!(force.abs() < 0.1, "{integration:?}: at rest the coupling pulls {force}");
+    }
+}
