@@ -40,7 +40,7 @@
 //! The engine is not passive by construction: its contact solver corrects penetrations by
 //! moving bodies apart (which can add energy), restitution is set to zero, friction and
 //! inelastic impacts take energy out, and a stack settling under gravity releases potential
-//! energy. [`Environment::stored_energy`] reports the bodies' kinetic energy plus their
+//! energy. [`Environment::stored_energy`](haptic_driver::ve::Environment::stored_energy) reports the bodies' kinetic energy plus their
 //! gravitational potential relative to the start, so a run's ledger shows what the engine
 //! dissipated (`E_ve − ΔE_stored`, positive: it took energy out) and any energy it added; the
 //! README gives the measured figures. The wave channel around it stays passive whatever the
