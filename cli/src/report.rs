@@ -73,6 +73,8 @@ pub fn readable(s: &RunSummary, downsample: &str, b: f64, damping: f64) -> Strin
         ("device energy final, true", optional(s.device_energy_true_final_j, 1e3, " mJ")),
         ("steady device power", format!("{:>10.3} mW", s.steady_device_power_w * 1e3)),
         ("VE energy, final", mj(s.ve_energy_final_j)),
+        ("  stored in the environment", mj(s.ve_stored_final_j)),
+        ("  dissipated by it", mj(s.ve_dissipated_j)),
         ("transform energy, final", mj(s.transform_energy_final_j)),
         ("hold energy, final", mj(s.hold_energy_final_j)),
     ];

@@ -1,6 +1,7 @@
 //! A scenario: every parameter of a run, from presets, a TOML file and flags, validated.
 
 use crate::render::{DriftChoice, VelocityChoice};
+use haptic_driver::drift::DriftCompensation;
 use haptic_driver::rate::DownsampleRule;
 use haptic_driver::scheme::{SchemeConfig, SchemeKind};
 use haptic_driver::ve::{Integration, VirtualWall};
@@ -344,6 +345,15 @@ impl Scenario {
             self.wall.damping_nms_per_rad,
         )?;
         let environment = self.ve.build(&self.wall)?;
+        if let (
+            crate::environment::VeParams::RapierBoxes(_),
+            SchemeKind::Wave,
+            DriftCompensation::Tank { gain, .. },
+        ) = (&self.ve, scheme.kind, scheme.drift)
+        {
+            // the tank moves the wave VE's position; the engine's lever would not follow
+            return Err(OutOfRange::new("drift-compensation gain", gain, "off with --ve rapier-boxes"));
+        }
         if !(self.duration_s.is_finite() && self.duration_s > 0.0 && self.duration_s <= 1e6) {
             return Err(OutOfRange::new("duration", self.duration_s, "finite, > 0 and <= 1e6 s"));
         }

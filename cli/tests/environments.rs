@@ -99,6 +99,7 @@ fn bad_environments_and_parameters_exit_2_with_one_line() {
         (&["run", "--ve", "spring", "--set-point", "inf"], "set-point = inf"),
         (&["run", "--ve", "rapier-boxes", "--boxes", "0"], "boxes = 0"),
         (&["run", "--ve", "rapier-boxes", "--boxes", "20000"], "boxes = 20000"),
+        (&["run", "--ve", "rapier-boxes", "--drift-compensation", "tank"], "off with --ve rapier-boxes"),
     ] {
         assert_bad_input(args, name);
     }
