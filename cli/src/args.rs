@@ -537,6 +537,14 @@ pub struct RunArgs {
     /// Do not record.
     #[arg(long)]
     pub no_record: bool,
+    /// Serve the run live to Foxglove (WebSocket, the recording's topics and schemas) on
+    /// ADDR; with `--realtime`. Another address than the default is explicit.
+    #[arg(long, value_name = "ADDR", num_args = 0..=1, default_missing_value = haptic_live::DEFAULT_ADDRESS)]
+    pub live: Option<std::net::SocketAddr>,
+    /// Rate of the per-step channels in the live view, Hz (`/ve`, `/events`, `/tf`, `/scene`
+    /// go out as they come).
+    #[arg(long = "live-rate", value_name = "HZ", default_value_t = 100.0)]
+    pub live_rate: f64,
 }
 
 /// The config file could not be used.

@@ -11,10 +11,12 @@ use haptic_driver::runner::{RunError, RunOutcome, VirtualTimeRunner};
 use haptic_driver::scheme::{HapticHalf, SchemeVisitor, VeHalf};
 use haptic_driver::summary::{RunSummary, SummarySink};
 use haptic_driver::telemetry::{Recorder, TelemetrySink};
+use haptic_driver::tuning::{TunedVe, TuningSource};
 use haptic_hal::VirtualClock;
 use haptic_sim::{SimBuilder, SimHandle};
 use std::cell::Cell;
 use std::sync::atomic::AtomicBool;
+use std::sync::Arc;
 use std::time::Duration;
 use std::time::Instant;
 
@@ -39,7 +41,12 @@ struct OnSimHandle<'a, S> {
     lost: &'a Cell<(u64, u64)>,
     /// How a real-time run kept time.
     timing: &'a Cell<Option<TimingStats>>,
+    /// Where the environment's parameters are tuned from during the run, if anywhere.
+    tuning: Option<Tuner>,
 }
+
+/// A source of tuning requests shared with another thread (the live view's server).
+pub type Tuner = Arc<dyn TuningSource + Send + Sync>;
 
 /// The simulated handle the scenario describes, with its faults, and the VE update from
 /// which a `nan-ve` fault makes the VE answer NaN.
@@ -118,7 +125,7 @@ impl<S: TelemetrySink> SchemeVisitor for OnSimHandle<'_, S> {
     {
         let r = self.resolved;
         let (builder, poison_from_update) = sim_builder(r, ve.period_s());
-        let mut ve = PoisonedVe::new(ve, poison_from_update);
+        let mut ve = TunedVe::new(PoisonedVe::new(ve, poison_from_update), self.tuning.clone());
         let link = &r.scenario.link;
         if r.delay_ticks == 0 && link.loss == 0.0 {
             self.drive(builder, &mut haptic, &mut ve, &mut IdealLink::default())
@@ -147,8 +154,15 @@ pub fn runner(resolved: &Resolved) -> VirtualTimeRunner {
 /// [`RunError`] if the run faulted.
 pub fn run_into<S: TelemetrySink>(resolved: &Resolved, sink: S) -> Result<RunOutcome, RunError> {
     let (stop, lost, timing) = (AtomicBool::new(false), Cell::new((0, 0)), Cell::new(None));
-    let visitor =
-        OnSimHandle { resolved, runner: runner(resolved), sink, stop: &stop, lost: &lost, timing: &timing };
+    let visitor = OnSimHandle {
+        resolved,
+        runner: runner(resolved),
+        sink,
+        stop: &stop,
+        lost: &lost,
+        timing: &timing,
+        tuning: None,
+    };
     resolved.scheme.build(resolved.environment.clone(), visitor)
 }
 
@@ -161,12 +175,32 @@ pub fn run_summarized<S: TelemetrySink>(
     sink: S,
     stop: &AtomicBool,
 ) -> Result<(RunOutcome, RunSummary), RunError> {
+    run_tuned(resolved, sink, stop, None)
+}
+
+/// [`run_summarized`], the environment tuned from `tuning` during the run (at VE updates).
+///
+/// # Errors
+/// [`RunError`] if the run faulted.
+pub fn run_tuned<S: TelemetrySink>(
+    resolved: &Resolved,
+    sink: S,
+    stop: &AtomicBool,
+    tuning: Option<Tuner>,
+) -> Result<(RunOutcome, RunSummary), RunError> {
     let runner = runner(resolved);
     let mut summary = SummarySink::new(&resolved.scheme, &resolved.environment, runner.ticks());
     let started = Instant::now();
     let (lost, timing) = (Cell::new((0, 0)), Cell::new(None));
-    let visitor =
-        OnSimHandle { resolved, runner, sink: (&mut summary, sink), stop, lost: &lost, timing: &timing };
+    let visitor = OnSimHandle {
+        resolved,
+        runner,
+        sink: (&mut summary, sink),
+        stop,
+        lost: &lost,
+        timing: &timing,
+        tuning,
+    };
     let outcome = resolved.scheme.build(resolved.environment.clone(), visitor)?;
     let mut figures = summarize(&mut summary, &resolved.scenario);
     figures.wall_seconds = started.elapsed().as_secs_f64();

@@ -46,6 +46,7 @@ impl<V: VeHalf> VeHalf for PoisonedVe<V> {
                 tank_j: None,
                 correction_rad: nan,
                 state: out.state,
+                tuned: out.tuned,
             };
             (V::Down::poisoned(), poisoned)
         } else {
@@ -55,5 +56,17 @@ impl<V: VeHalf> VeHalf for PoisonedVe<V> {
 
     fn period_s(&self) -> f64 {
         self.inner.period_s()
+    }
+
+    fn parameter_names(&self) -> &'static [&'static str] {
+        self.inner.parameter_names()
+    }
+
+    fn parameter(&self, name: &str) -> Option<f64> {
+        self.inner.parameter(name)
+    }
+
+    fn tune(&mut self, name: &str, value: f64) -> Result<crate::ve::Tuning, haptic_hal::OutOfRange> {
+        self.inner.tune(name, value)
     }
 }

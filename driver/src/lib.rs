@@ -77,6 +77,7 @@ pub mod spectrum;
 #[cfg(feature = "std")]
 pub mod summary;
 pub mod telemetry;
+pub mod tuning;
 pub mod ve;
 pub mod velocity;
 pub mod wave;

@@ -61,6 +61,9 @@ pub struct RecordingOptions {
     /// must never wait on the writer). Drops are counted, reported and logged. Default off
     /// (virtual time: backpressure, nothing dropped).
     pub drop_when_full: bool,
+    /// Write the per-step channels (`/handle`, `/wave`, `/energy`, `/timing`) every this many
+    /// control steps (a live view decimates; a recording keeps every step). Default 1.
+    pub step_decimation: u32,
 }
 
 impl Default for RecordingOptions {
@@ -72,6 +75,7 @@ impl Default for RecordingOptions {
             queue_capacity: 16_384,
             display_rate_hz: 60.0,
             drop_when_full: false,
+            step_decimation: 1,
         }
     }
 }
@@ -128,14 +132,48 @@ enum Record {
     Metadata(String, BTreeMap<String, String>),
 }
 
-/// A [`TelemetrySink`] that records to an MCAP file on its own thread.
+/// Where the writer thread puts the messages it builds: an MCAP file ([`ChannelWriter`]), or a
+/// live connection (the `haptic-live` crate's Foxglove WebSocket server).
+pub trait Output: Send + 'static {
+    /// Writes `message` on channel `channel` (an index into [`channels::ALL`]) at run time
+    /// `time_ns`, a non-finite number as `null` (counted in [`non_finite`](Self::non_finite)).
+    ///
+    /// # Errors
+    /// [`LogError`] if writing fails.
+    fn write<T: JsonMessage>(&mut self, channel: usize, time_ns: u64, message: &T) -> Result<(), LogError>;
+    /// The `{sec, nsec}` stamp of run time `time_ns`.
+    fn stamp(&self, time_ns: u64) -> Time;
+    /// Messages written so far that held a non-finite number.
+    fn non_finite(&self) -> u64;
+    /// Writes a metadata record (outputs without metadata drop it).
+    ///
+    /// # Errors
+    /// [`LogError`] if writing fails.
+    fn metadata(&mut self, metadata: mcap::records::Metadata) -> Result<(), LogError> {
+        let _ = metadata;
+        Ok(())
+    }
+    /// Finishes; returns the message count per topic.
+    ///
+    /// # Errors
+    /// [`LogError`] if finishing fails.
+    fn finish(&mut self) -> Result<BTreeMap<String, u64>, LogError>;
+}
+
+/// A [`TelemetrySink`] that hands records to a thread writing them to an [`Output`]: an MCAP
+/// file by default ([`McapSink`]).
 #[derive(Debug)]
-pub struct McapSink {
+pub struct RecordSink<O> {
     sender: Option<Sender<Record>>,
     writer: Option<JoinHandle<Result<WriteStats, LogError>>>,
     drop_when_full: bool,
+    step_decimation: u64,
     dropped: std::sync::Arc<std::sync::atomic::AtomicU64>,
+    output: std::marker::PhantomData<fn() -> O>,
 }
+
+/// A [`TelemetrySink`] that records to an MCAP file on its own thread.
+pub type McapSink = RecordSink<ChannelWriter<File>>;
 
 impl McapSink {
     /// Creates the file and starts the writer thread.
@@ -145,22 +183,52 @@ impl McapSink {
     pub fn create(path: &Path, info: RunInfo, options: RecordingOptions) -> Result<Self, LogError> {
         let file = File::create(path)
             .map_err(|source| LogError::Create { path: path.display().to_string(), source })?;
+        let out = ChannelWriter::new(file, info.start_epoch_ns, &options, |writer| {
+            writer.write_metadata(&mcap::records::Metadata {
+                name: "run".into(),
+                metadata: info.parameters.clone(),
+            })?;
+            for file in &info.attachments {
+                writer.attach(&Attachment {
+                    log_time: info.start_epoch_ns,
+                    create_time: info.start_epoch_ns,
+                    name: file.name.clone(),
+                    media_type: file.media_type.clone(),
+                    data: std::borrow::Cow::Borrowed(&file.data),
+                })?;
+            }
+            Ok(())
+        })?;
+        Self::spawn(out, path.to_path_buf(), info, options)
+    }
+}
+
+impl<O: Output> RecordSink<O> {
+    /// Starts the writer thread on `out`, named `path` in its [`WriteStats`].
+    ///
+    /// # Errors
+    /// [`LogError::Create`] if the thread cannot be started.
+    pub fn spawn(out: O, path: PathBuf, info: RunInfo, options: RecordingOptions) -> Result<Self, LogError> {
         let dropped = std::sync::Arc::new(std::sync::atomic::AtomicU64::new(0));
-        let mut encoder =
-            Encoder::new(file, path.to_path_buf(), info, options, std::sync::Arc::clone(&dropped))?;
+        let name = path.display().to_string();
+        let mut encoder = Encoder::new(out, path, info, options, std::sync::Arc::clone(&dropped));
         let (sender, receiver) = bounded(options.queue_capacity);
         let writer = std::thread::Builder::new()
-            .name("mcap-writer".into())
+            .name("telemetry-writer".into())
             .spawn(move || encoder.run(&receiver))
-            .map_err(|source| LogError::Create { path: path.display().to_string(), source })?;
+            .map_err(|source| LogError::Create { path: name, source })?;
         Ok(Self {
             sender: Some(sender),
             writer: Some(writer),
             drop_when_full: options.drop_when_full,
+            step_decimation: u64::from(options.step_decimation.max(1)),
             dropped,
+            output: std::marker::PhantomData,
         })
     }
+}
 
+impl<O> RecordSink<O> {
     fn send(&self, record: Record) {
         if let Some(sender) = &self.sender {
             // A closed channel means the writer already failed; finish() reports why.
@@ -207,7 +275,7 @@ impl McapSink {
     }
 }
 
-impl Drop for McapSink {
+impl<O> Drop for RecordSink<O> {
     fn drop(&mut self) {
         if self.writer.is_some() {
             let _ = self.close();
@@ -215,9 +283,11 @@ impl Drop for McapSink {
     }
 }
 
-impl TelemetrySink for McapSink {
+impl<O> TelemetrySink for RecordSink<O> {
     fn tick(&mut self, sample: &TickSample) {
-        self.send(Record::Tick(*sample));
+        if sample.tick % self.step_decimation == 0 {
+            self.send(Record::Tick(*sample));
+        }
     }
     fn ve(&mut self, sample: &VeSample) {
         self.send(Record::Ve(*sample));
@@ -232,7 +302,9 @@ impl TelemetrySink for McapSink {
         self.sender.as_ref().map(Sender::len)
     }
     fn timing(&mut self, sample: &TimingSample) {
-        self.send(Record::Timing(*sample));
+        if sample.tick % self.step_decimation == 0 {
+            self.send(Record::Timing(*sample));
+        }
     }
 }
 
@@ -359,9 +431,28 @@ impl<W: std::io::Write + std::io::Seek> ChannelWriter<W> {
     }
 }
 
-/// The writer thread's state: the channel writer, and what it remembers between records.
-struct Encoder {
-    out: ChannelWriter<File>,
+impl<W: std::io::Write + std::io::Seek + Send + 'static> Output for ChannelWriter<W> {
+    fn write<T: JsonMessage>(&mut self, channel: usize, time_ns: u64, message: &T) -> Result<(), LogError> {
+        ChannelWriter::write(self, channel, time_ns, message)
+    }
+    fn stamp(&self, time_ns: u64) -> Time {
+        ChannelWriter::stamp(self, time_ns)
+    }
+    fn non_finite(&self) -> u64 {
+        ChannelWriter::non_finite(self)
+    }
+    fn metadata(&mut self, metadata: mcap::records::Metadata) -> Result<(), LogError> {
+        self.mcap().write_metadata(&metadata)?;
+        Ok(())
+    }
+    fn finish(&mut self) -> Result<BTreeMap<String, u64>, LogError> {
+        ChannelWriter::finish(self)
+    }
+}
+
+/// The writer thread's state: the output, and what it remembers between records.
+struct Encoder<O> {
+    out: O,
     path: PathBuf,
     info: RunInfo,
     display_period_ns: u64,
@@ -382,33 +473,17 @@ struct Encoder {
 /// Device energy below which the run is reported as generating energy, J.
 const ACTIVE_ENERGY_J: f64 = -1e-3;
 
-impl Encoder {
+impl<O: Output> Encoder<O> {
     fn new(
-        file: File,
+        out: O,
         path: PathBuf,
         info: RunInfo,
         options: RecordingOptions,
         dropped: std::sync::Arc<std::sync::atomic::AtomicU64>,
-    ) -> Result<Self, LogError> {
-        let out = ChannelWriter::new(file, info.start_epoch_ns, &options, |writer| {
-            writer.write_metadata(&mcap::records::Metadata {
-                name: "run".into(),
-                metadata: info.parameters.clone(),
-            })?;
-            for file in &info.attachments {
-                writer.attach(&Attachment {
-                    log_time: info.start_epoch_ns,
-                    create_time: info.start_epoch_ns,
-                    name: file.name.clone(),
-                    media_type: file.media_type.clone(),
-                    data: std::borrow::Cow::Borrowed(&file.data),
-                })?;
-            }
-            Ok(())
-        })?;
+    ) -> Self {
         let display_period_ns = (1e9 / options.display_rate_hz.max(1e-3)) as u64;
         let state = info.initial_state;
-        Ok(Self {
+        Self {
             out,
             path,
             info,
@@ -424,7 +499,7 @@ impl Encoder {
             warned_non_finite: false,
             period_ns: 0,
             dropped,
-        })
+        }
     }
 
     fn run(&mut self, receiver: &Receiver<Record>) -> Result<WriteStats, LogError> {
@@ -463,10 +538,7 @@ impl Encoder {
                 let at = self.last_tick.map_or(0, |t| t.time_ns + self.period_ns);
                 self.event(at, level, &message)
             }
-            Record::Metadata(name, metadata) => {
-                self.out.mcap().write_metadata(&mcap::records::Metadata { name, metadata })?;
-                Ok(())
-            }
+            Record::Metadata(name, metadata) => self.out.metadata(mcap::records::Metadata { name, metadata }),
         }
     }
 
@@ -579,6 +651,17 @@ impl Encoder {
         };
         self.write(VE, t, &message)?;
         self.state = out.state;
+        if let Some(tuned) = out.tuned {
+            let text = if tuned.applied {
+                format!("tuned: {} = {} from this VE update", tuned.name, tuned.value)
+            } else {
+                format!(
+                    "tuning requested: {} = {} waits until it adds no energy (out of contact)",
+                    tuned.name, tuned.value
+                )
+            };
+            self.event(t, level::INFO, &text)?;
+        }
         // contact is with a surface: environments without one (a spring, friction) have none
         let contact = out.force_nm > 0.0 && self.info.initial_state.surface_rad.is_some();
         if contact != self.in_contact {

@@ -4,12 +4,12 @@ use super::Failure;
 use crate::args::RunArgs;
 use crate::report;
 use crate::scenario::Resolved;
-use crate::simulate::run_summarized;
+use crate::simulate::run_tuned;
 use haptic_driver::summary::RunSummary;
 use haptic_driver::ve::Environment as _;
 use haptic_logger::flat::flatten;
 use haptic_logger::messages::level;
-use haptic_logger::writer::{AttachedFile, McapSink, RecordingOptions, RunInfo, WriteStats};
+use haptic_logger::writer::{AttachedFile, McapSink, RecordSink, RecordingOptions, RunInfo, WriteStats};
 use std::collections::BTreeMap;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
@@ -80,8 +80,8 @@ fn run_info(resolved: &Resolved) -> RunInfo {
     }
 }
 
-/// Ends the recording with the verdict and the summary, and finalizes it.
-fn close_recording(sink: McapSink, summary: Option<&RunSummary>) -> Result<WriteStats, Failure> {
+/// Says the verdict on `/events` and writes the summary as metadata.
+fn end_with_verdict<O>(sink: &RecordSink<O>, summary: Option<&RunSummary>) {
     if let Some(summary) = summary {
         let text = if summary.stable {
             "classified stable".to_owned()
@@ -93,7 +93,60 @@ fn close_recording(sink: McapSink, summary: Option<&RunSummary>) -> Result<Write
             serde_json::to_value(summary).map(|v| flatten(&v).into_iter().collect()).unwrap_or_default();
         sink.metadata("summary", values);
     }
+}
+
+/// Ends the recording with the verdict and the summary, and finalizes it.
+fn close_recording(sink: McapSink, summary: Option<&RunSummary>) -> Result<WriteStats, Failure> {
+    end_with_verdict(&sink, summary);
     sink.finish().map_err(|e| Failure::Failed(e.to_string()))
+}
+
+/// The live view's sink: the recording's messages to Foxglove clients.
+type LiveSink = RecordSink<haptic_live::LiveOutput>;
+
+/// The live view `--live` asks for: the recording's channels served to Foxglove, the per-step
+/// ones at `--live-rate`, on a queue of its own that drops rather than waits; and the
+/// environment's parameters a client may tune.
+fn live_view(
+    args: &RunArgs,
+    resolved: &Resolved,
+    signals: &Signals,
+) -> Result<Option<(LiveSink, Arc<haptic_live::LiveParameters>)>, Failure> {
+    let Some(address) = args.live else { return Ok(None) };
+    if !resolved.scenario.realtime {
+        return Err(Failure::BadInput(
+            "--live needs --realtime (a virtual-time run is over in milliseconds)".into(),
+        ));
+    }
+    let rate_hz = args.live_rate;
+    let steps_per_s = 1.0 / resolved.scheme.period_s();
+    if !(rate_hz.is_finite() && rate_hz > 0.0) {
+        return Err(Failure::BadInput(format!("live-rate = {rate_hz} is invalid: must be > 0 Hz")));
+    }
+    let info = run_info(resolved);
+    let environment = &resolved.environment;
+    let parameters = Arc::new(haptic_live::LiveParameters::new(
+        environment
+            .parameter_names()
+            .iter()
+            .filter_map(|&name| environment.parameter(name).map(|value| (name.to_owned(), value))),
+    ));
+    let out = haptic_live::LiveOutput::serve(
+        address,
+        info.start_epoch_ns,
+        Arc::clone(&signals.stop),
+        Arc::clone(&parameters),
+    )
+    .map_err(|e| Failure::BadInput(e.to_string()))?;
+    let options = RecordingOptions {
+        drop_when_full: true,
+        queue_capacity: 4096,
+        step_decimation: (steps_per_s / rate_hz).round().clamp(1.0, f64::from(u32::MAX)) as u32,
+        ..RecordingOptions::default()
+    };
+    let path = std::path::PathBuf::from(format!("ws://{}", out.address()));
+    let sink = RecordSink::spawn(out, path, info, options).map_err(|e| Failure::Failed(e.to_string()))?;
+    Ok(Some((sink, parameters)))
 }
 
 /// Runs the scenario the arguments describe.
@@ -104,6 +157,11 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
     let scenario = args.scenario().map_err(|e| Failure::BadInput(e.to_string()))?;
     let resolved = scenario.resolve().map_err(|e| Failure::BadInput(e.to_string()))?;
     let signals = Signals::register()?;
+    // the live view first: a taken address must not leave an empty recording behind
+    let (mut live, tuning) = match live_view(args, &resolved, &signals)? {
+        Some((sink, parameters)) => (Some(sink), Some(parameters as crate::simulate::Tuner)),
+        None => (None, None),
+    };
     let sink = if args.no_record {
         None
     } else {
@@ -115,7 +173,11 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
         Some(sink)
     };
     let mut recording = sink;
-    let result = run_summarized(&resolved, &mut recording, &signals.stop);
+    let result = run_tuned(&resolved, (&mut recording, &mut live), &signals.stop, tuning);
+    if let Some(live) = live {
+        end_with_verdict(&live, result.as_ref().ok().map(|(_, summary)| summary));
+        live.finish().map_err(|e| Failure::Failed(e.to_string()))?;
+    }
     let stats = match (recording, &result) {
         (Some(sink), Ok((_, summary))) => Some(close_recording(sink, Some(summary))?),
         (Some(sink), Err(_)) => Some(close_recording(sink, None)?),

@@ -9,8 +9,9 @@
 
 use super::{HapticHalf, HapticOutput, Message, Port, VeHalf, VeOutput};
 use crate::rate::{DownsampleRule, Downsampler, Hold, RateRatio};
-use crate::ve::{Environment, Integration, Step};
+use crate::ve::{Environment, Integration, Step, Tuning};
 use crate::velocity::{VelocityEstimator, VelocityFilter};
+use haptic_hal::range::OutOfRange;
 
 /// A sampled handle state sent to the VE.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -109,6 +110,8 @@ pub struct PowerVe<E> {
     step: Step,
     environment: E,
     stored_j: f64,
+    /// The last sampled position, rad.
+    position_rad: f64,
 }
 
 impl<E: Environment> PowerVe<E> {
@@ -121,7 +124,7 @@ impl<E: Environment> PowerVe<E> {
     /// The VE half evaluating its environment as `integration` says.
     #[must_use]
     pub fn with_integration(period_s: f64, environment: E, integration: Integration) -> Self {
-        Self { step: Step::new(period_s, integration), environment, stored_j: 0.0 }
+        Self { step: Step::new(period_s, integration), environment, stored_j: 0.0, position_rad: 0.0 }
     }
 
     /// The environment.
@@ -138,6 +141,7 @@ impl<E: Environment> VeHalf for PowerVe<E> {
     fn start(&mut self, position_rad: f64) {
         self.environment.reset(position_rad);
         self.stored_j = self.environment.stored_energy(position_rad);
+        self.position_rad = position_rad;
     }
 
     fn step(&mut self, sample: PowerSample) -> (ForceSample, VeOutput) {
@@ -155,12 +159,26 @@ impl<E: Environment> VeHalf for PowerVe<E> {
             tank_j: None,
             correction_rad: 0.0,
             state: self.environment.state(),
+            tuned: None,
         };
         self.stored_j = output.stored_j;
+        self.position_rad = sample.position_rad;
         (ForceSample(force), output)
     }
 
     fn period_s(&self) -> f64 {
         self.step.duration_s
+    }
+
+    fn parameter_names(&self) -> &'static [&'static str] {
+        self.environment.parameter_names()
+    }
+
+    fn parameter(&self, name: &str) -> Option<f64> {
+        self.environment.parameter(name)
+    }
+
+    fn tune(&mut self, name: &str, value: f64) -> Result<Tuning, OutOfRange> {
+        self.environment.tune(name, value, self.position_rad)
     }
 }

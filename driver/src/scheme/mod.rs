@@ -20,7 +20,7 @@ pub mod wave;
 
 use crate::drift::DriftCompensation;
 use crate::rate::{DownsampleRule, RateRatio};
-use crate::ve::{Environment, EnvironmentState, Integration};
+use crate::ve::{Environment, EnvironmentState, Integration, Tuning};
 use crate::velocity::VelocityFilter;
 use crate::wave::{Wave, WaveImpedance};
 use haptic_hal::range::{non_negative, OutOfRange};
@@ -82,6 +82,20 @@ pub struct VeOutput {
     pub correction_rad: f64,
     /// What the environment shows of itself after the update.
     pub state: EnvironmentState,
+    /// A parameter tuned at this update, or a request to tune one that has to wait.
+    pub tuned: Option<Tuned>,
+}
+
+/// A change of an environment's parameter during a run (see [`crate::tuning`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Tuned {
+    /// The parameter.
+    pub name: &'static str,
+    /// Its new value.
+    pub value: f64,
+    /// Whether it took effect at this update (`false`: requested, and waiting until it can
+    /// without adding energy).
+    pub applied: bool,
 }
 
 /// The half of a scheme that runs every control period T.
@@ -108,6 +122,24 @@ pub trait VeHalf {
     fn step(&mut self, message: Self::Up) -> (Self::Down, VeOutput);
     /// The VE period, s.
     fn period_s(&self) -> f64;
+    /// The environment's tunable parameters (see [`Environment::parameter_names`]).
+    fn parameter_names(&self) -> &'static [&'static str] {
+        &[]
+    }
+    /// A tunable parameter's value now.
+    fn parameter(&self, name: &str) -> Option<f64> {
+        let _ = name;
+        None
+    }
+    /// Tunes the environment's parameter `name` before the next update (see
+    /// [`Environment::tune`]).
+    ///
+    /// # Errors
+    /// [`OutOfRange`] for an unknown parameter or an invalid value.
+    fn tune(&mut self, name: &str, value: f64) -> Result<Tuning, OutOfRange> {
+        let _ = name;
+        Err(OutOfRange::new("parameter", value, "one the environment can tune"))
+    }
 }
 
 /// Which scheme to run.

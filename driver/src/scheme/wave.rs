@@ -29,9 +29,10 @@
 use super::{HapticHalf, HapticOutput, Message, Port, VeHalf, VeOutput};
 use crate::drift::{DriftCompensation, DriftTank};
 use crate::rate::{DownsampleRule, Downsampler, RateRatio, WaveHold};
-use crate::ve::{Environment, Integration, Step};
+use crate::ve::{Environment, Integration, Step, Tuning};
 use crate::velocity::{VelocityEstimator, VelocityFilter};
 use crate::wave::{Wave, WaveImpedance};
+use haptic_hal::range::OutOfRange;
 
 /// `v_r` on its way down, with the energy account the haptic side's hold settles against.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -272,11 +273,24 @@ impl<E: Environment> VeHalf for WaveVe<E> {
             tank_j: self.tank.map(|tank| tank.level_j()),
             correction_rad,
             state: self.environment.state(),
+            tuned: None,
         };
         (down, output)
     }
 
     fn period_s(&self) -> f64 {
         self.step.duration_s
+    }
+
+    fn parameter_names(&self) -> &'static [&'static str] {
+        self.environment.parameter_names()
+    }
+
+    fn parameter(&self, name: &str) -> Option<f64> {
+        self.environment.parameter(name)
+    }
+
+    fn tune(&mut self, name: &str, value: f64) -> Result<Tuning, OutOfRange> {
+        self.environment.tune(name, value, self.position_rad)
     }
 }

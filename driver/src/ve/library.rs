@@ -1,6 +1,9 @@
 //! Any environment of the library behind one statically dispatched type.
 
-use super::{Block, Detents, Environment, EnvironmentState, FrictionField, Spring, Step, VirtualWall};
+use super::{
+    Block, Detents, Environment, EnvironmentState, FrictionField, Spring, Step, Tuning, VirtualWall,
+};
+use haptic_hal::range::OutOfRange;
 
 /// One of the library's environments, or an environment `X` of the user's, chosen at run
 /// time and dispatched by `match` (no trait objects): what the command line's `--ve NAME`
@@ -89,6 +92,15 @@ impl<X: Environment> Environment for Library<X> {
     }
     fn reset(&mut self, position_rad: f64) {
         each!(self, e => e.reset(position_rad));
+    }
+    fn parameter_names(&self) -> &'static [&'static str] {
+        each!(self, e => e.parameter_names())
+    }
+    fn parameter(&self, name: &str) -> Option<f64> {
+        each!(self, e => e.parameter(name))
+    }
+    fn tune(&mut self, name: &str, value: f64, position_rad: f64) -> Result<Tuning, OutOfRange> {
+        each!(self, e => e.tune(name, value, position_rad))
     }
 }
 

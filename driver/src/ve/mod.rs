@@ -46,6 +46,8 @@ pub use library::{Library, Never};
 pub use spring::Spring;
 pub use wall::VirtualWall;
 
+use haptic_hal::range::OutOfRange;
+
 /// Where a VE update evaluates the environment's spring: at the end of the VE step
 /// (implicit, backward Euler) or at its start (explicit, forward Euler).
 ///
@@ -237,4 +239,34 @@ pub trait Environment {
     fn reset(&mut self, position_rad: f64) {
         let _ = position_rad;
     }
+
+    /// The parameters that may be tuned during a run (live, from Foxglove).
+    fn parameter_names(&self) -> &'static [&'static str] {
+        &[]
+    }
+
+    /// A tunable parameter's value now.
+    fn parameter(&self, name: &str) -> Option<f64> {
+        let _ = name;
+        None
+    }
+
+    /// Sets a tunable parameter, if doing it now keeps the environment passive with the port
+    /// at `position_rad`; else says to try again at a later update.
+    ///
+    /// # Errors
+    /// [`OutOfRange`] for an unknown parameter or an invalid value.
+    fn tune(&mut self, name: &str, value: f64, position_rad: f64) -> Result<Tuning, OutOfRange> {
+        let _ = (name, position_rad);
+        Err(OutOfRange::new("parameter", value, "one the environment can tune"))
+    }
+}
+
+/// What became of a request to tune a parameter.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Tuning {
+    /// Set, from this update on.
+    Applied,
+    /// Not yet: it would add energy now (a stiffer wall in contact); try at a later update.
+    Deferred,
 }

@@ -1,6 +1,6 @@
 //! The paper's wall (Sec. V-A): a unilateral spring-damper.
 
-use super::{Environment, EnvironmentState, Step};
+use super::{Environment, EnvironmentState, Step, Tuning};
 use haptic_hal::range::{finite, non_negative, OutOfRange};
 
 /// A unilateral spring-damper wall: `f = K·(θ − θ_w) + D·θ̇` while `θ > θ_w`, else 0.
@@ -136,7 +136,49 @@ impl Environment for VirtualWall {
     fn state(&self) -> EnvironmentState {
         EnvironmentState { surface_rad: Some(self.surface_rad), ..EnvironmentState::default() }
     }
+
+    fn parameter_names(&self) -> &'static [&'static str] {
+        &[STIFFNESS, DAMPING]
+    }
+
+    fn parameter(&self, name: &str) -> Option<f64> {
+        match name {
+            STIFFNESS => Some(self.stiffness),
+            DAMPING => Some(self.damping),
+            _ => None,
+        }
+    }
+
+    /// `K` and `D`, each `≥ 0`. A softer spring or any damper takes effect at once (lowering
+    /// `K` in contact releases stored energy as dissipation, a damper only dissipates); a
+    /// stiffer spring only out of contact, where it stores nothing, so it never hands the
+    /// hand energy it did not put in.
+    fn tune(&mut self, name: &str, value: f64, position_rad: f64) -> Result<Tuning, OutOfRange> {
+        match name {
+            STIFFNESS => {
+                let k = non_negative("stiffness", value)?;
+                if k > self.stiffness && self.penetration(position_rad) > 0.0 {
+                    return Ok(Tuning::Deferred);
+                }
+                self.stiffness = k;
+            }
+            DAMPING => self.damping = non_negative("wall-damping", value)?,
+            _ => {
+                return Err(OutOfRange::new(
+                    "parameter",
+                    value,
+                    "stiffness_nm_per_rad or damping_nms_per_rad",
+                ))
+            }
+        }
+        Ok(Tuning::Applied)
+    }
 }
+
+/// The wall's tunable stiffness, N·m/rad.
+const STIFFNESS: &str = "stiffness_nm_per_rad";
+/// The wall's tunable damping, N·m·s/rad.
+const DAMPING: &str = "damping_nms_per_rad";
 
 #[cfg(test)]
 mod tests {

@@ -1,0 +1,71 @@
+//! Tuning the wall during a run: a softer wall or any damping at once, a stiffer wall only out
+//! of contact (so no energy appears that the hand did not put in), each change reported once.
+
+use haptic_driver::scheme::wave::{UpWave, WaveVe};
+use haptic_driver::scheme::VeHalf;
+use haptic_driver::tuning::{TunedVe, TuningSource};
+use haptic_driver::ve::{Environment, Tuning, VirtualWall};
+use haptic_driver::wave::WaveImpedance;
+use std::cell::RefCell;
+
+const SURFACE: f64 = core::f64::consts::FRAC_PI_2;
+
+#[test]
+fn the_wall_stiffens_only_out_of_contact() {
+    let mut wall = VirtualWall::paper();
+    assert_eq!(wall.tune("stiffness_nm_per_rad", 300.0, SURFACE + 0.01), Ok(Tuning::Deferred));
+    assert_eq!(wall.stiffness(), 100.0);
+    assert_eq!(wall.tune("stiffness_nm_per_rad", 50.0, SURFACE + 0.01), Ok(Tuning::Applied));
+    assert_eq!(wall.tune("stiffness_nm_per_rad", 300.0, SURFACE - 0.01), Ok(Tuning::Applied));
+    assert_eq!(wall.tune("damping_nms_per_rad", 2.0, SURFACE + 0.01), Ok(Tuning::Applied));
+    assert_eq!((wall.stiffness(), wall.damping()), (300.0, 2.0));
+    assert!(wall.tune("stiffness_nm_per_rad", -1.0, 0.0).is_err());
+    assert!(wall.tune("mass", 1.0, 0.0).is_err());
+    assert_eq!(wall.parameter("stiffness_nm_per_rad"), Some(300.0));
+}
+
+/// Requests handed out once.
+struct Requests(RefCell<Vec<(&'static str, f64)>>);
+
+impl TuningSource for Requests {
+    fn poll(&self, request: &mut dyn FnMut(&str, f64)) {
+        for (name, value) in self.0.borrow_mut().drain(..) {
+            request(name, value);
+        }
+    }
+}
+
+#[test]
+fn a_stiffer_wall_waits_for_the_handle_to_leave_and_is_reported() {
+    let b = WaveImpedance::new(1.5).unwrap();
+    let requests = Requests(RefCell::new(vec![("stiffness_nm_per_rad", 400.0), ("unknown", 1.0)]));
+    let mut ve = TunedVe::new(WaveVe::new(b, 0.05, VirtualWall::paper()), &requests);
+    ve.start(SURFACE + 0.01);
+    let (mut seq, mut sum) = (0, 0.0);
+    let mut step = |ve: &mut TunedVe<_, _>, u: f64| {
+        sum += u;
+        seq += 1;
+        ve.step(UpWave { u, seq: seq - 1, sum, position_rad: SURFACE })
+    };
+    // pressing in: the request waits, and says so once
+    let (_, first) = step(&mut ve, 0.4);
+    let tuned = first.tuned.unwrap();
+    assert_eq!((tuned.name, tuned.value, tuned.applied), ("stiffness_nm_per_rad", 400.0, false));
+    for _ in 0..5 {
+        let (_, out) = step(&mut ve, 0.4);
+        assert!(out.penetration_rad > 0.0 && out.tuned.is_none());
+        assert_eq!(ve.parameter("stiffness_nm_per_rad"), Some(100.0));
+    }
+    // pulled out: it takes effect at the first update out of contact
+    let mut applied = None;
+    for _ in 0..40 {
+        let (_, out) = step(&mut ve, -2.0);
+        if let Some(t) = out.tuned {
+            applied = Some((t, out.penetration_rad));
+            break;
+        }
+    }
+    let (tuned, penetration) = applied.expect("applied once out of contact");
+    assert!(tuned.applied && penetration == 0.0);
+    assert_eq!(ve.parameter("stiffness_nm_per_rad"), Some(400.0));
+}
