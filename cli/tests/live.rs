@@ -249,6 +249,7 @@ fn a_foxglove_client_sees_the_recordings_channels_live_and_can_stop_the_run() {
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let summary: Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(summary["interrupted"], true, "{summary}");
+    assert!(summary["live_dropped"].is_u64(), "the live view's drops are reported: {summary}");
     assert!(summary["sim_seconds"].as_f64().unwrap() < 7.5, "{summary}");
 }
 
@@ -271,4 +272,56 @@ fn a_taken_address_or_a_virtual_time_run_is_refused_with_one_line() {
         assert_eq!(stderr.trim_end().lines().count(), 1, "{args:?}: {stderr}");
         assert!(stderr.contains(says), "{args:?}: {stderr}");
     }
+}
+
+/// A real-time run's deadline misses and p99 lateness, with `--live` and a client connected
+/// that subscribes to everything and then never reads, or without the live view.
+fn timing_with(stalled_client: bool) -> (u64, f64) {
+    let port = free_port();
+    let address = format!("127.0.0.1:{port}");
+    let mut args =
+        vec!["run", "--realtime", "--duration", "3", "--no-record", "--rt-priority", "0", "--json"];
+    if stalled_client {
+        args.extend(["--live", &address]);
+    }
+    let child = Command::new(env!("CARGO_BIN_EXE_haptic"))
+        .args(&args)
+        .current_dir(scratch())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let _client = stalled_client.then(|| {
+        let mut socket = connect(port);
+        let mut ids = Vec::new();
+        while ids.len() < channels::ALL.len() {
+            let message = text(&mut socket);
+            if message["op"] == "advertise" {
+                ids.extend(message["channels"].as_array().unwrap().iter().map(|c| c["id"].as_u64().unwrap()));
+            }
+        }
+        let subscriptions: Vec<Value> =
+            ids.iter().map(|&id| serde_json::json!({ "id": id, "channelId": id })).collect();
+        let subscribe = serde_json::json!({ "op": "subscribe", "subscriptions": subscriptions });
+        socket.send(Message::Text(subscribe.to_string().into())).unwrap();
+        socket // held, never read again
+    });
+    let out = child.wait_with_output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let summary: Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(summary["interrupted"], false, "{summary}");
+    let timing = &summary["timing"];
+    (timing["deadline_misses"].as_u64().unwrap(), timing["lateness"]["p99_us"].as_f64().unwrap())
+}
+
+#[test]
+fn a_client_that_never_reads_does_not_disturb_the_run() {
+    let (misses_without, p99_without) = timing_with(false);
+    let (misses_with, p99_with) = timing_with(true);
+    // 3 000 steps; noise on a shared machine is a few misses and tens of µs
+    assert!(
+        misses_with <= misses_without + 30,
+        "deadline misses {misses_with} with a stalled client, {misses_without} without"
+    );
+    assert!(p99_with <= p99_without + 200.0, "p99 lateness {p99_with} µs vs {p99_without} µs");
 }

@@ -131,6 +131,10 @@ pub struct RunSummary {
     /// Telemetry records the recorder dropped because it fell behind (real time only; filled
     /// in by the caller).
     pub recording_dropped: u64,
+    /// Records the live view dropped because its queue was full (absent without `--live`;
+    /// filled in by the caller).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub live_dropped: Option<u64>,
     /// How a real-time run kept time (filled in by the caller; absent in virtual time).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub timing: Option<crate::realtime::TimingStats>,
@@ -307,6 +311,7 @@ impl SummarySink {
             lost_up: 0,
             lost_down: 0,
             recording_dropped: 0,
+            live_dropped: None,
             timing: None,
             sim_seconds: end.ticks as f64 * self.period_s,
             wall_seconds: 0.0,

@@ -58,27 +58,6 @@ proptest! {
     #![proptest_config(ProptestConfig::with_cases(300))]
 
     #[test]
-    fn every_environment_is_passive_through_the_wave_port(
-        environment in environment(),
-        waves in prop::collection::vec(-3.0..3.0_f64, 1..150),
-        b in 0.2..4.0_f64,
-        start in 1.3..1.8_f64,
-    ) {
-        let mut ve = WaveVe::new(WaveImpedance::new(b).unwrap(), 0.05, environment);
-        ve.start(start);
-        let stored_0 = ve.environment().stored_energy(start);
-        let (mut work_j, mut sum) = (0.0, 0.0);
-        for (seq, &u) in waves.iter().enumerate() {
-            sum += u;
-            let (_, out) = ve.step(UpWave { u, seq: seq as u64, sum, position_rad: start });
-            work_j += out.work_j;
-            let stored = out.stored_j - stored_0;
-            prop_assert!(work_j >= stored - slack(work_j.abs() + out.stored_j),
-                "{}: work {work_j} < stored {stored} after {seq}", environment.name());
-        }
-    }
-
-    #[test]
     fn every_environment_is_passive_through_the_power_port(
         environment in environment(),
         velocities in prop::collection::vec(-20.0..20.0_f64, 1..150),
@@ -157,6 +136,36 @@ proptest! {
         prop_assert!((closed_v - generic_v).abs() <= 1e-9 * (1.0 + closed_v.abs()),
             "{}: closed {closed_v} generic {generic_v}", environment.name());
         prop_assert!((closed_f - generic_f).abs() <= 1e-9 * (1.0 + closed_f.abs()));
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(300))]
+
+    /// Through the wave port, and whatever is tuned when: a change that would add energy waits.
+    #[test]
+    fn every_environment_is_passive_through_the_wave_port_however_it_is_tuned(
+        environment in environment(),
+        waves in prop::collection::vec((-3.0..3.0_f64, prop::option::weighted(0.3, (0_usize..4, 0.0..3000.0_f64))), 1..120),
+        b in 0.2..4.0_f64,
+        start in 1.3..1.8_f64,
+    ) {
+        let mut ve = WaveVe::new(WaveImpedance::new(b).unwrap(), 0.05, environment);
+        ve.start(start);
+        let stored_0 = ve.environment().stored_energy(start);
+        let names = ve.parameter_names();
+        let (mut work_j, mut sum) = (0.0, 0.0);
+        for (seq, &(u, tune)) in waves.iter().enumerate() {
+            if let (Some((which, value)), false) = (tune, names.is_empty()) {
+                let _ = ve.tune(names[which % names.len()], value);
+            }
+            sum += u;
+            let (_, out) = ve.step(UpWave { u, seq: seq as u64, sum, position_rad: start });
+            work_j += out.work_j;
+            let stored = out.stored_j - stored_0;
+            prop_assert!(work_j >= stored - slack(work_j.abs() + out.stored_j),
+                "{}: work {work_j} < stored {stored}", environment.name());
+        }
     }
 }
 

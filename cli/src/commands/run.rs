@@ -174,10 +174,13 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
     };
     let mut recording = sink;
     let result = run_tuned(&resolved, (&mut recording, &mut live), &signals.stop, tuning);
-    if let Some(live) = live {
-        end_with_verdict(&live, result.as_ref().ok().map(|(_, summary)| summary));
-        live.finish().map_err(|e| Failure::Failed(e.to_string()))?;
-    }
+    let live_dropped = match live {
+        Some(live) => {
+            end_with_verdict(&live, result.as_ref().ok().map(|(_, summary)| summary));
+            Some(live.finish().map_err(|e| Failure::Failed(e.to_string()))?.dropped)
+        }
+        None => None,
+    };
     let stats = match (recording, &result) {
         (Some(sink), Ok((_, summary))) => Some(close_recording(sink, Some(summary))?),
         (Some(sink), Err(_)) => Some(close_recording(sink, None)?),
@@ -185,6 +188,7 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
     };
     let (_, mut summary) = result.map_err(|e| Failure::Failed(format!("run failed: {e}; motor disabled")))?;
     summary.recording_dropped = stats.as_ref().map_or(0, |s| s.dropped);
+    summary.live_dropped = live_dropped;
     for refused in summary.timing.iter().flat_map(|t| t.scheduling.refusals()) {
         eprintln!("warning: {refused} (the loop ran without it)");
     }

@@ -1,7 +1,7 @@
 //! A movable block the handle pushes: a VE with dynamics of its own.
 
 use super::solve::increasing_root;
-use super::{Environment, EnvironmentState, Step};
+use super::{Environment, EnvironmentState, Step, Tuning};
 use haptic_hal::range::{finite, non_negative, positive, OutOfRange};
 
 /// A block on the handle's arc, pushed by the handle through a unilateral contact
@@ -202,5 +202,34 @@ impl Environment for Block {
     fn reset(&mut self, _position_rad: f64) {
         self.face_rad = self.rest_rad;
         self.velocity_rad_s = 0.0;
+    }
+
+    fn parameter_names(&self) -> &'static [&'static str] {
+        &["stiffness_nm_per_rad", "damping_nms_per_rad", "coulomb_nm", "viscous_nms_per_rad"]
+    }
+
+    fn parameter(&self, name: &str) -> Option<f64> {
+        match name {
+            "stiffness_nm_per_rad" => Some(self.contact_stiffness),
+            "damping_nms_per_rad" => Some(self.contact_damping),
+            "coulomb_nm" => Some(self.coulomb_nm),
+            "viscous_nms_per_rad" => Some(self.viscous),
+            _ => None,
+        }
+    }
+
+    /// The contact as the wall's (a stiffer one only out of contact), the dampers and the
+    /// ground friction at any time (they only dissipate).
+    fn tune(&mut self, name: &str, value: f64, position_rad: f64) -> Result<Tuning, OutOfRange> {
+        match name {
+            "coulomb_nm" => self.coulomb_nm = non_negative("block-coulomb", value)?,
+            "viscous_nms_per_rad" => self.viscous = non_negative("block-viscous", value)?,
+            _ => {
+                let storing = self.penetration(position_rad) > 0.0;
+                let (k, d) = (&mut self.contact_stiffness, &mut self.contact_damping);
+                return super::tune_spring_damper(k, d, storing, name, value);
+            }
+        }
+        Ok(Tuning::Applied)
     }
 }

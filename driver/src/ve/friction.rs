@@ -1,6 +1,6 @@
 //! A viscous and Coulomb friction field.
 
-use super::{Environment, Step};
+use super::{Environment, Step, Tuning};
 use haptic_hal::range::{non_negative, OutOfRange};
 
 /// Friction everywhere: `f = D·θ̇ + F_c·sgn(θ̇)`, a knob turning in grease.
@@ -54,5 +54,27 @@ impl Environment for FrictionField {
 
     fn stored_energy(&self, _position_rad: f64) -> f64 {
         0.0
+    }
+
+    fn parameter_names(&self) -> &'static [&'static str] {
+        &["viscous_nms_per_rad", "coulomb_nm"]
+    }
+
+    fn parameter(&self, name: &str) -> Option<f64> {
+        match name {
+            "viscous_nms_per_rad" => Some(self.viscous),
+            "coulomb_nm" => Some(self.coulomb_nm),
+            _ => None,
+        }
+    }
+
+    /// Any time: friction stores nothing, so any non-negative level keeps it passive.
+    fn tune(&mut self, name: &str, value: f64, _position_rad: f64) -> Result<Tuning, OutOfRange> {
+        match name {
+            "viscous_nms_per_rad" => self.viscous = non_negative("viscous", value)?,
+            "coulomb_nm" => self.coulomb_nm = non_negative("coulomb", value)?,
+            _ => return Err(OutOfRange::new("parameter", value, "viscous_nms_per_rad or coulomb_nm")),
+        }
+        Ok(Tuning::Applied)
     }
 }

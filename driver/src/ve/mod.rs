@@ -262,6 +262,31 @@ pub trait Environment {
     }
 }
 
+/// Tunes a spring-damper's `stiffness_nm_per_rad` or `damping_nms_per_rad` (the wall, the
+/// spring, the block's contact): a softer spring or any damping at once, a stiffer spring
+/// only when it stores nothing now (`storing` false), so it never hands out energy that was
+/// not put in.
+pub(crate) fn tune_spring_damper(
+    stiffness: &mut f64,
+    damping: &mut f64,
+    storing: bool,
+    name: &str,
+    value: f64,
+) -> Result<Tuning, OutOfRange> {
+    match name {
+        "stiffness_nm_per_rad" => {
+            let k = haptic_hal::range::non_negative("stiffness", value)?;
+            if k > *stiffness && storing {
+                return Ok(Tuning::Deferred);
+            }
+            *stiffness = k;
+        }
+        "damping_nms_per_rad" => *damping = haptic_hal::range::non_negative("damping", value)?,
+        _ => return Err(OutOfRange::new("parameter", value, "stiffness_nm_per_rad or damping_nms_per_rad")),
+    }
+    Ok(Tuning::Applied)
+}
+
 /// What became of a request to tune a parameter.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Tuning {

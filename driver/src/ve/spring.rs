@@ -1,6 +1,6 @@
 //! A virtual spring to a set point.
 
-use super::{Environment, Step};
+use super::{Environment, Step, Tuning};
 use haptic_hal::range::{finite, non_negative, OutOfRange};
 
 /// A bilateral spring-damper to a set point: `f = K·(θ − θ_s) + D·θ̇`, pulling and pushing.
@@ -60,5 +60,24 @@ impl Environment for Spring {
 
     fn marks(&self, mark: &mut dyn FnMut(f64)) {
         mark(self.set_point_rad);
+    }
+
+    fn parameter_names(&self) -> &'static [&'static str] {
+        &["stiffness_nm_per_rad", "damping_nms_per_rad"]
+    }
+
+    fn parameter(&self, name: &str) -> Option<f64> {
+        match name {
+            "stiffness_nm_per_rad" => Some(self.stiffness),
+            "damping_nms_per_rad" => Some(self.damping),
+            _ => None,
+        }
+    }
+
+    /// A softer spring or any damping at once; a stiffer spring only at the set point (where
+    /// it stores nothing).
+    fn tune(&mut self, name: &str, value: f64, position_rad: f64) -> Result<Tuning, OutOfRange> {
+        let storing = position_rad != self.set_point_rad;
+        super::tune_spring_damper(&mut self.stiffness, &mut self.damping, storing, name, value)
     }
 }

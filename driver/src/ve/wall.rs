@@ -154,24 +154,8 @@ impl Environment for VirtualWall {
     /// stiffer spring only out of contact, where it stores nothing, so it never hands the
     /// hand energy it did not put in.
     fn tune(&mut self, name: &str, value: f64, position_rad: f64) -> Result<Tuning, OutOfRange> {
-        match name {
-            STIFFNESS => {
-                let k = non_negative("stiffness", value)?;
-                if k > self.stiffness && self.penetration(position_rad) > 0.0 {
-                    return Ok(Tuning::Deferred);
-                }
-                self.stiffness = k;
-            }
-            DAMPING => self.damping = non_negative("wall-damping", value)?,
-            _ => {
-                return Err(OutOfRange::new(
-                    "parameter",
-                    value,
-                    "stiffness_nm_per_rad or damping_nms_per_rad",
-                ))
-            }
-        }
-        Ok(Tuning::Applied)
+        let storing = self.penetration(position_rad) > 0.0;
+        super::tune_spring_damper(&mut self.stiffness, &mut self.damping, storing, name, value)
     }
 }
 
