@@ -3,16 +3,6 @@
 mod common;
 use common::*;
 
-use std::io::Write;
-
-fn temp_file(name: &str, text: &str) -> std::path::PathBuf {
-    let dir = std::env::temp_dir().join(format!("haptic-cli-test-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let path = dir.join(name);
-    std::fs::File::create(&path).unwrap().write_all(text.as_bytes()).unwrap();
-    path
-}
-
 #[test]
 fn the_default_run_is_the_papers_experiment_and_reports_every_figure() {
     let v = json(&["run", "--json"]);
@@ -99,17 +89,6 @@ fn the_example_config_is_the_default_run() {
     from_file["wall_seconds"] = 0.into();
     default["wall_seconds"] = 0.into();
     assert_eq!(from_file, default);
-}
-
-/// Bad input: one line on stderr naming the parameter, exit status 2, no panic.
-fn assert_bad_input(args: &[&str], names: &str) {
-    let out = haptic(args);
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(2), "{args:?}: {stderr}");
-    assert_eq!(stderr.trim_end().lines().count(), 1, "{args:?}: not one line: {stderr}");
-    assert!(stderr.contains(names), "{args:?}: {stderr} does not name {names}");
-    assert!(!stderr.contains("panicked"), "{args:?}: {stderr}");
-    assert!(out.stdout.is_empty(), "{args:?}");
 }
 
 #[test]

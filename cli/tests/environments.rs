@@ -66,20 +66,9 @@ fn the_stack_of_boxes_renders_a_wall_and_the_block_gives_way() {
     );
 }
 
-/// Bad input: one line on stderr naming it, exit status 2, no panic.
-fn assert_bad_input(args: &[&str], names: &str) {
-    let out = haptic(args);
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(2), "{args:?}: {stderr}");
-    assert_eq!(stderr.trim_end().lines().count(), 1, "{args:?}: not one line: {stderr}");
-    assert!(stderr.contains(names), "{args:?}: {stderr} does not name {names}");
-    assert!(!stderr.contains("panicked"), "{args:?}: {stderr}");
-}
-
-fn temp_file(name: &str, text: &str) -> String {
-    let path = scratch().join(name);
-    std::fs::write(&path, text).unwrap();
-    path.to_str().unwrap().to_owned()
+/// A config file in the scratch folder, as a command-line argument.
+fn config_file(name: &str, text: &str) -> String {
+    temp_file(name, text).to_str().unwrap().to_owned()
 }
 
 #[test]
@@ -103,18 +92,18 @@ fn bad_environments_and_parameters_exit_2_with_one_line() {
     ] {
         assert_bad_input(args, name);
     }
-    let unknown_kind = temp_file("ve-kind.toml", "[ve]\nkind = \"teleporter\"\n");
+    let unknown_kind = config_file("ve-kind.toml", "[ve]\nkind = \"teleporter\"\n");
     assert_bad_input(&["run", "--config", &unknown_kind], "unknown variant `teleporter`");
-    let unknown_field = temp_file("ve-field.toml", "[ve]\nkind = \"block\"\nmass = 0.1\n");
+    let unknown_field = config_file("ve-field.toml", "[ve]\nkind = \"block\"\nmass = 0.1\n");
     assert_bad_input(&["run", "--config", &unknown_field], "unknown field `mass`");
-    let bad_value = temp_file("ve-value.toml", "[ve]\nkind = \"detents\"\ncount = 0\n");
+    let bad_value = config_file("ve-value.toml", "[ve]\nkind = \"detents\"\ncount = 0\n");
     assert_bad_input(&["run", "--config", &bad_value], "detents = 0");
 }
 
 #[test]
 fn the_ve_table_configures_the_environment_and_flags_override_it() {
     let config =
-        temp_file("block.toml", "[ve]\nkind = \"block\"\nmass_kg_m2 = 0.02\nspring_nm_per_rad = 2.0\n");
+        config_file("block.toml", "[ve]\nkind = \"block\"\nmass_kg_m2 = 0.02\nspring_nm_per_rad = 2.0\n");
     let soft = json(&["run", "--config", &config, "--json"]);
     assert_eq!(soft["environment"], "block");
     // --ve block keeps the table's parameters; --block-spring overrides one of them

@@ -42,3 +42,21 @@ pub fn long_recorded_run(path: &std::path::Path) -> Child {
     }
     child
 }
+
+/// Bad input: one line on stderr naming the parameter, exit status 2, no panic, no output.
+pub fn assert_bad_input(args: &[&str], names: &str) {
+    let out = haptic(args);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{args:?}: {stderr}");
+    assert_eq!(stderr.trim_end().lines().count(), 1, "{args:?}: not one line: {stderr}");
+    assert!(stderr.contains(names), "{args:?}: {stderr} does not name {names}");
+    assert!(!stderr.contains("panicked"), "{args:?}: {stderr}");
+    assert!(out.stdout.is_empty(), "{args:?}");
+}
+
+/// Writes `text` to the file `name` in the scratch folder.
+pub fn temp_file(name: &str, text: &str) -> PathBuf {
+    let path = scratch().join(name);
+    std::fs::write(&path, text).unwrap();
+    path
+}
