@@ -58,15 +58,7 @@ impl<V: VeHalf> VeHalf for PoisonedVe<V> {
         self.inner.period_s()
     }
 
-    fn parameter_names(&self) -> &'static [&'static str] {
-        self.inner.parameter_names()
-    }
-
-    fn parameter(&self, name: &str) -> Option<f64> {
-        self.inner.parameter(name)
-    }
-
-    fn tune(&mut self, name: &str, value: f64) -> Result<crate::ve::Tuning, haptic_hal::OutOfRange> {
-        self.inner.tune(name, value)
+    fn tunable_environment(&mut self) -> Option<(&mut dyn crate::ve::Environment, f64)> {
+        self.inner.tunable_environment()
     }
 }

@@ -1,11 +1,11 @@
 //! Tuning an environment while it runs: requests (from a live Foxglove client, say) are
 //! polled at each VE update and applied there, only as far as that keeps the environment
-//! passive (see [`Environment::tune`](crate::ve::Environment::tune)); a change that has to
+//! passive (see [`Environment::tune`]); a change that has to
 //! wait is retried at every update until it can be made. Each request and each change comes
 //! out in the update's [`VeOutput::tuned`], so the recording says what changed and when.
 
 use crate::scheme::{Tuned, VeHalf, VeOutput};
-use crate::ve::Tuning;
+use crate::ve::{Environment, Tuning};
 use haptic_hal::range::OutOfRange;
 
 /// Where tuning requests come from. `poll` must not block (it runs at the VE's rate, on the
@@ -64,7 +64,10 @@ impl<V: VeHalf, S: TuningSource> TunedVe<V, S> {
 
     /// Tries `name = value` now; keeps it waiting if it has to.
     fn attempt(&mut self, name: &'static str, value: f64, first: bool) -> Result<(), OutOfRange> {
-        match self.inner.tune(name, value)? {
+        let Some((environment, position_rad)) = self.inner.tunable_environment() else {
+            return Ok(());
+        };
+        match environment.tune(name, value, position_rad)? {
             Tuning::Applied => self.notice(Tuned { name, value, applied: true }),
             Tuning::Deferred => {
                 let slot = self.waiting.iter().position(|w| w.is_some_and(|(n, _)| n == name));
@@ -96,7 +99,7 @@ impl<V: VeHalf, S: TuningSource> VeHalf for TunedVe<V, S> {
             }
         }
         let mut requests: [Option<(&'static str, f64)>; MAX_WAITING] = [None; MAX_WAITING];
-        let names = self.inner.parameter_names();
+        let names = self.inner.tunable_environment().map_or(&[][..], |(e, _)| e.parameter_names());
         let mut count = 0;
         self.source.poll(&mut |name, value| {
             // only the environment's own parameters: the name is its static one
@@ -119,15 +122,7 @@ impl<V: VeHalf, S: TuningSource> VeHalf for TunedVe<V, S> {
         self.inner.period_s()
     }
 
-    fn parameter_names(&self) -> &'static [&'static str] {
-        self.inner.parameter_names()
-    }
-
-    fn parameter(&self, name: &str) -> Option<f64> {
-        self.inner.parameter(name)
-    }
-
-    fn tune(&mut self, name: &str, value: f64) -> Result<Tuning, OutOfRange> {
-        self.inner.tune(name, value)
+    fn tunable_environment(&mut self) -> Option<(&mut dyn Environment, f64)> {
+        self.inner.tunable_environment()
     }
 }

@@ -153,11 +153,13 @@ proptest! {
         let mut ve = WaveVe::new(WaveImpedance::new(b).unwrap(), 0.05, environment);
         ve.start(start);
         let stored_0 = ve.environment().stored_energy(start);
-        let names = ve.parameter_names();
+        let names = ve.environment().parameter_names();
         let (mut work_j, mut sum) = (0.0, 0.0);
         for (seq, &(u, tune)) in waves.iter().enumerate() {
             if let (Some((which, value)), false) = (tune, names.is_empty()) {
-                let _ = ve.tune(names[which % names.len()], value);
+                if let Some((environment, position_rad)) = ve.tunable_environment() {
+                    let _ = environment.tune(names[which % names.len()], value, position_rad);
+                }
             }
             sum += u;
             let (_, out) = ve.step(UpWave { u, seq: seq as u64, sum, position_rad: start });

@@ -54,7 +54,7 @@ fn a_stiffer_wall_waits_for_the_handle_to_leave_and_is_reported() {
     for _ in 0..5 {
         let (_, out) = step(&mut ve, 0.4);
         assert!(out.penetration_rad > 0.0 && out.tuned.is_none());
-        assert_eq!(ve.parameter("stiffness_nm_per_rad"), Some(100.0));
+        assert_eq!(ve.tunable_environment().unwrap().0.parameter("stiffness_nm_per_rad"), Some(100.0));
     }
     // pulled out: it takes effect at the first update out of contact
     let mut applied = None;
@@ -67,5 +67,5 @@ fn a_stiffer_wall_waits_for_the_handle_to_leave_and_is_reported() {
     }
     let (tuned, penetration) = applied.expect("applied once out of contact");
     assert!(tuned.applied && penetration == 0.0);
-    assert_eq!(ve.parameter("stiffness_nm_per_rad"), Some(400.0));
+    assert_eq!(ve.tunable_environment().unwrap().0.parameter("stiffness_nm_per_rad"), Some(400.0));
 }

@@ -9,9 +9,8 @@
 
 use super::{HapticHalf, HapticOutput, Message, Port, VeHalf, VeOutput};
 use crate::rate::{DownsampleRule, Downsampler, Hold, RateRatio};
-use crate::ve::{Environment, Integration, Step, Tuning};
+use crate::ve::{Environment, Integration, Step};
 use crate::velocity::{VelocityEstimator, VelocityFilter};
-use haptic_hal::range::OutOfRange;
 
 /// A sampled handle state sent to the VE.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -170,15 +169,7 @@ impl<E: Environment> VeHalf for PowerVe<E> {
         self.step.duration_s
     }
 
-    fn parameter_names(&self) -> &'static [&'static str] {
-        self.environment.parameter_names()
-    }
-
-    fn parameter(&self, name: &str) -> Option<f64> {
-        self.environment.parameter(name)
-    }
-
-    fn tune(&mut self, name: &str, value: f64) -> Result<Tuning, OutOfRange> {
-        self.environment.tune(name, value, self.position_rad)
+    fn tunable_environment(&mut self) -> Option<(&mut dyn Environment, f64)> {
+        Some((&mut self.environment, self.position_rad))
     }
 }

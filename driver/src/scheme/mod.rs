@@ -20,7 +20,7 @@ pub mod wave;
 
 use crate::drift::DriftCompensation;
 use crate::rate::{DownsampleRule, RateRatio};
-use crate::ve::{Environment, EnvironmentState, Integration, Tuning};
+use crate::ve::{Environment, EnvironmentState, Integration};
 use crate::velocity::VelocityFilter;
 use crate::wave::{Wave, WaveImpedance};
 use haptic_hal::range::{non_negative, OutOfRange};
@@ -122,23 +122,10 @@ pub trait VeHalf {
     fn step(&mut self, message: Self::Up) -> (Self::Down, VeOutput);
     /// The VE period, s.
     fn period_s(&self) -> f64;
-    /// The environment's tunable parameters (see [`Environment::parameter_names`]).
-    fn parameter_names(&self) -> &'static [&'static str] {
-        &[]
-    }
-    /// A tunable parameter's value now.
-    fn parameter(&self, name: &str) -> Option<f64> {
-        let _ = name;
+    /// The environment this half renders, and the VE's position of the handle now, so that
+    /// it can be tuned between updates ([`crate::tuning`]); `None` if it cannot be reached.
+    fn tunable_environment(&mut self) -> Option<(&mut dyn Environment, f64)> {
         None
-    }
-    /// Tunes the environment's parameter `name` before the next update (see
-    /// [`Environment::tune`]).
-    ///
-    /// # Errors
-    /// [`OutOfRange`] for an unknown parameter or an invalid value.
-    fn tune(&mut self, name: &str, value: f64) -> Result<Tuning, OutOfRange> {
-        let _ = name;
-        Err(OutOfRange::new("parameter", value, "one the environment can tune"))
     }
 }
 

@@ -29,10 +29,9 @@
 use super::{HapticHalf, HapticOutput, Message, Port, VeHalf, VeOutput};
 use crate::drift::{DriftCompensation, DriftTank};
 use crate::rate::{DownsampleRule, Downsampler, RateRatio, WaveHold};
-use crate::ve::{Environment, Integration, Step, Tuning};
+use crate::ve::{Environment, Integration, Step};
 use crate::velocity::{VelocityEstimator, VelocityFilter};
 use crate::wave::{Wave, WaveImpedance};
-use haptic_hal::range::OutOfRange;
 
 /// `v_r` on its way down, with the energy account the haptic side's hold settles against.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -282,15 +281,7 @@ impl<E: Environment> VeHalf for WaveVe<E> {
         self.step.duration_s
     }
 
-    fn parameter_names(&self) -> &'static [&'static str] {
-        self.environment.parameter_names()
-    }
-
-    fn parameter(&self, name: &str) -> Option<f64> {
-        self.environment.parameter(name)
-    }
-
-    fn tune(&mut self, name: &str, value: f64) -> Result<Tuning, OutOfRange> {
-        self.environment.tune(name, value, self.position_rad)
+    fn tunable_environment(&mut self) -> Option<(&mut dyn Environment, f64)> {
+        Some((&mut self.environment, self.position_rad))
     }
 }
