@@ -79,10 +79,10 @@ pub struct ScatteringArgs {
     #[arg(long, default_value_t = 50)]
     pub n: u32,
     /// Control period T, s.
-    #[arg(long, default_value_t = 1e-3)]
+    #[arg(long, allow_hyphen_values = true, default_value_t = 1e-3)]
     pub period: f64,
     /// Wave impedance b, N·m·s/rad (wave only).
-    #[arg(long, default_value_t = 1.5)]
+    #[arg(long, allow_hyphen_values = true, default_value_t = 1.5)]
     pub b: f64,
     /// Which map: the paper's lifted model (eqs. 5, 23), or the downsampler and hold as the
     /// schemes implement them (`--downsample`).
@@ -97,7 +97,7 @@ pub struct ScatteringArgs {
     pub points: usize,
     /// Highest frequency, rad/s (default: the slow Nyquist frequency π/T_ve = π/(nT), below
     /// the first pole of the power map; up to π/T the power map is unbounded).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub omega_max: Option<f64>,
     /// Skip the dense cross-check (done by default for n <= 64).
     #[arg(long)]
@@ -119,6 +119,16 @@ pub struct Report {
     /// Print one JSON object instead of the readable summary.
     #[arg(long)]
     pub json: bool,
+}
+
+impl Report {
+    /// Checks that the CSV and the figure can be written, before any computation.
+    ///
+    /// # Errors
+    /// [`Failure::BadInput`](crate::commands::Failure::BadInput) naming the output.
+    pub fn check(&self) -> Result<(), crate::commands::Failure> {
+        crate::commands::check_outputs(self.csv.as_deref(), self.plot.as_deref())
+    }
 }
 
 /// Which map of the rate transitions `analyze scattering` evaluates.
@@ -158,16 +168,16 @@ pub struct ImpedanceArgs {
     #[arg(long, value_enum, value_delimiter = ',', default_value = "wave,conventional,single-rate")]
     pub scheme: Vec<SchemeArg>,
     /// Frequencies of the hand's push, Hz: F or LO:HI:COUNT (log-spaced).
-    #[arg(long, value_name = "F|LO:HI:COUNT", default_value = "0.5:30:12")]
+    #[arg(long, allow_hyphen_values = true, value_name = "F|LO:HI:COUNT", default_value = "0.5:30:12")]
     pub frequencies: String,
     /// Mean push into the wall, N·m.
-    #[arg(long = "offset-nm", default_value_t = 0.5)]
+    #[arg(long = "offset-nm", allow_hyphen_values = true, default_value_t = 0.5)]
     pub offset_nm: f64,
     /// Amplitude of the sinusoidal push, N·m.
-    #[arg(long = "amplitude-nm", default_value_t = 0.2)]
+    #[arg(long = "amplitude-nm", allow_hyphen_values = true, default_value_t = 0.2)]
     pub amplitude_nm: f64,
     /// Time the contact settles before the measurement, s.
-    #[arg(long = "settle-s", default_value_t = 3.0)]
+    #[arg(long = "settle-s", allow_hyphen_values = true, default_value_t = 3.0)]
     pub settle_s: f64,
     /// Whole periods measured (at least one second's worth).
     #[arg(long, default_value_t = 10)]
@@ -227,13 +237,13 @@ pub struct SweepArgs {
 #[command(allow_negative_numbers = true)]
 pub struct StabilityArgs {
     /// Wave impedance: B or LO:HI:COUNT.
-    #[arg(long, value_name = "B|LO:HI:COUNT")]
+    #[arg(long, allow_hyphen_values = true, value_name = "B|LO:HI:COUNT")]
     pub b: Option<String>,
     /// Rate ratio: N or LO:HI:COUNT (integers).
-    #[arg(long, value_name = "N|LO:HI:COUNT")]
+    #[arg(long, allow_hyphen_values = true, value_name = "N|LO:HI:COUNT")]
     pub n: Option<String>,
     /// Control period, s: T or LO:HI:COUNT.
-    #[arg(long, value_name = "T|LO:HI:COUNT")]
+    #[arg(long, allow_hyphen_values = true, value_name = "T|LO:HI:COUNT")]
     pub period: Option<String>,
     /// Scheme, wall, every shared parameter, output and threads.
     #[command(flatten)]
@@ -252,13 +262,18 @@ pub struct ZwidthArgs {
     #[arg(long = "ve-integration", value_enum, value_delimiter = ',', default_value = "implicit,explicit")]
     pub ve_integration: Vec<IntegrationArg>,
     /// Wall damping values, N·m·s/rad: D or LO:HI:COUNT.
-    #[arg(long = "wall-damping", value_name = "D|LO:HI:COUNT", default_value = "0:2:9")]
+    #[arg(
+        long = "wall-damping",
+        allow_hyphen_values = true,
+        value_name = "D|LO:HI:COUNT",
+        default_value = "0:2:9"
+    )]
     pub wall_damping: String,
     /// Lowest stiffness searched, N·m/rad (softer walls take longer than a run to settle).
-    #[arg(long, default_value_t = 10.0)]
+    #[arg(long, allow_hyphen_values = true, default_value_t = 10.0)]
     pub min_stiffness: f64,
     /// Highest stiffness searched, N·m/rad.
-    #[arg(long, default_value_t = 1e4)]
+    #[arg(long, allow_hyphen_values = true, default_value_t = 1e4)]
     pub max_stiffness: f64,
     /// Impedance, rate ratio and period.
     #[command(flatten)]
@@ -292,7 +307,7 @@ pub struct RenderingArgs {
     )]
     pub compensations: Vec<crate::render::DriftChoice>,
     /// Wave impedance: B or LO:HI:COUNT.
-    #[arg(long, value_name = "B|LO:HI:COUNT")]
+    #[arg(long, allow_hyphen_values = true, value_name = "B|LO:HI:COUNT")]
     pub b: Option<String>,
     /// Scheme, wall, every shared parameter, output and threads.
     #[command(flatten)]
@@ -369,13 +384,13 @@ pub struct ScenarioArgs {
     #[arg(long, value_enum)]
     pub scenario: Option<Preset>,
     /// Controller damper B of the conventional scheme, N·m·s/rad.
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub damping: Option<f64>,
     /// Downsampling rule on u (wave) or velocity (conventional).
     #[arg(long, value_enum)]
     pub downsample: Option<DownsampleArg>,
     /// Duration, s.
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub duration: Option<f64>,
     /// Seed of everything random.
     #[arg(long)]
@@ -384,16 +399,16 @@ pub struct ScenarioArgs {
     #[arg(long, value_name = "FILE.toml")]
     pub config: Option<PathBuf>,
     /// One-way delay on the link between haptic side and VE, each direction, ms.
-    #[arg(long = "delay-ms")]
+    #[arg(long = "delay-ms", allow_hyphen_values = true)]
     pub delay_ms: Option<f64>,
     /// Probability that a message on the link is lost (seeded).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub loss: Option<f64>,
     /// Inject a fault: `encoder@SECONDS`, `motor@SECONDS` or `nan-ve@SECONDS` (repeatable).
     #[arg(long = "inject-fault", value_name = "KIND@SECONDS")]
     pub inject_fault: Vec<crate::scenario::Fault>,
     /// Velocity watchdog, rad/s: beyond it the run stops safely.
-    #[arg(long, value_name = "RAD_S")]
+    #[arg(long, allow_hyphen_values = true, value_name = "RAD_S")]
     pub watchdog: Option<f64>,
     /// The haptic side's velocity estimator: `backward` (the paper's), `lowpass:HZ`, or
     /// `foaw[:WINDOW[:NOISE_RAD]]` (adaptive window; default 32 periods, one encoder count).
@@ -433,10 +448,10 @@ impl ModelArgs {
 #[command(allow_negative_numbers = true)]
 pub struct WallArgs {
     /// Wall stiffness K, N·m/rad.
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub stiffness: Option<f64>,
     /// Wall damping D, N·m·s/rad.
-    #[arg(long = "wall-damping")]
+    #[arg(long = "wall-damping", allow_hyphen_values = true)]
     pub wall_damping: Option<f64>,
     /// Where the VE evaluates its spring (default: implicit for wave, explicit otherwise).
     #[arg(long = "ve-integration", value_enum)]
@@ -479,13 +494,13 @@ impl IntegrationArg {
 #[command(allow_negative_numbers = true)]
 pub struct RateArgs {
     /// Wave impedance b, N·m·s/rad (> 0).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub b: Option<f64>,
     /// Rate ratio n = T_ve / T (integer >= 1).
     #[arg(long)]
     pub n: Option<u32>,
     /// Control period T, s.
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub period: Option<f64>,
 }
 
@@ -521,7 +536,7 @@ pub struct RunArgs {
     #[arg(long)]
     pub realtime: bool,
     /// Emulated cost of each VE update in real time (heavy physics), ms.
-    #[arg(long = "ve-cost-ms")]
+    #[arg(long = "ve-cost-ms", allow_hyphen_values = true)]
     pub ve_cost_ms: Option<f64>,
     /// `SCHED_FIFO` priority of the haptic thread in real time, 1–99, memory locked (0: the
     /// default scheduler). Default 80; refused without root or `CAP_SYS_NICE`, and said so.
@@ -543,7 +558,7 @@ pub struct RunArgs {
     pub live: Option<std::net::SocketAddr>,
     /// Rate of the per-step channels in the live view, Hz (`/ve`, `/events`, `/tf`, `/scene`
     /// go out as they come).
-    #[arg(long = "live-rate", value_name = "HZ", default_value_t = 100.0)]
+    #[arg(long = "live-rate", allow_hyphen_values = true, value_name = "HZ", default_value_t = 100.0)]
     pub live_rate: f64,
 }
 

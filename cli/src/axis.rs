@@ -20,8 +20,8 @@ impl Axis {
 /// Parses `X` or `LO:HI:COUNT` for parameter `name`.
 ///
 /// # Errors
-/// A one-line message for a non-numeric or non-finite bound, `LO > HI`, a zero count, or
-/// `LO != HI` with a count of one.
+/// A one-line message for a non-numeric or non-finite bound, `LO > HI`, a zero count or one
+/// above [`MAX_AXIS_COUNT`](crate::limits::MAX_AXIS_COUNT), or `LO != HI` with a count of one.
 pub fn parse(name: &'static str, text: &str) -> Result<Axis, String> {
     let number = |part: &str| -> Result<f64, String> {
         let value: f64 = part.trim().parse().map_err(|_| format!("{name}: '{part}' is not a number"))?;
@@ -40,6 +40,12 @@ pub fn parse(name: &'static str, text: &str) -> Result<Axis, String> {
                 count.trim().parse().map_err(|_| format!("{name}: count '{count}' is not a whole number"))?;
             if count == 0 {
                 return Err(format!("{name}: the range {text} is empty (COUNT = 0)"));
+            }
+            if count > crate::limits::MAX_AXIS_COUNT {
+                return Err(format!(
+                    "{name}: COUNT = {count} in {text} is invalid: must be at most {}",
+                    crate::limits::MAX_AXIS_COUNT
+                ));
             }
             if lo > hi {
                 return Err(format!("{name}: LO > HI in {text}"));
@@ -77,16 +83,20 @@ pub fn parse_log(name: &'static str, text: &str) -> Result<Axis, String> {
     Ok(Axis { name, values })
 }
 
-/// Parses an integer axis (the rate ratio): values rounded, which must stay distinct.
+/// Parses an integer axis (the rate ratio): `N` or `LO:HI:COUNT` with integer bounds; the
+/// values between them are rounded, and must stay distinct.
 ///
 /// # Errors
-/// As [`parse`], and for values that are not integers >= 1 or collide after rounding.
+/// As [`parse`], and for a value or bound that is not an integer from 1 to `u32::MAX`, or
+/// values that collide after rounding.
 pub fn parse_integers(name: &'static str, text: &str) -> Result<Axis, String> {
     let mut axis = parse(name, text)?;
+    let bounds = [axis.values[0], axis.values[axis.values.len() - 1]];
+    if let Some(bound) = bounds.into_iter().find(|b| b.fract() != 0.0 || *b < 1.0 || *b > f64::from(u32::MAX))
+    {
+        return Err(format!("{name}: {bound} is not an integer from 1 to {}", u32::MAX));
+    }
     for value in &mut axis.values {
-        if *value < 1.0 {
-            return Err(format!("{name}: {value} is not an integer >= 1"));
-        }
         *value = value.round();
     }
     if axis.values.windows(2).any(|w| w[0] == w[1]) {
@@ -120,7 +130,17 @@ mod tests {
             let error = parse("b", text).unwrap_err();
             assert!(error.contains(needle), "{text}: {error}");
         }
-        assert!(parse_integers("n", "0:3:4").unwrap_err().contains(">= 1"));
+        assert!(parse("b", "1:2:10001").unwrap_err().contains("at most 10000"), "COUNT is bounded");
+        assert_eq!(parse("b", "1:2:10000").unwrap().values.len(), 10_000);
+        assert!(parse_integers("n", "0:3:4").unwrap_err().contains("from 1"));
+        assert!(parse_integers("n", "5.5:100:3").unwrap_err().contains("5.5 is not an integer"));
+        assert!(parse_integers("n", "5:100.5:3").unwrap_err().contains("100.5 is not an integer"));
+        assert!(parse_integers("n", "5e9").unwrap_err().contains("not an integer"));
+        assert_eq!(
+            parse_integers("n", "5:100:3").unwrap().values,
+            vec![5.0, 53.0, 100.0],
+            "between: rounded"
+        );
         assert!(parse_integers("n", "1:2:5").unwrap_err().contains("more values"));
     }
 }

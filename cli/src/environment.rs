@@ -196,34 +196,34 @@ pub fn marks(environment: &Environment) -> Vec<f64> {
 pub struct VeArgs {
     /// The virtual environment: wall (the paper's), detents, block, friction, spring,
     /// rapier-boxes.
-    #[arg(long = "ve", value_name = "NAME", value_parser = parse_name)]
+    #[arg(long = "ve", allow_hyphen_values = true, value_name = "NAME", value_parser = parse_name)]
     pub ve: Option<String>,
     /// Detents per revolution (--ve detents).
     #[arg(long)]
     pub detents: Option<u32>,
     /// Peak detent torque, N·m (--ve detents).
-    #[arg(long = "detent-torque")]
+    #[arg(long = "detent-torque", allow_hyphen_values = true)]
     pub detent_torque: Option<f64>,
     /// The block's inertia about the pivot, kg·m² (--ve block).
-    #[arg(long = "block-mass")]
+    #[arg(long = "block-mass", allow_hyphen_values = true)]
     pub block_mass: Option<f64>,
     /// The block's spring to its rest angle, N·m/rad (--ve block).
-    #[arg(long = "block-spring")]
+    #[arg(long = "block-spring", allow_hyphen_values = true)]
     pub block_spring: Option<f64>,
     /// The block's Coulomb friction, N·m (--ve block).
-    #[arg(long = "block-coulomb")]
+    #[arg(long = "block-coulomb", allow_hyphen_values = true)]
     pub block_coulomb: Option<f64>,
     /// Viscous friction of the field, N·m·s/rad (--ve friction).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub viscous: Option<f64>,
     /// Coulomb friction of the field, N·m (--ve friction).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub coulomb: Option<f64>,
     /// The spring's set point, rad (--ve spring).
-    #[arg(long = "set-point")]
+    #[arg(long = "set-point", allow_hyphen_values = true)]
     pub set_point: Option<f64>,
     /// The spring's stiffness, N·m/rad (--ve spring).
-    #[arg(long = "spring-stiffness")]
+    #[arg(long = "spring-stiffness", allow_hyphen_values = true)]
     pub spring_stiffness: Option<f64>,
     /// Boxes in the rapier world (--ve rapier-boxes).
     #[arg(long)]

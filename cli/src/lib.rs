@@ -9,6 +9,7 @@ pub mod commands;
 pub mod environment;
 pub mod figures;
 pub mod judge;
+pub mod limits;
 pub mod render;
 pub mod report;
 pub mod scenario;

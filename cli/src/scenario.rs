@@ -1,5 +1,6 @@
 //! A scenario: every parameter of a run, from presets, a TOML file and flags, validated.
 
+use crate::limits;
 use crate::render::{DriftChoice, VelocityChoice};
 use haptic_driver::drift::DriftCompensation;
 use haptic_driver::rate::DownsampleRule;
@@ -360,11 +361,15 @@ impl Scenario {
         if self.duration_s < scheme.period_s() * 4.0 {
             return Err(OutOfRange::new("duration", self.duration_s, "at least four control periods"));
         }
-        if self.substeps == 0 || scheme.period_ns < u64::from(self.substeps) {
+        if self.substeps == 0 {
+            return Err(OutOfRange::new("substeps", 0.0, ">= 1"));
+        }
+        if scheme.period_ns < u64::from(self.substeps) {
+            // the period is what the user set; the sub-steps are a default
             return Err(OutOfRange::new(
-                "substeps",
-                f64::from(self.substeps),
-                ">= 1 and at most one per nanosecond of the period",
+                "period",
+                self.period_s,
+                "at least one nanosecond per physics sub-step (`substeps`, 10 by default)",
             ));
         }
         self.device.validate()?;
@@ -373,11 +378,23 @@ impl Scenario {
         intent.validate()?;
         let initial_angle_rad =
             self.initial_angle_rad.unwrap_or(self.wall.surface_rad + self.scenario.start_from_surface_rad());
-        if !initial_angle_rad.is_finite() {
-            return Err(OutOfRange::new("initial_angle_rad", initial_angle_rad, "finite"));
+        for (name, angle) in
+            [("wall.surface_rad", self.wall.surface_rad), ("initial_angle_rad", initial_angle_rad)]
+        {
+            if !angle.is_finite() || angle.abs() > limits::MAX_ANGLE_RAD {
+                return Err(OutOfRange::new(name, angle, "finite and within ±1e6 rad (the encoder's range)"));
+            }
         }
         let delay_ms = haptic_hal::range::non_negative("delay-ms", self.link.delay_ms)?;
-        let delay_ticks = (delay_ms * 1e6 / scheme.period_ns as f64).round() as u64;
+        let delay_periods = delay_ms * 1e6 / scheme.period_ns as f64;
+        if delay_periods.round() > limits::MAX_DELAY_TICKS as f64 {
+            return Err(OutOfRange::new(
+                "delay-ms",
+                delay_ms,
+                "at most 100000 control periods (100 s at 1 kHz): each message in flight is held",
+            ));
+        }
+        let delay_ticks = delay_periods.round() as u64;
         if !(0.0..=1.0).contains(&self.link.loss) {
             return Err(OutOfRange::new("loss", self.link.loss, "a probability from 0 to 1"));
         }
@@ -387,7 +404,9 @@ impl Scenario {
         if let Some(limit) = self.watchdog_rad_s {
             haptic_hal::range::positive("watchdog", limit)?;
         }
-        haptic_hal::range::non_negative("ve-cost-ms", self.ve_cost_ms)?;
+        if haptic_hal::range::non_negative("ve-cost-ms", self.ve_cost_ms)? > limits::MAX_VE_COST_MS {
+            return Err(OutOfRange::new("ve-cost-ms", self.ve_cost_ms, "at most 10000 ms"));
+        }
         if self.rt_priority > 99 {
             return Err(OutOfRange::new("rt-priority", f64::from(self.rt_priority), "0 (none) to 99"));
         }

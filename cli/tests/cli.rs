@@ -132,6 +132,41 @@ fn bad_parameters_exit_2_naming_the_parameter() {
     }
 }
 
+/// Every input that sizes memory or time is bounded before anything is allocated or started,
+/// and negative numbers reach the parameter's own check.
+#[test]
+fn inputs_that_size_memory_or_time_are_refused_before_anything_starts() {
+    let far = temp_file("far.toml", "initial_angle_rad = 1e17\n");
+    let far_wall = temp_file("far-wall.toml", "[wall]\nsurface_rad = -1e7\n");
+    for (args, name) in [
+        (&["run", "--delay-ms", "1e12"][..], "delay-ms = 1e12"),
+        (&["run", "--delay-ms", "100001"], "delay-ms = 100001"),
+        (&["run", "--realtime", "--duration", "0.1", "--ve-cost-ms", "1e300"], "ve-cost-ms = 1e300"),
+        (&["analyze", "scattering", "--scheme", "power", "--points", "100000000000", "--no-dense"], "points"),
+        (&["analyze", "scattering", "--scheme", "wave", "--n", "4294967295", "--no-dense"], "n = 4294967295"),
+        (&["analyze", "scattering", "--scheme", "wave", "--n", "100000", "--points", "100000"], "points × n"),
+        (&["analyze", "energy", "--trials", "100000000000"], "trials"),
+        (&["analyze", "energy", "--n", "100000", "--trials", "100000"], "trials × n"),
+        (&["sweep", "stability", "--b", "1:2:3", "--n", "5:100:1000000000", "--out", "x.csv"], "COUNT"),
+        (&["sweep", "stability", "--b", "1:2:1000", "--n", "5:1004:1000", "--out", "x.csv"], "runs"),
+        (&["sweep", "stability", "--n", "5.5:100:3", "--out", "x.csv"], "5.5 is not an integer"),
+        (&["sweep", "stability", "--threads", "100000", "--out", "x.csv"], "threads = 100000"),
+        (&["analyze", "impedance", "--cycles", "4000000000"], "cycles"),
+        (&["run", "--period", "-1e-3"], "period = -0.001"),
+        (&["run", "--b", "-inf"], "b = -inf"),
+        (&["run", "--stiffness", "-1e3"], "stiffness = -1000"),
+        (&["run", "--period", "1e-9"], "period = 1e-9"),
+        (&["run", "--config", far.to_str().unwrap()], "initial_angle_rad = 1e17"),
+        (&["run", "--config", far_wall.to_str().unwrap()], "wall.surface_rad = -1e7"),
+        (&["analyze", "scattering", "--scheme", "wave", "--csv", "/nonexistent/x.csv"], "/nonexistent/x.csv"),
+        (&["sweep", "stability", "--b", "1:2:3", "--out", "/nonexistent/x.csv"], "/nonexistent/x.csv"),
+    ] {
+        let started = std::time::Instant::now();
+        assert_bad_input(args, name);
+        assert!(started.elapsed().as_secs() < 10, "{args:?}: refused only after the work");
+    }
+}
+
 #[test]
 fn bad_config_files_exit_2_with_one_line() {
     assert_bad_input(&["run", "--config", "/nonexistent/haptic.toml"], "cannot read config");

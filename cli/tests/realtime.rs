@@ -80,3 +80,48 @@ fn real_time_scheduling_is_reported_and_a_refusal_is_only_a_warning() {
         assert_eq!(plain["timing"]["scheduling"][key], "not_asked", "{key}: {plain}");
     }
 }
+
+/// A stop ends a real-time run promptly whatever the VE thread is doing: here it is inside a
+/// 10-s emulated update when the run ends by itself, and when SIGTERM arrives.
+#[test]
+fn a_stop_ends_the_run_while_the_ve_is_busy() {
+    let started = std::time::Instant::now();
+    let out = haptic(&[
+        "run",
+        "--realtime",
+        "--duration",
+        "0.5",
+        "--ve-cost-ms",
+        "10000",
+        "--no-record",
+        "--rt-priority",
+        "0",
+    ]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(started.elapsed().as_secs_f64() < 5.0, "waited for the VE: {:?}", started.elapsed());
+
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_haptic"))
+        .args([
+            "run",
+            "--realtime",
+            "--duration",
+            "60",
+            "--ve-cost-ms",
+            "10000",
+            "--no-record",
+            "--rt-priority",
+            "0",
+        ])
+        .current_dir(scratch())
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(1500));
+    let signalled = std::time::Instant::now();
+    let kill = std::process::Command::new("kill").args(["-TERM", &child.id().to_string()]).status().unwrap();
+    assert!(kill.success());
+    let status = child.wait().unwrap();
+    assert_eq!(status.code(), Some(143), "{status:?}");
+    assert!(signalled.elapsed().as_secs_f64() < 3.0, "SIGTERM took {:?}", signalled.elapsed());
+}

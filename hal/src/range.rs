@@ -25,7 +25,14 @@ impl OutOfRange {
 
 impl core::fmt::Display for OutOfRange {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
-        write!(f, "{} = {} is invalid: must be {}", self.name, self.value, self.requirement)
+        write!(f, "{} = ", self.name)?;
+        let magnitude = self.value.abs();
+        if magnitude.is_finite() && magnitude != 0.0 && !(1e-4..1e6).contains(&magnitude) {
+            write!(f, "{:e}", self.value)?; // 1e300, 1e-9: not 300 digits
+        } else {
+            write!(f, "{}", self.value)?;
+        }
+        write!(f, " is invalid: must be {}", self.requirement)
     }
 }
 
@@ -37,6 +44,7 @@ impl core::error::Error for OutOfRange {}
 /// use haptic_hal::range::positive;
 /// assert_eq!(positive("b", 1.5), Ok(1.5));
 /// assert_eq!(positive("b", 0.0).unwrap_err().to_string(), "b = 0 is invalid: must be finite and > 0");
+/// assert_eq!(positive("b", -1e300).unwrap_err().to_string(), "b = -1e300 is invalid: must be finite and > 0");
 /// ```
 ///
 /// # Errors

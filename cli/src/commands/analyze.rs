@@ -2,7 +2,8 @@
 
 use super::Failure;
 use crate::args::{EnergyArgs, ModelArg, ScatteringArgs, VariablesArg};
-use crate::figures::{is_figure, line_chart, render, Figure, Line, Scale, PALETTE};
+use crate::figures::{line_chart, render, Figure, Line, Scale, PALETTE};
+use crate::limits;
 use haptic_driver::analysis::energy_audit::{audit, Block};
 use haptic_driver::analysis::scattering::{Model, Path as Method, Setup, Supremum, Sweep, Variables};
 use haptic_driver::rate::{DownsampleRule, RateRatio};
@@ -58,17 +59,17 @@ pub fn scattering(args: &ScatteringArgs) -> Result<(), Failure> {
     if args.points == 0 {
         return Err(bad("points = 0 is invalid: must be >= 1".into()));
     }
+    limits::at_most("points", args.points, limits::MAX_POINTS, "").map_err(bad)?;
+    limits::at_most("n", args.n, limits::MAX_ANALYSIS_N, " for the analysis").map_err(bad)?;
+    let work = args.points as u64 * u64::from(args.n);
+    limits::at_most("points × n", work, limits::MAX_ANALYSIS_WORK, " (about a minute)").map_err(bad)?;
     let model = match args.model {
         ModelArg::Paper => Model::Paper,
         ModelArg::Implemented => Model::Implemented(args.downsample.rule()),
     };
     let omega_max = args.omega_max.unwrap_or(std::f64::consts::PI / (period * f64::from(args.n)));
     haptic_hal::range::positive("omega-max", omega_max).map_err(|e| bad(e.to_string()))?;
-    if let Some(plot) = &args.report.plot {
-        if !is_figure(plot) {
-            return Err(bad(format!("{}: the figure must end in .png or .svg", plot.display())));
-        }
-    }
+    args.report.check()?;
     let setup = Setup { variables, model, n: n.get() as usize, period_s: period };
     let block = Sweep::run(setup, args.points, omega_max, Method::Block);
     let stride = args.points.div_ceil(DENSE_POINTS);
@@ -177,6 +178,11 @@ pub fn scattering(args: &ScatteringArgs) -> Result<(), Failure> {
 /// [`Failure::BadInput`] for an invalid rate ratio.
 pub fn energy(args: &EnergyArgs) -> Result<(), Failure> {
     let n = RateRatio::new(args.n).map_err(|e| Failure::BadInput(e.to_string()))?;
+    limits::at_most("n", args.n, limits::MAX_ANALYSIS_N, " for the analysis").map_err(Failure::BadInput)?;
+    limits::at_most("trials", args.trials, limits::MAX_TRIALS, "").map_err(Failure::BadInput)?;
+    let work = args.trials as u64 * u64::from(args.n) * 10;
+    limits::at_most("10 × trials × n", work, limits::MAX_ANALYSIS_WORK, " (about a minute)")
+        .map_err(Failure::BadInput)?;
     let rules: Vec<DownsampleRule> = match args.downsample {
         Some(rule) => vec![rule.rule()],
         None => vec![DownsampleRule::Mean, DownsampleRule::First],

@@ -4,7 +4,7 @@
 use super::{table, Failure};
 use crate::args::ImpedanceArgs;
 use crate::axis;
-use crate::figures::{is_figure, line_chart, render, Figure, Line, Scale, PALETTE};
+use crate::figures::{line_chart, render, Figure, Line, Scale, PALETTE};
 use crate::sweep::{impedance as measure, Drive, ImpedancePoint, Parallelism};
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -43,14 +43,8 @@ pub fn impedance(args: &ImpedanceArgs) -> Result<(), Failure> {
     if args.common.duration.is_some() {
         return Err(bad("duration: analyze impedance sets each run's length from --settle-s and --cycles"));
     }
-    if let Some(plot) = &args.report.plot {
-        if !is_figure(plot) {
-            return Err(bad(format!("{}: the figure must end in .png or .svg", plot.display())));
-        }
-    }
-    if args.threads == Some(0) {
-        return Err(bad("threads = 0 is invalid: must be >= 1"));
-    }
+    args.report.check()?;
+    let threads = crate::limits::threads(args.threads).map_err(bad)?;
     let mut base = args.common.scenario().map_err(bad)?;
     args.wall.apply(&mut base);
     args.rates.apply(&mut base);
@@ -61,6 +55,7 @@ pub fn impedance(args: &ImpedanceArgs) -> Result<(), Failure> {
     if args.cycles == 0 {
         return Err(bad("cycles = 0 is invalid: must be >= 1"));
     }
+    crate::limits::at_most("cycles", args.cycles, crate::limits::MAX_CYCLES, "").map_err(bad)?;
     let drive = Drive {
         offset_nm: args.offset_nm,
         amplitude_nm: args.amplitude_nm,
@@ -68,7 +63,7 @@ pub fn impedance(args: &ImpedanceArgs) -> Result<(), Failure> {
         cycles: args.cycles,
     };
     let schemes: Vec<_> = args.scheme.iter().map(|s| s.kind()).collect();
-    let how = Parallelism { threads: args.threads, progress: std::io::stderr().is_terminal() };
+    let how = Parallelism { threads, progress: std::io::stderr().is_terminal() };
     let points = measure(&base, &schemes, &frequencies, drive, how).map_err(bad)?;
     if let Some(path) = &args.report.csv {
         std::fs::write(path, table(&points)?)

@@ -48,6 +48,38 @@ pub fn open(path: &std::path::Path) -> Result<haptic_logger::read::Recording, Fa
     haptic_logger::read::Recording::open(path).map_err(|e| Failure::BadInput(e.to_string()))
 }
 
+/// Checks, before any computation, that every output can be written: a figure's name ends in
+/// `.png` or `.svg`, and each file's folder exists and takes a new file (tried, and the trial
+/// file removed).
+///
+/// # Errors
+/// [`Failure::BadInput`] naming the first output that cannot be written.
+pub fn check_outputs<'a>(
+    data: impl IntoIterator<Item = &'a std::path::Path>,
+    figure: Option<&'a std::path::Path>,
+) -> Result<(), Failure> {
+    if let Some(plot) = figure {
+        if !crate::figures::is_figure(plot) {
+            return Err(Failure::BadInput(format!(
+                "{}: the figure must end in .png or .svg",
+                plot.display()
+            )));
+        }
+    }
+    for path in data.into_iter().chain(figure) {
+        let existed = path.exists();
+        std::fs::OpenOptions::new()
+            .append(true)
+            .create(true)
+            .open(path)
+            .map_err(|e| Failure::BadInput(format!("cannot write {}: {e}", path.display())))?;
+        if !existed {
+            let _ = std::fs::remove_file(path);
+        }
+    }
+    Ok(())
+}
+
 /// Rows of serializable records as CSV, one column per field, in declaration order.
 ///
 /// # Errors

@@ -3,9 +3,7 @@
 use super::Failure;
 use crate::args::{RenderingArgs, StabilityArgs, SweepArgs, SweepOutput, ZwidthArgs};
 use crate::axis::{self, Axis};
-use crate::figures::{
-    heat_map, is_figure, line_chart, render, scatter_chart, Cell, Figure, Line, Scale, PALETTE,
-};
+use crate::figures::{heat_map, line_chart, render, scatter_chart, Cell, Figure, Line, Scale, PALETTE};
 use crate::scenario::Scenario;
 use crate::sweep::{rendering_map, stability_map, z_width, MapPoint, Parallelism, ZWidthPoint, ZWidthSearch};
 use plotters::coord::Shift;
@@ -18,15 +16,16 @@ fn bad(e: impl ToString) -> Failure {
 }
 
 fn check_output(output: &SweepOutput) -> Result<Parallelism, Failure> {
-    if let Some(plot) = &output.plot {
-        if !is_figure(plot) {
-            return Err(bad(format!("{}: the figure must end in .png or .svg", plot.display())));
-        }
-    }
-    if output.threads == Some(0) {
-        return Err(bad("threads = 0 is invalid: must be >= 1"));
-    }
-    Ok(Parallelism { threads: output.threads, progress: std::io::stderr().is_terminal() })
+    super::check_outputs([output.out.as_path()], output.plot.as_deref())?;
+    let threads = crate::limits::threads(output.threads).map_err(bad)?;
+    Ok(Parallelism { threads, progress: std::io::stderr().is_terminal() })
+}
+
+/// Refuses a sweep of more than [`MAX_SWEEP_RUNS`](crate::limits::MAX_SWEEP_RUNS) runs.
+fn runs(count: usize) -> Result<(), Failure> {
+    crate::limits::at_most("the sweep's runs", count, crate::limits::MAX_SWEEP_RUNS, "")
+        .map(drop)
+        .map_err(bad)
 }
 
 fn write(path: &std::path::Path, text: &str) -> Result<(), Failure> {
@@ -77,6 +76,7 @@ pub fn stability(args: &StabilityArgs) -> Result<(), Failure> {
     if ranges.len() > 2 {
         return Err(bad("sweep over at most two of --b, --n, --period at once"));
     }
+    runs(period.values.len() * n.values.len() * b.values.len())?;
     let points = stability_map(&base, &period, &n, &b, how).map_err(bad)?;
     let mut csv = String::from(
         "velocity,drift_compensation,period_s,n,b,stable,verdict,residual_oscillation_rad,max_penetration_rad,steady_penetration_rad,felt_stiffness_nm_per_rad,torque_ripple_sd_nm,saturated_fraction,device_energy_min_j,device_energy_estimate_min_j,device_energy_true_min_j,position_drift_rad,drift_rate_rad_s\n",
@@ -280,6 +280,7 @@ pub fn rendering(args: &RenderingArgs) -> Result<(), Failure> {
         Some(text) => axis::parse("b", text).map_err(bad)?,
         None => Axis { name: "b", values: vec![base.b] },
     };
+    runs(args.estimators.len() * args.compensations.len() * b.values.len())?;
     let points = rendering_map(&base, &args.estimators, &args.compensations, &b, how).map_err(bad)?;
     write(&output.out, &super::table(&points)?)?;
     if let Some(path) = &output.plot {

@@ -29,7 +29,7 @@ mod stats;
 pub use clock::MonotonicClock;
 use sched::Elevated;
 pub use sched::{last_allowed_cpu, Grant, Scheduling, SchedulingReport};
-pub use stats::{Percentiles, TimingStats};
+pub use stats::{Durations, Percentiles, TimingStats};
 
 /// Runs a scheme's halves against a device in real time.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -63,7 +63,7 @@ struct ThreadPort<'a, Up, Down, L, S> {
     tick: u64,
     time_ns: u64,
     awaiting: &'a mut bool,
-    latencies: &'a mut Vec<u64>,
+    latencies: &'a mut Durations,
     stalls: &'a mut u64,
     queue_full: &'a mut u64,
 }
@@ -86,9 +86,7 @@ impl<Up, Down, L: Link<Up, Down>, S: TelemetrySink> Port<Up, Down> for ThreadPor
         }
         while let Ok((down, ve, sent)) = self.from_ve.try_recv() {
             *self.awaiting = false;
-            if self.latencies.len() < self.latencies.capacity() {
-                self.latencies.push(u64::try_from(sent.elapsed().as_nanos()).unwrap_or(u64::MAX));
-            }
+            self.latencies.record(u64::try_from(sent.elapsed().as_nanos()).unwrap_or(u64::MAX));
             self.ve_energy_j += ve.work_j;
             self.sink.ve(&VeSample { tick: self.tick, time_ns: self.time_ns, ve });
             self.link.send_down(self.tick, down);
@@ -190,15 +188,16 @@ impl RealTimeRunner {
         S: TelemetrySink,
     {
         let period_s = self.period_ns as f64 * 1e-9;
-        let steps = usize::try_from(self.ticks).unwrap_or(usize::MAX).min(10_000_000);
-        let mut lateness = Vec::with_capacity(steps);
-        let mut period_error = Vec::with_capacity(steps);
-        let mut latencies = Vec::with_capacity(steps / 2 + 1);
+        let (mut lateness, mut period_error, mut latencies) =
+            (Durations::new(), Durations::new(), Durations::new());
+        let mut last_period_error_ns = 0;
         let (mut stalls, mut queue_full, mut misses, mut max_queue) = (0, 0, 0, 0_u64);
         let mut core = None;
         let mut scheduling = SchedulingReport::default();
         let (to_ve, ve_inbox) = bounded::<(H::Up, Instant)>(4);
         let (ve_outbox, from_ve) = bounded::<Answer<H::Down>>(4);
+        // dropped when the haptic loop ends: wakes the VE thread from its emulated cost at once
+        let (loop_running, loop_ended) = bounded::<()>(0);
         let result = std::thread::scope(|scope| {
             let run = || -> Result<f64, RunError> {
                 let (core, start) =
@@ -213,8 +212,10 @@ impl RealTimeRunner {
                         }
                         let (message, sent) = next;
                         let (down, out) = ve.step(message);
-                        if !cost.is_zero() {
-                            std::thread::sleep(cost);
+                        if !cost.is_zero()
+                            && loop_ended.recv_timeout(cost).is_err_and(|e| e.is_disconnected())
+                        {
+                            break;
                         }
                         if ve_outbox.send((down, out, sent)).is_err() {
                             break;
@@ -237,14 +238,12 @@ impl RealTimeRunner {
                     let started = Instant::now();
                     let late = u64::try_from((started - deadline).as_nanos()).unwrap_or(u64::MAX);
                     misses += u64::from(late >= self.period_ns);
-                    if lateness.len() < lateness.capacity() {
-                        lateness.push(late);
-                        if let Some(p) = previous_start {
-                            let period = i128::try_from((started - p).as_nanos()).unwrap_or(i128::MAX);
-                            period_error.push(
-                                u64::try_from((period - i128::from(self.period_ns)).abs()).unwrap_or(0),
-                            );
-                        }
+                    lateness.record(late);
+                    if let Some(p) = previous_start {
+                        let period = i128::try_from((started - p).as_nanos()).unwrap_or(i128::MAX);
+                        last_period_error_ns =
+                            u64::try_from((period - i128::from(self.period_ns)).abs()).unwrap_or(u64::MAX);
+                        period_error.record(last_period_error_ns);
                     }
                     previous_start = Some(started);
                     let angle_rad = if tick == 0 { *start } else { read(device, tick)? };
@@ -268,7 +267,7 @@ impl RealTimeRunner {
                         tick,
                         time_ns,
                         lateness_ns: late,
-                        period_error_ns: period_error.last().copied().unwrap_or(0),
+                        period_error_ns: last_period_error_ns,
                         sink_queue: queued,
                     });
                 }
@@ -279,16 +278,17 @@ impl RealTimeRunner {
             // ends the VE thread: it sees no more messages, and cannot block on answering
             drop(to_ve);
             drop(from_ve);
+            drop(loop_running);
             result
         });
         let outcome =
             Core::finish(core.map(|(core, _)| core), device, sink, result, self.ticks, self.period_ns)?;
         let timing = TimingStats {
             steps: outcome.ticks,
-            lateness: Percentiles::of(&mut lateness),
-            period_error: Percentiles::of(&mut period_error),
+            lateness: lateness.percentiles(),
+            period_error: period_error.percentiles(),
             deadline_misses: misses,
-            ve_latency: Percentiles::of(&mut latencies),
+            ve_latency: latencies.percentiles(),
             ve_stalls: stalls,
             ve_queue_full: queue_full,
             max_sink_queue: max_queue,

@@ -15,14 +15,61 @@ pub struct Percentiles {
     pub max_us: f64,
 }
 
-impl Percentiles {
-    pub(super) fn of(samples: &mut [u64]) -> Self {
-        if samples.is_empty() {
-            return Self::default();
+/// A distribution of durations in constant memory: a histogram with three significant
+/// digits (relative error at most 0.1 %) from 1 ns to one hour, longer durations counted as
+/// one hour. About 270 KB whatever the run's length or rate; recording never allocates.
+#[derive(Clone, Debug)]
+pub struct Durations(hdrhistogram::Histogram<u64>);
+
+impl Durations {
+    /// The longest duration told apart, ns (one hour).
+    pub const MAX_NS: u64 = 3_600_000_000_000;
+
+    /// An empty distribution.
+    #[must_use]
+    pub fn new() -> Self {
+        // bounds and precision are constants hdrhistogram accepts (1 <= 2·low <= high, 3 digits)
+        let histogram = hdrhistogram::Histogram::new_with_bounds(1, Self::MAX_NS, 3)
+            .unwrap_or_else(|_| unreachable!("constant histogram bounds"));
+        Self(histogram)
+    }
+
+    /// Counts one duration of `ns` nanoseconds (clamped to [`MAX_NS`](Self::MAX_NS)).
+    pub fn record(&mut self, ns: u64) {
+        self.0.saturating_record(ns.min(Self::MAX_NS));
+    }
+
+    /// Durations counted.
+    #[must_use]
+    pub fn len(&self) -> u64 {
+        self.0.len()
+    }
+
+    /// Whether none was counted.
+    #[must_use]
+    pub fn is_empty(&self) -> bool {
+        self.0.is_empty()
+    }
+
+    /// Its percentiles, µs (all zero when empty).
+    #[must_use]
+    pub fn percentiles(&self) -> Percentiles {
+        if self.0.is_empty() {
+            return Percentiles::default();
         }
-        samples.sort_unstable();
-        let at = |q: f64| samples[((samples.len() - 1) as f64 * q).round() as usize] as f64 * 1e-3;
-        Self { p50_us: at(0.5), p99_us: at(0.99), p999_us: at(0.999), max_us: at(1.0) }
+        let at = |q: f64| self.0.value_at_quantile(q) as f64 * 1e-3;
+        Percentiles {
+            p50_us: at(0.5),
+            p99_us: at(0.99),
+            p999_us: at(0.999),
+            max_us: self.0.max() as f64 * 1e-3,
+        }
+    }
+}
+
+impl Default for Durations {
+    fn default() -> Self {
+        Self::new()
     }
 }
 
@@ -47,4 +94,33 @@ pub struct TimingStats {
     pub max_sink_queue: u64,
     /// The real-time service the haptic thread asked for and got.
     pub scheduling: SchedulingReport,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn percentiles_are_within_a_tenth_of_a_percent_and_the_maximum_is_kept() {
+        let mut d = Durations::new();
+        assert_eq!(d.percentiles(), Percentiles::default());
+        // 1, 2, …, 100 000 ns
+        for ns in 1..=100_000 {
+            d.record(ns);
+        }
+        assert_eq!(d.len(), 100_000);
+        let p = d.percentiles();
+        for (got_us, want_us) in [(p.p50_us, 50.0), (p.p99_us, 99.0), (p.p999_us, 99.9), (p.max_us, 100.0)] {
+            assert!((got_us - want_us).abs() <= want_us * 1e-3, "{got_us} µs, want {want_us} µs");
+        }
+    }
+
+    #[test]
+    fn a_duration_beyond_an_hour_counts_as_an_hour() {
+        let mut d = Durations::new();
+        d.record(0);
+        d.record(u64::MAX);
+        let max_us = d.percentiles().max_us;
+        assert!((max_us - 3.6e9).abs() <= 3.6e9 * 1e-3, "{max_us}");
+    }
 }
