@@ -30,6 +30,9 @@ pub fn readable(s: &RunSummary, downsample: &str, b: f64, damping: f64) -> Strin
         if s.stable { "STABLE" } else { "UNSTABLE" },
         if s.stable { String::new() } else { format!(" ({})", s.verdict) }
     );
+    if let Some(fault) = &s.fault {
+        let _ = writeln!(out, "FAULT              {fault} (the figures are of the steps before it)");
+    }
     let mrad = |x: f64| format!("{:>10.3} mrad", x * 1e3);
     let mj = |x: f64| format!("{:>10.3} mJ", x * 1e3);
     let optional = |x: Option<f64>, scale: f64, unit: &str| {

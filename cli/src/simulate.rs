@@ -41,6 +41,8 @@ struct OnSimHandle<'a, S> {
     lost: &'a Cell<(u64, u64)>,
     /// How a real-time run kept time.
     timing: &'a Cell<Option<TimingStats>>,
+    /// Whether the handle's motor was still enabled when the run had ended.
+    motor_enabled: &'a Cell<Option<bool>>,
     /// Where the environment's parameters are tuned from during the run, if anywhere.
     tuning: Option<Tuner>,
 }
@@ -102,13 +104,18 @@ impl<S: TelemetrySink> OnSimHandle<'_, S> {
                     cpu: r.scenario.cpu.resolve(),
                     lock_memory: r.scenario.rt_priority > 0,
                 });
-            let result = runner.run(&mut handle, &clock, haptic, ve, link, &mut self.sink, self.stop)?;
+            let result = runner.run(&mut handle, &clock, haptic, ve, link, &mut self.sink, self.stop);
+            self.motor_enabled.set(Some(handle.is_enabled()));
+            let result = result?;
             self.timing.set(Some(result.timing));
             Ok(result.outcome)
         } else {
             let clock = VirtualClock::new();
             let mut handle = builder.build(&clock);
-            self.runner.run_until(&mut handle, &clock, haptic, ve, link, &mut self.sink, self.stop)
+            let result =
+                self.runner.run_until(&mut handle, &clock, haptic, ve, link, &mut self.sink, self.stop);
+            self.motor_enabled.set(Some(handle.is_enabled()));
+            result
         }
     }
 }
@@ -161,6 +168,7 @@ pub fn run_into<S: TelemetrySink>(resolved: &Resolved, sink: S) -> Result<RunOut
         stop: &stop,
         lost: &lost,
         timing: &timing,
+        motor_enabled: &Cell::new(None),
         tuning: None,
     };
     resolved.scheme.build(resolved.environment.clone(), visitor)
@@ -175,23 +183,34 @@ pub fn run_summarized<S: TelemetrySink>(
     sink: S,
     stop: &AtomicBool,
 ) -> Result<(RunOutcome, RunSummary), RunError> {
-    run_tuned(resolved, sink, stop, None)
+    run_tuned(resolved, sink, stop, None).map_err(|faulted| faulted.error)
 }
 
-/// [`run_summarized`], the environment tuned from `tuning` during the run (at VE updates).
+/// A run that stopped on a fault: why, and its figures up to the fault (with
+/// [`RunSummary::fault`] set).
+#[derive(Debug)]
+pub struct Faulted {
+    /// The fault.
+    pub error: RunError,
+    /// The figures of the steps before it.
+    pub summary: RunSummary,
+}
+
+/// [`run_summarized`], the environment tuned from `tuning` during the run (at VE updates),
+/// and a faulted run summarized too.
 ///
 /// # Errors
-/// [`RunError`] if the run faulted.
+/// [`Faulted`] if the run faulted.
 pub fn run_tuned<S: TelemetrySink>(
     resolved: &Resolved,
     sink: S,
     stop: &AtomicBool,
     tuning: Option<Tuner>,
-) -> Result<(RunOutcome, RunSummary), RunError> {
+) -> Result<(RunOutcome, RunSummary), Box<Faulted>> {
     let runner = runner(resolved);
     let mut summary = SummarySink::new(&resolved.scheme, &resolved.environment, runner.ticks());
     let started = Instant::now();
-    let (lost, timing) = (Cell::new((0, 0)), Cell::new(None));
+    let (lost, timing, motor_enabled) = (Cell::new((0, 0)), Cell::new(None), Cell::new(None));
     let visitor = OnSimHandle {
         resolved,
         runner,
@@ -199,14 +218,19 @@ pub fn run_tuned<S: TelemetrySink>(
         stop,
         lost: &lost,
         timing: &timing,
+        motor_enabled: &motor_enabled,
         tuning,
     };
-    let outcome = resolved.scheme.build(resolved.environment.clone(), visitor)?;
+    let outcome = resolved.scheme.build(resolved.environment.clone(), visitor);
     let mut figures = summarize(&mut summary, &resolved.scenario);
     figures.wall_seconds = started.elapsed().as_secs_f64();
     (figures.lost_up, figures.lost_down) = lost.get();
     figures.timing = timing.get();
-    Ok((outcome, figures))
+    figures.motor_enabled_at_end = motor_enabled.get();
+    match outcome {
+        Ok(outcome) => Ok((outcome, figures)),
+        Err(error) => Err(Box::new(Faulted { error, summary: figures })),
+    }
 }
 
 /// The figures of a run of `scenario` that `sink` gathered, judged by the default criteria;

@@ -331,10 +331,14 @@ fn a_client_that_never_reads_does_not_disturb_the_run() {
     eprintln!(
         "misses {misses_without} without, {misses_with} with a stalled client ({dropped_with:?} dropped)"
     );
-    // 3 000 steps; noise on a shared machine is a few misses. The lateness percentiles are
-    // measured over 60 s with and without a client in the README, not asserted here.
+    // 3 000 steps. On an idle machine both were a few misses; on a loaded one (cargo-mutants
+    // building beside it) 346 without and 548 with were seen: the bound is a tenth of the
+    // steps beyond the run without. A loop that waited
+    // on the client would miss every step from the moment the socket's buffers filled. The
+    // lateness percentiles are measured over 60 s with and without a client (README), not
+    // asserted here.
     assert!(
-        misses_with <= misses_without + 30,
+        misses_with <= misses_without + 300,
         "deadline misses {misses_with} with a stalled client, {misses_without} without"
     );
 }

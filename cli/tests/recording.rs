@@ -86,7 +86,7 @@ fn a_recording_is_judged_as_its_run_was() {
         assert_eq!(report["judged_agrees"], true, "{name}: {report}");
         let mut judged = report["judged"].clone();
         // what only the live run knows: its wall-clock time and the link's losses
-        for key in ["wall_seconds", "lost_up", "lost_down", "recording_dropped"] {
+        for key in ["wall_seconds", "lost_up", "lost_down", "recording_dropped", "motor_enabled_at_end"] {
             judged[key] = serde_json::Value::Null;
             run[key] = serde_json::Value::Null;
         }
@@ -311,14 +311,19 @@ fn a_fault_exits_1_and_leaves_a_recording_that_says_so() {
     for (fault, expected) in [
         ("encoder@1", "encoder not responding"),
         ("motor@0.5", "motor driver fault"),
-        ("nan-ve@1", "non-finite force"),
+        ("nan-ve@1", "the VE answered a non-finite value"),
     ] {
         let path = scratch().join(format!("fault-{fault}.mcap"));
-        let out = haptic(&["run", "--inject-fault", fault, "--out", path.to_str().unwrap()]);
+        let out = haptic(&["run", "--inject-fault", fault, "--out", path.to_str().unwrap(), "--json"]);
         let stderr = String::from_utf8_lossy(&out.stderr);
         assert_eq!(out.status.code(), Some(1), "{fault}: {stderr}");
         assert_eq!(stderr.trim_end().lines().count(), 1, "{fault}: {stderr}");
         assert!(stderr.contains(expected) && stderr.contains("motor disabled"), "{fault}: {stderr}");
+        // the figures up to the fault, the fault, and the motor as the handle reports it
+        let summary: serde_json::Value = serde_json::from_slice(&out.stdout).expect("the summary, as JSON");
+        assert!(summary["fault"].as_str().is_some_and(|f| f.contains(expected)), "{fault}: {summary}");
+        assert_eq!(summary["motor_enabled_at_end"], false, "{fault}: {summary}");
+        assert!(summary["sim_seconds"].as_f64().unwrap() < 1.1, "{fault}: {summary}");
         let recording = Recording::open(&path).expect("finalized");
         let errors: Vec<_> = recording
             .topic("/events")
@@ -333,8 +338,14 @@ fn a_fault_exits_1_and_leaves_a_recording_that_says_so() {
         let report = json(&["inspect", path.to_str().unwrap(), "--json"]);
         let steps = recording.topic("/handle").count() as f64;
         assert_eq!(report["judged"]["sim_seconds"].as_f64(), Some(steps * 1e-3), "{fault}: {report}");
+        assert_eq!(report["judged"]["verdict"], summary["verdict"], "{fault}: {report}");
+        assert_eq!(
+            report["metadata"]["summary"]["fault"], summary["fault"],
+            "{fault}: the summary is recorded"
+        );
         let text = String::from_utf8(haptic(&["inspect", path.to_str().unwrap()]).stdout).unwrap();
         assert!(text.contains("judged from the recording (up to the fault)"), "{fault}: {text}");
+        assert!(text.contains("matches the run's report"), "{fault}: the audit: {text}");
     }
     let out = haptic(&["run", "--inject-fault", "gremlin@1", "--no-record"]);
     assert_eq!(out.status.code(), Some(2));

@@ -56,6 +56,11 @@
 //! makes crossings that are not motion, and then the estimate drifts too, if less: over 60 s
 //! at one count of noise, −0.51 J where the truth is −0.02 J and the measured sum −2.4 J.
 
+/// Device energy below which a run reports that the interface is generating energy
+/// ([`RunEvent::Generating`](crate::telemetry::RunEvent::Generating)), J: a millijoule, above
+/// the estimate's error over a short run.
+pub const GENERATING_J: f64 = -1e-3;
+
 /// The position as an encoder knows it best: the edge last crossed.
 ///
 /// ```

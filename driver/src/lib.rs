@@ -80,6 +80,7 @@ pub mod telemetry;
 pub mod tuning;
 pub mod ve;
 pub mod velocity;
+mod watch;
 pub mod wave;
 
 pub use haptic_hal::OutOfRange;

@@ -11,7 +11,8 @@
 use crate::energy::EnergyLedger;
 use crate::link::{IdealLink, Link};
 use crate::scheme::{HapticHalf, Port, VeHalf};
-use crate::telemetry::{RunEnd, TelemetrySink, TickSample, VeSample};
+use crate::telemetry::{RunEnd, TelemetrySink, TickSample};
+use crate::watch::Watch;
 use core::sync::atomic::{AtomicBool, Ordering};
 use haptic_hal::{encoder, motor, Clock, Encoder, GroundTruth, Motor, NewtonMeters, VirtualClock};
 
@@ -37,6 +38,12 @@ pub enum RunError {
         /// Control step.
         tick: u64,
     },
+    /// The VE answered a non-finite number at control step `tick` (refused: not used,
+    /// accounted or recorded).
+    NonFiniteVe {
+        /// Control step.
+        tick: u64,
+    },
     /// The velocity watchdog tripped at control step `tick`.
     Watchdog {
         /// Control step.
@@ -52,6 +59,9 @@ impl core::fmt::Display for RunError {
             Self::Encoder { tick, kind } => write!(f, "{kind} at control step {tick}"),
             Self::Motor { tick, kind } => write!(f, "{kind} at control step {tick}"),
             Self::NonFiniteForce { tick } => write!(f, "non-finite force at control step {tick}"),
+            Self::NonFiniteVe { tick } => {
+                write!(f, "the VE answered a non-finite value at control step {tick}")
+            }
             Self::Watchdog { tick, velocity_rad_s } => {
                 write!(f, "velocity watchdog tripped at control step {tick} ({velocity_rad_s:.2} rad/s)")
             }
@@ -89,8 +99,10 @@ pub struct VirtualTimeRunner {
 pub(crate) trait StepPort<Up, Down>: Port<Up, Down> {
     /// `Σ ẋ_ve·f_ve·T_ve` of the VE updates seen since the last call, J.
     fn take_ve_energy(&mut self) -> f64;
-    /// Records the step.
+    /// Records the step and the events it raised.
     fn record(&mut self, sample: &TickSample);
+    /// Whether the VE answered a non-finite value (the answer was refused).
+    fn non_finite_ve(&self) -> bool;
 }
 
 /// The haptic half's port in virtual time: what it sends goes onto the link; when it asks
@@ -100,6 +112,7 @@ struct LinkPort<'a, V: VeHalf, L, S> {
     ve: &'a mut V,
     link: &'a mut L,
     sink: &'a mut S,
+    watch: &'a mut Watch,
     ve_energy_j: f64,
     tick: u64,
     time_ns: u64,
@@ -115,9 +128,7 @@ impl<V: VeHalf, L: Link<V::Up, V::Down>, S: TelemetrySink> Port<V::Up, V::Down> 
     fn recv(&mut self) -> Option<V::Down> {
         while let Some(message) = self.link.take_up(self.tick) {
             let (down, ve) = self.ve.step(message);
-            self.ve_energy_j += ve.work_j;
-            self.sink.ve(&VeSample { tick: self.tick, time_ns: self.time_ns, ve });
-            self.link.send_down(self.tick, down);
+            self.watch.answer(self.link, self.sink, &mut self.ve_energy_j, self.tick, self.time_ns, down, ve);
         }
         self.link.take_down(self.tick)
     }
@@ -130,7 +141,10 @@ impl<V: VeHalf, L: Link<V::Up, V::Down>, S: TelemetrySink> StepPort<V::Up, V::Do
         core::mem::take(&mut self.ve_energy_j)
     }
     fn record(&mut self, sample: &TickSample) {
-        self.sink.tick(sample);
+        self.watch.step(self.sink, sample);
+    }
+    fn non_finite_ve(&self) -> bool {
+        self.watch.non_finite_ve()
     }
 }
 
@@ -143,6 +157,8 @@ pub(crate) struct Core {
     saturated_ticks: u64,
     /// Control steps completed.
     pub(crate) ticks_done: u64,
+    /// The last angle measured, and the step it was measured at.
+    last_measured: Option<(u64, f64)>,
 }
 
 /// Reads the angle, naming the step on failure.
@@ -180,6 +196,7 @@ impl Core {
             velocity_limit_rad_s,
             saturated_ticks: 0,
             ticks_done: 0,
+            last_measured: None,
         };
         Ok((core, start))
     }
@@ -203,8 +220,12 @@ impl Core {
         P: StepPort<H::Up, H::Down>,
     {
         self.energy.measure(angle_rad);
+        self.last_measured = Some((tick, angle_rad));
         let out = haptic.step(angle_rad, port);
         self.energy.add_ve(port.take_ve_energy());
+        if port.non_finite_ve() {
+            return Err(RunError::NonFiniteVe { tick });
+        }
         if !out.force_nm.is_finite() {
             return Err(RunError::NonFiniteForce { tick });
         }
@@ -255,15 +276,19 @@ impl Core {
         planned_ticks: u64,
         period_ns: u64,
     ) -> Result<RunOutcome, RunError> {
-        let (ticks, energy, saturated_ticks) =
-            core.map_or((0, EnergyLedger::default(), 0), |c| (c.ticks_done, c.energy, c.saturated_ticks));
+        let (ticks, energy, saturated_ticks, last_measured) = core
+            .map_or((0, EnergyLedger::default(), 0, None), |c| {
+                (c.ticks_done, c.energy, c.saturated_ticks, c.last_measured)
+            });
         let disabled = device.disable().map_err(motor_error(ticks));
         let result = result.and_then(|angle| disabled.map(|()| angle));
         let interrupted = ticks < planned_ticks && result.is_ok();
+        // a step that faulted after measuring: its angle ends the energy ledger, and the record
+        let measured_at_end = last_measured.filter(|&(tick, _)| tick == ticks).map(|(_, angle)| angle);
         sink.end(&RunEnd {
             ticks,
             time_ns: ticks * period_ns,
-            final_angle_rad: result.as_ref().ok().copied(),
+            final_angle_rad: result.as_ref().ok().copied().or(measured_at_end),
             energy: energy.sample(),
             interrupted,
             error: result.as_ref().err().copied(),
@@ -350,6 +375,7 @@ impl VirtualTimeRunner {
         let origin_ns = clock.now_ns();
         let period_s = self.period_ns as f64 * 1e-9;
         let mut core = None;
+        let mut watch = Watch::default();
         let mut run = || -> Result<f64, RunError> {
             let (core, start) =
                 core.insert(Core::begin(device, haptic, ve, period_s, self.velocity_limit_rad_s)?);
@@ -364,6 +390,7 @@ impl VirtualTimeRunner {
                     ve: &mut *ve,
                     link: &mut *link,
                     sink: &mut *sink,
+                    watch: &mut watch,
                     ve_energy_j: 0.0,
                     tick,
                     time_ns,

@@ -124,6 +124,14 @@ pub struct RunSummary {
     pub free_space_drag_nm: Option<f64>,
     /// Whether the run was stopped before its end.
     pub interrupted: bool,
+    /// The fault that stopped the run (the motor disabled), if one did: the figures are of
+    /// the steps before it.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub fault: Option<String>,
+    /// Whether the device's motor was still enabled after the run, as the device itself
+    /// reports it (the simulated handle does; the runner disables it however the run ends).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub motor_enabled_at_end: Option<bool>,
     /// Messages the link lost, haptic → VE (filled in by the caller).
     pub lost_up: u64,
     /// Messages the link lost, VE → haptic (filled in by the caller).
@@ -308,6 +316,8 @@ impl SummarySink {
             free_space_drag_nm: (count > 0 && !self.truth_missing && velocity != 0.0)
                 .then(|| torque / count as f64 * velocity.signum()),
             interrupted: end.interrupted,
+            fault: end.error.map(|e| e.to_string()),
+            motor_enabled_at_end: None,
             lost_up: 0,
             lost_down: 0,
             recording_dropped: 0,

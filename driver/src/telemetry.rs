@@ -61,6 +61,42 @@ pub struct TimingSample {
     pub sink_queue: u64,
 }
 
+/// Something that happened in a run, reported by the runner at the step it happened in
+/// (not inferred from the samples afterwards).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum RunEvent {
+    /// The environment's force on the handle became positive (environments with a surface).
+    ContactBegin,
+    /// It dropped back to zero.
+    ContactEnd,
+    /// The first step whose torque was clamped at the motor's limit.
+    FirstSaturation,
+    /// The first step at which the device's energy fell below
+    /// [`GENERATING_J`](crate::energy::GENERATING_J): the interface is generating energy.
+    Generating {
+        /// The device's energy then, J.
+        energy_j: f64,
+        /// Whether it is the ground-truth energy (else the estimate from the encoder).
+        true_basis: bool,
+    },
+    /// An environment's parameter was tuned, or a tuning request has to wait.
+    Tuned(crate::scheme::Tuned),
+    /// The VE answered a non-finite number; the answer was not used or recorded, and the run
+    /// stops at this step.
+    NonFiniteVe,
+}
+
+/// A [`RunEvent`] and when it happened.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EventSample {
+    /// Control step.
+    pub tick: u64,
+    /// Time of the step, ns since the run's start.
+    pub time_ns: u64,
+    /// What happened.
+    pub event: RunEvent,
+}
+
 /// How a run ended, told to the sink once, after the motor was disabled.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct RunEnd {
@@ -68,7 +104,9 @@ pub struct RunEnd {
     pub ticks: u64,
     /// Time of the final measurement, ns since the run's start.
     pub time_ns: u64,
-    /// The angle measured one period after the last step (`None` if the run failed).
+    /// The angle measured one period after the last completed step (`None` if it could not
+    /// be measured: the encoder failed). The device energy in `energy` includes the
+    /// displacement to it.
     pub final_angle_rad: Option<f64>,
     /// Energy totals at the end.
     pub energy: EnergySample,
@@ -84,6 +122,9 @@ pub trait TelemetrySink {
     fn tick(&mut self, _sample: &TickSample) {}
     /// Called once per VE update.
     fn ve(&mut self, _sample: &VeSample) {}
+    /// Called when something happens, after that step's [`tick`](Self::tick) (or, for
+    /// [`RunEvent::NonFiniteVe`], instead of the step's).
+    fn event(&mut self, _event: &EventSample) {}
     /// Called once when the run ends, however it ends.
     fn end(&mut self, _end: &RunEnd) {}
     /// Records waiting to be written, for sinks that queue them (`None`: not a queue).
@@ -100,6 +141,9 @@ impl<T: TelemetrySink + ?Sized> TelemetrySink for &mut T {
     }
     fn ve(&mut self, sample: &VeSample) {
         T::ve(self, sample);
+    }
+    fn event(&mut self, event: &EventSample) {
+        T::event(self, event);
     }
     fn end(&mut self, end: &RunEnd) {
         T::end(self, end);
@@ -122,6 +166,11 @@ impl<T: TelemetrySink> TelemetrySink for Option<T> {
     fn ve(&mut self, sample: &VeSample) {
         if let Some(sink) = self {
             sink.ve(sample);
+        }
+    }
+    fn event(&mut self, event: &EventSample) {
+        if let Some(sink) = self {
+            sink.event(event);
         }
     }
     fn end(&mut self, end: &RunEnd) {
@@ -148,6 +197,10 @@ impl<A: TelemetrySink, B: TelemetrySink> TelemetrySink for (A, B) {
     fn ve(&mut self, sample: &VeSample) {
         self.0.ve(sample);
         self.1.ve(sample);
+    }
+    fn event(&mut self, event: &EventSample) {
+        self.0.event(event);
+        self.1.event(event);
     }
     fn end(&mut self, end: &RunEnd) {
         self.0.end(end);
@@ -179,6 +232,8 @@ pub struct Recorder {
     pub ticks: std::vec::Vec<TickSample>,
     /// Every VE update.
     pub ve: std::vec::Vec<VeSample>,
+    /// Every event.
+    pub events: std::vec::Vec<EventSample>,
 }
 
 #[cfg(feature = "std")]
@@ -186,7 +241,11 @@ impl Recorder {
     /// A recorder with room for `ticks` control steps and `ve` VE updates.
     #[must_use]
     pub fn with_capacity(ticks: usize, ve: usize) -> Self {
-        Self { ticks: std::vec::Vec::with_capacity(ticks), ve: std::vec::Vec::with_capacity(ve) }
+        Self {
+            ticks: std::vec::Vec::with_capacity(ticks),
+            ve: std::vec::Vec::with_capacity(ve),
+            events: std::vec::Vec::with_capacity(16),
+        }
     }
 }
 
@@ -197,5 +256,8 @@ impl TelemetrySink for Recorder {
     }
     fn ve(&mut self, sample: &VeSample) {
         self.ve.push(*sample);
+    }
+    fn event(&mut self, event: &EventSample) {
+        self.events.push(*event);
     }
 }

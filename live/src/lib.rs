@@ -137,7 +137,7 @@ pub struct LiveOutput {
     start_epoch_ns: u64,
     buffer: Vec<u8>,
     counts: Vec<u64>,
-    non_finite: u64,
+    left_out: u64,
     address: SocketAddr,
 }
 
@@ -204,7 +204,7 @@ impl LiveOutput {
             server: Some(server),
             start_epoch_ns,
             buffer: Vec::with_capacity(1024),
-            non_finite: 0,
+            left_out: 0,
             address,
         })
     }
@@ -225,7 +225,10 @@ impl LiveOutput {
 impl Output for LiveOutput {
     fn write<T: JsonMessage>(&mut self, channel: usize, time_ns: u64, message: &T) -> Result<(), LogError> {
         self.buffer.clear();
-        self.non_finite += u64::from(message.encode(&mut self.buffer));
+        if message.encode(&mut self.buffer) {
+            self.left_out += 1;
+            return Ok(());
+        }
         let log_time = self.start_epoch_ns + time_ns;
         if let Some(ch) = self.channels.get(channel) {
             ch.log_with_meta(&self.buffer, PartialMetadata::with_log_time(log_time));
@@ -238,8 +241,8 @@ impl Output for LiveOutput {
         Time::from_ns(self.start_epoch_ns + time_ns)
     }
 
-    fn non_finite(&self) -> u64 {
-        self.non_finite
+    fn left_out(&self) -> u64 {
+        self.left_out
     }
 
     /// Stops the server (its clients see the connection close) and returns the messages sent

@@ -13,11 +13,33 @@ use serde::Serialize;
 /// A message that can encode itself as JSON.
 pub trait JsonMessage: Serialize {
     /// Appends the message's JSON to `out`. Returns whether a non-finite number had to be
-    /// written as `null` (JSON has no NaN).
+    /// written as `null` (JSON has no NaN; no message holds a `null` otherwise).
     fn encode(&self, out: &mut Vec<u8>) -> bool {
+        let start = out.len();
         serde_json::to_writer(&mut *out, self).unwrap_or_else(|e| unreachable!("messages serialize: {e}"));
-        false
+        holds_null(&out[start..])
     }
+}
+
+/// Whether JSON text holds a `null` outside its strings: how `serde_json` writes a
+/// non-finite number.
+fn holds_null(json: &[u8]) -> bool {
+    let (mut in_string, mut escaped) = (false, false);
+    for (i, &byte) in json.iter().enumerate() {
+        if in_string {
+            match byte {
+                _ if escaped => escaped = false,
+                b'\\' => escaped = true,
+                b'"' => in_string = false,
+                _ => {}
+            }
+        } else if byte == b'"' {
+            in_string = true;
+        } else if byte == b'n' && json[i..].starts_with(b"null") {
+            return true;
+        }
+    }
+    false
 }
 
 impl JsonMessage for VeMessage {}
@@ -177,6 +199,30 @@ mod tests {
             };
             prop_assert_eq!(fast_bytes(&m), serde_bytes(&m));
         }
+    }
+
+    #[test]
+    fn a_non_finite_number_in_a_serde_message_is_flagged_and_null_in_a_string_is_not() {
+        let mut log = Log {
+            timestamp: Time::default(),
+            level: 1,
+            message: "null \\\" null".into(),
+            name: "n".into(),
+            file: String::new(),
+            line: 0,
+        };
+        let mut out = Vec::new();
+        assert!(!log.encode(&mut out), "{}", String::from_utf8_lossy(&out));
+        log.message = "\\".into();
+        assert!(!log.encode(&mut out));
+        let transform = FrameTransform {
+            timestamp: Time::default(),
+            parent_frame_id: "world".into(),
+            child_frame_id: "handle".into(),
+            translation: crate::messages::Vector3::default(),
+            rotation: crate::messages::Quaternion::about_z(f64::NAN),
+        };
+        assert!(transform.encode(&mut out));
     }
 
     #[test]

@@ -10,9 +10,12 @@
 #![warn(missing_docs)]
 
 pub mod channels;
+mod encoder;
+pub mod events;
 pub mod flat;
 pub mod json;
 pub mod messages;
+pub mod output;
 pub mod read;
 pub mod replay;
 pub mod scene;

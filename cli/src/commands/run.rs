@@ -81,22 +81,20 @@ fn run_info(resolved: &Resolved) -> RunInfo {
 }
 
 /// Says the verdict on `/events` and writes the summary as metadata.
-fn end_with_verdict<O>(sink: &RecordSink<O>, summary: Option<&RunSummary>) {
-    if let Some(summary) = summary {
-        let text = if summary.stable {
-            "classified stable".to_owned()
-        } else {
-            format!("instability detected: run classified unstable ({})", summary.verdict)
-        };
-        sink.log(if summary.stable { level::INFO } else { level::WARNING }, text);
-        let values =
-            serde_json::to_value(summary).map(|v| flatten(&v).into_iter().collect()).unwrap_or_default();
-        sink.metadata("summary", values);
-    }
+fn end_with_verdict<O>(sink: &RecordSink<O>, summary: &RunSummary) {
+    let text = match (&summary.fault, summary.stable) {
+        (Some(_), _) => format!("run faulted; up to the fault it is classified {}", summary.verdict),
+        (None, true) => "classified stable".to_owned(),
+        (None, false) => format!("instability detected: run classified unstable ({})", summary.verdict),
+    };
+    let level = if summary.stable && summary.fault.is_none() { level::INFO } else { level::WARNING };
+    sink.log(level, text);
+    let values = serde_json::to_value(summary).map(|v| flatten(&v).into_iter().collect()).unwrap_or_default();
+    sink.metadata("summary", values);
 }
 
 /// Ends the recording with the verdict and the summary, and finalizes it.
-fn close_recording(sink: McapSink, summary: Option<&RunSummary>) -> Result<WriteStats, Failure> {
+fn close_recording(sink: McapSink, summary: &RunSummary) -> Result<WriteStats, Failure> {
     end_with_verdict(&sink, summary);
     sink.finish().map_err(|e| Failure::Failed(e.to_string()))
 }
@@ -174,19 +172,19 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
     };
     let mut recording = sink;
     let result = run_tuned(&resolved, (&mut recording, &mut live), &signals.stop, tuning);
+    // a faulted run is summarized too: its figures up to the fault, and the fault
+    let (mut summary, fault) = match result {
+        Ok((_, summary)) => (summary, None),
+        Err(faulted) => (faulted.summary, Some(faulted.error)),
+    };
     let live_dropped = match live {
         Some(live) => {
-            end_with_verdict(&live, result.as_ref().ok().map(|(_, summary)| summary));
+            end_with_verdict(&live, &summary);
             Some(live.finish().map_err(|e| Failure::Failed(e.to_string()))?.dropped)
         }
         None => None,
     };
-    let stats = match (recording, &result) {
-        (Some(sink), Ok((_, summary))) => Some(close_recording(sink, Some(summary))?),
-        (Some(sink), Err(_)) => Some(close_recording(sink, None)?),
-        (None, _) => None,
-    };
-    let (_, mut summary) = result.map_err(|e| Failure::Failed(format!("run failed: {e}; motor disabled")))?;
+    let stats = recording.map(|sink| close_recording(sink, &summary)).transpose()?;
     summary.recording_dropped = stats.as_ref().map_or(0, |s| s.dropped);
     summary.live_dropped = live_dropped;
     for refused in summary.timing.iter().flat_map(|t| t.scheduling.refusals()) {
@@ -202,6 +200,14 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
             let total: u64 = stats.messages.values().sum();
             println!("recorded {} ({total} messages)", stats.path.display());
         }
+    }
+    if let Some(error) = fault {
+        let motor = match summary.motor_enabled_at_end {
+            Some(true) => "the motor is STILL ENABLED",
+            Some(false) => "motor disabled",
+            None => "motor disable requested",
+        };
+        return Err(Failure::Failed(format!("run failed: {error}; {motor}")));
     }
     match signals.exit_code() {
         Some(code) if summary.interrupted => Err(Failure::Interrupted(code)),

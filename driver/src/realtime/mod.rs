@@ -16,7 +16,8 @@
 use crate::link::Link;
 use crate::runner::{read, Core, RunError, RunOutcome, StepPort};
 use crate::scheme::{HapticHalf, Port, VeHalf, VeOutput};
-use crate::telemetry::{TelemetrySink, TickSample, TimingSample, VeSample};
+use crate::telemetry::{TelemetrySink, TickSample, TimingSample};
+use crate::watch::Watch;
 use crossbeam_channel::{bounded, Receiver, Sender, TrySendError};
 use haptic_hal::{Clock, Encoder, GroundTruth, Motor};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -59,6 +60,7 @@ struct ThreadPort<'a, Up, Down, L, S> {
     sink: &'a mut S,
     to_ve: &'a Sender<(Up, Instant)>,
     from_ve: &'a Receiver<Answer<Down>>,
+    watch: &'a mut Watch,
     ve_energy_j: f64,
     tick: u64,
     time_ns: u64,
@@ -87,9 +89,7 @@ impl<Up, Down, L: Link<Up, Down>, S: TelemetrySink> Port<Up, Down> for ThreadPor
         while let Ok((down, ve, sent)) = self.from_ve.try_recv() {
             *self.awaiting = false;
             self.latencies.record(u64::try_from(sent.elapsed().as_nanos()).unwrap_or(u64::MAX));
-            self.ve_energy_j += ve.work_j;
-            self.sink.ve(&VeSample { tick: self.tick, time_ns: self.time_ns, ve });
-            self.link.send_down(self.tick, down);
+            self.watch.answer(self.link, self.sink, &mut self.ve_energy_j, self.tick, self.time_ns, down, ve);
         }
         self.link.take_down(self.tick)
     }
@@ -100,7 +100,10 @@ impl<Up, Down, L: Link<Up, Down>, S: TelemetrySink> StepPort<Up, Down> for Threa
         std::mem::take(&mut self.ve_energy_j)
     }
     fn record(&mut self, sample: &TickSample) {
-        self.sink.tick(sample);
+        self.watch.step(self.sink, sample);
+    }
+    fn non_finite_ve(&self) -> bool {
+        self.watch.non_finite_ve()
     }
 }
 
@@ -193,6 +196,7 @@ impl RealTimeRunner {
         let mut last_period_error_ns = 0;
         let (mut stalls, mut queue_full, mut misses, mut max_queue) = (0, 0, 0, 0_u64);
         let mut core = None;
+        let mut watch = Watch::default();
         let mut scheduling = SchedulingReport::default();
         let (to_ve, ve_inbox) = bounded::<(H::Up, Instant)>(4);
         let (ve_outbox, from_ve) = bounded::<Answer<H::Down>>(4);
@@ -252,6 +256,7 @@ impl RealTimeRunner {
                         sink: &mut *sink,
                         to_ve: &to_ve,
                         from_ve: &from_ve,
+                        watch: &mut watch,
                         ve_energy_j: 0.0,
                         tick,
                         time_ns,

@@ -86,6 +86,31 @@ pub struct VeOutput {
     pub tuned: Option<Tuned>,
 }
 
+impl VeOutput {
+    /// Whether every number it holds is finite (an environment that blew up answers NaN).
+    #[must_use]
+    pub fn is_finite(&self) -> bool {
+        let state = &self.state;
+        [
+            self.position_rad,
+            self.velocity_rad_s,
+            self.force_nm,
+            self.penetration_rad,
+            self.work_j,
+            self.stored_j,
+            self.stored_before_j,
+            self.tank_j.map_or(0.0, |tank| tank + self.correction_rad),
+            self.wave.map_or(0.0, |w| w.u + w.v),
+            state.surface_rad.unwrap_or(0.0),
+            state.body_rad.unwrap_or(0.0),
+            state.body_velocity_rad_s.unwrap_or(0.0),
+        ]
+        .iter()
+        .all(|x| x.is_finite())
+            && state.bodies().iter().all(|b| (b.x_m + b.y_m + b.angle_rad).is_finite())
+    }
+}
+
 /// A change of an environment's parameter during a run (see [`crate::tuning`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Tuned {

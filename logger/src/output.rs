@@ -1,0 +1,185 @@
+//! Where the writer thread puts the messages it builds: the [`Output`] trait, and
+//! [`ChannelWriter`], the MCAP file with one channel per topic of [`channels::ALL`].
+
+use crate::channels;
+use crate::json::JsonMessage;
+use crate::messages::Time;
+use crate::writer::{LogError, RecordingOptions};
+use mcap::records::MessageHeader;
+use mcap::{Compression, WriteOptions};
+use std::collections::BTreeMap;
+
+/// Where the writer thread puts the messages it builds: an MCAP file ([`ChannelWriter`]), or a
+/// live connection (the `haptic-live` crate's Foxglove WebSocket server).
+pub trait Output: Send + 'static {
+    /// Writes `message` on channel `channel` (an index into [`channels::ALL`]) at run time
+    /// `time_ns`; a message holding a non-finite number (JSON has none, the schema says
+    /// number) is left out and counted in [`left_out`](Self::left_out).
+    ///
+    /// # Errors
+    /// [`LogError`] if writing fails.
+    fn write<T: JsonMessage>(&mut self, channel: usize, time_ns: u64, message: &T) -> Result<(), LogError>;
+    /// The `{sec, nsec}` stamp of run time `time_ns`.
+    fn stamp(&self, time_ns: u64) -> Time;
+    /// Messages left out so far because they held a non-finite number.
+    fn left_out(&self) -> u64;
+    /// Writes a metadata record (outputs without metadata drop it).
+    ///
+    /// # Errors
+    /// [`LogError`] if writing fails.
+    fn metadata(&mut self, metadata: mcap::records::Metadata) -> Result<(), LogError> {
+        let _ = metadata;
+        Ok(())
+    }
+    /// Finishes; returns the message count per topic.
+    ///
+    /// # Errors
+    /// [`LogError`] if finishing fails.
+    fn finish(&mut self) -> Result<BTreeMap<String, u64>, LogError>;
+}
+
+/// Index of `/handle` in [`channels::ALL`].
+pub const HANDLE: usize = 0;
+pub(crate) const VE: usize = 1;
+pub(crate) const WAVE: usize = 2;
+pub(crate) const ENERGY: usize = 3;
+pub(crate) const EVENTS: usize = 4;
+pub(crate) const TF: usize = 5;
+pub(crate) const SCENE: usize = 6;
+pub(crate) const TIMING: usize = 7;
+
+/// JSON messages onto the recording's channels: the MCAP writer, channel ids, sequence
+/// numbers and a reused serialization buffer. Public for the writer benchmark.
+pub struct ChannelWriter<W: std::io::Write + std::io::Seek> {
+    writer: mcap::Writer<W>,
+    start_epoch_ns: u64,
+    ids: [u16; 8],
+    sequences: [u32; 8],
+    buffer: Vec<u8>,
+    left_out: u64,
+}
+
+impl<W: std::io::Write + std::io::Seek> ChannelWriter<W> {
+    /// Starts a recording on `w`: `preamble` writes what precedes the messages (metadata,
+    /// attachments), then every channel of [`channels::ALL`] is added.
+    ///
+    /// The order matters: metadata and attachments close the current chunk, and a chunk that
+    /// held only schema and channel records would have no messages, no time range and no
+    /// message index, which Foxglove refuses.
+    ///
+    /// # Errors
+    /// [`LogError`] if the header cannot be written.
+    pub fn new(
+        w: W,
+        start_epoch_ns: u64,
+        options: &RecordingOptions,
+        preamble: impl FnOnce(&mut mcap::Writer<W>) -> Result<(), mcap::McapError>,
+    ) -> Result<Self, LogError> {
+        let mut writer = WriteOptions::new()
+            .compression(Some(Compression::Zstd))
+            .compression_level(options.compression_level)
+            .compression_threads(options.compression_threads)
+            .chunk_size(Some(options.chunk_size))
+            .profile("")
+            .library(concat!("haptic-logger ", env!("CARGO_PKG_VERSION")))
+            .create(w)?;
+        preamble(&mut writer)?;
+        let mut ids = [0; 8];
+        for (id, spec) in ids.iter_mut().zip(channels::ALL) {
+            let schema = writer.add_schema(spec.schema_name, "jsonschema", &(spec.schema)())?;
+            *id = writer.add_channel(schema, spec.topic, "json", &BTreeMap::new())?;
+        }
+        Ok(Self {
+            writer,
+            start_epoch_ns,
+            ids,
+            sequences: [0; 8],
+            buffer: Vec::with_capacity(512),
+            left_out: 0,
+        })
+    }
+
+    /// The `{sec, nsec}` stamp of run time `time_ns`.
+    #[must_use]
+    pub fn stamp(&self, time_ns: u64) -> Time {
+        Time::from_ns(self.start_epoch_ns + time_ns)
+    }
+
+    /// Writes `message` on channel `channel` (an index into [`channels::ALL`]) at run time
+    /// `time_ns`.
+    ///
+    /// A message holding a non-finite number (JSON has none, and its schema says number) is
+    /// left out and counted in [`left_out`](Self::left_out): a recording always validates
+    /// against its schemas, and the writer says on `/events` what it left out.
+    ///
+    /// # Errors
+    /// [`LogError`] if writing fails.
+    pub fn write<T: JsonMessage>(
+        &mut self,
+        channel: usize,
+        time_ns: u64,
+        message: &T,
+    ) -> Result<(), LogError> {
+        self.buffer.clear();
+        if message.encode(&mut self.buffer) {
+            self.left_out += 1;
+            return Ok(());
+        }
+        let log_time = self.start_epoch_ns + time_ns;
+        self.sequences[channel] += 1;
+        let header = MessageHeader {
+            channel_id: self.ids[channel],
+            sequence: self.sequences[channel],
+            log_time,
+            publish_time: log_time,
+        };
+        self.writer.write_to_known_channel(&header, &self.buffer)?;
+        Ok(())
+    }
+
+    /// Finishes the file; returns the message count per topic.
+    ///
+    /// # Errors
+    /// [`LogError`] if writing the summary fails.
+    pub fn finish(&mut self) -> Result<BTreeMap<String, u64>, LogError> {
+        let summary = self.writer.finish()?;
+        let stats = summary.stats.unwrap_or_default();
+        Ok(channels::ALL
+            .iter()
+            .zip(self.ids)
+            .map(|(spec, id)| {
+                (spec.topic.to_owned(), stats.channel_message_counts.get(&id).copied().unwrap_or(0))
+            })
+            .collect())
+    }
+
+    /// Messages left out so far because they held a non-finite number.
+    #[must_use]
+    pub fn left_out(&self) -> u64 {
+        self.left_out
+    }
+
+    /// The underlying MCAP writer, for metadata and attachments.
+    pub fn mcap(&mut self) -> &mut mcap::Writer<W> {
+        &mut self.writer
+    }
+}
+
+impl<W: std::io::Write + std::io::Seek + Send + 'static> Output for ChannelWriter<W> {
+    fn write<T: JsonMessage>(&mut self, channel: usize, time_ns: u64, message: &T) -> Result<(), LogError> {
+        ChannelWriter::write(self, channel, time_ns, message)
+    }
+    fn stamp(&self, time_ns: u64) -> Time {
+        ChannelWriter::stamp(self, time_ns)
+    }
+    fn left_out(&self) -> u64 {
+        ChannelWriter::left_out(self)
+    }
+    fn metadata(&mut self, metadata: mcap::records::Metadata) -> Result<(), LogError> {
+        self.mcap().write_metadata(&metadata)?;
+        Ok(())
+    }
+    fn finish(&mut self) -> Result<BTreeMap<String, u64>, LogError> {
+        ChannelWriter::finish(self)
+    }
+}
