@@ -9,16 +9,22 @@ use haptic_driver::ve::{Block, BlockParams, Detents, FrictionField, Library, Spr
 use haptic_hal::VirtualClock;
 use haptic_sim::SimHandle;
 use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::cell::Cell;
+use std::sync::atomic::{AtomicU64, Ordering};
 
 struct Counting;
 
-static COUNTING: AtomicBool = AtomicBool::new(false);
 static ALLOCATIONS: AtomicU64 = AtomicU64::new(0);
+
+thread_local! {
+    /// Whether this thread's allocations are counted: the run's thread only, not the test
+    /// harness's others.
+    static COUNTING: Cell<bool> = const { Cell::new(false) };
+}
 
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        if COUNTING.load(Ordering::Relaxed) {
+        if COUNTING.with(Cell::get) {
             ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
         }
         unsafe { System.alloc(layout) }
@@ -41,9 +47,9 @@ impl SchemeVisitor for Counted<'_> {
             SimHandle::builder().initial_angle_rad(core::f64::consts::FRAC_PI_2 - 0.05).build(self.0);
         let runner = VirtualTimeRunner::for_duration(1_000_000, 2.0);
         ALLOCATIONS.store(0, Ordering::Relaxed);
-        COUNTING.store(true, Ordering::Relaxed);
+        COUNTING.with(|c| c.set(true));
         let outcome = runner.run(&mut handle, self.0, &mut haptic, &mut ve, &mut NullSink);
-        COUNTING.store(false, Ordering::Relaxed);
+        COUNTING.with(|c| c.set(false));
         assert!(outcome.is_ok());
         ALLOCATIONS.load(Ordering::Relaxed)
     }
