@@ -516,6 +516,94 @@ mod tests {
     }
 
     #[test]
+    fn a_calm_run_that_gave_energy_away_is_active() {
+        let mut x = steps(|_| 1.6);
+        x[1500].energy_j = -0.2; // 200 mJ generated at some point
+        let s = judge(&x, &[]);
+        assert_eq!(s.verdict, Verdict::Active, "{s:?}");
+        x[1500].energy_j = -0.05; // within the 0.1-J allowance
+        assert!(judge(&x, &[]).stable);
+    }
+
+    #[test]
+    fn an_oscillation_growing_below_the_floor_is_not_growing_and_a_steady_one_is_not_either() {
+        // grows 7× a second but stays below the 5e-4 rad floor: encoder-level noise
+        let tiny = judge(&steps(|t| 1e-6 * (2.0 * t).exp() * (60.0 * t).sin()), &[]);
+        assert!(tiny.stable && tiny.growth_ratio < 1.0, "{tiny:?}");
+        // from rest into a 2e-3 rad oscillation in the last second: the previous window's
+        // residual (0) is floored, so the ratio is rms/floor = 1.41e-3/5e-4, not infinite
+        let onset = judge(&steps(|t| if t >= 2.0 { 2e-3 * (60.0 * t).sin() } else { 0.0 }), &[]);
+        assert_eq!(onset.verdict, Verdict::Growing, "{onset:?}");
+        assert!((onset.growth_ratio - onset.residual_oscillation_rad / 5e-4).abs() < 1e-9, "{onset:?}");
+        // a steady 1e-3 rad limit cycle: above the floor, below the residual limit, not growing
+        let steady = judge(&steps(|t| 1e-3 * (60.0 * t).sin()), &[]);
+        assert!(steady.stable && (steady.growth_ratio - 1.0).abs() < 0.05, "{steady:?}");
+    }
+
+    #[test]
+    fn an_infinite_excursion_alone_is_non_finite() {
+        let x = steps(|_| 1.6);
+        let trace = Trace {
+            samples: x.len(),
+            tail: &x,
+            max_excursion_rad: f64::INFINITY,
+            all_finite: true,
+            drift: &[],
+            period_s: 1e-3,
+            energy_min_j: 0.0,
+            saturated_steps: 0,
+            stiffness_nm_per_rad: Some(100.0),
+        };
+        assert_eq!(classify(&trace, &StabilityCriteria::default()).verdict, Verdict::NonFinite);
+    }
+
+    #[test]
+    fn drift_is_judged_over_the_window_only() {
+        let angles = steps(|_| 1.6);
+        // steep before the last second, flat in it
+        let drift: Vec<(f64, f64)> = (0..60)
+            .map(|m| f64::from(m) * 0.05)
+            .map(|t| (t, if t < 2.0 { -0.1 * t } else { -0.2 }))
+            .collect();
+        let s = judge(&angles, &drift);
+        assert!(s.stable && s.drift_rate_rad_s.abs() < 1e-12, "{s:?}");
+        // three samples in the window are enough to fit a rate, two are not
+        let three = [(2.0, 0.0), (2.5, -0.05), (2.9, -0.09)];
+        assert!((judge(&angles, &three).drift_rate_rad_s + 0.1).abs() < 1e-9);
+        assert_eq!(judge(&angles, &three[1..]).drift_rate_rad_s, 0.0);
+    }
+
+    #[test]
+    fn a_deep_contact_a_soft_wall_commands_is_not_through_it() {
+        let mut x = steps(|_| 2.1);
+        for s in &mut x {
+            s.penetration_rad = 0.5; // 0.5 N·m holds it 0.5 rad deep in a K = 1 wall
+        }
+        let tail = &x;
+        let trace = Trace {
+            samples: tail.len(),
+            tail,
+            max_excursion_rad: 0.0,
+            all_finite: true,
+            drift: &[],
+            period_s: 1e-3,
+            energy_min_j: 0.0,
+            saturated_steps: 0,
+            stiffness_nm_per_rad: Some(1.0),
+        };
+        assert!(classify(&trace, &StabilityCriteria::default()).stable);
+    }
+
+    #[test]
+    fn a_line_fit_of_equal_times_has_no_slope_and_a_noisy_line_its_residual() {
+        assert_eq!(line_fit([(1.0, 2.0), (1.0, 4.0)].into_iter()), (0.0, 1.0));
+        // y = 2t ± 0.5 alternating around the line through four points
+        let (slope, rms) = line_fit([(0.0, 0.5), (1.0, 1.5), (2.0, 4.5), (3.0, 5.5)].into_iter());
+        assert!((slope - 1.8).abs() < 1e-12, "{slope}");
+        assert!(rms > 0.0 && rms < 0.5, "{rms}");
+    }
+
+    #[test]
     fn four_steps_are_judged_three_are_too_short() {
         let x = steps(|_| 1.6);
         assert_eq!(judge(&x[..3], &[]).verdict, Verdict::TooShort);

@@ -283,6 +283,61 @@ mod tests {
     use super::*;
 
     #[test]
+    fn the_ledger_by_hand_closes_device_ve_transform_and_hold() {
+        // start at 0.0 rad (q = 0.1 rad), truth 0.01 rad ahead
+        let mut ledger = EnergyLedger::new(0.0, 0.1, Some(0.01));
+        // step 0: force 2 N·m decided at a velocity estimate 0.5 rad/s, 1.5 applied
+        ledger.true_position(Some(0.01));
+        ledger.apply(2.0, 1.5, 0.5, 0.01);
+        ledger.add_ve(0.004);
+        // step 1: measured 0.2 rad, true 0.21: the applied 1.5 N·m did 1.5·0.2 = 0.3 J
+        ledger.measure(0.2);
+        ledger.true_position(Some(0.21));
+        ledger.apply(-1.0, -1.0, 3.0, 0.01);
+        ledger.add_ve(-0.001);
+        // step 2: measured 0.1 rad (down one count: the estimate is the edge, 0.2): −1·(−0.1)
+        ledger.measure(0.1);
+        ledger.true_position(Some(0.15));
+        let e = ledger.sample();
+        assert!((e.device_j - (0.3 + 0.1)).abs() < 1e-15, "{e:?}");
+        assert!((e.estimate_j - (0.3 + 0.0)).abs() < 1e-15, "{e:?}");
+        assert!((e.true_j.unwrap() - (1.5 * 0.2 + 0.06)).abs() < 1e-15, "{e:?}");
+        let sampled = 2.0 * 0.5 * 0.01 + (-1.0) * 3.0 * 0.01;
+        assert!((ledger.sampled_j() - sampled).abs() < 1e-15);
+        assert!((e.ve_j - 0.003).abs() < 1e-15, "{e:?}");
+        assert!((e.transform_j - (sampled - 0.003)).abs() < 1e-15, "{e:?}");
+        assert!((e.hold_j - (0.4 - sampled)).abs() < 1e-15, "{e:?}");
+        assert_eq!(e.passivity_j(), e.true_j.unwrap(), "the truth when known");
+        // a step without ground truth: unknown from then on, the estimate judges
+        ledger.true_position(None);
+        let e = ledger.sample();
+        assert_eq!((e.true_j, e.passivity_j()), (None, e.estimate_j));
+    }
+
+    #[test]
+    fn the_lowest_energy_keeps_a_nan_and_the_minimum() {
+        assert_eq!(lower(1.0, 2.0), 1.0);
+        assert_eq!(lower(2.0, 1.0), 1.0);
+        assert_eq!(lower(-0.0, 0.0).to_bits(), (-0.0_f64).to_bits(), "the first of two equal");
+        assert!(lower(1.0, f64::NAN).is_nan());
+        let mut minima = EnergyMinima::default();
+        minima.observe(&EnergySample {
+            device_j: -1.0,
+            estimate_j: -2.0,
+            true_j: Some(-0.5),
+            ..EnergySample::default()
+        });
+        minima.observe(&EnergySample {
+            device_j: 1.0,
+            estimate_j: -3.0,
+            true_j: None,
+            ..EnergySample::default()
+        });
+        assert_eq!((minima.device_j, minima.estimate_j, minima.true_j), (-1.0, -3.0, None));
+        assert_eq!(minima.passivity_j(), -3.0);
+    }
+
+    #[test]
     fn the_edge_estimate_is_the_reading_in_monotone_motion_and_the_edge_when_dithering() {
         let q = 0.5;
         let mut edge = EdgeEstimate::new(q, 0.0);

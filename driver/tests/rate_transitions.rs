@@ -87,6 +87,51 @@ proptest! {
     }
 }
 
+proptest! {
+    /// The hold the wave controller uses, fed on time: every sample held exactly its own
+    /// period delivers exactly the energy its sender paid for, `n·Σ v²` (units of `T/2`).
+    #[test]
+    fn on_time_the_wave_hold_is_energy_neutral(
+        n in 1u32..64,
+        slow in prop::collection::vec(-100.0..100.0_f64, 1..50),
+    ) {
+        let mut hold = WaveHold::new(RateRatio::new(n).unwrap());
+        let (mut emitted, mut delivered) = (0.0, 0.0);
+        for &v in &slow {
+            hold.set(v, emitted);
+            emitted += v * v;
+            for _ in 0..n {
+                let taken = hold.take();
+                delivered += taken * taken;
+            }
+        }
+        let paid = f64::from(n) * emitted;
+        prop_assert!((paid - delivered).abs() <= 1e-12 * paid.max(1.0), "paid {paid}, delivered {delivered}");
+    }
+}
+
+/// Jitter: a sample that arrives early cuts its predecessor's period short. The steps it did
+/// not get to were paid for, and the hold banks them: a later debt (steps held on credit) is
+/// settled from that bank first, so a later sample is shrunk less than without it.
+#[test]
+fn a_sample_cut_short_by_an_early_one_leaves_its_unused_steps_paid_for() {
+    let mut hold = WaveHold::new(RateRatio::new(2).unwrap());
+    hold.set(3.0, 0.0);
+    assert_eq!(hold.take(), 3.0); // one of its two steps: one step (9) paid and not delivered
+    hold.set(3.0, 9.0);
+    // its own two steps, then the three periods of credit (6 steps, 54 delivered unpaid)
+    assert!((0..8).all(|_| hold.take() == 3.0));
+    assert_eq!(hold.take(), 0.0);
+    // no sample was lost (each comes with the 9 of every one before it), yet the debt is
+    // 54 − 9 banked = 45: this one and the next go to settling it, the third is left 4.5
+    hold.set(3.0, 18.0);
+    assert_eq!(hold.take(), 0.0);
+    hold.set(3.0, 27.0);
+    assert_eq!(hold.take(), 0.0);
+    hold.set(3.0, 36.0);
+    assert!((hold.take() - 4.5_f64.sqrt()).abs() < 1e-12, "without the bank it would be 0");
+}
+
 /// On time, the wave hold is the plain hold for one period, then zero after its credit.
 #[test]
 fn on_time_the_wave_hold_is_the_plain_hold() {
