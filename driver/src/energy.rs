@@ -302,7 +302,7 @@ mod tests {
         assert!((e.device_j - (0.3 + 0.1)).abs() < 1e-15, "{e:?}");
         assert!((e.estimate_j - (0.3 + 0.0)).abs() < 1e-15, "{e:?}");
         assert!((e.true_j.unwrap() - (1.5 * 0.2 + 0.06)).abs() < 1e-15, "{e:?}");
-        let sampled = 2.0 * 0.5 * 0.01 + (-1.0) * 3.0 * 0.01;
+        let sampled = 2.0 * 0.5 * 0.01 - 3.0 * 0.01; // f·ẋ·T of both steps
         assert!((ledger.sampled_j() - sampled).abs() < 1e-15);
         assert!((e.ve_j - 0.003).abs() < 1e-15, "{e:?}");
         assert!((e.transform_j - (sampled - 0.003)).abs() < 1e-15, "{e:?}");
