@@ -44,51 +44,6 @@ fn connect(port: u16) -> WebSocket<TcpStream> {
     }
 }
 
-/// Whether `value` conforms to `schema` (the subset the derived schemas use: types,
-/// properties, required keys, items, enums of constants).
-fn conforms(value: &Value, schema: &Value) -> Result<(), String> {
-    if let Some(types) = schema.get("type") {
-        let types: Vec<&str> = match types {
-            Value::String(t) => vec![t.as_str()],
-            Value::Array(ts) => ts.iter().filter_map(Value::as_str).collect(),
-            _ => vec![],
-        };
-        let ok = types.iter().any(|t| match *t {
-            "number" => value.is_number(),
-            "integer" => value.is_u64() || value.is_i64(),
-            "boolean" => value.is_boolean(),
-            "string" => value.is_string(),
-            "object" => value.is_object(),
-            "array" => value.is_array(),
-            "null" => value.is_null(),
-            _ => false,
-        });
-        if !ok {
-            return Err(format!("{value} is not {types:?}"));
-        }
-    }
-    if let (Some(object), Some(properties)) =
-        (value.as_object(), schema.get("properties").and_then(Value::as_object))
-    {
-        for key in schema.get("required").and_then(Value::as_array).into_iter().flatten() {
-            let key = key.as_str().unwrap();
-            if !object.contains_key(key) {
-                return Err(format!("required `{key}` missing"));
-            }
-        }
-        for (key, field) in object {
-            let property = properties.get(key).ok_or_else(|| format!("`{key}` is not in the schema"))?;
-            conforms(field, property).map_err(|e| format!("{key}: {e}"))?;
-        }
-    }
-    if let (Some(items), Some(item)) = (value.as_array(), schema.get("items")) {
-        for element in items {
-            conforms(element, item)?;
-        }
-    }
-    Ok(())
-}
-
 fn text(socket: &mut WebSocket<TcpStream>) -> Value {
     loop {
         match socket.read().expect("the server talks") {
@@ -200,6 +155,7 @@ fn a_foxglove_client_sees_the_recordings_channels_live_and_can_stop_the_run() {
     };
     socket.send(Message::Text(set(50.0, "soft").into())).unwrap();
     let (mut replies, mut events, mut walls) = (BTreeMap::new(), Vec::new(), Vec::new());
+    let mut penetrations = Vec::new();
     let until = Instant::now() + Duration::from_millis(2500);
     let mut stiffened = false;
     while Instant::now() < until {
@@ -218,15 +174,22 @@ fn a_foxglove_client_sees_the_recordings_channels_live_and_can_stop_the_run() {
                 let payload: Value = serde_json::from_slice(&frame[13..]).unwrap();
                 match topic.as_str() {
                     "/events" => events.push(payload["message"].as_str().unwrap().to_owned()),
-                    "/ve" => walls.push(
-                        payload["force_nm"].as_f64().unwrap() / payload["penetration_rad"].as_f64().unwrap(),
-                    ),
+                    "/ve" => {
+                        let penetration = payload["penetration_rad"].as_f64().unwrap();
+                        walls.push(payload["force_nm"].as_f64().unwrap() / penetration);
+                        penetrations.push(penetration);
+                    }
                     _ => {}
                 }
             }
             _ => {}
         }
-        if !stiffened && events.iter().any(|e| e.starts_with("tuned: stiffness_nm_per_rad = 50")) {
+        // stiffen once the soft wall is in and the hand is on it: the request must wait
+        let in_contact = penetrations.last().is_some_and(|&p| p > 0.0);
+        if !stiffened
+            && in_contact
+            && events.iter().any(|e| e.starts_with("tuned: stiffness_nm_per_rad = 50"))
+        {
             socket.send(Message::Text(set(300.0, "stiff").into())).unwrap();
             stiffened = true;
         }
@@ -291,7 +254,7 @@ fn timing_with(stalled_client: bool) -> (u64, Option<u64>) {
     let mut args =
         vec!["run", "--realtime", "--duration", "3", "--no-record", "--rt-priority", "0", "--json"];
     if stalled_client {
-        args.extend(["--live", &address, "--live-rate", "1000"]);
+        args.extend(["--live", &address]);
     }
     let child = Command::new(env!("CARGO_BIN_EXE_haptic"))
         .args(&args)
@@ -332,7 +295,7 @@ fn a_client_that_never_reads_does_not_disturb_the_run() {
         "misses {misses_without} without, {misses_with} with a stalled client ({dropped_with:?} dropped)"
     );
     // 3 000 steps. On an idle machine both were a few misses; on a loaded one (cargo-mutants
-    // building beside it) 346 without and 548 with were seen: the bound is a tenth of the
+    // building beside it) hundreds were seen with and without: the bound is a tenth of the
     // steps beyond the run without. A loop that waited
     // on the client would miss every step from the moment the socket's buffers filled. The
     // lateness percentiles are measured over 60 s with and without a client (README), not

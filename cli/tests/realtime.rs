@@ -125,3 +125,26 @@ fn a_stop_ends_the_run_while_the_ve_is_busy() {
     assert_eq!(status.code(), Some(143), "{status:?}");
     assert!(signalled.elapsed().as_secs_f64() < 3.0, "SIGTERM took {:?}", signalled.elapsed());
 }
+
+/// After a fault or the watchdog, in real time, the handle's motor is off: the summary says
+/// what the handle itself reports, not a fixed text.
+#[test]
+fn a_fault_or_the_watchdog_in_real_time_leaves_the_motor_disabled() {
+    for (extra, says) in [
+        (&["--inject-fault", "motor@0.3"][..], "motor driver fault"),
+        (&["--inject-fault", "encoder@0.3"], "encoder not responding"),
+        (&["--inject-fault", "nan-ve@0.3"], "the VE answered a non-finite value"),
+        (&["--watchdog", "2"], "velocity watchdog"),
+    ] {
+        let mut args =
+            vec!["run", "--realtime", "--duration", "1", "--rt-priority", "0", "--no-record", "--json"];
+        args.extend_from_slice(extra);
+        let out = haptic(&args);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{extra:?}: {stderr}");
+        let summary: serde_json::Value =
+            serde_json::from_slice(&out.stdout).expect("the summary up to the fault");
+        assert!(summary["fault"].as_str().is_some_and(|f| f.contains(says)), "{extra:?}: {summary}");
+        assert_eq!(summary["motor_enabled_at_end"], false, "{extra:?}: {summary}");
+    }
+}

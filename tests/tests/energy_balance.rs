@@ -34,10 +34,17 @@ fn wave_energies_match_the_power_identity_on_both_sides() {
         // VE side: Σ T_ve·(u_r² − v_r²)/2 is the VE energy Σ ẋ_ve·f_ve·T_ve
         let ve: f64 = e.recording.ve.iter().map(|s| t_ve * wave_power(s.ve.wave.unwrap())).sum();
         assert!((ve - e.summary.ve_energy_final_j).abs() < 1e-9, "{ve} vs {}", e.summary.ve_energy_final_j);
-        // and the ledger closes: device = VE + transform + hold
+        // and the ledger's parts are those sums: transform = haptic − VE, hold = device −
+        // haptic, with the device energy recomputed from the steps (not the ledger's own
+        // difference of its own totals, which would close by construction)
         let s = &e.summary;
-        let sum = s.ve_energy_final_j + s.transform_energy_final_j + s.hold_energy_final_j;
-        assert!((sum - s.device_energy_final_j).abs() < 1e-12, "{s:#?}");
+        assert!((s.transform_energy_final_j - (haptic - ve)).abs() < 1e-9, "{s:#?}");
+        let ticks = &e.recording.ticks;
+        let mut device: f64 =
+            ticks.windows(2).map(|p| -p[0].torque_nm * (p[1].angle_rad - p[0].angle_rad)).sum();
+        device +=
+            -ticks.last().unwrap().torque_nm * (e.outcome.final_angle_rad - ticks.last().unwrap().angle_rad);
+        assert!((s.hold_energy_final_j - (device - haptic)).abs() < 1e-9, "{s:#?}");
     }
 }
 

@@ -23,7 +23,16 @@ fn the_wave_scheme_renders_the_wall_stably_and_passively() {
         // about 15 mrad before it on the default device.)
         let off_surface = e.outcome.final_angle_rad - std::f64::consts::FRAC_PI_2;
         assert!(off_surface.abs() < 0.05, "{rule:?}: {off_surface} rad from the surface");
-        assert_eq!(s.saturated_steps, e.outcome.saturated_ticks);
+        // saturation counted from the steps: clamped torque is at the device's limit
+        let limit = haptic_sim::DeviceParams::default().torque_limit_nm;
+        let clamped = e.recording.ticks.iter().filter(|t| t.saturated).count() as u64;
+        assert!(e
+            .recording
+            .ticks
+            .iter()
+            .filter(|t| t.saturated)
+            .all(|t| (t.torque_nm.abs() - limit).abs() < 1e-12));
+        assert_eq!(s.saturated_steps, clamped, "{rule:?}");
     }
 }
 

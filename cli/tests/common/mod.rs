@@ -60,3 +60,48 @@ pub fn temp_file(name: &str, text: &str) -> PathBuf {
     std::fs::write(&path, text).unwrap();
     path
 }
+
+/// Whether `value` conforms to `schema` (the subset the derived schemas use: types,
+/// properties, required keys, items, enums of constants).
+pub fn conforms(value: &serde_json::Value, schema: &serde_json::Value) -> Result<(), String> {
+    if let Some(types) = schema.get("type") {
+        let types: Vec<&str> = match types {
+            serde_json::Value::String(t) => vec![t.as_str()],
+            serde_json::Value::Array(ts) => ts.iter().filter_map(serde_json::Value::as_str).collect(),
+            _ => vec![],
+        };
+        let ok = types.iter().any(|t| match *t {
+            "number" => value.is_number(),
+            "integer" => value.is_u64() || value.is_i64(),
+            "boolean" => value.is_boolean(),
+            "string" => value.is_string(),
+            "object" => value.is_object(),
+            "array" => value.is_array(),
+            "null" => value.is_null(),
+            _ => false,
+        });
+        if !ok {
+            return Err(format!("{value} is not {types:?}"));
+        }
+    }
+    if let (Some(object), Some(properties)) =
+        (value.as_object(), schema.get("properties").and_then(serde_json::Value::as_object))
+    {
+        for key in schema.get("required").and_then(serde_json::Value::as_array).into_iter().flatten() {
+            let key = key.as_str().unwrap();
+            if !object.contains_key(key) {
+                return Err(format!("required `{key}` missing"));
+            }
+        }
+        for (key, field) in object {
+            let property = properties.get(key).ok_or_else(|| format!("`{key}` is not in the schema"))?;
+            conforms(field, property).map_err(|e| format!("{key}: {e}"))?;
+        }
+    }
+    if let (Some(items), Some(item)) = (value.as_array(), schema.get("items")) {
+        for element in items {
+            conforms(element, item)?;
+        }
+    }
+    Ok(())
+}
