@@ -594,8 +594,16 @@ pub fn load_scenario(path: &Path) -> Result<Scenario, ConfigFileError> {
     let shown = path.display().to_string();
     let text = std::fs::read_to_string(path)
         .map_err(|source| ConfigFileError::Read { path: shown.clone(), source })?;
-    toml::from_str(&text).map_err(|e: toml::de::Error| {
-        let line = e.span().map(|span| text[..span.start].lines().count().max(1));
+    parse_scenario(&text, shown)
+}
+
+/// Parses a scenario from TOML text, the file named `shown` in messages.
+///
+/// # Errors
+/// [`ConfigFileError::Parse`] with a one-line message, the line when known.
+pub fn parse_scenario(text: &str, shown: String) -> Result<Scenario, ConfigFileError> {
+    toml::from_str(text).map_err(|e: toml::de::Error| {
+        let line = e.span().map(|span| text[..span.start.min(text.len())].lines().count().max(1));
         let message = e.message().lines().collect::<Vec<_>>().join(" ");
         ConfigFileError::Parse {
             path: shown,

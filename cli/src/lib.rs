@@ -8,6 +8,7 @@ pub mod axis;
 pub mod commands;
 pub mod environment;
 pub mod figures;
+pub mod fuzzing;
 pub mod judge;
 pub mod limits;
 pub mod render;

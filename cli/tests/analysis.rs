@@ -107,7 +107,7 @@ fn scattering_writes_csv_and_fig2() {
 }
 
 #[test]
-fn the_energy_audit_finds_what_the_notes_say() {
+fn the_energy_audit_finds_the_documented_verdicts() {
     let report = json(&["analyze", "energy", "--trials", "100", "--json"]);
     let verdict = |variables: &str, rule: &str| {
         report["audits"]

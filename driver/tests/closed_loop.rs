@@ -1,6 +1,6 @@
 //! The wave scheme in closed loop with the simulated handle and the paper's wall, inside the
 //! driver crate: the hand pushes into the wall and rests there. What the loop must show (the
-//! paper's Sec. V, re-measured): a stable contact, a wall the hand feels at a fraction of its
+//! paper's Sec. V as the README measures it): a stable contact, a wall the hand feels at a fraction of its
 //! commanded stiffness (37 of 100 N·m/rad at b = 1.5), no energy generated, and every step's
 //! power identity `f·ẋ = (u_l² − v_l²)/2`, so a sign error in a wave variable is caught here
 //! and not only by the workspace's paper tests.

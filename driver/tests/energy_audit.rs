@@ -1,4 +1,5 @@
-//! Time-domain energy audits of the rate-transition blocks: the findings, as assertions.
+//! Time-domain energy audits of the rate-transition blocks: the findings of
+//! `docs/paper-notes.md` §5–6, as assertions.
 
 use haptic_driver::analysis::energy_audit::{audit, min_absorbed, Block};
 use haptic_driver::rate::{DownsampleRule, RateRatio};

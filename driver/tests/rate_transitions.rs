@@ -167,7 +167,8 @@ fn in_steady_contact_a_lost_sample_costs_nothing() {
     assert_eq!(hold.take(), v);
 }
 
-/// Finding: the paper's first-sample downsampler is not passive in the time domain. A pulse
+/// Finding (`docs/paper-notes.md` §6): the paper's first-sample downsampler is not passive in
+/// the time domain. A pulse
 /// at the start of a VE period is sent as if it had lasted the whole period: `n` times the
 /// energy that came in.
 #[test]

@@ -149,6 +149,7 @@ impl Recording {
         let summary = Summary::read(bytes).map_err(|e| corrupt(e.to_string()))?.ok_or_else(|| {
             corrupt("no summary section (was the writer killed? `mcap recover` salvages its chunks)".into())
         })?;
+        check_chunks(bytes).map_err(corrupt)?;
         let mut messages = Vec::new();
         let stream = MessageStream::new_with_options(bytes, Options::ValidateChunkCrcs.into())
             .map_err(|e| corrupt(e.to_string()))?;
@@ -308,4 +309,41 @@ impl Recording {
         }
         Ok(written)
     }
+}
+
+/// The largest chunk a recording may hold, uncompressed, bytes (the writer closes chunks at
+/// 1 MiB).
+const MAX_CHUNK_BYTES: u64 = 256 << 20;
+
+/// Checks every chunk of the data section before the message stream parses it: its declared
+/// size is bounded, it decompresses to exactly that size, and the result has its CRC. mcap's
+/// reader reserves room for the record lengths it finds inside a chunk before it can know
+/// they are garbage (a flipped byte in a compressed chunk made it abort on "capacity
+/// overflow"); after this check the lengths are the ones written.
+fn check_chunks(bytes: &[u8]) -> Result<(), String> {
+    let records = mcap::read::LinearReader::new(bytes).map_err(|e| e.to_string())?;
+    for (k, record) in records.enumerate() {
+        let mcap::records::Record::Chunk { header, data } = record.map_err(|e| e.to_string())? else {
+            continue;
+        };
+        let size = header.uncompressed_size;
+        if size > MAX_CHUNK_BYTES {
+            return Err(format!("chunk {k} claims {size} bytes uncompressed (at most {MAX_CHUNK_BYTES})"));
+        }
+        let plain = match header.compression.as_str() {
+            "" => std::borrow::Cow::Borrowed(&data[..]),
+            "zstd" => std::borrow::Cow::Owned(
+                zstd::bulk::decompress(&data, size as usize)
+                    .map_err(|e| format!("chunk {k} does not decompress: {e}"))?,
+            ),
+            other => return Err(format!("chunk {k}: compression {other:?} is not one a recording uses")),
+        };
+        if plain.len() as u64 != size {
+            return Err(format!("chunk {k} holds {} bytes, its header says {size}", plain.len()));
+        }
+        if header.uncompressed_crc != 0 && crc32fast::hash(&plain) != header.uncompressed_crc {
+            return Err(format!("chunk {k} fails its CRC"));
+        }
+    }
+    Ok(())
 }

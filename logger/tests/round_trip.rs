@@ -2,7 +2,7 @@
 
 use haptic_driver::energy::EnergySample;
 use haptic_driver::scheme::VeOutput;
-use haptic_driver::telemetry::{RunEnd, TelemetrySink, TickSample, VeSample};
+use haptic_driver::telemetry::{EventSample, RunEnd, RunEvent, TelemetrySink, TickSample, VeSample};
 use haptic_driver::wave::Wave;
 use haptic_hal::HandleTruth;
 use haptic_logger::read::Recording;
@@ -77,6 +77,10 @@ fn write(path: &std::path::Path, ticks: u64) {
             });
         }
         sink.tick(&tick(k));
+        if k == 60 {
+            // the runner reports events; the writer only says them
+            sink.event(&EventSample { tick: k, time_ns: k * 1_000_000, event: RunEvent::ContactBegin });
+        }
     }
     let last = tick(ticks - 1);
     sink.end(&RunEnd {
@@ -125,7 +129,9 @@ fn messages_come_back_exactly() {
     let events: Vec<String> =
         recording.topic("/events").map(|m| m.value["message"].as_str().unwrap().to_owned()).collect();
     assert_eq!(events.first().map(String::as_str), Some("run start: scheme wave"));
-    assert!(events.contains(&"contact begin".to_owned()), "{events:?}");
+    let contact =
+        recording.topic("/events").find(|m| m.value["message"] == "contact begin").expect("the event");
+    assert_eq!(contact.log_time_ns, START_NS + 60 * 1_000_000, "at the step it happened");
     assert_eq!(events.last().map(String::as_str), Some("run end: 100 steps completed"));
     assert_eq!(recording.metadata()["run"]["b"], "1.5");
     // the VE's drift uses the angle of the step it updated in

@@ -60,7 +60,8 @@ fn the_mean_rate_transitions_never_create_energy() {
     }
 }
 
-/// Finding: the paper's first-sample downsampler does create energy in closed loop. In the
+/// Finding (`docs/paper-notes.md` §6): the paper's first-sample downsampler does create energy
+/// in closed loop. In the
 /// push-release experiment the transform's energy goes negative: the rate transitions gave
 /// back more than they took.
 #[test]

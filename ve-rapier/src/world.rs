@@ -38,7 +38,7 @@ pub struct BoxesParams {
     /// Damping of the virtual coupling, N·m·s/rad. Default 0.5.
     pub coupling_damping_nms_per_rad: f64,
     /// Solver sub-steps per engine step. Default 16 (fewer let the stack sag and the
-    /// contacts add energy at 50-ms steps; see the crate's notes).
+    /// contacts add energy at 50-ms steps, as the README's measurements of the rapier VE show).
     pub substeps: u32,
 }
 

@@ -1,0 +1,73 @@
+//! The inputs the fuzzers found (`fuzz/regressions/<target>/`, one file each), replayed on
+//! stable through the same entries the fuzz targets call, with the shipped examples and
+//! every truncation of a small recording: none may panic.
+
+mod common;
+use common::*;
+
+use haptic_cli::fuzzing;
+use std::path::Path;
+
+/// A fuzz target's entry: it takes any bytes.
+type Entry = fn(&[u8]);
+
+fn each_file(dir: &Path, mut feed: impl FnMut(&[u8])) -> usize {
+    let mut count = 0;
+    for entry in std::fs::read_dir(dir).unwrap_or_else(|e| panic!("{}: {e}", dir.display())) {
+        let path = entry.unwrap().path();
+        if path.is_file() {
+            feed(&std::fs::read(&path).unwrap());
+            count += 1;
+        }
+    }
+    count
+}
+
+#[test]
+fn what_the_fuzzers_found_is_handled() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../fuzz/regressions");
+    let targets: [(&str, Entry); 3] = [
+        ("scenario_toml", fuzzing::scenario_toml),
+        ("recording", fuzzing::recording),
+        ("axis", fuzzing::axis),
+    ];
+    for (target, feed) in targets {
+        each_file(&root.join(target), feed);
+    }
+}
+
+#[test]
+fn the_shipped_scenarios_parse_and_resolve() {
+    let examples = Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples");
+    let mut tomls = 0;
+    for entry in std::fs::read_dir(examples).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_some_and(|e| e == "toml") {
+            let text = std::fs::read_to_string(&path).unwrap();
+            let scenario = haptic_cli::args::parse_scenario(&text, path.display().to_string())
+                .unwrap_or_else(|e| panic!("{e}"));
+            scenario.resolve().unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+            fuzzing::scenario_toml(text.as_bytes());
+            tomls += 1;
+        }
+    }
+    assert!(tomls >= 3, "{tomls} examples");
+}
+
+/// Every prefix of a short recording, and the recording with each of a spread of bytes
+/// flipped, is refused or read: never a panic.
+#[test]
+fn every_truncation_and_many_corruptions_of_a_recording_are_handled() {
+    let path = scratch().join("fuzz-seed.mcap");
+    let out = haptic(&["run", "--duration", "0.05", "--out", path.to_str().unwrap()]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let bytes = std::fs::read(&path).unwrap();
+    for end in (0..bytes.len()).step_by(7) {
+        fuzzing::recording(&bytes[..end]);
+    }
+    for at in (0..bytes.len()).step_by(bytes.len() / 300 + 1) {
+        let mut corrupt = bytes.clone();
+        corrupt[at] ^= 0xA5;
+        fuzzing::recording(&corrupt);
+    }
+}

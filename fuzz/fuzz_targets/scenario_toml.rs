@@ -1,0 +1,4 @@
+//! `haptic_cli::fuzzing::scenario_toml` on arbitrary bytes: it must return, never panic.
+#![no_main]
+
+libfuzzer_sys::fuzz_target!(|data: &[u8]| haptic_cli::fuzzing::scenario_toml(data));
