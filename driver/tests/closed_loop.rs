@@ -76,3 +76,128 @@ impl<S: haptic_driver::telemetry::TelemetrySink> haptic_driver::scheme::SchemeVi
         self.runner.run(self.handle, self.clock, &mut haptic, &mut ve, &mut self.sink)
     }
 }
+
+/// The conventional scheme closed on the same handle: the controller's force is the VE's
+/// held force plus its damper `B·ẋ`, each VE update's work is `ẋ·f·T_ve`, the VE starts
+/// from the energy the wall stores where the handle starts, and with the damper the paper
+/// needs (B = 2) the contact is stable.
+#[test]
+fn the_conventional_scheme_holds_the_ve_force_adds_its_damper_and_accounts_the_work() {
+    let mut config = SchemeConfig::paper();
+    config.kind = haptic_driver::scheme::SchemeKind::Conventional;
+    config.damping_nms_per_rad = 2.0;
+    let wall = VirtualWall::paper();
+    let start = core::f64::consts::FRAC_PI_2 + 0.01; // 10 mrad into the wall
+    let runner = VirtualTimeRunner::for_duration(config.period_ns, 3.0);
+    let clock = VirtualClock::new();
+    let mut handle = SimHandle::builder().initial_angle_rad(start).build(&clock);
+    let mut summary = SummarySink::new(&config, &wall, runner.ticks());
+    let mut recording = Recorder::with_capacity(3000, 100);
+    config
+        .build(
+            wall,
+            RunOn { runner, clock: &clock, handle: &mut handle, sink: (&mut summary, &mut recording) },
+        )
+        .expect("no fault");
+    let s = summary.finish(&StabilityCriteria::default());
+    assert_eq!(s.verdict, "stable", "{s:?}");
+    let first = recording.ve[0];
+    // the wall's energy where the encoder put the handle at the start (about 10 mrad deep)
+    let depth = recording.ticks[0].angle_rad - core::f64::consts::FRAC_PI_2;
+    assert!((depth - 0.01).abs() < 2e-3, "{depth}");
+    assert_eq!(first.ve.stored_before_j, 0.5 * 100.0 * depth * depth, "the wall's energy at the start");
+    let mut held = 0.0;
+    let mut answers = recording.ve.iter().peekable();
+    for t in &recording.ticks {
+        while let Some(answer) = answers.next_if(|a| a.tick <= t.tick) {
+            let ve = answer.ve;
+            assert_eq!(ve.work_j, ve.velocity_rad_s * ve.force_nm * 0.05, "tick {}", answer.tick);
+            held = ve.force_nm;
+        }
+        let expected = held + 2.0 * t.velocity_rad_s;
+        assert!((t.force_nm - expected).abs() < 1e-12, "tick {}: {} vs {expected}", t.tick, t.force_nm);
+    }
+}
+
+/// The halves each scheme builds run their VE at `n·T` (single rate: at T).
+#[test]
+fn each_scheme_builds_its_ve_at_its_period() {
+    struct Period;
+    impl haptic_driver::scheme::SchemeVisitor for Period {
+        type Output = f64;
+        fn visit<H: haptic_driver::scheme::HapticHalf, V: haptic_driver::scheme::VeHalf>(
+            self,
+            _: H,
+            ve: V,
+        ) -> f64 {
+            ve.period_s()
+        }
+    }
+    use haptic_driver::scheme::SchemeKind;
+    for (kind, period_s, n) in [
+        (SchemeKind::Wave, 0.05, 50),
+        (SchemeKind::Conventional, 0.05, 50),
+        (SchemeKind::SingleRate, 1e-3, 1),
+    ] {
+        let mut config = SchemeConfig::paper();
+        config.kind = kind;
+        assert_eq!(config.build(VirtualWall::paper(), Period), period_s, "{kind:?}");
+        assert_eq!(config.effective_n(), n, "{kind:?}");
+    }
+    assert_eq!(
+        [SchemeKind::Wave.name(), SchemeKind::Conventional.name(), SchemeKind::SingleRate.name()],
+        ["wave", "conventional", "single-rate"]
+    );
+}
+
+/// A VE half whose messages are poisoned (NaN) while what it reports stays finite: the
+/// haptic half then computes a non-finite force, and the runner refuses it.
+struct PoisonedMessages<V>(V);
+
+impl<V: haptic_driver::scheme::VeHalf> haptic_driver::scheme::VeHalf for PoisonedMessages<V> {
+    type Up = V::Up;
+    type Down = V::Down;
+    fn start(&mut self, position_rad: f64) {
+        self.0.start(position_rad);
+    }
+    fn step(&mut self, message: V::Up) -> (V::Down, haptic_driver::scheme::VeOutput) {
+        let (_, out) = self.0.step(message);
+        (<V::Down as haptic_driver::scheme::Message>::poisoned(), out)
+    }
+    fn period_s(&self) -> f64 {
+        self.0.period_s()
+    }
+}
+
+#[test]
+fn a_poisoned_message_makes_the_force_non_finite_and_the_run_stop() {
+    struct Poisoned;
+    impl haptic_driver::scheme::SchemeVisitor for Poisoned {
+        type Output = Result<haptic_driver::runner::RunOutcome, haptic_driver::runner::RunError>;
+        fn visit<H, V>(self, mut haptic: H, ve: V) -> Self::Output
+        where
+            H: haptic_driver::scheme::HapticHalf,
+            V: haptic_driver::scheme::VeHalf<Up = H::Up, Down = H::Down>,
+        {
+            let clock = VirtualClock::new();
+            let mut handle = SimHandle::builder().initial_angle_rad(1.5).build(&clock);
+            let mut ve = PoisonedMessages(ve);
+            VirtualTimeRunner::for_duration(1_000_000, 1.0).run(
+                &mut handle,
+                &clock,
+                &mut haptic,
+                &mut ve,
+                &mut haptic_driver::telemetry::NullSink,
+            )
+        }
+    }
+    for kind in [haptic_driver::scheme::SchemeKind::Wave, haptic_driver::scheme::SchemeKind::Conventional] {
+        let mut config = SchemeConfig::paper();
+        config.kind = kind;
+        let error = config.build(VirtualWall::paper(), Poisoned).unwrap_err();
+        assert!(
+            matches!(error, haptic_driver::runner::RunError::NonFiniteForce { .. }),
+            "{kind:?}: {error:?}"
+        );
+    }
+}
