@@ -7,7 +7,7 @@ use haptic_driver::link::IdealLink;
 use haptic_driver::rate::WaveHold;
 use haptic_driver::runner::{RunError, VirtualTimeRunner};
 use haptic_driver::scheme::{HapticHalf, SchemeConfig, SchemeKind, SchemeVisitor, VeHalf};
-use haptic_driver::telemetry::{TelemetrySink, VeSample};
+use haptic_driver::telemetry::{EventSample, RunEvent, TelemetrySink, VeSample};
 use haptic_driver::ve::VirtualWall;
 use haptic_hal::{Clock, GroundTruth, VirtualClock};
 use haptic_sim::SimHandle;
@@ -98,14 +98,18 @@ fn loss_is_seeded() {
     );
 }
 
-/// Remembers when the VE first answered NaN.
+/// Remembers when the runner first refused a NaN answer of the VE, and whether a NaN ever
+/// reached the sink (it must not).
 #[derive(Default)]
-struct FirstNan(Option<u64>);
+struct FirstNan(Option<u64>, bool);
 
 impl TelemetrySink for FirstNan {
     fn ve(&mut self, sample: &VeSample) {
-        if sample.ve.force_nm.is_nan() && self.0.is_none() {
-            self.0 = Some(sample.time_ns);
+        self.1 |= !sample.ve.is_finite();
+    }
+    fn event(&mut self, event: &EventSample) {
+        if event.event == RunEvent::NonFiniteVe && self.0.is_none() {
+            self.0 = Some(event.time_ns);
         }
     }
 }
@@ -143,6 +147,7 @@ impl SchemeVisitor for Faulty {
         let safe = !handle.is_enabled()
             && handle.applied_torque().0 == 0.0
             && handle.truth().unwrap().motor_torque_nm == 0.0;
+        assert!(!nan.1, "a NaN answer reached the sink");
         (error, nan.0.unwrap_or(at_ns), clock.now_ns(), safe)
     }
 }
@@ -163,9 +168,9 @@ fn every_fault_disables_the_motor_within_one_control_period() {
             | (FaultKind::Motor, RunError::Motor { tick, .. }) => {
                 assert_eq!(tick * period_ns, showed_ns, "{kind:?}: the failing step itself");
             }
-            // the VE answers NaN at its update; the haptic side meets it at the next step
-            (FaultKind::NanVe, RunError::NonFiniteForce { tick }) => {
-                assert_eq!(tick * period_ns, showed_ns + period_ns);
+            // the VE answers NaN at its update: refused, and the run stops at that step
+            (FaultKind::NanVe, RunError::NonFiniteVe { tick }) => {
+                assert_eq!(tick * period_ns, showed_ns);
             }
             other => panic!("unexpected {other:?}"),
         }
