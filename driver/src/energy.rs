@@ -348,8 +348,11 @@ mod tests {
         // falling: the upper edge of the new cell, which is the edge just crossed
         assert_eq!(edge.update(2.0 * q), 3.0 * q);
         assert_eq!(edge.update(1.0 * q), 2.0 * q);
+        // the same reading again: still the edge crossed last
+        assert_eq!(edge.update(1.0 * q), 2.0 * q);
         // a bounce back up across the same edge: on the edge again
         assert_eq!(edge.update(2.0 * q), 2.0 * q);
+        assert_eq!(edge.update(2.0 * q), 2.0 * q, "and stays there");
         // unknown resolution: the reading
         let mut plain = EdgeEstimate::new(0.0, 0.0);
         assert_eq!(plain.update(-3.0), -3.0);

@@ -55,7 +55,44 @@ fn the_hand_rests_against_the_wave_rendered_wall_and_the_energy_balance_closes()
     let ve: f64 = recording.ve.iter().map(|u| u.ve.work_j).sum();
     let sampled: f64 = recording.ticks.iter().map(|t| t.force_nm * t.velocity_rad_s * 1e-3).sum();
     assert!((e.ve_j - ve).abs() < 1e-12 && (e.transform_j - (sampled - ve)).abs() < 1e-9, "{e:?}");
-    assert!(recording.events.iter().any(|e| e.event == haptic_driver::telemetry::RunEvent::ContactBegin));
+    use haptic_driver::telemetry::RunEvent;
+    let said = |what: fn(&RunEvent) -> bool| recording.events.iter().filter(|e| what(&e.event)).count();
+    assert_eq!(said(|e| *e == RunEvent::ContactBegin), 1, "{:?}", recording.events);
+    assert_eq!(said(|e| matches!(e, RunEvent::Generating { .. })), 0, "a passive run generates nothing");
+    let saturated = recording.ticks.iter().position(|t| t.saturated);
+    let first = recording.events.iter().find(|e| e.event == RunEvent::FirstSaturation).map(|e| e.tick);
+    assert_eq!(first, saturated.map(|k| k as u64), "the first saturated step, once");
+}
+
+/// Without its damper the conventional scheme generates energy, and the run says so when the
+/// device energy first falls a millijoule below zero.
+#[test]
+fn an_undamped_conventional_loop_is_reported_generating_energy() {
+    let mut config = SchemeConfig::paper();
+    config.kind = haptic_driver::scheme::SchemeKind::Conventional;
+    let wall = VirtualWall::paper();
+    let runner = VirtualTimeRunner::for_duration(config.period_ns, 3.0);
+    let clock = VirtualClock::new();
+    let mut handle =
+        SimHandle::builder().initial_angle_rad(core::f64::consts::FRAC_PI_2 - 0.05).build(&clock);
+    let mut recording = Recorder::with_capacity(3000, 100);
+    let _ = config.build(wall, RunOn { runner, clock: &clock, handle: &mut handle, sink: &mut recording });
+    let generating: Vec<_> = recording
+        .events
+        .iter()
+        .filter_map(|e| match e.event {
+            haptic_driver::telemetry::RunEvent::Generating { energy_j, true_basis } => {
+                Some((e.tick, energy_j, true_basis))
+            }
+            _ => None,
+        })
+        .collect();
+    assert_eq!(generating.len(), 1, "once: {generating:?}");
+    let (tick, energy_j, true_basis) = generating[0];
+    assert!(true_basis && energy_j < -1e-3, "{generating:?}");
+    let before = &recording.ticks[..tick as usize];
+    assert!(before.iter().all(|t| t.energy.passivity_j() >= -1e-3), "the first step below −1 mJ");
+    assert_eq!(recording.ticks[tick as usize].energy.passivity_j(), energy_j);
 }
 
 /// Runs a scheme's halves on a handle in virtual time.

@@ -186,3 +186,14 @@ fn the_first_sample_downsampler_can_send_more_than_it_received() {
 fn a_zero_rate_ratio_is_refused() {
     assert_eq!(RateRatio::new(0).unwrap_err().name, "n");
 }
+
+/// The rules name themselves as the command line and the recordings do, and a downsampler
+/// keeps the rule it was built with.
+#[test]
+fn each_rule_names_itself_and_a_downsampler_keeps_its_rule() {
+    let n = RateRatio::new(4).unwrap();
+    for (rule, name) in [(DownsampleRule::First, "first"), (DownsampleRule::Mean, "mean")] {
+        assert_eq!(rule.name(), name);
+        assert_eq!(Downsampler::new(rule, n).rule(), rule);
+    }
+}

@@ -91,6 +91,7 @@ impl VeOutput {
     #[must_use]
     pub fn is_finite(&self) -> bool {
         let state = &self.state;
+        let optional = |x: Option<f64>| x.map_or(true, f64::is_finite);
         [
             self.position_rad,
             self.velocity_rad_s,
@@ -99,15 +100,20 @@ impl VeOutput {
             self.work_j,
             self.stored_j,
             self.stored_before_j,
-            self.tank_j.map_or(0.0, |tank| tank + self.correction_rad),
-            self.wave.map_or(0.0, |w| w.u + w.v),
-            state.surface_rad.unwrap_or(0.0),
-            state.body_rad.unwrap_or(0.0),
-            state.body_velocity_rad_s.unwrap_or(0.0),
         ]
         .iter()
         .all(|x| x.is_finite())
-            && state.bodies().iter().all(|b| (b.x_m + b.y_m + b.angle_rad).is_finite())
+            && optional(self.tank_j)
+            && (self.tank_j.is_none() || self.correction_rad.is_finite())
+            && optional(self.wave.map(|w| w.u))
+            && optional(self.wave.map(|w| w.v))
+            && optional(state.surface_rad)
+            && optional(state.body_rad)
+            && optional(state.body_velocity_rad_s)
+            && state
+                .bodies()
+                .iter()
+                .all(|b| b.x_m.is_finite() && b.y_m.is_finite() && b.angle_rad.is_finite())
     }
 }
 
@@ -342,4 +348,53 @@ pub trait SchemeVisitor {
         H::Up: Send,
         H::Down: Send,
         V: VeHalf<Up = H::Up, Down = H::Down> + Send;
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_output_is_finite_only_if_every_number_it_holds_is() {
+        let fine = VeOutput {
+            tank_j: Some(1e308),
+            correction_rad: 1e308, // large, and finite: no sum may overflow into a verdict
+            wave: Some(Wave { u: 1.0, v: -1.0 }),
+            ..VeOutput::default()
+        };
+        assert!(fine.is_finite());
+        assert!(VeOutput { correction_rad: f64::NAN, tank_j: None, ..fine }.is_finite(), "no tank: unused");
+        let broken: [fn(&mut VeOutput); 14] = [
+            |o| o.position_rad = f64::NAN,
+            |o| o.velocity_rad_s = f64::INFINITY,
+            |o| o.force_nm = f64::NAN,
+            |o| o.penetration_rad = f64::NAN,
+            |o| o.work_j = f64::NAN,
+            |o| o.stored_j = f64::NEG_INFINITY,
+            |o| o.stored_before_j = f64::NAN,
+            |o| o.tank_j = Some(f64::NAN),
+            |o| o.correction_rad = f64::NAN,
+            |o| o.wave = Some(Wave { u: f64::NAN, v: 0.0 }),
+            |o| o.wave = Some(Wave { u: 0.0, v: f64::NAN }),
+            |o| o.state.surface_rad = Some(f64::NAN),
+            |o| o.state.body_rad = Some(f64::NAN),
+            |o| o.state.body_velocity_rad_s = Some(f64::NAN),
+        ];
+        for (k, breaks) in broken.iter().enumerate() {
+            let mut out = fine;
+            breaks(&mut out);
+            assert!(!out.is_finite(), "case {k}: {out:?}");
+        }
+        for field in 0..3 {
+            let mut out = fine;
+            out.state.body_count = 1;
+            let body = &mut out.state.bodies[0];
+            match field {
+                0 => body.x_m = f32::NAN,
+                1 => body.y_m = f32::NAN,
+                _ => body.angle_rad = f32::NAN,
+            }
+            assert!(!out.is_finite(), "body field {field}");
+        }
+    }
 }
