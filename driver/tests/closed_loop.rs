@@ -58,6 +58,9 @@ fn the_hand_rests_against_the_wave_rendered_wall_and_the_energy_balance_closes()
     use haptic_driver::telemetry::RunEvent;
     let said = |what: fn(&RunEvent) -> bool| recording.events.iter().filter(|e| what(&e.event)).count();
     assert_eq!(said(|e| *e == RunEvent::ContactBegin), 1, "{:?}", recording.events);
+    let touched = recording.ve.iter().find(|u| u.ve.force_nm > 0.0).map(|u| u.tick);
+    let begin = recording.events.iter().find(|e| e.event == RunEvent::ContactBegin).map(|e| e.tick);
+    assert_eq!(begin, touched, "contact begins with the VE's first push");
     assert_eq!(said(|e| matches!(e, RunEvent::Generating { .. })), 0, "a passive run generates nothing");
     let saturated = recording.ticks.iter().position(|t| t.saturated);
     let first = recording.events.iter().find(|e| e.event == RunEvent::FirstSaturation).map(|e| e.tick);
@@ -237,4 +240,65 @@ fn a_poisoned_message_makes_the_force_non_finite_and_the_run_stop() {
             "{kind:?}: {error:?}"
         );
     }
+}
+
+/// A VE that answers NaN: the answer is refused (never recorded or accounted), the run stops
+/// at that very step with the motor off, and says so once.
+#[test]
+fn a_nan_answer_is_refused_and_stops_the_run_at_its_step() {
+    struct Nan;
+    impl haptic_driver::scheme::SchemeVisitor for Nan {
+        type Output = (haptic_driver::runner::RunError, Recorder, bool);
+        fn visit<H, V>(self, mut haptic: H, ve: V) -> Self::Output
+        where
+            H: haptic_driver::scheme::HapticHalf,
+            V: haptic_driver::scheme::VeHalf<Up = H::Up, Down = H::Down>,
+        {
+            let clock = VirtualClock::new();
+            let mut handle = SimHandle::builder().initial_angle_rad(1.5).build(&clock);
+            let mut ve = haptic_driver::faults::PoisonedVe::new(ve, 10);
+            let mut recording = Recorder::default();
+            let error = VirtualTimeRunner::for_duration(1_000_000, 2.0)
+                .run(&mut handle, &clock, &mut haptic, &mut ve, &mut recording)
+                .unwrap_err();
+            (error, recording, handle.is_enabled())
+        }
+    }
+    let (error, recording, enabled) = SchemeConfig::paper().build(VirtualWall::paper(), Nan);
+    assert!(!enabled);
+    let haptic_driver::runner::RunError::NonFiniteVe { tick } = error else { panic!("{error:?}") };
+    assert_eq!(recording.ve.len(), 10, "the ten good answers, not the bad one");
+    assert!(recording.ve.iter().all(|u| u.ve.is_finite()));
+    assert_eq!(recording.ticks.len() as u64, tick, "no step recorded from the bad answer on");
+    let refused: Vec<_> = recording
+        .events
+        .iter()
+        .filter(|e| e.event == haptic_driver::telemetry::RunEvent::NonFiniteVe)
+        .map(|e| e.tick)
+        .collect();
+    assert_eq!(refused, [tick]);
+    assert!(recording.ticks.iter().all(|t| t.energy.ve_j.is_finite()));
+}
+
+/// An environment without a surface (a spring to a set point) pushes, and nothing is called a
+/// contact.
+#[test]
+fn an_environment_without_a_surface_has_no_contacts() {
+    let config = SchemeConfig::paper();
+    let spring = haptic_driver::ve::Spring::new(1.6, 5.0, 0.05).unwrap();
+    let runner = VirtualTimeRunner::for_duration(config.period_ns, 2.0);
+    let clock = VirtualClock::new();
+    let mut handle = SimHandle::builder().initial_angle_rad(1.5).build(&clock);
+    let mut recording = Recorder::default();
+    config
+        .build(spring, RunOn { runner, clock: &clock, handle: &mut handle, sink: &mut recording })
+        .expect("no fault");
+    assert!(recording.ve.iter().any(|u| u.ve.force_nm.abs() > 0.01), "the spring pushes");
+    let contacts = recording.events.iter().filter(|e| {
+        matches!(
+            e.event,
+            haptic_driver::telemetry::RunEvent::ContactBegin | haptic_driver::telemetry::RunEvent::ContactEnd
+        )
+    });
+    assert_eq!(contacts.count(), 0, "{:?}", recording.events);
 }
