@@ -96,6 +96,15 @@ fn an_undamped_conventional_loop_is_reported_generating_energy() {
     let before = &recording.ticks[..tick as usize];
     assert!(before.iter().all(|t| t.energy.passivity_j() >= -1e-3), "the first step below −1 mJ");
     assert_eq!(recording.ticks[tick as usize].energy.passivity_j(), energy_j);
+    // it grows until the motor saturates: said once, at the first saturated step
+    let saturated = recording.ticks.iter().position(|t| t.saturated).expect("the undamped loop saturates");
+    let said: Vec<_> = recording
+        .events
+        .iter()
+        .filter(|e| e.event == haptic_driver::telemetry::RunEvent::FirstSaturation)
+        .map(|e| e.tick)
+        .collect();
+    assert_eq!(said, [saturated as u64]);
 }
 
 /// Runs a scheme's halves on a handle in virtual time.
