@@ -11,9 +11,12 @@ use std::path::Path;
 /// A fuzz target's entry: it takes any bytes.
 type Entry = fn(&[u8]);
 
+/// Feeds every file of `dir` (none when a target has found nothing yet: git keeps no empty
+/// folder).
 fn each_file(dir: &Path, mut feed: impl FnMut(&[u8])) -> usize {
     let mut count = 0;
-    for entry in std::fs::read_dir(dir).unwrap_or_else(|e| panic!("{}: {e}", dir.display())) {
+    let Ok(entries) = std::fs::read_dir(dir) else { return 0 };
+    for entry in entries {
         let path = entry.unwrap().path();
         if path.is_file() {
             feed(&std::fs::read(&path).unwrap());
@@ -31,9 +34,8 @@ fn what_the_fuzzers_found_is_handled() {
         ("recording", fuzzing::recording),
         ("axis", fuzzing::axis),
     ];
-    for (target, feed) in targets {
-        each_file(&root.join(target), feed);
-    }
+    let found: usize = targets.iter().map(|&(target, feed)| each_file(&root.join(target), feed)).sum();
+    assert!(found >= 1, "the recording fuzzer's finding is kept in {}", root.display());
 }
 
 #[test]
