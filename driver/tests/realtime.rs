@@ -49,3 +49,63 @@ fn a_short_run_reports_its_scheduling_and_restores_the_thread() {
     assert_eq!(thread_schedule_policy().unwrap(), before, "the thread's policy is restored: {report:?}");
     assert_eq!(rustix::thread::sched_getaffinity(None).unwrap(), cpus_before, "and its CPUs: {report:?}");
 }
+
+/// A VE half whose second update takes 1.5 s of its own (a heavy engine step).
+struct SlowOnce<V>(V, u32);
+
+impl<V: haptic_driver::scheme::VeHalf> haptic_driver::scheme::VeHalf for SlowOnce<V> {
+    type Up = V::Up;
+    type Down = V::Down;
+    fn start(&mut self, position_rad: f64) {
+        self.0.start(position_rad);
+    }
+    fn step(&mut self, message: V::Up) -> (V::Down, haptic_driver::scheme::VeOutput) {
+        self.1 += 1;
+        if self.1 == 2 {
+            std::thread::sleep(std::time::Duration::from_millis(1500));
+        }
+        self.0.step(message)
+    }
+    fn period_s(&self) -> f64 {
+        self.0.period_s()
+    }
+}
+
+/// When the run ends.
+struct EndedAt(Option<std::time::Instant>);
+
+impl haptic_driver::telemetry::TelemetrySink for EndedAt {
+    fn end(&mut self, _: &haptic_driver::telemetry::RunEnd) {
+        self.0 = Some(std::time::Instant::now());
+    }
+}
+
+/// The motor goes off (and the sink hears the end) when the loop ends, not when a VE busy
+/// with a long update of its own returns: the runner waits for the VE thread only after.
+#[test]
+fn the_motor_is_off_when_the_loop_ends_whatever_the_ve_is_doing() {
+    let clock = MonotonicClock::new();
+    let mut handle = SimHandle::builder().initial_angle_rad(1.4).build(clock);
+    let n = RateRatio::new(50).unwrap();
+    let b = WaveImpedance::new(1.5).unwrap();
+    let mut haptic = WaveHaptic::new(b, 1e-3, n, DownsampleRule::Mean);
+    let mut ve = SlowOnce(WaveVe::new(b, 0.05, VirtualWall::new(1.5, 100.0, 0.5).unwrap()), 0);
+    let mut ended = EndedAt(None);
+    let started = std::time::Instant::now();
+    RealTimeRunner::new(1_000_000, 300)
+        .run(
+            &mut handle,
+            &clock,
+            &mut haptic,
+            &mut ve,
+            &mut IdealLink::default(),
+            &mut ended,
+            &AtomicBool::new(false),
+        )
+        .unwrap();
+    let returned = started.elapsed();
+    let ended = ended.0.unwrap() - started;
+    assert!(!handle.is_enabled());
+    assert!(returned.as_secs_f64() > 1.4, "the VE's update was waited for: {returned:?}");
+    assert!(ended.as_secs_f64() < 1.0, "ended at {ended:?}, the VE returned at {returned:?}");
+}

@@ -284,10 +284,11 @@ impl RealTimeRunner {
             drop(to_ve);
             drop(from_ve);
             drop(loop_running);
-            result
+            // the motor off, and the sink told, before the scope waits for the VE thread: a VE
+            // inside a long update of its own does not keep the motor on
+            Core::finish(core.take().map(|(core, _)| core), device, sink, result, self.ticks, self.period_ns)
         });
-        let outcome =
-            Core::finish(core.map(|(core, _)| core), device, sink, result, self.ticks, self.period_ns)?;
+        let outcome = result?;
         let timing = TimingStats {
             steps: outcome.ticks,
             lateness: lateness.percentiles(),
