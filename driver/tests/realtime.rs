@@ -13,16 +13,21 @@ use haptic_sim::SimHandle;
 use std::sync::atomic::AtomicBool;
 use thread_priority::{thread_schedule_policy, ThreadSchedulePolicy};
 
+/// The wave scheme's halves at the paper's rates (T = 1 ms, n = 50, b = 1.5) around a wall.
+fn paper_halves() -> (WaveHaptic, WaveVe<VirtualWall>) {
+    let n = RateRatio::new(50).unwrap();
+    let b = WaveImpedance::new(1.5).unwrap();
+    let haptic = WaveHaptic::new(b, 1e-3, n, DownsampleRule::Mean);
+    (haptic, WaveVe::new(b, 0.05, VirtualWall::new(1.5, 100.0, 0.5).unwrap()))
+}
+
 #[test]
 fn a_short_run_reports_its_scheduling_and_restores_the_thread() {
     let before = thread_schedule_policy().unwrap();
     let cpus_before = rustix::thread::sched_getaffinity(None).unwrap();
     let clock = MonotonicClock::new();
     let mut handle = SimHandle::builder().initial_angle_rad(1.4).build(clock);
-    let n = RateRatio::new(50).unwrap();
-    let b = WaveImpedance::new(1.5).unwrap();
-    let mut haptic = WaveHaptic::new(b, 1e-3, n, DownsampleRule::Mean);
-    let mut ve = WaveVe::new(b, 0.05, VirtualWall::new(1.5, 100.0, 0.5).unwrap());
+    let (mut haptic, mut ve) = paper_halves();
     let scheduling = Scheduling { fifo_priority: Some(10), cpu: Some(0), lock_memory: true };
     let outcome = RealTimeRunner::new(1_000_000, 300)
         .with_scheduling(scheduling)
@@ -86,10 +91,8 @@ impl haptic_driver::telemetry::TelemetrySink for EndedAt {
 fn the_motor_is_off_when_the_loop_ends_whatever_the_ve_is_doing() {
     let clock = MonotonicClock::new();
     let mut handle = SimHandle::builder().initial_angle_rad(1.4).build(clock);
-    let n = RateRatio::new(50).unwrap();
-    let b = WaveImpedance::new(1.5).unwrap();
-    let mut haptic = WaveHaptic::new(b, 1e-3, n, DownsampleRule::Mean);
-    let mut ve = SlowOnce(WaveVe::new(b, 0.05, VirtualWall::new(1.5, 100.0, 0.5).unwrap()), 0);
+    let (mut haptic, ve) = paper_halves();
+    let mut ve = SlowOnce(ve, 0);
     let mut ended = EndedAt(None);
     let started = std::time::Instant::now();
     RealTimeRunner::new(1_000_000, 300)

@@ -17,7 +17,8 @@ pub struct Percentiles {
 
 /// A distribution of durations in constant memory: a histogram with three significant
 /// digits (relative error at most 0.1 %) from 1 ns to one hour, longer durations counted as
-/// one hour. About 270 KB whatever the run's length or rate; recording never allocates.
+/// one hour. 33 792 counters (about 270 KB, by the crate's layout) whatever the run's length
+/// or rate; recording never allocates.
 #[derive(Clone, Debug)]
 pub struct Durations(hdrhistogram::Histogram<u64>);
 
@@ -109,6 +110,7 @@ mod tests {
             d.record(ns);
         }
         assert_eq!(d.len(), 100_000);
+        assert_eq!(d.0.distinct_values(), 33_792, "the counters, whatever the run's length");
         let p = d.percentiles();
         for (got_us, want_us) in [(p.p50_us, 50.0), (p.p99_us, 99.0), (p.p999_us, 99.9), (p.max_us, 100.0)] {
             assert!((got_us - want_us).abs() <= want_us * 1e-3, "{got_us} µs, want {want_us} µs");
