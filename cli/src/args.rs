@@ -1,6 +1,6 @@
 //! Command-line arguments, and how they override a scenario file.
 
-use crate::scenario::{Backend, Preset, Scenario};
+use crate::scenario::{Preset, Scenario};
 use clap::{Args, Parser, Subcommand};
 use haptic_driver::rate::DownsampleRule;
 use haptic_driver::scheme::SchemeKind;
@@ -32,6 +32,103 @@ pub enum Command {
     /// Many runs: stability maps and Z-width.
     #[command(subcommand)]
     Sweep(SweepCommand),
+    /// Serve the VE half over UDP to one haptic side at a time (`run --ve-at udp:ADDR`).
+    ServeVe(ServeVeArgs),
+    /// Run the device side (haptic half, simulated handle, safety) as a separate real-time
+    /// process, standing in for a board, for `run --backend udp:ADDR|serial:PATH`.
+    Device(DeviceArgs),
+}
+
+/// `haptic serve-ve` options.
+#[derive(Debug, Args)]
+#[command(allow_negative_numbers = true)]
+pub struct ServeVeArgs {
+    /// The UDP address to serve on (default bind 127.0.0.1; another address is explicit).
+    #[arg(long, value_name = "ADDR")]
+    pub udp: std::net::SocketAddr,
+    /// Serve one connection, then exit (0 if it ended with the haptic side's stop).
+    #[arg(long)]
+    pub once: bool,
+    /// Scheme and wall: a hello asking for another scheme, T, n or b is refused.
+    #[command(flatten)]
+    pub model: ModelArgs,
+    /// Impedance, rate ratio and period.
+    #[command(flatten)]
+    pub rates: RateArgs,
+    /// The environment, its faults (`nan-ve@SECONDS`) and the rest of the scenario.
+    #[command(flatten)]
+    pub common: ScenarioArgs,
+}
+
+/// `haptic device` options.
+#[derive(Debug, Args)]
+#[command(allow_negative_numbers = true)]
+#[command(group(clap::ArgGroup::new("link").required(true).args(["udp", "serial"])))]
+pub struct DeviceArgs {
+    /// Wait for the host on this UDP address (default bind 127.0.0.1).
+    #[arg(long, value_name = "ADDR")]
+    pub udp: Option<std::net::SocketAddr>,
+    /// Wait for the host on this serial port; `pty` makes a pseudo-terminal and prints the
+    /// path the host opens.
+    #[arg(long, value_name = "PATH|pty")]
+    pub serial: Option<String>,
+    /// Run once, then exit (0 if the run finished, 1 if it stopped on a fault).
+    #[arg(long)]
+    pub once: bool,
+    /// The control period the device's timer runs at (a host asking for another is refused).
+    #[command(flatten)]
+    pub rates: RateArgs,
+    /// The simulated handle and hand (`--config`, `--scenario`), its faults, the haptic
+    /// side's options.
+    #[command(flatten)]
+    pub common: ScenarioArgs,
+}
+
+impl ServeVeArgs {
+    /// The scenario the VE serves.
+    ///
+    /// # Errors
+    /// [`ConfigFileError`] if the config file is unreadable or invalid.
+    pub fn scenario(&self) -> Result<Scenario, ConfigFileError> {
+        let mut s = self.common.scenario()?;
+        self.model.apply(&mut s);
+        self.rates.apply(&mut s);
+        Ok(s)
+    }
+}
+
+impl DeviceArgs {
+    /// The scenario of the simulated device.
+    ///
+    /// # Errors
+    /// [`ConfigFileError`] if the config file is unreadable or invalid.
+    pub fn scenario(&self) -> Result<Scenario, ConfigFileError> {
+        let mut s = self.common.scenario()?;
+        self.rates.apply(&mut s);
+        s.realtime = true;
+        Ok(s)
+    }
+}
+
+/// The device a run drives: `sim` (the simulated handle, in this process), or a device at
+/// the other end of a wire (`udp:ADDR`, `serial:PATH`; see `haptic device`).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum BackendChoice {
+    /// The simulated handle.
+    Sim,
+    /// A device on a wire.
+    Remote(crate::remote::Peer),
+}
+
+impl std::str::FromStr for BackendChoice {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        if s == "sim" {
+            Ok(Self::Sim)
+        } else {
+            s.parse().map(Self::Remote).map_err(|e| format!("{e} (or sim)"))
+        }
+    }
 }
 
 /// `haptic analyze` subcommands.
@@ -517,9 +614,21 @@ impl RateArgs {
 #[derive(Debug, Args)]
 #[command(allow_negative_numbers = true)]
 pub struct RunArgs {
-    /// The device to drive.
-    #[arg(long, value_enum)]
-    pub backend: Option<Backend>,
+    /// The device to drive: `sim`, or a device on a wire, `udp:ADDR` or `serial:PATH`
+    /// (see `haptic device`); the VE and the recording stay here.
+    #[arg(long, value_name = "sim|udp:ADDR|serial:PATH")]
+    pub backend: Option<BackendChoice>,
+    /// Run the haptic half here (simulated handle, real time) against the VE half at
+    /// `udp:ADDR` (`haptic serve-ve`, or any program speaking the wire protocol).
+    #[arg(long = "ve-at", value_name = "udp:ADDR")]
+    pub ve_at: Option<crate::remote::Peer>,
+    /// With `--ve-at` or a wire backend: the run stops (motor disabled) when no valid frame
+    /// arrived for this long, ms. Default four VE periods, at least 100 ms.
+    #[arg(long = "link-timeout-ms", value_name = "MS")]
+    pub link_timeout_ms: Option<u32>,
+    /// With a wire backend: the device streams every this many steps' telemetry (1: all).
+    #[arg(long = "telemetry-every", value_name = "STEPS", default_value_t = 1)]
+    pub telemetry_every: u32,
     /// Scheme and wall.
     #[command(flatten)]
     pub model: ModelArgs,
@@ -671,7 +780,7 @@ impl RunArgs {
     /// [`ConfigFileError`] if the config file is unreadable or invalid.
     pub fn scenario(&self) -> Result<Scenario, ConfigFileError> {
         let mut s = self.common.scenario()?;
-        set(&mut s.backend, self.backend);
+        s.realtime |= self.ve_at.is_some() || matches!(self.backend, Some(BackendChoice::Remote(_)));
         self.model.apply(&mut s);
         self.rates.apply(&mut s);
         s.realtime |= self.realtime;

@@ -11,6 +11,7 @@ pub mod figures;
 pub mod fuzzing;
 pub mod judge;
 pub mod limits;
+pub mod remote;
 pub mod render;
 pub mod report;
 pub mod scenario;

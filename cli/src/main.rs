@@ -5,7 +5,7 @@
 
 use clap::Parser;
 use haptic_cli::args::{AnalyzeCommand, Cli, Command, SweepCommand};
-use haptic_cli::commands::{analyze, export, impedance, inspect, plot, run, sweep};
+use haptic_cli::commands::{analyze, device, export, impedance, inspect, plot, run, serve_ve, sweep};
 use std::process::ExitCode;
 
 fn main() -> ExitCode {
@@ -34,6 +34,8 @@ fn main() -> ExitCode {
         Command::Sweep(SweepCommand::Stability(args)) => sweep::stability(args),
         Command::Sweep(SweepCommand::Zwidth(args)) => sweep::zwidth(args),
         Command::Sweep(SweepCommand::Rendering(args)) => sweep::rendering(args),
+        Command::ServeVe(args) => serve_ve::serve_ve(args),
+        Command::Device(args) => device::device(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -52,7 +52,7 @@ pub type Tuner = Arc<dyn TuningSource + Send + Sync>;
 
 /// The simulated handle the scenario describes, with its faults, and the VE update from
 /// which a `nan-ve` fault makes the VE answer NaN.
-fn sim_builder(r: &Resolved, ve_period_s: f64) -> (SimBuilder, u64) {
+pub(crate) fn sim_builder(r: &Resolved, ve_period_s: f64) -> (SimBuilder, u64) {
     let mut builder = SimHandle::builder()
         .device(r.scenario.device)
         .hand(r.scenario.hand)
@@ -96,14 +96,7 @@ impl<S: TelemetrySink> OnSimHandle<'_, S> {
         if r.scenario.realtime {
             let clock = MonotonicClock::new();
             let mut handle = builder.build(clock);
-            let runner = RealTimeRunner::new(r.scheme.period_ns, self.runner.ticks())
-                .with_velocity_limit(r.scenario.watchdog_rad_s.unwrap_or(f64::INFINITY))
-                .with_ve_cost(Duration::from_secs_f64(r.scenario.ve_cost_ms * 1e-3))
-                .with_scheduling(Scheduling {
-                    fifo_priority: (r.scenario.rt_priority > 0).then_some(r.scenario.rt_priority),
-                    cpu: r.scenario.cpu.resolve(),
-                    lock_memory: r.scenario.rt_priority > 0,
-                });
+            let runner = realtime_runner(r, self.runner.ticks());
             let result = runner.run(&mut handle, &clock, haptic, ve, link, &mut self.sink, self.stop);
             self.motor_enabled.set(Some(handle.is_enabled()));
             let result = result?;
@@ -143,6 +136,18 @@ impl<S: TelemetrySink> SchemeVisitor for OnSimHandle<'_, S> {
             outcome
         }
     }
+}
+
+/// The real-time runner of a resolved scenario, `ticks` steps long.
+pub(crate) fn realtime_runner(r: &Resolved, ticks: u64) -> RealTimeRunner {
+    RealTimeRunner::new(r.scheme.period_ns, ticks)
+        .with_velocity_limit(r.scenario.watchdog_rad_s.unwrap_or(f64::INFINITY))
+        .with_ve_cost(Duration::from_secs_f64(r.scenario.ve_cost_ms * 1e-3))
+        .with_scheduling(Scheduling {
+            fifo_priority: (r.scenario.rt_priority > 0).then_some(r.scenario.rt_priority),
+            cpu: r.scenario.cpu.resolve(),
+            lock_memory: r.scenario.rt_priority > 0,
+        })
 }
 
 /// The runner of a resolved scenario.

@@ -18,7 +18,7 @@ use haptic_hal::HandleTruth;
 
 /// Step `k` of a contact dithering across an encoder edge.
 fn sample(k: u64) -> TickSample {
-    let angle = 1.584 + if k % 3 == 0 { 1.57e-4 } else { 0.0 };
+    let angle = 1.584 + if k.is_multiple_of(3) { 1.57e-4 } else { 0.0 };
     TickSample {
         tick: k,
         time_ns: k * 1_000_000,

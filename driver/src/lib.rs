@@ -70,6 +70,7 @@ pub mod link;
 pub mod rate;
 #[cfg(feature = "std")]
 pub mod realtime;
+pub mod remote;
 pub mod runner;
 pub mod scheme;
 #[cfg(feature = "std")]

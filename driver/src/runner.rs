@@ -10,6 +10,7 @@
 
 use crate::energy::EnergyLedger;
 use crate::link::{IdealLink, Link};
+pub use crate::remote::LinkFault;
 use crate::scheme::{HapticHalf, Port, VeHalf};
 use crate::telemetry::{RunEnd, TelemetrySink, TickSample};
 use crate::watch::Watch;
@@ -51,6 +52,13 @@ pub enum RunError {
         /// The velocity estimate that tripped it, rad/s.
         velocity_rad_s: f64,
     },
+    /// The link to the other half failed at control step `tick` (see [`LinkFault`]).
+    Link {
+        /// Control step.
+        tick: u64,
+        /// What failed.
+        fault: LinkFault,
+    },
 }
 
 impl core::fmt::Display for RunError {
@@ -65,6 +73,7 @@ impl core::fmt::Display for RunError {
             Self::Watchdog { tick, velocity_rad_s } => {
                 write!(f, "velocity watchdog tripped at control step {tick} ({velocity_rad_s:.2} rad/s)")
             }
+            Self::Link { tick, fault } => write!(f, "{fault} at control step {tick}"),
         }
     }
 }
@@ -149,12 +158,13 @@ impl<V: VeHalf, L: Link<V::Up, V::Down>, S: TelemetrySink> StepPort<V::Up, V::Do
 }
 
 /// What both runners do around the haptic half: enable and start, one control step, stop.
+#[derive(Debug)]
 pub(crate) struct Core {
     energy: EnergyLedger,
     limit: NewtonMeters,
     period_s: f64,
     velocity_limit_rad_s: f64,
-    saturated_ticks: u64,
+    pub(crate) saturated_ticks: u64,
     /// Control steps completed.
     pub(crate) ticks_done: u64,
     /// The last angle measured, and the step it was measured at.
@@ -171,23 +181,21 @@ fn motor_error<E: motor::Error>(tick: u64) -> impl Fn(E) -> RunError {
 }
 
 impl Core {
-    /// Enables the motor, reads the first angle and starts both halves at it.
-    pub(crate) fn begin<D, H, V>(
+    /// Enables the motor, reads the first angle and starts the haptic half at it (the
+    /// caller starts the VE half there).
+    pub(crate) fn begin<D, H>(
         device: &mut D,
         haptic: &mut H,
-        ve: &mut V,
         period_s: f64,
         velocity_limit_rad_s: f64,
     ) -> Result<(Self, f64), RunError>
     where
         D: Encoder + Motor + GroundTruth,
         H: HapticHalf,
-        V: VeHalf,
     {
         device.enable().map_err(motor_error(0))?;
         let start = read(device, 0)?;
         haptic.start(start);
-        ve.start(start);
         let resolution_rad = core::f64::consts::TAU / f64::from(device.counts_per_rev().max(1));
         let core = Self {
             energy: EnergyLedger::new(start, resolution_rad, device.truth().map(|t| t.angle_rad)),
@@ -378,7 +386,8 @@ impl VirtualTimeRunner {
         let mut watch = Watch::default();
         let mut run = || -> Result<f64, RunError> {
             let (core, start) =
-                core.insert(Core::begin(device, haptic, ve, period_s, self.velocity_limit_rad_s)?);
+                core.insert(Core::begin(device, haptic, period_s, self.velocity_limit_rad_s)?);
+            ve.start(*start);
             for tick in 0..self.ticks {
                 if stop.load(Ordering::Relaxed) {
                     break;

@@ -1,11 +1,13 @@
 //! The subcommands, each returning what went wrong as a [`Failure`] with its exit status.
 
 pub mod analyze;
+pub mod device;
 pub mod export;
 pub mod impedance;
 pub mod inspect;
 pub mod plot;
 pub mod run;
+pub mod serve_ve;
 pub mod sweep;
 
 /// Why a command did not succeed.

@@ -1,7 +1,8 @@
 //! `haptic run`: simulate, record, summarize.
 
 use super::Failure;
-use crate::args::RunArgs;
+use crate::args::{BackendChoice, RunArgs};
+use crate::remote::{self, AnyTransport};
 use crate::report;
 use crate::scenario::Resolved;
 use crate::simulate::run_tuned;
@@ -16,14 +17,14 @@ use std::sync::Arc;
 use std::time::{SystemTime, UNIX_EPOCH};
 
 /// Stop flags set by SIGINT and SIGTERM.
-struct Signals {
-    stop: Arc<AtomicBool>,
+pub(crate) struct Signals {
+    pub(crate) stop: Arc<AtomicBool>,
     interrupt: Arc<AtomicBool>,
     terminate: Arc<AtomicBool>,
 }
 
 impl Signals {
-    fn register() -> Result<Self, Failure> {
+    pub(crate) fn register() -> Result<Self, Failure> {
         use signal_hook::consts::{SIGINT, SIGTERM};
         let signals = Self {
             stop: Arc::new(AtomicBool::new(false)),
@@ -40,7 +41,7 @@ impl Signals {
     }
 
     /// The exit status of the signal that stopped the run, if one did.
-    fn exit_code(&self) -> Option<u8> {
+    pub(crate) fn exit_code(&self) -> Option<u8> {
         if self.terminate.load(Ordering::Relaxed) {
             Some(143)
         } else if self.interrupt.load(Ordering::Relaxed) {
@@ -147,6 +148,72 @@ fn live_view(
     Ok(Some((sink, parameters)))
 }
 
+/// Where the other half of a run is.
+enum Wire {
+    /// Both halves here.
+    None,
+    /// The VE at the other end of the transport.
+    VeAt(AnyTransport),
+    /// The device at the other end of the transport.
+    Device(AnyTransport),
+}
+
+/// The transport `--ve-at` or a wire `--backend` asks for, opened, or why it cannot be.
+fn wire(args: &RunArgs, resolved: &Resolved) -> Result<Wire, Failure> {
+    let remote_device = match &args.backend {
+        Some(BackendChoice::Remote(peer)) => Some(peer),
+        _ => None,
+    };
+    if args.ve_at.is_none() && remote_device.is_none() {
+        return Ok(Wire::None);
+    }
+    let link = &resolved.scenario.link;
+    if link.delay_ms != 0.0 || link.loss != 0.0 {
+        return Err(Failure::BadInput(
+            "--delay-ms and --loss simulate a link within one process; a wire has its own delay and loss"
+                .into(),
+        ));
+    }
+    if args.telemetry_every == 0 {
+        return Err(Failure::BadInput("telemetry-every = 0 is invalid: must be at least 1 step".into()));
+    }
+    if args.link_timeout_ms == Some(0) {
+        return Err(Failure::BadInput("link-timeout-ms = 0 is invalid: must be at least 1 ms".into()));
+    }
+    let open = |peer| AnyTransport::open(peer).map_err(Failure::BadInput);
+    match (&args.ve_at, remote_device) {
+        (Some(_), Some(_)) => Err(Failure::BadInput(
+            "--ve-at and a wire --backend: only one half of a run can be elsewhere".into(),
+        )),
+        (Some(peer), None) => Ok(Wire::VeAt(open(peer)?)),
+        (None, Some(peer)) => {
+            if !resolved.scenario.faults.iter().all(|f| f.kind == crate::scenario::FaultKind::NanVe) {
+                return Err(Failure::BadInput(
+                    "encoder and motor faults are the device's: give them to `haptic device`".into(),
+                ));
+            }
+            Ok(Wire::Device(open(peer)?))
+        }
+        (None, None) => Ok(Wire::None),
+    }
+}
+
+/// What the recording says about a device's link: the telemetry's rate and what was lost.
+fn link_metadata(outcome: &haptic_driver::remote::HostOutcome, every: u32) -> BTreeMap<String, String> {
+    let link = &outcome.link;
+    let mut values = BTreeMap::new();
+    let mut put = |k: &str, v: String| values.insert(k.to_owned(), v);
+    put("telemetry_every_steps", every.to_string());
+    put("telemetry_received", outcome.telemetry.to_string());
+    put("telemetry_dropped_by_device", outcome.stop.map_or(0, |s| s.telemetry_dropped).to_string());
+    put("frames_received", link.received.to_string());
+    put("frames_lost", link.lost.to_string());
+    put("frames_reordered", link.reordered.to_string());
+    put("frames_invalid", link.invalid.to_string());
+    put("frames_foreign", link.foreign.to_string());
+    values
+}
+
 /// Runs the scenario the arguments describe.
 ///
 /// # Errors
@@ -154,6 +221,8 @@ fn live_view(
 pub fn run(args: &RunArgs) -> Result<(), Failure> {
     let scenario = args.scenario().map_err(|e| Failure::BadInput(e.to_string()))?;
     let resolved = scenario.resolve().map_err(|e| Failure::BadInput(e.to_string()))?;
+    let wire = wire(args, &resolved)?;
+    let timeout_ms = args.link_timeout_ms.unwrap_or_else(|| remote::default_timeout_ms(&resolved));
     let signals = Signals::register()?;
     // the live view first: a taken address must not leave an empty recording behind
     let (mut live, tuning) = match live_view(args, &resolved, &signals)? {
@@ -166,17 +235,50 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
         // in real time the control loop must never wait for the writer: drop and count instead
         let options =
             RecordingOptions { drop_when_full: resolved.scenario.realtime, ..RecordingOptions::default() };
-        let sink = McapSink::create(&args.out, run_info(&resolved), options)
-            .map_err(|e| Failure::BadInput(e.to_string()))?;
+        let mut info = run_info(&resolved);
+        if let Some(peer) = &args.ve_at {
+            info.parameters.insert("link.ve_at".into(), peer.to_string());
+        }
+        if let Some(BackendChoice::Remote(peer)) = &args.backend {
+            info.parameters.insert("link.device_at".into(), peer.to_string());
+            info.parameters.insert("link.telemetry_every_steps".into(), args.telemetry_every.to_string());
+        }
+        if !matches!(wire, Wire::None) {
+            info.parameters.insert("link.timeout_ms".into(), timeout_ms.to_string());
+        }
+        let sink =
+            McapSink::create(&args.out, info, options).map_err(|e| Failure::BadInput(e.to_string()))?;
         Some(sink)
     };
     let mut recording = sink;
-    let result = run_tuned(&resolved, (&mut recording, &mut live), &signals.stop, tuning);
+    let sinks = (&mut recording, &mut live);
+    let mut device_outcome = None;
+    let result = match wire {
+        Wire::None => run_tuned(&resolved, sinks, &signals.stop, tuning).map(|(_, summary)| summary),
+        Wire::VeAt(transport) => {
+            remote::run_against_remote_ve(&resolved, transport, timeout_ms, sinks, &signals.stop)
+        }
+        Wire::Device(transport) => remote::run_on_remote_device(
+            &resolved,
+            transport,
+            timeout_ms,
+            args.telemetry_every,
+            sinks,
+            &signals.stop,
+        )
+        .map(|(summary, outcome)| {
+            device_outcome = outcome;
+            summary
+        }),
+    };
     // a faulted run is summarized too: its figures up to the fault, and the fault
     let (mut summary, fault) = match result {
-        Ok((_, summary)) => (summary, None),
+        Ok(summary) => (summary, None),
         Err(faulted) => (faulted.summary, Some(faulted.error)),
     };
+    if let (Some(sink), Some(outcome)) = (&recording, &device_outcome) {
+        sink.metadata("link", link_metadata(outcome, args.telemetry_every));
+    }
     let live_dropped = match live {
         Some(live) => {
             end_with_verdict(&live, &summary);

@@ -14,6 +14,7 @@
 //! as a stall.
 
 use crate::link::Link;
+use crate::remote::LinkFault;
 use crate::runner::{read, Core, RunError, RunOutcome, StepPort};
 use crate::scheme::{HapticHalf, Port, VeHalf, VeOutput};
 use crate::telemetry::{TelemetrySink, TickSample, TimingSample};
@@ -30,7 +31,7 @@ mod stats;
 pub use clock::MonotonicClock;
 use sched::Elevated;
 pub use sched::{last_allowed_cpu, Grant, Scheduling, SchedulingReport};
-pub use stats::{Durations, Percentiles, TimingStats};
+pub use stats::{Durations, LinkStats, Percentiles, TimingStats};
 
 /// Runs a scheme's halves against a device in real time.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -52,14 +53,71 @@ pub struct RealTimeOutcome {
     pub timing: TimingStats,
 }
 
-type Answer<D> = (D, VeOutput, Instant);
+/// Waits until `deadline`: sleeps until `spin` before it, then spins (sleep errors never
+/// accumulate: deadlines are absolute).
+pub fn wait_until(deadline: Instant, spin: Duration) {
+    let now = Instant::now();
+    if deadline > now + spin {
+        std::thread::sleep(deadline - now - spin);
+    }
+    while Instant::now() < deadline {
+        std::hint::spin_loop();
+    }
+}
 
-/// The haptic side's port: the link model on this thread, the VE on the other.
-struct ThreadPort<'a, Up, Down, L, S> {
+/// Where the haptic loop's messages to the VE half go, and its answers come from: a VE
+/// thread of this process ([`RealTimeRunner::run`]), or a VE half on the other end of a
+/// wire ([`crate::remote::RemoteVe`], through [`RealTimeRunner::run_remote`]). Called from
+/// the control step: neither method may block.
+pub trait VeEndpoint<Up, Down> {
+    /// Offers a message to the VE half at step `tick`; `false` if it could not be queued
+    /// (lost, as on a congested link).
+    fn offer(&mut self, message: Up, tick: u64) -> bool;
+    /// Calls `each` with every answer that has arrived: the message, what the VE computed,
+    /// and the time since the message it answers was offered.
+    fn answers<F: FnMut(Down, VeOutput, Duration)>(&mut self, each: F);
+    /// Checked once per step: an error ends the run (the link failed).
+    ///
+    /// # Errors
+    /// The [`LinkFault`] that ends the run.
+    fn check(&mut self) -> Result<(), LinkFault> {
+        Ok(())
+    }
+    /// The link's figures so far, for a link that has them.
+    fn link_stats(&self) -> Option<LinkStats> {
+        None
+    }
+    /// Tells the VE half the run is over (called once, whatever the outcome).
+    fn close(&mut self) {}
+}
+
+/// A VE half on a thread of this process, over bounded channels.
+struct ThreadEndpoint<Up, Down> {
+    to_ve: Sender<(Up, Instant)>,
+    from_ve: Receiver<(Down, VeOutput, Instant)>,
+    /// Dropped when the loop ends: wakes the VE thread from its emulated cost at once.
+    _running: Sender<()>,
+}
+
+impl<Up, Down> VeEndpoint<Up, Down> for ThreadEndpoint<Up, Down> {
+    fn offer(&mut self, message: Up, _tick: u64) -> bool {
+        !matches!(
+            self.to_ve.try_send((message, Instant::now())),
+            Err(TrySendError::Full(_) | TrySendError::Disconnected(_))
+        )
+    }
+    fn answers<F: FnMut(Down, VeOutput, Duration)>(&mut self, mut each: F) {
+        while let Ok((down, ve, sent)) = self.from_ve.try_recv() {
+            each(down, ve, sent.elapsed());
+        }
+    }
+}
+
+/// The haptic side's port: the link model on this thread, the VE behind an endpoint.
+struct EndpointPort<'a, Up, Down, L, S, E> {
     link: &'a mut L,
     sink: &'a mut S,
-    to_ve: &'a Sender<(Up, Instant)>,
-    from_ve: &'a Receiver<Answer<Down>>,
+    endpoint: &'a mut E,
     watch: &'a mut Watch,
     ve_energy_j: f64,
     tick: u64,
@@ -68,9 +126,15 @@ struct ThreadPort<'a, Up, Down, L, S> {
     latencies: &'a mut Durations,
     stalls: &'a mut u64,
     queue_full: &'a mut u64,
+    _messages: core::marker::PhantomData<(Up, Down)>,
 }
 
-impl<Up, Down, L: Link<Up, Down>, S: TelemetrySink> Port<Up, Down> for ThreadPort<'_, Up, Down, L, S> {
+impl<Up, Down, L, S, E> Port<Up, Down> for EndpointPort<'_, Up, Down, L, S, E>
+where
+    L: Link<Up, Down>,
+    S: TelemetrySink,
+    E: VeEndpoint<Up, Down>,
+{
     fn send(&mut self, message: Up) {
         self.link.send_up(self.tick, message);
     }
@@ -80,22 +144,29 @@ impl<Up, Down, L: Link<Up, Down>, S: TelemetrySink> Port<Up, Down> for ThreadPor
             if std::mem::replace(self.awaiting, true) {
                 *self.stalls += 1;
             }
-            if let Err(TrySendError::Full(_) | TrySendError::Disconnected(_)) =
-                self.to_ve.try_send((message, Instant::now()))
-            {
+            if !self.endpoint.offer(message, self.tick) {
                 *self.queue_full += 1;
             }
         }
-        while let Ok((down, ve, sent)) = self.from_ve.try_recv() {
-            *self.awaiting = false;
-            self.latencies.record(u64::try_from(sent.elapsed().as_nanos()).unwrap_or(u64::MAX));
-            self.watch.answer(self.link, self.sink, &mut self.ve_energy_j, self.tick, self.time_ns, down, ve);
-        }
+        let (link, sink, watch, energy) =
+            (&mut *self.link, &mut *self.sink, &mut *self.watch, &mut self.ve_energy_j);
+        let (awaiting, latencies, tick, time_ns) =
+            (&mut *self.awaiting, &mut *self.latencies, self.tick, self.time_ns);
+        self.endpoint.answers(|down, ve, latency| {
+            *awaiting = false;
+            latencies.record(u64::try_from(latency.as_nanos()).unwrap_or(u64::MAX));
+            watch.answer(link, sink, energy, tick, time_ns, down, ve);
+        });
         self.link.take_down(self.tick)
     }
 }
 
-impl<Up, Down, L: Link<Up, Down>, S: TelemetrySink> StepPort<Up, Down> for ThreadPort<'_, Up, Down, L, S> {
+impl<Up, Down, L, S, E> StepPort<Up, Down> for EndpointPort<'_, Up, Down, L, S, E>
+where
+    L: Link<Up, Down>,
+    S: TelemetrySink,
+    E: VeEndpoint<Up, Down>,
+{
     fn take_ve_energy(&mut self) -> f64 {
         std::mem::take(&mut self.ve_energy_j)
     }
@@ -156,13 +227,7 @@ impl RealTimeRunner {
 
     /// Waits until `deadline`: sleeps until shortly before it, then spins.
     fn wait_until(&self, deadline: Instant) {
-        let now = Instant::now();
-        if deadline > now + self.spin {
-            std::thread::sleep(deadline - now - self.spin);
-        }
-        while Instant::now() < deadline {
-            std::hint::spin_loop();
-        }
+        wait_until(deadline, self.spin);
     }
 
     /// Runs the loop. The VE half runs on its own thread for the duration of the call.
@@ -190,24 +255,13 @@ impl RealTimeRunner {
         L: Link<H::Up, H::Down>,
         S: TelemetrySink,
     {
-        let period_s = self.period_ns as f64 * 1e-9;
-        let (mut lateness, mut period_error, mut latencies) =
-            (Durations::new(), Durations::new(), Durations::new());
-        let mut last_period_error_ns = 0;
-        let (mut stalls, mut queue_full, mut misses, mut max_queue) = (0, 0, 0, 0_u64);
-        let mut core = None;
-        let mut watch = Watch::default();
-        let mut scheduling = SchedulingReport::default();
-        let (to_ve, ve_inbox) = bounded::<(H::Up, Instant)>(4);
-        let (ve_outbox, from_ve) = bounded::<Answer<H::Down>>(4);
-        // dropped when the haptic loop ends: wakes the VE thread from its emulated cost at once
-        let (loop_running, loop_ended) = bounded::<()>(0);
-        let result = std::thread::scope(|scope| {
-            let run = || -> Result<f64, RunError> {
-                let (core, start) =
-                    core.insert(Core::begin(device, haptic, ve, period_s, self.velocity_limit_rad_s)?);
-                let cost = self.ve_cost;
-                let ve = &mut *ve;
+        std::thread::scope(|scope| {
+            let cost = self.ve_cost;
+            let connect = |start_rad: f64| {
+                ve.start(start_rad);
+                let (to_ve, ve_inbox) = bounded::<(H::Up, Instant)>(4);
+                let (ve_outbox, from_ve) = bounded(4);
+                let (running, loop_ended) = bounded::<()>(0);
                 scope.spawn(move || {
                     while let Ok(mut next) = ve_inbox.recv() {
                         // behind? answer the newest; the wave VE rebuilds the ones skipped
@@ -226,69 +280,147 @@ impl RealTimeRunner {
                         }
                     }
                 });
-                // after the VE thread is spawned, so that it does not inherit the policy
-                let elevated = Elevated::new(self.scheduling);
-                scheduling = elevated.report();
-                let origin_ns = clock.now_ns();
-                let mut previous_start: Option<Instant> = None;
-                let mut awaiting = false;
-                for tick in 0..self.ticks {
-                    if stop.load(Ordering::Relaxed) {
-                        break;
-                    }
-                    let time_ns = tick * self.period_ns;
-                    let deadline = clock.instant(origin_ns + time_ns);
-                    self.wait_until(deadline);
-                    let started = Instant::now();
-                    let late = u64::try_from((started - deadline).as_nanos()).unwrap_or(u64::MAX);
-                    misses += u64::from(late >= self.period_ns);
-                    lateness.record(late);
-                    if let Some(p) = previous_start {
-                        let period = i128::try_from((started - p).as_nanos()).unwrap_or(i128::MAX);
-                        last_period_error_ns =
-                            u64::try_from((period - i128::from(self.period_ns)).abs()).unwrap_or(u64::MAX);
-                        period_error.record(last_period_error_ns);
-                    }
-                    previous_start = Some(started);
-                    let angle_rad = if tick == 0 { *start } else { read(device, tick)? };
-                    let mut port = ThreadPort {
-                        link: &mut *link,
-                        sink: &mut *sink,
-                        to_ve: &to_ve,
-                        from_ve: &from_ve,
-                        watch: &mut watch,
-                        ve_energy_j: 0.0,
-                        tick,
-                        time_ns,
-                        awaiting: &mut awaiting,
-                        latencies: &mut latencies,
-                        stalls: &mut stalls,
-                        queue_full: &mut queue_full,
-                    };
-                    core.step(device, haptic, &mut port, tick, time_ns, angle_rad)?;
-                    let queued = sink.queued().unwrap_or(0) as u64;
-                    max_queue = max_queue.max(queued);
-                    sink.timing(&TimingSample {
-                        tick,
-                        time_ns,
-                        lateness_ns: late,
-                        period_error_ns: last_period_error_ns,
-                        sink_queue: queued,
-                    });
-                }
-                self.wait_until(clock.instant(origin_ns + core.ticks_done * self.period_ns));
-                core.measure_final(device)
+                Ok(ThreadEndpoint { to_ve, from_ve, _running: running })
             };
-            let result = run();
-            // ends the VE thread: it sees no more messages, and cannot block on answering
-            drop(to_ve);
-            drop(from_ve);
-            drop(loop_running);
-            // the motor off, and the sink told, before the scope waits for the VE thread: a VE
-            // inside a long update of its own does not keep the motor on
-            Core::finish(core.take().map(|(core, _)| core), device, sink, result, self.ticks, self.period_ns)
-        });
-        let outcome = result?;
+            // the endpoint is dropped, and the motor off, before the scope waits for the VE
+            // thread: a VE inside a long update of its own does not keep the motor on
+            self.run_loop(device, clock, haptic, connect, link, sink, stop)
+        })
+    }
+
+    /// Runs the loop against a VE half behind `endpoint` (in another process: see
+    /// [`crate::remote::RemoteVe`]). `connect` is called with the first measured angle,
+    /// the motor enabled at zero torque, and returns the endpoint ready (for a remote VE:
+    /// the hello answered). The endpoint's [`check`](VeEndpoint::check) ends the run when
+    /// the link fails.
+    ///
+    /// # Errors
+    /// As [`run`](Self::run), and [`RunError::Link`] when the link fails or the hello is
+    /// refused; the motor is disabled in every case.
+    #[allow(clippy::too_many_arguments)]
+    pub fn run_remote<D, H, E, C, L, S>(
+        &self,
+        device: &mut D,
+        clock: &MonotonicClock,
+        haptic: &mut H,
+        connect: C,
+        link: &mut L,
+        sink: &mut S,
+        stop: &AtomicBool,
+    ) -> Result<RealTimeOutcome, RunError>
+    where
+        D: Encoder + Motor + GroundTruth,
+        H: HapticHalf,
+        E: VeEndpoint<H::Up, H::Down>,
+        C: FnOnce(f64) -> Result<E, LinkFault>,
+        L: Link<H::Up, H::Down>,
+        S: TelemetrySink,
+    {
+        self.run_loop(device, clock, haptic, connect, link, sink, stop)
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn run_loop<D, H, E, C, L, S>(
+        &self,
+        device: &mut D,
+        clock: &MonotonicClock,
+        haptic: &mut H,
+        connect: C,
+        link: &mut L,
+        sink: &mut S,
+        stop: &AtomicBool,
+    ) -> Result<RealTimeOutcome, RunError>
+    where
+        D: Encoder + Motor + GroundTruth,
+        H: HapticHalf,
+        E: VeEndpoint<H::Up, H::Down>,
+        C: FnOnce(f64) -> Result<E, LinkFault>,
+        L: Link<H::Up, H::Down>,
+        S: TelemetrySink,
+    {
+        let period_s = self.period_ns as f64 * 1e-9;
+        let (mut lateness, mut period_error, mut latencies) =
+            (Durations::new(), Durations::new(), Durations::new());
+        let mut last_period_error_ns = 0;
+        let (mut stalls, mut queue_full, mut misses, mut max_queue) = (0, 0, 0, 0_u64);
+        let mut core = None;
+        let mut endpoint = None;
+        let mut watch = Watch::default();
+        let mut scheduling = SchedulingReport::default();
+        let run = || -> Result<f64, RunError> {
+            let (core, start) =
+                core.insert(Core::begin(device, haptic, period_s, self.velocity_limit_rad_s)?);
+            let endpoint =
+                endpoint.insert(connect(*start).map_err(|fault| RunError::Link { tick: 0, fault })?);
+            // after the VE thread is spawned, so that it does not inherit the policy
+            let elevated = Elevated::new(self.scheduling);
+            scheduling = elevated.report();
+            let origin_ns = clock.now_ns();
+            let mut previous_start: Option<Instant> = None;
+            let mut awaiting = false;
+            for tick in 0..self.ticks {
+                if stop.load(Ordering::Relaxed) {
+                    break;
+                }
+                let time_ns = tick * self.period_ns;
+                let deadline = clock.instant(origin_ns + time_ns);
+                self.wait_until(deadline);
+                let started = Instant::now();
+                let late = u64::try_from((started - deadline).as_nanos()).unwrap_or(u64::MAX);
+                misses += u64::from(late >= self.period_ns);
+                lateness.record(late);
+                if let Some(p) = previous_start {
+                    let period = i128::try_from((started - p).as_nanos()).unwrap_or(i128::MAX);
+                    last_period_error_ns =
+                        u64::try_from((period - i128::from(self.period_ns)).abs()).unwrap_or(u64::MAX);
+                    period_error.record(last_period_error_ns);
+                }
+                previous_start = Some(started);
+                endpoint.check().map_err(|fault| RunError::Link { tick, fault })?;
+                let angle_rad = if tick == 0 { *start } else { read(device, tick)? };
+                let mut port = EndpointPort {
+                    link: &mut *link,
+                    sink: &mut *sink,
+                    endpoint: &mut *endpoint,
+                    watch: &mut watch,
+                    ve_energy_j: 0.0,
+                    tick,
+                    time_ns,
+                    awaiting: &mut awaiting,
+                    latencies: &mut latencies,
+                    stalls: &mut stalls,
+                    queue_full: &mut queue_full,
+                    _messages: core::marker::PhantomData,
+                };
+                core.step(device, haptic, &mut port, tick, time_ns, angle_rad)?;
+                let queued = sink.queued().unwrap_or(0) as u64;
+                max_queue = max_queue.max(queued);
+                sink.timing(&TimingSample {
+                    tick,
+                    time_ns,
+                    lateness_ns: late,
+                    period_error_ns: last_period_error_ns,
+                    sink_queue: queued,
+                });
+            }
+            self.wait_until(clock.instant(origin_ns + core.ticks_done * self.period_ns));
+            core.measure_final(device)
+        };
+        let result = run();
+        let link_stats = endpoint.as_ref().and_then(VeEndpoint::link_stats);
+        if let Some(endpoint) = &mut endpoint {
+            endpoint.close();
+        }
+        // ends a VE thread: it sees no more messages, and cannot block on answering
+        drop(endpoint);
+        let outcome = Core::finish(
+            core.take().map(|(core, _)| core),
+            device,
+            sink,
+            result,
+            self.ticks,
+            self.period_ns,
+        )?;
         let timing = TimingStats {
             steps: outcome.ticks,
             lateness: lateness.percentiles(),
@@ -299,6 +431,7 @@ impl RealTimeRunner {
             ve_queue_full: queue_full,
             max_sink_queue: max_queue,
             scheduling,
+            link: link_stats,
         };
         Ok(RealTimeOutcome { outcome, timing })
     }

@@ -95,6 +95,31 @@ pub struct TimingStats {
     pub max_sink_queue: u64,
     /// The real-time service the haptic thread asked for and got.
     pub scheduling: SchedulingReport,
+    /// The link to a VE half in another process, if the run had one.
+    pub link: Option<LinkStats>,
+}
+
+/// How a wire to the other half behaved.
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize)]
+pub struct LinkStats {
+    /// From sending an up message to taking the answer that echoes it.
+    pub round_trip: Percentiles,
+    /// Frames sent.
+    pub sent: u64,
+    /// Frames the transport could not send (dropped).
+    pub send_failed: u64,
+    /// Valid frames taken.
+    pub received: u64,
+    /// Frames missing from the peer's sequence (lost on the way, or overtaken).
+    pub lost: u64,
+    /// Frames dropped for arriving after a newer one (reordered, duplicated).
+    pub reordered: u64,
+    /// Answers that arrived after the next message had been sent (late).
+    pub late: u64,
+    /// Frames dropped as garbage (framing, checksum, version, length, malformed).
+    pub invalid: u64,
+    /// Frames dropped for another connection or address.
+    pub foreign: u64,
 }
 
 #[cfg(test)]

@@ -11,6 +11,7 @@ use super::{HapticHalf, HapticOutput, Message, Port, VeHalf, VeOutput};
 use crate::rate::{DownsampleRule, Downsampler, Hold, RateRatio};
 use crate::ve::{Environment, Integration, Step};
 use crate::velocity::{VelocityEstimator, VelocityFilter};
+use haptic_wire::{DownMessage, UpMessage};
 
 /// A sampled handle state sent to the VE.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -22,8 +23,18 @@ pub struct PowerSample {
 }
 
 impl Message for PowerSample {
+    type Wire = UpMessage;
     fn poisoned() -> Self {
         Self { position_rad: f64::NAN, velocity_rad_s: f64::NAN }
+    }
+    fn to_wire(self) -> UpMessage {
+        UpMessage::Power { position_rad: self.position_rad, velocity_rad_s: self.velocity_rad_s }
+    }
+    fn from_wire(wire: UpMessage) -> Option<Self> {
+        match wire {
+            UpMessage::Power { position_rad, velocity_rad_s } => Some(Self { position_rad, velocity_rad_s }),
+            UpMessage::Wave { .. } => None,
+        }
     }
 }
 
@@ -38,8 +49,18 @@ impl From<f64> for ForceSample {
 }
 
 impl Message for ForceSample {
+    type Wire = DownMessage;
     fn poisoned() -> Self {
         Self(f64::NAN)
+    }
+    fn to_wire(self) -> DownMessage {
+        DownMessage::Power { force_nm: self.0 }
+    }
+    fn from_wire(wire: DownMessage) -> Option<Self> {
+        match wire {
+            DownMessage::Power { force_nm } => Some(Self(force_nm)),
+            DownMessage::Wave { .. } => None,
+        }
     }
 }
 

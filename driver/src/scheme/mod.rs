@@ -24,13 +24,20 @@ use crate::ve::{Environment, EnvironmentState, Integration};
 use crate::velocity::VelocityFilter;
 use crate::wave::{Wave, WaveImpedance};
 use haptic_hal::range::{non_negative, OutOfRange};
+use haptic_wire::{DownMessage, UpMessage};
 
 /// A message between the halves, and what a failed one becomes. A lost message is simply not
 /// delivered: what the receiving half does without it is the scheme's rule (for the wave
 /// scheme, see [`wave`]'s notes on loss).
 pub trait Message: Copy {
+    /// Its form on the wire ([`haptic_wire::UpMessage`] or [`haptic_wire::DownMessage`]).
+    type Wire;
     /// The message a failed environment sends: NaN in every number (fault injection).
     fn poisoned() -> Self;
+    /// Its form on the wire.
+    fn to_wire(self) -> Self::Wire;
+    /// The message a wire form carries, if it is one of this scheme's.
+    fn from_wire(wire: Self::Wire) -> Option<Self>;
 }
 
 /// The haptic half's view of the link to the VE half.
@@ -91,7 +98,7 @@ impl VeOutput {
     #[must_use]
     pub fn is_finite(&self) -> bool {
         let state = &self.state;
-        let optional = |x: Option<f64>| x.map_or(true, f64::is_finite);
+        let optional = |x: Option<f64>| x.is_none_or(f64::is_finite);
         [
             self.position_rad,
             self.velocity_rad_s,
@@ -132,9 +139,9 @@ pub struct Tuned {
 /// The half of a scheme that runs every control period T.
 pub trait HapticHalf {
     /// Message to the VE half.
-    type Up: Message;
+    type Up: Message<Wire = UpMessage>;
     /// Message from the VE half.
-    type Down: Message;
+    type Down: Message<Wire = DownMessage>;
     /// Resets to rest at the first measured position.
     fn start(&mut self, position_rad: f64);
     /// One control step at a newly measured position. Allocation-free and non-blocking.
@@ -144,9 +151,9 @@ pub trait HapticHalf {
 /// The half of a scheme that runs once per VE period, on each message from the haptic half.
 pub trait VeHalf {
     /// Message from the haptic half.
-    type Up: Message;
+    type Up: Message<Wire = UpMessage>;
     /// Message to the haptic half.
-    type Down: Message;
+    type Down: Message<Wire = DownMessage>;
     /// Resets to rest at the handle's initial position.
     fn start(&mut self, position_rad: f64);
     /// One VE update.

@@ -32,6 +32,7 @@ use crate::rate::{DownsampleRule, Downsampler, RateRatio, WaveHold};
 use crate::ve::{Environment, Integration, Step};
 use crate::velocity::{VelocityEstimator, VelocityFilter};
 use crate::wave::{Wave, WaveImpedance};
+use haptic_wire::{DownMessage, UpMessage};
 
 /// `v_r` on its way down, with the energy account the haptic side's hold settles against.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -56,14 +57,34 @@ pub struct UpWave {
 }
 
 impl Message for UpWave {
+    type Wire = UpMessage;
     fn poisoned() -> Self {
         Self { u: f64::NAN, seq: 0, sum: f64::NAN, position_rad: f64::NAN }
+    }
+    fn to_wire(self) -> UpMessage {
+        UpMessage::Wave { u: self.u, seq: self.seq, sum: self.sum, position_rad: self.position_rad }
+    }
+    fn from_wire(wire: UpMessage) -> Option<Self> {
+        match wire {
+            UpMessage::Wave { u, seq, sum, position_rad } => Some(Self { u, seq, sum, position_rad }),
+            UpMessage::Power { .. } => None,
+        }
     }
 }
 
 impl Message for DownWave {
+    type Wire = DownMessage;
     fn poisoned() -> Self {
         Self { v: f64::NAN, emitted_before: f64::NAN }
+    }
+    fn to_wire(self) -> DownMessage {
+        DownMessage::Wave { v: self.v, emitted_before: self.emitted_before }
+    }
+    fn from_wire(wire: DownMessage) -> Option<Self> {
+        match wire {
+            DownMessage::Wave { v, emitted_before } => Some(Self { v, emitted_before }),
+            DownMessage::Power { .. } => None,
+        }
     }
 }
 

@@ -1,0 +1,190 @@
+//! `haptic device`: the device side as its own real-time process, standing in for a board:
+//! the haptic half, the simulated handle and the link safety of [`DeviceCore`], waiting for
+//! a host's hello on UDP or a serial line.
+
+use super::run::Signals;
+use super::Failure;
+use crate::args::DeviceArgs;
+use crate::remote::AnyTransport;
+use crate::scenario::Resolved;
+use crate::simulate::sim_builder;
+use haptic_driver::realtime::{wait_until, MonotonicClock};
+use haptic_driver::remote::{DeviceConfig, DeviceCore, RefusalText};
+use haptic_driver::runner::RunError;
+use haptic_driver::scheme::{HapticHalf, SchemeConfig, SchemeVisitor, VeHalf};
+use haptic_hal::Clock;
+use haptic_transport::{SerialTransport, UdpTransport};
+use haptic_wire::{codec, Body, Frame, Hello, Refuse, Session, Stop, StopReason, Transport, MAX_ENCODED};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+
+/// The longest run a device accepts: a day at 1 kHz.
+const MAX_TICKS: u64 = 86_400_000;
+
+/// Waits for hosts and runs what they ask, until a signal (or, with `--once`, one run).
+///
+/// # Errors
+/// [`Failure::BadInput`] for bad parameters or a link that cannot be opened;
+/// [`Failure::Failed`] if the one run of `--once` stopped on a fault.
+pub fn device(args: &DeviceArgs) -> Result<(), Failure> {
+    let scenario = args.scenario().map_err(|e| Failure::BadInput(e.to_string()))?;
+    let resolved = scenario.resolve().map_err(|e| Failure::BadInput(e.to_string()))?;
+    let mut transport = match (&args.udp, &args.serial) {
+        (Some(address), _) => {
+            let udp = UdpTransport::bind(*address)
+                .map_err(|e| Failure::BadInput(format!("cannot bind {address}: {e}")))?;
+            let bound = udp.local_addr().map_err(|e| Failure::Failed(e.to_string()))?;
+            eprintln!("device waiting for a host on udp:{bound}");
+            AnyTransport::Udp(udp)
+        }
+        (None, Some(path)) if path == "pty" => {
+            let (pty, path) = SerialTransport::pty()
+                .map_err(|e| Failure::BadInput(format!("cannot make a pseudo-terminal: {e}")))?;
+            eprintln!("device waiting for a host on serial:{path}");
+            AnyTransport::Serial(pty)
+        }
+        (None, Some(path)) => {
+            let port = SerialTransport::open(path, crate::remote::BAUD)
+                .map_err(|e| Failure::BadInput(format!("cannot open serial port {path}: {e}")))?;
+            eprintln!("device waiting for a host on serial:{path}");
+            AnyTransport::Serial(port)
+        }
+        (None, None) => return Err(Failure::BadInput("give --udp ADDR or --serial PATH".into())),
+    };
+    let signals = Signals::register()?;
+    let config = DeviceConfig { period_ns: resolved.scheme.period_ns, max_ticks: MAX_TICKS };
+    let mut conn = crate::remote::nonce();
+    while let Some(hello) = wait_for_hello(&mut transport, &config, &signals.stop) {
+        conn = conn.wrapping_add(1).max(1);
+        let mut scheme = config.check(&hello).unwrap_or(resolved.scheme);
+        // the haptic side's own options (downsampling, velocity estimator) are the device's
+        (scheme.downsample, scheme.velocity, scheme.integration) =
+            (resolved.scheme.downsample, resolved.scheme.velocity, resolved.scheme.integration);
+        let visitor =
+            RunOnce { transport: &mut transport, hello, conn, resolved: &resolved, stop: &signals.stop };
+        let (stop, motor_enabled) = scheme_build(&scheme, &resolved, visitor);
+        let motor = if motor_enabled { "the motor is STILL ENABLED" } else { "motor disabled" };
+        let said = match stop.reason {
+            StopReason::Finished => "finished".to_owned(),
+            StopReason::Interrupted => "stopped by the host".to_owned(),
+            reason => haptic_driver::remote::run_error(reason, hello.timeout_ms)
+                .map_or_else(|| format!("{reason:?}"), |e| e.to_string()),
+        };
+        eprintln!("device run {conn}: {} steps, {said}; {motor}", stop.ticks);
+        if args.once {
+            return match stop.reason {
+                StopReason::Finished | StopReason::Interrupted => Ok(()),
+                _ => Err(Failure::Failed(format!("device run {conn}: {said}; {motor}"))),
+            };
+        }
+    }
+    signals.exit_code().map_or(Ok(()), |code| Err(Failure::Interrupted(code)))
+}
+
+/// Builds the halves of `scheme` around the scenario's environment (the VE half unused).
+fn scheme_build(scheme: &SchemeConfig, resolved: &Resolved, visitor: RunOnce<'_>) -> (Stop, bool) {
+    scheme.build(resolved.environment.clone(), visitor)
+}
+
+/// The next hello the device accepts, refusing the others with the reason.
+fn wait_for_hello(transport: &mut AnyTransport, config: &DeviceConfig, stop: &AtomicBool) -> Option<Hello> {
+    while !stop.load(Ordering::Relaxed) {
+        let mut hello = None;
+        transport_poll_from(transport, |result| match result {
+            Ok(Frame { conn: 0, body: Body::Hello(h), .. }) => hello = Some(h),
+            Err(haptic_wire::FrameError::Version(_)) => {}
+            _ => {}
+        });
+        if let Some(hello) = hello {
+            match config.check(&hello) {
+                Ok(_) => return Some(hello),
+                Err(reason) => {
+                    eprintln!("refused a hello: {}", RefusalText(reason));
+                    send_outside(transport, Body::Refuse(Refuse { nonce: hello.nonce, reason }));
+                }
+            }
+        }
+        transport.wait(50_000_000);
+    }
+    None
+}
+
+/// Polls the transport, locking a UDP socket to the sender of the hello it takes.
+fn transport_poll_from<F: FnMut(Result<Frame, haptic_wire::FrameError>)>(
+    transport: &mut AnyTransport,
+    mut each: F,
+) {
+    match transport {
+        AnyTransport::Udp(udp) => {
+            udp.lock(None);
+            let mut sender = None;
+            udp.poll_from(|from, result| {
+                if matches!(result, Ok(Frame { body: Body::Hello(_), .. })) {
+                    sender = Some(from);
+                }
+                each(result);
+            });
+            udp.lock(sender);
+        }
+        AnyTransport::Serial(serial) => serial.poll(each),
+    }
+}
+
+/// Sends `body` outside any connection.
+fn send_outside(transport: &mut AnyTransport, body: Body) {
+    let frame = Session::new(0).frame(body);
+    let mut out = [0; MAX_ENCODED];
+    if let Ok(len) = codec::encode(&frame, &mut out) {
+        transport.send(&out[..len]);
+    }
+}
+
+/// One run for the host that said `hello`.
+struct RunOnce<'a> {
+    transport: &'a mut AnyTransport,
+    hello: Hello,
+    conn: u32,
+    resolved: &'a Resolved,
+    stop: &'a AtomicBool,
+}
+
+impl SchemeVisitor for RunOnce<'_> {
+    /// The stop the device sent, and whether the motor was still enabled after it.
+    type Output = (Stop, bool);
+
+    fn visit<H, V>(self, haptic: H, ve: V) -> Self::Output
+    where
+        H: HapticHalf + Send,
+        H::Up: Send,
+        H::Down: Send,
+        V: VeHalf<Up = H::Up, Down = H::Down> + Send,
+    {
+        let (builder, _) = sim_builder(self.resolved, ve.period_s());
+        let clock = MonotonicClock::new();
+        let mut handle = builder.build(clock);
+        let mut core = DeviceCore::new(haptic, self.hello, self.conn);
+        let transport = self.transport;
+        let period_ns = self.hello.period_ns;
+        // the last stretch before each deadline is spun, as in the real-time runner
+        let spin = Duration::from_micros(200).min(Duration::from_nanos(period_ns / 2));
+        let result = (|| -> Result<(), RunError> {
+            core.begin(&mut handle, transport, clock.now_ns())?;
+            let origin_ns = clock.now_ns();
+            for tick in 0.. {
+                if self.stop.load(Ordering::Relaxed) {
+                    return Ok(());
+                }
+                let deadline = clock.instant(origin_ns + tick * period_ns);
+                wait_until(deadline, spin);
+                let late = u64::try_from(Instant::now().saturating_duration_since(deadline).as_nanos())
+                    .unwrap_or(u64::MAX);
+                if !core.step(&mut handle, transport, clock.now_ns(), late)? {
+                    return Ok(());
+                }
+            }
+            Ok(())
+        })();
+        let stop = core.end(&mut handle, transport, result);
+        (stop, handle.is_enabled())
+    }
+}

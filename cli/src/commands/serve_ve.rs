@@ -1,0 +1,158 @@
+//! `haptic serve-ve`: the VE half for one haptic side at a time, over UDP.
+
+use super::run::Signals;
+use super::Failure;
+use crate::args::ServeVeArgs;
+use crate::scenario::Resolved;
+use crate::simulate::sim_builder;
+use haptic_driver::faults::PoisonedVe;
+use haptic_driver::remote::{check_hello, ServiceEnd, VeService};
+use haptic_driver::scheme::{HapticHalf, SchemeVisitor, VeHalf};
+use haptic_driver::ve::Environment as _;
+use haptic_transport::UdpTransport;
+use haptic_wire::{codec, Body, Frame, Hello, Refusal, Refuse, Session, Transport as _, MAX_ENCODED};
+use std::net::SocketAddr;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+/// Serves the VE the arguments describe until a signal (or, with `--once`, one connection).
+///
+/// # Errors
+/// [`Failure::BadInput`] for bad parameters or an address that cannot be bound;
+/// [`Failure::Failed`] if the one connection of `--once` ended without the haptic side's stop.
+pub fn serve_ve(args: &ServeVeArgs) -> Result<(), Failure> {
+    let scenario = args.scenario().map_err(|e| Failure::BadInput(e.to_string()))?;
+    let resolved = scenario.resolve().map_err(|e| Failure::BadInput(e.to_string()))?;
+    let mut socket = UdpTransport::bind(args.udp)
+        .map_err(|e| Failure::BadInput(format!("cannot bind {}: {e}", args.udp)))?;
+    let signals = Signals::register()?;
+    let address = socket.local_addr().map_err(|e| Failure::Failed(e.to_string()))?;
+    eprintln!(
+        "serving the {} VE ({} scheme, T = {} s, n = {}, b = {}) on udp:{address}",
+        resolved.environment.name(),
+        resolved.scheme.kind.name(),
+        resolved.scheme.period_s(),
+        resolved.scheme.effective_n(),
+        resolved.scheme.b.b(),
+    );
+    let mut conn = crate::remote::nonce();
+    while !signals.stop.load(Ordering::Relaxed) {
+        let Some((peer, hello)) = wait_for_hello(&mut socket, &resolved, &signals.stop) else { break };
+        conn = conn.wrapping_add(1).max(1);
+        socket.lock(Some(peer));
+        let visitor = Serve { socket: &mut socket, hello, conn, resolved: &resolved, stop: &signals.stop };
+        let (end, updates) = resolved.scheme.build(resolved.environment.clone(), visitor);
+        socket.lock(None);
+        let said = match end {
+            Some(ServiceEnd::Stopped) => "the haptic side stopped",
+            Some(ServiceEnd::Timeout) => "the haptic side fell silent (timeout)",
+            None => "this server was stopped",
+        };
+        eprintln!("connection {conn} from {peer}: {updates} VE updates; {said}");
+        if args.once {
+            return match (end, signals.exit_code()) {
+                (Some(ServiceEnd::Stopped), _) => Ok(()),
+                (None, Some(code)) => Err(Failure::Interrupted(code)),
+                _ => Err(Failure::Failed(format!("connection {conn} from {peer}: {said}"))),
+            };
+        }
+    }
+    signals.exit_code().map_or(Ok(()), |code| Err(Failure::Interrupted(code)))
+}
+
+/// Sends `body` to `to` outside any connection.
+fn answer(socket: &mut UdpTransport, to: SocketAddr, body: Body) {
+    let frame = Session::new(0).frame(body);
+    let mut out = [0; MAX_ENCODED];
+    if let Ok(len) = codec::encode(&frame, &mut out) {
+        socket.send_to(to, &out[..len]);
+    }
+}
+
+/// The next hello this VE accepts, refusing the others (another version, another scheme)
+/// with the reason; `None` when stopped.
+fn wait_for_hello(
+    socket: &mut UdpTransport,
+    resolved: &Resolved,
+    stop: &AtomicBool,
+) -> Option<(SocketAddr, Hello)> {
+    while !stop.load(Ordering::Relaxed) {
+        let mut accepted = None;
+        let mut refusals = Vec::new();
+        socket.poll_from(|from, result| match result {
+            Ok(Frame { conn: 0, body: Body::Hello(hello), .. }) if accepted.is_none() => {
+                match check_hello(&hello, &resolved.scheme) {
+                    Ok(()) => accepted = Some((from, hello)),
+                    Err(reason) => refusals.push((from, hello.nonce, reason)),
+                }
+            }
+            Err(haptic_wire::FrameError::Version(_)) => {
+                refusals.push((from, 0, Refusal::Version { ours: haptic_wire::VERSION }));
+            }
+            _ => {}
+        });
+        for (to, nonce, reason) in refusals {
+            eprintln!("refused a hello from {to}: {}", haptic_driver::remote::RefusalText(reason));
+            answer(socket, to, Body::Refuse(Refuse { nonce, reason }));
+        }
+        if accepted.is_some() {
+            return accepted;
+        }
+        socket.wait(50_000_000);
+    }
+    None
+}
+
+/// Serves one connection with the VE half the scheme builds.
+struct Serve<'a> {
+    socket: &'a mut UdpTransport,
+    hello: Hello,
+    conn: u32,
+    resolved: &'a Resolved,
+    stop: &'a AtomicBool,
+}
+
+impl SchemeVisitor for Serve<'_> {
+    /// How the connection ended (`None`: stopped by a signal), and the VE updates served.
+    type Output = (Option<ServiceEnd>, u64);
+
+    fn visit<H, V>(self, _haptic: H, ve: V) -> Self::Output
+    where
+        H: HapticHalf + Send,
+        H::Up: Send,
+        H::Down: Send,
+        V: VeHalf<Up = H::Up, Down = H::Down> + Send,
+    {
+        let (_, poison_from_update) = sim_builder(self.resolved, ve.period_s());
+        let socket = self.socket;
+        let peer = socket.peer();
+        let mut service =
+            VeService::accept(PoisonedVe::new(ve, poison_from_update), &self.hello, self.conn, socket);
+        let (mut frames, mut busy) = (Vec::new(), Vec::new());
+        loop {
+            if self.stop.load(Ordering::Relaxed) {
+                service.leave(socket);
+                return (None, service.updates());
+            }
+            socket.poll_from(|from, result| match result {
+                Ok(frame) if Some(from) == peer => frames.push(frame),
+                Ok(Frame { conn: 0, body: Body::Hello(hello), .. }) => busy.push((from, hello.nonce)),
+                _ => {}
+            });
+            for (to, nonce) in busy.drain(..) {
+                answer(socket, to, Body::Refuse(Refuse { nonce, reason: Refusal::Busy }));
+            }
+            let quiet = frames.is_empty();
+            for frame in frames.drain(..) {
+                if let Some(end) = service.handle(socket, frame) {
+                    return (Some(end), service.updates());
+                }
+            }
+            if quiet {
+                if let Some(end) = service.idle(socket) {
+                    return (Some(end), service.updates());
+                }
+                socket.wait(5_000_000);
+            }
+        }
+    }
+}

@@ -1,0 +1,294 @@
+//! The halves in other processes: a run whose VE answers over a wire (`run --ve-at`), and a
+//! run on a device at the other end of one (`run --backend udp:|serial:`).
+
+use crate::scenario::Resolved;
+use crate::simulate::{realtime_runner, sim_builder, summarize, Faulted};
+use haptic_driver::faults::PoisonedVe;
+use haptic_driver::link::IdealLink;
+use haptic_driver::realtime::MonotonicClock;
+use haptic_driver::remote::{DeviceHost, RemoteVe};
+use haptic_driver::runner::RunError;
+use haptic_driver::scheme::{HapticHalf, SchemeVisitor, VeHalf};
+use haptic_driver::summary::{RunSummary, SummarySink};
+use haptic_driver::telemetry::TelemetrySink;
+use haptic_transport::{SerialTransport, UdpTransport};
+use haptic_wire::{Hello, Transport};
+use std::sync::atomic::AtomicBool;
+use std::time::{Duration, Instant};
+
+/// Where the other half is: `udp:ADDR` or `serial:PATH`.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum Peer {
+    /// A UDP socket address.
+    Udp(std::net::SocketAddr),
+    /// A serial port's path.
+    Serial(String),
+}
+
+impl std::str::FromStr for Peer {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s.split_once(':') {
+            Some(("udp", address)) => address
+                .parse()
+                .map(Self::Udp)
+                .map_err(|_| format!("`{address}` is not a socket address (IP:PORT)")),
+            Some(("serial", path)) if !path.is_empty() => Ok(Self::Serial(path.to_owned())),
+            _ => Err(format!("`{s}` is not udp:IP:PORT or serial:PATH")),
+        }
+    }
+}
+
+impl std::fmt::Display for Peer {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::Udp(address) => write!(f, "udp:{address}"),
+            Self::Serial(path) => write!(f, "serial:{path}"),
+        }
+    }
+}
+
+/// Either transport, chosen at run time (the control step still dispatches statically
+/// within each arm).
+#[derive(Debug)]
+pub enum AnyTransport {
+    /// UDP.
+    Udp(UdpTransport),
+    /// A serial line.
+    Serial(SerialTransport),
+}
+
+/// The serial lines' bit rate (a pseudo-terminal ignores it).
+pub const BAUD: u32 = 921_600;
+
+impl AnyTransport {
+    /// A transport to `peer`.
+    ///
+    /// # Errors
+    /// One line saying why it cannot be opened.
+    pub fn open(peer: &Peer) -> Result<Self, String> {
+        match peer {
+            Peer::Udp(address) => UdpTransport::connect(*address)
+                .map(Self::Udp)
+                .map_err(|e| format!("cannot open a UDP socket to {address}: {e}")),
+            Peer::Serial(path) => SerialTransport::open(path, BAUD)
+                .map(Self::Serial)
+                .map_err(|e| format!("cannot open serial port {path}: {e}")),
+        }
+    }
+}
+
+impl Transport for AnyTransport {
+    fn send(&mut self, frame: &[u8]) -> bool {
+        match self {
+            Self::Udp(t) => t.send(frame),
+            Self::Serial(t) => t.send(frame),
+        }
+    }
+    fn poll<F: FnMut(Result<haptic_wire::Frame, haptic_wire::FrameError>)>(&mut self, each: F) {
+        match self {
+            Self::Udp(t) => t.poll(each),
+            Self::Serial(t) => t.poll(each),
+        }
+    }
+    fn wait(&mut self, timeout_ns: u64) {
+        match self {
+            Self::Udp(t) => t.wait(timeout_ns),
+            Self::Serial(t) => t.wait(timeout_ns),
+        }
+    }
+}
+
+/// How long a hello is repeated before the run gives up.
+pub const HELLO_WAIT: Duration = Duration::from_secs(3);
+
+/// The link timeout a run uses unless told: four VE periods, and at least 100 ms (a
+/// loaded machine's scheduling hiccups are tens of ms).
+#[must_use]
+pub fn default_timeout_ms(resolved: &Resolved) -> u32 {
+    let ve_period_ms = resolved.scheme.period_s() * 1e3 * f64::from(resolved.scheme.effective_n());
+    (4.0 * ve_period_ms).clamp(100.0, 60_000.0).round() as u32
+}
+
+/// A fresh hello nonce (distinct across processes and runs).
+#[must_use]
+pub fn nonce() -> u32 {
+    let t =
+        std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.subsec_nanos());
+    (t ^ std::process::id().rotate_left(16)).max(1)
+}
+
+/// The hello a run of `resolved` sends, the link silent for `timeout_ms` at most.
+#[must_use]
+pub fn hello(
+    resolved: &Resolved,
+    position_rad: Option<f64>,
+    ticks: u64,
+    timeout_ms: u32,
+    telemetry_every: u32,
+) -> Hello {
+    let scheme = &resolved.scheme;
+    Hello {
+        nonce: nonce(),
+        scheme: scheme.kind.into(),
+        period_ns: scheme.period_ns,
+        n: scheme.effective_n(),
+        b: scheme.b.b(),
+        damping_nms_per_rad: scheme.damping_nms_per_rad,
+        position_rad,
+        ticks,
+        timeout_ms,
+        telemetry_every,
+        velocity_limit_rad_s: resolved.scenario.watchdog_rad_s.unwrap_or(f64::INFINITY),
+    }
+}
+
+/// Runs the haptic half on the simulated handle in real time against the VE at `peer`.
+struct AgainstRemoteVe<'a, S> {
+    resolved: &'a Resolved,
+    sink: S,
+    stop: &'a AtomicBool,
+    transport: AnyTransport,
+    timeout_ms: u32,
+}
+
+impl<S: TelemetrySink> SchemeVisitor for AgainstRemoteVe<'_, S> {
+    /// The outcome, and whether the handle's motor was enabled at the end.
+    type Output = (Result<haptic_driver::realtime::RealTimeOutcome, RunError>, Option<bool>);
+
+    fn visit<H, V>(mut self, mut haptic: H, ve: V) -> Self::Output
+    where
+        H: HapticHalf + Send,
+        H::Up: Send,
+        H::Down: Send,
+        V: VeHalf<Up = H::Up, Down = H::Down> + Send,
+    {
+        let r = self.resolved;
+        let (builder, _) = sim_builder(r, ve.period_s());
+        let clock = MonotonicClock::new();
+        let mut handle = builder.build(clock);
+        let runner = realtime_runner(r, crate::simulate::runner(r).ticks());
+        let transport = self.transport;
+        let hello = hello(r, None, 0, self.timeout_ms, 0);
+        let connect = |start_rad: f64| {
+            RemoteVe::<_, H::Up, H::Down>::connect(
+                transport,
+                Hello { position_rad: Some(start_rad), ..hello },
+                HELLO_WAIT,
+            )
+        };
+        let result = runner.run_remote(
+            &mut handle,
+            &clock,
+            &mut haptic,
+            connect,
+            &mut IdealLink::default(),
+            &mut self.sink,
+            self.stop,
+        );
+        (result, Some(handle.is_enabled()))
+    }
+}
+
+/// The summary of a run whose figures `summary` gathered.
+fn figures(summary: &mut SummarySink, resolved: &Resolved, started: Instant) -> RunSummary {
+    let mut figures = summarize(summary, &resolved.scenario);
+    figures.wall_seconds = started.elapsed().as_secs_f64();
+    figures
+}
+
+/// `run --ve-at PEER`: the haptic half here (simulated handle, real time), the VE at `peer`.
+///
+/// # Errors
+/// [`Faulted`] if the run faulted or the link failed (the motor disabled first).
+pub fn run_against_remote_ve<S: TelemetrySink>(
+    resolved: &Resolved,
+    transport: AnyTransport,
+    timeout_ms: u32,
+    sink: S,
+    stop: &AtomicBool,
+) -> Result<RunSummary, Box<Faulted>> {
+    let ticks = crate::simulate::runner(resolved).ticks();
+    let mut summary = SummarySink::new(&resolved.scheme, &resolved.environment, ticks);
+    let started = Instant::now();
+    let visitor = AgainstRemoteVe { resolved, sink: (&mut summary, sink), stop, transport, timeout_ms };
+    let (result, motor_enabled) = resolved.scheme.build(resolved.environment.clone(), visitor);
+    let mut figures = figures(&mut summary, resolved, started);
+    figures.motor_enabled_at_end = motor_enabled;
+    match result {
+        Ok(outcome) => {
+            figures.timing = Some(outcome.timing);
+            Ok(figures)
+        }
+        Err(error) => Err(Box::new(Faulted { error, summary: figures })),
+    }
+}
+
+/// Runs the VE half here for the device at the other end of the transport.
+struct ForRemoteDevice<'a, S> {
+    resolved: &'a Resolved,
+    sink: S,
+    stop: &'a AtomicBool,
+    transport: AnyTransport,
+    hello: Hello,
+}
+
+impl<S: TelemetrySink> SchemeVisitor for ForRemoteDevice<'_, S> {
+    type Output = Result<haptic_driver::remote::HostOutcome, RunError>;
+
+    fn visit<H, V>(mut self, _haptic: H, ve: V) -> Self::Output
+    where
+        H: HapticHalf + Send,
+        H::Up: Send,
+        H::Down: Send,
+        V: VeHalf<Up = H::Up, Down = H::Down> + Send,
+    {
+        let (_, poison_from_update) = sim_builder(self.resolved, ve.period_s());
+        let mut ve = PoisonedVe::new(ve, poison_from_update);
+        DeviceHost { wait: HELLO_WAIT }.run(
+            &mut self.transport,
+            self.hello,
+            &mut ve,
+            &mut self.sink,
+            self.stop,
+        )
+    }
+}
+
+/// `run --backend PEER`: the VE half and the recording here, the haptic half on the device
+/// at `peer`, streaming a telemetry frame every `telemetry_every` steps.
+///
+/// # Errors
+/// [`Faulted`] if the device reported a fault or the link failed.
+pub fn run_on_remote_device<S: TelemetrySink>(
+    resolved: &Resolved,
+    transport: AnyTransport,
+    timeout_ms: u32,
+    telemetry_every: u32,
+    sink: S,
+    stop: &AtomicBool,
+) -> Result<(RunSummary, Option<haptic_driver::remote::HostOutcome>), Box<Faulted>> {
+    let ticks = crate::simulate::runner(resolved).ticks();
+    let mut summary = SummarySink::new(&resolved.scheme, &resolved.environment, ticks);
+    let started = Instant::now();
+    let hello = hello(resolved, None, ticks, timeout_ms, telemetry_every);
+    let visitor = ForRemoteDevice { resolved, sink: (&mut summary, sink), stop, transport, hello };
+    let result = resolved.scheme.build(resolved.environment.clone(), visitor);
+    let mut figures = figures(&mut summary, resolved, started);
+    match result {
+        Ok(outcome) => {
+            // the device disables its motor whenever it ends a run, and said it ended
+            figures.motor_enabled_at_end = Some(false);
+            Ok((figures, Some(outcome)))
+        }
+        Err(error) => {
+            // a device that went silent may not have disabled its motor: unknown
+            let said_so = !matches!(
+                error,
+                RunError::Link { fault: haptic_driver::remote::LinkFault::Timeout { .. }, .. }
+            );
+            figures.motor_enabled_at_end = said_so.then_some(false);
+            Err(Box::new(Faulted { error, summary: figures }))
+        }
+    }
+}

@@ -1,0 +1,157 @@
+//! A VE half answering one haptic side over a wire.
+
+use super::convert::{report, scheme_config};
+use super::scheme_index;
+use crate::scheme::{Message, SchemeConfig, VeHalf};
+use haptic_wire::{
+    Body, Down, Frame, Heartbeat, Hello, Parameter, Refusal, Session, Stop, StopReason, Transport, Welcome,
+};
+use std::time::{Duration, Instant};
+
+/// How a VE service's connection ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ServiceEnd {
+    /// The haptic side said it was done.
+    Stopped,
+    /// Nothing valid arrived from it for the hello's timeout.
+    Timeout,
+}
+
+/// A VE half serving the haptic side that opened connection `conn`.
+#[derive(Debug)]
+pub struct VeService<V> {
+    ve: V,
+    session: Session,
+    welcome: Welcome,
+    timeout: Duration,
+    heard: Instant,
+    last_sent: Instant,
+    updates: u64,
+}
+
+/// Whether `hello` asks for the scheme `ours` runs: the same scheme, T, n and b (and a start
+/// position, a timeout).
+///
+/// # Errors
+/// The [`Refusal`] to answer with.
+pub fn check_hello(hello: &Hello, ours: &SchemeConfig) -> Result<(), Refusal> {
+    let theirs = scheme_config(hello).map_err(|parameter| Refusal::Invalid { parameter })?;
+    let mismatch = |parameter, ours| Err(Refusal::Mismatch { parameter, ours });
+    if theirs.kind != ours.kind {
+        return mismatch(Parameter::Scheme, scheme_index(ours.kind.into()));
+    }
+    if theirs.period_ns != ours.period_ns {
+        return mismatch(Parameter::Period, ours.period_s());
+    }
+    if theirs.effective_n() != ours.effective_n() {
+        return mismatch(Parameter::Ratio, f64::from(ours.effective_n()));
+    }
+    if ours.kind == crate::scheme::SchemeKind::Wave && theirs.b.b() != ours.b.b() {
+        return mismatch(Parameter::Impedance, ours.b.b());
+    }
+    if !hello.position_rad.is_some_and(f64::is_finite) {
+        return Err(Refusal::Invalid { parameter: Parameter::Position });
+    }
+    if hello.timeout_ms == 0 {
+        return Err(Refusal::Invalid { parameter: Parameter::Timeout });
+    }
+    Ok(())
+}
+
+impl<V: VeHalf> VeService<V> {
+    /// Accepts `hello` (checked with [`check_hello`]) as connection `conn`: starts `ve` at
+    /// the hello's position and welcomes the haptic side on `transport`.
+    pub fn accept<T: Transport>(mut ve: V, hello: &Hello, conn: u32, transport: &mut T) -> Self {
+        let position_rad = hello.position_rad.unwrap_or(0.0);
+        ve.start(position_rad);
+        let welcome = Welcome { nonce: hello.nonce, position_rad, counts_per_rev: 0, torque_limit_nm: 0.0 };
+        let mut session = Session::new(conn);
+        session.send(transport, Body::Welcome(welcome));
+        let now = Instant::now();
+        Self {
+            ve,
+            session,
+            welcome,
+            timeout: Duration::from_millis(u64::from(hello.timeout_ms)),
+            heard: now,
+            last_sent: now,
+            updates: 0,
+        }
+    }
+
+    /// VE updates answered so far.
+    #[must_use]
+    pub fn updates(&self) -> u64 {
+        self.updates
+    }
+
+    /// What the connection sent, took and dropped.
+    #[must_use]
+    pub fn counters(&self) -> haptic_wire::Counters {
+        self.session.counters
+    }
+
+    /// Handles a frame from the haptic side: an up message is answered at once; a repeated
+    /// hello gets the welcome again; a stop ends the service.
+    pub fn handle<T: Transport>(&mut self, transport: &mut T, frame: Frame) -> Option<ServiceEnd> {
+        if let Body::Hello(hello) = frame.body {
+            if frame.conn == 0 && hello.nonce == self.welcome.nonce {
+                self.send(transport, Body::Welcome(self.welcome));
+            }
+            return None;
+        }
+        match self.session.accept(frame)? {
+            Body::Up(up) => {
+                self.heard = Instant::now();
+                if let Some(message) = V::Up::from_wire(up.message) {
+                    let (down, out) = self.ve.step(message);
+                    self.updates += 1;
+                    let body = Body::Down(Down {
+                        echo_ns: up.sent_ns,
+                        message: down.to_wire(),
+                        report: report(&out),
+                    });
+                    self.send(transport, body);
+                }
+                None
+            }
+            Body::Stop(_) => Some(ServiceEnd::Stopped),
+            _ => {
+                self.heard = Instant::now();
+                None
+            }
+        }
+    }
+
+    /// Called when nothing arrived for a while: keeps a quiet connection alive, and ends it
+    /// when the haptic side has been silent for the timeout.
+    pub fn idle<T: Transport>(&mut self, transport: &mut T) -> Option<ServiceEnd> {
+        if self.heard.elapsed() > self.timeout {
+            return Some(ServiceEnd::Timeout);
+        }
+        if self.last_sent.elapsed() > self.timeout / 4 {
+            self.send(transport, Body::Heartbeat(Heartbeat { sent_ns: 0, echo_ns: 0 }));
+        }
+        None
+    }
+
+    /// Tells the haptic side this VE is going away (shutting down).
+    pub fn leave<T: Transport>(&mut self, transport: &mut T) {
+        let stop = Stop {
+            reason: StopReason::Leaving,
+            ticks: self.updates,
+            final_angle_rad: None,
+            energy: haptic_wire::Energy::default(),
+            saturated_ticks: 0,
+            telemetry_dropped: 0,
+        };
+        for _ in 0..3 {
+            self.send(transport, Body::Stop(stop));
+        }
+    }
+
+    fn send<T: Transport>(&mut self, transport: &mut T, body: Body) {
+        self.session.send(transport, body);
+        self.last_sent = Instant::now();
+    }
+}

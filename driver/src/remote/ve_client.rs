@@ -1,0 +1,216 @@
+//! The haptic side's endpoint to a VE half in another process.
+
+use super::convert::{report_is_finite, ve_output};
+use super::LinkFault;
+use crate::realtime::{Durations, LinkStats, VeEndpoint};
+use crate::scheme::{Message, VeOutput};
+use haptic_wire::{
+    Body, DownMessage, Frame, Heartbeat, Hello, Session, Stop, StopReason, Transport, UpMessage, Welcome,
+};
+use std::marker::PhantomData;
+use std::time::{Duration, Instant};
+
+/// How often a hello is repeated until it is answered.
+const HELLO_EVERY: Duration = Duration::from_millis(100);
+
+/// Sends `hello` (every 100 ms) until the peer welcomes or refuses it, or `wait` has passed;
+/// on a welcome, `session` joins the connection it names.
+///
+/// # Errors
+/// [`LinkFault::Refused`] or [`LinkFault::NoAnswer`].
+pub(crate) fn handshake<T: Transport>(
+    transport: &mut T,
+    session: &mut Session,
+    hello: Hello,
+    wait: Duration,
+) -> Result<Welcome, LinkFault> {
+    let started = Instant::now();
+    let mut sent: Option<Instant> = None;
+    loop {
+        if sent.is_none_or(|at| at.elapsed() >= HELLO_EVERY) {
+            session.send(transport, Body::Hello(hello));
+            sent = Some(Instant::now());
+        }
+        let mut answer = None;
+        transport.poll(|result| match result {
+            Ok(frame @ Frame { body: Body::Welcome(w), .. })
+                if w.nonce == hello.nonce && answer.is_none() =>
+            {
+                answer = Some(Ok((frame, w)));
+            }
+            Ok(Frame { body: Body::Refuse(r), .. }) if r.nonce == hello.nonce => {
+                answer = Some(Err(LinkFault::Refused(r.reason)));
+            }
+            Ok(_) => session.counters.foreign += 1,
+            Err(haptic_wire::FrameError::Version(_)) => {
+                // a peer of another version answers; it says which in its refusal, if it can
+                session.counters.version += 1;
+            }
+            Err(error) => session.counters.bad(error),
+        });
+        match answer {
+            Some(Ok((frame, welcome))) => {
+                session.join(frame.conn);
+                let _ = session.accept(frame);
+                return Ok(welcome);
+            }
+            Some(Err(fault)) => return Err(fault),
+            None if started.elapsed() >= wait => {
+                return Err(LinkFault::NoAnswer {
+                    waited_ms: u32::try_from(wait.as_millis()).unwrap_or(u32::MAX),
+                })
+            }
+            None => transport.wait(5_000_000),
+        }
+    }
+}
+
+/// A haptic half's VE on the other end of `transport`: up messages go out as frames, the
+/// answers come back with the VE's report of each update. No valid frame for the hello's
+/// timeout ends the run ([`LinkFault::Timeout`]), and so does a stop from the VE.
+#[derive(Debug)]
+pub struct RemoteVe<T, Up, Down> {
+    transport: T,
+    session: Session,
+    timeout: Duration,
+    origin: Instant,
+    heard: Instant,
+    last_sent: Instant,
+    last_up_ns: u64,
+    round_trip: Box<Durations>,
+    late: u64,
+    fault: Option<LinkFault>,
+    _messages: PhantomData<fn(Up) -> Down>,
+}
+
+impl<T: Transport, Up, Down> RemoteVe<T, Up, Down> {
+    /// Opens a connection with `hello` (its position is where the VE starts), waiting at
+    /// most `wait` for the answer.
+    ///
+    /// # Errors
+    /// [`LinkFault::Refused`] (the VE says why) or [`LinkFault::NoAnswer`].
+    pub fn connect(mut transport: T, hello: Hello, wait: Duration) -> Result<Self, LinkFault> {
+        let mut session = Session::new(0);
+        handshake(&mut transport, &mut session, hello, wait)?;
+        let now = Instant::now();
+        Ok(Self {
+            transport,
+            session,
+            timeout: Duration::from_millis(u64::from(hello.timeout_ms)),
+            origin: now,
+            heard: now,
+            last_sent: now,
+            last_up_ns: 0,
+            round_trip: Box::new(Durations::new()),
+            late: 0,
+            fault: None,
+            _messages: PhantomData,
+        })
+    }
+
+    fn now_ns(&self) -> u64 {
+        u64::try_from(self.origin.elapsed().as_nanos()).unwrap_or(u64::MAX)
+    }
+
+    fn send(&mut self, body: Body) {
+        self.session.send(&mut self.transport, body);
+        self.last_sent = Instant::now();
+    }
+}
+
+impl<T, Up, Down> VeEndpoint<Up, Down> for RemoteVe<T, Up, Down>
+where
+    T: Transport,
+    Up: Message<Wire = UpMessage>,
+    Down: Message<Wire = DownMessage>,
+{
+    fn offer(&mut self, message: Up, tick: u64) -> bool {
+        let sent_ns = self.now_ns();
+        self.last_up_ns = sent_ns;
+        let sent = self.session.send(
+            &mut self.transport,
+            Body::Up(haptic_wire::Up { tick, sent_ns, message: message.to_wire() }),
+        );
+        self.last_sent = Instant::now();
+        sent
+    }
+
+    fn answers<F: FnMut(Down, VeOutput, Duration)>(&mut self, mut each: F) {
+        let now_ns = self.now_ns();
+        let (session, fault, round_trip, late, last_up_ns) =
+            (&mut self.session, &mut self.fault, &mut self.round_trip, &mut self.late, self.last_up_ns);
+        let mut heard = false;
+        session.poll(&mut self.transport, |body| {
+            heard = true;
+            match body {
+                Body::Down(down) => {
+                    let Some(message) = Down::from_wire(down.message) else {
+                        *fault = Some(LinkFault::WrongScheme);
+                        return;
+                    };
+                    let trip = now_ns.saturating_sub(down.echo_ns);
+                    round_trip.record(trip);
+                    *late += u64::from(down.echo_ns < last_up_ns);
+                    let mut ve = ve_output(&down.report);
+                    if !report_is_finite(&down) {
+                        ve.force_nm = f64::NAN; // refused by the runner, which stops
+                    }
+                    each(message, ve, Duration::from_nanos(trip));
+                }
+                Body::Stop(_) => *fault = Some(LinkFault::PeerLeft),
+                _ => {}
+            }
+        });
+        if heard {
+            self.heard = Instant::now();
+        }
+    }
+
+    fn check(&mut self) -> Result<(), LinkFault> {
+        if let Some(fault) = self.fault {
+            return Err(fault);
+        }
+        if self.heard.elapsed() > self.timeout {
+            let timeout_ms = u32::try_from(self.timeout.as_millis()).unwrap_or(u32::MAX);
+            return Err(LinkFault::Timeout { timeout_ms });
+        }
+        if self.last_sent.elapsed() > self.timeout / 4 {
+            let sent_ns = self.now_ns();
+            self.send(Body::Heartbeat(Heartbeat { sent_ns, echo_ns: 0 }));
+        }
+        Ok(())
+    }
+
+    fn link_stats(&self) -> Option<LinkStats> {
+        Some(link_stats(&self.session.counters, &self.round_trip, self.late))
+    }
+
+    fn close(&mut self) {
+        let stop = Stop {
+            reason: StopReason::Leaving,
+            ticks: 0,
+            final_angle_rad: None,
+            energy: haptic_wire::Energy::default(),
+            saturated_ticks: 0,
+            telemetry_dropped: 0,
+        };
+        for _ in 0..3 {
+            self.send(Body::Stop(stop));
+        }
+    }
+}
+
+/// A connection's figures.
+pub(crate) fn link_stats(c: &haptic_wire::Counters, round_trip: &Durations, late: u64) -> LinkStats {
+    LinkStats {
+        round_trip: round_trip.percentiles(),
+        sent: c.sent,
+        send_failed: c.send_failed,
+        received: c.received,
+        lost: c.missing,
+        reordered: c.stale,
+        late,
+        invalid: c.invalid(),
+        foreign: c.foreign,
+    }
+}

@@ -1,0 +1,40 @@
+//! The wire protocol between the haptic half of a multirate wave-transform controller and
+//! its VE half, when they run in different processes or on different machines: a VE server
+//! (in any language) for a haptic loop, or a host for a device on the other end of a serial
+//! line or a UDP socket.
+//!
+//! * [`frame`]: what crosses the link: a hello with the parameters both halves must agree
+//!   on (protocol version, scheme, T, n, b), the schemes' up and down messages with the
+//!   sequence numbers and energy accounts their loss rules need, heartbeats, a device's
+//!   telemetry, a stop.
+//! * [`codec`]: postcard, a CRC-32 and COBS framing: one frame per UDP datagram, or
+//!   zero-delimited on a byte stream ([`StreamDecoder`]).
+//! * [`session`]: connection ids and sequence numbers: every frame is validated (length,
+//!   checksum, version, connection, sequence), and a bad one is counted and dropped.
+//!
+//! `no_std`, no allocation: a board's UART receive interrupt can feed a [`StreamDecoder`].
+//! The byte-level specification, enough to write the other end in another language, is
+//! `docs/wire-protocol.md` in the repository.
+//!
+//! ```
+//! use haptic_wire::{codec, Body, Heartbeat, Session, MAX_ENCODED};
+//! let mut session = Session::new(7);
+//! let frame = session.frame(Body::Heartbeat(Heartbeat { sent_ns: 1_000, echo_ns: 0 }));
+//! let mut bytes = [0; MAX_ENCODED];
+//! let len = codec::encode(&frame, &mut bytes).unwrap();
+//! assert_eq!(codec::decode(&mut bytes[..len]), Ok(frame));
+//! ```
+
+#![cfg_attr(not(test), no_std)]
+#![warn(missing_docs)]
+
+pub mod codec;
+pub mod frame;
+pub mod session;
+
+pub use codec::{FrameError, StreamDecoder, MAX_ENCODED, MAX_PAYLOAD};
+pub use frame::*;
+pub use session::{Counters, Session, Transport};
+
+/// The protocol version this crate speaks.
+pub const VERSION: u16 = 1;

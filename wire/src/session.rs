@@ -1,0 +1,202 @@
+//! A connection's bookkeeping: stamping outgoing frames, and validating incoming ones
+//! (connection, sequence) over any [`Transport`], with a count of everything dropped.
+
+use crate::codec::{encode, FrameError, MAX_ENCODED};
+use crate::frame::{Body, Frame};
+
+/// Moves encoded frames; never blocks.
+pub trait Transport {
+    /// Sends one encoded frame; `false` if it could not go now (the link is full or down):
+    /// the frame is dropped, as a lossy link would.
+    fn send(&mut self, frame: &[u8]) -> bool;
+    /// Calls `each` with every frame, or framing error, that has arrived since the last call.
+    fn poll<F: FnMut(Result<Frame, FrameError>)>(&mut self, each: F);
+    /// Blocks until something may have arrived, or `timeout_ns` has passed: for the sides
+    /// that have nothing else to do (a VE server, a host), so that they wait in the kernel
+    /// instead of polling. Never called from a control step. The default returns at once
+    /// (the caller then polls in a loop).
+    fn wait(&mut self, timeout_ns: u64) {
+        let _ = timeout_ns;
+    }
+}
+
+/// What a connection sent, took and dropped.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Counters {
+    /// Frames sent.
+    pub sent: u64,
+    /// Frames the transport could not send (dropped).
+    pub send_failed: u64,
+    /// Valid frames taken.
+    pub received: u64,
+    /// Dropped: longer than a frame can be.
+    pub too_long: u64,
+    /// Dropped: bad COBS framing or too short.
+    pub framing: u64,
+    /// Dropped: checksum mismatch.
+    pub checksum: u64,
+    /// Dropped: another protocol version.
+    pub version: u64,
+    /// Dropped: not a frame of this protocol.
+    pub malformed: u64,
+    /// Dropped: from another connection (an old one, a restarted peer) or address.
+    pub foreign: u64,
+    /// Dropped: not newer than a frame already taken (reordered or duplicated).
+    pub stale: u64,
+    /// Frames missing from the peer's sequence when a newer one arrived (lost, or
+    /// overtaken and then dropped as stale).
+    pub missing: u64,
+}
+
+impl Counters {
+    /// Counts a frame dropped for `error`.
+    pub fn bad(&mut self, error: FrameError) {
+        *match error {
+            FrameError::TooLong => &mut self.too_long,
+            FrameError::Framing => &mut self.framing,
+            FrameError::Checksum => &mut self.checksum,
+            FrameError::Version(_) => &mut self.version,
+            FrameError::Malformed => &mut self.malformed,
+        } += 1;
+    }
+
+    /// Frames dropped as not valid frames of this protocol (garbage).
+    #[must_use]
+    pub fn invalid(&self) -> u64 {
+        self.too_long + self.framing + self.checksum + self.version + self.malformed
+    }
+}
+
+/// One side of a connection: its id, the sequence numbers both ways, the counters.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Session {
+    conn: u32,
+    next_seq: u32,
+    last_seen: Option<u32>,
+    /// What was sent, taken and dropped.
+    pub counters: Counters,
+}
+
+impl Session {
+    /// A session on connection `conn` (0 until a welcome names one).
+    #[must_use]
+    pub fn new(conn: u32) -> Self {
+        Self { conn, ..Self::default() }
+    }
+
+    /// The connection id.
+    #[must_use]
+    pub fn conn(&self) -> u32 {
+        self.conn
+    }
+
+    /// Moves to connection `conn` (a welcome named it): both sequences start afresh.
+    pub fn join(&mut self, conn: u32) {
+        (self.conn, self.next_seq, self.last_seen) = (conn, 0, None);
+    }
+
+    /// `body` stamped as this side's next frame.
+    pub fn frame(&mut self, body: Body) -> Frame {
+        let seq = self.next_seq;
+        self.next_seq = self.next_seq.wrapping_add(1);
+        Frame { version: crate::VERSION, conn: self.conn, seq, body }
+    }
+
+    /// Encodes `body` as the next frame and sends it on `transport`.
+    pub fn send<T: Transport>(&mut self, transport: &mut T, body: Body) -> bool {
+        let frame = self.frame(body);
+        let mut out = [0; MAX_ENCODED];
+        let sent = encode(&frame, &mut out).is_ok_and(|len| transport.send(&out[..len]));
+        if sent {
+            self.counters.sent += 1;
+        } else {
+            self.counters.send_failed += 1;
+        }
+        sent
+    }
+
+    /// The body of `frame` if it belongs to this connection and is newer than every frame
+    /// taken so far; else `None`, counted.
+    pub fn accept(&mut self, frame: Frame) -> Option<Body> {
+        if frame.conn != self.conn {
+            self.counters.foreign += 1;
+            return None;
+        }
+        if let Some(last) = self.last_seen {
+            // newer, modulo wrap-around
+            let ahead = frame.seq.wrapping_sub(last) as i32;
+            if ahead <= 0 {
+                self.counters.stale += 1;
+                return None;
+            }
+            self.counters.missing += u64::from(ahead.unsigned_abs() - 1);
+        } else {
+            self.counters.missing += u64::from(frame.seq);
+        }
+        self.last_seen = Some(frame.seq);
+        self.counters.received += 1;
+        Some(frame.body)
+    }
+
+    /// Polls `transport` and calls `each` with the body of every valid frame of this
+    /// connection; everything else is counted and dropped.
+    pub fn poll<T: Transport, F: FnMut(Body)>(&mut self, transport: &mut T, mut each: F) {
+        transport.poll(|result| match result {
+            Ok(frame) => {
+                if let Some(body) = self.accept(frame) {
+                    each(body);
+                }
+            }
+            Err(error) => self.counters.bad(error),
+        });
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::frame::Heartbeat;
+
+    fn frame(conn: u32, seq: u32) -> Frame {
+        Frame {
+            version: crate::VERSION,
+            conn,
+            seq,
+            body: Body::Heartbeat(Heartbeat { sent_ns: 0, echo_ns: 0 }),
+        }
+    }
+
+    #[test]
+    fn frames_of_another_connection_or_not_newer_are_dropped_and_gaps_counted() {
+        let mut session = Session::new(5);
+        assert!(session.accept(frame(5, 0)).is_some());
+        assert!(session.accept(frame(4, 1)).is_none(), "another connection");
+        assert!(session.accept(frame(5, 3)).is_some());
+        assert!(session.accept(frame(5, 2)).is_none(), "overtaken");
+        assert!(session.accept(frame(5, 3)).is_none(), "duplicate");
+        assert!(session.accept(frame(5, 4)).is_some());
+        let c = session.counters;
+        assert_eq!((c.received, c.foreign, c.stale, c.missing), (3, 1, 2, 2));
+        // a new connection starts the peer's count afresh
+        session.join(9);
+        assert!(session.accept(frame(5, 10)).is_none());
+        assert!(session.accept(frame(9, 0)).is_some());
+        assert_eq!(session.counters.missing, 2);
+    }
+
+    #[test]
+    fn sequence_numbers_wrap_around() {
+        let mut session = Session::new(1);
+        assert!(session.accept(frame(1, u32::MAX)).is_some());
+        assert!(session.accept(frame(1, 0)).is_some());
+        assert!(session.accept(frame(1, u32::MAX)).is_none());
+    }
+
+    #[test]
+    fn outgoing_frames_are_numbered_from_zero_on_the_connection() {
+        let mut session = Session::new(3);
+        let body = Body::Heartbeat(Heartbeat { sent_ns: 1, echo_ns: 2 });
+        let (a, b) = (session.frame(body), session.frame(body));
+        assert_eq!((a.conn, a.seq, b.seq, a.version), (3, 0, 1, crate::VERSION));
+    }
+}
