@@ -18,6 +18,9 @@ use haptic_wire::{codec, Body, Frame, Hello, Refuse, Session, Stop, StopReason, 
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
+/// How long the device keeps its end of the link open after a run.
+const LINGER: Duration = Duration::from_millis(250);
+
 /// The longest run a device accepts: a day at 1 kHz.
 const MAX_TICKS: u64 = 86_400_000;
 
@@ -185,6 +188,12 @@ impl SchemeVisitor for RunOnce<'_> {
             Ok(())
         })();
         let stop = core.end(&mut handle, transport, result);
+        // keeps the line up while the stop drains (a pseudo-terminal closed at once loses it)
+        let until = Instant::now() + LINGER;
+        while Instant::now() < until {
+            transport.poll(|_| {});
+            transport.wait(10_000_000);
+        }
         (stop, handle.is_enabled())
     }
 }
