@@ -15,8 +15,9 @@ fn timing_stats(c: &mut Criterion) {
         b.iter(|| {
             k = k.wrapping_add(1);
             // lateness of tens of µs with an occasional millisecond
-            durations
-                .record(black_box(20_000 + (k * 7_919) % 60_000 + if k.is_multiple_of(997) { 1_000_000 } else { 0 }));
+            durations.record(black_box(
+                20_000 + (k * 7_919) % 60_000 + if k.is_multiple_of(997) { 1_000_000 } else { 0 },
+            ));
         });
     });
     c.bench_function("durations_percentiles", |b| b.iter(|| black_box(&durations).percentiles()));

@@ -48,7 +48,13 @@ impl SerialTransport {
     }
 
     fn over(port: TTYPort, other_end: Option<TTYPort>, path: String) -> Self {
-        Self { port, _other_end: other_end, decoder: Box::new(StreamDecoder::new()), buffer: Box::new([0; 1024]), path }
+        Self {
+            port,
+            _other_end: other_end,
+            decoder: Box::new(StreamDecoder::new()),
+            buffer: Box::new([0; 1024]),
+            path,
+        }
     }
 
     /// The port's path (for a pseudo-terminal: the path of the end a peer opens).

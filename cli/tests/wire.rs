@@ -1,0 +1,302 @@
+//! The halves in separate processes over real transports (loopback UDP and pseudo-terminals
+//! only, each test bounded in time): a VE served by `haptic serve-ve` or by the Python
+//! example, a device run by `haptic device`, peers killed mid-run, hellos refused.
+
+mod common;
+
+use common::{haptic, scratch};
+use std::io::{BufRead, BufReader};
+use std::process::{Child, Command, Stdio};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+
+/// One real-time run at a time: two on two cores disturb each other's timing.
+fn real_time() -> std::sync::MutexGuard<'static, ()> {
+    static REAL_TIME: Mutex<()> = Mutex::new(());
+    REAL_TIME.lock().unwrap_or_else(std::sync::PoisonError::into_inner)
+}
+
+/// A peer process, the address it said it listens on, and what it has printed since.
+struct Peer {
+    child: Child,
+    address: String,
+    said: Arc<Mutex<String>>,
+}
+
+impl Peer {
+    /// Starts `program args` and waits (at most 10 s) for its "… on udp:ADDR" or
+    /// "… on serial:PATH" line.
+    fn start(program: &str, args: &[&str]) -> Self {
+        let mut child = Command::new(program)
+            .args(args)
+            .current_dir(scratch())
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("the peer starts");
+        let said = Arc::new(Mutex::new(String::new()));
+        let (tx, rx) = std::sync::mpsc::channel();
+        let stderr = child.stderr.take().unwrap();
+        let log = Arc::clone(&said);
+        std::thread::spawn(move || {
+            for line in BufReader::new(stderr).lines().map_while(Result::ok) {
+                if let Some((_, at)) = line.split_once(" on ") {
+                    let _ = tx.send(at.split_whitespace().next().unwrap_or_default().to_owned());
+                }
+                log.lock().unwrap().push_str(&(line + "\n"));
+            }
+        });
+        let address = rx.recv_timeout(Duration::from_secs(10)).expect("the peer says where it listens");
+        Self { child, address, said }
+    }
+
+    /// Waits at most `limit` for the peer to exit; its status and what it printed.
+    fn wait(mut self, limit: Duration) -> (Option<i32>, String) {
+        let started = Instant::now();
+        while started.elapsed() < limit {
+            if let Some(status) = self.child.try_wait().unwrap() {
+                std::thread::sleep(Duration::from_millis(50)); // the last lines
+                return (status.code(), self.said.lock().unwrap().clone());
+            }
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        let _ = self.child.kill();
+        (None, self.said.lock().unwrap().clone())
+    }
+}
+
+fn summary(out: &std::process::Output) -> serde_json::Value {
+    assert!(
+        out.status.success(),
+        "{}\n{}",
+        String::from_utf8_lossy(&out.stderr),
+        String::from_utf8_lossy(&out.stdout)
+    );
+    serde_json::from_slice(&out.stdout).expect("one JSON object")
+}
+
+/// Stable, passive (the true device energy never below −1 mJ), felt stiffness near the
+/// in-process run's 36–38 N·m/rad, and the recording's audit matching the run.
+fn assert_stable_and_passive(summary: &serde_json::Value, recording: &std::path::Path) {
+    assert_eq!(summary["verdict"], "stable", "{summary:#}");
+    let minimum = summary["device_energy_true_min_j"].as_f64().unwrap();
+    assert!(minimum > -1e-3, "device energy minimum {minimum} J");
+    let felt = summary["felt_stiffness_nm_per_rad"].as_f64().unwrap();
+    assert!((25.0..50.0).contains(&felt), "felt stiffness {felt}");
+    let inspected = haptic(&["inspect", recording.to_str().unwrap()]);
+    let text = String::from_utf8_lossy(&inspected.stdout);
+    assert!(inspected.status.success() && text.contains("matches the run's report"), "{text}");
+    assert!(text.contains("judged from the recording: stable"), "{text}");
+}
+
+#[test]
+fn a_five_second_run_against_serve_ve_over_udp_is_stable_and_passive() {
+    let _one = real_time();
+    let ve = Peer::start(env!("CARGO_BIN_EXE_haptic"), &["serve-ve", "--udp", "127.0.0.1:0", "--once"]);
+    let out = scratch().join("wire-serve-ve.mcap");
+    let run = haptic(&[
+        "run",
+        "--ve-at",
+        &ve.address,
+        "--duration",
+        "5",
+        "--rt-priority",
+        "0",
+        "--json",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let s = summary(&run);
+    assert_stable_and_passive(&s, &out);
+    let link = &s["timing"]["link"];
+    // 100 up messages, each answered (heartbeats besides, as timing goes)
+    assert!(link["sent"].as_u64().unwrap() >= 100 && link["received"].as_u64().unwrap() >= 100, "{link}");
+    assert_eq!((link["lost"].as_u64(), link["invalid"].as_u64()), (Some(0), Some(0)));
+    assert!(link["round_trip"]["p50_us"].as_f64().unwrap() > 0.0);
+    let (status, said) = ve.wait(Duration::from_secs(5));
+    assert_eq!(status, Some(0), "{said}");
+    assert!(said.contains("100 VE updates; the haptic side stopped"), "{said}");
+}
+
+#[test]
+fn the_python_ve_renders_the_wall_as_well() {
+    let _one = real_time();
+    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/../examples/python_ve.py");
+    let ve = Peer::start("python3", &[script, "--udp", "127.0.0.1:0", "--once"]);
+    let out = scratch().join("wire-python.mcap");
+    let run = haptic(&[
+        "run",
+        "--ve-at",
+        &ve.address,
+        "--duration",
+        "5",
+        "--rt-priority",
+        "0",
+        "--json",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_stable_and_passive(&summary(&run), &out);
+    let (status, said) = ve.wait(Duration::from_secs(5));
+    assert_eq!(status, Some(0), "{said}");
+}
+
+/// A device run over `how` ("udp" or "serial"), recorded, inspected, stable.
+fn device_run(how: &str) {
+    let _one = real_time();
+    let link = if how == "udp" { ["--udp", "127.0.0.1:0"] } else { ["--serial", "pty"] };
+    let device = Peer::start(env!("CARGO_BIN_EXE_haptic"), &["device", link[0], link[1], "--once"]);
+    let out = scratch().join(format!("wire-device-{how}.mcap"));
+    let run = haptic(&[
+        "run",
+        "--backend",
+        &device.address,
+        "--duration",
+        "4",
+        "--json",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let s = summary(&run);
+    assert_stable_and_passive(&s, &out);
+    assert!((s["sim_seconds"].as_f64().unwrap() - 4.0).abs() < 1e-9, "every step recorded: {s:#}");
+    assert_eq!(s["motor_enabled_at_end"], false);
+    let (status, said) = device.wait(Duration::from_secs(5));
+    assert_eq!(status, Some(0), "{said}");
+    assert!(said.contains("4000 steps, finished; motor disabled"), "{said}");
+}
+
+#[test]
+fn a_device_over_udp_is_recorded_inspected_and_stable() {
+    device_run("udp");
+}
+
+#[test]
+fn a_device_over_a_pseudo_terminal_is_recorded_inspected_and_stable() {
+    device_run("serial");
+}
+
+#[test]
+fn a_device_whose_host_vanishes_drops_torque_within_its_timeout() {
+    let _one = real_time();
+    let device = Peer::start(env!("CARGO_BIN_EXE_haptic"), &["device", "--udp", "127.0.0.1:0", "--once"]);
+    let out = scratch().join("wire-host-killed.mcap");
+    let mut host = Command::new(env!("CARGO_BIN_EXE_haptic"))
+        .args(["run", "--backend", &device.address, "--duration", "30", "--link-timeout-ms", "150", "--out"])
+        .arg(&out)
+        .current_dir(scratch())
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(Duration::from_millis(1500));
+    host.kill().unwrap();
+    let killed = Instant::now();
+    let _ = host.wait();
+    let (status, said) = device.wait(Duration::from_secs(5));
+    let took = killed.elapsed();
+    assert_eq!(status, Some(1), "{said}");
+    assert!(
+        said.contains("heard nothing valid from the host for 150 ms") && said.contains("motor disabled"),
+        "{said}"
+    );
+    // the timeout, the 250-ms linger and process exit; far less than the 30-s run
+    assert!(took < Duration::from_secs(2), "the device stopped {took:?} after the host vanished");
+}
+
+#[test]
+fn a_run_whose_ve_vanishes_stops_safely_and_its_recording_stays_valid() {
+    let _one = real_time();
+    let mut ve = Peer::start(env!("CARGO_BIN_EXE_haptic"), &["serve-ve", "--udp", "127.0.0.1:0"]);
+    let out = scratch().join("wire-ve-killed.mcap");
+    let run = Command::new(env!("CARGO_BIN_EXE_haptic"))
+        .args(["run", "--ve-at", &ve.address, "--duration", "30", "--rt-priority", "0", "--out"])
+        .arg(&out)
+        .current_dir(scratch())
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(Duration::from_millis(1500));
+    ve.child.kill().unwrap();
+    let killed = Instant::now();
+    let result = run.wait_with_output().unwrap();
+    assert!(killed.elapsed() < Duration::from_secs(3), "ended {:?} after the VE vanished", killed.elapsed());
+    let stderr = String::from_utf8_lossy(&result.stderr);
+    assert_eq!(result.status.code(), Some(1), "{stderr}");
+    assert_eq!(stderr.lines().count(), 1, "one line: {stderr}");
+    assert!(
+        stderr.contains("link lost: no valid frame from the peer") && stderr.contains("motor disabled"),
+        "{stderr}"
+    );
+    let inspected = haptic(&["inspect", out.to_str().unwrap()]);
+    let text = String::from_utf8_lossy(&inspected.stdout);
+    assert!(inspected.status.success() && text.contains("matches the run's report"), "{text}");
+}
+
+#[test]
+fn a_hello_of_another_scheme_or_version_is_refused_with_one_line() {
+    let _one = real_time();
+    let ve = Peer::start(env!("CARGO_BIN_EXE_haptic"), &["serve-ve", "--udp", "127.0.0.1:0"]);
+    for (flags, says) in [
+        (&["--b", "2"][..], "refused: the peer runs b = 1.5"),
+        (&["--n", "20"][..], "refused: the peer runs n = 50"),
+        (&["--scheme", "conventional"][..], "refused: the peer runs the wave scheme"),
+    ] {
+        let mut args =
+            vec!["run", "--ve-at", &ve.address, "--duration", "1", "--no-record", "--rt-priority", "0"];
+        args.extend_from_slice(flags);
+        let out = haptic(&args);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{flags:?}: {stderr}");
+        assert_eq!(stderr.lines().count(), 1, "{stderr}");
+        assert!(stderr.contains(says), "{flags:?}: {stderr}");
+    }
+    // a hello of protocol version 2, by hand: the refusal names this side's version
+    use haptic_wire::{codec, Body, Frame, Hello, Refusal, Scheme, MAX_ENCODED};
+    let socket = std::net::UdpSocket::bind("127.0.0.1:0").unwrap();
+    socket.set_read_timeout(Some(Duration::from_secs(5))).unwrap();
+    let hello = Hello {
+        nonce: 9,
+        scheme: Scheme::Wave,
+        period_ns: 1_000_000,
+        n: 50,
+        b: 1.5,
+        damping_nms_per_rad: 0.0,
+        position_rad: Some(0.0),
+        ticks: 0,
+        timeout_ms: 200,
+        telemetry_every: 0,
+        velocity_limit_rad_s: f64::INFINITY,
+    };
+    let frame = Frame { version: 2, conn: 0, seq: 0, body: Body::Hello(hello) };
+    let mut bytes = [0; MAX_ENCODED];
+    let len = codec::encode(&frame, &mut bytes).unwrap();
+    socket.send_to(&bytes[..len], ve.address.trim_start_matches("udp:")).unwrap();
+    let mut reply = [0; 2048];
+    let (got, _) = socket.recv_from(&mut reply).expect("a refusal");
+    let refusal = codec::decode(&mut reply[..got]).unwrap();
+    assert!(
+        matches!(refusal.body, Body::Refuse(r) if r.reason == Refusal::Version { ours: haptic_wire::VERSION })
+    );
+    let mut ve = ve;
+    let _ = ve.child.kill();
+}
+
+#[test]
+fn wire_flags_that_cannot_work_are_refused_before_anything_starts() {
+    for (args, says) in [
+        (&["run", "--ve-at", "tcp:1.2.3.4:5"][..], "is not udp:IP:PORT or serial:PATH"),
+        (&["run", "--ve-at", "udp:127.0.0.1:9", "--delay-ms", "5"][..], "a wire has its own delay and loss"),
+        (&["run", "--backend", "serial:/nonexistent/tty"][..], "cannot open serial port /nonexistent/tty"),
+        (&["run", "--backend", "udp:127.0.0.1:9", "--telemetry-every", "0"][..], "telemetry-every = 0"),
+        (&["run", "--backend", "udp:127.0.0.1:9", "--ve-at", "udp:127.0.0.1:9"][..], "only one half"),
+        (&["device", "--serial", "/nonexistent/tty", "--once"][..], "cannot open serial port"),
+    ] {
+        let out = haptic(args);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {stderr}");
+        assert_eq!(stderr.lines().count(), 1, "{stderr}");
+        assert!(stderr.contains(says), "{args:?}: {stderr}");
+    }
+}
