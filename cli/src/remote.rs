@@ -99,6 +99,14 @@ impl Transport for AnyTransport {
     }
 }
 
+/// `body` as an encoded frame outside any connection (a refusal), and its length.
+#[must_use]
+pub fn unconnected(body: haptic_wire::Body) -> Option<([u8; haptic_wire::MAX_ENCODED], usize)> {
+    let frame = haptic_wire::Session::new(0).frame(body);
+    let mut out = [0; haptic_wire::MAX_ENCODED];
+    haptic_wire::codec::encode(&frame, &mut out).ok().map(|len| (out, len))
+}
+
 /// How long a hello is repeated before the run gives up.
 pub const HELLO_WAIT: Duration = Duration::from_secs(3);
 

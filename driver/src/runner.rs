@@ -73,6 +73,10 @@ impl core::fmt::Display for RunError {
             Self::Watchdog { tick, velocity_rad_s } => {
                 write!(f, "velocity watchdog tripped at control step {tick} ({velocity_rad_s:.2} rad/s)")
             }
+            // a hello refused or unanswered happens before the first step
+            Self::Link { fault: fault @ (LinkFault::Refused(_) | LinkFault::NoAnswer { .. }), .. } => {
+                write!(f, "{fault}")
+            }
             Self::Link { tick, fault } => write!(f, "{fault} at control step {tick}"),
         }
     }

@@ -152,6 +152,8 @@ pub enum Parameter {
     Timeout,
     /// Index 7: Velocity watchdog.
     VelocityLimit,
+    /// Index 8: Run length (`ticks`).
+    Duration,
 }
 
 impl Parameter {
@@ -167,6 +169,7 @@ impl Parameter {
             Self::Position => "position",
             Self::Timeout => "timeout",
             Self::VelocityLimit => "watchdog",
+            Self::Duration => "duration",
         }
     }
 }

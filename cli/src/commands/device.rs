@@ -14,7 +14,7 @@ use haptic_driver::runner::RunError;
 use haptic_driver::scheme::{HapticHalf, SchemeConfig, SchemeVisitor, VeHalf};
 use haptic_hal::Clock;
 use haptic_transport::{SerialTransport, UdpTransport};
-use haptic_wire::{codec, Body, Frame, Hello, Refuse, Session, Stop, StopReason, Transport, MAX_ENCODED};
+use haptic_wire::{Body, Frame, Hello, Refuse, Stop, StopReason, Transport};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
@@ -57,15 +57,14 @@ pub fn device(args: &DeviceArgs) -> Result<(), Failure> {
     let signals = Signals::register()?;
     let config = DeviceConfig { period_ns: resolved.scheme.period_ns, max_ticks: MAX_TICKS };
     let mut conn = crate::remote::nonce();
-    while let Some(hello) = wait_for_hello(&mut transport, &config, &signals.stop) {
+    while let Some((hello, mut scheme)) = wait_for_hello(&mut transport, &config, &signals.stop) {
         conn = conn.wrapping_add(1).max(1);
-        let mut scheme = config.check(&hello).unwrap_or(resolved.scheme);
         // the haptic side's own options (downsampling, velocity estimator) are the device's
         (scheme.downsample, scheme.velocity, scheme.integration) =
             (resolved.scheme.downsample, resolved.scheme.velocity, resolved.scheme.integration);
         let visitor =
             RunOnce { transport: &mut transport, hello, conn, resolved: &resolved, stop: &signals.stop };
-        let (stop, motor_enabled) = scheme_build(&scheme, &resolved, visitor);
+        let (stop, motor_enabled) = scheme.build(resolved.environment.clone(), visitor);
         let motor = if motor_enabled { "the motor is STILL ENABLED" } else { "motor disabled" };
         let said = match stop.reason {
             StopReason::Finished => "finished".to_owned(),
@@ -84,23 +83,22 @@ pub fn device(args: &DeviceArgs) -> Result<(), Failure> {
     signals.exit_code().map_or(Ok(()), |code| Err(Failure::Interrupted(code)))
 }
 
-/// Builds the halves of `scheme` around the scenario's environment (the VE half unused).
-fn scheme_build(scheme: &SchemeConfig, resolved: &Resolved, visitor: RunOnce<'_>) -> (Stop, bool) {
-    scheme.build(resolved.environment.clone(), visitor)
-}
-
-/// The next hello the device accepts, refusing the others with the reason.
-fn wait_for_hello(transport: &mut AnyTransport, config: &DeviceConfig, stop: &AtomicBool) -> Option<Hello> {
+/// The next hello the device accepts and the scheme it asks for, refusing the others with
+/// the reason.
+fn wait_for_hello(
+    transport: &mut AnyTransport,
+    config: &DeviceConfig,
+    stop: &AtomicBool,
+) -> Option<(Hello, SchemeConfig)> {
     while !stop.load(Ordering::Relaxed) {
         let mut hello = None;
         transport_poll_from(transport, |result| match result {
             Ok(Frame { conn: 0, body: Body::Hello(h), .. }) => hello = Some(h),
-            Err(haptic_wire::FrameError::Version(_)) => {}
             _ => {}
         });
         if let Some(hello) = hello {
             match config.check(&hello) {
-                Ok(_) => return Some(hello),
+                Ok(scheme) => return Some((hello, scheme)),
                 Err(reason) => {
                     eprintln!("refused a hello: {}", RefusalText(reason));
                     send_outside(transport, Body::Refuse(Refuse { nonce: hello.nonce, reason }));
@@ -135,9 +133,7 @@ fn transport_poll_from<F: FnMut(Result<Frame, haptic_wire::FrameError>)>(
 
 /// Sends `body` outside any connection.
 fn send_outside(transport: &mut AnyTransport, body: Body) {
-    let frame = Session::new(0).frame(body);
-    let mut out = [0; MAX_ENCODED];
-    if let Ok(len) = codec::encode(&frame, &mut out) {
+    if let Some((out, len)) = crate::remote::unconnected(body) {
         transport.send(&out[..len]);
     }
 }

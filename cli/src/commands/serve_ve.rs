@@ -10,7 +10,7 @@ use haptic_driver::remote::{check_hello, ServiceEnd, VeService};
 use haptic_driver::scheme::{HapticHalf, SchemeVisitor, VeHalf};
 use haptic_driver::ve::Environment as _;
 use haptic_transport::UdpTransport;
-use haptic_wire::{codec, Body, Frame, Hello, Refusal, Refuse, Session, Transport as _, MAX_ENCODED};
+use haptic_wire::{Body, Frame, Hello, Refusal, Refuse, Transport as _};
 use std::net::SocketAddr;
 use std::sync::atomic::{AtomicBool, Ordering};
 
@@ -61,9 +61,7 @@ pub fn serve_ve(args: &ServeVeArgs) -> Result<(), Failure> {
 
 /// Sends `body` to `to` outside any connection.
 fn answer(socket: &mut UdpTransport, to: SocketAddr, body: Body) {
-    let frame = Session::new(0).frame(body);
-    let mut out = [0; MAX_ENCODED];
-    if let Ok(len) = codec::encode(&frame, &mut out) {
+    if let Some((out, len)) = crate::remote::unconnected(body) {
         socket.send_to(to, &out[..len]);
     }
 }

@@ -284,7 +284,7 @@ impl RealTimeRunner {
             };
             // the endpoint is dropped, and the motor off, before the scope waits for the VE
             // thread: a VE inside a long update of its own does not keep the motor on
-            self.run_loop(device, clock, haptic, connect, link, sink, stop)
+            self.run_remote(device, clock, haptic, connect, link, sink, stop)
         })
     }
 
@@ -299,28 +299,6 @@ impl RealTimeRunner {
     /// refused; the motor is disabled in every case.
     #[allow(clippy::too_many_arguments)]
     pub fn run_remote<D, H, E, C, L, S>(
-        &self,
-        device: &mut D,
-        clock: &MonotonicClock,
-        haptic: &mut H,
-        connect: C,
-        link: &mut L,
-        sink: &mut S,
-        stop: &AtomicBool,
-    ) -> Result<RealTimeOutcome, RunError>
-    where
-        D: Encoder + Motor + GroundTruth,
-        H: HapticHalf,
-        E: VeEndpoint<H::Up, H::Down>,
-        C: FnOnce(f64) -> Result<E, LinkFault>,
-        L: Link<H::Up, H::Down>,
-        S: TelemetrySink,
-    {
-        self.run_loop(device, clock, haptic, connect, link, sink, stop)
-    }
-
-    #[allow(clippy::too_many_arguments)]
-    fn run_loop<D, H, E, C, L, S>(
         &self,
         device: &mut D,
         clock: &MonotonicClock,

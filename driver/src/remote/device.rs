@@ -40,7 +40,7 @@ impl DeviceConfig {
             });
         }
         if hello.ticks == 0 || hello.ticks > self.max_ticks {
-            return Err(Refusal::Invalid { parameter: Parameter::Period });
+            return Err(Refusal::Invalid { parameter: Parameter::Duration });
         }
         if hello.timeout_ms == 0 {
             return Err(Refusal::Invalid { parameter: Parameter::Timeout });
