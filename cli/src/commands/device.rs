@@ -92,9 +92,10 @@ fn wait_for_hello(
 ) -> Option<(Hello, SchemeConfig)> {
     while !stop.load(Ordering::Relaxed) {
         let mut hello = None;
-        transport_poll_from(transport, |result| match result {
-            Ok(Frame { conn: 0, body: Body::Hello(h), .. }) => hello = Some(h),
-            _ => {}
+        transport_poll_from(transport, |result| {
+            if let Ok(Frame { conn: 0, body: Body::Hello(h), .. }) = result {
+                hello = Some(h);
+            }
         });
         if let Some(hello) = hello {
             match config.check(&hello) {
