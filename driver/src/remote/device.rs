@@ -322,3 +322,211 @@ impl<U: Message<Wire = haptic_wire::UpMessage>, D: Copy, T: Transport> StepPort<
         self.inbox.non_finite_ve
     }
 }
+
+#[cfg(all(test, feature = "std"))]
+mod tests {
+    use super::*;
+    use crate::rate::{DownsampleRule, RateRatio};
+    use crate::scheme::wave::WaveHaptic;
+    use crate::wave::WaveImpedance;
+    use haptic_hal::VirtualClock;
+    use haptic_sim::SimHandle;
+    use haptic_wire::{codec, Down, DownMessage, Report, Scheme, StopReason, StreamDecoder, MAX_ENCODED};
+    use std::collections::VecDeque;
+
+    /// Frames in memory: what the host "sent" waits in `inbox`, what the device sent
+    /// lands in `sent`.
+    #[derive(Default)]
+    struct Memory {
+        inbox: VecDeque<Vec<u8>>,
+        sent: Vec<Frame>,
+    }
+
+    impl Transport for Memory {
+        fn send(&mut self, frame: &[u8]) -> bool {
+            let mut copy = frame.to_vec();
+            self.sent.push(codec::decode(&mut copy).expect("the device sends valid frames"));
+            true
+        }
+        fn poll<F: FnMut(Result<Frame, haptic_wire::FrameError>)>(&mut self, mut each: F) {
+            let mut decoder = StreamDecoder::new();
+            while let Some(bytes) = self.inbox.pop_front() {
+                decoder.feed(&bytes, &mut each);
+            }
+        }
+    }
+
+    impl Memory {
+        /// Queues `body` as the host's frame on connection `conn`, number `seq`.
+        fn host(&mut self, conn: u32, seq: u32, body: Body) {
+            let mut out = [0; MAX_ENCODED];
+            let frame = Frame { version: haptic_wire::VERSION, conn, seq, body };
+            let len = codec::encode(&frame, &mut out).unwrap();
+            self.inbox.push_back(out[..len].to_vec());
+        }
+        fn stops(&self) -> Vec<Stop> {
+            self.sent.iter().filter_map(|f| if let Body::Stop(s) = f.body { Some(s) } else { None }).collect()
+        }
+    }
+
+    const CONN: u32 = 42;
+
+    fn hello() -> Hello {
+        Hello {
+            nonce: 5,
+            scheme: Scheme::Wave,
+            period_ns: 1_000_000,
+            n: 10,
+            b: 1.5,
+            damping_nms_per_rad: 0.0,
+            position_rad: None,
+            ticks: 1_000,
+            timeout_ms: 20,
+            telemetry_every: 1,
+            velocity_limit_rad_s: f64::INFINITY,
+        }
+    }
+
+    fn fresh() -> DeviceCore<WaveHaptic> {
+        let b = WaveImpedance::new(1.5).unwrap();
+        let haptic = WaveHaptic::new(b, 1e-3, RateRatio::new(10).unwrap(), DownsampleRule::Mean);
+        DeviceCore::new(haptic, hello(), CONN)
+    }
+
+    /// Steps until the run ends; the result and the steps run.
+    fn run(
+        core: &mut DeviceCore<WaveHaptic>,
+        link: &mut Memory,
+        every_step: impl Fn(&mut Memory, u64),
+    ) -> Result<(), RunError> {
+        let clock = VirtualClock::new();
+        let mut handle = SimHandle::builder().build(&clock);
+        core.begin(&mut handle, link, 0).unwrap();
+        assert!(handle.is_enabled());
+        let mut result = Ok(());
+        for tick in 0..2_000_u64 {
+            clock.set_ns(tick * 1_000_000);
+            every_step(link, tick);
+            match core.step(&mut handle, link, tick * 1_000_000, 0) {
+                Ok(true) => {}
+                Ok(false) => break,
+                Err(e) => {
+                    result = Err(e);
+                    break;
+                }
+            }
+        }
+        let stop = core.end(&mut handle, link, result);
+        assert_eq!(link.stops(), vec![stop; 3], "the stop goes out three times");
+        assert!(!handle.is_enabled(), "the motor is off whatever ended the run");
+        result
+    }
+
+    fn down(v: f64) -> Body {
+        Body::Down(Down {
+            echo_ns: 0,
+            message: DownMessage::Wave { v, emitted_before: 0.0 },
+            report: Report { work_j: 1e-3, ..Report::default() },
+        })
+    }
+
+    #[test]
+    fn a_silent_host_stops_the_device_just_after_the_timeout() {
+        let (mut core, mut link) = (fresh(), Memory::default());
+        let result = run(&mut core, &mut link, |_, _| {});
+        let fault = LinkFault::DeviceTimeout { timeout_ms: 20 };
+        // heard at 0 ms (the welcome); 20 ms of silence are allowed, the step at 21 ms is not
+        assert_eq!(result, Err(RunError::Link { tick: 21, fault }));
+        assert!(matches!(link.sent[0].body, Body::Welcome(w) if w.nonce == 5));
+        let telemetry = link.sent.iter().filter(|f| matches!(f.body, Body::Telemetry(_))).count();
+        let ups = link.sent.iter().filter(|f| matches!(f.body, Body::Up(_))).count();
+        assert_eq!((telemetry, ups), (21, 2), "a telemetry frame per step, an up per 10");
+        assert_eq!(link.stops()[0].reason, StopReason::LinkTimeout { tick: 21 });
+    }
+
+    #[test]
+    fn a_host_that_answers_keeps_the_run_going_to_its_end() {
+        let (mut core, mut link) = (fresh(), Memory::default());
+        let result = run(&mut core, &mut link, |link, tick| link.host(CONN, tick as u32, down(0.0)));
+        assert_eq!(result, Ok(()));
+        let stop = link.stops()[0];
+        assert_eq!((stop.reason, stop.ticks), (StopReason::Finished, 1_000));
+        // every report's work reached the device's VE energy
+        assert!((stop.energy.ve_j - 1e-3 * 1_000.0).abs() < 1e-9, "{}", stop.energy.ve_j);
+    }
+
+    #[test]
+    fn frames_of_another_connection_do_not_keep_the_device_alive() {
+        let (mut core, mut link) = (fresh(), Memory::default());
+        let result = run(&mut core, &mut link, |link, tick| link.host(CONN + 1, tick as u32, down(0.0)));
+        assert!(matches!(result, Err(RunError::Link { fault: LinkFault::DeviceTimeout { .. }, .. })));
+        assert!(core.counters().foreign >= 20);
+    }
+
+    #[test]
+    fn the_hosts_stop_a_nan_answer_and_another_schemes_answer_each_end_the_run() {
+        let (mut core, mut link) = (fresh(), Memory::default());
+        let result = run(&mut core, &mut link, |link, tick| {
+            link.host(CONN, tick as u32, if tick == 30 { Body::Stop(link_stop()) } else { down(0.0) })
+        });
+        assert_eq!(
+            (result, link.stops()[0].reason, link.stops()[0].ticks),
+            (Ok(()), StopReason::Interrupted, 30)
+        );
+        let (mut core, mut link) = (fresh(), Memory::default());
+        let result = run(&mut core, &mut link, |link, tick| {
+            link.host(CONN, tick as u32, down(if tick == 7 { f64::NAN } else { 0.0 }))
+        });
+        assert_eq!(result, Err(RunError::NonFiniteVe { tick: 7 }));
+        let (mut core, mut link) = (fresh(), Memory::default());
+        let power = Body::Down(Down {
+            echo_ns: 0,
+            message: DownMessage::Power { force_nm: 1.0 },
+            report: Report::default(),
+        });
+        let result = run(&mut core, &mut link, |link, tick| link.host(CONN, tick as u32, power));
+        assert_eq!(result, Err(RunError::Link { tick: 0, fault: LinkFault::WrongScheme }));
+    }
+
+    #[test]
+    fn a_repeated_hello_is_welcomed_again_and_bad_hellos_are_refused() {
+        let (mut core, mut link) = (fresh(), Memory::default());
+        let _ = run(&mut core, &mut link, |link, tick| {
+            if tick == 3 {
+                link.host(0, 0, Body::Hello(hello()));
+            }
+            link.host(CONN, tick as u32, down(0.0));
+        });
+        let welcomes = link.sent.iter().filter(|f| matches!(f.body, Body::Welcome(_))).count();
+        assert_eq!(welcomes, 2);
+        let config = DeviceConfig { period_ns: 1_000_000, max_ticks: 10_000 };
+        assert!(config.check(&hello()).is_ok());
+        let refused = |h: Hello| config.check(&h).err();
+        assert_eq!(
+            refused(Hello { period_ns: 2_000_000, ..hello() }),
+            Some(Refusal::Mismatch { parameter: Parameter::Period, ours: 1e-3 })
+        );
+        for (bad, parameter) in [
+            (Hello { ticks: 0, ..hello() }, Parameter::Duration),
+            (Hello { ticks: 10_001, ..hello() }, Parameter::Duration),
+            (Hello { timeout_ms: 0, ..hello() }, Parameter::Timeout),
+            (Hello { velocity_limit_rad_s: f64::NAN, ..hello() }, Parameter::VelocityLimit),
+            (Hello { velocity_limit_rad_s: 0.0, ..hello() }, Parameter::VelocityLimit),
+            (Hello { b: -1.0, ..hello() }, Parameter::Impedance),
+            (Hello { n: 0, ..hello() }, Parameter::Ratio),
+        ] {
+            assert_eq!(refused(bad), Some(Refusal::Invalid { parameter }), "{bad:?}");
+        }
+    }
+
+    fn link_stop() -> Stop {
+        Stop {
+            reason: StopReason::Interrupted,
+            ticks: 0,
+            final_angle_rad: None,
+            energy: haptic_wire::Energy::default(),
+            saturated_ticks: 0,
+            telemetry_dropped: 0,
+        }
+    }
+}

@@ -155,3 +155,57 @@ impl<V: VeHalf> VeService<V> {
         self.last_sent = Instant::now();
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use haptic_wire::Scheme;
+
+    fn hello() -> Hello {
+        Hello {
+            nonce: 1,
+            scheme: Scheme::Wave,
+            period_ns: 1_000_000,
+            n: 50,
+            b: 1.5,
+            damping_nms_per_rad: 0.0,
+            position_rad: Some(0.0),
+            ticks: 0,
+            timeout_ms: 200,
+            telemetry_every: 0,
+            velocity_limit_rad_s: f64::INFINITY,
+        }
+    }
+
+    #[test]
+    fn a_hello_must_ask_for_the_scheme_this_ve_runs() {
+        let ours = SchemeConfig::paper();
+        assert_eq!(check_hello(&hello(), &ours), Ok(()));
+        let mismatch = |parameter, ours| Err(Refusal::Mismatch { parameter, ours });
+        assert_eq!(
+            check_hello(&Hello { scheme: Scheme::Conventional, ..hello() }, &ours),
+            mismatch(Parameter::Scheme, 0.0)
+        );
+        assert_eq!(
+            check_hello(&Hello { period_ns: 500_000, ..hello() }, &ours),
+            mismatch(Parameter::Period, 1e-3)
+        );
+        assert_eq!(check_hello(&Hello { n: 20, ..hello() }, &ours), mismatch(Parameter::Ratio, 50.0));
+        assert_eq!(check_hello(&Hello { b: 2.0, ..hello() }, &ours), mismatch(Parameter::Impedance, 1.5));
+        let invalid = |parameter| Err(Refusal::Invalid { parameter });
+        assert_eq!(
+            check_hello(&Hello { position_rad: None, ..hello() }, &ours),
+            invalid(Parameter::Position)
+        );
+        assert_eq!(
+            check_hello(&Hello { position_rad: Some(f64::NAN), ..hello() }, &ours),
+            invalid(Parameter::Position)
+        );
+        assert_eq!(check_hello(&Hello { timeout_ms: 0, ..hello() }, &ours), invalid(Parameter::Timeout));
+        assert_eq!(check_hello(&Hello { b: 0.0, ..hello() }, &ours), invalid(Parameter::Impedance));
+        // b is the wave scheme's: a conventional VE takes any
+        let conventional = SchemeConfig { kind: crate::scheme::SchemeKind::Conventional, ..ours };
+        let asked = Hello { scheme: Scheme::Conventional, b: 9.0, ..hello() };
+        assert_eq!(check_hello(&asked, &conventional), Ok(()));
+    }
+}
