@@ -78,6 +78,17 @@ impl AnyTransport {
     }
 }
 
+impl AnyTransport {
+    /// Datagrams dropped for coming from another address than the peer (UDP).
+    #[must_use]
+    pub fn foreign(&self) -> u64 {
+        match self {
+            Self::Udp(t) => t.foreign(),
+            Self::Serial(_) => 0,
+        }
+    }
+}
+
 impl Transport for AnyTransport {
     fn send(&mut self, frame: &[u8]) -> bool {
         match self {

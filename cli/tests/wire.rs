@@ -89,17 +89,16 @@ fn assert_stable_and_passive(summary: &serde_json::Value, recording: &std::path:
     assert!(text.contains("judged from the recording: stable"), "{text}");
 }
 
-#[test]
-fn a_five_second_run_against_serve_ve_over_udp_is_stable_and_passive() {
-    let _one = real_time();
-    let ve = Peer::start(env!("CARGO_BIN_EXE_haptic"), &["serve-ve", "--udp", "127.0.0.1:0", "--once"]);
-    let out = scratch().join("wire-serve-ve.mcap");
+/// A recorded real-time run of `seconds` against the VE at `address`, checked stable and
+/// passive; its summary.
+fn stable_run_against(address: &str, name: &str, seconds: u32) -> serde_json::Value {
+    let out = scratch().join(format!("{name}.mcap"));
     let run = haptic(&[
         "run",
         "--ve-at",
-        &ve.address,
+        address,
         "--duration",
-        "5",
+        &seconds.to_string(),
         "--rt-priority",
         "0",
         "--json",
@@ -108,6 +107,14 @@ fn a_five_second_run_against_serve_ve_over_udp_is_stable_and_passive() {
     ]);
     let s = summary(&run);
     assert_stable_and_passive(&s, &out);
+    s
+}
+
+#[test]
+fn a_five_second_run_against_serve_ve_over_udp_is_stable_and_passive() {
+    let _one = real_time();
+    let ve = Peer::start(env!("CARGO_BIN_EXE_haptic"), &["serve-ve", "--udp", "127.0.0.1:0", "--once"]);
+    let s = stable_run_against(&ve.address, "wire-serve-ve", 5);
     let link = &s["timing"]["link"];
     // 100 up messages, each answered (heartbeats besides, as timing goes)
     assert!(link["sent"].as_u64().unwrap() >= 100 && link["received"].as_u64().unwrap() >= 100, "{link}");
@@ -123,20 +130,7 @@ fn the_python_ve_renders_the_wall_as_well() {
     let _one = real_time();
     let script = concat!(env!("CARGO_MANIFEST_DIR"), "/../examples/python_ve.py");
     let ve = Peer::start("python3", &[script, "--udp", "127.0.0.1:0", "--once"]);
-    let out = scratch().join("wire-python.mcap");
-    let run = haptic(&[
-        "run",
-        "--ve-at",
-        &ve.address,
-        "--duration",
-        "5",
-        "--rt-priority",
-        "0",
-        "--json",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    assert_stable_and_passive(&summary(&run), &out);
+    stable_run_against(&ve.address, "wire-python", 5);
     let (status, said) = ve.wait(Duration::from_secs(5));
     assert_eq!(status, Some(0), "{said}");
 }
@@ -299,4 +293,168 @@ fn wire_flags_that_cannot_work_are_refused_before_anything_starts() {
         assert_eq!(stderr.lines().count(), 1, "{stderr}");
         assert!(stderr.contains(says), "{args:?}: {stderr}");
     }
+}
+
+/// A UDP relay between a haptic side and its VE that, for every answer of the VE, also
+/// sends the haptic side a copy of it (a duplicate), the previous answer again (late and
+/// reordered), and 50 datagrams of garbage (a flood); returns its address and, when
+/// stopped, the counts of duplicates/replays and of garbage sent.
+fn hostile_relay(
+    ve: std::net::SocketAddr,
+) -> (String, Arc<std::sync::atomic::AtomicBool>, std::thread::JoinHandle<(u64, u64)>) {
+    use std::sync::atomic::{AtomicBool, Ordering};
+    let socket = std::net::UdpSocket::bind("127.0.0.1:0").unwrap();
+    socket.set_read_timeout(Some(Duration::from_millis(5))).unwrap();
+    let address = format!("udp:{}", socket.local_addr().unwrap());
+    let stop = Arc::new(AtomicBool::new(false));
+    let stopped = Arc::clone(&stop);
+    let relay = std::thread::spawn(move || {
+        let (mut haptic_side, mut previous): (Option<std::net::SocketAddr>, Option<Vec<u8>>) = (None, None);
+        let (mut repeated, mut garbage, mut seed) = (0_u64, 0_u64, 0x2545_f491_u32);
+        let mut buffer = [0; 2048];
+        while !stopped.load(Ordering::Relaxed) {
+            let Ok((len, from)) = socket.recv_from(&mut buffer) else { continue };
+            let datagram = buffer[..len].to_vec();
+            if from != ve {
+                haptic_side = Some(from);
+                let _ = socket.send_to(&datagram, ve);
+                continue;
+            }
+            let Some(to) = haptic_side else { continue };
+            for copy in [Some(&datagram), Some(&datagram), previous.as_ref()].into_iter().flatten() {
+                let _ = socket.send_to(copy, to);
+            }
+            repeated += 1 + u64::from(previous.is_some());
+            for _ in 0..50 {
+                let junk: Vec<u8> = (0..40)
+                    .map(|_| {
+                        seed ^= seed << 13;
+                        seed ^= seed >> 17;
+                        seed ^= seed << 5;
+                        (seed & 0xff) as u8
+                    })
+                    .collect();
+                let _ = socket.send_to(&junk, to);
+                garbage += 1;
+            }
+            previous = Some(datagram);
+        }
+        (repeated, garbage)
+    });
+    (address, stop, relay)
+}
+
+#[test]
+fn duplicated_replayed_and_flooded_garbage_frames_are_dropped_and_counted_and_the_run_stays_stable() {
+    let _one = real_time();
+    let ve = Peer::start(env!("CARGO_BIN_EXE_haptic"), &["serve-ve", "--udp", "127.0.0.1:0", "--once"]);
+    let (relay, stop, counts) = hostile_relay(ve.address.trim_start_matches("udp:").parse().unwrap());
+    let s = stable_run_against(&relay, "wire-hostile", 5);
+    stop.store(true, std::sync::atomic::Ordering::Relaxed);
+    let (repeated, garbage) = counts.join().unwrap();
+    let link = &s["timing"]["link"];
+    let count = |k: &str| link[k].as_u64().unwrap();
+    // loopback loses nothing; each garbage datagram is one invalid frame (a random 40 bytes
+    // with a valid CRC-32 is a one-in-four-billion event)
+    assert_eq!(count("invalid"), garbage, "{link}");
+    assert!(garbage >= 5_000, "50 per answer: {garbage}");
+    assert_eq!(count("reordered"), repeated, "every copy and replay dropped as stale: {link}");
+    assert_eq!(count("lost"), 0, "{link}");
+    let (status, said) = ve.wait(Duration::from_secs(5));
+    assert_eq!(status, Some(0), "{said}");
+}
+
+/// Sends `signal` (`STOP`, `CONT`, `KILL`) to `child`.
+fn signal(child: &Child, signal: &str) {
+    let status = Command::new("kill").arg(format!("-{signal}")).arg(child.id().to_string()).status().unwrap();
+    assert!(status.success());
+}
+
+#[test]
+fn a_stalled_ve_stops_the_run_within_its_timeout() {
+    let _one = real_time();
+    let mut ve = Peer::start(env!("CARGO_BIN_EXE_haptic"), &["serve-ve", "--udp", "127.0.0.1:0"]);
+    let started = Instant::now();
+    let run = Command::new(env!("CARGO_BIN_EXE_haptic"))
+        .args(["run", "--ve-at", &ve.address, "--duration", "30", "--rt-priority", "0", "--no-record"])
+        .args(["--link-timeout-ms", "300"])
+        .current_dir(scratch())
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(Duration::from_millis(1500));
+    signal(&ve.child, "STOP");
+    let stalled = Instant::now();
+    let result = run.wait_with_output().unwrap();
+    let took = stalled.elapsed();
+    signal(&ve.child, "CONT");
+    let _ = ve.child.kill();
+    let stderr = String::from_utf8_lossy(&result.stderr);
+    assert_eq!(result.status.code(), Some(1), "{stderr}");
+    assert!(
+        stderr.contains("no valid frame from the peer for 300 ms") && stderr.contains("motor disabled"),
+        "{stderr}"
+    );
+    assert!(
+        took < Duration::from_secs(3) && started.elapsed() < Duration::from_secs(10),
+        "stopped {took:?} after the stall"
+    );
+}
+
+#[test]
+fn a_haptic_side_that_restarts_gets_a_new_connection_once_the_old_one_times_out() {
+    let _one = real_time();
+    let ve = Peer::start(env!("CARGO_BIN_EXE_haptic"), &["serve-ve", "--udp", "127.0.0.1:0"]);
+    let mut first = Command::new(env!("CARGO_BIN_EXE_haptic"))
+        .args(["run", "--ve-at", &ve.address, "--duration", "30", "--rt-priority", "0", "--no-record"])
+        .current_dir(scratch())
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(Duration::from_millis(1500));
+    first.kill().unwrap();
+    let _ = first.wait();
+    // at once: the VE is still in the old connection (busy) until its 200-ms timeout
+    stable_run_against(&ve.address, "wire-restarted", 3);
+    let mut ve = ve;
+    let _ = ve.child.kill();
+    let said = ve.said.lock().unwrap().clone();
+    let connections: Vec<&str> = said.lines().filter(|l| l.starts_with("connection ")).collect();
+    assert_eq!(connections.len(), 2, "{said}");
+    assert!(
+        connections[0].contains("fell silent (timeout)")
+            && connections[1].contains("the haptic side stopped"),
+        "{said}"
+    );
+    let id = |line: &str| line.split_whitespace().nth(1).unwrap().to_owned();
+    assert_ne!(id(connections[0]), id(connections[1]), "a new connection id");
+}
+
+#[test]
+fn a_ve_that_restarts_ignores_the_old_connections_frames_and_the_run_stops() {
+    let _one = real_time();
+    let mut ve = Peer::start(env!("CARGO_BIN_EXE_haptic"), &["serve-ve", "--udp", "127.0.0.1:0"]);
+    let address = ve.address.clone();
+    let run = Command::new(env!("CARGO_BIN_EXE_haptic"))
+        .args(["run", "--ve-at", &address, "--duration", "30", "--rt-priority", "0", "--no-record"])
+        .current_dir(scratch())
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(Duration::from_millis(1500));
+    ve.child.kill().unwrap();
+    let _ = ve.child.wait();
+    let port = address.trim_start_matches("udp:");
+    let mut restarted = Peer::start(env!("CARGO_BIN_EXE_haptic"), &["serve-ve", "--udp", port]);
+    let result = run.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&result.stderr);
+    assert_eq!(result.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("link lost"), "{stderr}");
+    std::thread::sleep(Duration::from_millis(200));
+    let _ = restarted.child.kill();
+    let said = restarted.said.lock().unwrap().clone();
+    assert!(!said.contains("connection "), "the old connection's frames were not served: {said}");
 }

@@ -79,7 +79,8 @@ pub fn decode(bytes: &mut [u8]) -> Result<Frame, FrameError> {
         Some((0, rest)) => rest,
         _ => bytes,
     };
-    if bytes.len() > MAX_ENCODED {
+    // (MAX_ENCODED counts the delimiter)
+    if bytes.len() >= MAX_ENCODED {
         return Err(FrameError::TooLong);
     }
     let len = cobs::decode_in_place(bytes).map_err(|_| FrameError::Framing)?;
@@ -136,7 +137,7 @@ impl StreamDecoder {
                     each(decode(&mut self.buffer[..self.len]));
                 }
                 (self.len, self.overflowed) = (0, false);
-            } else if self.len < MAX_ENCODED {
+            } else if self.len < MAX_ENCODED - 1 {
                 self.buffer[self.len] = byte;
                 self.len += 1;
             } else {
@@ -191,6 +192,56 @@ mod tests {
         let mut unknown = postcard::to_allocvec(&heartbeat(0)).unwrap();
         unknown[3] = 42; // the body's variant index (version, conn and seq take a byte each)
         assert_eq!(decode(&mut framed(&unknown)), Err(FrameError::Malformed));
+    }
+
+    #[test]
+    fn the_longest_frame_is_the_worst_case_of_cobs_over_the_longest_payload() {
+        // 256 non-zero bytes: COBS adds a code byte per 254, then the delimiter
+        assert_eq!(cobs::encode_vec(&[7; MAX_PAYLOAD]).len() + 1, MAX_ENCODED);
+        assert_eq!(MAX_ENCODED, 259);
+    }
+
+    #[test]
+    fn a_frame_decodes_with_or_without_its_delimiter_and_an_empty_payload_is_malformed() {
+        let mut out = [0; MAX_ENCODED];
+        let len = encode(&heartbeat(1), &mut out).unwrap();
+        assert_eq!(decode(&mut out.clone()[..len - 1]), Ok(heartbeat(1)), "no delimiter");
+        assert_eq!(decode(&mut out[..len]), Ok(heartbeat(1)), "with it");
+        // just a checksum (of nothing): framed correctly, not a frame
+        assert_eq!(decode(&mut framed(&[])), Err(FrameError::Malformed));
+    }
+
+    #[test]
+    fn the_length_limit_is_exact() {
+        // MAX_ENCODED counts the delimiter: MAX_ENCODED bytes before it are one too many;
+        // MAX_ENCODED − 1 are judged on their content (here: bad COBS or checksum)
+        let mut at_limit = [1_u8; MAX_ENCODED];
+        assert_eq!(decode(&mut at_limit), Err(FrameError::TooLong));
+        let mut below = [1_u8; MAX_ENCODED - 1];
+        assert_ne!(decode(&mut below), Err(FrameError::TooLong));
+        let mut decoder = StreamDecoder::new();
+        let mut seen = Vec::new();
+        decoder.feed(&[1; MAX_ENCODED - 1], |r| seen.push(r));
+        decoder.feed(&[0], |r| seen.push(r));
+        decoder.feed(&[1; MAX_ENCODED], |r| seen.push(r));
+        decoder.feed(&[0], |r| seen.push(r));
+        assert_ne!(seen[0], Err(FrameError::TooLong), "a buffer's worth is decoded");
+        assert_eq!(seen[1], Err(FrameError::TooLong), "one byte more is not");
+    }
+
+    #[test]
+    fn errors_say_what_is_wrong() {
+        assert_eq!(TooLong.to_string(), "the frame is longer than 256 bytes");
+        let texts = [
+            (FrameError::TooLong, "frame longer than 259 bytes"),
+            (FrameError::Framing, "bad COBS framing"),
+            (FrameError::Checksum, "checksum mismatch"),
+            (FrameError::Version(3), "protocol version 3, this side speaks 1"),
+            (FrameError::Malformed, "malformed frame"),
+        ];
+        for (error, text) in texts {
+            assert_eq!(error.to_string(), text);
+        }
     }
 
     /// `payload` with a correct checksum, COBS-encoded.

@@ -174,6 +174,31 @@ impl Parameter {
     }
 }
 
+#[cfg(test)]
+mod tests {
+    use super::Parameter;
+
+    #[test]
+    fn parameters_are_named_as_the_command_line_spells_them() {
+        let all = [
+            Parameter::Scheme,
+            Parameter::Period,
+            Parameter::Ratio,
+            Parameter::Impedance,
+            Parameter::Damping,
+            Parameter::Position,
+            Parameter::Timeout,
+            Parameter::VelocityLimit,
+            Parameter::Duration,
+        ];
+        let names = all.map(Parameter::name);
+        assert_eq!(
+            names,
+            ["scheme", "period", "n", "b", "damping", "position", "timeout", "watchdog", "duration"]
+        );
+    }
+}
+
 /// A pair of waves `(u, v)`.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct WavePair {

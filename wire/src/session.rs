@@ -184,6 +184,67 @@ mod tests {
         assert_eq!(session.counters.missing, 2);
     }
 
+    /// A transport that takes `capacity` frames, and hands back `incoming`.
+    struct Fixed {
+        capacity: usize,
+        sent: Vec<Vec<u8>>,
+        incoming: Vec<Result<Frame, FrameError>>,
+    }
+
+    impl Transport for Fixed {
+        fn send(&mut self, frame: &[u8]) -> bool {
+            let room = self.sent.len() < self.capacity;
+            if room {
+                self.sent.push(frame.to_vec());
+            }
+            room
+        }
+        fn poll<F: FnMut(Result<Frame, FrameError>)>(&mut self, each: F) {
+            self.incoming.drain(..).for_each(each);
+        }
+    }
+
+    #[test]
+    fn sending_counts_what_went_and_what_the_transport_could_not_take() {
+        let mut session = Session::new(3);
+        let mut link = Fixed { capacity: 2, sent: Vec::new(), incoming: Vec::new() };
+        let body = Body::Heartbeat(Heartbeat { sent_ns: 9, echo_ns: 0 });
+        assert_eq!([0; 3].map(|_| session.send(&mut link, body)), [true, true, false]);
+        assert_eq!((session.counters.sent, session.counters.send_failed), (2, 1));
+        let mut first = link.sent[0].clone();
+        assert_eq!(crate::codec::decode(&mut first), Ok(frame_with(3, 0, body)));
+        assert_eq!(session.conn(), 3);
+    }
+
+    fn frame_with(conn: u32, seq: u32, body: Body) -> Frame {
+        Frame { version: crate::VERSION, conn, seq, body }
+    }
+
+    #[test]
+    fn polling_hands_on_valid_frames_only_and_counts_each_kind_of_garbage() {
+        let mut session = Session::new(1);
+        let errors = [
+            FrameError::TooLong,
+            FrameError::Framing,
+            FrameError::Framing,
+            FrameError::Checksum,
+            FrameError::Checksum,
+            FrameError::Checksum,
+            FrameError::Version(2),
+            FrameError::Malformed,
+        ];
+        let mut incoming: Vec<_> = errors.iter().map(|&e| Err(e)).collect();
+        incoming.push(Ok(frame(1, 0)));
+        incoming.push(Ok(frame(2, 1)));
+        let mut link = Fixed { capacity: 0, sent: Vec::new(), incoming };
+        let mut taken = Vec::new();
+        session.poll(&mut link, |body| taken.push(body));
+        assert_eq!(taken, vec![frame(1, 0).body]);
+        let c = session.counters;
+        assert_eq!((c.too_long, c.framing, c.checksum, c.version, c.malformed), (1, 2, 3, 1, 1));
+        assert_eq!((c.invalid(), c.foreign, c.received), (8, 1, 1));
+    }
+
     #[test]
     fn sequence_numbers_wrap_around() {
         let mut session = Session::new(1);

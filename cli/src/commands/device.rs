@@ -62,9 +62,11 @@ pub fn device(args: &DeviceArgs) -> Result<(), Failure> {
         // the haptic side's own options (downsampling, velocity estimator) are the device's
         (scheme.downsample, scheme.velocity, scheme.integration) =
             (resolved.scheme.downsample, resolved.scheme.velocity, resolved.scheme.integration);
+        let foreign_before = transport.foreign();
         let visitor =
             RunOnce { transport: &mut transport, hello, conn, resolved: &resolved, stop: &signals.stop };
-        let (stop, motor_enabled) = scheme.build(resolved.environment.clone(), visitor);
+        let (stop, motor_enabled, frames) = scheme.build(resolved.environment.clone(), visitor);
+        let foreign = frames.foreign + transport.foreign() - foreign_before;
         let motor = if motor_enabled { "the motor is STILL ENABLED" } else { "motor disabled" };
         let said = match stop.reason {
             StopReason::Finished => "finished".to_owned(),
@@ -72,7 +74,15 @@ pub fn device(args: &DeviceArgs) -> Result<(), Failure> {
             reason => haptic_driver::remote::run_error(reason, hello.timeout_ms)
                 .map_or_else(|| format!("{reason:?}"), |e| e.to_string()),
         };
-        eprintln!("device run {conn}: {} steps, {said}; {motor}", stop.ticks);
+        eprintln!(
+            "device run {conn}: {} steps, {said}; {motor}; frames: {} taken, {} invalid, {} foreign, {} stale, {} missing",
+            stop.ticks,
+            frames.received,
+            frames.invalid(),
+            foreign,
+            frames.stale,
+            frames.missing,
+        );
         if args.once {
             return match stop.reason {
                 StopReason::Finished | StopReason::Interrupted => Ok(()),
@@ -149,8 +159,9 @@ struct RunOnce<'a> {
 }
 
 impl SchemeVisitor for RunOnce<'_> {
-    /// The stop the device sent, and whether the motor was still enabled after it.
-    type Output = (Stop, bool);
+    /// The stop the device sent, whether the motor was still enabled after it, and what the
+    /// connection took and dropped.
+    type Output = (Stop, bool, haptic_wire::Counters);
 
     fn visit<H, V>(self, haptic: H, ve: V) -> Self::Output
     where
@@ -191,6 +202,6 @@ impl SchemeVisitor for RunOnce<'_> {
             transport.poll(|_| {});
             transport.wait(10_000_000);
         }
-        (stop, handle.is_enabled())
+        (stop, handle.is_enabled(), core.counters())
     }
 }

@@ -5,7 +5,8 @@ use super::LinkFault;
 use crate::realtime::{Durations, LinkStats, VeEndpoint};
 use crate::scheme::{Message, VeOutput};
 use haptic_wire::{
-    Body, DownMessage, Frame, Heartbeat, Hello, Session, Stop, StopReason, Transport, UpMessage, Welcome,
+    Body, DownMessage, Frame, Heartbeat, Hello, Refusal, Session, Stop, StopReason, Transport, UpMessage,
+    Welcome,
 };
 use std::marker::PhantomData;
 use std::time::{Duration, Instant};
@@ -14,7 +15,8 @@ use std::time::{Duration, Instant};
 const HELLO_EVERY: Duration = Duration::from_millis(100);
 
 /// Sends `hello` (every 100 ms) until the peer welcomes or refuses it, or `wait` has passed;
-/// on a welcome, `session` joins the connection it names.
+/// on a welcome, `session` joins the connection it names. A peer busy with another
+/// connection is asked again until `wait` is over.
 ///
 /// # Errors
 /// [`LinkFault::Refused`] or [`LinkFault::NoAnswer`].
@@ -26,6 +28,9 @@ pub(crate) fn handshake<T: Transport>(
 ) -> Result<Welcome, LinkFault> {
     let started = Instant::now();
     let mut sent: Option<Instant> = None;
+    // a peer busy with another connection (this side's previous one, before a restart, say)
+    // may be free before `wait` is over: keep asking
+    let mut busy = false;
     loop {
         if sent.is_none_or(|at| at.elapsed() >= HELLO_EVERY) {
             session.send(transport, Body::Hello(hello));
@@ -39,7 +44,10 @@ pub(crate) fn handshake<T: Transport>(
                 answer = Some(Ok((frame, w)));
             }
             Ok(Frame { body: Body::Refuse(r), .. }) if r.nonce == hello.nonce => {
-                answer = Some(Err(LinkFault::Refused(r.reason)));
+                busy = r.reason == Refusal::Busy;
+                if !busy {
+                    answer = Some(Err(LinkFault::Refused(r.reason)));
+                }
             }
             Ok(_) => session.counters.foreign += 1,
             Err(haptic_wire::FrameError::Version(_)) => {
