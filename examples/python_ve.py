@@ -271,7 +271,8 @@ def serve(args):
                 elif peer is not None:
                     sock.sendto(session.frame(WELCOME, welcome), peer)  # a repeated hello
                 elif (reason := check(hello, args)) is not None:
-                    print(f"refused a hello from {sender[0]}:{sender[1]}", file=sys.stderr, flush=True)
+                    if hello["position"] is not None:  # else a probe: would this VE take it?
+                        print(f"refused a hello from {sender[0]}:{sender[1]}", file=sys.stderr, flush=True)
                     refuse(sock, sender, hello["nonce"], reason)
                 else:
                     conn = (conn + 1) & 0xFFFFFFFF or 1

@@ -321,6 +321,14 @@ fn hostile_relay(
                 continue;
             }
             let Some(to) = haptic_side else { continue };
+            let answer = matches!(
+                haptic_wire::codec::decode(&mut datagram.clone()),
+                Ok(haptic_wire::Frame { body: haptic_wire::Body::Down(_), .. })
+            );
+            if !answer {
+                let _ = socket.send_to(&datagram, to);
+                continue;
+            }
             for copy in [Some(&datagram), Some(&datagram), previous.as_ref()].into_iter().flatten() {
                 let _ = socket.send_to(copy, to);
             }
@@ -356,9 +364,11 @@ fn duplicated_replayed_and_flooded_garbage_frames_are_dropped_and_counted_and_th
     let count = |k: &str| link[k].as_u64().unwrap();
     // loopback loses nothing; each garbage datagram is one invalid frame (a random 40 bytes
     // with a valid CRC-32 is a one-in-four-billion event)
-    assert_eq!(count("invalid"), garbage, "{link}");
+    // (the batch after the last answer may arrive after the run's last poll)
+    assert!((garbage - 50..=garbage).contains(&count("invalid")), "{garbage} sent: {link}");
     assert!(garbage >= 5_000, "50 per answer: {garbage}");
-    assert_eq!(count("reordered"), repeated, "every copy and replay dropped as stale: {link}");
+    // every copy and replay dropped as stale (those of the last answer perhaps not taken)
+    assert!((repeated - 2..=repeated).contains(&count("reordered")), "{repeated} sent: {link}");
     assert_eq!(count("lost"), 0, "{link}");
     let (status, said) = ve.wait(Duration::from_secs(5));
     assert_eq!(status, Some(0), "{said}");

@@ -185,7 +185,19 @@ fn wire(args: &RunArgs, resolved: &Resolved) -> Result<Wire, Failure> {
         (Some(_), Some(_)) => Err(Failure::BadInput(
             "--ve-at and a wire --backend: only one half of a run can be elsewhere".into(),
         )),
-        (Some(peer), None) => Ok(Wire::VeAt(open(peer)?)),
+        (Some(peer), None) => {
+            // before anything starts: a refusal leaves no recording, and a busy VE is waited
+            // for with the motor still off
+            let mut transport = open(peer)?;
+            let timeout_ms = args.link_timeout_ms.unwrap_or_else(|| remote::default_timeout_ms(resolved));
+            haptic_driver::remote::probe(
+                &mut transport,
+                remote::hello(resolved, None, 0, timeout_ms, 0),
+                remote::HELLO_WAIT,
+            )
+            .map_err(|fault| Failure::Failed(format!("the VE at {peer}: {fault}")))?;
+            Ok(Wire::VeAt(transport))
+        }
         (None, Some(peer)) => {
             if !resolved.scenario.faults.iter().all(|f| f.kind == crate::scenario::FaultKind::NanVe) {
                 return Err(Failure::BadInput(

@@ -73,23 +73,26 @@ fn wait_for_hello(
     resolved: &Resolved,
     stop: &AtomicBool,
 ) -> Option<(SocketAddr, Hello)> {
+    let mut refusals = Vec::new();
     while !stop.load(Ordering::Relaxed) {
         let mut accepted = None;
-        let mut refusals = Vec::new();
         socket.poll_from(|from, result| match result {
             Ok(Frame { conn: 0, body: Body::Hello(hello), .. }) if accepted.is_none() => {
                 match check_hello(&hello, &resolved.scheme) {
                     Ok(()) => accepted = Some((from, hello)),
-                    Err(reason) => refusals.push((from, hello.nonce, reason)),
+                    // a hello without a position asks whether this VE would take it (a probe)
+                    Err(reason) => refusals.push((from, hello.nonce, reason, hello.position_rad.is_none())),
                 }
             }
             Err(haptic_wire::FrameError::Version(_)) => {
-                refusals.push((from, 0, Refusal::Version { ours: haptic_wire::VERSION }));
+                refusals.push((from, 0, Refusal::Version { ours: haptic_wire::VERSION }, false));
             }
             _ => {}
         });
-        for (to, nonce, reason) in refusals {
-            eprintln!("refused a hello from {to}: {}", haptic_driver::remote::RefusalText(reason));
+        for (to, nonce, reason, probe) in refusals.drain(..) {
+            if !probe {
+                eprintln!("refused a hello from {to}: {}", haptic_driver::remote::RefusalText(reason));
+            }
             answer(socket, to, Body::Refuse(Refuse { nonce, reason }));
         }
         if accepted.is_some() {

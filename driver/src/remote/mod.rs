@@ -32,7 +32,7 @@ pub use host::{DeviceHost, HostOutcome};
 #[cfg(feature = "std")]
 pub use service::{check_hello, ServiceEnd, VeService};
 #[cfg(feature = "std")]
-pub use ve_client::RemoteVe;
+pub use ve_client::{probe, RemoteVe};
 
 use haptic_wire::{Parameter, Refusal, Scheme};
 

@@ -73,6 +73,40 @@ pub(crate) fn handshake<T: Transport>(
     }
 }
 
+/// Asks the VE at the other end of `transport` whether it would take `hello` now, without
+/// opening a connection: a hello without a start position, which a VE refuses as
+/// `Invalid { position }` when everything else suits it, with its reason when not, and
+/// answers `Busy` while it serves another haptic side (asked again until `wait` is over).
+/// A run probes before it enables its motor, so that it neither waits with the motor on
+/// nor starts the VE where the handle was before the wait.
+///
+/// # Errors
+/// [`LinkFault::Refused`] with the VE's reason, or [`LinkFault::NoAnswer`].
+pub fn probe<T: Transport>(transport: &mut T, hello: Hello, wait: Duration) -> Result<(), LinkFault> {
+    let mut session = Session::new(0);
+    match handshake(transport, &mut session, Hello { position_rad: None, ..hello }, wait) {
+        Err(LinkFault::Refused(Refusal::Invalid { parameter: haptic_wire::Parameter::Position })) => Ok(()),
+        // a VE that needs no position opened a connection: close it
+        Ok(_) => {
+            session.send(transport, Body::Stop(leaving()));
+            Ok(())
+        }
+        Err(fault) => Err(fault),
+    }
+}
+
+/// The stop of a side going away.
+fn leaving() -> Stop {
+    Stop {
+        reason: StopReason::Leaving,
+        ticks: 0,
+        final_angle_rad: None,
+        energy: haptic_wire::Energy::default(),
+        saturated_ticks: 0,
+        telemetry_dropped: 0,
+    }
+}
+
 /// A haptic half's VE on the other end of `transport`: up messages go out as frames, the
 /// answers come back with the VE's report of each update. No valid frame for the hello's
 /// timeout ends the run ([`LinkFault::Timeout`]), and so does a stop from the VE.
@@ -194,16 +228,8 @@ where
     }
 
     fn close(&mut self) {
-        let stop = Stop {
-            reason: StopReason::Leaving,
-            ticks: 0,
-            final_angle_rad: None,
-            energy: haptic_wire::Energy::default(),
-            saturated_ticks: 0,
-            telemetry_dropped: 0,
-        };
         for _ in 0..3 {
-            self.send(Body::Stop(stop));
+            self.send(Body::Stop(leaving()));
         }
     }
 }
