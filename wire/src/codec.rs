@@ -205,7 +205,8 @@ mod tests {
     fn a_frame_decodes_with_or_without_its_delimiter_and_an_empty_payload_is_malformed() {
         let mut out = [0; MAX_ENCODED];
         let len = encode(&heartbeat(1), &mut out).unwrap();
-        assert_eq!(decode(&mut out.clone()[..len - 1]), Ok(heartbeat(1)), "no delimiter");
+        let mut copy = out;
+        assert_eq!(decode(&mut copy[..len - 1]), Ok(heartbeat(1)), "no delimiter");
         assert_eq!(decode(&mut out[..len]), Ok(heartbeat(1)), "with it");
         // just a checksum (of nothing): framed correctly, not a frame
         assert_eq!(decode(&mut framed(&[])), Err(FrameError::Malformed));
