@@ -626,9 +626,11 @@ pub struct RunArgs {
     /// arrived for this long, ms. Default four VE periods, at least 100 ms.
     #[arg(long = "link-timeout-ms", value_name = "MS")]
     pub link_timeout_ms: Option<u32>,
-    /// With a wire backend: the device streams every this many steps' telemetry (1: all).
-    #[arg(long = "telemetry-every", value_name = "STEPS", default_value_t = 1)]
-    pub telemetry_every: u32,
+    /// With a wire backend: the device streams one step's telemetry in this many (1: all).
+    /// Default: every step over UDP or a pseudo-terminal; over a serial port, as many as
+    /// half its bit rate carries (said on stderr and in the recording).
+    #[arg(long = "telemetry-every", value_name = "STEPS")]
+    pub telemetry_every: Option<u32>,
     /// Scheme and wall.
     #[command(flatten)]
     pub model: ModelArgs,

@@ -11,11 +11,30 @@ use haptic_logger::replay::replay;
 /// The name of the attachment that holds a recording's scenario.
 pub const SCENARIO_ATTACHMENT: &str = "scenario.toml";
 
+/// Every how many control steps the recording holds one: more than 1 for a device that
+/// streamed decimated telemetry (`run --backend … --telemetry-every K`), whose steps in
+/// between are not in the file.
+#[must_use]
+pub fn steps_per_record(recording: &Recording) -> u32 {
+    recording
+        .metadata()
+        .get("run")
+        .and_then(|run| run.get("link.telemetry_every_steps"))
+        .and_then(|k| k.parse().ok())
+        .unwrap_or(1)
+}
+
 /// The summary of a recorded run, recomputed from its telemetry.
 ///
 /// # Errors
 /// A one-line message when the recording carries no scenario, or one that is not valid.
 pub fn judge(recording: &Recording) -> Result<RunSummary, String> {
+    let every = steps_per_record(recording);
+    if every > 1 {
+        return Err(format!(
+            "the recording holds one control step in {every} (decimated telemetry): it cannot be judged again step by step"
+        ));
+    }
     let text = recording
         .attachment(SCENARIO_ATTACHMENT)
         .ok_or_else(|| format!("the recording has no {SCENARIO_ATTACHMENT} to judge it by"))?;

@@ -118,6 +118,30 @@ pub fn unconnected(body: haptic_wire::Body) -> Option<([u8; haptic_wire::MAX_ENC
     haptic_wire::codec::encode(&frame, &mut out).ok().map(|len| (out, len))
 }
 
+/// One step's telemetry in how many a device at `peer` streams unless told: every step over
+/// UDP and a pseudo-terminal (no bit rate); over a serial port at [`BAUD`] (8N1: 10 bits a
+/// byte), as many as fill half the line, the other half left to the scheme's messages.
+#[must_use]
+pub fn telemetry_every(peer: &Peer, resolved: &Resolved) -> u32 {
+    match peer {
+        Peer::Serial(path) if !path.starts_with("/dev/pts/") => {
+            let full = haptic_wire::Telemetry {
+                wave: Some(haptic_wire::WavePair::default()),
+                truth: Some(haptic_wire::Truth::default()),
+                energy: haptic_wire::Energy { true_j: Some(0.0), ..haptic_wire::Energy::default() },
+                tick: u64::from(u32::MAX),
+                time_ns: u64::MAX,
+                ..haptic_wire::Telemetry::default()
+            };
+            let bytes =
+                unconnected(haptic_wire::Body::Telemetry(full)).map_or(haptic_wire::MAX_ENCODED, |(_, n)| n);
+            let wanted_bits_per_s = bytes as f64 * 10.0 / resolved.scheme.period_s();
+            (wanted_bits_per_s / (0.5 * f64::from(BAUD))).ceil().clamp(1.0, f64::from(u32::MAX)) as u32
+        }
+        _ => 1,
+    }
+}
+
 /// How long a hello is repeated before the run gives up.
 pub const HELLO_WAIT: Duration = Duration::from_secs(3);
 
@@ -298,6 +322,15 @@ pub fn run_on_remote_device<S: TelemetrySink>(
         Ok(outcome) => {
             // the device disables its motor whenever it ends a run, and said it ended
             figures.motor_enabled_at_end = Some(false);
+            // the device's timing, as its telemetry tells it (no period error: not sent)
+            figures.timing = Some(haptic_driver::realtime::TimingStats {
+                steps: outcome.telemetry,
+                lateness: outcome.lateness,
+                deadline_misses: outcome.deadline_misses,
+                link: Some(outcome.link),
+                from_device: true,
+                ..haptic_driver::realtime::TimingStats::default()
+            });
             Ok((figures, Some(outcome)))
         }
         Err(error) => {
@@ -308,6 +341,35 @@ pub fn run_on_remote_device<S: TelemetrySink>(
             );
             figures.motor_enabled_at_end = said_so.then_some(false);
             Err(Box::new(Faulted { error, summary: figures }))
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn telemetry_is_decimated_only_on_a_line_too_slow_for_every_step() {
+        let resolved = crate::scenario::Scenario::default().resolve().unwrap();
+        let udp: Peer = "udp:127.0.0.1:9".parse().unwrap();
+        let pty: Peer = "serial:/dev/pts/3".parse().unwrap();
+        let port: Peer = "serial:/dev/ttyUSB0".parse().unwrap();
+        assert_eq!((telemetry_every(&udp, &resolved), telemetry_every(&pty, &resolved)), (1, 1));
+        // a full telemetry frame is 140–170 bytes: at 1 kHz, 1.4–1.7 Mbit/s against half of
+        // 921.6 kbit/s
+        assert_eq!(telemetry_every(&port, &resolved), 4);
+        let mut slow = crate::scenario::Scenario::default();
+        slow.period_s = 0.01;
+        assert_eq!(telemetry_every(&port, &slow.resolve().unwrap()), 1, "100 Hz fits");
+    }
+
+    #[test]
+    fn peers_are_udp_addresses_or_serial_paths() {
+        assert_eq!("udp:127.0.0.1:5".parse::<Peer>().unwrap().to_string(), "udp:127.0.0.1:5");
+        assert_eq!("serial:/dev/x".parse::<Peer>(), Ok(Peer::Serial("/dev/x".into())));
+        for bad in ["udp:nowhere", "serial:", "tcp:1.2.3.4:5", "udp"] {
+            assert!(bad.parse::<Peer>().is_err(), "{bad}");
         }
     }
 }

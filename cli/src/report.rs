@@ -1,6 +1,6 @@
 //! The readable summary `haptic run` prints.
 
-use haptic_driver::realtime::{Grant, SchedulingReport};
+use haptic_driver::realtime::{Grant, Percentiles, SchedulingReport};
 use haptic_driver::summary::RunSummary;
 use std::fmt::Write;
 
@@ -103,21 +103,48 @@ pub fn readable(s: &RunSummary, downsample: &str, b: f64, damping: f64) -> Strin
             "{:<30}p50 {:.1} µs, p99 {:.1} µs, p99.9 {:.1} µs, max {:.1} µs",
             "step lateness", t.lateness.p50_us, t.lateness.p99_us, t.lateness.p999_us, t.lateness.max_us
         );
-        let _ = writeln!(
-            out,
-            "{:<30}p50 {:.1} µs, p99 {:.1} µs, p99.9 {:.1} µs, max {:.1} µs",
-            "period error",
-            t.period_error.p50_us,
-            t.period_error.p99_us,
-            t.period_error.p999_us,
-            t.period_error.max_us
-        );
-        let _ = writeln!(
-            out,
-            "{:<30}{} misses of {} steps; VE latency p50 {:.0} µs, {} stalls; recorder queue max {}",
-            "deadlines", t.deadline_misses, t.steps, t.ve_latency.p50_us, t.ve_stalls, t.max_sink_queue
-        );
-        let _ = writeln!(out, "{:<30}{}", "scheduling", scheduling(&t.scheduling));
+        if t.from_device {
+            let _ = writeln!(
+                out,
+                "{:<30}{} misses of {} steps (the device's telemetry)",
+                "deadlines", t.deadline_misses, t.steps
+            );
+        } else {
+            let _ = writeln!(
+                out,
+                "{:<30}p50 {:.1} µs, p99 {:.1} µs, p99.9 {:.1} µs, max {:.1} µs",
+                "period error",
+                t.period_error.p50_us,
+                t.period_error.p99_us,
+                t.period_error.p999_us,
+                t.period_error.max_us
+            );
+            let _ = writeln!(
+                out,
+                "{:<30}{} misses of {} steps; VE latency p50 {:.0} µs, {} stalls; recorder queue max {}",
+                "deadlines", t.deadline_misses, t.steps, t.ve_latency.p50_us, t.ve_stalls, t.max_sink_queue
+            );
+            let _ = writeln!(out, "{:<30}{}", "scheduling", scheduling(&t.scheduling));
+        }
+        if let Some(l) = &t.link {
+            let _ = writeln!(
+                out,
+                "{:<30}{}; frames {} sent, {} received, {} lost, {} reordered, {} late, {} invalid, {} foreign",
+                "link",
+                if l.round_trip == Percentiles::default() {
+                    "round trip not measured".to_owned()
+                } else {
+                    format!("round trip p50 {:.0} µs, p99 {:.0} µs", l.round_trip.p50_us, l.round_trip.p99_us)
+                },
+                l.sent,
+                l.received,
+                l.lost,
+                l.reordered,
+                l.late,
+                l.invalid,
+                l.foreign
+            );
+        }
     }
     if s.recording_dropped > 0 {
         let _ = writeln!(out, "{:<30}{:>10} records", "recording dropped", s.recording_dropped);

@@ -155,6 +155,18 @@ fn device_run(how: &str) {
     assert_stable_and_passive(&s, &out);
     assert!((s["sim_seconds"].as_f64().unwrap() - 4.0).abs() < 1e-9, "every step recorded: {s:#}");
     assert_eq!(s["motor_enabled_at_end"], false);
+    // every step's telemetry arrived, the first ones (sent right behind the welcome) too
+    let timing = &s["timing"];
+    assert_eq!(
+        (timing["steps"].as_u64(), timing["from_device"].as_bool()),
+        (Some(4000), Some(true)),
+        "{timing}"
+    );
+    assert_eq!(
+        (timing["link"]["lost"].as_u64(), timing["link"]["invalid"].as_u64()),
+        (Some(0), Some(0)),
+        "{timing}"
+    );
     let (status, said) = device.wait(Duration::from_secs(5));
     assert_eq!(status, Some(0), "{said}");
     assert!(said.contains("4000 steps, finished; motor disabled"), "{said}");
@@ -168,6 +180,38 @@ fn a_device_over_udp_is_recorded_inspected_and_stable() {
 #[test]
 fn a_device_over_a_pseudo_terminal_is_recorded_inspected_and_stable() {
     device_run("serial");
+}
+
+#[test]
+fn decimated_telemetry_is_said_in_the_recording_and_not_audited_as_if_it_were_every_step() {
+    let _one = real_time();
+    let device = Peer::start(env!("CARGO_BIN_EXE_haptic"), &["device", "--udp", "127.0.0.1:0", "--once"]);
+    let out = scratch().join("wire-decimated.mcap");
+    let run = haptic(&[
+        "run",
+        "--backend",
+        &device.address,
+        "--duration",
+        "3",
+        "--telemetry-every",
+        "10",
+        "--json",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let s = summary(&run);
+    assert_eq!(s["verdict"], "stable", "{s:#}");
+    assert_eq!(s["timing"]["steps"].as_u64(), Some(300), "one step in 10");
+    let inspected = haptic(&["inspect", out.to_str().unwrap()]);
+    let text = String::from_utf8_lossy(&inspected.stdout);
+    assert!(text.contains("not comparable: /handle holds one control step in 10"), "{text}");
+    assert!(text.contains("not judged: the recording holds one control step in 10"), "{text}");
+    let json = haptic(&["inspect", "--json", out.to_str().unwrap()]);
+    let value: serde_json::Value = serde_json::from_slice(&json.stdout).unwrap();
+    assert_eq!(value["steps_per_record"], 10);
+    assert_eq!(value["metadata"]["link"]["telemetry_every_steps"], "10", "{:#}", value["metadata"]);
+    let (status, said) = device.wait(Duration::from_secs(5));
+    assert_eq!(status, Some(0), "{said}");
 }
 
 #[test]

@@ -18,6 +18,7 @@ pub fn inspect(args: &InspectArgs) -> Result<(), Failure> {
     let reported_verdict = report.metadata.get("summary").and_then(|m| m.get("verdict")).cloned();
     if args.json {
         let mut value = serde_json::to_value(&report).map_err(|e| Failure::Failed(e.to_string()))?;
+        value["steps_per_record"] = serde_json::json!(crate::judge::steps_per_record(&recording));
         match &judged {
             Ok(summary) => {
                 value["judged"] =
@@ -63,11 +64,14 @@ pub fn inspect(args: &InspectArgs) -> Result<(), Failure> {
         audit.device_energy_final_j * 1e3,
         reported(audit.reported_final_j)
     );
-    let _ = writeln!(
-        out,
-        "  {}",
-        if audit.matches { "matches the run's report" } else { "DOES NOT match the run's report" }
-    );
+    let every = crate::judge::steps_per_record(&recording);
+    let verdict = match (every, audit.matches) {
+        (1, true) => "matches the run's report".to_owned(),
+        (1, false) => "DOES NOT match the run's report".to_owned(),
+        // Σ f·Δθ over every k-th step is not the device's energy: the device's own account is
+        _ => format!("not comparable: /handle holds one control step in {every}; the device's own account is the report"),
+    };
+    let _ = writeln!(out, "  {verdict}");
     match &judged {
         Ok(s) => {
             let felt = s.felt_stiffness_nm_per_rad.map_or_else(|| "—".to_owned(), |k| format!("{k:.1}"));

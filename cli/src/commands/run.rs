@@ -174,7 +174,7 @@ fn wire(args: &RunArgs, resolved: &Resolved) -> Result<Wire, Failure> {
                 .into(),
         ));
     }
-    if args.telemetry_every == 0 {
+    if args.telemetry_every == Some(0) {
         return Err(Failure::BadInput("telemetry-every = 0 is invalid: must be at least 1 step".into()));
     }
     if args.link_timeout_ms == Some(0) {
@@ -235,6 +235,19 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
     let resolved = scenario.resolve().map_err(|e| Failure::BadInput(e.to_string()))?;
     let wire = wire(args, &resolved)?;
     let timeout_ms = args.link_timeout_ms.unwrap_or_else(|| remote::default_timeout_ms(&resolved));
+    let telemetry_every = match &args.backend {
+        Some(BackendChoice::Remote(peer)) => {
+            let every = args.telemetry_every.unwrap_or_else(|| remote::telemetry_every(peer, &resolved));
+            if every > 1 && args.telemetry_every.is_none() {
+                eprintln!(
+                    "telemetry: one step in {every} ({peer} at {} bit/s cannot carry every step)",
+                    remote::BAUD
+                );
+            }
+            every
+        }
+        _ => 1,
+    };
     let signals = Signals::register()?;
     // the live view first: a taken address must not leave an empty recording behind
     let (mut live, tuning) = match live_view(args, &resolved, &signals)? {
@@ -253,7 +266,7 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
         }
         if let Some(BackendChoice::Remote(peer)) = &args.backend {
             info.parameters.insert("link.device_at".into(), peer.to_string());
-            info.parameters.insert("link.telemetry_every_steps".into(), args.telemetry_every.to_string());
+            info.parameters.insert("link.telemetry_every_steps".into(), telemetry_every.to_string());
         }
         if !matches!(wire, Wire::None) {
             info.parameters.insert("link.timeout_ms".into(), timeout_ms.to_string());
@@ -274,7 +287,7 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
             &resolved,
             transport,
             timeout_ms,
-            args.telemetry_every,
+            telemetry_every,
             sinks,
             &signals.stop,
         )
@@ -289,7 +302,7 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
         Err(faulted) => (faulted.summary, Some(faulted.error)),
     };
     if let (Some(sink), Some(outcome)) = (&recording, &device_outcome) {
-        sink.metadata("link", link_metadata(outcome, args.telemetry_every));
+        sink.metadata("link", link_metadata(outcome, telemetry_every));
     }
     let live_dropped = match live {
         Some(live) => {

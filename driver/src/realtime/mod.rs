@@ -410,6 +410,7 @@ impl RealTimeRunner {
             max_sink_queue: max_queue,
             scheduling,
             link: link_stats,
+            from_device: false,
         };
         Ok(RealTimeOutcome { outcome, timing })
     }

@@ -95,8 +95,11 @@ pub struct TimingStats {
     pub max_sink_queue: u64,
     /// The real-time service the haptic thread asked for and got.
     pub scheduling: SchedulingReport,
-    /// The link to a VE half in another process, if the run had one.
+    /// The link to the other half in another process, if the run had one.
     pub link: Option<LinkStats>,
+    /// Whether these are a device's figures as its telemetry told them (the steps, their
+    /// lateness and deadline misses, and the link; nothing else is measured).
+    pub from_device: bool,
 }
 
 /// How a wire to the other half behaved.

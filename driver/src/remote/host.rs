@@ -2,7 +2,7 @@
 //! telemetry the device streams.
 
 use super::convert::{energy_sample, report, run_error, tick_sample};
-use super::ve_client::{handshake, link_stats};
+use super::ve_client::{handshake_keeping, link_stats};
 use super::LinkFault;
 use crate::link::Link;
 use crate::realtime::{Durations, LinkStats};
@@ -23,6 +23,10 @@ pub struct HostOutcome {
     pub stop: Option<Stop>,
     /// Telemetry frames received.
     pub telemetry: u64,
+    /// How late the device started each step it sent telemetry of, after its deadline.
+    pub lateness: crate::realtime::Percentiles,
+    /// Of those, the steps that started a whole period or more late.
+    pub deadline_misses: u64,
     /// The link's figures (the round trip from the device's heartbeats is not measured:
     /// the device's clock is its own).
     pub link: LinkStats,
@@ -75,7 +79,8 @@ impl DeviceHost {
     {
         let period_ns = hello.period_ns;
         let mut session = Session::new(0);
-        let welcome = match handshake(transport, &mut session, hello, self.wait) {
+        let mut after_welcome = Vec::new();
+        let welcome = match handshake_keeping(transport, &mut session, hello, self.wait, &mut after_welcome) {
             Ok(welcome) => welcome,
             Err(fault) => {
                 let error = RunError::Link { tick: 0, fault };
@@ -89,8 +94,11 @@ impl DeviceHost {
         let (mut watch, mut passed) = (Watch::default(), Passed(None));
         let (mut telemetry, mut last_tick, mut asked_to_stop, mut refused) = (0_u64, 0_u64, false, false);
         let mut ve_energy_j = 0.0;
+        let (mut lateness, mut deadline_misses) = (Box::new(Durations::new()), 0_u64);
         // the replies one poll produces (several up messages may arrive at once)
         let mut replies = Vec::with_capacity(16);
+        // the device's first frames may have come with its welcome: taken first
+        let transport = &mut Prefixed { first: after_welcome, transport };
         let ended = loop {
             let mut ended = None;
             let mut heard_now = false;
@@ -99,6 +107,8 @@ impl DeviceHost {
                 match body {
                     Body::Telemetry(t) => {
                         telemetry += 1;
+                        lateness.record(t.lateness_ns);
+                        deadline_misses += u64::from(t.lateness_ns >= period_ns);
                         last_tick = t.tick;
                         watch.step(sink, &tick_sample(&t));
                     }
@@ -151,7 +161,14 @@ impl DeviceHost {
             }
         };
         let link = link_stats(&session.counters, &Durations::new(), 0);
-        let outcome = HostOutcome { welcome, stop: ended, telemetry, link };
+        let outcome = HostOutcome {
+            welcome,
+            stop: ended,
+            telemetry,
+            lateness: lateness.percentiles(),
+            deadline_misses,
+            link,
+        };
         let end = match ended {
             Some(s) => RunEnd {
                 ticks: s.ticks,
@@ -181,6 +198,27 @@ impl DeviceHost {
         match end.error {
             Some(error) => Err(error),
             None => Ok(outcome),
+        }
+    }
+}
+
+/// A transport whose next poll first hands on frames taken earlier.
+struct Prefixed<'a, T> {
+    first: Vec<haptic_wire::Frame>,
+    transport: &'a mut T,
+}
+
+impl<T: Transport> Transport for Prefixed<'_, T> {
+    fn send(&mut self, frame: &[u8]) -> bool {
+        self.transport.send(frame)
+    }
+    fn poll<F: FnMut(Result<haptic_wire::Frame, haptic_wire::FrameError>)>(&mut self, mut each: F) {
+        self.first.drain(..).for_each(|frame| each(Ok(frame)));
+        self.transport.poll(each);
+    }
+    fn wait(&mut self, timeout_ns: u64) {
+        if self.first.is_empty() {
+            self.transport.wait(timeout_ns);
         }
     }
 }

@@ -26,6 +26,18 @@ pub(crate) fn handshake<T: Transport>(
     hello: Hello,
     wait: Duration,
 ) -> Result<Welcome, LinkFault> {
+    handshake_keeping(transport, session, hello, wait, &mut Vec::new())
+}
+
+/// [`handshake`], keeping in `after` the frames that arrived behind the welcome in the same
+/// poll (a device starts streaming at once).
+pub(crate) fn handshake_keeping<T: Transport>(
+    transport: &mut T,
+    session: &mut Session,
+    hello: Hello,
+    wait: Duration,
+    after: &mut Vec<Frame>,
+) -> Result<Welcome, LinkFault> {
     let started = Instant::now();
     let mut sent: Option<Instant> = None;
     // a peer busy with another connection (this side's previous one, before a restart, say)
@@ -49,6 +61,7 @@ pub(crate) fn handshake<T: Transport>(
                     answer = Some(Err(LinkFault::Refused(r.reason)));
                 }
             }
+            Ok(frame) if matches!(answer, Some(Ok(_))) => after.push(frame),
             Ok(_) => session.counters.foreign += 1,
             Err(haptic_wire::FrameError::Version(_)) => {
                 // a peer of another version answers; it says which in its refusal, if it can
