@@ -359,8 +359,7 @@ mod tests {
         // a full telemetry frame is 140–170 bytes: at 1 kHz, 1.4–1.7 Mbit/s against half of
         // 921.6 kbit/s
         assert_eq!(telemetry_every(&port, &resolved), 4);
-        let mut slow = crate::scenario::Scenario::default();
-        slow.period_s = 0.01;
+        let slow = crate::scenario::Scenario { period_s: 0.01, ..crate::scenario::Scenario::default() };
         assert_eq!(telemetry_every(&port, &slow.resolve().unwrap()), 1, "100 Hz fits");
     }
 
