@@ -29,10 +29,11 @@ fn each_file(dir: &Path, mut feed: impl FnMut(&[u8])) -> usize {
 #[test]
 fn what_the_fuzzers_found_is_handled() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../fuzz/regressions");
-    let targets: [(&str, Entry); 3] = [
+    let targets: [(&str, Entry); 4] = [
         ("scenario_toml", fuzzing::scenario_toml),
         ("recording", fuzzing::recording),
         ("axis", fuzzing::axis),
+        ("wire", fuzzing::wire),
     ];
     let found: usize = targets.iter().map(|&(target, feed)| each_file(&root.join(target), feed)).sum();
     assert!(found >= 1, "the recording fuzzer's finding is kept in {}", root.display());
@@ -71,5 +72,49 @@ fn every_truncation_and_many_corruptions_of_a_recording_are_handled() {
         let mut corrupt = bytes.clone();
         corrupt[at] ^= 0xA5;
         fuzzing::recording(&corrupt);
+    }
+}
+
+#[test]
+fn frames_every_truncation_and_byte_flips_of_them_reach_a_device_safely() {
+    use haptic_wire::{
+        codec, Body, Down, DownMessage, Frame, Report, Stop, StopReason, Telemetry, MAX_ENCODED,
+    };
+    let bodies = [
+        Body::Down(Down {
+            echo_ns: 3,
+            message: DownMessage::Wave { v: 0.5, emitted_before: 1.0 },
+            report: Report::default(),
+        }),
+        Body::Down(Down {
+            echo_ns: 3,
+            message: DownMessage::Wave { v: f64::NAN, emitted_before: 1.0 },
+            report: Report::default(),
+        }),
+        Body::Telemetry(Telemetry::default()),
+        Body::Stop(Stop {
+            reason: StopReason::Finished,
+            ticks: 1,
+            final_angle_rad: None,
+            energy: haptic_wire::Energy::default(),
+            saturated_ticks: 0,
+            telemetry_dropped: 0,
+        }),
+    ];
+    let mut stream = Vec::new();
+    for (seq, body) in bodies.into_iter().enumerate() {
+        let frame = Frame { version: haptic_wire::VERSION, conn: 1, seq: seq as u32, body };
+        let mut out = [0; MAX_ENCODED];
+        let len = codec::encode(&frame, &mut out).unwrap();
+        fuzzing::wire(&out[..len]);
+        stream.extend_from_slice(&out[..len]);
+    }
+    for cut in 0..stream.len() {
+        fuzzing::wire(&stream[..cut]);
+    }
+    for at in (0..stream.len()).step_by(3) {
+        let mut flipped = stream.clone();
+        flipped[at] ^= 0x41;
+        fuzzing::wire(&flipped);
     }
 }
