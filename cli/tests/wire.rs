@@ -155,6 +155,9 @@ fn device_run(how: &str) {
     assert_stable_and_passive(&s, &out);
     assert!((s["sim_seconds"].as_f64().unwrap() - 4.0).abs() < 1e-9, "every step recorded: {s:#}");
     assert_eq!(s["motor_enabled_at_end"], false);
+    let figure = scratch().join(format!("wire-device-{how}.png"));
+    let plotted = haptic(&["plot", "--output", figure.to_str().unwrap(), out.to_str().unwrap()]);
+    assert!(plotted.status.success() && figure.exists(), "{}", String::from_utf8_lossy(&plotted.stderr));
     // every step's telemetry arrived, the first ones (sent right behind the welcome) too
     let timing = &s["timing"];
     assert_eq!(
