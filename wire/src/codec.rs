@@ -228,6 +228,9 @@ mod tests {
         decoder.feed(&[0], |r| seen.push(r));
         assert_ne!(seen[0], Err(FrameError::TooLong), "a buffer's worth is decoded");
         assert_eq!(seen[1], Err(FrameError::TooLong), "one byte more is not");
+        let mut empty = 0;
+        decoder.feed(&[0, 0, 0], |_| empty += 1);
+        assert_eq!(empty, 0, "zeros in a row are no frames");
     }
 
     #[test]
