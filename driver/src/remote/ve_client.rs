@@ -63,9 +63,10 @@ pub(crate) fn handshake_keeping<T: Transport>(
             }
             Ok(frame) if matches!(answer, Some(Ok(_))) => after.push(frame),
             Ok(_) => session.counters.foreign += 1,
-            Err(haptic_wire::FrameError::Version(_)) => {
-                // a peer of another version answers; it says which in its refusal, if it can
+            Err(haptic_wire::FrameError::Version(theirs)) => {
+                // a peer of another version answered: no use asking again
                 session.counters.version += 1;
+                answer = Some(Err(LinkFault::Refused(Refusal::Version { ours: theirs })));
             }
             Err(error) => session.counters.bad(error),
         });
@@ -76,6 +77,7 @@ pub(crate) fn handshake_keeping<T: Transport>(
                 return Ok(welcome);
             }
             Some(Err(fault)) => return Err(fault),
+            None if started.elapsed() >= wait && busy => return Err(LinkFault::Refused(Refusal::Busy)),
             None if started.elapsed() >= wait => {
                 return Err(LinkFault::NoAnswer {
                     waited_ms: u32::try_from(wait.as_millis()).unwrap_or(u32::MAX),
@@ -259,5 +261,93 @@ pub(crate) fn link_stats(c: &haptic_wire::Counters, round_trip: &Durations, late
         late,
         invalid: c.invalid(),
         foreign: c.foreign,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use haptic_wire::{FrameError, Refuse, Scheme};
+    use std::collections::VecDeque;
+
+    /// Answers each poll with the next batch, then nothing; counts the hellos sent.
+    struct Scripted {
+        batches: VecDeque<Vec<Result<Frame, FrameError>>>,
+        sent: usize,
+    }
+
+    impl Transport for Scripted {
+        fn send(&mut self, _frame: &[u8]) -> bool {
+            self.sent += 1;
+            true
+        }
+        fn poll<F: FnMut(Result<Frame, FrameError>)>(&mut self, each: F) {
+            self.batches.pop_front().unwrap_or_default().into_iter().for_each(each);
+        }
+    }
+
+    fn hello() -> Hello {
+        Hello {
+            nonce: 8,
+            scheme: Scheme::Wave,
+            period_ns: 1_000_000,
+            n: 50,
+            b: 1.5,
+            damping_nms_per_rad: 0.0,
+            position_rad: Some(0.0),
+            ticks: 0,
+            timeout_ms: 100,
+            telemetry_every: 0,
+            velocity_limit_rad_s: f64::INFINITY,
+        }
+    }
+
+    fn frame(conn: u32, seq: u32, body: Body) -> Result<Frame, FrameError> {
+        Ok(Frame { version: haptic_wire::VERSION, conn, seq, body })
+    }
+
+    fn shake(
+        batches: Vec<Vec<Result<Frame, FrameError>>>,
+    ) -> (Result<Welcome, LinkFault>, Vec<Frame>, Session) {
+        let mut link = Scripted { batches: batches.into(), sent: 0 };
+        let (mut session, mut after) = (Session::new(0), Vec::new());
+        let result =
+            handshake_keeping(&mut link, &mut session, hello(), Duration::from_millis(60), &mut after);
+        (result, after, session)
+    }
+
+    const WELCOME: Welcome = Welcome { nonce: 8, position_rad: 0.0, counts_per_rev: 0, torque_limit_nm: 0.0 };
+
+    #[test]
+    fn a_welcome_joins_its_connection_and_keeps_what_came_behind_it() {
+        let beat = Body::Heartbeat(Heartbeat { sent_ns: 0, echo_ns: 0 });
+        let old = Welcome { nonce: 7, ..WELCOME };
+        let (result, after, session) = shake(vec![vec![
+            frame(4, 0, Body::Welcome(old)),
+            frame(9, 0, Body::Welcome(WELCOME)),
+            frame(9, 1, beat),
+        ]]);
+        assert_eq!(result, Ok(WELCOME));
+        assert_eq!(session.conn(), 9);
+        assert_eq!(after.len(), 1, "the heartbeat behind the welcome");
+        assert_eq!(session.counters.foreign, 1, "the answer to an older hello");
+    }
+
+    #[test]
+    fn a_busy_peer_is_asked_again_and_a_refusal_or_another_version_ends_the_handshake() {
+        let busy = |nonce| frame(0, 0, Body::Refuse(Refuse { nonce, reason: Refusal::Busy }));
+        let (result, _, _) =
+            shake(vec![vec![busy(8)], vec![busy(8)], vec![frame(3, 0, Body::Welcome(WELCOME))]]);
+        assert_eq!(result, Ok(WELCOME), "busy, busy, then free");
+        let (result, _, _) = shake(vec![vec![busy(8)]]);
+        assert_eq!(result, Err(LinkFault::Refused(Refusal::Busy)), "still busy when the wait is over");
+        let (result, _, _) = shake(vec![]);
+        assert_eq!(result, Err(LinkFault::NoAnswer { waited_ms: 60 }));
+        let mismatch = Refusal::Mismatch { parameter: haptic_wire::Parameter::Impedance, ours: 2.0 };
+        let (result, _, _) =
+            shake(vec![vec![busy(1), frame(0, 0, Body::Refuse(Refuse { nonce: 8, reason: mismatch }))]]);
+        assert_eq!(result, Err(LinkFault::Refused(mismatch)), "a refusal of another hello is not ours");
+        let (result, _, _) = shake(vec![vec![Err(FrameError::Version(2))]]);
+        assert_eq!(result, Err(LinkFault::Refused(Refusal::Version { ours: 2 })));
     }
 }
