@@ -70,6 +70,8 @@ pub(crate) fn handshake_keeping<T: Transport>(
             }
             Err(error) => session.counters.bad(error),
         });
+        // one reading of the clock for both cases below
+        let expired = started.elapsed() >= wait;
         match answer {
             Some(Ok((frame, welcome))) => {
                 session.join(frame.conn);
@@ -77,8 +79,8 @@ pub(crate) fn handshake_keeping<T: Transport>(
                 return Ok(welcome);
             }
             Some(Err(fault)) => return Err(fault),
-            None if started.elapsed() >= wait && busy => return Err(LinkFault::Refused(Refusal::Busy)),
-            None if started.elapsed() >= wait => {
+            None if expired && busy => return Err(LinkFault::Refused(Refusal::Busy)),
+            None if expired => {
                 return Err(LinkFault::NoAnswer {
                     waited_ms: u32::try_from(wait.as_millis()).unwrap_or(u32::MAX),
                 })
