@@ -197,7 +197,7 @@ struct AgainstRemoteVe<'a, S> {
 
 impl<S: TelemetrySink> SchemeVisitor for AgainstRemoteVe<'_, S> {
     /// The outcome, and whether the handle's motor was enabled at the end.
-    type Output = (Result<haptic_driver::realtime::RealTimeOutcome, RunError>, Option<bool>);
+    type Output = (haptic_driver::realtime::RealTimeOutcome, Option<bool>);
 
     fn visit<H, V>(mut self, mut haptic: H, ve: V) -> Self::Output
     where
@@ -208,8 +208,8 @@ impl<S: TelemetrySink> SchemeVisitor for AgainstRemoteVe<'_, S> {
     {
         let r = self.resolved;
         let (builder, _) = sim_builder(r, ve.period_s());
-        let clock = MonotonicClock::new();
-        let mut handle = builder.build(clock);
+        let clock = MonotonicClock::at_first_step();
+        let mut handle = builder.build(&clock);
         let runner = realtime_runner(r, crate::simulate::runner(r).ticks());
         let transport = self.transport;
         let hello = hello(r, None, 0, self.timeout_ms, 0);
@@ -258,11 +258,9 @@ pub fn run_against_remote_ve<S: TelemetrySink>(
     let (result, motor_enabled) = resolved.scheme.build(resolved.environment.clone(), visitor);
     let mut figures = figures(&mut summary, resolved, started);
     figures.motor_enabled_at_end = motor_enabled;
-    match result {
-        Ok(outcome) => {
-            figures.timing = Some(outcome.timing);
-            Ok(figures)
-        }
+    figures.timing = Some(result.timing);
+    match result.outcome {
+        Ok(_) => Ok(figures),
         Err(error) => Err(Box::new(Faulted { error, summary: figures })),
     }
 }
@@ -318,22 +316,26 @@ pub fn run_on_remote_device<S: TelemetrySink>(
     let visitor = ForRemoteDevice { resolved, sink: (&mut summary, sink), stop, transport, hello };
     let result = resolved.scheme.build(resolved.environment.clone(), visitor);
     let mut figures = figures(&mut summary, resolved, started);
-    match result {
-        Ok(outcome) => {
+    let outcome = match result {
+        Ok(outcome) => outcome,
+        Err(error) => return Err(Box::new(Faulted { error, summary: figures })),
+    };
+    // the device's timing, as its telemetry tells it (no period error: not sent)
+    figures.timing = Some(haptic_driver::realtime::TimingStats {
+        steps: outcome.telemetry,
+        lateness: outcome.lateness,
+        deadline_misses: outcome.deadline_misses,
+        link: Some(outcome.link),
+        from_device: true,
+        ..haptic_driver::realtime::TimingStats::default()
+    });
+    match outcome.error {
+        None => {
             // the device disables its motor whenever it ends a run, and said it ended
             figures.motor_enabled_at_end = Some(false);
-            // the device's timing, as its telemetry tells it (no period error: not sent)
-            figures.timing = Some(haptic_driver::realtime::TimingStats {
-                steps: outcome.telemetry,
-                lateness: outcome.lateness,
-                deadline_misses: outcome.deadline_misses,
-                link: Some(outcome.link),
-                from_device: true,
-                ..haptic_driver::realtime::TimingStats::default()
-            });
             Ok((figures, Some(outcome)))
         }
-        Err(error) => {
+        Some(error) => {
             // a device that went silent may not have disabled its motor: unknown
             let said_so = !matches!(
                 error,

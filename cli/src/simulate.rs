@@ -94,14 +94,13 @@ impl<S: TelemetrySink> OnSimHandle<'_, S> {
     {
         let r = self.resolved;
         if r.scenario.realtime {
-            let clock = MonotonicClock::new();
-            let mut handle = builder.build(clock);
+            let clock = MonotonicClock::at_first_step();
+            let mut handle = builder.build(&clock);
             let runner = realtime_runner(r, self.runner.ticks());
             let result = runner.run(&mut handle, &clock, haptic, ve, link, &mut self.sink, self.stop);
             self.motor_enabled.set(Some(handle.is_enabled()));
-            let result = result?;
             self.timing.set(Some(result.timing));
-            Ok(result.outcome)
+            result.outcome
         } else {
             let clock = VirtualClock::new();
             let mut handle = builder.build(&clock);

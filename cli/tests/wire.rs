@@ -4,66 +4,10 @@
 
 mod common;
 
-use common::{haptic, scratch};
-use std::io::{BufRead, BufReader};
+use common::{haptic, real_time, scratch, Peer};
 use std::process::{Child, Command, Stdio};
-use std::sync::{Arc, Mutex};
+use std::sync::Arc;
 use std::time::{Duration, Instant};
-
-/// One real-time run at a time: two on two cores disturb each other's timing.
-fn real_time() -> std::sync::MutexGuard<'static, ()> {
-    static REAL_TIME: Mutex<()> = Mutex::new(());
-    REAL_TIME.lock().unwrap_or_else(std::sync::PoisonError::into_inner)
-}
-
-/// A peer process, the address it said it listens on, and what it has printed since.
-struct Peer {
-    child: Child,
-    address: String,
-    said: Arc<Mutex<String>>,
-}
-
-impl Peer {
-    /// Starts `program args` and waits (at most 10 s) for its "… on udp:ADDR" or
-    /// "… on serial:PATH" line.
-    fn start(program: &str, args: &[&str]) -> Self {
-        let mut child = Command::new(program)
-            .args(args)
-            .current_dir(scratch())
-            .stdout(Stdio::null())
-            .stderr(Stdio::piped())
-            .spawn()
-            .expect("the peer starts");
-        let said = Arc::new(Mutex::new(String::new()));
-        let (tx, rx) = std::sync::mpsc::channel();
-        let stderr = child.stderr.take().unwrap();
-        let log = Arc::clone(&said);
-        std::thread::spawn(move || {
-            for line in BufReader::new(stderr).lines().map_while(Result::ok) {
-                if let Some((_, at)) = line.split_once(" on ") {
-                    let _ = tx.send(at.split_whitespace().next().unwrap_or_default().to_owned());
-                }
-                log.lock().unwrap().push_str(&(line + "\n"));
-            }
-        });
-        let address = rx.recv_timeout(Duration::from_secs(10)).expect("the peer says where it listens");
-        Self { child, address, said }
-    }
-
-    /// Waits at most `limit` for the peer to exit; its status and what it printed.
-    fn wait(mut self, limit: Duration) -> (Option<i32>, String) {
-        let started = Instant::now();
-        while started.elapsed() < limit {
-            if let Some(status) = self.child.try_wait().unwrap() {
-                std::thread::sleep(Duration::from_millis(50)); // the last lines
-                return (status.code(), self.said.lock().unwrap().clone());
-            }
-            std::thread::sleep(Duration::from_millis(20));
-        }
-        let _ = self.child.kill();
-        (None, self.said.lock().unwrap().clone())
-    }
-}
 
 fn summary(out: &std::process::Output) -> serde_json::Value {
     assert!(

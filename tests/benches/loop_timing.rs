@@ -31,17 +31,14 @@ impl SchemeVisitor for Run {
         H::Down: Send,
         V: VeHalf<Up = H::Up, Down = H::Down> + Send,
     {
-        let clock = MonotonicClock::new();
-        let mut handle = SimHandle::builder().initial_angle_rad(1.4).build(clock);
+        let clock = MonotonicClock::at_first_step();
+        let mut handle = SimHandle::builder().initial_angle_rad(1.4).build(&clock);
         let runner = RealTimeRunner::new(1_000_000, TICKS);
         let mut sink = Recorder::with_capacity(TICKS as usize, 200);
         let stop = AtomicBool::new(false);
         let mut link = IdealLink::default();
         if !self.remote {
-            return runner
-                .run(&mut handle, &clock, &mut haptic, &mut ve, &mut link, &mut sink, &stop)
-                .unwrap()
-                .timing;
+            return runner.run(&mut handle, &clock, &mut haptic, &mut ve, &mut link, &mut sink, &stop).timing;
         }
         let mut server = UdpTransport::bind("127.0.0.1:0".parse().unwrap()).unwrap();
         let address = server.local_addr().unwrap();
@@ -86,10 +83,7 @@ impl SchemeVisitor for Run {
                     std::time::Duration::from_secs(2),
                 )
             };
-            runner
-                .run_remote(&mut handle, &clock, &mut haptic, connect, &mut link, &mut sink, &stop)
-                .unwrap()
-                .timing
+            runner.run_remote(&mut handle, &clock, &mut haptic, connect, &mut link, &mut sink, &stop).timing
         })
     }
 }

@@ -171,14 +171,16 @@ impl SchemeVisitor for RunOnce<'_> {
         V: VeHalf<Up = H::Up, Down = H::Down> + Send,
     {
         let (builder, _) = sim_builder(self.resolved, ve.period_s());
-        let clock = MonotonicClock::new();
-        let mut handle = builder.build(clock);
+        // the handle's time, its hand's intent included, starts with the first step
+        let clock = MonotonicClock::at_first_step();
+        let mut handle = builder.build(&clock);
         let mut core = DeviceCore::new(haptic, self.hello, self.conn);
         let transport = self.transport;
         let period_ns = self.hello.period_ns;
         // the last stretch before each deadline is spun, as in the real-time runner
         let spin = Duration::from_micros(200).min(Duration::from_nanos(period_ns / 2));
         let result = (|| -> Result<(), RunError> {
+            clock.start();
             core.begin(&mut handle, transport, clock.now_ns())?;
             let origin_ns = clock.now_ns();
             for tick in 0.. {

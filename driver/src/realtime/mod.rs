@@ -44,12 +44,13 @@ pub struct RealTimeRunner {
     scheduling: Scheduling,
 }
 
-/// What a real-time run reports besides its telemetry.
+/// What a real-time run reports besides its telemetry: how it ended, and how it kept time
+/// up to then (also when it faulted: the link's figures matter most when the link failed).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RealTimeOutcome {
-    /// As in virtual time.
-    pub outcome: RunOutcome,
-    /// How the loop kept time.
+    /// As in virtual time: the outcome, or why the run stopped (the motor disabled).
+    pub outcome: Result<RunOutcome, RunError>,
+    /// How the loop kept time, over the steps it ran.
     pub timing: TimingStats,
 }
 
@@ -231,10 +232,8 @@ impl RealTimeRunner {
     }
 
     /// Runs the loop. The VE half runs on its own thread for the duration of the call.
-    ///
-    /// # Errors
-    /// [`RunError`] on a device failure, a non-finite force or the velocity watchdog; the
-    /// motor is disabled in every case.
+    /// The outcome is a [`RunError`] on a device failure, a non-finite force or the velocity
+    /// watchdog; the motor is disabled in every case.
     #[allow(clippy::too_many_arguments)]
     pub fn run<D, H, V, L, S>(
         &self,
@@ -245,7 +244,7 @@ impl RealTimeRunner {
         link: &mut L,
         sink: &mut S,
         stop: &AtomicBool,
-    ) -> Result<RealTimeOutcome, RunError>
+    ) -> RealTimeOutcome
     where
         D: Encoder + Motor + GroundTruth,
         H: HapticHalf,
@@ -289,14 +288,16 @@ impl RealTimeRunner {
     }
 
     /// Runs the loop against a VE half behind `endpoint` (in another process: see
-    /// [`crate::remote::RemoteVe`]). `connect` is called with the first measured angle,
-    /// the motor enabled at zero torque, and returns the endpoint ready (for a remote VE:
-    /// the hello answered). The endpoint's [`check`](VeEndpoint::check) ends the run when
-    /// the link fails.
+    /// [`crate::remote::RemoteVe`]). `connect` is called with the angle the VE starts at,
+    /// read with the motor still disabled, and returns the endpoint ready (for a remote VE:
+    /// the hello answered). Then the clock starts (see [`MonotonicClock::at_first_step`]),
+    /// the motor is enabled, and the haptic half starts from a fresh reading: the first
+    /// control step sees the device as the virtual-time runner's does, however long the
+    /// connection took. The endpoint's [`check`](VeEndpoint::check) ends the run when the
+    /// link fails.
     ///
-    /// # Errors
-    /// As [`run`](Self::run), and [`RunError::Link`] when the link fails or the hello is
-    /// refused; the motor is disabled in every case.
+    /// The outcome is as [`run`](Self::run)'s, or [`RunError::Link`] when the link fails or
+    /// the hello is refused; the motor is disabled in every case.
     #[allow(clippy::too_many_arguments)]
     pub fn run_remote<D, H, E, C, L, S>(
         &self,
@@ -307,7 +308,7 @@ impl RealTimeRunner {
         link: &mut L,
         sink: &mut S,
         stop: &AtomicBool,
-    ) -> Result<RealTimeOutcome, RunError>
+    ) -> RealTimeOutcome
     where
         D: Encoder + Motor + GroundTruth,
         H: HapticHalf,
@@ -326,14 +327,20 @@ impl RealTimeRunner {
         let mut watch = Watch::default();
         let mut scheduling = SchedulingReport::default();
         let run = || -> Result<f64, RunError> {
-            let (core, start) =
-                core.insert(Core::begin(device, haptic, period_s, self.velocity_limit_rad_s)?);
+            // where the VE starts, read with the motor still off
+            let position_rad = read(device, 0)?;
             let endpoint =
-                endpoint.insert(connect(*start).map_err(|fault| RunError::Link { tick: 0, fault })?);
+                endpoint.insert(connect(position_rad).map_err(|fault| RunError::Link { tick: 0, fault })?);
             // after the VE thread is spawned, so that it does not inherit the policy
             let elevated = Elevated::new(self.scheduling);
             scheduling = elevated.report();
+            // the device's time starts with the first control step (a clock made
+            // `at_first_step` stood still until now), and the haptic half starts from a
+            // reading taken here, not from one taken before the connection
+            clock.start();
             let origin_ns = clock.now_ns();
+            let (core, start) =
+                core.insert(Core::begin(device, haptic, period_s, self.velocity_limit_rad_s)?);
             let mut previous_start: Option<Instant> = None;
             let mut awaiting = false;
             for tick in 0..self.ticks {
@@ -391,16 +398,11 @@ impl RealTimeRunner {
         }
         // ends a VE thread: it sees no more messages, and cannot block on answering
         drop(endpoint);
-        let outcome = Core::finish(
-            core.take().map(|(core, _)| core),
-            device,
-            sink,
-            result,
-            self.ticks,
-            self.period_ns,
-        )?;
+        let steps = core.as_ref().map_or(0, |(core, _)| core.ticks_done);
+        let outcome =
+            Core::finish(core.take().map(|(core, _)| core), device, sink, result, self.ticks, self.period_ns);
         let timing = TimingStats {
-            steps: outcome.ticks,
+            steps,
             lateness: lateness.percentiles(),
             period_error: period_error.percentiles(),
             deadline_misses: misses,
@@ -412,6 +414,6 @@ impl RealTimeRunner {
             link: link_stats,
             from_device: false,
         };
-        Ok(RealTimeOutcome { outcome, timing })
+        RealTimeOutcome { outcome, timing }
     }
 }

@@ -30,6 +30,10 @@ pub struct HostOutcome {
     /// The link's figures (the round trip from the device's heartbeats is not measured:
     /// the device's clock is its own).
     pub link: LinkStats,
+    /// Why the run stopped early: the device's failure as it reported it, or the link (the
+    /// device silent for the timeout); `None` for a run that ended as planned or was
+    /// interrupted. The figures above cover the steps before it.
+    pub error: Option<RunError>,
 }
 
 /// Runs the VE half for a device and records what it streams.
@@ -62,8 +66,9 @@ impl DeviceHost {
     /// every case.
     ///
     /// # Errors
-    /// [`RunError`]: the device's failure as it reported it, or [`RunError::Link`] (the hello
-    /// refused or unanswered, the device silent for the timeout).
+    /// [`RunError::Link`] when the hello was refused or unanswered (no step ran). A run that
+    /// started and then failed returns its outcome, with the failure in
+    /// [`HostOutcome::error`].
     pub fn run<V, T, S>(
         &self,
         transport: &mut T,
@@ -161,14 +166,6 @@ impl DeviceHost {
             }
         };
         let link = link_stats(&session.counters, &Durations::new(), 0);
-        let outcome = HostOutcome {
-            welcome,
-            stop: ended,
-            telemetry,
-            lateness: lateness.percentiles(),
-            deadline_misses,
-            link,
-        };
         let end = match ended {
             Some(s) => RunEnd {
                 ticks: s.ticks,
@@ -195,10 +192,15 @@ impl DeviceHost {
             end
         };
         sink.end(&end);
-        match end.error {
-            Some(error) => Err(error),
-            None => Ok(outcome),
-        }
+        Ok(HostOutcome {
+            welcome,
+            stop: ended,
+            telemetry,
+            lateness: lateness.percentiles(),
+            deadline_misses,
+            link,
+            error: end.error,
+        })
     }
 }
 

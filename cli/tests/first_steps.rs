@@ -1,0 +1,104 @@
+//! Every runner starts as the virtual-time run does: the simulated hand pushes from the first
+//! control step, not from the moment the device was built, however long the VE thread, the
+//! hello or the live view took to set up. Each runner's first 100 ms is held against the
+//! virtual-time recording of the same scenario.
+//!
+//! In real time the VE's answer is taken one control step after the virtual-time runner
+//! takes it (it is computed while the loop goes on), so from the first VE update on the
+//! torques differ by what one more period of hold does; the angles stay within a count or two.
+
+mod common;
+
+use common::{haptic, real_time, scratch, Peer};
+use haptic_logger::read::Recording;
+use std::time::Duration;
+
+/// The paper's push, recorded for 0.3 s by `haptic run` with `extra` flags.
+fn recorded(name: &str, extra: &[&str]) -> Recording {
+    let out = scratch().join(format!("first-steps-{name}.mcap"));
+    let mut args = vec!["run", "--duration", "0.3", "--rt-priority", "0", "--out", out.to_str().unwrap()];
+    args.extend_from_slice(extra);
+    let run = haptic(&args);
+    assert!(run.status.success(), "{name}: {}", String::from_utf8_lossy(&run.stderr));
+    Recording::open(&out).unwrap()
+}
+
+/// `(angle, velocity estimate, true angle, true velocity, saturated)` of the first 100 steps.
+fn first_steps(recording: &Recording) -> Vec<(f64, f64, f64, f64, bool)> {
+    let number = |v: &serde_json::Value, key: &str| v[key].as_f64().unwrap();
+    recording
+        .topic("/handle")
+        .take(100)
+        .map(|m| {
+            let v = &m.value;
+            (
+                number(v, "angle_rad"),
+                number(v, "velocity_rad_s"),
+                number(v, "true_angle_rad"),
+                number(v, "true_velocity_rad_s"),
+                v["saturated"].as_bool().unwrap(),
+            )
+        })
+        .collect()
+}
+
+/// The first 100 ms of `name` against virtual time: the handle at rest where the scenario
+/// puts it at the first step, the measured angle within 15 mrad of the reference at every
+/// step (the handle moves ~0.06 rad in that time; before the fix it had moved 0.08–0.2 rad
+/// before the first step), the first velocity estimates within 2 rad/s, nothing saturated.
+fn starts_as_in_virtual_time(name: &str, runner: &Recording) {
+    let reference = first_steps(&recorded(&format!("virtual-{name}"), &[]));
+    let steps = first_steps(runner);
+    assert_eq!(steps.len(), 100, "{name}");
+    let (_, _, angle, velocity, _) = steps[0];
+    assert_eq!((angle, velocity), (reference[0].2, 0.0), "{name}: the handle moved before the first step");
+    for (k, (step, reference)) in steps.iter().zip(&reference).enumerate() {
+        assert!((step.0 - reference.0).abs() < 15e-3, "{name}, step {k}: {step:?} against {reference:?}");
+        assert!(!step.4, "{name}, step {k} saturated: {step:?}");
+        if k < 10 {
+            assert!((step.1 - reference.1).abs() < 2.0, "{name}, step {k}: {step:?} against {reference:?}");
+        }
+    }
+}
+
+#[test]
+fn a_real_time_run_starts_as_in_virtual_time() {
+    let _one = real_time();
+    starts_as_in_virtual_time("real time", &recorded("realtime", &["--realtime"]));
+}
+
+#[test]
+fn a_live_run_starts_as_in_virtual_time() {
+    let _one = real_time();
+    starts_as_in_virtual_time("live", &recorded("live", &["--realtime", "--live", "127.0.0.1:0"]));
+}
+
+#[test]
+fn a_run_against_a_ve_over_udp_starts_as_in_virtual_time() {
+    let _one = real_time();
+    let ve = Peer::start(env!("CARGO_BIN_EXE_haptic"), &["serve-ve", "--udp", "127.0.0.1:0", "--once"]);
+    let address = ve.address.clone();
+    starts_as_in_virtual_time("VE over UDP", &recorded("ve-udp", &["--ve-at", &address]));
+    let (status, said) = ve.wait(Duration::from_secs(5));
+    assert_eq!(status, Some(0), "{said}");
+}
+
+/// A device run by `haptic device` over `link` (`--udp ADDR` or `--serial pty`).
+fn device_starts_as_in_virtual_time(name: &str, link: [&str; 2]) {
+    let _one = real_time();
+    let device = Peer::start(env!("CARGO_BIN_EXE_haptic"), &["device", link[0], link[1], "--once"]);
+    let address = device.address.clone();
+    starts_as_in_virtual_time(name, &recorded(name, &["--backend", &address]));
+    let (status, said) = device.wait(Duration::from_secs(5));
+    assert_eq!(status, Some(0), "{said}");
+}
+
+#[test]
+fn a_device_over_udp_starts_as_in_virtual_time() {
+    device_starts_as_in_virtual_time("device-udp", ["--udp", "127.0.0.1:0"]);
+}
+
+#[test]
+fn a_device_over_a_pseudo_terminal_starts_as_in_virtual_time() {
+    device_starts_as_in_virtual_time("device-pty", ["--serial", "pty"]);
+}
