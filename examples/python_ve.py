@@ -1,15 +1,19 @@
 #!/usr/bin/env python3
 """The VE half of the multirate wave transform in Python, standard library only.
 
-It renders the paper's virtual wall (K = 100 N·m/rad, D = 0.5 N·m·s/rad, surface at π/2)
-for one haptic side at a time, over the haptic wire protocol (docs/wire-protocol.md):
-the same role as `haptic serve-ve`. Start it, then run the haptic half against it:
+It renders the virtual wall for one haptic side at a time over the haptic wire protocol
+(docs/wire-protocol.md): the same role as `haptic serve-ve`, for the wall only. Like any VE
+it takes what to render from the haptic side: the scheme, T, n and b from the hello, the
+wall (surface, K, D) from the configuration sent ahead of it (TOML, read with `tomllib`),
+and refuses what it cannot render, naming the key. Start it, then run the haptic half
+against it:
 
     python3 examples/python_ve.py --udp 127.0.0.1:47100
-    haptic run --ve-at udp:127.0.0.1:47100
+    haptic run --ve-at udp:127.0.0.1:47100 --stiffness 300
 
-A slowly updated VE (20 Hz) in a slow language: the paper's premise. Wave scheme only;
-lost u_r are replayed with the mean the running sum gives, as the Rust VE does.
+A slowly updated VE (20 Hz) in a slow language: the paper's premise. Wave scheme, implicit
+integration, no drift compensation; lost u_r are replayed with the mean the running sum
+gives, as the Rust VE does.
 """
 
 import argparse
@@ -19,13 +23,14 @@ import socket
 import struct
 import sys
 import time
+import tomllib
 import zlib
 
-VERSION = 1
+VERSION = 2
 # body variant indices (docs/wire-protocol.md)
-HELLO, WELCOME, REFUSE, UP, DOWN, HEARTBEAT, TELEMETRY, STOP = range(8)
+HELLO, WELCOME, REFUSE, UP, DOWN, HEARTBEAT, TELEMETRY, STOP, CONFIG = range(9)
 # refusal variants and parameters
-R_VERSION, R_BUSY, R_MISMATCH, R_INVALID = range(4)
+R_VERSION, R_BUSY, R_MISMATCH, R_INVALID, R_CONFIG = range(5)
 P_SCHEME, P_PERIOD, P_RATIO, P_IMPEDANCE = range(4)
 P_POSITION, P_TIMEOUT = 5, 6
 WAVE_SCHEME = 0
@@ -110,6 +115,13 @@ class Reader:
     def option(self, read):
         flag = self.varint()
         return read() if flag == 1 else None
+
+    def bytes(self):
+        length = self.varint()
+        if self.at + length > len(self.data):
+            raise ValueError("truncated")
+        self.at += length
+        return self.data[self.at - length:self.at]
 
 
 def varint(value):
@@ -211,31 +223,72 @@ def refuse(sock, to, nonce, reason):
     sock.sendto(Session(0).frame(REFUSE, body), to)
 
 
-def mismatch(parameter, ours):
-    return varint(R_MISMATCH) + varint(parameter) + f64(ours)
+def parse_velocity(r):
+    kind = r.varint()
+    if kind == 1:
+        r.f64()  # low-pass cutoff, Hz
+    elif kind == 2:
+        r.varint(), r.f64()  # adaptive window: longest window, noise bound
+    return kind
 
 
 def parse_hello(r):
-    hello = {"nonce": r.varint(), "scheme": r.varint(), "period_ns": r.varint(), "n": r.varint(),
-             "b": r.f64(), "damping": r.f64(), "position": r.option(r.f64), "ticks": r.varint(),
-             "timeout_ms": r.varint(), "telemetry_every": r.varint(), "velocity_limit": r.f64()}
-    return hello
+    return {"nonce": r.varint(), "scheme": r.varint(), "period_ns": r.varint(), "n": r.varint(),
+            "b": r.f64(), "damping": r.f64(), "downsample": r.varint(), "velocity": parse_velocity(r),
+            "position": r.option(r.f64), "ticks": r.varint(), "timeout_ms": r.varint(),
+            "telemetry_every": r.varint(), "velocity_limit": r.f64(), "config_len": r.varint(),
+            "config_crc": r.varint()}
 
 
-def check(hello, args):
+def config_refusal(reason):
+    text = reason.encode()[:96].decode(errors="ignore").encode()
+    return varint(R_CONFIG) + varint(len(text)) + text
+
+
+def wall_of(hello, text):
+    """The wall (surface, K, D) the configuration asks for, or the refusal to answer with."""
     if hello["scheme"] != WAVE_SCHEME:
-        return mismatch(P_SCHEME, 0.0)
-    if hello["period_ns"] != round(args.period * 1e9):
-        return mismatch(P_PERIOD, args.period)
-    if hello["n"] != args.n:
-        return mismatch(P_RATIO, float(args.n))
-    if hello["b"] != args.b:
-        return mismatch(P_IMPEDANCE, args.b)
+        return None, varint(R_MISMATCH) + varint(P_SCHEME) + f64(0.0)
+    if not (math.isfinite(hello["b"]) and hello["b"] > 0.0):
+        return None, varint(R_INVALID) + varint(P_IMPEDANCE)
+    if hello["period_ns"] == 0 or hello["n"] == 0:
+        return None, varint(R_INVALID) + varint(P_PERIOD if hello["period_ns"] == 0 else P_RATIO)
+    try:
+        config = tomllib.loads(text.decode())
+    except (UnicodeDecodeError, tomllib.TOMLDecodeError) as e:
+        return None, config_refusal(f"unreadable configuration: {e}")
+    for key, served in [("ve.kind", "wall"), ("ve_integration", "implicit"), ("drift_compensation", "off")]:
+        table, _, name = key.rpartition(".")
+        value = (config.get(table, {}) if table else config).get(name)
+        if value != served:
+            return None, config_refusal(f"{key} = {value!r}: this VE renders {served} only")
+    if config.get("faults"):
+        return None, config_refusal("faults: this VE injects none")
+    wall = config.get("wall", {})
+    try:
+        surface, k, d = (float(wall[key]) for key in ("surface_rad", "stiffness_nm_per_rad", "damping_nms_per_rad"))
+    except (KeyError, TypeError, ValueError) as e:
+        return None, config_refusal(f"wall: {e} missing or not a number")
+    for key, value in [("wall.stiffness_nm_per_rad", k), ("wall.damping_nms_per_rad", d)]:
+        if not (math.isfinite(value) and value >= 0.0):
+            return None, config_refusal(f"{key} = {value}: must be finite and >= 0")
+    # last: a probe (no position) learns every other refusal first
     if hello["position"] is None or not math.isfinite(hello["position"]):
-        return varint(R_INVALID) + varint(P_POSITION)
+        return None, varint(R_INVALID) + varint(P_POSITION)
     if hello["timeout_ms"] == 0:
-        return varint(R_INVALID) + varint(P_TIMEOUT)
-    return None
+        return None, varint(R_INVALID) + varint(P_TIMEOUT)
+    return (surface, k, d), None
+
+
+def assembled(chunks, hello):
+    """The configuration `hello` names, once every chunk of it has arrived; else None."""
+    if hello["config_len"] == 0:
+        return b""
+    parts = chunks.get(hello["nonce"], {})
+    data = b"".join(parts[offset] for offset in sorted(parts))
+    if len(data) != hello["config_len"] or zlib.crc32(data) & 0xFFFFFFFF != hello["config_crc"]:
+        return None
+    return data
 
 
 def serve(args):
@@ -243,9 +296,9 @@ def serve(args):
     sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     sock.bind((host, int(port)))
     print(f"python VE serving the wall on udp:{host}:{sock.getsockname()[1]}", file=sys.stderr, flush=True)
-    period_ve = args.period * args.n
     conn = int(time.time() * 1e6) & 0x7FFFFFFF or 1
     peer, ve, session, heard, timeout, updates, welcome = None, None, None, 0.0, 0.0, 0, None
+    chunks = {}  # the configuration chunks that came ahead of a hello, by its nonce
     while True:
         ready, _, _ = select.select([sock], [], [], 0.05)
         if peer is not None and time.monotonic() - heard > timeout:
@@ -264,20 +317,30 @@ def serve(args):
                 refuse(sock, sender, 0, varint(R_VERSION) + varint(VERSION))
                 continue
             frame_conn, seq, body = r.varint(), r.varint(), r.varint()
+            if body == CONFIG and peer is None:
+                nonce, offset, _total = r.varint(), r.varint(), r.varint()
+                if len(chunks) > 16:
+                    chunks.clear()  # stale hellos' chunks
+                chunks.setdefault(nonce, {})[offset] = r.bytes()
+                continue
             if body == HELLO:
                 hello = parse_hello(r)
                 if peer is not None and sender != peer:
                     refuse(sock, sender, hello["nonce"], varint(R_BUSY))
                 elif peer is not None:
                     sock.sendto(session.frame(WELCOME, welcome), peer)  # a repeated hello
-                elif (reason := check(hello, args)) is not None:
-                    if hello["position"] is not None:  # else a probe: would this VE take it?
+                elif (text := assembled(chunks, hello)) is None:
+                    continue  # a chunk is missing: the hello comes again, with its chunks
+                elif (wall := wall_of(hello, text))[1] is not None:
+                    if hello["position"] is not None or wall[1][0] != R_INVALID:  # a probe's yes
                         print(f"refused a hello from {sender[0]}:{sender[1]}", file=sys.stderr, flush=True)
-                    refuse(sock, sender, hello["nonce"], reason)
+                    refuse(sock, sender, hello["nonce"], wall[1])
                 else:
                     conn = (conn + 1) & 0xFFFFFFFF or 1
                     peer, session, updates = sender, Session(conn), 0
-                    ve = WallVe(args.b, period_ve, args.stiffness, args.wall_damping, args.surface)
+                    chunks.clear()
+                    period_ve = hello["period_ns"] * 1e-9 * hello["n"]
+                    ve = WallVe(hello["b"], period_ve, wall[0][1], wall[0][2], wall[0][0])
                     ve.start(hello["position"])
                     timeout, heard = hello["timeout_ms"] * 1e-3, time.monotonic()
                     welcome = varint(hello["nonce"]) + f64(hello["position"]) + varint(0) + f64(0.0)
@@ -312,12 +375,6 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--udp", required=True, metavar="ADDR", help="address to serve on, IP:PORT")
     parser.add_argument("--once", action="store_true", help="serve one connection, then exit")
-    parser.add_argument("--b", type=float, default=1.5, help="wave impedance, N·m·s/rad")
-    parser.add_argument("--n", type=int, default=50, help="rate ratio T_ve / T")
-    parser.add_argument("--period", type=float, default=1e-3, help="control period T, s")
-    parser.add_argument("--stiffness", type=float, default=100.0, help="wall stiffness K, N·m/rad")
-    parser.add_argument("--wall-damping", type=float, default=0.5, help="wall damping D, N·m·s/rad")
-    parser.add_argument("--surface", type=float, default=math.pi / 2, help="wall surface, rad")
     try:
         return serve(parser.parse_args())
     except KeyboardInterrupt:

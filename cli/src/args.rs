@@ -49,15 +49,10 @@ pub struct ServeVeArgs {
     /// Serve one connection, then exit (0 if it ended with the haptic side's stop).
     #[arg(long)]
     pub once: bool,
-    /// Scheme and wall: a hello asking for another scheme, T, n or b is refused.
-    #[command(flatten)]
-    pub model: ModelArgs,
-    /// Impedance, rate ratio and period.
-    #[command(flatten)]
-    pub rates: RateArgs,
-    /// The environment, its faults (`nan-ve@SECONDS`) and the rest of the scenario.
-    #[command(flatten)]
-    pub common: ScenarioArgs,
+    /// A connection ends when the haptic side has been silent for this long, ms (1 to
+    /// 60 000). Default: the timeout its hello asks for (`run --link-timeout-ms`).
+    #[arg(long = "link-timeout-ms", value_name = "MS")]
+    pub link_timeout_ms: Option<u32>,
 }
 
 /// `haptic device` options.
@@ -75,6 +70,18 @@ pub struct DeviceArgs {
     /// Run once, then exit (0 if the run finished, 1 if it stopped on a fault).
     #[arg(long)]
     pub once: bool,
+    /// The longest link timeout a host's hello may ask for, ms (1 to 60 000): a host that
+    /// vanishes leaves the motor on for at most this long. Default 1000.
+    #[arg(long = "max-link-timeout-ms", value_name = "MS", default_value_t = 1000)]
+    pub max_link_timeout_ms: u32,
+    /// `SCHED_FIFO` priority of the device's control loop, 1–99, memory locked (0: the
+    /// default scheduler). Default 80; refused without root or `CAP_SYS_NICE`, and said so.
+    #[arg(long = "rt-priority", value_name = "0-99")]
+    pub rt_priority: Option<u8>,
+    /// Pin the control loop to this CPU: an index, `auto` (the last CPU, when there are two
+    /// or more) or `none`. Default auto.
+    #[arg(long, value_name = "auto|none|INDEX")]
+    pub cpu: Option<crate::scenario::CpuChoice>,
     /// The control period the device's timer runs at (a host asking for another is refused).
     #[command(flatten)]
     pub rates: RateArgs,
@@ -82,19 +89,6 @@ pub struct DeviceArgs {
     /// side's options.
     #[command(flatten)]
     pub common: ScenarioArgs,
-}
-
-impl ServeVeArgs {
-    /// The scenario the VE serves.
-    ///
-    /// # Errors
-    /// [`ConfigFileError`] if the config file is unreadable or invalid.
-    pub fn scenario(&self) -> Result<Scenario, ConfigFileError> {
-        let mut s = self.common.scenario()?;
-        self.model.apply(&mut s);
-        self.rates.apply(&mut s);
-        Ok(s)
-    }
 }
 
 impl DeviceArgs {
@@ -106,6 +100,8 @@ impl DeviceArgs {
         let mut s = self.common.scenario()?;
         self.rates.apply(&mut s);
         s.realtime = true;
+        set(&mut s.rt_priority, self.rt_priority);
+        set(&mut s.cpu, self.cpu);
         Ok(s)
     }
 }
@@ -623,7 +619,7 @@ pub struct RunArgs {
     #[arg(long = "ve-at", value_name = "udp:ADDR")]
     pub ve_at: Option<crate::remote::Peer>,
     /// With `--ve-at` or a wire backend: the run stops (motor disabled) when no valid frame
-    /// arrived for this long, ms. Default four VE periods, at least 100 ms.
+    /// arrived for this long, ms (1 to 60 000). Default 500, or four VE periods if longer.
     #[arg(long = "link-timeout-ms", value_name = "MS")]
     pub link_timeout_ms: Option<u32>,
     /// With a wire backend: the device streams one step's telemetry in this many (1: all).

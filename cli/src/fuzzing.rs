@@ -61,11 +61,15 @@ pub fn wire(data: &[u8]) {
         n: 5,
         b: 1.5,
         damping_nms_per_rad: 0.0,
+        downsample: haptic_wire::Downsample::Mean,
+        velocity: haptic_wire::Velocity::Backward,
         position_rad: None,
         ticks: 20,
         timeout_ms: 5,
         telemetry_every: 1,
         velocity_limit_rad_s: 100.0,
+        config_len: 0,
+        config_crc: 0,
     };
     let Ok(scheme) = haptic_driver::remote::scheme_config(&hello) else { return };
     struct Device(haptic_wire::Hello, u32, Replay);

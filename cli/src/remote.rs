@@ -145,12 +145,16 @@ pub fn telemetry_every(peer: &Peer, resolved: &Resolved) -> u32 {
 /// How long a hello is repeated before the run gives up.
 pub const HELLO_WAIT: Duration = Duration::from_secs(3);
 
-/// The link timeout a run uses unless told: four VE periods, and at least 100 ms (a
-/// loaded machine's scheduling hiccups are tens of ms).
+/// The link timeout a run uses unless told: 500 ms, or four VE periods for a VE slower than
+/// 8 Hz (an update may take a whole period, and a VE cannot send while it computes), at most
+/// 60 s. Both ends send a heartbeat when they have been quiet for a quarter of it, so the
+/// silence a healthy link shows is at most a VE period: on a 2-core machine with three busy
+/// processes and the VE unprioritized, the longest silence of 60-s runs was 76–96 ms at
+/// 20 Hz, and a VE stopped for 150 ms (a paused process, a page-in) is silent for ~200 ms.
 #[must_use]
 pub fn default_timeout_ms(resolved: &Resolved) -> u32 {
     let ve_period_ms = resolved.scheme.period_s() * 1e3 * f64::from(resolved.scheme.effective_n());
-    (4.0 * ve_period_ms).clamp(100.0, 60_000.0).round() as u32
+    (4.0 * ve_period_ms).clamp(500.0, 60_000.0).round() as u32
 }
 
 /// A fresh hello nonce (distinct across processes and runs).
@@ -161,7 +165,8 @@ pub fn nonce() -> u32 {
     (t ^ std::process::id().rotate_left(16)).max(1)
 }
 
-/// The hello a run of `resolved` sends, the link silent for `timeout_ms` at most.
+/// The hello a run of `resolved` sends, the link silent for `timeout_ms` at most (its
+/// configuration's length and checksum are set by the handshake that sends it).
 #[must_use]
 pub fn hello(
     resolved: &Resolved,
@@ -171,6 +176,7 @@ pub fn hello(
     telemetry_every: u32,
 ) -> Hello {
     let scheme = &resolved.scheme;
+    let (downsample, velocity) = haptic_driver::remote::haptic_options(scheme);
     Hello {
         nonce: nonce(),
         scheme: scheme.kind.into(),
@@ -178,11 +184,15 @@ pub fn hello(
         n: scheme.effective_n(),
         b: scheme.b.b(),
         damping_nms_per_rad: scheme.damping_nms_per_rad,
+        downsample,
+        velocity,
         position_rad,
         ticks,
         timeout_ms,
         telemetry_every,
         velocity_limit_rad_s: resolved.scenario.watchdog_rad_s.unwrap_or(f64::INFINITY),
+        config_len: 0,
+        config_crc: 0,
     }
 }
 
@@ -213,10 +223,12 @@ impl<S: TelemetrySink> SchemeVisitor for AgainstRemoteVe<'_, S> {
         let runner = realtime_runner(r, crate::simulate::runner(r).ticks());
         let transport = self.transport;
         let hello = hello(r, None, 0, self.timeout_ms, 0);
+        let config = crate::ve_config::VeConfig::of(r).to_text();
         let connect = |start_rad: f64| {
             RemoteVe::<_, H::Up, H::Down>::connect(
                 transport,
                 Hello { position_rad: Some(start_rad), ..hello },
+                config.as_bytes(),
                 HELLO_WAIT,
             )
         };

@@ -129,13 +129,14 @@ pub fn readable(s: &RunSummary, downsample: &str, b: f64, damping: f64) -> Strin
         if let Some(l) = &t.link {
             let _ = writeln!(
                 out,
-                "{:<30}{}; frames {} sent, {} received, {} lost, {} reordered, {} late, {} invalid, {} foreign",
+                "{:<30}{}; longest silence {:.0} ms; frames {} sent, {} received, {} lost, {} reordered, {} late, {} invalid, {} foreign",
                 "link",
                 if l.round_trip == Percentiles::default() {
                     "round trip not measured".to_owned()
                 } else {
                     format!("round trip p50 {:.0} µs, p99 {:.0} µs", l.round_trip.p50_us, l.round_trip.p99_us)
                 },
+                l.longest_silence_ms,
                 l.sent,
                 l.received,
                 l.lost,

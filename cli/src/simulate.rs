@@ -142,11 +142,17 @@ pub(crate) fn realtime_runner(r: &Resolved, ticks: u64) -> RealTimeRunner {
     RealTimeRunner::new(r.scheme.period_ns, ticks)
         .with_velocity_limit(r.scenario.watchdog_rad_s.unwrap_or(f64::INFINITY))
         .with_ve_cost(Duration::from_secs_f64(r.scenario.ve_cost_ms * 1e-3))
-        .with_scheduling(Scheduling {
-            fifo_priority: (r.scenario.rt_priority > 0).then_some(r.scenario.rt_priority),
-            cpu: r.scenario.cpu.resolve(),
-            lock_memory: r.scenario.rt_priority > 0,
-        })
+        .with_scheduling(scheduling(r))
+}
+
+/// The real-time service a resolved scenario asks for its haptic loop.
+#[must_use]
+pub fn scheduling(r: &Resolved) -> Scheduling {
+    Scheduling {
+        fifo_priority: (r.scenario.rt_priority > 0).then_some(r.scenario.rt_priority),
+        cpu: r.scenario.cpu.resolve(),
+        lock_memory: r.scenario.rt_priority > 0,
+    }
 }
 
 /// The runner of a resolved scenario.

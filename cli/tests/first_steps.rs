@@ -16,7 +16,7 @@ use std::time::Duration;
 /// The paper's push, recorded for 0.3 s by `haptic run` with `extra` flags.
 fn recorded(name: &str, extra: &[&str]) -> Recording {
     let out = scratch().join(format!("first-steps-{name}.mcap"));
-    let mut args = vec!["run", "--duration", "0.3", "--rt-priority", "0", "--out", out.to_str().unwrap()];
+    let mut args = vec!["run", "--duration", "0.3", "--out", out.to_str().unwrap()];
     args.extend_from_slice(extra);
     let run = haptic(&args);
     assert!(run.status.success(), "{name}: {}", String::from_utf8_lossy(&run.stderr));
@@ -42,16 +42,22 @@ fn first_steps(recording: &Recording) -> Vec<(f64, f64, f64, f64, bool)> {
         .collect()
 }
 
-/// The first 100 ms of `name` against virtual time: the handle at rest where the scenario
-/// puts it at the first step, the measured angle within 15 mrad of the reference at every
-/// step (the handle moves ~0.06 rad in that time; before the fix it had moved 0.08–0.2 rad
-/// before the first step), the first velocity estimates within 2 rad/s, nothing saturated.
+/// The first 100 ms of `name` against virtual time: the handle still where the scenario puts
+/// it at the first step (its truth is taken after the step's torque command, so a late first
+/// step has moved it by a few µrad; before the fix it had moved 0.08–0.2 rad at 3.7–9 rad/s),
+/// the measured angle within 15 mrad of the reference at every step (the handle moves ~0.06
+/// rad in that time), the first velocity estimates within 2 rad/s, nothing saturated.
 fn starts_as_in_virtual_time(name: &str, runner: &Recording) {
     let reference = first_steps(&recorded(&format!("virtual-{name}"), &[]));
     let steps = first_steps(runner);
     assert_eq!(steps.len(), 100, "{name}");
     let (_, _, angle, velocity, _) = steps[0];
-    assert_eq!((angle, velocity), (reference[0].2, 0.0), "{name}: the handle moved before the first step");
+    assert!(
+        (angle - reference[0].2).abs() < 1e-3 && velocity.abs() < 1.0,
+        "{name}: the handle moved before the first step: {:?} against {:?}",
+        steps[0],
+        reference[0]
+    );
     for (k, (step, reference)) in steps.iter().zip(&reference).enumerate() {
         assert!((step.0 - reference.0).abs() < 15e-3, "{name}, step {k}: {step:?} against {reference:?}");
         assert!(!step.4, "{name}, step {k} saturated: {step:?}");

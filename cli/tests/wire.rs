@@ -33,8 +33,9 @@ fn assert_stable_and_passive(summary: &serde_json::Value, recording: &std::path:
     assert!(text.contains("judged from the recording: stable"), "{text}");
 }
 
-/// A recorded real-time run of `seconds` against the VE at `address`, checked stable and
-/// passive; its summary.
+/// A recorded real-time run of `seconds` against the VE at `address` (the haptic loop at its
+/// default real-time priority: a loaded machine must not decide the verdict), checked stable
+/// and passive; its summary.
 fn stable_run_against(address: &str, name: &str, seconds: u32) -> serde_json::Value {
     let out = scratch().join(format!("{name}.mcap"));
     let run = haptic(&[
@@ -43,8 +44,6 @@ fn stable_run_against(address: &str, name: &str, seconds: u32) -> serde_json::Va
         address,
         "--duration",
         &seconds.to_string(),
-        "--rt-priority",
-        "0",
         "--json",
         "--out",
         out.to_str().unwrap(),
@@ -219,28 +218,75 @@ fn a_run_whose_ve_vanishes_stops_safely_and_its_recording_stays_valid() {
     assert!(inspected.status.success() && text.contains("matches the run's report"), "{text}");
 }
 
+/// `haptic run --ve-at ADDR` with `flags`, one second: its exit status and stderr, and whether
+/// it left a recording.
+fn refused_run(address: &str, flags: &[&str]) -> (Option<i32>, String, bool) {
+    let out = scratch().join("wire-refused.mcap");
+    let _ = std::fs::remove_file(&out);
+    let mut args = vec!["run", "--ve-at", address, "--duration", "1", "--rt-priority", "0", "--out"];
+    args.push(out.to_str().unwrap());
+    args.extend_from_slice(flags);
+    let run = haptic(&args);
+    (run.status.code(), String::from_utf8_lossy(&run.stderr).into_owned(), out.exists())
+}
+
 #[test]
-fn a_hello_of_another_scheme_or_version_is_refused_with_one_line() {
+fn a_ve_refuses_what_it_cannot_render_naming_the_key_before_the_motor_starts() {
     let _one = real_time();
-    let ve = Peer::start(env!("CARGO_BIN_EXE_haptic"), &["serve-ve", "--udp", "127.0.0.1:0"]);
+    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/../examples/python_ve.py");
+    let ve = Peer::start("python3", &[script, "--udp", "127.0.0.1:0"]);
     for (flags, says) in [
-        (&["--b", "2"][..], "refused: the peer runs b = 1.5"),
-        (&["--n", "20"][..], "refused: the peer runs n = 50"),
+        (&["--ve", "detents"][..], "ve.kind = 'detents': this VE renders wall only"),
+        (&["--drift-compensation", "tank"][..], "drift_compensation = 'tank:0.15:0.02'"),
+        (&["--ve-integration", "explicit"][..], "ve_integration = 'explicit'"),
+        (&["--inject-fault", "nan-ve@0.5"][..], "faults: this VE injects none"),
         (&["--scheme", "conventional"][..], "refused: the peer runs the wave scheme"),
     ] {
-        let mut args =
-            vec!["run", "--ve-at", &ve.address, "--duration", "1", "--no-record", "--rt-priority", "0"];
-        args.extend_from_slice(flags);
-        let out = haptic(&args);
-        let stderr = String::from_utf8_lossy(&out.stderr);
-        assert_eq!(out.status.code(), Some(1), "{flags:?}: {stderr}");
+        let (status, stderr, recorded) = refused_run(&ve.address, flags);
+        assert_eq!(status, Some(1), "{flags:?}: {stderr}");
         assert_eq!(stderr.lines().count(), 1, "{stderr}");
         assert!(stderr.contains(says), "{flags:?}: {stderr}");
+        assert!(!recorded, "{flags:?}: a refused run leaves no recording");
     }
-    // a hello of protocol version 2, by hand: the refusal names this side's version
-    use haptic_wire::{codec, Body, Frame, Hello, Refusal, Scheme, MAX_ENCODED};
+    let mut ve = ve;
+    let _ = ve.child.kill();
+}
+
+/// What a run asks for is what the VE renders: a stiffer wall is felt stiffer, and the run's
+/// summary says what was rendered.
+#[test]
+fn serve_ve_renders_the_configuration_the_haptic_side_sends() {
+    let _one = real_time();
+    let ve = Peer::start(env!("CARGO_BIN_EXE_haptic"), &["serve-ve", "--udp", "127.0.0.1:0", "--once"]);
+    let run = haptic(&[
+        "run",
+        "--ve-at",
+        &ve.address,
+        "--stiffness",
+        "1000",
+        "--duration",
+        "3",
+        "--no-record",
+        "--json",
+    ]);
+    let s = summary(&run);
+    assert_eq!(s["commanded_stiffness_nm_per_rad"], 1000.0);
+    // K = 1000 at b = 1.5 feels ~55 N·m/rad; the K = 100 the VE served before felt ~37
+    let felt = s["felt_stiffness_nm_per_rad"].as_f64().unwrap();
+    assert!(felt > 45.0, "felt {felt} N·m/rad of 1000: {s:#}");
+    let (status, said) = ve.wait(Duration::from_secs(5));
+    assert_eq!(status, Some(0), "{said}");
+    assert!(said.contains("the wall VE (wave scheme, T = 0.001 s, n = 50, b = 1.5)"), "{said}");
+}
+
+#[test]
+fn a_hello_of_another_version_or_with_a_configuration_the_ve_cannot_read_is_refused() {
+    let _one = real_time();
+    let ve = Peer::start(env!("CARGO_BIN_EXE_haptic"), &["serve-ve", "--udp", "127.0.0.1:0"]);
+    use haptic_wire::{codec, config, Body, Frame, Hello, Refusal, Scheme, MAX_ENCODED};
     let socket = std::net::UdpSocket::bind("127.0.0.1:0").unwrap();
     socket.set_read_timeout(Some(Duration::from_secs(5))).unwrap();
+    let text = b"ve_integration = \"implicit\"\ncolor = \"red\"\n";
     let hello = Hello {
         nonce: 9,
         scheme: Scheme::Wave,
@@ -248,22 +294,47 @@ fn a_hello_of_another_scheme_or_version_is_refused_with_one_line() {
         n: 50,
         b: 1.5,
         damping_nms_per_rad: 0.0,
+        downsample: haptic_wire::Downsample::Mean,
+        velocity: haptic_wire::Velocity::Backward,
         position_rad: Some(0.0),
         ticks: 0,
         timeout_ms: 200,
         telemetry_every: 0,
         velocity_limit_rad_s: f64::INFINITY,
+        config_len: text.len() as u16,
+        config_crc: config::checksum(text),
     };
-    let frame = Frame { version: 2, conn: 0, seq: 0, body: Body::Hello(hello) };
-    let mut bytes = [0; MAX_ENCODED];
-    let len = codec::encode(&frame, &mut bytes).unwrap();
-    socket.send_to(&bytes[..len], ve.address.trim_start_matches("udp:")).unwrap();
-    let mut reply = [0; 2048];
-    let (got, _) = socket.recv_from(&mut reply).expect("a refusal");
-    let refusal = codec::decode(&mut reply[..got]).unwrap();
+    let to = ve.address.trim_start_matches("udp:").to_owned();
+    let send = |frame: Frame| {
+        let mut bytes = [0; MAX_ENCODED];
+        let len = codec::encode(&frame, &mut bytes).unwrap();
+        socket.send_to(&bytes[..len], &to).unwrap();
+    };
+    let answer = || {
+        let mut reply = [0; 2048];
+        let (got, _) = socket.recv_from(&mut reply).expect("a refusal");
+        codec::decode(&mut reply[..got]).unwrap().body
+    };
+    // a hello of a later version: the refusal names this side's
+    send(Frame { version: haptic_wire::VERSION + 1, conn: 0, seq: 0, body: Body::Hello(hello) });
+    let reply = answer();
     assert!(
-        matches!(refusal.body, Body::Refuse(r) if r.reason == Refusal::Version { ours: haptic_wire::VERSION })
+        matches!(reply, Body::Refuse(r) if r.reason == Refusal::Version { ours: haptic_wire::VERSION }),
+        "{reply:?}"
     );
+    // a configuration with a key no VE knows, in its chunk ahead of the hello
+    let version = haptic_wire::VERSION;
+    for chunk in config::chunks(text, 9).unwrap() {
+        send(Frame { version, conn: 0, seq: 0, body: Body::Config(chunk) });
+    }
+    send(Frame { version, conn: 0, seq: 1, body: Body::Hello(hello) });
+    match answer() {
+        Body::Refuse(r) => match r.reason {
+            Refusal::Config { reason } => assert!(reason.as_str().contains("color"), "{reason:?}"),
+            other => panic!("{other:?}"),
+        },
+        other => panic!("{other:?}"),
+    }
     let mut ve = ve;
     let _ = ve.child.kill();
 }
@@ -277,6 +348,12 @@ fn wire_flags_that_cannot_work_are_refused_before_anything_starts() {
         (&["run", "--backend", "udp:127.0.0.1:9", "--telemetry-every", "0"][..], "telemetry-every = 0"),
         (&["run", "--backend", "udp:127.0.0.1:9", "--ve-at", "udp:127.0.0.1:9"][..], "only one half"),
         (&["device", "--serial", "/nonexistent/tty", "--once"][..], "cannot open serial port"),
+        (&["run", "--ve-at", "udp:127.0.0.1:9", "--link-timeout-ms", "0"][..], "link-timeout-ms = 0"),
+        (&["run", "--ve-at", "udp:127.0.0.1:9", "--link-timeout-ms", "60001"][..], "link-timeout-ms = 60001"),
+        (&["serve-ve", "--udp", "127.0.0.1:0", "--link-timeout-ms", "0"][..], "link-timeout-ms = 0"),
+        (&["device", "--udp", "127.0.0.1:0", "--max-link-timeout-ms", "0"][..], "max-link-timeout-ms = 0"),
+        (&["device", "--udp", "127.0.0.1:0", "--velocity", "foaw"][..], "--velocity is the host's"),
+        (&["device", "--udp", "127.0.0.1:0", "--downsample", "first"][..], "--downsample is the host's"),
     ] {
         let out = haptic(args);
         let stderr = String::from_utf8_lossy(&out.stderr);
@@ -371,36 +448,77 @@ fn signal(child: &Child, signal: &str) {
     assert!(status.success());
 }
 
-#[test]
-fn a_stalled_ve_stops_the_run_within_its_timeout() {
-    let _one = real_time();
+/// A recorded run against a fresh `serve-ve` whose process is stopped (SIGSTOP) 1.5 s into the
+/// run for `pause`, then continued: the run's exit status, stderr, summary (if it printed
+/// one), its recording, and the time from the pause to the run's exit.
+fn run_with_the_ve_paused(
+    name: &str,
+    pause: Duration,
+) -> (Option<i32>, String, serde_json::Value, std::path::PathBuf, Duration) {
     let mut ve = Peer::start(env!("CARGO_BIN_EXE_haptic"), &["serve-ve", "--udp", "127.0.0.1:0"]);
-    let started = Instant::now();
+    let out = scratch().join(format!("{name}.mcap"));
     let run = Command::new(env!("CARGO_BIN_EXE_haptic"))
-        .args(["run", "--ve-at", &ve.address, "--duration", "30", "--rt-priority", "0", "--no-record"])
-        .args(["--link-timeout-ms", "300"])
+        .args(["run", "--ve-at", &ve.address, "--duration", "4", "--json", "--out"])
+        .arg(&out)
         .current_dir(scratch())
-        .stdout(Stdio::null())
+        .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
+    let mut run = run;
     std::thread::sleep(Duration::from_millis(1500));
     signal(&ve.child, "STOP");
-    let stalled = Instant::now();
-    let result = run.wait_with_output().unwrap();
-    let took = stalled.elapsed();
+    let paused = Instant::now();
+    let mut took = None;
+    while paused.elapsed() < pause {
+        if took.is_none() && run.try_wait().unwrap().is_some() {
+            took = Some(paused.elapsed());
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    }
     signal(&ve.child, "CONT");
+    let result = run.wait_with_output().unwrap();
+    let took = took.unwrap_or_else(|| paused.elapsed());
     let _ = ve.child.kill();
-    let stderr = String::from_utf8_lossy(&result.stderr);
-    assert_eq!(result.status.code(), Some(1), "{stderr}");
+    let summary = serde_json::from_slice(&result.stdout).unwrap_or_default();
+    (result.status.code(), String::from_utf8_lossy(&result.stderr).into_owned(), summary, out, took)
+}
+
+/// A VE that pauses for 150 ms costs a few held periods: the run goes on, stable.
+#[test]
+fn a_ve_paused_for_150_ms_costs_the_run_nothing_but_held_periods() {
+    let _one = real_time();
+    let (status, stderr, s, _, _) = run_with_the_ve_paused("wire-paused-150ms", Duration::from_millis(150));
+    assert_eq!(status, Some(0), "{stderr}");
+    assert_eq!(s["verdict"], "stable", "{s:#}");
+    let silence = s["timing"]["link"]["longest_silence_ms"].as_f64().unwrap();
+    assert!((150.0..500.0).contains(&silence), "the pause was seen: {silence} ms");
+    assert!(s["device_energy_true_min_j"].as_f64().unwrap() > -1e-3, "{s:#}");
+}
+
+/// A VE that pauses for 2 s ends the run within the default timeout (500 ms) and a period:
+/// exit 1, the motor off, the link's figures in the summary, the recording finalized.
+#[test]
+fn a_ve_paused_for_2_s_ends_the_run_within_its_timeout() {
+    let _one = real_time();
+    let (status, stderr, s, out, took) = run_with_the_ve_paused("wire-paused-2s", Duration::from_secs(2));
+    assert_eq!(status, Some(1), "{stderr}");
     assert!(
-        stderr.contains("no valid frame from the peer for 300 ms") && stderr.contains("motor disabled"),
+        stderr.contains("no valid frame from the peer for 500 ms") && stderr.contains("motor disabled"),
         "{stderr}"
     );
+    // the last answer came within a VE period before the pause; the run's exit follows
     assert!(
-        took < Duration::from_secs(3) && started.elapsed() < Duration::from_secs(10),
-        "stopped {took:?} after the stall"
+        took >= Duration::from_millis(400) && took < Duration::from_millis(1500),
+        "{took:?} after the pause"
     );
+    assert_eq!(s["motor_enabled_at_end"], false, "{s:#}");
+    let link = &s["timing"]["link"];
+    assert!(link["longest_silence_ms"].as_f64().unwrap() >= 500.0, "{link}");
+    assert!(s["fault"].as_str().unwrap().contains("link lost"), "{s:#}");
+    let inspected = haptic(&["inspect", out.to_str().unwrap()]);
+    let text = String::from_utf8_lossy(&inspected.stdout);
+    assert!(inspected.status.success() && text.contains("matches the run's report"), "{text}");
 }
 
 #[test]
@@ -417,12 +535,13 @@ fn a_haptic_side_that_restarts_gets_a_new_connection_once_the_old_one_times_out(
     std::thread::sleep(Duration::from_millis(1500));
     first.kill().unwrap();
     let _ = first.wait();
-    // at once: the VE is still in the old connection (busy) until its 200-ms timeout
+    // at once: the VE is still in the old connection (busy) until its 500-ms timeout
     stable_run_against(&ve.address, "wire-restarted", 3);
     let mut ve = ve;
     let _ = ve.child.kill();
     let said = ve.said.lock().unwrap().clone();
-    let connections: Vec<&str> = said.lines().filter(|l| l.starts_with("connection ")).collect();
+    let connections: Vec<&str> =
+        said.lines().filter(|l| l.starts_with("connection ") && l.contains("VE updates")).collect();
     assert_eq!(connections.len(), 2, "{said}");
     assert!(
         connections[0].contains("fell silent (timeout)")

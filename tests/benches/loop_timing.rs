@@ -70,16 +70,21 @@ impl SchemeVisitor for Run {
                 n: 50,
                 b: 1.5,
                 damping_nms_per_rad: 0.0,
+                downsample: haptic_wire::Downsample::Mean,
+                velocity: haptic_wire::Velocity::Backward,
                 position_rad: None,
                 ticks: 0,
                 timeout_ms: 500,
                 telemetry_every: 0,
                 velocity_limit_rad_s: f64::INFINITY,
+                config_len: 0,
+                config_crc: 0,
             };
             let connect = |start: f64| {
                 RemoteVe::connect(
                     transport,
                     Hello { position_rad: Some(start), ..hello },
+                    b"",
                     std::time::Duration::from_secs(2),
                 )
             };

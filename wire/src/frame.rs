@@ -6,6 +6,8 @@
 //! LEB128 varints, `f64` as 8 little-endian bytes, `bool` as one byte, `Option` as a 0/1
 //! byte then the value, enums as a varint variant index then the variant's fields.
 
+use crate::bytes::Bytes;
+use crate::config::Config;
 use serde::{Deserialize, Serialize};
 
 /// A frame: who sent it (connection), its place in the sender's stream, and what it says.
@@ -41,6 +43,9 @@ pub enum Body {
     Telemetry(Telemetry),
     /// Index 7: Ends the connection, and how the run ended.
     Stop(Stop),
+    /// Index 8: A chunk of the VE's configuration, sent ahead of the hello that names it
+    /// (see [`crate::config`]).
+    Config(Config),
 }
 
 /// The scheme a connection runs.
@@ -71,6 +76,10 @@ pub struct Hello {
     pub b: f64,
     /// Controller damper of the conventional scheme, N·m·s/rad.
     pub damping_nms_per_rad: f64,
+    /// The haptic side's downsampling rule (what the VE receives depends on it).
+    pub downsample: Downsample,
+    /// The haptic side's velocity estimator (a device runs it).
+    pub velocity: Velocity,
     /// The handle's first measured angle, rad, where the VE starts (from a haptic side);
     /// `None` from a host to a device (the device measures it and says it in the welcome).
     pub position_rad: Option<f64>,
@@ -83,7 +92,43 @@ pub struct Hello {
     pub telemetry_every: u32,
     /// The device's velocity watchdog, rad/s (infinite: none).
     pub velocity_limit_rad_s: f64,
+    /// The length of the VE's configuration sent ahead in [`Config`] chunks, bytes (0 to a
+    /// device, which renders no VE).
+    pub config_len: u16,
+    /// Its CRC-32 ([`crate::config::checksum`]; 0 when empty).
+    pub config_crc: u32,
 }
+
+/// A downsampling rule (see the driver's `rate::DownsampleRule`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Downsample {
+    /// Index 0: The mean of the period's samples (passive).
+    Mean,
+    /// Index 1: The period's first sample (the paper's).
+    First,
+}
+
+/// A velocity estimator (see the driver's `velocity::VelocityFilter`).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub enum Velocity {
+    /// Index 0: The backward difference (the paper's).
+    Backward,
+    /// Index 1: The backward difference through a first-order low-pass.
+    LowPass {
+        /// Cutoff, Hz.
+        cutoff_hz: f64,
+    },
+    /// Index 2: First-order adaptive windowing.
+    AdaptiveWindow {
+        /// The longest window, control periods.
+        max_window: u32,
+        /// The noise bound, rad.
+        noise_rad: f64,
+    },
+}
+
+/// The longest reason a [`Refusal::Config`] carries, bytes.
+pub const REASON_LEN: usize = 96;
 
 /// Accepts a hello; the frame's `conn` is the new connection's id.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -123,13 +168,20 @@ pub enum Refusal {
     Mismatch {
         /// Which.
         parameter: Parameter,
-        /// This side's value (a [`Scheme`] as its variant index).
+        /// This side's value, in the unit of [`Parameter::unit`] (the period in seconds; a
+        /// [`Scheme`] as its variant index).
         ours: f64,
     },
     /// Index 3: A parameter is out of its range.
     Invalid {
         /// Which.
         parameter: Parameter,
+    },
+    /// Index 4: The VE cannot render the configuration: a key it does not know or serve, or
+    /// a value out of its range. The reason names the key (`ve.kind`, `wall.stiffness_nm_per_rad`).
+    Config {
+        /// Why, as text (UTF-8, at most [`REASON_LEN`] bytes).
+        reason: Bytes<REASON_LEN>,
     },
 }
 
@@ -154,9 +206,26 @@ pub enum Parameter {
     VelocityLimit,
     /// Index 8: Run length (`ticks`).
     Duration,
+    /// Index 9: Velocity estimator.
+    Velocity,
 }
 
 impl Parameter {
+    /// The unit of its value in a [`Refusal::Mismatch`] (with a leading space; empty for a
+    /// number without one): the control period in seconds, as the command line takes it.
+    #[must_use]
+    pub fn unit(self) -> &'static str {
+        match self {
+            Self::Period => " s",
+            Self::Impedance | Self::Damping => " N·m·s/rad",
+            Self::Position => " rad",
+            Self::Timeout => " ms",
+            Self::VelocityLimit => " rad/s",
+            Self::Duration => " steps",
+            Self::Scheme | Self::Ratio | Self::Velocity => "",
+        }
+    }
+
     /// Its name, as the command line spells it.
     #[must_use]
     pub fn name(self) -> &'static str {
@@ -170,6 +239,7 @@ impl Parameter {
             Self::Timeout => "timeout",
             Self::VelocityLimit => "watchdog",
             Self::Duration => "duration",
+            Self::Velocity => "velocity",
         }
     }
 }
@@ -190,11 +260,15 @@ mod tests {
             Parameter::Timeout,
             Parameter::VelocityLimit,
             Parameter::Duration,
+            Parameter::Velocity,
         ];
         let names = all.map(Parameter::name);
         assert_eq!(
             names,
-            ["scheme", "period", "n", "b", "damping", "position", "timeout", "watchdog", "duration"]
+            [
+                "scheme", "period", "n", "b", "damping", "position", "timeout", "watchdog", "duration",
+                "velocity"
+            ]
         );
     }
 }

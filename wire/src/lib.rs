@@ -28,13 +28,17 @@
 #![cfg_attr(not(test), no_std)]
 #![warn(missing_docs)]
 
+pub mod bytes;
 pub mod codec;
+pub mod config;
 pub mod frame;
 pub mod session;
 
+pub use bytes::Bytes;
 pub use codec::{FrameError, StreamDecoder, MAX_ENCODED, MAX_PAYLOAD};
+pub use config::{Config, ConfigBuffer, CONFIG_CHUNK, MAX_CONFIG};
 pub use frame::*;
 pub use session::{Counters, Session, Transport};
 
 /// The protocol version this crate speaks.
-pub const VERSION: u16 = 1;
+pub const VERSION: u16 = 2;

@@ -60,11 +60,15 @@ fn largest() -> [Frame; 3] {
         n: u32::MAX,
         b: 1.0,
         damping_nms_per_rad: 1.0,
+        downsample: haptic_wire::Downsample::Mean,
+        velocity: haptic_wire::Velocity::Backward,
         position_rad: Some(1.0),
         ticks: u64::MAX,
         timeout_ms: u32::MAX,
         telemetry_every: u32::MAX,
         velocity_limit_rad_s: f64::INFINITY,
+        config_len: 0,
+        config_crc: 0,
     };
     let frame = |body| Frame { version: VERSION, conn: u32::MAX, seq: u32::MAX, body };
     [frame(Body::Telemetry(telemetry)), frame(Body::Down(down)), frame(Body::Hello(hello))]

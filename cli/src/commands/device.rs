@@ -30,6 +30,26 @@ const MAX_TICKS: u64 = 86_400_000;
 /// [`Failure::BadInput`] for bad parameters or a link that cannot be opened;
 /// [`Failure::Failed`] if the one run of `--once` stopped on a fault.
 pub fn device(args: &DeviceArgs) -> Result<(), Failure> {
+    let c = &args.common;
+    for (given, flag) in [
+        (c.downsample.is_some(), "--downsample"),
+        (c.velocity.is_some(), "--velocity"),
+        (c.damping.is_some(), "--damping"),
+        (c.duration.is_some(), "--duration"),
+        (c.watchdog.is_some(), "--watchdog"),
+    ] {
+        if given {
+            return Err(Failure::BadInput(format!(
+                "{flag} is the host's: its hello sets it for each run (give it to `haptic run --backend`)"
+            )));
+        }
+    }
+    let max_timeout_ms = args.max_link_timeout_ms;
+    if !(1..=60_000).contains(&max_timeout_ms) {
+        return Err(Failure::BadInput(format!(
+            "max-link-timeout-ms = {max_timeout_ms} is invalid: must be 1 to 60000 ms"
+        )));
+    }
     let scenario = args.scenario().map_err(|e| Failure::BadInput(e.to_string()))?;
     let resolved = scenario.resolve().map_err(|e| Failure::BadInput(e.to_string()))?;
     let mut transport = match (&args.udp, &args.serial) {
@@ -55,13 +75,12 @@ pub fn device(args: &DeviceArgs) -> Result<(), Failure> {
         (None, None) => return Err(Failure::BadInput("give --udp ADDR or --serial PATH".into())),
     };
     let signals = Signals::register()?;
-    let config = DeviceConfig { period_ns: resolved.scheme.period_ns, max_ticks: MAX_TICKS };
+    let config = DeviceConfig { period_ns: resolved.scheme.period_ns, max_ticks: MAX_TICKS, max_timeout_ms };
     let mut conn = crate::remote::nonce();
     while let Some((hello, mut scheme)) = wait_for_hello(&mut transport, &config, &signals.stop) {
         conn = conn.wrapping_add(1).max(1);
-        // the haptic side's own options (downsampling, velocity estimator) are the device's
-        (scheme.downsample, scheme.velocity, scheme.integration) =
-            (resolved.scheme.downsample, resolved.scheme.velocity, resolved.scheme.integration);
+        // the VE's integration is the host's business; the haptic half runs the hello's
+        scheme.integration = resolved.scheme.integration;
         let foreign_before = transport.foreign();
         let visitor =
             RunOnce { transport: &mut transport, hello, conn, resolved: &resolved, stop: &signals.stop };
@@ -179,7 +198,13 @@ impl SchemeVisitor for RunOnce<'_> {
         let period_ns = self.hello.period_ns;
         // the last stretch before each deadline is spun, as in the real-time runner
         let spin = Duration::from_micros(200).min(Duration::from_nanos(period_ns / 2));
+        let scheduling = crate::simulate::scheduling(self.resolved);
         let result = (|| -> Result<(), RunError> {
+            // the control loop's real-time service, as the in-process runner's
+            let elevated = haptic_driver::realtime::Elevated::new(scheduling);
+            for refusal in elevated.report().refusals() {
+                eprintln!("warning: {refusal}");
+            }
             clock.start();
             core.begin(&mut handle, transport, clock.now_ns())?;
             let origin_ns = clock.now_ns();

@@ -177,8 +177,8 @@ fn wire(args: &RunArgs, resolved: &Resolved) -> Result<Wire, Failure> {
     if args.telemetry_every == Some(0) {
         return Err(Failure::BadInput("telemetry-every = 0 is invalid: must be at least 1 step".into()));
     }
-    if args.link_timeout_ms == Some(0) {
-        return Err(Failure::BadInput("link-timeout-ms = 0 is invalid: must be at least 1 ms".into()));
+    if let Some(ms) = args.link_timeout_ms.filter(|ms| !(1..=60_000).contains(ms)) {
+        return Err(Failure::BadInput(format!("link-timeout-ms = {ms} is invalid: must be 1 to 60000 ms")));
     }
     let open = |peer| AnyTransport::open(peer).map_err(Failure::BadInput);
     match (&args.ve_at, remote_device) {
@@ -193,6 +193,7 @@ fn wire(args: &RunArgs, resolved: &Resolved) -> Result<Wire, Failure> {
             haptic_driver::remote::probe(
                 &mut transport,
                 remote::hello(resolved, None, 0, timeout_ms, 0),
+                crate::ve_config::VeConfig::of(resolved).to_text().as_bytes(),
                 remote::HELLO_WAIT,
             )
             .map_err(|fault| Failure::Failed(format!("the VE at {peer}: {fault}")))?;

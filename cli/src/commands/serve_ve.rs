@@ -1,43 +1,54 @@
-//! `haptic serve-ve`: the VE half for one haptic side at a time, over UDP.
+//! `haptic serve-ve`: the VE half for one haptic side at a time, over UDP, rendering what
+//! each haptic side's hello and configuration ask for (see [`crate::ve_config`]).
 
 use super::run::Signals;
 use super::Failure;
 use crate::args::ServeVeArgs;
 use crate::scenario::Resolved;
 use crate::simulate::sim_builder;
+use crate::ve_config::scenario_for;
 use haptic_driver::faults::PoisonedVe;
-use haptic_driver::remote::{check_hello, ServiceEnd, VeService};
+use haptic_driver::remote::{check_hello, RefusalText, ServiceEnd, VeService};
 use haptic_driver::scheme::{HapticHalf, SchemeVisitor, VeHalf};
 use haptic_driver::ve::Environment as _;
 use haptic_transport::UdpTransport;
-use haptic_wire::{Body, Frame, Hello, Refusal, Refuse, Transport as _};
+use haptic_wire::{Body, ConfigBuffer, Frame, Hello, Refusal, Refuse, Transport as _};
 use std::net::SocketAddr;
 use std::sync::atomic::{AtomicBool, Ordering};
 
-/// Serves the VE the arguments describe until a signal (or, with `--once`, one connection).
+/// Serves VEs until a signal (or, with `--once`, one connection).
 ///
 /// # Errors
-/// [`Failure::BadInput`] for bad parameters or an address that cannot be bound;
+/// [`Failure::BadInput`] for a bad timeout or an address that cannot be bound;
 /// [`Failure::Failed`] if the one connection of `--once` ended without the haptic side's stop.
 pub fn serve_ve(args: &ServeVeArgs) -> Result<(), Failure> {
-    let scenario = args.scenario().map_err(|e| Failure::BadInput(e.to_string()))?;
-    let resolved = scenario.resolve().map_err(|e| Failure::BadInput(e.to_string()))?;
+    if let Some(ms) = args.link_timeout_ms.filter(|ms| !(1..=60_000).contains(ms)) {
+        return Err(Failure::BadInput(format!("link-timeout-ms = {ms} is invalid: must be 1 to 60000 ms")));
+    }
     let mut socket = UdpTransport::bind(args.udp)
         .map_err(|e| Failure::BadInput(format!("cannot bind {}: {e}", args.udp)))?;
     let signals = Signals::register()?;
     let address = socket.local_addr().map_err(|e| Failure::Failed(e.to_string()))?;
-    eprintln!(
-        "serving the {} VE ({} scheme, T = {} s, n = {}, b = {}) on udp:{address}",
-        resolved.environment.name(),
-        resolved.scheme.kind.name(),
-        resolved.scheme.period_s(),
-        resolved.scheme.effective_n(),
-        resolved.scheme.b.b(),
-    );
+    eprintln!("serving the VE each haptic side configures on udp:{address}");
     let mut conn = crate::remote::nonce();
+    let mut config = Box::<ConfigBuffer>::default();
     while !signals.stop.load(Ordering::Relaxed) {
-        let Some((peer, hello)) = wait_for_hello(&mut socket, &resolved, &signals.stop) else { break };
+        let Some((peer, mut hello, resolved)) = wait_for_hello(&mut socket, &mut config, &signals.stop)
+        else {
+            break;
+        };
+        if let Some(ms) = args.link_timeout_ms {
+            hello.timeout_ms = ms;
+        }
         conn = conn.wrapping_add(1).max(1);
+        eprintln!(
+            "connection {conn} from {peer}: the {} VE ({} scheme, T = {} s, n = {}, b = {})",
+            resolved.environment.name(),
+            resolved.scheme.kind.name(),
+            resolved.scheme.period_s(),
+            resolved.scheme.effective_n(),
+            resolved.scheme.b.b(),
+        );
         socket.lock(Some(peer));
         let visitor = Serve { socket: &mut socket, hello, conn, resolved: &resolved, stop: &signals.stop };
         let (end, updates) = resolved.scheme.build(resolved.environment.clone(), visitor);
@@ -66,20 +77,31 @@ fn answer(socket: &mut UdpTransport, to: SocketAddr, body: Body) {
     }
 }
 
-/// The next hello this VE accepts, refusing the others (another version, another scheme)
-/// with the reason; `None` when stopped.
+/// What this VE makes of a hello whose configuration has arrived: the scenario to serve, or
+/// the refusal.
+fn judge(hello: &Hello, config: &[u8]) -> Result<Resolved, Refusal> {
+    let resolved = scenario_for(hello, config)?;
+    check_hello(hello, &resolved.scheme)?;
+    Ok(resolved)
+}
+
+/// The next hello this VE accepts, with the scenario it asks for, refusing the others
+/// (another version, a configuration it cannot render) with the reason; `None` when stopped.
+/// A hello whose configuration has not all arrived waits for its repetition.
 fn wait_for_hello(
     socket: &mut UdpTransport,
-    resolved: &Resolved,
+    config: &mut ConfigBuffer,
     stop: &AtomicBool,
-) -> Option<(SocketAddr, Hello)> {
+) -> Option<(SocketAddr, Hello, Resolved)> {
     let mut refusals = Vec::new();
     while !stop.load(Ordering::Relaxed) {
         let mut accepted = None;
         socket.poll_from(|from, result| match result {
+            Ok(Frame { conn: 0, body: Body::Config(chunk), .. }) => config.take(&chunk),
             Ok(Frame { conn: 0, body: Body::Hello(hello), .. }) if accepted.is_none() => {
-                match check_hello(&hello, &resolved.scheme) {
-                    Ok(()) => accepted = Some((from, hello)),
+                let Some(text) = config.complete(&hello) else { return };
+                match judge(&hello, text) {
+                    Ok(resolved) => accepted = Some((from, hello, resolved)),
                     // a hello without a position asks whether this VE would take it (a probe)
                     Err(reason) => refusals.push((from, hello.nonce, reason, hello.position_rad.is_none())),
                 }
@@ -90,8 +112,8 @@ fn wait_for_hello(
             _ => {}
         });
         for (to, nonce, reason, probe) in refusals.drain(..) {
-            if !probe {
-                eprintln!("refused a hello from {to}: {}", haptic_driver::remote::RefusalText(reason));
+            if !probe || !matches!(reason, Refusal::Invalid { parameter: haptic_wire::Parameter::Position }) {
+                eprintln!("refused a hello from {to}: {}", RefusalText(reason));
             }
             answer(socket, to, Body::Refuse(Refuse { nonce, reason }));
         }

@@ -29,8 +29,7 @@ mod sched;
 mod stats;
 
 pub use clock::MonotonicClock;
-use sched::Elevated;
-pub use sched::{last_allowed_cpu, Grant, Scheduling, SchedulingReport};
+pub use sched::{last_allowed_cpu, Elevated, Grant, Scheduling, SchedulingReport};
 pub use stats::{Durations, LinkStats, Percentiles, TimingStats};
 
 /// Runs a scheme's halves against a device in real time.

@@ -95,8 +95,10 @@ pub fn last_allowed_cpu() -> Option<usize> {
     }
 }
 
-/// The thread's scheduling while elevated; restores what it was on drop.
-pub(super) struct Elevated {
+/// The calling thread's real-time service while this value lives: asked for on creation,
+/// the thread's policy, priority and CPUs restored on drop (a loop of its own, such as a
+/// device's, holds one around its steps; [`RealTimeRunner`](super::RealTimeRunner) does).
+pub struct Elevated {
     report: SchedulingReport,
     #[cfg(target_os = "linux")]
     saved: linux::Saved,
@@ -104,7 +106,8 @@ pub(super) struct Elevated {
 
 impl Elevated {
     /// Asks for `scheduling` for the calling thread.
-    pub(super) fn new(scheduling: Scheduling) -> Self {
+    #[must_use]
+    pub fn new(scheduling: Scheduling) -> Self {
         #[cfg(target_os = "linux")]
         {
             let (report, saved) = linux::elevate(scheduling);
@@ -124,8 +127,15 @@ impl Elevated {
     }
 
     /// What was granted.
-    pub(super) fn report(&self) -> SchedulingReport {
+    #[must_use]
+    pub fn report(&self) -> SchedulingReport {
         self.report
+    }
+}
+
+impl core::fmt::Debug for Elevated {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.debug_struct("Elevated").field("report", &self.report).finish_non_exhaustive()
     }
 }
 

@@ -123,6 +123,9 @@ pub struct LinkStats {
     pub invalid: u64,
     /// Frames dropped for another connection or address.
     pub foreign: u64,
+    /// The longest time without a valid frame from the peer, ms (what the link timeout must
+    /// exceed for the run to go on).
+    pub longest_silence_ms: f64,
 }
 
 #[cfg(test)]

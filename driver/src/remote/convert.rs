@@ -235,20 +235,50 @@ pub fn run_error(reason: StopReason, timeout_ms: u32) -> Option<RunError> {
 pub fn scheme_config(hello: &haptic_wire::Hello) -> Result<SchemeConfig, haptic_wire::Parameter> {
     use haptic_wire::Parameter;
     let period_s = hello.period_ns as f64 * 1e-9;
-    SchemeConfig::new(
-        hello.scheme.into(),
-        period_s,
-        hello.n,
-        hello.b,
-        hello.damping_nms_per_rad,
-        crate::rate::DownsampleRule::Mean,
-    )
-    .map_err(|e| match e.name {
-        "period" => Parameter::Period,
-        "n" => Parameter::Ratio,
-        "b" => Parameter::Impedance,
-        _ => Parameter::Damping,
-    })
+    let downsample = match hello.downsample {
+        haptic_wire::Downsample::Mean => crate::rate::DownsampleRule::Mean,
+        haptic_wire::Downsample::First => crate::rate::DownsampleRule::First,
+    };
+    SchemeConfig::new(hello.scheme.into(), period_s, hello.n, hello.b, hello.damping_nms_per_rad, downsample)
+        .map_err(|e| match e.name {
+            "period" => Parameter::Period,
+            "n" => Parameter::Ratio,
+            "b" => Parameter::Impedance,
+            _ => Parameter::Damping,
+        })?
+        .with_velocity(velocity_filter(hello.velocity))
+        .map_err(|_| Parameter::Velocity)
+}
+
+/// The velocity estimator a hello names.
+#[must_use]
+pub fn velocity_filter(velocity: haptic_wire::Velocity) -> crate::velocity::VelocityFilter {
+    use crate::velocity::VelocityFilter;
+    match velocity {
+        haptic_wire::Velocity::Backward => VelocityFilter::Backward,
+        haptic_wire::Velocity::LowPass { cutoff_hz } => VelocityFilter::LowPass { cutoff_hz },
+        haptic_wire::Velocity::AdaptiveWindow { max_window, noise_rad } => {
+            VelocityFilter::Foaw { max_window, noise_rad }
+        }
+    }
+}
+
+/// A scheme's downsampling rule and velocity estimator, as a hello carries them.
+#[must_use]
+pub fn haptic_options(scheme: &SchemeConfig) -> (haptic_wire::Downsample, haptic_wire::Velocity) {
+    use crate::velocity::VelocityFilter;
+    let downsample = match scheme.downsample {
+        crate::rate::DownsampleRule::Mean => haptic_wire::Downsample::Mean,
+        crate::rate::DownsampleRule::First => haptic_wire::Downsample::First,
+    };
+    let velocity = match scheme.velocity {
+        VelocityFilter::Backward => haptic_wire::Velocity::Backward,
+        VelocityFilter::LowPass { cutoff_hz } => haptic_wire::Velocity::LowPass { cutoff_hz },
+        VelocityFilter::Foaw { max_window, noise_rad } => {
+            haptic_wire::Velocity::AdaptiveWindow { max_window, noise_rad }
+        }
+    };
+    (downsample, velocity)
 }
 
 #[cfg(test)]

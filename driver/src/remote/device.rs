@@ -25,6 +25,9 @@ pub struct DeviceConfig {
     pub period_ns: u64,
     /// The longest run it accepts, control steps.
     pub max_ticks: u64,
+    /// The longest link timeout it accepts, ms: a host that vanishes leaves the motor on for
+    /// at most this long.
+    pub max_timeout_ms: u32,
 }
 
 impl DeviceConfig {
@@ -42,7 +45,7 @@ impl DeviceConfig {
         if hello.ticks == 0 || hello.ticks > self.max_ticks {
             return Err(Refusal::Invalid { parameter: Parameter::Duration });
         }
-        if hello.timeout_ms == 0 {
+        if hello.timeout_ms == 0 || hello.timeout_ms > self.max_timeout_ms {
             return Err(Refusal::Invalid { parameter: Parameter::Timeout });
         }
         if hello.velocity_limit_rad_s.is_nan() || hello.velocity_limit_rad_s <= 0.0 {
@@ -379,11 +382,15 @@ mod tests {
             n: 10,
             b: 1.5,
             damping_nms_per_rad: 0.0,
+            downsample: haptic_wire::Downsample::Mean,
+            velocity: haptic_wire::Velocity::Backward,
             position_rad: None,
             ticks: 1_000,
             timeout_ms: 20,
             telemetry_every: 1,
             velocity_limit_rad_s: f64::INFINITY,
+            config_len: 0,
+            config_crc: 0,
         }
     }
 
@@ -499,8 +506,21 @@ mod tests {
         });
         let welcomes = link.sent.iter().filter(|f| matches!(f.body, Body::Welcome(_))).count();
         assert_eq!(welcomes, 2);
-        let config = DeviceConfig { period_ns: 1_000_000, max_ticks: 10_000 };
+        let config = DeviceConfig { period_ns: 1_000_000, max_ticks: 10_000, max_timeout_ms: 1_000 };
         assert!(config.check(&hello()).is_ok());
+        assert!(config.check(&Hello { timeout_ms: 1_000, ..hello() }).is_ok(), "the bound itself");
+        // the hello's haptic options are the device's
+        let asked = Hello {
+            downsample: haptic_wire::Downsample::First,
+            velocity: haptic_wire::Velocity::AdaptiveWindow { max_window: 16, noise_rad: 1e-4 },
+            ..hello()
+        };
+        let scheme = config.check(&asked).unwrap();
+        assert_eq!(scheme.downsample, crate::rate::DownsampleRule::First);
+        assert_eq!(
+            scheme.velocity,
+            crate::velocity::VelocityFilter::Foaw { max_window: 16, noise_rad: 1e-4 }
+        );
         let refused = |h: Hello| config.check(&h).err();
         assert_eq!(
             refused(Hello { period_ns: 2_000_000, ..hello() }),
@@ -510,6 +530,11 @@ mod tests {
             (Hello { ticks: 0, ..hello() }, Parameter::Duration),
             (Hello { ticks: 10_001, ..hello() }, Parameter::Duration),
             (Hello { timeout_ms: 0, ..hello() }, Parameter::Timeout),
+            (Hello { timeout_ms: 1_001, ..hello() }, Parameter::Timeout),
+            (
+                Hello { velocity: haptic_wire::Velocity::LowPass { cutoff_hz: -1.0 }, ..hello() },
+                Parameter::Velocity,
+            ),
             (Hello { velocity_limit_rad_s: f64::NAN, ..hello() }, Parameter::VelocityLimit),
             (Hello { velocity_limit_rad_s: 0.0, ..hello() }, Parameter::VelocityLimit),
             (Hello { b: -1.0, ..hello() }, Parameter::Impedance),

@@ -85,17 +85,19 @@ impl DeviceHost {
         let period_ns = hello.period_ns;
         let mut session = Session::new(0);
         let mut after_welcome = Vec::new();
-        let welcome = match handshake_keeping(transport, &mut session, hello, self.wait, &mut after_welcome) {
-            Ok(welcome) => welcome,
-            Err(fault) => {
-                let error = RunError::Link { tick: 0, fault };
-                sink.end(&RunEnd { error: Some(error), ..RunEnd::default() });
-                return Err(error);
-            }
-        };
+        let welcome =
+            match handshake_keeping(transport, &mut session, hello, &[], self.wait, &mut after_welcome) {
+                Ok(welcome) => welcome,
+                Err(fault) => {
+                    let error = RunError::Link { tick: 0, fault };
+                    sink.end(&RunEnd { error: Some(error), ..RunEnd::default() });
+                    return Err(error);
+                }
+            };
         ve.start(welcome.position_rad);
         let timeout = Duration::from_millis(u64::from(hello.timeout_ms));
         let (mut heard, mut last_sent) = (Instant::now(), Instant::now());
+        let mut longest_silence = Duration::ZERO;
         let (mut watch, mut passed) = (Watch::default(), Passed(None));
         let (mut telemetry, mut last_tick, mut asked_to_stop, mut refused) = (0_u64, 0_u64, false, false);
         let mut ve_energy_j = 0.0;
@@ -150,6 +152,7 @@ impl DeviceHost {
                 break Some(stop);
             }
             if heard_now {
+                longest_silence = longest_silence.max(heard.elapsed());
                 heard = Instant::now();
             } else if heard.elapsed() > timeout {
                 break None;
@@ -165,7 +168,8 @@ impl DeviceHost {
                 last_sent = Instant::now();
             }
         };
-        let link = link_stats(&session.counters, &Durations::new(), 0);
+        let silence = longest_silence.max(heard.elapsed());
+        let link = link_stats(&session.counters, &Durations::new(), 0, silence);
         let end = match ended {
             Some(s) => RunEnd {
                 ticks: s.ticks,

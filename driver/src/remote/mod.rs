@@ -24,7 +24,8 @@ mod service;
 mod ve_client;
 
 pub use convert::{
-    energy, energy_sample, report, run_error, scheme_config, stop_reason, telemetry, tick_sample, ve_output,
+    energy, energy_sample, haptic_options, report, run_error, scheme_config, stop_reason, telemetry,
+    tick_sample, ve_output, velocity_filter,
 };
 pub use device::{DeviceConfig, DeviceCore};
 #[cfg(feature = "std")]
@@ -87,9 +88,12 @@ impl core::fmt::Display for RefusalText {
                 write!(f, "the peer runs the {} scheme", scheme_name(ours))
             }
             Refusal::Mismatch { parameter, ours } => {
-                write!(f, "the peer runs {} = {ours}", parameter.name())
+                write!(f, "the peer runs {} = {ours}{}", parameter.name(), parameter.unit())
             }
             Refusal::Invalid { parameter } => write!(f, "the peer finds {} out of range", parameter.name()),
+            Refusal::Config { reason } => {
+                write!(f, "the peer cannot render this configuration: {}", reason.as_str())
+            }
         }
     }
 }

@@ -169,11 +169,15 @@ mod tests {
             n: 50,
             b: 1.5,
             damping_nms_per_rad: 0.0,
+            downsample: haptic_wire::Downsample::Mean,
+            velocity: haptic_wire::Velocity::Backward,
             position_rad: Some(0.0),
             ticks: 0,
             timeout_ms: 200,
             telemetry_every: 0,
             velocity_limit_rad_s: f64::INFINITY,
+            config_len: 0,
+            config_crc: 0,
         }
     }
 

@@ -14,9 +14,11 @@ use std::time::{Duration, Instant};
 /// How often a hello is repeated until it is answered.
 const HELLO_EVERY: Duration = Duration::from_millis(100);
 
-/// Sends `hello` (every 100 ms) until the peer welcomes or refuses it, or `wait` has passed;
-/// on a welcome, `session` joins the connection it names. A peer busy with another
-/// connection is asked again until `wait` is over.
+/// Sends `hello` (every 100 ms, each time behind the chunks of `config`, the VE's
+/// configuration: see [`haptic_wire::config`]) until the peer welcomes or refuses it, or
+/// `wait` has passed; on a welcome, `session` joins the connection it names. A peer busy
+/// with another connection is asked again until `wait` is over. The hello's `config_len`
+/// and `config_crc` are set from `config`.
 ///
 /// # Errors
 /// [`LinkFault::Refused`] or [`LinkFault::NoAnswer`].
@@ -24,9 +26,10 @@ pub(crate) fn handshake<T: Transport>(
     transport: &mut T,
     session: &mut Session,
     hello: Hello,
+    config: &[u8],
     wait: Duration,
 ) -> Result<Welcome, LinkFault> {
-    handshake_keeping(transport, session, hello, wait, &mut Vec::new())
+    handshake_keeping(transport, session, hello, config, wait, &mut Vec::new())
 }
 
 /// [`handshake`], keeping in `after` the frames that arrived behind the welcome in the same
@@ -35,9 +38,21 @@ pub(crate) fn handshake_keeping<T: Transport>(
     transport: &mut T,
     session: &mut Session,
     hello: Hello,
+    config: &[u8],
     wait: Duration,
     after: &mut Vec<Frame>,
 ) -> Result<Welcome, LinkFault> {
+    let too_long = || {
+        LinkFault::Refused(Refusal::Config {
+            reason: haptic_wire::Bytes::truncated("longer than 4096 bytes"),
+        })
+    };
+    let chunks: Vec<_> = haptic_wire::config::chunks(config, hello.nonce).ok_or_else(too_long)?.collect();
+    let hello = Hello {
+        config_len: u16::try_from(config.len()).map_err(|_| too_long())?,
+        config_crc: if config.is_empty() { 0 } else { haptic_wire::config::checksum(config) },
+        ..hello
+    };
     let started = Instant::now();
     let mut sent: Option<Instant> = None;
     // a peer busy with another connection (this side's previous one, before a restart, say)
@@ -45,6 +60,9 @@ pub(crate) fn handshake_keeping<T: Transport>(
     let mut busy = false;
     loop {
         if sent.is_none_or(|at| at.elapsed() >= HELLO_EVERY) {
+            for chunk in &chunks {
+                session.send(transport, Body::Config(*chunk));
+            }
             session.send(transport, Body::Hello(hello));
             sent = Some(Instant::now());
         }
@@ -99,9 +117,14 @@ pub(crate) fn handshake_keeping<T: Transport>(
 ///
 /// # Errors
 /// [`LinkFault::Refused`] with the VE's reason, or [`LinkFault::NoAnswer`].
-pub fn probe<T: Transport>(transport: &mut T, hello: Hello, wait: Duration) -> Result<(), LinkFault> {
+pub fn probe<T: Transport>(
+    transport: &mut T,
+    hello: Hello,
+    config: &[u8],
+    wait: Duration,
+) -> Result<(), LinkFault> {
     let mut session = Session::new(0);
-    match handshake(transport, &mut session, Hello { position_rad: None, ..hello }, wait) {
+    match handshake(transport, &mut session, Hello { position_rad: None, ..hello }, config, wait) {
         Err(LinkFault::Refused(Refusal::Invalid { parameter: haptic_wire::Parameter::Position })) => Ok(()),
         // a VE that needs no position opened a connection: close it
         Ok(_) => {
@@ -138,19 +161,21 @@ pub struct RemoteVe<T, Up, Down> {
     last_up_ns: u64,
     round_trip: Box<Durations>,
     late: u64,
+    longest_silence: Duration,
     fault: Option<LinkFault>,
     _messages: PhantomData<fn(Up) -> Down>,
 }
 
 impl<T: Transport, Up, Down> RemoteVe<T, Up, Down> {
-    /// Opens a connection with `hello` (its position is where the VE starts), waiting at
-    /// most `wait` for the answer.
+    /// Opens a connection with `hello` (its position is where the VE starts) and the VE's
+    /// configuration `config` (the text the VE renders; see [`haptic_wire::config`]),
+    /// waiting at most `wait` for the answer.
     ///
     /// # Errors
     /// [`LinkFault::Refused`] (the VE says why) or [`LinkFault::NoAnswer`].
-    pub fn connect(mut transport: T, hello: Hello, wait: Duration) -> Result<Self, LinkFault> {
+    pub fn connect(mut transport: T, hello: Hello, config: &[u8], wait: Duration) -> Result<Self, LinkFault> {
         let mut session = Session::new(0);
-        handshake(&mut transport, &mut session, hello, wait)?;
+        handshake(&mut transport, &mut session, hello, config, wait)?;
         let now = Instant::now();
         Ok(Self {
             transport,
@@ -162,6 +187,7 @@ impl<T: Transport, Up, Down> RemoteVe<T, Up, Down> {
             last_up_ns: 0,
             round_trip: Box::new(Durations::new()),
             late: 0,
+            longest_silence: Duration::ZERO,
             fault: None,
             _messages: PhantomData,
         })
@@ -221,7 +247,9 @@ where
             }
         });
         if heard {
-            self.heard = Instant::now();
+            let now = Instant::now();
+            self.longest_silence = self.longest_silence.max(now - self.heard);
+            self.heard = now;
         }
     }
 
@@ -241,7 +269,8 @@ where
     }
 
     fn link_stats(&self) -> Option<LinkStats> {
-        Some(link_stats(&self.session.counters, &self.round_trip, self.late))
+        let silence = self.longest_silence.max(self.heard.elapsed());
+        Some(link_stats(&self.session.counters, &self.round_trip, self.late, silence))
     }
 
     fn close(&mut self) {
@@ -252,7 +281,12 @@ where
 }
 
 /// A connection's figures.
-pub(crate) fn link_stats(c: &haptic_wire::Counters, round_trip: &Durations, late: u64) -> LinkStats {
+pub(crate) fn link_stats(
+    c: &haptic_wire::Counters,
+    round_trip: &Durations,
+    late: u64,
+    longest_silence: Duration,
+) -> LinkStats {
     LinkStats {
         round_trip: round_trip.percentiles(),
         sent: c.sent,
@@ -263,6 +297,7 @@ pub(crate) fn link_stats(c: &haptic_wire::Counters, round_trip: &Durations, late
         late,
         invalid: c.invalid(),
         foreign: c.foreign,
+        longest_silence_ms: longest_silence.as_secs_f64() * 1e3,
     }
 }
 
@@ -296,11 +331,15 @@ mod tests {
             n: 50,
             b: 1.5,
             damping_nms_per_rad: 0.0,
+            downsample: haptic_wire::Downsample::Mean,
+            velocity: haptic_wire::Velocity::Backward,
             position_rad: Some(0.0),
             ticks: 0,
             timeout_ms: 100,
             telemetry_every: 0,
             velocity_limit_rad_s: f64::INFINITY,
+            config_len: 0,
+            config_crc: 0,
         }
     }
 
@@ -314,7 +353,7 @@ mod tests {
         let mut link = Scripted { batches: batches.into(), sent: 0 };
         let (mut session, mut after) = (Session::new(0), Vec::new());
         let result =
-            handshake_keeping(&mut link, &mut session, hello(), Duration::from_millis(60), &mut after);
+            handshake_keeping(&mut link, &mut session, hello(), b"", Duration::from_millis(60), &mut after);
         (result, after, session)
     }
 
