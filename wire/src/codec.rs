@@ -240,7 +240,7 @@ mod tests {
             (FrameError::TooLong, "frame longer than 259 bytes"),
             (FrameError::Framing, "bad COBS framing"),
             (FrameError::Checksum, "checksum mismatch"),
-            (FrameError::Version(3), "protocol version 3, this side speaks 1"),
+            (FrameError::Version(3), "protocol version 3, this side speaks 2"),
             (FrameError::Malformed, "malformed frame"),
         ];
         for (error, text) in texts {

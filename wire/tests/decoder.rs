@@ -31,7 +31,7 @@ fn allocations() -> u64 {
 }
 
 /// The largest frames of the protocol: every option present.
-fn largest() -> [Frame; 3] {
+fn largest() -> [Frame; 5] {
     let energy = Energy { true_j: Some(1.0), ..Energy::default() };
     let pair = Some(WavePair { u: f64::MAX, v: f64::MIN });
     let telemetry = Telemetry {
@@ -60,18 +60,31 @@ fn largest() -> [Frame; 3] {
         n: u32::MAX,
         b: 1.0,
         damping_nms_per_rad: 1.0,
-        downsample: haptic_wire::Downsample::Mean,
-        velocity: haptic_wire::Velocity::Backward,
+        downsample: haptic_wire::Downsample::First,
+        velocity: haptic_wire::Velocity::AdaptiveWindow { max_window: u32::MAX, noise_rad: 1.0 },
         position_rad: Some(1.0),
         ticks: u64::MAX,
         timeout_ms: u32::MAX,
         telemetry_every: u32::MAX,
         velocity_limit_rad_s: f64::INFINITY,
-        config_len: 0,
-        config_crc: 0,
+        config_len: u16::MAX,
+        config_crc: u32::MAX,
     };
+    let chunk = Config {
+        nonce: u32::MAX,
+        offset: u16::MAX,
+        total: u16::MAX,
+        bytes: Bytes::new(&[0xFF; CONFIG_CHUNK]).unwrap(),
+    };
+    let reason = Refusal::Config { reason: Bytes::new(&[0xFF; REASON_LEN]).unwrap() };
     let frame = |body| Frame { version: VERSION, conn: u32::MAX, seq: u32::MAX, body };
-    [frame(Body::Telemetry(telemetry)), frame(Body::Down(down)), frame(Body::Hello(hello))]
+    [
+        frame(Body::Telemetry(telemetry)),
+        frame(Body::Down(down)),
+        frame(Body::Hello(hello)),
+        frame(Body::Config(chunk)),
+        frame(Body::Refuse(Refuse { nonce: u32::MAX, reason })),
+    ]
 }
 
 fn encoded(frame: &Frame) -> Vec<u8> {
@@ -106,7 +119,7 @@ proptest! {
 
     #[test]
     fn a_mutated_frame_is_refused_or_decodes_and_the_next_frame_still_arrives(
-        which in 0_usize..3,
+        which in 0_usize..5,
         flips in proptest::collection::vec((any::<prop::sample::Index>(), 1_u8..=255), 1..4),
         cut in any::<prop::sample::Index>(),
         truncate in any::<bool>(),
