@@ -1,7 +1,12 @@
 //! `haptic run --realtime --live`: a Foxglove WebSocket client (subprotocol `foxglove.sdk.v1`)
 //! sees the recording's channels with the recording's schemas, receives messages that
 //! validate against them during a real-time run, and stops the run through the `/stop`
-//! service; a taken address or a virtual-time run is refused with one line.
+//! service; a taken address or a virtual-time run is refused with one line. No client holds
+//! the process after the run (a half-open connection, one that never reads); a parameter set
+//! by one client is pushed to every subscribed one, the value in effect apart from the one
+//! requested; a client that joins late gets the run's start, configuration and events so far;
+//! `/stop` exits 0 where Ctrl-C exits 130; the shipped layout's 3D panel is at the device's
+//! scale.
 
 mod common;
 use common::*;
@@ -42,6 +47,11 @@ fn connect(port: u16) -> WebSocket<TcpStream> {
         assert!(started.elapsed() < Duration::from_secs(20), "the live view never came up");
         std::thread::sleep(Duration::from_millis(50));
     }
+}
+
+/// The value of the parameter `name` in a `parameterValues` message's `parameters`.
+fn parameter(parameters: &Value, name: &str) -> Option<f64> {
+    parameters.as_array()?.iter().find(|p| p["name"] == name)?["value"].as_f64()
 }
 
 fn text(socket: &mut WebSocket<TcpStream>) -> Value {
@@ -157,7 +167,7 @@ fn a_foxglove_client_sees_the_recordings_channels_live_and_can_stop_the_run() {
     let (mut replies, mut events, mut walls) = (BTreeMap::new(), Vec::new(), Vec::new());
     let mut penetrations = Vec::new();
     let until = Instant::now() + Duration::from_millis(2500);
-    let mut stiffened = false;
+    let (mut stiffened, mut asked) = (false, false);
     while Instant::now() < until {
         match socket.read().unwrap() {
             Message::Text(text) => {
@@ -193,13 +203,26 @@ fn a_foxglove_client_sees_the_recordings_channels_live_and_can_stop_the_run() {
             socket.send(Message::Text(set(300.0, "stiff").into())).unwrap();
             stiffened = true;
         }
+        // once the VE said the stiffer wall waits: what is in effect, and what is pending
+        if !asked && events.iter().any(|e| e.starts_with("tuning requested: stiffness_nm_per_rad = 300")) {
+            let get = serde_json::json!({ "op": "getParameters", "id": "pending",
+                "parameterNames": ["stiffness_nm_per_rad", "stiffness_nm_per_rad.requested"] });
+            socket.send(Message::Text(get.to_string().into())).unwrap();
+            asked = true;
+        }
     }
     let all = &replies["all"];
     assert!(
         all.as_array().unwrap().iter().any(|p| p["name"] == "stiffness_nm_per_rad" && p["value"] == 100.0),
         "{all}"
     );
-    assert_eq!(replies["soft"][0]["value"], 50.0, "{replies:?}");
+    // the setter's answer: the wall in effect is still the old one, the softer one requested
+    assert_eq!(parameter(&replies["soft"], "stiffness_nm_per_rad"), Some(100.0), "{replies:?}");
+    assert_eq!(parameter(&replies["soft"], "stiffness_nm_per_rad.requested"), Some(50.0), "{replies:?}");
+    // while the stiffer wall waits, the wall in effect is the soft one
+    let pending = &replies["pending"];
+    assert_eq!(parameter(pending, "stiffness_nm_per_rad"), Some(50.0), "{pending}");
+    assert_eq!(parameter(pending, "stiffness_nm_per_rad.requested"), Some(300.0), "{pending}");
     assert!(events.iter().any(|e| e == "tuned: stiffness_nm_per_rad = 50 from this VE update"), "{events:?}");
     assert!(
         events.iter().any(|e| e.starts_with("tuning requested: stiffness_nm_per_rad = 300 waits")),
@@ -304,4 +327,373 @@ fn a_client_that_never_reads_does_not_disturb_the_run() {
         misses_with <= misses_without + 300,
         "deadline misses {misses_with} with a stalled client, {misses_without} without"
     );
+}
+
+/// Starts a real-time run of `duration` s served live on a free port, with `extra` arguments.
+fn live_run(duration: &str, extra: &[&str]) -> (std::process::Child, u16) {
+    let port = free_port();
+    let address = format!("127.0.0.1:{port}");
+    let mut args =
+        vec!["run", "--realtime", "--duration", duration, "--no-record", "--rt-priority", "0", "--json"];
+    args.extend(["--live", &address]);
+    args.extend(extra);
+    let child = Command::new(env!("CARGO_BIN_EXE_haptic"))
+        .args(&args)
+        .current_dir(scratch())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    (child, port)
+}
+
+/// What a client learns when it connects: the channels (id to topic) and the `/stop` service.
+struct Advertised {
+    topics: BTreeMap<u64, String>,
+    stop: u64,
+    supported_encodings: Vec<Value>,
+    stop_advertisement: Value,
+}
+
+impl Advertised {
+    fn id(&self, topic: &str) -> u64 {
+        *self.topics.iter().find(|(_, t)| *t == topic).expect("an advertised topic").0
+    }
+}
+
+fn advertised(socket: &mut WebSocket<TcpStream>) -> Advertised {
+    let (mut topics, mut stop, mut supported_encodings) = (BTreeMap::new(), None, Vec::new());
+    while topics.len() < channels::ALL.len() || stop.is_none() {
+        let message = text(socket);
+        match message["op"].as_str() {
+            Some("serverInfo") => {
+                supported_encodings = message["supportedEncodings"].as_array().unwrap().clone()
+            }
+            Some("advertise") => {
+                for channel in message["channels"].as_array().unwrap() {
+                    topics.insert(
+                        channel["id"].as_u64().unwrap(),
+                        channel["topic"].as_str().unwrap().to_owned(),
+                    );
+                }
+            }
+            Some("advertiseServices") => {
+                let services = message["services"].as_array().unwrap();
+                stop = services.iter().find(|s| s["name"] == "/stop").cloned();
+            }
+            _ => {}
+        }
+    }
+    let stop_advertisement = stop.unwrap();
+    Advertised {
+        topics,
+        stop: stop_advertisement["id"].as_u64().unwrap(),
+        supported_encodings,
+        stop_advertisement,
+    }
+}
+
+fn subscribe(socket: &mut WebSocket<TcpStream>, ids: impl IntoIterator<Item = u64>) {
+    let subscriptions: Vec<Value> =
+        ids.into_iter().map(|id| serde_json::json!({ "id": id, "channelId": id })).collect();
+    let subscribe = serde_json::json!({ "op": "subscribe", "subscriptions": subscriptions });
+    socket.send(Message::Text(subscribe.to_string().into())).unwrap();
+}
+
+/// The channel id and JSON payload of a message-data frame.
+fn message_data(frame: &[u8]) -> Option<(u64, Value)> {
+    if frame.first() != Some(&1) || frame.len() < 13 {
+        return None;
+    }
+    let id = u64::from(u32::from_le_bytes(frame[1..5].try_into().unwrap()));
+    Some((id, serde_json::from_slice(&frame[13..]).unwrap()))
+}
+
+/// A client that reads `/events` in a thread until its connection closes, and gives back when
+/// it saw the run's end (`run end: …`) and every event text it got.
+fn watch_events(port: u16) -> std::thread::JoinHandle<(Option<Instant>, Vec<String>)> {
+    let mut socket = connect(port);
+    let advertised = advertised(&mut socket);
+    let events = advertised.id("/events");
+    subscribe(&mut socket, [events]);
+    // events come seconds apart (nothing between the first contact and the end)
+    socket.get_ref().set_read_timeout(Some(Duration::from_secs(60))).unwrap();
+    std::thread::spawn(move || {
+        let (mut run_end, mut texts) = (None, Vec::new());
+        while let Ok(message) = socket.read() {
+            if let Message::Binary(frame) = message {
+                if let Some((id, payload)) = message_data(&frame) {
+                    if id == events {
+                        let text = payload["message"].as_str().unwrap().to_owned();
+                        if text.starts_with("run end") || text.starts_with("run interrupted") {
+                            run_end.get_or_insert_with(Instant::now);
+                        }
+                        texts.push(text);
+                    }
+                }
+            }
+        }
+        (run_end, texts)
+    })
+}
+
+/// Waits at most `limit` for the process to exit; kills it if it has not.
+fn exited_within(
+    child: &mut std::process::Child,
+    limit: Duration,
+) -> Option<(std::process::ExitStatus, Instant)> {
+    let started = Instant::now();
+    while started.elapsed() < limit {
+        if let Some(status) = child.try_wait().unwrap() {
+            return Some((status, Instant::now()));
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    child.kill().ok();
+    child.wait().ok();
+    None
+}
+
+/// Holds `client` (whatever it does) while a run of `duration` s ends, and checks that the
+/// process exits within 1 s of the run's end as another client saw it on `/events`.
+fn exits_within_a_second_of_the_runs_end<C>(duration: &str, extra: &[&str], client: impl FnOnce(u16) -> C) {
+    let (mut child, port) = live_run(duration, extra);
+    let watcher = watch_events(port);
+    let held = client(port);
+    let exited = exited_within(&mut child, Duration::from_secs(duration.parse::<u64>().unwrap() + 15));
+    drop(held);
+    let (run_end, events) = watcher.join().unwrap();
+    let run_end = run_end.unwrap_or_else(|| panic!("the watcher saw the run's end: {events:?}"));
+    let (status, at) = exited.expect("the process exited while the client held on");
+    assert!(status.success(), "{status}");
+    let after = at.saturating_duration_since(run_end);
+    eprintln!("exited {} ms after the run's end", after.as_millis());
+    assert!(after < Duration::from_secs(1), "exited {after:?} after the run's end");
+}
+
+#[test]
+fn a_half_open_connection_does_not_hold_the_process_after_the_run() {
+    let _alone = real_time();
+    // a TCP connection that never says a word: the WebSocket handshake never completes
+    exits_within_a_second_of_the_runs_end("3", &[], |port| TcpStream::connect(("127.0.0.1", port)).unwrap());
+}
+
+#[test]
+fn a_client_that_never_reads_does_not_hold_the_process_after_the_run() {
+    let _alone = real_time();
+    // every step on every channel, so that within the run the stalled connection's socket
+    // buffers fill (about 4 MB here) and the server's last writes to it would block
+    exits_within_a_second_of_the_runs_end("8", &["--live-rate", "1000"], |port| {
+        let mut socket = connect(port);
+        let advertised = advertised(&mut socket);
+        subscribe(&mut socket, advertised.topics.keys().copied());
+        socket // held, never read again
+    });
+}
+
+/// Sends `message` and reads until the `parameterValues` answer with `id`; returns it and the
+/// `parameterValues` without an id (pushed updates) read meanwhile.
+fn ask(socket: &mut WebSocket<TcpStream>, message: Value, id: &str) -> (Value, Vec<Value>) {
+    socket.send(Message::Text(message.to_string().into())).unwrap();
+    let mut pushed = Vec::new();
+    loop {
+        let reply = text(socket);
+        if reply["op"] == "parameterValues" {
+            if reply["id"] == id {
+                return (reply["parameters"].clone(), pushed);
+            }
+            pushed.push(reply["parameters"].clone());
+        }
+    }
+}
+
+#[test]
+fn a_parameter_set_by_one_client_is_pushed_to_every_subscribed_client() {
+    let _alone = real_time();
+    let (mut child, port) = live_run("10", &[]);
+    let names = ["stiffness_nm_per_rad", "stiffness_nm_per_rad.requested"];
+    let mut clients: Vec<_> = (0..2).map(|_| connect(port)).collect();
+    let mut stop = 0;
+    for socket in &mut clients {
+        stop = advertised(socket).stop;
+        let subscribe = serde_json::json!({ "op": "subscribeParameterUpdates", "parameterNames": names });
+        socket.send(Message::Text(subscribe.to_string().into())).unwrap();
+        // answered after the subscription was taken (a client's messages are handled in order)
+        let get = serde_json::json!({ "op": "getParameters", "id": "before", "parameterNames": names });
+        let (before, _) = ask(socket, get, "before");
+        assert_eq!(parameter(&before, "stiffness_nm_per_rad"), Some(100.0), "{before}");
+        assert_eq!(
+            parameter(&before, "stiffness_nm_per_rad.requested"),
+            Some(100.0),
+            "nothing pending: {before}"
+        );
+    }
+    // the first client softens the wall; the second never asked for anything
+    let set = serde_json::json!({ "op": "setParameters", "id": "soft",
+        "parameters": [{ "name": "stiffness_nm_per_rad", "type": "float64", "value": 50.0 }] });
+    let (answer, _) = ask(&mut clients[0], set, "soft");
+    assert_eq!(parameter(&answer, "stiffness_nm_per_rad"), Some(100.0), "not in effect yet: {answer}");
+    assert_eq!(parameter(&answer, "stiffness_nm_per_rad.requested"), Some(50.0), "{answer}");
+    for (i, socket) in clients.iter_mut().enumerate() {
+        // pushed: the request (the old wall still in effect), then the change once the VE
+        // made it (at its next update)
+        let (mut pushed, mut changed) = (Vec::new(), false);
+        let until = Instant::now() + Duration::from_secs(3);
+        while !changed && Instant::now() < until {
+            let message = text(socket);
+            if message["op"] == "parameterValues" && message["id"].is_null() {
+                let parameters = &message["parameters"];
+                let values = (
+                    parameter(parameters, "stiffness_nm_per_rad"),
+                    parameter(parameters, "stiffness_nm_per_rad.requested"),
+                );
+                changed = values.0 == Some(50.0);
+                pushed.push(values);
+            }
+        }
+        assert_eq!(pushed.first(), Some(&(Some(100.0), Some(50.0))), "client {i} was pushed the request");
+        assert_eq!(pushed.last(), Some(&(Some(50.0), Some(50.0))), "client {i} was pushed the change");
+        let get = serde_json::json!({ "op": "getParameters", "id": "after", "parameterNames": [] });
+        let (after, _) = ask(socket, get, "after");
+        assert_eq!(parameter(&after, "stiffness_nm_per_rad"), Some(50.0), "client {i}: {after}");
+        assert_eq!(parameter(&after, "stiffness_nm_per_rad.requested"), Some(50.0), "client {i}: {after}");
+    }
+    call_stop(&mut clients[1], stop, "json", b"{}");
+    assert!(exited_within(&mut child, Duration::from_secs(5)).is_some_and(|(s, _)| s.success()));
+}
+
+/// Calls the `/stop` service (id `stop`) with a request in `encoding`.
+fn call_stop(socket: &mut WebSocket<TcpStream>, stop: u64, encoding: &str, payload: &[u8]) {
+    let mut call = vec![2_u8];
+    call.extend_from_slice(&(stop as u32).to_le_bytes());
+    call.extend_from_slice(&7_u32.to_le_bytes());
+    call.extend_from_slice(&(encoding.len() as u32).to_le_bytes());
+    call.extend_from_slice(encoding.as_bytes());
+    call.extend_from_slice(payload);
+    socket.send(Message::Binary(call.into())).unwrap();
+}
+
+#[test]
+fn a_client_that_joins_late_gets_the_runs_start_configuration_and_events_so_far() {
+    let _alone = real_time();
+    let (mut child, port) = live_run("10", &[]);
+    // an early client waits for the contact (0.2 s into the run) ...
+    let mut early = connect(port);
+    let advertised_early = advertised(&mut early);
+    subscribe(&mut early, [advertised_early.id("/events")]);
+    let mut seen = Vec::new();
+    while !seen.iter().any(|e: &String| e == "contact begin") {
+        if let Message::Binary(frame) = early.read().unwrap() {
+            if let Some((_, payload)) = message_data(&frame) {
+                seen.push(payload["message"].as_str().unwrap().to_owned());
+            }
+        }
+    }
+    // ... and a late one comes after it
+    std::thread::sleep(Duration::from_millis(500));
+    let mut late = connect(port);
+    let advertised_late = advertised(&mut late);
+    let events = advertised_late.id("/events");
+    subscribe(&mut late, advertised_late.topics.keys().copied());
+    let mut got: Vec<(u64, String)> = Vec::new();
+    let until = Instant::now() + Duration::from_secs(1);
+    while Instant::now() < until {
+        if let Message::Binary(frame) = late.read().unwrap() {
+            let log_time = u64::from_le_bytes(frame[5..13].try_into().unwrap());
+            if let Some((id, payload)) = message_data(&frame) {
+                if id == events {
+                    got.push((log_time, payload["message"].as_str().unwrap().to_owned()));
+                }
+            }
+        }
+    }
+    let texts: Vec<&str> = got.iter().map(|(_, t)| t.as_str()).collect();
+    assert!(texts.len() >= 3, "{texts:?}");
+    assert_eq!(texts[0], "run start: scheme wave", "{texts:?}");
+    let configuration = texts[1];
+    assert!(configuration.starts_with("run configuration ("), "{texts:?}");
+    for line in ["scheme = wave", "wall.stiffness_nm_per_rad = 100.0", "realtime = true"] {
+        assert!(configuration.lines().any(|l| l == line), "{line}: {configuration}");
+    }
+    // the events so far, each once, in order, with the times they happened
+    assert_eq!(texts[..seen.len()], seen.iter().map(String::as_str).collect::<Vec<_>>()[..], "{texts:?}");
+    assert_eq!(texts.iter().filter(|t| **t == "contact begin").count(), 1, "{texts:?}");
+    assert!(got.windows(2).all(|w| w[0].0 <= w[1].0), "log times in order: {got:?}");
+    call_stop(&mut late, advertised_late.stop, "json", b"{}");
+    assert!(exited_within(&mut child, Duration::from_secs(5)).is_some_and(|(s, _)| s.success()));
+}
+
+/// The service call response to `call` (op 3): its encoding and payload.
+fn service_response(socket: &mut WebSocket<TcpStream>) -> (String, Vec<u8>) {
+    loop {
+        if let Message::Binary(frame) = socket.read().unwrap() {
+            if frame[0] == 3 {
+                let length = u32::from_le_bytes(frame[9..13].try_into().unwrap()) as usize;
+                let encoding = String::from_utf8(frame[13..13 + length].to_vec()).unwrap();
+                return (encoding, frame[13 + length..].to_vec());
+            }
+        }
+    }
+}
+
+#[cfg(unix)]
+#[test]
+fn stop_exits_0_with_the_run_interrupted_where_ctrl_c_exits_130() {
+    let _alone = real_time();
+    // /stop, called as Foxglove Studio calls it: the first encoding the server offers that
+    // Studio 1.48 supports, ros1, whose empty message definition Studio can parse (a JSON
+    // schema comes to Studio 1.48 empty from this SDK and gives no datatype)
+    let (child, port) = live_run("20", &[]);
+    let mut socket = connect(port);
+    let offered = advertised(&mut socket);
+    let first_known =
+        offered.supported_encodings.iter().find(|e| ["json", "ros1", "cdr"].contains(&e.as_str().unwrap()));
+    assert_eq!(first_known.and_then(Value::as_str), Some("ros1"), "{:?}", offered.supported_encodings);
+    assert_eq!(offered.stop_advertisement["type"], "haptic.Stop");
+    assert_eq!(offered.stop_advertisement["requestSchema"], "", "{}", offered.stop_advertisement);
+    assert_eq!(offered.stop_advertisement["responseSchema"], "", "{}", offered.stop_advertisement);
+    call_stop(&mut socket, offered.stop, "ros1", b"");
+    assert_eq!(service_response(&mut socket), ("ros1".to_owned(), Vec::new()), "an empty ros1 message");
+    let out = child.wait_with_output().unwrap();
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    let summary: Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(summary["interrupted"], true, "{summary}");
+    // Ctrl-C on the same run: 130
+    let (child, port) = live_run("20", &[]);
+    let mut socket = connect(port);
+    advertised(&mut socket);
+    let status = Command::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap();
+    assert!(status.success());
+    let out = child.wait_with_output().unwrap();
+    assert_eq!(out.status.code(), Some(130), "{}", String::from_utf8_lossy(&out.stderr));
+    let summary: Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(summary["interrupted"], true, "{summary}");
+}
+
+#[test]
+fn the_layouts_3d_panel_shows_the_device_at_a_readable_scale() {
+    use haptic_logger::scene::HANDLE_LENGTH_M;
+    let file = concat!(env!("CARGO_MANIFEST_DIR"), "/../foxglove/haptic-layout.json");
+    let layout: Value = serde_json::from_str(&std::fs::read_to_string(file).unwrap()).unwrap();
+    let panel = &layout["configById"]["3D!handle"];
+    // Foxglove draws a frame's axes 0.2 m × axisScale long (by default they hid the handle)
+    let axes_m = 0.2 * panel["scene"]["transforms"]["axisScale"].as_f64().unwrap();
+    assert!(axes_m <= HANDLE_LENGTH_M / 4.0, "axes {axes_m} m long");
+    // straight down on the device's plane, in 2-D: the view is `distance` m high
+    let camera = &panel["cameraState"];
+    assert_eq!((camera["perspective"].as_bool(), camera["phi"].as_f64()), (Some(false), Some(0.0)));
+    let height = camera["distance"].as_f64().unwrap();
+    assert!((1.5 * HANDLE_LENGTH_M..=4.0 * HANDLE_LENGTH_M).contains(&height), "{height} m high");
+    // the pivot, and the handle's tip and the wall at θ = π/2, in view (in a panel at least
+    // half as wide as it is high)
+    let offset: Vec<f64> =
+        camera["targetOffset"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
+    for (x, y) in [(0.0, 0.0), (0.0, HANDLE_LENGTH_M), (-0.02, HANDLE_LENGTH_M)] {
+        assert!((y - offset[1]).abs() < 0.45 * height && (x - offset[0]).abs() < 0.22 * height, "({x}, {y})");
+    }
+    // a grid of centimetres
+    let grid = &panel["layers"]["grid"];
+    assert_eq!(grid["layerId"], "foxglove.Grid");
+    let cell = grid["size"].as_f64().unwrap() / grid["divisions"].as_f64().unwrap();
+    assert!((cell - 0.01).abs() < 1e-9, "{cell} m cells");
 }

@@ -36,11 +36,24 @@ fn a_stalled_ve_never_stalls_the_haptic_loop() {
 }
 
 #[test]
-fn a_realtime_fault_exits_1_with_the_motor_disabled() {
-    let out = haptic(&["run", "--realtime", "--duration", "2", "--inject-fault", "motor@0.5", "--no-record"]);
+fn a_realtime_fault_exits_1_with_the_motor_disabled_and_its_timing_reported() {
+    let out = haptic(&[
+        "run",
+        "--realtime",
+        "--duration",
+        "2",
+        "--inject-fault",
+        "motor@0.5",
+        "--no-record",
+        "--json",
+    ]);
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(1), "{stderr}");
     assert!(stderr.contains("motor driver fault") && stderr.contains("motor disabled"), "{stderr}");
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    // the steps before the fault, timed
+    assert_eq!(v["timing"]["steps"], 500, "{v}");
+    assert!(v["timing"]["lateness"]["p99_us"].as_f64().is_some(), "{v}");
 }
 
 /// What the haptic thread asked the OS for is reported; what it could not have is a warning,

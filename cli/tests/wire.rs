@@ -161,6 +161,26 @@ fn decimated_telemetry_is_said_in_the_recording_and_not_audited_as_if_it_were_ev
 }
 
 #[test]
+fn a_device_that_faults_ends_the_hosts_run_with_its_timing_reported() {
+    let _one = real_time();
+    let device = Peer::start(
+        env!("CARGO_BIN_EXE_haptic"),
+        &["device", "--udp", "127.0.0.1:0", "--once", "--inject-fault", "motor@0.5"],
+    );
+    let run = haptic(&["run", "--backend", &device.address, "--duration", "2", "--no-record", "--json"]);
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert_eq!(run.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("motor driver fault"), "{stderr}");
+    let s: serde_json::Value = serde_json::from_slice(&run.stdout).unwrap();
+    let timing = &s["timing"];
+    assert_eq!(timing["from_device"], true, "{s:#}");
+    assert!((490..=500).contains(&timing["steps"].as_u64().unwrap()), "the steps before the fault: {timing}");
+    assert!(timing["link"]["received"].as_u64().unwrap() >= 490, "{timing}");
+    let (status, said) = device.wait(Duration::from_secs(5));
+    assert_eq!(status, Some(1), "{said}");
+}
+
+#[test]
 fn a_device_whose_host_vanishes_drops_torque_within_its_timeout() {
     let _one = real_time();
     let device = Peer::start(env!("CARGO_BIN_EXE_haptic"), &["device", "--udp", "127.0.0.1:0", "--once"]);

@@ -10,28 +10,61 @@
 //! the SDK, which drops the oldest messages of a client that does not keep up: clients may
 //! connect, lag and leave without touching the run. A `/stop` service ends the run like Ctrl-C.
 //!
+//! What a client sees does not depend on when it came:
+//! - `/events` is replayed to each client when it subscribes (the run's start, its
+//!   configuration, contacts, tunings so far), then goes on live, each event once and in order;
+//! - the environment's parameters ([`LiveParameters`]) are served as the value in effect and
+//!   the value requested, and every change of either is pushed to every client subscribed to
+//!   it, whoever made it.
+//!
+//! The live view never holds the run: at the end it gives its clients [`DRAIN`] to receive
+//! the run's last events, closes every connection and waits at most [`SHUTDOWN_GRACE`] for
+//! them (a half-open TCP connection, a client that never reads, a handshake never finished),
+//! then drops what is left.
+//!
 //! The server binds `127.0.0.1:8765` unless told another address.
 
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
+mod parameters;
+
+pub use parameters::{LiveParameters, REQUESTED_SUFFIX};
+
 use foxglove::websocket::service::{Request, Service, ServiceSchema};
 use foxglove::websocket::{
-    AnyClient, GetParametersResponder, Parameter, ParameterHandler, ParameterValue, SetParametersResponder,
+    AnyClient, ChannelView, Client, GetParametersResponder, Parameter, ParameterHandler, ServerListener,
+    SetParametersResponder,
 };
-use foxglove::{Context, FoxgloveError, PartialMetadata, RawChannel, Schema, WebSocketServerHandle};
-use haptic_driver::tuning::TuningSource;
+use foxglove::{Context, FoxgloveError, PartialMetadata, RawChannel, Schema, SinkId, WebSocketServerHandle};
 use haptic_logger::channels;
 use haptic_logger::json::JsonMessage;
-use haptic_logger::messages::Time;
+use haptic_logger::messages::{level, Log, Time};
 use haptic_logger::writer::{LogError, Output};
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, BTreeSet};
 use std::net::SocketAddr;
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::{Arc, Mutex};
+use std::sync::{Arc, Mutex, MutexGuard, PoisonError};
+use std::time::Duration;
 
 /// The default address of the live view.
 pub const DEFAULT_ADDRESS: &str = "127.0.0.1:8765";
+
+/// The longest the live view waits at the end for its clients to close their connections;
+/// then it drops them. With [`DRAIN`], well under a second, so the process exits within one of
+/// the run's end whatever the clients do.
+pub const SHUTDOWN_GRACE: Duration = Duration::from_millis(250);
+
+/// How long the live view lets its clients' queues drain at the end (the run's last events,
+/// its verdict) before it closes their connections; the SDK closes a connection without
+/// sending what is still queued for it.
+pub const DRAIN: Duration = Duration::from_millis(100);
+
+/// The most events kept for clients that join late: the first [`EVENTS_KEPT_FIRST`] (the run's
+/// start and configuration) and the latest others.
+pub const EVENTS_KEPT: usize = 1024;
+/// Events at the start of the run that are always kept for late joiners.
+pub const EVENTS_KEPT_FIRST: usize = 16;
 
 /// Why the live view could not start.
 #[derive(Debug, thiserror::Error)]
@@ -49,68 +82,66 @@ pub enum LiveError {
     Setup(String),
 }
 
-/// The environment's parameters as Foxglove parameters: a client gets and sets them; a set
-/// one is queued for the VE, which applies it at an update (see [`haptic_driver::tuning`]).
+fn lock<T>(mutex: &Mutex<T>) -> MutexGuard<'_, T> {
+    mutex.lock().unwrap_or_else(PoisonError::into_inner)
+}
+
+/// The events so far, and the clients that have had them.
 #[derive(Debug, Default)]
-pub struct LiveParameters {
-    /// The values as last set (or at the start).
-    values: Mutex<BTreeMap<String, f64>>,
-    /// Sets not yet taken by the VE.
-    requests: Mutex<Vec<(String, f64)>>,
+struct EventLog {
+    /// Log time (ns since the epoch) and JSON of each event kept.
+    history: Vec<(u64, Vec<u8>)>,
+    /// The clients (their sinks) that were sent the history and now get each new event.
+    caught_up: BTreeSet<SinkId>,
 }
 
-impl LiveParameters {
-    /// The parameters `values` (name and value at the start).
-    #[must_use]
-    pub fn new(values: impl IntoIterator<Item = (String, f64)>) -> Self {
-        Self { values: Mutex::new(values.into_iter().collect()), requests: Mutex::default() }
-    }
+/// What the server's callbacks and the writer thread share.
+struct Shared {
+    parameters: Arc<LiveParameters>,
+    /// Taken at the end, to stop the server.
+    server: Mutex<Option<WebSocketServerHandle>>,
+    events: Mutex<EventLog>,
+    events_channel: Arc<RawChannel>,
+}
 
-    fn current(&self, names: &[String]) -> Vec<Parameter> {
-        let values = self.values.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
-        values
-            .iter()
-            .filter(|(name, _)| names.is_empty() || names.contains(name))
-            .map(|(name, &value)| Parameter::float64(name.clone(), value))
-            .collect()
-    }
-
-    /// Takes a set from a client: a known parameter with a finite, non-negative number.
-    fn set(&self, parameter: &Parameter) {
-        let value = match parameter.value {
-            Some(ParameterValue::Float64(x)) => x,
-            Some(ParameterValue::Integer(i)) => i as f64,
-            _ => return,
-        };
-        let mut values = self.values.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
-        if let Some(current) = values.get_mut(&parameter.name) {
-            if value.is_finite() && value >= 0.0 {
-                *current = value;
-                let mut requests = self.requests.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
-                requests.push((parameter.name.clone(), value));
+impl Shared {
+    /// Pushes the parameters `names` (each in effect and requested) as they are now to every
+    /// client subscribed to them. Taken and sent under one lock, so that the last values a
+    /// client is sent are the latest, whichever thread sends them.
+    fn publish<'a>(&self, names: impl IntoIterator<Item = &'a str>) {
+        if let Some(server) = lock(&self.server).as_ref() {
+            let parameters: Vec<Parameter> =
+                names.into_iter().flat_map(|n| self.parameters.both(n)).collect();
+            if !parameters.is_empty() {
+                server.publish_parameter_values(parameters);
             }
         }
     }
-}
 
-impl TuningSource for LiveParameters {
-    /// Never waits: if a client is setting a parameter right now, its request is taken at the
-    /// next update.
-    fn poll(&self, request: &mut dyn FnMut(&str, f64)) {
-        if let Ok(mut requests) = self.requests.try_lock() {
-            for (name, value) in requests.drain(..) {
-                request(&name, value);
-            }
+    /// Sends an event to every client that has had the ones before it, and keeps it for those
+    /// that join later.
+    fn event(&self, log_time: u64, json: &[u8]) {
+        let mut events = lock(&self.events);
+        for &sink in &events.caught_up {
+            self.events_channel.log_with_meta_to_sink(
+                json,
+                PartialMetadata::with_log_time(log_time),
+                Some(sink),
+            );
         }
+        if events.history.len() >= EVENTS_KEPT {
+            events.history.remove(EVENTS_KEPT_FIRST);
+        }
+        events.history.push((log_time, json.to_vec()));
     }
 }
 
-/// Serves [`LiveParameters`] to the SDK.
-struct Handler(Arc<LiveParameters>);
+/// Serves [`LiveParameters`] to the SDK, and pushes each request to every subscriber.
+struct Handler(Arc<Shared>);
 
 impl ParameterHandler for Handler {
     fn get(&self, _: AnyClient, names: Vec<String>, _: Option<String>, responder: GetParametersResponder) {
-        responder.respond(self.0.current(&names));
+        responder.respond(self.0.parameters.parameters(&names));
     }
 
     fn set(
@@ -120,11 +151,42 @@ impl ParameterHandler for Handler {
         _: Option<String>,
         responder: SetParametersResponder,
     ) {
-        for parameter in &parameters {
-            self.0.set(parameter);
+        let names: BTreeSet<String> =
+            parameters.iter().filter_map(|p| self.0.parameters.request(p)).collect();
+        // the setter gets the answer; every subscriber (the setter too, if it is one) the change
+        responder.respond(names.iter().flat_map(|name| self.0.parameters.both(name)).collect());
+        self.0.publish(names.iter().map(String::as_str));
+    }
+}
+
+/// Replays `/events` to a client that subscribes to it.
+struct Listener(Arc<Shared>);
+
+impl ServerListener for Listener {
+    fn on_subscribe(&self, client: Client, channel: ChannelView) {
+        if channel.id() != self.0.events_channel.id() {
+            return;
         }
-        let names: Vec<String> = parameters.into_iter().map(|p| p.name).collect();
-        responder.respond(self.0.current(&names));
+        let Some(sink) = client.sink_id() else { return };
+        // under the lock the writer thread takes to send an event: each event reaches this
+        // client once, in order (from the history, or live after it)
+        let mut events = lock(&self.0.events);
+        for (log_time, json) in &events.history {
+            self.0.events_channel.log_with_meta_to_sink(
+                json,
+                PartialMetadata::with_log_time(*log_time),
+                Some(sink),
+            );
+        }
+        events.caught_up.insert(sink);
+    }
+
+    fn on_unsubscribe(&self, client: Client, channel: ChannelView) {
+        if channel.id() == self.0.events_channel.id() {
+            if let Some(sink) = client.sink_id() {
+                lock(&self.0.events).caught_up.remove(&sink);
+            }
+        }
     }
 }
 
@@ -133,18 +195,37 @@ pub struct LiveOutput {
     /// Kept alive: the server and the channels hold only weak references to it.
     _context: Arc<Context>,
     channels: Vec<Arc<RawChannel>>,
-    server: Option<WebSocketServerHandle>,
+    events: usize,
+    shared: Arc<Shared>,
     start_epoch_ns: u64,
     buffer: Vec<u8>,
     counts: Vec<u64>,
     left_out: u64,
     address: SocketAddr,
+    /// The run's configuration, said on `/events` right after the run's start.
+    configuration: Option<String>,
 }
 
 impl core::fmt::Debug for LiveOutput {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         f.debug_struct("LiveOutput").field("address", &self.address).finish_non_exhaustive()
     }
+}
+
+/// The `/stop` service. Its request and response are empty messages. Foxglove Studio (1.48)
+/// builds a service's datatypes from the advertisement's `requestSchema`/`responseSchema`
+/// text, which this SDK leaves empty (it sends schemas in a newer field Studio does not read),
+/// and an empty JSON schema gives no datatype (`could not find datatype "…_Request"`), where
+/// an empty ROS 1 message definition is a valid message with no fields. So the server offers
+/// `ros1` first for service calls (Studio then calls with an empty ROS 1 message, and gets
+/// one back) and `json` too (any other client: `{}`, answered `{"stopping":true}`).
+fn stop_service(stop: Arc<AtomicBool>) -> Service {
+    Service::builder("/stop", ServiceSchema::new("haptic.Stop")).handler_fn(
+        move |request: Request| -> Result<Vec<u8>, String> {
+            stop.store(true, Ordering::Relaxed);
+            Ok(if request.encoding() == "json" { br#"{"stopping":true}"#.to_vec() } else { Vec::new() })
+        },
+    )
 }
 
 impl LiveOutput {
@@ -171,15 +252,16 @@ impl LiveOutput {
                     .map_err(|e| LiveError::Setup(e.to_string()))
             })
             .collect::<Result<Vec<_>, _>>()?;
-        let empty = || Schema::new("haptic.Empty", "jsonschema", br#"{"type":"object"}"#.as_slice());
-        let stop_schema =
-            ServiceSchema::new("haptic.Stop").with_request("json", empty()).with_response("json", empty());
-        let stop_service = Service::builder("/stop", stop_schema).handler_fn(
-            move |_request: Request| -> Result<Vec<u8>, String> {
-                stop.store(true, Ordering::Relaxed);
-                Ok(br#"{"stopping":true}"#.to_vec())
-            },
-        );
+        let events = channels::ALL
+            .iter()
+            .position(|spec| spec.topic == channels::EVENTS.topic)
+            .ok_or_else(|| LiveError::Setup("no /events channel".into()))?;
+        let shared = Arc::new(Shared {
+            parameters,
+            server: Mutex::new(None),
+            events: Mutex::default(),
+            events_channel: Arc::clone(&channels[events]),
+        });
         let host = match address.ip() {
             std::net::IpAddr::V4(ip) => ip.to_string(),
             std::net::IpAddr::V6(ip) => format!("[{ip}]"),
@@ -188,25 +270,45 @@ impl LiveOutput {
             .websocket_server()
             .name("haptic")
             .bind(host, address.port())
-            .supported_encodings(["json"])
-            .services([stop_service])
-            .parameter_handler(Arc::new(Handler(parameters)))
+            .supported_encodings(["ros1", "json"])
+            .services([stop_service(stop)])
+            .parameter_handler(Arc::new(Handler(Arc::clone(&shared))))
+            .listener(Arc::new(Listener(Arc::clone(&shared))))
             .start_blocking()
             .map_err(|e| match e {
                 FoxgloveError::Bind(io) => LiveError::Bind { address, reason: io.to_string() },
                 other => LiveError::Setup(other.to_string()),
             })?;
         let address = SocketAddr::new(address.ip(), server.port());
+        *lock(&shared.server) = Some(server);
         Ok(Self {
             _context: context,
             counts: vec![0; channels.len()],
             channels,
-            server: Some(server),
+            events,
+            shared,
             start_epoch_ns,
             buffer: Vec::with_capacity(1024),
             left_out: 0,
             address,
+            configuration: None,
         })
+    }
+
+    /// Says the run's configuration (`parameters`, as the recording's `run` metadata holds
+    /// them) on `/events` right after the run's start, one `name = value` a line, so that a
+    /// client sees it (a late one too: `/events` is replayed).
+    #[must_use]
+    pub fn with_configuration(mut self, parameters: &BTreeMap<String, String>) -> Self {
+        let mut text = format!("run configuration ({} parameters):", parameters.len());
+        for (name, value) in parameters {
+            text.push('\n');
+            text.push_str(name);
+            text.push_str(" = ");
+            text.push_str(value);
+        }
+        self.configuration = Some(text);
+        self
     }
 
     /// The address served (with the port the system chose, if it was 0).
@@ -218,7 +320,50 @@ impl LiveOutput {
     /// The clients connected now.
     #[must_use]
     pub fn clients(&self) -> usize {
-        self.server.as_ref().map_or(0, WebSocketServerHandle::client_count)
+        lock(&self.shared.server).as_ref().map_or(0, WebSocketServerHandle::client_count)
+    }
+
+    /// Sends the buffer's message on `channel` at `log_time`.
+    fn send(&mut self, channel: usize, log_time: u64) {
+        if channel == self.events {
+            self.shared.event(log_time, &self.buffer);
+            let said = serde_json::from_slice::<Log>(&self.buffer).ok();
+            if let Some(name) = said.and_then(|log| self.shared.parameters.observe(&log.message)) {
+                self.shared.publish([name.as_str()]);
+            }
+        } else if let Some(ch) = self.channels.get(channel) {
+            ch.log_with_meta(&self.buffer, PartialMetadata::with_log_time(log_time));
+        }
+        if let Some(count) = self.counts.get_mut(channel) {
+            *count += 1;
+        }
+    }
+
+    /// Stops the server: its clients get [`DRAIN`] to receive what is queued for them, then
+    /// see their connections close; those that have not closed within [`SHUTDOWN_GRACE`] are
+    /// dropped.
+    fn shut_down(&mut self) {
+        let Some(server) = lock(&self.shared.server).take() else { return };
+        if server.client_count() > 0 {
+            std::thread::sleep(DRAIN);
+        }
+        let shutdown = server.stop();
+        // `ShutdownHandle::wait_blocking` has no bound; this waits on it with one, on a
+        // runtime of its own, and dropping the handle at the deadline aborts what is left
+        // (on a runtime's thread, where a runtime cannot be entered, the connections are
+        // dropped at once)
+        if tokio::runtime::Handle::try_current().is_ok() {
+            drop(shutdown);
+            return;
+        }
+        match tokio::runtime::Builder::new_current_thread().enable_time().build() {
+            Ok(runtime) => {
+                // (the timer is made inside the runtime: `timeout` needs its clock)
+                let _ =
+                    runtime.block_on(async { tokio::time::timeout(SHUTDOWN_GRACE, shutdown.wait()).await });
+            }
+            Err(_) => drop(shutdown),
+        }
     }
 }
 
@@ -230,9 +375,22 @@ impl Output for LiveOutput {
             return Ok(());
         }
         let log_time = self.start_epoch_ns + time_ns;
-        if let Some(ch) = self.channels.get(channel) {
-            ch.log_with_meta(&self.buffer, PartialMetadata::with_log_time(log_time));
-            self.counts[channel] += 1;
+        self.send(channel, log_time);
+        if channel == self.events {
+            if let Some(text) = self.configuration.take() {
+                let log = Log {
+                    timestamp: self.stamp(time_ns),
+                    level: level::INFO,
+                    message: text,
+                    name: "haptic".into(),
+                    file: String::new(),
+                    line: 0,
+                };
+                self.buffer.clear();
+                if !log.encode(&mut self.buffer) {
+                    self.send(channel, log_time);
+                }
+            }
         }
         Ok(())
     }
@@ -245,12 +403,18 @@ impl Output for LiveOutput {
         self.left_out
     }
 
-    /// Stops the server (its clients see the connection close) and returns the messages sent
-    /// per topic.
+    /// Stops the server (its clients get [`DRAIN`] to receive what is queued for them, then see
+    /// the connection close, and those that do not close it within [`SHUTDOWN_GRACE`] are
+    /// dropped) and returns the messages sent per topic.
     fn finish(&mut self) -> Result<BTreeMap<String, u64>, LogError> {
-        if let Some(server) = self.server.take() {
-            server.stop().wait_blocking();
-        }
+        self.shut_down();
         Ok(channels::ALL.iter().zip(&self.counts).map(|(spec, &n)| (spec.topic.to_owned(), n)).collect())
+    }
+}
+
+impl Drop for LiveOutput {
+    /// A writer that failed never calls [`Output::finish`]: the server is stopped here then.
+    fn drop(&mut self) {
+        self.shut_down();
     }
 }

@@ -136,7 +136,8 @@ fn live_view(
         Arc::clone(&signals.stop),
         Arc::clone(&parameters),
     )
-    .map_err(|e| Failure::BadInput(e.to_string()))?;
+    .map_err(|e| Failure::BadInput(e.to_string()))?
+    .with_configuration(&info.parameters);
     let options = RecordingOptions {
         drop_when_full: true,
         queue_capacity: 4096,
