@@ -279,13 +279,7 @@ fn timing_with(stalled_client: bool) -> (u64, Option<u64>) {
     if stalled_client {
         args.extend(["--live", &address]);
     }
-    let child = Command::new(env!("CARGO_BIN_EXE_haptic"))
-        .args(&args)
-        .current_dir(scratch())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
+    let child = spawn_haptic(&args);
     let _client = stalled_client.then(|| {
         let mut socket = connect(port);
         let mut ids = Vec::new();
@@ -337,14 +331,18 @@ fn live_run(duration: &str, extra: &[&str]) -> (std::process::Child, u16) {
         vec!["run", "--realtime", "--duration", duration, "--no-record", "--rt-priority", "0", "--json"];
     args.extend(["--live", &address]);
     args.extend(extra);
-    let child = Command::new(env!("CARGO_BIN_EXE_haptic"))
-        .args(&args)
+    (spawn_haptic(&args), port)
+}
+
+/// Starts `haptic args` in the scratch folder, its output piped.
+fn spawn_haptic(args: &[&str]) -> std::process::Child {
+    Command::new(env!("CARGO_BIN_EXE_haptic"))
+        .args(args)
         .current_dir(scratch())
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()
-        .unwrap();
-    (child, port)
+        .unwrap()
 }
 
 /// What a client learns when it connects: the channels (id to topic) and the `/stop` service.

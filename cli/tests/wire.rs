@@ -371,6 +371,8 @@ fn wire_flags_that_cannot_work_are_refused_before_anything_starts() {
         (&["run", "--ve-at", "udp:127.0.0.1:9", "--link-timeout-ms", "0"][..], "link-timeout-ms = 0"),
         (&["run", "--ve-at", "udp:127.0.0.1:9", "--link-timeout-ms", "60001"][..], "link-timeout-ms = 60001"),
         (&["serve-ve", "--udp", "127.0.0.1:0", "--link-timeout-ms", "0"][..], "link-timeout-ms = 0"),
+        // what the VE renders is the haptic side's to say
+        (&["serve-ve", "--udp", "127.0.0.1:0", "--stiffness", "5"][..], "'--stiffness'"),
         (&["device", "--udp", "127.0.0.1:0", "--max-link-timeout-ms", "0"][..], "max-link-timeout-ms = 0"),
         (&["device", "--udp", "127.0.0.1:0", "--velocity", "foaw"][..], "--velocity is the host's"),
         (&["device", "--udp", "127.0.0.1:0", "--downsample", "first"][..], "--downsample is the host's"),

@@ -1,24 +1,41 @@
-//! The real-time haptic loop's timing with the VE on a thread of this process against the
-//! VE across a loopback UDP link (the wire protocol, a `VeService` on another thread): the
-//! paper's scheme, 1 kHz, the simulated handle, 5 s each, run twice in turn. The loop is
-//! paced by the clock, so it is judged by its lateness percentiles and deadline misses
-//! (printed), not by criterion's timings. `cargo bench -p haptic-tests --bench loop_timing`.
+//! The real-time haptic loop's timing with the VE on a thread of this process, against the
+//! VE across a loopback UDP link (the wire protocol, a `VeService` on another thread), and
+//! against the VE on a thread with the live view on (the recording's channels served to a
+//! Foxglove WebSocket client that subscribes to every one and reads them): the paper's
+//! scheme, 1 kHz, the simulated handle, 5 s each, run twice in turn. The loop is paced by the
+//! clock, so it is judged by its lateness percentiles and deadline misses (printed), not by
+//! criterion's timings. `cargo bench -p haptic-tests --bench loop_timing`.
 
 use haptic_driver::link::IdealLink;
 use haptic_driver::realtime::{MonotonicClock, RealTimeRunner, TimingStats};
 use haptic_driver::remote::{RemoteVe, ServiceEnd, VeService};
 use haptic_driver::scheme::{HapticHalf, SchemeConfig, SchemeVisitor, VeHalf};
 use haptic_driver::telemetry::Recorder;
+use haptic_driver::ve::Environment as _;
 use haptic_driver::ve::VirtualWall;
+use haptic_live::{LiveOutput, LiveParameters};
+use haptic_logger::writer::{RecordSink, RecordingOptions, RunInfo};
 use haptic_sim::SimHandle;
 use haptic_transport::UdpTransport;
 use haptic_wire::{Body, Frame, Hello, Scheme, Transport};
 use std::sync::atomic::AtomicBool;
+use std::sync::Arc;
 
 const TICKS: u64 = 5_000;
 
+/// Where the VE is, and who watches.
+#[derive(Clone, Copy, PartialEq)]
+enum Setup {
+    /// On a thread of this process.
+    Thread,
+    /// Across loopback UDP.
+    Udp,
+    /// On a thread, with the live view on and one client reading everything.
+    Live,
+}
+
 struct Run {
-    remote: bool,
+    setup: Setup,
 }
 
 impl SchemeVisitor for Run {
@@ -37,8 +54,31 @@ impl SchemeVisitor for Run {
         let mut sink = Recorder::with_capacity(TICKS as usize, 200);
         let stop = AtomicBool::new(false);
         let mut link = IdealLink::default();
-        if !self.remote {
-            return runner.run(&mut handle, &clock, &mut haptic, &mut ve, &mut link, &mut sink, &stop).timing;
+        match self.setup {
+            Setup::Thread => {
+                return runner
+                    .run(&mut handle, &clock, &mut haptic, &mut ve, &mut link, &mut sink, &stop)
+                    .timing
+            }
+            Setup::Live => {
+                let (mut live, client) = live_view();
+                let timing = runner
+                    .run(
+                        &mut handle,
+                        &clock,
+                        &mut haptic,
+                        &mut ve,
+                        &mut link,
+                        &mut (&mut sink, &mut live),
+                        &stop,
+                    )
+                    .timing;
+                live.finish().unwrap();
+                let received = client.join().unwrap();
+                assert!(received > 500, "the client read {received} messages");
+                return timing;
+            }
+            Setup::Udp => {}
         }
         let mut server = UdpTransport::bind("127.0.0.1:0".parse().unwrap()).unwrap();
         let address = server.local_addr().unwrap();
@@ -93,6 +133,59 @@ impl SchemeVisitor for Run {
     }
 }
 
+/// The live view on a free loopback port, and a client that subscribes to every channel and
+/// reads until the server closes (it returns how many messages it read).
+fn live_view() -> (RecordSink<LiveOutput>, std::thread::JoinHandle<u64>) {
+    let parameters = Arc::new(LiveParameters::new([]));
+    let out =
+        LiveOutput::serve("127.0.0.1:0".parse().unwrap(), 1, Arc::new(AtomicBool::new(false)), parameters)
+            .unwrap();
+    let port = out.address().port();
+    let info = RunInfo {
+        start_epoch_ns: 1,
+        scheme: "wave".into(),
+        initial_state: VirtualWall::paper().state(),
+        marks_rad: Vec::new(),
+        parameters: std::collections::BTreeMap::new(),
+        attachments: Vec::new(),
+    };
+    let options = RecordingOptions {
+        drop_when_full: true,
+        queue_capacity: 4096,
+        step_decimation: 10,
+        ..RecordingOptions::default()
+    };
+    let sink = RecordSink::spawn(out, "ws://bench".into(), info, options).unwrap();
+    let client = std::thread::spawn(move || {
+        use tungstenite::client::IntoClientRequest;
+        let mut request = format!("ws://127.0.0.1:{port}").into_client_request().unwrap();
+        request.headers_mut().insert("Sec-WebSocket-Protocol", "foxglove.sdk.v1".parse().unwrap());
+        let stream = std::net::TcpStream::connect(("127.0.0.1", port)).unwrap();
+        let (mut socket, _) = tungstenite::client(request, stream).unwrap();
+        let mut received = 0;
+        while let Ok(message) = socket.read() {
+            if let tungstenite::Message::Text(text) = message {
+                let value: serde_json::Value = serde_json::from_str(&text).unwrap_or_default();
+                if value["op"] == "advertise" {
+                    let subscriptions: Vec<_> = value["channels"]
+                        .as_array()
+                        .into_iter()
+                        .flatten()
+                        .enumerate()
+                        .map(|(i, c)| serde_json::json!({ "id": i, "channelId": c["id"] }))
+                        .collect();
+                    let subscribe = serde_json::json!({ "op": "subscribe", "subscriptions": subscriptions });
+                    socket.send(tungstenite::Message::Text(subscribe.to_string().into())).unwrap();
+                }
+            } else {
+                received += 1;
+            }
+        }
+        received
+    });
+    (sink, client)
+}
+
 fn main() {
     if std::env::args().any(|a| a == "--list") {
         return; // `cargo test --benches` asks for the list of benchmarks
@@ -100,9 +193,13 @@ fn main() {
     let scheme = SchemeConfig::paper();
     println!("{:<22}{:>10}{:>10}{:>10}{:>8}", "VE", "p50 µs", "p99 µs", "max µs", "misses");
     for round in 0..2 {
-        for remote in [false, true] {
-            let t = scheme.build(VirtualWall::paper(), Run { remote });
-            let name = if remote { "over loopback UDP" } else { "thread, same process" };
+        for setup in [Setup::Thread, Setup::Udp, Setup::Live] {
+            let t = scheme.build(VirtualWall::paper(), Run { setup });
+            let name = match setup {
+                Setup::Thread => "thread, same process",
+                Setup::Udp => "over loopback UDP",
+                Setup::Live => "thread, live view on",
+            };
             println!(
                 "{:<22}{:>10.1}{:>10.1}{:>10.1}{:>8}  (round {})",
                 name,
