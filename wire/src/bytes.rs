@@ -92,6 +92,9 @@ mod tests {
         assert_eq!(postcard::from_bytes::<Bytes<4>>(&[3, b'a', b'b', b'c']), Ok(b));
         assert!(postcard::from_bytes::<Bytes<2>>(&[3, b'a', b'b', b'c']).is_err());
         assert!(Bytes::<2>::new(b"abc").is_none());
+        // shown as the text it holds
+        assert_eq!(format!("{b:?}"), "\"abc\"");
+        assert_eq!(Bytes::<4>::new(&[0xFF]).unwrap().as_str(), "?");
         // cut at a character boundary: "é" is two bytes
         assert_eq!(Bytes::<2>::truncated("aé").as_str(), "a");
         assert_eq!(Bytes::<3>::truncated("aé").as_str(), "aé");

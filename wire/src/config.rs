@@ -103,6 +103,7 @@ impl ConfigBuffer {
 mod tests {
     use super::*;
     use crate::frame::{Downsample, Scheme, Velocity};
+    use crate::Bytes;
 
     fn hello(config: &[u8]) -> Hello {
         Hello {
@@ -142,6 +143,39 @@ mod tests {
         assert_eq!(buffer.complete(&h), None);
         assert_eq!(buffer.complete(&Hello { config_crc: 1, ..h }), None);
         assert_eq!(buffer.complete(&hello(b"")), Some(&b""[..]));
+    }
+
+    #[test]
+    fn a_chunk_that_breaks_any_rule_leaves_a_complete_configuration_as_it_was() {
+        let config = [b'c'; 200];
+        let h = Hello { nonce: 5, ..hello(&config) };
+        let mut buffer = ConfigBuffer::default();
+        chunks(&config, 5).unwrap().for_each(|part| buffer.take(&part));
+        assert_eq!(buffer.complete(&h), Some(&config[..]));
+        let full = Bytes::new(&[b'Z'; CONFIG_CHUNK]).unwrap();
+        for bad in [
+            // not at a chunk's place (else it would fit)
+            Config { nonce: 5, offset: 1, total: 200, bytes: full },
+            // past the configuration's end (at a chunk's place, full length)
+            Config { nonce: 5, offset: 192, total: 200, bytes: full },
+        ] {
+            buffer.take(&bad);
+            assert_eq!(buffer.complete(&h), Some(&config[..]), "{bad:?}");
+        }
+    }
+
+    #[test]
+    fn a_new_hellos_configuration_needs_every_chunk_again_whatever_the_buffer_still_holds() {
+        let config = [b'c'; 400];
+        let mut buffer = ConfigBuffer::default();
+        chunks(&config, 5).unwrap().for_each(|part| buffer.take(&part));
+        // the same text for a new hello, its last chunk not arrived: the old bytes are there,
+        // but they are not this hello's
+        chunks(&config, 6).unwrap().take(2).for_each(|part| buffer.take(&part));
+        let h = Hello { nonce: 6, ..hello(&config) };
+        assert_eq!(buffer.complete(&h), None);
+        chunks(&config, 6).unwrap().skip(2).for_each(|part| buffer.take(&part));
+        assert_eq!(buffer.complete(&h), Some(&config[..]));
     }
 
     #[test]
