@@ -95,7 +95,6 @@ pub fn scenario_for(hello: &Hello, text: &[u8]) -> Result<Resolved, Refusal> {
         faults: config.faults,
         wall: config.wall,
         ve: config.ve,
-        realtime: true,
         ..Scenario::default()
     };
     let mut resolved = scenario.resolve().map_err(|e| refused(&e.to_string()))?;
@@ -127,13 +126,18 @@ mod tests {
             "scheme = \"conventional\"\ndamping_nms_per_rad = 2.0\n[wall]\nstiffness_nm_per_rad = 1000.0",
             "[ve]\nkind = \"detents\"\ncount = 24",
             "[ve]\nkind = \"rapier-boxes\"",
+            "period_s = 0.002\nn = 20\nb = 0.8\nve_integration = \"explicit\"",
+            "scheme = \"single-rate\"\nperiod_s = 0.0005",
             "faults = [{ kind = \"nan-ve\", at_s = 1.0 }, { kind = \"motor\", at_s = 2.0 }]",
         ] {
             let asked = resolved(file);
             let text = VeConfig::of(&asked).to_text();
             let served = scenario_for(&hello(&asked, &text), text.as_bytes()).unwrap();
             assert_eq!(VeConfig::of(&served), VeConfig::of(&asked), "{file}\n{text}");
-            assert_eq!(served.scheme, asked.scheme, "{file}");
+            // single-rate runs the VE every period whatever n says: the hello carries 1
+            assert_eq!(served.scheme.effective_n(), asked.scheme.effective_n(), "{file}");
+            let asked_scheme = haptic_driver::scheme::SchemeConfig { n: served.scheme.n, ..asked.scheme };
+            assert_eq!(served.scheme, asked_scheme, "{file}");
         }
     }
 
