@@ -1,5 +1,5 @@
 //! Bring your own virtual environment: a viscoelastic surface (a standard linear solid) that
-//! creeps under a steady push, written against `haptic_driver::ve::Environment` and rendered by
+//! creeps under a steady push, written against `haptic_ve::Environment` and rendered by
 //! the paper's wave scheme and by the single-rate reference on the simulated device.
 //!
 //! `cargo run -p haptic-tests --example custom_environment`
@@ -11,13 +11,13 @@
 //! it is passive; the environment only writes its trial step (`force`), how a step commits
 //! (`advance`) and its energy: the wave port's loop is solved by the driver's generic solver.
 
-use haptic_driver::classify::StabilityCriteria;
+use haptic_analysis::classify::StabilityCriteria;
+use haptic_analysis::summary::{RunSummary, SummarySink};
 use haptic_driver::runner::VirtualTimeRunner;
 use haptic_driver::scheme::{HapticHalf, SchemeConfig, SchemeKind, SchemeVisitor, VeHalf};
-use haptic_driver::summary::{RunSummary, SummarySink};
-use haptic_driver::ve::{Environment, EnvironmentState, Step};
 use haptic_hal::VirtualClock;
 use haptic_sim::SimHandle;
+use haptic_ve::{Environment, EnvironmentState, Step};
 
 /// The viscoelastic surface.
 #[derive(Clone, Copy, Debug)]

@@ -7,7 +7,7 @@
 //! the PWM, DIR and enable pins feed a model of the power stage that applies the torque they
 //! ask for. The controller and runner are exactly those of `haptic run`.
 //!
-//! (A [`QuadratureEncoder`](haptic_hal::adapters::quadrature::QuadratureEncoder) polling two
+//! (A [`QuadratureEncoder`](haptic_hal_adapters::quadrature::QuadratureEncoder) polling two
 //! pins at 1 kHz cannot follow such an encoder: at most one count per poll, 0.16 rad/s. A
 //! count coarse enough for polling, 400 per revolution, makes the velocity estimate
 //! `b·Δθ/T` jump by 24 N·m per count and the wall goes unstable: haptic rates need the
@@ -17,17 +17,17 @@
 
 use embedded_hal::digital::{ErrorType as PinErrorType, OutputPin};
 use embedded_hal::pwm::{ErrorType as PwmErrorType, SetDutyCycle};
-use haptic_driver::classify::StabilityCriteria;
+use haptic_analysis::classify::StabilityCriteria;
+use haptic_analysis::summary::SummarySink;
 use haptic_driver::rate::DownsampleRule;
 use haptic_driver::runner::VirtualTimeRunner;
 use haptic_driver::scheme::wave::{WaveHaptic, WaveVe};
 use haptic_driver::scheme::SchemeConfig;
-use haptic_driver::summary::SummarySink;
-use haptic_driver::ve::VirtualWall;
-use haptic_hal::adapters::counter::{CounterEncoder, QuadratureCounter};
-use haptic_hal::adapters::dc_motor::{DcMotor, MotorModel, PwmDir};
 use haptic_hal::{Device, Encoder, GroundTruth, Motor, NewtonMeters, VirtualClock};
+use haptic_hal_adapters::counter::{CounterEncoder, QuadratureCounter};
+use haptic_hal_adapters::dc_motor::{DcMotor, MotorModel, PwmDir};
 use haptic_sim::SimHandle;
+use haptic_ve::VirtualWall;
 use std::cell::RefCell;
 use std::convert::Infallible;
 use std::rc::Rc;

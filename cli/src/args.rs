@@ -214,16 +214,6 @@ pub struct Report {
     pub json: bool,
 }
 
-impl Report {
-    /// Checks that the CSV and the figure can be written, before any computation.
-    ///
-    /// # Errors
-    /// [`Failure::BadInput`](crate::commands::Failure::BadInput) naming the output.
-    pub fn check(&self) -> Result<(), crate::commands::Failure> {
-        crate::commands::check_outputs(self.csv.as_deref(), self.plot.as_deref())
-    }
-}
-
 /// Which map of the rate transitions `analyze scattering` evaluates.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum ModelArg {
@@ -574,10 +564,10 @@ pub enum IntegrationArg {
 impl IntegrationArg {
     /// The integration it names.
     #[must_use]
-    pub fn integration(self) -> haptic_driver::ve::Integration {
+    pub fn integration(self) -> haptic_ve::Integration {
         match self {
-            Self::Implicit => haptic_driver::ve::Integration::Implicit,
-            Self::Explicit => haptic_driver::ve::Integration::Explicit,
+            Self::Implicit => haptic_ve::Integration::Implicit,
+            Self::Explicit => haptic_ve::Integration::Explicit,
         }
     }
 }

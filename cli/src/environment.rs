@@ -1,14 +1,35 @@
 //! The virtual environment a run renders: `--ve NAME` and its flags, the `[ve]` table of a
 //! scenario, and the environment built from them.
 
-use crate::scenario::WallParams;
-use haptic_driver::ve::{Block, BlockParams, Detents, FrictionField, Library, Spring, VirtualWall};
 use haptic_driver::OutOfRange;
+use haptic_ve::{Block, BlockParams, Detents, FrictionField, Library, Spring, VirtualWall};
 use haptic_ve_rapier::{Boxes, BoxesParams};
 use serde::{Deserialize, Serialize};
 
 /// Every environment a run can render: the driver's library and the rapier2d world.
 pub type Environment = Library<Boxes>;
+
+/// The virtual wall's parameters.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct WallParams {
+    /// Surface angle θ_w, rad. Default π/2 (90°).
+    pub surface_rad: f64,
+    /// Stiffness K, N·m/rad. Default 100.
+    pub stiffness_nm_per_rad: f64,
+    /// Damping D, N·m·s/rad. Default 0.5.
+    pub damping_nms_per_rad: f64,
+}
+
+impl Default for WallParams {
+    fn default() -> Self {
+        Self {
+            surface_rad: core::f64::consts::FRAC_PI_2,
+            stiffness_nm_per_rad: 100.0,
+            damping_nms_per_rad: 0.5,
+        }
+    }
+}
 
 /// Which environment, with its parameters: the `[ve]` table (`kind = "block"`, then the
 /// kind's fields). The wall takes its parameters from the `[wall]` table, and the block its
@@ -185,7 +206,7 @@ impl VeParams {
 #[must_use]
 pub fn marks(environment: &Environment) -> Vec<f64> {
     let mut marks = Vec::new();
-    haptic_driver::ve::Environment::marks(environment, &mut |m| marks.push(m));
+    haptic_ve::Environment::marks(environment, &mut |m| marks.push(m));
     marks
 }
 

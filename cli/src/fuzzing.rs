@@ -71,7 +71,7 @@ pub fn wire(data: &[u8]) {
         config_len: 0,
         config_crc: 0,
     };
-    let Ok(scheme) = haptic_driver::remote::scheme_config(&hello) else { return };
+    let Ok(scheme) = haptic_remote::scheme_config(&hello) else { return };
     struct Device(haptic_wire::Hello, u32, Replay);
     impl haptic_driver::scheme::SchemeVisitor for Device {
         type Output = ();
@@ -84,7 +84,7 @@ pub fn wire(data: &[u8]) {
         {
             let clock = haptic_hal::VirtualClock::new();
             let mut handle = haptic_sim::SimHandle::builder().build(&clock);
-            let mut core = haptic_driver::remote::DeviceCore::new(haptic, self.0, self.1);
+            let mut core = haptic_remote::DeviceCore::new(haptic, self.0, self.1);
             let mut result = core.begin(&mut handle, &mut self.2, 0);
             for tick in 0..30_u64 {
                 clock.set_ns(tick * 1_000_000);
@@ -101,5 +101,5 @@ pub fn wire(data: &[u8]) {
             assert!(!handle.is_enabled(), "the motor is off whatever arrived");
         }
     }
-    scheme.build(haptic_driver::ve::VirtualWall::paper(), Device(hello, conn, Replay(frames)));
+    scheme.build(haptic_ve::VirtualWall::paper(), Device(hello, conn, Replay(frames)));
 }

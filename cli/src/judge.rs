@@ -4,7 +4,7 @@
 
 use crate::scenario::Scenario;
 use crate::simulate::{runner, summarize};
-use haptic_driver::summary::{RunSummary, SummarySink};
+use haptic_analysis::summary::{RunSummary, SummarySink};
 use haptic_logger::read::Recording;
 use haptic_logger::replay::replay;
 

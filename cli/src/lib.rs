@@ -18,3 +18,4 @@ pub mod scenario;
 pub mod simulate;
 pub mod sweep;
 pub mod ve_config;
+mod visit;

@@ -3,6 +3,8 @@
 //! Exit status: 0 ok, 1 the run itself failed (a device fault), 2 bad input, 130/143
 //! interrupted by SIGINT/SIGTERM (the recording is finalized first).
 
+#![forbid(unsafe_code)]
+
 use clap::Parser;
 use haptic_cli::args::{AnalyzeCommand, Cli, Command, SweepCommand};
 use haptic_cli::commands::{analyze, device, export, impedance, inspect, plot, run, serve_ve, sweep};

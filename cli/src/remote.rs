@@ -2,15 +2,14 @@
 //! run on a device at the other end of one (`run --backend udp:|serial:`).
 
 use crate::scenario::Resolved;
-use crate::simulate::{realtime_runner, sim_builder, summarize, Faulted};
-use haptic_driver::faults::PoisonedVe;
+use crate::simulate::{realtime_runner, summarize, Faulted};
+use crate::visit::{self, Halves, Haptic, ScenarioVisitor, Ve};
+use haptic_analysis::summary::{RunSummary, SummarySink};
 use haptic_driver::link::IdealLink;
-use haptic_driver::realtime::MonotonicClock;
-use haptic_driver::remote::{DeviceHost, RemoteVe};
 use haptic_driver::runner::RunError;
-use haptic_driver::scheme::{HapticHalf, SchemeVisitor, VeHalf};
-use haptic_driver::summary::{RunSummary, SummarySink};
 use haptic_driver::telemetry::TelemetrySink;
+use haptic_hal::clock::MonotonicClock;
+use haptic_remote::{DeviceHost, RemoteVe};
 use haptic_transport::{SerialTransport, UdpTransport};
 use haptic_wire::{Hello, Transport};
 use std::sync::atomic::AtomicBool;
@@ -176,7 +175,7 @@ pub fn hello(
     telemetry_every: u32,
 ) -> Hello {
     let scheme = &resolved.scheme;
-    let (downsample, velocity) = haptic_driver::remote::haptic_options(scheme);
+    let (downsample, velocity) = haptic_remote::haptic_options(scheme);
     Hello {
         nonce: nonce(),
         scheme: scheme.kind.into(),
@@ -205,21 +204,14 @@ struct AgainstRemoteVe<'a, S> {
     timeout_ms: u32,
 }
 
-impl<S: TelemetrySink> SchemeVisitor for AgainstRemoteVe<'_, S> {
+impl<S: TelemetrySink> ScenarioVisitor for AgainstRemoteVe<'_, S> {
     /// The outcome, and whether the handle's motor was enabled at the end.
-    type Output = (haptic_driver::realtime::RealTimeOutcome, Option<bool>);
+    type Output = (haptic_realtime::RealTimeOutcome, Option<bool>);
 
-    fn visit<H, V>(mut self, mut haptic: H, ve: V) -> Self::Output
-    where
-        H: HapticHalf + Send,
-        H::Up: Send,
-        H::Down: Send,
-        V: VeHalf<Up = H::Up, Down = H::Down> + Send,
-    {
+    fn visit<H: Haptic, V: Ve<H>>(mut self, mut halves: Halves<H, V>) -> Self::Output {
         let r = self.resolved;
-        let (builder, _) = sim_builder(r, ve.period_s());
         let clock = MonotonicClock::at_first_step();
-        let mut handle = builder.build(&clock);
+        let mut handle = halves.builder.build(&clock);
         let runner = realtime_runner(r, crate::simulate::runner(r).ticks());
         let transport = self.transport;
         let hello = hello(r, None, 0, self.timeout_ms, 0);
@@ -235,7 +227,7 @@ impl<S: TelemetrySink> SchemeVisitor for AgainstRemoteVe<'_, S> {
         let result = runner.run_remote(
             &mut handle,
             &clock,
-            &mut haptic,
+            &mut halves.haptic,
             connect,
             &mut IdealLink::default(),
             &mut self.sink,
@@ -267,7 +259,7 @@ pub fn run_against_remote_ve<S: TelemetrySink>(
     let mut summary = SummarySink::new(&resolved.scheme, &resolved.environment, ticks);
     let started = Instant::now();
     let visitor = AgainstRemoteVe { resolved, sink: (&mut summary, sink), stop, transport, timeout_ms };
-    let (result, motor_enabled) = resolved.scheme.build(resolved.environment.clone(), visitor);
+    let (result, motor_enabled) = visit::build(&resolved.scheme, resolved, visitor);
     let mut figures = figures(&mut summary, resolved, started);
     figures.motor_enabled_at_end = motor_enabled;
     figures.timing = Some(result.timing);
@@ -279,29 +271,20 @@ pub fn run_against_remote_ve<S: TelemetrySink>(
 
 /// Runs the VE half here for the device at the other end of the transport.
 struct ForRemoteDevice<'a, S> {
-    resolved: &'a Resolved,
     sink: S,
     stop: &'a AtomicBool,
     transport: AnyTransport,
     hello: Hello,
 }
 
-impl<S: TelemetrySink> SchemeVisitor for ForRemoteDevice<'_, S> {
-    type Output = Result<haptic_driver::remote::HostOutcome, RunError>;
+impl<S: TelemetrySink> ScenarioVisitor for ForRemoteDevice<'_, S> {
+    type Output = Result<haptic_remote::HostOutcome, RunError>;
 
-    fn visit<H, V>(mut self, _haptic: H, ve: V) -> Self::Output
-    where
-        H: HapticHalf + Send,
-        H::Up: Send,
-        H::Down: Send,
-        V: VeHalf<Up = H::Up, Down = H::Down> + Send,
-    {
-        let (_, poison_from_update) = sim_builder(self.resolved, ve.period_s());
-        let mut ve = PoisonedVe::new(ve, poison_from_update);
+    fn visit<H: Haptic, V: Ve<H>>(mut self, mut halves: Halves<H, V>) -> Self::Output {
         DeviceHost { wait: HELLO_WAIT }.run(
             &mut self.transport,
             self.hello,
-            &mut ve,
+            &mut halves.ve,
             &mut self.sink,
             self.stop,
         )
@@ -320,26 +303,26 @@ pub fn run_on_remote_device<S: TelemetrySink>(
     telemetry_every: u32,
     sink: S,
     stop: &AtomicBool,
-) -> Result<(RunSummary, Option<haptic_driver::remote::HostOutcome>), Box<Faulted>> {
+) -> Result<(RunSummary, Option<haptic_remote::HostOutcome>), Box<Faulted>> {
     let ticks = crate::simulate::runner(resolved).ticks();
     let mut summary = SummarySink::new(&resolved.scheme, &resolved.environment, ticks);
     let started = Instant::now();
     let hello = hello(resolved, None, ticks, timeout_ms, telemetry_every);
-    let visitor = ForRemoteDevice { resolved, sink: (&mut summary, sink), stop, transport, hello };
-    let result = resolved.scheme.build(resolved.environment.clone(), visitor);
+    let visitor = ForRemoteDevice { sink: (&mut summary, sink), stop, transport, hello };
+    let result = visit::build(&resolved.scheme, resolved, visitor);
     let mut figures = figures(&mut summary, resolved, started);
     let outcome = match result {
         Ok(outcome) => outcome,
         Err(error) => return Err(Box::new(Faulted { error, summary: figures })),
     };
     // the device's timing, as its telemetry tells it (no period error: not sent)
-    figures.timing = Some(haptic_driver::realtime::TimingStats {
+    figures.timing = Some(haptic_realtime::TimingStats {
         steps: outcome.telemetry,
         lateness: outcome.lateness,
         deadline_misses: outcome.deadline_misses,
         link: Some(outcome.link),
         from_device: true,
-        ..haptic_driver::realtime::TimingStats::default()
+        ..haptic_realtime::TimingStats::default()
     });
     match outcome.error {
         None => {
@@ -349,10 +332,8 @@ pub fn run_on_remote_device<S: TelemetrySink>(
         }
         Some(error) => {
             // a device that went silent may not have disabled its motor: unknown
-            let said_so = !matches!(
-                error,
-                RunError::Link { fault: haptic_driver::remote::LinkFault::Timeout { .. }, .. }
-            );
+            let said_so =
+                !matches!(error, RunError::Link { fault: haptic_remote::LinkFault::Timeout { .. }, .. });
             figures.motor_enabled_at_end = said_so.then_some(false);
             Err(Box::new(Faulted { error, summary: figures }))
         }

@@ -1,7 +1,7 @@
 //! The readable summary `haptic run` prints.
 
-use haptic_driver::realtime::{Grant, Percentiles, SchedulingReport};
-use haptic_driver::summary::RunSummary;
+use haptic_analysis::summary::RunSummary;
+use haptic_realtime::{Grant, Percentiles, SchedulingReport};
 use std::fmt::Write;
 
 /// Formats a summary for people: what was run, the verdict, then the figures.

@@ -1,15 +1,15 @@
 //! A scenario: every parameter of a run, from presets, a TOML file and flags, validated.
 
+use crate::environment::{Environment, VeParams, WallParams};
 use crate::limits;
 use crate::render::{DriftChoice, VelocityChoice};
 use haptic_driver::drift::DriftCompensation;
 use haptic_driver::rate::DownsampleRule;
 use haptic_driver::scheme::{SchemeConfig, SchemeKind};
-use haptic_driver::ve::{Integration, VirtualWall};
 use haptic_hal::OutOfRange;
 use haptic_sim::{DeviceParams, HandParams, Intent};
+use haptic_ve::{Integration, VirtualWall};
 use serde::{Deserialize, Serialize};
-use std::f64::consts::FRAC_PI_2;
 
 /// The built-in experiments.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
@@ -159,7 +159,7 @@ impl CpuChoice {
         match self {
             Self::Index(cpu) => Some(cpu),
             Self::None => None,
-            Self::Auto => haptic_driver::realtime::last_allowed_cpu(),
+            Self::Auto => haptic_realtime::last_allowed_cpu(),
         }
     }
 }
@@ -176,24 +176,6 @@ impl std::str::FromStr for CpuChoice {
                 .map(Self::Index)
                 .map_err(|_| format!("'{index}' is not auto, none or a CPU index")),
         }
-    }
-}
-
-/// The virtual wall's parameters.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct WallParams {
-    /// Surface angle θ_w, rad. Default π/2 (90°).
-    pub surface_rad: f64,
-    /// Stiffness K, N·m/rad. Default 100.
-    pub stiffness_nm_per_rad: f64,
-    /// Damping D, N·m·s/rad. Default 0.5.
-    pub damping_nms_per_rad: f64,
-}
-
-impl Default for WallParams {
-    fn default() -> Self {
-        Self { surface_rad: FRAC_PI_2, stiffness_nm_per_rad: 100.0, damping_nms_per_rad: 0.5 }
     }
 }
 
@@ -256,7 +238,7 @@ pub struct Scenario {
     /// The virtual wall (and the block's face and contact).
     pub wall: WallParams,
     /// The virtual environment (`[ve]`, `kind = "wall"` by default).
-    pub ve: crate::environment::VeParams,
+    pub ve: VeParams,
     /// The device.
     pub device: DeviceParams,
     /// The hand.
@@ -290,7 +272,7 @@ impl Default for Scenario {
             rt_priority: 80,
             cpu: CpuChoice::default(),
             wall: WallParams::default(),
-            ve: crate::environment::VeParams::default(),
+            ve: VeParams::default(),
             device: DeviceParams::default(),
             hand: HandParams::default(),
         }
@@ -307,7 +289,7 @@ pub struct Resolved {
     /// The validated wall (the `[wall]` table, whatever the environment).
     pub wall: VirtualWall,
     /// The validated environment, at rest.
-    pub environment: crate::environment::Environment,
+    pub environment: Environment,
     /// The hand's intent in effect.
     pub intent: Intent,
     /// Start angle, rad.
@@ -346,11 +328,8 @@ impl Scenario {
             self.wall.damping_nms_per_rad,
         )?;
         let environment = self.ve.build(&self.wall)?;
-        if let (
-            crate::environment::VeParams::RapierBoxes(_),
-            SchemeKind::Wave,
-            DriftCompensation::Tank { gain, .. },
-        ) = (&self.ve, scheme.kind, scheme.drift)
+        if let (VeParams::RapierBoxes(_), SchemeKind::Wave, DriftCompensation::Tank { gain, .. }) =
+            (&self.ve, scheme.kind, scheme.drift)
         {
             // the tank moves the wave VE's position; the engine's lever would not follow
             return Err(OutOfRange::new("drift-compensation gain", gain, "off with --ve rapier-boxes"));

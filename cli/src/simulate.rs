@@ -1,19 +1,19 @@
 //! Runs a resolved scenario on the simulated handle in virtual time.
 
-use crate::scenario::{FaultKind, Preset, Resolved};
-use haptic_driver::classify::StabilityCriteria;
-use haptic_driver::faults::PoisonedVe;
+use crate::scenario::{Preset, Resolved};
+use crate::visit::{self, Halves, Haptic, ScenarioVisitor, Ve};
+use haptic_analysis::classify::StabilityCriteria;
+use haptic_analysis::summary::{RunSummary, SummarySink};
 use haptic_driver::link::IdealLink;
 use haptic_driver::link::Link;
 use haptic_driver::link::LossyDelayLink;
-use haptic_driver::realtime::{MonotonicClock, RealTimeRunner, Scheduling, TimingStats};
 use haptic_driver::runner::{RunError, RunOutcome, VirtualTimeRunner};
-use haptic_driver::scheme::{HapticHalf, SchemeVisitor, VeHalf};
-use haptic_driver::summary::{RunSummary, SummarySink};
 use haptic_driver::telemetry::{Recorder, TelemetrySink};
 use haptic_driver::tuning::{TunedVe, TuningSource};
+use haptic_hal::clock::MonotonicClock;
 use haptic_hal::VirtualClock;
-use haptic_sim::{SimBuilder, SimHandle};
+use haptic_realtime::{RealTimeRunner, Scheduling, TimingStats};
+use haptic_sim::SimBuilder;
 use std::cell::Cell;
 use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
@@ -50,48 +50,15 @@ struct OnSimHandle<'a, S> {
 /// A source of tuning requests shared with another thread (the live view's server).
 pub type Tuner = Arc<dyn TuningSource + Send + Sync>;
 
-/// The simulated handle the scenario describes, with its faults, and the VE update from
-/// which a `nan-ve` fault makes the VE answer NaN.
-pub(crate) fn sim_builder(r: &Resolved, ve_period_s: f64) -> (SimBuilder, u64) {
-    let mut builder = SimHandle::builder()
-        .device(r.scenario.device)
-        .hand(r.scenario.hand)
-        .intent(r.intent)
-        .initial_angle_rad(r.initial_angle_rad)
-        .substep_ns(r.substep_ns)
-        .seed(r.scenario.seed);
-    let mut poison_from_update = u64::MAX;
-    for fault in &r.scenario.faults {
-        let at_ns = (fault.at_s * 1e9).round() as u64;
-        builder = match fault.kind {
-            FaultKind::Encoder => builder.encoder_fault_at_ns(at_ns),
-            FaultKind::Motor => builder.motor_fault_at_ns(at_ns),
-            FaultKind::NanVe => {
-                // the first VE update at or after the fault time answers NaN
-                poison_from_update = poison_from_update.min((fault.at_s / ve_period_s).ceil() as u64);
-                builder
-            }
-        };
-    }
-    (builder, poison_from_update)
-}
-
 impl<S: TelemetrySink> OnSimHandle<'_, S> {
     /// Runs over `link`, in virtual or real time as the scenario says.
-    fn drive<H, V, L>(
+    fn drive<H: Haptic, V: Ve<H>, L: Link<H::Up, H::Down>>(
         &mut self,
         builder: SimBuilder,
         haptic: &mut H,
         ve: &mut V,
         link: &mut L,
-    ) -> Result<RunOutcome, RunError>
-    where
-        H: HapticHalf,
-        H::Up: Send,
-        H::Down: Send,
-        V: VeHalf<Up = H::Up, Down = H::Down> + Send,
-        L: Link<H::Up, H::Down>,
-    {
+    ) -> Result<RunOutcome, RunError> {
         let r = self.resolved;
         if r.scenario.realtime {
             let clock = MonotonicClock::at_first_step();
@@ -112,19 +79,13 @@ impl<S: TelemetrySink> OnSimHandle<'_, S> {
     }
 }
 
-impl<S: TelemetrySink> SchemeVisitor for OnSimHandle<'_, S> {
+impl<S: TelemetrySink> ScenarioVisitor for OnSimHandle<'_, S> {
     type Output = Result<RunOutcome, RunError>;
 
-    fn visit<H, V>(mut self, mut haptic: H, ve: V) -> Self::Output
-    where
-        H: HapticHalf + Send,
-        H::Up: Send,
-        H::Down: Send,
-        V: VeHalf<Up = H::Up, Down = H::Down> + Send,
-    {
+    fn visit<H: Haptic, V: Ve<H>>(mut self, halves: Halves<H, V>) -> Self::Output {
+        let Halves { mut haptic, ve, builder } = halves;
         let r = self.resolved;
-        let (builder, poison_from_update) = sim_builder(r, ve.period_s());
-        let mut ve = TunedVe::new(PoisonedVe::new(ve, poison_from_update), self.tuning.clone());
+        let mut ve = TunedVe::new(ve, self.tuning.clone());
         let link = &r.scenario.link;
         if r.delay_ticks == 0 && link.loss == 0.0 {
             self.drive(builder, &mut haptic, &mut ve, &mut IdealLink::default())
@@ -181,7 +142,7 @@ pub fn run_into<S: TelemetrySink>(resolved: &Resolved, sink: S) -> Result<RunOut
         motor_enabled: &Cell::new(None),
         tuning: None,
     };
-    resolved.scheme.build(resolved.environment.clone(), visitor)
+    visit::build(&resolved.scheme, resolved, visitor)
 }
 
 /// Runs `resolved` into `sink` until it ends or `stop` is set, and summarizes it.
@@ -231,7 +192,7 @@ pub fn run_tuned<S: TelemetrySink>(
         motor_enabled: &motor_enabled,
         tuning,
     };
-    let outcome = resolved.scheme.build(resolved.environment.clone(), visitor);
+    let outcome = visit::build(&resolved.scheme, resolved, visitor);
     let mut figures = summarize(&mut summary, &resolved.scenario);
     figures.wall_seconds = started.elapsed().as_secs_f64();
     (figures.lost_up, figures.lost_down) = lost.get();

@@ -2,18 +2,18 @@
 //!
 //! Runs are independent and deterministic, so they are spread over threads with rayon and
 //! collected in grid order: the results are identical whatever the thread count. Every
-//! point is classified by the same [`classify`](haptic_driver::classify::classify) that
+//! point is classified by the same [`classify`](haptic_analysis::classify::classify) that
 //! `haptic run` uses.
 
 use crate::axis::Axis;
 use crate::render::{DriftChoice, VelocityChoice};
 use crate::scenario::{Resolved, Scenario};
 use crate::simulate::{run_summarized, runner};
-use haptic_driver::analysis::impedance::{Impedance, ImpedanceProbe};
+use haptic_analysis::passivity::impedance::{Impedance, ImpedanceProbe};
+use haptic_analysis::summary::RunSummary;
 use haptic_driver::scheme::SchemeKind;
-use haptic_driver::summary::RunSummary;
 use haptic_driver::telemetry::{NullSink, TelemetrySink};
-use haptic_driver::ve::{Environment, Integration};
+use haptic_ve::{Environment, Integration};
 use indicatif::{ParallelProgressIterator, ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 use std::sync::atomic::AtomicBool;

@@ -15,10 +15,10 @@
 //! the side that records it, and a VE server serves any number of configurations one after
 //! the other without being restarted.
 
-use crate::environment::VeParams;
+use crate::environment::{VeParams, WallParams};
 use crate::render::DriftChoice;
-use crate::scenario::{Fault, FaultKind, Resolved, Scenario, WallParams};
-use haptic_driver::ve::Integration;
+use crate::scenario::{Fault, FaultKind, Resolved, Scenario};
+use haptic_ve::Integration;
 use haptic_wire::{Hello, Refusal, REASON_LEN};
 use serde::{Deserialize, Serialize};
 
@@ -73,8 +73,7 @@ fn refused(reason: &str) -> Refusal {
 /// The refusal to answer with: [`Refusal::Invalid`] for a bad scheme parameter in the hello,
 /// [`Refusal::Config`] naming the key for a configuration this VE cannot render.
 pub fn scenario_for(hello: &Hello, text: &[u8]) -> Result<Resolved, Refusal> {
-    let scheme =
-        haptic_driver::remote::scheme_config(hello).map_err(|parameter| Refusal::Invalid { parameter })?;
+    let scheme = haptic_remote::scheme_config(hello).map_err(|parameter| Refusal::Invalid { parameter })?;
     let text = std::str::from_utf8(text).map_err(|_| refused("the configuration is not UTF-8"))?;
     let config: VeConfig = toml::from_str(text).map_err(|e: toml::de::Error| {
         // the message's first line names the key; the rest quotes the text

@@ -12,9 +12,9 @@ use haptic_driver::rate::{DownsampleRule, RateRatio};
 use haptic_driver::scheme::conventional::{ForceSample, PowerHaptic};
 use haptic_driver::scheme::wave::{DownWave, UpWave, WaveHaptic, WaveVe};
 use haptic_driver::scheme::{HapticHalf, Port, VeHalf};
-use haptic_driver::ve::VirtualWall;
 use haptic_driver::velocity::VelocityFilter;
 use haptic_driver::wave::WaveImpedance;
+use haptic_ve::VirtualWall;
 
 /// An answer carrying `value`.
 trait Answer {

@@ -7,10 +7,8 @@ use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use haptic_driver::scheme::conventional::{PowerSample, PowerVe};
 use haptic_driver::scheme::wave::{UpWave, WaveVe};
 use haptic_driver::scheme::VeHalf;
-use haptic_driver::ve::{
-    Block, BlockParams, Detents, FrictionField, Integration, Library, Spring, VirtualWall,
-};
 use haptic_driver::wave::WaveImpedance;
+use haptic_ve::{Block, BlockParams, Detents, FrictionField, Integration, Library, Spring, VirtualWall};
 
 fn environments() -> [Library; 5] {
     [
@@ -27,7 +25,7 @@ fn ve_update(c: &mut Criterion) {
     let start = core::f64::consts::FRAC_PI_2 + 0.005;
     let mut group = c.benchmark_group("ve_update");
     for environment in environments() {
-        let name = haptic_driver::ve::Environment::name(&environment);
+        let name = haptic_ve::Environment::name(&environment);
         let mut wave = WaveVe::new(b, 0.05, environment);
         wave.start(start);
         let (mut seq, mut sum) = (0, 0.0);

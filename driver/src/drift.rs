@@ -42,13 +42,13 @@
 //!
 //! [`UpWave`]: crate::scheme::wave::UpWave
 
-use crate::ve::Environment;
 use haptic_hal::range::{non_negative, OutOfRange};
+use haptic_ve::Environment;
 
 /// Whether and how the wave VE corrects its drift from the handle.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
-#[cfg_attr(feature = "std", derive(serde::Serialize, serde::Deserialize))]
-#[cfg_attr(feature = "std", serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields))]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields))]
 pub enum DriftCompensation {
     /// No correction (the paper's scheme).
     #[default]
@@ -83,12 +83,12 @@ impl DriftCompensation {
     }
 
     /// A short name with the parameters, as on the command line (`off`, `tank:0.15:0.02`).
-    #[cfg(feature = "std")]
+    #[cfg(feature = "alloc")]
     #[must_use]
-    pub fn label(self) -> std::string::String {
+    pub fn label(self) -> alloc::string::String {
         match self {
             Self::Off => "off".into(),
-            Self::Tank { gain, capacity_j } => std::format!("tank:{gain}:{capacity_j}"),
+            Self::Tank { gain, capacity_j } => alloc::format!("tank:{gain}:{capacity_j}"),
         }
     }
 }
@@ -187,7 +187,7 @@ impl DriftTank {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::ve::VirtualWall;
+    use haptic_ve::VirtualWall;
 
     fn tank(level_j: f64) -> DriftTank {
         let mut tank = DriftTank::new(DriftCompensation::Tank { gain: 1.0, capacity_j: 0.05 }).unwrap();

@@ -23,38 +23,10 @@
 //! * **estimate** ([`EnergySample::estimate_j`]): the reading corrected for quantization
 //!   ([`EdgeEstimate`]): what a run on hardware is judged by.
 //!
-//! ## Why the measured sum drifts
-//! Write the reading as `θ_k = x_k + e_k` (true angle plus quantization error, `|e_k| < q`,
-//! `q = 2π/counts`). Summing by parts,
-//! `Σ f_k·(θ_{k+1} − θ_k) = [f·θ] − Σ_k (f_k − f_{k−1})·θ_k`, so the measured sum errs by
-//! `−Σ (f_k − f_{k−1})·e_k` plus two bounded end terms. The controller's force reacts to the
-//! same reading: with the backward-difference velocity, `f_k` holds `b·(θ_k − θ_{k−1})/T`
-//! (the wave scheme; `B/T` for the conventional damper, `D/T + K` for a wall at the haptic
-//! rate), so `f_k − f_{k−1}` carries `+(b/T)·e_k` and the error sum has the systematic part
-//! `−(b/T)·Σ e_k²`-like: it grows linearly with the run, always downwards. For a white error
-//! uniform over one count it would be `−b·q²/(12T)` per step (3.1 mJ/s at the paper's
-//! b = 1.5 N·m·s/rad, T = 1 ms, 40 000 counts/rev). Measured against the simulator's truth
-//! the slope is −2.9 mJ/s there, but the white model fails elsewhere: +0.17 mJ/s at b = 3,
-//! −20 mJ/s at T = 0.5 ms (model −12), and none at all where the handle comes to rest on
-//! one count (b ≤ 1, or 100 000 counts), where the model would invent +1 mJ/s. The error is a
-//! deterministic limit cycle of the loop about an encoder edge, not white noise, so a fixed
-//! `q²/12` correction is wrong in both directions.
-//!
-//! ## The edge estimate
-//! An encoder knows the position exactly at one kind of instant: when it crosses an edge.
-//! [`EdgeEstimate`] takes the last edge crossed as the position: after a reading went up it
-//! is the reading (the lower edge of the new count's cell), after it went down the reading
-//! plus one count (the cell's upper edge). For monotone motion it is the reading; when the
-//! handle dithers across one edge, as it does resting against a wave-rendered wall, it
-//! stays on that edge, which is where the handle is. The force changes the controller makes
-//! at a count change then meet a position error of only the distance travelled since the
-//! crossing (sub-count), not the count the reading jumped. What it cannot see is motion
-//! that crosses no new edge: the energy of a sub-count limit cycle is invisible to any
-//! encoder. Measured over 600 s against the truth: within 0.09 J at the paper's parameters
-//! (measured sum: −1.7 J), 0.21 J at T = 0.5 ms (−12 J), 0.23 J at 20 000 counts/rev (−8 J);
-//! the tests hold it to that (`tests/tests/energy_estimates.rs`). Gaussian encoder noise
-//! makes crossings that are not motion, and then the estimate drifts too, if less: over 60 s
-//! at one count of noise, −0.51 J where the truth is −0.02 J and the measured sum −2.4 J.
+//! The measured sum drifts downwards with the run's length (the controller's force reacts to
+//! the same quantization error it is summed against); the edge estimate removes most of that.
+//! The derivation, and the figures measured against the simulator's truth, are in
+//! `docs/energy-estimates.md`.
 
 /// Device energy below which a run reports that the interface is generating energy
 /// ([`RunEvent::Generating`](crate::telemetry::RunEvent::Generating)), J: a millijoule, above

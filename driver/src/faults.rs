@@ -58,7 +58,7 @@ impl<V: VeHalf> VeHalf for PoisonedVe<V> {
         self.inner.period_s()
     }
 
-    fn tunable_environment(&mut self) -> Option<(&mut dyn crate::ve::Environment, f64)> {
+    fn tunable_environment(&mut self) -> Option<(&mut dyn haptic_ve::Environment, f64)> {
         self.inner.tunable_environment()
     }
 }

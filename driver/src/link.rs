@@ -7,6 +7,51 @@
 //! conventional scheme keeps its last value). Both runners use the same links, so delay and
 //! loss cost one type, not a rewrite.
 
+use haptic_wire::Refusal;
+
+/// How the link to the other half failed.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum LinkFault {
+    /// No valid frame from the peer for `timeout_ms`.
+    Timeout {
+        /// The timeout, ms.
+        timeout_ms: u32,
+    },
+    /// The device stopped: it heard nothing valid from the host for `timeout_ms`.
+    DeviceTimeout {
+        /// The device's timeout, ms.
+        timeout_ms: u32,
+    },
+    /// No answer to the hello within `waited_ms`.
+    NoAnswer {
+        /// How long the hello was repeated, ms.
+        waited_ms: u32,
+    },
+    /// The peer refused the hello.
+    Refused(Refusal),
+    /// The peer said it was leaving.
+    PeerLeft,
+    /// The peer sent a message of another scheme.
+    WrongScheme,
+}
+
+impl core::fmt::Display for LinkFault {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            Self::Timeout { timeout_ms } => {
+                write!(f, "link lost: no valid frame from the peer for {timeout_ms} ms")
+            }
+            Self::DeviceTimeout { timeout_ms } => {
+                write!(f, "the device heard nothing valid from the host for {timeout_ms} ms and stopped")
+            }
+            Self::NoAnswer { waited_ms } => write!(f, "no answer to the hello within {waited_ms} ms"),
+            Self::Refused(refusal) => write!(f, "refused: {}", refusal),
+            Self::PeerLeft => f.write_str("the peer left"),
+            Self::WrongScheme => f.write_str("the peer sent a message of another scheme"),
+        }
+    }
+}
+
 /// A channel, indexed by control step.
 pub trait Link<Up, Down> {
     /// The haptic half sends `message` at step `tick`.
@@ -53,19 +98,19 @@ impl<Up, Down> Link<Up, Down> for IdealLink<Up, Down> {
 }
 
 /// Delay and loss on both directions, deterministic for a seed.
-#[cfg(feature = "std")]
+#[cfg(feature = "alloc")]
 #[derive(Clone, Debug)]
 pub struct LossyDelayLink<Up, Down> {
     delay_ticks: u64,
     loss: f64,
     rng: rand_pcg::Pcg64,
-    up: std::collections::VecDeque<(u64, Up)>,
-    down: std::collections::VecDeque<(u64, Down)>,
+    up: alloc::collections::VecDeque<(u64, Up)>,
+    down: alloc::collections::VecDeque<(u64, Down)>,
     lost_up: u64,
     lost_down: u64,
 }
 
-#[cfg(feature = "std")]
+#[cfg(feature = "alloc")]
 impl<Up, Down> LossyDelayLink<Up, Down> {
     /// A channel that delays each direction by `delay_ticks` steps and loses each message
     /// with probability `loss` (0 to 1), drawn from `seed`. Room for every message in flight
@@ -78,8 +123,8 @@ impl<Up, Down> LossyDelayLink<Up, Down> {
             delay_ticks,
             loss: loss.clamp(0.0, 1.0),
             rng: rand_pcg::Pcg64::seed_from_u64(seed),
-            up: std::collections::VecDeque::with_capacity(room),
-            down: std::collections::VecDeque::with_capacity(room),
+            up: alloc::collections::VecDeque::with_capacity(room),
+            down: alloc::collections::VecDeque::with_capacity(room),
             lost_up: 0,
             lost_down: 0,
         }
@@ -103,7 +148,7 @@ impl<Up, Down> LossyDelayLink<Up, Down> {
     }
 }
 
-#[cfg(feature = "std")]
+#[cfg(feature = "alloc")]
 impl<Up, Down> Link<Up, Down> for LossyDelayLink<Up, Down> {
     fn send_up(&mut self, tick: u64, message: Up) {
         if let Some(message) = self.admit(message, |link| &mut link.lost_up) {
@@ -133,7 +178,7 @@ impl<Up, Down> Link<Up, Down> for LossyDelayLink<Up, Down> {
     }
 }
 
-#[cfg(all(test, feature = "std"))]
+#[cfg(all(test, feature = "alloc"))]
 mod tests {
     use super::*;
     use crate::scheme::conventional::ForceSample;

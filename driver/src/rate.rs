@@ -20,8 +20,8 @@ use libm::{copysign, sqrt};
 
 /// Which sample of a slow period the downsampler emits.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-#[cfg_attr(feature = "std", derive(serde::Serialize, serde::Deserialize))]
-#[cfg_attr(feature = "std", serde(rename_all = "kebab-case"))]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "kebab-case"))]
 pub enum DownsampleRule {
     /// The first sample of each period (the paper's downsampler); emitted at once.
     First,

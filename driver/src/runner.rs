@@ -9,8 +9,8 @@
 //! are generic parameters.
 
 use crate::energy::EnergyLedger;
+pub use crate::link::LinkFault;
 use crate::link::{IdealLink, Link};
-pub use crate::remote::LinkFault;
 use crate::scheme::{HapticHalf, Port, VeHalf};
 use crate::telemetry::{RunEnd, TelemetrySink, TickSample};
 use crate::watch::Watch;
@@ -109,7 +109,7 @@ pub struct VirtualTimeRunner {
 
 /// A port that also hands back the VE energy it accounted during the step, and records
 /// the step's telemetry into the sink it feeds VE samples to.
-pub(crate) trait StepPort<Up, Down>: Port<Up, Down> {
+pub trait StepPort<Up, Down>: Port<Up, Down> {
     /// `Σ ẋ_ve·f_ve·T_ve` of the VE updates seen since the last call, J.
     fn take_ve_energy(&mut self) -> f64;
     /// Records the step and the events it raised.
@@ -163,20 +163,21 @@ impl<V: VeHalf, L: Link<V::Up, V::Down>, S: TelemetrySink> StepPort<V::Up, V::Do
 
 /// What both runners do around the haptic half: enable and start, one control step, stop.
 #[derive(Debug)]
-pub(crate) struct Core {
+pub struct Core {
     energy: EnergyLedger,
     limit: NewtonMeters,
     period_s: f64,
     velocity_limit_rad_s: f64,
-    pub(crate) saturated_ticks: u64,
+    /// Control steps whose torque was clamped at the motor's limit.
+    pub saturated_ticks: u64,
     /// Control steps completed.
-    pub(crate) ticks_done: u64,
+    pub ticks_done: u64,
     /// The last angle measured, and the step it was measured at.
     last_measured: Option<(u64, f64)>,
 }
 
 /// Reads the angle, naming the step on failure.
-pub(crate) fn read<D: Encoder>(device: &mut D, tick: u64) -> Result<f64, RunError> {
+pub fn read<D: Encoder>(device: &mut D, tick: u64) -> Result<f64, RunError> {
     device.read_angle().map(|a| a.0).map_err(|e| RunError::Encoder { tick, kind: encoder::Error::kind(&e) })
 }
 
@@ -187,7 +188,7 @@ fn motor_error<E: motor::Error>(tick: u64) -> impl Fn(E) -> RunError {
 impl Core {
     /// Enables the motor, reads the first angle and starts the haptic half at it (the
     /// caller starts the VE half there).
-    pub(crate) fn begin<D, H>(
+    pub fn begin<D, H>(
         device: &mut D,
         haptic: &mut H,
         period_s: f64,
@@ -217,7 +218,7 @@ impl Core {
     /// safely, the saturated torque command, the energy ledger and the telemetry.
     #[allow(clippy::too_many_arguments)]
     #[inline]
-    pub(crate) fn step<D, H, P>(
+    pub fn step<D, H, P>(
         &mut self,
         device: &mut D,
         haptic: &mut H,
@@ -268,10 +269,7 @@ impl Core {
     }
 
     /// The last measurement, one period after the last step.
-    pub(crate) fn measure_final<D: Encoder + GroundTruth>(
-        &mut self,
-        device: &mut D,
-    ) -> Result<f64, RunError> {
+    pub fn measure_final<D: Encoder + GroundTruth>(&mut self, device: &mut D) -> Result<f64, RunError> {
         let angle = read(device, self.ticks_done)?;
         self.energy.measure(angle);
         self.energy.true_position(device.truth().map(|t| t.angle_rad));
@@ -280,7 +278,7 @@ impl Core {
 
     /// Disables the motor (whatever `result` is), tells the sink how the run ended, and
     /// returns the outcome.
-    pub(crate) fn finish<D: Motor, S: TelemetrySink>(
+    pub fn finish<D: Motor, S: TelemetrySink>(
         core: Option<Self>,
         device: &mut D,
         sink: &mut S,

@@ -225,31 +225,31 @@ pub struct NullSink;
 impl TelemetrySink for NullSink {}
 
 /// A sink that keeps every record in memory.
-#[cfg(feature = "std")]
+#[cfg(feature = "alloc")]
 #[derive(Clone, Debug, Default)]
 pub struct Recorder {
     /// Every control step.
-    pub ticks: std::vec::Vec<TickSample>,
+    pub ticks: alloc::vec::Vec<TickSample>,
     /// Every VE update.
-    pub ve: std::vec::Vec<VeSample>,
+    pub ve: alloc::vec::Vec<VeSample>,
     /// Every event.
-    pub events: std::vec::Vec<EventSample>,
+    pub events: alloc::vec::Vec<EventSample>,
 }
 
-#[cfg(feature = "std")]
+#[cfg(feature = "alloc")]
 impl Recorder {
     /// A recorder with room for `ticks` control steps and `ve` VE updates.
     #[must_use]
     pub fn with_capacity(ticks: usize, ve: usize) -> Self {
         Self {
-            ticks: std::vec::Vec::with_capacity(ticks),
-            ve: std::vec::Vec::with_capacity(ve),
-            events: std::vec::Vec::with_capacity(16),
+            ticks: alloc::vec::Vec::with_capacity(ticks),
+            ve: alloc::vec::Vec::with_capacity(ve),
+            events: alloc::vec::Vec::with_capacity(16),
         }
     }
 }
 
-#[cfg(feature = "std")]
+#[cfg(feature = "alloc")]
 impl TelemetrySink for Recorder {
     fn tick(&mut self, sample: &TickSample) {
         self.ticks.push(*sample);

@@ -5,8 +5,8 @@
 //! out in the update's [`VeOutput::tuned`], so the recording says what changed and when.
 
 use crate::scheme::{Tuned, VeHalf, VeOutput};
-use crate::ve::{Environment, Tuning};
 use haptic_hal::range::OutOfRange;
+use haptic_ve::{Environment, Tuning};
 
 /// Where tuning requests come from. `poll` must not block (it runs at the VE's rate, on the
 /// VE's thread in real time).
@@ -29,8 +29,8 @@ impl<T: TuningSource> TuningSource for Option<T> {
     }
 }
 
-#[cfg(feature = "std")]
-impl<T: TuningSource + ?Sized> TuningSource for std::sync::Arc<T> {
+#[cfg(feature = "alloc")]
+impl<T: TuningSource + ?Sized> TuningSource for alloc::sync::Arc<T> {
     fn poll(&self, request: &mut dyn FnMut(&str, f64)) {
         T::poll(self, request);
     }

@@ -51,8 +51,8 @@ pub const FOAW_CAPACITY: usize = 128;
 
 /// Which velocity estimator the haptic side uses.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
-#[cfg_attr(feature = "std", derive(serde::Serialize, serde::Deserialize))]
-#[cfg_attr(feature = "std", serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields))]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields))]
 pub enum VelocityFilter {
     /// The backward difference `(θ_k − θ_{k−1})/T` (the paper's).
     #[default]
@@ -99,13 +99,13 @@ impl VelocityFilter {
 
     /// A short name with the parameters, as on the command line (`backward`, `lowpass:40`,
     /// `foaw:32:0.000157`).
-    #[cfg(feature = "std")]
+    #[cfg(feature = "alloc")]
     #[must_use]
-    pub fn label(self) -> std::string::String {
+    pub fn label(self) -> alloc::string::String {
         match self {
             Self::Backward => "backward".into(),
-            Self::LowPass { cutoff_hz } => std::format!("lowpass:{cutoff_hz}"),
-            Self::Foaw { max_window, noise_rad } => std::format!("foaw:{max_window}:{noise_rad}"),
+            Self::LowPass { cutoff_hz } => alloc::format!("lowpass:{cutoff_hz}"),
+            Self::Foaw { max_window, noise_rad } => alloc::format!("foaw:{max_window}:{noise_rad}"),
         }
     }
 }
@@ -232,7 +232,7 @@ impl Window {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use std::vec::Vec;
+    use alloc::vec::Vec;
 
     const T: f64 = 1e-3;
     const Q: f64 = 2.0 * core::f64::consts::PI / 40_000.0;

@@ -13,7 +13,7 @@ use crate::telemetry::{EventSample, RunEvent, TelemetrySink, TickSample, VeSampl
 
 /// The state behind the events: what has been reported so far.
 #[derive(Clone, Copy, Debug, Default)]
-pub(crate) struct Watch {
+pub struct Watch {
     in_contact: bool,
     saturated: bool,
     generating: bool,
@@ -26,7 +26,7 @@ impl Watch {
     /// the link; else it is refused and reported, and [`non_finite_ve`](Self::non_finite_ve)
     /// is set.
     #[allow(clippy::too_many_arguments)]
-    pub(crate) fn answer<Up, Down, L: Link<Up, Down>, S: TelemetrySink>(
+    pub fn answer<Up, Down, L: Link<Up, Down>, S: TelemetrySink>(
         &mut self,
         link: &mut L,
         sink: &mut S,
@@ -60,7 +60,7 @@ impl Watch {
     }
 
     /// Records a control step, then the events it raised.
-    pub(crate) fn step<S: TelemetrySink>(&mut self, sink: &mut S, sample: &TickSample) {
+    pub fn step<S: TelemetrySink>(&mut self, sink: &mut S, sample: &TickSample) {
         sink.tick(sample);
         let mut event =
             |event| sink.event(&EventSample { tick: sample.tick, time_ns: sample.time_ns, event });
@@ -76,7 +76,7 @@ impl Watch {
     }
 
     /// Whether a VE answer was refused for a non-finite number.
-    pub(crate) fn non_finite_ve(&self) -> bool {
+    pub fn non_finite_ve(&self) -> bool {
         self.non_finite_ve
     }
 }

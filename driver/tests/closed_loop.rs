@@ -5,14 +5,14 @@
 //! power identity `f·ẋ = (u_l² − v_l²)/2`, so a sign error in a wave variable is caught here
 //! and not only by the workspace's paper tests.
 
-use haptic_driver::classify::StabilityCriteria;
+use haptic_analysis::classify::StabilityCriteria;
+use haptic_analysis::summary::SummarySink;
 use haptic_driver::runner::VirtualTimeRunner;
 use haptic_driver::scheme::SchemeConfig;
-use haptic_driver::summary::SummarySink;
 use haptic_driver::telemetry::Recorder;
-use haptic_driver::ve::VirtualWall;
 use haptic_hal::VirtualClock;
 use haptic_sim::SimHandle;
+use haptic_ve::VirtualWall;
 
 #[test]
 fn the_hand_rests_against_the_wave_rendered_wall_and_the_energy_balance_closes() {
@@ -294,7 +294,7 @@ fn a_nan_answer_is_refused_and_stops_the_run_at_its_step() {
 #[test]
 fn an_environment_without_a_surface_has_no_contacts() {
     let config = SchemeConfig::paper();
-    let spring = haptic_driver::ve::Spring::new(1.6, 5.0, 0.05).unwrap();
+    let spring = haptic_ve::Spring::new(1.6, 5.0, 0.05).unwrap();
     let runner = VirtualTimeRunner::for_duration(config.period_ns, 2.0);
     let clock = VirtualClock::new();
     let mut handle = SimHandle::builder().initial_angle_rad(1.5).build(&clock);

@@ -13,9 +13,9 @@ use haptic_driver::link::{Link, LossyDelayLink};
 use haptic_driver::rate::{DownsampleRule, RateRatio, WaveHold};
 use haptic_driver::scheme::wave::{DownWave, UpWave, WaveHaptic, WaveVe};
 use haptic_driver::scheme::{HapticHalf, Port, VeHalf};
-use haptic_driver::ve::{Environment, Integration, VirtualWall};
 use haptic_driver::velocity::VelocityFilter;
 use haptic_driver::wave::WaveImpedance;
+use haptic_ve::{Environment, Integration, VirtualWall};
 use proptest::prelude::*;
 
 /// One message: its wave sample, the handle's angle, and whether it is lost on the way.

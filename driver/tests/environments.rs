@@ -12,11 +12,11 @@
 use haptic_driver::scheme::conventional::{PowerSample, PowerVe};
 use haptic_driver::scheme::wave::{UpWave, WaveVe};
 use haptic_driver::scheme::VeHalf;
-use haptic_driver::ve::solve::wave_port;
-use haptic_driver::ve::{
+use haptic_driver::wave::WaveImpedance;
+use haptic_ve::solve::wave_port;
+use haptic_ve::{
     Block, BlockParams, Detents, Environment, FrictionField, Integration, Library, Spring, Step, VirtualWall,
 };
-use haptic_driver::wave::WaveImpedance;
 use proptest::prelude::*;
 
 const SURFACE: f64 = core::f64::consts::FRAC_PI_2;

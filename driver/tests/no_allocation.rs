@@ -5,9 +5,9 @@
 use haptic_driver::runner::VirtualTimeRunner;
 use haptic_driver::scheme::{HapticHalf, SchemeConfig, SchemeKind, SchemeVisitor, VeHalf};
 use haptic_driver::telemetry::NullSink;
-use haptic_driver::ve::{Block, BlockParams, Detents, FrictionField, Library, Spring, VirtualWall};
 use haptic_hal::VirtualClock;
 use haptic_sim::SimHandle;
+use haptic_ve::{Block, BlockParams, Detents, FrictionField, Library, Spring, VirtualWall};
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 use std::sync::atomic::{AtomicU64, Ordering};

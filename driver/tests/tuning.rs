@@ -4,8 +4,8 @@
 use haptic_driver::scheme::wave::{UpWave, WaveVe};
 use haptic_driver::scheme::VeHalf;
 use haptic_driver::tuning::{TunedVe, TuningSource};
-use haptic_driver::ve::{Environment, Tuning, VirtualWall};
 use haptic_driver::wave::WaveImpedance;
+use haptic_ve::{Environment, Tuning, VirtualWall};
 use std::cell::RefCell;
 
 const SURFACE: f64 = core::f64::consts::FRAC_PI_2;

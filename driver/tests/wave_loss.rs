@@ -5,8 +5,8 @@
 
 use haptic_driver::scheme::wave::{UpWave, WaveVe};
 use haptic_driver::scheme::VeHalf;
-use haptic_driver::ve::VirtualWall;
 use haptic_driver::wave::WaveImpedance;
+use haptic_ve::VirtualWall;
 
 const T_VE: f64 = 0.05;
 

@@ -7,6 +7,11 @@
 
 use core::cell::Cell;
 
+#[cfg(feature = "std")]
+mod monotonic;
+#[cfg(feature = "std")]
+pub use monotonic::MonotonicClock;
+
 /// A source of the current time in nanoseconds since an arbitrary origin (the run's start).
 pub trait Clock {
     /// The current time in nanoseconds. Never decreases.

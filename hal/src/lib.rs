@@ -28,12 +28,25 @@
 //! # For backend authors
 //! Implement [`Encoder`] on whatever reads the position and [`Motor`] on whatever drives
 //! the torque, then join them with [`Device`] so the runner sees one value. `haptic-sim`
-//! implements both traits on its simulated handle.
+//! implements both traits on its simulated handle; adapters from embedded-hal 1.0 peripherals
+//! (quadrature pins, hardware counters, PWM H-bridges) live beside this crate, in
+//! `haptic-hal-adapters`.
+//!
+//! # Modules
+//! * [`encoder`]: position sensing, an incremental encoder read in counts ([`Encoder`]);
+//! * [`motor`]: a torque-commanded motor with a hard limit ([`Motor`]);
+//! * [`device`]: an encoder and a motor joined into one value ([`Device`]);
+//! * [`clock`]: time as integer nanoseconds through an injected clock ([`Clock`],
+//!   [`VirtualClock`]);
+//! * [`probe`]: ground truth beyond the encoder, from a simulator or a reference rig
+//!   ([`GroundTruth`], [`HandleTruth`]);
+//! * [`range`]: parameter validation, [`OutOfRange`] errors named as the user wrote them;
+//! * [`units`]: the unit newtypes crossing the hardware boundary ([`Radians`],
+//!   [`RadiansPerSecond`], [`NewtonMeters`]).
 #![no_std]
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
-pub mod adapters;
 pub mod clock;
 pub mod device;
 pub mod encoder;

@@ -9,12 +9,12 @@ use crate::messages::{
     level, BodyMessage, EnergyMessage, FrameTransform, HandleMessage, Log, Quaternion, Time, TimingMessage,
     VeMessage, Vector3, WaveMessage,
 };
+use crate::options::{LogError, Record, RecordingOptions, RunInfo, WriteStats};
 use crate::output::{Output, ENERGY, EVENTS, HANDLE, SCENE, TF, TIMING, VE, WAVE};
 use crate::scene::scene;
-use crate::writer::{LogError, Record, RecordingOptions, RunInfo, WriteStats};
 use crossbeam_channel::Receiver;
 use haptic_driver::telemetry::{RunEnd, RunEvent, TickSample, VeSample};
-use haptic_driver::ve::EnvironmentState;
+use haptic_ve::EnvironmentState;
 use std::path::PathBuf;
 
 /// The writer thread's state: the output, and what it remembers between records.

@@ -15,6 +15,7 @@ pub mod events;
 pub mod flat;
 pub mod json;
 pub mod messages;
+mod options;
 pub mod output;
 pub mod read;
 pub mod replay;

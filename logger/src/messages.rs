@@ -136,8 +136,8 @@ pub struct BodyMessage {
     pub half_height_m: f64,
 }
 
-impl From<&haptic_driver::ve::PlanarBody> for BodyMessage {
-    fn from(body: &haptic_driver::ve::PlanarBody) -> Self {
+impl From<&haptic_ve::PlanarBody> for BodyMessage {
+    fn from(body: &haptic_ve::PlanarBody) -> Self {
         Self {
             x_m: f64::from(body.x_m),
             y_m: f64::from(body.y_m),

@@ -4,7 +4,7 @@
 use crate::channels;
 use crate::json::JsonMessage;
 use crate::messages::Time;
-use crate::writer::{LogError, RecordingOptions};
+use crate::options::{LogError, RecordingOptions};
 use mcap::records::MessageHeader;
 use mcap::{Compression, WriteOptions};
 use std::collections::BTreeMap;

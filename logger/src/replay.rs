@@ -14,8 +14,8 @@ use crate::read::{Decoded, Recording};
 use haptic_driver::energy::EnergySample;
 use haptic_driver::scheme::VeOutput;
 use haptic_driver::telemetry::{RunEnd, TelemetrySink, TickSample, VeSample};
-use haptic_driver::ve::EnvironmentState;
 use haptic_hal::HandleTruth;
+use haptic_ve::EnvironmentState;
 
 fn decode<T: serde::de::DeserializeOwned>(message: &Decoded) -> Option<T> {
     serde_json::from_value(message.value.clone()).ok()

@@ -9,7 +9,7 @@
 use crate::messages::{
     Color, CubePrimitive, Duration, Pose, Quaternion, SceneEntity, SceneUpdate, Time, Vector3,
 };
-use haptic_driver::ve::EnvironmentState;
+use haptic_ve::EnvironmentState;
 
 /// Length of the simulated handle, m (the paper's device: about 12 cm).
 pub const HANDLE_LENGTH_M: f64 = 0.12;

@@ -22,7 +22,7 @@ fn info() -> RunInfo {
     RunInfo {
         start_epoch_ns: START_NS,
         scheme: "wave".into(),
-        initial_state: haptic_driver::ve::Environment::state(&haptic_driver::ve::VirtualWall::paper()),
+        initial_state: haptic_ve::Environment::state(&haptic_ve::VirtualWall::paper()),
         marks_rad: Vec::new(),
         parameters: BTreeMap::from([("b".to_owned(), "1.5".to_owned())]),
         attachments: Vec::new(),
@@ -40,7 +40,7 @@ fn tick(k: u64) -> TickSample {
         torque_nm: 0.3 - k as f64 * 1e-3,
         saturated: false,
         wave: Some(Wave { u: 0.25 / (k as f64 + 1.0), v: -1.0 / 3.0 }),
-        truth: (k % 2 == 0).then_some(HandleTruth {
+        truth: k.is_multiple_of(2).then_some(HandleTruth {
             angle_rad: x,
             velocity_rad_s: 0.2,
             hand_torque_nm: 0.5,
@@ -49,7 +49,7 @@ fn tick(k: u64) -> TickSample {
         energy: EnergySample {
             device_j: k as f64 * 1e-4,
             estimate_j: k as f64 * 2e-4,
-            true_j: (k % 2 == 0).then_some(k as f64 * 3e-4),
+            true_j: k.is_multiple_of(2).then_some(k as f64 * 3e-4),
             ve_j: 0.0,
             transform_j: 0.0,
             hold_j: 0.0,

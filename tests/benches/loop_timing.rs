@@ -7,16 +7,17 @@
 //! criterion's timings. `cargo bench -p haptic-tests --bench loop_timing`.
 
 use haptic_driver::link::IdealLink;
-use haptic_driver::realtime::{MonotonicClock, RealTimeRunner, TimingStats};
-use haptic_driver::remote::{RemoteVe, ServiceEnd, VeService};
 use haptic_driver::scheme::{HapticHalf, SchemeConfig, SchemeVisitor, VeHalf};
 use haptic_driver::telemetry::Recorder;
-use haptic_driver::ve::Environment as _;
-use haptic_driver::ve::VirtualWall;
+use haptic_hal::clock::MonotonicClock;
 use haptic_live::{LiveOutput, LiveParameters};
 use haptic_logger::writer::{RecordSink, RecordingOptions, RunInfo};
+use haptic_realtime::{RealTimeRunner, TimingStats};
+use haptic_remote::{RemoteVe, ServiceEnd, VeService};
 use haptic_sim::SimHandle;
 use haptic_transport::UdpTransport;
+use haptic_ve::Environment as _;
+use haptic_ve::VirtualWall;
 use haptic_wire::{Body, Frame, Hello, Scheme, Transport};
 use std::sync::atomic::AtomicBool;
 use std::sync::Arc;

@@ -69,7 +69,7 @@ fn recorded(c: &mut Criterion) {
             let info = RunInfo {
                 start_epoch_ns: 1_700_000_000_000_000_000,
                 scheme: "wave".into(),
-                initial_state: haptic_driver::ve::Environment::state(&resolved.environment),
+                initial_state: haptic_ve::Environment::state(&resolved.environment),
                 marks_rad: haptic_cli::environment::marks(&resolved.environment),
                 parameters: BTreeMap::new(),
                 attachments: Vec::new(),

@@ -8,10 +8,10 @@ use haptic_driver::rate::WaveHold;
 use haptic_driver::runner::{RunError, VirtualTimeRunner};
 use haptic_driver::scheme::{HapticHalf, SchemeConfig, SchemeKind, SchemeVisitor, VeHalf};
 use haptic_driver::telemetry::{EventSample, RunEvent, TelemetrySink, VeSample};
-use haptic_driver::ve::VirtualWall;
 use haptic_hal::{Clock, GroundTruth, VirtualClock};
 use haptic_sim::SimHandle;
 use haptic_tests::{paper_with, run};
+use haptic_ve::VirtualWall;
 use std::sync::atomic::AtomicBool;
 
 #[test]

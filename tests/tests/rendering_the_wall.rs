@@ -3,10 +3,10 @@
 //! energy tank) against the targets, at 5 s and 60 s, at n = 50 and 100, K = 100 and 1 000,
 //! with 100 ms of delay and with 20 % loss; and what each of its two parts does.
 
+use haptic_analysis::summary::RunSummary;
 use haptic_cli::render::{DriftChoice, VelocityChoice};
 use haptic_cli::scenario::Scenario;
 use haptic_driver::drift::DriftCompensation;
-use haptic_driver::summary::RunSummary;
 use haptic_tests::summarize;
 use std::path::Path;
 

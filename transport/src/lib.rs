@@ -19,6 +19,7 @@
 //! assert_eq!(got.unwrap().unwrap().seq, 0);
 //! ```
 
+#![deny(unsafe_code)] // one exception, with its argument: `serial.rs`, `SerialTransport::wait`
 #![warn(missing_docs)]
 
 mod serial;

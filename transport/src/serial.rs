@@ -92,9 +92,13 @@ impl Transport for SerialTransport {
         }
     }
 
+    // The one `unsafe` of the workspace: `serialport`'s port gives its descriptor only raw.
+    #[allow(unsafe_code)]
     fn wait(&mut self, timeout_ns: u64) {
         use std::os::fd::{AsRawFd, BorrowedFd};
-        // SAFETY: the descriptor is the port's, open for as long as `self`
+        // SAFETY: `borrow_raw` needs the descriptor to stay open for the borrow's lifetime. It
+        // is the port's own, which `self` owns and keeps open (it closes on drop), and the
+        // borrow lives only for this call, while `self` is borrowed mutably.
         let fd = unsafe { BorrowedFd::borrow_raw(self.port.as_raw_fd()) };
         crate::wait_readable(fd, timeout_ns);
     }

@@ -1,7 +1,7 @@
 //! The rapier VE's update against the VE period: how many boxes fit in a 50-ms update.
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
-use haptic_driver::ve::{Environment, Integration, Step};
+use haptic_ve::{Environment, Integration, Step};
 use haptic_ve_rapier::{Boxes, BoxesParams};
 use std::hint::black_box;
 

@@ -4,7 +4,7 @@
 //!
 //! This is the paper's premise made concrete: a contact-rich world that cannot be stepped at
 //! 1 kHz, rendered through the multirate wave transform. [`Boxes`] implements
-//! [`haptic_driver::ve::Environment`], so every scheme renders it unchanged.
+//! [`haptic_ve::Environment`], so every scheme renders it unchanged.
 //!
 //! # The world
 //! The plane is the handle's: the pivot at the origin, `x` along the handle at angle zero,
@@ -33,14 +33,14 @@
 //! ([`Integration::Implicit`]); the lever's end-of-step velocity is found on trial steps as
 //! for the wave port.
 //!
-//! [`Integration::Explicit`]: haptic_driver::ve::Integration::Explicit
-//! [`Integration::Implicit`]: haptic_driver::ve::Integration::Implicit
+//! [`Integration::Explicit`]: haptic_ve::Integration::Explicit
+//! [`Integration::Implicit`]: haptic_ve::Integration::Implicit
 //!
 //! # Passivity limits
 //! The engine is not passive by construction: its contact solver corrects penetrations by
 //! moving bodies apart (which can add energy), restitution is set to zero, friction and
 //! inelastic impacts take energy out, and a stack settling under gravity releases potential
-//! energy. [`Environment::stored_energy`](haptic_driver::ve::Environment::stored_energy) reports the bodies' kinetic energy plus their
+//! energy. [`Environment::stored_energy`](haptic_ve::Environment::stored_energy) reports the bodies' kinetic energy plus their
 //! gravitational potential relative to the start, so a run's ledger shows what the engine
 //! dissipated (`E_ve − ΔE_stored`, positive: it took energy out) and any energy it added; the
 //! README gives the measured figures. The wave channel around it stays passive whatever the
@@ -48,7 +48,7 @@
 //! unstable channel.
 //!
 //! ```
-//! use haptic_driver::ve::{Environment, Integration, Step};
+//! use haptic_ve::{Environment, Integration, Step};
 //! use haptic_ve_rapier::{Boxes, BoxesParams};
 //! let mut world = Boxes::new(BoxesParams::default()).unwrap();
 //! world.reset(core::f64::consts::FRAC_PI_2 - 0.2);

@@ -1,7 +1,7 @@
 //! The lever-and-boxes world and its coupling to the schemes' ports.
 
-use haptic_driver::ve::{Environment, EnvironmentState, PlanarBody, Step, MAX_BODIES};
 use haptic_hal::range::{non_negative, positive, OutOfRange};
+use haptic_ve::{Environment, EnvironmentState, PlanarBody, Step, MAX_BODIES};
 use rapier2d_f64::prelude::*;
 use serde::{Deserialize, Serialize};
 

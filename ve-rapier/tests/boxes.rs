@@ -1,7 +1,7 @@
 //! The rapier world as the wave port drives it: the loop equation, trial steps on a copy,
 //! the stack as a wall, the lever pushing it away, and the energy the engine adds or takes.
 
-use haptic_driver::ve::{Environment, Integration, Step};
+use haptic_ve::{Environment, Integration, Step};
 use haptic_ve_rapier::{Boxes, BoxesParams};
 
 const WALL_RAD: f64 = core::f64::consts::FRAC_PI_2;

@@ -244,6 +244,37 @@ impl Parameter {
     }
 }
 
+/// A scheme's name from its variant index on the wire.
+fn scheme_name(index: f64) -> &'static str {
+    match index as u8 {
+        0 => "wave",
+        1 => "conventional",
+        _ => "single-rate",
+    }
+}
+
+/// Says what a refusal means, from the refused side's point of view.
+impl core::fmt::Display for Refusal {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match *self {
+            Refusal::Version { ours } => {
+                write!(f, "the peer speaks protocol version {ours}, this side version {}", crate::VERSION)
+            }
+            Refusal::Busy => f.write_str("the peer is serving another connection"),
+            Refusal::Mismatch { parameter: Parameter::Scheme, ours } => {
+                write!(f, "the peer runs the {} scheme", scheme_name(ours))
+            }
+            Refusal::Mismatch { parameter, ours } => {
+                write!(f, "the peer runs {} = {ours}{}", parameter.name(), parameter.unit())
+            }
+            Refusal::Invalid { parameter } => write!(f, "the peer finds {} out of range", parameter.name()),
+            Refusal::Config { reason } => {
+                write!(f, "the peer cannot render this configuration: {}", reason.as_str())
+            }
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::Parameter;

@@ -26,6 +26,7 @@
 //! ```
 
 #![cfg_attr(not(test), no_std)]
+#![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
 pub mod bytes;

@@ -7,12 +7,13 @@ use super::Failure;
 use crate::args::DeviceArgs;
 use crate::remote::AnyTransport;
 use crate::scenario::Resolved;
-use crate::simulate::sim_builder;
-use haptic_driver::realtime::{wait_until, MonotonicClock};
-use haptic_driver::remote::{DeviceConfig, DeviceCore, RefusalText};
+use crate::visit::{self, Halves, Haptic, ScenarioVisitor, Ve};
 use haptic_driver::runner::RunError;
-use haptic_driver::scheme::{HapticHalf, SchemeConfig, SchemeVisitor, VeHalf};
+use haptic_driver::scheme::SchemeConfig;
+use haptic_hal::clock::MonotonicClock;
 use haptic_hal::Clock;
+use haptic_realtime::wait_until;
+use haptic_remote::{DeviceConfig, DeviceCore};
 use haptic_transport::{SerialTransport, UdpTransport};
 use haptic_wire::{Body, Frame, Hello, Refuse, Stop, StopReason, Transport};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -84,13 +85,13 @@ pub fn device(args: &DeviceArgs) -> Result<(), Failure> {
         let foreign_before = transport.foreign();
         let visitor =
             RunOnce { transport: &mut transport, hello, conn, resolved: &resolved, stop: &signals.stop };
-        let (stop, motor_enabled, frames) = scheme.build(resolved.environment.clone(), visitor);
+        let (stop, motor_enabled, frames) = visit::build(&scheme, &resolved, visitor);
         let foreign = frames.foreign + transport.foreign() - foreign_before;
         let motor = if motor_enabled { "the motor is STILL ENABLED" } else { "motor disabled" };
         let said = match stop.reason {
             StopReason::Finished => "finished".to_owned(),
             StopReason::Interrupted => "stopped by the host".to_owned(),
-            reason => haptic_driver::remote::run_error(reason, hello.timeout_ms)
+            reason => haptic_remote::run_error(reason, hello.timeout_ms)
                 .map_or_else(|| format!("{reason:?}"), |e| e.to_string()),
         };
         eprintln!(
@@ -130,7 +131,7 @@ fn wait_for_hello(
             match config.check(&hello) {
                 Ok(scheme) => return Some((hello, scheme)),
                 Err(reason) => {
-                    eprintln!("refused a hello: {}", RefusalText(reason));
+                    eprintln!("refused a hello: {}", reason);
                     send_outside(transport, Body::Refuse(Refuse { nonce: hello.nonce, reason }));
                 }
             }
@@ -177,23 +178,16 @@ struct RunOnce<'a> {
     stop: &'a AtomicBool,
 }
 
-impl SchemeVisitor for RunOnce<'_> {
+impl ScenarioVisitor for RunOnce<'_> {
     /// The stop the device sent, whether the motor was still enabled after it, and what the
     /// connection took and dropped.
     type Output = (Stop, bool, haptic_wire::Counters);
 
-    fn visit<H, V>(self, haptic: H, ve: V) -> Self::Output
-    where
-        H: HapticHalf + Send,
-        H::Up: Send,
-        H::Down: Send,
-        V: VeHalf<Up = H::Up, Down = H::Down> + Send,
-    {
-        let (builder, _) = sim_builder(self.resolved, ve.period_s());
+    fn visit<H: Haptic, V: Ve<H>>(self, halves: Halves<H, V>) -> Self::Output {
         // the handle's time, its hand's intent included, starts with the first step
         let clock = MonotonicClock::at_first_step();
-        let mut handle = builder.build(&clock);
-        let mut core = DeviceCore::new(haptic, self.hello, self.conn);
+        let mut handle = halves.builder.build(&clock);
+        let mut core = DeviceCore::new(halves.haptic, self.hello, self.conn);
         let transport = self.transport;
         let period_ns = self.hello.period_ns;
         // the last stretch before each deadline is spun, as in the real-time runner
@@ -201,7 +195,7 @@ impl SchemeVisitor for RunOnce<'_> {
         let scheduling = crate::simulate::scheduling(self.resolved);
         let result = (|| -> Result<(), RunError> {
             // the control loop's real-time service, as the in-process runner's
-            let elevated = haptic_driver::realtime::Elevated::new(scheduling);
+            let elevated = haptic_realtime::Elevated::new(scheduling);
             for refusal in elevated.report().refusals() {
                 eprintln!("warning: {refusal}");
             }

@@ -82,6 +82,16 @@ pub fn check_outputs<'a>(
     Ok(())
 }
 
+impl crate::args::Report {
+    /// Checks that the CSV and the figure can be written, before any computation.
+    ///
+    /// # Errors
+    /// [`Failure::BadInput`] naming the output.
+    pub fn check(&self) -> Result<(), Failure> {
+        check_outputs(self.csv.as_deref(), self.plot.as_deref())
+    }
+}
+
 /// Rows of serializable records as CSV, one column per field, in declaration order.
 ///
 /// # Errors

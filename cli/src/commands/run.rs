@@ -6,11 +6,11 @@ use crate::remote::{self, AnyTransport};
 use crate::report;
 use crate::scenario::Resolved;
 use crate::simulate::run_tuned;
-use haptic_driver::summary::RunSummary;
-use haptic_driver::ve::Environment as _;
+use haptic_analysis::summary::RunSummary;
 use haptic_logger::flat::flatten;
 use haptic_logger::messages::level;
 use haptic_logger::writer::{AttachedFile, McapSink, RecordSink, RecordingOptions, RunInfo, WriteStats};
+use haptic_ve::Environment as _;
 use std::collections::BTreeMap;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
@@ -191,7 +191,7 @@ fn wire(args: &RunArgs, resolved: &Resolved) -> Result<Wire, Failure> {
             // for with the motor still off
             let mut transport = open(peer)?;
             let timeout_ms = args.link_timeout_ms.unwrap_or_else(|| remote::default_timeout_ms(resolved));
-            haptic_driver::remote::probe(
+            haptic_remote::probe(
                 &mut transport,
                 remote::hello(resolved, None, 0, timeout_ms, 0),
                 crate::ve_config::VeConfig::of(resolved).to_text().as_bytes(),
@@ -213,7 +213,7 @@ fn wire(args: &RunArgs, resolved: &Resolved) -> Result<Wire, Failure> {
 }
 
 /// What the recording says about a device's link: the telemetry's rate and what was lost.
-fn link_metadata(outcome: &haptic_driver::remote::HostOutcome, every: u32) -> BTreeMap<String, String> {
+fn link_metadata(outcome: &haptic_remote::HostOutcome, every: u32) -> BTreeMap<String, String> {
     let link = &outcome.link;
     let mut values = BTreeMap::new();
     let mut put = |k: &str, v: String| values.insert(k.to_owned(), v);

@@ -5,13 +5,11 @@ use super::run::Signals;
 use super::Failure;
 use crate::args::ServeVeArgs;
 use crate::scenario::Resolved;
-use crate::simulate::sim_builder;
 use crate::ve_config::scenario_for;
-use haptic_driver::faults::PoisonedVe;
-use haptic_driver::remote::{check_hello, RefusalText, ServiceEnd, VeService};
-use haptic_driver::scheme::{HapticHalf, SchemeVisitor, VeHalf};
-use haptic_driver::ve::Environment as _;
+use crate::visit::{self, Halves, Haptic, ScenarioVisitor, Ve};
+use haptic_remote::{check_hello, ServiceEnd, VeService};
 use haptic_transport::UdpTransport;
+use haptic_ve::Environment as _;
 use haptic_wire::{Body, ConfigBuffer, Frame, Hello, Refusal, Refuse, Transport as _};
 use std::net::SocketAddr;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -50,8 +48,8 @@ pub fn serve_ve(args: &ServeVeArgs) -> Result<(), Failure> {
             resolved.scheme.b.b(),
         );
         socket.lock(Some(peer));
-        let visitor = Serve { socket: &mut socket, hello, conn, resolved: &resolved, stop: &signals.stop };
-        let (end, updates) = resolved.scheme.build(resolved.environment.clone(), visitor);
+        let visitor = Serve { socket: &mut socket, hello, conn, stop: &signals.stop };
+        let (end, updates) = visit::build(&resolved.scheme, &resolved, visitor);
         socket.lock(None);
         let said = match end {
             Some(ServiceEnd::Stopped) => "the haptic side stopped",
@@ -113,7 +111,7 @@ fn wait_for_hello(
         });
         for (to, nonce, reason, probe) in refusals.drain(..) {
             if !probe || !matches!(reason, Refusal::Invalid { parameter: haptic_wire::Parameter::Position }) {
-                eprintln!("refused a hello from {to}: {}", RefusalText(reason));
+                eprintln!("refused a hello from {to}: {}", reason);
             }
             answer(socket, to, Body::Refuse(Refuse { nonce, reason }));
         }
@@ -130,26 +128,17 @@ struct Serve<'a> {
     socket: &'a mut UdpTransport,
     hello: Hello,
     conn: u32,
-    resolved: &'a Resolved,
     stop: &'a AtomicBool,
 }
 
-impl SchemeVisitor for Serve<'_> {
+impl ScenarioVisitor for Serve<'_> {
     /// How the connection ended (`None`: stopped by a signal), and the VE updates served.
     type Output = (Option<ServiceEnd>, u64);
 
-    fn visit<H, V>(self, _haptic: H, ve: V) -> Self::Output
-    where
-        H: HapticHalf + Send,
-        H::Up: Send,
-        H::Down: Send,
-        V: VeHalf<Up = H::Up, Down = H::Down> + Send,
-    {
-        let (_, poison_from_update) = sim_builder(self.resolved, ve.period_s());
+    fn visit<H: Haptic, V: Ve<H>>(self, halves: Halves<H, V>) -> Self::Output {
         let socket = self.socket;
         let peer = socket.peer();
-        let mut service =
-            VeService::accept(PoisonedVe::new(ve, poison_from_update), &self.hello, self.conn, socket);
+        let mut service = VeService::accept(halves.ve, &self.hello, self.conn, socket);
         let (mut frames, mut busy) = (Vec::new(), Vec::new());
         loop {
             if self.stop.load(Ordering::Relaxed) {

@@ -9,8 +9,8 @@
 
 use super::{HapticHalf, HapticOutput, Message, Port, VeHalf, VeOutput};
 use crate::rate::{DownsampleRule, Downsampler, Hold, RateRatio};
-use crate::ve::{Environment, Integration, Step};
 use crate::velocity::{VelocityEstimator, VelocityFilter};
+use haptic_ve::{Environment, Integration, Step};
 use haptic_wire::{DownMessage, UpMessage};
 
 /// A sampled handle state sent to the VE.

@@ -20,10 +20,10 @@ pub mod wave;
 
 use crate::drift::DriftCompensation;
 use crate::rate::{DownsampleRule, RateRatio};
-use crate::ve::{Environment, EnvironmentState, Integration};
 use crate::velocity::VelocityFilter;
 use crate::wave::{Wave, WaveImpedance};
 use haptic_hal::range::{non_negative, OutOfRange};
+use haptic_ve::{Environment, EnvironmentState, Integration};
 use haptic_wire::{DownMessage, UpMessage};
 
 /// A message between the halves, and what a failed one becomes. A lost message is simply not
@@ -169,8 +169,8 @@ pub trait VeHalf {
 
 /// Which scheme to run.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-#[cfg_attr(feature = "std", derive(serde::Serialize, serde::Deserialize))]
-#[cfg_attr(feature = "std", serde(rename_all = "kebab-case"))]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "kebab-case"))]
 pub enum SchemeKind {
     /// The multirate wave transform (the paper).
     #[default]
@@ -355,6 +355,26 @@ pub trait SchemeVisitor {
         H::Up: Send,
         H::Down: Send,
         V: VeHalf<Up = H::Up, Down = H::Down> + Send;
+}
+
+impl From<SchemeKind> for haptic_wire::Scheme {
+    fn from(kind: SchemeKind) -> Self {
+        match kind {
+            SchemeKind::Wave => Self::Wave,
+            SchemeKind::Conventional => Self::Conventional,
+            SchemeKind::SingleRate => Self::SingleRate,
+        }
+    }
+}
+
+impl From<haptic_wire::Scheme> for SchemeKind {
+    fn from(scheme: haptic_wire::Scheme) -> Self {
+        match scheme {
+            haptic_wire::Scheme::Wave => Self::Wave,
+            haptic_wire::Scheme::Conventional => Self::Conventional,
+            haptic_wire::Scheme::SingleRate => Self::SingleRate,
+        }
+    }
 }
 
 #[cfg(test)]

@@ -29,9 +29,9 @@
 use super::{HapticHalf, HapticOutput, Message, Port, VeHalf, VeOutput};
 use crate::drift::{DriftCompensation, DriftTank};
 use crate::rate::{DownsampleRule, Downsampler, RateRatio, WaveHold};
-use crate::ve::{Environment, Integration, Step};
 use crate::velocity::{VelocityEstimator, VelocityFilter};
 use crate::wave::{Wave, WaveImpedance};
+use haptic_ve::{Environment, Integration, Step};
 use haptic_wire::{DownMessage, UpMessage};
 
 /// `v_r` on its way down, with the energy account the haptic side's hold settles against.

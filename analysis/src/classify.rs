@@ -1,0 +1,612 @@
+//! What "stable" means, in one place: `haptic run`, sweeps, recordings and tests all call
+//! [`classify`], through `summary::SummarySink`.
+//!
+//! A run is classified from what a device reports every control period (the measured angle,
+//! the force it displayed, whether the torque saturated) and the best-known device energy and
+//! penetration (from the true angle in simulation; on hardware the energy from the
+//! quantization-aware estimate, see [`energy`](haptic_driver::energy), and the penetration from the
+//! measured angle), so the same criterion applies to recordings from real hardware.
+//!
+//! # Definitions
+//! * **Window**: the last second of the run (or the last half, if the run is shorter than
+//!   two seconds); the **previous window** is the same length just before it.
+//! * **Residual oscillation** (`residual_oscillation_rad`): the RMS of the measured angle
+//!   about its least-squares straight line over the window. A resting contact has only
+//!   encoder quantization (about 0.3 counts RMS); a constant-speed motion is a straight line
+//!   and has none either; chatter and limit cycles show up in full.
+//! * **Growth ratio**: residual oscillation of the window divided by that of the previous
+//!   window (floored at [`StabilityCriteria::growth_floor_rad`]).
+//! * **Drift rate** (`drift_rate_rad_s`): the least-squares slope, over the window, of the
+//!   position drift (the VE's position of the handle minus the measured angle, at each VE
+//!   update). Wave variables are known to let the two separate by a bounded amount; a drift
+//!   that keeps growing means the handle sinks through the wall while the VE thinks it
+//!   rests on it.
+//! * **Force** over the window: the mean, standard deviation and peak-to-peak of the force
+//!   the device displayed (the torque after saturation, sign flipped: positive pushing the
+//!   handle out of the wall). The SD is the **ripple** the hand feels.
+//! * **Saturated fraction**: steps whose torque was clamped at the motor's limit, over the
+//!   run and over the window. A saturating controller is not rendering the environment any
+//!   more, whatever the position does.
+//! * **Steady penetration** `p̄` and **felt stiffness** `F̄/p̄`: the mean penetration of the
+//!   handle into the environment over the window and the mean force over it, when the handle
+//!   stayed inside throughout the window (a contact that chatters in and out has no steady
+//!   stiffness). Next to the commanded stiffness `K` it says how hard the wall feels.
+//! * **Through the wall**: `p̄` exceeds both [`StabilityCriteria::through_wall_depth_rad`] and
+//!   [`StabilityCriteria::through_wall_softening`] times the depth `F̄/K` at which the
+//!   commanded wall would hold the displayed force. A wall rendered soft is reported by its
+//!   felt stiffness; a handle resting ten times deeper than the force says, and deeper than
+//!   the floor, went through it.
+//! * **Steady power** (`steady_power_w`): the best-known device energy's change over the
+//!   window, per second: negative while the device hands out energy in steady state.
+//! * **Stable** iff every sample is finite, the angle never left the start by more than
+//!   [`StabilityCriteria::max_excursion_rad`], the residual oscillation is at most
+//!   [`StabilityCriteria::max_residual_rad`], the oscillation is not growing (growth ratio at
+//!   most [`StabilityCriteria::max_growth_ratio`], unless the residual is below the growth
+//!   floor), the handle is not through the wall, the torque saturated in at most
+//!   [`StabilityCriteria::max_saturated_fraction`] of the steps (of the run and of the
+//!   window), the drift rate is at most [`StabilityCriteria::max_drift_rate_rad_s`] in
+//!   magnitude, and the device never gave the operator more than
+//!   [`StabilityCriteria::max_generated_j`] beyond what it took (the lowest best-known device
+//!   energy); the verdict names the first criterion that fails, in that order. A diverging
+//!   run either grows (caught by the ratio), has already saturated into a
+//!   large limit cycle (caught by the residual bound or the saturation), or creeps away from
+//!   the VE (caught by the drift rate); and a wall that kicks the hand away and lets it come
+//!   back slowly, which looks calm in the last second, has handed out energy (caught by the
+//!   energy bound). So a diverging run cannot be reported stable.
+//!
+//! The energy bound is on the total, so it is a statement about the whole run: a steady
+//! limit cycle that hands out a little power crosses it once the run is long enough, and the
+//! steady power says how long.
+
+use libm::sqrt;
+
+/// Thresholds of the stability classification.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StabilityCriteria {
+    /// Largest residual oscillation of a stable run, rad. Default 0.01 (0.57°, ≈64 counts
+    /// of the default encoder): well above quantization and the paper-downsampler chatter
+    /// of a few mrad, well below any limit cycle.
+    pub max_residual_rad: f64,
+    /// Largest growth ratio of a stable run. Default 1.5.
+    pub max_growth_ratio: f64,
+    /// Oscillation below this is not tested for growth, rad. Default 5e-4 (≈3 counts).
+    pub growth_floor_rad: f64,
+    /// Largest excursion from the start angle, rad. Default π.
+    pub max_excursion_rad: f64,
+    /// Largest magnitude of the drift rate, rad/s. Default 0.01 (a wall giving way by
+    /// 0.6° per second is not holding).
+    pub max_drift_rate_rad_s: f64,
+    /// Most energy the device may have given the operator beyond what it received
+    /// (`−min E_dev`), J. Default 0.1: about the kinetic energy of the paper experiment's
+    /// impact.
+    pub max_generated_j: f64,
+    /// Largest fraction of saturated steps, over the run and over the window. Default 0.01:
+    /// an impact may clip a few steps; a controller that lives at its torque limit is not
+    /// rendering the wall.
+    pub max_saturated_fraction: f64,
+    /// Steady penetration below which the handle is never called through the wall, rad.
+    /// Default 0.05 (2.9°, ≈320 counts of the default encoder): ten times the paper wall's
+    /// depth under its 0.5 N·m push.
+    pub through_wall_depth_rad: f64,
+    /// How many times deeper than the commanded wall would hold the displayed force the
+    /// handle may rest before it is through the wall. Default 10.
+    pub through_wall_softening: f64,
+}
+
+impl Default for StabilityCriteria {
+    fn default() -> Self {
+        Self {
+            max_residual_rad: 0.01,
+            max_growth_ratio: 1.5,
+            growth_floor_rad: 5e-4,
+            max_excursion_rad: core::f64::consts::PI,
+            max_drift_rate_rad_s: 0.01,
+            max_generated_j: 0.1,
+            max_saturated_fraction: 0.01,
+            through_wall_depth_rad: 0.05,
+            through_wall_softening: 10.0,
+        }
+    }
+}
+
+/// Why a run was classified as it was.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Verdict {
+    /// Bounded, not growing, small residual oscillation.
+    Stable,
+    /// A sample was NaN or infinite.
+    NonFinite,
+    /// The handle left the start by more than the allowed excursion.
+    Runaway,
+    /// The handle rests far deeper in the environment than its force says: through the wall.
+    ThroughWall,
+    /// The residual oscillation exceeds the bound.
+    Oscillating,
+    /// The oscillation grows from one window to the next.
+    Growing,
+    /// The torque sat at the motor's limit in more than the allowed fraction of steps.
+    Saturated,
+    /// The handle and the VE's idea of it keep separating.
+    Drifting,
+    /// The device gave the operator more energy than it received (beyond the bound).
+    Active,
+    /// Fewer than four samples: nothing to judge.
+    TooShort,
+}
+
+impl Verdict {
+    /// A short name for summaries.
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Stable => "stable",
+            Self::NonFinite => "non-finite",
+            Self::Runaway => "runaway",
+            Self::ThroughWall => "through-wall",
+            Self::Oscillating => "oscillating",
+            Self::Growing => "growing",
+            Self::Saturated => "saturated",
+            Self::Drifting => "drifting",
+            Self::Active => "active",
+            Self::TooShort => "too-short",
+        }
+    }
+}
+
+/// One control step as the classification sees it.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Step {
+    /// Measured (encoder) angle, rad.
+    pub angle_rad: f64,
+    /// The force the device displayed: the torque applied, sign flipped, N·m.
+    pub force_nm: f64,
+    /// The handle's penetration into the environment, rad (best known: from the true angle
+    /// when known).
+    pub penetration_rad: f64,
+    /// Whether the torque was clamped at the motor's limit.
+    pub saturated: bool,
+    /// The best-known device energy after the step, J.
+    pub energy_j: f64,
+}
+
+/// Statistics of the displayed force over the window.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ForceStats {
+    /// Mean, N·m.
+    pub mean_nm: f64,
+    /// Standard deviation about the mean: the ripple, N·m.
+    pub sd_nm: f64,
+    /// Largest minus smallest, N·m.
+    pub peak_to_peak_nm: f64,
+}
+
+/// The classification of a run.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Stability {
+    /// `verdict == Verdict::Stable`.
+    pub stable: bool,
+    /// The reason.
+    pub verdict: Verdict,
+    /// RMS about the best straight line over the last window, rad.
+    pub residual_oscillation_rad: f64,
+    /// Residual of the last window over that of the previous one.
+    pub growth_ratio: f64,
+    /// Largest distance from the start angle, rad.
+    pub max_excursion_rad: f64,
+    /// Slope of the position drift over the last window, rad/s (0 without VE samples).
+    pub drift_rate_rad_s: f64,
+    /// Saturated steps over all steps of the run.
+    pub saturated_fraction: f64,
+    /// Saturated steps over the steps of the window.
+    pub window_saturated_fraction: f64,
+    /// The displayed force over the window.
+    pub force: ForceStats,
+    /// Mean penetration of the handle over the window, rad.
+    pub steady_penetration_rad: f64,
+    /// Mean force over mean penetration, N·m/rad, when the handle stayed in the environment
+    /// throughout the window (zero if it displayed no force there).
+    pub felt_stiffness_nm_per_rad: Option<f64>,
+    /// The best-known device energy's change over the window, per second, W.
+    pub steady_power_w: f64,
+    /// Steps in the window.
+    pub window_steps: usize,
+}
+
+/// Least-squares line through `(t, y)` points: `(slope, rms of the residuals)`.
+fn line_fit(points: impl Iterator<Item = (f64, f64)> + Clone) -> (f64, f64) {
+    let (mut n, mut st, mut sy) = (0.0, 0.0, 0.0);
+    for (t, y) in points.clone() {
+        n += 1.0;
+        st += t;
+        sy += y;
+    }
+    if n < 2.0 {
+        return (0.0, 0.0);
+    }
+    let (mt, my) = (st / n, sy / n);
+    let (mut sty, mut stt) = (0.0, 0.0);
+    for (t, y) in points.clone() {
+        sty += (t - mt) * (y - my);
+        stt += (t - mt) * (t - mt);
+    }
+    let slope = if stt > 0.0 { sty / stt } else { 0.0 };
+    let sum_sq: f64 = points.map(|(t, y)| (y - my - slope * (t - mt)) * (y - my - slope * (t - mt))).sum();
+    (slope, sqrt(sum_sq / n))
+}
+
+fn force_stats(window: &[Step]) -> ForceStats {
+    let n = window.len().max(1) as f64;
+    let mean = window.iter().map(|s| s.force_nm).sum::<f64>() / n;
+    let variance = window.iter().map(|s| (s.force_nm - mean) * (s.force_nm - mean)).sum::<f64>() / n;
+    let (lo, hi) = window
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), s| (lo.min(s.force_nm), hi.max(s.force_nm)));
+    ForceStats { mean_nm: mean, sd_nm: sqrt(variance), peak_to_peak_nm: if hi >= lo { hi - lo } else { 0.0 } }
+}
+
+/// What the classification needs of a run; it can be gathered in one pass without keeping
+/// the run (see `summary::SummarySink`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Trace<'a> {
+    /// Steps in the whole run.
+    pub samples: usize,
+    /// The last steps: at least the last two seconds (or the whole run).
+    pub tail: &'a [Step],
+    /// Largest distance of any angle from the first, rad.
+    pub max_excursion_rad: f64,
+    /// Whether every angle, force and drift sample was finite.
+    pub all_finite: bool,
+    /// Position drift samples `(time_s, drift_rad)`, at least those of the last second.
+    pub drift: &'a [(f64, f64)],
+    /// Control period, s.
+    pub period_s: f64,
+    /// The lowest best-known device energy of the run, J.
+    pub energy_min_j: f64,
+    /// Steps of the whole run whose torque saturated.
+    pub saturated_steps: u64,
+    /// The environment's commanded stiffness, N·m/rad, if it has one (the through-wall
+    /// test needs it).
+    pub stiffness_nm_per_rad: Option<f64>,
+}
+
+/// Classifies a run from its [`Trace`].
+#[must_use]
+pub fn classify(trace: &Trace<'_>, criteria: &StabilityCriteria) -> Stability {
+    let mut result = Stability {
+        stable: false,
+        verdict: Verdict::TooShort,
+        residual_oscillation_rad: 0.0,
+        growth_ratio: 0.0,
+        max_excursion_rad: trace.max_excursion_rad,
+        drift_rate_rad_s: 0.0,
+        saturated_fraction: trace.saturated_steps as f64 / trace.samples.max(1) as f64,
+        window_saturated_fraction: 0.0,
+        force: ForceStats::default(),
+        steady_penetration_rad: 0.0,
+        felt_stiffness_nm_per_rad: None,
+        steady_power_w: 0.0,
+        window_steps: 0,
+    };
+    if trace.samples < 4 || trace.tail.len() < 4 {
+        return result;
+    }
+    if !trace.all_finite || !trace.max_excursion_rad.is_finite() {
+        result.verdict = Verdict::NonFinite;
+        result.residual_oscillation_rad = f64::INFINITY;
+        result.max_excursion_rad = f64::INFINITY;
+        return result;
+    }
+    let one_second = libm::round(1.0 / trace.period_s).max(2.0) as usize;
+    // the tail is at most the run, so half of it is at most half the run
+    let window = one_second.min(trace.tail.len() / 2);
+    let len = trace.tail.len();
+    result.window_steps = window;
+    let (previous_steps, last_steps) =
+        (&trace.tail[len - 2 * window..len - window], &trace.tail[len - window..]);
+    let rms = |steps: &[Step]| line_fit(steps.iter().enumerate().map(|(i, s)| (i as f64, s.angle_rad))).1;
+    let (last, previous) = (rms(last_steps), rms(previous_steps));
+    result.residual_oscillation_rad = last;
+    result.growth_ratio = last / previous.max(criteria.growth_floor_rad);
+    let window_start_s = (trace.samples - window) as f64 * trace.period_s;
+    let recent = trace.drift.iter().copied().filter(|&(t, _)| t >= window_start_s);
+    if recent.clone().count() >= 3 {
+        result.drift_rate_rad_s = line_fit(recent).0;
+    }
+    let w = window as f64;
+    result.window_saturated_fraction = last_steps.iter().filter(|s| s.saturated).count() as f64 / w;
+    result.force = force_stats(last_steps);
+    let penetration = last_steps.iter().map(|s| s.penetration_rad).sum::<f64>() / w;
+    result.steady_penetration_rad = penetration;
+    let steady_contact = last_steps.iter().all(|s| s.penetration_rad > 0.0);
+    result.felt_stiffness_nm_per_rad = steady_contact.then(|| result.force.mean_nm / penetration);
+    let energy_before = previous_steps.last().map_or(0.0, |s| s.energy_j);
+    result.steady_power_w = (last_steps[window - 1].energy_j - energy_before) / (w * trace.period_s);
+    let held_depth = trace.stiffness_nm_per_rad.map_or(f64::INFINITY, |k| result.force.mean_nm / k);
+    let through_wall = penetration > criteria.through_wall_depth_rad
+        && penetration > criteria.through_wall_softening * held_depth;
+    let saturated = result.saturated_fraction > criteria.max_saturated_fraction
+        || result.window_saturated_fraction > criteria.max_saturated_fraction;
+    result.verdict = if result.max_excursion_rad > criteria.max_excursion_rad {
+        Verdict::Runaway
+    } else if last > criteria.max_residual_rad {
+        Verdict::Oscillating
+    } else if last > criteria.growth_floor_rad && result.growth_ratio > criteria.max_growth_ratio {
+        Verdict::Growing
+    } else if through_wall {
+        Verdict::ThroughWall
+    } else if saturated {
+        Verdict::Saturated
+    } else if result.drift_rate_rad_s.abs() > criteria.max_drift_rate_rad_s {
+        Verdict::Drifting
+    } else if -trace.energy_min_j > criteria.max_generated_j {
+        Verdict::Active
+    } else {
+        Verdict::Stable
+    };
+    result.stable = result.verdict == Verdict::Stable;
+    result
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::vec::Vec;
+
+    /// 3 s at 1 kHz of `angle(t)`, force 0.5 N·m, in contact 5 mrad deep, passive.
+    fn steps(angle: impl Fn(f64) -> f64) -> Vec<Step> {
+        (0..3000)
+            .map(|k| Step {
+                angle_rad: angle(f64::from(k) * 1e-3),
+                force_nm: 0.5,
+                penetration_rad: 0.005,
+                saturated: false,
+                energy_j: 0.05,
+            })
+            .collect()
+    }
+
+    fn judge(tail: &[Step], drift: &[(f64, f64)]) -> Stability {
+        let start = tail[0].angle_rad;
+        let trace = Trace {
+            samples: tail.len(),
+            tail,
+            max_excursion_rad: tail.iter().fold(0.0_f64, |m, s| m.max((s.angle_rad - start).abs())),
+            all_finite: tail.iter().all(|s| s.angle_rad.is_finite()),
+            drift,
+            period_s: 1e-3,
+            energy_min_j: tail.iter().fold(0.0_f64, |m, s| m.min(s.energy_j)),
+            saturated_steps: tail.iter().filter(|s| s.saturated).count() as u64,
+            stiffness_nm_per_rad: Some(100.0),
+        };
+        classify(&trace, &StabilityCriteria::default())
+    }
+
+    #[test]
+    fn a_resting_contact_is_stable_and_feels_its_stiffness() {
+        let s = judge(&steps(|_| 1.6), &[]);
+        assert!(s.stable && s.residual_oscillation_rad < 1e-12, "{s:?}");
+        assert!((s.felt_stiffness_nm_per_rad.unwrap() - 100.0).abs() < 1e-9, "{s:?}");
+        assert!(s.force.sd_nm < 1e-12 && s.force.peak_to_peak_nm < 1e-12);
+        assert_eq!(s.steady_power_w, 0.0);
+    }
+
+    #[test]
+    fn a_straight_line_has_no_residual() {
+        let s = judge(&steps(|t| 0.3 - 0.5 * t), &[]);
+        assert!(s.stable && s.residual_oscillation_rad < 1e-12, "{s:?}");
+    }
+
+    #[test]
+    fn a_growing_oscillation_is_unstable_even_while_small() {
+        let s = judge(&steps(|t| 1e-5 * (2.0 * t).exp() * (60.0 * t).sin()), &[]);
+        assert_eq!(s.verdict, Verdict::Growing, "{s:?}");
+    }
+
+    #[test]
+    fn a_large_limit_cycle_is_unstable() {
+        let s = judge(&steps(|t| 1.5 + 0.05 * (40.0 * t).sin()), &[]);
+        assert_eq!(s.verdict, Verdict::Oscillating, "{s:?}");
+    }
+
+    #[test]
+    fn nan_is_never_stable() {
+        let mut x = steps(|_| 1.0);
+        x[10].angle_rad = f64::NAN;
+        assert_eq!(judge(&x, &[]).verdict, Verdict::NonFinite);
+    }
+
+    #[test]
+    fn a_handle_creeping_away_from_the_ve_is_unstable() {
+        let angles = steps(|t| 1.6 + 0.03 * t);
+        let drift: Vec<(f64, f64)> =
+            (0..60).map(|m| (f64::from(m) * 0.05, -0.03 * f64::from(m) * 0.05)).collect();
+        let s = judge(&angles, &drift);
+        assert_eq!(s.verdict, Verdict::Drifting, "{s:?}");
+        assert!((s.drift_rate_rad_s + 0.03).abs() < 1e-9);
+    }
+
+    #[test]
+    fn a_runaway_is_unstable() {
+        assert_eq!(judge(&steps(|t| 4.0 * t), &[]).verdict, Verdict::Runaway);
+    }
+
+    #[test]
+    fn a_calm_run_at_the_torque_limit_is_saturated() {
+        let mut x = steps(|_| 1.6);
+        // 2 % of the steps, all in the window
+        for s in &mut x[2900..2960] {
+            s.saturated = true;
+        }
+        let s = judge(&x, &[]);
+        assert_eq!(s.verdict, Verdict::Saturated, "{s:?}");
+        assert!((s.window_saturated_fraction - 0.06).abs() < 1e-12, "{s:?}");
+        assert!((s.saturated_fraction - 0.02).abs() < 1e-12, "{s:?}");
+        // 5 steps: 0.5 % of the window, still rendering
+        for s in &mut x[2905..2960] {
+            s.saturated = false;
+        }
+        assert!(judge(&x, &[]).stable);
+    }
+
+    #[test]
+    fn saturation_in_the_window_alone_or_in_the_run_alone_is_enough() {
+        // 20 s: 15 saturated steps in the last second only (1.5 % of it, 0.075 % of the run)
+        let mut late = vec![steps(|_| 1.6)[0]; 20_000];
+        for s in &mut late[19_985..] {
+            s.saturated = true;
+        }
+        let s = judge(&late, &[]);
+        assert_eq!(s.verdict, Verdict::Saturated, "{s:?}");
+        assert!(s.saturated_fraction < 0.01 && s.window_saturated_fraction > 0.01, "{s:?}");
+        // 600 saturated steps early on (3 % of the run), none in the window
+        let mut early = late;
+        for (k, s) in early.iter_mut().enumerate() {
+            s.saturated = k < 600;
+        }
+        let s = judge(&early, &[]);
+        assert_eq!(s.verdict, Verdict::Saturated, "{s:?}");
+        assert!(s.saturated_fraction > 0.01 && s.window_saturated_fraction == 0.0, "{s:?}");
+    }
+
+    #[test]
+    fn a_line_through_two_points_is_exact() {
+        let (slope, rms) = line_fit([(1.0, 2.0), (3.0, 8.0)].into_iter());
+        assert_eq!((slope, rms), (3.0, 0.0));
+        assert_eq!(line_fit([(1.0, 2.0)].into_iter()), (0.0, 0.0));
+    }
+
+    #[test]
+    fn a_handle_far_deeper_than_its_force_says_is_through_the_wall() {
+        let mut x = steps(|_| 2.6);
+        for s in &mut x {
+            s.penetration_rad = 1.0; // 0.5 N·m would hold it 5 mrad deep in a K = 100 wall
+        }
+        let s = judge(&x, &[]);
+        assert_eq!(s.verdict, Verdict::ThroughWall, "{s:?}");
+        assert!((s.felt_stiffness_nm_per_rad.unwrap() - 0.5).abs() < 1e-12);
+        // nine times softer than commanded, but not beyond the depth floor: soft, not through
+        for s in &mut x {
+            s.penetration_rad = 0.045;
+        }
+        assert!(judge(&x, &[]).stable);
+    }
+
+    #[test]
+    fn a_contact_that_leaves_the_wall_in_the_window_has_no_felt_stiffness() {
+        let mut x = steps(|_| 1.6);
+        x[2990].penetration_rad = 0.0;
+        let s = judge(&x, &[]);
+        assert!(s.stable && s.felt_stiffness_nm_per_rad.is_none(), "{s:?}");
+    }
+
+    #[test]
+    fn the_ripple_and_the_steady_power_are_measured_over_the_window() {
+        // 1.2 s: the window is the last 0.6 s
+        let mut x = steps(|_| 1.6);
+        x.truncate(1200);
+        for (k, s) in x.iter_mut().enumerate() {
+            s.force_nm = if k % 2 == 0 { 0.4 } else { 0.6 };
+            s.energy_j = 0.05 - 1e-3 * k as f64 * 1e-3; // losing 1 mW
+        }
+        let s = judge(&x, &[]);
+        assert_eq!(s.window_steps, 600);
+        assert!((s.force.sd_nm - 0.1).abs() < 1e-12, "{s:?}");
+        assert!((s.force.peak_to_peak_nm - 0.2).abs() < 1e-12, "{s:?}");
+        assert!((s.steady_power_w + 1e-3).abs() < 1e-9, "{s:?}");
+    }
+
+    #[test]
+    fn a_calm_run_that_gave_energy_away_is_active() {
+        let mut x = steps(|_| 1.6);
+        x[1500].energy_j = -0.2; // 200 mJ generated at some point
+        let s = judge(&x, &[]);
+        assert_eq!(s.verdict, Verdict::Active, "{s:?}");
+        x[1500].energy_j = -0.05; // within the 0.1-J allowance
+        assert!(judge(&x, &[]).stable);
+    }
+
+    #[test]
+    fn an_oscillation_growing_below_the_floor_is_not_growing_and_a_steady_one_is_not_either() {
+        // grows 7× a second but stays below the 5e-4 rad floor: encoder-level noise
+        let tiny = judge(&steps(|t| 1e-6 * (2.0 * t).exp() * (60.0 * t).sin()), &[]);
+        assert!(tiny.stable && tiny.growth_ratio < 1.0, "{tiny:?}");
+        // from rest into a 2e-3 rad oscillation in the last second: the previous window's
+        // residual (0) is floored, so the ratio is rms/floor = 1.41e-3/5e-4, not infinite
+        let onset = judge(&steps(|t| if t >= 2.0 { 2e-3 * (60.0 * t).sin() } else { 0.0 }), &[]);
+        assert_eq!(onset.verdict, Verdict::Growing, "{onset:?}");
+        assert!((onset.growth_ratio - onset.residual_oscillation_rad / 5e-4).abs() < 1e-9, "{onset:?}");
+        // a steady 1e-3 rad limit cycle: above the floor, below the residual limit, not growing
+        let steady = judge(&steps(|t| 1e-3 * (60.0 * t).sin()), &[]);
+        assert!(steady.stable && (steady.growth_ratio - 1.0).abs() < 0.05, "{steady:?}");
+    }
+
+    #[test]
+    fn an_infinite_excursion_alone_is_non_finite() {
+        let x = steps(|_| 1.6);
+        let trace = Trace {
+            samples: x.len(),
+            tail: &x,
+            max_excursion_rad: f64::INFINITY,
+            all_finite: true,
+            drift: &[],
+            period_s: 1e-3,
+            energy_min_j: 0.0,
+            saturated_steps: 0,
+            stiffness_nm_per_rad: Some(100.0),
+        };
+        assert_eq!(classify(&trace, &StabilityCriteria::default()).verdict, Verdict::NonFinite);
+    }
+
+    #[test]
+    fn drift_is_judged_over_the_window_only() {
+        let angles = steps(|_| 1.6);
+        // steep before the last second, flat in it
+        let drift: Vec<(f64, f64)> = (0..60)
+            .map(|m| f64::from(m) * 0.05)
+            .map(|t| (t, if t < 2.0 { -0.1 * t } else { -0.2 }))
+            .collect();
+        let s = judge(&angles, &drift);
+        assert!(s.stable && s.drift_rate_rad_s.abs() < 1e-12, "{s:?}");
+        // three samples in the window are enough to fit a rate, two are not
+        let three = [(2.0, 0.0), (2.5, -0.05), (2.9, -0.09)];
+        assert!((judge(&angles, &three).drift_rate_rad_s + 0.1).abs() < 1e-9);
+        assert_eq!(judge(&angles, &three[1..]).drift_rate_rad_s, 0.0);
+    }
+
+    #[test]
+    fn a_deep_contact_a_soft_wall_commands_is_not_through_it() {
+        let mut x = steps(|_| 2.1);
+        for s in &mut x {
+            s.penetration_rad = 0.5; // 0.5 N·m holds it 0.5 rad deep in a K = 1 wall
+        }
+        let tail = &x;
+        let trace = Trace {
+            samples: tail.len(),
+            tail,
+            max_excursion_rad: 0.0,
+            all_finite: true,
+            drift: &[],
+            period_s: 1e-3,
+            energy_min_j: 0.0,
+            saturated_steps: 0,
+            stiffness_nm_per_rad: Some(1.0),
+        };
+        assert!(classify(&trace, &StabilityCriteria::default()).stable);
+    }
+
+    #[test]
+    fn a_line_fit_of_equal_times_has_no_slope_and_a_noisy_line_its_residual() {
+        assert_eq!(line_fit([(1.0, 2.0), (1.0, 4.0)].into_iter()), (0.0, 1.0));
+        // y = 2t ± 0.5 alternating around the line through four points
+        let (slope, rms) = line_fit([(0.0, 0.5), (1.0, 1.5), (2.0, 4.5), (3.0, 5.5)].into_iter());
+        assert!((slope - 1.8).abs() < 1e-12, "{slope}");
+        assert!(rms > 0.0 && rms < 0.5, "{rms}");
+    }
+
+    #[test]
+    fn four_steps_are_judged_three_are_too_short() {
+        let x = steps(|_| 1.6);
+        assert_eq!(judge(&x[..3], &[]).verdict, Verdict::TooShort);
+        assert_eq!(judge(&x[..4], &[]).verdict, Verdict::Stable);
+    }
+}

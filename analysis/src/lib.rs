@@ -1,0 +1,17 @@
+//! Judging runs and schemes: what a run reports, whether it was stable, and how passive a
+//! scheme's rate transitions are.
+//!
+//! * [`summary`]: the figures users judge a run by ([`summary::SummarySink`] gathers them in
+//!   constant memory while the run goes on, or from a recording read back);
+//! * [`classify`]: what "stable" means, in one place;
+//! * [`spectrum`]: the dominant frequency of a signal (where the force ripple sits);
+//! * [`passivity`]: the rate transitions' scattering norms in the frequency domain, in the
+//!   paper's model and as implemented, time-domain energy audits, and the impedance a scheme
+//!   renders at the handle.
+#![forbid(unsafe_code)]
+#![warn(missing_docs)]
+
+pub mod classify;
+pub mod passivity;
+pub mod spectrum;
+pub mod summary;

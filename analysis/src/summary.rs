@@ -1,0 +1,494 @@
+//! The figures users judge a run by, gathered while it runs.
+//!
+//! [`SummarySink`] keeps only what the figures need (the last two seconds of steps, the
+//! last second of VE updates, running extremes and sums), with every buffer reserved up
+//! front, so a run of any length is summarized in constant memory without allocating in the
+//! loop. It is the one place the figures are computed: simulated runs, sweeps and recordings
+//! read back from a file (`haptic inspect`) all go through it, and through
+//! [`classify`].
+
+use crate::classify::{classify, StabilityCriteria, Step, Trace};
+use crate::spectrum::dominant_frequency_hz;
+use haptic_driver::energy::EnergyMinima;
+use haptic_driver::scheme::{SchemeConfig, SchemeKind};
+use haptic_driver::telemetry::{RunEnd, TelemetrySink, TickSample, VeSample};
+use haptic_ve::Environment;
+use std::collections::VecDeque;
+use std::string::String;
+use std::vec::Vec;
+
+/// A run's summary: what `haptic run` prints (and `--json` serializes).
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct RunSummary {
+    /// Scheme name: `wave`, `conventional` or `single-rate`.
+    pub scheme: &'static str,
+    /// The virtual environment (`wall`, `detents`, `block`, `friction`, `spring`, ...).
+    pub environment: &'static str,
+    /// The verdict of [`classify`].
+    pub stable: bool,
+    /// The verdict's name (`stable`, `through-wall`, `oscillating`, `growing`, `saturated`,
+    /// `drifting`, `active`, `runaway`, `non-finite`, `too-short`).
+    pub verdict: &'static str,
+    /// Control period T, s.
+    pub period_s: f64,
+    /// Rate ratio n in effect.
+    pub n: u32,
+    /// VE period `n·T`, s.
+    pub ve_period_s: f64,
+    /// Where the VE evaluated its spring: `implicit` or `explicit`.
+    pub ve_integration: &'static str,
+    /// The haptic side's velocity estimator, as on the command line (`backward`,
+    /// `lowpass:HZ`, `foaw:WINDOW:NOISE_RAD`).
+    pub velocity: String,
+    /// The wave VE's drift compensation, as on the command line (`off`, `tank:GAIN:CAPACITY_J`).
+    pub drift_compensation: String,
+    /// Where the energy and penetration figures the verdict uses come from: `true` (the
+    /// device's ground truth, in simulation) or `estimate` (hardware: the energy from the
+    /// quantization-aware estimate, the penetration from the measured angle).
+    pub basis: &'static str,
+    /// Largest measured penetration into the environment's surface, rad (zero for
+    /// environments without one).
+    pub max_penetration_rad: f64,
+    /// Mean measured penetration over the last 0.1 s, rad.
+    pub final_penetration_rad: f64,
+    /// Mean penetration of the handle over the last second (on the basis), rad.
+    pub steady_penetration_rad: f64,
+    /// Mean penetration of the VE's position of the handle at its updates over the last
+    /// second, rad (absent without VE updates there).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub ve_penetration_rad: Option<f64>,
+    /// The stiffness of the environment's surface as commanded (the wall's K), N·m/rad
+    /// (absent for environments without a surface).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub commanded_stiffness_nm_per_rad: Option<f64>,
+    /// The stiffness the hand feels: mean force over mean penetration over the last second,
+    /// N·m/rad (absent unless the handle stayed in contact all that second).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub felt_stiffness_nm_per_rad: Option<f64>,
+    /// RMS of the angle about its best line over the last second, rad.
+    pub residual_oscillation_rad: f64,
+    /// Residual of the last second over that of the second before.
+    pub growth_ratio: f64,
+    /// Lowest measured device energy `Σ f·Δθ` during the run, J: what hardware sees.
+    pub device_energy_min_j: f64,
+    /// Measured device energy at the end, J.
+    pub device_energy_final_j: f64,
+    /// Lowest device energy from the quantization-aware estimate of the angle, J.
+    pub device_energy_estimate_min_j: f64,
+    /// Estimated device energy at the end, J.
+    pub device_energy_estimate_final_j: f64,
+    /// Lowest true device energy, J (devices that know their true angle).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub device_energy_true_min_j: Option<f64>,
+    /// True device energy at the end, J.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub device_energy_true_final_j: Option<f64>,
+    /// The device energy's change over the last second, on the basis, per second, W
+    /// (negative: the device hands out energy in steady state).
+    pub steady_device_power_w: f64,
+    /// VE energy `Σ ẋ_ve·f_ve·T_ve` at the end, J.
+    pub ve_energy_final_j: f64,
+    /// The energy the environment stores at the end, J (at its last update).
+    pub ve_stored_final_j: f64,
+    /// What the environment dissipated: its port energy less the change of its stored
+    /// energy, `E_ve − ΔE_stored`, J (negative: the environment generated energy).
+    pub ve_dissipated_j: f64,
+    /// Energy stored or dissipated by controller and rate transitions at the end, J.
+    pub transform_energy_final_j: f64,
+    /// Energy of the force's zero-order hold (and saturation) at the end, J.
+    pub hold_energy_final_j: f64,
+    /// The VE's position of the handle minus the measured angle at the end, rad.
+    pub position_drift_rad: f64,
+    /// How fast that drift grew over the last second, rad/s.
+    pub drift_rate_rad_s: f64,
+    /// Mean force the device displayed over the last second, N·m.
+    pub steady_force_nm: f64,
+    /// Standard deviation of the displayed torque over the last second: the ripple, N·m.
+    pub torque_ripple_sd_nm: f64,
+    /// Peak-to-peak of the displayed torque over the last second, N·m.
+    pub torque_ripple_peak_to_peak_nm: f64,
+    /// Frequency of the ripple's largest spectral peak over the last second, Hz (absent
+    /// when the torque does not vary).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub ripple_frequency_hz: Option<f64>,
+    /// Control steps whose torque hit the motor's limit.
+    pub saturated_steps: u64,
+    /// Saturated steps over all steps.
+    pub saturated_fraction: f64,
+    /// Saturated steps over the steps of the last second.
+    pub window_saturated_fraction: f64,
+    /// Mean torque the hand spends along its motion over the second half of the run, N·m:
+    /// `mean(τ_hand)·sgn(mean(θ̇))`, positive when the device resists being moved (free-space
+    /// scenarios; needs ground truth).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub free_space_drag_nm: Option<f64>,
+    /// Whether the run was stopped before its end.
+    pub interrupted: bool,
+    /// The fault that stopped the run (the motor disabled), if one did: the figures are of
+    /// the steps before it.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub fault: Option<String>,
+    /// Whether the device's motor was still enabled after the run, as the device itself
+    /// reports it (the simulated handle does; the runner disables it however the run ends).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub motor_enabled_at_end: Option<bool>,
+    /// Messages the link lost, haptic → VE (filled in by the caller).
+    pub lost_up: u64,
+    /// Messages the link lost, VE → haptic (filled in by the caller).
+    pub lost_down: u64,
+    /// Telemetry records the recorder dropped because it fell behind (real time only; filled
+    /// in by the caller).
+    pub recording_dropped: u64,
+    /// Records the live view dropped because its queue was full (absent without `--live`;
+    /// filled in by the caller).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub live_dropped: Option<u64>,
+    /// How a real-time run kept time (filled in by the caller; absent in virtual time).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub timing: Option<haptic_realtime::TimingStats>,
+    /// Simulated (virtual) time, s.
+    pub sim_seconds: f64,
+    /// Wall-clock time the run took, s (filled in by the caller).
+    pub wall_seconds: f64,
+}
+
+impl RunSummary {
+    /// The lowest device energy on the basis the verdict judged passivity by, J.
+    #[must_use]
+    pub fn passivity_energy_min_j(&self) -> f64 {
+        self.device_energy_true_min_j.unwrap_or(self.device_energy_estimate_min_j)
+    }
+}
+
+/// A sink that gathers a [`RunSummary`] while the run goes.
+#[derive(Clone, Debug)]
+pub struct SummarySink {
+    scheme: &'static str,
+    environment: &'static str,
+    surface_rad: Option<f64>,
+    stiffness: Option<f64>,
+    stored_j: Option<(f64, f64)>,
+    n: u32,
+    integration: &'static str,
+    velocity: String,
+    drift_compensation: String,
+    period_s: f64,
+    one_second: usize,
+    samples: usize,
+    tail: VecDeque<Step>,
+    start_rad: Option<f64>,
+    max_excursion_rad: f64,
+    all_finite: bool,
+    max_penetration_rad: f64,
+    saturated_steps: u64,
+    drift: VecDeque<(f64, f64)>,
+    ve_penetration: VecDeque<(f64, f64)>,
+    pending_ve: Option<(u64, f64, f64)>,
+    last_ve_position_rad: Option<f64>,
+    drag_from_tick: u64,
+    drag_sums: (f64, f64, u64),
+    truth_missing: bool,
+    minima: EnergyMinima,
+    end: Option<RunEnd>,
+}
+
+impl SummarySink {
+    /// A sink for a run of `ticks` control steps of `config` against `environment` (as it is
+    /// at the start; its surface and stored energy follow the VE's updates).
+    #[must_use]
+    pub fn new<E: Environment>(config: &SchemeConfig, environment: &E, ticks: u64) -> Self {
+        let period_s = config.period_s();
+        let one_second = libm::round(1.0 / period_s).max(2.0) as usize;
+        Self {
+            scheme: config.kind.name(),
+            environment: environment.name(),
+            surface_rad: environment.state().surface_rad,
+            stiffness: environment.surface_stiffness(),
+            stored_j: None,
+            n: config.effective_n(),
+            integration: config.integration.name(),
+            velocity: config.velocity.label(),
+            drift_compensation: match config.kind {
+                SchemeKind::Wave => config.drift.label(),
+                SchemeKind::Conventional | SchemeKind::SingleRate => "off".into(),
+            },
+            period_s,
+            one_second,
+            samples: 0,
+            tail: VecDeque::with_capacity(2 * one_second),
+            start_rad: None,
+            max_excursion_rad: 0.0,
+            all_finite: true,
+            max_penetration_rad: 0.0,
+            saturated_steps: 0,
+            drift: VecDeque::with_capacity(one_second + 1),
+            ve_penetration: VecDeque::with_capacity(one_second + 1),
+            pending_ve: None,
+            last_ve_position_rad: None,
+            drag_from_tick: ticks / 2,
+            drag_sums: (0.0, 0.0, 0),
+            truth_missing: false,
+            minima: EnergyMinima::default(),
+            end: None,
+        }
+    }
+
+    /// How far `angle_rad` is inside the environment's surface as last seen, rad.
+    fn penetration(&self, angle_rad: f64) -> f64 {
+        depth(self.surface_rad, angle_rad)
+    }
+
+    /// The summary, once the run is over (after the sink was told how it ended).
+    #[must_use]
+    pub fn finish(&mut self, criteria: &StabilityCriteria) -> RunSummary {
+        let end = self.end.unwrap_or_default();
+        let tail = self.tail.make_contiguous();
+        let drift = self.drift.make_contiguous();
+        let minima = self.minima;
+        let stability = classify(
+            &Trace {
+                samples: self.samples,
+                tail,
+                max_excursion_rad: self.max_excursion_rad,
+                all_finite: self.all_finite,
+                drift,
+                period_s: self.period_s,
+                energy_min_j: minima.passivity_j(),
+                saturated_steps: self.saturated_steps,
+                stiffness_nm_per_rad: self.stiffness,
+            },
+            criteria,
+        );
+        let last_100ms = (libm::round(0.1 / self.period_s) as usize).clamp(1, tail.len().max(1));
+        let recent = &tail[tail.len().saturating_sub(last_100ms)..];
+        let final_penetration_rad = recent.iter().map(|s| depth(self.surface_rad, s.angle_rad)).sum::<f64>()
+            / recent.len().max(1) as f64;
+        let window = stability.window_steps;
+        let forces: Vec<f64> = tail[tail.len().saturating_sub(window)..].iter().map(|s| s.force_nm).collect();
+        let window_start_s = (self.samples.saturating_sub(window)) as f64 * self.period_s;
+        let ve_recent: Vec<f64> =
+            self.ve_penetration.iter().filter(|&&(t, _)| t >= window_start_s).map(|&(_, p)| p).collect();
+        let energy = end.energy;
+        let (torque, velocity, count) = self.drag_sums;
+        let final_angle_rad = end.final_angle_rad.or(tail.last().map(|s| s.angle_rad)).unwrap_or(0.0);
+        RunSummary {
+            scheme: self.scheme,
+            environment: self.environment,
+            stable: stability.stable,
+            verdict: stability.verdict.name(),
+            period_s: self.period_s,
+            n: self.n,
+            ve_period_s: self.period_s * f64::from(self.n),
+            ve_integration: self.integration,
+            velocity: self.velocity.clone(),
+            drift_compensation: self.drift_compensation.clone(),
+            basis: if minima.true_j.is_some() { "true" } else { "estimate" },
+            max_penetration_rad: self.max_penetration_rad,
+            final_penetration_rad,
+            steady_penetration_rad: stability.steady_penetration_rad,
+            ve_penetration_rad: (!ve_recent.is_empty())
+                .then(|| ve_recent.iter().sum::<f64>() / ve_recent.len() as f64),
+            commanded_stiffness_nm_per_rad: self.stiffness,
+            felt_stiffness_nm_per_rad: stability.felt_stiffness_nm_per_rad,
+            residual_oscillation_rad: stability.residual_oscillation_rad,
+            growth_ratio: stability.growth_ratio,
+            device_energy_min_j: minima.device_j,
+            device_energy_final_j: energy.device_j,
+            device_energy_estimate_min_j: minima.estimate_j,
+            device_energy_estimate_final_j: energy.estimate_j,
+            device_energy_true_min_j: minima.true_j,
+            device_energy_true_final_j: energy.true_j,
+            steady_device_power_w: stability.steady_power_w,
+            ve_energy_final_j: energy.ve_j,
+            ve_stored_final_j: self.stored_j.map_or(0.0, |(_, last)| last),
+            ve_dissipated_j: energy.ve_j - self.stored_j.map_or(0.0, |(first, last)| last - first),
+            transform_energy_final_j: energy.transform_j,
+            hold_energy_final_j: energy.hold_j,
+            position_drift_rad: self.last_ve_position_rad.map_or(0.0, |x| x - final_angle_rad),
+            drift_rate_rad_s: stability.drift_rate_rad_s,
+            steady_force_nm: stability.force.mean_nm,
+            torque_ripple_sd_nm: stability.force.sd_nm,
+            torque_ripple_peak_to_peak_nm: stability.force.peak_to_peak_nm,
+            ripple_frequency_hz: dominant_frequency_hz(&forces, self.period_s),
+            saturated_steps: self.saturated_steps,
+            saturated_fraction: stability.saturated_fraction,
+            window_saturated_fraction: stability.window_saturated_fraction,
+            free_space_drag_nm: (count > 0 && !self.truth_missing && velocity != 0.0)
+                .then(|| torque / count as f64 * velocity.signum()),
+            interrupted: end.interrupted,
+            fault: end.error.map(|e| e.to_string()),
+            motor_enabled_at_end: None,
+            lost_up: 0,
+            lost_down: 0,
+            recording_dropped: 0,
+            live_dropped: None,
+            timing: None,
+            sim_seconds: end.ticks as f64 * self.period_s,
+            wall_seconds: 0.0,
+        }
+    }
+
+    fn push_bounded<T>(queue: &mut VecDeque<T>, item: T) {
+        if queue.len() == queue.capacity() {
+            queue.pop_front();
+        }
+        queue.push_back(item);
+    }
+}
+
+/// How far `angle_rad` is inside a surface at `surface_rad` (met from below), rad.
+fn depth(surface_rad: Option<f64>, angle_rad: f64) -> f64 {
+    surface_rad.map_or(0.0, |surface| (angle_rad - surface).max(0.0))
+}
+
+impl TelemetrySink for SummarySink {
+    fn tick(&mut self, sample: &TickSample) {
+        let angle = sample.angle_rad;
+        let force = -sample.torque_nm;
+        self.samples += 1;
+        let measured_penetration = self.penetration(angle);
+        let penetration_rad = sample.truth.map_or(measured_penetration, |t| self.penetration(t.angle_rad));
+        if self.tail.len() == 2 * self.one_second {
+            self.tail.pop_front();
+        }
+        self.tail.push_back(Step {
+            angle_rad: angle,
+            force_nm: force,
+            penetration_rad,
+            saturated: sample.saturated,
+            energy_j: sample.energy.passivity_j(),
+        });
+        let start = *self.start_rad.get_or_insert(angle);
+        self.max_excursion_rad = self.max_excursion_rad.max((angle - start).abs());
+        self.minima.observe(&sample.energy);
+        self.all_finite &= angle.is_finite()
+            && force.is_finite()
+            && penetration_rad.is_finite()
+            && sample.energy.passivity_j().is_finite();
+        self.max_penetration_rad = self.max_penetration_rad.max(measured_penetration);
+        self.saturated_steps += u64::from(sample.saturated);
+        if let Some((tick, position, penetration)) = self.pending_ve.take() {
+            if tick == sample.tick {
+                let time_s = sample.time_ns as f64 * 1e-9;
+                Self::push_bounded(&mut self.drift, (time_s, position - angle));
+                Self::push_bounded(&mut self.ve_penetration, (time_s, penetration));
+                self.all_finite &= position.is_finite();
+            }
+        }
+        if sample.tick >= self.drag_from_tick {
+            match sample.truth {
+                Some(truth) => {
+                    self.drag_sums.0 += truth.hand_torque_nm;
+                    self.drag_sums.1 += truth.velocity_rad_s;
+                    self.drag_sums.2 += 1;
+                }
+                None => self.truth_missing = true,
+            }
+        }
+    }
+
+    fn ve(&mut self, sample: &VeSample) {
+        self.pending_ve = Some((sample.tick, sample.ve.position_rad, sample.ve.penetration_rad));
+        self.last_ve_position_rad = Some(sample.ve.position_rad);
+        if let Some(surface) = sample.ve.state.surface_rad {
+            self.surface_rad = Some(surface);
+        }
+        let first = self.stored_j.map_or(sample.ve.stored_before_j, |(first, _)| first);
+        self.stored_j = Some((first, sample.ve.stored_j));
+    }
+
+    fn end(&mut self, end: &RunEnd) {
+        self.minima.observe(&end.energy);
+        self.end = Some(*end);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use haptic_driver::scheme::VeOutput;
+    use haptic_hal::HandleTruth;
+    use haptic_ve::VirtualWall;
+
+    /// A summary of `ticks` steps at 1 kHz: the handle at `angle(k)`, a VE update every 50
+    /// steps at `ve(k)`, and the ground truth `truth(k)`.
+    fn summarize(
+        ticks: u64,
+        angle: impl Fn(u64) -> f64,
+        ve: impl Fn(u64) -> f64,
+        truth: impl Fn(u64) -> Option<HandleTruth>,
+    ) -> RunSummary {
+        let wall = VirtualWall::paper();
+        let mut sink = SummarySink::new(&SchemeConfig::paper(), &wall, ticks);
+        for k in 0..ticks {
+            if k % 50 == 49 {
+                let position_rad = ve(k);
+                sink.ve(&VeSample {
+                    tick: k,
+                    time_ns: k * 1_000_000,
+                    ve: VeOutput {
+                        position_rad,
+                        penetration_rad: wall.penetration(position_rad),
+                        ..VeOutput::default()
+                    },
+                });
+            }
+            sink.tick(&TickSample {
+                tick: k,
+                time_ns: k * 1_000_000,
+                angle_rad: angle(k),
+                torque_nm: -0.5,
+                truth: truth(k),
+                ..TickSample::default()
+            });
+        }
+        sink.end(&RunEnd { ticks, final_angle_rad: Some(angle(ticks)), ..RunEnd::default() });
+        sink.finish(&StabilityCriteria::default())
+    }
+
+    const SURFACE: f64 = core::f64::consts::FRAC_PI_2;
+
+    /// The hand pushing 0.2 N·m at `velocity_rad_s`.
+    fn hand(velocity_rad_s: f64) -> Option<HandleTruth> {
+        Some(HandleTruth { angle_rad: 1.0, velocity_rad_s, hand_torque_nm: 0.2, motor_torque_nm: -0.5 })
+    }
+
+    #[test]
+    fn the_final_penetration_is_the_mean_of_the_last_tenth_of_a_second() {
+        // 10 mrad deep, and 20 mrad for the last 50 steps
+        let angle = |k| SURFACE + if k >= 2950 { 0.02 } else { 0.01 };
+        let s = summarize(3000, angle, |_| SURFACE + 0.005, |_| None);
+        assert!((s.final_penetration_rad - 0.015).abs() < 1e-12, "{s:#?}");
+    }
+
+    #[test]
+    fn the_ve_penetration_and_the_drift_are_those_of_the_last_second() {
+        // the VE's idea of the handle: 2 mrad deep until 2 s, then 6 mrad
+        let ve = |k| SURFACE + if k >= 2000 { 0.006 } else { 0.002 };
+        let s = summarize(3000, |_| SURFACE + 0.01, ve, |_| None);
+        assert!((s.ve_penetration_rad.unwrap() - 0.006).abs() < 1e-12, "{s:#?}");
+        assert!((s.position_drift_rad - (0.006 - 0.01)).abs() < 1e-12, "{s:#?}");
+        assert_eq!(s.sim_seconds, 3.0);
+    }
+
+    #[test]
+    fn a_ve_that_creeps_away_from_the_handle_is_seen_drifting() {
+        // the VE's position moves 30 mrad/s; the handle rests
+        let s = summarize(3000, |_| SURFACE + 0.01, |k| SURFACE + 0.03 * k as f64 * 1e-3, |_| None);
+        assert!((s.drift_rate_rad_s - 0.03).abs() < 1e-9, "{s:#?}");
+        assert_eq!(s.verdict, "drifting");
+    }
+
+    #[test]
+    fn the_free_space_drag_is_the_hand_torque_along_the_motion_when_known() {
+        let moving = summarize(3000, |k| 1.0 - 1e-4 * k as f64, |_| 1.0, |_| hand(-0.5));
+        assert!((moving.free_space_drag_nm.unwrap() + 0.2).abs() < 1e-12, "{moving:#?}");
+        // unknown: without ground truth, with it only part of the time, or with no motion
+        let never = summarize(3000, |_| 1.0, |_| 1.0, |_| None);
+        let partly = summarize(3000, |_| 1.0, |_| 1.0, |k| if k % 2 == 0 { hand(0.5) } else { None });
+        let resting = summarize(3000, |_| 1.0, |_| 1.0, |_| hand(0.0));
+        for s in [never, partly, resting] {
+            assert_eq!(s.free_space_drag_nm, None, "{s:#?}");
+        }
+    }
+}

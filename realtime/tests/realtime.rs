@@ -1,0 +1,212 @@
+//! The real-time runner on its own (short runs, generous bounds): it keeps time, reports the
+//! real-time service it asked for, and gives the calling thread back as it found it.
+#![cfg(target_os = "linux")]
+
+use haptic_driver::link::IdealLink;
+use haptic_driver::rate::{DownsampleRule, RateRatio};
+use haptic_driver::scheme::wave::{WaveHaptic, WaveVe};
+use haptic_driver::telemetry::NullSink;
+use haptic_driver::wave::WaveImpedance;
+use haptic_hal::clock::MonotonicClock;
+use haptic_realtime::{Grant, RealTimeRunner, Scheduling};
+use haptic_sim::SimHandle;
+use haptic_ve::VirtualWall;
+use std::sync::atomic::AtomicBool;
+use thread_priority::{thread_schedule_policy, ThreadSchedulePolicy};
+
+/// The wave scheme's halves at the paper's rates (T = 1 ms, n = 50, b = 1.5) around a wall.
+fn paper_halves() -> (WaveHaptic, WaveVe<VirtualWall>) {
+    let n = RateRatio::new(50).unwrap();
+    let b = WaveImpedance::new(1.5).unwrap();
+    let haptic = WaveHaptic::new(b, 1e-3, n, DownsampleRule::Mean);
+    (haptic, WaveVe::new(b, 0.05, VirtualWall::new(1.5, 100.0, 0.5).unwrap()))
+}
+
+#[test]
+fn a_short_run_reports_its_scheduling_and_restores_the_thread() {
+    let before = thread_schedule_policy().unwrap();
+    let cpus_before = rustix::thread::sched_getaffinity(None).unwrap();
+    let clock = MonotonicClock::at_first_step();
+    let mut handle = SimHandle::builder().initial_angle_rad(1.4).build(&clock);
+    let (mut haptic, mut ve) = paper_halves();
+    let scheduling = Scheduling { fifo_priority: Some(10), cpu: Some(0), lock_memory: true };
+    let outcome = RealTimeRunner::new(1_000_000, 300).with_scheduling(scheduling).run(
+        &mut handle,
+        &clock,
+        &mut haptic,
+        &mut ve,
+        &mut IdealLink::default(),
+        &mut NullSink,
+        &AtomicBool::new(false),
+    );
+    outcome.outcome.unwrap();
+    let report = outcome.timing.scheduling;
+    assert_eq!(outcome.timing.steps, 300);
+    // granted (root, CAP_SYS_NICE) or refused with a reason: asked for, so never "not asked"
+    for refusal in [report.fifo_priority.refusal(), report.cpu.refusal(), report.memory_lock.refusal()] {
+        assert!(refusal.is_none_or(|why| !why.is_empty()));
+    }
+    assert!(!matches!(report.fifo_priority, Grant::NotAsked), "{report:?}");
+    if report.fifo_priority == Grant::Granted(10) {
+        assert!(matches!(before, ThreadSchedulePolicy::Normal(_)), "the test thread started normal");
+    }
+    assert_eq!(thread_schedule_policy().unwrap(), before, "the thread's policy is restored: {report:?}");
+    assert_eq!(rustix::thread::sched_getaffinity(None).unwrap(), cpus_before, "and its CPUs: {report:?}");
+}
+
+/// A VE half whose second update takes 1.5 s of its own (a heavy engine step).
+struct SlowOnce<V>(V, u32);
+
+impl<V: haptic_driver::scheme::VeHalf> haptic_driver::scheme::VeHalf for SlowOnce<V> {
+    type Up = V::Up;
+    type Down = V::Down;
+    fn start(&mut self, position_rad: f64) {
+        self.0.start(position_rad);
+    }
+    fn step(&mut self, message: V::Up) -> (V::Down, haptic_driver::scheme::VeOutput) {
+        self.1 += 1;
+        if self.1 == 2 {
+            std::thread::sleep(std::time::Duration::from_millis(1500));
+        }
+        self.0.step(message)
+    }
+    fn period_s(&self) -> f64 {
+        self.0.period_s()
+    }
+}
+
+/// When the run ends.
+struct EndedAt(Option<std::time::Instant>);
+
+impl haptic_driver::telemetry::TelemetrySink for EndedAt {
+    fn end(&mut self, _: &haptic_driver::telemetry::RunEnd) {
+        self.0 = Some(std::time::Instant::now());
+    }
+}
+
+/// The motor goes off (and the sink hears the end) when the loop ends, not when a VE busy
+/// with a long update of its own returns: the runner waits for the VE thread only after.
+#[test]
+fn the_motor_is_off_when_the_loop_ends_whatever_the_ve_is_doing() {
+    let clock = MonotonicClock::at_first_step();
+    let mut handle = SimHandle::builder().initial_angle_rad(1.4).build(&clock);
+    let (mut haptic, ve) = paper_halves();
+    let mut ve = SlowOnce(ve, 0);
+    let mut ended = EndedAt(None);
+    let started = std::time::Instant::now();
+    RealTimeRunner::new(1_000_000, 300)
+        .run(
+            &mut handle,
+            &clock,
+            &mut haptic,
+            &mut ve,
+            &mut IdealLink::default(),
+            &mut ended,
+            &AtomicBool::new(false),
+        )
+        .outcome
+        .unwrap();
+    let returned = started.elapsed();
+    let ended = ended.0.unwrap() - started;
+    assert!(!handle.is_enabled());
+    assert!(returned.as_secs_f64() > 1.4, "the VE's update was waited for: {returned:?}");
+    assert!(ended.as_secs_f64() < 1.0, "ended at {ended:?}, the VE returned at {returned:?}");
+}
+
+/// A VE half whose start takes `.1` (a slow connection: a thread to spawn, a hello to answer).
+struct SlowStart<V>(V, std::time::Duration);
+
+impl<V: haptic_driver::scheme::VeHalf> haptic_driver::scheme::VeHalf for SlowStart<V> {
+    type Up = V::Up;
+    type Down = V::Down;
+    fn start(&mut self, position_rad: f64) {
+        std::thread::sleep(self.1);
+        self.0.start(position_rad);
+    }
+    fn step(&mut self, message: V::Up) -> (V::Down, haptic_driver::scheme::VeOutput) {
+        self.0.step(message)
+    }
+    fn period_s(&self) -> f64 {
+        self.0.period_s()
+    }
+}
+
+/// The first 30 steps of the paper's push, in real time behind an 80-ms connection, on
+/// `clock`, with the handle built on it; and in virtual time.
+fn first_steps_behind_a_slow_connection(
+    clock: &MonotonicClock,
+) -> (Vec<haptic_driver::telemetry::TickSample>, Vec<haptic_driver::telemetry::TickSample>) {
+    use haptic_driver::telemetry::Recorder;
+    use haptic_hal::VirtualClock;
+    let builder = || {
+        SimHandle::builder()
+            .initial_angle_rad(1.3708)
+            .intent(haptic_sim::Intent::ConstantPush { torque_nm: 0.5 })
+    };
+    let mut handle = builder().build(clock);
+    let (mut haptic, ve) = paper_halves();
+    let mut ve = SlowStart(ve, std::time::Duration::from_millis(80));
+    let mut real = Recorder::default();
+    RealTimeRunner::new(1_000_000, 30)
+        .run(
+            &mut handle,
+            clock,
+            &mut haptic,
+            &mut ve,
+            &mut IdealLink::default(),
+            &mut real,
+            &AtomicBool::new(false),
+        )
+        .outcome
+        .unwrap();
+    let virtual_clock = VirtualClock::new();
+    let mut handle = builder().build(&virtual_clock);
+    let (mut haptic, mut ve) = paper_halves();
+    let mut reference = Recorder::default();
+    haptic_driver::runner::VirtualTimeRunner::new(1_000_000, 30)
+        .run(&mut handle, &virtual_clock, &mut haptic, &mut ve, &mut reference)
+        .unwrap();
+    (real.ticks, reference.ticks)
+}
+
+/// On a simulated device whose clock starts with the loop, nothing moves while the VE
+/// connects: the first step sees the handle where the virtual-time run's does, at rest.
+#[test]
+fn a_slow_connection_costs_the_simulated_device_no_motion() {
+    let clock = MonotonicClock::at_first_step();
+    let (real, reference) = first_steps_behind_a_slow_connection(&clock);
+    let first = real[0].truth.unwrap();
+    assert_eq!(first.angle_rad, 1.3708, "the handle moved before the first step");
+    assert_eq!(first.velocity_rad_s, 0.0);
+    for (r, v) in real.iter().zip(&reference) {
+        // a late step moves the handle on a little; 80 ms of pushing would be ~30 mrad
+        assert!(
+            (r.angle_rad - v.angle_rad).abs() < 2e-3,
+            "step {}: {} vs {}",
+            r.tick,
+            r.angle_rad,
+            v.angle_rad
+        );
+        assert!(!r.saturated, "step {} saturated", r.tick);
+    }
+}
+
+/// On hardware the device moves on whatever the loop does (a clock that runs before the
+/// loop): the velocity estimate then starts from a reading taken in the loop, not from one
+/// taken before the connection, so it reads the hand's motion and no jump.
+#[test]
+fn a_slow_connection_gives_no_stale_first_reading_on_a_running_device() {
+    let clock = MonotonicClock::new();
+    let (real, _) = first_steps_behind_a_slow_connection(&clock);
+    // 80 ms of a 0.5 N·m push on 1.5 g·m² (~330 rad/s²): over 10 rad/s by the first step
+    for r in &real[1..5] {
+        let truth = r.truth.unwrap().velocity_rad_s;
+        assert!(truth > 5.0, "the handle was moving: {truth}");
+        assert!(
+            (r.velocity_rad_s - truth).abs() < 1.0,
+            "step {}: estimate {} against the true {truth} rad/s",
+            r.tick,
+            r.velocity_rad_s
+        );
+    }
+}

@@ -1,0 +1,50 @@
+//! The halves on two ends of a wire ([`haptic_wire`]): what each end runs around the
+//! protocol.
+//!
+//! * [`DeviceCore`] (`no_std`): the haptic half next to a device, as a board runs it: a
+//!   timer interrupt calls [`DeviceCore::step`], the receive path feeds the transport; it
+//!   drops torque and disables the motor when the host falls silent.
+//! * [`RemoteVe`] (std): the haptic side's endpoint to a VE half in another process, for the
+//!   real-time runner ([`haptic_realtime::RealTimeRunner::run_remote`]).
+//! * [`VeService`] (std): a VE half answering one haptic side at a time.
+//! * [`DeviceHost`] (std): the VE half and the recording on a host, for a device streaming
+//!   its telemetry.
+//!
+//! The loss rules are the schemes' own: the wave VE rebuilds a lost `u_r` from the running
+//! sum the next one carries and the haptic side's hold bridges a lost `v_r` on its credit;
+//! frames that arrive out of order are dropped ([`haptic_wire::Session`]).
+
+#![cfg_attr(not(feature = "std"), no_std)]
+#![forbid(unsafe_code)]
+#![warn(missing_docs)]
+
+mod convert;
+mod device;
+#[cfg(feature = "std")]
+mod host;
+#[cfg(feature = "std")]
+mod service;
+#[cfg(feature = "std")]
+mod ve_client;
+
+pub use convert::{
+    energy, energy_sample, haptic_options, report, run_error, scheme_config, stop_reason, telemetry,
+    tick_sample, ve_output, velocity_filter,
+};
+pub use device::{DeviceConfig, DeviceCore};
+#[cfg(feature = "std")]
+pub use host::{DeviceHost, HostOutcome};
+#[cfg(feature = "std")]
+pub use service::{check_hello, ServiceEnd, VeService};
+#[cfg(feature = "std")]
+pub use ve_client::{probe, RemoteVe};
+
+use haptic_wire::Scheme;
+
+pub use haptic_driver::link::LinkFault;
+
+/// The scheme variant index a refusal reports.
+#[must_use]
+pub fn scheme_index(scheme: Scheme) -> f64 {
+    f64::from(scheme as u8)
+}

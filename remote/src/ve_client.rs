@@ -1,0 +1,394 @@
+//! The haptic side's endpoint to a VE half in another process.
+
+use super::convert::{report_is_finite, ve_output};
+use super::LinkFault;
+use haptic_driver::scheme::{Message, VeOutput};
+use haptic_realtime::{Durations, LinkStats, VeEndpoint};
+use haptic_wire::{
+    Body, DownMessage, Frame, Heartbeat, Hello, Refusal, Session, Stop, StopReason, Transport, UpMessage,
+    Welcome,
+};
+use std::marker::PhantomData;
+use std::time::{Duration, Instant};
+
+/// How often a hello is repeated until it is answered.
+const HELLO_EVERY: Duration = Duration::from_millis(100);
+
+/// Sends `hello` (every 100 ms, each time behind the chunks of `config`, the VE's
+/// configuration: see [`haptic_wire::config`]) until the peer welcomes or refuses it, or
+/// `wait` has passed; on a welcome, `session` joins the connection it names. A peer busy
+/// with another connection is asked again until `wait` is over. The hello's `config_len`
+/// and `config_crc` are set from `config`.
+///
+/// # Errors
+/// [`LinkFault::Refused`] or [`LinkFault::NoAnswer`].
+pub(crate) fn handshake<T: Transport>(
+    transport: &mut T,
+    session: &mut Session,
+    hello: Hello,
+    config: &[u8],
+    wait: Duration,
+) -> Result<Welcome, LinkFault> {
+    handshake_keeping(transport, session, hello, config, wait, &mut Vec::new())
+}
+
+/// [`handshake`], keeping in `after` the frames that arrived behind the welcome in the same
+/// poll (a device starts streaming at once).
+pub(crate) fn handshake_keeping<T: Transport>(
+    transport: &mut T,
+    session: &mut Session,
+    hello: Hello,
+    config: &[u8],
+    wait: Duration,
+    after: &mut Vec<Frame>,
+) -> Result<Welcome, LinkFault> {
+    let too_long = || {
+        LinkFault::Refused(Refusal::Config {
+            reason: haptic_wire::Bytes::truncated("longer than 4096 bytes"),
+        })
+    };
+    let chunks: Vec<_> = haptic_wire::config::chunks(config, hello.nonce).ok_or_else(too_long)?.collect();
+    let hello = Hello {
+        config_len: u16::try_from(config.len()).map_err(|_| too_long())?,
+        config_crc: if config.is_empty() { 0 } else { haptic_wire::config::checksum(config) },
+        ..hello
+    };
+    let started = Instant::now();
+    let mut sent: Option<Instant> = None;
+    // a peer busy with another connection (this side's previous one, before a restart, say)
+    // may be free before `wait` is over: keep asking
+    let mut busy = false;
+    loop {
+        if sent.is_none_or(|at| at.elapsed() >= HELLO_EVERY) {
+            for chunk in &chunks {
+                session.send(transport, Body::Config(*chunk));
+            }
+            session.send(transport, Body::Hello(hello));
+            sent = Some(Instant::now());
+        }
+        let mut answer = None;
+        transport.poll(|result| match result {
+            Ok(frame @ Frame { body: Body::Welcome(w), .. })
+                if w.nonce == hello.nonce && answer.is_none() =>
+            {
+                answer = Some(Ok((frame, w)));
+            }
+            Ok(Frame { body: Body::Refuse(r), .. }) if r.nonce == hello.nonce => {
+                busy = r.reason == Refusal::Busy;
+                if !busy {
+                    answer = Some(Err(LinkFault::Refused(r.reason)));
+                }
+            }
+            Ok(frame) if matches!(answer, Some(Ok(_))) => after.push(frame),
+            Ok(_) => session.counters.foreign += 1,
+            Err(haptic_wire::FrameError::Version(theirs)) => {
+                // a peer of another version answered: no use asking again
+                session.counters.version += 1;
+                answer = Some(Err(LinkFault::Refused(Refusal::Version { ours: theirs })));
+            }
+            Err(error) => session.counters.bad(error),
+        });
+        // one reading of the clock for both cases below
+        let expired = started.elapsed() >= wait;
+        match answer {
+            Some(Ok((frame, welcome))) => {
+                session.join(frame.conn);
+                let _ = session.accept(frame);
+                return Ok(welcome);
+            }
+            Some(Err(fault)) => return Err(fault),
+            None if expired && busy => return Err(LinkFault::Refused(Refusal::Busy)),
+            None if expired => {
+                return Err(LinkFault::NoAnswer {
+                    waited_ms: u32::try_from(wait.as_millis()).unwrap_or(u32::MAX),
+                })
+            }
+            None => transport.wait(5_000_000),
+        }
+    }
+}
+
+/// Asks the VE at the other end of `transport` whether it would take `hello` now, without
+/// opening a connection: a hello without a start position, which a VE refuses as
+/// `Invalid { position }` when everything else suits it, with its reason when not, and
+/// answers `Busy` while it serves another haptic side (asked again until `wait` is over).
+/// A run probes before it enables its motor, so that it neither waits with the motor on
+/// nor starts the VE where the handle was before the wait.
+///
+/// # Errors
+/// [`LinkFault::Refused`] with the VE's reason, or [`LinkFault::NoAnswer`].
+pub fn probe<T: Transport>(
+    transport: &mut T,
+    hello: Hello,
+    config: &[u8],
+    wait: Duration,
+) -> Result<(), LinkFault> {
+    let mut session = Session::new(0);
+    match handshake(transport, &mut session, Hello { position_rad: None, ..hello }, config, wait) {
+        Err(LinkFault::Refused(Refusal::Invalid { parameter: haptic_wire::Parameter::Position })) => Ok(()),
+        // a VE that needs no position opened a connection: close it
+        Ok(_) => {
+            session.send(transport, Body::Stop(leaving()));
+            Ok(())
+        }
+        Err(fault) => Err(fault),
+    }
+}
+
+/// The stop of a side going away.
+fn leaving() -> Stop {
+    Stop {
+        reason: StopReason::Leaving,
+        ticks: 0,
+        final_angle_rad: None,
+        energy: haptic_wire::Energy::default(),
+        saturated_ticks: 0,
+        telemetry_dropped: 0,
+    }
+}
+
+/// A haptic half's VE on the other end of `transport`: up messages go out as frames, the
+/// answers come back with the VE's report of each update. No valid frame for the hello's
+/// timeout ends the run ([`LinkFault::Timeout`]), and so does a stop from the VE.
+#[derive(Debug)]
+pub struct RemoteVe<T, Up, Down> {
+    transport: T,
+    session: Session,
+    timeout: Duration,
+    origin: Instant,
+    heard: Instant,
+    last_sent: Instant,
+    last_up_ns: u64,
+    round_trip: Box<Durations>,
+    late: u64,
+    longest_silence: Duration,
+    fault: Option<LinkFault>,
+    _messages: PhantomData<fn(Up) -> Down>,
+}
+
+impl<T: Transport, Up, Down> RemoteVe<T, Up, Down> {
+    /// Opens a connection with `hello` (its position is where the VE starts) and the VE's
+    /// configuration `config` (the text the VE renders; see [`haptic_wire::config`]),
+    /// waiting at most `wait` for the answer.
+    ///
+    /// # Errors
+    /// [`LinkFault::Refused`] (the VE says why) or [`LinkFault::NoAnswer`].
+    pub fn connect(mut transport: T, hello: Hello, config: &[u8], wait: Duration) -> Result<Self, LinkFault> {
+        let mut session = Session::new(0);
+        handshake(&mut transport, &mut session, hello, config, wait)?;
+        let now = Instant::now();
+        Ok(Self {
+            transport,
+            session,
+            timeout: Duration::from_millis(u64::from(hello.timeout_ms)),
+            origin: now,
+            heard: now,
+            last_sent: now,
+            last_up_ns: 0,
+            round_trip: Box::new(Durations::new()),
+            late: 0,
+            longest_silence: Duration::ZERO,
+            fault: None,
+            _messages: PhantomData,
+        })
+    }
+
+    fn now_ns(&self) -> u64 {
+        u64::try_from(self.origin.elapsed().as_nanos()).unwrap_or(u64::MAX)
+    }
+
+    fn send(&mut self, body: Body) {
+        self.session.send(&mut self.transport, body);
+        self.last_sent = Instant::now();
+    }
+}
+
+impl<T, Up, Down> VeEndpoint<Up, Down> for RemoteVe<T, Up, Down>
+where
+    T: Transport,
+    Up: Message<Wire = UpMessage>,
+    Down: Message<Wire = DownMessage>,
+{
+    fn offer(&mut self, message: Up, tick: u64) -> bool {
+        let sent_ns = self.now_ns();
+        self.last_up_ns = sent_ns;
+        let sent = self.session.send(
+            &mut self.transport,
+            Body::Up(haptic_wire::Up { tick, sent_ns, message: message.to_wire() }),
+        );
+        self.last_sent = Instant::now();
+        sent
+    }
+
+    fn answers<F: FnMut(Down, VeOutput, Duration)>(&mut self, mut each: F) {
+        let now_ns = self.now_ns();
+        let (session, fault, round_trip, late, last_up_ns) =
+            (&mut self.session, &mut self.fault, &mut self.round_trip, &mut self.late, self.last_up_ns);
+        let mut heard = false;
+        session.poll(&mut self.transport, |body| {
+            heard = true;
+            match body {
+                Body::Down(down) => {
+                    let Some(message) = Down::from_wire(down.message) else {
+                        *fault = Some(LinkFault::WrongScheme);
+                        return;
+                    };
+                    let trip = now_ns.saturating_sub(down.echo_ns);
+                    round_trip.record(trip);
+                    *late += u64::from(down.echo_ns < last_up_ns);
+                    let mut ve = ve_output(&down.report);
+                    if !report_is_finite(&down) {
+                        ve.force_nm = f64::NAN; // refused by the runner, which stops
+                    }
+                    each(message, ve, Duration::from_nanos(trip));
+                }
+                Body::Stop(_) => *fault = Some(LinkFault::PeerLeft),
+                _ => {}
+            }
+        });
+        if heard {
+            let now = Instant::now();
+            self.longest_silence = self.longest_silence.max(now - self.heard);
+            self.heard = now;
+        }
+    }
+
+    fn check(&mut self) -> Result<(), LinkFault> {
+        if let Some(fault) = self.fault {
+            return Err(fault);
+        }
+        if self.heard.elapsed() > self.timeout {
+            let timeout_ms = u32::try_from(self.timeout.as_millis()).unwrap_or(u32::MAX);
+            return Err(LinkFault::Timeout { timeout_ms });
+        }
+        if self.last_sent.elapsed() > self.timeout / 4 {
+            let sent_ns = self.now_ns();
+            self.send(Body::Heartbeat(Heartbeat { sent_ns, echo_ns: 0 }));
+        }
+        Ok(())
+    }
+
+    fn link_stats(&self) -> Option<LinkStats> {
+        let silence = self.longest_silence.max(self.heard.elapsed());
+        Some(link_stats(&self.session.counters, &self.round_trip, self.late, silence))
+    }
+
+    fn close(&mut self) {
+        for _ in 0..3 {
+            self.send(Body::Stop(leaving()));
+        }
+    }
+}
+
+/// A connection's figures.
+pub(crate) fn link_stats(
+    c: &haptic_wire::Counters,
+    round_trip: &Durations,
+    late: u64,
+    longest_silence: Duration,
+) -> LinkStats {
+    LinkStats {
+        round_trip: round_trip.percentiles(),
+        sent: c.sent,
+        send_failed: c.send_failed,
+        received: c.received,
+        lost: c.missing,
+        reordered: c.stale,
+        late,
+        invalid: c.invalid(),
+        foreign: c.foreign,
+        longest_silence_ms: longest_silence.as_secs_f64() * 1e3,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use haptic_wire::{FrameError, Refuse, Scheme};
+    use std::collections::VecDeque;
+
+    /// Answers each poll with the next batch, then nothing; counts the hellos sent.
+    struct Scripted {
+        batches: VecDeque<Vec<Result<Frame, FrameError>>>,
+        sent: usize,
+    }
+
+    impl Transport for Scripted {
+        fn send(&mut self, _frame: &[u8]) -> bool {
+            self.sent += 1;
+            true
+        }
+        fn poll<F: FnMut(Result<Frame, FrameError>)>(&mut self, each: F) {
+            self.batches.pop_front().unwrap_or_default().into_iter().for_each(each);
+        }
+    }
+
+    fn hello() -> Hello {
+        Hello {
+            nonce: 8,
+            scheme: Scheme::Wave,
+            period_ns: 1_000_000,
+            n: 50,
+            b: 1.5,
+            damping_nms_per_rad: 0.0,
+            downsample: haptic_wire::Downsample::Mean,
+            velocity: haptic_wire::Velocity::Backward,
+            position_rad: Some(0.0),
+            ticks: 0,
+            timeout_ms: 100,
+            telemetry_every: 0,
+            velocity_limit_rad_s: f64::INFINITY,
+            config_len: 0,
+            config_crc: 0,
+        }
+    }
+
+    fn frame(conn: u32, seq: u32, body: Body) -> Result<Frame, FrameError> {
+        Ok(Frame { version: haptic_wire::VERSION, conn, seq, body })
+    }
+
+    fn shake(
+        batches: Vec<Vec<Result<Frame, FrameError>>>,
+    ) -> (Result<Welcome, LinkFault>, Vec<Frame>, Session) {
+        let mut link = Scripted { batches: batches.into(), sent: 0 };
+        let (mut session, mut after) = (Session::new(0), Vec::new());
+        let result =
+            handshake_keeping(&mut link, &mut session, hello(), b"", Duration::from_millis(60), &mut after);
+        (result, after, session)
+    }
+
+    const WELCOME: Welcome = Welcome { nonce: 8, position_rad: 0.0, counts_per_rev: 0, torque_limit_nm: 0.0 };
+
+    #[test]
+    fn a_welcome_joins_its_connection_and_keeps_what_came_behind_it() {
+        let beat = Body::Heartbeat(Heartbeat { sent_ns: 0, echo_ns: 0 });
+        let old = Welcome { nonce: 7, ..WELCOME };
+        let (result, after, session) = shake(vec![vec![
+            frame(4, 0, Body::Welcome(old)),
+            frame(9, 0, Body::Welcome(WELCOME)),
+            frame(9, 1, beat),
+        ]]);
+        assert_eq!(result, Ok(WELCOME));
+        assert_eq!(session.conn(), 9);
+        assert_eq!(after.len(), 1, "the heartbeat behind the welcome");
+        assert_eq!(session.counters.foreign, 1, "the answer to an older hello");
+    }
+
+    #[test]
+    fn a_busy_peer_is_asked_again_and_a_refusal_or_another_version_ends_the_handshake() {
+        let busy = |nonce| frame(0, 0, Body::Refuse(Refuse { nonce, reason: Refusal::Busy }));
+        let (result, _, _) =
+            shake(vec![vec![busy(8)], vec![busy(8)], vec![frame(3, 0, Body::Welcome(WELCOME))]]);
+        assert_eq!(result, Ok(WELCOME), "busy, busy, then free");
+        let (result, _, _) = shake(vec![vec![busy(8)]]);
+        assert_eq!(result, Err(LinkFault::Refused(Refusal::Busy)), "still busy when the wait is over");
+        let (result, _, _) = shake(vec![]);
+        assert_eq!(result, Err(LinkFault::NoAnswer { waited_ms: 60 }));
+        let mismatch = Refusal::Mismatch { parameter: haptic_wire::Parameter::Impedance, ours: 2.0 };
+        let (result, _, _) =
+            shake(vec![vec![busy(1), frame(0, 0, Body::Refuse(Refuse { nonce: 8, reason: mismatch }))]]);
+        assert_eq!(result, Err(LinkFault::Refused(mismatch)), "a refusal of another hello is not ours");
+        let (result, _, _) = shake(vec![vec![Err(FrameError::Version(2))]]);
+        assert_eq!(result, Err(LinkFault::Refused(Refusal::Version { ours: 2 })));
+    }
+}
