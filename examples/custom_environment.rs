@@ -119,16 +119,16 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let s = render(kind, surface);
         println!(
             "{:<12} {}: {} ; penetration {:.1} mrad, felt stiffness {}, ripple {:.3} N·m, device energy min {:.4} J, VE dissipated {:.4} J",
-            s.scheme,
-            s.environment,
-            s.verdict,
-            s.steady_penetration_rad * 1e3,
-            s.felt_stiffness_nm_per_rad.map_or_else(|| "—".into(), |k| format!("{k:.1} N·m/rad")),
-            s.torque_ripple_sd_nm,
+            s.rendered.scheme.name(),
+            s.rendered.environment,
+            s.judgement.verdict,
+            s.contact.steady_penetration_rad * 1e3,
+            s.contact.felt_stiffness_nm_per_rad.map_or_else(|| "—".into(), |k| format!("{k:.1} N·m/rad")),
+            s.force.torque_ripple_sd_nm,
             s.passivity_energy_min_j(),
-            s.ve_dissipated_j,
+            s.energy.ve_dissipated_j,
         );
-        if kind == SchemeKind::Wave && !(s.stable && s.ve_dissipated_j >= 0.0) {
+        if kind == SchemeKind::Wave && !(s.judgement.stable && s.energy.ve_dissipated_j >= 0.0) {
             return Err("the wave scheme did not render the surface stably and passively".into());
         }
     }

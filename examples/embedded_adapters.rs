@@ -151,20 +151,20 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let outcome = runner.run(&mut device, &clock, &mut haptic, &mut ve, &mut summary)?;
     let figures = summary.finish(&StabilityCriteria::default());
     // no ground truth on a real device: passivity is judged on the quantization-aware estimate
-    assert_eq!(figures.basis, "estimate");
+    assert_eq!(figures.contact.basis.name(), "estimate");
     let (_encoder, motor) = device.release();
     println!(
         "{} steps through the adapters: {}, max penetration {:.1} mrad, final {:.1} mrad, \
          device energy min {:.4} J measured, {:.4} J estimated, {} saturated torque commands",
         outcome.ticks,
-        figures.verdict,
-        figures.max_penetration_rad * 1e3,
-        figures.final_penetration_rad * 1e3,
-        figures.device_energy_min_j,
-        figures.device_energy_estimate_min_j,
+        figures.judgement.verdict,
+        figures.contact.max_penetration_rad * 1e3,
+        figures.contact.final_penetration_rad * 1e3,
+        figures.energy.device_energy_min_j,
+        figures.energy.device_energy_estimate_min_j,
         motor.saturated_commands(),
     );
-    if figures.stable {
+    if figures.judgement.stable {
         Ok(())
     } else {
         Err("the wall was not rendered stably".into())

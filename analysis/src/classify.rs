@@ -153,6 +153,19 @@ impl Verdict {
     }
 }
 
+impl core::fmt::Display for Verdict {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// As its [`name`](Verdict::name).
+impl serde::Serialize for Verdict {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        serializer.serialize_str(self.name())
+    }
+}
+
 /// One control step as the classification sees it.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Step {

@@ -7,28 +7,71 @@
 //! read back from a file (`haptic inspect`) all go through it, and through
 //! [`classify`].
 
-use crate::classify::{classify, StabilityCriteria, Step, Trace};
+use crate::classify::{classify, StabilityCriteria, Step, Trace, Verdict};
 use crate::spectrum::dominant_frequency_hz;
 use haptic_driver::energy::EnergyMinima;
 use haptic_driver::scheme::{SchemeConfig, SchemeKind};
 use haptic_driver::telemetry::{RunEnd, TelemetrySink, TickSample, VeSample};
-use haptic_ve::Environment;
+use haptic_ve::{Environment, Integration};
 use std::collections::VecDeque;
 use std::string::String;
 use std::vec::Vec;
 
-/// A run's summary: what `haptic run` prints (and `--json` serializes).
+/// A run's summary: what `haptic run` prints (and `--json` serializes, its groups flattened
+/// into one object, in this order).
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct RunSummary {
+    /// What was rendered.
+    #[serde(flatten)]
+    pub rendered: Rendered,
+    /// The verdict.
+    #[serde(flatten)]
+    pub judgement: Judgement,
+    /// The rates and the estimators the run used.
+    #[serde(flatten)]
+    pub rates: Rates,
+    /// How deep the handle went, and the stiffness the hand felt.
+    #[serde(flatten)]
+    pub contact: Contact,
+    /// How still the handle came to be.
+    #[serde(flatten)]
+    pub motion: Motion,
+    /// The energy at the device's port and the VE's, and where it went.
+    #[serde(flatten)]
+    pub energy: EnergyFigures,
+    /// How far the VE's position of the handle drifted from the handle.
+    #[serde(flatten)]
+    pub drift: Drift,
+    /// The force the hand felt: its mean, its ripple, its saturation, the drag.
+    #[serde(flatten)]
+    pub force: ForceFigures,
+    /// How the run ended.
+    #[serde(flatten)]
+    pub end: Ending,
+}
+
+/// What was rendered.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct Rendered {
     /// Scheme name: `wave`, `conventional` or `single-rate`.
-    pub scheme: &'static str,
+    pub scheme: SchemeKind,
     /// The virtual environment (`wall`, `detents`, `block`, `friction`, `spring`, ...).
     pub environment: &'static str,
+}
+
+/// The verdict.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct Judgement {
     /// The verdict of [`classify`].
     pub stable: bool,
     /// The verdict's name (`stable`, `through-wall`, `oscillating`, `growing`, `saturated`,
     /// `drifting`, `active`, `runaway`, `non-finite`, `too-short`).
-    pub verdict: &'static str,
+    pub verdict: Verdict,
+}
+
+/// The rates and the estimators the run used.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct Rates {
     /// Control period T, s.
     pub period_s: f64,
     /// Rate ratio n in effect.
@@ -36,16 +79,21 @@ pub struct RunSummary {
     /// VE period `n·T`, s.
     pub ve_period_s: f64,
     /// Where the VE evaluated its spring: `implicit` or `explicit`.
-    pub ve_integration: &'static str,
+    pub ve_integration: Integration,
     /// The haptic side's velocity estimator, as on the command line (`backward`,
     /// `lowpass:HZ`, `foaw:WINDOW:NOISE_RAD`).
     pub velocity: String,
     /// The wave VE's drift compensation, as on the command line (`off`, `tank:GAIN:CAPACITY_J`).
     pub drift_compensation: String,
+}
+
+/// How deep the handle went, and the stiffness the hand felt.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct Contact {
     /// Where the energy and penetration figures the verdict uses come from: `true` (the
     /// device's ground truth, in simulation) or `estimate` (hardware: the energy from the
     /// quantization-aware estimate, the penetration from the measured angle).
-    pub basis: &'static str,
+    pub basis: Basis,
     /// Largest measured penetration into the environment's surface, rad (zero for
     /// environments without one).
     pub max_penetration_rad: f64,
@@ -65,10 +113,20 @@ pub struct RunSummary {
     /// N·m/rad (absent unless the handle stayed in contact all that second).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub felt_stiffness_nm_per_rad: Option<f64>,
+}
+
+/// How still the handle came to be.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct Motion {
     /// RMS of the angle about its best line over the last second, rad.
     pub residual_oscillation_rad: f64,
     /// Residual of the last second over that of the second before.
     pub growth_ratio: f64,
+}
+
+/// The energy at the device's port and the VE's, and where it went.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct EnergyFigures {
     /// Lowest measured device energy `Σ f·Δθ` during the run, J: what hardware sees.
     pub device_energy_min_j: f64,
     /// Measured device energy at the end, J.
@@ -97,10 +155,20 @@ pub struct RunSummary {
     pub transform_energy_final_j: f64,
     /// Energy of the force's zero-order hold (and saturation) at the end, J.
     pub hold_energy_final_j: f64,
+}
+
+/// How far the VE's position of the handle drifted from the handle.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct Drift {
     /// The VE's position of the handle minus the measured angle at the end, rad.
     pub position_drift_rad: f64,
     /// How fast that drift grew over the last second, rad/s.
     pub drift_rate_rad_s: f64,
+}
+
+/// The force the hand felt: its mean, its ripple, its saturation, the drag.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct ForceFigures {
     /// Mean force the device displayed over the last second, N·m.
     pub steady_force_nm: f64,
     /// Standard deviation of the displayed torque over the last second: the ripple, N·m.
@@ -122,6 +190,11 @@ pub struct RunSummary {
     /// scenarios; needs ground truth).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub free_space_drag_nm: Option<f64>,
+}
+
+/// How the run ended.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct Ending {
     /// Whether the run was stopped before its end.
     pub interrupted: bool,
     /// The fault that stopped the run (the motor disabled), if one did: the figures are of
@@ -132,44 +205,57 @@ pub struct RunSummary {
     /// reports it (the simulated handle does; the runner disables it however the run ends).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub motor_enabled_at_end: Option<bool>,
-    /// Messages the link lost, haptic → VE (filled in by the caller).
-    pub lost_up: u64,
-    /// Messages the link lost, VE → haptic (filled in by the caller).
-    pub lost_down: u64,
-    /// Telemetry records the recorder dropped because it fell behind (real time only; filled
-    /// in by the caller).
-    pub recording_dropped: u64,
-    /// Records the live view dropped because its queue was full (absent without `--live`;
-    /// filled in by the caller).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub live_dropped: Option<u64>,
-    /// How a real-time run kept time (filled in by the caller; absent in virtual time).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub timing: Option<haptic_realtime::TimingStats>,
-    /// Simulated (virtual) time, s.
-    pub sim_seconds: f64,
-    /// Wall-clock time the run took, s (filled in by the caller).
-    pub wall_seconds: f64,
+    /// Control steps completed.
+    #[serde(skip)]
+    pub steps: u64,
+}
+
+/// Where the energy and penetration figures a verdict uses come from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Basis {
+    /// The device's ground truth (in simulation).
+    True,
+    /// What hardware knows: the energy from the quantization-aware estimate, the penetration
+    /// from the measured angle.
+    Estimate,
+}
+
+impl Basis {
+    /// Its name, as the summary prints it: `true` or `estimate`.
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::True => "true",
+            Self::Estimate => "estimate",
+        }
+    }
+}
+
+impl core::fmt::Display for Basis {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.write_str(self.name())
+    }
 }
 
 impl RunSummary {
     /// The lowest device energy on the basis the verdict judged passivity by, J.
     #[must_use]
     pub fn passivity_energy_min_j(&self) -> f64 {
-        self.device_energy_true_min_j.unwrap_or(self.device_energy_estimate_min_j)
+        self.energy.device_energy_true_min_j.unwrap_or(self.energy.device_energy_estimate_min_j)
     }
 }
 
 /// A sink that gathers a [`RunSummary`] while the run goes.
 #[derive(Clone, Debug)]
 pub struct SummarySink {
-    scheme: &'static str,
+    scheme: SchemeKind,
     environment: &'static str,
     surface_rad: Option<f64>,
     stiffness: Option<f64>,
     stored_j: Option<(f64, f64)>,
     n: u32,
-    integration: &'static str,
+    integration: Integration,
     velocity: String,
     drift_compensation: String,
     period_s: f64,
@@ -200,13 +286,13 @@ impl SummarySink {
         let period_s = config.period_s();
         let one_second = libm::round(1.0 / period_s).max(2.0) as usize;
         Self {
-            scheme: config.kind.name(),
+            scheme: config.kind,
             environment: environment.name(),
             surface_rad: environment.state().surface_rad,
             stiffness: environment.surface_stiffness(),
             stored_j: None,
             n: config.effective_n(),
-            integration: config.integration.name(),
+            integration: config.integration,
             velocity: config.velocity.label(),
             drift_compensation: match config.kind {
                 SchemeKind::Wave => config.drift.label(),
@@ -272,59 +358,65 @@ impl SummarySink {
         let (torque, velocity, count) = self.drag_sums;
         let final_angle_rad = end.final_angle_rad.or(tail.last().map(|s| s.angle_rad)).unwrap_or(0.0);
         RunSummary {
-            scheme: self.scheme,
-            environment: self.environment,
-            stable: stability.stable,
-            verdict: stability.verdict.name(),
-            period_s: self.period_s,
-            n: self.n,
-            ve_period_s: self.period_s * f64::from(self.n),
-            ve_integration: self.integration,
-            velocity: self.velocity.clone(),
-            drift_compensation: self.drift_compensation.clone(),
-            basis: if minima.true_j.is_some() { "true" } else { "estimate" },
-            max_penetration_rad: self.max_penetration_rad,
-            final_penetration_rad,
-            steady_penetration_rad: stability.steady_penetration_rad,
-            ve_penetration_rad: (!ve_recent.is_empty())
-                .then(|| ve_recent.iter().sum::<f64>() / ve_recent.len() as f64),
-            commanded_stiffness_nm_per_rad: self.stiffness,
-            felt_stiffness_nm_per_rad: stability.felt_stiffness_nm_per_rad,
-            residual_oscillation_rad: stability.residual_oscillation_rad,
-            growth_ratio: stability.growth_ratio,
-            device_energy_min_j: minima.device_j,
-            device_energy_final_j: energy.device_j,
-            device_energy_estimate_min_j: minima.estimate_j,
-            device_energy_estimate_final_j: energy.estimate_j,
-            device_energy_true_min_j: minima.true_j,
-            device_energy_true_final_j: energy.true_j,
-            steady_device_power_w: stability.steady_power_w,
-            ve_energy_final_j: energy.ve_j,
-            ve_stored_final_j: self.stored_j.map_or(0.0, |(_, last)| last),
-            ve_dissipated_j: energy.ve_j - self.stored_j.map_or(0.0, |(first, last)| last - first),
-            transform_energy_final_j: energy.transform_j,
-            hold_energy_final_j: energy.hold_j,
-            position_drift_rad: self.last_ve_position_rad.map_or(0.0, |x| x - final_angle_rad),
-            drift_rate_rad_s: stability.drift_rate_rad_s,
-            steady_force_nm: stability.force.mean_nm,
-            torque_ripple_sd_nm: stability.force.sd_nm,
-            torque_ripple_peak_to_peak_nm: stability.force.peak_to_peak_nm,
-            ripple_frequency_hz: dominant_frequency_hz(&forces, self.period_s),
-            saturated_steps: self.saturated_steps,
-            saturated_fraction: stability.saturated_fraction,
-            window_saturated_fraction: stability.window_saturated_fraction,
-            free_space_drag_nm: (count > 0 && !self.truth_missing && velocity != 0.0)
-                .then(|| torque / count as f64 * velocity.signum()),
-            interrupted: end.interrupted,
-            fault: end.error.map(|e| e.to_string()),
-            motor_enabled_at_end: None,
-            lost_up: 0,
-            lost_down: 0,
-            recording_dropped: 0,
-            live_dropped: None,
-            timing: None,
-            sim_seconds: end.ticks as f64 * self.period_s,
-            wall_seconds: 0.0,
+            rendered: Rendered { scheme: self.scheme, environment: self.environment },
+            judgement: Judgement { stable: stability.stable, verdict: stability.verdict },
+            rates: Rates {
+                period_s: self.period_s,
+                n: self.n,
+                ve_period_s: self.period_s * f64::from(self.n),
+                ve_integration: self.integration,
+                velocity: self.velocity.clone(),
+                drift_compensation: self.drift_compensation.clone(),
+            },
+            contact: Contact {
+                basis: if minima.true_j.is_some() { Basis::True } else { Basis::Estimate },
+                max_penetration_rad: self.max_penetration_rad,
+                final_penetration_rad,
+                steady_penetration_rad: stability.steady_penetration_rad,
+                ve_penetration_rad: (!ve_recent.is_empty())
+                    .then(|| ve_recent.iter().sum::<f64>() / ve_recent.len() as f64),
+                commanded_stiffness_nm_per_rad: self.stiffness,
+                felt_stiffness_nm_per_rad: stability.felt_stiffness_nm_per_rad,
+            },
+            motion: Motion {
+                residual_oscillation_rad: stability.residual_oscillation_rad,
+                growth_ratio: stability.growth_ratio,
+            },
+            energy: EnergyFigures {
+                device_energy_min_j: minima.device_j,
+                device_energy_final_j: energy.device_j,
+                device_energy_estimate_min_j: minima.estimate_j,
+                device_energy_estimate_final_j: energy.estimate_j,
+                device_energy_true_min_j: minima.true_j,
+                device_energy_true_final_j: energy.true_j,
+                steady_device_power_w: stability.steady_power_w,
+                ve_energy_final_j: energy.ve_j,
+                ve_stored_final_j: self.stored_j.map_or(0.0, |(_, last)| last),
+                ve_dissipated_j: energy.ve_j - self.stored_j.map_or(0.0, |(first, last)| last - first),
+                transform_energy_final_j: energy.transform_j,
+                hold_energy_final_j: energy.hold_j,
+            },
+            drift: Drift {
+                position_drift_rad: self.last_ve_position_rad.map_or(0.0, |x| x - final_angle_rad),
+                drift_rate_rad_s: stability.drift_rate_rad_s,
+            },
+            force: ForceFigures {
+                steady_force_nm: stability.force.mean_nm,
+                torque_ripple_sd_nm: stability.force.sd_nm,
+                torque_ripple_peak_to_peak_nm: stability.force.peak_to_peak_nm,
+                ripple_frequency_hz: dominant_frequency_hz(&forces, self.period_s),
+                saturated_steps: self.saturated_steps,
+                saturated_fraction: stability.saturated_fraction,
+                window_saturated_fraction: stability.window_saturated_fraction,
+                free_space_drag_nm: (count > 0 && !self.truth_missing && velocity != 0.0)
+                    .then(|| torque / count as f64 * velocity.signum()),
+            },
+            end: Ending {
+                interrupted: end.interrupted,
+                fault: end.error.map(|e| e.to_string()),
+                motor_enabled_at_end: None,
+                steps: end.ticks,
+            },
         }
     }
 
@@ -458,7 +550,7 @@ mod tests {
         // 10 mrad deep, and 20 mrad for the last 50 steps
         let angle = |k| SURFACE + if k >= 2950 { 0.02 } else { 0.01 };
         let s = summarize(3000, angle, |_| SURFACE + 0.005, |_| None);
-        assert!((s.final_penetration_rad - 0.015).abs() < 1e-12, "{s:#?}");
+        assert!((s.contact.final_penetration_rad - 0.015).abs() < 1e-12, "{s:#?}");
     }
 
     #[test]
@@ -466,29 +558,29 @@ mod tests {
         // the VE's idea of the handle: 2 mrad deep until 2 s, then 6 mrad
         let ve = |k| SURFACE + if k >= 2000 { 0.006 } else { 0.002 };
         let s = summarize(3000, |_| SURFACE + 0.01, ve, |_| None);
-        assert!((s.ve_penetration_rad.unwrap() - 0.006).abs() < 1e-12, "{s:#?}");
-        assert!((s.position_drift_rad - (0.006 - 0.01)).abs() < 1e-12, "{s:#?}");
-        assert_eq!(s.sim_seconds, 3.0);
+        assert!((s.contact.ve_penetration_rad.unwrap() - 0.006).abs() < 1e-12, "{s:#?}");
+        assert!((s.drift.position_drift_rad - (0.006 - 0.01)).abs() < 1e-12, "{s:#?}");
+        assert_eq!(s.end.steps, 3000);
     }
 
     #[test]
     fn a_ve_that_creeps_away_from_the_handle_is_seen_drifting() {
         // the VE's position moves 30 mrad/s; the handle rests
         let s = summarize(3000, |_| SURFACE + 0.01, |k| SURFACE + 0.03 * k as f64 * 1e-3, |_| None);
-        assert!((s.drift_rate_rad_s - 0.03).abs() < 1e-9, "{s:#?}");
-        assert_eq!(s.verdict, "drifting");
+        assert!((s.drift.drift_rate_rad_s - 0.03).abs() < 1e-9, "{s:#?}");
+        assert_eq!(s.judgement.verdict.name(), "drifting");
     }
 
     #[test]
     fn the_free_space_drag_is_the_hand_torque_along_the_motion_when_known() {
         let moving = summarize(3000, |k| 1.0 - 1e-4 * k as f64, |_| 1.0, |_| hand(-0.5));
-        assert!((moving.free_space_drag_nm.unwrap() + 0.2).abs() < 1e-12, "{moving:#?}");
+        assert!((moving.force.free_space_drag_nm.unwrap() + 0.2).abs() < 1e-12, "{moving:#?}");
         // unknown: without ground truth, with it only part of the time, or with no motion
         let never = summarize(3000, |_| 1.0, |_| 1.0, |_| None);
         let partly = summarize(3000, |_| 1.0, |_| 1.0, |k| if k % 2 == 0 { hand(0.5) } else { None });
         let resting = summarize(3000, |_| 1.0, |_| 1.0, |_| hand(0.0));
         for s in [never, partly, resting] {
-            assert_eq!(s.free_space_drag_nm, None, "{s:#?}");
+            assert_eq!(s.force.free_space_drag_nm, None, "{s:#?}");
         }
     }
 }

@@ -1,10 +1,14 @@
 //! Command-line arguments, and how they override a scenario file.
 
 use crate::scenario::{Preset, Scenario};
+use clap::builder::{PossibleValue, PossibleValuesParser, TypedValueParser};
 use clap::{Args, Parser, Subcommand};
+use haptic_analysis::passivity::scattering::Block;
 use haptic_driver::rate::DownsampleRule;
 use haptic_driver::scheme::SchemeKind;
+use haptic_ve::Integration;
 use std::path::{Path, PathBuf};
+use std::str::FromStr;
 
 /// Multirate wave transform haptics on a simulated (or real) 1-DOF device.
 #[derive(Debug, Parser)]
@@ -152,22 +156,13 @@ pub enum SweepCommand {
     Rendering(RenderingArgs),
 }
 
-/// The variables the rate transitions act on.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
-pub enum VariablesArg {
-    /// Velocity and force (the conventional scheme).
-    Power,
-    /// Wave variables (the multirate wave transform).
-    Wave,
-}
-
 /// `haptic analyze scattering` options.
 #[derive(Debug, Args)]
 #[command(allow_negative_numbers = true)]
 pub struct ScatteringArgs {
     /// Which rate transitions.
-    #[arg(long, value_enum)]
-    pub scheme: VariablesArg,
+    #[arg(long, value_parser = variables_parser())]
+    pub scheme: Block,
     /// Rate ratio n.
     #[arg(long, default_value_t = 50)]
     pub n: u32,
@@ -182,8 +177,8 @@ pub struct ScatteringArgs {
     #[arg(long, value_enum, default_value = "paper")]
     pub model: ModelArg,
     /// Downsampling rule of the implemented map.
-    #[arg(long, value_enum, default_value = "mean")]
-    pub downsample: DownsampleArg,
+    #[arg(long, value_parser = downsample_parser(), default_value = "mean")]
+    pub downsample: DownsampleRule,
     /// Frequencies evaluated, evenly spaced on (0, ω_max]; the supremum is refined between
     /// them.
     #[arg(long, default_value_t = 2000)]
@@ -227,8 +222,8 @@ pub enum ModelArg {
 #[derive(Debug, Args)]
 pub struct EnergyArgs {
     /// Downsampling rule (default: both).
-    #[arg(long, value_enum)]
-    pub downsample: Option<DownsampleArg>,
+    #[arg(long, value_parser = downsample_parser())]
+    pub downsample: Option<DownsampleRule>,
     /// Rate ratio n.
     #[arg(long, default_value_t = 50)]
     pub n: u32,
@@ -248,8 +243,8 @@ pub struct EnergyArgs {
 #[command(allow_negative_numbers = true)]
 pub struct ImpedanceArgs {
     /// Schemes to measure (comma-separated).
-    #[arg(long, value_enum, value_delimiter = ',', default_value = "wave,conventional,single-rate")]
-    pub scheme: Vec<SchemeArg>,
+    #[arg(long, value_parser = scheme_parser(), value_delimiter = ',', default_value = "wave,conventional,single-rate")]
+    pub scheme: Vec<SchemeKind>,
     /// Frequencies of the hand's push, Hz: F or LO:HI:COUNT (log-spaced).
     #[arg(long, allow_hyphen_values = true, value_name = "F|LO:HI:COUNT", default_value = "0.5:30:12")]
     pub frequencies: String,
@@ -338,12 +333,17 @@ pub struct StabilityArgs {
 #[command(allow_negative_numbers = true)]
 pub struct ZwidthArgs {
     /// Schemes to compare (comma-separated).
-    #[arg(long, value_enum, value_delimiter = ',', default_value = "wave")]
-    pub scheme: Vec<SchemeArg>,
+    #[arg(long, value_parser = scheme_parser(), value_delimiter = ',', default_value = "wave")]
+    pub scheme: Vec<SchemeKind>,
     /// Where the VE evaluates its spring (comma-separated): the schemes compare on equal
     /// discretization, and both are reported.
-    #[arg(long = "ve-integration", value_enum, value_delimiter = ',', default_value = "implicit,explicit")]
-    pub ve_integration: Vec<IntegrationArg>,
+    #[arg(
+        long = "ve-integration",
+        value_parser = integration_parser(),
+        value_delimiter = ',',
+        default_value = "implicit,explicit"
+    )]
+    pub ve_integration: Vec<Integration>,
     /// Wall damping values, N·m·s/rad: D or LO:HI:COUNT.
     #[arg(
         long = "wall-damping",
@@ -427,35 +427,54 @@ pub struct PlotArgs {
     pub output: PathBuf,
 }
 
-/// Scheme as named on the command line.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
-pub enum SchemeArg {
-    /// The multirate wave transform.
-    Wave,
-    /// Power variables through the rate transitions, plus a controller damper.
-    Conventional,
-    /// VE updated every control period: the ideal reference.
-    SingleRate,
+/// Takes one of `all` by its name, through its `FromStr`: clap lists each name with its
+/// `help`, in `--help` and in the error for any other value.
+fn choice<T>(
+    all: &'static [T],
+    name: fn(T) -> &'static str,
+    help: fn(T) -> &'static str,
+) -> impl TypedValueParser<Value = T>
+where
+    T: Copy + Send + Sync + FromStr + 'static,
+{
+    PossibleValuesParser::new(all.iter().map(move |&value| PossibleValue::new(name(value)).help(help(value))))
+        .map(|given: String| {
+            given.parse::<T>().unwrap_or_else(|_| unreachable!("{given} is a possible value"))
+        })
 }
 
-/// Downsampling rule as named on the command line.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
-pub enum DownsampleArg {
-    /// The first sample of each VE period (the paper's).
-    First,
-    /// The mean over the VE period (passive).
-    Mean,
+/// A control scheme (`--scheme`), by its [`SchemeKind::name`].
+fn scheme_parser() -> impl TypedValueParser<Value = SchemeKind> {
+    choice(&SchemeKind::ALL, SchemeKind::name, |kind| match kind {
+        SchemeKind::Wave => "The multirate wave transform",
+        SchemeKind::Conventional => "Power variables through the rate transitions, plus a controller damper",
+        SchemeKind::SingleRate => "VE updated every control period: the ideal reference",
+    })
 }
 
-impl DownsampleArg {
-    /// The rule it names.
-    #[must_use]
-    pub fn rule(self) -> DownsampleRule {
-        match self {
-            Self::First => DownsampleRule::First,
-            Self::Mean => DownsampleRule::Mean,
-        }
-    }
+/// A downsampling rule (`--downsample`), by its [`DownsampleRule::name`].
+fn downsample_parser() -> impl TypedValueParser<Value = DownsampleRule> {
+    choice(&DownsampleRule::ALL, DownsampleRule::name, |rule| match rule {
+        DownsampleRule::First => "The first sample of each VE period (the paper's)",
+        DownsampleRule::Mean => "The mean over the VE period (passive)",
+    })
+}
+
+/// Where the VE evaluates its spring (`--ve-integration`), by its [`Integration::name`].
+fn integration_parser() -> impl TypedValueParser<Value = Integration> {
+    choice(&Integration::ALL, Integration::name, |integration| match integration {
+        Integration::Implicit => "At the end of the VE step (backward Euler: dissipates)",
+        Integration::Explicit => "At the start of the VE step (forward Euler: generates)",
+    })
+}
+
+/// The variables of the rate transitions (`analyze scattering --scheme`), by its
+/// [`Block::name`].
+fn variables_parser() -> impl TypedValueParser<Value = Block> {
+    choice(&Block::ALL, Block::name, |block| match block {
+        Block::Power => "Velocity and force (the conventional scheme)",
+        Block::Wave => "Wave variables (the multirate wave transform)",
+    })
 }
 
 /// Parameters every simulating command shares. Each overrides the same parameter of
@@ -470,8 +489,8 @@ pub struct ScenarioArgs {
     #[arg(long, allow_hyphen_values = true)]
     pub damping: Option<f64>,
     /// Downsampling rule on u (wave) or velocity (conventional).
-    #[arg(long, value_enum)]
-    pub downsample: Option<DownsampleArg>,
+    #[arg(long, value_parser = downsample_parser())]
+    pub downsample: Option<DownsampleRule>,
     /// Duration, s.
     #[arg(long, allow_hyphen_values = true)]
     pub duration: Option<f64>,
@@ -511,8 +530,8 @@ pub struct ScenarioArgs {
 #[command(allow_negative_numbers = true)]
 pub struct ModelArgs {
     /// Control scheme.
-    #[arg(long, value_enum)]
-    pub scheme: Option<SchemeArg>,
+    #[arg(long, value_parser = scheme_parser())]
+    pub scheme: Option<SchemeKind>,
     /// The wall.
     #[command(flatten)]
     pub wall: WallArgs,
@@ -521,7 +540,7 @@ pub struct ModelArgs {
 impl ModelArgs {
     /// Applies every flag given to `scenario`.
     pub fn apply(&self, scenario: &mut Scenario) {
-        set(&mut scenario.scheme, self.scheme.map(SchemeArg::kind));
+        set(&mut scenario.scheme, self.scheme);
         self.wall.apply(scenario);
     }
 }
@@ -537,8 +556,8 @@ pub struct WallArgs {
     #[arg(long = "wall-damping", allow_hyphen_values = true)]
     pub wall_damping: Option<f64>,
     /// Where the VE evaluates its spring (default: implicit for wave, explicit otherwise).
-    #[arg(long = "ve-integration", value_enum)]
-    pub ve_integration: Option<IntegrationArg>,
+    #[arg(long = "ve-integration", value_parser = integration_parser())]
+    pub ve_integration: Option<Integration>,
 }
 
 impl WallArgs {
@@ -547,27 +566,7 @@ impl WallArgs {
         set(&mut scenario.wall.stiffness_nm_per_rad, self.stiffness);
         set(&mut scenario.wall.damping_nms_per_rad, self.wall_damping);
         if let Some(integration) = self.ve_integration {
-            scenario.ve_integration = Some(integration.integration());
-        }
-    }
-}
-
-/// Where the VE evaluates its spring, as named on the command line.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
-pub enum IntegrationArg {
-    /// At the end of the VE step (backward Euler: dissipates).
-    Implicit,
-    /// At the start of the VE step (forward Euler: generates).
-    Explicit,
-}
-
-impl IntegrationArg {
-    /// The integration it names.
-    #[must_use]
-    pub fn integration(self) -> haptic_ve::Integration {
-        match self {
-            Self::Implicit => haptic_ve::Integration::Implicit,
-            Self::Explicit => haptic_ve::Integration::Explicit,
+            scenario.ve_integration = Some(integration);
         }
     }
 }
@@ -712,18 +711,6 @@ pub fn parse_scenario(text: &str, shown: String) -> Result<Scenario, ConfigFileE
     })
 }
 
-impl SchemeArg {
-    /// The scheme it names.
-    #[must_use]
-    pub fn kind(self) -> SchemeKind {
-        match self {
-            Self::Wave => SchemeKind::Wave,
-            Self::Conventional => SchemeKind::Conventional,
-            Self::SingleRate => SchemeKind::SingleRate,
-        }
-    }
-}
-
 /// Sets `target` when `value` is given.
 pub fn set<T: Copy>(target: &mut T, value: Option<T>) {
     if let Some(v) = value {
@@ -741,9 +728,7 @@ impl ScenarioArgs {
             Some(path) => load_scenario(path)?,
             None => Scenario::default(),
         };
-        if let Some(rule) = self.downsample {
-            s.downsample = rule.rule();
-        }
+        set(&mut s.downsample, self.downsample);
         set(&mut s.scenario, self.scenario);
         set(&mut s.damping_nms_per_rad, self.damping);
         set(&mut s.duration_s, self.duration);
@@ -776,5 +761,132 @@ impl RunArgs {
         set(&mut s.rt_priority, self.rt_priority);
         set(&mut s.cpu, self.cpu);
         Ok(s)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::CommandFactory;
+    use std::fmt::Display;
+
+    /// The possible values of `--long` of the subcommand at `path`.
+    fn possible_values(path: &[&str], long: &str) -> Vec<String> {
+        let mut command = Cli::command();
+        for name in path {
+            command = command.find_subcommand(name).unwrap_or_else(|| panic!("{path:?}")).clone();
+        }
+        let arg =
+            command.get_arguments().find(|a| a.get_long() == Some(long)).unwrap_or_else(|| panic!("{long}"));
+        arg.get_possible_values().iter().map(|v| v.get_name().to_owned()).collect()
+    }
+
+    fn names<T: Display>(all: &[T]) -> Vec<String> {
+        all.iter().map(ToString::to_string).collect()
+    }
+
+    #[test]
+    fn the_command_line_lists_every_choice_as_its_core_enum_names_it() {
+        let schemes = names(&SchemeKind::ALL);
+        assert_eq!(schemes, ["wave", "conventional", "single-rate"]);
+        for path in [
+            &["run"][..],
+            &["sweep", "stability"],
+            &["sweep", "rendering"],
+            &["sweep", "zwidth"],
+            &["analyze", "impedance"],
+        ] {
+            assert_eq!(possible_values(path, "scheme"), schemes, "{path:?}");
+        }
+        for path in [
+            &["run"][..],
+            &["sweep", "stability"],
+            &["sweep", "zwidth"],
+            &["device"],
+            &["analyze", "scattering"],
+            &["analyze", "energy"],
+        ] {
+            assert_eq!(possible_values(path, "downsample"), names(&DownsampleRule::ALL), "{path:?}");
+        }
+        for path in [&["run"][..], &["sweep", "rendering"], &["sweep", "zwidth"], &["analyze", "impedance"]] {
+            assert_eq!(possible_values(path, "ve-integration"), names(&Integration::ALL), "{path:?}");
+        }
+        assert_eq!(possible_values(&["analyze", "scattering"], "scheme"), names(&Block::ALL));
+    }
+
+    #[test]
+    fn the_toml_spells_every_choice_as_the_command_line() {
+        for kind in SchemeKind::ALL {
+            assert_eq!(serde_json::to_value(kind).unwrap(), kind.name());
+            assert_eq!(serde_json::from_value::<SchemeKind>(kind.name().into()).unwrap(), kind);
+        }
+        for rule in DownsampleRule::ALL {
+            assert_eq!(serde_json::to_value(rule).unwrap(), rule.name());
+            assert_eq!(serde_json::from_value::<DownsampleRule>(rule.name().into()).unwrap(), rule);
+        }
+        for integration in Integration::ALL {
+            assert_eq!(serde_json::to_value(integration).unwrap(), integration.name());
+            assert_eq!(
+                serde_json::from_value::<Integration>(integration.name().into()).unwrap(),
+                integration
+            );
+        }
+    }
+
+    #[test]
+    fn each_choice_parses_into_the_core_value_it_names() {
+        let cli = Cli::try_parse_from([
+            "haptic",
+            "run",
+            "--scheme",
+            "single-rate",
+            "--downsample",
+            "first",
+            "--ve-integration",
+            "explicit",
+        ])
+        .unwrap();
+        let Command::Run(run) = cli.command else { panic!("{cli:?}") };
+        assert_eq!(run.model.scheme, Some(SchemeKind::SingleRate));
+        assert_eq!(run.common.downsample, Some(DownsampleRule::First));
+        assert_eq!(run.model.wall.ve_integration, Some(Integration::Explicit));
+        let s = run.scenario().unwrap();
+        assert_eq!(
+            (s.scheme, s.downsample, s.ve_integration),
+            (SchemeKind::SingleRate, DownsampleRule::First, Some(Integration::Explicit))
+        );
+
+        let cli = Cli::try_parse_from(["haptic", "sweep", "zwidth", "--out", "z.csv"]).unwrap();
+        let Command::Sweep(SweepCommand::Zwidth(zwidth)) = cli.command else { panic!("{cli:?}") };
+        assert_eq!(
+            (zwidth.scheme, zwidth.ve_integration),
+            (vec![SchemeKind::Wave], Integration::ALL.to_vec())
+        );
+        let cli =
+            Cli::try_parse_from(["haptic", "analyze", "impedance", "--scheme", "conventional,wave"]).unwrap();
+        let Command::Analyze(AnalyzeCommand::Impedance(impedance)) = cli.command else { panic!("{cli:?}") };
+        assert_eq!(impedance.scheme, [SchemeKind::Conventional, SchemeKind::Wave]);
+        let cli = Cli::try_parse_from(["haptic", "analyze", "impedance"]).unwrap();
+        let Command::Analyze(AnalyzeCommand::Impedance(impedance)) = cli.command else { panic!("{cli:?}") };
+        assert_eq!(impedance.scheme, SchemeKind::ALL);
+        let cli = Cli::try_parse_from(["haptic", "analyze", "scattering", "--scheme", "power"]).unwrap();
+        let Command::Analyze(AnalyzeCommand::Scattering(scattering)) = cli.command else { panic!("{cli:?}") };
+        assert_eq!(scattering.scheme, Block::Power);
+    }
+
+    #[test]
+    fn a_wrong_name_is_refused_with_every_name_it_could_have_been() {
+        let error = |args: &[&str]| Cli::try_parse_from(args).unwrap_err().render().to_string();
+        let wrong = error(&["haptic", "run", "--scheme", "wavee"]);
+        assert!(wrong.starts_with("error: invalid value 'wavee' for '--scheme <SCHEME>'\n"), "{wrong}");
+        assert!(wrong.contains("[possible values: wave, conventional, single-rate]"), "{wrong}");
+        assert!(wrong.contains("tip: a similar value exists: 'wave'"), "{wrong}");
+        let wrong = error(&["haptic", "run", "--downsample", "x"]);
+        assert!(wrong.contains("[possible values: first, mean]"), "{wrong}");
+        let wrong = error(&["haptic", "sweep", "zwidth", "--out", "z.csv", "--ve-integration", "implicit,x"]);
+        assert!(wrong.contains("invalid value 'x' for '--ve-integration <VE_INTEGRATION>'"), "{wrong}");
+        assert!(wrong.contains("[possible values: implicit, explicit]"), "{wrong}");
+        let wrong = error(&["haptic", "analyze", "scattering", "--scheme", "Wave"]);
+        assert!(wrong.contains("[possible values: power, wave]"), "{wrong}");
     }
 }

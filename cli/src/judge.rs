@@ -2,9 +2,10 @@
 //! summary sink and classification as a live run, so a recorded run (simulated or from
 //! hardware) gets the verdict and the figures it would have got live.
 
+use crate::run_report::RunReport;
 use crate::scenario::Scenario;
 use crate::simulate::{runner, summarize};
-use haptic_analysis::summary::{RunSummary, SummarySink};
+use haptic_analysis::summary::SummarySink;
 use haptic_logger::read::Recording;
 use haptic_logger::replay::replay;
 
@@ -28,7 +29,7 @@ pub fn steps_per_record(recording: &Recording) -> u32 {
 ///
 /// # Errors
 /// A one-line message when the recording carries no scenario, or one that is not valid.
-pub fn judge(recording: &Recording) -> Result<RunSummary, String> {
+pub fn judge(recording: &Recording) -> Result<RunReport, String> {
     let every = steps_per_record(recording);
     if every > 1 {
         return Err(format!(

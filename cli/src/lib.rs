@@ -14,6 +14,7 @@ pub mod limits;
 pub mod remote;
 pub mod render;
 pub mod report;
+pub mod run_report;
 pub mod scenario;
 pub mod simulate;
 pub mod sweep;

@@ -1,10 +1,11 @@
 //! The halves in other processes: a run whose VE answers over a wire (`run --ve-at`), and a
 //! run on a device at the other end of one (`run --backend udp:|serial:`).
 
+use crate::run_report::RunReport;
 use crate::scenario::Resolved;
 use crate::simulate::{realtime_runner, summarize, Faulted};
 use crate::visit::{self, Halves, Haptic, ScenarioVisitor, Ve};
-use haptic_analysis::summary::{RunSummary, SummarySink};
+use haptic_analysis::summary::SummarySink;
 use haptic_driver::link::IdealLink;
 use haptic_driver::runner::RunError;
 use haptic_driver::telemetry::TelemetrySink;
@@ -238,7 +239,7 @@ impl<S: TelemetrySink> ScenarioVisitor for AgainstRemoteVe<'_, S> {
 }
 
 /// The summary of a run whose figures `summary` gathered.
-fn figures(summary: &mut SummarySink, resolved: &Resolved, started: Instant) -> RunSummary {
+fn figures(summary: &mut SummarySink, resolved: &Resolved, started: Instant) -> RunReport {
     let mut figures = summarize(summary, &resolved.scenario);
     figures.wall_seconds = started.elapsed().as_secs_f64();
     figures
@@ -254,14 +255,14 @@ pub fn run_against_remote_ve<S: TelemetrySink>(
     timeout_ms: u32,
     sink: S,
     stop: &AtomicBool,
-) -> Result<RunSummary, Box<Faulted>> {
+) -> Result<RunReport, Box<Faulted>> {
     let ticks = crate::simulate::runner(resolved).ticks();
     let mut summary = SummarySink::new(&resolved.scheme, &resolved.environment, ticks);
     let started = Instant::now();
     let visitor = AgainstRemoteVe { resolved, sink: (&mut summary, sink), stop, transport, timeout_ms };
     let (result, motor_enabled) = visit::build(&resolved.scheme, resolved, visitor);
     let mut figures = figures(&mut summary, resolved, started);
-    figures.motor_enabled_at_end = motor_enabled;
+    figures.summary.end.motor_enabled_at_end = motor_enabled;
     figures.timing = Some(result.timing);
     match result.outcome {
         Ok(_) => Ok(figures),
@@ -303,7 +304,7 @@ pub fn run_on_remote_device<S: TelemetrySink>(
     telemetry_every: u32,
     sink: S,
     stop: &AtomicBool,
-) -> Result<(RunSummary, Option<haptic_remote::HostOutcome>), Box<Faulted>> {
+) -> Result<(RunReport, Option<haptic_remote::HostOutcome>), Box<Faulted>> {
     let ticks = crate::simulate::runner(resolved).ticks();
     let mut summary = SummarySink::new(&resolved.scheme, &resolved.environment, ticks);
     let started = Instant::now();
@@ -327,14 +328,14 @@ pub fn run_on_remote_device<S: TelemetrySink>(
     match outcome.error {
         None => {
             // the device disables its motor whenever it ends a run, and said it ended
-            figures.motor_enabled_at_end = Some(false);
+            figures.summary.end.motor_enabled_at_end = Some(false);
             Ok((figures, Some(outcome)))
         }
         Some(error) => {
             // a device that went silent may not have disabled its motor: unknown
             let said_so =
                 !matches!(error, RunError::Link { fault: haptic_remote::LinkFault::Timeout { .. }, .. });
-            figures.motor_enabled_at_end = said_so.then_some(false);
+            figures.summary.end.motor_enabled_at_end = said_so.then_some(false);
             Err(Box::new(Faulted { error, summary: figures }))
         }
     }

@@ -1,36 +1,42 @@
 //! The readable summary `haptic run` prints.
 
-use haptic_analysis::summary::RunSummary;
+use crate::run_report::RunReport;
+use haptic_analysis::summary::Basis;
+use haptic_driver::scheme::SchemeKind;
 use haptic_realtime::{Grant, Percentiles, SchedulingReport};
 use std::fmt::Write;
 
 /// Formats a summary for people: what was run, the verdict, then the figures.
 #[must_use]
-pub fn readable(s: &RunSummary, downsample: &str, b: f64, damping: f64) -> String {
+pub fn readable(s: &RunReport, downsample: &str, b: f64, damping: f64) -> String {
     let mut out = String::new();
-    let params = match s.scheme {
-        "wave" => format!("b = {b} N·m·s/rad, downsample = {downsample}"),
-        "conventional" => format!("damping B = {damping} N·m·s/rad, downsample = {downsample}"),
-        _ => "VE at the haptic rate".to_owned(),
+    let params = match s.summary.rendered.scheme {
+        SchemeKind::Wave => format!("b = {b} N·m·s/rad, downsample = {downsample}"),
+        SchemeKind::Conventional => format!("damping B = {damping} N·m·s/rad, downsample = {downsample}"),
+        SchemeKind::SingleRate => "VE at the haptic rate".to_owned(),
     };
     let _ = writeln!(
         out,
         "scheme {}: T = {} ms, T_ve = {} ms (n = {}), {params}, VE spring {}, velocity {}, drift compensation {}",
-        s.scheme,
-        s.period_s * 1e3,
-        s.ve_period_s * 1e3,
-        s.n,
-        s.ve_integration,
-        s.velocity,
-        s.drift_compensation
+        s.summary.rendered.scheme.name(),
+        s.summary.rates.period_s * 1e3,
+        s.summary.rates.ve_period_s * 1e3,
+        s.summary.rates.n,
+        s.summary.rates.ve_integration.name(),
+        s.summary.rates.velocity,
+        s.summary.rates.drift_compensation
     );
     let _ = writeln!(
         out,
         "verdict            {}{}",
-        if s.stable { "STABLE" } else { "UNSTABLE" },
-        if s.stable { String::new() } else { format!(" ({})", s.verdict) }
+        if s.summary.judgement.stable { "STABLE" } else { "UNSTABLE" },
+        if s.summary.judgement.stable {
+            String::new()
+        } else {
+            format!(" ({})", s.summary.judgement.verdict)
+        }
     );
-    if let Some(fault) = &s.fault {
+    if let Some(fault) = &s.summary.end.fault {
         let _ = writeln!(out, "FAULT              {fault} (the figures are of the steps before it)");
     }
     let mrad = |x: f64| format!("{:>10.3} mrad", x * 1e3);
@@ -38,48 +44,51 @@ pub fn readable(s: &RunSummary, downsample: &str, b: f64, damping: f64) -> Strin
     let optional = |x: Option<f64>, scale: f64, unit: &str| {
         x.map_or_else(|| format!("{:>10}", "—"), |x| format!("{:>10.3}{unit}", x * scale))
     };
-    let felt = s.felt_stiffness_nm_per_rad.map_or_else(|| "—".to_owned(), |k| format!("{k:.1}"));
-    let ripple_at = s.ripple_frequency_hz.map_or_else(String::new, |f| format!(" at {f:.0} Hz"));
-    let commanded = s.commanded_stiffness_nm_per_rad.map_or_else(|| "—".to_owned(), |k| k.to_string());
+    let felt =
+        s.summary.contact.felt_stiffness_nm_per_rad.map_or_else(|| "—".to_owned(), |k| format!("{k:.1}"));
+    let ripple_at =
+        s.summary.force.ripple_frequency_hz.map_or_else(String::new, |f| format!(" at {f:.0} Hz"));
+    let commanded =
+        s.summary.contact.commanded_stiffness_nm_per_rad.map_or_else(|| "—".to_owned(), |k| k.to_string());
     let rows = [
-        ("environment", format!("{:>10}", s.environment)),
+        ("environment", format!("{:>10}", s.summary.rendered.environment)),
         ("stiffness felt / commanded", format!("{felt:>10} / {commanded} N·m/rad")),
-        ("steady penetration, handle", mrad(s.steady_penetration_rad)),
-        ("steady penetration, VE", optional(s.ve_penetration_rad, 1e3, " mrad")),
-        ("max penetration", mrad(s.max_penetration_rad)),
-        ("final penetration", mrad(s.final_penetration_rad)),
-        ("residual oscillation", mrad(s.residual_oscillation_rad)),
-        ("position drift (VE − handle)", mrad(s.position_drift_rad)),
-        ("drift rate", format!("{:>10.3} mrad/s", s.drift_rate_rad_s * 1e3)),
-        ("steady force", format!("{:>10.3} N·m", s.steady_force_nm)),
+        ("steady penetration, handle", mrad(s.summary.contact.steady_penetration_rad)),
+        ("steady penetration, VE", optional(s.summary.contact.ve_penetration_rad, 1e3, " mrad")),
+        ("max penetration", mrad(s.summary.contact.max_penetration_rad)),
+        ("final penetration", mrad(s.summary.contact.final_penetration_rad)),
+        ("residual oscillation", mrad(s.summary.motion.residual_oscillation_rad)),
+        ("position drift (VE − handle)", mrad(s.summary.drift.position_drift_rad)),
+        ("drift rate", format!("{:>10.3} mrad/s", s.summary.drift.drift_rate_rad_s * 1e3)),
+        ("steady force", format!("{:>10.3} N·m", s.summary.force.steady_force_nm)),
         (
             "torque ripple SD, peak-peak",
             format!(
                 "{:>10.3} N·m, {:.3} N·m{ripple_at}",
-                s.torque_ripple_sd_nm, s.torque_ripple_peak_to_peak_nm
+                s.summary.force.torque_ripple_sd_nm, s.summary.force.torque_ripple_peak_to_peak_nm
             ),
         ),
         (
             "torque saturated",
             format!(
                 "{:>10} steps ({:.2} % of the run, {:.2} % of the last second)",
-                s.saturated_steps,
-                s.saturated_fraction * 100.0,
-                s.window_saturated_fraction * 100.0
+                s.summary.force.saturated_steps,
+                s.summary.force.saturated_fraction * 100.0,
+                s.summary.force.window_saturated_fraction * 100.0
             ),
         ),
-        ("device energy min, measured", mj(s.device_energy_min_j)),
-        ("device energy min, estimate", mj(s.device_energy_estimate_min_j)),
-        ("device energy min, true", optional(s.device_energy_true_min_j, 1e3, " mJ")),
-        ("device energy final, measured", mj(s.device_energy_final_j)),
-        ("device energy final, estimate", mj(s.device_energy_estimate_final_j)),
-        ("device energy final, true", optional(s.device_energy_true_final_j, 1e3, " mJ")),
-        ("steady device power", format!("{:>10.3} mW", s.steady_device_power_w * 1e3)),
-        ("VE energy, final", mj(s.ve_energy_final_j)),
-        ("  stored in the environment", mj(s.ve_stored_final_j)),
-        ("  dissipated by it", mj(s.ve_dissipated_j)),
-        ("transform energy, final", mj(s.transform_energy_final_j)),
-        ("hold energy, final", mj(s.hold_energy_final_j)),
+        ("device energy min, measured", mj(s.summary.energy.device_energy_min_j)),
+        ("device energy min, estimate", mj(s.summary.energy.device_energy_estimate_min_j)),
+        ("device energy min, true", optional(s.summary.energy.device_energy_true_min_j, 1e3, " mJ")),
+        ("device energy final, measured", mj(s.summary.energy.device_energy_final_j)),
+        ("device energy final, estimate", mj(s.summary.energy.device_energy_estimate_final_j)),
+        ("device energy final, true", optional(s.summary.energy.device_energy_true_final_j, 1e3, " mJ")),
+        ("steady device power", format!("{:>10.3} mW", s.summary.energy.steady_device_power_w * 1e3)),
+        ("VE energy, final", mj(s.summary.energy.ve_energy_final_j)),
+        ("  stored in the environment", mj(s.summary.energy.ve_stored_final_j)),
+        ("  dissipated by it", mj(s.summary.energy.ve_dissipated_j)),
+        ("transform energy, final", mj(s.summary.energy.transform_energy_final_j)),
+        ("hold energy, final", mj(s.summary.energy.hold_energy_final_j)),
     ];
     for (name, value) in rows {
         let _ = writeln!(out, "{name:<30}{value}");
@@ -88,13 +97,13 @@ pub fn readable(s: &RunSummary, downsample: &str, b: f64, damping: f64) -> Strin
         out,
         "{:<30}{}",
         "verdict judged on",
-        if s.basis == "true" {
+        if s.summary.contact.basis == Basis::True {
             "the true angle (simulation)"
         } else {
             "the quantization-aware estimate (no ground truth)"
         }
     );
-    if let Some(drag) = s.free_space_drag_nm {
+    if let Some(drag) = s.summary.force.free_space_drag_nm {
         let _ = writeln!(out, "{:<30}{:>10.4} N·m", "free-space drag", drag);
     }
     if let Some(t) = &s.timing {
@@ -147,11 +156,11 @@ pub fn readable(s: &RunSummary, downsample: &str, b: f64, damping: f64) -> Strin
             );
         }
     }
-    if s.recording_dropped > 0 {
-        let _ = writeln!(out, "{:<30}{:>10} records", "recording dropped", s.recording_dropped);
+    if s.io.recording_dropped > 0 {
+        let _ = writeln!(out, "{:<30}{:>10} records", "recording dropped", s.io.recording_dropped);
     }
-    if s.lost_up + s.lost_down > 0 {
-        let _ = writeln!(out, "{:<30}{} up, {} down", "link lost", s.lost_up, s.lost_down);
+    if s.io.lost_up + s.io.lost_down > 0 {
+        let _ = writeln!(out, "{:<30}{} up, {} down", "link lost", s.io.lost_up, s.io.lost_down);
     }
     let _ = writeln!(
         out,

@@ -306,6 +306,36 @@ impl Scenario {
     /// # Errors
     /// The first parameter out of range, by name.
     pub fn resolve(&self) -> Result<Resolved, OutOfRange> {
+        let scheme = self.scheme_config()?;
+        let wall = VirtualWall::new(
+            self.wall.surface_rad,
+            self.wall.stiffness_nm_per_rad,
+            self.wall.damping_nms_per_rad,
+        )?;
+        let environment = self.environment(&scheme)?;
+        self.check_duration(&scheme)?;
+        self.device.validate()?;
+        self.hand.validate()?;
+        let intent = self.intent.unwrap_or_else(|| self.scenario.intent());
+        intent.validate()?;
+        let initial_angle_rad = self.initial_angle()?;
+        let delay_ticks = self.link_delay_ticks(&scheme)?;
+        self.check_run_options()?;
+        Ok(Resolved {
+            delay_ticks,
+            scenario: self.clone(),
+            scheme,
+            wall,
+            environment,
+            intent,
+            initial_angle_rad,
+            substep_ns: scheme.period_ns / u64::from(self.substeps),
+        })
+    }
+
+    /// The scheme: its kind, rates and impedance, the VE's integration, the velocity
+    /// estimator and the drift compensation.
+    fn scheme_config(&self) -> Result<SchemeConfig, OutOfRange> {
         let scheme = SchemeConfig::new(
             self.scheme,
             self.period_s,
@@ -319,14 +349,13 @@ impl Scenario {
             None => scheme,
         };
         let count_rad = core::f64::consts::TAU / f64::from(self.device.counts_per_rev.max(1));
-        let scheme = scheme
+        scheme
             .with_velocity(self.velocity.filter(count_rad))?
-            .with_drift_compensation(self.drift_compensation.0)?;
-        let wall = VirtualWall::new(
-            self.wall.surface_rad,
-            self.wall.stiffness_nm_per_rad,
-            self.wall.damping_nms_per_rad,
-        )?;
+            .with_drift_compensation(self.drift_compensation.0)
+    }
+
+    /// The environment, at rest, if the scheme can drive it.
+    fn environment(&self, scheme: &SchemeConfig) -> Result<Environment, OutOfRange> {
         let environment = self.ve.build(&self.wall)?;
         if let (VeParams::RapierBoxes(_), SchemeKind::Wave, DriftCompensation::Tank { gain, .. }) =
             (&self.ve, scheme.kind, scheme.drift)
@@ -334,6 +363,11 @@ impl Scenario {
             // the tank moves the wave VE's position; the engine's lever would not follow
             return Err(OutOfRange::new("drift-compensation gain", gain, "off with --ve rapier-boxes"));
         }
+        Ok(environment)
+    }
+
+    /// The run's length, and the physics sub-steps of each control period.
+    fn check_duration(&self, scheme: &SchemeConfig) -> Result<(), OutOfRange> {
         if !(self.duration_s.is_finite() && self.duration_s > 0.0 && self.duration_s <= 1e6) {
             return Err(OutOfRange::new("duration", self.duration_s, "finite, > 0 and <= 1e6 s"));
         }
@@ -351,10 +385,12 @@ impl Scenario {
                 "at least one nanosecond per physics sub-step (`substeps`, 10 by default)",
             ));
         }
-        self.device.validate()?;
-        self.hand.validate()?;
-        let intent = self.intent.unwrap_or_else(|| self.scenario.intent());
-        intent.validate()?;
+        Ok(())
+    }
+
+    /// Where the handle starts, rad (checked with the wall's surface: both within the
+    /// encoder's range).
+    fn initial_angle(&self) -> Result<f64, OutOfRange> {
         let initial_angle_rad =
             self.initial_angle_rad.unwrap_or(self.wall.surface_rad + self.scenario.start_from_surface_rad());
         for (name, angle) in
@@ -364,6 +400,11 @@ impl Scenario {
                 return Err(OutOfRange::new(name, angle, "finite and within ±1e6 rad (the encoder's range)"));
             }
         }
+        Ok(initial_angle_rad)
+    }
+
+    /// The link's one-way delay in control periods (with its loss checked).
+    fn link_delay_ticks(&self, scheme: &SchemeConfig) -> Result<u64, OutOfRange> {
         let delay_ms = haptic_hal::range::non_negative("delay-ms", self.link.delay_ms)?;
         let delay_periods = delay_ms * 1e6 / scheme.period_ns as f64;
         if delay_periods.round() > limits::MAX_DELAY_TICKS as f64 {
@@ -377,6 +418,11 @@ impl Scenario {
         if !(0.0..=1.0).contains(&self.link.loss) {
             return Err(OutOfRange::new("loss", self.link.loss, "a probability from 0 to 1"));
         }
+        Ok(delay_ticks)
+    }
+
+    /// The faults' times, the watchdog, and the real-time options.
+    fn check_run_options(&self) -> Result<(), OutOfRange> {
         for fault in &self.faults {
             haptic_hal::range::non_negative("inject-fault time", fault.at_s)?;
         }
@@ -389,15 +435,6 @@ impl Scenario {
         if self.rt_priority > 99 {
             return Err(OutOfRange::new("rt-priority", f64::from(self.rt_priority), "0 (none) to 99"));
         }
-        Ok(Resolved {
-            delay_ticks,
-            scenario: self.clone(),
-            scheme,
-            wall,
-            environment,
-            intent,
-            initial_angle_rad,
-            substep_ns: scheme.period_ns / u64::from(self.substeps),
-        })
+        Ok(())
     }
 }

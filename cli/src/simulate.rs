@@ -1,9 +1,10 @@
 //! Runs a resolved scenario on the simulated handle in virtual time.
 
+use crate::run_report::RunReport;
 use crate::scenario::{Preset, Resolved};
 use crate::visit::{self, Halves, Haptic, ScenarioVisitor, Ve};
 use haptic_analysis::classify::StabilityCriteria;
-use haptic_analysis::summary::{RunSummary, SummarySink};
+use haptic_analysis::summary::SummarySink;
 use haptic_driver::link::IdealLink;
 use haptic_driver::link::Link;
 use haptic_driver::link::LossyDelayLink;
@@ -28,7 +29,7 @@ pub struct Experiment {
     /// The runner's totals.
     pub outcome: RunOutcome,
     /// The figures users judge the run by.
-    pub summary: RunSummary,
+    pub summary: RunReport,
 }
 
 /// Runs the scheme's halves on a freshly built simulated handle.
@@ -153,18 +154,18 @@ pub fn run_summarized<S: TelemetrySink>(
     resolved: &Resolved,
     sink: S,
     stop: &AtomicBool,
-) -> Result<(RunOutcome, RunSummary), RunError> {
+) -> Result<(RunOutcome, RunReport), RunError> {
     run_tuned(resolved, sink, stop, None).map_err(|faulted| faulted.error)
 }
 
 /// A run that stopped on a fault: why, and its figures up to the fault (with
-/// [`RunSummary::fault`] set).
+/// [`RunReport::fault`] set).
 #[derive(Debug)]
 pub struct Faulted {
     /// The fault.
     pub error: RunError,
     /// The figures of the steps before it.
-    pub summary: RunSummary,
+    pub summary: RunReport,
 }
 
 /// [`run_summarized`], the environment tuned from `tuning` during the run (at VE updates),
@@ -177,7 +178,7 @@ pub fn run_tuned<S: TelemetrySink>(
     sink: S,
     stop: &AtomicBool,
     tuning: Option<Tuner>,
-) -> Result<(RunOutcome, RunSummary), Box<Faulted>> {
+) -> Result<(RunOutcome, RunReport), Box<Faulted>> {
     let runner = runner(resolved);
     let mut summary = SummarySink::new(&resolved.scheme, &resolved.environment, runner.ticks());
     let started = Instant::now();
@@ -195,9 +196,9 @@ pub fn run_tuned<S: TelemetrySink>(
     let outcome = visit::build(&resolved.scheme, resolved, visitor);
     let mut figures = summarize(&mut summary, &resolved.scenario);
     figures.wall_seconds = started.elapsed().as_secs_f64();
-    (figures.lost_up, figures.lost_down) = lost.get();
+    (figures.io.lost_up, figures.io.lost_down) = lost.get();
     figures.timing = timing.get();
-    figures.motor_enabled_at_end = motor_enabled.get();
+    figures.summary.end.motor_enabled_at_end = motor_enabled.get();
     match outcome {
         Ok(outcome) => Ok((outcome, figures)),
         Err(error) => Err(Box::new(Faulted { error, summary: figures })),
@@ -207,12 +208,12 @@ pub fn run_tuned<S: TelemetrySink>(
 /// The figures of a run of `scenario` that `sink` gathered, judged by the default criteria;
 /// the free-space drag only for the free-space experiment.
 #[must_use]
-pub fn summarize(sink: &mut SummarySink, scenario: &crate::scenario::Scenario) -> RunSummary {
+pub fn summarize(sink: &mut SummarySink, scenario: &crate::scenario::Scenario) -> RunReport {
     let mut figures = sink.finish(&StabilityCriteria::default());
     if scenario.scenario != Preset::FreeSpace {
-        figures.free_space_drag_nm = None;
+        figures.force.free_space_drag_nm = None;
     }
-    figures
+    RunReport::new(figures)
 }
 
 /// Runs `resolved`, keeps every record in memory, and summarizes it.

@@ -7,10 +7,10 @@
 
 use crate::axis::Axis;
 use crate::render::{DriftChoice, VelocityChoice};
+use crate::run_report::RunReport;
 use crate::scenario::{Resolved, Scenario};
 use crate::simulate::{run_summarized, runner};
 use haptic_analysis::passivity::impedance::{Impedance, ImpedanceProbe};
-use haptic_analysis::summary::RunSummary;
 use haptic_driver::scheme::SchemeKind;
 use haptic_driver::telemetry::{NullSink, TelemetrySink};
 use haptic_ve::{Environment, Integration};
@@ -37,15 +37,15 @@ pub struct MapPoint {
     /// Wave impedance b, N·m·s/rad.
     pub b: f64,
     /// The run's summary.
-    pub summary: RunSummary,
+    pub summary: RunReport,
 }
 
-fn run(resolved: &Resolved) -> RunSummary {
+fn run(resolved: &Resolved) -> RunReport {
     run_with(resolved, NullSink)
 }
 
 /// Runs a resolved sweep point into `sink` and summarizes it.
-fn run_with<S: TelemetrySink>(resolved: &Resolved, sink: S) -> RunSummary {
+fn run_with<S: TelemetrySink>(resolved: &Resolved, sink: S) -> RunReport {
     match run_summarized(resolved, sink, &AtomicBool::new(false)) {
         Ok((_, summary)) => summary,
         Err(e) => {
@@ -134,7 +134,7 @@ pub struct RenderingPoint {
     /// Wave impedance b, N·m·s/rad.
     pub b: f64,
     /// The run's summary.
-    pub summary: RunSummary,
+    pub summary: RunReport,
 }
 
 /// `base` run with every velocity estimator × drift compensation × b.
@@ -256,12 +256,12 @@ pub fn z_width(
                 .resolve()
                 .unwrap_or_else(|e| unreachable!("checked: {e}"));
             let summary = run(&resolved);
-            if summary.stable {
-                if let Some(k) = summary.felt_stiffness_nm_per_rad {
+            if summary.summary.judgement.stable {
+                if let Some(k) = summary.summary.contact.felt_stiffness_nm_per_rad {
                     felt.push((k, stiffness));
                 }
             }
-            summary.stable
+            summary.summary.judgement.stable
         };
         let (mut lo, mut hi) = (search.min_stiffness.ln(), search.max_stiffness.ln());
         let (limit, at_search_limit) = if stable(search.max_stiffness) {
@@ -400,8 +400,8 @@ pub fn impedance(
             commanded_magnitude_nms_per_rad: commanded.magnitude(),
             commanded_phase_deg: commanded.phase_deg(),
             in_contact: wall.penetration(probe.lowest_position_rad()) > 0.0,
-            saturated_fraction: summary.saturated_fraction,
-            device_energy_min_j: summary.passivity_energy_min_j(),
+            saturated_fraction: summary.summary.force.saturated_fraction,
+            device_energy_min_j: summary.summary.passivity_energy_min_j(),
         }
     }))
 }

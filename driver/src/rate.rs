@@ -15,6 +15,7 @@
 //! domain, although its frequency-domain scattering norm is one (see `analysis::scattering` on the paper's model and the
 //! property tests). The hold sends exactly what it receives (`n·T·v²/2` both ways).
 
+use haptic_hal::range::UnknownName;
 use haptic_hal::OutOfRange;
 use libm::{copysign, sqrt};
 
@@ -31,13 +32,32 @@ pub enum DownsampleRule {
 }
 
 impl DownsampleRule {
-    /// The name used on the command line and in summaries: `first` or `mean`.
+    /// Every rule, in the order the command line lists them.
+    pub const ALL: [Self; 2] = [Self::First, Self::Mean];
+
+    /// The name used on the command line, in configuration files and in summaries: `first`
+    /// or `mean` (its [`Display`](core::fmt::Display), what its
+    /// [`FromStr`](core::str::FromStr) takes).
     #[must_use]
     pub fn name(self) -> &'static str {
         match self {
             Self::First => "first",
             Self::Mean => "mean",
         }
+    }
+}
+
+impl core::fmt::Display for DownsampleRule {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.pad(self.name())
+    }
+}
+
+/// The rule of a [`DownsampleRule::name`]: `first` or `mean`.
+impl core::str::FromStr for DownsampleRule {
+    type Err = UnknownName<Self>;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        Self::ALL.into_iter().find(|rule| rule.name() == s).ok_or(UnknownName::new(&Self::ALL))
     }
 }
 
@@ -244,5 +264,24 @@ impl WaveHold {
             return 0.0;
         }
         self.value
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::string::ToString;
+
+    #[test]
+    fn a_rule_parses_from_its_name_and_displays_it() {
+        for rule in DownsampleRule::ALL {
+            assert_eq!(rule.to_string(), rule.name());
+            assert_eq!(rule.name().parse::<DownsampleRule>(), Ok(rule));
+        }
+        assert_eq!(DownsampleRule::ALL.map(DownsampleRule::name), ["first", "mean"]);
+        for wrong in ["", "x", "Mean", "last"] {
+            let error = wrong.parse::<DownsampleRule>().unwrap_err();
+            assert_eq!(error.to_string(), "expected one of: first, mean", "{wrong:?}");
+        }
     }
 }

@@ -11,7 +11,7 @@
 use crate::energy::EnergyLedger;
 pub use crate::link::LinkFault;
 use crate::link::{IdealLink, Link};
-use crate::scheme::{HapticHalf, Port, VeHalf};
+use crate::scheme::{HapticHalf, Port, VeHalf, VeOutput};
 use crate::telemetry::{RunEnd, TelemetrySink, TickSample};
 use crate::watch::Watch;
 use core::sync::atomic::{AtomicBool, Ordering};
@@ -109,6 +109,9 @@ pub struct VirtualTimeRunner {
 
 /// A port that also hands back the VE energy it accounted during the step, and records
 /// the step's telemetry into the sink it feeds VE samples to.
+///
+/// The runners' port is [`HalfPort`]; a device talking to its host over a wire has its own
+/// (`haptic-remote`'s device core: no VE half, nor its records, on that side).
 pub trait StepPort<Up, Down>: Port<Up, Down> {
     /// `Σ ẋ_ve·f_ve·T_ve` of the VE updates seen since the last call, J.
     fn take_ve_energy(&mut self) -> f64;
@@ -118,12 +121,41 @@ pub trait StepPort<Up, Down>: Port<Up, Down> {
     fn non_finite_ve(&self) -> bool;
 }
 
-/// The haptic half's port in virtual time: what it sends goes onto the link; when it asks
-/// for an answer, every message that has reached the VE half by now is handled there first
-/// (so over an ideal link the VE runs within the step that sent to it).
-struct LinkPort<'a, V: VeHalf, L, S> {
-    ve: &'a mut V,
+/// Where a [`HalfPort`]'s answers come from: the VE half stepped inline ([`InlineVe`]), or
+/// one elsewhere, behind an endpoint (the real-time runner's thread or remote VE). Called
+/// from the control step: neither method may block or allocate. The VE's output is lent,
+/// not moved (it is large: the step copies it once, into the sink's sample).
+pub trait Answers<Up, Down> {
+    /// Hands the VE half a message that has reached it at step `tick`; an answer computed
+    /// at once is passed to `answer`.
+    fn deliver<F: FnMut(Down, &VeOutput)>(&mut self, message: Up, tick: u64, answer: F);
+    /// Passes every answer that has come back since the last call to `answer` (none, for a
+    /// VE half that answers as it is delivered to).
+    fn arrived<F: FnMut(Down, &VeOutput)>(&mut self, _answer: F) {}
+}
+
+/// The VE half stepped within the haptic step that delivers to it (virtual time).
+#[derive(Debug)]
+pub struct InlineVe<'a, V>(pub &'a mut V);
+
+impl<V: VeHalf> Answers<V::Up, V::Down> for InlineVe<'_, V> {
+    #[inline]
+    fn deliver<F: FnMut(V::Down, &VeOutput)>(&mut self, message: V::Up, _tick: u64, mut answer: F) {
+        let (down, ve) = self.0.step(message);
+        answer(down, &ve);
+    }
+}
+
+/// The haptic half's port for one control step: what it sends goes onto the link; when it
+/// asks for an answer, every message that has reached the VE half by now is delivered to it
+/// first, and every answer taken is judged, accounted and recorded by the [`Watch`] before
+/// it goes onto the link back (so over an ideal link an [`InlineVe`] runs within the step
+/// that sent to it). It records the step into the same sink, and hands back the VE energy
+/// it accounted.
+#[derive(Debug)]
+pub struct HalfPort<'a, L, S, A> {
     link: &'a mut L,
+    answers: A,
     sink: &'a mut S,
     watch: &'a mut Watch,
     ve_energy_j: f64,
@@ -131,24 +163,56 @@ struct LinkPort<'a, V: VeHalf, L, S> {
     time_ns: u64,
 }
 
-impl<V: VeHalf, L: Link<V::Up, V::Down>, S: TelemetrySink> Port<V::Up, V::Down> for LinkPort<'_, V, L, S> {
+impl<'a, L, S, A> HalfPort<'a, L, S, A> {
+    /// The port of control step `tick`, at `time_ns` on the run's clock: over `link`, with
+    /// `answers` from the VE half, the step and the VE's answers recorded into `sink`, and
+    /// `watch` kept from step to step.
     #[inline]
-    fn send(&mut self, message: V::Up) {
+    pub fn new(
+        link: &'a mut L,
+        answers: A,
+        sink: &'a mut S,
+        watch: &'a mut Watch,
+        tick: u64,
+        time_ns: u64,
+    ) -> Self {
+        Self { link, answers, sink, watch, ve_energy_j: 0.0, tick, time_ns }
+    }
+}
+
+impl<Up, Down, L, S, A> Port<Up, Down> for HalfPort<'_, L, S, A>
+where
+    L: Link<Up, Down>,
+    S: TelemetrySink,
+    A: Answers<Up, Down>,
+{
+    #[inline]
+    fn send(&mut self, message: Up) {
         self.link.send_up(self.tick, message);
     }
 
     #[inline]
-    fn recv(&mut self) -> Option<V::Down> {
-        while let Some(message) = self.link.take_up(self.tick) {
-            let (down, ve) = self.ve.step(message);
-            self.watch.answer(self.link, self.sink, &mut self.ve_energy_j, self.tick, self.time_ns, down, ve);
+    fn recv(&mut self) -> Option<Down> {
+        let Self { link, answers, sink, watch, ve_energy_j, tick, time_ns } = self;
+        let (tick, time_ns) = (*tick, *time_ns);
+        let mut answer = |link: &mut L, down: Down, ve: &VeOutput| {
+            if let Some(down) = watch.answer(&mut **sink, ve_energy_j, tick, time_ns, down, ve) {
+                link.send_down(tick, down);
+            }
+        };
+        while let Some(message) = link.take_up(tick) {
+            answers.deliver(message, tick, |down, ve| answer(link, down, ve));
         }
-        self.link.take_down(self.tick)
+        answers.arrived(|down, ve| answer(link, down, ve));
+        link.take_down(tick)
     }
 }
 
-impl<V: VeHalf, L: Link<V::Up, V::Down>, S: TelemetrySink> StepPort<V::Up, V::Down>
-    for LinkPort<'_, V, L, S>
+impl<Up, Down, L, S, A> StepPort<Up, Down> for HalfPort<'_, L, S, A>
+where
+    L: Link<Up, Down>,
+    S: TelemetrySink,
+    A: Answers<Up, Down>,
 {
     fn take_ve_energy(&mut self) -> f64 {
         core::mem::take(&mut self.ve_energy_j)
@@ -397,15 +461,8 @@ impl VirtualTimeRunner {
                 let time_ns = tick * self.period_ns;
                 clock.set_ns(origin_ns + time_ns);
                 let angle_rad = if tick == 0 { *start } else { read(device, tick)? };
-                let mut port = LinkPort {
-                    ve: &mut *ve,
-                    link: &mut *link,
-                    sink: &mut *sink,
-                    watch: &mut watch,
-                    ve_energy_j: 0.0,
-                    tick,
-                    time_ns,
-                };
+                let mut port =
+                    HalfPort::new(&mut *link, InlineVe(&mut *ve), &mut *sink, &mut watch, tick, time_ns);
                 core.step(device, haptic, &mut port, tick, time_ns, angle_rad)?;
             }
             clock.set_ns(origin_ns + core.ticks_done * self.period_ns);
@@ -413,5 +470,41 @@ impl VirtualTimeRunner {
         };
         let result = run();
         Core::finish(core.map(|(core, _)| core), device, sink, result, self.ticks, self.period_ns)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::telemetry::NullSink;
+
+    /// A VE elsewhere: answers each message on the next look, with twice its value, and
+    /// the message as the update's work.
+    struct Later(Option<f64>);
+
+    impl Answers<f64, f64> for Later {
+        fn deliver<F: FnMut(f64, &VeOutput)>(&mut self, message: f64, _tick: u64, _answer: F) {
+            self.0 = Some(message);
+        }
+        fn arrived<F: FnMut(f64, &VeOutput)>(&mut self, mut answer: F) {
+            if let Some(m) = self.0.take() {
+                answer(2.0 * m, &VeOutput { work_j: m, ..VeOutput::default() });
+            }
+        }
+    }
+
+    #[test]
+    fn a_half_port_passes_finite_answers_on_and_refuses_the_others() {
+        let (mut link, mut sink, mut watch) = (IdealLink::default(), NullSink, Watch::default());
+        let mut port = HalfPort::new(&mut link, Later(None), &mut sink, &mut watch, 0, 0);
+        port.send(1.5);
+        assert_eq!(port.recv(), Some(3.0));
+        assert_eq!(port.recv(), None, "one answer per message");
+        assert!(!port.non_finite_ve());
+        port.send(f64::NAN);
+        assert_eq!(port.recv(), None, "a non-finite answer is refused");
+        assert!(port.non_finite_ve());
+        assert_eq!(port.take_ve_energy(), 1.5, "only the answer passed is accounted");
+        assert_eq!(port.take_ve_energy(), 0.0);
     }
 }

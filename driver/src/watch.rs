@@ -3,11 +3,11 @@
 //! negative, an environment's parameter tuned, and a VE answer holding a non-finite number
 //! (refused: not accounted, not recorded, not sent on; the run then stops).
 //!
-//! Both runners take the VE's answers through [`Watch::answer`], so they account, record and
-//! judge them alike.
+//! Every runner takes the VE's answers through [`Watch::answer`] (the runners' ports through
+//! [`HalfPort`](crate::runner::HalfPort), a device's host as the answers leave its VE), so
+//! they account, record and judge them alike.
 
 use crate::energy::GENERATING_J;
-use crate::link::Link;
 use crate::scheme::VeOutput;
 use crate::telemetry::{EventSample, RunEvent, TelemetrySink, TickSample, VeSample};
 
@@ -22,30 +22,28 @@ pub struct Watch {
 
 impl Watch {
     /// A VE answer `(down, ve)` taken at step `tick`: if every number in it is finite, its
-    /// work is added to `ve_energy_j`, it is recorded with its events, and `down` goes onto
-    /// the link; else it is refused and reported, and [`non_finite_ve`](Self::non_finite_ve)
-    /// is set.
-    #[allow(clippy::too_many_arguments)]
-    pub fn answer<Up, Down, L: Link<Up, Down>, S: TelemetrySink>(
+    /// work is added to `ve_energy_j`, it is recorded with its events, and `down` is handed
+    /// back to go on towards the haptic half; else it is refused (`None`) and reported, and
+    /// [`non_finite_ve`](Self::non_finite_ve) is set.
+    pub fn answer<Down, S: TelemetrySink>(
         &mut self,
-        link: &mut L,
         sink: &mut S,
         ve_energy_j: &mut f64,
         tick: u64,
         time_ns: u64,
         down: Down,
-        ve: VeOutput,
-    ) {
+        ve: &VeOutput,
+    ) -> Option<Down> {
         let mut event = |event| sink.event(&EventSample { tick, time_ns, event });
         if !ve.is_finite() {
             if !self.non_finite_ve {
                 self.non_finite_ve = true;
                 event(RunEvent::NonFiniteVe);
             }
-            return;
+            return None;
         }
         *ve_energy_j += ve.work_j;
-        sink.ve(&VeSample { tick, time_ns, ve });
+        sink.ve(&VeSample { tick, time_ns, ve: *ve });
         let mut event = |event| sink.event(&EventSample { tick, time_ns, event });
         if let Some(tuned) = ve.tuned {
             event(RunEvent::Tuned(tuned));
@@ -56,7 +54,7 @@ impl Watch {
             self.in_contact = contact;
             event(if contact { RunEvent::ContactBegin } else { RunEvent::ContactEnd });
         }
-        link.send_down(tick, down);
+        Some(down)
     }
 
     /// Records a control step, then the events it raised.

@@ -33,12 +33,12 @@ fn the_hand_rests_against_the_wave_rendered_wall_and_the_energy_balance_closes()
     assert_eq!(outcome.ticks, 3000);
     assert!(!handle.is_enabled(), "the runner disables the motor at the end");
     let s = summary.finish(&StabilityCriteria::default());
-    assert_eq!(s.verdict, "stable", "{s:?}");
-    let felt = s.felt_stiffness_nm_per_rad.expect("in contact");
+    assert_eq!(s.judgement.verdict.name(), "stable", "{s:?}");
+    let felt = s.contact.felt_stiffness_nm_per_rad.expect("in contact");
     assert!((30.0..45.0).contains(&felt), "felt {felt} N·m/rad (37 expected)");
-    assert!((0.005..0.03).contains(&s.steady_penetration_rad), "{s:?}");
-    assert!(s.steady_force_nm > 0.3, "the hand's push is held: {s:?}");
-    assert!(s.device_energy_min_j > -1e-3, "{s:?}");
+    assert!((0.005..0.03).contains(&s.contact.steady_penetration_rad), "{s:?}");
+    assert!(s.force.steady_force_nm > 0.3, "the hand's push is held: {s:?}");
+    assert!(s.energy.device_energy_min_j > -1e-3, "{s:?}");
     // the power identity, step by step, from the recorded waves
     for t in &recording.ticks {
         let wave = t.wave.expect("a wave scheme records its waves");
@@ -149,7 +149,7 @@ fn the_conventional_scheme_holds_the_ve_force_adds_its_damper_and_accounts_the_w
         )
         .expect("no fault");
     let s = summary.finish(&StabilityCriteria::default());
-    assert_eq!(s.verdict, "stable", "{s:?}");
+    assert_eq!(s.judgement.verdict.name(), "stable", "{s:?}");
     let first = recording.ve[0];
     // the wall's energy where the encoder put the handle at the start (about 10 mrad deep)
     let depth = recording.ticks[0].angle_rad - core::f64::consts::FRAC_PI_2;

@@ -40,7 +40,8 @@
 //!   [`VirtualClock`]);
 //! * [`probe`]: ground truth beyond the encoder, from a simulator or a reference rig
 //!   ([`GroundTruth`], [`HandleTruth`]);
-//! * [`range`]: parameter validation, [`OutOfRange`] errors named as the user wrote them;
+//! * [`range`]: parameter validation, [`OutOfRange`] errors named as the user wrote them,
+//!   [`UnknownName`] for a choice given by a name none of its values goes by;
 //! * [`units`]: the unit newtypes crossing the hardware boundary ([`Radians`],
 //!   [`RadiansPerSecond`], [`NewtonMeters`]).
 #![no_std]
@@ -60,5 +61,5 @@ pub use device::Device;
 pub use encoder::Encoder;
 pub use motor::Motor;
 pub use probe::{GroundTruth, HandleTruth};
-pub use range::OutOfRange;
+pub use range::{OutOfRange, UnknownName};
 pub use units::{NewtonMeters, Radians, RadiansPerSecond};

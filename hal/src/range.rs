@@ -2,7 +2,9 @@
 //!
 //! Every crate of the workspace validates its parameters with these checks, so a bad value
 //! anywhere (a negative impedance, a zero rate ratio, a NaN inertia) reads the same:
-//! `b = -1.5 is invalid: must be finite and > 0`.
+//! `b = -1.5 is invalid: must be finite and > 0`. A choice given by a name none of its
+//! values goes by (a scheme, a downsampling rule) is an [`UnknownName`]:
+//! `expected one of: wave, conventional, single-rate`.
 
 /// A parameter outside its valid range.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -80,3 +82,60 @@ pub fn finite(name: &'static str, value: f64) -> Result<f64, OutOfRange> {
         Err(OutOfRange::new(name, value, "finite"))
     }
 }
+
+/// A name none of a choice's values goes by: the error of the `FromStr` of the choices the
+/// command line and the configuration files name (schemes, downsampling rules, ...).
+///
+/// It lists the names it expected, in the order of `expected`, spelled by their `Display`:
+///
+/// ```
+/// use core::fmt;
+/// use haptic_hal::range::UnknownName;
+///
+/// #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+/// enum Side { Left, Right }
+///
+/// impl fmt::Display for Side {
+///     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+///         f.pad(match self { Self::Left => "left", Self::Right => "right" })
+///     }
+/// }
+///
+/// const SIDES: [Side; 2] = [Side::Left, Side::Right];
+/// let error = UnknownName::new(&SIDES);
+/// assert_eq!(error.to_string(), "expected one of: left, right");
+/// assert_eq!(error.expected(), &SIDES);
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct UnknownName<T: 'static> {
+    expected: &'static [T],
+}
+
+impl<T> UnknownName<T> {
+    /// An error for a name that is none of `expected`'s.
+    #[must_use]
+    pub const fn new(expected: &'static [T]) -> Self {
+        Self { expected }
+    }
+
+    /// The values whose names were expected.
+    #[must_use]
+    pub const fn expected(&self) -> &'static [T] {
+        self.expected
+    }
+}
+
+impl<T: core::fmt::Display> core::fmt::Display for UnknownName<T> {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.write_str("expected one of: ")?;
+        for (i, value) in self.expected.iter().enumerate() {
+            if i > 0 {
+                f.write_str(", ")?;
+            }
+            write!(f, "{value}")?;
+        }
+        Ok(())
+    }
+}
+
+impl<T: core::fmt::Display + core::fmt::Debug> core::error::Error for UnknownName<T> {}

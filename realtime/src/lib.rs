@@ -28,9 +28,9 @@
 use crossbeam_channel::{bounded, Receiver, Sender, TrySendError};
 use haptic_driver::link::Link;
 use haptic_driver::link::LinkFault;
-use haptic_driver::runner::{read, Core, RunError, RunOutcome, StepPort};
-use haptic_driver::scheme::{HapticHalf, Port, VeHalf, VeOutput};
-use haptic_driver::telemetry::{TelemetrySink, TickSample, TimingSample};
+use haptic_driver::runner::{read, Answers, Core, HalfPort, RunError, RunOutcome};
+use haptic_driver::scheme::{HapticHalf, VeHalf, VeOutput};
+use haptic_driver::telemetry::{TelemetrySink, TimingSample};
 use haptic_driver::watch::Watch;
 use haptic_hal::clock::MonotonicClock;
 use haptic_hal::{Clock, Encoder, GroundTruth, Motor};
@@ -124,69 +124,142 @@ impl<Up, Down> VeEndpoint<Up, Down> for ThreadEndpoint<Up, Down> {
     }
 }
 
-/// The haptic side's port: the link model on this thread, the VE behind an endpoint.
-struct EndpointPort<'a, Up, Down, L, S, E> {
-    link: &'a mut L,
-    sink: &'a mut S,
+/// What the haptic side counts of a VE half's answers (behind an endpoint).
+struct AnswerCounts {
+    /// A message was offered and its answer has not come back yet.
+    awaiting: bool,
+    /// From a message offered to its answer taken.
+    latencies: Durations,
+    /// Messages offered while the previous one was still unanswered.
+    stalls: u64,
+    /// Messages the endpoint could not queue.
+    queue_full: u64,
+}
+
+impl AnswerCounts {
+    fn new() -> Self {
+        Self { awaiting: false, latencies: Durations::new(), stalls: 0, queue_full: 0 }
+    }
+}
+
+/// The answers of the VE half behind an endpoint, counted: the haptic side's port is a
+/// [`HalfPort`] over the link model on this thread, with these as its answers.
+struct EndpointAnswers<'a, E> {
     endpoint: &'a mut E,
-    watch: &'a mut Watch,
-    ve_energy_j: f64,
-    tick: u64,
-    time_ns: u64,
-    awaiting: &'a mut bool,
-    latencies: &'a mut Durations,
-    stalls: &'a mut u64,
-    queue_full: &'a mut u64,
-    _messages: core::marker::PhantomData<(Up, Down)>,
+    counts: &'a mut AnswerCounts,
 }
 
-impl<Up, Down, L, S, E> Port<Up, Down> for EndpointPort<'_, Up, Down, L, S, E>
-where
-    L: Link<Up, Down>,
-    S: TelemetrySink,
-    E: VeEndpoint<Up, Down>,
-{
-    fn send(&mut self, message: Up) {
-        self.link.send_up(self.tick, message);
-    }
-
-    fn recv(&mut self) -> Option<Down> {
-        while let Some(message) = self.link.take_up(self.tick) {
-            if std::mem::replace(self.awaiting, true) {
-                *self.stalls += 1;
-            }
-            if !self.endpoint.offer(message, self.tick) {
-                *self.queue_full += 1;
-            }
+impl<Up, Down, E: VeEndpoint<Up, Down>> Answers<Up, Down> for EndpointAnswers<'_, E> {
+    fn deliver<F: FnMut(Down, &VeOutput)>(&mut self, message: Up, tick: u64, _answer: F) {
+        // the answer comes back later, through `arrived`
+        if std::mem::replace(&mut self.counts.awaiting, true) {
+            self.counts.stalls += 1;
         }
-        let (link, sink, watch, energy) =
-            (&mut *self.link, &mut *self.sink, &mut *self.watch, &mut self.ve_energy_j);
-        let (awaiting, latencies, tick, time_ns) =
-            (&mut *self.awaiting, &mut *self.latencies, self.tick, self.time_ns);
+        if !self.endpoint.offer(message, tick) {
+            self.counts.queue_full += 1;
+        }
+    }
+
+    fn arrived<F: FnMut(Down, &VeOutput)>(&mut self, mut answer: F) {
+        let counts = &mut *self.counts;
         self.endpoint.answers(|down, ve, latency| {
-            *awaiting = false;
-            latencies.record(u64::try_from(latency.as_nanos()).unwrap_or(u64::MAX));
-            watch.answer(link, sink, energy, tick, time_ns, down, ve);
+            counts.awaiting = false;
+            counts.latencies.record(u64::try_from(latency.as_nanos()).unwrap_or(u64::MAX));
+            answer(down, &ve);
         });
-        self.link.take_down(self.tick)
     }
 }
 
-impl<Up, Down, L, S, E> StepPort<Up, Down> for EndpointPort<'_, Up, Down, L, S, E>
-where
-    L: Link<Up, Down>,
-    S: TelemetrySink,
-    E: VeEndpoint<Up, Down>,
-{
-    fn take_ve_energy(&mut self) -> f64 {
-        std::mem::take(&mut self.ve_energy_j)
+/// How the loop keeps time, step by step: each step's lateness after its deadline and its
+/// period's error, the deadlines missed, the sink's longest queue.
+struct LoopTiming {
+    period_ns: u64,
+    lateness: Durations,
+    period_error: Durations,
+    misses: u64,
+    max_sink_queue: u64,
+    previous_start: Option<Instant>,
+    /// The current step's lateness, ns.
+    late_ns: u64,
+    /// The last period's error, ns (0 before the second step).
+    period_error_ns: u64,
+}
+
+impl LoopTiming {
+    fn new(period_ns: u64) -> Self {
+        Self {
+            period_ns,
+            lateness: Durations::new(),
+            period_error: Durations::new(),
+            misses: 0,
+            max_sink_queue: 0,
+            previous_start: None,
+            late_ns: 0,
+            period_error_ns: 0,
+        }
     }
-    fn record(&mut self, sample: &TickSample) {
-        self.watch.step(self.sink, sample);
+
+    /// A step starts now, for its `deadline`.
+    fn record_start(&mut self, deadline: Instant) {
+        let started = Instant::now();
+        let late = u64::try_from((started - deadline).as_nanos()).unwrap_or(u64::MAX);
+        self.misses += u64::from(late >= self.period_ns);
+        self.lateness.record(late);
+        if let Some(p) = self.previous_start {
+            let period = i128::try_from((started - p).as_nanos()).unwrap_or(i128::MAX);
+            self.period_error_ns =
+                u64::try_from((period - i128::from(self.period_ns)).abs()).unwrap_or(u64::MAX);
+            self.period_error.record(self.period_error_ns);
+        }
+        self.previous_start = Some(started);
+        self.late_ns = late;
     }
-    fn non_finite_ve(&self) -> bool {
-        self.watch.non_finite_ve()
+
+    /// The step at `tick` is done: the sink's queue, and the step's timing sample.
+    fn record_end<S: TelemetrySink>(&mut self, sink: &mut S, tick: u64, time_ns: u64) {
+        let queued = sink.queued().unwrap_or(0) as u64;
+        self.max_sink_queue = self.max_sink_queue.max(queued);
+        sink.timing(&TimingSample {
+            tick,
+            time_ns,
+            lateness_ns: self.late_ns,
+            period_error_ns: self.period_error_ns,
+            sink_queue: queued,
+        });
     }
+
+    /// The figures of a run of `steps` steps, with the VE's answers counted in `answers`.
+    fn finish(
+        self,
+        steps: u64,
+        answers: &AnswerCounts,
+        scheduling: SchedulingReport,
+        link: Option<LinkStats>,
+    ) -> TimingStats {
+        TimingStats {
+            steps,
+            lateness: self.lateness.percentiles(),
+            period_error: self.period_error.percentiles(),
+            deadline_misses: self.misses,
+            ve_latency: answers.latencies.percentiles(),
+            ve_stalls: answers.stalls,
+            ve_queue_full: answers.queue_full,
+            max_sink_queue: self.max_sink_queue,
+            scheduling,
+            link,
+            from_device: false,
+        }
+    }
+}
+
+/// Ends the link to the VE half: its figures, then the VE told the run is over, then the
+/// endpoint dropped (which ends a VE thread: it sees no more messages, and cannot block on
+/// answering).
+fn hang_up<Up, Down, E: VeEndpoint<Up, Down>>(endpoint: Option<E>) -> Option<LinkStats> {
+    let mut endpoint = endpoint?;
+    let stats = endpoint.link_stats();
+    endpoint.close();
+    stats
 }
 
 impl RealTimeRunner {
@@ -328,10 +401,8 @@ impl RealTimeRunner {
         S: TelemetrySink,
     {
         let period_s = self.period_ns as f64 * 1e-9;
-        let (mut lateness, mut period_error, mut latencies) =
-            (Durations::new(), Durations::new(), Durations::new());
-        let mut last_period_error_ns = 0;
-        let (mut stalls, mut queue_full, mut misses, mut max_queue) = (0, 0, 0, 0_u64);
+        let mut timing = LoopTiming::new(self.period_ns);
+        let mut counts = AnswerCounts::new();
         let mut core = None;
         let mut endpoint = None;
         let mut watch = Watch::default();
@@ -351,8 +422,6 @@ impl RealTimeRunner {
             let origin_ns = clock.now_ns();
             let (core, start) =
                 core.insert(Core::begin(device, haptic, period_s, self.velocity_limit_rad_s)?);
-            let mut previous_start: Option<Instant> = None;
-            let mut awaiting = false;
             for tick in 0..self.ticks {
                 if stop.load(Ordering::Relaxed) {
                     break;
@@ -360,70 +429,23 @@ impl RealTimeRunner {
                 let time_ns = tick * self.period_ns;
                 let deadline = clock.instant(origin_ns + time_ns);
                 self.wait_until(deadline);
-                let started = Instant::now();
-                let late = u64::try_from((started - deadline).as_nanos()).unwrap_or(u64::MAX);
-                misses += u64::from(late >= self.period_ns);
-                lateness.record(late);
-                if let Some(p) = previous_start {
-                    let period = i128::try_from((started - p).as_nanos()).unwrap_or(i128::MAX);
-                    last_period_error_ns =
-                        u64::try_from((period - i128::from(self.period_ns)).abs()).unwrap_or(u64::MAX);
-                    period_error.record(last_period_error_ns);
-                }
-                previous_start = Some(started);
+                timing.record_start(deadline);
                 endpoint.check().map_err(|fault| RunError::Link { tick, fault })?;
                 let angle_rad = if tick == 0 { *start } else { read(device, tick)? };
-                let mut port = EndpointPort {
-                    link: &mut *link,
-                    sink: &mut *sink,
-                    endpoint: &mut *endpoint,
-                    watch: &mut watch,
-                    ve_energy_j: 0.0,
-                    tick,
-                    time_ns,
-                    awaiting: &mut awaiting,
-                    latencies: &mut latencies,
-                    stalls: &mut stalls,
-                    queue_full: &mut queue_full,
-                    _messages: core::marker::PhantomData,
-                };
+                let answers = EndpointAnswers { endpoint: &mut *endpoint, counts: &mut counts };
+                let mut port = HalfPort::new(&mut *link, answers, &mut *sink, &mut watch, tick, time_ns);
                 core.step(device, haptic, &mut port, tick, time_ns, angle_rad)?;
-                let queued = sink.queued().unwrap_or(0) as u64;
-                max_queue = max_queue.max(queued);
-                sink.timing(&TimingSample {
-                    tick,
-                    time_ns,
-                    lateness_ns: late,
-                    period_error_ns: last_period_error_ns,
-                    sink_queue: queued,
-                });
+                timing.record_end(&mut *sink, tick, time_ns);
             }
             self.wait_until(clock.instant(origin_ns + core.ticks_done * self.period_ns));
             core.measure_final(device)
         };
         let result = run();
-        let link_stats = endpoint.as_ref().and_then(VeEndpoint::link_stats);
-        if let Some(endpoint) = &mut endpoint {
-            endpoint.close();
-        }
-        // ends a VE thread: it sees no more messages, and cannot block on answering
-        drop(endpoint);
+        let link_stats = hang_up::<H::Up, H::Down, E>(endpoint);
         let steps = core.as_ref().map_or(0, |(core, _)| core.ticks_done);
         let outcome =
             Core::finish(core.take().map(|(core, _)| core), device, sink, result, self.ticks, self.period_ns);
-        let timing = TimingStats {
-            steps,
-            lateness: lateness.percentiles(),
-            period_error: period_error.percentiles(),
-            deadline_misses: misses,
-            ve_latency: latencies.percentiles(),
-            ve_stalls: stalls,
-            ve_queue_full: queue_full,
-            max_sink_queue: max_queue,
-            scheduling,
-            link: link_stats,
-            from_device: false,
-        };
+        let timing = timing.finish(steps, &counts, scheduling, link_stats);
         RealTimeOutcome { outcome, timing }
     }
 }

@@ -282,6 +282,14 @@ impl TelemetrySink for LastEnd {
 
 /// The haptic half's port on a device: up messages and telemetry go out as frames, the
 /// newest down message that arrived comes in.
+///
+/// Not the runners' [`HalfPort`](haptic_driver::runner::HalfPort): on this side of the wire
+/// there is no VE half to deliver messages to, nor a [`Watch`](haptic_driver::watch::Watch)
+/// over its answers and a sink for them (the host watches and records the answers as they
+/// leave its VE). The answers arrive before the step: the receive path judges them by the
+/// wire's rule (the message's own numbers too, as it crossed a wire) and accounts their
+/// work. And the step's record is a telemetry frame on the session the up messages go out
+/// on (one sequence, one transport), not a sink of its own.
 struct DevicePort<'a, D, T> {
     session: &'a mut Session,
     transport: &'a mut T,

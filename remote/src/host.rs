@@ -4,13 +4,14 @@
 use super::convert::{energy_sample, report, run_error, tick_sample};
 use super::ve_client::{handshake_keeping, link_stats};
 use super::LinkFault;
-use haptic_driver::link::Link;
 use haptic_driver::runner::RunError;
 use haptic_driver::scheme::{Message, VeHalf};
 use haptic_driver::telemetry::{RunEnd, TelemetrySink};
 use haptic_driver::watch::Watch;
 use haptic_realtime::{Durations, LinkStats};
-use haptic_wire::{Body, Down, Heartbeat, Hello, Session, Stop, StopReason, Transport, Welcome};
+use haptic_wire::{
+    Body, Down, Heartbeat, Hello, Session, Stop, StopReason, Telemetry, Transport, Up, Welcome,
+};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
@@ -43,22 +44,6 @@ pub struct DeviceHost {
     pub wait: Duration,
 }
 
-/// The down message the watch lets through.
-struct Passed<D>(Option<D>);
-
-impl<U, D> Link<U, D> for Passed<D> {
-    fn send_up(&mut self, _tick: u64, _message: U) {}
-    fn take_up(&mut self, _tick: u64) -> Option<U> {
-        None
-    }
-    fn send_down(&mut self, _tick: u64, message: D) {
-        self.0 = Some(message);
-    }
-    fn take_down(&mut self, _tick: u64) -> Option<D> {
-        self.0.take()
-    }
-}
-
 impl DeviceHost {
     /// Opens the run on the device with `hello`, answers its up messages with `ve`, records
     /// its telemetry and the VE's updates into `sink`, until the device stops. Setting `stop`
@@ -82,7 +67,6 @@ impl DeviceHost {
         T: Transport,
         S: TelemetrySink,
     {
-        let period_ns = hello.period_ns;
         let mut session = Session::new(0);
         let mut after_welcome = Vec::new();
         let welcome =
@@ -95,81 +79,195 @@ impl DeviceHost {
                 }
             };
         ve.start(welcome.position_rad);
-        let timeout = Duration::from_millis(u64::from(hello.timeout_ms));
-        let (mut heard, mut last_sent) = (Instant::now(), Instant::now());
-        let mut longest_silence = Duration::ZERO;
-        let (mut watch, mut passed) = (Watch::default(), Passed(None));
-        let (mut telemetry, mut last_tick, mut asked_to_stop, mut refused) = (0_u64, 0_u64, false, false);
-        let mut ve_energy_j = 0.0;
-        let (mut lateness, mut deadline_misses) = (Box::new(Durations::new()), 0_u64);
-        // the replies one poll produces (several up messages may arrive at once)
-        let mut replies = Vec::with_capacity(16);
+        let mut liveness = Liveness::new(Duration::from_millis(u64::from(hello.timeout_ms)));
+        let mut half = HostHalf::new(ve, sink, hello.period_ns);
         // the device's first frames may have come with its welcome: taken first
         let transport = &mut Prefixed { first: after_welcome, transport };
-        let ended = loop {
-            let mut ended = None;
-            let mut heard_now = false;
-            session.poll(transport, |body| {
-                heard_now = true;
-                match body {
-                    Body::Telemetry(t) => {
-                        telemetry += 1;
-                        lateness.record(t.lateness_ns);
-                        deadline_misses += u64::from(t.lateness_ns >= period_ns);
-                        last_tick = t.tick;
-                        watch.step(sink, &tick_sample(&t));
-                    }
-                    Body::Up(up) => {
-                        let Some(message) = V::Up::from_wire(up.message) else { return };
-                        let (down, out) = ve.step(message);
-                        watch.answer::<V::Up, V::Down, _, _>(
-                            &mut passed,
-                            sink,
-                            &mut ve_energy_j,
-                            up.tick,
-                            up.tick * period_ns,
-                            down,
-                            out,
-                        );
-                        match Link::<V::Up, V::Down>::take_down(&mut passed, up.tick) {
-                            Some(down) => replies.push(Body::Down(Down {
-                                echo_ns: up.sent_ns,
-                                message: down.to_wire(),
-                                report: report(&out),
-                            })),
-                            None => refused = true,
-                        }
-                    }
-                    Body::Stop(stop) => ended = Some(stop),
-                    _ => {}
-                }
-            });
-            for body in replies.drain(..) {
-                session.send(transport, body);
-                last_sent = Instant::now();
+        let ended = exchange(&mut half, &mut session, transport, &mut liveness, stop);
+        let link = link_stats(&session.counters, &Durations::new(), 0, liveness.longest_silence());
+        let end = half.end(ended.as_ref(), hello.timeout_ms);
+        half.sink.end(&end);
+        Ok(HostOutcome {
+            welcome,
+            stop: ended,
+            telemetry: half.telemetry,
+            lateness: half.lateness.percentiles(),
+            deadline_misses: half.deadline_misses,
+            link,
+            error: end.error,
+        })
+    }
+}
+
+/// Answers the device's up messages and records its telemetry until it stops (its stop
+/// frame), or falls silent for the timeout (`None`); asks it to stop once `stop` is set or
+/// a VE answer was refused, and keeps the link alive with heartbeats.
+fn exchange<V, S, T>(
+    half: &mut HostHalf<'_, V, S>,
+    session: &mut Session,
+    transport: &mut T,
+    liveness: &mut Liveness,
+    stop: &AtomicBool,
+) -> Option<Stop>
+where
+    V: VeHalf,
+    S: TelemetrySink,
+    T: Transport,
+{
+    // the replies one poll produces (several up messages may arrive at once)
+    let mut replies = Vec::with_capacity(16);
+    let mut asked_to_stop = false;
+    loop {
+        let (heard_now, ended) = half.take(session, transport, &mut replies);
+        for body in replies.drain(..) {
+            session.send(transport, body);
+            liveness.sent();
+        }
+        if ended.is_some() {
+            return ended;
+        }
+        if heard_now {
+            liveness.heard();
+        } else if liveness.timed_out() {
+            return None;
+        } else {
+            transport.wait(1_000_000);
+        }
+        if (half.refused || stop.load(Ordering::Relaxed)) && !asked_to_stop {
+            asked_to_stop = true;
+            session.send(transport, Body::Stop(host_stop(StopReason::Interrupted)));
+        }
+        if liveness.heartbeat_due() {
+            session.send(transport, Body::Heartbeat(Heartbeat { sent_ns: 0, echo_ns: 0 }));
+            liveness.sent();
+        }
+    }
+}
+
+/// When the device was last heard from and sent to, against the hello's timeout.
+struct Liveness {
+    timeout: Duration,
+    heard: Instant,
+    last_sent: Instant,
+    longest_silence: Duration,
+}
+
+impl Liveness {
+    fn new(timeout: Duration) -> Self {
+        Self { timeout, heard: Instant::now(), last_sent: Instant::now(), longest_silence: Duration::ZERO }
+    }
+
+    /// A frame from the device has just arrived.
+    fn heard(&mut self) {
+        self.longest_silence = self.longest_silence.max(self.heard.elapsed());
+        self.heard = Instant::now();
+    }
+
+    /// A frame has just gone to the device.
+    fn sent(&mut self) {
+        self.last_sent = Instant::now();
+    }
+
+    /// Whether the device has been silent for longer than the timeout.
+    fn timed_out(&self) -> bool {
+        self.heard.elapsed() > self.timeout
+    }
+
+    /// Whether the host has been silent long enough to send a heartbeat.
+    fn heartbeat_due(&self) -> bool {
+        self.last_sent.elapsed() > self.timeout / 4
+    }
+
+    /// The longest the device was silent, up to now.
+    fn longest_silence(&self) -> Duration {
+        self.longest_silence.max(self.heard.elapsed())
+    }
+}
+
+/// The host's half of the run: the VE answering the device's up messages, and the record of
+/// what the device streams.
+struct HostHalf<'a, V, S> {
+    ve: &'a mut V,
+    sink: &'a mut S,
+    watch: Watch,
+    period_ns: u64,
+    /// What the VE's answers did, J (the device accounts it: unused here).
+    ve_energy_j: f64,
+    /// Telemetry frames received.
+    telemetry: u64,
+    /// The step of the last one.
+    last_tick: u64,
+    lateness: Box<Durations>,
+    deadline_misses: u64,
+    /// A VE answer was refused for a non-finite number: the device is asked to stop.
+    refused: bool,
+}
+
+impl<'a, V: VeHalf, S: TelemetrySink> HostHalf<'a, V, S> {
+    fn new(ve: &'a mut V, sink: &'a mut S, period_ns: u64) -> Self {
+        Self {
+            ve,
+            sink,
+            watch: Watch::default(),
+            period_ns,
+            ve_energy_j: 0.0,
+            telemetry: 0,
+            last_tick: 0,
+            lateness: Box::new(Durations::new()),
+            deadline_misses: 0,
+            refused: false,
+        }
+    }
+
+    /// Takes what has arrived: records the telemetry, answers the up messages (the replies
+    /// into `replies`). Whether anything was heard, and the device's stop if it came.
+    fn take<T: Transport>(
+        &mut self,
+        session: &mut Session,
+        transport: &mut T,
+        replies: &mut Vec<Body>,
+    ) -> (bool, Option<Stop>) {
+        let (mut heard, mut ended) = (false, None);
+        session.poll(transport, |body| {
+            heard = true;
+            match body {
+                Body::Telemetry(t) => self.record(&t),
+                Body::Up(up) => replies.extend(self.answer(&up)),
+                Body::Stop(stop) => ended = Some(stop),
+                _ => {}
             }
-            if let Some(stop) = ended {
-                break Some(stop);
-            }
-            if heard_now {
-                longest_silence = longest_silence.max(heard.elapsed());
-                heard = Instant::now();
-            } else if heard.elapsed() > timeout {
-                break None;
-            } else {
-                transport.wait(1_000_000);
-            }
-            if (refused || stop.load(Ordering::Relaxed)) && !asked_to_stop {
-                asked_to_stop = true;
-                session.send(transport, Body::Stop(host_stop(StopReason::Interrupted)));
-            }
-            if last_sent.elapsed() > timeout / 4 {
-                session.send(transport, Body::Heartbeat(Heartbeat { sent_ns: 0, echo_ns: 0 }));
-                last_sent = Instant::now();
-            }
-        };
-        let silence = longest_silence.max(heard.elapsed());
-        let link = link_stats(&session.counters, &Durations::new(), 0, silence);
+        });
+        (heard, ended)
+    }
+
+    /// A control step the device ran.
+    fn record(&mut self, t: &Telemetry) {
+        self.telemetry += 1;
+        self.lateness.record(t.lateness_ns);
+        self.deadline_misses += u64::from(t.lateness_ns >= self.period_ns);
+        self.last_tick = t.tick;
+        self.watch.step(self.sink, &tick_sample(t));
+    }
+
+    /// The VE's answer to an up message, to send back; `None` for a message of another
+    /// scheme (ignored) or an answer refused (non-finite: [`refused`](Self::refused) is set).
+    fn answer(&mut self, up: &Up) -> Option<Body> {
+        let message = V::Up::from_wire(up.message)?;
+        let (down, out) = self.ve.step(message);
+        let time_ns = up.tick * self.period_ns;
+        let passed = self.watch.answer(self.sink, &mut self.ve_energy_j, up.tick, time_ns, down, &out);
+        if passed.is_none() {
+            self.refused = true;
+        }
+        let down = passed?;
+        Some(Body::Down(Down { echo_ns: up.sent_ns, message: down.to_wire(), report: report(&out) }))
+    }
+
+    /// How the run ended: as the device's stop says, or, without one, the link lost after the
+    /// last step heard of; a VE answer refused while the device did not fail is why it
+    /// stopped.
+    fn end(&self, ended: Option<&Stop>, timeout_ms: u32) -> RunEnd {
+        let period_ns = self.period_ns;
         let end = match ended {
             Some(s) => RunEnd {
                 ticks: s.ticks,
@@ -177,34 +275,24 @@ impl DeviceHost {
                 final_angle_rad: s.final_angle_rad,
                 energy: energy_sample(&s.energy),
                 interrupted: s.reason == StopReason::Interrupted,
-                error: run_error(s.reason, hello.timeout_ms),
+                error: run_error(s.reason, timeout_ms),
             },
             None => RunEnd {
-                ticks: last_tick + 1,
-                time_ns: (last_tick + 1) * period_ns,
+                ticks: self.last_tick + 1,
+                time_ns: (self.last_tick + 1) * period_ns,
                 error: Some(RunError::Link {
-                    tick: last_tick,
-                    fault: LinkFault::Timeout { timeout_ms: hello.timeout_ms },
+                    tick: self.last_tick,
+                    fault: LinkFault::Timeout { timeout_ms },
                 }),
                 ..RunEnd::default()
             },
         };
         // the VE refused a non-finite answer and asked the device to stop: say why
-        let end = if refused && end.error.is_none() {
+        if self.refused && end.error.is_none() {
             RunEnd { error: Some(RunError::NonFiniteVe { tick: end.ticks }), ..end }
         } else {
             end
-        };
-        sink.end(&end);
-        Ok(HostOutcome {
-            welcome,
-            stop: ended,
-            telemetry,
-            lateness: lateness.percentiles(),
-            deadline_misses,
-            link,
-            error: end.error,
-        })
+        }
     }
 }
 

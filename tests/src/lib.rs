@@ -29,7 +29,7 @@ pub fn run(scenario: &Scenario) -> Experiment {
 /// # Panics
 /// If the scenario is invalid or the run faults: fixtures are meant to be valid.
 #[must_use]
-pub fn summarize(scenario: &Scenario) -> haptic_analysis::summary::RunSummary {
+pub fn summarize(scenario: &Scenario) -> haptic_cli::run_report::RunReport {
     let resolved = scenario.resolve().expect("valid scenario");
     let stop = std::sync::atomic::AtomicBool::new(false);
     haptic_cli::simulate::run_summarized(&resolved, haptic_driver::telemetry::NullSink, &stop)

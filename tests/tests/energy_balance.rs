@@ -16,14 +16,14 @@ fn device_energy_is_force_held_times_displacement() {
     }
     let last = ticks.last().unwrap();
     device += -last.torque_nm * (e.outcome.final_angle_rad - last.angle_rad);
-    assert!((device - e.summary.device_energy_final_j).abs() < 1e-15);
+    assert!((device - e.summary.summary.energy.device_energy_final_j).abs() < 1e-15);
 }
 
 #[test]
 fn wave_energies_match_the_power_identity_on_both_sides() {
     for rule in [DownsampleRule::Mean, DownsampleRule::First] {
         let e = run(&paper_with(SchemeKind::Wave, |s| s.downsample = rule));
-        let (t, t_ve) = (e.summary.period_s, e.summary.ve_period_s);
+        let (t, t_ve) = (e.summary.summary.rates.period_s, e.summary.summary.rates.ve_period_s);
         // haptic side: Σ T·(u_l² − v_l²)/2 is the sampled power Σ f·ẋ·T
         let haptic: f64 = e.recording.ticks.iter().map(|k| t * wave_power(k.wave.unwrap())).sum();
         assert!(
@@ -33,18 +33,22 @@ fn wave_energies_match_the_power_identity_on_both_sides() {
         );
         // VE side: Σ T_ve·(u_r² − v_r²)/2 is the VE energy Σ ẋ_ve·f_ve·T_ve
         let ve: f64 = e.recording.ve.iter().map(|s| t_ve * wave_power(s.ve.wave.unwrap())).sum();
-        assert!((ve - e.summary.ve_energy_final_j).abs() < 1e-9, "{ve} vs {}", e.summary.ve_energy_final_j);
+        assert!(
+            (ve - e.summary.summary.energy.ve_energy_final_j).abs() < 1e-9,
+            "{ve} vs {}",
+            e.summary.summary.energy.ve_energy_final_j
+        );
         // and the ledger's parts are those sums: transform = haptic − VE, hold = device −
         // haptic, with the device energy recomputed from the steps (not the ledger's own
         // difference of its own totals, which would close by construction)
         let s = &e.summary;
-        assert!((s.transform_energy_final_j - (haptic - ve)).abs() < 1e-9, "{s:#?}");
+        assert!((s.summary.energy.transform_energy_final_j - (haptic - ve)).abs() < 1e-9, "{s:#?}");
         let ticks = &e.recording.ticks;
         let mut device: f64 =
             ticks.windows(2).map(|p| -p[0].torque_nm * (p[1].angle_rad - p[0].angle_rad)).sum();
         device +=
             -ticks.last().unwrap().torque_nm * (e.outcome.final_angle_rad - ticks.last().unwrap().angle_rad);
-        assert!((s.hold_energy_final_j - (device - haptic)).abs() < 1e-9, "{s:#?}");
+        assert!((s.summary.energy.hold_energy_final_j - (device - haptic)).abs() < 1e-9, "{s:#?}");
     }
 }
 

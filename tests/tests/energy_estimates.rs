@@ -32,8 +32,9 @@ fn over_600_s_the_estimate_follows_the_true_energy_and_the_measured_sum_does_not
             s.n = (0.05 / case.period_s).round() as u32;
             s.device.counts_per_rev = case.counts_per_rev;
         }));
-        let truth = s.device_energy_true_final_j.unwrap();
-        let (estimate, measured) = (s.device_energy_estimate_final_j, s.device_energy_final_j);
+        let truth = s.summary.energy.device_energy_true_final_j.unwrap();
+        let (estimate, measured) =
+            (s.summary.energy.device_energy_estimate_final_j, s.summary.energy.device_energy_final_j);
         println!("{}: true {truth:.4} J, estimate {estimate:.4} J, measured {measured:.4} J", case.name);
         assert!((estimate - truth).abs() < 0.25, "{}: {s:#?}", case.name);
         if (measured - truth).abs() > 1.0 {
@@ -41,8 +42,8 @@ fn over_600_s_the_estimate_follows_the_true_energy_and_the_measured_sum_does_not
             assert!((estimate - truth).abs() < 0.1 * (measured - truth).abs(), "{}: {s:#?}", case.name);
         }
         // a run that stayed passive in truth stays passive on the estimate
-        if s.device_energy_true_min_j.unwrap() >= 0.0 {
-            assert!(s.device_energy_estimate_min_j >= -1e-9, "{}: {s:#?}", case.name);
+        if s.summary.energy.device_energy_true_min_j.unwrap() >= 0.0 {
+            assert!(s.summary.energy.device_energy_estimate_min_j >= -1e-9, "{}: {s:#?}", case.name);
         }
     }
 }
@@ -51,11 +52,11 @@ fn over_600_s_the_estimate_follows_the_true_energy_and_the_measured_sum_does_not
 fn the_paper_run_stays_stable_and_passive_at_63_and_600_s() {
     for duration_s in [63.0, 600.0] {
         let s = summarize(&paper_with(SchemeKind::Wave, |s| s.duration_s = duration_s));
-        assert_eq!(s.basis, "true");
-        assert!(s.stable, "{duration_s} s: {s:#?}");
-        assert!(s.device_energy_true_min_j.unwrap() >= -1e-12, "{duration_s} s: {s:#?}");
+        assert_eq!(s.summary.contact.basis.name(), "true");
+        assert!(s.summary.judgement.stable, "{duration_s} s: {s:#?}");
+        assert!(s.summary.energy.device_energy_true_min_j.unwrap() >= -1e-12, "{duration_s} s: {s:#?}");
         // what misled the verdict before: the measured sum alone reads active by 63 s
-        assert!(s.device_energy_min_j < -0.1, "{duration_s} s: {s:#?}");
+        assert!(s.summary.energy.device_energy_min_j < -0.1, "{duration_s} s: {s:#?}");
     }
 }
 
@@ -66,11 +67,13 @@ fn the_paper_run_stays_stable_and_passive_at_63_and_600_s() {
 fn the_paper_run_loses_a_fraction_of_a_milliwatt_in_steady_contact() {
     let short = summarize(&paper_with(SchemeKind::Wave, |_| {}));
     let long = summarize(&paper_with(SchemeKind::Wave, |s| s.duration_s = 600.0));
-    let (at_5, at_600) =
-        (short.device_energy_true_final_j.unwrap(), long.device_energy_true_final_j.unwrap());
+    let (at_5, at_600) = (
+        short.summary.energy.device_energy_true_final_j.unwrap(),
+        long.summary.energy.device_energy_true_final_j.unwrap(),
+    );
     let power_w = (at_600 - at_5) / 595.0;
     assert!((-3e-4..-5e-5).contains(&power_w), "{power_w} W: {at_5} J at 5 s, {at_600} J at 600 s");
-    assert!((long.steady_device_power_w - power_w).abs() < 1e-4, "{long:#?}");
+    assert!((long.summary.energy.steady_device_power_w - power_w).abs() < 1e-4, "{long:#?}");
 }
 
 /// The conventional scheme with the B = 2 damper chatters in contact and, in truth, hands
@@ -84,8 +87,8 @@ fn the_damped_conventional_scheme_turns_active_at_length_in_truth() {
         }))
     };
     let (minute, ten) = (at(60.0), at(600.0));
-    assert!(minute.stable, "{minute:#?}");
-    assert_eq!(ten.verdict, "active", "{ten:#?}");
-    assert!(ten.device_energy_true_min_j.unwrap() < -1.0, "{ten:#?}");
-    assert!(ten.steady_device_power_w < 0.0, "{ten:#?}");
+    assert!(minute.summary.judgement.stable, "{minute:#?}");
+    assert_eq!(ten.summary.judgement.verdict.name(), "active", "{ten:#?}");
+    assert!(ten.summary.energy.device_energy_true_min_j.unwrap() < -1.0, "{ten:#?}");
+    assert!(ten.summary.energy.steady_device_power_w < 0.0, "{ten:#?}");
 }

@@ -17,7 +17,7 @@ use std::sync::atomic::AtomicBool;
 #[test]
 fn a_100_ms_delay_leaves_the_wave_scheme_stable_and_passive() {
     let e = run(&paper_with(SchemeKind::Wave, |s| s.link.delay_ms = 100.0));
-    assert!(e.summary.stable, "{:#?}", e.summary);
+    assert!(e.summary.summary.judgement.stable, "{:#?}", e.summary);
     assert!(e.recording.ticks.iter().all(|t| t.energy.device_j >= -1e-12));
 }
 
@@ -27,8 +27,8 @@ fn the_same_delay_defeats_the_conventional_scheme_and_its_damper() {
         s.damping_nms_per_rad = 2.0; // enough without delay (paper_experiment.rs)
         s.link.delay_ms = 100.0;
     }));
-    assert!(!e.summary.stable, "{:#?}", e.summary);
-    assert!(e.summary.device_energy_min_j < -0.1, "it hands out energy: {:#?}", e.summary);
+    assert!(!e.summary.summary.judgement.stable, "{:#?}", e.summary);
+    assert!(e.summary.summary.energy.device_energy_min_j < -0.1, "it hands out energy: {:#?}", e.summary);
 }
 
 /// With 20 % of the messages lost each way (a lost `u_r` rebuilt by the VE from the running
@@ -39,12 +39,12 @@ fn the_same_delay_defeats_the_conventional_scheme_and_its_damper() {
 fn with_20_percent_loss_the_wave_scheme_stays_stable() {
     let e = run(&paper_with(SchemeKind::Wave, |s| s.link.loss = 0.2));
     let s = &e.summary;
-    assert!(s.lost_up + s.lost_down > 20, "{s:#?}");
-    assert!(s.stable, "{s:#?}");
+    assert!(s.io.lost_up + s.io.lost_down > 20, "{s:#?}");
+    assert!(s.summary.judgement.stable, "{s:#?}");
     assert!(e.recording.ticks.iter().all(|t| t.energy.device_j >= -1e-12), "passive");
     let largest_v2 = e.recording.ticks.iter().filter_map(|t| t.wave).map(|w| w.v * w.v).fold(0.0, f64::max);
-    let n = f64::from(e.summary.n);
-    let credit_j = 0.5 * s.period_s * f64::from(WaveHold::CREDIT_PERIODS) * n * largest_v2;
+    let n = f64::from(e.summary.summary.rates.n);
+    let credit_j = 0.5 * s.summary.rates.period_s * f64::from(WaveHold::CREDIT_PERIODS) * n * largest_v2;
     let lowest = e.recording.ticks.iter().map(|t| t.energy.transform_j).fold(f64::INFINITY, f64::min);
     assert!(lowest >= -credit_j - 1e-12, "E_transform {lowest} J below the credit {credit_j} J");
 }
@@ -67,14 +67,19 @@ fn over_many_loss_patterns_the_wave_scheme_is_passive_and_mostly_stable() {
         .collect();
     for e in &runs {
         let s = &e.summary;
-        assert!(s.device_energy_true_min_j.unwrap() >= -1e-12, "{s:#?}");
-        assert!(s.max_penetration_rad < 0.5, "{s:#?}");
-        assert!(["stable", "through-wall", "oscillating", "growing"].contains(&s.verdict), "{s:#?}");
+        assert!(s.summary.energy.device_energy_true_min_j.unwrap() >= -1e-12, "{s:#?}");
+        assert!(s.summary.contact.max_penetration_rad < 0.5, "{s:#?}");
+        assert!(
+            ["stable", "through-wall", "oscillating", "growing"]
+                .contains(&s.summary.judgement.verdict.name()),
+            "{s:#?}"
+        );
     }
-    let count = |verdict: &str| runs.iter().filter(|e| e.summary.verdict == verdict).count();
+    let count =
+        |verdict: &str| runs.iter().filter(|e| e.summary.summary.judgement.verdict.name() == verdict).count();
     assert!(count("stable") >= 10, "{} of 20 stable", count("stable"));
     assert!(count("through-wall") <= 8, "{} of 20 through the wall", count("through-wall"));
-    let mut finals: Vec<f64> = runs.iter().map(|e| e.summary.final_penetration_rad).collect();
+    let mut finals: Vec<f64> = runs.iter().map(|e| e.summary.summary.contact.final_penetration_rad).collect();
     finals.sort_by(f64::total_cmp);
     assert!(finals[10] < 0.05, "median final penetration {} rad", finals[10]);
 }
@@ -93,8 +98,8 @@ fn loss_is_seeded() {
     };
     assert_eq!(with_seed(5), with_seed(5));
     assert_ne!(
-        (with_seed(5).lost_up, with_seed(5).lost_down),
-        (with_seed(6).lost_up, with_seed(6).lost_down)
+        (with_seed(5).io.lost_up, with_seed(5).io.lost_down),
+        (with_seed(6).io.lost_up, with_seed(6).io.lost_down)
     );
 }
 

@@ -13,8 +13,8 @@ fn the_wave_scheme_renders_the_wall_stably_and_passively() {
     for rule in [DownsampleRule::Mean, DownsampleRule::First] {
         let e = run(&paper_with(SchemeKind::Wave, |s| s.downsample = rule));
         let s = &e.summary;
-        assert!(s.stable, "{rule:?}: {s:#?}");
-        assert!(s.device_energy_min_j >= -ENERGY_ROUNDING_J, "{rule:?}: {s:#?}");
+        assert!(s.summary.judgement.stable, "{rule:?}: {s:#?}");
+        assert!(s.summary.energy.device_energy_min_j >= -ENERGY_ROUNDING_J, "{rule:?}: {s:#?}");
         for tick in &e.recording.ticks {
             assert!(tick.energy.device_j >= -ENERGY_ROUNDING_J, "{rule:?}: E_dev < 0 at {tick:?}");
         }
@@ -32,7 +32,7 @@ fn the_wave_scheme_renders_the_wall_stably_and_passively() {
             .iter()
             .filter(|t| t.saturated)
             .all(|t| (t.torque_nm.abs() - limit).abs() < 1e-12));
-        assert_eq!(s.saturated_steps, clamped, "{rule:?}");
+        assert_eq!(s.summary.force.saturated_steps, clamped, "{rule:?}");
     }
 }
 
@@ -40,34 +40,40 @@ fn the_wave_scheme_renders_the_wall_stably_and_passively() {
 fn the_conventional_scheme_without_damping_is_unstable() {
     let e = run(&paper_with(SchemeKind::Conventional, |s| s.damping_nms_per_rad = 0.0));
     let s = &e.summary;
-    assert!(!s.stable, "{s:#?}");
+    assert!(!s.summary.judgement.stable, "{s:#?}");
     // and it is active: the device hands the operator energy it never received
-    assert!(s.device_energy_min_j < -0.1, "{s:#?}");
+    assert!(s.summary.energy.device_energy_min_j < -0.1, "{s:#?}");
 }
 
 #[test]
 fn the_conventional_scheme_with_enough_damping_is_stable() {
     // B = 2 N·m·s/rad: below about 1.5 the contact chatters (see README's table).
     let e = run(&paper_with(SchemeKind::Conventional, |s| s.damping_nms_per_rad = 2.0));
-    assert!(e.summary.stable, "{:#?}", e.summary);
+    assert!(e.summary.summary.judgement.stable, "{:#?}", e.summary);
 }
 
 #[test]
 fn the_single_rate_reference_is_stable() {
     let e = run(&paper_with(SchemeKind::SingleRate, |_| {}));
     let s = &e.summary;
-    assert!(s.stable, "{s:#?}");
-    assert_eq!(s.n, 1);
+    assert!(s.summary.judgement.stable, "{s:#?}");
+    assert_eq!(s.summary.rates.n, 1);
     // it settles where the wall's spring balances the 0.5 N·m push: 5 mrad
-    assert!((s.final_penetration_rad - 0.005).abs() < 1e-3, "{s:#?}");
+    assert!((s.summary.contact.final_penetration_rad - 0.005).abs() < 1e-3, "{s:#?}");
 }
 
 #[test]
 fn the_mean_downsampler_drifts_and_chatters_less_than_the_papers() {
     let mean = run(&paper_with(SchemeKind::Wave, |s| s.downsample = DownsampleRule::Mean)).summary;
     let first = run(&paper_with(SchemeKind::Wave, |s| s.downsample = DownsampleRule::First)).summary;
-    assert!(mean.residual_oscillation_rad < first.residual_oscillation_rad, "{mean:#?}\n{first:#?}");
-    assert!(mean.position_drift_rad.abs() < first.position_drift_rad.abs(), "{mean:#?}\n{first:#?}");
+    assert!(
+        mean.summary.motion.residual_oscillation_rad < first.summary.motion.residual_oscillation_rad,
+        "{mean:#?}\n{first:#?}"
+    );
+    assert!(
+        mean.summary.drift.position_drift_rad.abs() < first.summary.drift.position_drift_rad.abs(),
+        "{mean:#?}\n{first:#?}"
+    );
 }
 
 #[test]
@@ -79,7 +85,7 @@ fn the_sample_and_hold_limit_on_b_t_over_j_shows() {
         s.device.inertia_kgm2 = 0.25e-3;
         s.hand.inertia_kgm2 = 0.25e-3;
     }));
-    assert!(!light.summary.stable, "{:#?}", light.summary);
+    assert!(!light.summary.summary.judgement.stable, "{:#?}", light.summary);
 }
 
 /// The README's tables at 60 s, row by row: the verdict, and the lowest true device energy
@@ -115,8 +121,8 @@ fn the_readme_verdicts_hold_at_60_s() {
     for (name, mut scenario, verdict, energy) in rows {
         scenario.duration_s = 60.0;
         let s = summarize(&scenario);
-        assert_eq!(s.verdict, verdict, "{name}: {s:#?}");
-        let lowest = s.device_energy_true_min_j.unwrap();
+        assert_eq!(s.summary.judgement.verdict.name(), verdict, "{name}: {s:#?}");
+        let lowest = s.summary.energy.device_energy_true_min_j.unwrap();
         assert!(energy.contains(&lowest), "{name}: {lowest} J not in {energy:?}");
     }
 }

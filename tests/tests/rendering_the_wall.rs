@@ -3,8 +3,8 @@
 //! energy tank) against the targets, at 5 s and 60 s, at n = 50 and 100, K = 100 and 1 000,
 //! with 100 ms of delay and with 20 % loss; and what each of its two parts does.
 
-use haptic_analysis::summary::RunSummary;
 use haptic_cli::render::{DriftChoice, VelocityChoice};
+use haptic_cli::run_report::RunReport;
 use haptic_cli::scenario::Scenario;
 use haptic_driver::drift::DriftCompensation;
 use haptic_tests::summarize;
@@ -20,23 +20,32 @@ fn best(edit: impl FnOnce(&mut Scenario)) -> Scenario {
 /// What keeps a run from the targets, if anything: it must be stable, feel at least
 /// `min_felt`, not buzz (ripple SD <= 0.01 N·m), not drift (< 1 mrad), and the device must
 /// never be active (in truth, and by the hardware estimate within 1 mJ).
-fn shortfall(s: &RunSummary, min_felt: f64) -> Option<String> {
-    let felt = s.felt_stiffness_nm_per_rad.unwrap_or(0.0);
-    let true_min = s.device_energy_true_min_j.unwrap_or(f64::NAN);
+fn shortfall(s: &RunReport, min_felt: f64) -> Option<String> {
+    let felt = s.summary.contact.felt_stiffness_nm_per_rad.unwrap_or(0.0);
+    let true_min = s.summary.energy.device_energy_true_min_j.unwrap_or(f64::NAN);
     [
-        (s.verdict != "stable", format!("verdict {}", s.verdict)),
+        (s.summary.judgement.verdict.name() != "stable", format!("verdict {}", s.summary.judgement.verdict)),
         (felt < min_felt, format!("felt {felt} < {min_felt}")),
-        (s.torque_ripple_sd_nm > 0.01, format!("ripple SD {}", s.torque_ripple_sd_nm)),
-        (s.position_drift_rad.abs() >= 1e-3, format!("drift {}", s.position_drift_rad)),
+        (
+            s.summary.force.torque_ripple_sd_nm > 0.01,
+            format!("ripple SD {}", s.summary.force.torque_ripple_sd_nm),
+        ),
+        (
+            s.summary.drift.position_drift_rad.abs() >= 1e-3,
+            format!("drift {}", s.summary.drift.position_drift_rad),
+        ),
         (true_min.is_nan() || true_min < -1e-9, format!("the device gave out {true_min} J")),
-        (s.device_energy_estimate_min_j < -1e-3, format!("estimate {}", s.device_energy_estimate_min_j)),
+        (
+            s.summary.energy.device_energy_estimate_min_j < -1e-3,
+            format!("estimate {}", s.summary.energy.device_energy_estimate_min_j),
+        ),
     ]
     .into_iter()
     .filter_map(|(failed, what)| failed.then_some(what))
     .reduce(|a, b| format!("{a}; {b}"))
 }
 
-fn meets_the_targets(name: &str, s: &RunSummary, min_felt: f64) {
+fn meets_the_targets(name: &str, s: &RunReport, min_felt: f64) {
     if let Some(what) = shortfall(s, min_felt) {
         panic!("{name}: {what}");
     }
@@ -91,8 +100,8 @@ fn with_20_percent_loss_the_compensation_meets_the_targets_on_most_seeds() {
                     s.seed = seed;
                     s.drift_compensation = DriftChoice(drift);
                 }));
-                assert!(s.lost_up > 10 && s.lost_down > 10, "{s:#?}");
-                assert!(s.device_energy_true_min_j.unwrap() >= -1e-9, "seed {seed}: {s:#?}");
+                assert!(s.io.lost_up > 10 && s.io.lost_down > 10, "{s:#?}");
+                assert!(s.summary.energy.device_energy_true_min_j.unwrap() >= -1e-9, "seed {seed}: {s:#?}");
                 shortfall(&s, 90.0).is_none()
             })
             .count()
@@ -109,16 +118,16 @@ fn with_20_percent_loss_the_compensation_meets_the_targets_on_most_seeds() {
 #[test]
 fn each_half_of_the_best_configuration_does_its_own_job() {
     let uncompensated = summarize(&best(|s| s.drift_compensation = DriftChoice(DriftCompensation::Off)));
-    assert!(uncompensated.torque_ripple_sd_nm < 1e-3, "{uncompensated:#?}");
-    assert!(uncompensated.felt_stiffness_nm_per_rad.unwrap() < 50.0, "{uncompensated:#?}");
-    assert!(uncompensated.position_drift_rad < -5e-3, "{uncompensated:#?}");
+    assert!(uncompensated.summary.force.torque_ripple_sd_nm < 1e-3, "{uncompensated:#?}");
+    assert!(uncompensated.summary.contact.felt_stiffness_nm_per_rad.unwrap() < 50.0, "{uncompensated:#?}");
+    assert!(uncompensated.summary.drift.position_drift_rad < -5e-3, "{uncompensated:#?}");
 
     let unfiltered = summarize(&best(|s| {
         s.velocity = VelocityChoice::Backward;
         s.wall.stiffness_nm_per_rad = 1000.0;
     }));
-    assert!(unfiltered.felt_stiffness_nm_per_rad.unwrap() > 500.0, "{unfiltered:#?}");
-    assert!(unfiltered.torque_ripple_sd_nm > 0.03, "{unfiltered:#?}");
+    assert!(unfiltered.summary.contact.felt_stiffness_nm_per_rad.unwrap() > 500.0, "{unfiltered:#?}");
+    assert!(unfiltered.summary.force.torque_ripple_sd_nm > 0.03, "{unfiltered:#?}");
 }
 
 /// The estimate's lag in the `b·ẋ` term: at b = 3 the adaptive window (32 periods) cannot
@@ -132,11 +141,22 @@ fn a_lagging_estimate_at_a_large_b_oscillates_and_generates_energy_the_wave_iden
         summarize(&Scenario { b: 3.0, velocity: velocity.parse().unwrap(), ..Scenario::default() })
     };
     let (backward, lowpass, foaw) = (at("backward"), at("lowpass:20"), at("foaw:32"));
-    assert_eq!(foaw.verdict, "saturated", "{foaw:#?}");
-    assert!(backward.stable && lowpass.stable, "{backward:#?} {lowpass:#?}");
-    assert!(lowpass.torque_ripple_sd_nm < 1e-3 && backward.torque_ripple_sd_nm > 0.1);
-    assert!(foaw.hold_energy_final_j < 2.0 * backward.hold_energy_final_j, "{foaw:#?} {backward:#?}");
-    assert!(lowpass.hold_energy_final_j > 0.5 * backward.hold_energy_final_j, "{lowpass:#?}");
+    assert_eq!(foaw.summary.judgement.verdict.name(), "saturated", "{foaw:#?}");
+    assert!(
+        backward.summary.judgement.stable && lowpass.summary.judgement.stable,
+        "{backward:#?} {lowpass:#?}"
+    );
+    assert!(
+        lowpass.summary.force.torque_ripple_sd_nm < 1e-3 && backward.summary.force.torque_ripple_sd_nm > 0.1
+    );
+    assert!(
+        foaw.summary.energy.hold_energy_final_j < 2.0 * backward.summary.energy.hold_energy_final_j,
+        "{foaw:#?} {backward:#?}"
+    );
+    assert!(
+        lowpass.summary.energy.hold_energy_final_j > 0.5 * backward.summary.energy.hold_energy_final_j,
+        "{lowpass:#?}"
+    );
 }
 
 /// Away from the defaults, one change at a time (5 s): the best configuration still meets the

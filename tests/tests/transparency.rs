@@ -9,8 +9,8 @@ fn drag(scheme: SchemeKind, damping: f64) -> f64 {
         s.scenario = Preset::FreeSpace;
         s.damping_nms_per_rad = damping;
     }));
-    assert!(e.summary.stable, "{scheme:?}: {:#?}", e.summary);
-    e.summary.free_space_drag_nm.expect("free-space runs report drag")
+    assert!(e.summary.summary.judgement.stable, "{scheme:?}: {:#?}", e.summary);
+    e.summary.summary.force.free_space_drag_nm.expect("free-space runs report drag")
 }
 
 #[test]

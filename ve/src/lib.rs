@@ -50,7 +50,7 @@ pub use library::{Library, Never};
 pub use spring::Spring;
 pub use wall::VirtualWall;
 
-use haptic_hal::range::OutOfRange;
+use haptic_hal::range::{OutOfRange, UnknownName};
 
 /// Where a VE update evaluates the environment's spring: at the end of the VE step
 /// (implicit, backward Euler) or at its start (explicit, forward Euler).
@@ -72,7 +72,11 @@ pub enum Integration {
 }
 
 impl Integration {
-    /// The name used on the command line and in summaries.
+    /// Both integrations, in the order the command line lists them.
+    pub const ALL: [Self; 2] = [Self::Implicit, Self::Explicit];
+
+    /// The name used on the command line, in configuration files and in summaries (its
+    /// [`Display`](core::fmt::Display), what its [`FromStr`](core::str::FromStr) takes).
     #[must_use]
     pub fn name(self) -> &'static str {
         match self {
@@ -88,6 +92,20 @@ impl Integration {
             Self::Implicit => period_s,
             Self::Explicit => 0.0,
         }
+    }
+}
+
+impl core::fmt::Display for Integration {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.pad(self.name())
+    }
+}
+
+/// The integration of an [`Integration::name`]: `implicit` or `explicit`.
+impl core::str::FromStr for Integration {
+    type Err = UnknownName<Self>;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        Self::ALL.into_iter().find(|integration| integration.name() == s).ok_or(UnknownName::new(&Self::ALL))
     }
 }
 
@@ -298,4 +316,24 @@ pub enum Tuning {
     Applied,
     /// Not yet: it would add energy now (a stiffer wall in contact); try at a later update.
     Deferred,
+}
+
+#[cfg(test)]
+mod tests {
+    extern crate std;
+    use super::*;
+    use std::string::ToString;
+
+    #[test]
+    fn an_integration_parses_from_its_name_and_displays_it() {
+        for integration in Integration::ALL {
+            assert_eq!(integration.to_string(), integration.name());
+            assert_eq!(integration.name().parse::<Integration>(), Ok(integration));
+        }
+        assert_eq!(Integration::ALL.map(Integration::name), ["implicit", "explicit"]);
+        for wrong in ["", "x", "Implicit", "backward"] {
+            let error = wrong.parse::<Integration>().unwrap_err();
+            assert_eq!(error.to_string(), "expected one of: implicit, explicit", "{wrong:?}");
+        }
+    }
 }

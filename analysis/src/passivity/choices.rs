@@ -1,7 +1,10 @@
 //! The two choices every scattering analysis takes, shared by the paper's model (the
 //! `scattering` module) and the maps as implemented (the `implemented` module): which
 //! variables the rate transitions act on, and which path computes `λ_max(S*S)`. Public
-//! through `scattering`, which re-exports them.
+//! through `scattering`, which re-exports them. The variables without their parameters,
+//! [`Block`], are also the block an energy audit runs (`energy_audit` re-exports it).
+
+use haptic_hal::range::UnknownName;
 
 /// Which variables the rate transitions act on.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -15,6 +18,56 @@ pub enum Variables {
     },
 }
 
+impl Variables {
+    /// The variables without their parameters.
+    #[must_use]
+    pub fn block(self) -> Block {
+        match self {
+            Self::Power => Block::Power,
+            Self::Wave { .. } => Block::Wave,
+        }
+    }
+}
+
+/// Which variables the rate transitions act on, without their parameters: the block an
+/// energy audit runs, and what names a scattering analysis ([`Variables::block`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Block {
+    /// Wave variables: downsample `u`, hold `v`.
+    Wave,
+    /// Power variables: downsample the velocity, hold the force.
+    Power,
+}
+
+impl Block {
+    /// Both blocks, in the order the command line lists them.
+    pub const ALL: [Self; 2] = [Self::Power, Self::Wave];
+
+    /// The name used on the command line and in reports: `power` or `wave` (its
+    /// [`Display`](core::fmt::Display), what its [`FromStr`](core::str::FromStr) takes).
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Power => "power",
+            Self::Wave => "wave",
+        }
+    }
+}
+
+impl core::fmt::Display for Block {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.pad(self.name())
+    }
+}
+
+/// The block of a [`Block::name`]: `power` or `wave`.
+impl core::str::FromStr for Block {
+    type Err = UnknownName<Self>;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        Self::ALL.into_iter().find(|block| block.name() == s).ok_or(UnknownName::new(&Self::ALL))
+    }
+}
+
 /// How `λ_max(S*S)` is computed.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Path {
@@ -22,4 +75,28 @@ pub enum Path {
     Block,
     /// The dense (2n)×(2n) matrices: O(n³) per frequency, for cross-checking.
     Dense,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_block_parses_from_its_name_and_displays_it() {
+        for block in Block::ALL {
+            assert_eq!(block.to_string(), block.name());
+            assert_eq!(block.name().parse::<Block>(), Ok(block));
+        }
+        assert_eq!(Block::ALL.map(Block::name), ["power", "wave"]);
+        for wrong in ["", "powerr", "Wave", "conventional"] {
+            let error = wrong.parse::<Block>().unwrap_err();
+            assert_eq!(error.to_string(), "expected one of: power, wave", "{wrong:?}");
+        }
+    }
+
+    #[test]
+    fn variables_name_their_block() {
+        assert_eq!(Variables::Power.block(), Block::Power);
+        assert_eq!(Variables::Wave { b: 1.5 }.block(), Block::Wave);
+    }
 }

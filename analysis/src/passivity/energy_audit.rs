@@ -20,14 +20,7 @@
 use haptic_driver::rate::{DownsampleRule, Downsampler, Hold, RateRatio};
 use rand::{Rng, SeedableRng};
 
-/// Which block to audit.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Block {
-    /// Downsample `u`, hold `v`.
-    Wave,
-    /// Downsample the velocity, hold the force.
-    Power,
-}
+pub use super::choices::Block;
 
 /// The lowest absorbed energy over a run of the block, in units of `T`.
 ///

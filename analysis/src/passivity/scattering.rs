@@ -49,7 +49,7 @@
 //! rule; the paper's diagonal `P` is the model under which the first-sample rule looks
 //! passive.
 
-pub use super::choices::{Path, Variables};
+pub use super::choices::{Block, Path, Variables};
 
 use nalgebra::{Complex, DMatrix};
 

@@ -1,7 +1,7 @@
 //! `haptic analyze scattering` and `haptic analyze energy`.
 
 use super::Failure;
-use crate::args::{EnergyArgs, ModelArg, ScatteringArgs, VariablesArg};
+use crate::args::{EnergyArgs, ModelArg, ScatteringArgs};
 use crate::figures::{line_chart, render, Figure, Line, Scale, PALETTE};
 use crate::limits;
 use haptic_analysis::passivity::energy_audit::{audit, Block};
@@ -10,8 +10,10 @@ use haptic_driver::rate::{DownsampleRule, RateRatio};
 use haptic_driver::wave::WaveImpedance;
 use plotters::coord::Shift;
 use plotters::prelude::*;
+use serde::Serialize;
 use serde_json::json;
 use std::fmt::Write as _;
+use std::path::Path;
 
 /// `sup λ_max ≤ 1 + TOLERANCE` counts as passive.
 const TOLERANCE: f64 = 1e-9;
@@ -20,14 +22,49 @@ const DENSE_MAX_N: u32 = 64;
 /// The dense cross-check (O(n³) per frequency) runs on at most this many of the frequencies.
 const DENSE_POINTS: usize = 200;
 
-fn supremum_json(s: &Supremum) -> serde_json::Value {
-    json!({
-        "sup_lambda_max": s.value,
-        "at_omega_rad_s": s.value.map(|_| s.omega),
-        "unbounded": s.value.is_none(),
-        "pole_count": s.pole_count,
-        "lowest_poles_rad_s": s.poles,
-    })
+/// `analyze scattering --json`: the analysis and its verdict.
+#[derive(Serialize)]
+struct ScatteringReport {
+    scheme: &'static str,
+    model: &'static str,
+    downsample: Option<&'static str>,
+    n: u32,
+    period_s: f64,
+    ve_period_s: f64,
+    b: Option<f64>,
+    points: usize,
+    omega_max_rad_s: f64,
+    tolerance: f64,
+    block: SupremumReport,
+    dense: Option<SupremumReport>,
+    max_disagreement: Option<f64>,
+    passive: bool,
+}
+
+/// A sweep's supremum, in a [`ScatteringReport`].
+#[derive(Serialize)]
+struct SupremumReport {
+    sup_lambda_max: Option<f64>,
+    at_omega_rad_s: Option<f64>,
+    unbounded: bool,
+    pole_count: u64,
+    lowest_poles_rad_s: Vec<f64>,
+    /// The frequencies the sweep evaluated (the dense cross-check's only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    points: Option<usize>,
+}
+
+impl SupremumReport {
+    fn new(s: &Supremum, points: Option<usize>) -> Self {
+        Self {
+            sup_lambda_max: s.value,
+            at_omega_rad_s: s.value.map(|_| s.omega),
+            unbounded: s.value.is_none(),
+            pole_count: s.pole_count,
+            lowest_poles_rad_s: s.poles.clone(),
+            points,
+        }
+    }
 }
 
 /// Fig. 2: λ_max against ω for several VE periods.
@@ -47,14 +84,32 @@ impl Figure for Fig2 {
 /// # Errors
 /// [`Failure::BadInput`] for an invalid parameter or output path.
 pub fn scattering(args: &ScatteringArgs) -> Result<(), Failure> {
+    let (setup, omega_max) = scattering_setup(args)?;
+    let found = Findings::sweep(setup, args, omega_max);
+    if let Some(path) = &args.report.csv {
+        write_csv(path, &found)?;
+    }
+    let model_name = model_name(setup.model);
+    if let Some(path) = &args.report.plot {
+        plot(path, args, setup, omega_max, model_name)?;
+    }
+    if args.report.json {
+        let report = json_report(args, setup, omega_max, &found);
+        println!("{}", serde_json::to_string_pretty(&report).map_err(|e| Failure::Failed(e.to_string()))?);
+    } else {
+        print_summary(args, setup, omega_max, model_name, &found);
+    }
+    Ok(())
+}
+
+/// What the analysis evaluates, and up to which frequency, from the validated arguments.
+fn scattering_setup(args: &ScatteringArgs) -> Result<(Setup, f64), Failure> {
     let bad = |e: String| Failure::BadInput(e);
     let n = RateRatio::new(args.n).map_err(|e| bad(e.to_string()))?;
     let period = haptic_hal::range::positive("period", args.period).map_err(|e| bad(e.to_string()))?;
     let variables = match args.scheme {
-        VariablesArg::Power => Variables::Power,
-        VariablesArg::Wave => {
-            Variables::Wave { b: WaveImpedance::new(args.b).map_err(|e| bad(e.to_string()))?.b() }
-        }
+        Block::Power => Variables::Power,
+        Block::Wave => Variables::Wave { b: WaveImpedance::new(args.b).map_err(|e| bad(e.to_string()))?.b() },
     };
     if args.points == 0 {
         return Err(bad("points = 0 is invalid: must be >= 1".into()));
@@ -65,111 +120,147 @@ pub fn scattering(args: &ScatteringArgs) -> Result<(), Failure> {
     limits::at_most("points × n", work, limits::MAX_ANALYSIS_WORK, " (about a minute)").map_err(bad)?;
     let model = match args.model {
         ModelArg::Paper => Model::Paper,
-        ModelArg::Implemented => Model::Implemented(args.downsample.rule()),
+        ModelArg::Implemented => Model::Implemented(args.downsample),
     };
     let omega_max = args.omega_max.unwrap_or(std::f64::consts::PI / (period * f64::from(args.n)));
     haptic_hal::range::positive("omega-max", omega_max).map_err(|e| bad(e.to_string()))?;
     args.report.check()?;
-    let setup = Setup { variables, model, n: n.get() as usize, period_s: period };
-    let block = Sweep::run(setup, args.points, omega_max, Method::Block);
-    let stride = args.points.div_ceil(DENSE_POINTS);
-    let dense = (!args.no_dense && args.n <= DENSE_MAX_N)
-        .then(|| Sweep::run_every(setup, args.points, omega_max, Method::Dense, stride));
-    let sup = block.supremum();
-    let passive = sup.value.is_some_and(|v| v <= 1.0 + TOLERANCE);
-    let disagreement = dense.as_ref().map(|d| block.max_disagreement(d));
-    if let Some(path) = &args.report.csv {
-        let mut text = String::from("omega_rad_s,lambda_block,lambda_dense\n");
-        let cell = |l: Option<f64>| l.map_or_else(String::new, |l| l.to_string());
-        for (k, s) in block.samples.iter().enumerate() {
-            let d =
-                dense.as_ref().filter(|_| k % stride == 0).and_then(|d| d.samples.get(k / stride)?.lambda);
-            let _ = writeln!(text, "{},{},{}", s.omega, cell(s.lambda), cell(d));
-        }
-        std::fs::write(path, text).map_err(|e| bad(format!("cannot write {}: {e}", path.display())))?;
+    Ok((Setup { variables, model, n: n.get() as usize, period_s: period }, omega_max))
+}
+
+/// The sweeps and what they found.
+struct Findings {
+    /// The block path, at every frequency.
+    block: Sweep,
+    /// The dense cross-check, at every `stride`-th frequency (skipped for a large n).
+    dense: Option<Sweep>,
+    stride: usize,
+    sup: Supremum,
+    passive: bool,
+    /// The largest difference between the two paths.
+    disagreement: Option<f64>,
+}
+
+impl Findings {
+    fn sweep(setup: Setup, args: &ScatteringArgs, omega_max: f64) -> Self {
+        let block = Sweep::run(setup, args.points, omega_max, Method::Block);
+        let stride = args.points.div_ceil(DENSE_POINTS);
+        let dense = (!args.no_dense && args.n <= DENSE_MAX_N)
+            .then(|| Sweep::run_every(setup, args.points, omega_max, Method::Dense, stride));
+        let sup = block.supremum();
+        let passive = sup.value.is_some_and(|v| v <= 1.0 + TOLERANCE);
+        let disagreement = dense.as_ref().map(|d| block.max_disagreement(d));
+        Self { block, dense, stride, sup, passive, disagreement }
     }
-    let model_name = match model {
-        Model::Paper => "the paper's lifted model".to_owned(),
-        Model::Implemented(DownsampleRule::First) => "as implemented, first-sample rule".to_owned(),
-        Model::Implemented(DownsampleRule::Mean) => "as implemented, mean rule".to_owned(),
+}
+
+/// `--csv`: λ_max at each frequency, by both paths.
+fn write_csv(path: &Path, found: &Findings) -> Result<(), Failure> {
+    let (dense, stride) = (&found.dense, found.stride);
+    let mut text = String::from("omega_rad_s,lambda_block,lambda_dense\n");
+    let cell = |l: Option<f64>| l.map_or_else(String::new, |l| l.to_string());
+    for (k, s) in found.block.samples.iter().enumerate() {
+        let d = dense.as_ref().filter(|_| k % stride == 0).and_then(|d| d.samples.get(k / stride)?.lambda);
+        let _ = writeln!(text, "{},{},{}", s.omega, cell(s.lambda), cell(d));
+    }
+    std::fs::write(path, text).map_err(|e| Failure::BadInput(format!("cannot write {}: {e}", path.display())))
+}
+
+/// The model's name in the summary and the figure's title.
+fn model_name(model: Model) -> &'static str {
+    match model {
+        Model::Paper => "the paper's lifted model",
+        Model::Implemented(DownsampleRule::First) => "as implemented, first-sample rule",
+        Model::Implemented(DownsampleRule::Mean) => "as implemented, mean rule",
+    }
+}
+
+/// The variables' name in the summary and the report.
+/// `--plot`: Fig. 2, λ_max against ω for n = 2, 5, 10, 50 and the one asked for.
+fn plot(
+    path: &Path,
+    args: &ScatteringArgs,
+    setup: Setup,
+    omega_max: f64,
+    model_name: &str,
+) -> Result<(), Failure> {
+    let period = setup.period_s;
+    let mut ratios = vec![2, 5, 10, 50];
+    if !ratios.contains(&args.n) {
+        ratios.push(args.n);
+    }
+    let lines = ratios
+        .iter()
+        .enumerate()
+        .map(|(k, &ratio)| {
+            let at = Setup { n: ratio as usize, ..setup };
+            let sweep = Sweep::run(at, args.points, omega_max, Method::Block);
+            // each curve up to its first pole: beyond it the grid only samples spikes
+            let pole = at.poles(omega_max, 1).first().copied().unwrap_or(f64::INFINITY);
+            Line {
+                label: format!("T_ve = {} ms (n = {ratio})", period * f64::from(ratio) * 1e3),
+                color: PALETTE[k % PALETTE.len()],
+                points: sweep
+                    .samples
+                    .iter()
+                    .filter(|s| s.omega < pole)
+                    .filter_map(|s| Some((s.omega, s.lambda?)))
+                    .collect(),
+            }
+        })
+        .collect();
+    let name = match args.scheme {
+        Block::Power => "power variables".to_owned(),
+        Block::Wave => format!("wave variables, b = {}", args.b),
     };
-    if let Some(path) = &args.report.plot {
-        let mut ratios = vec![2, 5, 10, 50];
-        if !ratios.contains(&args.n) {
-            ratios.push(args.n);
-        }
-        let lines = ratios
-            .iter()
-            .enumerate()
-            .map(|(k, &ratio)| {
-                let at = Setup { n: ratio as usize, ..setup };
-                let sweep = Sweep::run(at, args.points, omega_max, Method::Block);
-                // each curve up to its first pole: beyond it the grid only samples spikes
-                let pole = at.poles(omega_max, 1).first().copied().unwrap_or(f64::INFINITY);
-                Line {
-                    label: format!("T_ve = {} ms (n = {ratio})", period * f64::from(ratio) * 1e3),
-                    color: PALETTE[k % PALETTE.len()],
-                    points: sweep
-                        .samples
-                        .iter()
-                        .filter(|s| s.omega < pole)
-                        .filter_map(|s| Some((s.omega, s.lambda?)))
-                        .collect(),
-                }
-            })
-            .collect();
-        let name = match args.scheme {
-            VariablesArg::Power => "power variables".to_owned(),
-            VariablesArg::Wave => format!("wave variables, b = {}", args.b),
-        };
-        let title = format!("Norm of the scattering matrix, {name}, {model_name} (T = {period} s)");
-        render(path, (1000, 650), &Fig2 { title, lines }).map_err(Failure::Failed)?;
-    }
-    let scheme = match args.scheme {
-        VariablesArg::Power => "power",
-        VariablesArg::Wave => "wave",
+    let title = format!("Norm of the scattering matrix, {name}, {model_name} (T = {period} s)");
+    render(path, (1000, 650), &Fig2 { title, lines }).map_err(Failure::Failed)
+}
+
+/// `--json`: the report.
+fn json_report(args: &ScatteringArgs, setup: Setup, omega_max: f64, found: &Findings) -> ScatteringReport {
+    let period = setup.period_s;
+    let (model, downsample) = match setup.model {
+        Model::Paper => ("paper", None),
+        Model::Implemented(rule) => ("implemented", Some(rule.name())),
     };
-    if args.report.json {
-        let report = json!({
-            "scheme": scheme,
-            "model": match model { Model::Paper => "paper", Model::Implemented(_) => "implemented" },
-            "downsample": match model { Model::Paper => None, Model::Implemented(rule) => Some(rule.name()) },
-            "n": args.n,
-            "period_s": period,
-            "ve_period_s": period * f64::from(args.n),
-            "b": matches!(args.scheme, VariablesArg::Wave).then_some(args.b),
-            "points": args.points,
-            "omega_max_rad_s": omega_max,
-            "tolerance": TOLERANCE,
-            "block": supremum_json(&sup),
-            "dense": dense.as_ref().map(|d| {
-                let mut v = supremum_json(&d.supremum());
-                v["points"] = json!(d.samples.len());
-                v
-            }),
-            "max_disagreement": disagreement,
-            "passive": passive,
-        });
-        println!("{}", serde_json::to_string_pretty(&report).map_err(|e| Failure::Failed(e.to_string()))?);
-    } else {
-        println!(
-            "rate transitions on {scheme} variables ({model_name}), n = {}, T = {period} s, {} frequencies up to {omega_max:.1} rad/s",
-            args.n, args.points
-        );
-        match sup.value {
-            Some(value) => println!("  sup λ_max(S*S) = {value:.12} at ω = {:.3} rad/s (block path, refined)", sup.omega),
-            None => println!(
-                "  sup λ_max(S*S) unbounded: {} poles in range, with multiplicity (I + H singular where e^(-jωiT) = -1), the lowest at ω = {} rad/s",
-                sup.pole_count,
-                sup.poles.iter().map(|w| format!("{w:.3}")).collect::<Vec<_>>().join(", ")
-            ),
-        }
-        if let (Some(d), Some(dense)) = (disagreement, &dense) {
-            println!("  dense path agrees to {d:.2e} at {} of the frequencies", dense.samples.len());
-        }
-        println!("  {}", if passive { "passive" } else { "NOT passive (generates energy)" });
+    ScatteringReport {
+        scheme: args.scheme.name(),
+        model,
+        downsample,
+        n: args.n,
+        period_s: period,
+        ve_period_s: period * f64::from(args.n),
+        b: (args.scheme == Block::Wave).then_some(args.b),
+        points: args.points,
+        omega_max_rad_s: omega_max,
+        tolerance: TOLERANCE,
+        block: SupremumReport::new(&found.sup, None),
+        dense: found.dense.as_ref().map(|d| SupremumReport::new(&d.supremum(), Some(d.samples.len()))),
+        max_disagreement: found.disagreement,
+        passive: found.passive,
     }
-    Ok(())
+}
+
+/// The readable summary.
+fn print_summary(args: &ScatteringArgs, setup: Setup, omega_max: f64, model_name: &str, found: &Findings) {
+    let (scheme, period, sup) = (args.scheme.name(), setup.period_s, &found.sup);
+    println!(
+        "rate transitions on {scheme} variables ({model_name}), n = {}, T = {period} s, {} frequencies up to {omega_max:.1} rad/s",
+        args.n, args.points
+    );
+    match sup.value {
+        Some(value) => println!("  sup λ_max(S*S) = {value:.12} at ω = {:.3} rad/s (block path, refined)", sup.omega),
+        None => println!(
+            "  sup λ_max(S*S) unbounded: {} poles in range, with multiplicity (I + H singular where e^(-jωiT) = -1), the lowest at ω = {} rad/s",
+            sup.pole_count,
+            sup.poles.iter().map(|w| format!("{w:.3}")).collect::<Vec<_>>().join(", ")
+        ),
+    }
+    if let (Some(d), Some(dense)) = (found.disagreement, &found.dense) {
+        println!("  dense path agrees to {d:.2e} at {} of the frequencies", dense.samples.len());
+    }
+    println!("  {}", if found.passive { "passive" } else { "NOT passive (generates energy)" });
 }
 
 /// Runs the time-domain energy audit.
@@ -184,7 +275,7 @@ pub fn energy(args: &EnergyArgs) -> Result<(), Failure> {
     limits::at_most("10 × trials × n", work, limits::MAX_ANALYSIS_WORK, " (about a minute)")
         .map_err(Failure::BadInput)?;
     let rules: Vec<DownsampleRule> = match args.downsample {
-        Some(rule) => vec![rule.rule()],
+        Some(rule) => vec![rule],
         None => vec![DownsampleRule::Mean, DownsampleRule::First],
     };
     let mut rows = Vec::new();
@@ -192,7 +283,7 @@ pub fn energy(args: &EnergyArgs) -> Result<(), Failure> {
         for &rule in &rules {
             let finding = audit(block, rule, n, args.trials, args.seed);
             rows.push(json!({
-                "variables": if block == Block::Wave { "wave" } else { "power" },
+                "variables": block.name(),
                 "downsample": rule.name(),
                 "min_absorbed_energy_t": finding.min_absorbed,
                 "worst_input": finding.input,

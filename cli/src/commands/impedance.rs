@@ -62,9 +62,9 @@ pub fn impedance(args: &ImpedanceArgs) -> Result<(), Failure> {
         settle_s: args.settle_s,
         cycles: args.cycles,
     };
-    let schemes: Vec<_> = args.scheme.iter().map(|s| s.kind()).collect();
+    let schemes = &args.scheme;
     let how = Parallelism { threads, progress: std::io::stderr().is_terminal() };
-    let points = measure(&base, &schemes, &frequencies, drive, how).map_err(bad)?;
+    let points = measure(&base, schemes, &frequencies, drive, how).map_err(bad)?;
     if let Some(path) = &args.report.csv {
         std::fs::write(path, table(&points)?)
             .map_err(|e| bad(format!("cannot write {}: {e}", path.display())))?;

@@ -23,8 +23,9 @@ pub fn inspect(args: &InspectArgs) -> Result<(), Failure> {
             Ok(summary) => {
                 value["judged"] =
                     serde_json::to_value(summary).map_err(|e| Failure::Failed(e.to_string()))?;
-                value["judged_agrees"] =
-                    serde_json::json!(reported_verdict.as_deref().map(|v| v == summary.verdict));
+                value["judged_agrees"] = serde_json::json!(reported_verdict
+                    .as_deref()
+                    .map(|v| v == summary.summary.judgement.verdict.name()));
             }
             Err(why) => value["judged"] = serde_json::json!({ "error": why }),
         }
@@ -74,21 +75,34 @@ pub fn inspect(args: &InspectArgs) -> Result<(), Failure> {
     let _ = writeln!(out, "  {verdict}");
     match &judged {
         Ok(s) => {
-            let felt = s.felt_stiffness_nm_per_rad.map_or_else(|| "—".to_owned(), |k| format!("{k:.1}"));
+            let felt = s
+                .summary
+                .contact
+                .felt_stiffness_nm_per_rad
+                .map_or_else(|| "—".to_owned(), |k| format!("{k:.1}"));
             let until = if ended_in_fault(&recording) { " (up to the fault)" } else { "" };
-            let _ = writeln!(out, "judged from the recording{until}: {}", s.verdict);
-            let commanded =
-                s.commanded_stiffness_nm_per_rad.map_or_else(|| "—".to_owned(), |k| k.to_string());
+            let _ = writeln!(out, "judged from the recording{until}: {}", s.summary.judgement.verdict);
+            let commanded = s
+                .summary
+                .contact
+                .commanded_stiffness_nm_per_rad
+                .map_or_else(|| "—".to_owned(), |k| k.to_string());
             let _ = writeln!(
                 out,
                 "  felt stiffness {felt} of {commanded} N·m/rad; torque ripple SD {:.3} N·m; {:.2} % saturated",
-                s.torque_ripple_sd_nm,
-                s.saturated_fraction * 100.0
+                s.summary.force.torque_ripple_sd_nm,
+                s.summary.force.saturated_fraction * 100.0
             );
-            let energy_min = s.passivity_energy_min_j();
-            let _ = writeln!(out, "  device energy min {:.3} mJ ({} basis)", energy_min * 1e3, s.basis);
+            let energy_min = s.summary.passivity_energy_min_j();
+            let _ = writeln!(
+                out,
+                "  device energy min {:.3} mJ ({} basis)",
+                energy_min * 1e3,
+                s.summary.contact.basis
+            );
             if let Some(verdict) = &reported_verdict {
-                let agrees = if *verdict == s.verdict { "agrees" } else { "DISAGREES" };
+                let agrees =
+                    if *verdict == s.summary.judgement.verdict.name() { "agrees" } else { "DISAGREES" };
                 let _ = writeln!(out, "  the run itself said: {verdict} ({agrees})");
             }
         }

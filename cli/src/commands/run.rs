@@ -4,9 +4,9 @@ use super::Failure;
 use crate::args::{BackendChoice, RunArgs};
 use crate::remote::{self, AnyTransport};
 use crate::report;
+use crate::run_report::RunReport;
 use crate::scenario::Resolved;
 use crate::simulate::run_tuned;
-use haptic_analysis::summary::RunSummary;
 use haptic_logger::flat::flatten;
 use haptic_logger::messages::level;
 use haptic_logger::writer::{AttachedFile, McapSink, RecordSink, RecordingOptions, RunInfo, WriteStats};
@@ -82,20 +82,28 @@ fn run_info(resolved: &Resolved) -> RunInfo {
 }
 
 /// Says the verdict on `/events` and writes the summary as metadata.
-fn end_with_verdict<O>(sink: &RecordSink<O>, summary: &RunSummary) {
-    let text = match (&summary.fault, summary.stable) {
-        (Some(_), _) => format!("run faulted; up to the fault it is classified {}", summary.verdict),
+fn end_with_verdict<O>(sink: &RecordSink<O>, summary: &RunReport) {
+    let text = match (&summary.summary.end.fault, summary.summary.judgement.stable) {
+        (Some(_), _) => {
+            format!("run faulted; up to the fault it is classified {}", summary.summary.judgement.verdict)
+        }
         (None, true) => "classified stable".to_owned(),
-        (None, false) => format!("instability detected: run classified unstable ({})", summary.verdict),
+        (None, false) => {
+            format!("instability detected: run classified unstable ({})", summary.summary.judgement.verdict)
+        }
     };
-    let level = if summary.stable && summary.fault.is_none() { level::INFO } else { level::WARNING };
+    let level = if summary.summary.judgement.stable && summary.summary.end.fault.is_none() {
+        level::INFO
+    } else {
+        level::WARNING
+    };
     sink.log(level, text);
     let values = serde_json::to_value(summary).map(|v| flatten(&v).into_iter().collect()).unwrap_or_default();
     sink.metadata("summary", values);
 }
 
 /// Ends the recording with the verdict and the summary, and finalizes it.
-fn close_recording(sink: McapSink, summary: &RunSummary) -> Result<WriteStats, Failure> {
+fn close_recording(sink: McapSink, summary: &RunReport) -> Result<WriteStats, Failure> {
     end_with_verdict(&sink, summary);
     sink.finish().map_err(|e| Failure::Failed(e.to_string()))
 }
@@ -314,8 +322,8 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
         None => None,
     };
     let stats = recording.map(|sink| close_recording(sink, &summary)).transpose()?;
-    summary.recording_dropped = stats.as_ref().map_or(0, |s| s.dropped);
-    summary.live_dropped = live_dropped;
+    summary.io.recording_dropped = stats.as_ref().map_or(0, |s| s.dropped);
+    summary.io.live_dropped = live_dropped;
     for refused in summary.timing.iter().flat_map(|t| t.scheduling.refusals()) {
         eprintln!("warning: {refused} (the loop ran without it)");
     }
@@ -331,7 +339,7 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
         }
     }
     if let Some(error) = fault {
-        let motor = match summary.motor_enabled_at_end {
+        let motor = match summary.summary.end.motor_enabled_at_end {
             Some(true) => "the motor is STILL ENABLED",
             Some(false) => "motor disabled",
             None => "motor disable requested",
@@ -339,7 +347,7 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
         return Err(Failure::Failed(format!("run failed: {error}; {motor}")));
     }
     match signals.exit_code() {
-        Some(code) if summary.interrupted => Err(Failure::Interrupted(code)),
+        Some(code) if summary.summary.end.interrupted => Err(Failure::Interrupted(code)),
         _ => Ok(()),
     }
 }

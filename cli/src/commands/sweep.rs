@@ -87,24 +87,24 @@ pub fn stability(args: &StabilityArgs) -> Result<(), Failure> {
         let _ = writeln!(
             csv,
             "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
-            s.velocity,
-            s.drift_compensation,
+            s.summary.rates.velocity,
+            s.summary.rates.drift_compensation,
             p.period_s,
             p.n,
             p.b,
-            s.stable,
-            s.verdict,
-            s.residual_oscillation_rad,
-            s.max_penetration_rad,
-            s.steady_penetration_rad,
-            cell(s.felt_stiffness_nm_per_rad),
-            s.torque_ripple_sd_nm,
-            s.saturated_fraction,
-            s.device_energy_min_j,
-            s.device_energy_estimate_min_j,
-            cell(s.device_energy_true_min_j),
-            s.position_drift_rad,
-            s.drift_rate_rad_s
+            s.summary.judgement.stable,
+            s.summary.judgement.verdict,
+            s.summary.motion.residual_oscillation_rad,
+            s.summary.contact.max_penetration_rad,
+            s.summary.contact.steady_penetration_rad,
+            cell(s.summary.contact.felt_stiffness_nm_per_rad),
+            s.summary.force.torque_ripple_sd_nm,
+            s.summary.force.saturated_fraction,
+            s.summary.energy.device_energy_min_j,
+            s.summary.energy.device_energy_estimate_min_j,
+            cell(s.summary.energy.device_energy_true_min_j),
+            s.summary.drift.position_drift_rad,
+            s.summary.drift.drift_rate_rad_s
         );
     }
     write(&output.out, &csv)?;
@@ -129,8 +129,8 @@ pub fn stability(args: &StabilityArgs) -> Result<(), Failure> {
                 column: coordinate(x, p),
                 row: coordinate(y, p),
                 // log10 residual from 1e-5 rad (0) to 1 rad (1)
-                shade: ((p.summary.residual_oscillation_rad.max(1e-5)).log10() + 5.0) / 5.0,
-                inside: p.summary.stable,
+                shade: ((p.summary.summary.motion.residual_oscillation_rad.max(1e-5)).log10() + 5.0) / 5.0,
+                inside: p.summary.summary.judgement.stable,
             })
             .collect();
         let title = format!(
@@ -139,7 +139,7 @@ pub fn stability(args: &StabilityArgs) -> Result<(), Failure> {
         );
         render(path, (1000, 800), &MapFigure { title, x, y, cells }).map_err(Failure::Failed)?;
     }
-    let stable = points.iter().filter(|p| p.summary.stable).count();
+    let stable = points.iter().filter(|p| p.summary.summary.judgement.stable).count();
     if output.json {
         let report = serde_json::json!({ "points": points, "stable": stable, "total": points.len() });
         println!("{}", serde_json::to_string_pretty(&report).map_err(|e| Failure::Failed(e.to_string()))?);
@@ -192,16 +192,15 @@ pub fn zwidth(args: &ZwidthArgs) -> Result<(), Failure> {
     if min >= max {
         return Err(bad(format!("min-stiffness = {min} is invalid: must be < max-stiffness = {max}")));
     }
-    let schemes: Vec<_> = args.scheme.iter().map(|s| s.kind()).collect();
-    let integrations: Vec<_> = args.ve_integration.iter().map(|i| i.integration()).collect();
+    let (schemes, integrations) = (&args.scheme, &args.ve_integration);
     let search = ZWidthSearch { min_stiffness: min, max_stiffness: max, ..ZWidthSearch::default() };
-    let points = z_width(&base, &schemes, &integrations, &damping, search, how).map_err(bad)?;
+    let points = z_width(&base, schemes, integrations, &damping, search, how).map_err(bad)?;
     let csv = super::table(&points)?;
     write(&args.output.out, &csv)?;
     if let Some(path) = &args.output.plot {
         let mut curves = Vec::new();
-        for scheme in &schemes {
-            for integration in &integrations {
+        for scheme in schemes {
+            for integration in integrations {
                 curves.push((scheme.name(), integration.name()));
             }
         }
@@ -297,11 +296,13 @@ pub fn rendering(args: &RenderingArgs) -> Result<(), Failure> {
                     color: PALETTE[(k * b.values.len() + j) % PALETTE.len()],
                     points: points
                         .iter()
-                        .filter(|p| p.b == impedance && p.velocity == label && p.summary.stable)
+                        .filter(|p| {
+                            p.b == impedance && p.velocity == label && p.summary.summary.judgement.stable
+                        })
                         .filter_map(|p| {
                             Some((
-                                p.summary.felt_stiffness_nm_per_rad?,
-                                p.summary.torque_ripple_sd_nm.max(1e-4),
+                                p.summary.summary.contact.felt_stiffness_nm_per_rad?,
+                                p.summary.summary.force.torque_ripple_sd_nm.max(1e-4),
                             ))
                         })
                         .collect(),
@@ -330,11 +331,17 @@ pub fn rendering(args: &RenderingArgs) -> Result<(), Failure> {
                 p.velocity,
                 p.drift_compensation,
                 p.b,
-                s.verdict,
-                s.felt_stiffness_nm_per_rad.map_or_else(|| "—".to_owned(), |k| format!("{k:.1}")),
-                s.torque_ripple_sd_nm,
-                s.position_drift_rad * 1e3,
-                s.device_energy_true_min_j.map_or_else(|| "—".to_owned(), |e| format!("{:.4}", e)),
+                s.summary.judgement.verdict,
+                s.summary
+                    .contact
+                    .felt_stiffness_nm_per_rad
+                    .map_or_else(|| "—".to_owned(), |k| format!("{k:.1}")),
+                s.summary.force.torque_ripple_sd_nm,
+                s.summary.drift.position_drift_rad * 1e3,
+                s.summary
+                    .energy
+                    .device_energy_true_min_j
+                    .map_or_else(|| "—".to_owned(), |e| format!("{:.4}", e)),
             );
         }
     }

@@ -22,7 +22,7 @@ use crate::drift::DriftCompensation;
 use crate::rate::{DownsampleRule, RateRatio};
 use crate::velocity::VelocityFilter;
 use crate::wave::{Wave, WaveImpedance};
-use haptic_hal::range::{non_negative, OutOfRange};
+use haptic_hal::range::{non_negative, OutOfRange, UnknownName};
 use haptic_ve::{Environment, EnvironmentState, Integration};
 use haptic_wire::{DownMessage, UpMessage};
 
@@ -182,7 +182,11 @@ pub enum SchemeKind {
 }
 
 impl SchemeKind {
-    /// The name used on the command line and in summaries.
+    /// Every scheme, in the order the command line lists them.
+    pub const ALL: [Self; 3] = [Self::Wave, Self::Conventional, Self::SingleRate];
+
+    /// The name used on the command line, in configuration files and in summaries (its
+    /// [`Display`](core::fmt::Display), what its [`FromStr`](core::str::FromStr) takes).
     #[must_use]
     pub fn name(self) -> &'static str {
         match self {
@@ -190,6 +194,20 @@ impl SchemeKind {
             Self::Conventional => "conventional",
             Self::SingleRate => "single-rate",
         }
+    }
+}
+
+impl core::fmt::Display for SchemeKind {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.pad(self.name())
+    }
+}
+
+/// The scheme of a [`SchemeKind::name`]: `wave`, `conventional` or `single-rate`.
+impl core::str::FromStr for SchemeKind {
+    type Err = UnknownName<Self>;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        Self::ALL.into_iter().find(|kind| kind.name() == s).ok_or(UnknownName::new(&Self::ALL))
     }
 }
 
@@ -380,6 +398,23 @@ impl From<haptic_wire::Scheme> for SchemeKind {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::string::ToString;
+
+    #[test]
+    fn a_scheme_parses_from_its_name_and_displays_it() {
+        for kind in SchemeKind::ALL {
+            assert_eq!(kind.to_string(), kind.name());
+            assert_eq!(kind.name().parse::<SchemeKind>(), Ok(kind));
+        }
+        let names = SchemeKind::ALL.map(SchemeKind::name);
+        assert_eq!(names, ["wave", "conventional", "single-rate"]);
+        for wrong in ["", "wavee", "Wave", "single_rate", " wave"] {
+            let error = wrong.parse::<SchemeKind>().unwrap_err();
+            assert_eq!(error.to_string(), "expected one of: wave, conventional, single-rate", "{wrong:?}");
+            assert_eq!(error.expected(), &SchemeKind::ALL);
+        }
+        assert_eq!(std::format!("[{:<13}]", SchemeKind::Wave), "[wave         ]", "Display pads");
+    }
 
     #[test]
     fn an_output_is_finite_only_if_every_number_it_holds_is() {
