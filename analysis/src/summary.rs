@@ -7,7 +7,7 @@
 //! read back from a file (`haptic inspect`) all go through it, and through
 //! [`classify`].
 
-use crate::classify::{classify, StabilityCriteria, Step, Trace, Verdict};
+use crate::classify::{classify, Stability, StabilityCriteria, Step, Trace, Verdict};
 use crate::spectrum::dominant_frequency_hz;
 use haptic_driver::energy::EnergyMinima;
 use haptic_driver::scheme::{SchemeConfig, SchemeKind};
@@ -327,96 +327,130 @@ impl SummarySink {
     /// The summary, once the run is over (after the sink was told how it ended).
     #[must_use]
     pub fn finish(&mut self, criteria: &StabilityCriteria) -> RunSummary {
+        self.tail.make_contiguous();
+        self.drift.make_contiguous();
         let end = self.end.unwrap_or_default();
-        let tail = self.tail.make_contiguous();
-        let drift = self.drift.make_contiguous();
-        let minima = self.minima;
-        let stability = classify(
-            &Trace {
-                samples: self.samples,
-                tail,
-                max_excursion_rad: self.max_excursion_rad,
-                all_finite: self.all_finite,
-                drift,
-                period_s: self.period_s,
-                energy_min_j: minima.passivity_j(),
-                saturated_steps: self.saturated_steps,
-                stiffness_nm_per_rad: self.stiffness,
-            },
-            criteria,
-        );
-        let last_100ms = (libm::round(0.1 / self.period_s) as usize).clamp(1, tail.len().max(1));
-        let recent = &tail[tail.len().saturating_sub(last_100ms)..];
-        let final_penetration_rad = recent.iter().map(|s| depth(self.surface_rad, s.angle_rad)).sum::<f64>()
-            / recent.len().max(1) as f64;
-        let window = stability.window_steps;
-        let forces: Vec<f64> = tail[tail.len().saturating_sub(window)..].iter().map(|s| s.force_nm).collect();
-        let window_start_s = (self.samples.saturating_sub(window)) as f64 * self.period_s;
-        let ve_recent: Vec<f64> =
-            self.ve_penetration.iter().filter(|&&(t, _)| t >= window_start_s).map(|&(_, p)| p).collect();
-        let energy = end.energy;
-        let (torque, velocity, count) = self.drag_sums;
-        let final_angle_rad = end.final_angle_rad.or(tail.last().map(|s| s.angle_rad)).unwrap_or(0.0);
+        let stability = self.classify(criteria);
         RunSummary {
             rendered: Rendered { scheme: self.scheme, environment: self.environment },
             judgement: Judgement { stable: stability.stable, verdict: stability.verdict },
-            rates: Rates {
-                period_s: self.period_s,
-                n: self.n,
-                ve_period_s: self.period_s * f64::from(self.n),
-                ve_integration: self.integration,
-                velocity: self.velocity.clone(),
-                drift_compensation: self.drift_compensation.clone(),
-            },
-            contact: Contact {
-                basis: if minima.true_j.is_some() { Basis::True } else { Basis::Estimate },
-                max_penetration_rad: self.max_penetration_rad,
-                final_penetration_rad,
-                steady_penetration_rad: stability.steady_penetration_rad,
-                ve_penetration_rad: (!ve_recent.is_empty())
-                    .then(|| ve_recent.iter().sum::<f64>() / ve_recent.len() as f64),
-                commanded_stiffness_nm_per_rad: self.stiffness,
-                felt_stiffness_nm_per_rad: stability.felt_stiffness_nm_per_rad,
-            },
+            rates: self.rates(),
+            contact: self.contact(&stability),
             motion: Motion {
                 residual_oscillation_rad: stability.residual_oscillation_rad,
                 growth_ratio: stability.growth_ratio,
             },
-            energy: EnergyFigures {
-                device_energy_min_j: minima.device_j,
-                device_energy_final_j: energy.device_j,
-                device_energy_estimate_min_j: minima.estimate_j,
-                device_energy_estimate_final_j: energy.estimate_j,
-                device_energy_true_min_j: minima.true_j,
-                device_energy_true_final_j: energy.true_j,
-                steady_device_power_w: stability.steady_power_w,
-                ve_energy_final_j: energy.ve_j,
-                ve_stored_final_j: self.stored_j.map_or(0.0, |(_, last)| last),
-                ve_dissipated_j: energy.ve_j - self.stored_j.map_or(0.0, |(first, last)| last - first),
-                transform_energy_final_j: energy.transform_j,
-                hold_energy_final_j: energy.hold_j,
-            },
-            drift: Drift {
-                position_drift_rad: self.last_ve_position_rad.map_or(0.0, |x| x - final_angle_rad),
-                drift_rate_rad_s: stability.drift_rate_rad_s,
-            },
-            force: ForceFigures {
-                steady_force_nm: stability.force.mean_nm,
-                torque_ripple_sd_nm: stability.force.sd_nm,
-                torque_ripple_peak_to_peak_nm: stability.force.peak_to_peak_nm,
-                ripple_frequency_hz: dominant_frequency_hz(&forces, self.period_s),
-                saturated_steps: self.saturated_steps,
-                saturated_fraction: stability.saturated_fraction,
-                window_saturated_fraction: stability.window_saturated_fraction,
-                free_space_drag_nm: (count > 0 && !self.truth_missing && velocity != 0.0)
-                    .then(|| torque / count as f64 * velocity.signum()),
-            },
+            energy: self.energy(&end, &stability),
+            drift: self.drift(&end, &stability),
+            force: self.force(&stability),
             end: Ending {
                 interrupted: end.interrupted,
                 fault: end.error.map(|e| e.to_string()),
                 motor_enabled_at_end: None,
                 steps: end.ticks,
             },
+        }
+    }
+
+    /// The steps kept, oldest first (contiguous after [`finish`](Self::finish) arranged them).
+    fn tail(&self) -> &[Step] {
+        self.tail.as_slices().0
+    }
+
+    /// The verdict, from the steps kept and the run's extremes.
+    fn classify(&self, criteria: &StabilityCriteria) -> Stability {
+        classify(
+            &Trace {
+                samples: self.samples,
+                tail: self.tail(),
+                max_excursion_rad: self.max_excursion_rad,
+                all_finite: self.all_finite,
+                drift: self.drift.as_slices().0,
+                period_s: self.period_s,
+                energy_min_j: self.minima.passivity_j(),
+                saturated_steps: self.saturated_steps,
+                stiffness_nm_per_rad: self.stiffness,
+            },
+            criteria,
+        )
+    }
+
+    fn rates(&self) -> Rates {
+        Rates {
+            period_s: self.period_s,
+            n: self.n,
+            ve_period_s: self.period_s * f64::from(self.n),
+            ve_integration: self.integration,
+            velocity: self.velocity.clone(),
+            drift_compensation: self.drift_compensation.clone(),
+        }
+    }
+
+    /// The penetration figures: the deepest, the last 0.1 s, the last second (the handle's and
+    /// the VE's idea of it), and the stiffness felt.
+    fn contact(&self, stability: &Stability) -> Contact {
+        let tail = self.tail();
+        let last_100ms = (libm::round(0.1 / self.period_s) as usize).clamp(1, tail.len().max(1));
+        let recent = &tail[tail.len().saturating_sub(last_100ms)..];
+        let final_penetration_rad = recent.iter().map(|s| depth(self.surface_rad, s.angle_rad)).sum::<f64>()
+            / recent.len().max(1) as f64;
+        let window_start_s = (self.samples.saturating_sub(stability.window_steps)) as f64 * self.period_s;
+        let ve_recent: Vec<f64> =
+            self.ve_penetration.iter().filter(|&&(t, _)| t >= window_start_s).map(|&(_, p)| p).collect();
+        Contact {
+            basis: if self.minima.true_j.is_some() { Basis::True } else { Basis::Estimate },
+            max_penetration_rad: self.max_penetration_rad,
+            final_penetration_rad,
+            steady_penetration_rad: stability.steady_penetration_rad,
+            ve_penetration_rad: (!ve_recent.is_empty())
+                .then(|| ve_recent.iter().sum::<f64>() / ve_recent.len() as f64),
+            commanded_stiffness_nm_per_rad: self.stiffness,
+            felt_stiffness_nm_per_rad: stability.felt_stiffness_nm_per_rad,
+        }
+    }
+
+    fn energy(&self, end: &RunEnd, stability: &Stability) -> EnergyFigures {
+        let (minima, energy) = (self.minima, end.energy);
+        EnergyFigures {
+            device_energy_min_j: minima.device_j,
+            device_energy_final_j: energy.device_j,
+            device_energy_estimate_min_j: minima.estimate_j,
+            device_energy_estimate_final_j: energy.estimate_j,
+            device_energy_true_min_j: minima.true_j,
+            device_energy_true_final_j: energy.true_j,
+            steady_device_power_w: stability.steady_power_w,
+            ve_energy_final_j: energy.ve_j,
+            ve_stored_final_j: self.stored_j.map_or(0.0, |(_, last)| last),
+            ve_dissipated_j: energy.ve_j - self.stored_j.map_or(0.0, |(first, last)| last - first),
+            transform_energy_final_j: energy.transform_j,
+            hold_energy_final_j: energy.hold_j,
+        }
+    }
+
+    fn drift(&self, end: &RunEnd, stability: &Stability) -> Drift {
+        let final_angle_rad = end.final_angle_rad.or(self.tail().last().map(|s| s.angle_rad)).unwrap_or(0.0);
+        Drift {
+            position_drift_rad: self.last_ve_position_rad.map_or(0.0, |x| x - final_angle_rad),
+            drift_rate_rad_s: stability.drift_rate_rad_s,
+        }
+    }
+
+    /// The force over the verdict's window, its spectrum, saturation, and the free-space drag.
+    fn force(&self, stability: &Stability) -> ForceFigures {
+        let tail = self.tail();
+        let forces: Vec<f64> =
+            tail[tail.len().saturating_sub(stability.window_steps)..].iter().map(|s| s.force_nm).collect();
+        let (torque, velocity, count) = self.drag_sums;
+        ForceFigures {
+            steady_force_nm: stability.force.mean_nm,
+            torque_ripple_sd_nm: stability.force.sd_nm,
+            torque_ripple_peak_to_peak_nm: stability.force.peak_to_peak_nm,
+            ripple_frequency_hz: dominant_frequency_hz(&forces, self.period_s),
+            saturated_steps: self.saturated_steps,
+            saturated_fraction: stability.saturated_fraction,
+            window_saturated_fraction: stability.window_saturated_fraction,
+            free_space_drag_nm: (count > 0 && !self.truth_missing && velocity != 0.0)
+                .then(|| torque / count as f64 * velocity.signum()),
         }
     }
 

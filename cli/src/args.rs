@@ -1,13 +1,15 @@
 //! Command-line arguments, and how they override a scenario file.
 
-use crate::scenario::{Preset, Scenario};
 use clap::builder::{PossibleValue, PossibleValuesParser, TypedValueParser};
 use clap::{Args, Parser, Subcommand};
 use haptic_analysis::passivity::scattering::Block;
 use haptic_driver::rate::DownsampleRule;
 use haptic_driver::scheme::SchemeKind;
+use haptic_lab::environment::VeParams;
+use haptic_lab::scenario::{Preset, Scenario};
+use haptic_lab::scenario_file::{load_scenario, ConfigFileError};
 use haptic_ve::Integration;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::str::FromStr;
 
 /// Multirate wave transform haptics on a simulated (or real) 1-DOF device.
@@ -85,7 +87,7 @@ pub struct DeviceArgs {
     /// Pin the control loop to this CPU: an index, `auto` (the last CPU, when there are two
     /// or more) or `none`. Default auto.
     #[arg(long, value_name = "auto|none|INDEX")]
-    pub cpu: Option<crate::scenario::CpuChoice>,
+    pub cpu: Option<haptic_lab::scenario::CpuChoice>,
     /// The control period the device's timer runs at (a host asking for another is refused).
     #[command(flatten)]
     pub rates: RateArgs,
@@ -117,7 +119,7 @@ pub enum BackendChoice {
     /// The simulated handle.
     Sim,
     /// A device on a wire.
-    Remote(crate::remote::Peer),
+    Remote(haptic_lab::remote::Peer),
 }
 
 impl std::str::FromStr for BackendChoice {
@@ -380,7 +382,7 @@ pub struct RenderingArgs {
         value_name = "LIST",
         default_value = "backward,lowpass:10,lowpass:20,lowpass:50,foaw:32"
     )]
-    pub estimators: Vec<crate::render::VelocityChoice>,
+    pub estimators: Vec<haptic_lab::render::VelocityChoice>,
     /// Drift compensations to compare (comma-separated; replaces `--drift-compensation`).
     #[arg(
         long,
@@ -388,7 +390,7 @@ pub struct RenderingArgs {
         value_name = "LIST",
         default_value = "off,tank:0.05:0.02,tank:0.1:0.02,tank:0.15:0.02,tank:0.3:0.02,tank:1:0.02"
     )]
-    pub compensations: Vec<crate::render::DriftChoice>,
+    pub compensations: Vec<haptic_lab::render::DriftChoice>,
     /// Wave impedance: B or LO:HI:COUNT.
     #[arg(long, allow_hyphen_values = true, value_name = "B|LO:HI:COUNT")]
     pub b: Option<String>,
@@ -477,13 +479,24 @@ fn variables_parser() -> impl TypedValueParser<Value = Block> {
     })
 }
 
+/// A built-in experiment (`--scenario`), by its [`Preset::name`].
+fn preset_parser() -> impl TypedValueParser<Value = Preset> {
+    choice(&Preset::ALL, Preset::name, |preset| match preset {
+        Preset::PaperWall => {
+            "The paper's Sec. V: a constant 0.5 N·m push into the wall from 0.2 rad outside it"
+        }
+        Preset::PushRelease => "Ramp the push up over 0.5 s, hold 2 s, release over 0.5 s, then let go",
+        Preset::FreeSpace => "Move at a constant 0.5 rad/s away from the wall (transparency: the drag felt)",
+    })
+}
+
 /// Parameters every simulating command shares. Each overrides the same parameter of
 /// `--config`.
 #[derive(Debug, Args, Default)]
 #[command(allow_negative_numbers = true)]
 pub struct ScenarioArgs {
     /// Built-in experiment.
-    #[arg(long, value_enum)]
+    #[arg(long, value_parser = preset_parser())]
     pub scenario: Option<Preset>,
     /// Controller damper B of the conventional scheme, N·m·s/rad.
     #[arg(long, allow_hyphen_values = true)]
@@ -508,21 +521,106 @@ pub struct ScenarioArgs {
     pub loss: Option<f64>,
     /// Inject a fault: `encoder@SECONDS`, `motor@SECONDS` or `nan-ve@SECONDS` (repeatable).
     #[arg(long = "inject-fault", value_name = "KIND@SECONDS")]
-    pub inject_fault: Vec<crate::scenario::Fault>,
+    pub inject_fault: Vec<haptic_lab::scenario::Fault>,
     /// Velocity watchdog, rad/s: beyond it the run stops safely.
     #[arg(long, allow_hyphen_values = true, value_name = "RAD_S")]
     pub watchdog: Option<f64>,
     /// The haptic side's velocity estimator: `backward` (the paper's), `lowpass:HZ`, or
     /// `foaw[:WINDOW[:NOISE_RAD]]` (adaptive window; default 32 periods, one encoder count).
     #[arg(long, value_name = "backward|lowpass:HZ|foaw[:W[:D]]")]
-    pub velocity: Option<crate::render::VelocityChoice>,
+    pub velocity: Option<haptic_lab::render::VelocityChoice>,
     /// The wave VE's drift compensation: `off` (the paper's) or `tank[:GAIN[:CAPACITY_J]]`
     /// (the VE pulled to the handle, paid from an energy tank; default 0.15 and 0.02 J).
     #[arg(long = "drift-compensation", value_name = "off|tank[:GAIN[:CAPACITY_J]]")]
-    pub drift_compensation: Option<crate::render::DriftChoice>,
+    pub drift_compensation: Option<haptic_lab::render::DriftChoice>,
     /// The virtual environment and its parameters.
     #[command(flatten)]
-    pub ve: crate::environment::VeArgs,
+    pub ve: VeArgs,
+}
+
+/// `--ve NAME` and each environment's parameters as flags. A flag of another environment
+/// than the one selected is refused, naming both.
+#[derive(Debug, Args, Default)]
+#[command(allow_negative_numbers = true)]
+pub struct VeArgs {
+    /// The virtual environment: wall (the paper's), detents, block, friction, spring,
+    /// rapier-boxes.
+    #[arg(long = "ve", allow_hyphen_values = true, value_name = "NAME", value_parser = parse_name)]
+    pub ve: Option<String>,
+    /// Detents per revolution (--ve detents).
+    #[arg(long)]
+    pub detents: Option<u32>,
+    /// Peak detent torque, N·m (--ve detents).
+    #[arg(long = "detent-torque", allow_hyphen_values = true)]
+    pub detent_torque: Option<f64>,
+    /// The block's inertia about the pivot, kg·m² (--ve block).
+    #[arg(long = "block-mass", allow_hyphen_values = true)]
+    pub block_mass: Option<f64>,
+    /// The block's spring to its rest angle, N·m/rad (--ve block).
+    #[arg(long = "block-spring", allow_hyphen_values = true)]
+    pub block_spring: Option<f64>,
+    /// The block's Coulomb friction, N·m (--ve block).
+    #[arg(long = "block-coulomb", allow_hyphen_values = true)]
+    pub block_coulomb: Option<f64>,
+    /// Viscous friction of the field, N·m·s/rad (--ve friction).
+    #[arg(long, allow_hyphen_values = true)]
+    pub viscous: Option<f64>,
+    /// Coulomb friction of the field, N·m (--ve friction).
+    #[arg(long, allow_hyphen_values = true)]
+    pub coulomb: Option<f64>,
+    /// The spring's set point, rad (--ve spring).
+    #[arg(long = "set-point", allow_hyphen_values = true)]
+    pub set_point: Option<f64>,
+    /// The spring's stiffness, N·m/rad (--ve spring).
+    #[arg(long = "spring-stiffness", allow_hyphen_values = true)]
+    pub spring_stiffness: Option<f64>,
+    /// Boxes in the rapier world (--ve rapier-boxes).
+    #[arg(long)]
+    pub boxes: Option<u32>,
+}
+
+fn parse_name(name: &str) -> Result<String, String> {
+    VeParams::named(name).map(|_| name.to_owned())
+}
+
+impl VeArgs {
+    /// Applies `--ve` (keeping the scenario's parameters if it names the same environment),
+    /// then every parameter flag given.
+    ///
+    /// # Errors
+    /// A one-line message for a flag that belongs to another environment.
+    pub fn apply(&self, ve: &mut VeParams) -> Result<(), String> {
+        if let Some(name) = &self.ve {
+            if ve.name() != name {
+                *ve = VeParams::named(name)?;
+            }
+        }
+        let current = ve.name();
+        let wrong = |flag: &str, owner: &str| {
+            Err(format!("--{flag} applies to --ve {owner}, and the environment is {current}"))
+        };
+        macro_rules! flag {
+            ($value:expr, $flag:literal, $variant:ident, $owner:literal, |$p:ident, $v:ident| $set:expr) => {
+                if let Some($v) = $value {
+                    match ve {
+                        VeParams::$variant($p) => $set,
+                        _ => return wrong($flag, $owner),
+                    }
+                }
+            };
+        }
+        flag!(self.detents, "detents", Detents, "detents", |p, v| p.count = v);
+        flag!(self.detent_torque, "detent-torque", Detents, "detents", |p, v| p.torque_nm = v);
+        flag!(self.block_mass, "block-mass", Block, "block", |p, v| p.mass_kg_m2 = v);
+        flag!(self.block_spring, "block-spring", Block, "block", |p, v| p.spring_nm_per_rad = v);
+        flag!(self.block_coulomb, "block-coulomb", Block, "block", |p, v| p.coulomb_nm = v);
+        flag!(self.viscous, "viscous", Friction, "friction", |p, v| p.viscous_nms_per_rad = v);
+        flag!(self.coulomb, "coulomb", Friction, "friction", |p, v| p.coulomb_nm = v);
+        flag!(self.set_point, "set-point", Spring, "spring", |p, v| p.set_point_rad = v);
+        flag!(self.spring_stiffness, "spring-stiffness", Spring, "spring", |p, v| p.stiffness_nm_per_rad = v);
+        flag!(self.boxes, "boxes", RapierBoxes, "rapier-boxes", |p, v| p.boxes = v);
+        Ok(())
+    }
 }
 
 /// The scheme and the wall, for commands that run one of each.
@@ -606,7 +704,7 @@ pub struct RunArgs {
     /// Run the haptic half here (simulated handle, real time) against the VE half at
     /// `udp:ADDR` (`haptic serve-ve`, or any program speaking the wire protocol).
     #[arg(long = "ve-at", value_name = "udp:ADDR")]
-    pub ve_at: Option<crate::remote::Peer>,
+    pub ve_at: Option<haptic_lab::remote::Peer>,
     /// With `--ve-at` or a wire backend: the run stops (motor disabled) when no valid frame
     /// arrived for this long, ms (1 to 60 000). Default 500, or four VE periods if longer.
     #[arg(long = "link-timeout-ms", value_name = "MS")]
@@ -641,7 +739,7 @@ pub struct RunArgs {
     /// Pin the haptic thread to this CPU in real time: an index, `auto` (the last CPU, when
     /// there are two or more) or `none`. Default auto.
     #[arg(long, value_name = "auto|none|INDEX")]
-    pub cpu: Option<crate::scenario::CpuChoice>,
+    pub cpu: Option<haptic_lab::scenario::CpuChoice>,
     /// Where to record the run (MCAP).
     #[arg(long, value_name = "PATH", default_value = "run.mcap")]
     pub out: PathBuf,
@@ -656,59 +754,6 @@ pub struct RunArgs {
     /// go out as they come).
     #[arg(long = "live-rate", allow_hyphen_values = true, value_name = "HZ", default_value_t = 100.0)]
     pub live_rate: f64,
-}
-
-/// The config file could not be used.
-#[derive(Debug, thiserror::Error)]
-pub enum ConfigFileError {
-    /// It could not be read.
-    #[error("cannot read config {path}: {source}")]
-    Read {
-        /// The file.
-        path: String,
-        /// Why.
-        source: std::io::Error,
-    },
-    /// A flag does not fit the scenario (one line).
-    #[error("{0}")]
-    Flag(String),
-    /// It is not a valid scenario.
-    #[error("invalid config {path}: {message}")]
-    Parse {
-        /// The file.
-        path: String,
-        /// What is wrong, on one line.
-        message: String,
-    },
-}
-
-/// Parses a scenario file.
-///
-/// # Errors
-/// [`ConfigFileError`] with a one-line message.
-pub fn load_scenario(path: &Path) -> Result<Scenario, ConfigFileError> {
-    let shown = path.display().to_string();
-    let text = std::fs::read_to_string(path)
-        .map_err(|source| ConfigFileError::Read { path: shown.clone(), source })?;
-    parse_scenario(&text, shown)
-}
-
-/// Parses a scenario from TOML text, the file named `shown` in messages.
-///
-/// # Errors
-/// [`ConfigFileError::Parse`] with a one-line message, the line when known.
-pub fn parse_scenario(text: &str, shown: String) -> Result<Scenario, ConfigFileError> {
-    toml::from_str(text).map_err(|e: toml::de::Error| {
-        let line = e.span().map(|span| text[..span.start.min(text.len())].lines().count().max(1));
-        let message = e.message().lines().collect::<Vec<_>>().join(" ");
-        ConfigFileError::Parse {
-            path: shown,
-            message: match line {
-                Some(line) => format!("line {line}: {message}"),
-                None => message,
-            },
-        }
-    })
 }
 
 /// Sets `target` when `value` is given.

@@ -1,15 +1,26 @@
 //! The readable summary `haptic run` prints.
 
-use crate::run_report::RunReport;
 use haptic_analysis::summary::Basis;
 use haptic_driver::scheme::SchemeKind;
-use haptic_realtime::{Grant, Percentiles, SchedulingReport};
+use haptic_lab::run_report::RunReport;
+use haptic_realtime::{Grant, Percentiles, SchedulingReport, TimingStats};
 use std::fmt::Write;
 
 /// Formats a summary for people: what was run, the verdict, then the figures.
 #[must_use]
 pub fn readable(s: &RunReport, downsample: &str, b: f64, damping: f64) -> String {
     let mut out = String::new();
+    what_ran(&mut out, s, downsample, b, damping);
+    figures(&mut out, s);
+    if let Some(t) = &s.timing {
+        timing(&mut out, t);
+    }
+    runner(&mut out, s);
+    out
+}
+
+/// What was run and the verdict (and the fault that ended it).
+fn what_ran(out: &mut String, s: &RunReport, downsample: &str, b: f64, damping: f64) {
     let params = match s.summary.rendered.scheme {
         SchemeKind::Wave => format!("b = {b} N·m·s/rad, downsample = {downsample}"),
         SchemeKind::Conventional => format!("damping B = {damping} N·m·s/rad, downsample = {downsample}"),
@@ -39,6 +50,10 @@ pub fn readable(s: &RunReport, downsample: &str, b: f64, damping: f64) -> String
     if let Some(fault) = &s.summary.end.fault {
         let _ = writeln!(out, "FAULT              {fault} (the figures are of the steps before it)");
     }
+}
+
+/// The figures: penetration, stiffness, motion, force, energy, the basis of the verdict.
+fn figures(out: &mut String, s: &RunReport) {
     let mrad = |x: f64| format!("{:>10.3} mrad", x * 1e3);
     let mj = |x: f64| format!("{:>10.3} mJ", x * 1e3);
     let optional = |x: Option<f64>, scale: f64, unit: &str| {
@@ -106,56 +121,62 @@ pub fn readable(s: &RunReport, downsample: &str, b: f64, damping: f64) -> String
     if let Some(drag) = s.summary.force.free_space_drag_nm {
         let _ = writeln!(out, "{:<30}{:>10.4} N·m", "free-space drag", drag);
     }
-    if let Some(t) = &s.timing {
+}
+
+/// How a real-time run kept time, and its link's figures.
+fn timing(out: &mut String, t: &TimingStats) {
+    let _ = writeln!(
+        out,
+        "{:<30}p50 {:.1} µs, p99 {:.1} µs, p99.9 {:.1} µs, max {:.1} µs",
+        "step lateness", t.lateness.p50_us, t.lateness.p99_us, t.lateness.p999_us, t.lateness.max_us
+    );
+    if t.from_device {
+        let _ = writeln!(
+            out,
+            "{:<30}{} misses of {} steps (the device's telemetry)",
+            "deadlines", t.deadline_misses, t.steps
+        );
+    } else {
         let _ = writeln!(
             out,
             "{:<30}p50 {:.1} µs, p99 {:.1} µs, p99.9 {:.1} µs, max {:.1} µs",
-            "step lateness", t.lateness.p50_us, t.lateness.p99_us, t.lateness.p999_us, t.lateness.max_us
+            "period error",
+            t.period_error.p50_us,
+            t.period_error.p99_us,
+            t.period_error.p999_us,
+            t.period_error.max_us
         );
-        if t.from_device {
-            let _ = writeln!(
-                out,
-                "{:<30}{} misses of {} steps (the device's telemetry)",
-                "deadlines", t.deadline_misses, t.steps
-            );
-        } else {
-            let _ = writeln!(
-                out,
-                "{:<30}p50 {:.1} µs, p99 {:.1} µs, p99.9 {:.1} µs, max {:.1} µs",
-                "period error",
-                t.period_error.p50_us,
-                t.period_error.p99_us,
-                t.period_error.p999_us,
-                t.period_error.max_us
-            );
-            let _ = writeln!(
-                out,
-                "{:<30}{} misses of {} steps; VE latency p50 {:.0} µs, {} stalls; recorder queue max {}",
-                "deadlines", t.deadline_misses, t.steps, t.ve_latency.p50_us, t.ve_stalls, t.max_sink_queue
-            );
-            let _ = writeln!(out, "{:<30}{}", "scheduling", scheduling(&t.scheduling));
-        }
-        if let Some(l) = &t.link {
-            let _ = writeln!(
-                out,
-                "{:<30}{}; longest silence {:.0} ms; frames {} sent, {} received, {} lost, {} reordered, {} late, {} invalid, {} foreign",
-                "link",
-                if l.round_trip == Percentiles::default() {
-                    "round trip not measured".to_owned()
-                } else {
-                    format!("round trip p50 {:.0} µs, p99 {:.0} µs", l.round_trip.p50_us, l.round_trip.p99_us)
-                },
-                l.longest_silence_ms,
-                l.sent,
-                l.received,
-                l.lost,
-                l.reordered,
-                l.late,
-                l.invalid,
-                l.foreign
-            );
-        }
+        let _ = writeln!(
+            out,
+            "{:<30}{} misses of {} steps; VE latency p50 {:.0} µs, {} stalls; recorder queue max {}",
+            "deadlines", t.deadline_misses, t.steps, t.ve_latency.p50_us, t.ve_stalls, t.max_sink_queue
+        );
+        let _ = writeln!(out, "{:<30}{}", "scheduling", scheduling(&t.scheduling));
     }
+    if let Some(l) = &t.link {
+        let _ = writeln!(
+            out,
+            "{:<30}{}; longest silence {:.0} ms; frames {} sent, {} received, {} lost, {} reordered, {} late, {} invalid, {} foreign",
+            "link",
+            if l.round_trip == Percentiles::default() {
+                "round trip not measured".to_owned()
+            } else {
+                format!("round trip p50 {:.0} µs, p99 {:.0} µs", l.round_trip.p50_us, l.round_trip.p99_us)
+            },
+            l.longest_silence_ms,
+            l.sent,
+            l.received,
+            l.lost,
+            l.reordered,
+            l.late,
+            l.invalid,
+            l.foreign
+        );
+    }
+}
+
+/// What the link and the recorder lost, and how fast the run went.
+fn runner(out: &mut String, s: &RunReport) {
     if s.io.recording_dropped > 0 {
         let _ = writeln!(out, "{:<30}{:>10} records", "recording dropped", s.io.recording_dropped);
     }
@@ -169,7 +190,6 @@ pub fn readable(s: &RunReport, downsample: &str, b: f64, damping: f64) -> String
         s.wall_seconds * 1e3,
         s.sim_seconds / s.wall_seconds.max(1e-9)
     );
-    out
 }
 
 /// The real-time service the haptic thread got, in words (refusals are warnings, on stderr).

@@ -5,7 +5,7 @@
 mod common;
 use common::*;
 
-use haptic_cli::fuzzing;
+use haptic_lab::fuzzing;
 use std::path::Path;
 
 /// A fuzz target's entry: it takes any bytes.
@@ -47,7 +47,7 @@ fn the_shipped_scenarios_parse_and_resolve() {
         let path = entry.unwrap().path();
         if path.extension().is_some_and(|e| e == "toml") {
             let text = std::fs::read_to_string(&path).unwrap();
-            let scenario = haptic_cli::args::parse_scenario(&text, path.display().to_string())
+            let scenario = haptic_lab::scenario_file::parse_scenario(&text, path.display().to_string())
                 .unwrap_or_else(|e| panic!("{e}"));
             scenario.resolve().unwrap_or_else(|e| panic!("{}: {e}", path.display()));
             fuzzing::scenario_toml(text.as_bytes());

@@ -3,8 +3,8 @@
 mod common;
 use common::*;
 
-use haptic_cli::scenario::Scenario;
-use haptic_cli::simulate::simulate;
+use haptic_lab::scenario::Scenario;
+use haptic_lab::simulate::simulate;
 use haptic_logger::read::Recording;
 use std::path::{Path, PathBuf};
 use std::process::Command;

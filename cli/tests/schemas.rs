@@ -7,8 +7,8 @@ use common::*;
 
 use clap::Parser;
 use haptic_cli::args::{Cli, Command};
-use haptic_cli::simulate::run_tuned;
 use haptic_driver::telemetry::Recorder;
+use haptic_lab::simulate::run_tuned;
 use haptic_logger::channels;
 use haptic_logger::read::Recording;
 use std::collections::BTreeMap;

@@ -14,6 +14,7 @@
 //!   reference, each as a haptic half and a VE half;
 //! * [`tuning`], [`faults`]: environments tuned or faulted between VE updates;
 //! * [`energy`]: the energy ledger, decomposed so the balance closes;
+//! * [`error`]: why a run stopped early ([`RunError`](error::RunError));
 //! * [`link`]: the channel between the halves (ideal; with delay and loss under `alloc`);
 //! * [`telemetry`], [`watch`]: the records a run emits and the events watched for;
 //! * [`runner`]: the [`Core`](runner::Core) of a control step (which a board's own runner
@@ -65,6 +66,7 @@ extern crate std;
 
 pub mod drift;
 pub mod energy;
+pub mod error;
 pub mod faults;
 pub mod link;
 pub mod rate;

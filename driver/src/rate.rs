@@ -15,7 +15,6 @@
 //! domain, although its frequency-domain scattering norm is one (see `analysis::scattering` on the paper's model and the
 //! property tests). The hold sends exactly what it receives (`n·T·v²/2` both ways).
 
-use haptic_hal::range::UnknownName;
 use haptic_hal::OutOfRange;
 use libm::{copysign, sqrt};
 
@@ -31,35 +30,7 @@ pub enum DownsampleRule {
     Mean,
 }
 
-impl DownsampleRule {
-    /// Every rule, in the order the command line lists them.
-    pub const ALL: [Self; 2] = [Self::First, Self::Mean];
-
-    /// The name used on the command line, in configuration files and in summaries: `first`
-    /// or `mean` (its [`Display`](core::fmt::Display), what its
-    /// [`FromStr`](core::str::FromStr) takes).
-    #[must_use]
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::First => "first",
-            Self::Mean => "mean",
-        }
-    }
-}
-
-impl core::fmt::Display for DownsampleRule {
-    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
-        f.pad(self.name())
-    }
-}
-
-/// The rule of a [`DownsampleRule::name`]: `first` or `mean`.
-impl core::str::FromStr for DownsampleRule {
-    type Err = UnknownName<Self>;
-    fn from_str(s: &str) -> Result<Self, Self::Err> {
-        Self::ALL.into_iter().find(|rule| rule.name() == s).ok_or(UnknownName::new(&Self::ALL))
-    }
-}
+haptic_hal::names!(DownsampleRule { First => "first", Mean => "mean" });
 
 /// A rate ratio `n = T_ve / T >= 1`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

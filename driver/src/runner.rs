@@ -9,6 +9,7 @@
 //! are generic parameters.
 
 use crate::energy::EnergyLedger;
+pub use crate::error::RunError;
 pub use crate::link::LinkFault;
 use crate::link::{IdealLink, Link};
 use crate::scheme::{HapticHalf, Port, VeHalf, VeOutput};
@@ -16,73 +17,6 @@ use crate::telemetry::{RunEnd, TelemetrySink, TickSample};
 use crate::watch::Watch;
 use core::sync::atomic::{AtomicBool, Ordering};
 use haptic_hal::{encoder, motor, Clock, Encoder, GroundTruth, Motor, NewtonMeters, VirtualClock};
-
-/// Why a run stopped early. The motor has been disabled in every case.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum RunError {
-    /// The encoder failed at control step `tick`.
-    Encoder {
-        /// Control step.
-        tick: u64,
-        /// What failed.
-        kind: encoder::ErrorKind,
-    },
-    /// The motor failed at control step `tick`.
-    Motor {
-        /// Control step.
-        tick: u64,
-        /// What failed.
-        kind: motor::ErrorKind,
-    },
-    /// The controller produced a non-finite force at control step `tick`.
-    NonFiniteForce {
-        /// Control step.
-        tick: u64,
-    },
-    /// The VE answered a non-finite number at control step `tick` (refused: not used,
-    /// accounted or recorded).
-    NonFiniteVe {
-        /// Control step.
-        tick: u64,
-    },
-    /// The velocity watchdog tripped at control step `tick`.
-    Watchdog {
-        /// Control step.
-        tick: u64,
-        /// The velocity estimate that tripped it, rad/s.
-        velocity_rad_s: f64,
-    },
-    /// The link to the other half failed at control step `tick` (see [`LinkFault`]).
-    Link {
-        /// Control step.
-        tick: u64,
-        /// What failed.
-        fault: LinkFault,
-    },
-}
-
-impl core::fmt::Display for RunError {
-    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
-        match self {
-            Self::Encoder { tick, kind } => write!(f, "{kind} at control step {tick}"),
-            Self::Motor { tick, kind } => write!(f, "{kind} at control step {tick}"),
-            Self::NonFiniteForce { tick } => write!(f, "non-finite force at control step {tick}"),
-            Self::NonFiniteVe { tick } => {
-                write!(f, "the VE answered a non-finite value at control step {tick}")
-            }
-            Self::Watchdog { tick, velocity_rad_s } => {
-                write!(f, "velocity watchdog tripped at control step {tick} ({velocity_rad_s:.2} rad/s)")
-            }
-            // a hello refused or unanswered happens before the first step
-            Self::Link { fault: fault @ (LinkFault::Refused(_) | LinkFault::NoAnswer { .. }), .. } => {
-                write!(f, "{fault}")
-            }
-            Self::Link { tick, fault } => write!(f, "{fault} at control step {tick}"),
-        }
-    }
-}
-
-impl core::error::Error for RunError {}
 
 /// What a completed run reports besides its telemetry.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -225,7 +159,52 @@ where
     }
 }
 
-/// What both runners do around the haptic half: enable and start, one control step, stop.
+/// What every runner does around the haptic half: enable and start, one control step, stop.
+///
+/// A board's own runner drives it from its timer interrupt: [`begin`](Self::begin) once, then
+/// [`step`](Self::step) every period with the angle just read, then
+/// [`measure_final`](Self::measure_final) and [`finish`](Self::finish), which disables the
+/// motor whatever happened. Here on the simulated handle, the VE half in the same loop:
+///
+/// ```
+/// use haptic_driver::link::IdealLink;
+/// use haptic_driver::runner::{read, Core, HalfPort, InlineVe};
+/// use haptic_driver::scheme::wave::{WaveHaptic, WaveVe};
+/// use haptic_driver::scheme::VeHalf;
+/// use haptic_driver::telemetry::NullSink;
+/// use haptic_driver::watch::Watch;
+/// use haptic_driver::rate::{DownsampleRule, RateRatio};
+/// use haptic_driver::wave::WaveImpedance;
+/// use haptic_hal::VirtualClock;
+/// use haptic_sim::SimHandle;
+/// use haptic_ve::VirtualWall;
+///
+/// let (period_ns, n, b) = (1_000_000, RateRatio::new(50).unwrap(), WaveImpedance::new(1.5).unwrap());
+/// let clock = VirtualClock::new();
+/// let mut device = SimHandle::builder().initial_angle_rad(1.37).build(&clock);
+/// let mut haptic = WaveHaptic::new(b, 1e-3, n, DownsampleRule::Mean);
+/// let mut ve = WaveVe::new(b, 50e-3, VirtualWall::paper());
+/// let (mut link, mut sink, mut watch) = (IdealLink::default(), NullSink, Watch::default());
+///
+/// let (mut core, start) = Core::begin(&mut device, &mut haptic, 1e-3, f64::INFINITY).unwrap();
+/// ve.start(start);
+/// let mut result = Ok(());
+/// for tick in 0..2000 {
+///     // the timer interrupt of step `tick`
+///     let time_ns = tick * period_ns;
+///     clock.set_ns(time_ns);
+///     let angle_rad = if tick == 0 { start } else { read(&mut device, tick).unwrap() };
+///     let mut port = HalfPort::new(&mut link, InlineVe(&mut ve), &mut sink, &mut watch, tick, time_ns);
+///     result = core.step(&mut device, &mut haptic, &mut port, tick, time_ns, angle_rad);
+///     if result.is_err() {
+///         break;
+///     }
+/// }
+/// clock.set_ns(core.ticks_done * period_ns);
+/// let last = result.and_then(|()| core.measure_final(&mut device));
+/// let outcome = Core::finish(Some(core), &mut device, &mut sink, last, 2000, period_ns).unwrap();
+/// assert_eq!(outcome.ticks, 2000);
+/// ```
 #[derive(Debug)]
 pub struct Core {
     energy: EnergyLedger,

@@ -5,7 +5,7 @@
 //! behind a channel (the logger crate).
 
 use crate::energy::EnergySample;
-use crate::runner::RunError;
+use crate::error::RunError;
 use crate::scheme::VeOutput;
 use crate::wave::Wave;
 use haptic_hal::HandleTruth;

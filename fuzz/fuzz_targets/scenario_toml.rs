@@ -1,4 +1,4 @@
-//! `haptic_cli::fuzzing::scenario_toml` on arbitrary bytes: it must return, never panic.
+//! `haptic_lab::fuzzing::scenario_toml` on arbitrary bytes: it must return, never panic.
 #![no_main]
 
-libfuzzer_sys::fuzz_target!(|data: &[u8]| haptic_cli::fuzzing::scenario_toml(data));
+libfuzzer_sys::fuzz_target!(|data: &[u8]| haptic_lab::fuzzing::scenario_toml(data));

@@ -139,3 +139,52 @@ impl<T: core::fmt::Display> core::fmt::Display for UnknownName<T> {
 }
 
 impl<T: core::fmt::Display + core::fmt::Debug> core::error::Error for UnknownName<T> {}
+
+/// Gives a fieldless enum its names: `ALL` (every value, in the order listed), `name()`, and
+/// the `Display` and `FromStr` that spell and read them, with [`UnknownName`] as the error.
+/// The command line, the configuration files and the summaries then share one spelling.
+///
+/// ```
+/// #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+/// enum Side {
+///     Left,
+///     Right,
+/// }
+/// haptic_hal::names!(Side { Left => "left", Right => "right" });
+///
+/// assert_eq!(Side::ALL, [Side::Left, Side::Right]);
+/// assert_eq!("right".parse::<Side>(), Ok(Side::Right));
+/// assert_eq!(Side::Left.to_string(), "left");
+/// assert_eq!("up".parse::<Side>().unwrap_err().to_string(), "expected one of: left, right");
+/// ```
+#[macro_export]
+macro_rules! names {
+    ($ty:ident { $($variant:ident => $name:literal),+ $(,)? }) => {
+        impl $ty {
+            /// Every value, in the order the command line lists them.
+            pub const ALL: [Self; [$($name),+].len()] = [$(Self::$variant),+];
+
+            /// The name used on the command line, in configuration files and in summaries
+            /// (its `Display`, what its `FromStr` reads).
+            #[must_use]
+            pub fn name(self) -> &'static str {
+                match self {
+                    $(Self::$variant => $name,)+
+                }
+            }
+        }
+
+        impl core::fmt::Display for $ty {
+            fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+                f.pad(self.name())
+            }
+        }
+
+        impl core::str::FromStr for $ty {
+            type Err = $crate::range::UnknownName<Self>;
+            fn from_str(s: &str) -> Result<Self, Self::Err> {
+                Self::ALL.into_iter().find(|value| value.name() == s).ok_or($crate::range::UnknownName::new(&Self::ALL))
+            }
+        }
+    };
+}

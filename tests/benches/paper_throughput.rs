@@ -4,19 +4,19 @@
 //! at T = 1 ms) that is the real-time factor. Target: at least 20 000× for the wave scheme.
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion, Throughput};
-use haptic_cli::simulate::{run_into, run_summarized};
 use haptic_driver::rate::DownsampleRule;
 use haptic_driver::scheme::SchemeKind;
 use haptic_driver::telemetry::NullSink;
+use haptic_lab::simulate::{run_into, run_summarized};
 use haptic_logger::writer::{McapSink, RecordingOptions, RunInfo};
 use haptic_tests::paper_with;
 use std::collections::BTreeMap;
 use std::sync::atomic::AtomicBool;
 
 /// `examples/best-wall.toml`: low-passed velocity and drift compensation.
-fn best_wall() -> haptic_cli::scenario::Scenario {
+fn best_wall() -> haptic_lab::scenario::Scenario {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/best-wall.toml");
-    haptic_cli::args::load_scenario(&path).expect("the example loads")
+    haptic_lab::scenario_file::load_scenario(&path).expect("the example loads")
 }
 
 fn paper_experiment(c: &mut Criterion) {
@@ -70,7 +70,7 @@ fn recorded(c: &mut Criterion) {
                 start_epoch_ns: 1_700_000_000_000_000_000,
                 scheme: "wave".into(),
                 initial_state: haptic_ve::Environment::state(&resolved.environment),
-                marks_rad: haptic_cli::environment::marks(&resolved.environment),
+                marks_rad: haptic_lab::environment::marks(&resolved.environment),
                 parameters: BTreeMap::new(),
                 attachments: Vec::new(),
             };

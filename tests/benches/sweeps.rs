@@ -2,9 +2,9 @@
 //! core. Target: under 30 s on 2 cores.
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use haptic_cli::axis;
-use haptic_cli::scenario::Scenario;
-use haptic_cli::sweep::{stability_map, Parallelism};
+use haptic_lab::axis;
+use haptic_lab::scenario::Scenario;
+use haptic_lab::sweep::{stability_map, Parallelism};
 
 fn map(c: &mut Criterion) {
     let base = Scenario::default();

@@ -2,9 +2,9 @@
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
-use haptic_cli::scenario::Scenario;
-use haptic_cli::simulate::{simulate, Experiment};
 use haptic_driver::scheme::SchemeKind;
+use haptic_lab::scenario::Scenario;
+use haptic_lab::simulate::{simulate, Experiment};
 
 /// The paper's experiment (Sec. V) with `scheme`, adjusted by `edit`.
 #[must_use]
@@ -29,10 +29,10 @@ pub fn run(scenario: &Scenario) -> Experiment {
 /// # Panics
 /// If the scenario is invalid or the run faults: fixtures are meant to be valid.
 #[must_use]
-pub fn summarize(scenario: &Scenario) -> haptic_cli::run_report::RunReport {
+pub fn summarize(scenario: &Scenario) -> haptic_lab::run_report::RunReport {
     let resolved = scenario.resolve().expect("valid scenario");
     let stop = std::sync::atomic::AtomicBool::new(false);
-    haptic_cli::simulate::run_summarized(&resolved, haptic_driver::telemetry::NullSink, &stop)
+    haptic_lab::simulate::run_summarized(&resolved, haptic_driver::telemetry::NullSink, &stop)
         .expect("run completes")
         .1
 }

@@ -72,7 +72,7 @@ fn the_mean_rate_transitions_never_create_energy() {
 fn the_first_sample_rate_transitions_create_energy_in_push_release() {
     let e = run(&paper_with(SchemeKind::Wave, |s| {
         s.downsample = DownsampleRule::First;
-        s.scenario = haptic_cli::scenario::Preset::PushRelease;
+        s.scenario = haptic_lab::scenario::Preset::PushRelease;
     }));
     let min = e.recording.ticks.iter().map(|t| t.energy.transform_j).fold(f64::INFINITY, f64::min);
     assert!(min < -1e-3, "min E_transform = {min} J");

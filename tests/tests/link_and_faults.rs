@@ -1,7 +1,6 @@
 //! Delay and loss on the wave channel, and faults: what the schemes do with them, in virtual
 //! time where every bound can be checked exactly.
 
-use haptic_cli::scenario::{Fault, FaultKind};
 use haptic_driver::faults::PoisonedVe;
 use haptic_driver::link::IdealLink;
 use haptic_driver::rate::WaveHold;
@@ -9,6 +8,7 @@ use haptic_driver::runner::{RunError, VirtualTimeRunner};
 use haptic_driver::scheme::{HapticHalf, SchemeConfig, SchemeKind, SchemeVisitor, VeHalf};
 use haptic_driver::telemetry::{EventSample, RunEvent, TelemetrySink, VeSample};
 use haptic_hal::{Clock, GroundTruth, VirtualClock};
+use haptic_lab::scenario::{Fault, FaultKind};
 use haptic_sim::SimHandle;
 use haptic_tests::{paper_with, run};
 use haptic_ve::VirtualWall;
@@ -185,7 +185,7 @@ fn every_fault_disables_the_motor_within_one_control_period() {
 #[test]
 fn the_velocity_watchdog_stops_the_run_safely() {
     let scenario = paper_with(SchemeKind::Wave, |s| s.watchdog_rad_s = Some(1.0));
-    match haptic_cli::simulate::simulate(&scenario.resolve().unwrap()).map(|e| e.summary) {
+    match haptic_lab::simulate::simulate(&scenario.resolve().unwrap()).map(|e| e.summary) {
         Err(RunError::Watchdog { velocity_rad_s, .. }) => assert!(velocity_rad_s.abs() > 1.0),
         other => panic!("expected the watchdog, got {other:?}"),
     }

@@ -93,10 +93,10 @@ fn the_sample_and_hold_limit_on_b_t_over_j_shows() {
 #[test]
 fn the_readme_verdicts_hold_at_60_s() {
     use haptic_tests::summarize;
-    let first = |s: &mut haptic_cli::scenario::Scenario| s.downsample = DownsampleRule::First;
-    let damped = |b: f64| move |s: &mut haptic_cli::scenario::Scenario| s.damping_nms_per_rad = b;
+    let first = |s: &mut haptic_lab::scenario::Scenario| s.downsample = DownsampleRule::First;
+    let damped = |b: f64| move |s: &mut haptic_lab::scenario::Scenario| s.damping_nms_per_rad = b;
     let passive = 0.0..=0.0;
-    let rows: [(&str, haptic_cli::scenario::Scenario, &str, std::ops::RangeInclusive<f64>); 7] = [
+    let rows: [(&str, haptic_lab::scenario::Scenario, &str, std::ops::RangeInclusive<f64>); 7] = [
         ("wave", paper_with(SchemeKind::Wave, |_| {}), "stable", passive.clone()),
         ("wave, first sample", paper_with(SchemeKind::Wave, first), "through-wall", passive.clone()),
         (

@@ -3,16 +3,16 @@
 //! energy tank) against the targets, at 5 s and 60 s, at n = 50 and 100, K = 100 and 1 000,
 //! with 100 ms of delay and with 20 % loss; and what each of its two parts does.
 
-use haptic_cli::render::{DriftChoice, VelocityChoice};
-use haptic_cli::run_report::RunReport;
-use haptic_cli::scenario::Scenario;
 use haptic_driver::drift::DriftCompensation;
+use haptic_lab::render::{DriftChoice, VelocityChoice};
+use haptic_lab::run_report::RunReport;
+use haptic_lab::scenario::Scenario;
 use haptic_tests::summarize;
 use std::path::Path;
 
 fn best(edit: impl FnOnce(&mut Scenario)) -> Scenario {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/best-wall.toml");
-    let mut scenario = haptic_cli::args::load_scenario(&path).expect("the example loads");
+    let mut scenario = haptic_lab::scenario_file::load_scenario(&path).expect("the example loads");
     edit(&mut scenario);
     scenario
 }

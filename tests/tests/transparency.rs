@@ -1,7 +1,7 @@
 //! Free space: the drag a hand feels moving the handle at 0.5 rad/s away from the wall.
 
-use haptic_cli::scenario::Preset;
 use haptic_driver::scheme::SchemeKind;
+use haptic_lab::scenario::Preset;
 use haptic_tests::{paper_with, run};
 
 fn drag(scheme: SchemeKind, damping: f64) -> f64 {

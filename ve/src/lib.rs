@@ -50,7 +50,7 @@ pub use library::{Library, Never};
 pub use spring::Spring;
 pub use wall::VirtualWall;
 
-use haptic_hal::range::{OutOfRange, UnknownName};
+use haptic_hal::range::OutOfRange;
 
 /// Where a VE update evaluates the environment's spring: at the end of the VE step
 /// (implicit, backward Euler) or at its start (explicit, forward Euler).
@@ -71,20 +71,9 @@ pub enum Integration {
     Explicit,
 }
 
+haptic_hal::names!(Integration { Implicit => "implicit", Explicit => "explicit" });
+
 impl Integration {
-    /// Both integrations, in the order the command line lists them.
-    pub const ALL: [Self; 2] = [Self::Implicit, Self::Explicit];
-
-    /// The name used on the command line, in configuration files and in summaries (its
-    /// [`Display`](core::fmt::Display), what its [`FromStr`](core::str::FromStr) takes).
-    #[must_use]
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::Implicit => "implicit",
-            Self::Explicit => "explicit",
-        }
-    }
-
     /// How far ahead of the sample the spring is evaluated, s, in a VE step of `period_s`.
     #[must_use]
     pub fn lookahead(self, period_s: f64) -> f64 {
@@ -92,20 +81,6 @@ impl Integration {
             Self::Implicit => period_s,
             Self::Explicit => 0.0,
         }
-    }
-}
-
-impl core::fmt::Display for Integration {
-    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
-        f.pad(self.name())
-    }
-}
-
-/// The integration of an [`Integration::name`]: `implicit` or `explicit`.
-impl core::str::FromStr for Integration {
-    type Err = UnknownName<Self>;
-    fn from_str(s: &str) -> Result<Self, Self::Err> {
-        Self::ALL.into_iter().find(|integration| integration.name() == s).ok_or(UnknownName::new(&Self::ALL))
     }
 }
 

@@ -4,8 +4,6 @@
 //! through `scattering`, which re-exports them. The variables without their parameters,
 //! [`Block`], are also the block an energy audit runs (`energy_audit` re-exports it).
 
-use haptic_hal::range::UnknownName;
-
 /// Which variables the rate transitions act on.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Variables {
@@ -39,34 +37,7 @@ pub enum Block {
     Power,
 }
 
-impl Block {
-    /// Both blocks, in the order the command line lists them.
-    pub const ALL: [Self; 2] = [Self::Power, Self::Wave];
-
-    /// The name used on the command line and in reports: `power` or `wave` (its
-    /// [`Display`](core::fmt::Display), what its [`FromStr`](core::str::FromStr) takes).
-    #[must_use]
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::Power => "power",
-            Self::Wave => "wave",
-        }
-    }
-}
-
-impl core::fmt::Display for Block {
-    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
-        f.pad(self.name())
-    }
-}
-
-/// The block of a [`Block::name`]: `power` or `wave`.
-impl core::str::FromStr for Block {
-    type Err = UnknownName<Self>;
-    fn from_str(s: &str) -> Result<Self, Self::Err> {
-        Self::ALL.into_iter().find(|block| block.name() == s).ok_or(UnknownName::new(&Self::ALL))
-    }
-}
+haptic_hal::names!(Block { Power => "power", Wave => "wave" });
 
 /// How `λ_max(S*S)` is computed.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -3,11 +3,11 @@
 use super::Failure;
 use crate::args::{EnergyArgs, ModelArg, ScatteringArgs};
 use crate::figures::{line_chart, render, Figure, Line, Scale, PALETTE};
-use crate::limits;
 use haptic_analysis::passivity::energy_audit::{audit, Block};
 use haptic_analysis::passivity::scattering::{Model, Path as Method, Setup, Supremum, Sweep, Variables};
 use haptic_driver::rate::{DownsampleRule, RateRatio};
 use haptic_driver::wave::WaveImpedance;
+use haptic_lab::limits;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use serde::Serialize;

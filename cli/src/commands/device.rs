@@ -5,13 +5,13 @@
 use super::run::Signals;
 use super::Failure;
 use crate::args::DeviceArgs;
-use crate::remote::AnyTransport;
-use crate::scenario::Resolved;
-use crate::visit::{self, Halves, Haptic, ScenarioVisitor, Ve};
 use haptic_driver::runner::RunError;
 use haptic_driver::scheme::SchemeConfig;
 use haptic_hal::clock::MonotonicClock;
 use haptic_hal::Clock;
+use haptic_lab::remote::AnyTransport;
+use haptic_lab::scenario::Resolved;
+use haptic_lab::visit::{self, Halves, Haptic, ScenarioVisitor, Ve};
 use haptic_realtime::wait_until;
 use haptic_remote::{DeviceConfig, DeviceCore};
 use haptic_transport::{SerialTransport, UdpTransport};
@@ -68,7 +68,7 @@ pub fn device(args: &DeviceArgs) -> Result<(), Failure> {
             AnyTransport::Serial(pty)
         }
         (None, Some(path)) => {
-            let port = SerialTransport::open(path, crate::remote::BAUD)
+            let port = SerialTransport::open(path, haptic_lab::remote::BAUD)
                 .map_err(|e| Failure::BadInput(format!("cannot open serial port {path}: {e}")))?;
             eprintln!("device waiting for a host on serial:{path}");
             AnyTransport::Serial(port)
@@ -77,7 +77,7 @@ pub fn device(args: &DeviceArgs) -> Result<(), Failure> {
     };
     let signals = Signals::register()?;
     let config = DeviceConfig { period_ns: resolved.scheme.period_ns, max_ticks: MAX_TICKS, max_timeout_ms };
-    let mut conn = crate::remote::nonce();
+    let mut conn = haptic_lab::remote::nonce();
     while let Some((hello, mut scheme)) = wait_for_hello(&mut transport, &config, &signals.stop) {
         conn = conn.wrapping_add(1).max(1);
         // the VE's integration is the host's business; the haptic half runs the hello's
@@ -164,7 +164,7 @@ fn transport_poll_from<F: FnMut(Result<Frame, haptic_wire::FrameError>)>(
 
 /// Sends `body` outside any connection.
 fn send_outside(transport: &mut AnyTransport, body: Body) {
-    if let Some((out, len)) = crate::remote::unconnected(body) {
+    if let Some((out, len)) = haptic_lab::remote::unconnected(body) {
         transport.send(&out[..len]);
     }
 }
@@ -192,7 +192,7 @@ impl ScenarioVisitor for RunOnce<'_> {
         let period_ns = self.hello.period_ns;
         // the last stretch before each deadline is spun, as in the real-time runner
         let spin = Duration::from_micros(200).min(Duration::from_nanos(period_ns / 2));
-        let scheduling = crate::simulate::scheduling(self.resolved);
+        let scheduling = haptic_lab::simulate::scheduling(self.resolved);
         let result = (|| -> Result<(), RunError> {
             // the control loop's real-time service, as the in-process runner's
             let elevated = haptic_realtime::Elevated::new(scheduling);

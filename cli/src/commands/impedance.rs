@@ -3,12 +3,11 @@
 
 use super::{table, Failure};
 use crate::args::ImpedanceArgs;
-use crate::axis;
 use crate::figures::{line_chart, render, Figure, Line, Scale, PALETTE};
-use crate::sweep::{impedance as measure, Drive, ImpedancePoint, Parallelism};
+use haptic_lab::axis;
+use haptic_lab::sweep::{impedance as measure, Drive, ImpedancePoint};
 use plotters::coord::Shift;
 use plotters::prelude::*;
-use std::io::IsTerminal;
 
 fn bad(e: impl ToString) -> Failure {
     Failure::BadInput(e.to_string())
@@ -44,7 +43,7 @@ pub fn impedance(args: &ImpedanceArgs) -> Result<(), Failure> {
         return Err(bad("duration: analyze impedance sets each run's length from --settle-s and --cycles"));
     }
     args.report.check()?;
-    let threads = crate::limits::threads(args.threads).map_err(bad)?;
+    let threads = haptic_lab::limits::threads(args.threads).map_err(bad)?;
     let mut base = args.common.scenario().map_err(bad)?;
     args.wall.apply(&mut base);
     args.rates.apply(&mut base);
@@ -55,7 +54,7 @@ pub fn impedance(args: &ImpedanceArgs) -> Result<(), Failure> {
     if args.cycles == 0 {
         return Err(bad("cycles = 0 is invalid: must be >= 1"));
     }
-    crate::limits::at_most("cycles", args.cycles, crate::limits::MAX_CYCLES, "").map_err(bad)?;
+    haptic_lab::limits::at_most("cycles", args.cycles, haptic_lab::limits::MAX_CYCLES, "").map_err(bad)?;
     let drive = Drive {
         offset_nm: args.offset_nm,
         amplitude_nm: args.amplitude_nm,
@@ -63,7 +62,7 @@ pub fn impedance(args: &ImpedanceArgs) -> Result<(), Failure> {
         cycles: args.cycles,
     };
     let schemes = &args.scheme;
-    let how = Parallelism { threads, progress: std::io::stderr().is_terminal() };
+    let how = super::parallelism(threads);
     let points = measure(&base, schemes, &frequencies, drive, how).map_err(bad)?;
     if let Some(path) = &args.report.csv {
         std::fs::write(path, table(&points)?)

@@ -2,7 +2,7 @@
 
 use super::{open, Failure};
 use crate::args::InspectArgs;
-use crate::judge::judge;
+use haptic_lab::judge::judge;
 use haptic_logger::replay::ended_in_fault;
 use std::fmt::Write;
 
@@ -18,7 +18,7 @@ pub fn inspect(args: &InspectArgs) -> Result<(), Failure> {
     let reported_verdict = report.metadata.get("summary").and_then(|m| m.get("verdict")).cloned();
     if args.json {
         let mut value = serde_json::to_value(&report).map_err(|e| Failure::Failed(e.to_string()))?;
-        value["steps_per_record"] = serde_json::json!(crate::judge::steps_per_record(&recording));
+        value["steps_per_record"] = serde_json::json!(haptic_lab::judge::steps_per_record(&recording));
         match &judged {
             Ok(summary) => {
                 value["judged"] =
@@ -65,7 +65,7 @@ pub fn inspect(args: &InspectArgs) -> Result<(), Failure> {
         audit.device_energy_final_j * 1e3,
         reported(audit.reported_final_j)
     );
-    let every = crate::judge::steps_per_record(&recording);
+    let every = haptic_lab::judge::steps_per_record(&recording);
     let verdict = match (every, audit.matches) {
         (1, true) => "matches the run's report".to_owned(),
         (1, false) => "DOES NOT match the run's report".to_owned(),

@@ -10,6 +10,11 @@ pub mod run;
 pub mod serve_ve;
 pub mod sweep;
 
+use haptic_lab::sweep::{Parallelism, Progress};
+use indicatif::{ProgressBar, ProgressStyle};
+use std::io::IsTerminal;
+use std::sync::{Mutex, MutexGuard, PoisonError};
+
 /// Why a command did not succeed.
 #[derive(Debug)]
 pub enum Failure {
@@ -103,4 +108,48 @@ pub fn table<T: serde::Serialize>(rows: &[T]) -> Result<String, Failure> {
         .collect::<Result<Vec<_>, _>>()
         .map_err(|e| Failure::Failed(e.to_string()))?;
     Ok(haptic_logger::flat::to_csv(&rows, &[]))
+}
+
+/// A sweep's progress bar on stderr: `start` draws a new one, `finish` clears it.
+struct Bar(Mutex<Option<ProgressBar>>);
+
+impl Bar {
+    fn bar(&self) -> MutexGuard<'_, Option<ProgressBar>> {
+        self.0.lock().unwrap_or_else(PoisonError::into_inner)
+    }
+}
+
+impl Progress for Bar {
+    fn start(&self, runs: u64) {
+        let bar = ProgressBar::new(runs);
+        bar.set_style(
+            ProgressStyle::with_template("{bar:40} {pos}/{len} runs, {elapsed} (eta {eta})")
+                .unwrap_or_else(|_| ProgressStyle::default_bar()),
+        );
+        *self.bar() = Some(bar);
+    }
+
+    fn advance(&self) {
+        if let Some(bar) = &*self.bar() {
+            bar.inc(1);
+        }
+    }
+
+    fn finish(&self) {
+        if let Some(bar) = self.bar().take() {
+            bar.finish_and_clear();
+        }
+    }
+}
+
+/// The one progress bar of the process (a command runs one sweep at a time).
+static BAR: Bar = Bar(Mutex::new(None));
+
+/// How a sweep runs: on `threads` workers (`None`: one per core), with a progress bar on
+/// stderr when it is a terminal.
+#[must_use]
+pub fn parallelism(threads: Option<usize>) -> Parallelism<'static> {
+    let progress: Option<&'static dyn Progress> =
+        if std::io::stderr().is_terminal() { Some(&BAR) } else { None };
+    Parallelism { threads, progress }
 }

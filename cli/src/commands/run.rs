@@ -2,11 +2,12 @@
 
 use super::Failure;
 use crate::args::{BackendChoice, RunArgs};
-use crate::remote::{self, AnyTransport};
 use crate::report;
-use crate::run_report::RunReport;
-use crate::scenario::Resolved;
-use crate::simulate::run_tuned;
+use haptic_driver::runner::RunError;
+use haptic_lab::remote::{self, AnyTransport};
+use haptic_lab::run_report::RunReport;
+use haptic_lab::scenario::{Resolved, Scenario};
+use haptic_lab::simulate::run_tuned;
 use haptic_logger::flat::flatten;
 use haptic_logger::messages::level;
 use haptic_logger::writer::{AttachedFile, McapSink, RecordSink, RecordingOptions, RunInfo, WriteStats};
@@ -71,10 +72,10 @@ fn run_info(resolved: &Resolved) -> RunInfo {
             .max(1),
         scheme: resolved.scheme.kind.name().into(),
         initial_state: resolved.environment.state(),
-        marks_rad: crate::environment::marks(&resolved.environment),
+        marks_rad: haptic_lab::environment::marks(&resolved.environment),
         parameters,
         attachments: vec![AttachedFile {
-            name: crate::judge::SCENARIO_ATTACHMENT.into(),
+            name: haptic_lab::judge::SCENARIO_ATTACHMENT.into(),
             media_type: "application/toml".into(),
             data: toml.into_bytes(),
         }],
@@ -202,14 +203,14 @@ fn wire(args: &RunArgs, resolved: &Resolved) -> Result<Wire, Failure> {
             haptic_remote::probe(
                 &mut transport,
                 remote::hello(resolved, None, 0, timeout_ms, 0),
-                crate::ve_config::VeConfig::of(resolved).to_text().as_bytes(),
+                haptic_lab::ve_config::VeConfig::of(resolved).to_text().as_bytes(),
                 remote::HELLO_WAIT,
             )
             .map_err(|fault| Failure::Failed(format!("the VE at {peer}: {fault}")))?;
             Ok(Wire::VeAt(transport))
         }
         (None, Some(peer)) => {
-            if !resolved.scenario.faults.iter().all(|f| f.kind == crate::scenario::FaultKind::NanVe) {
+            if !resolved.scenario.faults.iter().all(|f| f.kind == haptic_lab::scenario::FaultKind::NanVe) {
                 return Err(Failure::BadInput(
                     "encoder and motor faults are the device's: give them to `haptic device`".into(),
                 ));
@@ -245,47 +246,18 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
     let resolved = scenario.resolve().map_err(|e| Failure::BadInput(e.to_string()))?;
     let wire = wire(args, &resolved)?;
     let timeout_ms = args.link_timeout_ms.unwrap_or_else(|| remote::default_timeout_ms(&resolved));
-    let telemetry_every = match &args.backend {
-        Some(BackendChoice::Remote(peer)) => {
-            let every = args.telemetry_every.unwrap_or_else(|| remote::telemetry_every(peer, &resolved));
-            if every > 1 && args.telemetry_every.is_none() {
-                eprintln!(
-                    "telemetry: one step in {every} ({peer} at {} bit/s cannot carry every step)",
-                    remote::BAUD
-                );
-            }
-            every
-        }
-        _ => 1,
-    };
+    let telemetry_every = telemetry_every(args, &resolved);
     let signals = Signals::register()?;
     // the live view first: a taken address must not leave an empty recording behind
     let (mut live, tuning) = match live_view(args, &resolved, &signals)? {
-        Some((sink, parameters)) => (Some(sink), Some(parameters as crate::simulate::Tuner)),
+        Some((sink, parameters)) => (Some(sink), Some(parameters as haptic_lab::simulate::Tuner)),
         None => (None, None),
     };
-    let sink = if args.no_record {
+    let mut recording = if args.no_record {
         None
     } else {
-        // in real time the control loop must never wait for the writer: drop and count instead
-        let options =
-            RecordingOptions { drop_when_full: resolved.scenario.realtime, ..RecordingOptions::default() };
-        let mut info = run_info(&resolved);
-        if let Some(peer) = &args.ve_at {
-            info.parameters.insert("link.ve_at".into(), peer.to_string());
-        }
-        if let Some(BackendChoice::Remote(peer)) = &args.backend {
-            info.parameters.insert("link.device_at".into(), peer.to_string());
-            info.parameters.insert("link.telemetry_every_steps".into(), telemetry_every.to_string());
-        }
-        if !matches!(wire, Wire::None) {
-            info.parameters.insert("link.timeout_ms".into(), timeout_ms.to_string());
-        }
-        let sink =
-            McapSink::create(&args.out, info, options).map_err(|e| Failure::BadInput(e.to_string()))?;
-        Some(sink)
+        Some(recording(args, &resolved, &wire, timeout_ms, telemetry_every)?)
     };
-    let mut recording = sink;
     let sinks = (&mut recording, &mut live);
     let mut device_outcome = None;
     let result = match wire {
@@ -324,20 +296,79 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
     let stats = recording.map(|sink| close_recording(sink, &summary)).transpose()?;
     summary.io.recording_dropped = stats.as_ref().map_or(0, |s| s.dropped);
     summary.io.live_dropped = live_dropped;
+    print_report(args, &scenario, &summary, stats.as_ref())?;
+    exit_status(&summary, fault, &signals)
+}
+
+/// One control step in how many the device sends its telemetry for (1 but for a device
+/// over a serial line too slow to carry every step).
+fn telemetry_every(args: &RunArgs, resolved: &Resolved) -> u32 {
+    match &args.backend {
+        Some(BackendChoice::Remote(peer)) => {
+            let every = args.telemetry_every.unwrap_or_else(|| remote::telemetry_every(peer, resolved));
+            if every > 1 && args.telemetry_every.is_none() {
+                eprintln!(
+                    "telemetry: one step in {every} ({peer} at {} bit/s cannot carry every step)",
+                    remote::BAUD
+                );
+            }
+            every
+        }
+        _ => 1,
+    }
+}
+
+/// The recording at `--out`, with the run's parameters and where its halves ran.
+fn recording(
+    args: &RunArgs,
+    resolved: &Resolved,
+    wire: &Wire,
+    timeout_ms: u32,
+    telemetry_every: u32,
+) -> Result<McapSink, Failure> {
+    // in real time the control loop must never wait for the writer: drop and count instead
+    let options =
+        RecordingOptions { drop_when_full: resolved.scenario.realtime, ..RecordingOptions::default() };
+    let mut info = run_info(resolved);
+    if let Some(peer) = &args.ve_at {
+        info.parameters.insert("link.ve_at".into(), peer.to_string());
+    }
+    if let Some(BackendChoice::Remote(peer)) = &args.backend {
+        info.parameters.insert("link.device_at".into(), peer.to_string());
+        info.parameters.insert("link.telemetry_every_steps".into(), telemetry_every.to_string());
+    }
+    if !matches!(wire, Wire::None) {
+        info.parameters.insert("link.timeout_ms".into(), timeout_ms.to_string());
+    }
+    McapSink::create(&args.out, info, options).map_err(|e| Failure::BadInput(e.to_string()))
+}
+
+/// The report on stdout (JSON or readable), after the scheduling's refusals on stderr.
+fn print_report(
+    args: &RunArgs,
+    scenario: &Scenario,
+    summary: &RunReport,
+    stats: Option<&WriteStats>,
+) -> Result<(), Failure> {
     for refused in summary.timing.iter().flat_map(|t| t.scheduling.refusals()) {
         eprintln!("warning: {refused} (the loop ran without it)");
     }
     if args.json {
-        let json = serde_json::to_string_pretty(&summary).map_err(|e| Failure::Failed(e.to_string()))?;
+        let json = serde_json::to_string_pretty(summary).map_err(|e| Failure::Failed(e.to_string()))?;
         println!("{json}");
     } else {
         let downsample = scenario.downsample.name();
-        print!("{}", report::readable(&summary, downsample, scenario.b, scenario.damping_nms_per_rad));
-        if let Some(stats) = &stats {
+        print!("{}", report::readable(summary, downsample, scenario.b, scenario.damping_nms_per_rad));
+        if let Some(stats) = stats {
             let total: u64 = stats.messages.values().sum();
             println!("recorded {} ({total} messages)", stats.path.display());
         }
     }
+    Ok(())
+}
+
+/// Exit status: the fault that ended the run, an interruption, or success.
+fn exit_status(summary: &RunReport, fault: Option<RunError>, signals: &Signals) -> Result<(), Failure> {
     if let Some(error) = fault {
         let motor = match summary.summary.end.motor_enabled_at_end {
             Some(true) => "the motor is STILL ENABLED",

@@ -1,12 +1,12 @@
 //! `haptic serve-ve`: the VE half for one haptic side at a time, over UDP, rendering what
-//! each haptic side's hello and configuration ask for (see [`crate::ve_config`]).
+//! each haptic side's hello and configuration ask for (see [`haptic_lab::ve_config`]).
 
 use super::run::Signals;
 use super::Failure;
 use crate::args::ServeVeArgs;
-use crate::scenario::Resolved;
-use crate::ve_config::scenario_for;
-use crate::visit::{self, Halves, Haptic, ScenarioVisitor, Ve};
+use haptic_lab::scenario::Resolved;
+use haptic_lab::ve_config::scenario_for;
+use haptic_lab::visit::{self, Halves, Haptic, ScenarioVisitor, Ve};
 use haptic_remote::{check_hello, ServiceEnd, VeService};
 use haptic_transport::UdpTransport;
 use haptic_ve::Environment as _;
@@ -28,7 +28,7 @@ pub fn serve_ve(args: &ServeVeArgs) -> Result<(), Failure> {
     let signals = Signals::register()?;
     let address = socket.local_addr().map_err(|e| Failure::Failed(e.to_string()))?;
     eprintln!("serving the VE each haptic side configures on udp:{address}");
-    let mut conn = crate::remote::nonce();
+    let mut conn = haptic_lab::remote::nonce();
     let mut config = Box::<ConfigBuffer>::default();
     while !signals.stop.load(Ordering::Relaxed) {
         let Some((peer, mut hello, resolved)) = wait_for_hello(&mut socket, &mut config, &signals.stop)
@@ -70,7 +70,7 @@ pub fn serve_ve(args: &ServeVeArgs) -> Result<(), Failure> {
 
 /// Sends `body` to `to` outside any connection.
 fn answer(socket: &mut UdpTransport, to: SocketAddr, body: Body) {
-    if let Some((out, len)) = crate::remote::unconnected(body) {
+    if let Some((out, len)) = haptic_lab::remote::unconnected(body) {
         socket.send_to(to, &out[..len]);
     }
 }

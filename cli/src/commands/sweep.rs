@@ -2,28 +2,29 @@
 
 use super::Failure;
 use crate::args::{RenderingArgs, StabilityArgs, SweepArgs, SweepOutput, ZwidthArgs};
-use crate::axis::{self, Axis};
 use crate::figures::{heat_map, line_chart, render, scatter_chart, Cell, Figure, Line, Scale, PALETTE};
-use crate::scenario::Scenario;
-use crate::sweep::{rendering_map, stability_map, z_width, MapPoint, Parallelism, ZWidthPoint, ZWidthSearch};
+use haptic_lab::axis::{self, Axis};
+use haptic_lab::scenario::Scenario;
+use haptic_lab::sweep::{
+    rendering_map, stability_map, z_width, MapPoint, Parallelism, ZWidthPoint, ZWidthSearch,
+};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::fmt::Write as _;
-use std::io::IsTerminal;
 
 fn bad(e: impl ToString) -> Failure {
     Failure::BadInput(e.to_string())
 }
 
-fn check_output(output: &SweepOutput) -> Result<Parallelism, Failure> {
+fn check_output(output: &SweepOutput) -> Result<Parallelism<'static>, Failure> {
     super::check_outputs([output.out.as_path()], output.plot.as_deref())?;
-    let threads = crate::limits::threads(output.threads).map_err(bad)?;
-    Ok(Parallelism { threads, progress: std::io::stderr().is_terminal() })
+    let threads = haptic_lab::limits::threads(output.threads).map_err(bad)?;
+    Ok(super::parallelism(threads))
 }
 
-/// Refuses a sweep of more than [`MAX_SWEEP_RUNS`](crate::limits::MAX_SWEEP_RUNS) runs.
+/// Refuses a sweep of more than [`MAX_SWEEP_RUNS`](haptic_lab::limits::MAX_SWEEP_RUNS) runs.
 fn runs(count: usize) -> Result<(), Failure> {
-    crate::limits::at_most("the sweep's runs", count, crate::limits::MAX_SWEEP_RUNS, "")
+    haptic_lab::limits::at_most("the sweep's runs", count, haptic_lab::limits::MAX_SWEEP_RUNS, "")
         .map(drop)
         .map_err(bad)
 }
@@ -34,7 +35,7 @@ fn write(path: &std::path::Path, text: &str) -> Result<(), Failure> {
 
 /// The base scenario of a sweep (the config file, the shared flags, the scheme and wall
 /// flags) and how to run it.
-fn prepare(args: &SweepArgs) -> Result<(Scenario, Parallelism), Failure> {
+fn prepare(args: &SweepArgs) -> Result<(Scenario, Parallelism<'static>), Failure> {
     let how = check_output(&args.output)?;
     let mut base = args.common.scenario().map_err(bad)?;
     args.model.apply(&mut base);

@@ -6,7 +6,7 @@
 /// A scenario file: parsed, and if it parses, validated and built as a run would be.
 pub fn scenario_toml(data: &[u8]) {
     let Ok(text) = std::str::from_utf8(data) else { return };
-    if let Ok(scenario) = crate::args::parse_scenario(text, "fuzz.toml".into()) {
+    if let Ok(scenario) = crate::scenario_file::parse_scenario(text, "fuzz.toml".into()) {
         let _ = scenario.resolve();
     }
 }

@@ -12,17 +12,17 @@ use haptic_driver::scheme::{HapticHalf, SchemeConfig, SchemeVisitor, VeHalf};
 use haptic_sim::{SimBuilder, SimHandle};
 
 /// A haptic half that can move to another thread, and its messages too.
-pub(crate) trait Haptic: HapticHalf<Up: Send, Down: Send> + Send {}
+pub trait Haptic: HapticHalf<Up: Send, Down: Send> + Send {}
 
 impl<H: HapticHalf<Up: Send, Down: Send> + Send> Haptic for H {}
 
 /// The VE half that talks to the haptic half `H`, and can move to another thread.
-pub(crate) trait Ve<H: HapticHalf>: VeHalf<Up = H::Up, Down = H::Down> + Send {}
+pub trait Ve<H: HapticHalf>: VeHalf<Up = H::Up, Down = H::Down> + Send {}
 
 impl<H: HapticHalf, V: VeHalf<Up = H::Up, Down = H::Down> + Send> Ve<H> for V {}
 
 /// A resolved scenario's halves, fitted to it, and the simulated handle it describes.
-pub(crate) struct Halves<H, V> {
+pub struct Halves<H, V> {
     /// The haptic half.
     pub haptic: H,
     /// The VE half, poisoned as the scenario's `nan-ve` fault says.
@@ -32,7 +32,7 @@ pub(crate) struct Halves<H, V> {
 }
 
 /// What a run does with a resolved scenario's halves: a [`SchemeVisitor`] given [`Halves`].
-pub(crate) trait ScenarioVisitor {
+pub trait ScenarioVisitor {
     /// What the run returns.
     type Output;
     /// Called once with the halves.
@@ -40,7 +40,7 @@ pub(crate) trait ScenarioVisitor {
 }
 
 /// Builds the halves of `scheme` around `resolved`'s environment and hands them to `visitor`.
-pub(crate) fn build<T: ScenarioVisitor>(scheme: &SchemeConfig, resolved: &Resolved, visitor: T) -> T::Output {
+pub fn build<T: ScenarioVisitor>(scheme: &SchemeConfig, resolved: &Resolved, visitor: T) -> T::Output {
     scheme.build(resolved.environment.clone(), OnScenario { resolved, visitor })
 }
 

@@ -14,17 +14,39 @@ use haptic_analysis::passivity::impedance::{Impedance, ImpedanceProbe};
 use haptic_driver::scheme::SchemeKind;
 use haptic_driver::telemetry::{NullSink, TelemetrySink};
 use haptic_ve::{Environment, Integration};
-use indicatif::{ParallelProgressIterator, ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 use std::sync::atomic::AtomicBool;
 
-/// How many threads, and whether to show progress.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub struct Parallelism {
+/// What a sweep tells about its progress (the command draws a bar on a terminal).
+///
+/// A sweep calls [`start`](Self::start) once with its number of runs, then
+/// [`advance`](Self::advance) once per run, from the worker threads, as a worker takes the
+/// run up, and [`finish`](Self::finish) once every run is done.
+pub trait Progress: Sync {
+    /// A sweep of `runs` runs begins.
+    fn start(&self, runs: u64);
+    /// A worker takes one more run up.
+    fn advance(&self);
+    /// Every run is done.
+    fn finish(&self);
+}
+
+/// How many threads, and what to tell of the progress.
+#[derive(Clone, Copy, Default)]
+pub struct Parallelism<'a> {
     /// Worker threads (`None`: one per core).
     pub threads: Option<usize>,
-    /// Draw a progress bar on stderr.
-    pub progress: bool,
+    /// Told of the progress (`None`: nobody).
+    pub progress: Option<&'a dyn Progress>,
+}
+
+impl std::fmt::Debug for Parallelism<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Parallelism")
+            .field("threads", &self.threads)
+            .field("progress", &self.progress.is_some())
+            .finish()
+    }
 }
 
 /// One point of a stability map.
@@ -54,18 +76,25 @@ fn run_with<S: TelemetrySink>(resolved: &Resolved, sink: S) -> RunReport {
     }
 }
 
-/// Runs `jobs` in parallel, in order.
+/// Runs `jobs` in parallel, in order, telling `how.progress`.
 pub(crate) fn parallel<T: Sync, R: Send>(
     jobs: &[T],
-    how: Parallelism,
+    how: Parallelism<'_>,
     work: impl Fn(&T) -> R + Sync + Send,
 ) -> Vec<R> {
-    let bar = if how.progress { ProgressBar::new(jobs.len() as u64) } else { ProgressBar::hidden() };
-    bar.set_style(
-        ProgressStyle::with_template("{bar:40} {pos}/{len} runs, {elapsed} (eta {eta})")
-            .unwrap_or_else(|_| ProgressStyle::default_bar()),
-    );
-    let compute = || jobs.par_iter().progress_with(bar.clone()).map(&work).collect();
+    if let Some(progress) = how.progress {
+        progress.start(jobs.len() as u64);
+    }
+    let compute = || {
+        jobs.par_iter()
+            .map(|job| {
+                if let Some(progress) = how.progress {
+                    progress.advance();
+                }
+                work(job)
+            })
+            .collect()
+    };
     let results = match how.threads {
         Some(threads) => match rayon::ThreadPoolBuilder::new().num_threads(threads).build() {
             Ok(pool) => pool.install(compute),
@@ -73,7 +102,9 @@ pub(crate) fn parallel<T: Sync, R: Send>(
         },
         None => compute(),
     };
-    bar.finish_and_clear();
+    if let Some(progress) = how.progress {
+        progress.finish();
+    }
     results
 }
 
@@ -105,7 +136,7 @@ pub fn stability_map(
     period: &Axis,
     n: &Axis,
     b: &Axis,
-    how: Parallelism,
+    how: Parallelism<'_>,
 ) -> Result<Vec<MapPoint>, String> {
     let mut scenarios = Vec::new();
     for &t in &period.values {
@@ -146,7 +177,7 @@ pub fn rendering_map(
     estimators: &[VelocityChoice],
     compensations: &[DriftChoice],
     b: &Axis,
-    how: Parallelism,
+    how: Parallelism<'_>,
 ) -> Result<Vec<RenderingPoint>, String> {
     let mut scenarios = Vec::new();
     for &velocity in estimators {
@@ -228,7 +259,7 @@ pub fn z_width(
     integrations: &[Integration],
     wall_damping: &Axis,
     search: ZWidthSearch,
-    how: Parallelism,
+    how: Parallelism<'_>,
 ) -> Result<Vec<ZWidthPoint>, String> {
     let at = |scheme: SchemeKind, integration: Integration, damping: f64, stiffness: f64| {
         let mut s = Scenario { scheme, ve_integration: Some(integration), ..base.clone() };
@@ -361,7 +392,7 @@ pub fn impedance(
     schemes: &[SchemeKind],
     frequencies_hz: &Axis,
     drive: Drive,
-    how: Parallelism,
+    how: Parallelism<'_>,
 ) -> Result<Vec<ImpedancePoint>, String> {
     let mut jobs = Vec::new();
     for &scheme in schemes {

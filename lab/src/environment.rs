@@ -1,5 +1,5 @@
-//! The virtual environment a run renders: `--ve NAME` and its flags, the `[ve]` table of a
-//! scenario, and the environment built from them.
+//! The virtual environment a run renders: the `[ve]` table of a scenario (which `--ve NAME`
+//! and its flags set), and the environment built from them.
 
 use haptic_driver::OutOfRange;
 use haptic_ve::{Block, BlockParams, Detents, FrictionField, Library, Spring, VirtualWall};
@@ -208,89 +208,4 @@ pub fn marks(environment: &Environment) -> Vec<f64> {
     let mut marks = Vec::new();
     haptic_ve::Environment::marks(environment, &mut |m| marks.push(m));
     marks
-}
-
-/// `--ve NAME` and each environment's parameters as flags. A flag of another environment
-/// than the one selected is refused, naming both.
-#[derive(Debug, clap::Args, Default)]
-#[command(allow_negative_numbers = true)]
-pub struct VeArgs {
-    /// The virtual environment: wall (the paper's), detents, block, friction, spring,
-    /// rapier-boxes.
-    #[arg(long = "ve", allow_hyphen_values = true, value_name = "NAME", value_parser = parse_name)]
-    pub ve: Option<String>,
-    /// Detents per revolution (--ve detents).
-    #[arg(long)]
-    pub detents: Option<u32>,
-    /// Peak detent torque, N·m (--ve detents).
-    #[arg(long = "detent-torque", allow_hyphen_values = true)]
-    pub detent_torque: Option<f64>,
-    /// The block's inertia about the pivot, kg·m² (--ve block).
-    #[arg(long = "block-mass", allow_hyphen_values = true)]
-    pub block_mass: Option<f64>,
-    /// The block's spring to its rest angle, N·m/rad (--ve block).
-    #[arg(long = "block-spring", allow_hyphen_values = true)]
-    pub block_spring: Option<f64>,
-    /// The block's Coulomb friction, N·m (--ve block).
-    #[arg(long = "block-coulomb", allow_hyphen_values = true)]
-    pub block_coulomb: Option<f64>,
-    /// Viscous friction of the field, N·m·s/rad (--ve friction).
-    #[arg(long, allow_hyphen_values = true)]
-    pub viscous: Option<f64>,
-    /// Coulomb friction of the field, N·m (--ve friction).
-    #[arg(long, allow_hyphen_values = true)]
-    pub coulomb: Option<f64>,
-    /// The spring's set point, rad (--ve spring).
-    #[arg(long = "set-point", allow_hyphen_values = true)]
-    pub set_point: Option<f64>,
-    /// The spring's stiffness, N·m/rad (--ve spring).
-    #[arg(long = "spring-stiffness", allow_hyphen_values = true)]
-    pub spring_stiffness: Option<f64>,
-    /// Boxes in the rapier world (--ve rapier-boxes).
-    #[arg(long)]
-    pub boxes: Option<u32>,
-}
-
-fn parse_name(name: &str) -> Result<String, String> {
-    VeParams::named(name).map(|_| name.to_owned())
-}
-
-impl VeArgs {
-    /// Applies `--ve` (keeping the scenario's parameters if it names the same environment),
-    /// then every parameter flag given.
-    ///
-    /// # Errors
-    /// A one-line message for a flag that belongs to another environment.
-    pub fn apply(&self, ve: &mut VeParams) -> Result<(), String> {
-        if let Some(name) = &self.ve {
-            if ve.name() != name {
-                *ve = VeParams::named(name)?;
-            }
-        }
-        let current = ve.name();
-        let wrong = |flag: &str, owner: &str| {
-            Err(format!("--{flag} applies to --ve {owner}, and the environment is {current}"))
-        };
-        macro_rules! flag {
-            ($value:expr, $flag:literal, $variant:ident, $owner:literal, |$p:ident, $v:ident| $set:expr) => {
-                if let Some($v) = $value {
-                    match ve {
-                        VeParams::$variant($p) => $set,
-                        _ => return wrong($flag, $owner),
-                    }
-                }
-            };
-        }
-        flag!(self.detents, "detents", Detents, "detents", |p, v| p.count = v);
-        flag!(self.detent_torque, "detent-torque", Detents, "detents", |p, v| p.torque_nm = v);
-        flag!(self.block_mass, "block-mass", Block, "block", |p, v| p.mass_kg_m2 = v);
-        flag!(self.block_spring, "block-spring", Block, "block", |p, v| p.spring_nm_per_rad = v);
-        flag!(self.block_coulomb, "block-coulomb", Block, "block", |p, v| p.coulomb_nm = v);
-        flag!(self.viscous, "viscous", Friction, "friction", |p, v| p.viscous_nms_per_rad = v);
-        flag!(self.coulomb, "coulomb", Friction, "friction", |p, v| p.coulomb_nm = v);
-        flag!(self.set_point, "set-point", Spring, "spring", |p, v| p.set_point_rad = v);
-        flag!(self.spring_stiffness, "spring-stiffness", Spring, "spring", |p, v| p.stiffness_nm_per_rad = v);
-        flag!(self.boxes, "boxes", RapierBoxes, "rapier-boxes", |p, v| p.boxes = v);
-        Ok(())
-    }
 }

@@ -12,7 +12,7 @@ use haptic_ve::{Integration, VirtualWall};
 use serde::{Deserialize, Serialize};
 
 /// The built-in experiments.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Preset {
     /// The paper's Sec. V: a constant 0.5 N·m push into the wall from 0.2 rad outside it.
@@ -23,6 +23,8 @@ pub enum Preset {
     /// Move at a constant 0.5 rad/s away from the wall (transparency: the drag felt).
     FreeSpace,
 }
+
+haptic_hal::names!(Preset { PaperWall => "paper-wall", PushRelease => "push-release", FreeSpace => "free-space" });
 
 impl Preset {
     /// The hand's intent in this experiment.
@@ -51,7 +53,7 @@ impl Preset {
 /// is a small crate implementing `haptic_hal::Encoder` and `haptic_hal::Motor` (see
 /// `examples/embedded_adapters.rs` and `docs/bringing-up-a-real-device.md`), driven by the
 /// same runner and controller.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
 pub enum Backend {
     /// The simulated handle and hand (`[device]`, `[hand]`).
