@@ -56,7 +56,7 @@ pub fn wire(data: &[u8]) {
     let conn = frames.first().map_or(1, |f| f.conn);
     let hello = haptic_wire::Hello {
         nonce: 1,
-        scheme: haptic_wire::Scheme::Wave,
+        scheme: haptic_driver::scheme::SchemeKind::Wave,
         period_ns: 1_000_000,
         n: 5,
         b: 1.5,

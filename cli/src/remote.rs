@@ -125,14 +125,18 @@ pub fn unconnected(body: haptic_wire::Body) -> Option<([u8; haptic_wire::MAX_ENC
 pub fn telemetry_every(peer: &Peer, resolved: &Resolved) -> u32 {
     match peer {
         Peer::Serial(path) if !path.starts_with("/dev/pts/") => {
-            let full = haptic_wire::Telemetry {
-                wave: Some(haptic_wire::WavePair::default()),
-                truth: Some(haptic_wire::Truth::default()),
-                energy: haptic_wire::Energy { true_j: Some(0.0), ..haptic_wire::Energy::default() },
+            let sample = haptic_driver::telemetry::TickSample {
+                wave: Some(haptic_driver::wave::Wave::default()),
+                truth: Some(haptic_hal::HandleTruth::default()),
+                energy: haptic_driver::energy::EnergySample {
+                    true_j: Some(0.0),
+                    ..haptic_driver::energy::EnergySample::default()
+                },
                 tick: u64::from(u32::MAX),
                 time_ns: u64::MAX,
-                ..haptic_wire::Telemetry::default()
+                ..haptic_driver::telemetry::TickSample::default()
             };
+            let full = haptic_wire::Telemetry { sample, lateness_ns: 0 };
             let bytes =
                 unconnected(haptic_wire::Body::Telemetry(full)).map_or(haptic_wire::MAX_ENCODED, |(_, n)| n);
             let wanted_bits_per_s = bytes as f64 * 10.0 / resolved.scheme.period_s();

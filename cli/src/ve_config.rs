@@ -19,7 +19,8 @@ use crate::environment::{VeParams, WallParams};
 use crate::render::DriftChoice;
 use crate::scenario::{Fault, FaultKind, Resolved, Scenario};
 use haptic_ve::Integration;
-use haptic_wire::{Hello, Refusal, REASON_LEN};
+use haptic_driver::link::{Bytes, Refusal, REASON_LEN};
+use haptic_wire::Hello;
 use serde::{Deserialize, Serialize};
 
 /// What the VE half renders, as the configuration text carries it.
@@ -62,7 +63,7 @@ impl VeConfig {
 
 /// Why a VE refuses a configuration, as the wire carries it.
 fn refused(reason: &str) -> Refusal {
-    Refusal::Config { reason: haptic_wire::Bytes::<REASON_LEN>::truncated(reason) }
+    Refusal::Config { reason: Bytes::<REASON_LEN>::truncated(reason) }
 }
 
 /// The scenario a VE serves for `hello` and the configuration text that came with it: the
@@ -160,7 +161,7 @@ mod tests {
         let bad_b = Hello { b: -1.0, ..hello(&asked, &text) };
         assert_eq!(
             scenario_for(&bad_b, text.as_bytes()).map(|_| ()),
-            Err(Refusal::Invalid { parameter: haptic_wire::Parameter::Impedance })
+            Err(Refusal::Invalid { parameter: haptic_driver::link::Parameter::Impedance })
         );
     }
 }

@@ -77,26 +77,26 @@ fn every_truncation_and_many_corruptions_of_a_recording_are_handled() {
 
 #[test]
 fn frames_every_truncation_and_byte_flips_of_them_reach_a_device_safely() {
-    use haptic_wire::{
-        codec, Body, Down, DownMessage, Frame, Report, Stop, StopReason, Telemetry, MAX_ENCODED,
-    };
+    use haptic_driver::energy::EnergySample;
+    use haptic_driver::scheme::{DownMessage, VeOutput};
+    use haptic_wire::{codec, Body, Down, Frame, Stop, StopReason, Telemetry, MAX_ENCODED};
     let bodies = [
         Body::Down(Down {
             echo_ns: 3,
             message: DownMessage::Wave { v: 0.5, emitted_before: 1.0 },
-            report: Report::default(),
+            report: VeOutput::default(),
         }),
         Body::Down(Down {
             echo_ns: 3,
             message: DownMessage::Wave { v: f64::NAN, emitted_before: 1.0 },
-            report: Report::default(),
+            report: VeOutput::default(),
         }),
         Body::Telemetry(Telemetry::default()),
         Body::Stop(Stop {
             reason: StopReason::Finished,
             ticks: 1,
             final_angle_rad: None,
-            energy: haptic_wire::Energy::default(),
+            energy: EnergySample::default(),
             saturated_ticks: 0,
             telemetry_dropped: 0,
         }),

@@ -303,13 +303,15 @@ fn serve_ve_renders_the_configuration_the_haptic_side_sends() {
 fn a_hello_of_another_version_or_with_a_configuration_the_ve_cannot_read_is_refused() {
     let _one = real_time();
     let ve = Peer::start(env!("CARGO_BIN_EXE_haptic"), &["serve-ve", "--udp", "127.0.0.1:0"]);
-    use haptic_wire::{codec, config, Body, Frame, Hello, Refusal, Scheme, MAX_ENCODED};
+    use haptic_driver::link::Refusal;
+    use haptic_driver::scheme::SchemeKind;
+    use haptic_wire::{codec, config, Body, Frame, Hello, MAX_ENCODED};
     let socket = std::net::UdpSocket::bind("127.0.0.1:0").unwrap();
     socket.set_read_timeout(Some(Duration::from_secs(5))).unwrap();
     let text = b"ve_integration = \"implicit\"\ncolor = \"red\"\n";
     let hello = Hello {
         nonce: 9,
-        scheme: Scheme::Wave,
+        scheme: SchemeKind::Wave,
         period_ns: 1_000_000,
         n: 50,
         b: 1.5,

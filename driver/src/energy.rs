@@ -106,7 +106,7 @@ pub struct EnergyLedger {
 }
 
 /// A snapshot of the ledger.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct EnergySample {
     /// Energy into the device port from the measured angles, `Σ f·Δθ`, J.
     pub device_j: f64,

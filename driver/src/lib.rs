@@ -24,7 +24,10 @@
 //!
 //! # Features
 //! * `alloc`: the lossy, delayed link, the in-memory recorder and tuning through an `Arc`;
-//! * `serde`: serialization of the configuration types (implies `alloc`).
+//! * `serde`: serialization of the configuration types (implies `alloc`). The payload types
+//!   (the schemes' messages, [`VeOutput`](scheme::VeOutput), [`TickSample`](telemetry::TickSample),
+//!   [`EnergySample`](energy::EnergySample), the [`link`] refusals) serialize without it: a
+//!   wire's frames carry them.
 //!
 //! ```
 //! use haptic_driver::runner::{RunOutcome, VirtualTimeRunner};

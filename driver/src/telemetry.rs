@@ -11,7 +11,7 @@ use crate::wave::Wave;
 use haptic_hal::HandleTruth;
 
 /// Everything about one control step.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct TickSample {
     /// Control step index from the start of the run.
     pub tick: u64,

@@ -19,7 +19,7 @@ pub struct WaveImpedance {
 }
 
 /// A pair of wave samples.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Wave {
     /// The forward wave (operator → environment).
     pub u: f64,

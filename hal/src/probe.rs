@@ -5,6 +5,7 @@
 
 /// The true mechanical state of the handle and the hand holding it.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct HandleTruth {
     /// True handle angle, radians.
     pub angle_rad: f64,

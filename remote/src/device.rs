@@ -10,13 +10,14 @@
 //! disables the motor, then tells the host why in a stop frame; so do every other failure,
 //! the host's stop and the last planned step.
 
-use super::convert::{energy, report_is_finite, stop_reason, telemetry};
+use super::protocol::{report_is_finite, stop_reason};
 use super::LinkFault;
 use haptic_driver::runner::{read, Core, RunError, StepPort};
-use haptic_driver::scheme::{HapticHalf, Message, Port, SchemeConfig};
+use haptic_driver::link::{Parameter, Refusal};
+use haptic_driver::scheme::{HapticHalf, Message, Port, SchemeConfig, UpMessage};
 use haptic_driver::telemetry::{RunEnd, TelemetrySink, TickSample};
 use haptic_hal::{Encoder, GroundTruth, Motor};
-use haptic_wire::{Body, Frame, Heartbeat, Hello, Parameter, Refusal, Session, Stop, Transport, Welcome};
+use haptic_wire::{Body, Frame, Heartbeat, Hello, Session, Stop, Telemetry, Transport, Welcome};
 
 /// What a device is, as far as a host's hello must agree with it.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -260,7 +261,7 @@ impl<H: HapticHalf> DeviceCore<H> {
             reason: stop_reason(end.error, end.interrupted),
             ticks: end.ticks,
             final_angle_rad: end.final_angle_rad,
-            energy: energy(&end.energy),
+            energy: end.energy,
             saturated_ticks,
             telemetry_dropped: self.telemetry_dropped,
         };
@@ -302,7 +303,7 @@ struct DevicePort<'a, D, T> {
     telemetry_dropped: &'a mut u64,
 }
 
-impl<U: Message<Wire = haptic_wire::UpMessage>, D: Copy, T: Transport> Port<U, D> for DevicePort<'_, D, T> {
+impl<U: Message<Wire = UpMessage>, D: Copy, T: Transport> Port<U, D> for DevicePort<'_, D, T> {
     fn send(&mut self, message: U) {
         let up = haptic_wire::Up { tick: self.tick, sent_ns: self.now_ns, message: message.to_wire() };
         self.session.send(self.transport, Body::Up(up));
@@ -313,7 +314,7 @@ impl<U: Message<Wire = haptic_wire::UpMessage>, D: Copy, T: Transport> Port<U, D
     }
 }
 
-impl<U: Message<Wire = haptic_wire::UpMessage>, D: Copy, T: Transport> StepPort<U, D>
+impl<U: Message<Wire = UpMessage>, D: Copy, T: Transport> StepPort<U, D>
     for DevicePort<'_, D, T>
 {
     fn take_ve_energy(&mut self) -> f64 {
@@ -321,7 +322,7 @@ impl<U: Message<Wire = haptic_wire::UpMessage>, D: Copy, T: Transport> StepPort<
     }
     fn record(&mut self, sample: &TickSample) {
         if self.every > 0 && sample.tick.is_multiple_of(self.every) {
-            let body = Body::Telemetry(telemetry(sample, self.lateness_ns));
+            let body = Body::Telemetry(Telemetry { sample: *sample, lateness_ns: self.lateness_ns });
             if self.session.send(self.transport, body) {
                 *self.sent_ns = self.now_ns;
             } else {
@@ -337,12 +338,14 @@ impl<U: Message<Wire = haptic_wire::UpMessage>, D: Copy, T: Transport> StepPort<
 #[cfg(all(test, feature = "std"))]
 mod tests {
     use super::*;
+    use haptic_driver::energy::EnergySample;
     use haptic_driver::rate::{DownsampleRule, RateRatio};
     use haptic_driver::scheme::wave::WaveHaptic;
     use haptic_driver::wave::WaveImpedance;
     use haptic_hal::VirtualClock;
     use haptic_sim::SimHandle;
-    use haptic_wire::{codec, Down, DownMessage, Report, Scheme, StopReason, StreamDecoder, MAX_ENCODED};
+    use haptic_driver::scheme::{DownMessage, SchemeKind, VeOutput};
+    use haptic_wire::{codec, Down, StopReason, StreamDecoder, MAX_ENCODED};
     use std::collections::VecDeque;
 
     /// Frames in memory: what the host "sent" waits in `inbox`, what the device sent
@@ -385,7 +388,7 @@ mod tests {
     fn hello() -> Hello {
         Hello {
             nonce: 5,
-            scheme: Scheme::Wave,
+            scheme: SchemeKind::Wave,
             period_ns: 1_000_000,
             n: 10,
             b: 1.5,
@@ -441,7 +444,7 @@ mod tests {
         Body::Down(Down {
             echo_ns: 0,
             message: DownMessage::Wave { v, emitted_before: 0.0 },
-            report: Report { work_j: 1e-3, ..Report::default() },
+            report: VeOutput { work_j: 1e-3, ..VeOutput::default() },
         })
     }
 
@@ -497,7 +500,7 @@ mod tests {
         let power = Body::Down(Down {
             echo_ns: 0,
             message: DownMessage::Power { force_nm: 1.0 },
-            report: Report::default(),
+            report: VeOutput::default(),
         });
         let result = run(&mut core, &mut link, |link, tick| link.host(CONN, tick as u32, power));
         assert_eq!(result, Err(RunError::Link { tick: 0, fault: LinkFault::WrongScheme }));
@@ -557,7 +560,7 @@ mod tests {
             reason: StopReason::Interrupted,
             ticks: 0,
             final_angle_rad: None,
-            energy: haptic_wire::Energy::default(),
+            energy: EnergySample::default(),
             saturated_ticks: 0,
             telemetry_dropped: 0,
         }

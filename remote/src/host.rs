@@ -1,9 +1,10 @@
 //! The host of a device on the other end of a wire: the VE half, and the recording of the
 //! telemetry the device streams.
 
-use super::convert::{energy_sample, report, run_error, tick_sample};
+use super::protocol::run_error;
 use super::ve_client::{handshake_keeping, link_stats};
 use super::LinkFault;
+use haptic_driver::energy::EnergySample;
 use haptic_driver::runner::RunError;
 use haptic_driver::scheme::{Message, VeHalf};
 use haptic_driver::telemetry::{RunEnd, TelemetrySink};
@@ -245,8 +246,8 @@ impl<'a, V: VeHalf, S: TelemetrySink> HostHalf<'a, V, S> {
         self.telemetry += 1;
         self.lateness.record(t.lateness_ns);
         self.deadline_misses += u64::from(t.lateness_ns >= self.period_ns);
-        self.last_tick = t.tick;
-        self.watch.step(self.sink, &tick_sample(t));
+        self.last_tick = t.sample.tick;
+        self.watch.step(self.sink, &t.sample);
     }
 
     /// The VE's answer to an up message, to send back; `None` for a message of another
@@ -260,7 +261,7 @@ impl<'a, V: VeHalf, S: TelemetrySink> HostHalf<'a, V, S> {
             self.refused = true;
         }
         let down = passed?;
-        Some(Body::Down(Down { echo_ns: up.sent_ns, message: down.to_wire(), report: report(&out) }))
+        Some(Body::Down(Down { echo_ns: up.sent_ns, message: down.to_wire(), report: out }))
     }
 
     /// How the run ended: as the device's stop says, or, without one, the link lost after the
@@ -273,7 +274,7 @@ impl<'a, V: VeHalf, S: TelemetrySink> HostHalf<'a, V, S> {
                 ticks: s.ticks,
                 time_ns: s.ticks * period_ns,
                 final_angle_rad: s.final_angle_rad,
-                energy: energy_sample(&s.energy),
+                energy: s.energy,
                 interrupted: s.reason == StopReason::Interrupted,
                 error: run_error(s.reason, timeout_ms),
             },
@@ -323,7 +324,7 @@ fn host_stop(reason: StopReason) -> Stop {
         reason,
         ticks: 0,
         final_angle_rad: None,
-        energy: haptic_wire::Energy::default(),
+        energy: EnergySample::default(),
         saturated_ticks: 0,
         telemetry_dropped: 0,
     }

@@ -18,19 +18,16 @@
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
-mod convert;
 mod device;
 #[cfg(feature = "std")]
 mod host;
+mod protocol;
 #[cfg(feature = "std")]
 mod service;
 #[cfg(feature = "std")]
 mod ve_client;
 
-pub use convert::{
-    energy, energy_sample, haptic_options, report, run_error, scheme_config, stop_reason, telemetry,
-    tick_sample, ve_output, velocity_filter,
-};
+pub use protocol::{haptic_options, run_error, scheme_config, stop_reason, velocity_filter};
 pub use device::{DeviceConfig, DeviceCore};
 #[cfg(feature = "std")]
 pub use host::{DeviceHost, HostOutcome};
@@ -39,12 +36,12 @@ pub use service::{check_hello, ServiceEnd, VeService};
 #[cfg(feature = "std")]
 pub use ve_client::{probe, RemoteVe};
 
-use haptic_wire::Scheme;
+use haptic_driver::scheme::SchemeKind;
 
 pub use haptic_driver::link::LinkFault;
 
 /// The scheme variant index a refusal reports.
 #[must_use]
-pub fn scheme_index(scheme: Scheme) -> f64 {
+pub fn scheme_index(scheme: SchemeKind) -> f64 {
     f64::from(scheme as u8)
 }

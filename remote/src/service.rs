@@ -1,10 +1,12 @@
 //! A VE half answering one haptic side over a wire.
 
-use super::convert::{report, scheme_config};
+use super::protocol::scheme_config;
 use super::scheme_index;
+use haptic_driver::energy::EnergySample;
+use haptic_driver::link::{Parameter, Refusal};
 use haptic_driver::scheme::{Message, SchemeConfig, VeHalf};
 use haptic_wire::{
-    Body, Down, Frame, Heartbeat, Hello, Parameter, Refusal, Session, Stop, StopReason, Transport, Welcome,
+    Body, Down, Frame, Heartbeat, Hello, Session, Stop, StopReason, Transport, Welcome,
 };
 use std::time::{Duration, Instant};
 
@@ -38,7 +40,7 @@ pub fn check_hello(hello: &Hello, ours: &SchemeConfig) -> Result<(), Refusal> {
     let theirs = scheme_config(hello).map_err(|parameter| Refusal::Invalid { parameter })?;
     let mismatch = |parameter, ours| Err(Refusal::Mismatch { parameter, ours });
     if theirs.kind != ours.kind {
-        return mismatch(Parameter::Scheme, scheme_index(ours.kind.into()));
+        return mismatch(Parameter::Scheme, scheme_index(ours.kind));
     }
     if theirs.period_ns != ours.period_ns {
         return mismatch(Parameter::Period, ours.period_s());
@@ -109,7 +111,7 @@ impl<V: VeHalf> VeService<V> {
                     let body = Body::Down(Down {
                         echo_ns: up.sent_ns,
                         message: down.to_wire(),
-                        report: report(&out),
+                        report: out,
                     });
                     self.send(transport, body);
                 }
@@ -141,7 +143,7 @@ impl<V: VeHalf> VeService<V> {
             reason: StopReason::Leaving,
             ticks: self.updates,
             final_angle_rad: None,
-            energy: haptic_wire::Energy::default(),
+            energy: EnergySample::default(),
             saturated_ticks: 0,
             telemetry_dropped: 0,
         };
@@ -159,12 +161,12 @@ impl<V: VeHalf> VeService<V> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use haptic_wire::Scheme;
+    use haptic_driver::scheme::SchemeKind;
 
     fn hello() -> Hello {
         Hello {
             nonce: 1,
-            scheme: Scheme::Wave,
+            scheme: SchemeKind::Wave,
             period_ns: 1_000_000,
             n: 50,
             b: 1.5,
@@ -187,7 +189,7 @@ mod tests {
         assert_eq!(check_hello(&hello(), &ours), Ok(()));
         let mismatch = |parameter, ours| Err(Refusal::Mismatch { parameter, ours });
         assert_eq!(
-            check_hello(&Hello { scheme: Scheme::Conventional, ..hello() }, &ours),
+            check_hello(&Hello { scheme: SchemeKind::Conventional, ..hello() }, &ours),
             mismatch(Parameter::Scheme, 0.0)
         );
         assert_eq!(
@@ -209,7 +211,7 @@ mod tests {
         assert_eq!(check_hello(&Hello { b: 0.0, ..hello() }, &ours), invalid(Parameter::Impedance));
         // b is the wave scheme's: a conventional VE takes any
         let conventional = SchemeConfig { kind: haptic_driver::scheme::SchemeKind::Conventional, ..ours };
-        let asked = Hello { scheme: Scheme::Conventional, b: 9.0, ..hello() };
+        let asked = Hello { scheme: SchemeKind::Conventional, b: 9.0, ..hello() };
         assert_eq!(check_hello(&asked, &conventional), Ok(()));
     }
 }

@@ -1,13 +1,12 @@
 //! The haptic side's endpoint to a VE half in another process.
 
-use super::convert::{report_is_finite, ve_output};
+use super::protocol::report_is_finite;
 use super::LinkFault;
-use haptic_driver::scheme::{Message, VeOutput};
+use haptic_driver::energy::EnergySample;
+use haptic_driver::link::{Bytes, Parameter, Refusal};
+use haptic_driver::scheme::{DownMessage, Message, UpMessage, VeOutput};
 use haptic_realtime::{Durations, LinkStats, VeEndpoint};
-use haptic_wire::{
-    Body, DownMessage, Frame, Heartbeat, Hello, Refusal, Session, Stop, StopReason, Transport, UpMessage,
-    Welcome,
-};
+use haptic_wire::{Body, Frame, Heartbeat, Hello, Session, Stop, StopReason, Transport, Welcome};
 use std::marker::PhantomData;
 use std::time::{Duration, Instant};
 
@@ -44,7 +43,7 @@ pub(crate) fn handshake_keeping<T: Transport>(
 ) -> Result<Welcome, LinkFault> {
     let too_long = || {
         LinkFault::Refused(Refusal::Config {
-            reason: haptic_wire::Bytes::truncated("longer than 4096 bytes"),
+            reason: Bytes::truncated("longer than 4096 bytes"),
         })
     };
     let chunks: Vec<_> = haptic_wire::config::chunks(config, hello.nonce).ok_or_else(too_long)?.collect();
@@ -125,7 +124,7 @@ pub fn probe<T: Transport>(
 ) -> Result<(), LinkFault> {
     let mut session = Session::new(0);
     match handshake(transport, &mut session, Hello { position_rad: None, ..hello }, config, wait) {
-        Err(LinkFault::Refused(Refusal::Invalid { parameter: haptic_wire::Parameter::Position })) => Ok(()),
+        Err(LinkFault::Refused(Refusal::Invalid { parameter: Parameter::Position })) => Ok(()),
         // a VE that needs no position opened a connection: close it
         Ok(_) => {
             session.send(transport, Body::Stop(leaving()));
@@ -141,7 +140,7 @@ fn leaving() -> Stop {
         reason: StopReason::Leaving,
         ticks: 0,
         final_angle_rad: None,
-        energy: haptic_wire::Energy::default(),
+        energy: EnergySample::default(),
         saturated_ticks: 0,
         telemetry_dropped: 0,
     }
@@ -236,7 +235,7 @@ where
                     let trip = now_ns.saturating_sub(down.echo_ns);
                     round_trip.record(trip);
                     *late += u64::from(down.echo_ns < last_up_ns);
-                    let mut ve = ve_output(&down.report);
+                    let mut ve = down.report;
                     if !report_is_finite(&down) {
                         ve.force_nm = f64::NAN; // refused by the runner, which stops
                     }
@@ -304,7 +303,8 @@ pub(crate) fn link_stats(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use haptic_wire::{FrameError, Refuse, Scheme};
+    use haptic_driver::scheme::SchemeKind;
+    use haptic_wire::{FrameError, Refuse};
     use std::collections::VecDeque;
 
     /// Answers each poll with the next batch, then nothing; counts the hellos sent.
@@ -326,7 +326,7 @@ mod tests {
     fn hello() -> Hello {
         Hello {
             nonce: 8,
-            scheme: Scheme::Wave,
+            scheme: SchemeKind::Wave,
             period_ns: 1_000_000,
             n: 50,
             b: 1.5,
@@ -384,7 +384,7 @@ mod tests {
         assert_eq!(result, Err(LinkFault::Refused(Refusal::Busy)), "still busy when the wait is over");
         let (result, _, _) = shake(vec![]);
         assert_eq!(result, Err(LinkFault::NoAnswer { waited_ms: 60 }));
-        let mismatch = Refusal::Mismatch { parameter: haptic_wire::Parameter::Impedance, ours: 2.0 };
+        let mismatch = Refusal::Mismatch { parameter: Parameter::Impedance, ours: 2.0 };
         let (result, _, _) =
             shake(vec![vec![busy(1), frame(0, 0, Body::Refuse(Refuse { nonce: 8, reason: mismatch }))]]);
         assert_eq!(result, Err(LinkFault::Refused(mismatch)), "a refusal of another hello is not ours");

@@ -18,7 +18,8 @@ use haptic_sim::SimHandle;
 use haptic_transport::UdpTransport;
 use haptic_ve::Environment as _;
 use haptic_ve::VirtualWall;
-use haptic_wire::{Body, Frame, Hello, Scheme, Transport};
+use haptic_driver::scheme::SchemeKind;
+use haptic_wire::{Body, Frame, Hello, Transport};
 use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
 
@@ -106,7 +107,7 @@ impl SchemeVisitor for Run {
             let transport = UdpTransport::connect(address).unwrap();
             let hello = Hello {
                 nonce: 1,
-                scheme: Scheme::Wave,
+                scheme: SchemeKind::Wave,
                 period_ns: 1_000_000,
                 n: 50,
                 b: 1.5,

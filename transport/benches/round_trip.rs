@@ -3,14 +3,15 @@
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use haptic_transport::{SerialTransport, UdpTransport};
-use haptic_wire::{Body, Down, DownMessage, Report, Session, Transport};
+use haptic_driver::scheme::{DownMessage, VeOutput};
+use haptic_wire::{Body, Down, Session, Transport};
 use std::time::{Duration, Instant};
 
 fn body() -> Body {
     Body::Down(Down {
         echo_ns: 1,
         message: DownMessage::Wave { v: 0.5, emitted_before: 2.0 },
-        report: Report::default(),
+        report: VeOutput::default(),
     })
 }
 

@@ -154,7 +154,11 @@ pub struct PlanarBody {
 }
 
 /// What an environment shows of itself after an update, for the recording and the scene.
+///
+/// Serialized (feature `serde`) without its planar bodies: `surface_rad`, `body_rad` and
+/// `body_velocity_rad_s`, in that order (a wire carries them); the bodies deserialize empty.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct EnvironmentState {
     /// The angle of the surface the handle meets from below, rad, if the environment has one
     /// (the wall's `θ_w`, the block's face).
@@ -164,8 +168,10 @@ pub struct EnvironmentState {
     /// Its velocity, rad/s.
     pub body_velocity_rad_s: Option<f64>,
     /// Bodies in the plane (a physics engine's), the first [`MAX_BODIES`].
+    #[cfg_attr(feature = "serde", serde(skip))]
     pub bodies: [PlanarBody; MAX_BODIES],
     /// How many of `bodies` are in use.
+    #[cfg_attr(feature = "serde", serde(skip))]
     pub body_count: u8,
 }
 

@@ -1,17 +1,22 @@
 //! How many frames per second the decoder takes: datagrams one by one, and a byte stream.
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion, Throughput};
-use haptic_wire::{
-    codec, Body, Down, DownMessage, Frame, Report, StreamDecoder, Telemetry, MAX_ENCODED, VERSION,
-};
+use haptic_driver::scheme::{DownMessage, VeOutput};
+use haptic_driver::telemetry::TickSample;
+use haptic_ve::EnvironmentState;
+use haptic_wire::{codec, Body, Down, Frame, StreamDecoder, Telemetry, MAX_ENCODED, VERSION};
 
 fn frames() -> [Frame; 2] {
     let down = Down {
         echo_ns: 1_234_567,
         message: DownMessage::Wave { v: -0.8, emitted_before: 12.5 },
-        report: Report { surface_rad: Some(1.57), ..Report::default() },
+        report: VeOutput {
+            state: EnvironmentState { surface_rad: Some(1.57), ..EnvironmentState::default() },
+            ..VeOutput::default()
+        },
     };
-    let telemetry = Telemetry { tick: 4_321, time_ns: 4_321_000_000, angle_rad: 1.5, ..Telemetry::default() };
+    let sample = TickSample { tick: 4_321, time_ns: 4_321_000_000, angle_rad: 1.5, ..TickSample::default() };
+    let telemetry = Telemetry { sample, lateness_ns: 0 };
     let frame = |body| Frame { version: VERSION, conn: 77, seq: 1_000, body };
     [frame(Body::Down(down)), frame(Body::Telemetry(telemetry))]
 }

@@ -4,9 +4,9 @@
 //! hello says its length and CRC-32; a VE takes the hello once it holds every chunk of the
 //! configuration the hello names, and renders it or refuses it ([`Refusal::Config`]).
 //!
-//! [`Refusal::Config`]: crate::Refusal::Config
+//! [`Refusal::Config`]: haptic_driver::link::Refusal::Config
 
-use crate::bytes::Bytes;
+use haptic_driver::link::Bytes;
 use crate::frame::Hello;
 use serde::{Deserialize, Serialize};
 
@@ -102,13 +102,14 @@ impl ConfigBuffer {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::frame::{Downsample, Scheme, Velocity};
-    use crate::Bytes;
+    use crate::frame::{Downsample, Velocity};
+    use haptic_driver::scheme::SchemeKind;
+    use haptic_driver::link::Bytes;
 
     fn hello(config: &[u8]) -> Hello {
         Hello {
             nonce: 5,
-            scheme: Scheme::Wave,
+            scheme: SchemeKind::Wave,
             period_ns: 1_000_000,
             n: 50,
             b: 1.5,

@@ -5,9 +5,19 @@
 //! notes and `docs/wire-protocol.md`): fields in declaration order, unsigned integers as
 //! LEB128 varints, `f64` as 8 little-endian bytes, `bool` as one byte, `Option` as a 0/1
 //! byte then the value, enums as a varint variant index then the variant's fields.
+//!
+//! The payloads are the driver's own types ([`SchemeKind`], [`UpMessage`], [`DownMessage`],
+//! [`VeOutput`], [`TickSample`], [`EnergySample`], [`Refusal`]): one type per concept, so a
+//! change to one of them is a change of protocol ([`VERSION`](crate::VERSION) is the
+//! driver's [`PROTOCOL_VERSION`](haptic_driver::link::PROTOCOL_VERSION)). The wire's own are
+//! the frames, and the terms of the protocol that are not the driver's (see [`Downsample`],
+//! [`Velocity`], [`StopReason`]).
 
-use crate::bytes::Bytes;
 use crate::config::Config;
+use haptic_driver::energy::EnergySample;
+use haptic_driver::link::Refusal;
+use haptic_driver::scheme::{DownMessage, SchemeKind, UpMessage, VeOutput};
+use haptic_driver::telemetry::TickSample;
 use serde::{Deserialize, Serialize};
 
 /// A frame: who sent it (connection), its place in the sender's stream, and what it says.
@@ -48,17 +58,6 @@ pub enum Body {
     Config(Config),
 }
 
-/// The scheme a connection runs.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-pub enum Scheme {
-    /// Index 0: The multirate wave transform.
-    Wave,
-    /// Index 1: Power variables through the rate transitions, with a controller damper.
-    Conventional,
-    /// Index 2: The VE updated every control period (`n = 1`), no damper.
-    SingleRate,
-}
-
 /// Opens a connection. Sent by the side that connects (the haptic side to a VE server, the
 /// host to a device), repeated until answered.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -67,7 +66,7 @@ pub struct Hello {
     /// recognized.
     pub nonce: u32,
     /// The scheme.
-    pub scheme: Scheme,
+    pub scheme: SchemeKind,
     /// Control period T, ns.
     pub period_ns: u64,
     /// Rate ratio `n = T_ve / T`.
@@ -99,7 +98,10 @@ pub struct Hello {
     pub config_crc: u32,
 }
 
-/// A downsampling rule (see the driver's `rate::DownsampleRule`).
+/// A downsampling rule (see the driver's [`DownsampleRule`](haptic_driver::rate::DownsampleRule)).
+///
+/// The wire's own: the driver's rule lists its variants in another order, and the protocol's
+/// indices do not follow the driver's declaration.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub enum Downsample {
     /// Index 0: The mean of the period's samples (passive).
@@ -108,7 +110,10 @@ pub enum Downsample {
     First,
 }
 
-/// A velocity estimator (see the driver's `velocity::VelocityFilter`).
+/// A velocity estimator (see the driver's [`VelocityFilter`](haptic_driver::velocity::VelocityFilter)).
+///
+/// The wire's own: the driver's filter serializes (its TOML form) as an internally tagged
+/// enum, which postcard cannot carry.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub enum Velocity {
     /// Index 0: The backward difference (the paper's).
@@ -126,9 +131,6 @@ pub enum Velocity {
         noise_rad: f64,
     },
 }
-
-/// The longest reason a [`Refusal::Config`] carries, bytes.
-pub const REASON_LEN: usize = 96;
 
 /// Accepts a hello; the frame's `conn` is the new connection's id.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -153,166 +155,6 @@ pub struct Refuse {
     pub reason: Refusal,
 }
 
-/// Why a hello was refused.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub enum Refusal {
-    /// Index 0: The hello's protocol version is not this side's, which is `ours`; this variant's
-    /// layout is the same in every version of the protocol.
-    Version {
-        /// The version this side speaks.
-        ours: u16,
-    },
-    /// Index 1: Another connection is in progress.
-    Busy,
-    /// Index 2: A parameter differs from this side's own configuration.
-    Mismatch {
-        /// Which.
-        parameter: Parameter,
-        /// This side's value, in the unit of [`Parameter::unit`] (the period in seconds; a
-        /// [`Scheme`] as its variant index).
-        ours: f64,
-    },
-    /// Index 3: A parameter is out of its range.
-    Invalid {
-        /// Which.
-        parameter: Parameter,
-    },
-    /// Index 4: The VE cannot render the configuration: a key it does not know or serve, or
-    /// a value out of its range. The reason names the key (`ve.kind`, `wall.stiffness_nm_per_rad`).
-    Config {
-        /// Why, as text (UTF-8, at most [`REASON_LEN`] bytes).
-        reason: Bytes<REASON_LEN>,
-    },
-}
-
-/// A parameter of a hello.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-pub enum Parameter {
-    /// 0.
-    Scheme,
-    /// Index 1: Control period.
-    Period,
-    /// Index 2: Rate ratio.
-    Ratio,
-    /// Index 3: Wave impedance.
-    Impedance,
-    /// Index 4: Controller damper.
-    Damping,
-    /// Index 5: Start position.
-    Position,
-    /// Index 6: Timeout.
-    Timeout,
-    /// Index 7: Velocity watchdog.
-    VelocityLimit,
-    /// Index 8: Run length (`ticks`).
-    Duration,
-    /// Index 9: Velocity estimator.
-    Velocity,
-}
-
-impl Parameter {
-    /// The unit of its value in a [`Refusal::Mismatch`] (with a leading space; empty for a
-    /// number without one): the control period in seconds, as the command line takes it.
-    #[must_use]
-    pub fn unit(self) -> &'static str {
-        match self {
-            Self::Period => " s",
-            Self::Impedance | Self::Damping => " N·m·s/rad",
-            Self::Position => " rad",
-            Self::Timeout => " ms",
-            Self::VelocityLimit => " rad/s",
-            Self::Duration => " steps",
-            Self::Scheme | Self::Ratio | Self::Velocity => "",
-        }
-    }
-
-    /// Its name, as the command line spells it.
-    #[must_use]
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::Scheme => "scheme",
-            Self::Period => "period",
-            Self::Ratio => "n",
-            Self::Impedance => "b",
-            Self::Damping => "damping",
-            Self::Position => "position",
-            Self::Timeout => "timeout",
-            Self::VelocityLimit => "watchdog",
-            Self::Duration => "duration",
-            Self::Velocity => "velocity",
-        }
-    }
-}
-
-/// A scheme's name from its variant index on the wire.
-fn scheme_name(index: f64) -> &'static str {
-    match index as u8 {
-        0 => "wave",
-        1 => "conventional",
-        _ => "single-rate",
-    }
-}
-
-/// Says what a refusal means, from the refused side's point of view.
-impl core::fmt::Display for Refusal {
-    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
-        match *self {
-            Refusal::Version { ours } => {
-                write!(f, "the peer speaks protocol version {ours}, this side version {}", crate::VERSION)
-            }
-            Refusal::Busy => f.write_str("the peer is serving another connection"),
-            Refusal::Mismatch { parameter: Parameter::Scheme, ours } => {
-                write!(f, "the peer runs the {} scheme", scheme_name(ours))
-            }
-            Refusal::Mismatch { parameter, ours } => {
-                write!(f, "the peer runs {} = {ours}{}", parameter.name(), parameter.unit())
-            }
-            Refusal::Invalid { parameter } => write!(f, "the peer finds {} out of range", parameter.name()),
-            Refusal::Config { reason } => {
-                write!(f, "the peer cannot render this configuration: {}", reason.as_str())
-            }
-        }
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::Parameter;
-
-    #[test]
-    fn parameters_are_named_as_the_command_line_spells_them() {
-        let all = [
-            Parameter::Scheme,
-            Parameter::Period,
-            Parameter::Ratio,
-            Parameter::Impedance,
-            Parameter::Damping,
-            Parameter::Position,
-            Parameter::Timeout,
-            Parameter::VelocityLimit,
-            Parameter::Duration,
-            Parameter::Velocity,
-        ];
-        let names = all.map(Parameter::name);
-        assert_eq!(
-            names,
-            [
-                "scheme", "period", "n", "b", "damping", "position", "timeout", "watchdog", "duration",
-                "velocity"
-            ]
-        );
-    }
-}
-
-/// A pair of waves `(u, v)`.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct WavePair {
-    /// Forward wave.
-    pub u: f64,
-    /// Returning wave.
-    pub v: f64,
-}
-
 /// A message from the haptic half.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Up {
@@ -324,30 +166,6 @@ pub struct Up {
     pub message: UpMessage,
 }
 
-/// The schemes' messages to the VE half.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub enum UpMessage {
-    /// Index 0: Wave scheme: `u_r`, its sequence number, the running sum of every `u_r` sent, this
-    /// one included, and the handle's angle when it was sent.
-    Wave {
-        /// `u_r`.
-        u: f64,
-        /// Sequence number of the sample, from 0.
-        seq: u64,
-        /// `Σ u_r` so far.
-        sum: f64,
-        /// Measured angle, rad.
-        position_rad: f64,
-    },
-    /// Index 1: Conventional and single-rate schemes: the sampled position and velocity.
-    Power {
-        /// Position, rad.
-        position_rad: f64,
-        /// Velocity through the downsampler, rad/s.
-        velocity_rad_s: f64,
-    },
-}
-
 /// A message from the VE half.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Down {
@@ -355,58 +173,9 @@ pub struct Down {
     pub echo_ns: u64,
     /// The scheme's message.
     pub message: DownMessage,
-    /// What the VE computed in the update.
-    pub report: Report,
-}
-
-/// The schemes' messages to the haptic half.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub enum DownMessage {
-    /// Index 0: Wave scheme: `v_r`, and `Σ v_r²` of every answer emitted before it.
-    Wave {
-        /// `v_r`.
-        v: f64,
-        /// `Σ v_r²` before this one.
-        emitted_before: f64,
-    },
-    /// Index 1: Conventional and single-rate schemes: the VE's force, N·m.
-    Power {
-        /// Force, N·m.
-        force_nm: f64,
-    },
-}
-
-/// What a VE update computed (the recording's `/ve` and the energy accounts).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct Report {
-    /// The VE's position of the handle, rad.
-    pub position_rad: f64,
-    /// Its velocity, rad/s.
-    pub velocity_rad_s: f64,
-    /// The environment's force, N·m.
-    pub force_nm: f64,
-    /// Penetration into the wall, rad.
-    pub penetration_rad: f64,
-    /// The VE-side waves `(u_r, v_r)` (wave scheme).
-    pub wave: Option<WavePair>,
-    /// Energy into the VE port over the update (and the updates it replayed), J.
-    pub work_j: f64,
-    /// Updates replayed for lost messages.
-    pub replayed: u64,
-    /// Energy the environment stores after the update, J.
-    pub stored_j: f64,
-    /// Energy it stored before, J.
-    pub stored_before_j: f64,
-    /// The drift compensation's tank, J.
-    pub tank_j: Option<f64>,
-    /// How far drift compensation moved the VE's position, rad.
-    pub correction_rad: f64,
-    /// The surface the handle meets, rad, if the environment has one.
-    pub surface_rad: Option<f64>,
-    /// The environment's own body on the handle's arc, rad, if it has one.
-    pub body_rad: Option<f64>,
-    /// Its velocity, rad/s.
-    pub body_velocity_rad_s: Option<f64>,
+    /// What the VE computed in the update (without its planar bodies and tuning: see
+    /// [`VeOutput`]'s serialization).
+    pub report: VeOutput,
 }
 
 /// Keeps a connection alive while no other frame is due.
@@ -418,59 +187,14 @@ pub struct Heartbeat {
     pub echo_ns: u64,
 }
 
-/// A device's ground truth (a simulated one knows it).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct Truth {
-    /// True angle, rad.
-    pub angle_rad: f64,
-    /// True velocity, rad/s.
-    pub velocity_rad_s: f64,
-    /// The hand's torque, N·m.
-    pub hand_torque_nm: f64,
-    /// The motor's torque after saturation, N·m.
-    pub motor_torque_nm: f64,
-}
-
-/// A device's energy accounts.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct Energy {
-    /// Into the device port from the measured angles, J.
-    pub device_j: f64,
-    /// The same from the quantization-aware estimate, J.
-    pub estimate_j: f64,
-    /// The same from the true angle, J.
-    pub true_j: Option<f64>,
-    /// Into the VE port (from the reports the device received), J.
-    pub ve_j: f64,
-    /// Stored or dissipated by the controller and rate transitions, J.
-    pub transform_j: f64,
-    /// Generated or absorbed by the force's zero-order hold, J.
-    pub hold_j: f64,
-}
-
-/// One control step of a device.
+/// One control step of a device: the driver's record of it, and how late it started.
+///
+/// On the wire as the sample's fields in order, then `lateness_ns` (postcard lays a nested
+/// struct out as its fields).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Telemetry {
-    /// Control step.
-    pub tick: u64,
-    /// Its time, ns since the run's start.
-    pub time_ns: u64,
-    /// Measured angle, rad.
-    pub angle_rad: f64,
-    /// Velocity estimate, rad/s.
-    pub velocity_rad_s: f64,
-    /// The force the controller decided, N·m.
-    pub force_nm: f64,
-    /// The torque commanded after saturation, N·m.
-    pub torque_nm: f64,
-    /// Whether the command was clamped.
-    pub saturated: bool,
-    /// Haptic-side waves `(u_l, v_l)`.
-    pub wave: Option<WavePair>,
-    /// Ground truth, if the device knows it.
-    pub truth: Option<Truth>,
-    /// Energy accounts after the step.
-    pub energy: Energy,
+    /// The step.
+    pub sample: TickSample,
     /// How late the step started after its deadline, ns.
     pub lateness_ns: u64,
 }
@@ -485,7 +209,7 @@ pub struct Stop {
     /// The angle measured after the last step, rad, if it could be.
     pub final_angle_rad: Option<f64>,
     /// Energy accounts at the end (a device).
-    pub energy: Energy,
+    pub energy: EnergySample,
     /// Steps whose torque was clamped (a device).
     pub saturated_ticks: u64,
     /// Telemetry frames the device could not send (its link was full).
@@ -493,6 +217,9 @@ pub struct Stop {
 }
 
 /// How a run ended.
+///
+/// The wire's own: the protocol's statement of how a run ended, not the driver's
+/// [`RunError`](haptic_driver::runner::RunError) (whose faults carry what only one side knows).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub enum StopReason {
     /// Index 0: Every step ran.

@@ -29,17 +29,19 @@
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
-pub mod bytes;
 pub mod codec;
 pub mod config;
 pub mod frame;
 pub mod session;
 
-pub use bytes::Bytes;
 pub use codec::{FrameError, StreamDecoder, MAX_ENCODED, MAX_PAYLOAD};
 pub use config::{Config, ConfigBuffer, CONFIG_CHUNK, MAX_CONFIG};
 pub use frame::*;
 pub use session::{Counters, Session, Transport};
 
-/// The protocol version this crate speaks.
-pub const VERSION: u16 = 2;
+/// The protocol version this crate speaks: the driver's
+/// [`PROTOCOL_VERSION`](haptic_driver::link::PROTOCOL_VERSION). The frames carry the driver's
+/// types as they are (its schemes' messages, a VE update, a control step, the energy
+/// accounts, the refusals), so a change to one of them is a change of protocol: the driver
+/// owns the number, and this crate speaks it.
+pub const VERSION: u16 = haptic_driver::link::PROTOCOL_VERSION;

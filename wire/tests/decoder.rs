@@ -1,6 +1,13 @@
 //! The decoder against random and mutated bytes: it never panics, never allocates, and
 //! takes a valid frame after any garbage.
 
+use haptic_driver::energy::EnergySample;
+use haptic_driver::link::{Bytes, Refusal, REASON_LEN};
+use haptic_driver::scheme::{DownMessage, SchemeKind, VeOutput};
+use haptic_driver::telemetry::TickSample;
+use haptic_driver::wave::Wave;
+use haptic_hal::HandleTruth;
+use haptic_ve::EnvironmentState;
 use haptic_wire::*;
 use proptest::prelude::*;
 use std::alloc::{GlobalAlloc, Layout, System};
@@ -32,30 +39,35 @@ fn allocations() -> u64 {
 
 /// The largest frames of the protocol: every option present.
 fn largest() -> [Frame; 5] {
-    let energy = Energy { true_j: Some(1.0), ..Energy::default() };
-    let pair = Some(WavePair { u: f64::MAX, v: f64::MIN });
+    let energy = EnergySample { true_j: Some(1.0), ..EnergySample::default() };
+    let pair = Some(Wave { u: f64::MAX, v: f64::MIN });
     let telemetry = Telemetry {
-        tick: u64::MAX,
-        time_ns: u64::MAX,
-        wave: pair,
-        truth: Some(Truth::default()),
-        energy,
+        sample: TickSample {
+            tick: u64::MAX,
+            time_ns: u64::MAX,
+            wave: pair,
+            truth: Some(HandleTruth::default()),
+            energy,
+            ..TickSample::default()
+        },
         lateness_ns: u64::MAX,
-        ..Telemetry::default()
     };
-    let report = Report {
+    let report = VeOutput {
         wave: pair,
         replayed: u64::MAX,
         tank_j: Some(1.0),
-        surface_rad: Some(1.0),
-        body_rad: Some(1.0),
-        body_velocity_rad_s: Some(1.0),
-        ..Report::default()
+        state: EnvironmentState {
+            surface_rad: Some(1.0),
+            body_rad: Some(1.0),
+            body_velocity_rad_s: Some(1.0),
+            ..EnvironmentState::default()
+        },
+        ..VeOutput::default()
     };
     let down = Down { echo_ns: u64::MAX, message: DownMessage::Wave { v: 1.0, emitted_before: 2.0 }, report };
     let hello = Hello {
         nonce: u32::MAX,
-        scheme: Scheme::SingleRate,
+        scheme: SchemeKind::SingleRate,
         period_ns: u64::MAX,
         n: u32::MAX,
         b: 1.0,

@@ -5,15 +5,21 @@
 //! `RECORDED_FRAMES=write cargo test -p haptic-wire --test recorded_frames` rewrites the
 //! file; do that only with a new protocol version.
 
+use haptic_driver::energy::EnergySample;
+use haptic_driver::link::{Bytes, Parameter, Refusal};
+use haptic_driver::scheme::{DownMessage, SchemeKind, UpMessage, VeOutput};
+use haptic_driver::telemetry::TickSample;
+use haptic_driver::wave::Wave;
+use haptic_hal::HandleTruth;
+use haptic_ve::EnvironmentState;
 use haptic_wire::{
-    codec, Body, Bytes, Config, Down, DownMessage, Downsample, Energy, Frame, Heartbeat, Hello, Parameter,
-    Refusal, Refuse, Report, Scheme, Stop, StopReason, Telemetry, Truth, Up, UpMessage, Velocity, WavePair,
-    Welcome, MAX_ENCODED, VERSION,
+    codec, Body, Config, Down, Downsample, Frame, Heartbeat, Hello, Refuse, Stop, StopReason, Telemetry, Up,
+    Velocity, Welcome, MAX_ENCODED, VERSION,
 };
 
 const RECORDED: &str = include_str!("recorded_frames.txt");
 
-fn hello(scheme: Scheme, downsample: Downsample, velocity: Velocity, position_rad: Option<f64>) -> Body {
+fn hello(scheme: SchemeKind, downsample: Downsample, velocity: Velocity, position_rad: Option<f64>) -> Body {
     Body::Hello(Hello {
         nonce: 0xdead_beef,
         scheme,
@@ -33,27 +39,31 @@ fn hello(scheme: Scheme, downsample: Downsample, velocity: Velocity, position_ra
     })
 }
 
-fn report(full: bool) -> Report {
-    Report {
+fn report(full: bool) -> VeOutput {
+    VeOutput {
         position_rad: 1.5,
         velocity_rad_s: -0.25,
         force_nm: 3.125,
         penetration_rad: 0.0625,
-        wave: full.then_some(WavePair { u: 0.5, v: -0.75 }),
+        wave: full.then_some(Wave { u: 0.5, v: -0.75 }),
         work_j: 1e-3,
         replayed: 2,
         stored_j: 0.125,
         stored_before_j: 0.0625,
         tank_j: full.then_some(0.03125),
         correction_rad: -1e-4,
-        surface_rad: full.then_some(core::f64::consts::FRAC_PI_2),
-        body_rad: full.then_some(1.6),
-        body_velocity_rad_s: full.then_some(0.1),
+        state: EnvironmentState {
+            surface_rad: full.then_some(core::f64::consts::FRAC_PI_2),
+            body_rad: full.then_some(1.6),
+            body_velocity_rad_s: full.then_some(0.1),
+            ..EnvironmentState::default()
+        },
+        tuned: None,
     }
 }
 
-fn energy(truth: bool) -> Energy {
-    Energy {
+fn energy(truth: bool) -> EnergySample {
+    EnergySample {
         device_j: 0.5,
         estimate_j: 0.4375,
         true_j: truth.then_some(0.46875),
@@ -65,21 +75,23 @@ fn energy(truth: bool) -> Energy {
 
 fn telemetry(full: bool) -> Body {
     Body::Telemetry(Telemetry {
-        tick: 1234,
-        time_ns: 1_234_000_000,
-        angle_rad: 1.58,
-        velocity_rad_s: 0.01,
-        force_nm: -2.5,
-        torque_nm: 2.0,
-        saturated: full,
-        wave: full.then_some(WavePair { u: 0.125, v: 0.25 }),
-        truth: full.then_some(Truth {
-            angle_rad: 1.5800001,
-            velocity_rad_s: 0.011,
-            hand_torque_nm: 0.5,
-            motor_torque_nm: 2.0,
-        }),
-        energy: energy(full),
+        sample: TickSample {
+            tick: 1234,
+            time_ns: 1_234_000_000,
+            angle_rad: 1.58,
+            velocity_rad_s: 0.01,
+            force_nm: -2.5,
+            torque_nm: 2.0,
+            saturated: full,
+            wave: full.then_some(Wave { u: 0.125, v: 0.25 }),
+            truth: full.then_some(HandleTruth {
+                angle_rad: 1.5800001,
+                velocity_rad_s: 0.011,
+                hand_torque_nm: 0.5,
+                motor_torque_nm: 2.0,
+            }),
+            energy: energy(full),
+        },
         lateness_ns: 12_345,
     })
 }
@@ -98,15 +110,15 @@ fn stop(reason: StopReason) -> Body {
 /// Every kind of frame, named.
 fn frames() -> Vec<(String, Frame)> {
     let mut bodies: Vec<(&str, Body)> = vec![
-        ("hello-wave-mean-backward", hello(Scheme::Wave, Downsample::Mean, Velocity::Backward, Some(1.375))),
+        ("hello-wave-mean-backward", hello(SchemeKind::Wave, Downsample::Mean, Velocity::Backward, Some(1.375))),
         (
             "hello-conventional-first-lowpass",
-            hello(Scheme::Conventional, Downsample::First, Velocity::LowPass { cutoff_hz: 80.0 }, None),
+            hello(SchemeKind::Conventional, Downsample::First, Velocity::LowPass { cutoff_hz: 80.0 }, None),
         ),
         (
             "hello-single-rate-foaw",
             hello(
-                Scheme::SingleRate,
+                SchemeKind::SingleRate,
                 Downsample::Mean,
                 Velocity::AdaptiveWindow { max_window: 16, noise_rad: 1.5e-4 },
                 Some(0.0),
@@ -230,4 +242,22 @@ fn the_recorded_frames_decode_to_the_frames() {
         let decoded = codec::decode(&mut bytes).unwrap_or_else(|e| panic!("{name}: {e:?}"));
         assert_eq!(&decoded, frame, "{name}");
     }
+}
+
+#[test]
+fn a_reports_planar_bodies_and_tuning_do_not_cross_the_wire() {
+    let mut with = report(true);
+    with.state.bodies[0].x_m = 0.25;
+    with.state.body_count = 1;
+    with.tuned = Some(haptic_driver::scheme::Tuned { name: "stiffness", value: 2.0, applied: true });
+    let down = |report| Frame {
+        version: VERSION,
+        conn: 1,
+        seq: 2,
+        body: Body::Down(Down { echo_ns: 3, message: DownMessage::Power { force_nm: 4.5 }, report }),
+    };
+    assert_eq!(encoded(&down(with)), encoded(&down(report(true))), "the same bytes");
+    let mut bytes = [0_u8; MAX_ENCODED];
+    let len = codec::encode(&down(with), &mut bytes).unwrap();
+    assert_eq!(codec::decode(&mut bytes[..len]), Ok(down(report(true))), "none on arrival");
 }

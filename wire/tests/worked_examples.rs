@@ -5,10 +5,12 @@
 //! `WIRE_EXAMPLES=print cargo test -p haptic-wire --test worked_examples -- --nocapture`
 //! prints the blocks to paste into it.
 
-use haptic_wire::{
-    codec, config, Body, Bytes, Config, Down, DownMessage, Frame, Hello, Report, Scheme, Up, UpMessage,
-};
-use haptic_wire::{Downsample, Velocity, WavePair, Welcome, VERSION};
+use haptic_driver::link::Bytes;
+use haptic_driver::scheme::{DownMessage, SchemeKind, UpMessage, VeOutput};
+use haptic_driver::wave::Wave;
+use haptic_ve::EnvironmentState;
+use haptic_wire::{codec, config, Body, Config, Down, Frame, Hello, Up};
+use haptic_wire::{Downsample, Velocity, Welcome, VERSION};
 
 const DOCUMENT: &str = include_str!("../../docs/wire-protocol.md");
 
@@ -22,7 +24,7 @@ fn examples() -> Vec<(&'static str, Frame)> {
     let chunk = config::chunks(text, 7).unwrap().next().unwrap();
     let hello = Hello {
         nonce: 7,
-        scheme: Scheme::Wave,
+        scheme: SchemeKind::Wave,
         period_ns: 1_000_000,
         n: 50,
         b: 1.5,
@@ -43,21 +45,20 @@ fn examples() -> Vec<(&'static str, Frame)> {
         sent_ns: 49_000_000,
         message: UpMessage::Wave { u: 0.25, seq: 0, sum: 0.25, position_rad: 1.5 },
     };
-    let report = Report {
+    let report = VeOutput {
         position_rad: 1.5,
         velocity_rad_s: 0.125,
         force_nm: 0.0,
         penetration_rad: 0.0,
-        wave: Some(WavePair { u: 0.25, v: 0.25 }),
+        wave: Some(Wave { u: 0.25, v: 0.25 }),
         work_j: 0.0,
         replayed: 0,
         stored_j: 0.0,
         stored_before_j: 0.0,
         tank_j: None,
         correction_rad: 0.0,
-        surface_rad: Some(1.5),
-        body_rad: None,
-        body_velocity_rad_s: None,
+        state: EnvironmentState { surface_rad: Some(1.5), ..EnvironmentState::default() },
+        tuned: None,
     };
     let down =
         Down { echo_ns: 49_000_000, message: DownMessage::Wave { v: 0.25, emitted_before: 0.0 }, report };

@@ -10,7 +10,8 @@ use crate::visit::{self, Halves, Haptic, ScenarioVisitor, Ve};
 use haptic_remote::{check_hello, ServiceEnd, VeService};
 use haptic_transport::UdpTransport;
 use haptic_ve::Environment as _;
-use haptic_wire::{Body, ConfigBuffer, Frame, Hello, Refusal, Refuse, Transport as _};
+use haptic_driver::link::{Parameter, Refusal};
+use haptic_wire::{Body, ConfigBuffer, Frame, Hello, Refuse, Transport as _};
 use std::net::SocketAddr;
 use std::sync::atomic::{AtomicBool, Ordering};
 
@@ -110,7 +111,7 @@ fn wait_for_hello(
             _ => {}
         });
         for (to, nonce, reason, probe) in refusals.drain(..) {
-            if !probe || !matches!(reason, Refusal::Invalid { parameter: haptic_wire::Parameter::Position }) {
+            if !probe || !matches!(reason, Refusal::Invalid { parameter: Parameter::Position }) {
                 eprintln!("refused a hello from {to}: {}", reason);
             }
             answer(socket, to, Body::Refuse(Refuse { nonce, reason }));

@@ -7,11 +7,10 @@
 //! `n = 1` and `B = 0` this is the single-rate reference: the wall computed from the
 //! current sample every period.
 
-use super::{HapticHalf, HapticOutput, Message, Port, VeHalf, VeOutput};
+use super::{DownMessage, HapticHalf, HapticOutput, Message, Port, UpMessage, VeHalf, VeOutput};
 use crate::rate::{DownsampleRule, Downsampler, Hold, RateRatio};
 use crate::velocity::{VelocityEstimator, VelocityFilter};
 use haptic_ve::{Environment, Integration, Step};
-use haptic_wire::{DownMessage, UpMessage};
 
 /// A sampled handle state sent to the VE.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]

@@ -16,7 +16,10 @@
 //! caller passes a [`SchemeVisitor`] that receives the concrete halves.
 
 pub mod conventional;
+mod messages;
 pub mod wave;
+
+pub use messages::{DownMessage, UpMessage};
 
 use crate::drift::DriftCompensation;
 use crate::rate::{DownsampleRule, RateRatio};
@@ -24,13 +27,12 @@ use crate::velocity::VelocityFilter;
 use crate::wave::{Wave, WaveImpedance};
 use haptic_hal::range::{non_negative, OutOfRange, UnknownName};
 use haptic_ve::{Environment, EnvironmentState, Integration};
-use haptic_wire::{DownMessage, UpMessage};
 
 /// A message between the halves, and what a failed one becomes. A lost message is simply not
 /// delivered: what the receiving half does without it is the scheme's rule (for the wave
 /// scheme, see [`wave`]'s notes on loss).
 pub trait Message: Copy {
-    /// Its form on the wire ([`haptic_wire::UpMessage`] or [`haptic_wire::DownMessage`]).
+    /// Its form on the wire ([`UpMessage`] or [`DownMessage`]).
     type Wire;
     /// The message a failed environment sends: NaN in every number (fault injection).
     fn poisoned() -> Self;
@@ -60,7 +62,10 @@ pub struct HapticOutput {
 }
 
 /// What a VE half computed in one update.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+///
+/// Serialized without [`tuned`](Self::tuned) (a wire's report of the update carries the
+/// rest, the state without its planar bodies).
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct VeOutput {
     /// The VE's position of the handle, rad.
     pub position_rad: f64,
@@ -90,6 +95,7 @@ pub struct VeOutput {
     /// What the environment shows of itself after the update.
     pub state: EnvironmentState,
     /// A parameter tuned at this update, or a request to tune one that has to wait.
+    #[serde(skip)]
     pub tuned: Option<Tuned>,
 }
 
@@ -168,9 +174,11 @@ pub trait VeHalf {
 }
 
 /// Which scheme to run.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-#[cfg_attr(feature = "serde", serde(rename_all = "kebab-case"))]
+///
+/// Serialized by name (`wave`, `conventional`, `single-rate`) in text formats, by variant
+/// index (in this order) on the wire.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
 pub enum SchemeKind {
     /// The multirate wave transform (the paper).
     #[default]
@@ -373,26 +381,6 @@ pub trait SchemeVisitor {
         H::Up: Send,
         H::Down: Send,
         V: VeHalf<Up = H::Up, Down = H::Down> + Send;
-}
-
-impl From<SchemeKind> for haptic_wire::Scheme {
-    fn from(kind: SchemeKind) -> Self {
-        match kind {
-            SchemeKind::Wave => Self::Wave,
-            SchemeKind::Conventional => Self::Conventional,
-            SchemeKind::SingleRate => Self::SingleRate,
-        }
-    }
-}
-
-impl From<haptic_wire::Scheme> for SchemeKind {
-    fn from(scheme: haptic_wire::Scheme) -> Self {
-        match scheme {
-            haptic_wire::Scheme::Wave => Self::Wave,
-            haptic_wire::Scheme::Conventional => Self::Conventional,
-            haptic_wire::Scheme::SingleRate => Self::SingleRate,
-        }
-    }
 }
 
 #[cfg(test)]

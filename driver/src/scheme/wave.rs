@@ -26,13 +26,12 @@
 //! `ẋ·f = (u_l² − v_l²)/2` holds step by step). That one-step latency is a delay on a wave
 //! variable, which is passive.
 
-use super::{HapticHalf, HapticOutput, Message, Port, VeHalf, VeOutput};
+use super::{DownMessage, HapticHalf, HapticOutput, Message, Port, UpMessage, VeHalf, VeOutput};
 use crate::drift::{DriftCompensation, DriftTank};
 use crate::rate::{DownsampleRule, Downsampler, RateRatio, WaveHold};
 use crate::velocity::{VelocityEstimator, VelocityFilter};
 use crate::wave::{Wave, WaveImpedance};
 use haptic_ve::{Environment, Integration, Step};
-use haptic_wire::{DownMessage, UpMessage};
 
 /// `v_r` on its way down, with the energy account the haptic side's hold settles against.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]

@@ -6,8 +6,21 @@
 //! gap (the wave scheme rebuilds a lost `u_r` and holds `v_r` on an energy credit; the
 //! conventional scheme keeps its last value). Both runners use the same links, so delay and
 //! loss cost one type, not a rewrite.
+//!
+//! A link across a wire (`haptic-wire`) opens with a hello the peer may refuse: the
+//! [`Refusal`]s and the [`PROTOCOL_VERSION`] are here, with the faults they become.
 
-use haptic_wire::Refusal;
+pub mod bytes;
+mod refusal;
+
+pub use bytes::Bytes;
+pub use refusal::{Parameter, Refusal, REASON_LEN};
+
+/// The version of the protocol between the halves across a wire (`haptic_wire::VERSION`).
+/// Its frames carry the driver's own types (the schemes' messages, the VE's report, a
+/// control step, the energy accounts, the refusals): a change to any of them is a change of
+/// protocol, and of this number.
+pub const PROTOCOL_VERSION: u16 = 2;
 
 /// How the link to the other half failed.
 #[derive(Clone, Copy, Debug, PartialEq)]

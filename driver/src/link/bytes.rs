@@ -81,6 +81,7 @@ impl<'de, const N: usize> Deserialize<'de> for Bytes<N> {
 #[cfg(test)]
 mod tests {
     use super::Bytes;
+    use std::format;
 
     #[test]
     fn bytes_round_trip_and_refuse_what_does_not_fit() {
