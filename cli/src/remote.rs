@@ -183,7 +183,7 @@ pub fn hello(
     let (downsample, velocity) = haptic_remote::haptic_options(scheme);
     Hello {
         nonce: nonce(),
-        scheme: scheme.kind.into(),
+        scheme: scheme.kind,
         period_ns: scheme.period_ns,
         n: scheme.effective_n(),
         b: scheme.b.b(),

@@ -159,7 +159,7 @@ pub fn run_summarized<S: TelemetrySink>(
 }
 
 /// A run that stopped on a fault: why, and its figures up to the fault (with
-/// [`RunReport::fault`] set).
+/// the summary's [`fault`](haptic_analysis::summary::Ending::fault) set).
 #[derive(Debug)]
 pub struct Faulted {
     /// The fault.

@@ -18,8 +18,8 @@
 use crate::environment::{VeParams, WallParams};
 use crate::render::DriftChoice;
 use crate::scenario::{Fault, FaultKind, Resolved, Scenario};
-use haptic_ve::Integration;
 use haptic_driver::link::{Bytes, Refusal, REASON_LEN};
+use haptic_ve::Integration;
 use haptic_wire::Hello;
 use serde::{Deserialize, Serialize};
 

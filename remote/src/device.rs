@@ -12,8 +12,8 @@
 
 use super::protocol::{report_is_finite, stop_reason};
 use super::LinkFault;
-use haptic_driver::runner::{read, Core, RunError, StepPort};
 use haptic_driver::link::{Parameter, Refusal};
+use haptic_driver::runner::{read, Core, RunError, StepPort};
 use haptic_driver::scheme::{HapticHalf, Message, Port, SchemeConfig, UpMessage};
 use haptic_driver::telemetry::{RunEnd, TelemetrySink, TickSample};
 use haptic_hal::{Encoder, GroundTruth, Motor};
@@ -314,9 +314,7 @@ impl<U: Message<Wire = UpMessage>, D: Copy, T: Transport> Port<U, D> for DeviceP
     }
 }
 
-impl<U: Message<Wire = UpMessage>, D: Copy, T: Transport> StepPort<U, D>
-    for DevicePort<'_, D, T>
-{
+impl<U: Message<Wire = UpMessage>, D: Copy, T: Transport> StepPort<U, D> for DevicePort<'_, D, T> {
     fn take_ve_energy(&mut self) -> f64 {
         core::mem::take(&mut self.inbox.ve_energy_j)
     }
@@ -341,10 +339,10 @@ mod tests {
     use haptic_driver::energy::EnergySample;
     use haptic_driver::rate::{DownsampleRule, RateRatio};
     use haptic_driver::scheme::wave::WaveHaptic;
+    use haptic_driver::scheme::{DownMessage, SchemeKind, VeOutput};
     use haptic_driver::wave::WaveImpedance;
     use haptic_hal::VirtualClock;
     use haptic_sim::SimHandle;
-    use haptic_driver::scheme::{DownMessage, SchemeKind, VeOutput};
     use haptic_wire::{codec, Down, StopReason, StreamDecoder, MAX_ENCODED};
     use std::collections::VecDeque;
 

@@ -27,10 +27,10 @@ mod service;
 #[cfg(feature = "std")]
 mod ve_client;
 
-pub use protocol::{haptic_options, run_error, scheme_config, stop_reason, velocity_filter};
 pub use device::{DeviceConfig, DeviceCore};
 #[cfg(feature = "std")]
 pub use host::{DeviceHost, HostOutcome};
+pub use protocol::{haptic_options, run_error, scheme_config, stop_reason, velocity_filter};
 #[cfg(feature = "std")]
 pub use service::{check_hello, ServiceEnd, VeService};
 #[cfg(feature = "std")]

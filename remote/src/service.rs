@@ -5,9 +5,7 @@ use super::scheme_index;
 use haptic_driver::energy::EnergySample;
 use haptic_driver::link::{Parameter, Refusal};
 use haptic_driver::scheme::{Message, SchemeConfig, VeHalf};
-use haptic_wire::{
-    Body, Down, Frame, Heartbeat, Hello, Session, Stop, StopReason, Transport, Welcome,
-};
+use haptic_wire::{Body, Down, Frame, Heartbeat, Hello, Session, Stop, StopReason, Transport, Welcome};
 use std::time::{Duration, Instant};
 
 /// How a VE service's connection ended.
@@ -108,11 +106,7 @@ impl<V: VeHalf> VeService<V> {
                 if let Some(message) = V::Up::from_wire(up.message) {
                     let (down, out) = self.ve.step(message);
                     self.updates += 1;
-                    let body = Body::Down(Down {
-                        echo_ns: up.sent_ns,
-                        message: down.to_wire(),
-                        report: out,
-                    });
+                    let body = Body::Down(Down { echo_ns: up.sent_ns, message: down.to_wire(), report: out });
                     self.send(transport, body);
                 }
                 None

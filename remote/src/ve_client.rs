@@ -41,11 +41,8 @@ pub(crate) fn handshake_keeping<T: Transport>(
     wait: Duration,
     after: &mut Vec<Frame>,
 ) -> Result<Welcome, LinkFault> {
-    let too_long = || {
-        LinkFault::Refused(Refusal::Config {
-            reason: Bytes::truncated("longer than 4096 bytes"),
-        })
-    };
+    let too_long =
+        || LinkFault::Refused(Refusal::Config { reason: Bytes::truncated("longer than 4096 bytes") });
     let chunks: Vec<_> = haptic_wire::config::chunks(config, hello.nonce).ok_or_else(too_long)?.collect();
     let hello = Hello {
         config_len: u16::try_from(config.len()).map_err(|_| too_long())?,

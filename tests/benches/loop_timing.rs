@@ -7,6 +7,7 @@
 //! criterion's timings. `cargo bench -p haptic-tests --bench loop_timing`.
 
 use haptic_driver::link::IdealLink;
+use haptic_driver::scheme::SchemeKind;
 use haptic_driver::scheme::{HapticHalf, SchemeConfig, SchemeVisitor, VeHalf};
 use haptic_driver::telemetry::Recorder;
 use haptic_hal::clock::MonotonicClock;
@@ -18,7 +19,6 @@ use haptic_sim::SimHandle;
 use haptic_transport::UdpTransport;
 use haptic_ve::Environment as _;
 use haptic_ve::VirtualWall;
-use haptic_driver::scheme::SchemeKind;
 use haptic_wire::{Body, Frame, Hello, Transport};
 use std::sync::atomic::AtomicBool;
 use std::sync::Arc;

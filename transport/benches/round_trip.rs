@@ -2,8 +2,8 @@
 //! pseudo-terminal: criterion's mean, and the p50 and p99 of 20 000 trips, printed.
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use haptic_transport::{SerialTransport, UdpTransport};
 use haptic_driver::scheme::{DownMessage, VeOutput};
+use haptic_transport::{SerialTransport, UdpTransport};
 use haptic_wire::{Body, Down, Session, Transport};
 use std::time::{Duration, Instant};
 

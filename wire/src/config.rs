@@ -6,8 +6,8 @@
 //!
 //! [`Refusal::Config`]: haptic_driver::link::Refusal::Config
 
-use haptic_driver::link::Bytes;
 use crate::frame::Hello;
+use haptic_driver::link::Bytes;
 use serde::{Deserialize, Serialize};
 
 /// Bytes of configuration one chunk carries (every chunk but the last is full).
@@ -103,8 +103,8 @@ impl ConfigBuffer {
 mod tests {
     use super::*;
     use crate::frame::{Downsample, Velocity};
-    use haptic_driver::scheme::SchemeKind;
     use haptic_driver::link::Bytes;
+    use haptic_driver::scheme::SchemeKind;
 
     fn hello(config: &[u8]) -> Hello {
         Hello {

@@ -35,6 +35,9 @@ pub struct Frame {
 }
 
 /// What a frame says.
+// A down frame holds the VE's whole `VeOutput` (its planar bodies inline, not sent): no
+// allocator to box it in, and a frame is plain data.
+#[allow(clippy::large_enum_variant)]
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub enum Body {
     /// Index 0: Opens a connection, with the parameters both halves must agree on.

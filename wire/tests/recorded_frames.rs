@@ -110,7 +110,10 @@ fn stop(reason: StopReason) -> Body {
 /// Every kind of frame, named.
 fn frames() -> Vec<(String, Frame)> {
     let mut bodies: Vec<(&str, Body)> = vec![
-        ("hello-wave-mean-backward", hello(SchemeKind::Wave, Downsample::Mean, Velocity::Backward, Some(1.375))),
+        (
+            "hello-wave-mean-backward",
+            hello(SchemeKind::Wave, Downsample::Mean, Velocity::Backward, Some(1.375)),
+        ),
         (
             "hello-conventional-first-lowpass",
             hello(SchemeKind::Conventional, Downsample::First, Velocity::LowPass { cutoff_hz: 80.0 }, None),
