@@ -4,29 +4,14 @@
 //! hello says its length and CRC-32; a VE takes the hello once it holds every chunk of the
 //! configuration the hello names, and renders it or refuses it ([`Refusal::Config`]).
 //!
-//! [`Refusal::Config`]: crate::Refusal::Config
+//! [`Refusal::Config`]: haptic_driver::link::Refusal::Config
 
-use crate::bytes::Bytes;
 use crate::frame::Hello;
-use serde::{Deserialize, Serialize};
+pub use crate::frame::{Config, CONFIG_CHUNK};
+use haptic_driver::link::Bytes;
 
-/// Bytes of configuration one chunk carries (every chunk but the last is full).
-pub const CONFIG_CHUNK: usize = 192;
 /// The longest configuration, bytes.
 pub const MAX_CONFIG: usize = 4096;
-
-/// One chunk of a configuration.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct Config {
-    /// The nonce of the hello it belongs to.
-    pub nonce: u32,
-    /// Where the chunk starts in the configuration, bytes (a multiple of [`CONFIG_CHUNK`]).
-    pub offset: u16,
-    /// The configuration's length, bytes (the hello's `config_len`).
-    pub total: u16,
-    /// The chunk's bytes.
-    pub bytes: Bytes<CONFIG_CHUNK>,
-}
 
 /// The CRC-32 of a configuration (IEEE, as zlib computes it), for the hello's `config_crc`.
 #[must_use]
@@ -102,13 +87,14 @@ impl ConfigBuffer {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::frame::{Downsample, Scheme, Velocity};
-    use crate::Bytes;
+    use crate::frame::{Downsample, Velocity};
+    use haptic_driver::link::Bytes;
+    use haptic_driver::scheme::SchemeKind;
 
     fn hello(config: &[u8]) -> Hello {
         Hello {
             nonce: 5,
-            scheme: Scheme::Wave,
+            scheme: SchemeKind::Wave,
             period_ns: 1_000_000,
             n: 50,
             b: 1.5,

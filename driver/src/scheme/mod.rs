@@ -16,21 +16,23 @@
 //! caller passes a [`SchemeVisitor`] that receives the concrete halves.
 
 pub mod conventional;
+mod messages;
 pub mod wave;
+
+pub use messages::{DownMessage, UpMessage};
 
 use crate::drift::DriftCompensation;
 use crate::rate::{DownsampleRule, RateRatio};
 use crate::velocity::VelocityFilter;
 use crate::wave::{Wave, WaveImpedance};
-use haptic_hal::range::{non_negative, OutOfRange, UnknownName};
+use haptic_hal::range::{non_negative, OutOfRange};
 use haptic_ve::{Environment, EnvironmentState, Integration};
-use haptic_wire::{DownMessage, UpMessage};
 
 /// A message between the halves, and what a failed one becomes. A lost message is simply not
 /// delivered: what the receiving half does without it is the scheme's rule (for the wave
 /// scheme, see [`wave`]'s notes on loss).
 pub trait Message: Copy {
-    /// Its form on the wire ([`haptic_wire::UpMessage`] or [`haptic_wire::DownMessage`]).
+    /// Its form on the wire ([`UpMessage`] or [`DownMessage`]).
     type Wire;
     /// The message a failed environment sends: NaN in every number (fault injection).
     fn poisoned() -> Self;
@@ -60,7 +62,10 @@ pub struct HapticOutput {
 }
 
 /// What a VE half computed in one update.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+///
+/// Serialized without [`tuned`](Self::tuned) (a wire's report of the update carries the
+/// rest, the state without its planar bodies).
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct VeOutput {
     /// The VE's position of the handle, rad.
     pub position_rad: f64,
@@ -90,6 +95,7 @@ pub struct VeOutput {
     /// What the environment shows of itself after the update.
     pub state: EnvironmentState,
     /// A parameter tuned at this update, or a request to tune one that has to wait.
+    #[serde(skip)]
     pub tuned: Option<Tuned>,
 }
 
@@ -168,9 +174,11 @@ pub trait VeHalf {
 }
 
 /// Which scheme to run.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-#[cfg_attr(feature = "serde", serde(rename_all = "kebab-case"))]
+///
+/// Serialized by name (`wave`, `conventional`, `single-rate`) in text formats, by variant
+/// index (in this order) on the wire.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
 pub enum SchemeKind {
     /// The multirate wave transform (the paper).
     #[default]
@@ -181,35 +189,7 @@ pub enum SchemeKind {
     SingleRate,
 }
 
-impl SchemeKind {
-    /// Every scheme, in the order the command line lists them.
-    pub const ALL: [Self; 3] = [Self::Wave, Self::Conventional, Self::SingleRate];
-
-    /// The name used on the command line, in configuration files and in summaries (its
-    /// [`Display`](core::fmt::Display), what its [`FromStr`](core::str::FromStr) takes).
-    #[must_use]
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::Wave => "wave",
-            Self::Conventional => "conventional",
-            Self::SingleRate => "single-rate",
-        }
-    }
-}
-
-impl core::fmt::Display for SchemeKind {
-    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
-        f.pad(self.name())
-    }
-}
-
-/// The scheme of a [`SchemeKind::name`]: `wave`, `conventional` or `single-rate`.
-impl core::str::FromStr for SchemeKind {
-    type Err = UnknownName<Self>;
-    fn from_str(s: &str) -> Result<Self, Self::Err> {
-        Self::ALL.into_iter().find(|kind| kind.name() == s).ok_or(UnknownName::new(&Self::ALL))
-    }
-}
+haptic_hal::names!(SchemeKind { Wave => "wave", Conventional => "conventional", SingleRate => "single-rate" });
 
 /// Everything that selects and parameterizes a scheme.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -373,26 +353,6 @@ pub trait SchemeVisitor {
         H::Up: Send,
         H::Down: Send,
         V: VeHalf<Up = H::Up, Down = H::Down> + Send;
-}
-
-impl From<SchemeKind> for haptic_wire::Scheme {
-    fn from(kind: SchemeKind) -> Self {
-        match kind {
-            SchemeKind::Wave => Self::Wave,
-            SchemeKind::Conventional => Self::Conventional,
-            SchemeKind::SingleRate => Self::SingleRate,
-        }
-    }
-}
-
-impl From<haptic_wire::Scheme> for SchemeKind {
-    fn from(scheme: haptic_wire::Scheme) -> Self {
-        match scheme {
-            haptic_wire::Scheme::Wave => Self::Wave,
-            haptic_wire::Scheme::Conventional => Self::Conventional,
-            haptic_wire::Scheme::SingleRate => Self::SingleRate,
-        }
-    }
 }
 
 #[cfg(test)]
