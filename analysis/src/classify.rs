@@ -132,6 +132,9 @@ pub enum Verdict {
     Active,
     /// Fewer than four samples: nothing to judge.
     TooShort,
+    /// The device's safety layer ended the run (a sustained breach of its speed, energy or
+    /// wave-channel limits): whatever the steps before it looked like, not stable.
+    Tripped,
 }
 
 impl Verdict {
@@ -149,6 +152,7 @@ impl Verdict {
             Self::Drifting => "drifting",
             Self::Active => "active",
             Self::TooShort => "too-short",
+            Self::Tripped => "tripped",
         }
     }
 }

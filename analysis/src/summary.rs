@@ -10,6 +10,7 @@
 use crate::classify::{classify, Stability, StabilityCriteria, Step, Trace, Verdict};
 use crate::spectrum::dominant_frequency_hz;
 use haptic_driver::energy::EnergyMinima;
+use haptic_driver::runner::RunError;
 use haptic_driver::scheme::{SchemeConfig, SchemeKind};
 use haptic_driver::telemetry::{RunEnd, TelemetrySink, TickSample, VeSample};
 use haptic_ve::{Environment, Integration};
@@ -330,7 +331,10 @@ impl SummarySink {
         self.tail.make_contiguous();
         self.drift.make_contiguous();
         let end = self.end.unwrap_or_default();
-        let stability = self.classify(criteria);
+        let mut stability = self.classify(criteria);
+        if matches!(end.error, Some(RunError::Tripped { .. })) {
+            (stability.stable, stability.verdict) = (false, Verdict::Tripped);
+        }
         RunSummary {
             rendered: Rendered { scheme: self.scheme, environment: self.environment },
             judgement: Judgement { stable: stability.stable, verdict: stability.verdict },

@@ -9,6 +9,7 @@
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use haptic_driver::drift::DriftCompensation;
 use haptic_driver::rate::{DownsampleRule, RateRatio};
+use haptic_driver::safety::{Safety, SafetyLimits};
 use haptic_driver::scheme::conventional::{ForceSample, PowerHaptic};
 use haptic_driver::scheme::wave::{DownWave, UpWave, WaveHaptic, WaveVe};
 use haptic_driver::scheme::{HapticHalf, Port, VeHalf};
@@ -75,6 +76,20 @@ fn controller_step(c: &mut Criterion) {
     }
 }
 
+/// The safety layer's check of one control step, on inputs that never trip (target: well
+/// under 20 ns, a fraction of the step it guards).
+fn safety_check(c: &mut Criterion) {
+    let mut safety = Safety::new(SafetyLimits::for_device(100.0), 1e-3);
+    let (mut velocity, mut energy) = (0.0, 0.0);
+    c.bench_function("safety_check", |b| {
+        b.iter(|| {
+            velocity = -velocity + 0.5;
+            energy += 1e-6;
+            black_box(safety.check(black_box(velocity), black_box(energy), black_box(-0.1)))
+        });
+    });
+}
+
 fn ve_update(c: &mut Criterion) {
     let b = WaveImpedance::new(1.5).expect("valid");
     let wall = VirtualWall::paper();
@@ -98,5 +113,5 @@ fn ve_update(c: &mut Criterion) {
     }
 }
 
-criterion_group!(benches, controller_step, ve_update);
+criterion_group!(benches, controller_step, safety_check, ve_update);
 criterion_main!(benches);

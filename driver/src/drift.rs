@@ -42,6 +42,7 @@
 //!
 //! [`UpWave`]: crate::scheme::wave::UpWave
 
+use crate::observer::PassivityObserver;
 use haptic_hal::range::{non_negative, OutOfRange};
 use haptic_ve::Environment;
 
@@ -97,8 +98,8 @@ impl DriftCompensation {
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct DriftTank {
     gain: f64,
-    capacity_j: f64,
-    level_j: f64,
+    /// The VE port's passivity observer, less what the corrections spent, capped.
+    level: PassivityObserver,
 }
 
 /// What one correction did.
@@ -116,21 +117,22 @@ impl DriftTank {
     pub fn new(compensation: DriftCompensation) -> Option<Self> {
         match compensation {
             DriftCompensation::Off => None,
-            DriftCompensation::Tank { gain, capacity_j } => {
-                Some(Self { gain: gain.clamp(0.0, 1.0), capacity_j: capacity_j.max(0.0), level_j: 0.0 })
-            }
+            DriftCompensation::Tank { gain, capacity_j } => Some(Self {
+                gain: gain.clamp(0.0, 1.0),
+                level: PassivityObserver::with_capacity(capacity_j.max(0.0)),
+            }),
         }
     }
 
     /// Empties the tank (a new run).
     pub fn reset(&mut self) {
-        self.level_j = 0.0;
+        self.level.reset();
     }
 
     /// The energy in the tank, J.
     #[must_use]
     pub fn level_j(&self) -> f64 {
-        self.level_j
+        self.level.energy_j()
     }
 
     /// Credits what the environment dissipated in an update: the work into its port less the
@@ -139,7 +141,7 @@ impl DriftTank {
     pub fn credit(&mut self, work_j: f64, stored_before_j: f64, stored_after_j: f64) {
         let dissipated = work_j - (stored_after_j - stored_before_j);
         if dissipated.is_finite() {
-            self.level_j = (self.level_j + dissipated).min(self.capacity_j);
+            self.level.observe(dissipated);
         }
     }
 
@@ -158,7 +160,8 @@ impl DriftTank {
         }
         let before = environment.stored_energy(position_rad);
         let cost = |fraction: f64| environment.stored_energy(position_rad + fraction * step) - before;
-        let affordable = |c: f64| c <= 0.0 || c <= self.level_j;
+        let level_j = self.level.energy_j();
+        let affordable = |c: f64| c <= 0.0 || c <= level_j;
         let fraction = if affordable(cost(1.0)) {
             1.0
         } else {
@@ -178,7 +181,7 @@ impl DriftTank {
             return unchanged;
         }
         let spent = cost(fraction);
-        self.level_j = (self.level_j - spent).min(self.capacity_j);
+        self.level.observe(-spent);
         let moved_rad = fraction * step;
         Correction { position_rad: position_rad + moved_rad, moved_rad }
     }

@@ -28,6 +28,8 @@
 //! The derivation, and the figures measured against the simulator's truth, are in
 //! `docs/energy-estimates.md`.
 
+use crate::observer::PassivityObserver;
+
 /// Device energy below which a run reports that the interface is generating energy
 /// ([`RunEvent::Generating`](crate::telemetry::RunEvent::Generating)), J: a millijoule, above
 /// the estimate's error over a short run.
@@ -73,22 +75,28 @@ impl EdgeEstimate {
     }
 }
 
-/// One estimate of the device energy: its running sum.
+/// One estimate of the device energy: the port's passivity observer, and the position its
+/// last displacement ended at.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 struct PortSum {
-    total_j: f64,
+    observer: PassivityObserver,
     previous_rad: f64,
 }
 
 impl PortSum {
     fn at(position_rad: f64) -> Self {
-        Self { total_j: 0.0, previous_rad: position_rad }
+        Self { observer: PassivityObserver::new(), previous_rad: position_rad }
     }
 
     #[inline]
     fn measure(&mut self, force_nm: f64, position_rad: f64) {
-        self.total_j += force_nm * (position_rad - self.previous_rad);
+        self.observer.observe(force_nm * (position_rad - self.previous_rad));
         self.previous_rad = position_rad;
+    }
+
+    #[inline]
+    fn total_j(&self) -> f64 {
+        self.observer.energy_j()
     }
 }
 
@@ -232,15 +240,23 @@ impl EnergyLedger {
     /// The current totals.
     #[must_use]
     pub fn sample(&self) -> EnergySample {
-        let device_j = self.measured.total_j;
+        let device_j = self.measured.total_j();
         EnergySample {
             device_j,
-            estimate_j: self.estimated.total_j,
-            true_j: self.truth.map(|t| t.total_j),
+            estimate_j: self.estimated.total_j(),
+            true_j: self.truth.map(|t| t.total_j()),
             ve_j: self.ve_j,
             transform_j: self.sampled_j - self.ve_j,
             hold_j: device_j - self.sampled_j,
         }
+    }
+
+    /// The device energy from the quantization-aware estimate of the angle, J: what the
+    /// port's passivity observer on hardware reads.
+    #[inline]
+    #[must_use]
+    pub fn estimate_j(&self) -> f64 {
+        self.estimated.total_j()
     }
 
     /// The sampled power integral `Σ f_k·ẋ_k·T`, J.

@@ -2,6 +2,7 @@
 //! device, the controller's checks, the link).
 
 use crate::link::LinkFault;
+use crate::safety::Trip;
 use haptic_hal::{encoder, motor};
 
 /// Why a run stopped early. The motor has been disabled in every case.
@@ -39,6 +40,13 @@ pub enum RunError {
         /// The velocity estimate that tripped it, rad/s.
         velocity_rad_s: f64,
     },
+    /// The device's safety layer tripped at control step `tick` (see [`crate::safety`]).
+    Tripped {
+        /// Control step.
+        tick: u64,
+        /// The breach.
+        trip: Trip,
+    },
     /// The link to the other half failed at control step `tick` (see [`LinkFault`]).
     Link {
         /// Control step.
@@ -60,6 +68,7 @@ impl core::fmt::Display for RunError {
             Self::Watchdog { tick, velocity_rad_s } => {
                 write!(f, "velocity watchdog tripped at control step {tick} ({velocity_rad_s:.2} rad/s)")
             }
+            Self::Tripped { tick, trip } => write!(f, "safety trip at control step {tick}: {trip}"),
             // a hello refused or unanswered happens before the first step
             Self::Link { fault: fault @ (LinkFault::Refused(_) | LinkFault::NoAnswer { .. }), .. } => {
                 write!(f, "{fault}")

@@ -13,7 +13,9 @@
 //! * [`scheme`]: the wave scheme, the conventional multirate baseline and the single-rate
 //!   reference, each as a haptic half and a VE half;
 //! * [`tuning`], [`faults`]: environments tuned or faulted between VE updates;
-//! * [`energy`]: the energy ledger, decomposed so the balance closes;
+//! * [`energy`]: the energy ledger, decomposed so the balance closes, on the
+//!   [`observer`] of a port's passivity;
+//! * [`safety`]: the device's own limits, which trip a run that breaches them;
 //! * [`error`]: why a run stopped early ([`RunError`](error::RunError));
 //! * [`link`]: the channel between the halves (ideal; with delay and loss under `alloc`);
 //! * [`telemetry`], [`watch`]: the records a run emits and the events watched for;
@@ -72,8 +74,10 @@ pub mod energy;
 pub mod error;
 pub mod faults;
 pub mod link;
+pub mod observer;
 pub mod rate;
 pub mod runner;
+pub mod safety;
 pub mod scheme;
 pub mod telemetry;
 pub mod tuning;

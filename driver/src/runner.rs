@@ -12,6 +12,7 @@ use crate::energy::EnergyLedger;
 pub use crate::error::RunError;
 pub use crate::link::LinkFault;
 use crate::link::{IdealLink, Link};
+use crate::safety::{Safety, SafetyLimits, SafetyMargins};
 use crate::scheme::{HapticHalf, Port, VeHalf, VeOutput};
 use crate::telemetry::{RunEnd, TelemetrySink, TickSample};
 use crate::watch::Watch;
@@ -31,6 +32,8 @@ pub struct RunOutcome {
     pub final_angle_rad: f64,
     /// Whether the run was stopped before its last step.
     pub interrupted: bool,
+    /// How close the run came to each of the safety layer's trips.
+    pub safety: SafetyMargins,
 }
 
 /// Runs a scheme's halves against a device in virtual time.
@@ -39,6 +42,7 @@ pub struct VirtualTimeRunner {
     period_ns: u64,
     ticks: u64,
     velocity_limit_rad_s: f64,
+    safety: Option<SafetyLimits>,
 }
 
 /// A port that also hands back the VE energy it accounted during the step, and records
@@ -209,6 +213,7 @@ where
 pub struct Core {
     energy: EnergyLedger,
     limit: NewtonMeters,
+    safety: Safety,
     period_s: f64,
     velocity_limit_rad_s: f64,
     /// Control steps whose torque was clamped at the motor's limit.
@@ -248,6 +253,7 @@ impl Core {
         let core = Self {
             energy: EnergyLedger::new(start, resolution_rad, device.truth().map(|t| t.angle_rad)),
             limit: device.torque_limit(),
+            safety: Safety::new(SafetyLimits::for_device(device.speed_limit_rad_s()), period_s),
             period_s,
             velocity_limit_rad_s,
             saturated_ticks: 0,
@@ -255,6 +261,26 @@ impl Core {
             last_measured: None,
         };
         Ok((core, start))
+    }
+
+    /// Tightens the safety layer's limits to `requested` where it is tighter than the
+    /// device's own (a looser limit is ignored: see [`SafetyLimits::tightened`] to refuse one
+    /// with the reason before the run).
+    pub fn tighten_safety(&mut self, requested: SafetyLimits) {
+        let own = self.safety.limits();
+        let limits = SafetyLimits {
+            velocity_rad_s: own.velocity_rad_s.min(requested.velocity_rad_s),
+            sustain_s: own.sustain_s.min(requested.sustain_s),
+            energy_budget_j: own.energy_budget_j.min(requested.energy_budget_j),
+            channel_budget_j: own.channel_budget_j.min(requested.channel_budget_j),
+        };
+        self.safety = Safety::new(limits, self.period_s);
+    }
+
+    /// The limits the safety layer enforces.
+    #[must_use]
+    pub fn safety_limits(&self) -> SafetyLimits {
+        self.safety.limits()
     }
 
     /// One control step at a measured angle: the haptic half, the checks that stop a run
@@ -287,6 +313,13 @@ impl Core {
         }
         if out.velocity_rad_s.abs() > self.velocity_limit_rad_s {
             return Err(RunError::Watchdog { tick, velocity_rad_s: out.velocity_rad_s });
+        }
+        if let Err(trip) =
+            self.safety.check(out.velocity_rad_s, self.energy.estimate_j(), haptic.channel_excess_j())
+        {
+            // the safe state: no torque from this step on (the runner then disables the motor)
+            let _ = device.set_torque(NewtonMeters(0.0));
+            return Err(RunError::Tripped { tick, trip });
         }
         let torque = NewtonMeters(-out.force_nm).saturate(self.limit);
         let saturated = torque.0 != -out.force_nm;
@@ -329,9 +362,9 @@ impl Core {
         planned_ticks: u64,
         period_ns: u64,
     ) -> Result<RunOutcome, RunError> {
-        let (ticks, energy, saturated_ticks, last_measured) = core
-            .map_or((0, EnergyLedger::default(), 0, None), |c| {
-                (c.ticks_done, c.energy, c.saturated_ticks, c.last_measured)
+        let (ticks, energy, saturated_ticks, last_measured, safety) = core
+            .map_or((0, EnergyLedger::default(), 0, None, SafetyMargins::default()), |c| {
+                (c.ticks_done, c.energy, c.saturated_ticks, c.last_measured, c.safety.margins())
             });
         let disabled = device.disable().map_err(motor_error(ticks));
         let result = result.and_then(|angle| disabled.map(|()| angle));
@@ -347,7 +380,7 @@ impl Core {
             error: result.as_ref().err().copied(),
         });
         let final_angle_rad = result?;
-        Ok(RunOutcome { ticks, energy, saturated_ticks, final_angle_rad, interrupted })
+        Ok(RunOutcome { ticks, energy, saturated_ticks, final_angle_rad, interrupted, safety })
     }
 }
 
@@ -355,7 +388,15 @@ impl VirtualTimeRunner {
     /// A runner of `ticks` control steps of `period_ns` each.
     #[must_use]
     pub fn new(period_ns: u64, ticks: u64) -> Self {
-        Self { period_ns, ticks, velocity_limit_rad_s: f64::INFINITY }
+        Self { period_ns, ticks, velocity_limit_rad_s: f64::INFINITY, safety: None }
+    }
+
+    /// Tightens the device's safety limits to `limits` where they are tighter (see
+    /// [`Core::tighten_safety`]). Default: the device's own.
+    #[must_use]
+    pub fn with_safety(mut self, limits: SafetyLimits) -> Self {
+        self.safety = Some(limits);
+        self
     }
 
     /// Stops the run safely (motor disabled, [`RunError::Watchdog`]) when the velocity
@@ -432,6 +473,9 @@ impl VirtualTimeRunner {
         let mut run = || -> Result<f64, RunError> {
             let (core, start) =
                 core.insert(Core::begin(device, haptic, period_s, self.velocity_limit_rad_s)?);
+            if let Some(limits) = self.safety {
+                core.tighten_safety(limits);
+            }
             ve.start(*start);
             for tick in 0..self.ticks {
                 if stop.load(Ordering::Relaxed) {

@@ -60,6 +60,9 @@ impl<E, M: Motor> Motor for Device<E, M> {
     fn torque_limit(&self) -> NewtonMeters {
         self.motor.torque_limit()
     }
+    fn speed_limit_rad_s(&self) -> f64 {
+        self.motor.speed_limit_rad_s()
+    }
     fn enable(&mut self) -> Result<(), Self::Error> {
         self.motor.enable()
     }

@@ -82,6 +82,14 @@ pub trait Motor: ErrorType {
     /// The largest torque magnitude the motor applies.
     fn torque_limit(&self) -> NewtonMeters;
 
+    /// The fastest the handle may turn under the motor's power, rad/s: the controller's
+    /// safety layer ends a run whose handle stays faster, and a configuration may lower it,
+    /// never raise it. The default, infinite, states no limit (the energy limits still
+    /// apply).
+    fn speed_limit_rad_s(&self) -> f64 {
+        f64::INFINITY
+    }
+
     /// Powers the output stage. Torque commands before this are refused.
     ///
     /// # Errors
@@ -101,6 +109,9 @@ impl<T: Motor + ?Sized> Motor for &mut T {
     }
     fn torque_limit(&self) -> NewtonMeters {
         T::torque_limit(self)
+    }
+    fn speed_limit_rad_s(&self) -> f64 {
+        T::speed_limit_rad_s(self)
     }
     fn enable(&mut self) -> Result<(), Self::Error> {
         T::enable(self)

@@ -5,6 +5,7 @@ use crate::limits;
 use crate::render::{DriftChoice, VelocityChoice};
 use haptic_driver::drift::DriftCompensation;
 use haptic_driver::rate::DownsampleRule;
+use haptic_driver::safety::SafetyLimits;
 use haptic_driver::scheme::{SchemeConfig, SchemeKind};
 use haptic_hal::OutOfRange;
 use haptic_sim::{DeviceParams, HandParams, Intent};
@@ -245,6 +246,50 @@ pub struct Scenario {
     pub device: DeviceParams,
     /// The hand.
     pub hand: HandParams,
+    /// The device's safety limits, tightened (`[safety]`; each unset one is the device's).
+    pub safety: SafetyRequest,
+}
+
+/// Safety limits tighter than the device's own (`[safety]`): each unset one is the device's
+/// (see `haptic_driver::safety`); a looser one is refused.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct SafetyRequest {
+    /// The handle speed that, sustained, trips the run, rad/s (at most
+    /// `device.speed_limit_rad_s`).
+    pub velocity_rad_s: Option<f64>,
+    /// How long the speed may stay beyond it, s (at most 0.02).
+    pub sustain_s: Option<f64>,
+    /// The energy the device may hand out beyond what it took in, J (at most 5).
+    pub energy_budget_j: Option<f64>,
+    /// The wave energy the VE may return beyond what it was sent, J (at most 25).
+    pub channel_budget_j: Option<f64>,
+}
+
+impl SafetyRequest {
+    /// The limits a device whose speed limit is `speed_limit_rad_s` enforces with this
+    /// request.
+    ///
+    /// # Errors
+    /// [`OutOfRange`] for a limit that is not a positive number, or looser than the
+    /// device's.
+    pub fn limits(&self, speed_limit_rad_s: f64) -> Result<SafetyLimits, OutOfRange> {
+        let device = SafetyLimits::for_device(speed_limit_rad_s);
+        let requested = SafetyLimits {
+            velocity_rad_s: self.velocity_rad_s.unwrap_or(device.velocity_rad_s),
+            sustain_s: self.sustain_s.unwrap_or(device.sustain_s),
+            energy_budget_j: self.energy_budget_j.unwrap_or(device.energy_budget_j),
+            channel_budget_j: self.channel_budget_j.unwrap_or(device.channel_budget_j),
+        }
+        .validate()?;
+        device.tightened(requested).map_err(|loosened| {
+            OutOfRange::new(
+                loosened.name,
+                loosened.requested,
+                "at most the device's own limit: safety limits can only be tightened",
+            )
+        })
+    }
 }
 
 impl Default for Scenario {
@@ -277,6 +322,7 @@ impl Default for Scenario {
             ve: VeParams::default(),
             device: DeviceParams::default(),
             hand: HandParams::default(),
+            safety: SafetyRequest::default(),
         }
     }
 }
@@ -300,6 +346,8 @@ pub struct Resolved {
     pub substep_ns: u64,
     /// One-way link delay, control periods.
     pub delay_ticks: u64,
+    /// The device's safety limits in effect (its own, tightened by `[safety]`).
+    pub safety: SafetyLimits,
 }
 
 impl Scenario {
@@ -323,8 +371,10 @@ impl Scenario {
         let initial_angle_rad = self.initial_angle()?;
         let delay_ticks = self.link_delay_ticks(&scheme)?;
         self.check_run_options()?;
+        let safety = self.safety.limits(self.device.speed_limit_rad_s)?;
         Ok(Resolved {
             delay_ticks,
+            safety,
             scenario: self.clone(),
             scheme,
             wall,

@@ -103,6 +103,7 @@ impl<S: TelemetrySink> ScenarioVisitor for OnSimHandle<'_, S> {
 pub(crate) fn realtime_runner(r: &Resolved, ticks: u64) -> RealTimeRunner {
     RealTimeRunner::new(r.scheme.period_ns, ticks)
         .with_velocity_limit(r.scenario.watchdog_rad_s.unwrap_or(f64::INFINITY))
+        .with_safety(r.safety)
         .with_ve_cost(Duration::from_secs_f64(r.scenario.ve_cost_ms * 1e-3))
         .with_scheduling(scheduling(r))
 }
@@ -120,7 +121,8 @@ pub fn scheduling(r: &Resolved) -> Scheduling {
 /// The runner of a resolved scenario.
 #[must_use]
 pub fn runner(resolved: &Resolved) -> VirtualTimeRunner {
-    let runner = VirtualTimeRunner::for_duration(resolved.scheme.period_ns, resolved.scenario.duration_s);
+    let runner = VirtualTimeRunner::for_duration(resolved.scheme.period_ns, resolved.scenario.duration_s)
+        .with_safety(resolved.safety);
     match resolved.scenario.watchdog_rad_s {
         Some(limit) => runner.with_velocity_limit(limit),
         None => runner,

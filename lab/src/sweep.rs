@@ -9,8 +9,9 @@ use crate::axis::Axis;
 use crate::render::{DriftChoice, VelocityChoice};
 use crate::run_report::RunReport;
 use crate::scenario::{Resolved, Scenario};
-use crate::simulate::{run_summarized, runner};
+use crate::simulate::{run_tuned, runner};
 use haptic_analysis::passivity::impedance::{Impedance, ImpedanceProbe};
+use haptic_driver::runner::RunError;
 use haptic_driver::scheme::SchemeKind;
 use haptic_driver::telemetry::{NullSink, TelemetrySink};
 use haptic_ve::{Environment, Integration};
@@ -66,13 +67,16 @@ fn run(resolved: &Resolved) -> RunReport {
     run_with(resolved, NullSink)
 }
 
-/// Runs a resolved sweep point into `sink` and summarizes it.
+/// Runs a resolved sweep point into `sink` and summarizes it; a point the device's safety
+/// layer tripped is summarized up to the trip, its verdict `tripped`.
 fn run_with<S: TelemetrySink>(resolved: &Resolved, sink: S) -> RunReport {
-    match run_summarized(resolved, sink, &AtomicBool::new(false)) {
+    match run_tuned(resolved, sink, &AtomicBool::new(false), None) {
         Ok((_, summary)) => summary,
-        Err(e) => {
-            unreachable!("sweeps refuse faults and watchdogs, and the simulated device has no others: {e}")
-        }
+        Err(faulted) if matches!(faulted.error, RunError::Tripped { .. }) => faulted.summary,
+        Err(faulted) => unreachable!(
+            "sweeps refuse faults and watchdogs, and the simulated device has no others: {}",
+            faulted.error
+        ),
     }
 }
 

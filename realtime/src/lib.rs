@@ -29,6 +29,7 @@ use crossbeam_channel::{bounded, Receiver, Sender, TrySendError};
 use haptic_driver::link::Link;
 use haptic_driver::link::LinkFault;
 use haptic_driver::runner::{read, Answers, Core, HalfPort, RunError, RunOutcome};
+use haptic_driver::safety::SafetyLimits;
 use haptic_driver::scheme::{HapticHalf, VeHalf, VeOutput};
 use haptic_driver::telemetry::{TelemetrySink, TimingSample};
 use haptic_driver::watch::Watch;
@@ -49,6 +50,7 @@ pub struct RealTimeRunner {
     period_ns: u64,
     ticks: u64,
     velocity_limit_rad_s: f64,
+    safety: Option<SafetyLimits>,
     ve_cost: Duration,
     spin: Duration,
     scheduling: Scheduling,
@@ -270,6 +272,7 @@ impl RealTimeRunner {
             period_ns,
             ticks,
             velocity_limit_rad_s: f64::INFINITY,
+            safety: None,
             ve_cost: Duration::ZERO,
             // a real-time thread that never sleeps is throttled by the kernel (RT bandwidth)
             spin: Duration::from_micros(200).min(Duration::from_nanos(period_ns / 2)),
@@ -292,6 +295,13 @@ impl RealTimeRunner {
     #[must_use]
     pub fn with_spin(mut self, spin: Duration) -> Self {
         self.spin = spin;
+        self
+    }
+
+    /// As [`VirtualTimeRunner::with_safety`](haptic_driver::runner::VirtualTimeRunner::with_safety).
+    #[must_use]
+    pub fn with_safety(mut self, limits: SafetyLimits) -> Self {
+        self.safety = Some(limits);
         self
     }
 
@@ -422,6 +432,9 @@ impl RealTimeRunner {
             let origin_ns = clock.now_ns();
             let (core, start) =
                 core.insert(Core::begin(device, haptic, period_s, self.velocity_limit_rad_s)?);
+            if let Some(limits) = self.safety {
+                core.tighten_safety(limits);
+            }
             for tick in 0..self.ticks {
                 if stop.load(Ordering::Relaxed) {
                     break;

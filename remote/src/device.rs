@@ -5,15 +5,23 @@
 //! hands the bytes it got to the [`Transport`] that `step` polls (for a byte stream, through
 //! a [`haptic_wire::StreamDecoder`]). No allocation, no blocking, static dispatch.
 //!
-//! Safety: when no valid frame of the connection has arrived for the hello's timeout, the
-//! step fails with [`LinkFault::DeviceTimeout`] and [`DeviceCore::end`] drops the torque and
-//! disables the motor, then tells the host why in a stop frame; so do every other failure,
-//! the host's stop and the last planned step.
+//! Safety: the host is alive as long as it answers what the device sent recently. Its down
+//! messages echo the `sent_ns` of the up message they answer, its heartbeats the newest
+//! `sent_ns` it heard, both on the device's own clock; the device takes the newest echo (not
+//! the arrival) as the last time the host was heard from. When that is older than the
+//! hello's timeout, the step fails with [`LinkFault::DeviceTimeout`] and [`DeviceCore::end`]
+//! drops the torque and disables the motor, then tells the host why in a stop frame; so do
+//! every other failure (the safety layer's trips included: [`haptic_driver::safety`]), the
+//! host's stop and the last planned step. Judging by echoes makes a stall of the device's
+//! own process (SIGSTOP, a debugger) as long as the timeout end the run at the first step
+//! after it: the frames that queued up during the stall echo times from before it. A
+//! shorter stall is ridden out.
 
 use super::protocol::{report_is_finite, stop_reason};
 use super::LinkFault;
 use haptic_driver::link::{Parameter, Refusal};
 use haptic_driver::runner::{read, Core, RunError, StepPort};
+use haptic_driver::safety::SafetyLimits;
 use haptic_driver::scheme::{HapticHalf, Message, Port, SchemeConfig, UpMessage};
 use haptic_driver::telemetry::{RunEnd, TelemetrySink, TickSample};
 use haptic_hal::{Encoder, GroundTruth, Motor};
@@ -71,6 +79,7 @@ pub struct DeviceCore<H: HapticHalf> {
     inbox: Inbox<H::Down>,
     next_tick: u64,
     telemetry_dropped: u64,
+    safety: Option<SafetyLimits>,
 }
 
 /// What the receive path left for the next step.
@@ -107,7 +116,16 @@ impl<H: HapticHalf> DeviceCore<H> {
             },
             next_tick: 0,
             telemetry_dropped: 0,
+            safety: None,
         }
+    }
+
+    /// Tightens the device's safety limits to `limits` where they are tighter (the board's
+    /// own configuration; a host cannot loosen them).
+    #[must_use]
+    pub fn with_safety(mut self, limits: SafetyLimits) -> Self {
+        self.safety = Some(limits);
+        self
     }
 
     /// What the connection sent, took and dropped.
@@ -133,7 +151,11 @@ impl<H: HapticHalf> DeviceCore<H> {
         T: Transport,
     {
         let period_s = self.period_ns as f64 * 1e-9;
-        let (core, start) = Core::begin(device, &mut self.haptic, period_s, self.hello.velocity_limit_rad_s)?;
+        let (mut core, start) =
+            Core::begin(device, &mut self.haptic, period_s, self.hello.velocity_limit_rad_s)?;
+        if let Some(limits) = self.safety {
+            core.tighten_safety(limits);
+        }
         self.core = Some(core);
         self.start_rad = start;
         let welcome = Welcome {
@@ -153,14 +175,16 @@ impl<H: HapticHalf> DeviceCore<H> {
     fn receive<T: Transport>(&mut self, transport: &mut T, now_ns: u64) {
         let (session, inbox, hello) = (&mut self.session, &mut self.inbox, &self.hello);
         let mut repeat_welcome = false;
-        let mut heard = false;
+        let mut heard_ns = self.heard_ns;
+        // an echo of a time the device has not reached yet proves nothing
+        let echoed = |echo_ns: u64| if echo_ns <= now_ns { echo_ns } else { 0 };
         transport.poll(|result| match result {
             Ok(Frame { conn: 0, body: Body::Hello(again), .. }) if again.nonce == hello.nonce => {
                 repeat_welcome = true
             }
             Ok(frame) => match session.accept(frame) {
                 Some(Body::Down(down)) => {
-                    heard = true;
+                    heard_ns = heard_ns.max(echoed(down.echo_ns));
                     match H::Down::from_wire(down.message) {
                         Some(message) if report_is_finite(&down) => {
                             inbox.down = Some(message);
@@ -171,14 +195,12 @@ impl<H: HapticHalf> DeviceCore<H> {
                     }
                 }
                 Some(Body::Stop(_)) => inbox.stop_requested = true,
-                Some(_) => heard = true,
-                None => {}
+                Some(Body::Heartbeat(beat)) => heard_ns = heard_ns.max(echoed(beat.echo_ns)),
+                Some(_) | None => {}
             },
             Err(error) => session.counters.bad(error),
         });
-        if heard {
-            self.heard_ns = now_ns;
-        }
+        self.heard_ns = heard_ns;
         if let (true, Some(welcome)) = (repeat_welcome, self.welcome) {
             self.session.send(transport, Body::Welcome(welcome));
         }
@@ -438,9 +460,10 @@ mod tests {
         result
     }
 
-    fn down(v: f64) -> Body {
+    /// The host's answer at step `tick`, echoing the device's clock then.
+    fn down(v: f64, tick: u64) -> Body {
         Body::Down(Down {
-            echo_ns: 0,
+            echo_ns: tick * 1_000_000,
             message: DownMessage::Wave { v, emitted_before: 0.0 },
             report: VeOutput { work_j: 1e-3, ..VeOutput::default() },
         })
@@ -463,7 +486,7 @@ mod tests {
     #[test]
     fn a_host_that_answers_keeps_the_run_going_to_its_end() {
         let (mut core, mut link) = (fresh(), Memory::default());
-        let result = run(&mut core, &mut link, |link, tick| link.host(CONN, tick as u32, down(0.0)));
+        let result = run(&mut core, &mut link, |link, tick| link.host(CONN, tick as u32, down(0.0, tick)));
         assert_eq!(result, Ok(()));
         let stop = link.stops()[0];
         assert_eq!((stop.reason, stop.ticks), (StopReason::Finished, 1_000));
@@ -472,9 +495,57 @@ mod tests {
     }
 
     #[test]
+    fn frames_that_queued_during_a_stall_of_the_device_do_not_keep_it_alive() {
+        let (mut core, mut link) = (fresh(), Memory::default());
+        let clock = VirtualClock::new();
+        let mut handle = SimHandle::builder().build(&clock);
+        core.begin(&mut handle, &mut link, 0).unwrap();
+        let step =
+            |core: &mut DeviceCore<WaveHaptic>, link: &mut Memory, handle: &mut SimHandle<_>, ms: u64| {
+                clock.set_ns(ms * 1_000_000);
+                core.step(handle, link, ms * 1_000_000, 0)
+            };
+        // a host answering every step: fresh echoes keep the run going
+        for ms in 0..50 {
+            link.host(CONN, ms as u32, down(0.0, ms));
+            assert_eq!(step(&mut core, &mut link, &mut handle, ms), Ok(true));
+        }
+        // heartbeats echoing the device's clock keep it going too; one from its future does not
+        for ms in 50..60 {
+            link.host(CONN, ms as u32, Body::Heartbeat(Heartbeat { sent_ns: 0, echo_ns: ms * 1_000_000 }));
+            assert_eq!(step(&mut core, &mut link, &mut handle, ms), Ok(true));
+        }
+        // the device's process stops for 30 ms (the timeout is 20): what the host sent
+        // meanwhile waited in the queue, echoing times before the stall
+        for seq in 60..90 {
+            link.host(CONN, seq, down(0.0, 59));
+        }
+        let after = step(&mut core, &mut link, &mut handle, 90);
+        let fault = LinkFault::DeviceTimeout { timeout_ms: 20 };
+        assert_eq!(after, Err(RunError::Link { tick: 60, fault }), "the first step after the stall");
+        let stop = core.end(&mut handle, &mut link, after.map(|_| ()));
+        assert_eq!(stop.ticks, 60, "no step ran after the stall");
+        assert!(!handle.is_enabled());
+        // a heartbeat from the device's future is no proof of life
+        let (mut core, mut link) = (fresh(), Memory::default());
+        core.begin(&mut handle, &mut link, 100_000_000).unwrap();
+        let future = Heartbeat { sent_ns: 0, echo_ns: u64::MAX };
+        let mut result = Ok(true);
+        for ms in 0..40 {
+            link.host(CONN, ms as u32, Body::Heartbeat(future));
+            result = step(&mut core, &mut link, &mut handle, 100 + ms);
+            if result.is_err() {
+                break;
+            }
+        }
+        assert_eq!(result, Err(RunError::Link { tick: 21, fault }));
+    }
+
+    #[test]
     fn frames_of_another_connection_do_not_keep_the_device_alive() {
         let (mut core, mut link) = (fresh(), Memory::default());
-        let result = run(&mut core, &mut link, |link, tick| link.host(CONN + 1, tick as u32, down(0.0)));
+        let result =
+            run(&mut core, &mut link, |link, tick| link.host(CONN + 1, tick as u32, down(0.0, tick)));
         assert!(matches!(result, Err(RunError::Link { fault: LinkFault::DeviceTimeout { .. }, .. })));
         assert!(core.counters().foreign >= 20);
     }
@@ -483,7 +554,7 @@ mod tests {
     fn the_hosts_stop_a_nan_answer_and_another_schemes_answer_each_end_the_run() {
         let (mut core, mut link) = (fresh(), Memory::default());
         let result = run(&mut core, &mut link, |link, tick| {
-            link.host(CONN, tick as u32, if tick == 30 { Body::Stop(link_stop()) } else { down(0.0) })
+            link.host(CONN, tick as u32, if tick == 30 { Body::Stop(link_stop()) } else { down(0.0, tick) })
         });
         assert_eq!(
             (result, link.stops()[0].reason, link.stops()[0].ticks),
@@ -491,7 +562,7 @@ mod tests {
         );
         let (mut core, mut link) = (fresh(), Memory::default());
         let result = run(&mut core, &mut link, |link, tick| {
-            link.host(CONN, tick as u32, down(if tick == 7 { f64::NAN } else { 0.0 }))
+            link.host(CONN, tick as u32, down(if tick == 7 { f64::NAN } else { 0.0 }, tick))
         });
         assert_eq!(result, Err(RunError::NonFiniteVe { tick: 7 }));
         let (mut core, mut link) = (fresh(), Memory::default());
@@ -511,7 +582,7 @@ mod tests {
             if tick == 3 {
                 link.host(0, 0, Body::Hello(hello()));
             }
-            link.host(CONN, tick as u32, down(0.0));
+            link.host(CONN, tick as u32, down(0.0, tick));
         });
         let welcomes = link.sent.iter().filter(|f| matches!(f.body, Body::Welcome(_))).count();
         assert_eq!(welcomes, 2);

@@ -139,7 +139,8 @@ where
             session.send(transport, Body::Stop(host_stop(StopReason::Interrupted)));
         }
         if liveness.heartbeat_due() {
-            session.send(transport, Body::Heartbeat(Heartbeat { sent_ns: 0, echo_ns: 0 }));
+            let beat = Heartbeat { sent_ns: 0, echo_ns: half.device_sent_ns };
+            session.send(transport, Body::Heartbeat(beat));
             liveness.sent();
         }
     }
@@ -202,6 +203,10 @@ struct HostHalf<'a, V, S> {
     deadline_misses: u64,
     /// A VE answer was refused for a non-finite number: the device is asked to stop.
     refused: bool,
+    /// The newest `sent_ns` of the device's clock heard (an up message's or a heartbeat's):
+    /// the host's heartbeats echo it, so that the device can tell a fresh one from one
+    /// that waited in a queue.
+    device_sent_ns: u64,
 }
 
 impl<'a, V: VeHalf, S: TelemetrySink> HostHalf<'a, V, S> {
@@ -217,6 +222,7 @@ impl<'a, V: VeHalf, S: TelemetrySink> HostHalf<'a, V, S> {
             lateness: Box::new(Durations::new()),
             deadline_misses: 0,
             refused: false,
+            device_sent_ns: 0,
         }
     }
 
@@ -233,7 +239,11 @@ impl<'a, V: VeHalf, S: TelemetrySink> HostHalf<'a, V, S> {
             heard = true;
             match body {
                 Body::Telemetry(t) => self.record(&t),
-                Body::Up(up) => replies.extend(self.answer(&up)),
+                Body::Up(up) => {
+                    self.device_sent_ns = self.device_sent_ns.max(up.sent_ns);
+                    replies.extend(self.answer(&up));
+                }
+                Body::Heartbeat(beat) => self.device_sent_ns = self.device_sent_ns.max(beat.sent_ns),
                 Body::Stop(stop) => ended = Some(stop),
                 _ => {}
             }

@@ -55,6 +55,7 @@ pub fn stop_reason(result: Option<RunError>, interrupted: bool) -> StopReason {
         Some(RunError::NonFiniteForce { tick }) => StopReason::NonFiniteForce { tick },
         Some(RunError::NonFiniteVe { tick }) => StopReason::NonFiniteVe { tick },
         Some(RunError::Watchdog { tick, velocity_rad_s }) => StopReason::Watchdog { tick, velocity_rad_s },
+        Some(RunError::Tripped { tick, trip }) => StopReason::Tripped { tick, trip },
         Some(RunError::Link { tick, .. }) => StopReason::LinkTimeout { tick },
     }
 }
@@ -79,6 +80,7 @@ pub fn run_error(reason: StopReason, timeout_ms: u32) -> Option<RunError> {
         StopReason::NonFiniteForce { tick } => Some(RunError::NonFiniteForce { tick }),
         StopReason::NonFiniteVe { tick } => Some(RunError::NonFiniteVe { tick }),
         StopReason::Watchdog { tick, velocity_rad_s } => Some(RunError::Watchdog { tick, velocity_rad_s }),
+        StopReason::Tripped { tick, trip } => Some(RunError::Tripped { tick, trip }),
     }
 }
 
@@ -146,6 +148,10 @@ mod tests {
             RunError::NonFiniteForce { tick: 5 },
             RunError::NonFiniteVe { tick: 6 },
             RunError::Watchdog { tick: 7, velocity_rad_s: 12.5 },
+            RunError::Tripped {
+                tick: 9,
+                trip: haptic_driver::safety::Trip::Channel { excess_j: 2.5e10, budget_j: 50.0 },
+            },
             RunError::Link {
                 tick: 8,
                 fault: haptic_driver::link::LinkFault::DeviceTimeout { timeout_ms: 250 },

@@ -350,6 +350,10 @@ impl<C: Clock> Motor for SimHandle<C> {
         NewtonMeters(self.device.torque_limit_nm)
     }
 
+    fn speed_limit_rad_s(&self) -> f64 {
+        self.device.speed_limit_rad_s
+    }
+
     fn enable(&mut self) -> Result<(), Self::Error> {
         self.advance();
         self.enabled = true;

@@ -26,6 +26,11 @@ pub struct DeviceParams {
     pub counts_per_rev: u32,
     /// Standard deviation of Gaussian encoder noise, counts. Default 0 (none).
     pub encoder_noise_counts: f64,
+    /// The fastest the handle may turn under the motor's power, rad/s: the controller's
+    /// safety layer ends a run whose handle stays faster. Default 100: the no-load speed of
+    /// a small DC motor (about 10 000 rpm) through the 10:1 capstan. The undamped
+    /// conventional baseline's published runaways reach 71.5 rad/s on this device.
+    pub speed_limit_rad_s: f64,
 }
 
 impl Default for DeviceParams {
@@ -37,6 +42,7 @@ impl Default for DeviceParams {
             torque_limit_nm: 2.0,
             counts_per_rev: 40_000,
             encoder_noise_counts: 0.0,
+            speed_limit_rad_s: 100.0,
         }
     }
 }
@@ -78,6 +84,7 @@ impl DeviceParams {
         positive("device.torque_limit_nm", self.torque_limit_nm)?;
         positive("device.counts_per_rev", f64::from(self.counts_per_rev))?;
         non_negative("device.encoder_noise_counts", self.encoder_noise_counts)?;
+        positive("device.speed_limit_rad_s", self.speed_limit_rad_s)?;
         Ok(())
     }
 }

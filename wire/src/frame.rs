@@ -281,4 +281,12 @@ pub enum StopReason {
     },
     /// Index 8: The sender is going away (a VE or host shutting down).
     Leaving,
+    /// Index 9: The device's safety layer tripped (the breach: a
+    /// [`Trip`](haptic_driver::safety::Trip), by its variant index).
+    Tripped {
+        /// Step.
+        tick: u64,
+        /// What was breached, and by how much.
+        trip: haptic_driver::safety::Trip,
+    },
 }

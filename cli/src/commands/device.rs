@@ -187,7 +187,8 @@ impl ScenarioVisitor for RunOnce<'_> {
         // the handle's time, its hand's intent included, starts with the first step
         let clock = MonotonicClock::at_first_step();
         let mut handle = halves.builder.build(&clock);
-        let mut core = DeviceCore::new(halves.haptic, self.hello, self.conn);
+        let mut core =
+            DeviceCore::new(halves.haptic, self.hello, self.conn).with_safety(self.resolved.safety);
         let transport = self.transport;
         let period_ns = self.hello.period_ns;
         // the last stretch before each deadline is spun, as in the real-time runner

@@ -152,6 +152,14 @@ pub trait HapticHalf {
     fn start(&mut self, position_rad: f64);
     /// One control step at a newly measured position. Allocation-free and non-blocking.
     fn step<P: Port<Self::Up, Self::Down>>(&mut self, position_rad: f64, port: &mut P) -> HapticOutput;
+    /// The energy the VE's answers returned beyond what the VE was sent, J: for a channel
+    /// of wave variables, `Σ v_r²/2·T_ve − Σ u_r²/2·T_ve` over the answers received and the
+    /// samples sent (a passive VE keeps it below what it stored at the start). The safety
+    /// layer trips a run that takes it beyond its budget ([`crate::safety`]). 0 for power
+    /// variables, whose answers the device energy's observer judges.
+    fn channel_excess_j(&self) -> f64 {
+        0.0
+    }
 }
 
 /// The half of a scheme that runs once per VE period, on each message from the haptic half.

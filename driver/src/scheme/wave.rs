@@ -28,6 +28,7 @@
 
 use super::{DownMessage, HapticHalf, HapticOutput, Message, Port, UpMessage, VeHalf, VeOutput};
 use crate::drift::{DriftCompensation, DriftTank};
+use crate::observer::PassivityObserver;
 use crate::rate::{DownsampleRule, Downsampler, RateRatio, WaveHold};
 use crate::velocity::{VelocityEstimator, VelocityFilter};
 use crate::wave::{Wave, WaveImpedance};
@@ -98,6 +99,10 @@ pub struct WaveHaptic {
     n: RateRatio,
     sent: u64,
     sum: f64,
+    /// Wave energy into the channel towards the VE: `u_r²/2·T_ve` in, `v_r²/2·T_ve` out.
+    channel: PassivityObserver,
+    /// `T_ve/2`, s.
+    half_ve_period_s: f64,
 }
 
 impl WaveHaptic {
@@ -113,6 +118,8 @@ impl WaveHaptic {
             n,
             sent: 0,
             sum: 0.0,
+            channel: PassivityObserver::new(),
+            half_ve_period_s: 0.5 * f64::from(n.get()) * period_s,
         }
     }
 
@@ -134,6 +141,7 @@ impl HapticHalf for WaveHaptic {
         self.velocity.start(position_rad);
         self.hold = WaveHold::new(self.n);
         (self.sent, self.sum) = (0, 0.0);
+        self.channel.reset();
     }
 
     #[inline]
@@ -143,13 +151,20 @@ impl HapticHalf for WaveHaptic {
         let (force_nm, u_l) = self.b.haptic_side(velocity, v_l);
         if let Some(u_r) = self.downsampler.push(u_l) {
             self.sum += u_r;
+            self.channel.observe(u_r * u_r * self.half_ve_period_s);
             port.send(UpWave { u: u_r, seq: self.sent, sum: self.sum, position_rad });
             self.sent += 1;
         }
         if let Some(DownWave { v, emitted_before }) = port.recv() {
+            self.channel.observe(-v * v * self.half_ve_period_s);
             self.hold.set(v, emitted_before);
         }
         HapticOutput { force_nm, velocity_rad_s: velocity, wave: Some(Wave { u: u_l, v: v_l }) }
+    }
+
+    #[inline]
+    fn channel_excess_j(&self) -> f64 {
+        -self.channel.energy_j()
     }
 }
 
