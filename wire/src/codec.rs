@@ -1,8 +1,19 @@
 //! Framing: postcard bytes, then their CRC-32 (IEEE, as zlib computes it) in 4
 //! little-endian bytes, COBS-encoded and ended by a zero byte. The same bytes go in one
 //! UDP datagram or on a byte stream (a serial line), where the zeros delimit the frames.
+//!
+//! A keyed frame (both ends configured with the same [`Key`]) is, before its CRC:
+//! [`KEYED_MARK`] (a zero byte: no unkeyed frame starts with one, since version 0 is never
+//! used), the sender's [`End`] (1 or 2), the postcard bytes, then the
+//! [`TAG_LEN`]-byte tag of all that. Unkeyed frames are as they always were.
 
 use crate::frame::Frame;
+use crate::key::{End, Key, TAG_LEN};
+
+/// The first byte of a keyed frame's bytes (before COBS).
+pub const KEYED_MARK: u8 = 0;
+/// What a key adds to a frame, bytes: the mark, the sender's end, the tag.
+pub const KEYED_OVERHEAD: usize = 2 + TAG_LEN;
 
 /// The longest frame before COBS (postcard bytes and checksum), bytes.
 pub const MAX_PAYLOAD: usize = 256;
@@ -37,6 +48,13 @@ pub enum FrameError {
     Version(u16),
     /// The bytes do not decode as a frame (unknown variant, truncated, trailing bytes).
     Malformed,
+    /// A keyed frame, and this side has no key: the peer was given one, this side not.
+    Keyed,
+    /// An unkeyed frame, and this side has a key: this side was given one, the peer not.
+    Unkeyed,
+    /// A keyed frame whose tag is wrong: another key, a forgery, a corruption the checksum
+    /// missed, or this side's own frame sent back to it.
+    Unauthenticated,
 }
 
 impl core::fmt::Display for FrameError {
@@ -47,6 +65,9 @@ impl core::fmt::Display for FrameError {
             Self::Checksum => f.write_str("checksum mismatch"),
             Self::Version(v) => write!(f, "protocol version {v}, this side speaks {}", crate::VERSION),
             Self::Malformed => f.write_str("malformed frame"),
+            Self::Keyed => f.write_str("a keyed frame, and this side has no key"),
+            Self::Unkeyed => f.write_str("an unkeyed frame, and this side requires a key"),
+            Self::Unauthenticated => f.write_str("authentication failed (another key, or a forged frame)"),
         }
     }
 }
@@ -59,8 +80,30 @@ impl core::error::Error for FrameError {}
 /// [`TooLong`] if the frame does not fit [`MAX_PAYLOAD`] (no frame of this protocol does
 /// not).
 pub fn encode(frame: &Frame, out: &mut [u8; MAX_ENCODED]) -> Result<usize, TooLong> {
+    encode_with(frame, None, out)
+}
+
+/// Encodes `frame` into `out` as [`encode`] does, authenticated with `key` if there is one
+/// (see the [module's notes](self)); returns the length.
+///
+/// # Errors
+/// [`TooLong`] if the frame does not fit [`MAX_PAYLOAD`] (no frame of this protocol does
+/// not, keyed or not).
+pub fn encode_with(frame: &Frame, key: Option<&Key>, out: &mut [u8; MAX_ENCODED]) -> Result<usize, TooLong> {
     let mut raw = [0_u8; MAX_PAYLOAD];
-    let used = postcard::to_slice(frame, &mut raw[..MAX_PAYLOAD - CRC_LEN]).map_err(|_| TooLong)?.len();
+    let used = match key {
+        None => postcard::to_slice(frame, &mut raw[..MAX_PAYLOAD - CRC_LEN]).map_err(|_| TooLong)?.len(),
+        Some(key) => {
+            raw[0] = KEYED_MARK;
+            raw[1] = key.end() as u8;
+            let body = postcard::to_slice(frame, &mut raw[2..MAX_PAYLOAD - CRC_LEN - TAG_LEN])
+                .map_err(|_| TooLong)?
+                .len();
+            let tag = key.tag(&raw[..2 + body]);
+            raw[2 + body..2 + body + TAG_LEN].copy_from_slice(&tag);
+            2 + body + TAG_LEN
+        }
+    };
     let crc = crc32fast::hash(&raw[..used]);
     raw[used..used + CRC_LEN].copy_from_slice(&crc.to_le_bytes());
     let encoded =
@@ -70,11 +113,22 @@ pub fn encode(frame: &Frame, out: &mut [u8; MAX_ENCODED]) -> Result<usize, TooLo
 }
 
 /// Decodes one encoded frame in place (a datagram, or the bytes of a stream up to a
-/// delimiter), with or without its zero delimiter.
+/// delimiter), with or without its zero delimiter. A keyed frame is
+/// [`FrameError::Keyed`].
 ///
 /// # Errors
 /// [`FrameError`] saying what is wrong with the bytes.
 pub fn decode(bytes: &mut [u8]) -> Result<Frame, FrameError> {
+    decode_with(bytes, None)
+}
+
+/// Decodes one encoded frame in place as [`decode`] does; with a `key`, only a keyed frame
+/// of the other [`End`] whose tag is right: an unkeyed one is [`FrameError::Unkeyed`], a
+/// wrong tag (or this side's own end) [`FrameError::Unauthenticated`].
+///
+/// # Errors
+/// [`FrameError`] saying what is wrong with the bytes.
+pub fn decode_with(bytes: &mut [u8], key: Option<&Key>) -> Result<Frame, FrameError> {
     let bytes = match bytes.split_last_mut() {
         Some((0, rest)) => rest,
         _ => bytes,
@@ -92,6 +146,22 @@ pub fn decode(bytes: &mut [u8]) -> Result<Frame, FrameError> {
     if crc32fast::hash(payload) != crc {
         return Err(FrameError::Checksum);
     }
+    let keyed = payload.first() == Some(&KEYED_MARK);
+    let payload = match (key, keyed) {
+        (None, false) => payload,
+        (None, true) => return Err(FrameError::Keyed),
+        (Some(_), false) => return Err(FrameError::Unkeyed),
+        (Some(key), true) => {
+            if payload.len() < KEYED_OVERHEAD {
+                return Err(FrameError::Unauthenticated);
+            }
+            let (signed, tag) = payload.split_at(payload.len() - TAG_LEN);
+            if End::from_byte(signed[1]) != Some(key.end().other()) || !key.verify(signed, tag) {
+                return Err(FrameError::Unauthenticated);
+            }
+            &signed[2..]
+        }
+    };
     // the version first: a peer of another version may lay out its bodies differently
     let (version, _) = postcard::take_from_bytes::<u16>(payload).map_err(|_| FrameError::Malformed)?;
     if version != crate::VERSION {
@@ -110,19 +180,32 @@ pub struct StreamDecoder {
     buffer: [u8; MAX_ENCODED],
     len: usize,
     overflowed: bool,
+    key: Option<Key>,
 }
 
 impl Default for StreamDecoder {
     fn default() -> Self {
-        Self { buffer: [0; MAX_ENCODED], len: 0, overflowed: false }
+        Self { buffer: [0; MAX_ENCODED], len: 0, overflowed: false, key: None }
     }
 }
 
 impl StreamDecoder {
-    /// An empty decoder.
+    /// An empty decoder of unkeyed frames.
     #[must_use]
     pub fn new() -> Self {
         Self::default()
+    }
+
+    /// An empty decoder that authenticates every frame with `key` (see [`decode_with`]).
+    #[must_use]
+    pub fn keyed(key: Option<Key>) -> Self {
+        Self { key, ..Self::default() }
+    }
+
+    /// The key it authenticates with.
+    #[must_use]
+    pub fn key(&self) -> Option<&Key> {
+        self.key.as_ref()
     }
 
     /// Takes `bytes` and calls `each` with every frame (or error) they complete. A frame
@@ -134,7 +217,7 @@ impl StreamDecoder {
                 if self.overflowed {
                     each(Err(FrameError::TooLong));
                 } else if self.len > 0 {
-                    each(decode(&mut self.buffer[..self.len]));
+                    each(decode_with(&mut self.buffer[..self.len], self.key.as_ref()));
                 }
                 (self.len, self.overflowed) = (0, false);
             } else if self.len < MAX_ENCODED - 1 {
@@ -242,10 +325,78 @@ mod tests {
             (FrameError::Checksum, "checksum mismatch"),
             (FrameError::Version(3), "protocol version 3, this side speaks 2"),
             (FrameError::Malformed, "malformed frame"),
+            (FrameError::Keyed, "a keyed frame, and this side has no key"),
+            (FrameError::Unkeyed, "an unkeyed frame, and this side requires a key"),
+            (FrameError::Unauthenticated, "authentication failed (another key, or a forged frame)"),
         ];
         for (error, text) in texts {
             assert_eq!(error.to_string(), text);
         }
+    }
+
+    fn keys() -> (Key, Key) {
+        let secret = [0x5A; crate::KEY_LEN];
+        (Key::new(&secret, End::Opener), Key::new(&secret, End::Acceptor))
+    }
+
+    #[test]
+    fn a_keyed_frame_round_trips_between_the_two_ends_only() {
+        let (opener, acceptor) = keys();
+        let mut out = [0; MAX_ENCODED];
+        let plain = encode(&heartbeat(3), &mut out).unwrap();
+        let len = encode_with(&heartbeat(3), Some(&opener), &mut out).unwrap();
+        assert_eq!(len, plain + KEYED_OVERHEAD, "the mark, the end, the tag");
+        assert!(!out[..len - 1].contains(&0));
+        let copy = out;
+        assert_eq!(decode_with(&mut out[..len], Some(&acceptor)), Ok(heartbeat(3)));
+        // sent back to the opener: its own end, refused
+        assert_eq!(decode_with(&mut { copy }[..len], Some(&opener)), Err(FrameError::Unauthenticated));
+        // another key
+        let stranger = Key::new(&[1; crate::KEY_LEN], End::Acceptor);
+        assert_eq!(decode_with(&mut { copy }[..len], Some(&stranger)), Err(FrameError::Unauthenticated));
+        // one side without a key, either way round: named, not silence
+        assert_eq!(decode(&mut { copy }[..len]), Err(FrameError::Keyed));
+        encode(&heartbeat(3), &mut out).unwrap();
+        assert_eq!(decode_with(&mut out[..plain], Some(&acceptor)), Err(FrameError::Unkeyed));
+    }
+
+    #[test]
+    fn a_keyed_frame_altered_anywhere_with_its_checksum_fixed_is_unauthenticated() {
+        let (opener, acceptor) = keys();
+        let mut out = [0; MAX_ENCODED];
+        let len = encode_with(&heartbeat(9), Some(&opener), &mut out).unwrap();
+        let mut raw = out[..len - 1].to_vec();
+        let n = cobs::decode_in_place(&mut raw).unwrap();
+        raw.truncate(n - CRC_LEN);
+        for at in 1..raw.len() {
+            for flip in [0x01, 0x80] {
+                let mut altered = raw.clone();
+                altered[at] ^= flip;
+                assert_eq!(
+                    decode_with(&mut framed(&altered), Some(&acceptor)),
+                    Err(FrameError::Unauthenticated),
+                    "byte {at} ^ {flip:#x}"
+                );
+            }
+        }
+        assert_eq!(
+            decode_with(&mut framed(&raw[..KEYED_OVERHEAD - 1]), Some(&acceptor)),
+            Err(FrameError::Unauthenticated)
+        );
+        assert_eq!(decode_with(&mut framed(&raw), Some(&acceptor)), Ok(heartbeat(9)));
+    }
+
+    #[test]
+    fn a_keyed_stream_decodes_with_its_key() {
+        let (opener, acceptor) = keys();
+        let mut out = [0; MAX_ENCODED];
+        let len = encode_with(&heartbeat(4), Some(&opener), &mut out).unwrap();
+        let mut seen = Vec::new();
+        let mut keyed = StreamDecoder::keyed(Some(acceptor));
+        assert!(format!("{keyed:?}").contains("Key { end: Acceptor, .. }"), "no secret in Debug");
+        keyed.feed(&out[..len], |r| seen.push(r));
+        StreamDecoder::new().feed(&out[..len], |r| seen.push(r));
+        assert_eq!(seen, vec![Ok(heartbeat(4)), Err(FrameError::Keyed)]);
     }
 
     /// `payload` with a correct checksum, COBS-encoded.

@@ -10,7 +10,10 @@
 //! * [`codec`]: postcard, a CRC-32 and COBS framing: one frame per UDP datagram, or
 //!   zero-delimited on a byte stream ([`StreamDecoder`]).
 //! * [`session`]: connection ids and sequence numbers: every frame is validated (length,
-//!   checksum, version, connection, sequence), and a bad one is counted and dropped.
+//!   checksum, version, connection, sequence within [`session::SEQ_WINDOW`]), and a bad
+//!   one is counted and dropped.
+//! * [`key`]: with a [`Key`] both ends share, every frame authenticated (HMAC-SHA-256,
+//!   truncated), so that no one without the key can forge, alter or reflect one.
 //!
 //! `no_std`, no allocation: a board's UART receive interrupt can feed a [`StreamDecoder`].
 //! The byte-level specification, enough to write the other end in another language, is
@@ -32,11 +35,13 @@
 pub mod codec;
 pub mod config;
 pub mod frame;
+pub mod key;
 pub mod session;
 
 pub use codec::{FrameError, StreamDecoder, MAX_ENCODED, MAX_PAYLOAD};
 pub use config::{ConfigBuffer, MAX_CONFIG};
 pub use frame::*;
+pub use key::{End, Key, KeyError, KEY_LEN, TAG_LEN};
 pub use session::{Counters, Session, Transport};
 
 /// The protocol version this crate speaks: the driver's

@@ -1,8 +1,22 @@
 //! A connection's bookkeeping: stamping outgoing frames, and validating incoming ones
 //! (connection, sequence) over any [`Transport`], with a count of everything dropped.
 
-use crate::codec::{encode, FrameError, MAX_ENCODED};
+use crate::codec::{encode_with, FrameError, MAX_ENCODED};
 use crate::frame::{Body, Frame};
+use crate::key::Key;
+
+/// How far ahead of the newest frame taken a frame's sequence number may be, frames: a
+/// jump further is a violation (counted in [`Counters::window`], the frame dropped), not a
+/// new high-water mark, so that one frame with a huge `seq` cannot make every later one
+/// stale. A connection's first frame must be numbered below it (peers count from 0).
+///
+/// Legitimate jumps are runs of lost frames. The fastest stream of the protocol is a
+/// device's telemetry at 1 kHz; 4096 frames are 4.1 s of it, four times the longest link
+/// timeout a device accepts by default (1 s) and eight times a run's default (500 ms): a
+/// link that loses that many in a row has timed out long before. Only a run with a link
+/// timeout above 4 s that loses more than 4096 frames of a 1-kHz stream and then recovers
+/// would see its peer's frames refused, and end as a timeout.
+pub const SEQ_WINDOW: u32 = 4096;
 
 /// Moves encoded frames; never blocks.
 pub trait Transport {
@@ -17,6 +31,12 @@ pub trait Transport {
     /// (the caller then polls in a loop).
     fn wait(&mut self, timeout_ns: u64) {
         let _ = timeout_ns;
+    }
+    /// The key the transport authenticates frames with, both ways: [`Session::send`]
+    /// encodes with it, and [`poll`](Self::poll) must decode with it
+    /// ([`codec::decode_with`](crate::codec::decode_with)). The default: none (unkeyed).
+    fn key(&self) -> Option<&Key> {
+        None
     }
 }
 
@@ -46,6 +66,13 @@ pub struct Counters {
     /// Frames missing from the peer's sequence when a newer one arrived (lost, or
     /// overtaken and then dropped as stale).
     pub missing: u64,
+    /// Dropped: numbered more than [`SEQ_WINDOW`] ahead of the newest frame taken.
+    pub window: u64,
+    /// Dropped: keyed while this side has no key, or unkeyed while it has one (one end was
+    /// given a key, the other not).
+    pub keying: u64,
+    /// Dropped: keyed, and the tag is wrong (another key, a forged or reflected frame).
+    pub unauthenticated: u64,
 }
 
 impl Counters {
@@ -57,13 +84,22 @@ impl Counters {
             FrameError::Checksum => &mut self.checksum,
             FrameError::Version(_) => &mut self.version,
             FrameError::Malformed => &mut self.malformed,
+            FrameError::Keyed | FrameError::Unkeyed => &mut self.keying,
+            FrameError::Unauthenticated => &mut self.unauthenticated,
         } += 1;
     }
 
-    /// Frames dropped as not valid frames of this protocol (garbage).
+    /// Frames dropped as not valid frames of this protocol (garbage), the unauthenticated
+    /// and the wrongly keyed included.
     #[must_use]
     pub fn invalid(&self) -> u64 {
-        self.too_long + self.framing + self.checksum + self.version + self.malformed
+        self.too_long
+            + self.framing
+            + self.checksum
+            + self.version
+            + self.malformed
+            + self.keying
+            + self.unauthenticated
     }
 }
 
@@ -102,11 +138,13 @@ impl Session {
         Frame { version: crate::VERSION, conn: self.conn, seq, body }
     }
 
-    /// Encodes `body` as the next frame and sends it on `transport`.
+    /// Encodes `body` as the next frame (keyed with the transport's [`key`](Transport::key),
+    /// if it has one) and sends it on `transport`.
     pub fn send<T: Transport>(&mut self, transport: &mut T, body: Body) -> bool {
         let frame = self.frame(body);
         let mut out = [0; MAX_ENCODED];
-        let sent = encode(&frame, &mut out).is_ok_and(|len| transport.send(&out[..len]));
+        let sent =
+            encode_with(&frame, transport.key(), &mut out).is_ok_and(|len| transport.send(&out[..len]));
         if sent {
             self.counters.sent += 1;
         } else {
@@ -115,24 +153,25 @@ impl Session {
         sent
     }
 
-    /// The body of `frame` if it belongs to this connection and is newer than every frame
-    /// taken so far; else `None`, counted.
+    /// The body of `frame` if it belongs to this connection, is newer than every frame
+    /// taken so far and at most [`SEQ_WINDOW`] ahead of the newest (the first at most that
+    /// far from 0); else `None`, counted.
     pub fn accept(&mut self, frame: Frame) -> Option<Body> {
         if frame.conn != self.conn {
             self.counters.foreign += 1;
             return None;
         }
-        if let Some(last) = self.last_seen {
-            // newer, modulo wrap-around
-            let ahead = frame.seq.wrapping_sub(last) as i32;
-            if ahead <= 0 {
-                self.counters.stale += 1;
-                return None;
-            }
-            self.counters.missing += u64::from(ahead.unsigned_abs() - 1);
-        } else {
-            self.counters.missing += u64::from(frame.seq);
+        // frames ahead of the newest taken (the first: of the one before 0), modulo wrap-around
+        let ahead = frame.seq.wrapping_sub(self.last_seen.unwrap_or(u32::MAX)) as i32;
+        if ahead <= 0 && self.last_seen.is_some() {
+            self.counters.stale += 1;
+            return None;
         }
+        if ahead.unsigned_abs() > SEQ_WINDOW || ahead <= 0 {
+            self.counters.window += 1;
+            return None;
+        }
+        self.counters.missing += u64::from(ahead.unsigned_abs() - 1);
         self.last_seen = Some(frame.seq);
         self.counters.received += 1;
         Some(frame.body)
@@ -248,9 +287,28 @@ mod tests {
     #[test]
     fn sequence_numbers_wrap_around() {
         let mut session = Session::new(1);
+        session.last_seen = Some(u32::MAX - 1);
         assert!(session.accept(frame(1, u32::MAX)).is_some());
         assert!(session.accept(frame(1, 0)).is_some());
         assert!(session.accept(frame(1, u32::MAX)).is_none());
+        assert!(session.accept(frame(1, SEQ_WINDOW)).is_some(), "the window's edge, across the wrap");
+        assert_eq!((session.counters.stale, session.counters.missing), (1, SEQ_WINDOW as u64 - 1));
+    }
+
+    #[test]
+    fn a_jump_beyond_the_window_is_a_violation_not_a_new_high_water_mark() {
+        let mut session = Session::new(1);
+        assert!(session.accept(frame(1, SEQ_WINDOW)).is_none(), "a first frame far from 0");
+        assert!(session.accept(frame(1, SEQ_WINDOW - 1)).is_some(), "the first frame's limit");
+        let last = SEQ_WINDOW - 1;
+        // the spoofed heartbeat of the issue: 2³¹ − 10 ahead
+        assert!(session.accept(frame(1, (1 << 31) - 10)).is_none());
+        assert!(session.accept(frame(1, last + SEQ_WINDOW + 1)).is_none(), "one past the window");
+        assert!(session.accept(frame(1, last + 1)).is_some(), "the real frames still count");
+        assert!(session.accept(frame(1, last + 1 + SEQ_WINDOW)).is_some(), "the window's edge");
+        let c = session.counters;
+        assert_eq!((c.window, c.stale, c.received), (3, 0, 3));
+        assert_eq!(c.missing, u64::from(SEQ_WINDOW - 1) + u64::from(SEQ_WINDOW - 1));
     }
 
     #[test]

@@ -114,6 +114,19 @@ fn the_largest_frames_fit_and_round_trip() {
     }
 }
 
+#[test]
+fn the_largest_frames_fit_keyed_and_a_keyed_decode_allocates_nothing() {
+    let (opener, acceptor) = (Key::new(&[7; KEY_LEN], End::Opener), Key::new(&[7; KEY_LEN], End::Acceptor));
+    for frame in largest() {
+        let mut out = [0; MAX_ENCODED];
+        let len = codec::encode_with(&frame, Some(&opener), &mut out).expect("every frame fits keyed");
+        let before = allocations();
+        let decoded = codec::decode_with(&mut out[..len], Some(&acceptor));
+        assert_eq!(allocations(), before);
+        assert_eq!(decoded, Ok(frame));
+    }
+}
+
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(2_000))]
 
