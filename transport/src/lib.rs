@@ -19,7 +19,7 @@
 //! assert_eq!(got.unwrap().unwrap().seq, 0);
 //! ```
 
-#![deny(unsafe_code)] // one exception, with its argument: `serial.rs`, `SerialTransport::wait`
+#![deny(unsafe_code)] // two exceptions, each with its argument: `serial.rs`, `SerialTransport::wait` and `set_exclusive`
 #![warn(missing_docs)]
 
 mod serial;

@@ -1,6 +1,6 @@
 //! Zero-delimited frames on a serial line.
 
-use haptic_wire::{Frame, FrameError, StreamDecoder, Transport};
+use haptic_wire::{Frame, FrameError, Key, StreamDecoder, Transport};
 use serialport::{SerialPort, TTYPort};
 use std::io::{self, Read, Write};
 use std::time::Duration;
@@ -57,6 +57,38 @@ impl SerialTransport {
         }
     }
 
+    /// Authenticates every frame with `key` from now on, both ways (`None`: unkeyed frames,
+    /// the default; see [`haptic_wire::codec::decode_with`]). Bytes of a frame already
+    /// partly received are decoded with the new key.
+    pub fn set_key(&mut self, key: Option<Key>) {
+        *self.decoder = StreamDecoder::keyed(key);
+    }
+
+    /// Makes the line exclusive (`true`: every further `open(2)` of its path fails with
+    /// `EBUSY`, for every process without `CAP_SYS_ADMIN`), or opens it to others again
+    /// (`false`). On a pseudo-terminal this side made, it applies to the end a peer opens:
+    /// call it once the peer has opened it (its hello arrived), so that no third process
+    /// can read or write the line during the run. A port [`open`](Self::open)ed here is
+    /// already exclusive (as `serialport` opens ports).
+    ///
+    /// # Errors
+    /// The operating system's (`ENOTTY` on a file that is not a terminal).
+    pub fn set_exclusive(&mut self, exclusive: bool) -> io::Result<()> {
+        use std::os::fd::AsRawFd;
+        let fd = self._other_end.as_ref().map_or(self.port.as_raw_fd(), AsRawFd::as_raw_fd);
+        let request = if exclusive { libc::TIOCEXCL } else { libc::TIOCNXCL };
+        // The second `unsafe` of the crate: `ioctl(2)` is variadic, hence unsafe to call.
+        // SAFETY: TIOCEXCL and TIOCNXCL take no argument (none is passed) and only set or
+        // clear a flag of the terminal; `fd` is a descriptor `self` owns (the port, or the
+        // other end it holds), open for the whole call since `self` is borrowed mutably.
+        #[allow(unsafe_code)]
+        let result = unsafe { libc::ioctl(fd, request) };
+        if result == -1 {
+            return Err(io::Error::last_os_error());
+        }
+        Ok(())
+    }
+
     /// The port's path (for a pseudo-terminal: the path of the end a peer opens).
     #[must_use]
     pub fn path(&self) -> &str {
@@ -92,7 +124,7 @@ impl Transport for SerialTransport {
         }
     }
 
-    // The one `unsafe` of the workspace: `serialport`'s port gives its descriptor only raw.
+    // The first `unsafe` of the crate: `serialport`'s port gives its descriptor only raw.
     #[allow(unsafe_code)]
     fn wait(&mut self, timeout_ns: u64) {
         use std::os::fd::{AsRawFd, BorrowedFd};
@@ -101,6 +133,10 @@ impl Transport for SerialTransport {
         // borrow lives only for this call, while `self` is borrowed mutably.
         let fd = unsafe { BorrowedFd::borrow_raw(self.port.as_raw_fd()) };
         crate::wait_readable(fd, timeout_ns);
+    }
+
+    fn key(&self) -> Option<&Key> {
+        self.decoder.key()
     }
 }
 
@@ -141,5 +177,56 @@ mod tests {
             std::thread::sleep(Duration::from_millis(1));
         }
         assert_eq!(at_board, vec![beat(3)]);
+    }
+
+    #[test]
+    fn an_exclusive_pseudo_terminal_cannot_be_opened_again_without_cap_sys_admin() {
+        let (mut board, path) = SerialTransport::pty().unwrap();
+        let _host = std::fs::OpenOptions::new().read(true).write(true).open(&path).unwrap();
+        board.set_exclusive(true).unwrap();
+        // a third process, without CAP_SYS_ADMIN (which TIOCEXCL does not bind), when the
+        // test runs as root: `setpriv` drops it from the bounding set before the exec
+        let third = |path: &str| {
+            std::process::Command::new("setpriv")
+                .args([
+                    "--inh-caps=-all",
+                    "--bounding-set=-sys_admin",
+                    "sh",
+                    "-c",
+                    &format!("exec 3<>{path}"),
+                ])
+                .output()
+                .or_else(|_| {
+                    std::process::Command::new("sh").args(["-c", &format!("exec 3<>{path}")]).output()
+                })
+                .unwrap()
+        };
+        let refused = third(&path);
+        assert!(!refused.status.success(), "opened an exclusive line");
+        assert!(String::from_utf8_lossy(&refused.stderr).contains("busy"), "{refused:?}");
+        board.set_exclusive(false).unwrap();
+        assert!(third(&path).status.success(), "open to others again");
+    }
+
+    #[test]
+    fn a_keyed_line_takes_keyed_frames_only() {
+        use haptic_wire::{End, KEY_LEN};
+        let (mut board, path) = SerialTransport::pty().unwrap();
+        let mut host = SerialTransport::open(&path, 115_200).unwrap();
+        board.set_key(Some(Key::new(&[8; KEY_LEN], End::Acceptor)));
+        let beat = Body::Heartbeat(Heartbeat { sent_ns: 1, echo_ns: 0 });
+        assert!(Session::new(1).send(&mut host, beat), "unkeyed");
+        host.set_key(Some(Key::new(&[8; KEY_LEN], End::Opener)));
+        assert!(Session::new(1).send(&mut host, beat), "keyed");
+        let mut seen = Vec::new();
+        for _ in 0..500 {
+            board.poll(|r| seen.push(r.map(|f| f.body)));
+            if seen.len() == 2 {
+                break;
+            }
+            std::thread::sleep(Duration::from_millis(1));
+        }
+        assert_eq!(seen, vec![Err(FrameError::Unkeyed), Ok(beat)]);
+        assert_eq!(board.key().map(Key::end), Some(End::Acceptor));
     }
 }

@@ -1,6 +1,6 @@
 //! One frame per UDP datagram.
 
-use haptic_wire::{codec, Frame, FrameError, Transport};
+use haptic_wire::{codec, Frame, FrameError, Key, Transport};
 use std::io;
 use std::net::{IpAddr, Ipv4Addr, Ipv6Addr, SocketAddr, UdpSocket};
 
@@ -11,6 +11,7 @@ pub struct UdpTransport {
     peer: Option<SocketAddr>,
     foreign: u64,
     buffer: Box<[u8; 2048]>,
+    key: Option<Key>,
 }
 
 impl UdpTransport {
@@ -22,7 +23,7 @@ impl UdpTransport {
     pub fn bind(local: SocketAddr) -> io::Result<Self> {
         let socket = UdpSocket::bind(local)?;
         socket.set_nonblocking(true)?;
-        Ok(Self { socket, peer: None, foreign: 0, buffer: Box::new([0; 2048]) })
+        Ok(Self { socket, peer: None, foreign: 0, buffer: Box::new([0; 2048]), key: None })
     }
 
     /// A socket that talks to `peer` only, bound to an ephemeral port of the loopback
@@ -56,6 +57,13 @@ impl UdpTransport {
         self.peer = peer;
     }
 
+    /// Authenticates every frame with `key` from now on, both ways (`None`: unkeyed frames,
+    /// the default): frames are sent keyed, and only keyed frames of the other end with a
+    /// right tag are taken (see [`haptic_wire::codec::decode_with`]).
+    pub fn set_key(&mut self, key: Option<Key>) {
+        self.key = key;
+    }
+
     /// The peer it is locked to.
     #[must_use]
     pub fn peer(&self) -> Option<SocketAddr> {
@@ -78,7 +86,7 @@ impl UdpTransport {
     pub fn poll_from<F: FnMut(SocketAddr, Result<Frame, FrameError>)>(&mut self, mut each: F) {
         for _ in 0..crate::POLL_BUDGET_FRAMES {
             match self.socket.recv_from(&mut self.buffer[..]) {
-                Ok((len, from)) => each(from, codec::decode(&mut self.buffer[..len])),
+                Ok((len, from)) => each(from, codec::decode_with(&mut self.buffer[..len], self.key.as_ref())),
                 // nothing waiting; or an ICMP error from an earlier send (the peer is gone),
                 // which the caller's timeout covers
                 Err(e) if e.kind() == io::ErrorKind::WouldBlock => return,
@@ -112,6 +120,10 @@ impl Transport for UdpTransport {
     fn wait(&mut self, timeout_ns: u64) {
         crate::wait_readable(&self.socket, timeout_ns);
     }
+
+    fn key(&self) -> Option<&Key> {
+        self.key.as_ref()
+    }
 }
 
 #[cfg(test)]
@@ -138,5 +150,33 @@ mod tests {
             std::thread::sleep(std::time::Duration::from_millis(1));
         }
         assert_eq!((taken, server.foreign()), (1, 1));
+    }
+
+    #[test]
+    fn with_a_key_only_the_other_ends_keyed_frames_are_taken() {
+        use haptic_wire::{Body, End, Heartbeat, Session, KEY_LEN};
+        let mut server = UdpTransport::bind("127.0.0.1:0".parse().unwrap()).unwrap();
+        let address = server.local_addr().unwrap();
+        server.set_key(Some(Key::new(&[3; KEY_LEN], End::Acceptor)));
+        let mut friend = UdpTransport::connect(address).unwrap();
+        friend.set_key(Some(Key::new(&[3; KEY_LEN], End::Opener)));
+        let mut stranger = UdpTransport::connect(address).unwrap();
+        let mut forger = UdpTransport::connect(address).unwrap();
+        forger.set_key(Some(Key::new(&[4; KEY_LEN], End::Opener)));
+        let body = Body::Heartbeat(Heartbeat { sent_ns: 0, echo_ns: 0 });
+        assert!(Session::new(0).send(&mut stranger, body));
+        assert!(Session::new(0).send(&mut forger, body));
+        assert!(Session::new(0).send(&mut friend, body));
+        let mut results = Vec::new();
+        for _ in 0..500 {
+            server.poll(|r| results.push(r.map(|f| f.body)));
+            if results.len() == 3 {
+                break;
+            }
+            std::thread::sleep(std::time::Duration::from_millis(1));
+        }
+        results.sort_by_key(|r| format!("{r:?}"));
+        assert_eq!(results, vec![Err(FrameError::Unauthenticated), Err(FrameError::Unkeyed), Ok(body)]);
+        assert!(!format!("{server:?}").contains("[3"), "no secret in Debug: {server:?}");
     }
 }
