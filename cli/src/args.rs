@@ -59,6 +59,11 @@ pub struct ServeVeArgs {
     /// 60 000). Default: the timeout its hello asks for (`run --link-timeout-ms`).
     #[arg(long = "link-timeout-ms", value_name = "MS")]
     pub link_timeout_ms: Option<u32>,
+    /// Authenticate every frame with the key in this file: 64 hex digits (32 random bytes,
+    /// e.g. `openssl rand -hex 32 > link.key`), the same file on both ends (an end with a key
+    /// refuses a peer without one, and the reverse). See docs/wire-protocol.md, "Keys".
+    #[arg(long = "key-file", value_name = "PATH")]
+    pub key_file: Option<std::path::PathBuf>,
 }
 
 /// `haptic device` options.
@@ -80,6 +85,11 @@ pub struct DeviceArgs {
     /// vanishes leaves the motor on for at most this long. Default 1000.
     #[arg(long = "max-link-timeout-ms", value_name = "MS", default_value_t = 1000)]
     pub max_link_timeout_ms: u32,
+    /// Authenticate every frame with the key in this file: 64 hex digits (32 random bytes,
+    /// e.g. `openssl rand -hex 32 > link.key`), the same file on both ends (an end with a key
+    /// refuses a peer without one, and the reverse). See docs/wire-protocol.md, "Keys".
+    #[arg(long = "key-file", value_name = "PATH")]
+    pub key_file: Option<std::path::PathBuf>,
     /// `SCHED_FIFO` priority of the device's control loop, 1–99, memory locked (0: the
     /// default scheduler). Default 80; refused without root or `CAP_SYS_NICE`, and said so.
     #[arg(long = "rt-priority", value_name = "0-99")]
@@ -714,6 +724,11 @@ pub struct RunArgs {
     /// half its bit rate carries (said on stderr and in the recording).
     #[arg(long = "telemetry-every", value_name = "STEPS")]
     pub telemetry_every: Option<u32>,
+    /// With `--ve-at` or a wire backend: authenticate every frame with the key in this file: 64 hex digits (32 random bytes,
+    /// e.g. `openssl rand -hex 32 > link.key`), the same file on both ends (an end with a key
+    /// refuses a peer without one, and the reverse). See docs/wire-protocol.md, "Keys".
+    #[arg(long = "key-file", value_name = "PATH")]
+    pub key_file: Option<std::path::PathBuf>,
     /// Scheme and wall.
     #[command(flatten)]
     pub model: ModelArgs,

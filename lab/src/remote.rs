@@ -12,8 +12,8 @@ use haptic_driver::telemetry::TelemetrySink;
 use haptic_hal::clock::MonotonicClock;
 use haptic_remote::{DeviceHost, RemoteVe};
 use haptic_transport::{SerialTransport, UdpTransport};
-use haptic_wire::{Hello, Transport};
-use std::sync::atomic::AtomicBool;
+use haptic_wire::{End, FrameError, Hello, Key, Transport};
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 /// Where the other half is: `udp:ADDR` or `serial:PATH`.
@@ -76,6 +76,75 @@ impl AnyTransport {
                 .map_err(|e| format!("cannot open serial port {path}: {e}")),
         }
     }
+
+    /// A transport to `peer` that authenticates every frame with `key`, if one is given.
+    ///
+    /// # Errors
+    /// One line saying why it cannot be opened.
+    pub fn open_keyed(peer: &Peer, key: Option<Key>) -> Result<Self, String> {
+        let mut transport = Self::open(peer)?;
+        transport.set_key(key);
+        Ok(transport)
+    }
+
+    /// Authenticates every frame with `key` from now on (`None`: unkeyed).
+    pub fn set_key(&mut self, key: Option<Key>) {
+        match self {
+            Self::Udp(t) => t.set_key(key),
+            Self::Serial(t) => t.set_key(key),
+        }
+    }
+}
+
+/// What a frame keyed on one end only means, for the side that received it: `None` for
+/// any other error.
+#[must_use]
+pub fn keying_mismatch(error: FrameError) -> Option<&'static str> {
+    match error {
+        FrameError::Keyed => Some(
+            "the peer sends keyed frames and this side has no key: give both ends the same --key-file",
+        ),
+        FrameError::Unkeyed => Some(
+            "the peer sends unkeyed frames and this side has a key (--key-file): give both ends the same key, or neither one",
+        ),
+        _ => None,
+    }
+}
+
+/// Says once per process, on stderr, that the peer's frames are keyed and this side's not
+/// (or the reverse), when `result` says so.
+fn warn_keying(result: &Result<haptic_wire::Frame, FrameError>) {
+    static SAID: AtomicBool = AtomicBool::new(false);
+    if let Some(text) = result.as_ref().err().and_then(|&e| keying_mismatch(e)) {
+        if !SAID.swap(true, Ordering::Relaxed) {
+            eprintln!("error: {text}");
+        }
+    }
+}
+
+/// A fresh random `u32` from the operating system, never 0.
+fn random_nonzero() -> u32 {
+    // the OS's generator does not fail on a running Linux; if it did, the clock and the
+    // process id (guessable, as the ids were before) are better than no connection
+    getrandom::u32().unwrap_or_else(|_| clock_nonce()).max(1)
+}
+
+/// A connection id for a connection this side accepts: random (from the operating
+/// system), never 0, so that no one can guess the next one from the last.
+#[must_use]
+pub fn connection_id() -> u32 {
+    random_nonzero()
+}
+
+/// The key in the file at `path` for the side at `end`: 64 hex digits (32 bytes;
+/// whitespace ignored), e.g. made by `openssl rand -hex 32 > link.key`. The file's content
+/// is never quoted.
+///
+/// # Errors
+/// One line naming the file and what is wrong with it (unreadable, not a key).
+pub fn read_key(path: &std::path::Path, end: End) -> Result<Key, String> {
+    let text = std::fs::read(path).map_err(|e| format!("cannot read key file {}: {e}", path.display()))?;
+    Key::from_hex(&text, end).map_err(|e| format!("key file {} is not a key: {e}", path.display()))
 }
 
 impl AnyTransport {
@@ -96,10 +165,20 @@ impl Transport for AnyTransport {
             Self::Serial(t) => t.send(frame),
         }
     }
-    fn poll<F: FnMut(Result<haptic_wire::Frame, haptic_wire::FrameError>)>(&mut self, each: F) {
+    fn poll<F: FnMut(Result<haptic_wire::Frame, haptic_wire::FrameError>)>(&mut self, mut each: F) {
+        let each = |result| {
+            warn_keying(&result);
+            each(result);
+        };
         match self {
             Self::Udp(t) => t.poll(each),
             Self::Serial(t) => t.poll(each),
+        }
+    }
+    fn key(&self) -> Option<&Key> {
+        match self {
+            Self::Udp(t) => t.key(),
+            Self::Serial(t) => t.key(),
         }
     }
     fn wait(&mut self, timeout_ns: u64) {
@@ -110,12 +189,16 @@ impl Transport for AnyTransport {
     }
 }
 
-/// `body` as an encoded frame outside any connection (a refusal), and its length.
+/// `body` as an encoded frame outside any connection (a refusal), keyed with `key` if
+/// there is one, and its length.
 #[must_use]
-pub fn unconnected(body: haptic_wire::Body) -> Option<([u8; haptic_wire::MAX_ENCODED], usize)> {
+pub fn unconnected(
+    body: haptic_wire::Body,
+    key: Option<&Key>,
+) -> Option<([u8; haptic_wire::MAX_ENCODED], usize)> {
     let frame = haptic_wire::Session::new(0).frame(body);
     let mut out = [0; haptic_wire::MAX_ENCODED];
-    haptic_wire::codec::encode(&frame, &mut out).ok().map(|len| (out, len))
+    haptic_wire::codec::encode_with(&frame, key, &mut out).ok().map(|len| (out, len))
 }
 
 /// One step's telemetry in how many a device at `peer` streams unless told: every step over
@@ -137,8 +220,8 @@ pub fn telemetry_every(peer: &Peer, resolved: &Resolved) -> u32 {
                 ..haptic_driver::telemetry::TickSample::default()
             };
             let full = haptic_wire::Telemetry { sample, lateness_ns: 0 };
-            let bytes =
-                unconnected(haptic_wire::Body::Telemetry(full)).map_or(haptic_wire::MAX_ENCODED, |(_, n)| n);
+            let bytes = unconnected(haptic_wire::Body::Telemetry(full), None)
+                .map_or(haptic_wire::MAX_ENCODED, |(_, n)| n);
             let wanted_bits_per_s = bytes as f64 * 10.0 / resolved.scheme.period_s();
             (wanted_bits_per_s / (0.5 * f64::from(BAUD))).ceil().clamp(1.0, f64::from(u32::MAX)) as u32
         }
@@ -161,12 +244,18 @@ pub fn default_timeout_ms(resolved: &Resolved) -> u32 {
     (4.0 * ve_period_ms).clamp(500.0, 60_000.0).round() as u32
 }
 
-/// A fresh hello nonce (distinct across processes and runs).
+/// A fresh hello nonce: random (from the operating system), never 0.
 #[must_use]
 pub fn nonce() -> u32 {
+    random_nonzero()
+}
+
+/// The clock's nanoseconds and the process id: distinct across processes and runs, not
+/// secret.
+fn clock_nonce() -> u32 {
     let t =
         std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.subsec_nanos());
-    (t ^ std::process::id().rotate_left(16)).max(1)
+    t ^ std::process::id().rotate_left(16)
 }
 
 /// The hello a run of `resolved` sends, the link silent for `timeout_ms` at most (its
@@ -361,6 +450,31 @@ mod tests {
         assert_eq!(telemetry_every(&port, &resolved), 4);
         let slow = crate::scenario::Scenario { period_s: 0.01, ..crate::scenario::Scenario::default() };
         assert_eq!(telemetry_every(&port, &slow.resolve().unwrap()), 1, "100 Hz fits");
+    }
+
+    #[test]
+    fn connection_ids_are_random_and_keys_come_from_files_of_64_hex_digits() {
+        let ids: std::collections::HashSet<u32> = (0..1000).map(|_| connection_id()).collect();
+        assert_eq!(ids.len(), 1000, "no repeats, no + 1 sequence");
+        assert!(!ids.contains(&0));
+        let mut sorted: Vec<_> = ids.into_iter().collect();
+        sorted.sort_unstable();
+        assert!(sorted.windows(2).filter(|w| w[1] == w[0] + 1).count() < 3, "not consecutive");
+        let dir = std::env::temp_dir().join(format!("haptic-key-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let good = dir.join("good.key");
+        let secret = "0123456789abcdef".repeat(4);
+        std::fs::write(&good, format!("{secret}\n")).unwrap();
+        let key = read_key(&good, End::Opener).unwrap();
+        assert!(!format!("{key:?}").contains("0123"), "{key:?}");
+        let short = dir.join("short.key");
+        std::fs::write(&short, &secret[..40]).unwrap();
+        let error = read_key(&short, End::Opener).unwrap_err();
+        assert!(error.contains("short.key is not a key: 40 hex digits, a key is 64"), "{error}");
+        assert!(!error.contains("0123"), "never the content: {error}");
+        let missing = read_key(&dir.join("none.key"), End::Opener).unwrap_err();
+        assert!(missing.starts_with("cannot read key file ") && !missing.contains('\n'), "{missing}");
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]

@@ -316,6 +316,9 @@ impl<T: Transport> Transport for Prefixed<'_, T> {
             self.transport.wait(timeout_ns);
         }
     }
+    fn key(&self) -> Option<&haptic_wire::Key> {
+        self.transport.key()
+    }
 }
 
 /// A stop frame from the host.

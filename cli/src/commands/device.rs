@@ -5,6 +5,7 @@
 use super::run::Signals;
 use super::Failure;
 use crate::args::DeviceArgs;
+use haptic_driver::link::Refusal;
 use haptic_driver::runner::RunError;
 use haptic_driver::scheme::SchemeConfig;
 use haptic_hal::clock::MonotonicClock;
@@ -15,7 +16,8 @@ use haptic_lab::visit::{self, Halves, Haptic, ScenarioVisitor, Ve};
 use haptic_realtime::wait_until;
 use haptic_remote::{DeviceConfig, DeviceCore};
 use haptic_transport::{SerialTransport, UdpTransport};
-use haptic_wire::{Body, Frame, Hello, Refuse, Stop, StopReason, Transport};
+use haptic_wire::{Body, End, Frame, FrameError, Hello, Refuse, Stop, StopReason, Transport};
+use std::net::SocketAddr;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
@@ -51,6 +53,10 @@ pub fn device(args: &DeviceArgs) -> Result<(), Failure> {
             "max-link-timeout-ms = {max_timeout_ms} is invalid: must be 1 to 60000 ms"
         )));
     }
+    let key = match &args.key_file {
+        Some(path) => Some(haptic_lab::remote::read_key(path, End::Acceptor).map_err(Failure::BadInput)?),
+        None => None,
+    };
     let scenario = args.scenario().map_err(|e| Failure::BadInput(e.to_string()))?;
     let resolved = scenario.resolve().map_err(|e| Failure::BadInput(e.to_string()))?;
     let mut transport = match (&args.udp, &args.serial) {
@@ -75,11 +81,23 @@ pub fn device(args: &DeviceArgs) -> Result<(), Failure> {
         }
         (None, None) => return Err(Failure::BadInput("give --udp ADDR or --serial PATH".into())),
     };
+    if key.is_some() {
+        eprintln!("device frames are keyed (--key-file): only a host with the same key is answered");
+    }
+    transport.set_key(key);
     let signals = Signals::register()?;
     let config = DeviceConfig { period_ns: resolved.scheme.period_ns, max_ticks: MAX_TICKS, max_timeout_ms };
-    let mut conn = haptic_lab::remote::nonce();
     while let Some((hello, mut scheme)) = wait_for_hello(&mut transport, &config, &signals.stop) {
-        conn = conn.wrapping_add(1).max(1);
+        // random: one connection's id tells nothing of the next
+        let conn = haptic_lab::remote::connection_id();
+        // the host has the line open (its hello came through it): no one else may open it now
+        let exclusive = match &mut transport {
+            AnyTransport::Serial(serial) => serial
+                .set_exclusive(true)
+                .map_err(|e| eprintln!("warning: the serial line cannot be made exclusive: {e}"))
+                .is_ok(),
+            AnyTransport::Udp(_) => false,
+        };
         // the VE's integration is the host's business; the haptic half runs the hello's
         scheme.integration = resolved.scheme.integration;
         let foreign_before = transport.foreign();
@@ -87,6 +105,10 @@ pub fn device(args: &DeviceArgs) -> Result<(), Failure> {
             RunOnce { transport: &mut transport, hello, conn, resolved: &resolved, stop: &signals.stop };
         let (stop, motor_enabled, frames) = visit::build(&scheme, &resolved, visitor);
         let foreign = frames.foreign + transport.foreign() - foreign_before;
+        if let (true, AnyTransport::Serial(serial)) = (exclusive, &mut transport) {
+            // open for the next host
+            let _ = serial.set_exclusive(false);
+        }
         let motor = if motor_enabled { "the motor is STILL ENABLED" } else { "motor disabled" };
         let said = match stop.reason {
             StopReason::Finished => "finished".to_owned(),
@@ -95,13 +117,15 @@ pub fn device(args: &DeviceArgs) -> Result<(), Failure> {
                 .map_or_else(|| format!("{reason:?}"), |e| e.to_string()),
         };
         eprintln!(
-            "device run {conn}: {} steps, {said}; {motor}; frames: {} taken, {} invalid, {} foreign, {} stale, {} missing",
+            "device run {conn}: {} steps, {said}; {motor}; frames: {} taken, {} invalid, {} foreign, {} stale, {} missing, {} beyond the window, {} unauthenticated",
             stop.ticks,
             frames.received,
             frames.invalid(),
             foreign,
             frames.stale,
             frames.missing,
+            frames.window,
+            frames.unauthenticated,
         );
         if args.once {
             return match stop.reason {
@@ -114,25 +138,50 @@ pub fn device(args: &DeviceArgs) -> Result<(), Failure> {
 }
 
 /// The next hello the device accepts and the scheme it asks for, refusing the others with
-/// the reason.
+/// the reason. A connection is bound to its peer: a UDP socket takes hellos from anyone
+/// while no host is connected, and is locked to the sender of the hello it accepts (a hello
+/// of connection 0, answered), and to no one else, until the run is over.
 fn wait_for_hello(
     transport: &mut AnyTransport,
     config: &DeviceConfig,
     stop: &AtomicBool,
 ) -> Option<(Hello, SchemeConfig)> {
+    if let AnyTransport::Udp(udp) = transport {
+        udp.lock(None);
+    }
     while !stop.load(Ordering::Relaxed) {
-        let mut hello = None;
-        transport_poll_from(transport, |result| {
-            if let Ok(Frame { conn: 0, body: Body::Hello(h), .. }) = result {
-                hello = Some(h);
+        // the hellos (of connection 0) in the order they came, and who sent them
+        let mut hellos: Vec<(Option<SocketAddr>, Hello)> = Vec::new();
+        let mut mismatched = None;
+        let mut take = |from: Option<SocketAddr>, result: Result<Frame, FrameError>| match result {
+            Ok(Frame { conn: 0, body: Body::Hello(h), .. }) => hellos.push((from, h)),
+            Err(error) if haptic_lab::remote::keying_mismatch(error).is_some() => {
+                mismatched = Some((from, error))
             }
-        });
-        if let Some(hello) = hello {
+            _ => {}
+        };
+        match transport {
+            AnyTransport::Udp(udp) => udp.poll_from(|from, result| take(Some(from), result)),
+            AnyTransport::Serial(serial) => serial.poll(|result| take(None, result)),
+        }
+        if let Some((from, error)) = mismatched {
+            let text = haptic_lab::remote::keying_mismatch(error).unwrap_or_default();
+            eprintln!("refused a hello{}: {text}", from.map(|a| format!(" from {a}")).unwrap_or_default());
+            // answered in this side's own keying (at most once a wait), so that the host
+            // finds the mismatch too instead of waiting for a welcome
+            send_outside(transport, from, Body::Refuse(Refuse { nonce: 0, reason: Refusal::Busy }));
+        }
+        for (from, hello) in hellos {
             match config.check(&hello) {
-                Ok(scheme) => return Some((hello, scheme)),
+                Ok(scheme) => {
+                    if let (AnyTransport::Udp(udp), Some(from)) = (&mut *transport, from) {
+                        udp.lock(Some(from));
+                    }
+                    return Some((hello, scheme));
+                }
                 Err(reason) => {
                     eprintln!("refused a hello: {}", reason);
-                    send_outside(transport, Body::Refuse(Refuse { nonce: hello.nonce, reason }));
+                    send_outside(transport, from, Body::Refuse(Refuse { nonce: hello.nonce, reason }));
                 }
             }
         }
@@ -141,31 +190,17 @@ fn wait_for_hello(
     None
 }
 
-/// Polls the transport, locking a UDP socket to the sender of the hello it takes.
-fn transport_poll_from<F: FnMut(Result<Frame, haptic_wire::FrameError>)>(
-    transport: &mut AnyTransport,
-    mut each: F,
-) {
-    match transport {
-        AnyTransport::Udp(udp) => {
-            udp.lock(None);
-            let mut sender = None;
-            udp.poll_from(|from, result| {
-                if matches!(result, Ok(Frame { body: Body::Hello(_), .. })) {
-                    sender = Some(from);
-                }
-                each(result);
-            });
-            udp.lock(sender);
+/// Sends `body` outside any connection (to `to`, on UDP), keyed if the transport is.
+fn send_outside(transport: &mut AnyTransport, to: Option<SocketAddr>, body: Body) {
+    if let Some((out, len)) = haptic_lab::remote::unconnected(body, transport.key()) {
+        match (transport, to) {
+            (AnyTransport::Udp(udp), Some(to)) => {
+                udp.send_to(to, &out[..len]);
+            }
+            (transport, _) => {
+                transport.send(&out[..len]);
+            }
         }
-        AnyTransport::Serial(serial) => serial.poll(each),
-    }
-}
-
-/// Sends `body` outside any connection.
-fn send_outside(transport: &mut AnyTransport, body: Body) {
-    if let Some((out, len)) = haptic_lab::remote::unconnected(body) {
-        transport.send(&out[..len]);
     }
 }
 

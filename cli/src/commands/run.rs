@@ -175,6 +175,11 @@ fn wire(args: &RunArgs, resolved: &Resolved) -> Result<Wire, Failure> {
         _ => None,
     };
     if args.ve_at.is_none() && remote_device.is_none() {
+        if args.key_file.is_some() {
+            return Err(Failure::BadInput(
+                "--key-file keys a wire: give it with --backend udp:|serial: or --ve-at".into(),
+            ));
+        }
         return Ok(Wire::None);
     }
     let link = &resolved.scenario.link;
@@ -190,7 +195,11 @@ fn wire(args: &RunArgs, resolved: &Resolved) -> Result<Wire, Failure> {
     if let Some(ms) = args.link_timeout_ms.filter(|ms| !(1..=60_000).contains(ms)) {
         return Err(Failure::BadInput(format!("link-timeout-ms = {ms} is invalid: must be 1 to 60000 ms")));
     }
-    let open = |peer| AnyTransport::open(peer).map_err(Failure::BadInput);
+    let key = match &args.key_file {
+        Some(path) => Some(remote::read_key(path, haptic_wire::End::Opener).map_err(Failure::BadInput)?),
+        None => None,
+    };
+    let open = |peer| AnyTransport::open_keyed(peer, key.clone()).map_err(Failure::BadInput);
     match (&args.ve_at, remote_device) {
         (Some(_), Some(_)) => Err(Failure::BadInput(
             "--ve-at and a wire --backend: only one half of a run can be elsewhere".into(),

@@ -24,12 +24,18 @@ pub fn serve_ve(args: &ServeVeArgs) -> Result<(), Failure> {
     if let Some(ms) = args.link_timeout_ms.filter(|ms| !(1..=60_000).contains(ms)) {
         return Err(Failure::BadInput(format!("link-timeout-ms = {ms} is invalid: must be 1 to 60000 ms")));
     }
+    let key = match &args.key_file {
+        Some(path) => {
+            Some(haptic_lab::remote::read_key(path, haptic_wire::End::Acceptor).map_err(Failure::BadInput)?)
+        }
+        None => None,
+    };
     let mut socket = UdpTransport::bind(args.udp)
         .map_err(|e| Failure::BadInput(format!("cannot bind {}: {e}", args.udp)))?;
+    socket.set_key(key);
     let signals = Signals::register()?;
     let address = socket.local_addr().map_err(|e| Failure::Failed(e.to_string()))?;
     eprintln!("serving the VE each haptic side configures on udp:{address}");
-    let mut conn = haptic_lab::remote::nonce();
     let mut config = Box::<ConfigBuffer>::default();
     while !signals.stop.load(Ordering::Relaxed) {
         let Some((peer, mut hello, resolved)) = wait_for_hello(&mut socket, &mut config, &signals.stop)
@@ -39,7 +45,8 @@ pub fn serve_ve(args: &ServeVeArgs) -> Result<(), Failure> {
         if let Some(ms) = args.link_timeout_ms {
             hello.timeout_ms = ms;
         }
-        conn = conn.wrapping_add(1).max(1);
+        // random: one connection's id tells nothing of the next
+        let conn = haptic_lab::remote::connection_id();
         eprintln!(
             "connection {conn} from {peer}: the {} VE ({} scheme, T = {} s, n = {}, b = {})",
             resolved.environment.name(),
@@ -71,7 +78,7 @@ pub fn serve_ve(args: &ServeVeArgs) -> Result<(), Failure> {
 
 /// Sends `body` to `to` outside any connection.
 fn answer(socket: &mut UdpTransport, to: SocketAddr, body: Body) {
-    if let Some((out, len)) = haptic_lab::remote::unconnected(body) {
+    if let Some((out, len)) = haptic_lab::remote::unconnected(body, socket.key()) {
         socket.send_to(to, &out[..len]);
     }
 }
@@ -94,7 +101,7 @@ fn wait_for_hello(
 ) -> Option<(SocketAddr, Hello, Resolved)> {
     let mut refusals = Vec::new();
     while !stop.load(Ordering::Relaxed) {
-        let mut accepted = None;
+        let (mut accepted, mut mismatched) = (None, None);
         socket.poll_from(|from, result| match result {
             Ok(Frame { conn: 0, body: Body::Config(chunk), .. }) => config.take(&chunk),
             Ok(Frame { conn: 0, body: Body::Hello(hello), .. }) if accepted.is_none() => {
@@ -108,8 +115,18 @@ fn wait_for_hello(
             Err(haptic_wire::FrameError::Version(_)) => {
                 refusals.push((from, 0, Refusal::Version { ours: haptic_wire::VERSION }, false));
             }
+            Err(error) if haptic_lab::remote::keying_mismatch(error).is_some() => {
+                mismatched = Some((from, error))
+            }
             _ => {}
         });
+        if let Some((to, error)) = mismatched {
+            let text = haptic_lab::remote::keying_mismatch(error).unwrap_or_default();
+            eprintln!("refused a hello from {to}: {text}");
+            // answered in this side's own keying (at most once a wait), so that the haptic side
+            // finds the mismatch too
+            answer(socket, to, Body::Refuse(Refuse { nonce: 0, reason: Refusal::Busy }));
+        }
         for (to, nonce, reason, probe) in refusals.drain(..) {
             if !probe || !matches!(reason, Refusal::Invalid { parameter: Parameter::Position }) {
                 eprintln!("refused a hello from {to}: {}", reason);
