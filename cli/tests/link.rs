@@ -3,6 +3,9 @@
 //! against `docs/wire-protocol.md`: hellos of another connection while the device waits for
 //! its host, a spoofed stop and a `seq` jump from the host's own address (with and without a
 //! key), a third process on the pseudo-terminal, a key on one end only, bad key files.
+//!
+//! `HAPTIC_UNDER_TEST=PATH` runs the devices of the attacks from another build of `haptic`
+//! (an older one, to see each attack succeed against it).
 
 mod common;
 
@@ -203,7 +206,8 @@ fn device(link: &[&str], keyed: bool) -> Peer {
     if keyed {
         args.extend_from_slice(&["--key-file", &path]);
     }
-    Peer::start(env!("CARGO_BIN_EXE_haptic"), &args)
+    let program = std::env::var("HAPTIC_UNDER_TEST").unwrap_or_else(|_| env!("CARGO_BIN_EXE_haptic").into());
+    Peer::start(&program, &args)
 }
 
 /// The run went its full length: the device finished, said so, motor disabled.
@@ -397,6 +401,30 @@ fn a_key_on_one_end_only_is_refused_on_both_with_the_reason() {
         assert!(said.contains(device_says), "device keyed {device_keyed}: {said}");
         assert!(!said.contains(KEY_HEX) && !stderr.contains(KEY_HEX), "a key in a log");
     }
+}
+
+#[test]
+fn keyed_runs_against_a_device_and_a_ve_server_go_their_full_length() {
+    let _one = real_time();
+    let path = key_file();
+    let device = device(&["--udp", "127.0.0.1:0"], true);
+    let run =
+        haptic(&["run", "--backend", &device.address, "--duration", "1", "--no-record", "--key-file", &path]);
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert_eq!(run.status.code(), Some(0), "{stderr}");
+    let (status, said) = device.wait(Duration::from_secs(5));
+    assert_eq!(status, Some(0), "{said}");
+    assert!(said.contains("1000 steps, finished") && said.contains(" 0 invalid"), "{said}");
+    let ve = Peer::start(
+        env!("CARGO_BIN_EXE_haptic"),
+        &["serve-ve", "--udp", "127.0.0.1:0", "--once", "--key-file", &path],
+    );
+    let run = haptic(&["run", "--ve-at", &ve.address, "--duration", "1", "--no-record", "--key-file", &path]);
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert_eq!(run.status.code(), Some(0), "{stderr}");
+    let (status, said) = ve.wait(Duration::from_secs(5));
+    assert_eq!(status, Some(0), "{said}");
+    assert!(!said.contains(KEY_HEX) && !stderr.contains(KEY_HEX), "a key in a log");
 }
 
 #[test]
