@@ -263,6 +263,51 @@ fn hellos_of_another_connection_cannot_take_a_device_over_from_the_host_it_answe
 }
 
 #[test]
+fn hellos_of_another_connection_flooding_a_device_during_real_runs_take_nothing() {
+    let _one = real_time();
+    let program = std::env::var("HAPTIC_UNDER_TEST").unwrap_or_else(|_| env!("CARGO_BIN_EXE_haptic").into());
+    let device = Peer::start(&program, &["device", "--udp", "127.0.0.1:0"]);
+    let address = device.address.clone();
+    let done = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    let intruder = {
+        let done = std::sync::Arc::clone(&done);
+        std::thread::spawn(move || {
+            let mut line = Line::udp(&address);
+            let (mut stolen, mut seq) = (Vec::new(), 0);
+            while !done.load(std::sync::atomic::Ordering::Relaxed) {
+                line.send(&encoded(&frame(0x5EED, seq, Body::Hello(hello(1_000))), None));
+                seq += 1;
+                stolen.extend(line.take(None).into_iter().filter_map(Result::ok).map(|f| f.body));
+                std::thread::sleep(Duration::from_micros(500));
+            }
+            stolen
+        })
+    };
+    let mut statuses = Vec::new();
+    for _ in 0..4 {
+        let run = haptic(&["run", "--backend", &device.address, "--duration", "1", "--no-record"]);
+        statuses.push((run.status.code(), String::from_utf8_lossy(&run.stderr).into_owned()));
+    }
+    done.store(true, std::sync::atomic::Ordering::Relaxed);
+    let stolen = intruder.join().unwrap();
+    // the device's last line comes after its stop has drained
+    std::thread::sleep(Duration::from_millis(600));
+    let mut device = device;
+    let _ = device.child.kill();
+    let (_, said) = device.wait(Duration::from_secs(2));
+    assert!(
+        stolen.is_empty(),
+        "the intruder got {} frames, first {:?}; {said}",
+        stolen.len(),
+        stolen.first()
+    );
+    for (status, stderr) in &statuses {
+        assert_eq!(*status, Some(0), "{stderr}\n{said}");
+    }
+    assert_eq!(said.matches("1000 steps, finished; motor disabled").count(), 4, "{said}");
+}
+
+#[test]
 fn a_seq_jump_from_the_hosts_own_address_is_refused_and_the_run_goes_on() {
     let _one = real_time();
     let device = device(&["--udp", "127.0.0.1:0"], false);
