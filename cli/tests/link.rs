@@ -137,6 +137,25 @@ enum Attack {
     Stop,
     /// A heartbeat numbered 2³¹ − 10.
     SeqJump,
+    /// 25 down messages with `v_r` = 50 rad/s, numbered as the host's next frames.
+    Downs,
+}
+
+impl Attack {
+    /// The spoofed frames on connection `conn`, the host's next frame being `seq`.
+    fn frames(self, conn: u32, seq: u32) -> Vec<Frame> {
+        match self {
+            Self::Stop => vec![frame(conn, seq, spoofed_stop())],
+            Self::SeqJump => vec![frame(conn, (1 << 31) - 10, beat())],
+            Self::Downs => (0..25)
+                .map(|i| {
+                    let message = haptic_driver::scheme::DownMessage::Wave { v: 50.0, emitted_before: 0.0 };
+                    let report = haptic_driver::scheme::VeOutput::default();
+                    frame(conn, seq + i, Body::Down(haptic_wire::Down { echo_ns: 0, message, report }))
+                })
+                .collect(),
+        }
+    }
 }
 
 /// How a device run ended, as the device told its host (its stop frame) and its stderr.
@@ -173,14 +192,12 @@ fn scripted_run(device: Peer, mut line: Line, key: Option<Key>, attack: Option<A
         if let (Some(attack), false) = (attack, attacked) {
             if welcomed.elapsed() > Duration::from_millis(300) {
                 attacked = true;
-                let body = match attack {
-                    Attack::Stop => frame(conn, seq, spoofed_stop()),
-                    Attack::SeqJump => frame(conn, (1 << 31) - 10, beat()),
-                };
                 // the attacker has no key: it sends unkeyed, and forged with a key of its own
-                line.send(&encoded(&body, None));
                 let forged = Key::new(&[0xEE; KEY_LEN], End::Opener);
-                line.send(&encoded(&body, Some(&forged)));
+                for spoofed in attack.frames(conn, seq) {
+                    line.send(&encoded(&spoofed, None));
+                    line.send(&encoded(&spoofed, Some(&forged)));
+                }
             }
         }
         std::thread::sleep(Duration::from_millis(20));
@@ -333,15 +350,16 @@ fn without_a_key_a_stop_spoofed_from_the_hosts_own_address_ends_the_run_safely()
 }
 
 #[test]
-fn with_a_key_spoofed_stops_and_seq_jumps_are_dropped_over_udp() {
+fn with_a_key_spoofed_stops_seq_jumps_and_downs_are_dropped_over_udp() {
     let _one = real_time();
-    for attack in [Attack::Stop, Attack::SeqJump] {
+    for attack in [Attack::Stop, Attack::SeqJump, Attack::Downs] {
         let device = device(&["--udp", "127.0.0.1:0"], true);
         let line = Line::udp(&device.address);
         let ended = scripted_run(device, line, Some(key(End::Opener)), Some(attack));
         assert_finished(&ended, &format!("{attack:?}, keyed"));
-        // one unkeyed, one forged with another key: both refused before the session saw them
-        assert!(ended.said.contains(" 1 unauthenticated"), "{attack:?}: {}", ended.said);
+        // each unkeyed, and forged with another key: refused before the session saw them
+        let forged = attack.frames(0, 0).len();
+        assert!(ended.said.contains(&format!(" {forged} unauthenticated")), "{attack:?}: {}", ended.said);
         assert!(ended.said.contains(" 0 beyond the window"), "{attack:?}: {}", ended.said);
     }
 }
