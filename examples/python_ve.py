@@ -18,6 +18,7 @@ gives, as the Rust VE does.
 
 import argparse
 import math
+import os
 import select
 import socket
 import struct
@@ -296,7 +297,6 @@ def serve(args):
     sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     sock.bind((host, int(port)))
     print(f"python VE serving the wall on udp:{host}:{sock.getsockname()[1]}", file=sys.stderr, flush=True)
-    conn = int(time.time() * 1e6) & 0x7FFFFFFF or 1
     peer, ve, session, heard, timeout, updates, welcome = None, None, None, 0.0, 0.0, 0, None
     chunks = {}  # the configuration chunks that came ahead of a hello, by its nonce
     while True:
@@ -336,7 +336,7 @@ def serve(args):
                         print(f"refused a hello from {sender[0]}:{sender[1]}", file=sys.stderr, flush=True)
                     refuse(sock, sender, hello["nonce"], wall[1])
                 else:
-                    conn = (conn + 1) & 0xFFFFFFFF or 1
+                    conn = int.from_bytes(os.urandom(4), "little") or 1  # random: unguessable
                     peer, session, updates = sender, Session(conn), 0
                     chunks.clear()
                     period_ve = hello["period_ns"] * 1e-9 * hello["n"]
@@ -351,6 +351,8 @@ def serve(args):
             if session.last_seen is not None and ((seq - session.last_seen) & 0xFFFFFFFF) >= 0x80000000 \
                     or seq == session.last_seen:
                 continue  # not newer: reordered or duplicated
+            if ((seq - (session.last_seen if session.last_seen is not None else 0xFFFFFFFF)) & 0xFFFFFFFF) > 4096:
+                continue  # beyond the window: a violation, not a new high-water mark
             session.last_seen = seq
             heard = time.monotonic()
             if body == UP:
