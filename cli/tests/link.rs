@@ -56,8 +56,10 @@ fn encoded(frame: &Frame, key: Option<&Key>) -> Vec<u8> {
     out[..len].to_vec()
 }
 
-fn beat() -> Body {
-    Body::Heartbeat(Heartbeat { sent_ns: 1, echo_ns: 0 })
+/// A host's heartbeat, echoing the newest time of the device's clock it heard (the device
+/// counts only frames that echo its own clock as a sign of life).
+fn beat(echo_ns: u64) -> Body {
+    Body::Heartbeat(Heartbeat { sent_ns: 1, echo_ns })
 }
 
 fn spoofed_stop() -> Body {
@@ -146,7 +148,7 @@ impl Attack {
     fn frames(self, conn: u32, seq: u32) -> Vec<Frame> {
         match self {
             Self::Stop => vec![frame(conn, seq, spoofed_stop())],
-            Self::SeqJump => vec![frame(conn, (1 << 31) - 10, beat())],
+            Self::SeqJump => vec![frame(conn, (1 << 31) - 10, beat(0))],
             Self::Downs => (0..25)
                 .map(|i| {
                     let message = haptic_driver::scheme::DownMessage::Wave { v: 50.0, emitted_before: 0.0 };
@@ -185,9 +187,9 @@ fn scripted_run(device: Peer, mut line: Line, key: Option<Key>, attack: Option<A
     }
     let conn = conn.expect("welcomed");
     let welcomed = Instant::now();
-    let (mut seq, mut attacked, mut stop) = (0_u32, false, None);
+    let (mut seq, mut attacked, mut stop, mut device_ns) = (0_u32, false, None, 0);
     while stop.is_none() && welcomed.elapsed() < Duration::from_secs(6) {
-        line.send(&encoded(&frame(conn, seq, beat()), ours.as_ref()));
+        line.send(&encoded(&frame(conn, seq, beat(device_ns)), ours.as_ref()));
         seq += 1;
         if let (Some(attack), false) = (attack, attacked) {
             if welcomed.elapsed() > Duration::from_millis(300) {
@@ -202,8 +204,11 @@ fn scripted_run(device: Peer, mut line: Line, key: Option<Key>, attack: Option<A
         }
         std::thread::sleep(Duration::from_millis(20));
         for result in line.take(key.as_ref()) {
-            if let Ok(Frame { body: Body::Stop(s), .. }) = result {
-                stop = Some(s);
+            match result {
+                Ok(Frame { body: Body::Stop(s), .. }) => stop = Some(s),
+                Ok(Frame { body: Body::Up(up), .. }) => device_ns = device_ns.max(up.sent_ns),
+                Ok(Frame { body: Body::Heartbeat(h), .. }) => device_ns = device_ns.max(h.sent_ns),
+                _ => {}
             }
         }
     }
@@ -254,17 +259,21 @@ fn hellos_of_another_connection_cannot_take_a_device_over_from_the_host_it_answe
     signal(&device.child, "CONT");
     let started = Instant::now();
     let (mut welcomed, mut stolen) = (None, Vec::new());
-    let mut seq = 0;
+    let (mut seq, mut device_ns) = (0, 0);
     // (the run is 1.5 s long: the host stops it before its end)
     while started.elapsed() < Duration::from_millis(900) {
         for result in host.take(None) {
-            if let Ok(Frame { conn, body: Body::Welcome(_), .. }) = result {
-                welcomed.get_or_insert(conn);
+            match result {
+                Ok(Frame { conn, body: Body::Welcome(_), .. }) => {
+                    welcomed.get_or_insert(conn);
+                }
+                Ok(Frame { body: Body::Up(up), .. }) => device_ns = device_ns.max(up.sent_ns),
+                _ => {}
             }
         }
         stolen.extend(intruder.take(None).into_iter().filter_map(Result::ok));
         if let Some(conn) = welcomed {
-            host.send(&encoded(&frame(conn, seq, beat()), None));
+            host.send(&encoded(&frame(conn, seq, beat(device_ns)), None));
             seq += 1;
             // and the intruder keeps trying, during the run
             intruder.send(&encoded(&frame(conn, 0, Body::Hello(hello)), None));
