@@ -160,3 +160,27 @@ fn the_explicit_wave_ve_that_generates_energy_is_tripped_by_the_channels_account
     }
     assert!(explicit(100.0, 5.0).is_ok(), "the golden 5-s run holds");
 }
+
+/// A sweep reports a point the safety layer tripped as its own verdict, beside the points
+/// that ran to their end.
+#[test]
+fn a_sweep_reports_a_tripped_point_as_its_own_verdict() {
+    use haptic_lab::axis::Axis;
+    use haptic_lab::sweep::{stability_map, Parallelism};
+    let base = Scenario { ve_integration: Some(haptic_ve::Integration::Explicit), ..Scenario::default() };
+    let axis = |name, values: &[f64]| Axis { name, values: values.to_vec() };
+    let map = stability_map(
+        &base,
+        &axis("period", &[1e-3]),
+        &axis("n", &[10.0, 100.0]),
+        &axis("b", &[1.5]),
+        Parallelism::default(),
+    )
+    .expect("a valid sweep");
+    let verdicts: Vec<_> = map.iter().map(|p| (p.n, p.summary.summary.judgement.verdict.name())).collect();
+    // the explicit wall at 100 Hz holds; at 10 Hz it generates until the channel trips
+    assert_eq!(verdicts, vec![(10, "stable"), (100, "tripped")], "{verdicts:?}");
+    let tripped = &map[1].summary.summary;
+    assert!(!tripped.judgement.stable);
+    assert!(tripped.end.fault.as_deref().is_some_and(|f| f.contains("safety trip")), "{:?}", tripped.end);
+}
