@@ -52,8 +52,14 @@ fn rewriting_relay(peer: SocketAddr, v: f64) -> (String, Arc<AtomicBool>, Arc<At
     (address, stop, rewritten)
 }
 
+/// The `haptic` under test: this build, or `HAPTIC_UNDER_TEST=PATH` (another build, to see
+/// what these tests find there).
+fn program() -> String {
+    std::env::var("HAPTIC_UNDER_TEST").unwrap_or_else(|_| env!("CARGO_BIN_EXE_haptic").into())
+}
+
 fn run_json(args: &[&str]) -> (Option<i32>, serde_json::Value, String) {
-    let out = haptic(args);
+    let out = std::process::Command::new(program()).args(args).current_dir(scratch()).output().unwrap();
     let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
     let json = serde_json::from_slice(&out.stdout).unwrap_or(serde_json::Value::Null);
     (out.status.code(), json, stderr)
@@ -79,7 +85,7 @@ fn assert_tripped_by_the_answer(code: Option<i32>, s: &serde_json::Value, stderr
 #[test]
 fn an_absurd_but_finite_answer_from_a_ve_across_udp_trips_the_run_at_once() {
     let _one = real_time();
-    let ve = Peer::start(env!("CARGO_BIN_EXE_haptic"), &["serve-ve", "--udp", "127.0.0.1:0", "--once"]);
+    let ve = Peer::start(&program(), &["serve-ve", "--udp", "127.0.0.1:0", "--once"]);
     let (relay, stop, rewritten) =
         rewriting_relay(ve.address.trim_start_matches("udp:").parse().unwrap(), 1e6);
     let (code, s, stderr) = run_json(&["run", "--ve-at", &relay, "--duration", "3", "--json", "--no-record"]);
@@ -92,7 +98,7 @@ fn an_absurd_but_finite_answer_from_a_ve_across_udp_trips_the_run_at_once() {
 #[test]
 fn a_spoofed_answer_of_v_50_trips_a_device_before_it_drives_the_handle() {
     let _one = real_time();
-    let device = Peer::start(env!("CARGO_BIN_EXE_haptic"), &["device", "--udp", "127.0.0.1:0", "--once"]);
+    let device = Peer::start(&program(), &["device", "--udp", "127.0.0.1:0", "--once"]);
     let (relay, stop, _) = rewriting_relay(device.address.trim_start_matches("udp:").parse().unwrap(), 50.0);
     // the relay sits between host and device: it rewrites what the device receives
     let (code, s, stderr) =
@@ -151,8 +157,8 @@ fn device_steps(said: &str) -> u64 {
 #[test]
 fn a_device_stopped_for_longer_than_its_link_timeout_stops_its_motor_when_it_resumes() {
     let _one = real_time();
-    let device = Peer::start(env!("CARGO_BIN_EXE_haptic"), &["device", "--udp", "127.0.0.1:0", "--once"]);
-    let host = std::process::Command::new(env!("CARGO_BIN_EXE_haptic"))
+    let device = Peer::start(&program(), &["device", "--udp", "127.0.0.1:0", "--once"]);
+    let host = std::process::Command::new(program())
         .args(["run", "--backend", &device.address, "--duration", "8", "--no-record"])
         .current_dir(scratch())
         .stdout(std::process::Stdio::null())
@@ -181,7 +187,7 @@ fn a_device_stopped_for_longer_than_its_link_timeout_stops_its_motor_when_it_res
 #[test]
 fn a_host_asking_for_a_link_timeout_beyond_the_devices_maximum_is_refused_with_the_reason() {
     let _one = real_time();
-    let device = Peer::start(env!("CARGO_BIN_EXE_haptic"), &["device", "--udp", "127.0.0.1:0", "--once"]);
+    let device = Peer::start(&program(), &["device", "--udp", "127.0.0.1:0", "--once"]);
     let (code, _, stderr) = run_json(&[
         "run",
         "--backend",
@@ -202,8 +208,8 @@ fn a_host_asking_for_a_link_timeout_beyond_the_devices_maximum_is_refused_with_t
 #[test]
 fn a_device_stopped_for_less_than_its_link_timeout_rides_it_out() {
     let _one = real_time();
-    let device = Peer::start(env!("CARGO_BIN_EXE_haptic"), &["device", "--udp", "127.0.0.1:0", "--once"]);
-    let host = std::process::Command::new(env!("CARGO_BIN_EXE_haptic"))
+    let device = Peer::start(&program(), &["device", "--udp", "127.0.0.1:0", "--once"]);
+    let host = std::process::Command::new(program())
         .args(["run", "--backend", &device.address, "--duration", "3", "--json", "--no-record"])
         .current_dir(scratch())
         .stdout(std::process::Stdio::piped())
