@@ -374,7 +374,7 @@ impl Output for LiveOutput {
             self.left_out += 1;
             return Ok(());
         }
-        let log_time = self.start_epoch_ns + time_ns;
+        let log_time = self.start_epoch_ns.saturating_add(time_ns);
         self.send(channel, log_time);
         if channel == self.events {
             if let Some(text) = self.configuration.take() {
@@ -396,7 +396,7 @@ impl Output for LiveOutput {
     }
 
     fn stamp(&self, time_ns: u64) -> Time {
-        Time::from_ns(self.start_epoch_ns + time_ns)
+        Time::from_ns(self.start_epoch_ns.saturating_add(time_ns))
     }
 
     fn left_out(&self) -> u64 {

@@ -105,7 +105,7 @@ impl<O: Output> Encoder<O> {
                 self.event(event.time_ns, level, &text)
             }
             Record::Log(level, message) => {
-                let at = self.last_tick.map_or(0, |t| t.time_ns + self.period_ns);
+                let at = self.last_tick.map_or(0, |t| t.time_ns.saturating_add(self.period_ns));
                 self.event(at, level, &message)
             }
             Record::Metadata(name, metadata) => self.out.metadata(mcap::records::Metadata { name, metadata }),
@@ -143,7 +143,8 @@ impl<O: Output> Encoder<O> {
 
     fn tick(&mut self, tick: &TickSample) -> Result<(), LogError> {
         if let Some(previous) = self.last_tick {
-            self.period_ns = tick.time_ns - previous.time_ns;
+            // a time that went backwards (a peer's word) leaves the period as it was
+            self.period_ns = tick.time_ns.checked_sub(previous.time_ns).unwrap_or(self.period_ns);
         }
         let t = tick.time_ns;
         let truth = tick.truth;
@@ -172,9 +173,7 @@ impl<O: Output> Encoder<O> {
         let e = tick.energy;
         self.write(ENERGY, t, &energy_message(self.stamp(t), &e))?;
         if t >= self.next_display_ns {
-            while self.next_display_ns <= t {
-                self.next_display_ns += self.display_period_ns;
-            }
+            self.next_display_ns = next_display(self.next_display_ns, self.display_period_ns, t);
             self.display(t, tick.angle_rad)?;
         }
         self.last_tick = Some(*tick);
@@ -223,7 +222,7 @@ impl<O: Output> Encoder<O> {
         let t = end.time_ns;
         if let (Some(angle), Some(last)) = (end.final_angle_rad, self.last_tick) {
             // the handle one period after the last step, the motor off
-            let dt_s = (t - last.time_ns) as f64 * 1e-9;
+            let dt_s = t.saturating_sub(last.time_ns) as f64 * 1e-9;
             let handle = HandleMessage {
                 timestamp: self.stamp(t),
                 angle_rad: angle,
@@ -250,6 +249,15 @@ impl<O: Output> Encoder<O> {
     }
 }
 
+/// The first display time after `t`, on the grid `next + k·period` (`next ≤ t`): computed,
+/// not stepped to, so that whatever time a step claims (a peer's `u64::MAX`) it costs one
+/// division; saturates at `u64::MAX` (no display after such a step).
+fn next_display(next: u64, period: u64, t: u64) -> u64 {
+    let period = period.max(1);
+    let periods = (t - next) / period + 1;
+    periods.checked_mul(period).and_then(|d| next.checked_add(d)).unwrap_or(u64::MAX)
+}
+
 fn energy_message(timestamp: Time, e: &haptic_driver::energy::EnergySample) -> EnergyMessage {
     EnergyMessage {
         timestamp,
@@ -260,5 +268,20 @@ fn energy_message(timestamp: Time, e: &haptic_driver::energy::EnergySample) -> E
         transform_j: e.transform_j,
         hold_j: e.hold_j,
         passivity_margin_j: e.passivity_j(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::next_display;
+
+    #[test]
+    fn the_next_display_is_computed_whatever_the_time() {
+        assert_eq!(next_display(0, 40, 0), 40);
+        assert_eq!(next_display(0, 40, 39), 40);
+        assert_eq!(next_display(0, 40, 40), 80);
+        assert_eq!(next_display(40, 40, 1_000), 1_040);
+        assert_eq!(next_display(0, 40, u64::MAX), u64::MAX);
+        assert_eq!(next_display(0, 0, 5), 6, "a zero period is one nanosecond");
     }
 }

@@ -102,7 +102,7 @@ impl<W: std::io::Write + std::io::Seek> ChannelWriter<W> {
     /// The `{sec, nsec}` stamp of run time `time_ns`.
     #[must_use]
     pub fn stamp(&self, time_ns: u64) -> Time {
-        Time::from_ns(self.start_epoch_ns + time_ns)
+        Time::from_ns(self.start_epoch_ns.saturating_add(time_ns))
     }
 
     /// Writes `message` on channel `channel` (an index into [`channels::ALL`]) at run time
@@ -125,7 +125,7 @@ impl<W: std::io::Write + std::io::Seek> ChannelWriter<W> {
             self.left_out += 1;
             return Ok(());
         }
-        let log_time = self.start_epoch_ns + time_ns;
+        let log_time = self.start_epoch_ns.saturating_add(time_ns);
         self.sequences[channel] += 1;
         let header = MessageHeader {
             channel_id: self.ids[channel],

@@ -182,3 +182,28 @@ fn a_panic_while_recording_still_leaves_a_finalized_file() {
     let recording = Recording::open(&path).expect("finalized by the sink's drop");
     assert_eq!(recording.topic("/handle").count(), 50);
 }
+
+/// Steps whose times a peer made up (the last possible time, then one going backwards) are
+/// recorded without stalling the writer: the recording is finalized, within seconds, and
+/// reads back.
+#[test]
+fn a_step_at_the_last_possible_time_does_not_stall_the_writer() {
+    let path = temp("huge-time.mcap");
+    let (done, finished) = std::sync::mpsc::channel();
+    let writer_path = path.clone();
+    std::thread::spawn(move || {
+        let mut sink = McapSink::create(&writer_path, info(), RecordingOptions::default()).unwrap();
+        sink.tick(&tick(0));
+        sink.tick(&TickSample { tick: 1, time_ns: u64::MAX, ..tick(1) });
+        sink.tick(&TickSample { tick: 2, time_ns: 5, ..tick(2) });
+        sink.end(&RunEnd { ticks: 3, time_ns: 3_000_000, final_angle_rad: Some(1.3), ..RunEnd::default() });
+        let _ = done.send(sink.finish().map(|stats| stats.messages));
+    });
+    let messages = finished
+        .recv_timeout(std::time::Duration::from_secs(20))
+        .expect("the writer finished within 20 s")
+        .expect("the recording was finalized");
+    assert_eq!(messages.get("/handle"), Some(&4), "{messages:?}");
+    let recording = Recording::open(&path).expect("the recording reads back");
+    assert_eq!(recording.topic("/handle").count(), 4);
+}
