@@ -23,6 +23,8 @@ mod device;
 mod host;
 mod protocol;
 #[cfg(feature = "std")]
+pub mod rate_limited_log;
+#[cfg(feature = "std")]
 mod service;
 #[cfg(feature = "std")]
 mod ve_client;

@@ -131,7 +131,7 @@ fn wait_for_hello(
             match config.check(&hello) {
                 Ok(scheme) => return Some((hello, scheme)),
                 Err(reason) => {
-                    eprintln!("refused a hello: {}", reason);
+                    haptic_remote::rate_limited_log::refused_hello(&reason);
                     send_outside(transport, Body::Refuse(Refuse { nonce: hello.nonce, reason }));
                 }
             }

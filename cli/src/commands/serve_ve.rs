@@ -50,14 +50,18 @@ pub fn serve_ve(args: &ServeVeArgs) -> Result<(), Failure> {
         );
         socket.lock(Some(peer));
         let visitor = Serve { socket: &mut socket, hello, conn, stop: &signals.stop };
-        let (end, updates) = visit::build(&resolved.scheme, &resolved, visitor);
+        let (end, updates, dropped) = visit::build(&resolved.scheme, &resolved, visitor);
         socket.lock(None);
         let said = match end {
             Some(ServiceEnd::Stopped) => "the haptic side stopped",
             Some(ServiceEnd::Timeout) => "the haptic side fell silent (timeout)",
             None => "this server was stopped",
         };
-        eprintln!("connection {conn} from {peer}: {updates} VE updates; {said}");
+        haptic_remote::rate_limited_log::flush_refused();
+        eprintln!(
+            "connection {conn} from {peer}: {updates} VE updates; {said}; dropped {} invalid frames, {} datagrams from other addresses",
+            dropped.invalid, dropped.foreign
+        );
         if args.once {
             return match (end, signals.exit_code()) {
                 (Some(ServiceEnd::Stopped), _) => Ok(()),
@@ -66,6 +70,7 @@ pub fn serve_ve(args: &ServeVeArgs) -> Result<(), Failure> {
             };
         }
     }
+    haptic_remote::rate_limited_log::flush_refused();
     signals.exit_code().map_or(Ok(()), |code| Err(Failure::Interrupted(code)))
 }
 
@@ -92,7 +97,7 @@ fn wait_for_hello(
     config: &mut ConfigBuffer,
     stop: &AtomicBool,
 ) -> Option<(SocketAddr, Hello, Resolved)> {
-    let mut refusals = Vec::new();
+    let (mut refusals, mut probes) = (Vec::new(), Vec::new());
     while !stop.load(Ordering::Relaxed) {
         let mut accepted = None;
         socket.poll_from(|from, result| match result {
@@ -101,19 +106,34 @@ fn wait_for_hello(
                 let Some(text) = config.complete(&hello) else { return };
                 match judge(&hello, text) {
                     Ok(resolved) => accepted = Some((from, hello, resolved)),
-                    // a hello without a position asks whether this VE would take it (a probe)
-                    Err(reason) => refusals.push((from, hello.nonce, reason, hello.position_rad.is_none())),
+                    // a hello without a position asks whether this VE would take it (a probe):
+                    // answered, not logged
+                    Err(reason @ Refusal::Invalid { parameter: Parameter::Position })
+                        if hello.position_rad.is_none() =>
+                    {
+                        probes.push((from, hello.nonce, reason));
+                    }
+                    Err(reason) => refusals.push((from, hello.nonce, reason, None)),
                 }
             }
-            Err(haptic_wire::FrameError::Version(_)) => {
-                refusals.push((from, 0, Refusal::Version { ours: haptic_wire::VERSION }, false));
+            Err(haptic_wire::FrameError::Version(theirs)) => {
+                refusals.push((from, 0, Refusal::Version { ours: haptic_wire::VERSION }, Some(theirs)));
             }
             _ => {}
         });
-        for (to, nonce, reason, probe) in refusals.drain(..) {
-            if !probe || !matches!(reason, Refusal::Invalid { parameter: Parameter::Position }) {
-                eprintln!("refused a hello from {to}: {}", reason);
-            }
+        for (to, nonce, reason, theirs) in refusals.drain(..) {
+            // the refusal says this side's version; the log says the peer's
+            let said = match theirs {
+                Some(theirs) => format!(
+                    "refused a frame from {to}: it speaks protocol version {theirs}, this side version {}",
+                    haptic_wire::VERSION
+                ),
+                None => format!("refused a hello from {to}: {reason}"),
+            };
+            haptic_remote::rate_limited_log::refused("refused hellos", 1, || said);
+            answer(socket, to, Body::Refuse(Refuse { nonce, reason }));
+        }
+        for (to, nonce, reason) in probes.drain(..) {
             answer(socket, to, Body::Refuse(Refuse { nonce, reason }));
         }
         if accepted.is_some() {
@@ -132,37 +152,68 @@ struct Serve<'a> {
     stop: &'a AtomicBool,
 }
 
+/// The datagrams a connection dropped.
+#[derive(Clone, Copy, Debug, Default)]
+struct Dropped {
+    /// From the haptic side, and no frame of this protocol (framing, checksum, version,
+    /// payload) or of another connection.
+    invalid: u64,
+    /// From another address than the haptic side's (hellos of others, refused as busy,
+    /// apart).
+    foreign: u64,
+}
+
 impl ScenarioVisitor for Serve<'_> {
-    /// How the connection ended (`None`: stopped by a signal), and the VE updates served.
-    type Output = (Option<ServiceEnd>, u64);
+    /// How the connection ended (`None`: stopped by a signal), the VE updates served, and the
+    /// datagrams dropped.
+    type Output = (Option<ServiceEnd>, u64, Dropped);
 
     fn visit<H: Haptic, V: Ve<H>>(self, halves: Halves<H, V>) -> Self::Output {
         let socket = self.socket;
         let peer = socket.peer();
         let mut service = VeService::accept(halves.ve, &self.hello, self.conn, socket);
         let (mut frames, mut busy) = (Vec::new(), Vec::new());
+        let mut dropped = Dropped::default();
+        let end = |end, service: &VeService<_>, dropped: Dropped| {
+            let counters = service.counters();
+            let invalid = dropped.invalid + counters.invalid() + counters.foreign;
+            (end, service.updates(), Dropped { invalid, ..dropped })
+        };
         loop {
             if self.stop.load(Ordering::Relaxed) {
                 service.leave(socket);
-                return (None, service.updates());
+                return end(None, &service, dropped);
             }
+            let (mut invalid, mut foreign) = (0, 0);
             socket.poll_from(|from, result| match result {
                 Ok(frame) if Some(from) == peer => frames.push(frame),
                 Ok(Frame { conn: 0, body: Body::Hello(hello), .. }) => busy.push((from, hello.nonce)),
-                _ => {}
+                Err(_) if Some(from) == peer => invalid += 1,
+                _ => foreign += 1,
             });
             for (to, nonce) in busy.drain(..) {
+                haptic_remote::rate_limited_log::refused("hellos refused as busy", 1, || {
+                    format!("refused a hello from {to}: serving connection {} of another address", self.conn)
+                });
                 answer(socket, to, Body::Refuse(Refuse { nonce, reason: Refusal::Busy }));
             }
+            haptic_remote::rate_limited_log::refused("datagrams from another address", foreign, || {
+                format!("dropped {foreign} datagram(s) from another address than the haptic side's")
+            });
+            haptic_remote::rate_limited_log::refused("invalid frames", invalid, || {
+                format!("dropped {invalid} invalid datagram(s) from the haptic side")
+            });
+            dropped.foreign += foreign;
+            dropped.invalid += invalid;
             let quiet = frames.is_empty();
             for frame in frames.drain(..) {
-                if let Some(end) = service.handle(socket, frame) {
-                    return (Some(end), service.updates());
+                if let Some(ended) = service.handle(socket, frame) {
+                    return end(Some(ended), &service, dropped);
                 }
             }
             if quiet {
-                if let Some(end) = service.idle(socket) {
-                    return (Some(end), service.updates());
+                if let Some(ended) = service.idle(socket) {
+                    return end(Some(ended), &service, dropped);
                 }
                 socket.wait(5_000_000);
             }
