@@ -286,13 +286,16 @@ impl<S: TelemetrySink> ScenarioVisitor for ForRemoteDevice<'_, S> {
     type Output = Result<haptic_remote::HostOutcome, RunError>;
 
     fn visit<H: Haptic, V: Ve<H>>(mut self, mut halves: Halves<H, V>) -> Self::Output {
-        DeviceHost { wait: HELLO_WAIT }.run(
+        let mut outcome = DeviceHost { wait: HELLO_WAIT }.run(
             &mut self.transport,
             self.hello,
             &mut halves.ve,
             &mut self.sink,
             self.stop,
-        )
+        )?;
+        // the datagrams the socket dropped for coming from another address than the device's
+        outcome.link.foreign += self.transport.foreign();
+        Ok(outcome)
     }
 }
 
@@ -336,9 +339,9 @@ pub fn run_on_remote_device<S: TelemetrySink>(
             Ok((figures, Some(outcome)))
         }
         Some(error) => {
-            // a device that went silent may not have disabled its motor: unknown
-            let said_so =
-                !matches!(error, RunError::Link { fault: haptic_remote::LinkFault::Timeout { .. }, .. });
+            // a device that did not say it stopped (silent, or ignoring the stop) may not have
+            // disabled its motor: unknown
+            let said_so = outcome.stop.is_some();
             figures.summary.end.motor_enabled_at_end = said_so.then_some(false);
             Err(Box::new(Faulted { error, summary: figures }))
         }

@@ -1,7 +1,28 @@
 //! The host of a device on the other end of a wire: the VE half, and the recording of the
 //! telemetry the device streams.
+//!
+//! No input from the device can stall the host or its recording:
+//!
+//! * **Every step a device reports is checked before it is recorded** (its telemetry, and
+//!   the step of each up message): the step must be before the run's planned end (the
+//!   hello's `ticks`), no further ahead of the host's own clock (started before the hello)
+//!   than the link's timeout, a telemetry step after the one before it, and its `time_ns`
+//!   within one period of `tick × T` (the device's time is its step's). A report that fails
+//!   is a protocol violation, not a glitch (the session has already dropped reordered and
+//!   corrupted frames): the run ends with [`LinkFault::Implausible`] (exit 1, the figures
+//!   up to the last plausible step), the device is asked to stop, and nothing it sends after
+//!   that is recorded or answered; those frames are counted as invalid.
+//! * **Asking the device to stop is bounded**: once the host asks (a signal, a refused VE
+//!   answer, a violation), it repeats its stop every quarter of the timeout, and a device
+//!   that has not said it stopped within the timeout ends the run with
+//!   [`LinkFault::StopIgnored`]. So SIGTERM ends the run within the timeout whatever the
+//!   device does, and the recording is finalized.
+//! * **Frames dropped** (invalid, from another connection, reordered) are counted in the
+//!   outcome's [`LinkStats`] and said on stderr through the
+//!   [`rate_limited_log`](crate::rate_limited_log).
 
 use super::protocol::run_error;
+use super::rate_limited_log::RateLimitedLog;
 use super::ve_client::{handshake_keeping, link_stats};
 use super::LinkFault;
 use haptic_driver::energy::EnergySample;
@@ -68,6 +89,8 @@ impl DeviceHost {
         T: Transport,
         S: TelemetrySink,
     {
+        // the device's clock starts after this one: none of its steps can be ahead of it
+        let origin = Instant::now();
         let mut session = Session::new(0);
         let mut after_welcome = Vec::new();
         let welcome =
@@ -81,16 +104,25 @@ impl DeviceHost {
             };
         ve.start(welcome.position_rad);
         let mut liveness = Liveness::new(Duration::from_millis(u64::from(hello.timeout_ms)));
-        let mut half = HostHalf::new(ve, sink, hello.period_ns);
+        let plausible = Plausible {
+            ticks: if hello.ticks == 0 { u64::MAX } else { hello.ticks },
+            period_ns: hello.period_ns,
+            origin,
+            slack_ns: u64::from(hello.timeout_ms).saturating_mul(1_000_000),
+        };
+        let mut half = HostHalf::new(ve, sink, plausible);
         // the device's first frames may have come with its welcome: taken first
         let transport = &mut Prefixed { first: after_welcome, transport };
-        let ended = exchange(&mut half, &mut session, transport, &mut liveness, stop);
-        let link = link_stats(&session.counters, &Durations::new(), 0, liveness.longest_silence());
-        let end = half.end(ended.as_ref(), hello.timeout_ms);
+        let mut log = RateLimitedLog::stderr();
+        let ended = exchange(&mut half, &mut session, transport, &mut liveness, stop, &mut log);
+        log.flush();
+        let mut link = link_stats(&session.counters, &Durations::new(), 0, liveness.longest_silence());
+        link.invalid += half.implausible;
+        let end = half.end(&ended, hello.timeout_ms);
         half.sink.end(&end);
         Ok(HostOutcome {
             welcome,
-            stop: ended,
+            stop: ended.ok(),
             telemetry: half.telemetry,
             lateness: half.lateness.percentiles(),
             deadline_misses: half.deadline_misses,
@@ -101,15 +133,18 @@ impl DeviceHost {
 }
 
 /// Answers the device's up messages and records its telemetry until it stops (its stop
-/// frame), or falls silent for the timeout (`None`); asks it to stop once `stop` is set or
-/// a VE answer was refused, and keeps the link alive with heartbeats.
+/// frame), falls silent for the timeout ([`LinkFault::Timeout`]), or ignores the host's stop
+/// for the timeout ([`LinkFault::StopIgnored`]); asks it to stop once `stop` is set, a VE
+/// answer was refused or the device broke the protocol, and keeps the link alive with
+/// heartbeats. The frames the session drops are said in `log`.
 fn exchange<V, S, T>(
     half: &mut HostHalf<'_, V, S>,
     session: &mut Session,
     transport: &mut T,
     liveness: &mut Liveness,
     stop: &AtomicBool,
-) -> Option<Stop>
+    log: &mut RateLimitedLog,
+) -> Result<Stop, LinkFault>
 where
     V: VeHalf,
     S: TelemetrySink,
@@ -117,31 +152,93 @@ where
 {
     // the replies one poll produces (several up messages may arrive at once)
     let mut replies = Vec::with_capacity(16);
-    let mut asked_to_stop = false;
+    let mut asked: Option<Instant> = None;
     loop {
+        let before = session.counters;
         let (heard_now, ended) = half.take(session, transport, &mut replies);
+        say_dropped(log, &before, &session.counters);
         for body in replies.drain(..) {
             session.send(transport, body);
             liveness.sent();
         }
-        if ended.is_some() {
-            return ended;
+        if let Some(ended) = ended {
+            return Ok(ended);
         }
         if heard_now {
             liveness.heard();
         } else if liveness.timed_out() {
-            return None;
+            return Err(LinkFault::Timeout { timeout_ms: liveness.timeout_ms() });
         } else {
             transport.wait(1_000_000);
         }
-        if (half.refused || stop.load(Ordering::Relaxed)) && !asked_to_stop {
-            asked_to_stop = true;
+        let asking = half.refused || half.fault.is_some() || stop.load(Ordering::Relaxed);
+        if asking && asked.is_none() {
+            asked = Some(Instant::now());
             session.send(transport, Body::Stop(host_stop(StopReason::Interrupted)));
-        }
-        if liveness.heartbeat_due() {
-            session.send(transport, Body::Heartbeat(Heartbeat { sent_ns: 0, echo_ns: 0 }));
             liveness.sent();
         }
+        if asked.is_some_and(|at| at.elapsed() > liveness.timeout) {
+            return Err(LinkFault::StopIgnored { waited_ms: liveness.timeout_ms() });
+        }
+        if liveness.heartbeat_due() {
+            // once asked, the stop is repeated (a datagram may be lost) in place of heartbeats
+            let body = if asked.is_some() {
+                Body::Stop(host_stop(StopReason::Interrupted))
+            } else {
+                Body::Heartbeat(Heartbeat { sent_ns: 0, echo_ns: 0 })
+            };
+            session.send(transport, body);
+            liveness.sent();
+        }
+    }
+}
+
+/// Says in `log` the frames the session dropped between `before` and `after`.
+fn say_dropped(log: &mut RateLimitedLog, before: &haptic_wire::Counters, after: &haptic_wire::Counters) {
+    let invalid = after.invalid() - before.invalid();
+    log.note("invalid frames", invalid, || {
+        format!("dropped {invalid} invalid frame(s) from the device (framing, checksum, version or payload)")
+    });
+    let foreign = after.foreign - before.foreign;
+    log.note("frames of another connection", foreign, || {
+        format!("dropped {foreign} frame(s) of another connection than the device's")
+    });
+    let stale = after.stale - before.stale;
+    log.note("reordered or repeated frames", stale, || {
+        format!(
+            "dropped {stale} frame(s) from the device older than one already taken (reordered or repeated)"
+        )
+    });
+}
+
+/// The checks a device's reports pass before they are recorded (see the module's
+/// documentation).
+#[derive(Clone, Copy, Debug)]
+struct Plausible {
+    /// The run's planned steps (the hello's `ticks`).
+    ticks: u64,
+    period_ns: u64,
+    /// When the host started, before its hello: the device's clock started later.
+    origin: Instant,
+    /// How far ahead of the host's clock a step may be, ns (the link's timeout).
+    slack_ns: u64,
+}
+
+impl Plausible {
+    /// Whether the device can have reached step `tick`: before the planned end, and not
+    /// further ahead of the host's clock than the slack.
+    fn reachable(&self, tick: u64) -> bool {
+        let elapsed_ns = u64::try_from(self.origin.elapsed().as_nanos()).unwrap_or(u64::MAX);
+        tick < self.ticks
+            && tick.checked_mul(self.period_ns).is_some_and(|t| t <= elapsed_ns.saturating_add(self.slack_ns))
+    }
+
+    /// Whether a telemetry step is plausible: reachable, at its step's time (within a
+    /// period), and after the step before it (`last`).
+    fn step(&self, tick: u64, time_ns: u64, last: Option<u64>) -> bool {
+        self.reachable(tick)
+            && time_ns.abs_diff(tick.saturating_mul(self.period_ns)) <= self.period_ns
+            && last.is_none_or(|last| tick > last)
     }
 }
 
@@ -169,6 +266,11 @@ impl Liveness {
         self.last_sent = Instant::now();
     }
 
+    /// The timeout, ms.
+    fn timeout_ms(&self) -> u32 {
+        u32::try_from(self.timeout.as_millis()).unwrap_or(u32::MAX)
+    }
+
     /// Whether the device has been silent for longer than the timeout.
     fn timed_out(&self) -> bool {
         self.heard.elapsed() > self.timeout
@@ -192,12 +294,17 @@ struct HostHalf<'a, V, S> {
     sink: &'a mut S,
     watch: Watch,
     period_ns: u64,
+    plausible: Plausible,
+    /// The first report the device could not have made: the run ends on it.
+    fault: Option<RunError>,
+    /// Frames not recorded or answered for it (that one and every one after it).
+    implausible: u64,
     /// What the VE's answers did, J (the device accounts it: unused here).
     ve_energy_j: f64,
     /// Telemetry frames received.
     telemetry: u64,
-    /// The step of the last one.
-    last_tick: u64,
+    /// The step of the last one (`None` before the first).
+    last_tick: Option<u64>,
     lateness: Box<Durations>,
     deadline_misses: u64,
     /// A VE answer was refused for a non-finite number: the device is asked to stop.
@@ -205,15 +312,18 @@ struct HostHalf<'a, V, S> {
 }
 
 impl<'a, V: VeHalf, S: TelemetrySink> HostHalf<'a, V, S> {
-    fn new(ve: &'a mut V, sink: &'a mut S, period_ns: u64) -> Self {
+    fn new(ve: &'a mut V, sink: &'a mut S, plausible: Plausible) -> Self {
         Self {
             ve,
             sink,
             watch: Watch::default(),
-            period_ns,
+            period_ns: plausible.period_ns,
+            plausible,
+            fault: None,
+            implausible: 0,
             ve_energy_j: 0.0,
             telemetry: 0,
-            last_tick: 0,
+            last_tick: None,
             lateness: Box::new(Durations::new()),
             deadline_misses: 0,
             refused: false,
@@ -241,18 +351,37 @@ impl<'a, V: VeHalf, S: TelemetrySink> HostHalf<'a, V, S> {
         (heard, ended)
     }
 
-    /// A control step the device ran.
+    /// The device broke the protocol with a report of step `tick` at `time_ns`: the run
+    /// ends on the first such report; it and every frame after it are not used.
+    fn implausible(&mut self, tick: u64, time_ns: u64) {
+        self.implausible += 1;
+        if self.fault.is_none() {
+            let at = self.last_tick.unwrap_or(0);
+            self.fault = Some(RunError::Link { tick: at, fault: LinkFault::Implausible { tick, time_ns } });
+        }
+    }
+
+    /// A control step the device ran, recorded if it is plausible.
     fn record(&mut self, t: &Telemetry) {
+        let (tick, time_ns) = (t.sample.tick, t.sample.time_ns);
+        if self.fault.is_some() || !self.plausible.step(tick, time_ns, self.last_tick) {
+            self.implausible(tick, time_ns);
+            return;
+        }
         self.telemetry += 1;
         self.lateness.record(t.lateness_ns);
         self.deadline_misses += u64::from(t.lateness_ns >= self.period_ns);
-        self.last_tick = t.sample.tick;
+        self.last_tick = Some(tick);
         self.watch.step(self.sink, &t.sample);
     }
 
     /// The VE's answer to an up message, to send back; `None` for a message of another
     /// scheme (ignored) or an answer refused (non-finite: [`refused`](Self::refused) is set).
     fn answer(&mut self, up: &Up) -> Option<Body> {
+        if self.fault.is_some() || !self.plausible.reachable(up.tick) {
+            self.implausible(up.tick, up.tick.saturating_mul(self.period_ns));
+            return None;
+        }
         let message = V::Up::from_wire(up.message)?;
         let (down, out) = self.ve.step(message);
         let time_ns = up.tick * self.period_ns;
@@ -264,30 +393,41 @@ impl<'a, V: VeHalf, S: TelemetrySink> HostHalf<'a, V, S> {
         Some(Body::Down(Down { echo_ns: up.sent_ns, message: down.to_wire(), report: out }))
     }
 
-    /// How the run ended: as the device's stop says, or, without one, the link lost after the
-    /// last step heard of; a VE answer refused while the device did not fail is why it
-    /// stopped.
-    fn end(&self, ended: Option<&Stop>, timeout_ms: u32) -> RunEnd {
+    /// How the run ended: as the device's stop says (its steps no more than the run's), or,
+    /// without one, the link's fault after the last step heard of; a report the device could
+    /// not have made, or a VE answer refused while the device did not fail, is why it stopped.
+    fn end(&self, ended: &Result<Stop, LinkFault>, timeout_ms: u32) -> RunEnd {
         let period_ns = self.period_ns;
+        let heard = self.last_tick.map_or(0, |t| t + 1);
         let end = match ended {
-            Some(s) => RunEnd {
-                ticks: s.ticks,
-                time_ns: s.ticks * period_ns,
-                final_angle_rad: s.final_angle_rad,
-                energy: s.energy,
-                interrupted: s.reason == StopReason::Interrupted,
-                error: run_error(s.reason, timeout_ms),
-            },
-            None => RunEnd {
-                ticks: self.last_tick + 1,
-                time_ns: (self.last_tick + 1) * period_ns,
-                error: Some(RunError::Link {
-                    tick: self.last_tick,
-                    fault: LinkFault::Timeout { timeout_ms },
-                }),
+            Ok(s) => {
+                let ticks = s.ticks.min(self.plausible.ticks).max(heard);
+                RunEnd {
+                    ticks,
+                    time_ns: ticks.saturating_mul(period_ns),
+                    final_angle_rad: s.final_angle_rad,
+                    energy: s.energy,
+                    interrupted: s.reason == StopReason::Interrupted,
+                    error: run_error(s.reason, timeout_ms),
+                }
+            }
+            Err(fault) => RunEnd {
+                ticks: heard,
+                time_ns: heard.saturating_mul(period_ns),
+                error: Some(RunError::Link { tick: self.last_tick.unwrap_or(0), fault: *fault }),
                 ..RunEnd::default()
             },
         };
+        if self.fault.is_some() {
+            // the device's word after its violation is not taken: the figures up to it
+            return RunEnd {
+                ticks: heard,
+                time_ns: heard.saturating_mul(period_ns),
+                interrupted: false,
+                error: self.fault,
+                ..end
+            };
+        }
         // the VE refused a non-finite answer and asked the device to stop: say why
         if self.refused && end.error.is_none() {
             RunEnd { error: Some(RunError::NonFiniteVe { tick: end.ticks }), ..end }

@@ -166,3 +166,34 @@ impl Peer {
         (None, self.said.lock().unwrap().clone())
     }
 }
+
+/// Starts `haptic args` in the scratch folder, its output piped.
+pub fn spawn_haptic(args: &[&str]) -> Child {
+    Command::new(env!("CARGO_BIN_EXE_haptic"))
+        .args(args)
+        .current_dir(scratch())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap()
+}
+
+/// Waits at most `limit` for the process to exit; kills it if it has not.
+pub fn exited_within(child: &mut Child, limit: Duration) -> Option<(std::process::ExitStatus, Instant)> {
+    let started = Instant::now();
+    while started.elapsed() < limit {
+        if let Some(status) = child.try_wait().unwrap() {
+            return Some((status, Instant::now()));
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    child.kill().ok();
+    child.wait().ok();
+    None
+}
+
+/// Sends `signal` (`TERM`, `STOP`, `KILL`, …) to the process `pid`.
+pub fn signal_pid(pid: u32, signal: &str) {
+    let status = Command::new("kill").arg(format!("-{signal}")).arg(pid.to_string()).status().unwrap();
+    assert!(status.success(), "kill -{signal} {pid}");
+}

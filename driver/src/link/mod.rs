@@ -46,6 +46,21 @@ pub enum LinkFault {
     PeerLeft,
     /// The peer sent a message of another scheme.
     WrongScheme,
+    /// The device sent a control step the run cannot have reached (`haptic-remote`'s host
+    /// checks every step a device reports: its step before the run's planned end, its time
+    /// that step's, no further ahead of the host's own clock than the timeout, and after the
+    /// step before): a peer that breaks the protocol, whose word is not recorded.
+    Implausible {
+        /// The step the frame claimed.
+        tick: u64,
+        /// The time it claimed, ns.
+        time_ns: u64,
+    },
+    /// Asked to stop, the peer went on for `waited_ms` without saying it had stopped.
+    StopIgnored {
+        /// How long it was given, ms.
+        waited_ms: u32,
+    },
 }
 
 impl core::fmt::Display for LinkFault {
@@ -61,6 +76,14 @@ impl core::fmt::Display for LinkFault {
             Self::Refused(refusal) => write!(f, "refused: {}", refusal),
             Self::PeerLeft => f.write_str("the peer left"),
             Self::WrongScheme => f.write_str("the peer sent a message of another scheme"),
+            Self::Implausible { tick, time_ns } => write!(
+                f,
+                "the device reported step {tick} at {time_ns} ns, which the run cannot have reached \
+                 (past its planned end, ahead of this side's clock, or not after the step before)"
+            ),
+            Self::StopIgnored { waited_ms } => {
+                write!(f, "the peer did not say it had stopped within {waited_ms} ms of being asked")
+            }
         }
     }
 }
