@@ -334,17 +334,6 @@ fn live_run(duration: &str, extra: &[&str]) -> (std::process::Child, u16) {
     (spawn_haptic(&args), port)
 }
 
-/// Starts `haptic args` in the scratch folder, its output piped.
-fn spawn_haptic(args: &[&str]) -> std::process::Child {
-    Command::new(env!("CARGO_BIN_EXE_haptic"))
-        .args(args)
-        .current_dir(scratch())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap()
-}
-
 /// What a client learns when it connects: the channels (id to topic) and the `/stop` service.
 struct Advertised {
     topics: BTreeMap<u64, String>,
@@ -433,23 +422,6 @@ fn watch_events(port: u16) -> std::thread::JoinHandle<(Option<Instant>, Vec<Stri
         }
         (run_end, texts)
     })
-}
-
-/// Waits at most `limit` for the process to exit; kills it if it has not.
-fn exited_within(
-    child: &mut std::process::Child,
-    limit: Duration,
-) -> Option<(std::process::ExitStatus, Instant)> {
-    let started = Instant::now();
-    while started.elapsed() < limit {
-        if let Some(status) = child.try_wait().unwrap() {
-            return Some((status, Instant::now()));
-        }
-        std::thread::sleep(Duration::from_millis(5));
-    }
-    child.kill().ok();
-    child.wait().ok();
-    None
 }
 
 /// Holds `client` (whatever it does) while a run of `duration` s ends, and checks that the
@@ -694,4 +666,101 @@ fn the_layouts_3d_panel_shows_the_device_at_a_readable_scale() {
     assert_eq!(grid["layerId"], "foxglove.Grid");
     let cell = grid["size"].as_f64().unwrap() / grid["divisions"].as_f64().unwrap();
     assert!((cell - 0.01).abs() < 1e-9, "{cell} m cells");
+}
+
+/// Sets `values` of the wall's stiffness in one `setParameters`; returns the answer.
+fn set_stiffness(socket: &mut WebSocket<TcpStream>, values: &[f64], id: &str) -> Value {
+    let parameters: Vec<Value> = values
+        .iter()
+        .map(|v| serde_json::json!({ "name": "stiffness_nm_per_rad", "type": "float64", "value": v }))
+        .collect();
+    let set = serde_json::json!({ "op": "setParameters", "id": id, "parameters": parameters });
+    ask(socket, set, id).0
+}
+
+/// The stiffness in effect and requested, as `getParameters` says, once the stiffness in
+/// effect is `until` (or after 10 s).
+fn stiffness_once(socket: &mut WebSocket<TcpStream>, until: f64) -> (Option<f64>, Option<f64>) {
+    let deadline = Instant::now() + Duration::from_secs(10);
+    loop {
+        let get = serde_json::json!({ "op": "getParameters", "id": "get", "parameterNames": [] });
+        let (now, _) = ask(socket, get, "get");
+        let values =
+            (parameter(&now, "stiffness_nm_per_rad"), parameter(&now, "stiffness_nm_per_rad.requested"));
+        if values.0 == Some(until) || Instant::now() > deadline {
+            return values;
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    }
+}
+
+/// The tuning events of the wall's stiffness `/events` said: the value and what became of it.
+fn stiffness_events(texts: &[String]) -> Vec<(f64, String)> {
+    texts
+        .iter()
+        .filter_map(|t| {
+            let (said, rest) = ["tuned: ", "tuning requested: ", "tuning refused: "]
+                .iter()
+                .find_map(|p| t.strip_prefix(p).map(|rest| (p.trim_end_matches(": "), rest)))?;
+            let value = rest.strip_prefix("stiffness_nm_per_rad = ")?;
+            let value = value.split([' ', ':']).next()?.parse().ok()?;
+            Some((value, format!("{said}: {t}")))
+        })
+        .collect()
+}
+
+#[test]
+fn twenty_stiffness_values_in_one_set_are_each_reported_and_the_last_is_what_every_answer_says() {
+    let _alone = real_time();
+    let (mut child, port) = live_run("8", &[]);
+    let watcher = watch_events(port);
+    let mut socket = connect(port);
+    let stop = advertised(&mut socket).stop;
+    // 50, 49, …, 31 (all softer than the wall's 100 and than the one before: each can be
+    // applied at once, in contact too)
+    let values: Vec<f64> = (0..20).map(|i| 50.0 - f64::from(i)).collect();
+    let answer = set_stiffness(&mut socket, &values, "twenty");
+    assert_eq!(parameter(&answer, "stiffness_nm_per_rad.requested"), Some(31.0), "{answer}");
+    let (in_effect, requested) = stiffness_once(&mut socket, 31.0);
+    assert_eq!((in_effect, requested), (Some(31.0), Some(31.0)), "what getParameters says");
+    call_stop(&mut socket, stop, "json", b"{}");
+    assert!(exited_within(&mut child, Duration::from_secs(10)).is_some_and(|(s, _)| s.success()));
+    let (_, texts) = watcher.join().unwrap();
+    let said = stiffness_events(&texts);
+    // each value has its event (applied, or refused with the reason), in order; the VE
+    // applied the last one
+    assert_eq!(said.iter().map(|(v, _)| *v).collect::<Vec<_>>(), values, "{said:#?}");
+    assert!(said.iter().all(|(_, t)| t.starts_with("tuned") || t.contains("refused")), "{said:#?}");
+    assert!(said.last().unwrap().1.starts_with("tuned"), "{said:#?}");
+}
+
+#[test]
+fn a_stiffness_below_the_live_minimum_is_refused_with_the_reason_and_never_shown_as_requested() {
+    let _alone = real_time();
+    let (mut child, port) = live_run("8", &[]);
+    let watcher = watch_events(port);
+    let mut socket = connect(port);
+    let stop = advertised(&mut socket).stop;
+    for (k, id) in [(0.0, "zero"), (5.0, "five")] {
+        let answer = set_stiffness(&mut socket, &[k], id);
+        assert_eq!(parameter(&answer, "stiffness_nm_per_rad"), Some(100.0), "{answer}");
+        assert_eq!(
+            parameter(&answer, "stiffness_nm_per_rad.requested"),
+            Some(100.0),
+            "not pending: {answer}"
+        );
+    }
+    // a request within the limits then goes through: the refused ones did not hold it up
+    set_stiffness(&mut socket, &[10.0], "ten");
+    assert_eq!(stiffness_once(&mut socket, 10.0), (Some(10.0), Some(10.0)));
+    call_stop(&mut socket, stop, "json", b"{}");
+    assert!(exited_within(&mut child, Duration::from_secs(10)).is_some_and(|(s, _)| s.success()));
+    let (_, texts) = watcher.join().unwrap();
+    let said = stiffness_events(&texts);
+    assert_eq!(said.len(), 3, "{said:#?}");
+    for (k, (value, text)) in [0.0, 5.0].iter().zip(&said) {
+        assert_eq!(value, k, "{said:#?}");
+        assert!(text.contains("refused") && text.contains("below the live minimum 10"), "{text}");
+    }
+    assert!(said[2].1.starts_with("tuned"), "{said:#?}");
 }

@@ -4,6 +4,7 @@
 
 use crate::messages::level;
 use haptic_driver::telemetry::{RunEnd, RunEvent};
+use haptic_driver::tuning::TuningOutcome;
 
 /// The level and text of a runner's event.
 #[must_use]
@@ -19,16 +20,21 @@ pub fn describe(event: &RunEvent) -> (u8, String) {
             );
             (level::WARNING, text)
         }
-        RunEvent::Tuned(tuned) if tuned.applied => {
-            (level::INFO, format!("tuned: {} = {} from this VE update", tuned.name, tuned.value))
-        }
-        RunEvent::Tuned(tuned) => (
-            level::INFO,
-            format!(
-                "tuning requested: {} = {} waits until it adds no energy (out of contact)",
-                tuned.name, tuned.value
+        RunEvent::Tuned(tuned) => match tuned.outcome {
+            TuningOutcome::Applied => {
+                (level::INFO, format!("tuned: {} = {} from this VE update", tuned.name, tuned.value))
+            }
+            TuningOutcome::Waiting => (
+                level::INFO,
+                format!(
+                    "tuning requested: {} = {} waits until it adds no energy (out of contact)",
+                    tuned.name, tuned.value
+                ),
             ),
-        ),
+            TuningOutcome::Refused(why) => {
+                (level::WARNING, format!("tuning refused: {} = {}: {why}", tuned.name, tuned.value))
+            }
+        },
         RunEvent::NonFiniteVe => (
             level::ERROR,
             "the VE answered a non-finite value: the answer is not used or recorded, and the run stops"

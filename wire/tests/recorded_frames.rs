@@ -252,7 +252,8 @@ fn a_reports_planar_bodies_and_tuning_do_not_cross_the_wire() {
     let mut with = report(true);
     with.state.bodies[0].x_m = 0.25;
     with.state.body_count = 1;
-    with.tuned = Some(haptic_driver::scheme::Tuned { name: "stiffness", value: 2.0, applied: true });
+    let outcome = haptic_driver::tuning::TuningOutcome::Applied;
+    with.tuned = Some(haptic_driver::scheme::Tuned { name: "stiffness", value: 2.0, outcome });
     let down = |report| Frame {
         version: VERSION,
         conn: 1,

@@ -94,7 +94,8 @@ pub struct VeOutput {
     pub correction_rad: f64,
     /// What the environment shows of itself after the update.
     pub state: EnvironmentState,
-    /// A parameter tuned at this update, or a request to tune one that has to wait.
+    /// What became of a request to tune a parameter (applied at this update, waiting, or
+    /// refused), one an update (see [`crate::tuning`]).
     #[serde(skip)]
     pub tuned: Option<Tuned>,
 }
@@ -135,11 +136,19 @@ impl VeOutput {
 pub struct Tuned {
     /// The parameter.
     pub name: &'static str,
-    /// Its new value.
+    /// The value asked for.
     pub value: f64,
-    /// Whether it took effect at this update (`false`: requested, and waiting until it can
-    /// without adding energy).
-    pub applied: bool,
+    /// What became of it at this update: applied, waiting until it can be without adding
+    /// energy, or refused (and why).
+    pub outcome: crate::tuning::TuningOutcome,
+}
+
+impl Tuned {
+    /// Whether it took effect at this update.
+    #[must_use]
+    pub fn applied(&self) -> bool {
+        self.outcome == crate::tuning::TuningOutcome::Applied
+    }
 }
 
 /// The half of a scheme that runs every control period T.
