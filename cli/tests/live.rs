@@ -712,7 +712,7 @@ fn stiffness_events(texts: &[String]) -> Vec<(f64, String)> {
 #[test]
 fn twenty_stiffness_values_in_one_set_are_each_reported_and_the_last_is_what_every_answer_says() {
     let _alone = real_time();
-    let (mut child, port) = live_run("8", &[]);
+    let (mut child, port) = live_run("20", &[]);
     let watcher = watch_events(port);
     let mut socket = connect(port);
     let stop = advertised(&mut socket).stop;
@@ -737,7 +737,7 @@ fn twenty_stiffness_values_in_one_set_are_each_reported_and_the_last_is_what_eve
 #[test]
 fn a_stiffness_below_the_live_minimum_is_refused_with_the_reason_and_never_shown_as_requested() {
     let _alone = real_time();
-    let (mut child, port) = live_run("8", &[]);
+    let (mut child, port) = live_run("20", &[]);
     let watcher = watch_events(port);
     let mut socket = connect(port);
     let stop = advertised(&mut socket).stop;
