@@ -99,7 +99,7 @@ fn wait_for_hello(
 ) -> Option<(SocketAddr, Hello, Resolved)> {
     let (mut refusals, mut probes) = (Vec::new(), Vec::new());
     while !stop.load(Ordering::Relaxed) {
-        let mut accepted = None;
+        let (mut accepted, mut outside, mut invalid) = (None, 0_u64, 0_u64);
         socket.poll_from(|from, result| match result {
             Ok(Frame { conn: 0, body: Body::Config(chunk), .. }) => config.take(&chunk),
             Ok(Frame { conn: 0, body: Body::Hello(hello), .. }) if accepted.is_none() => {
@@ -119,20 +119,27 @@ fn wait_for_hello(
             Err(haptic_wire::FrameError::Version(theirs)) => {
                 refusals.push((from, 0, Refusal::Version { ours: haptic_wire::VERSION }, Some(theirs)));
             }
-            _ => {}
+            // a frame of no connection (an old one's), or no frame of this protocol
+            Ok(_) => outside += 1,
+            Err(_) => invalid += 1,
         });
         for (to, nonce, reason, theirs) in refusals.drain(..) {
             // the refusal says this side's version; the log says the peer's
-            let said = match theirs {
+            haptic_remote::rate_limited_log::refused("refused hellos", 1, || match theirs {
                 Some(theirs) => format!(
                     "refused a frame from {to}: it speaks protocol version {theirs}, this side version {}",
                     haptic_wire::VERSION
                 ),
                 None => format!("refused a hello from {to}: {reason}"),
-            };
-            haptic_remote::rate_limited_log::refused("refused hellos", 1, || said);
+            });
             answer(socket, to, Body::Refuse(Refuse { nonce, reason }));
         }
+        haptic_remote::rate_limited_log::refused("frames outside a connection", outside, || {
+            format!("dropped {outside} frame(s) outside a connection (no hello is being served)")
+        });
+        haptic_remote::rate_limited_log::refused("invalid datagrams", invalid, || {
+            format!("dropped {invalid} datagram(s) that are no frame of this protocol")
+        });
         for (to, nonce, reason) in probes.drain(..) {
             answer(socket, to, Body::Refuse(Refuse { nonce, reason }));
         }
