@@ -180,7 +180,7 @@ fn wait_for_hello(
                     return Some((hello, scheme));
                 }
                 Err(reason) => {
-                    eprintln!("refused a hello: {}", reason);
+                    haptic_remote::rate_limited_log::refused_hello(&reason);
                     send_outside(transport, from, Body::Refuse(Refuse { nonce: hello.nonce, reason }));
                 }
             }
