@@ -140,11 +140,15 @@ fn a_tightened_limit_trips_a_run_that_breaches_it_and_a_looser_one_is_refused() 
     }
 }
 
-/// Sends `signal` (`STOP`, `CONT`) to process `pid`.
-fn signal(pid: u32, signal: &str) {
-    let status =
-        std::process::Command::new("kill").arg(format!("-{signal}")).arg(pid.to_string()).status().unwrap();
-    assert!(status.success());
+/// A host running `seconds` of the paper's experiment on the device at `address`.
+fn spawn_host(address: &str, seconds: &str) -> std::process::Child {
+    std::process::Command::new(program())
+        .args(["run", "--backend", address, "--duration", seconds, "--json", "--no-record"])
+        .current_dir(scratch())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap()
 }
 
 /// The steps a device said its run took (`device run N: S steps, …`).
@@ -158,21 +162,14 @@ fn device_steps(said: &str) -> u64 {
 fn a_device_stopped_for_longer_than_its_link_timeout_stops_its_motor_when_it_resumes() {
     let _one = real_time();
     let device = Peer::start(&program(), &["device", "--udp", "127.0.0.1:0", "--once"]);
-    let host = std::process::Command::new(program())
-        .args(["run", "--backend", &device.address, "--duration", "8", "--no-record"])
-        .current_dir(scratch())
-        .stdout(std::process::Stdio::null())
-        .stderr(std::process::Stdio::null())
-        .spawn()
-        .unwrap();
+    let mut host = spawn_host(&device.address, "8");
     std::thread::sleep(Duration::from_millis(1500));
     // the device's process stalls for twice its 500-ms link timeout, while the host's
     // heartbeats and answers queue up in its socket
-    signal(device.child.id(), "STOP");
+    signal_pid(device.child.id(), "STOP");
     std::thread::sleep(Duration::from_millis(1000));
-    signal(device.child.id(), "CONT");
+    signal_pid(device.child.id(), "CONT");
     let (status, said) = device.wait(Duration::from_secs(5));
-    let mut host = host;
     let _ = host.kill();
     let _ = host.wait();
     assert_eq!(status, Some(1), "{said}");
@@ -209,18 +206,12 @@ fn a_host_asking_for_a_link_timeout_beyond_the_devices_maximum_is_refused_with_t
 fn a_device_stopped_for_less_than_its_link_timeout_rides_it_out() {
     let _one = real_time();
     let device = Peer::start(&program(), &["device", "--udp", "127.0.0.1:0", "--once"]);
-    let host = std::process::Command::new(program())
-        .args(["run", "--backend", &device.address, "--duration", "3", "--json", "--no-record"])
-        .current_dir(scratch())
-        .stdout(std::process::Stdio::piped())
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .unwrap();
+    let host = spawn_host(&device.address, "3");
     std::thread::sleep(Duration::from_millis(1000));
     // a loaded machine's stall: 150 ms, under the 500-ms timeout on both ends
-    signal(device.child.id(), "STOP");
+    signal_pid(device.child.id(), "STOP");
     std::thread::sleep(Duration::from_millis(150));
-    signal(device.child.id(), "CONT");
+    signal_pid(device.child.id(), "CONT");
     let out = host.wait_with_output().unwrap();
     let (status, said) = device.wait(Duration::from_secs(5));
     assert_eq!(status, Some(0), "{said}");
