@@ -21,8 +21,13 @@ use std::net::SocketAddr;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
-/// How long the device keeps its end of the link open after a run.
+/// How long the host must have been quiet after a run before the device closes its end of
+/// the link.
 const LINGER: Duration = Duration::from_millis(250);
+
+/// The longest the device keeps its end of the link open after a run for a host that keeps
+/// talking (one that has not read the stop yet: a loaded machine).
+const MAX_LINGER: Duration = Duration::from_secs(2);
 
 /// The longest run a device accepts: a day at 1 kHz.
 const MAX_TICKS: u64 = 86_400_000;
@@ -253,10 +258,15 @@ impl ScenarioVisitor for RunOnce<'_> {
             Ok(())
         })();
         let stop = core.end(&mut handle, transport, result);
-        // keeps the line up while the stop drains (a pseudo-terminal closed at once loses it)
-        let until = Instant::now() + LINGER;
-        while Instant::now() < until {
-            transport.poll(|_| {});
+        // keeps the line up while the stop drains (a pseudo-terminal closed at once loses it):
+        // until the host has been quiet for LINGER (it read the stop), at most MAX_LINGER
+        let (ended, mut heard_at, conn) = (Instant::now(), Instant::now(), self.conn);
+        while heard_at.elapsed() < LINGER && ended.elapsed() < MAX_LINGER {
+            transport.poll(|frame| {
+                if matches!(frame, Ok(Frame { conn: c, .. }) if c == conn) {
+                    heard_at = Instant::now();
+                }
+            });
             transport.wait(10_000_000);
         }
         (stop, handle.is_enabled(), core.counters())
