@@ -1,6 +1,7 @@
 //! `haptic`: run, record and analyse multirate wave-transform haptic experiments.
 //!
-//! Exit status: 0 ok, 1 the run itself failed (a device fault), 2 bad input, 130/143
+//! Exit status: 0 ok, 1 the run itself failed (a device fault), 2 bad input, 141 a reader
+//! that closed its end of stdout early, 130/143
 //! interrupted by SIGINT/SIGTERM (the recording is finalized first).
 
 #![forbid(unsafe_code)]
@@ -10,7 +11,28 @@ use haptic_cli::args::{AnalyzeCommand, Cli, Command, SweepCommand};
 use haptic_cli::commands::{analyze, device, export, impedance, inspect, plot, run, serve_ve, sweep};
 use std::process::ExitCode;
 
+/// A reader that closes early (`haptic inspect … | head`) ends the command quietly, as it
+/// ends any Unix tool: exit status 141 (128 + SIGPIPE), no panic. Rust ignores SIGPIPE, so a
+/// write to a closed pipe is an error, which `println!` turns into a panic; every file the
+/// command writes is finalized before its report is printed.
+fn quiet_on_broken_pipe() {
+    let default = std::panic::take_hook();
+    std::panic::set_hook(Box::new(move |info| {
+        let payload = info.payload();
+        let message = payload
+            .downcast_ref::<String>()
+            .map(String::as_str)
+            .or_else(|| payload.downcast_ref::<&str>().copied())
+            .unwrap_or("");
+        if message.starts_with("failed printing to std") && message.contains("Broken pipe") {
+            std::process::exit(141);
+        }
+        default(info);
+    }));
+}
+
 fn main() -> ExitCode {
+    quiet_on_broken_pipe();
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
         Err(e) if !e.use_stderr() => {
@@ -19,9 +41,8 @@ fn main() -> ExitCode {
             return ExitCode::SUCCESS;
         }
         Err(e) => {
-            // one line: clap's first line names the argument and the bad value
-            let rendered = e.to_string();
-            eprintln!("{}", rendered.lines().next().unwrap_or("error: invalid arguments"));
+            // one error, whole: the argument, the possible values or a suggestion, the usage
+            let _ = e.print();
             return ExitCode::from(2);
         }
     };

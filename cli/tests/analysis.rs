@@ -423,7 +423,7 @@ fn bad_analysis_and_sweep_input_exits_2_with_one_line() {
         let result = haptic(&args);
         let stderr = String::from_utf8_lossy(&result.stderr);
         assert_eq!(result.status.code(), Some(2), "{args:?}: {stderr}");
-        assert_eq!(stderr.trim_end().lines().count(), 1, "{args:?}: {stderr}");
+        assert_one_error(&stderr, &format!("{args:?}"));
         assert!(!stderr.contains("panicked"), "{args:?}: {stderr}");
     }
 }

@@ -9,7 +9,7 @@
 
 mod common;
 
-use common::{haptic, real_time, scratch, Peer};
+use common::{assert_one_error, haptic, real_time, scratch, Peer};
 use haptic_driver::energy::EnergySample;
 use haptic_wire::codec::{decode_with, encode_with};
 use haptic_wire::{
@@ -520,7 +520,7 @@ fn bad_key_files_are_one_line_errors_and_exit_2() {
         let stderr = String::from_utf8_lossy(&out.stderr);
         assert_eq!(out.status.code(), Some(2), "{args:?}: {stderr}");
         assert!(stderr.contains(says), "{args:?}: {stderr}");
-        assert_eq!(stderr.trim_end().lines().count(), 1, "{args:?}: {stderr}");
+        assert_one_error(&stderr, &format!("{args:?}"));
         assert!(!stderr.contains(&KEY_HEX[..20]), "{args:?}: the key's content in {stderr}");
     }
 }

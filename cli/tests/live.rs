@@ -264,7 +264,7 @@ fn a_taken_address_or_a_virtual_time_run_is_refused_with_one_line() {
         let out = haptic(&args);
         let stderr = String::from_utf8_lossy(&out.stderr);
         assert_eq!(out.status.code(), Some(2), "{args:?}: {stderr}");
-        assert_eq!(stderr.trim_end().lines().count(), 1, "{args:?}: {stderr}");
+        assert_one_error(&stderr, &format!("{args:?}"));
         assert!(stderr.contains(says), "{args:?}: {stderr}");
     }
 }

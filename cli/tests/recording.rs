@@ -207,7 +207,7 @@ fn assert_refused(file: &Path, what: &str) {
         let out = haptic(&args);
         let stderr = String::from_utf8_lossy(&out.stderr);
         assert_eq!(out.status.code(), Some(2), "{what} {args:?}: {stderr}");
-        assert_eq!(stderr.trim_end().lines().count(), 1, "{what} {args:?}: {stderr}");
+        assert_one_error(&stderr, &format!("{what} {args:?}"));
         assert!(!stderr.contains("panicked"), "{what}: {stderr}");
     }
 }
@@ -317,7 +317,7 @@ fn a_fault_exits_1_and_leaves_a_recording_that_says_so() {
         let out = haptic(&["run", "--inject-fault", fault, "--out", path.to_str().unwrap(), "--json"]);
         let stderr = String::from_utf8_lossy(&out.stderr);
         assert_eq!(out.status.code(), Some(1), "{fault}: {stderr}");
-        assert_eq!(stderr.trim_end().lines().count(), 1, "{fault}: {stderr}");
+        assert_one_error(&stderr, fault);
         assert!(stderr.contains(expected) && stderr.contains("motor disabled"), "{fault}: {stderr}");
         // the figures up to the fault, the fault, and the motor as the handle reports it
         let summary: serde_json::Value = serde_json::from_slice(&out.stdout).expect("the summary, as JSON");

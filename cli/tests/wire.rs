@@ -4,7 +4,7 @@
 
 mod common;
 
-use common::{haptic, real_time, scratch, Peer};
+use common::{assert_one_error, haptic, real_time, scratch, Peer};
 use std::process::{Child, Command, Stdio};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -228,7 +228,7 @@ fn a_run_whose_ve_vanishes_stops_safely_and_its_recording_stays_valid() {
     assert!(killed.elapsed() < Duration::from_secs(3), "ended {:?} after the VE vanished", killed.elapsed());
     let stderr = String::from_utf8_lossy(&result.stderr);
     assert_eq!(result.status.code(), Some(1), "{stderr}");
-    assert_eq!(stderr.lines().count(), 1, "one line: {stderr}");
+    assert_one_error(&stderr, "one error");
     assert!(
         stderr.contains("link lost: no valid frame from the peer") && stderr.contains("motor disabled"),
         "{stderr}"
@@ -264,7 +264,7 @@ fn a_ve_refuses_what_it_cannot_render_naming_the_key_before_the_motor_starts() {
     ] {
         let (status, stderr, recorded) = refused_run(&ve.address, flags);
         assert_eq!(status, Some(1), "{flags:?}: {stderr}");
-        assert_eq!(stderr.lines().count(), 1, "{stderr}");
+        assert_one_error(&stderr, "one error");
         assert!(stderr.contains(says), "{flags:?}: {stderr}");
         assert!(!recorded, "{flags:?}: a refused run leaves no recording");
     }
@@ -382,7 +382,7 @@ fn wire_flags_that_cannot_work_are_refused_before_anything_starts() {
         let out = haptic(args);
         let stderr = String::from_utf8_lossy(&out.stderr);
         assert_eq!(out.status.code(), Some(2), "{args:?}: {stderr}");
-        assert_eq!(stderr.lines().count(), 1, "{stderr}");
+        assert_one_error(&stderr, "one error");
         assert!(stderr.contains(says), "{args:?}: {stderr}");
     }
 }

@@ -46,12 +46,31 @@ pub fn long_recorded_run(path: &std::path::Path) -> Child {
     child
 }
 
-/// Bad input: one line on stderr naming the parameter, exit status 2, no panic, no output.
+/// One error on stderr: a single line `error: …`, or clap's whole message for an error of
+/// the command line (its first line `error: …`, then the possible values, a suggestion or the
+/// usage, ending in clap's pointer to `--help`); never a second error or a panic.
+pub fn assert_one_error(stderr: &str, what: &str) {
+    let lines: Vec<&str> = stderr.trim_end().lines().collect();
+    assert!(lines.first().is_some_and(|l| l.starts_with("error: ")), "{what}: {stderr}");
+    if lines.len() > 1 {
+        assert_eq!(
+            lines.last(),
+            Some(&"For more information, try '--help'."),
+            "{what}: not one error: {stderr}"
+        );
+        assert!(
+            lines[1..].iter().all(|l| !l.starts_with("error") && !l.contains("panicked")),
+            "{what}: {stderr}"
+        );
+    }
+}
+
+/// Bad input: one error on stderr naming the parameter, exit status 2, no panic, no output.
 pub fn assert_bad_input(args: &[&str], names: &str) {
     let out = haptic(args);
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "{args:?}: {stderr}");
-    assert_eq!(stderr.trim_end().lines().count(), 1, "{args:?}: not one line: {stderr}");
+    assert_one_error(&stderr, &format!("{args:?}"));
     assert!(stderr.contains(names), "{args:?}: {stderr} does not name {names}");
     assert!(!stderr.contains("panicked"), "{args:?}: {stderr}");
     assert!(out.stdout.is_empty(), "{args:?}");

@@ -1,0 +1,72 @@
+//! Errors as a user meets them: an error of the command line in clap's whole words (what is
+//! missing, the possible values, a suggestion, the usage), and a reader that closes early
+//! ending every command quietly.
+
+mod common;
+use common::*;
+use std::process::{Command, Stdio};
+
+#[test]
+fn a_command_line_error_says_what_is_missing_or_what_would_do() {
+    let cases: [(&[&str], &[&str]); 7] = [
+        (&["export", "run.mcap"], &["--csv <DIR>", "Usage: haptic export"]),
+        (&["plot", "run.mcap"], &["--output <FIG.png|FIG.svg>", "Usage: haptic plot"]),
+        (&["analyze", "scattering"], &["--scheme <SCHEME>", "Usage: haptic analyze scattering"]),
+        (&["sweep", "stability"], &["--out <FILE.csv>", "Usage: haptic sweep stability"]),
+        (&["device"], &["--udp <ADDR>", "--serial <PATH|pty>", "Usage: haptic device"]),
+        (&["run", "--scheme", "wavee"], &["possible values: wave, conventional, single-rate", "'wave'"]),
+        (
+            &["run", "--sheme", "wave"],
+            &["unexpected argument '--sheme'", "a similar argument exists: '--scheme'"],
+        ),
+    ];
+    for (args, says) in cases {
+        let out = haptic(args);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {stderr}");
+        assert_one_error(&stderr, &format!("{args:?}"));
+        for words in says {
+            assert!(stderr.contains(words), "{args:?} does not say {words:?}: {stderr}");
+        }
+        assert!(out.stdout.is_empty(), "{args:?}");
+    }
+}
+
+/// Runs `haptic args` with its stdout a pipe whose reader has gone.
+fn with_stdout_closed(args: &[&str]) -> (Option<i32>, String) {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_haptic"))
+        .args(args)
+        .current_dir(scratch())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    let out = child.wait_with_output().unwrap();
+    (out.status.code(), String::from_utf8_lossy(&out.stderr).into_owned())
+}
+
+#[test]
+fn a_reader_that_closes_early_ends_every_command_quietly() {
+    let recording = scratch().join("closed-stdout.mcap");
+    let recording = recording.to_str().unwrap();
+    assert!(haptic(&["run", "--duration", "0.5", "--out", recording]).status.success());
+    let csv = scratch().join("closed-stdout.csv");
+    let csv = csv.to_str().unwrap();
+    let cases: [&[&str]; 9] = [
+        &["run", "--duration", "0.5", "--no-record"],
+        &["run", "--duration", "0.5", "--no-record", "--json"],
+        &["inspect", recording],
+        &["inspect", recording, "--json"],
+        &["analyze", "scattering", "--scheme", "wave", "--points", "50", "--json"],
+        &["analyze", "energy", "--trials", "5"],
+        &["sweep", "stability", "--b", "1.5", "--n", "10:50:2", "--duration", "0.5", "--out", csv, "--json"],
+        &["--help"],
+        &["run", "--help"],
+    ];
+    for args in cases {
+        let (status, stderr) = with_stdout_closed(args);
+        assert!(matches!(status, Some(0 | 141)), "{args:?}: exit {status:?}: {stderr}");
+        assert!(!stderr.contains("panicked"), "{args:?}: {stderr}");
+    }
+}
