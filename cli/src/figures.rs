@@ -41,6 +41,10 @@ pub trait Figure {
 /// A one-line message for another extension or a drawing failure.
 pub fn render(path: &Path, size: (u32, u32), figure: &impl Figure) -> Result<(), String> {
     let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, dejavu::sans::regular());
+    if is_figure(path) {
+        // the backends report a file they cannot create only as a debug string, after drawing
+        std::fs::File::create(path).map_err(|e| format!("cannot create {}: {e}", path.display()))?;
+    }
     let drawn = match path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref() {
         Some("png") => {
             let root = BitMapBackend::new(path, size).into_drawing_area();

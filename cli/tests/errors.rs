@@ -32,6 +32,33 @@ fn a_command_line_error_says_what_is_missing_or_what_would_do() {
     }
 }
 
+#[test]
+fn an_io_error_names_the_file_and_what_was_tried_in_plain_words() {
+    let recording = scratch().join("io-errors.mcap");
+    let recording = recording.to_str().unwrap();
+    assert!(haptic(&["run", "--duration", "0.2", "--out", recording]).status.success());
+    let existing = temp_file("io-errors-existing.png", "");
+    let existing = existing.to_str().unwrap();
+    let config = temp_file("io-errors.toml", "scheme = \"wave\"\nn = 50\nbogus = 3\n");
+    let cases: [(&[&str], &str); 4] = [
+        (
+            &["plot", recording, "-o", "no-such-folder/x.png"],
+            "cannot create no-such-folder/x.png: No such file",
+        ),
+        (&["export", recording, "--csv", existing], "cannot create the folder "),
+        (&["run", "--config", config.to_str().unwrap()], "line 3, column 1: unknown field `bogus`"),
+        (&["inspect", "no-such-file.mcap"], "cannot read no-such-file.mcap: No such file"),
+    ];
+    for (args, says) in cases {
+        let out = haptic(args);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success(), "{args:?}: {stderr}");
+        assert_one_error(&stderr, &format!("{args:?}"));
+        assert!(stderr.contains(says), "{args:?} does not say {says:?}: {stderr}");
+        assert!(!stderr.contains("Error(") && !stderr.contains("Os {"), "{args:?}: a debug string: {stderr}");
+    }
+}
+
 /// Runs `haptic args` with its stdout a pipe whose reader has gone.
 fn with_stdout_closed(args: &[&str]) -> (Option<i32>, String) {
     let mut child = Command::new(env!("CARGO_BIN_EXE_haptic"))

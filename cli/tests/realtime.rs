@@ -64,7 +64,9 @@ fn real_time_scheduling_is_reported_and_a_refusal_is_only_a_warning() {
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(0), "{stderr}");
     assert!(
-        stderr.starts_with("warning: CPU pinning: ") && stderr.trim_end().lines().count() == 1,
+        stderr.starts_with(
+            "warning: CPU pinning: the CPU asked for is not one this process may run on (its CPUs: "
+        ) && stderr.trim_end().lines().count() == 1,
         "{stderr}"
     );
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();

@@ -24,6 +24,16 @@ pub enum ReadError {
         /// Why.
         source: std::io::Error,
     },
+    /// A file or folder could not be written.
+    #[error("cannot {action} {path}: {source}")]
+    Write {
+        /// What was tried: `create the folder`, `write`.
+        action: &'static str,
+        /// The file or folder.
+        path: String,
+        /// Why.
+        source: std::io::Error,
+    },
     /// It does not start like an MCAP file.
     #[error("{path} is not an MCAP file")]
     NotMcap {
@@ -286,11 +296,11 @@ impl Recording {
     /// # Errors
     /// An I/O error, with the file it concerns.
     pub fn export_csv(&self, dir: &Path) -> Result<Vec<PathBuf>, ReadError> {
-        let io = |path: &Path| {
+        let io = |action: &'static str, path: &Path| {
             let shown = path.display().to_string();
-            move |source| ReadError::Io { path: shown, source }
+            move |source| ReadError::Write { action, path: shown, source }
         };
-        std::fs::create_dir_all(dir).map_err(io(dir))?;
+        std::fs::create_dir_all(dir).map_err(io("create the folder", dir))?;
         let mut written = Vec::new();
         for channel in self.channels() {
             let rows: Vec<Vec<(String, String)>> = self
@@ -304,7 +314,7 @@ impl Recording {
             let text = to_csv(&rows, &["log_time_ns"]);
             let name = channel.topic.trim_start_matches('/').replace('/', "_");
             let path = dir.join(format!("{}.csv", if name.is_empty() { "root" } else { &name }));
-            std::fs::write(&path, text).map_err(io(&path))?;
+            std::fs::write(&path, text).map_err(io("write", &path))?;
             written.push(path);
         }
         Ok(written)

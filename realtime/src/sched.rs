@@ -73,9 +73,42 @@ impl SchedulingReport {
     #[must_use]
     pub fn refusals(&self) -> Vec<String> {
         let fifo = self.fifo_priority.refusal().map(|why| format!("real-time priority (SCHED_FIFO): {why}"));
-        let cpu = self.cpu.refusal().map(|why| format!("CPU pinning: {why}"));
+        let cpu = match self.cpu {
+            // the CPU asked for is not in the thread's affinity mask (or does not exist)
+            Grant::Refused { errno: 22 } => allowed_cpus().map(|allowed| {
+                format!(
+                    "CPU pinning: the CPU asked for is not one this process may run on (its CPUs: {allowed})"
+                )
+            }),
+            _ => None,
+        }
+        .or_else(|| self.cpu.refusal().map(|why| format!("CPU pinning: {why}")));
         let lock = self.memory_lock.refusal().map(|why| format!("memory locking: {why}"));
         [fifo, cpu, lock].into_iter().flatten().collect()
+    }
+}
+
+/// The CPUs this thread may run on, as ranges (`0–1`, `0, 2–3`); `None` off Linux.
+fn allowed_cpus() -> Option<String> {
+    #[cfg(target_os = "linux")]
+    {
+        let allowed = rustix::thread::sched_getaffinity(None).ok()?;
+        let cpus: Vec<usize> =
+            (0..rustix::thread::CpuSet::MAX_CPU).filter(|&cpu| allowed.is_set(cpu)).collect();
+        let mut ranges: Vec<(usize, usize)> = Vec::new();
+        for cpu in cpus {
+            match ranges.last_mut() {
+                Some((_, last)) if *last + 1 == cpu => *last = cpu,
+                _ => ranges.push((cpu, cpu)),
+            }
+        }
+        let shown: Vec<String> =
+            ranges.iter().map(|&(a, b)| if a == b { a.to_string() } else { format!("{a}–{b}") }).collect();
+        Some(shown.join(", "))
+    }
+    #[cfg(not(target_os = "linux"))]
+    {
+        None
     }
 }
 
