@@ -669,6 +669,22 @@ pub struct WallArgs {
 }
 
 impl WallArgs {
+    /// Refuses a wall flag for an environment that has no use for it (only the wall and the
+    /// block, whose contact is the wall's, take `[wall]`'s stiffness and damping).
+    ///
+    /// # Errors
+    /// A one-line message naming the flag and the environment.
+    pub fn check_applies(&self, ve: &VeParams) -> Result<(), String> {
+        let given = [("stiffness", self.stiffness.is_some()), ("wall-damping", self.wall_damping.is_some())];
+        match given.iter().find(|(_, given)| *given) {
+            Some((flag, _)) if !matches!(ve, VeParams::Wall | VeParams::Block(_)) => Err(format!(
+                "--{flag} applies to --ve wall and --ve block, and the environment is {}",
+                ve.name()
+            )),
+            _ => Ok(()),
+        }
+    }
+
     /// Applies every flag given to `scenario`.
     pub fn apply(&self, scenario: &mut Scenario) {
         set(&mut scenario.wall.stiffness_nm_per_rad, self.stiffness);
@@ -814,6 +830,7 @@ impl RunArgs {
     pub fn scenario(&self) -> Result<Scenario, ConfigFileError> {
         let mut s = self.common.scenario()?;
         s.realtime |= self.ve_at.is_some() || matches!(self.backend, Some(BackendChoice::Remote(_)));
+        self.model.wall.check_applies(&s.ve).map_err(ConfigFileError::Flag)?;
         self.model.apply(&mut s);
         self.rates.apply(&mut s);
         s.realtime |= self.realtime;

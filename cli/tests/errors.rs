@@ -59,6 +59,35 @@ fn an_io_error_names_the_file_and_what_was_tried_in_plain_words() {
     }
 }
 
+#[test]
+fn a_flag_that_cannot_take_effect_is_refused_with_the_reason() {
+    let cases: [(&[&str], &str); 4] = [
+        (
+            &["run", "--inject-fault", "motor@9", "--duration", "1"],
+            "inject-fault time = 9 is invalid: must be before the run ends",
+        ),
+        (
+            &["run", "--ve-cost-ms", "5", "--duration", "1"],
+            "ve-cost-ms = 5 is invalid: must be 0 unless the run is in real time",
+        ),
+        (
+            &["run", "--ve", "detents", "--stiffness", "50"],
+            "--stiffness applies to --ve wall and --ve block, and the environment is detents",
+        ),
+        (
+            &["sweep", "stability", "--ve", "spring", "--wall-damping", "1", "--out", "x.csv"],
+            "--wall-damping applies to --ve wall",
+        ),
+    ];
+    for (args, says) in cases {
+        assert_bad_input(args, says);
+    }
+    // what does take effect still runs: the block's contact is the wall's
+    assert!(haptic(&["run", "--ve", "block", "--stiffness", "50", "--duration", "0.2", "--no-record"])
+        .status
+        .success());
+}
+
 /// Runs `haptic args` with its stdout a pipe whose reader has gone.
 fn with_stdout_closed(args: &[&str]) -> (Option<i32>, String) {
     let mut child = Command::new(env!("CARGO_BIN_EXE_haptic"))

@@ -476,13 +476,23 @@ impl Scenario {
     /// The faults' times, the watchdog, and the real-time options.
     fn check_run_options(&self) -> Result<(), OutOfRange> {
         for fault in &self.faults {
-            haptic_hal::range::non_negative("inject-fault time", fault.at_s)?;
+            if haptic_hal::range::non_negative("inject-fault time", fault.at_s)? >= self.duration_s {
+                return Err(OutOfRange::new(
+                    "inject-fault time",
+                    fault.at_s,
+                    "before the run ends (duration)",
+                ));
+            }
         }
         if let Some(limit) = self.watchdog_rad_s {
             haptic_hal::range::positive("watchdog", limit)?;
         }
         if haptic_hal::range::non_negative("ve-cost-ms", self.ve_cost_ms)? > limits::MAX_VE_COST_MS {
             return Err(OutOfRange::new("ve-cost-ms", self.ve_cost_ms, "at most 10000 ms"));
+        }
+        if self.ve_cost_ms > 0.0 && !self.realtime {
+            // in virtual time the VE's cost is not felt: it would be silently ignored
+            return Err(OutOfRange::new("ve-cost-ms", self.ve_cost_ms, "0 unless the run is in real time"));
         }
         if self.rt_priority > 99 {
             return Err(OutOfRange::new("rt-priority", f64::from(self.rt_priority), "0 (none) to 99"));

@@ -38,6 +38,7 @@ fn write(path: &std::path::Path, text: &str) -> Result<(), Failure> {
 fn prepare(args: &SweepArgs) -> Result<(Scenario, Parallelism<'static>), Failure> {
     let how = check_output(&args.output)?;
     let mut base = args.common.scenario().map_err(bad)?;
+    args.model.wall.check_applies(&base.ve).map_err(bad)?;
     args.model.apply(&mut base);
     Ok((base, how))
 }
