@@ -517,7 +517,7 @@ pub struct ScenarioArgs {
     /// Duration, s.
     #[arg(long, allow_hyphen_values = true)]
     pub duration: Option<f64>,
-    /// Seed of everything random.
+    /// Seed of everything random: the encoder's noise and the link's losses.
     #[arg(long)]
     pub seed: Option<u64>,
     /// TOML file with every parameter (see `examples/paper-wall.toml`).

@@ -50,6 +50,9 @@ fn what_ran(out: &mut String, s: &RunReport, downsample: &str, b: f64, damping: 
     if let Some(fault) = &s.summary.end.fault {
         let _ = writeln!(out, "FAULT              {fault} (the figures are of the steps before it)");
     }
+    if s.summary.end.interrupted {
+        let _ = writeln!(out, "INTERRUPTED        before its end (the figures are of the steps before it)");
+    }
 }
 
 /// The figures: penetration, stiffness, motion, force, energy, the basis of the verdict.

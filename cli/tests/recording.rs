@@ -258,8 +258,11 @@ fn interrupt(signal: &str, expected_code: i32) {
     let mut child = long_recorded_run(&path);
     let status = Command::new("kill").args([signal, &child.id().to_string()]).status().unwrap();
     assert!(status.success());
-    let status = child.wait().unwrap();
-    assert_eq!(status.code(), Some(expected_code), "{signal}");
+    let out = child.wait_with_output().unwrap();
+    assert_eq!(out.status.code(), Some(expected_code), "{signal}");
+    // the readable report says so too, not only the JSON
+    let report = String::from_utf8_lossy(&out.stdout);
+    assert!(report.contains("\nINTERRUPTED        before its end"), "{signal}: {report}");
     let recording = Recording::open(&path).expect("a finalized recording");
     let summary = &recording.metadata()["summary"];
     assert_eq!(summary["interrupted"], "true");

@@ -30,12 +30,13 @@ pub fn json(args: &[&str]) -> serde_json::Value {
     serde_json::from_slice(&out.stdout).expect("one JSON object")
 }
 
-/// Starts a long recorded run and returns once its file holds 2 MiB (many chunks).
+/// Starts a long recorded run (its readable report piped) and returns once its file holds
+/// 2 MiB (many chunks).
 pub fn long_recorded_run(path: &std::path::Path) -> Child {
     let child = Command::new(env!("CARGO_BIN_EXE_haptic"))
         .args(["run", "--duration", "30000", "--out", path.to_str().unwrap()])
         .current_dir(scratch())
-        .stdout(Stdio::null())
+        .stdout(Stdio::piped())
         .spawn()
         .unwrap();
     let started = std::time::Instant::now();
