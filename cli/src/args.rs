@@ -32,10 +32,12 @@ pub enum Command {
     Export(ExportArgs),
     /// Draw a recording in the style of the paper's Fig. 6.
     Plot(PlotArgs),
-    /// Passivity of the rate transitions: scattering norms and energy audits.
+    /// Analyses: `scattering` (norms of the rate transitions), `energy` (audits), `impedance`
+    /// (the rendered impedance, a Bode plot).
     #[command(subcommand)]
     Analyze(AnalyzeCommand),
-    /// Many runs: stability maps and Z-width.
+    /// Many runs: `stability` (maps), `zwidth` (the Z-width), `rendering` (felt stiffness
+    /// against ripple).
     #[command(subcommand)]
     Sweep(SweepCommand),
     /// Serve the VE half over UDP to one haptic side at a time (`run --ve-at udp:ADDR`).

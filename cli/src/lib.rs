@@ -7,4 +7,5 @@
 pub mod args;
 pub mod commands;
 pub mod figures;
+pub mod help;
 pub mod report;

@@ -6,7 +6,7 @@
 
 #![forbid(unsafe_code)]
 
-use clap::Parser;
+use clap::FromArgMatches;
 use haptic_cli::args::{AnalyzeCommand, Cli, Command, SweepCommand};
 use haptic_cli::commands::{analyze, device, export, impedance, inspect, plot, run, serve_ve, sweep};
 use std::process::ExitCode;
@@ -33,7 +33,8 @@ fn quiet_on_broken_pipe() {
 
 fn main() -> ExitCode {
     quiet_on_broken_pipe();
-    let cli = match Cli::try_parse() {
+    let parsed = haptic_cli::help::command().try_get_matches().and_then(|m| Cli::from_arg_matches(&m));
+    let cli = match parsed {
         Ok(cli) => cli,
         Err(e) if !e.use_stderr() => {
             // --help and --version

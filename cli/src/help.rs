@@ -1,0 +1,181 @@
+//! The command line as `--help` shows it: every option that overrides a scenario shows the
+//! scenario's default (`[default: …]`), taken from the defaults themselves, so the help
+//! cannot disagree with what a run without the flag does.
+//!
+//! The scenario's options are `Option`s (a flag overrides the config file, which overrides
+//! the defaults), so clap knows no default of its own for them; this module adds the one a
+//! run without the flag and without a config file uses.
+
+use crate::args::Cli;
+use clap::CommandFactory;
+use haptic_lab::environment::VeParams;
+use haptic_lab::scenario::Scenario;
+use serde_json::Value;
+
+/// The options of a scenario and where their default lives in its JSON form: the scenario's
+/// own fields, then each environment's parameters.
+const SCENARIO_DEFAULTS: [(&str, &str); 18] = [
+    ("scheme", "/scheme"),
+    ("scenario", "/scenario"),
+    ("period", "/period_s"),
+    ("n", "/n"),
+    ("b", "/b"),
+    ("damping", "/damping_nms_per_rad"),
+    ("downsample", "/downsample"),
+    ("velocity", "/velocity"),
+    ("drift-compensation", "/drift_compensation"),
+    ("duration", "/duration_s"),
+    ("seed", "/seed"),
+    ("delay-ms", "/link/delay_ms"),
+    ("loss", "/link/loss"),
+    ("ve-cost-ms", "/ve_cost_ms"),
+    ("rt-priority", "/rt_priority"),
+    ("cpu", "/cpu"),
+    ("stiffness", "/wall/stiffness_nm_per_rad"),
+    ("wall-damping", "/wall/damping_nms_per_rad"),
+];
+
+/// Each environment's options: (option, environment, field of its parameters).
+const ENVIRONMENT_DEFAULTS: [(&str, &str, &str); 10] = [
+    ("detents", "detents", "/count"),
+    ("detent-torque", "detents", "/torque_nm"),
+    ("block-mass", "block", "/mass_kg_m2"),
+    ("block-spring", "block", "/spring_nm_per_rad"),
+    ("block-coulomb", "block", "/coulomb_nm"),
+    ("viscous", "friction", "/viscous_nms_per_rad"),
+    ("coulomb", "friction", "/coulomb_nm"),
+    ("set-point", "spring", "/set_point_rad"),
+    ("spring-stiffness", "spring", "/stiffness_nm_per_rad"),
+    ("boxes", "rapier-boxes", "/boxes"),
+];
+
+/// A JSON value as a flag takes it: strings without quotes.
+fn shown(value: &Value) -> Option<String> {
+    match value {
+        Value::String(text) => Some(text.clone()),
+        // 100, not 100.0: as one would type it
+        Value::Number(number) => Some(number.as_f64().map_or_else(|| number.to_string(), |x| x.to_string())),
+        Value::Bool(flag) => Some(flag.to_string()),
+        _ => None,
+    }
+}
+
+/// Every scenario option's default, as `(long name, value)`.
+#[must_use]
+pub fn scenario_defaults() -> Vec<(&'static str, String)> {
+    let scenario = serde_json::to_value(Scenario::default()).unwrap_or(Value::Null);
+    let mut defaults: Vec<(&'static str, String)> = SCENARIO_DEFAULTS
+        .iter()
+        .filter_map(|&(long, pointer)| scenario.pointer(pointer).and_then(shown).map(|v| (long, v)))
+        .collect();
+    defaults.push(("ve", VeParams::default().name().to_owned()));
+    for (long, environment, pointer) in ENVIRONMENT_DEFAULTS {
+        let params = VeParams::named(environment).ok().and_then(|p| serde_json::to_value(p).ok());
+        if let Some(value) = params.as_ref().and_then(|p| p.pointer(pointer)).and_then(shown) {
+            defaults.push((long, value));
+        }
+    }
+    defaults
+}
+
+/// Appends `[default: …]` to the help of every option of `command` and its subcommands that
+/// names a scenario parameter and has no default of clap's own.
+fn with_defaults(command: clap::Command, defaults: &[(&'static str, String)]) -> clap::Command {
+    let mut command = command;
+    for (long, value) in defaults {
+        let id = command.get_arguments().find(|a| a.get_long() == Some(long)).map(|a| a.get_id().clone());
+        if let Some(id) = id {
+            command = command.mut_arg(id, |arg| {
+                if !arg.get_default_values().is_empty() {
+                    return arg;
+                }
+                let help = arg.get_help().map(ToString::to_string).unwrap_or_default();
+                if help.contains(&format!("Default {value}")) {
+                    return arg; // said in its own words
+                }
+                arg.help(format!("{help} [default: {value}]"))
+            });
+        }
+    }
+    // `--live` alone serves on the default address (clap does not show a missing value's)
+    if command.get_arguments().any(|a| a.get_long() == Some("live")) {
+        command = command.mut_arg("live", |arg| {
+            let help = arg.get_help().map(ToString::to_string).unwrap_or_default();
+            arg.help(format!("{help} [without ADDR: {}]", haptic_live::DEFAULT_ADDRESS))
+        });
+    }
+    let names: Vec<String> = command.get_subcommands().map(|s| s.get_name().to_owned()).collect();
+    for name in names {
+        command = command.mut_subcommand(name, |sub| with_defaults(sub, defaults));
+    }
+    command
+}
+
+/// The `haptic` command, its help showing every default.
+#[must_use]
+pub fn command() -> clap::Command {
+    with_defaults(Cli::command(), &scenario_defaults())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn help_of(path: &[&str]) -> String {
+        let mut command = command();
+        for name in path {
+            command = command.find_subcommand(name).unwrap_or_else(|| panic!("{path:?}")).clone();
+        }
+        command.render_long_help().to_string()
+    }
+
+    #[test]
+    fn every_scenario_option_has_a_default() {
+        let defaults = scenario_defaults();
+        assert_eq!(defaults.len(), SCENARIO_DEFAULTS.len() + 1 + ENVIRONMENT_DEFAULTS.len(), "{defaults:?}");
+    }
+
+    #[test]
+    fn run_help_shows_the_defaults_a_run_uses() {
+        let help = help_of(&["run"]);
+        for shown in [
+            "Wave impedance b, N·m·s/rad (> 0) [default: 1.5]",
+            "Rate ratio n = T_ve / T (integer >= 1) [default: 50]",
+            "Control period T, s [default: 0.001]",
+            "Wall stiffness K, N·m/rad [default: 100]",
+            "Wall damping D, N·m·s/rad [default: 0.5]",
+            "[default: wave]",
+            "[default: paper-wall]",
+            "[default: mean]",
+            "[default: backward]",
+            "[default: off]",
+            "Duration, s [default: 5]",
+            "Default 80;",
+            "[without ADDR: 127.0.0.1:8765]",
+        ] {
+            assert!(help.contains(shown), "run --help lacks {shown:?}:\n{help}");
+        }
+    }
+
+    #[test]
+    fn the_top_level_help_names_every_subcommand() {
+        let top = command();
+        let help = top.clone().render_help().to_string();
+        for command in top.get_subcommands() {
+            for sub in command.get_subcommands() {
+                assert!(
+                    help.contains(&format!("`{}`", sub.get_name())),
+                    "{} {}:\n{help}",
+                    command.get_name(),
+                    sub.get_name()
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn a_default_of_clap_s_own_is_not_shown_twice() {
+        let help = help_of(&["analyze", "scattering"]);
+        assert_eq!(help.matches("[default: 1.5]").count(), 1, "{help}");
+    }
+}
