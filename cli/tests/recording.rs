@@ -255,7 +255,7 @@ fn no_record_writes_nothing_and_a_bad_out_path_is_bad_input() {
 #[cfg(unix)]
 fn interrupt(signal: &str, expected_code: i32) {
     let path = scratch().join(format!("interrupted-{signal}.mcap"));
-    let mut child = long_recorded_run(&path);
+    let child = long_recorded_run(&path);
     let status = Command::new("kill").args([signal, &child.id().to_string()]).status().unwrap();
     assert!(status.success());
     let out = child.wait_with_output().unwrap();
