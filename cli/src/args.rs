@@ -174,9 +174,9 @@ pub enum SweepCommand {
 #[derive(Debug, Args)]
 #[command(allow_negative_numbers = true)]
 pub struct ScatteringArgs {
-    /// Which rate transitions.
-    #[arg(long, value_parser = variables_parser())]
-    pub scheme: Block,
+    /// Which variables pass the rate transitions (`--scheme` is an old name of it).
+    #[arg(long, alias = "scheme", value_parser = variables_parser())]
+    pub variables: Block,
     /// Rate ratio n.
     #[arg(long, default_value_t = 50)]
     pub n: u32,
@@ -482,7 +482,7 @@ fn integration_parser() -> impl TypedValueParser<Value = Integration> {
     })
 }
 
-/// The variables of the rate transitions (`analyze scattering --scheme`), by its
+/// The variables of the rate transitions (`analyze scattering --variables`), by its
 /// [`Block::name`].
 fn variables_parser() -> impl TypedValueParser<Value = Block> {
     choice(&Block::ALL, Block::name, |block| match block {
@@ -890,7 +890,7 @@ mod tests {
         for path in [&["run"][..], &["sweep", "rendering"], &["sweep", "zwidth"], &["analyze", "impedance"]] {
             assert_eq!(possible_values(path, "ve-integration"), names(&Integration::ALL), "{path:?}");
         }
-        assert_eq!(possible_values(&["analyze", "scattering"], "scheme"), names(&Block::ALL));
+        assert_eq!(possible_values(&["analyze", "scattering"], "variables"), names(&Block::ALL));
     }
 
     #[test]
@@ -948,9 +948,13 @@ mod tests {
         let cli = Cli::try_parse_from(["haptic", "analyze", "impedance"]).unwrap();
         let Command::Analyze(AnalyzeCommand::Impedance(impedance)) = cli.command else { panic!("{cli:?}") };
         assert_eq!(impedance.scheme, SchemeKind::ALL);
-        let cli = Cli::try_parse_from(["haptic", "analyze", "scattering", "--scheme", "power"]).unwrap();
+        let cli = Cli::try_parse_from(["haptic", "analyze", "scattering", "--variables", "power"]).unwrap();
         let Command::Analyze(AnalyzeCommand::Scattering(scattering)) = cli.command else { panic!("{cli:?}") };
-        assert_eq!(scattering.scheme, Block::Power);
+        assert_eq!(scattering.variables, Block::Power);
+        // the old name still works
+        let cli = Cli::try_parse_from(["haptic", "analyze", "scattering", "--scheme", "wave"]).unwrap();
+        let Command::Analyze(AnalyzeCommand::Scattering(scattering)) = cli.command else { panic!("{cli:?}") };
+        assert_eq!(scattering.variables, Block::Wave);
     }
 
     #[test]
@@ -965,7 +969,7 @@ mod tests {
         let wrong = error(&["haptic", "sweep", "zwidth", "--out", "z.csv", "--ve-integration", "implicit,x"]);
         assert!(wrong.contains("invalid value 'x' for '--ve-integration <VE_INTEGRATION>'"), "{wrong}");
         assert!(wrong.contains("[possible values: implicit, explicit]"), "{wrong}");
-        let wrong = error(&["haptic", "analyze", "scattering", "--scheme", "Wave"]);
+        let wrong = error(&["haptic", "analyze", "scattering", "--variables", "Wave"]);
         assert!(wrong.contains("[possible values: power, wave]"), "{wrong}");
     }
 }

@@ -5,19 +5,21 @@ use common::*;
 
 #[test]
 fn scattering_reports_both_paths_and_the_verdict() {
-    let wave = json(&["analyze", "scattering", "--scheme", "wave", "--n", "50", "--points", "400", "--json"]);
+    let wave =
+        json(&["analyze", "scattering", "--variables", "wave", "--n", "50", "--points", "400", "--json"]);
     assert_eq!(wave["passive"], true);
     assert!((wave["block"]["sup_lambda_max"].as_f64().unwrap() - 1.0).abs() < 1e-9, "{wave}");
     assert!(wave["max_disagreement"].as_f64().unwrap() < 1e-9, "{wave}");
     let power =
-        json(&["analyze", "scattering", "--scheme", "power", "--n", "50", "--points", "400", "--json"]);
+        json(&["analyze", "scattering", "--variables", "power", "--n", "50", "--points", "400", "--json"]);
     assert_eq!(power["passive"], false);
     assert!(power["block"]["sup_lambda_max"].as_f64().unwrap() > 1.0);
     // the default range ends at π/T_ve, below the first pole π/((n−1)T)
     assert_eq!(power["block"]["pole_count"], 0, "{power}");
     let t = 1e-3;
     assert!((power["omega_max_rad_s"].as_f64().unwrap() - std::f64::consts::PI / (50.0 * t)).abs() < 1e-9);
-    let big = json(&["analyze", "scattering", "--scheme", "wave", "--n", "1000", "--points", "50", "--json"]);
+    let big =
+        json(&["analyze", "scattering", "--variables", "wave", "--n", "1000", "--points", "50", "--json"]);
     assert!(big["dense"].is_null(), "no dense path beyond n = 64 by default");
 }
 
@@ -29,7 +31,7 @@ fn scattering_reports_both_paths_and_the_verdict() {
 fn scattering_on_power_variables_grows_with_n_and_does_not_depend_on_the_grid() {
     let sup = |n: &str, points: &str, extra: &[&str]| {
         let mut args =
-            vec!["analyze", "scattering", "--scheme", "power", "--n", n, "--points", points, "--json"];
+            vec!["analyze", "scattering", "--variables", "power", "--n", n, "--points", points, "--json"];
         args.extend_from_slice(extra);
         json(&args)["block"].clone()
     };
@@ -73,7 +75,7 @@ fn scattering_of_the_rules_as_implemented_agrees_with_the_energy_audit() {
     assert_eq!(first["passive"], false, "{first}");
     assert!((first["block"]["sup_lambda_max"].as_f64().unwrap() - 50.0).abs() < 1e-9, "{first}");
     // the paper's model of the same first-sample rule reads passive
-    let paper = json(&["analyze", "scattering", "--scheme", "wave", "--n", "50", "--json"]);
+    let paper = json(&["analyze", "scattering", "--variables", "wave", "--n", "50", "--json"]);
     assert_eq!(paper["passive"], true, "{paper}");
     let audit = json(&["analyze", "energy", "--downsample", "first", "--trials", "10", "--json"]);
     let wave_first =
@@ -381,11 +383,11 @@ fn bad_analysis_and_sweep_input_exits_2_with_one_line() {
     let out_csv = scratch().join("bad.csv");
     let out = out_csv.to_str().unwrap();
     for args in [
-        vec!["analyze", "scattering", "--scheme", "wave", "--n", "0"],
-        vec!["analyze", "scattering", "--scheme", "wave", "--b", "0"],
-        vec!["analyze", "scattering", "--scheme", "wave", "--b", "-1"],
-        vec!["analyze", "scattering", "--scheme", "wave", "--points", "0"],
-        vec!["analyze", "scattering", "--scheme", "magic"],
+        vec!["analyze", "scattering", "--variables", "wave", "--n", "0"],
+        vec!["analyze", "scattering", "--variables", "wave", "--b", "0"],
+        vec!["analyze", "scattering", "--variables", "wave", "--b", "-1"],
+        vec!["analyze", "scattering", "--variables", "wave", "--points", "0"],
+        vec!["analyze", "scattering", "--variables", "magic"],
         vec!["analyze", "energy", "--n", "0"],
         vec!["analyze", "impedance", "--duration", "5"],
         vec!["analyze", "impedance", "--frequencies", "0:2:3"],

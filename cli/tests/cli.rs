@@ -142,9 +142,18 @@ fn inputs_that_size_memory_or_time_are_refused_before_anything_starts() {
         (&["run", "--delay-ms", "1e12"][..], "delay-ms = 1e12"),
         (&["run", "--delay-ms", "100001"], "delay-ms = 100001"),
         (&["run", "--realtime", "--duration", "0.1", "--ve-cost-ms", "1e300"], "ve-cost-ms = 1e300"),
-        (&["analyze", "scattering", "--scheme", "power", "--points", "100000000000", "--no-dense"], "points"),
-        (&["analyze", "scattering", "--scheme", "wave", "--n", "4294967295", "--no-dense"], "n = 4294967295"),
-        (&["analyze", "scattering", "--scheme", "wave", "--n", "100000", "--points", "100000"], "points × n"),
+        (
+            &["analyze", "scattering", "--variables", "power", "--points", "100000000000", "--no-dense"],
+            "points",
+        ),
+        (
+            &["analyze", "scattering", "--variables", "wave", "--n", "4294967295", "--no-dense"],
+            "n = 4294967295",
+        ),
+        (
+            &["analyze", "scattering", "--variables", "wave", "--n", "100000", "--points", "100000"],
+            "points × n",
+        ),
         (&["analyze", "energy", "--trials", "100000000000"], "trials"),
         (&["analyze", "energy", "--n", "100000", "--trials", "100000"], "trials × n"),
         (&["sweep", "stability", "--b", "1:2:3", "--n", "5:100:1000000000", "--out", "x.csv"], "COUNT"),
@@ -158,7 +167,10 @@ fn inputs_that_size_memory_or_time_are_refused_before_anything_starts() {
         (&["run", "--period", "1e-9"], "period = 1e-9"),
         (&["run", "--config", far.to_str().unwrap()], "initial_angle_rad = 1e17"),
         (&["run", "--config", far_wall.to_str().unwrap()], "wall.surface_rad = -1e7"),
-        (&["analyze", "scattering", "--scheme", "wave", "--csv", "/nonexistent/x.csv"], "/nonexistent/x.csv"),
+        (
+            &["analyze", "scattering", "--variables", "wave", "--csv", "/nonexistent/x.csv"],
+            "/nonexistent/x.csv",
+        ),
         (&["sweep", "stability", "--b", "1:2:3", "--out", "/nonexistent/x.csv"], "/nonexistent/x.csv"),
     ] {
         let started = std::time::Instant::now();

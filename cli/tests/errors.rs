@@ -11,7 +11,7 @@ fn a_command_line_error_says_what_is_missing_or_what_would_do() {
     let cases: [(&[&str], &[&str]); 7] = [
         (&["export", "run.mcap"], &["--csv <DIR>", "Usage: haptic export"]),
         (&["plot", "run.mcap"], &["--output <FIG.png|FIG.svg>", "Usage: haptic plot"]),
-        (&["analyze", "scattering"], &["--scheme <SCHEME>", "Usage: haptic analyze scattering"]),
+        (&["analyze", "scattering"], &["--variables <VARIABLES>", "Usage: haptic analyze scattering"]),
         (&["sweep", "stability"], &["--out <FILE.csv>", "Usage: haptic sweep stability"]),
         (&["device"], &["--udp <ADDR>", "--serial <PATH|pty>", "Usage: haptic device"]),
         (&["run", "--scheme", "wavee"], &["possible values: wave, conventional, single-rate", "'wave'"]),
@@ -114,7 +114,7 @@ fn a_reader_that_closes_early_ends_every_command_quietly() {
         &["run", "--duration", "0.5", "--no-record", "--json"],
         &["inspect", recording],
         &["inspect", recording, "--json"],
-        &["analyze", "scattering", "--scheme", "wave", "--points", "50", "--json"],
+        &["analyze", "scattering", "--variables", "wave", "--points", "50", "--json"],
         &["analyze", "energy", "--trials", "5"],
         &["sweep", "stability", "--b", "1.5", "--n", "10:50:2", "--duration", "0.5", "--out", csv, "--json"],
         &["--help"],

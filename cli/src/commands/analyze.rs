@@ -107,7 +107,7 @@ fn scattering_setup(args: &ScatteringArgs) -> Result<(Setup, f64), Failure> {
     let bad = |e: String| Failure::BadInput(e);
     let n = RateRatio::new(args.n).map_err(|e| bad(e.to_string()))?;
     let period = haptic_hal::range::positive("period", args.period).map_err(|e| bad(e.to_string()))?;
-    let variables = match args.scheme {
+    let variables = match args.variables {
         Block::Power => Variables::Power,
         Block::Wave => Variables::Wave { b: WaveImpedance::new(args.b).map_err(|e| bad(e.to_string()))?.b() },
     };
@@ -209,7 +209,7 @@ fn plot(
             }
         })
         .collect();
-    let name = match args.scheme {
+    let name = match args.variables {
         Block::Power => "power variables".to_owned(),
         Block::Wave => format!("wave variables, b = {}", args.b),
     };
@@ -225,13 +225,13 @@ fn json_report(args: &ScatteringArgs, setup: Setup, omega_max: f64, found: &Find
         Model::Implemented(rule) => ("implemented", Some(rule.name())),
     };
     ScatteringReport {
-        scheme: args.scheme.name(),
+        scheme: args.variables.name(),
         model,
         downsample,
         n: args.n,
         period_s: period,
         ve_period_s: period * f64::from(args.n),
-        b: (args.scheme == Block::Wave).then_some(args.b),
+        b: (args.variables == Block::Wave).then_some(args.b),
         points: args.points,
         omega_max_rad_s: omega_max,
         tolerance: TOLERANCE,
@@ -244,7 +244,7 @@ fn json_report(args: &ScatteringArgs, setup: Setup, omega_max: f64, found: &Find
 
 /// The readable summary.
 fn print_summary(args: &ScatteringArgs, setup: Setup, omega_max: f64, model_name: &str, found: &Findings) {
-    let (scheme, period, sup) = (args.scheme.name(), setup.period_s, &found.sup);
+    let (scheme, period, sup) = (args.variables.name(), setup.period_s, &found.sup);
     println!(
         "rate transitions on {scheme} variables ({model_name}), n = {}, T = {period} s, {} frequencies up to {omega_max:.1} rad/s",
         args.n, args.points
