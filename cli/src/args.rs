@@ -45,6 +45,19 @@ pub enum Command {
     /// Run the device side (haptic half, simulated handle, safety) as a separate real-time
     /// process, standing in for a board, for `run --backend udp:ADDR|serial:PATH`.
     Device(DeviceArgs),
+    /// Print a shell's completions for `haptic` (e.g. `haptic completions bash >
+    /// ~/.local/share/bash-completion/completions/haptic`).
+    Completions(CompletionsArgs),
+    /// Print the manual page of `haptic` (roff: `haptic man > haptic.1; man ./haptic.1`).
+    Man,
+}
+
+/// `haptic completions` options.
+#[derive(Debug, Args)]
+pub struct CompletionsArgs {
+    /// The shell.
+    #[arg(value_enum)]
+    pub shell: clap_complete::Shell,
 }
 
 /// `haptic serve-ve` options.

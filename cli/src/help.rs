@@ -117,6 +117,41 @@ pub fn command() -> clap::Command {
     with_defaults(Cli::command(), &scenario_defaults())
 }
 
+/// Writes `bytes` to stdout; a reader that has gone ends the command quietly (exit 141, as
+/// for every other command).
+fn print_bytes(bytes: &[u8]) -> Result<(), String> {
+    use std::io::Write;
+    match std::io::stdout().write_all(bytes).and_then(|()| std::io::stdout().flush()) {
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => std::process::exit(141),
+        result => result.map_err(|e| format!("cannot write to stdout: {e}")),
+    }
+}
+
+/// Writes `shell`'s completions for `haptic` to stdout.
+///
+/// # Errors
+/// A one-line message if stdout cannot be written.
+pub fn completions(shell: clap_complete::Shell) -> Result<(), String> {
+    let mut script = Vec::new();
+    clap_complete::generate(shell, &mut command(), "haptic", &mut script);
+    print_bytes(&script)
+}
+
+/// Writes the manual page of `haptic` (roff) to stdout, its subcommands' pages after it.
+///
+/// # Errors
+/// A one-line message if stdout cannot be written.
+pub fn man() -> Result<(), String> {
+    let mut page = Vec::new();
+    let top = command();
+    clap_mangen::Man::new(top.clone()).render(&mut page).map_err(|e| e.to_string())?;
+    for sub in top.get_subcommands().filter(|s| s.get_name() != "help") {
+        let title = format!("haptic-{}", sub.get_name());
+        clap_mangen::Man::new(sub.clone()).title(title).render(&mut page).map_err(|e| e.to_string())?;
+    }
+    print_bytes(&page)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

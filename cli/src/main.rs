@@ -60,6 +60,10 @@ fn main() -> ExitCode {
         Command::Sweep(SweepCommand::Rendering(args)) => sweep::rendering(args),
         Command::ServeVe(args) => serve_ve::serve_ve(args),
         Command::Device(args) => device::device(args),
+        Command::Completions(args) => {
+            haptic_cli::help::completions(args.shell).map_err(haptic_cli::commands::Failure::Failed)
+        }
+        Command::Man => haptic_cli::help::man().map_err(haptic_cli::commands::Failure::Failed),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -109,7 +109,7 @@ fn a_reader_that_closes_early_ends_every_command_quietly() {
     assert!(haptic(&["run", "--duration", "0.5", "--out", recording]).status.success());
     let csv = scratch().join("closed-stdout.csv");
     let csv = csv.to_str().unwrap();
-    let cases: [&[&str]; 9] = [
+    let cases: [&[&str]; 11] = [
         &["run", "--duration", "0.5", "--no-record"],
         &["run", "--duration", "0.5", "--no-record", "--json"],
         &["inspect", recording],
@@ -119,6 +119,8 @@ fn a_reader_that_closes_early_ends_every_command_quietly() {
         &["sweep", "stability", "--b", "1.5", "--n", "10:50:2", "--duration", "0.5", "--out", csv, "--json"],
         &["--help"],
         &["run", "--help"],
+        &["completions", "bash"],
+        &["man"],
     ];
     for args in cases {
         let (status, stderr) = with_stdout_closed(args);
