@@ -8,4 +8,5 @@ pub mod args;
 pub mod commands;
 pub mod figures;
 pub mod help;
+pub mod progress;
 pub mod report;

@@ -2,6 +2,7 @@
 
 use super::Failure;
 use crate::args::{BackendChoice, RunArgs};
+use crate::progress::RunProgress;
 use crate::report;
 use haptic_driver::runner::RunError;
 use haptic_lab::remote::{self, AnyTransport};
@@ -270,7 +271,11 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
     let sinks = (&mut recording, &mut live);
     let mut device_outcome = None;
     let result = match wire {
-        Wire::None => run_tuned(&resolved, sinks, &signals.stop, tuning).map(|(_, summary)| summary),
+        Wire::None => {
+            let steps = haptic_lab::simulate::runner(&resolved).ticks();
+            let progress = RunProgress::on_stderr(steps, resolved.scenario.realtime);
+            run_tuned(&resolved, (sinks, progress), &signals.stop, tuning).map(|(_, summary)| summary)
+        }
         Wire::VeAt(transport) => {
             remote::run_against_remote_ve(&resolved, transport, timeout_ms, sinks, &signals.stop)
         }
