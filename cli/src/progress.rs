@@ -48,7 +48,7 @@ impl TelemetrySink for RunProgress {
     #[inline]
     fn tick(&mut self, _sample: &TickSample) {
         self.steps += 1;
-        if self.steps % CHECK_EVERY != 0 {
+        if !self.steps.is_multiple_of(CHECK_EVERY) {
             return;
         }
         if let Some(bar) = &self.bar {
