@@ -144,56 +144,98 @@ impl Hold {
 }
 
 /// The hold upsampler for wave variables, supervised by energy: each sample is held for its
-/// own VE period (`n` control steps), and, if the next one has not arrived by then (lost, or
-/// a VE answering late), for up to [`WaveHold::CREDIT_PERIODS`] periods more on credit; then
-/// zero.
+/// own VE period (`n` control steps) and, if the next one has not arrived by then (lost, or a
+/// VE answering late), for as long as the hold's energy account allows.
 ///
 /// Held exactly `n` steps, a sample delivers the energy `n·T·v²/2` the VE side paid for it.
-/// The periods on credit deliver energy nobody has paid for yet. Every sample therefore
-/// comes with the total its sender emitted before it ([`WaveHold::set`]), and the hold keeps
-/// an account of what it delivered: a sample arriving with the account overdrawn is shrunk
-/// until it is settled, and no new credit is given while a debt is left. The hold never
-/// owes more than `CREDIT_PERIODS` periods of one sample, `CREDIT_PERIODS·n·T·v²/2`: it is
-/// passive up to that bounded credit. In steady contact a lost sample equals the one held in
-/// its place, so the credit costs nothing and, unlike a zero, the handle does not move (a
-/// zero lets it sink about `f·T_ve/(2b)` into the wall per lost sample, for good: wave
-/// variables carry no position).
+/// Every sample comes with the total its sender paid into the channel before it
+/// ([`WaveHold::set`]: the `Σ v²` of its answers, and what the sender chose to grant besides),
+/// so the hold knows what the samples it never received had paid, and keeps a *balance*: what
+/// was paid for and not delivered, beyond the held sample's own remaining steps (negative:
+/// owed, delivered on credit). The balance is capped (savings beyond the cap are
+/// dissipated). The rule, at every step: the held sample is displayed in full as long as the
+/// balance after the step stays above `−credit`, `credit = min(CREDIT_PERIODS·n·v², cap)`;
+/// beyond that it is shrunk to what keeps the balance there, to zero at worst. So the hold
+/// never owes more than its credit (in units of `T/2`): passive up to that bound.
+///
+/// A debt is settled by what the samples it bridged had paid when their account arrives
+/// (in steady contact a lost sample equals the one held in its place, and the credit costs
+/// nothing) and by the sender's grants; otherwise it is left standing: a sample is shrunk
+/// only as far as the bound needs, never zeroed for whole periods to repay a debt at once. A
+/// zero lets the handle sink about `f·T_ve/(2b)` into the wall per VE period, for good (wave
+/// variables carry no position), so the hold avoids one wherever the account allows.
 ///
 /// ```
 /// use haptic_driver::rate::{RateRatio, WaveHold};
 /// let mut hold = WaveHold::new(RateRatio::new(2).unwrap());
 /// hold.set(3.0, 0.0);
-/// // its own period (2 steps), three more on credit, then nothing
+/// // its own period (2 steps), then on credit: CREDIT_PERIODS·n·3² = 6·9, spent in 6 steps
 /// let taken: Vec<f64> = (0..9).map(|_| hold.take()).collect();
 /// assert_eq!(taken, [3.0, 3.0, 3.0, 3.0, 3.0, 3.0, 3.0, 3.0, 0.0]);
-/// // the sender had emitted only the 3.0 before this one: the 6 steps on credit are unpaid,
-/// // so this sample is shrunk (2² − 6·3²/2 < 0: to nothing)
+/// // the sender had emitted only the 3.0 before this one: the hold owes 6·3² = 54, more
+/// // than this sample's own step and credit (2² + 6·2²): shrunk to nothing, its own period
+/// // pays 2² of the debt per step
 /// hold.set(2.0, 9.0);
 /// assert_eq!(hold.take(), 0.0);
+/// // the next comes with 25 more paid (the 2² and a grant of 21 from the sender): the debt
+/// // is settled, and this one is held in full
+/// hold.set(1.0, 9.0 + 4.0 + 21.0);
+/// assert_eq!(hold.take(), 1.0);
 /// ```
 #[derive(Clone, Copy, Debug)]
 pub struct WaveHold {
     value: f64,
+    /// Steps of its own period the held sample has left.
     remaining: u32,
-    credit: u32,
     n: u32,
     /// The sender's `Σ v²` through the sample held now.
     received: f64,
-    /// `Σ v²` delivered beyond what was paid for (negative: paid for and not delivered, which
-    /// later credit may use).
-    owed: f64,
+    /// `Σ v²` paid for and not delivered, beyond the held sample's remaining own steps
+    /// (negative: delivered on credit).
+    balance: f64,
+    /// The most the hold may owe, `Σ v²` (units of `T/2`).
+    credit_cap: f64,
+    /// The most the balance keeps, `Σ v²` (units of `T/2`).
+    savings: f64,
 }
 
 impl WaveHold {
-    /// How many VE periods a sample may be held beyond its own, on credit. Three periods
-    /// bridge four missing samples in a row; at 20 % loss each way (36 % of VE periods
-    /// without a fresh `v`) that is most gaps.
+    /// The hold's credit in VE periods of the held sample's energy (at most
+    /// [`WaveHold::CREDIT_J`] in the wave controller): with nothing saved, it bridges that many
+    /// missing samples in a row. Savings bridge more.
     pub const CREDIT_PERIODS: u32 = 3;
+
+    /// The most the wave controller's hold owes whatever the sample, J (with
+    /// [`WaveHold::with_energy_limits`]): the tolerance of its passivity.
+    pub const CREDIT_J: f64 = 1e-3;
+
+    /// The most the wave controller's hold keeps paid for and not delivered, J: what its
+    /// sender pays beyond it is dissipated, so that a long run cannot bank energy for a large
+    /// burst later. In steady contact under 0.5 N·m at `b = 1.5`, `T_ve = 50 ms`, it bridges a
+    /// gap of about 24 VE periods.
+    pub const SAVINGS_J: f64 = 0.05;
 
     /// A hold for VE periods of `n` steps, starting at zero.
     #[must_use]
     pub fn new(n: RateRatio) -> Self {
-        Self { value: 0.0, remaining: 0, credit: 0, n: n.get(), received: 0.0, owed: 0.0 }
+        Self {
+            value: 0.0,
+            remaining: 0,
+            n: n.get(),
+            received: 0.0,
+            balance: 0.0,
+            credit_cap: f64::INFINITY,
+            savings: f64::INFINITY,
+        }
+    }
+
+    /// The same hold for control period `period_s`, owing at most `credit_j` (beyond the
+    /// relative credit's own bound) and keeping at most `savings_j` paid for and not delivered.
+    #[must_use]
+    pub fn with_energy_limits(mut self, period_s: f64, credit_j: f64, savings_j: f64) -> Self {
+        let per_unit_j = 0.5 * period_s;
+        (self.credit_cap, self.savings) = (credit_j / per_unit_j, savings_j / per_unit_j);
+        self
     }
 
     /// A new sample `value`, to be held for the next `n` steps, from a sender that had emitted
@@ -201,40 +243,36 @@ impl WaveHold {
     #[inline]
     pub fn set(&mut self, value: f64, emitted_before: f64) {
         let n = f64::from(self.n);
-        // the steps of its own period the last sample did not get to were paid for
-        self.owed -= f64::from(self.remaining) * self.value * self.value;
-        // the samples lost since the last one pay for what was delivered on credit; a debt
-        // left over is taken off this sample (a NaN passes through: never a quiet zero)
-        let account = n * (emitted_before - self.received) - self.owed;
+        // the steps of its own period the last sample did not get to were paid for, and so
+        // were the samples lost since it (a NaN passes through: never a quiet zero)
+        let unused = f64::from(self.remaining) * self.value * self.value;
+        self.balance += unused + n * (emitted_before - self.received);
+        // savings are capped, so that a long run cannot bank energy for a large burst later
+        if self.balance > self.savings {
+            self.balance = self.savings;
+        }
         self.received = emitted_before + value * value;
-        (self.value, self.owed) = if account < 0.0 {
-            let left = value * value + account / n;
-            if left >= 0.0 {
-                (copysign(sqrt(left), value), 0.0)
-            } else {
-                (0.0, -left * n)
-            }
-        } else {
-            (value, -account)
-        };
+        self.value = value;
         self.remaining = self.n;
-        // credit again only once no debt is left
-        self.credit = if self.owed > 0.0 { 0 } else { self.n.saturating_mul(Self::CREDIT_PERIODS) };
     }
 
-    /// The sample for this step: held `n` steps, up to `CREDIT_PERIODS·n` more on credit,
-    /// then zero.
+    /// The sample for this step: the held one, or less where the credit is spent.
     #[inline]
     pub fn take(&mut self) -> f64 {
-        if self.remaining > 0 {
-            self.remaining -= 1;
-        } else if self.credit > 0 {
-            self.credit -= 1;
-            self.owed += self.value * self.value;
+        let (value, v2) = (self.value, self.value * self.value);
+        let own = if self.remaining > 0 { v2 } else { 0.0 };
+        let credit = (f64::from(Self::CREDIT_PERIODS) * f64::from(self.n) * v2).min(self.credit_cap);
+        let available = self.balance + credit + own;
+        let taken = if !(v2 > available) {
+            value
+        } else if available > 0.0 {
+            copysign(sqrt(available), value)
         } else {
-            return 0.0;
-        }
-        self.value
+            0.0
+        };
+        self.remaining = self.remaining.saturating_sub(1);
+        self.balance -= taken * taken - own;
+        taken
     }
 }
 

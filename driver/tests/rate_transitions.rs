@@ -111,25 +111,55 @@ proptest! {
 }
 
 /// Jitter: a sample that arrives early cuts its predecessor's period short. The steps it did
-/// not get to were paid for, and the hold banks them: a later debt (steps held on credit) is
-/// settled from that bank first, so a later sample is shrunk less than without it.
+/// not get to were paid for, and the hold banks them: they lengthen its bridge of a later gap.
 #[test]
 fn a_sample_cut_short_by_an_early_one_leaves_its_unused_steps_paid_for() {
     let mut hold = WaveHold::new(RateRatio::new(2).unwrap());
     hold.set(3.0, 0.0);
     assert_eq!(hold.take(), 3.0); // one of its two steps: one step (9) paid and not delivered
     hold.set(3.0, 9.0);
-    // its own two steps, then the three periods of credit (6 steps, 54 delivered unpaid)
-    assert!((0..8).all(|_| hold.take() == 3.0));
-    assert_eq!(hold.take(), 0.0);
-    // no sample was lost (each comes with the 9 of every one before it), yet the debt is
-    // 54 − 9 banked = 45: this one and the next go to settling it, the third is left 4.5
-    hold.set(3.0, 18.0);
-    assert_eq!(hold.take(), 0.0);
-    hold.set(3.0, 27.0);
-    assert_eq!(hold.take(), 0.0);
-    hold.set(3.0, 36.0);
-    assert!((hold.take() - 4.5_f64.sqrt()).abs() < 1e-12, "without the bank it would be 0");
+    // its own two steps, the three periods of credit (6 steps) and the banked step
+    let taken: Vec<f64> = (0..10).map(|_| hold.take()).collect();
+    assert!(taken[..9].iter().all(|&v| v == 3.0), "{taken:?}");
+    assert!(taken[9].abs() < 1e-6, "then nothing: {taken:?}");
+}
+
+/// A debt is carried, not repaid by zeroing whole periods (the rule before it displayed
+/// nothing until the debt was settled, and the handle sank `f·T_ve/b` per period): a sample
+/// is shrunk only as far as the credit's bound needs, and a grant of the sender settles it.
+#[test]
+fn a_debt_is_carried_within_the_credit_and_settled_by_a_grant() {
+    let mut hold = WaveHold::new(RateRatio::new(2).unwrap());
+    hold.set(3.0, 0.0);
+    assert!((0..8).all(|_| hold.take() == 3.0), "its own two steps and six on credit");
+    // the lost sample had been 1.0: it paid 2·1² for the 6·3² delivered, the hold owes 52
+    hold.set(3.0, 9.0 + 1.0);
+    // within the credit (3·2·3² = 54): held in full (the rule before: 0 for both steps)
+    assert_eq!([hold.take(), hold.take()], [3.0, 3.0]);
+    // beyond its period only the 2 left of the credit: shrunk to √2, then nothing
+    assert!((hold.take() - 2.0_f64.sqrt()).abs() < 1e-12);
+    assert!(hold.take().abs() < 1e-6);
+    // the next sample comes with a grant of 27 (54 in steps) besides its predecessor's 3²:
+    // the debt is settled, and the full credit is back
+    hold.set(3.0, 10.0 + 9.0 + 27.0);
+    let taken: Vec<f64> = (0..9).map(|_| hold.take()).collect();
+    assert!(taken[..8].iter().all(|&v| v == 3.0), "{taken:?}");
+    assert!(taken[8].abs() < 1e-6, "{taken:?}");
+}
+
+/// In joules, the credit is capped whatever the sample, and so are the savings (what the
+/// sender pays beyond them is dissipated).
+#[test]
+fn the_energy_limits_cap_the_credit_and_the_savings() {
+    // T = 0.5 s: one unit of Σ v² is 0.25 J; a credit of 18 units, savings of 36
+    let mut hold = WaveHold::new(RateRatio::new(2).unwrap()).with_energy_limits(0.5, 4.5, 9.0);
+    hold.set(3.0, 0.0);
+    let taken: Vec<f64> = (0..5).map(|_| hold.take()).collect();
+    assert_eq!(taken, [3.0, 3.0, 3.0, 3.0, 0.0], "two steps on credit, not six");
+    // paid 1 000 more than it delivered: it keeps 36, which bridges four steps more
+    hold.set(3.0, 9.0 + 1000.0);
+    let taken: Vec<f64> = (0..9).map(|_| hold.take()).collect();
+    assert_eq!(taken, [3.0, 3.0, 3.0, 3.0, 3.0, 3.0, 3.0, 3.0, 0.0]);
 }
 
 /// On time, the wave hold is the plain hold for one period, then zero after its credit.
@@ -149,7 +179,7 @@ fn on_time_the_wave_hold_is_the_plain_hold() {
     }
     let after: Vec<f64> = (0..4 * (WaveHold::CREDIT_PERIODS + 1)).map(|_| wave.take()).collect();
     assert!(after[..12].iter().all(|&v| v.to_bits() == plain.get().to_bits()), "on credit");
-    assert!(after[12..].iter().all(|&v| v == 0.0), "then nothing");
+    assert!(after[12..].iter().all(|&v| v.abs() < 1e-6), "then nothing (to rounding): {after:?}");
 }
 
 /// In steady contact a lost sample equals the one held in its place: the credit is repaid

@@ -70,6 +70,20 @@ pub struct LinkParams {
     pub delay_ms: f64,
     /// Probability that a message is lost, 0 to 1 (seeded by `seed`). Default 0.
     pub loss: f64,
+    /// A burst in which every message, either way, is lost; default none.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub burst: Option<LossBurst>,
+}
+
+/// A stretch of the run in which the link loses everything (`[link] burst = { at_s = 20.0,
+/// duration_ms = 500.0 }`).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LossBurst {
+    /// When it starts, s.
+    pub at_s: f64,
+    /// How long it lasts, ms.
+    pub duration_ms: f64,
 }
 
 /// What fails, for fault injection.
@@ -346,6 +360,8 @@ pub struct Resolved {
     pub substep_ns: u64,
     /// One-way link delay, control periods.
     pub delay_ticks: u64,
+    /// The link's loss burst, as control steps `(from, how many)`; `(0, 0)` without one.
+    pub burst_ticks: (u64, u64),
     /// The device's safety limits in effect (its own, tightened by `[safety]`).
     pub safety: SafetyLimits,
 }
@@ -374,6 +390,10 @@ impl Scenario {
         let safety = self.safety.limits(self.device.speed_limit_rad_s)?;
         Ok(Resolved {
             delay_ticks,
+            burst_ticks: self.link.burst.map_or((0, 0), |burst| {
+                let period_s = scheme.period_ns as f64 * 1e-9;
+                ((burst.at_s / period_s).round() as u64, (burst.duration_ms * 1e-3 / period_s).round() as u64)
+            }),
             safety,
             scenario: self.clone(),
             scheme,
@@ -469,6 +489,10 @@ impl Scenario {
         let delay_ticks = delay_periods.round() as u64;
         if !(0.0..=1.0).contains(&self.link.loss) {
             return Err(OutOfRange::new("loss", self.link.loss, "a probability from 0 to 1"));
+        }
+        if let Some(burst) = self.link.burst {
+            haptic_hal::range::non_negative("burst at_s", burst.at_s)?;
+            haptic_hal::range::non_negative("burst duration_ms", burst.duration_ms)?;
         }
         Ok(delay_ticks)
     }

@@ -88,10 +88,12 @@ impl<S: TelemetrySink> ScenarioVisitor for OnSimHandle<'_, S> {
         let r = self.resolved;
         let mut ve = TunedVe::new(ve, self.tuning.clone());
         let link = &r.scenario.link;
-        if r.delay_ticks == 0 && link.loss == 0.0 {
+        if r.delay_ticks == 0 && link.loss == 0.0 && r.burst_ticks.1 == 0 {
             self.drive(builder, &mut haptic, &mut ve, &mut IdealLink::default())
         } else {
-            let mut lossy = LossyDelayLink::new(r.delay_ticks, link.loss, r.scenario.seed);
+            let (from, ticks) = r.burst_ticks;
+            let mut lossy =
+                LossyDelayLink::new(r.delay_ticks, link.loss, r.scenario.seed).with_burst(from, ticks);
             let outcome = self.drive(builder, &mut haptic, &mut ve, &mut lossy);
             self.lost.set(lossy.lost());
             outcome

@@ -144,6 +144,8 @@ pub struct LossyDelayLink<Up, Down> {
     down: alloc::collections::VecDeque<(u64, Down)>,
     lost_up: u64,
     lost_down: u64,
+    /// Every message sent in these control steps is lost, both ways (`from..until`).
+    burst: core::ops::Range<u64>,
 }
 
 #[cfg(feature = "alloc")]
@@ -163,7 +165,17 @@ impl<Up, Down> LossyDelayLink<Up, Down> {
             down: alloc::collections::VecDeque::with_capacity(room),
             lost_up: 0,
             lost_down: 0,
+            burst: 0..0,
         }
+    }
+
+    /// The same channel, losing besides every message sent, either way, in the `ticks`
+    /// control steps from step `from` (a burst: a cable pulled, a radio shadowed). The seeded
+    /// draws are made as without it, so the rest of the run loses what it would have.
+    #[must_use]
+    pub fn with_burst(mut self, from: u64, ticks: u64) -> Self {
+        self.burst = from..from.saturating_add(ticks);
+        self
     }
 
     /// Messages lost so far, haptic → VE and VE → haptic.
@@ -172,10 +184,11 @@ impl<Up, Down> LossyDelayLink<Up, Down> {
         (self.lost_up, self.lost_down)
     }
 
-    /// `message`, unless it is lost on the way (counted in `lost`).
-    fn admit<M>(&mut self, message: M, lost: fn(&mut Self) -> &mut u64) -> Option<M> {
+    /// `message` sent at step `tick`, unless it is lost on the way (counted in `lost`).
+    fn admit<M>(&mut self, tick: u64, message: M, lost: fn(&mut Self) -> &mut u64) -> Option<M> {
         use rand::Rng;
-        if self.loss > 0.0 && self.rng.random::<f64>() < self.loss {
+        let drawn = self.loss > 0.0 && self.rng.random::<f64>() < self.loss;
+        if drawn || self.burst.contains(&tick) {
             *lost(self) += 1;
             None
         } else {
@@ -187,7 +200,7 @@ impl<Up, Down> LossyDelayLink<Up, Down> {
 #[cfg(feature = "alloc")]
 impl<Up, Down> Link<Up, Down> for LossyDelayLink<Up, Down> {
     fn send_up(&mut self, tick: u64, message: Up) {
-        if let Some(message) = self.admit(message, |link| &mut link.lost_up) {
+        if let Some(message) = self.admit(tick, message, |link| &mut link.lost_up) {
             self.up.push_back((tick + self.delay_ticks, message));
         }
     }
@@ -198,7 +211,7 @@ impl<Up, Down> Link<Up, Down> for LossyDelayLink<Up, Down> {
         }
     }
     fn send_down(&mut self, tick: u64, message: Down) {
-        if let Some(message) = self.admit(message, |link| &mut link.lost_down) {
+        if let Some(message) = self.admit(tick, message, |link| &mut link.lost_down) {
             self.down.push_back((tick + self.delay_ticks, message));
         }
     }
@@ -238,6 +251,25 @@ mod tests {
         link.send_down(0, ForceSample(5.0));
         assert_eq!((link.take_up(0), link.take_down(0)), (None, None));
         assert_eq!(link.lost(), (1, 1));
+    }
+
+    #[test]
+    fn a_burst_loses_everything_sent_in_it_and_leaves_the_draws_as_they_were() {
+        let mut plain: LossyDelayLink<ForceSample, ForceSample> = LossyDelayLink::new(3, 0.2, 7);
+        let mut burst: LossyDelayLink<ForceSample, ForceSample> =
+            LossyDelayLink::new(3, 0.2, 7).with_burst(100, 50);
+        for tick in 0..400 {
+            plain.send_up(tick, ForceSample(tick as f64));
+            burst.send_up(tick, ForceSample(tick as f64));
+            let (a, b) = (plain.take_up(tick), burst.take_up(tick));
+            if (103..153).contains(&tick) {
+                assert_eq!(b, None, "tick {tick}");
+            } else {
+                assert_eq!(a, b, "tick {tick}");
+            }
+        }
+        let lost_in_burst = (100..150).count() as u64;
+        assert!(burst.lost().0 > plain.lost().0 && burst.lost().0 <= plain.lost().0 + lost_in_burst);
     }
 
     #[test]

@@ -13,13 +13,17 @@
 //!   tells it how many were lost and their sum, and it replays the missed updates with their
 //!   mean (no more energy than they carried, by Cauchy–Schwarz), dropping those answers as if
 //!   lost on the way. Its position is then where it would have been.
-//! * Down: `v_r` carries what the VE had emitted before it (`Σ v_r²`, dropped answers
-//!   included), and the haptic side's [`WaveHold`] bridges a missing `v_r` by holding the last
-//!   one on a bounded credit, settled against that account when the next arrives. In steady
-//!   contact the lost sample equals the held one, and the credit costs nothing.
+//! * Down: `v_r` carries what the VE had paid into the channel before it (`Σ v_r²`, dropped
+//!   answers included, and its grants, below), and the haptic side's [`WaveHold`] bridges a
+//!   missing `v_r` by holding the last one on its account, settled when the next arrives. In
+//!   steady contact the lost sample equals the held one, and the bridge costs nothing.
+//! * Grants: what the environment dissipates and the drift tank cannot bank (all of it
+//!   without a tank) is paid down as if emitted, `2·E/T_ve` into `Σ v_r²`: the hold's savings,
+//!   capped at [`WaveHold::SAVINGS_J`], from which it bridges gaps and settles debts that
+//!   would otherwise shrink samples to zero. Energy the VE really dissipated, spent once.
 //!
-//! The interface is then passive up to the hold's credit (`CREDIT_PERIODS` VE periods of one
-//! sample's energy), and a gap longer than the credit leaves zero.
+//! The interface is then passive up to the hold's credit (at most [`WaveHold::CREDIT_J`]),
+//! and a gap longer than its account leaves zero.
 //!
 //! Timing: a returning `v_r` takes effect from the control step after it arrives, because
 //! the step that emitted `u_l` had already used the old `v_l` (the wave identity
@@ -39,7 +43,9 @@ use haptic_ve::{Environment, Integration, Step};
 pub struct DownWave {
     /// The sample `v_r`.
     pub v: f64,
-    /// `Σ v_r²` of every answer the VE emitted before this one (lost or replayed ones too).
+    /// `Σ v_r²` of every answer the VE emitted before this one (lost or replayed ones too),
+    /// and of its grants (`2·E/T_ve` for `E` joules the environment dissipated and the drift
+    /// tank did not bank).
     pub emitted_before: f64,
 }
 
@@ -114,7 +120,7 @@ impl WaveHaptic {
             period_s,
             velocity: VelocityEstimator::new(VelocityFilter::Backward, period_s),
             downsampler: Downsampler::new(rule, n),
-            hold: WaveHold::new(n),
+            hold: WaveHold::new(n).with_energy_limits(period_s, WaveHold::CREDIT_J, WaveHold::SAVINGS_J),
             n,
             sent: 0,
             sum: 0.0,
@@ -139,7 +145,8 @@ impl HapticHalf for WaveHaptic {
 
     fn start(&mut self, position_rad: f64) {
         self.velocity.start(position_rad);
-        self.hold = WaveHold::new(self.n);
+        self.hold =
+            WaveHold::new(self.n).with_energy_limits(self.period_s, WaveHold::CREDIT_J, WaveHold::SAVINGS_J);
         (self.sent, self.sum) = (0, 0.0);
         self.channel.reset();
     }
@@ -186,6 +193,9 @@ pub struct WaveVe<E> {
     expected: u64,
     sum: f64,
     emitted: f64,
+    /// What the environment dissipated that the drift tank did not bank, J, not yet paid
+    /// into the channel (negative: generated, to be made up before anything is paid).
+    unbanked_j: f64,
     tank: Option<DriftTank>,
 }
 
@@ -215,6 +225,7 @@ impl<E: Environment> WaveVe<E> {
             expected: 0,
             sum: 0.0,
             emitted: 0.0,
+            unbanked_j: 0.0,
             tank: None,
         }
     }
@@ -239,13 +250,24 @@ impl<E: Environment> WaveVe<E> {
     fn advance(&mut self, u_r: f64) -> (f64, f64, f64) {
         let w = self.b.sqrt_2b() * u_r;
         let before = self.position_rad;
-        let stored_before = self.tank.map(|_| self.environment.stored_energy(before));
+        let stored_before = self.environment.stored_energy(before);
         let (velocity, force) = self.environment.wave_step(before, w, self.b.b(), self.step);
         let (_, v_r) = self.b.environment_side(u_r, force);
         self.position_rad += velocity * self.step.duration_s;
-        if let (Some(tank), Some(stored_before)) = (&mut self.tank, stored_before) {
-            let work_j = velocity * force * self.step.duration_s;
-            tank.credit(work_j, stored_before, self.environment.stored_energy(self.position_rad));
+        let work_j = velocity * force * self.step.duration_s;
+        let stored_after = self.environment.stored_energy(self.position_rad);
+        let dissipated_j = work_j - (stored_after - stored_before);
+        // what the tank cannot bank (all of it without a tank) goes to the hold's account
+        let unbanked_j = match &mut self.tank {
+            Some(tank) => {
+                let level_j = tank.level_j();
+                tank.credit(work_j, stored_before, stored_after);
+                level_j + dissipated_j - tank.level_j()
+            }
+            None => dissipated_j,
+        };
+        if unbanked_j.is_finite() {
+            self.unbanked_j += unbanked_j;
         }
         (velocity, force, v_r)
     }
@@ -258,7 +280,7 @@ impl<E: Environment> VeHalf for WaveVe<E> {
     fn start(&mut self, position_rad: f64) {
         self.position_rad = position_rad;
         self.environment.reset(position_rad);
-        (self.expected, self.sum, self.emitted) = (0, 0.0, 0.0);
+        (self.expected, self.sum, self.emitted, self.unbanked_j) = (0, 0.0, 0.0, 0.0);
         if let Some(tank) = &mut self.tank {
             tank.reset();
         }
@@ -284,6 +306,11 @@ impl<E: Environment> VeHalf for WaveVe<E> {
         let u_r = up.u;
         let (velocity, force, v_r) = self.advance(u_r);
         work_j += velocity * force * self.step.duration_s;
+        if self.unbanked_j > 0.0 {
+            // paid into the channel as if emitted (`T_ve·v²/2` per unit of `Σ v²`)
+            self.emitted += 2.0 * self.unbanked_j / self.step.duration_s;
+            self.unbanked_j = 0.0;
+        }
         let down = DownWave { v: v_r, emitted_before: self.emitted };
         self.emitted += v_r * v_r;
         let correction_rad = match &mut self.tank {
