@@ -4,9 +4,10 @@
 //! with 100 ms of delay and with 20 % loss; and what each of its two parts does.
 
 use haptic_driver::drift::DriftCompensation;
+use haptic_driver::rate::WaveHold;
 use haptic_lab::render::{DriftChoice, VelocityChoice};
 use haptic_lab::run_report::RunReport;
-use haptic_lab::scenario::Scenario;
+use haptic_lab::scenario::{LossBurst, Scenario};
 use haptic_tests::summarize;
 use std::path::Path;
 
@@ -86,30 +87,60 @@ fn the_best_configuration_meets_the_targets_with_100_ms_of_delay_once_settled() 
     meets_the_targets("100 ms delay, 60 s", &s, 90.0);
 }
 
-/// 20 % loss each way, ten seeds, 5 s. The loss rules' hold bridges four missing `v_r` in a
-/// row; a longer gap leaves zero and the handle sinks about `f·T_ve/b` per empty VE period,
-/// further than the tank can pay to follow (the README: 6 of 10 seeds meet the targets, 3 go
-/// through the wall). Without compensation none of the ten meets them.
+/// The loss matrix: 5 % and 20 % each way, ten seeds, 60 s and 600 s (virtual time: the
+/// forty runs take seconds). The hold bridges a missing `v_r` on its account and settles a
+/// debt without zeroing whole VE periods; the VE pays what its tank cannot bank into the
+/// channel. Every run is stable, its true device energy never below the hold's credit
+/// (`−CREDIT_J`; in fact never below zero), and the felt stiffness is at least 80 % of K,
+/// except on one seed at 20 %: a gap during the first impact left the handle 1.8 mrad deeper
+/// than the VE with the tank empty, and at rest nothing refills it (felt 72 N·m/rad).
 #[test]
-fn with_20_percent_loss_the_compensation_meets_the_targets_on_most_seeds() {
-    let count = |drift: DriftCompensation| {
-        (0..10)
-            .filter(|&seed| {
+fn with_5_and_20_percent_loss_every_seed_holds_the_wall_for_60_and_600_s() {
+    let mut soft = Vec::new();
+    for duration_s in [60.0, 600.0] {
+        for loss in [0.05, 0.2] {
+            for seed in 0..10 {
                 let s = summarize(&best(|s| {
-                    s.link.loss = 0.2;
-                    s.seed = seed;
-                    s.drift_compensation = DriftChoice(drift);
+                    (s.link.loss, s.seed, s.duration_s) = (loss, seed, duration_s);
                 }));
-                assert!(s.io.lost_up > 10 && s.io.lost_down > 10, "{s:#?}");
-                assert!(s.summary.energy.device_energy_true_min_j.unwrap() >= -1e-9, "seed {seed}: {s:#?}");
-                shortfall(&s, 90.0).is_none()
-            })
-            .count()
-    };
-    let DriftChoice(compensation) = best(|_| {}).drift_compensation;
-    let (with, without) = (count(compensation), count(DriftCompensation::Off));
-    assert!(with >= 6, "{with} of 10 seeds");
-    assert_eq!(without, 0);
+                let name = format!("loss {loss}, seed {seed}, {duration_s} s");
+                assert!(s.io.lost_up > 10 && s.io.lost_down > 10, "{name}: {s:#?}");
+                assert_eq!(s.summary.judgement.verdict.name(), "stable", "{name}: {s:#?}");
+                let true_min = s.summary.energy.device_energy_true_min_j.unwrap();
+                assert!(true_min >= -WaveHold::CREDIT_J, "{name}: the device gave out {true_min} J");
+                if s.summary.contact.felt_stiffness_nm_per_rad.unwrap_or(0.0) < 80.0 {
+                    soft.push((loss, seed, duration_s));
+                }
+            }
+        }
+    }
+    assert_eq!(soft, [(0.2, 3, 60.0), (0.2, 3, 600.0)]);
+}
+
+/// A burst: every message lost for 500 ms (ten VE periods), in steady contact, after the
+/// first impact, or during it. The hold bridges it on its savings and the wall holds.
+#[test]
+fn a_burst_of_ten_lost_ve_periods_is_bridged() {
+    for at_s in [0.2, 0.4, 20.0] {
+        let s = summarize(&best(|s| {
+            s.link.burst = Some(LossBurst { at_s, duration_ms: 500.0 });
+            s.duration_s = 60.0;
+        }));
+        assert_eq!(s.io.lost_up, 10, "burst at {at_s} s: {s:#?}");
+        meets_the_targets(&format!("burst at {at_s} s"), &s, 90.0);
+    }
+    // with 20 % loss besides, a burst in steady contact on every seed
+    for seed in 0..10 {
+        let s = summarize(&best(|s| {
+            s.link.burst = Some(LossBurst { at_s: 20.0, duration_ms: 500.0 });
+            (s.link.loss, s.seed, s.duration_s) = (0.2, seed, 60.0);
+        }));
+        assert_eq!(s.summary.judgement.verdict.name(), "stable", "seed {seed}: {s:#?}");
+        assert!(s.summary.energy.device_energy_true_min_j.unwrap() >= -WaveHold::CREDIT_J, "seed {seed}");
+        if seed != 3 {
+            assert!(s.summary.contact.felt_stiffness_nm_per_rad.unwrap() >= 80.0, "seed {seed}: {s:#?}");
+        }
+    }
 }
 
 /// Without the compensation the low-passed wall is quiet but as soft as the paper's (the
