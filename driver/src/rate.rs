@@ -263,7 +263,9 @@ impl WaveHold {
         let own = if self.remaining > 0 { v2 } else { 0.0 };
         let credit = (f64::from(Self::CREDIT_PERIODS) * f64::from(self.n) * v2).min(self.credit_cap);
         let available = self.balance + credit + own;
-        let taken = if !(v2 > available) {
+        // in full unless the account is short (a NaN passes through: never a quiet zero)
+        let short = v2.partial_cmp(&available) == Some(core::cmp::Ordering::Greater);
+        let taken = if !short {
             value
         } else if available > 0.0 {
             copysign(sqrt(available), value)

@@ -49,12 +49,11 @@ fn with_20_percent_loss_the_wave_scheme_stays_stable() {
     assert!(lowest >= -credit_j - 1e-12, "E_transform {lowest} J below the credit {credit_j} J");
 }
 
-/// Over twenty loss patterns: never active, and the handle stays near the surface in most.
-/// Where it does not, a gap of several VE periods came during the impact: the handle,
-/// without news of the wall, went in deep, and wave variables carry no position to pull it
-/// back; the offset then stays, it does not grow. Measured: 12 of 20 stable, 6 through the
-/// wall (resting 55 to 285 mrad deep under a force that the commanded wall holds at 5 mrad),
-/// one oscillating, one growing; none active.
+/// Over twenty loss patterns: never active, and the handle never far into the wall. The
+/// paper's configuration has no drift compensation: where a gap during the approach or the
+/// impact is longer than the hold's account, the VE and the handle part, and nothing in a
+/// wave pulls them together. Measured: 18 of 20 stable (in 13 the handle rests outside the
+/// wall, the VE in it at 5 mrad), two through the wall (55 and 68 mrad); none active.
 #[test]
 fn over_many_loss_patterns_the_wave_scheme_is_passive_and_mostly_stable() {
     let runs: Vec<_> = (0..20)
