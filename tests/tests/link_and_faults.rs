@@ -52,7 +52,7 @@ fn with_20_percent_loss_the_wave_scheme_stays_stable() {
 /// Over twenty loss patterns: never active, and the handle never far into the wall. The
 /// paper's configuration has no drift compensation: where a gap during the approach or the
 /// impact is longer than the hold's account, the VE and the handle part, and nothing in a
-/// wave pulls them together. Measured: 18 of 20 stable (in 13 the handle rests outside the
+/// wave pulls them together. Measured: 18 of 20 stable (in 15 the handle rests outside the
 /// wall, the VE in it at 5 mrad), two through the wall (55 and 68 mrad); none active.
 #[test]
 fn over_many_loss_patterns_the_wave_scheme_is_passive_and_mostly_stable() {
