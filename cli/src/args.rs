@@ -609,6 +609,22 @@ fn parse_name(name: &str) -> Result<String, String> {
 }
 
 impl VeArgs {
+    /// Whether `--ve` or any environment's flag was given.
+    #[must_use]
+    pub fn given(&self) -> bool {
+        self.ve.is_some()
+            || self.detents.is_some()
+            || self.detent_torque.is_some()
+            || self.block_mass.is_some()
+            || self.block_spring.is_some()
+            || self.block_coulomb.is_some()
+            || self.viscous.is_some()
+            || self.coulomb.is_some()
+            || self.set_point.is_some()
+            || self.spring_stiffness.is_some()
+            || self.boxes.is_some()
+    }
+
     /// Applies `--ve` (keeping the scenario's parameters if it names the same environment),
     /// then every parameter flag given.
     ///

@@ -49,6 +49,65 @@ const ENVIRONMENT_DEFAULTS: [(&str, &str, &str); 10] = [
     ("boxes", "rapier-boxes", "/boxes"),
 ];
 
+/// The host's flags, which `haptic device` refuses (the host's hello sets them for each
+/// run): hidden from its help.
+pub const HOSTS_FLAGS: [&str; 21] = [
+    "b",
+    "n",
+    "damping",
+    "downsample",
+    "duration",
+    "delay-ms",
+    "loss",
+    "watchdog",
+    "velocity",
+    "drift-compensation",
+    "ve",
+    "detents",
+    "detent-torque",
+    "block-mass",
+    "block-spring",
+    "block-coulomb",
+    "viscous",
+    "coulomb",
+    "set-point",
+    "spring-stiffness",
+    "boxes",
+];
+
+/// Flags a command shares with the others but refuses, each with its reason (a fault or a
+/// watchdog would stop a sweep's runs early; an impedance measurement sets each run's
+/// length): hidden from its help, still parsed so the refusal can say why.
+const REFUSED: [(&[&str], &[&str]); 5] = [
+    (&["device"], &HOSTS_FLAGS),
+    (&["analyze", "impedance"], &["duration", "inject-fault", "watchdog"]),
+    (&["sweep", "stability"], &["inject-fault", "watchdog"]),
+    (&["sweep", "zwidth"], &["inject-fault", "watchdog"]),
+    (&["sweep", "rendering"], &["inject-fault", "watchdog"]),
+];
+
+/// Hides each flag of [`REFUSED`] from its command's help.
+fn without_refused(mut command: clap::Command) -> clap::Command {
+    for (path, longs) in REFUSED {
+        command = hide(command, path, longs);
+    }
+    command
+}
+
+fn hide(command: clap::Command, path: &[&str], longs: &[&str]) -> clap::Command {
+    match path.split_first() {
+        Some((name, rest)) => command.mut_subcommand(*name, |sub| hide(sub, rest, longs)),
+        None => {
+            let ids: Vec<clap::Id> = command
+                .get_arguments()
+                .filter(|a| a.get_long().is_some_and(|long| longs.contains(&long)))
+                .map(|a| a.get_id().clone())
+                .collect();
+            ids.into_iter().fold(command, |command, id| command.mut_arg(id, |arg| arg.hide(true)))
+        }
+    }
+}
+
 /// A JSON value as a flag takes it: strings without quotes.
 fn shown(value: &Value) -> Option<String> {
     match value {
@@ -114,7 +173,7 @@ fn with_defaults(command: clap::Command, defaults: &[(&'static str, String)]) ->
 /// The `haptic` command, its help showing every default.
 #[must_use]
 pub fn command() -> clap::Command {
-    with_defaults(Cli::command(), &scenario_defaults())
+    without_refused(with_defaults(Cli::command(), &scenario_defaults()))
 }
 
 /// Writes `bytes` to stdout; a reader that has gone ends the command quietly (exit 141, as
@@ -205,6 +264,38 @@ mod tests {
                     sub.get_name()
                 );
             }
+        }
+    }
+
+    #[test]
+    fn each_command_lists_only_the_options_it_uses() {
+        let device = help_of(&["device"]);
+        for used in [
+            "--udp",
+            "--serial",
+            "--period",
+            "--scenario",
+            "--seed",
+            "--config",
+            "--inject-fault",
+            "--key-file",
+        ] {
+            assert!(device.contains(used), "device --help lacks {used}:\n{device}");
+        }
+        for host in HOSTS_FLAGS {
+            assert!(
+                !device.contains(&format!("--{host} ")),
+                "device --help lists the host's --{host}:\n{device}"
+            );
+        }
+        let impedance = help_of(&["analyze", "impedance"]);
+        assert!(!impedance.contains("--duration") && !impedance.contains("--inject-fault"), "{impedance}");
+        let sweep = help_of(&["sweep", "stability"]);
+        assert!(!sweep.contains("--watchdog") && sweep.contains("--duration"), "{sweep}");
+        // the run takes them all
+        let run = help_of(&["run"]);
+        for flag in HOSTS_FLAGS.iter().chain(&["inject-fault", "watchdog"]) {
+            assert!(run.contains(&format!("--{flag} ")), "run --help lacks --{flag}");
         }
     }
 

@@ -38,13 +38,19 @@ const MAX_TICKS: u64 = 86_400_000;
 /// [`Failure::BadInput`] for bad parameters or a link that cannot be opened;
 /// [`Failure::Failed`] if the one run of `--once` stopped on a fault.
 pub fn device(args: &DeviceArgs) -> Result<(), Failure> {
-    let c = &args.common;
+    let (c, rates) = (&args.common, &args.rates);
     for (given, flag) in [
+        (rates.b.is_some(), "--b"),
+        (rates.n.is_some(), "--n"),
         (c.downsample.is_some(), "--downsample"),
         (c.velocity.is_some(), "--velocity"),
         (c.damping.is_some(), "--damping"),
         (c.duration.is_some(), "--duration"),
         (c.watchdog.is_some(), "--watchdog"),
+        (c.delay_ms.is_some(), "--delay-ms"),
+        (c.loss.is_some(), "--loss"),
+        (c.drift_compensation.is_some(), "--drift-compensation"),
+        (c.ve.given(), "--ve (or an environment's flag)"),
     ] {
         if given {
             return Err(Failure::BadInput(format!(
