@@ -61,7 +61,13 @@ fn an_io_error_names_the_file_and_what_was_tried_in_plain_words() {
 
 #[test]
 fn a_flag_that_cannot_take_effect_is_refused_with_the_reason() {
-    let cases: [(&[&str], &str); 4] = [
+    let cases: [(&[&str], &str); 7] = [
+        (&["device", "--udp", "127.0.0.1:0", "--loss", "0.1"], "--loss is the host's"),
+        (&["device", "--udp", "127.0.0.1:0", "--b", "2"], "--b is the host's"),
+        (
+            &["device", "--udp", "127.0.0.1:0", "--detents", "24"],
+            "--ve (or an environment's flag) is the host's",
+        ),
         (
             &["run", "--inject-fault", "motor@9", "--duration", "1"],
             "inject-fault time = 9 is invalid: must be before the run ends",
