@@ -227,6 +227,78 @@ pub struct Stability {
     pub steady_power_w: f64,
     /// Steps in the window.
     pub window_steps: usize,
+    /// Every criterion the run fails on its own, whether or not the reference fails it too.
+    pub failures: Failures,
+    /// The criteria the run fails that the reference prescribes (it fails them as well, by
+    /// as much): not held against the controller.
+    pub prescribed: Failures,
+}
+
+/// The criteria of the classification, each failed or not (in the verdict's order).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Failures {
+    /// The handle left the start by more than the allowed excursion.
+    pub runaway: bool,
+    /// The residual oscillation exceeds its bound.
+    pub oscillating: bool,
+    /// The oscillation grows.
+    pub growing: bool,
+    /// The handle rests through the surface.
+    pub through_wall: bool,
+    /// The torque saturated too often.
+    pub saturated: bool,
+    /// The VE and the handle keep separating.
+    pub drifting: bool,
+    /// The device gave out more than the allowance.
+    pub active: bool,
+}
+
+impl Failures {
+    /// The failed criteria as verdicts, in the verdict's order.
+    pub fn verdicts(self) -> impl Iterator<Item = Verdict> {
+        [
+            (self.runaway, Verdict::Runaway),
+            (self.oscillating, Verdict::Oscillating),
+            (self.growing, Verdict::Growing),
+            (self.through_wall, Verdict::ThroughWall),
+            (self.saturated, Verdict::Saturated),
+            (self.drifting, Verdict::Drifting),
+            (self.active, Verdict::Active),
+        ]
+        .into_iter()
+        .filter_map(|(failed, verdict)| failed.then_some(verdict))
+    }
+
+    /// The first failed criterion that `excused` does not hold, as the verdict (`Stable` if
+    /// none).
+    #[must_use]
+    pub fn first_not_in(self, excused: Self) -> Verdict {
+        let held = Self {
+            runaway: self.runaway && !excused.runaway,
+            oscillating: self.oscillating && !excused.oscillating,
+            growing: self.growing && !excused.growing,
+            through_wall: self.through_wall && !excused.through_wall,
+            saturated: self.saturated && !excused.saturated,
+            drifting: self.drifting && !excused.drifting,
+            active: self.active && !excused.active,
+        };
+        held.verdicts().next().unwrap_or(Verdict::Stable)
+    }
+}
+
+/// What the classification of a run knows of its single-rate reference (the same scenario,
+/// environment, device and hand with the VE at the haptic rate, step-aligned with the run).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ReferenceTrace {
+    /// The reference's own classification, over the same steps.
+    pub stability: Stability,
+    /// Whether the reference is the environment's physics: it is not `active` (it did not
+    /// give out more than the energy bound beyond what the environment held at the start).
+    /// An active reference (e.g. an explicit spring too stiff for the haptic rate)
+    /// prescribes nothing: the run is then judged on its own.
+    pub trusted: bool,
+    /// The largest distance between the run's true angle and the reference's, rad.
+    pub max_position_error_rad: f64,
 }
 
 /// Least-squares line through `(t, y)` points: `(slope, rms of the residuals)`.
@@ -279,11 +351,20 @@ pub struct Trace<'a> {
     pub period_s: f64,
     /// The lowest best-known device energy of the run, J.
     pub energy_min_j: f64,
+    /// What the device may give out of the environment's own store: the energy the
+    /// environment held at the start (≥ 0), J (a spring released from its stretch gives it
+    /// back; a wall met from outside holds nothing).
+    pub energy_allowance_j: f64,
+    /// The energy below which a negative device energy is not evidence of generation, J
+    /// (see `fidelity::passivity_tolerance_j`).
+    pub passivity_tolerance_j: f64,
     /// Steps of the whole run whose torque saturated.
     pub saturated_steps: u64,
     /// The environment's commanded stiffness, N·m/rad, if it has one (the through-wall
     /// test needs it).
     pub stiffness_nm_per_rad: Option<f64>,
+    /// The single-rate reference, when the run has one.
+    pub reference: Option<&'a ReferenceTrace>,
 }
 
 /// Classifies a run from its [`Trace`].
@@ -303,6 +384,8 @@ pub fn classify(trace: &Trace<'_>, criteria: &StabilityCriteria) -> Stability {
         felt_stiffness_nm_per_rad: None,
         steady_power_w: 0.0,
         window_steps: 0,
+        failures: Failures::default(),
+        prescribed: Failures::default(),
     };
     if trace.samples < 4 || trace.tail.len() < 4 {
         return result;
@@ -343,25 +426,68 @@ pub fn classify(trace: &Trace<'_>, criteria: &StabilityCriteria) -> Stability {
         && penetration > criteria.through_wall_softening * held_depth;
     let saturated = result.saturated_fraction > criteria.max_saturated_fraction
         || result.window_saturated_fraction > criteria.max_saturated_fraction;
-    result.verdict = if result.max_excursion_rad > criteria.max_excursion_rad {
-        Verdict::Runaway
-    } else if last > criteria.max_residual_rad {
-        Verdict::Oscillating
-    } else if last > criteria.growth_floor_rad && result.growth_ratio > criteria.max_growth_ratio {
-        Verdict::Growing
-    } else if through_wall {
-        Verdict::ThroughWall
-    } else if saturated {
-        Verdict::Saturated
-    } else if result.drift_rate_rad_s.abs() > criteria.max_drift_rate_rad_s {
-        Verdict::Drifting
-    } else if -trace.energy_min_j > criteria.max_generated_j {
-        Verdict::Active
-    } else {
-        Verdict::Stable
+    result.failures = Failures {
+        runaway: result.max_excursion_rad > criteria.max_excursion_rad,
+        oscillating: last > criteria.max_residual_rad,
+        growing: last > criteria.growth_floor_rad && result.growth_ratio > criteria.max_growth_ratio,
+        through_wall,
+        saturated,
+        drifting: result.drift_rate_rad_s.abs() > criteria.max_drift_rate_rad_s,
+        active: -trace.energy_min_j - trace.energy_allowance_j > criteria.max_generated_j,
     };
+    if let Some(reference) = trace.reference.filter(|r| r.trusted) {
+        let generated_j = -trace.energy_min_j - trace.energy_allowance_j;
+        let passive = generated_j <= trace.passivity_tolerance_j;
+        result.prescribed = prescribed(&result, reference, passive, criteria);
+    }
+    result.verdict = result.failures.first_not_in(result.prescribed);
     result.stable = result.verdict == Verdict::Stable;
     result
+}
+
+/// The criteria `run` fails that a trusted `reference` prescribes:
+///
+/// * runaway: the reference runs away too (the hand turns a knob, pushes through a friction
+///   field: the environment lets it go);
+/// * oscillating, growing: the reference is in motion too (it runs away, oscillates, grows,
+///   or its residual oscillation is above the growth floor: the environment prescribes
+///   motion, a detent knob's stick and slip, that a bound on the angle about a line cannot
+///   judge), and the run is passive within its tolerance
+///   (`passive`): an oscillation the loop does not feed with energy is the hand's and the
+///   environment's, however it differs from the reference's (the fidelity figures say by how
+///   much);
+/// * through the wall: the reference rests through it too;
+/// * saturated: the reference saturates too, and the run's saturated fractions exceed its by
+///   at most the allowed fraction (a spring the hand stretches to the motor's limit);
+/// * drifting: only while the saturation is prescribed (the motor held at its limit, the
+///   wave VE's position follows the wave's force, not the handle);
+/// * active is never prescribed (the energy bound already allows what the environment held
+///   at the start).
+fn prescribed(
+    run: &Stability,
+    reference: &ReferenceTrace,
+    passive: bool,
+    criteria: &StabilityCriteria,
+) -> Failures {
+    let (failed, ours) = (run.failures, reference.stability);
+    // the reference moves beyond encoder-level chatter: the environment prescribes motion
+    let in_motion = ours.failures.runaway
+        || ours.failures.oscillating
+        || ours.failures.growing
+        || ours.residual_oscillation_rad > criteria.growth_floor_rad;
+    let saturated = failed.saturated
+        && ours.failures.saturated
+        && run.saturated_fraction <= ours.saturated_fraction + criteria.max_saturated_fraction
+        && run.window_saturated_fraction <= ours.window_saturated_fraction + criteria.max_saturated_fraction;
+    Failures {
+        runaway: failed.runaway && ours.failures.runaway,
+        oscillating: failed.oscillating && in_motion && passive,
+        growing: failed.growing && in_motion && passive,
+        through_wall: failed.through_wall && ours.failures.through_wall,
+        saturated,
+        drifting: failed.drifting && saturated,
+        active: false,
+    }
 }
 
 #[cfg(test)]
@@ -392,8 +518,11 @@ mod tests {
             drift,
             period_s: 1e-3,
             energy_min_j: tail.iter().fold(0.0_f64, |m, s| m.min(s.energy_j)),
+            energy_allowance_j: 0.0,
+            passivity_tolerance_j: 0.0,
             saturated_steps: tail.iter().filter(|s| s.saturated).count() as u64,
             stiffness_nm_per_rad: Some(100.0),
+            reference: None,
         };
         classify(&trace, &StabilityCriteria::default())
     }
@@ -568,8 +697,11 @@ mod tests {
             drift: &[],
             period_s: 1e-3,
             energy_min_j: 0.0,
+            energy_allowance_j: 0.0,
+            passivity_tolerance_j: 0.0,
             saturated_steps: 0,
             stiffness_nm_per_rad: Some(100.0),
+            reference: None,
         };
         assert_eq!(classify(&trace, &StabilityCriteria::default()).verdict, Verdict::NonFinite);
     }
@@ -605,8 +737,11 @@ mod tests {
             drift: &[],
             period_s: 1e-3,
             energy_min_j: 0.0,
+            energy_allowance_j: 0.0,
+            passivity_tolerance_j: 0.0,
             saturated_steps: 0,
             stiffness_nm_per_rad: Some(1.0),
+            reference: None,
         };
         assert!(classify(&trace, &StabilityCriteria::default()).stable);
     }

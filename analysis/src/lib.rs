@@ -4,6 +4,7 @@
 //! * [`summary`]: the figures users judge a run by ([`summary::SummarySink`] gathers them in
 //!   constant memory while the run goes on, or from a recording read back);
 //! * [`classify`]: what "stable" means, in one place;
+//! * [`fidelity`]: how far a run is from its single-rate reference, and the passivity tolerance;
 //! * [`spectrum`]: the dominant frequency of a signal (where the force ripple sits);
 //! * [`passivity`]: the rate transitions' scattering norms in the frequency domain, in the
 //!   paper's model and as implemented, time-domain energy audits, and the impedance a scheme
@@ -12,6 +13,7 @@
 #![warn(missing_docs)]
 
 pub mod classify;
+pub mod fidelity;
 pub mod passivity;
 pub mod spectrum;
 pub mod summary;

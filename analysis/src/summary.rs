@@ -7,7 +7,10 @@
 //! read back from a file (`haptic inspect`) all go through it, and through
 //! [`classify`].
 
-use crate::classify::{classify, Stability, StabilityCriteria, Step, Trace, Verdict};
+use crate::classify::{classify, ReferenceTrace, Stability, StabilityCriteria, Step, Trace, Verdict};
+use crate::fidelity::{
+    passivity_tolerance_j, ratio, Comparison, ContactFit, Fidelity, ReferenceKind, ReferenceStep,
+};
 use crate::spectrum::dominant_frequency_hz;
 use haptic_driver::energy::EnergyMinima;
 use haptic_driver::runner::RunError;
@@ -40,12 +43,18 @@ pub struct RunSummary {
     /// The energy at the device's port and the VE's, and where it went.
     #[serde(flatten)]
     pub energy: EnergyFigures,
+    /// Whether the device handed out energy beyond what quantization accounts for.
+    #[serde(flatten)]
+    pub passivity: Passivity,
     /// How far the VE's position of the handle drifted from the handle.
     #[serde(flatten)]
     pub drift: Drift,
     /// The force the hand felt: its mean, its ripple, its saturation, the drag.
     #[serde(flatten)]
     pub force: ForceFigures,
+    /// How far the run is from its single-rate reference (absent without one).
+    #[serde(flatten)]
+    pub fidelity: Option<Fidelity>,
     /// How the run ended.
     #[serde(flatten)]
     pub end: Ending,
@@ -66,8 +75,28 @@ pub struct Judgement {
     /// The verdict of [`classify`].
     pub stable: bool,
     /// The verdict's name (`stable`, `through-wall`, `oscillating`, `growing`, `saturated`,
-    /// `drifting`, `active`, `runaway`, `non-finite`, `too-short`).
+    /// `drifting`, `active`, `runaway`, `non-finite`, `too-short`, `tripped`).
     pub verdict: Verdict,
+    /// What the run was judged against: `single-rate` (its reference, run alongside) or
+    /// `none` (its own figures alone).
+    pub reference: ReferenceKind,
+    /// Criteria the run fails that its reference fails as well, by as much: the motion the
+    /// environment prescribes, not held against the controller (absent when none).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub prescribed: Vec<Verdict>,
+}
+
+/// Whether the device handed out energy beyond what quantization accounts for.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct Passivity {
+    /// The energy one count of encoder quantization accounts for at the forces of the run:
+    /// `q·F_peak + K·q²/2` (see [`passivity_tolerance_j`]), J.
+    pub passivity_tolerance_j: f64,
+    /// What the device handed out beyond what the environment held at the start:
+    /// `max(0, −min E_dev − E_stored(0))`, on the basis, J.
+    pub generated_energy_j: f64,
+    /// `generated_energy_j <= passivity_tolerance_j`.
+    pub passive: bool,
 }
 
 /// The rates and the estimators the run used.
@@ -247,6 +276,17 @@ impl RunSummary {
     }
 }
 
+/// A reference run, summarized: what a run is judged against.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ReferenceRun {
+    /// Its summary.
+    pub summary: RunSummary,
+    /// Its classification (every criterion it fails).
+    pub stability: Stability,
+    /// Its contact impedance `(K, B)`, if it could be fitted.
+    pub contact_fit: Option<(f64, f64)>,
+}
+
 /// A sink that gathers a [`RunSummary`] while the run goes.
 #[derive(Clone, Debug)]
 pub struct SummarySink {
@@ -277,6 +317,10 @@ pub struct SummarySink {
     truth_missing: bool,
     minima: EnergyMinima,
     end: Option<RunEnd>,
+    count_rad: f64,
+    peak_force_nm: f64,
+    contact_fit: ContactFit,
+    comparison: Comparison,
 }
 
 impl SummarySink {
@@ -317,7 +361,26 @@ impl SummarySink {
             truth_missing: false,
             minima: EnergyMinima::default(),
             end: None,
+            count_rad: 0.0,
+            peak_force_nm: 0.0,
+            contact_fit: ContactFit::default(),
+            comparison: Comparison::default(),
         }
+    }
+
+    /// The same sink, told the encoder's resolution (one count, rad) for the passivity
+    /// tolerance (without it the tolerance is zero).
+    #[must_use]
+    pub fn with_count_rad(mut self, count_rad: f64) -> Self {
+        self.count_rad = count_rad;
+        self
+    }
+
+    /// One control step of the run, with what is compared of its reference's step of the
+    /// same tick.
+    pub fn tick_against(&mut self, sample: &TickSample, reference: &ReferenceStep) {
+        self.comparison.observe(sample, reference);
+        self.record(sample);
     }
 
     /// How far `angle_rad` is inside the environment's surface as last seen, rad.
@@ -325,19 +388,105 @@ impl SummarySink {
         depth(self.surface_rad, angle_rad)
     }
 
-    /// The summary, once the run is over (after the sink was told how it ended).
+    /// The summary, once the run is over (after the sink was told how it ended), judged on
+    /// its own figures.
     #[must_use]
     pub fn finish(&mut self, criteria: &StabilityCriteria) -> RunSummary {
+        self.finish_parts(criteria, None).0
+    }
+
+    /// The summary of a reference run, and what judging another run against it needs.
+    #[must_use]
+    pub fn finish_reference(&mut self, criteria: &StabilityCriteria) -> ReferenceRun {
+        let (summary, stability) = self.finish_parts(criteria, None);
+        ReferenceRun { summary, stability, contact_fit: self.contact_fit.fit() }
+    }
+
+    /// The summary, judged against `reference` when it covers every step of the run (fed
+    /// step by step through [`tick_against`](Self::tick_against)); on its own otherwise.
+    #[must_use]
+    pub fn finish_against(
+        &mut self,
+        criteria: &StabilityCriteria,
+        reference: Option<&ReferenceRun>,
+    ) -> RunSummary {
+        let steps = self.comparison.steps();
+        let Some(reference) =
+            reference.filter(|r| steps > 0 && steps == self.samples as u64 && r.summary.end.steps == steps)
+        else {
+            return self.finish(criteria);
+        };
+        let trace = ReferenceTrace {
+            stability: reference.stability,
+            trusted: !reference.stability.failures.active,
+            max_position_error_rad: self.comparison.position_peak_rad(),
+        };
+        let (mut summary, _) = self.finish_parts(criteria, Some(&trace));
+        summary.fidelity =
+            Some(self.fidelity(&summary, &reference.summary, trace.trusted, reference.contact_fit));
+        summary
+    }
+
+    /// How far the run summarized as `run` is from `reference` (whose contact fit is `fit`).
+    fn fidelity(
+        &self,
+        run: &RunSummary,
+        reference: &RunSummary,
+        trusted: bool,
+        fit: Option<(f64, f64)>,
+    ) -> Fidelity {
+        let c = &self.comparison;
+        let own = self.contact_fit.fit();
+        let final_j = |s: &RunSummary| {
+            s.energy.device_energy_true_final_j.unwrap_or(s.energy.device_energy_estimate_final_j)
+        };
+        Fidelity {
+            reference_verdict: reference.judgement.verdict,
+            reference_residual_oscillation_rad: reference.motion.residual_oscillation_rad,
+            reference_trusted: trusted,
+            compared_steps: c.steps(),
+            hand_force_error_rms_nm: c.force_rms_nm(),
+            hand_force_error_peak_nm: c.force_peak_nm(),
+            position_error_rms_rad: c.position_rms_rad(),
+            position_error_peak_rad: c.position_peak_rad(),
+            reference_felt_stiffness_nm_per_rad: reference.contact.felt_stiffness_nm_per_rad,
+            felt_stiffness_ratio: ratio(
+                run.contact.felt_stiffness_nm_per_rad,
+                reference.contact.felt_stiffness_nm_per_rad,
+            ),
+            contact_stiffness_nm_per_rad: own.map(|(k, _)| k),
+            contact_damping_nms_per_rad: own.map(|(_, b)| b),
+            reference_contact_stiffness_nm_per_rad: fit.map(|(k, _)| k),
+            reference_contact_damping_nms_per_rad: fit.map(|(_, b)| b),
+            contact_stiffness_ratio: ratio(own.map(|(k, _)| k), fit.map(|(k, _)| k)),
+            contact_damping_ratio: ratio(own.map(|(_, b)| b), fit.map(|(_, b)| b)),
+            reference_device_energy_final_j: final_j(reference),
+            reference_device_energy_min_j: reference.passivity_energy_min_j(),
+            device_energy_error_j: final_j(run) - final_j(reference),
+        }
+    }
+
+    /// The summary and the classification behind it, judged against `reference` if given.
+    fn finish_parts(
+        &mut self,
+        criteria: &StabilityCriteria,
+        reference: Option<&ReferenceTrace>,
+    ) -> (RunSummary, Stability) {
         self.tail.make_contiguous();
         self.drift.make_contiguous();
         let end = self.end.unwrap_or_default();
-        let mut stability = self.classify(criteria);
+        let mut stability = self.classify(criteria, reference);
         if matches!(end.error, Some(RunError::Tripped { .. })) {
             (stability.stable, stability.verdict) = (false, Verdict::Tripped);
         }
-        RunSummary {
+        let summary = RunSummary {
             rendered: Rendered { scheme: self.scheme, environment: self.environment },
-            judgement: Judgement { stable: stability.stable, verdict: stability.verdict },
+            judgement: Judgement {
+                stable: stability.stable,
+                verdict: stability.verdict,
+                reference: if reference.is_some() { ReferenceKind::SingleRate } else { ReferenceKind::None },
+                prescribed: stability.prescribed.verdicts().collect(),
+            },
             rates: self.rates(),
             contact: self.contact(&stability),
             motion: Motion {
@@ -345,14 +494,36 @@ impl SummarySink {
                 growth_ratio: stability.growth_ratio,
             },
             energy: self.energy(&end, &stability),
+            passivity: self.passivity(),
             drift: self.drift(&end, &stability),
             force: self.force(&stability),
+            fidelity: None,
             end: Ending {
                 interrupted: end.interrupted,
                 fault: end.error.map(|e| e.to_string()),
                 motor_enabled_at_end: None,
                 steps: end.ticks,
             },
+        };
+        (summary, stability)
+    }
+
+    /// What the environment held at the start (≥ 0), J.
+    fn stored_at_start_j(&self) -> f64 {
+        self.stored_j.map_or(0.0, |(first, _)| first).max(0.0)
+    }
+
+    fn passivity_tolerance_j(&self) -> f64 {
+        passivity_tolerance_j(self.count_rad, self.peak_force_nm, self.stiffness)
+    }
+
+    fn passivity(&self) -> Passivity {
+        let tolerance = self.passivity_tolerance_j();
+        let generated = (-self.minima.passivity_j() - self.stored_at_start_j()).max(0.0);
+        Passivity {
+            passivity_tolerance_j: tolerance,
+            generated_energy_j: generated,
+            passive: generated <= tolerance,
         }
     }
 
@@ -362,7 +533,7 @@ impl SummarySink {
     }
 
     /// The verdict, from the steps kept and the run's extremes.
-    fn classify(&self, criteria: &StabilityCriteria) -> Stability {
+    fn classify(&self, criteria: &StabilityCriteria, reference: Option<&ReferenceTrace>) -> Stability {
         classify(
             &Trace {
                 samples: self.samples,
@@ -372,8 +543,11 @@ impl SummarySink {
                 drift: self.drift.as_slices().0,
                 period_s: self.period_s,
                 energy_min_j: self.minima.passivity_j(),
+                energy_allowance_j: self.stored_at_start_j(),
+                passivity_tolerance_j: self.passivity_tolerance_j(),
                 saturated_steps: self.saturated_steps,
                 stiffness_nm_per_rad: self.stiffness,
+                reference,
             },
             criteria,
         )
@@ -471,8 +645,9 @@ fn depth(surface_rad: Option<f64>, angle_rad: f64) -> f64 {
     surface_rad.map_or(0.0, |surface| (angle_rad - surface).max(0.0))
 }
 
-impl TelemetrySink for SummarySink {
-    fn tick(&mut self, sample: &TickSample) {
+impl SummarySink {
+    /// One control step.
+    fn record(&mut self, sample: &TickSample) {
         let angle = sample.angle_rad;
         let force = -sample.torque_nm;
         self.samples += 1;
@@ -488,6 +663,10 @@ impl TelemetrySink for SummarySink {
             saturated: sample.saturated,
             energy_j: sample.energy.passivity_j(),
         });
+        self.peak_force_nm = self.peak_force_nm.max(force.abs());
+        if let Some(truth) = sample.truth.filter(|_| penetration_rad > 0.0) {
+            self.contact_fit.add(penetration_rad, truth.velocity_rad_s, force);
+        }
         let start = *self.start_rad.get_or_insert(angle);
         self.max_excursion_rad = self.max_excursion_rad.max((angle - start).abs());
         self.minima.observe(&sample.energy);
@@ -515,6 +694,12 @@ impl TelemetrySink for SummarySink {
                 None => self.truth_missing = true,
             }
         }
+    }
+}
+
+impl TelemetrySink for SummarySink {
+    fn tick(&mut self, sample: &TickSample) {
+        self.record(sample);
     }
 
     fn ve(&mut self, sample: &VeSample) {

@@ -47,8 +47,41 @@ fn what_ran(out: &mut String, s: &RunReport, downsample: &str, b: f64, damping: 
             format!(" ({})", s.summary.judgement.verdict)
         }
     );
+    let j = &s.summary.judgement;
+    let prescribed: Vec<&str> = j.prescribed.iter().map(|v| v.name()).collect();
+    let _ = match (&s.summary.fidelity, prescribed.is_empty()) {
+        (Some(f), _) => writeln!(
+            out,
+            "judged against     the single-rate reference ({}{}){}",
+            f.reference_verdict,
+            if f.reference_trusted { "" } else { ", active: prescribes nothing" },
+            if prescribed.is_empty() {
+                String::new()
+            } else {
+                format!("; {} as the reference too, not held against the controller", prescribed.join(", "))
+            }
+        ),
+        (None, _) => writeln!(
+            out,
+            "judged against     its own figures alone (no reference: {})",
+            no_reference_because(s)
+        ),
+    };
     if let Some(fault) = &s.summary.end.fault {
         let _ = writeln!(out, "FAULT              {fault} (the figures are of the steps before it)");
+    }
+}
+
+/// Why a run had no reference.
+fn no_reference_because(s: &RunReport) -> &'static str {
+    if s.summary.end.fault.is_some() || s.summary.end.interrupted {
+        "the run ended early"
+    } else if s.timing.is_some() {
+        "real time, or across a wire"
+    } else if s.summary.contact.basis == Basis::Estimate {
+        "no ground truth"
+    } else {
+        "none run"
     }
 }
 
@@ -98,7 +131,22 @@ fn figures(out: &mut String, s: &RunReport) {
         ("device energy final, measured", mj(s.summary.energy.device_energy_final_j)),
         ("device energy final, estimate", mj(s.summary.energy.device_energy_estimate_final_j)),
         ("device energy final, true", optional(s.summary.energy.device_energy_true_final_j, 1e3, " mJ")),
-        ("steady device power", format!("{:>10.3} mW", s.summary.energy.steady_device_power_w * 1e3)),
+        (
+            "steady device power",
+            format!(
+                "{:>+10.3} mW (last second; negative: handed out)",
+                s.summary.energy.steady_device_power_w * 1e3
+            ),
+        ),
+        (
+            "passivity",
+            format!(
+                "{:>10} (generated {:.3} mJ, tolerance {:.3} mJ: one count at the peak force)",
+                if s.summary.passivity.passive { "passive" } else { "GENERATED" },
+                s.summary.passivity.generated_energy_j * 1e3,
+                s.summary.passivity.passivity_tolerance_j * 1e3
+            ),
+        ),
         ("VE energy, final", mj(s.summary.energy.ve_energy_final_j)),
         ("  stored in the environment", mj(s.summary.energy.ve_stored_final_j)),
         ("  dissipated by it", mj(s.summary.energy.ve_dissipated_j)),
@@ -120,6 +168,66 @@ fn figures(out: &mut String, s: &RunReport) {
     );
     if let Some(drag) = s.summary.force.free_space_drag_nm {
         let _ = writeln!(out, "{:<30}{:>10.4} N·m", "free-space drag", drag);
+    }
+    if let Some(f) = &s.summary.fidelity {
+        fidelity(out, s.summary.contact.felt_stiffness_nm_per_rad, f);
+    }
+}
+
+/// How far the run is from its single-rate reference.
+fn fidelity(out: &mut String, felt_nm_per_rad: Option<f64>, f: &haptic_analysis::fidelity::Fidelity) {
+    let pair = |run: Option<f64>, reference: Option<f64>, ratio: Option<f64>| {
+        let show = |x: Option<f64>| x.map_or_else(|| "—".to_owned(), |x| format!("{x:.3}"));
+        format!("{:>10} / {} (ratio {})", show(run), show(reference), show(ratio))
+    };
+    let rows = [
+        (
+            "vs reference: hand force",
+            format!(
+                "{:>10.4} N·m RMS, {:.4} N·m peak",
+                f.hand_force_error_rms_nm, f.hand_force_error_peak_nm
+            ),
+        ),
+        (
+            "vs reference: position",
+            format!(
+                "{:>10.3} mrad RMS, {:.3} mrad peak",
+                f.position_error_rms_rad * 1e3,
+                f.position_error_peak_rad * 1e3
+            ),
+        ),
+        (
+            "felt stiffness / reference",
+            pair(felt_nm_per_rad, f.reference_felt_stiffness_nm_per_rad, f.felt_stiffness_ratio),
+        ),
+        (
+            "contact K fit / reference",
+            pair(
+                f.contact_stiffness_nm_per_rad,
+                f.reference_contact_stiffness_nm_per_rad,
+                f.contact_stiffness_ratio,
+            ),
+        ),
+        (
+            "contact B fit / reference",
+            pair(
+                f.contact_damping_nms_per_rad,
+                f.reference_contact_damping_nms_per_rad,
+                f.contact_damping_ratio,
+            ),
+        ),
+        (
+            "device energy / reference",
+            format!(
+                "{:>+10.3} mJ beyond the reference's {:.3} mJ (its min {:.3} mJ)",
+                f.device_energy_error_j * 1e3,
+                f.reference_device_energy_final_j * 1e3,
+                f.reference_device_energy_min_j * 1e3
+            ),
+        ),
+    ];
+    for (name, value) in rows {
+        let _ = writeln!(out, "{name:<30}{value}");
     }
 }
 

@@ -1,11 +1,14 @@
 //! Judging a recording: the scenario it carries, and its telemetry replayed through the same
 //! summary sink and classification as a live run, so a recorded run (simulated or from
-//! hardware) gets the verdict and the figures it would have got live.
+//! hardware) gets the verdict and the figures it would have got live. A recording with
+//! ground truth (made on the simulator) is judged against its scenario's single-rate
+//! reference, run again in virtual time; one from hardware has none and says so
+//! (`reference: none`).
 
+use crate::reference::{AgainstReference, Feed};
 use crate::run_report::RunReport;
 use crate::scenario::Scenario;
-use crate::simulate::{runner, summarize};
-use haptic_analysis::summary::SummarySink;
+use crate::simulate::{summarize_against, summary_sink};
 use haptic_logger::read::Recording;
 use haptic_logger::replay::replay;
 
@@ -53,7 +56,21 @@ pub fn judge(recording: &Recording) -> Result<RunReport, String> {
         );
     }
     // the sink of the live run was made for the planned steps, whatever the run then did
-    let mut sink = SummarySink::new(&resolved.scheme, &resolved.environment, runner(&resolved).ticks());
-    replay(recording, &mut sink);
-    Ok(summarize(&mut sink, &scenario))
+    let mut sink = summary_sink(&resolved);
+    // a recording from a device with ground truth (the simulator, in virtual or real time)
+    // is judged against the reference of its scenario, in virtual time; one from hardware on
+    // its own figures
+    let simulated = recording
+        .topic(haptic_logger::channels::HANDLE.topic)
+        .next()
+        .is_some_and(|m| m.value.get("true_angle_rad").and_then(|v| v.as_f64()).is_some());
+    let mut feed = if simulated && resolved.scenario.faults.is_empty() {
+        let virtual_time = Scenario { realtime: false, ..scenario.clone() }.resolve().ok();
+        virtual_time.as_ref().and_then(Feed::stream)
+    } else {
+        None
+    };
+    replay(recording, &mut AgainstReference { summary: &mut sink, feed: feed.as_mut() });
+    let reference = feed.and_then(Feed::finish);
+    Ok(summarize_against(&mut sink, &scenario, reference.as_ref()))
 }

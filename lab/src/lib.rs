@@ -22,6 +22,7 @@ pub mod environment;
 pub mod fuzzing;
 pub mod judge;
 pub mod limits;
+pub mod reference;
 pub mod remote;
 pub mod render;
 pub mod run_report;

@@ -349,8 +349,7 @@ pub fn run_against_remote_ve<S: TelemetrySink>(
     sink: S,
     stop: &AtomicBool,
 ) -> Result<RunReport, Box<Faulted>> {
-    let ticks = crate::simulate::runner(resolved).ticks();
-    let mut summary = SummarySink::new(&resolved.scheme, &resolved.environment, ticks);
+    let mut summary = crate::simulate::summary_sink(resolved);
     let started = Instant::now();
     let visitor = AgainstRemoteVe { resolved, sink: (&mut summary, sink), stop, transport, timeout_ms };
     let (result, motor_enabled) = visit::build(&resolved.scheme, resolved, visitor);
@@ -402,7 +401,7 @@ pub fn run_on_remote_device<S: TelemetrySink>(
     stop: &AtomicBool,
 ) -> Result<(RunReport, Option<haptic_remote::HostOutcome>), Box<Faulted>> {
     let ticks = crate::simulate::runner(resolved).ticks();
-    let mut summary = SummarySink::new(&resolved.scheme, &resolved.environment, ticks);
+    let mut summary = crate::simulate::summary_sink(resolved);
     let started = Instant::now();
     let hello = hello(resolved, None, ticks, timeout_ms, telemetry_every);
     let visitor = ForRemoteDevice { sink: (&mut summary, sink), stop, transport, hello };

@@ -1,10 +1,11 @@
 //! Runs a resolved scenario on the simulated handle in virtual time.
 
+use crate::reference::{AgainstReference, Feed};
 use crate::run_report::RunReport;
 use crate::scenario::{Preset, Resolved};
 use crate::visit::{self, Halves, Haptic, ScenarioVisitor, Ve};
 use haptic_analysis::classify::StabilityCriteria;
-use haptic_analysis::summary::SummarySink;
+use haptic_analysis::summary::{ReferenceRun, SummarySink};
 use haptic_driver::link::IdealLink;
 use haptic_driver::link::Link;
 use haptic_driver::link::LossyDelayLink;
@@ -129,17 +130,38 @@ pub fn runner(resolved: &Resolved) -> VirtualTimeRunner {
     }
 }
 
+/// The summary sink of a run of `resolved`: its scheme, environment and planned steps, and
+/// the device's encoder resolution for the passivity tolerance.
+#[must_use]
+pub fn summary_sink(resolved: &Resolved) -> SummarySink {
+    let count_rad = core::f64::consts::TAU / f64::from(resolved.scenario.device.counts_per_rev.max(1));
+    SummarySink::new(&resolved.scheme, &resolved.environment, runner(resolved).ticks())
+        .with_count_rad(count_rad)
+}
+
 /// Runs `resolved` into `sink` only (no summary): the cheapest run, for benchmarks.
 ///
 /// # Errors
 /// [`RunError`] if the run faulted.
 pub fn run_into<S: TelemetrySink>(resolved: &Resolved, sink: S) -> Result<RunOutcome, RunError> {
-    let (stop, lost, timing) = (AtomicBool::new(false), Cell::new((0, 0)), Cell::new(None));
+    run_stoppable(resolved, sink, &AtomicBool::new(false))
+}
+
+/// [`run_into`], until the run ends or `stop` is set.
+///
+/// # Errors
+/// [`RunError`] if the run faulted.
+pub fn run_stoppable<S: TelemetrySink>(
+    resolved: &Resolved,
+    sink: S,
+    stop: &AtomicBool,
+) -> Result<RunOutcome, RunError> {
+    let (lost, timing) = (Cell::new((0, 0)), Cell::new(None));
     let visitor = OnSimHandle {
         resolved,
         runner: runner(resolved),
         sink,
-        stop: &stop,
+        stop,
         lost: &lost,
         timing: &timing,
         motor_enabled: &Cell::new(None),
@@ -171,7 +193,8 @@ pub struct Faulted {
 }
 
 /// [`run_summarized`], the environment tuned from `tuning` during the run (at VE updates),
-/// and a faulted run summarized too.
+/// and a faulted run summarized too; judged against its single-rate reference, run alongside
+/// on a thread, where it has one (see [`reference`](crate::reference)).
 ///
 /// # Errors
 /// [`Faulted`] if the run faulted.
@@ -181,14 +204,28 @@ pub fn run_tuned<S: TelemetrySink>(
     stop: &AtomicBool,
     tuning: Option<Tuner>,
 ) -> Result<(RunOutcome, RunReport), Box<Faulted>> {
+    run_against(resolved, sink, stop, tuning, Feed::stream(resolved))
+}
+
+/// [`run_tuned`], judged against the reference `feed` gives (on its own figures without one).
+///
+/// # Errors
+/// [`Faulted`] if the run faulted.
+pub fn run_against<S: TelemetrySink>(
+    resolved: &Resolved,
+    sink: S,
+    stop: &AtomicBool,
+    tuning: Option<Tuner>,
+    mut feed: Option<Feed>,
+) -> Result<(RunOutcome, RunReport), Box<Faulted>> {
     let runner = runner(resolved);
-    let mut summary = SummarySink::new(&resolved.scheme, &resolved.environment, runner.ticks());
+    let mut summary = summary_sink(resolved);
     let started = Instant::now();
     let (lost, timing, motor_enabled) = (Cell::new((0, 0)), Cell::new(None), Cell::new(None));
     let visitor = OnSimHandle {
         resolved,
         runner,
-        sink: (&mut summary, sink),
+        sink: (AgainstReference { summary: &mut summary, feed: feed.as_mut() }, sink),
         stop,
         lost: &lost,
         timing: &timing,
@@ -196,7 +233,8 @@ pub fn run_tuned<S: TelemetrySink>(
         tuning,
     };
     let outcome = visit::build(&resolved.scheme, resolved, visitor);
-    let mut figures = summarize(&mut summary, &resolved.scenario);
+    let reference = feed.and_then(Feed::finish);
+    let mut figures = summarize_against(&mut summary, &resolved.scenario, reference.as_ref());
     figures.wall_seconds = started.elapsed().as_secs_f64();
     (figures.io.lost_up, figures.io.lost_down) = lost.get();
     figures.timing = timing.get();
@@ -211,7 +249,17 @@ pub fn run_tuned<S: TelemetrySink>(
 /// the free-space drag only for the free-space experiment.
 #[must_use]
 pub fn summarize(sink: &mut SummarySink, scenario: &crate::scenario::Scenario) -> RunReport {
-    let mut figures = sink.finish(&StabilityCriteria::default());
+    summarize_against(sink, scenario, None)
+}
+
+/// [`summarize`], judged against `reference` (on the run's own figures without one).
+#[must_use]
+pub fn summarize_against(
+    sink: &mut SummarySink,
+    scenario: &crate::scenario::Scenario,
+    reference: Option<&ReferenceRun>,
+) -> RunReport {
+    let mut figures = sink.finish_against(&StabilityCriteria::default(), reference);
     if scenario.scenario != Preset::FreeSpace {
         figures.force.free_space_drag_nm = None;
     }

@@ -3,13 +3,16 @@
 //! Runs are independent and deterministic, so they are spread over threads with rayon and
 //! collected in grid order: the results are identical whatever the thread count. Every
 //! point is classified by the same [`classify`](haptic_analysis::classify::classify) that
-//! `haptic run` uses.
+//! `haptic run` uses, against its single-rate reference (see [`reference`](crate::reference)):
+//! the points that share a reference (a stability map over `n` and `b` at one period, an
+//! impedance sweep's schemes at one frequency) share one run of it.
 
 use crate::axis::Axis;
+use crate::reference::{reference_scenario, Feed, StoredReference};
 use crate::render::{DriftChoice, VelocityChoice};
 use crate::run_report::RunReport;
 use crate::scenario::{Resolved, Scenario};
-use crate::simulate::{run_tuned, runner};
+use crate::simulate::{run_against, runner};
 use haptic_analysis::passivity::impedance::{Impedance, ImpedanceProbe};
 use haptic_driver::runner::RunError;
 use haptic_driver::scheme::SchemeKind;
@@ -17,6 +20,7 @@ use haptic_driver::telemetry::{NullSink, TelemetrySink};
 use haptic_ve::{Environment, Integration};
 use rayon::prelude::*;
 use std::sync::atomic::AtomicBool;
+use std::sync::Arc;
 
 /// What a sweep tells about its progress (the command draws a bar on a terminal).
 ///
@@ -63,14 +67,46 @@ pub struct MapPoint {
     pub summary: RunReport,
 }
 
+/// Runs a point and its own reference (run first on the same thread, not shared).
 fn run(resolved: &Resolved) -> RunReport {
-    run_with(resolved, NullSink)
+    run_with(resolved, NullSink, StoredReference::run(resolved))
 }
 
-/// Runs a resolved sweep point into `sink` and summarizes it; a point the device's safety
-/// layer tripped is summarized up to the trip, its verdict `tripped`.
-fn run_with<S: TelemetrySink>(resolved: &Resolved, sink: S) -> RunReport {
-    match run_tuned(resolved, sink, &AtomicBool::new(false), None) {
+/// Runs every point, each reference run once for all the points that share it (a stability
+/// map over `n` and `b` has one per period).
+fn run_all(resolved: &[Resolved], how: Parallelism<'_>) -> Vec<RunReport> {
+    let references = shared_references(resolved, how);
+    let jobs: Vec<_> = resolved.iter().zip(references).collect();
+    parallel(&jobs, how, |(resolved, reference)| run_with(resolved, NullSink, reference.clone()))
+}
+
+/// The reference of each of `resolved`, each distinct one run once (in parallel, not told
+/// to the progress).
+fn shared_references(resolved: &[Resolved], how: Parallelism<'_>) -> Vec<Option<Arc<StoredReference>>> {
+    let mut distinct: Vec<(Scenario, &Resolved)> = Vec::new();
+    let keys: Vec<usize> = resolved
+        .iter()
+        .map(|r| {
+            let key = reference_scenario(&r.scenario);
+            distinct.iter().position(|(k, _)| *k == key).unwrap_or_else(|| {
+                distinct.push((key, r));
+                distinct.len() - 1
+            })
+        })
+        .collect();
+    let quiet = Parallelism { progress: None, ..how };
+    let runs = parallel(&distinct, quiet, |(_, r)| StoredReference::run(r));
+    keys.into_iter().map(|k| runs[k].clone()).collect()
+}
+
+/// Runs a resolved sweep point into `sink` against `reference` and summarizes it; a point
+/// the device's safety layer tripped is summarized up to the trip, its verdict `tripped`.
+fn run_with<S: TelemetrySink>(
+    resolved: &Resolved,
+    sink: S,
+    reference: Option<Arc<StoredReference>>,
+) -> RunReport {
+    match run_against(resolved, sink, &AtomicBool::new(false), None, reference.map(Feed::stored)) {
         Ok((_, summary)) => summary,
         Err(faulted) if matches!(faulted.error, RunError::Tripped { .. }) => faulted.summary,
         Err(faulted) => unreachable!(
@@ -151,7 +187,7 @@ pub fn stability_map(
         }
     }
     let resolved = resolve_all(&scenarios)?;
-    let summaries = parallel(&resolved, how, run);
+    let summaries = run_all(&resolved, how);
     Ok(scenarios
         .iter()
         .zip(summaries)
@@ -192,7 +228,7 @@ pub fn rendering_map(
         }
     }
     let resolved = resolve_all(&scenarios)?;
-    let summaries = parallel(&resolved, how, run);
+    let summaries = run_all(&resolved, how);
     Ok(scenarios
         .iter()
         .zip(summaries)
@@ -417,10 +453,12 @@ pub fn impedance(
             jobs.push((scheme, frequency_hz, omega, cycles as u32, resolve(&s)?));
         }
     }
-    Ok(parallel(&jobs, how, |(scheme, frequency_hz, omega, cycles, resolved)| {
+    let resolved: Vec<Resolved> = jobs.iter().map(|job| job.4.clone()).collect();
+    let jobs: Vec<_> = jobs.into_iter().zip(shared_references(&resolved, how)).collect();
+    Ok(parallel(&jobs, how, |((scheme, frequency_hz, omega, cycles, resolved), reference)| {
         let ticks = runner(resolved).ticks();
         let mut probe = ImpedanceProbe::new(*omega, resolved.scheme.period_s(), ticks, *cycles);
-        let summary = run_with(resolved, &mut probe);
+        let summary = run_with(resolved, &mut probe, reference.clone());
         let (wall, k, d) = (resolved.wall, resolved.wall.stiffness(), resolved.wall.damping());
         let commanded = Impedance::commanded(*omega, k, d);
         let z = probe.impedance();
