@@ -755,6 +755,101 @@ mod tests {
         assert!(rms > 0.0 && rms < 0.5, "{rms}");
     }
 
+    /// `tail` judged against a reference whose own classification is `reference`'s, with
+    /// a passivity tolerance of 1 mJ and nothing stored at the start.
+    fn judge_against(tail: &[Step], reference: Option<&ReferenceTrace>) -> Stability {
+        let start = tail[0].angle_rad;
+        let trace = Trace {
+            samples: tail.len(),
+            tail,
+            max_excursion_rad: tail.iter().fold(0.0_f64, |m, s| m.max((s.angle_rad - start).abs())),
+            all_finite: true,
+            drift: &[],
+            period_s: 1e-3,
+            energy_min_j: tail.iter().fold(0.0_f64, |m, s| m.min(s.energy_j)),
+            energy_allowance_j: 0.0,
+            passivity_tolerance_j: 1e-3,
+            saturated_steps: tail.iter().filter(|s| s.saturated).count() as u64,
+            stiffness_nm_per_rad: Some(100.0),
+            reference,
+        };
+        classify(&trace, &StabilityCriteria::default())
+    }
+
+    fn reference_of(tail: &[Step]) -> ReferenceTrace {
+        ReferenceTrace { stability: judge_against(tail, None), trusted: true, max_position_error_rad: 0.0 }
+    }
+
+    #[test]
+    fn a_knob_that_sticks_and_slips_like_its_reference_is_stable_unless_the_loop_feeds_it() {
+        // the run wobbles 30 mrad about its line, the reference 20 mrad: both turned by the hand
+        let run = steps(|t| 1.0 - 0.5 * t + 0.03 * (12.0 * t).sin());
+        let reference = reference_of(&steps(|t| 1.0 - 0.5 * t + 0.02 * (12.0 * t).sin()));
+        assert_eq!(reference.stability.verdict, Verdict::Oscillating);
+        assert_eq!(judge_against(&run, None).verdict, Verdict::Oscillating);
+        let s = judge_against(&run, Some(&reference));
+        assert!(s.stable && s.prescribed.oscillating, "{s:?}");
+        assert_eq!(s.failures.verdicts().collect::<Vec<_>>(), [Verdict::Oscillating]);
+        // the same wobble with 5 mJ handed out (beyond the 1-mJ tolerance): the loop's
+        let mut active = run.clone();
+        active[2000].energy_j = -0.005;
+        assert_eq!(judge_against(&active, Some(&reference)).verdict, Verdict::Oscillating);
+        // against a reference at rest, the wobble is the run's own
+        let resting = reference_of(&steps(|_| 1.0));
+        assert_eq!(judge_against(&run, Some(&resting)).verdict, Verdict::Oscillating);
+        // and an untrusted (active) reference prescribes nothing
+        let untrusted = ReferenceTrace { trusted: false, ..reference };
+        assert_eq!(judge_against(&run, Some(&untrusted)).verdict, Verdict::Oscillating);
+    }
+
+    #[test]
+    fn a_runaway_is_prescribed_only_by_a_reference_that_runs_away_too() {
+        let run = steps(|t| 4.0 * t);
+        assert_eq!(judge_against(&run, Some(&reference_of(&steps(|t| 3.9 * t)))).verdict, Verdict::Stable);
+        assert_eq!(judge_against(&run, Some(&reference_of(&steps(|_| 0.0)))).verdict, Verdict::Runaway);
+    }
+
+    #[test]
+    fn saturation_is_prescribed_within_the_allowed_fraction_of_the_references() {
+        let saturated = |from: usize| {
+            let mut x = steps(|_| 1.6);
+            for s in &mut x[from..] {
+                s.saturated = true;
+            }
+            x
+        };
+        // the reference saturates from step 2030 (32.3 % of the run, 97 % of the last second):
+        // from step 2020 is within 1 % more of both, from step 1800 is not
+        let reference = reference_of(&saturated(2030));
+        let s = judge_against(&saturated(2020), Some(&reference));
+        assert!(s.stable && s.prescribed.saturated, "{s:?}");
+        assert_eq!(judge_against(&saturated(1800), Some(&reference)).verdict, Verdict::Saturated);
+        // a reference that does not saturate prescribes none
+        let calm = reference_of(&steps(|_| 1.6));
+        assert_eq!(judge_against(&saturated(2900), Some(&calm)).verdict, Verdict::Saturated);
+    }
+
+    #[test]
+    fn a_reference_at_rest_changes_no_verdict_of_a_wall() {
+        let resting = reference_of(&steps(|_| 1.6));
+        let mut through = steps(|_| 2.6);
+        for s in &mut through {
+            s.penetration_rad = 1.0;
+        }
+        let mut active = steps(|_| 1.6);
+        active[1500].energy_j = -0.2;
+        for run in [
+            steps(|_| 1.6),
+            steps(|t| 1e-5 * (2.0 * t).exp() * (60.0 * t).sin()),
+            steps(|t| 1.5 + 0.05 * (40.0 * t).sin()),
+            steps(|t| 4.0 * t),
+            through,
+            active,
+        ] {
+            assert_eq!(judge_against(&run, Some(&resting)).verdict, judge_against(&run, None).verdict);
+        }
+    }
+
     #[test]
     fn four_steps_are_judged_three_are_too_short() {
         let x = steps(|_| 1.6);

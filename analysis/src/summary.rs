@@ -795,6 +795,61 @@ mod tests {
     }
 
     #[test]
+    fn the_fidelity_figures_are_those_of_the_two_traces() {
+        // the run's hand pushes 0.5 + 0.1·sin(2π·5·t) and rests 1 mrad deeper than the
+        // reference, whose hand pushes 0.5: over whole periods the force error's RMS is
+        // 0.1/√2, its peak 0.1, the position error 1 mrad throughout
+        let ticks = 3000;
+        let wall = VirtualWall::paper();
+        let config = SchemeConfig::paper();
+        let truth = |angle_rad: f64, hand_torque_nm: f64| HandleTruth {
+            angle_rad,
+            velocity_rad_s: 0.0,
+            hand_torque_nm,
+            motor_torque_nm: -0.5,
+        };
+        let mut reference = SummarySink::new(&config, &wall, ticks);
+        let mut run = SummarySink::new(&config, &wall, ticks);
+        for k in 0..ticks {
+            let at = |angle_rad: f64, hand_torque_nm: f64| TickSample {
+                tick: k,
+                time_ns: k * 1_000_000,
+                angle_rad,
+                torque_nm: -0.5,
+                truth: Some(truth(angle_rad, hand_torque_nm)),
+                ..TickSample::default()
+            };
+            let ours = at(SURFACE + 0.005, 0.5);
+            reference.tick(&ours);
+            let wave = 0.1 * (core::f64::consts::TAU * 5.0 * k as f64 * 1e-3).sin();
+            run.tick_against(&at(SURFACE + 0.006, 0.5 + wave), &ReferenceStep::of(&ours));
+        }
+        let end = RunEnd { ticks, final_angle_rad: Some(SURFACE + 0.005), ..RunEnd::default() };
+        reference.end(&end);
+        run.end(&end);
+        let reference = reference.finish_reference(&StabilityCriteria::default());
+        let s = run.finish_against(&StabilityCriteria::default(), Some(&reference));
+        let f = s.fidelity.as_ref().unwrap();
+        assert_eq!(s.judgement.reference, ReferenceKind::SingleRate);
+        assert_eq!(f.compared_steps, ticks);
+        assert!((f.hand_force_error_rms_nm - 0.1 / core::f64::consts::SQRT_2).abs() < 1e-12, "{f:?}");
+        assert!((f.hand_force_error_peak_nm - 0.1).abs() < 1e-12, "{f:?}");
+        assert!(
+            (f.position_error_rms_rad - 0.001).abs() < 1e-12
+                && (f.position_error_peak_rad - 0.001).abs() < 1e-12
+        );
+        // 0.5 N·m over 6 mrad against 0.5 N·m over 5 mrad
+        assert!((f.felt_stiffness_ratio.unwrap() - 5.0 / 6.0).abs() < 1e-9, "{f:?}");
+        // a reference of other steps than the run's is not compared with it
+        let mut short = SummarySink::new(&config, &wall, ticks);
+        short.tick(&TickSample::default());
+        short.end(&RunEnd { ticks: 1, ..RunEnd::default() });
+        let short = short.finish_reference(&StabilityCriteria::default());
+        let alone = run.finish_against(&StabilityCriteria::default(), Some(&short));
+        assert_eq!((alone.fidelity, alone.judgement.reference), (None, ReferenceKind::None));
+    }
+
+    #[test]
     fn the_free_space_drag_is_the_hand_torque_along_the_motion_when_known() {
         let moving = summarize(3000, |k| 1.0 - 1e-4 * k as f64, |_| 1.0, |_| hand(-0.5));
         assert!((moving.force.free_space_drag_nm.unwrap() + 0.2).abs() < 1e-12, "{moving:#?}");

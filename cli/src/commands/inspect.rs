@@ -96,10 +96,23 @@ pub fn inspect(args: &InspectArgs) -> Result<(), Failure> {
             let energy_min = s.summary.passivity_energy_min_j();
             let _ = writeln!(
                 out,
-                "  device energy min {:.3} mJ ({} basis)",
+                "  device energy min {:.3} mJ ({} basis); {} (generated {:.3} mJ, tolerance {:.3} mJ)",
                 energy_min * 1e3,
-                s.summary.contact.basis
+                s.summary.contact.basis,
+                if s.summary.passivity.passive { "passive" } else { "GENERATED" },
+                s.summary.passivity.generated_energy_j * 1e3,
+                s.summary.passivity.passivity_tolerance_j * 1e3
             );
+            let _ = match &s.summary.fidelity {
+                Some(f) => writeln!(
+                    out,
+                    "  against the single-rate reference ({}): hand force error {:.4} N·m RMS, position {:.3} mrad RMS",
+                    f.reference_verdict,
+                    f.hand_force_error_rms_nm,
+                    f.position_error_rms_rad * 1e3
+                ),
+                None => writeln!(out, "  no reference (no ground truth): judged on its own figures alone"),
+            };
             if let Some(verdict) = &reported_verdict {
                 let agrees =
                     if *verdict == s.summary.judgement.verdict.name() { "agrees" } else { "DISAGREES" };

@@ -80,14 +80,15 @@ pub fn stability(args: &StabilityArgs) -> Result<(), Failure> {
     runs(period.values.len() * n.values.len() * b.values.len())?;
     let points = stability_map(&base, &period, &n, &b, how).map_err(bad)?;
     let mut csv = String::from(
-        "velocity,drift_compensation,period_s,n,b,stable,verdict,residual_oscillation_rad,max_penetration_rad,steady_penetration_rad,felt_stiffness_nm_per_rad,torque_ripple_sd_nm,saturated_fraction,device_energy_min_j,device_energy_estimate_min_j,device_energy_true_min_j,position_drift_rad,drift_rate_rad_s\n",
+        "velocity,drift_compensation,period_s,n,b,stable,verdict,residual_oscillation_rad,max_penetration_rad,steady_penetration_rad,felt_stiffness_nm_per_rad,torque_ripple_sd_nm,saturated_fraction,device_energy_min_j,device_energy_estimate_min_j,device_energy_true_min_j,position_drift_rad,drift_rate_rad_s,passive,generated_energy_j,passivity_tolerance_j,reference_verdict,hand_force_error_rms_nm,hand_force_error_peak_nm,position_error_rms_rad,felt_stiffness_ratio\n",
     );
     let cell = |x: Option<f64>| x.map_or_else(String::new, |x| x.to_string());
     for p in &points {
         let s = &p.summary;
+        let fidelity = s.summary.fidelity.as_ref();
         let _ = writeln!(
             csv,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
             s.summary.rates.velocity,
             s.summary.rates.drift_compensation,
             p.period_s,
@@ -105,7 +106,15 @@ pub fn stability(args: &StabilityArgs) -> Result<(), Failure> {
             s.summary.energy.device_energy_estimate_min_j,
             cell(s.summary.energy.device_energy_true_min_j),
             s.summary.drift.position_drift_rad,
-            s.summary.drift.drift_rate_rad_s
+            s.summary.drift.drift_rate_rad_s,
+            s.summary.passivity.passive,
+            s.summary.passivity.generated_energy_j,
+            s.summary.passivity.passivity_tolerance_j,
+            fidelity.map_or_else(String::new, |f| f.reference_verdict.to_string()),
+            cell(fidelity.map(|f| f.hand_force_error_rms_nm)),
+            cell(fidelity.map(|f| f.hand_force_error_peak_nm)),
+            cell(fidelity.map(|f| f.position_error_rms_rad)),
+            cell(fidelity.and_then(|f| f.felt_stiffness_ratio)),
         );
     }
     write(&output.out, &csv)?;
