@@ -56,7 +56,51 @@
 //!
 //! The energy bound is on the total, so it is a statement about the whole run: a steady
 //! limit cycle that hands out a little power crosses it once the run is long enough, and the
-//! steady power says how long.
+//! steady power says how long. It allows what the environment held at the start
+//! ([`Trace::energy_allowance_j`]: a spring released from its stretch gives it back); a wall
+//! met from outside holds nothing. The strict test is the summary's `passive`: the same
+//! energy against the tolerance one encoder count accounts for
+//! (`fidelity::passivity_tolerance_j`), which flags a slow leak (one count of encoder noise:
+//! −21 mJ in 600 s) long before the bound.
+//!
+//! # Against the reference
+//!
+//! The criteria above are a wall's: a handle at rest against a surface. Other environments
+//! prescribe motion (a knob the hand turns sticks and slips between detents; the hand pushes
+//! the handle through a friction field and on round the circle; a spring the hand stretches
+//! pulls the motor to its limit). So every simulated run is judged against its **single-rate
+//! reference** (the same scenario, environment, device and hand, the VE at the haptic rate,
+//! run alongside step by step: [`ReferenceTrace`]): a criterion the run fails is
+//! **prescribed**, not held against the controller, when the reference shows the same (see
+//! [`Stability::prescribed`] and the rules of each below). Unstable then means the loop
+//! generated energy or diverged from what the environment prescribes: growth or oscillation
+//! the reference does not show (or fed by energy the loop handed out), saturation the
+//! reference does not have, the handle through a surface the reference holds. The reference
+//! prescribes only when it is not `active` itself (an explicit spring too stiff for the
+//! haptic rate is no reference); without a reference (hardware, real time, a run across a
+//! wire, injected faults) the run is judged on the criteria above alone.
+//!
+//! * runaway: prescribed when the reference runs away too;
+//! * oscillating, growing: prescribed when the reference is in motion (it runs away,
+//!   oscillates, grows, or its residual is above the growth floor) and the run is passive
+//!   within its tolerance: an oscillation the loop does not feed with energy is the hand's
+//!   and the environment's, however it differs from the reference's (the fidelity figures
+//!   say by how much);
+//! * through the wall: prescribed when the reference rests through it too;
+//! * saturated: prescribed when the reference saturates too and the run's saturated
+//!   fractions exceed the reference's by at most [`StabilityCriteria::max_saturated_fraction`];
+//! * drifting: prescribed only with the saturation (the motor held at its limit in both, the
+//!   wave VE's position follows the wave's force, not the handle);
+//! * active, non-finite, tripped: never prescribed.
+//!
+//! What each verdict then means, per environment (`haptic run --ve NAME`):
+//!
+//! | environment | the reference | stable means | unstable means |
+//! | --- | --- | --- | --- |
+//! | `wall`, `block`, `rapier-boxes` | rests against the surface (single rate holds it) | the criteria above: nothing is prescribed, every result is the wall's as before | oscillating, growing, through the wall, saturated, drifting or active as above |
+//! | `spring` | pushed: rests where the spring holds the push; pulled away (`free-space`): saturated | the handle rests, or saturates as the reference does (within 1 % of the steps), passive | saturation beyond the reference's, an oscillation the reference does not have, energy handed out |
+//! | `detents` | turned (`free-space`): sticks and slips, 7–14 mrad about the line, and runs away at 60 s; pushed: spins | the turn, its wobble and its excursion as the reference's, passive | energy fed into the wobble (`passive` false), saturation the reference does not have |
+//! | `friction` | pushed or turned: slides on, runs away at 60 s | sliding as the reference does, passive | an oscillation or saturation the reference does not have (the undamped conventional scheme) |
 
 use libm::sqrt;
 

@@ -5,9 +5,9 @@
 //! device and hand, with the VE at the haptic rate (`--scheme single-rate`, an ideal link).
 //! It is run alongside, step-aligned, and compared step by step as both go, in constant
 //! memory ([`Comparison`]): the force the hand felt (the grasp's torque, from the simulator's
-//! ground truth) and the handle's true angle. [`ContactFit`] fits the impedance the hand felt
-//! in contact (`F = F₀ + K·p + B·ṗ`, least squares over the steps inside the surface), for
-//! the run and for the reference alike. [`Fidelity`] is what the summary reports of it.
+//! ground truth) and the handle's true angle. [`Fidelity`] is what the summary reports of it,
+//! with the impedance felt against the reference's: the stiffness in steady contact, the
+//! drag in free space.
 //!
 //! [`passivity_tolerance_j`] is the energy below which a negative device energy is not
 //! evidence that the loop generated any.
@@ -94,62 +94,6 @@ impl Comparison {
     }
 }
 
-/// A least-squares fit of the force displayed in contact on penetration and velocity,
-/// `F = F₀ + K·p + B·ṗ`, gathered in constant memory (sums of products).
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct ContactFit {
-    n: f64,
-    p: f64,
-    v: f64,
-    f: f64,
-    pp: f64,
-    pv: f64,
-    vv: f64,
-    pf: f64,
-    vf: f64,
-}
-
-impl ContactFit {
-    /// Fewest contact steps a fit is made from.
-    pub const MIN_STEPS: f64 = 100.0;
-
-    /// Adds a step in contact: penetration `p` (rad), its rate `v` (rad/s), the displayed
-    /// force `f` (N·m, positive out of the surface).
-    pub fn add(&mut self, p: f64, v: f64, f: f64) {
-        self.n += 1.0;
-        self.p += p;
-        self.v += v;
-        self.f += f;
-        self.pp += p * p;
-        self.pv += p * v;
-        self.vv += v * v;
-        self.pf += p * f;
-        self.vf += v * f;
-    }
-
-    /// The fitted `(K, B)`, N·m/rad and N·m·s/rad: `None` with fewer than
-    /// [`MIN_STEPS`](Self::MIN_STEPS) contact steps, or when penetration and velocity do not
-    /// vary independently (a contact at rest: the damping cannot be told from the stiffness).
-    #[must_use]
-    pub fn fit(&self) -> Option<(f64, f64)> {
-        if self.n < Self::MIN_STEPS {
-            return None;
-        }
-        let n = self.n;
-        let cpp = self.pp / n - (self.p / n) * (self.p / n);
-        let cvv = self.vv / n - (self.v / n) * (self.v / n);
-        let cpv = self.pv / n - (self.p / n) * (self.v / n);
-        let cpf = self.pf / n - (self.p / n) * (self.f / n);
-        let cvf = self.vf / n - (self.v / n) * (self.f / n);
-        let det = cpp * cvv - cpv * cpv;
-        // independent enough: the correlation of p and v below 0.999 in magnitude
-        if !(cpp > 0.0 && cvv > 0.0 && det > 2e-3 * cpp * cvv) {
-            return None;
-        }
-        Some(((cvv * cpf - cpv * cvf) / det, (cpp * cvf - cpv * cpf) / det))
-    }
-}
-
 /// The energy below which a negative device energy is not evidence of generation, J: what one
 /// count `count_rad` of encoder quantization can account for at the largest force the device
 /// displayed, `q·F_peak`, and in a surface of stiffness `K`, `K·q²/2`.
@@ -203,25 +147,13 @@ pub struct Fidelity {
     /// The run's felt stiffness over the reference's.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub felt_stiffness_ratio: Option<f64>,
-    /// The run's contact impedance: the stiffness of the least-squares fit
-    /// `F = F₀ + K·p + B·ṗ` over its steps in contact, N·m/rad.
+    /// The reference's free-space drag (the hand's torque along the motion, the damping it
+    /// feels times the speed), N·m (free-space scenarios).
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub contact_stiffness_nm_per_rad: Option<f64>,
-    /// The damping of that fit, N·m·s/rad.
+    pub reference_free_space_drag_nm: Option<f64>,
+    /// The run's free-space drag over the reference's: the felt damping's ratio.
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub contact_damping_nms_per_rad: Option<f64>,
-    /// The same fit of the reference: stiffness, N·m/rad.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub reference_contact_stiffness_nm_per_rad: Option<f64>,
-    /// The same fit of the reference: damping, N·m·s/rad.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub reference_contact_damping_nms_per_rad: Option<f64>,
-    /// The run's contact stiffness over the reference's.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub contact_stiffness_ratio: Option<f64>,
-    /// The run's contact damping over the reference's.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub contact_damping_ratio: Option<f64>,
+    pub free_space_drag_ratio: Option<f64>,
     /// The reference's true device energy at the end, J: what the hand exchanged with the
     /// ideal rendering.
     pub reference_device_energy_final_j: f64,
@@ -255,26 +187,6 @@ mod tests {
         assert_eq!(c.force_peak_nm(), 0.4);
         assert!((c.position_rms_rad() - sqrt(5e-6 / 4.0)).abs() < 1e-15);
         assert_eq!(c.position_peak_rad(), 0.002);
-    }
-
-    #[test]
-    fn a_fit_recovers_a_spring_damper_and_refuses_a_contact_at_rest() {
-        let mut fit = ContactFit::default();
-        for k in 0..1000 {
-            let t = f64::from(k) * 1e-3;
-            let (p, v) = (0.01 * (1.0 + (7.0 * t).sin()), 0.07 * (7.0 * t).cos());
-            fit.add(p, v, 0.2 + 100.0 * p + 0.5 * v);
-        }
-        let (k, b) = fit.fit().unwrap();
-        assert!((k - 100.0).abs() < 1e-6 && (b - 0.5).abs() < 1e-6, "{k} {b}");
-        let mut resting = ContactFit::default();
-        for _ in 0..1000 {
-            resting.add(0.005, 0.0, 0.5);
-        }
-        assert_eq!(resting.fit(), None);
-        let mut short = ContactFit::default();
-        short.add(0.01, 0.1, 1.0);
-        assert_eq!(short.fit(), None);
     }
 
     #[test]

@@ -8,9 +8,7 @@
 //! [`classify`].
 
 use crate::classify::{classify, ReferenceTrace, Stability, StabilityCriteria, Step, Trace, Verdict};
-use crate::fidelity::{
-    passivity_tolerance_j, ratio, Comparison, ContactFit, Fidelity, ReferenceKind, ReferenceStep,
-};
+use crate::fidelity::{passivity_tolerance_j, ratio, Comparison, Fidelity, ReferenceKind, ReferenceStep};
 use crate::spectrum::dominant_frequency_hz;
 use haptic_driver::energy::EnergyMinima;
 use haptic_driver::runner::RunError;
@@ -283,8 +281,6 @@ pub struct ReferenceRun {
     pub summary: RunSummary,
     /// Its classification (every criterion it fails).
     pub stability: Stability,
-    /// Its contact impedance `(K, B)`, if it could be fitted.
-    pub contact_fit: Option<(f64, f64)>,
 }
 
 /// A sink that gathers a [`RunSummary`] while the run goes.
@@ -319,7 +315,6 @@ pub struct SummarySink {
     end: Option<RunEnd>,
     count_rad: f64,
     peak_force_nm: f64,
-    contact_fit: ContactFit,
     comparison: Comparison,
 }
 
@@ -363,7 +358,6 @@ impl SummarySink {
             end: None,
             count_rad: 0.0,
             peak_force_nm: 0.0,
-            contact_fit: ContactFit::default(),
             comparison: Comparison::default(),
         }
     }
@@ -399,7 +393,7 @@ impl SummarySink {
     #[must_use]
     pub fn finish_reference(&mut self, criteria: &StabilityCriteria) -> ReferenceRun {
         let (summary, stability) = self.finish_parts(criteria, None);
-        ReferenceRun { summary, stability, contact_fit: self.contact_fit.fit() }
+        ReferenceRun { summary, stability }
     }
 
     /// The summary, judged against `reference` when it covers every step of the run (fed
@@ -422,21 +416,13 @@ impl SummarySink {
             max_position_error_rad: self.comparison.position_peak_rad(),
         };
         let (mut summary, _) = self.finish_parts(criteria, Some(&trace));
-        summary.fidelity =
-            Some(self.fidelity(&summary, &reference.summary, trace.trusted, reference.contact_fit));
+        summary.fidelity = Some(self.fidelity(&summary, &reference.summary, trace.trusted));
         summary
     }
 
-    /// How far the run summarized as `run` is from `reference` (whose contact fit is `fit`).
-    fn fidelity(
-        &self,
-        run: &RunSummary,
-        reference: &RunSummary,
-        trusted: bool,
-        fit: Option<(f64, f64)>,
-    ) -> Fidelity {
+    /// How far the run summarized as `run` is from `reference`.
+    fn fidelity(&self, run: &RunSummary, reference: &RunSummary, trusted: bool) -> Fidelity {
         let c = &self.comparison;
-        let own = self.contact_fit.fit();
         let final_j = |s: &RunSummary| {
             s.energy.device_energy_true_final_j.unwrap_or(s.energy.device_energy_estimate_final_j)
         };
@@ -454,12 +440,8 @@ impl SummarySink {
                 run.contact.felt_stiffness_nm_per_rad,
                 reference.contact.felt_stiffness_nm_per_rad,
             ),
-            contact_stiffness_nm_per_rad: own.map(|(k, _)| k),
-            contact_damping_nms_per_rad: own.map(|(_, b)| b),
-            reference_contact_stiffness_nm_per_rad: fit.map(|(k, _)| k),
-            reference_contact_damping_nms_per_rad: fit.map(|(_, b)| b),
-            contact_stiffness_ratio: ratio(own.map(|(k, _)| k), fit.map(|(k, _)| k)),
-            contact_damping_ratio: ratio(own.map(|(_, b)| b), fit.map(|(_, b)| b)),
+            reference_free_space_drag_nm: reference.force.free_space_drag_nm,
+            free_space_drag_ratio: ratio(run.force.free_space_drag_nm, reference.force.free_space_drag_nm),
             reference_device_energy_final_j: final_j(reference),
             reference_device_energy_min_j: reference.passivity_energy_min_j(),
             device_energy_error_j: final_j(run) - final_j(reference),
@@ -664,9 +646,6 @@ impl SummarySink {
             energy_j: sample.energy.passivity_j(),
         });
         self.peak_force_nm = self.peak_force_nm.max(force.abs());
-        if let Some(truth) = sample.truth.filter(|_| penetration_rad > 0.0) {
-            self.contact_fit.add(penetration_rad, truth.velocity_rad_s, force);
-        }
         let start = *self.start_rad.get_or_insert(angle);
         self.max_excursion_rad = self.max_excursion_rad.max((angle - start).abs());
         self.minima.observe(&sample.energy);

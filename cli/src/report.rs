@@ -170,12 +170,16 @@ fn figures(out: &mut String, s: &RunReport) {
         let _ = writeln!(out, "{:<30}{:>10.4} N·m", "free-space drag", drag);
     }
     if let Some(f) = &s.summary.fidelity {
-        fidelity(out, s.summary.contact.felt_stiffness_nm_per_rad, f);
+        fidelity(out, (s.summary.contact.felt_stiffness_nm_per_rad, s.summary.force.free_space_drag_nm), f);
     }
 }
 
 /// How far the run is from its single-rate reference.
-fn fidelity(out: &mut String, felt_nm_per_rad: Option<f64>, f: &haptic_analysis::fidelity::Fidelity) {
+fn fidelity(
+    out: &mut String,
+    (felt_nm_per_rad, drag_nm): (Option<f64>, Option<f64>),
+    f: &haptic_analysis::fidelity::Fidelity,
+) {
     let pair = |run: Option<f64>, reference: Option<f64>, ratio: Option<f64>| {
         let show = |x: Option<f64>| x.map_or_else(|| "—".to_owned(), |x| format!("{x:.3}"));
         format!("{:>10} / {} (ratio {})", show(run), show(reference), show(ratio))
@@ -201,20 +205,8 @@ fn fidelity(out: &mut String, felt_nm_per_rad: Option<f64>, f: &haptic_analysis:
             pair(felt_nm_per_rad, f.reference_felt_stiffness_nm_per_rad, f.felt_stiffness_ratio),
         ),
         (
-            "contact K fit / reference",
-            pair(
-                f.contact_stiffness_nm_per_rad,
-                f.reference_contact_stiffness_nm_per_rad,
-                f.contact_stiffness_ratio,
-            ),
-        ),
-        (
-            "contact B fit / reference",
-            pair(
-                f.contact_damping_nms_per_rad,
-                f.reference_contact_damping_nms_per_rad,
-                f.contact_damping_ratio,
-            ),
+            "free-space drag / reference",
+            pair(drag_nm, f.reference_free_space_drag_nm, f.free_space_drag_ratio),
         ),
         (
             "device energy / reference",

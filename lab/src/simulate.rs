@@ -262,6 +262,9 @@ pub fn summarize_against(
     let mut figures = sink.finish_against(&StabilityCriteria::default(), reference);
     if scenario.scenario != Preset::FreeSpace {
         figures.force.free_space_drag_nm = None;
+        if let Some(fidelity) = &mut figures.fidelity {
+            (fidelity.reference_free_space_drag_nm, fidelity.free_space_drag_ratio) = (None, None);
+        }
     }
     RunReport::new(figures)
 }
