@@ -478,3 +478,22 @@ pub fn impedance(
         }
     }))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_points_of_a_map_over_b_and_n_share_one_reference_per_period() {
+        let at = |period_s: f64, n: u32, b: f64| {
+            Scenario { period_s, n, b, duration_s: 0.2, ..Scenario::default() }.resolve().unwrap()
+        };
+        let points = [at(1e-3, 25, 0.5), at(1e-3, 50, 1.5), at(5e-4, 50, 1.5), at(1e-3, 10, 3.0)];
+        let references = shared_references(&points, Parallelism::default());
+        let reference = |k: usize| references[k].as_ref().unwrap();
+        assert!(Arc::ptr_eq(reference(0), reference(1)) && Arc::ptr_eq(reference(0), reference(3)));
+        assert!(!Arc::ptr_eq(reference(0), reference(2)));
+        assert_eq!(reference(0).steps().len(), 200);
+        assert_eq!(reference(2).steps().len(), 400);
+    }
+}
