@@ -56,7 +56,51 @@
 //!
 //! The energy bound is on the total, so it is a statement about the whole run: a steady
 //! limit cycle that hands out a little power crosses it once the run is long enough, and the
-//! steady power says how long.
+//! steady power says how long. It allows what the environment held at the start
+//! ([`Trace::energy_allowance_j`]: a spring released from its stretch gives it back); a wall
+//! met from outside holds nothing. The strict test is the summary's `passive`: the same
+//! energy against the tolerance one encoder count accounts for
+//! (`fidelity::passivity_tolerance_j`), which flags a slow leak (one count of encoder noise:
+//! −21 mJ in 600 s) long before the bound.
+//!
+//! # Against the reference
+//!
+//! The criteria above are a wall's: a handle at rest against a surface. Other environments
+//! prescribe motion (a knob the hand turns sticks and slips between detents; the hand pushes
+//! the handle through a friction field and on round the circle; a spring the hand stretches
+//! pulls the motor to its limit). So every simulated run is judged against its **single-rate
+//! reference** (the same scenario, environment, device and hand, the VE at the haptic rate,
+//! run alongside step by step: [`ReferenceTrace`]): a criterion the run fails is
+//! **prescribed**, not held against the controller, when the reference shows the same (see
+//! [`Stability::prescribed`] and the rules of each below). Unstable then means the loop
+//! generated energy or diverged from what the environment prescribes: growth or oscillation
+//! the reference does not show (or fed by energy the loop handed out), saturation the
+//! reference does not have, the handle through a surface the reference holds. The reference
+//! prescribes only when it is not `active` itself (an explicit spring too stiff for the
+//! haptic rate is no reference); without a reference (hardware, real time, a run across a
+//! wire, injected faults) the run is judged on the criteria above alone.
+//!
+//! * runaway: prescribed when the reference runs away too;
+//! * oscillating, growing: prescribed when the reference is in motion (it runs away,
+//!   oscillates, grows, or its residual is above the growth floor) and the run is passive
+//!   within its tolerance: an oscillation the loop does not feed with energy is the hand's
+//!   and the environment's, however it differs from the reference's (the fidelity figures
+//!   say by how much);
+//! * through the wall: prescribed when the reference rests through it too;
+//! * saturated: prescribed when the reference saturates too and the run's saturated
+//!   fractions exceed the reference's by at most [`StabilityCriteria::max_saturated_fraction`];
+//! * drifting: prescribed only with the saturation (the motor held at its limit in both, the
+//!   wave VE's position follows the wave's force, not the handle);
+//! * active, non-finite, tripped: never prescribed.
+//!
+//! What each verdict then means, per environment (`haptic run --ve NAME`):
+//!
+//! | environment | the reference | stable means | unstable means |
+//! | --- | --- | --- | --- |
+//! | `wall`, `block`, `rapier-boxes` | rests against the surface (single rate holds it) | the criteria above: nothing is prescribed, every result is the wall's as before | oscillating, growing, through the wall, saturated, drifting or active as above |
+//! | `spring` | pushed: rests where the spring holds the push; pulled away (`free-space`): saturated | the handle rests, or saturates as the reference does (within 1 % of the steps), passive | saturation beyond the reference's, an oscillation the reference does not have, energy handed out |
+//! | `detents` | turned (`free-space`): sticks and slips, 7–14 mrad about the line, and runs away at 60 s; pushed: spins | the turn, its wobble and its excursion as the reference's, passive | energy fed into the wobble (`passive` false), saturation the reference does not have |
+//! | `friction` | pushed or turned: slides on, runs away at 60 s | sliding as the reference does, passive | an oscillation or saturation the reference does not have (the undamped conventional scheme) |
 
 use libm::sqrt;
 
@@ -227,6 +271,78 @@ pub struct Stability {
     pub steady_power_w: f64,
     /// Steps in the window.
     pub window_steps: usize,
+    /// Every criterion the run fails on its own, whether or not the reference fails it too.
+    pub failures: Failures,
+    /// The criteria the run fails that the reference prescribes (it fails them as well, by
+    /// as much): not held against the controller.
+    pub prescribed: Failures,
+}
+
+/// The criteria of the classification, each failed or not (in the verdict's order).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Failures {
+    /// The handle left the start by more than the allowed excursion.
+    pub runaway: bool,
+    /// The residual oscillation exceeds its bound.
+    pub oscillating: bool,
+    /// The oscillation grows.
+    pub growing: bool,
+    /// The handle rests through the surface.
+    pub through_wall: bool,
+    /// The torque saturated too often.
+    pub saturated: bool,
+    /// The VE and the handle keep separating.
+    pub drifting: bool,
+    /// The device gave out more than the allowance.
+    pub active: bool,
+}
+
+impl Failures {
+    /// The failed criteria as verdicts, in the verdict's order.
+    pub fn verdicts(self) -> impl Iterator<Item = Verdict> {
+        [
+            (self.runaway, Verdict::Runaway),
+            (self.oscillating, Verdict::Oscillating),
+            (self.growing, Verdict::Growing),
+            (self.through_wall, Verdict::ThroughWall),
+            (self.saturated, Verdict::Saturated),
+            (self.drifting, Verdict::Drifting),
+            (self.active, Verdict::Active),
+        ]
+        .into_iter()
+        .filter_map(|(failed, verdict)| failed.then_some(verdict))
+    }
+
+    /// The first failed criterion that `excused` does not hold, as the verdict (`Stable` if
+    /// none).
+    #[must_use]
+    pub fn first_not_in(self, excused: Self) -> Verdict {
+        let held = Self {
+            runaway: self.runaway && !excused.runaway,
+            oscillating: self.oscillating && !excused.oscillating,
+            growing: self.growing && !excused.growing,
+            through_wall: self.through_wall && !excused.through_wall,
+            saturated: self.saturated && !excused.saturated,
+            drifting: self.drifting && !excused.drifting,
+            active: self.active && !excused.active,
+        };
+        held.verdicts().next().unwrap_or(Verdict::Stable)
+    }
+}
+
+/// What the classification of a run knows of its single-rate reference (the same scenario,
+/// environment, device and hand with the VE at the haptic rate, step-aligned with the run).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ReferenceTrace {
+    /// The reference's own classification, over the same steps.
+    pub stability: Stability,
+    /// Whether the reference is the environment's physics: it is not `active` (it did not
+    /// give out more than the energy bound beyond what the environment held at the start).
+    /// An active reference (e.g. an explicit spring too stiff for the haptic rate)
+    /// prescribes nothing: the run is then judged on its own.
+    pub trusted: bool,
+    /// The largest distance between the run's true angle and the reference's, rad.
+    pub max_position_error_rad: f64,
 }
 
 /// Least-squares line through `(t, y)` points: `(slope, rms of the residuals)`.
@@ -279,11 +395,20 @@ pub struct Trace<'a> {
     pub period_s: f64,
     /// The lowest best-known device energy of the run, J.
     pub energy_min_j: f64,
+    /// What the device may give out of the environment's own store: the energy the
+    /// environment held at the start (≥ 0), J (a spring released from its stretch gives it
+    /// back; a wall met from outside holds nothing).
+    pub energy_allowance_j: f64,
+    /// The energy below which a negative device energy is not evidence of generation, J
+    /// (see `fidelity::passivity_tolerance_j`).
+    pub passivity_tolerance_j: f64,
     /// Steps of the whole run whose torque saturated.
     pub saturated_steps: u64,
     /// The environment's commanded stiffness, N·m/rad, if it has one (the through-wall
     /// test needs it).
     pub stiffness_nm_per_rad: Option<f64>,
+    /// The single-rate reference, when the run has one.
+    pub reference: Option<&'a ReferenceTrace>,
 }
 
 /// Classifies a run from its [`Trace`].
@@ -303,6 +428,8 @@ pub fn classify(trace: &Trace<'_>, criteria: &StabilityCriteria) -> Stability {
         felt_stiffness_nm_per_rad: None,
         steady_power_w: 0.0,
         window_steps: 0,
+        failures: Failures::default(),
+        prescribed: Failures::default(),
     };
     if trace.samples < 4 || trace.tail.len() < 4 {
         return result;
@@ -343,25 +470,68 @@ pub fn classify(trace: &Trace<'_>, criteria: &StabilityCriteria) -> Stability {
         && penetration > criteria.through_wall_softening * held_depth;
     let saturated = result.saturated_fraction > criteria.max_saturated_fraction
         || result.window_saturated_fraction > criteria.max_saturated_fraction;
-    result.verdict = if result.max_excursion_rad > criteria.max_excursion_rad {
-        Verdict::Runaway
-    } else if last > criteria.max_residual_rad {
-        Verdict::Oscillating
-    } else if last > criteria.growth_floor_rad && result.growth_ratio > criteria.max_growth_ratio {
-        Verdict::Growing
-    } else if through_wall {
-        Verdict::ThroughWall
-    } else if saturated {
-        Verdict::Saturated
-    } else if result.drift_rate_rad_s.abs() > criteria.max_drift_rate_rad_s {
-        Verdict::Drifting
-    } else if -trace.energy_min_j > criteria.max_generated_j {
-        Verdict::Active
-    } else {
-        Verdict::Stable
+    result.failures = Failures {
+        runaway: result.max_excursion_rad > criteria.max_excursion_rad,
+        oscillating: last > criteria.max_residual_rad,
+        growing: last > criteria.growth_floor_rad && result.growth_ratio > criteria.max_growth_ratio,
+        through_wall,
+        saturated,
+        drifting: result.drift_rate_rad_s.abs() > criteria.max_drift_rate_rad_s,
+        active: -trace.energy_min_j - trace.energy_allowance_j > criteria.max_generated_j,
     };
+    if let Some(reference) = trace.reference.filter(|r| r.trusted) {
+        let generated_j = -trace.energy_min_j - trace.energy_allowance_j;
+        let passive = generated_j <= trace.passivity_tolerance_j;
+        result.prescribed = prescribed(&result, reference, passive, criteria);
+    }
+    result.verdict = result.failures.first_not_in(result.prescribed);
     result.stable = result.verdict == Verdict::Stable;
     result
+}
+
+/// The criteria `run` fails that a trusted `reference` prescribes:
+///
+/// * runaway: the reference runs away too (the hand turns a knob, pushes through a friction
+///   field: the environment lets it go);
+/// * oscillating, growing: the reference is in motion too (it runs away, oscillates, grows,
+///   or its residual oscillation is above the growth floor: the environment prescribes
+///   motion, a detent knob's stick and slip, that a bound on the angle about a line cannot
+///   judge), and the run is passive within its tolerance
+///   (`passive`): an oscillation the loop does not feed with energy is the hand's and the
+///   environment's, however it differs from the reference's (the fidelity figures say by how
+///   much);
+/// * through the wall: the reference rests through it too;
+/// * saturated: the reference saturates too, and the run's saturated fractions exceed its by
+///   at most the allowed fraction (a spring the hand stretches to the motor's limit);
+/// * drifting: only while the saturation is prescribed (the motor held at its limit, the
+///   wave VE's position follows the wave's force, not the handle);
+/// * active is never prescribed (the energy bound already allows what the environment held
+///   at the start).
+fn prescribed(
+    run: &Stability,
+    reference: &ReferenceTrace,
+    passive: bool,
+    criteria: &StabilityCriteria,
+) -> Failures {
+    let (failed, ours) = (run.failures, reference.stability);
+    // the reference moves beyond encoder-level chatter: the environment prescribes motion
+    let in_motion = ours.failures.runaway
+        || ours.failures.oscillating
+        || ours.failures.growing
+        || ours.residual_oscillation_rad > criteria.growth_floor_rad;
+    let saturated = failed.saturated
+        && ours.failures.saturated
+        && run.saturated_fraction <= ours.saturated_fraction + criteria.max_saturated_fraction
+        && run.window_saturated_fraction <= ours.window_saturated_fraction + criteria.max_saturated_fraction;
+    Failures {
+        runaway: failed.runaway && ours.failures.runaway,
+        oscillating: failed.oscillating && in_motion && passive,
+        growing: failed.growing && in_motion && passive,
+        through_wall: failed.through_wall && ours.failures.through_wall,
+        saturated,
+        drifting: failed.drifting && saturated,
+        active: false,
+    }
 }
 
 #[cfg(test)]
@@ -392,8 +562,11 @@ mod tests {
             drift,
             period_s: 1e-3,
             energy_min_j: tail.iter().fold(0.0_f64, |m, s| m.min(s.energy_j)),
+            energy_allowance_j: 0.0,
+            passivity_tolerance_j: 0.0,
             saturated_steps: tail.iter().filter(|s| s.saturated).count() as u64,
             stiffness_nm_per_rad: Some(100.0),
+            reference: None,
         };
         classify(&trace, &StabilityCriteria::default())
     }
@@ -568,8 +741,11 @@ mod tests {
             drift: &[],
             period_s: 1e-3,
             energy_min_j: 0.0,
+            energy_allowance_j: 0.0,
+            passivity_tolerance_j: 0.0,
             saturated_steps: 0,
             stiffness_nm_per_rad: Some(100.0),
+            reference: None,
         };
         assert_eq!(classify(&trace, &StabilityCriteria::default()).verdict, Verdict::NonFinite);
     }
@@ -605,8 +781,11 @@ mod tests {
             drift: &[],
             period_s: 1e-3,
             energy_min_j: 0.0,
+            energy_allowance_j: 0.0,
+            passivity_tolerance_j: 0.0,
             saturated_steps: 0,
             stiffness_nm_per_rad: Some(1.0),
+            reference: None,
         };
         assert!(classify(&trace, &StabilityCriteria::default()).stable);
     }
@@ -618,6 +797,101 @@ mod tests {
         let (slope, rms) = line_fit([(0.0, 0.5), (1.0, 1.5), (2.0, 4.5), (3.0, 5.5)].into_iter());
         assert!((slope - 1.8).abs() < 1e-12, "{slope}");
         assert!(rms > 0.0 && rms < 0.5, "{rms}");
+    }
+
+    /// `tail` judged against a reference whose own classification is `reference`'s, with
+    /// a passivity tolerance of 1 mJ and nothing stored at the start.
+    fn judge_against(tail: &[Step], reference: Option<&ReferenceTrace>) -> Stability {
+        let start = tail[0].angle_rad;
+        let trace = Trace {
+            samples: tail.len(),
+            tail,
+            max_excursion_rad: tail.iter().fold(0.0_f64, |m, s| m.max((s.angle_rad - start).abs())),
+            all_finite: true,
+            drift: &[],
+            period_s: 1e-3,
+            energy_min_j: tail.iter().fold(0.0_f64, |m, s| m.min(s.energy_j)),
+            energy_allowance_j: 0.0,
+            passivity_tolerance_j: 1e-3,
+            saturated_steps: tail.iter().filter(|s| s.saturated).count() as u64,
+            stiffness_nm_per_rad: Some(100.0),
+            reference,
+        };
+        classify(&trace, &StabilityCriteria::default())
+    }
+
+    fn reference_of(tail: &[Step]) -> ReferenceTrace {
+        ReferenceTrace { stability: judge_against(tail, None), trusted: true, max_position_error_rad: 0.0 }
+    }
+
+    #[test]
+    fn a_knob_that_sticks_and_slips_like_its_reference_is_stable_unless_the_loop_feeds_it() {
+        // the run wobbles 30 mrad about its line, the reference 20 mrad: both turned by the hand
+        let run = steps(|t| 1.0 - 0.5 * t + 0.03 * (12.0 * t).sin());
+        let reference = reference_of(&steps(|t| 1.0 - 0.5 * t + 0.02 * (12.0 * t).sin()));
+        assert_eq!(reference.stability.verdict, Verdict::Oscillating);
+        assert_eq!(judge_against(&run, None).verdict, Verdict::Oscillating);
+        let s = judge_against(&run, Some(&reference));
+        assert!(s.stable && s.prescribed.oscillating, "{s:?}");
+        assert_eq!(s.failures.verdicts().collect::<Vec<_>>(), [Verdict::Oscillating]);
+        // the same wobble with 5 mJ handed out (beyond the 1-mJ tolerance): the loop's
+        let mut active = run.clone();
+        active[2000].energy_j = -0.005;
+        assert_eq!(judge_against(&active, Some(&reference)).verdict, Verdict::Oscillating);
+        // against a reference at rest, the wobble is the run's own
+        let resting = reference_of(&steps(|_| 1.0));
+        assert_eq!(judge_against(&run, Some(&resting)).verdict, Verdict::Oscillating);
+        // and an untrusted (active) reference prescribes nothing
+        let untrusted = ReferenceTrace { trusted: false, ..reference };
+        assert_eq!(judge_against(&run, Some(&untrusted)).verdict, Verdict::Oscillating);
+    }
+
+    #[test]
+    fn a_runaway_is_prescribed_only_by_a_reference_that_runs_away_too() {
+        let run = steps(|t| 4.0 * t);
+        assert_eq!(judge_against(&run, Some(&reference_of(&steps(|t| 3.9 * t)))).verdict, Verdict::Stable);
+        assert_eq!(judge_against(&run, Some(&reference_of(&steps(|_| 0.0)))).verdict, Verdict::Runaway);
+    }
+
+    #[test]
+    fn saturation_is_prescribed_within_the_allowed_fraction_of_the_references() {
+        let saturated = |from: usize| {
+            let mut x = steps(|_| 1.6);
+            for s in &mut x[from..] {
+                s.saturated = true;
+            }
+            x
+        };
+        // the reference saturates from step 2030 (32.3 % of the run, 97 % of the last second):
+        // from step 2020 is within 1 % more of both, from step 1800 is not
+        let reference = reference_of(&saturated(2030));
+        let s = judge_against(&saturated(2020), Some(&reference));
+        assert!(s.stable && s.prescribed.saturated, "{s:?}");
+        assert_eq!(judge_against(&saturated(1800), Some(&reference)).verdict, Verdict::Saturated);
+        // a reference that does not saturate prescribes none
+        let calm = reference_of(&steps(|_| 1.6));
+        assert_eq!(judge_against(&saturated(2900), Some(&calm)).verdict, Verdict::Saturated);
+    }
+
+    #[test]
+    fn a_reference_at_rest_changes_no_verdict_of_a_wall() {
+        let resting = reference_of(&steps(|_| 1.6));
+        let mut through = steps(|_| 2.6);
+        for s in &mut through {
+            s.penetration_rad = 1.0;
+        }
+        let mut active = steps(|_| 1.6);
+        active[1500].energy_j = -0.2;
+        for run in [
+            steps(|_| 1.6),
+            steps(|t| 1e-5 * (2.0 * t).exp() * (60.0 * t).sin()),
+            steps(|t| 1.5 + 0.05 * (40.0 * t).sin()),
+            steps(|t| 4.0 * t),
+            through,
+            active,
+        ] {
+            assert_eq!(judge_against(&run, Some(&resting)).verdict, judge_against(&run, None).verdict);
+        }
     }
 
     #[test]

@@ -7,7 +7,8 @@
 //! read back from a file (`haptic inspect`) all go through it, and through
 //! [`classify`].
 
-use crate::classify::{classify, Stability, StabilityCriteria, Step, Trace, Verdict};
+use crate::classify::{classify, ReferenceTrace, Stability, StabilityCriteria, Step, Trace, Verdict};
+use crate::fidelity::{passivity_tolerance_j, ratio, Comparison, Fidelity, ReferenceKind, ReferenceStep};
 use crate::spectrum::dominant_frequency_hz;
 use haptic_driver::energy::EnergyMinima;
 use haptic_driver::runner::RunError;
@@ -40,12 +41,18 @@ pub struct RunSummary {
     /// The energy at the device's port and the VE's, and where it went.
     #[serde(flatten)]
     pub energy: EnergyFigures,
+    /// Whether the device handed out energy beyond what quantization accounts for.
+    #[serde(flatten)]
+    pub passivity: Passivity,
     /// How far the VE's position of the handle drifted from the handle.
     #[serde(flatten)]
     pub drift: Drift,
     /// The force the hand felt: its mean, its ripple, its saturation, the drag.
     #[serde(flatten)]
     pub force: ForceFigures,
+    /// How far the run is from its single-rate reference (absent without one).
+    #[serde(flatten)]
+    pub fidelity: Option<Fidelity>,
     /// How the run ended.
     #[serde(flatten)]
     pub end: Ending,
@@ -66,8 +73,28 @@ pub struct Judgement {
     /// The verdict of [`classify`].
     pub stable: bool,
     /// The verdict's name (`stable`, `through-wall`, `oscillating`, `growing`, `saturated`,
-    /// `drifting`, `active`, `runaway`, `non-finite`, `too-short`).
+    /// `drifting`, `active`, `runaway`, `non-finite`, `too-short`, `tripped`).
     pub verdict: Verdict,
+    /// What the run was judged against: `single-rate` (its reference, run alongside) or
+    /// `none` (its own figures alone).
+    pub reference: ReferenceKind,
+    /// Criteria the run fails that its reference fails as well, by as much: the motion the
+    /// environment prescribes, not held against the controller (absent when none).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub prescribed: Vec<Verdict>,
+}
+
+/// Whether the device handed out energy beyond what quantization accounts for.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct Passivity {
+    /// The energy one count of encoder quantization accounts for at the forces of the run:
+    /// `q·F_peak + K·q²/2` (see [`passivity_tolerance_j`]), J.
+    pub passivity_tolerance_j: f64,
+    /// What the device handed out beyond what the environment held at the start:
+    /// `max(0, −min E_dev − E_stored(0))`, on the basis, J.
+    pub generated_energy_j: f64,
+    /// `generated_energy_j <= passivity_tolerance_j`.
+    pub passive: bool,
 }
 
 /// The rates and the estimators the run used.
@@ -247,6 +274,15 @@ impl RunSummary {
     }
 }
 
+/// A reference run, summarized: what a run is judged against.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ReferenceRun {
+    /// Its summary.
+    pub summary: RunSummary,
+    /// Its classification (every criterion it fails).
+    pub stability: Stability,
+}
+
 /// A sink that gathers a [`RunSummary`] while the run goes.
 #[derive(Clone, Debug)]
 pub struct SummarySink {
@@ -277,6 +313,9 @@ pub struct SummarySink {
     truth_missing: bool,
     minima: EnergyMinima,
     end: Option<RunEnd>,
+    count_rad: f64,
+    peak_force_nm: f64,
+    comparison: Comparison,
 }
 
 impl SummarySink {
@@ -317,7 +356,25 @@ impl SummarySink {
             truth_missing: false,
             minima: EnergyMinima::default(),
             end: None,
+            count_rad: 0.0,
+            peak_force_nm: 0.0,
+            comparison: Comparison::default(),
         }
+    }
+
+    /// The same sink, told the encoder's resolution (one count, rad) for the passivity
+    /// tolerance (without it the tolerance is zero).
+    #[must_use]
+    pub fn with_count_rad(mut self, count_rad: f64) -> Self {
+        self.count_rad = count_rad;
+        self
+    }
+
+    /// One control step of the run, with what is compared of its reference's step of the
+    /// same tick.
+    pub fn tick_against(&mut self, sample: &TickSample, reference: &ReferenceStep) {
+        self.comparison.observe(sample, reference);
+        self.record(sample);
     }
 
     /// How far `angle_rad` is inside the environment's surface as last seen, rad.
@@ -325,19 +382,93 @@ impl SummarySink {
         depth(self.surface_rad, angle_rad)
     }
 
-    /// The summary, once the run is over (after the sink was told how it ended).
+    /// The summary, once the run is over (after the sink was told how it ended), judged on
+    /// its own figures.
     #[must_use]
     pub fn finish(&mut self, criteria: &StabilityCriteria) -> RunSummary {
+        self.finish_parts(criteria, None).0
+    }
+
+    /// The summary of a reference run, and what judging another run against it needs.
+    #[must_use]
+    pub fn finish_reference(&mut self, criteria: &StabilityCriteria) -> ReferenceRun {
+        let (summary, stability) = self.finish_parts(criteria, None);
+        ReferenceRun { summary, stability }
+    }
+
+    /// The summary, judged against `reference` when it covers every step of the run (fed
+    /// step by step through [`tick_against`](Self::tick_against)); on its own otherwise.
+    #[must_use]
+    pub fn finish_against(
+        &mut self,
+        criteria: &StabilityCriteria,
+        reference: Option<&ReferenceRun>,
+    ) -> RunSummary {
+        let steps = self.comparison.steps();
+        let Some(reference) =
+            reference.filter(|r| steps > 0 && steps == self.samples as u64 && r.summary.end.steps == steps)
+        else {
+            return self.finish(criteria);
+        };
+        let trace = ReferenceTrace {
+            stability: reference.stability,
+            trusted: !reference.stability.failures.active,
+            max_position_error_rad: self.comparison.position_peak_rad(),
+        };
+        let (mut summary, _) = self.finish_parts(criteria, Some(&trace));
+        summary.fidelity = Some(self.fidelity(&summary, &reference.summary, trace.trusted));
+        summary
+    }
+
+    /// How far the run summarized as `run` is from `reference`.
+    fn fidelity(&self, run: &RunSummary, reference: &RunSummary, trusted: bool) -> Fidelity {
+        let c = &self.comparison;
+        let final_j = |s: &RunSummary| {
+            s.energy.device_energy_true_final_j.unwrap_or(s.energy.device_energy_estimate_final_j)
+        };
+        Fidelity {
+            reference_verdict: reference.judgement.verdict,
+            reference_residual_oscillation_rad: reference.motion.residual_oscillation_rad,
+            reference_trusted: trusted,
+            compared_steps: c.steps(),
+            hand_force_error_rms_nm: c.force_rms_nm(),
+            hand_force_error_peak_nm: c.force_peak_nm(),
+            position_error_rms_rad: c.position_rms_rad(),
+            position_error_peak_rad: c.position_peak_rad(),
+            reference_felt_stiffness_nm_per_rad: reference.contact.felt_stiffness_nm_per_rad,
+            felt_stiffness_ratio: ratio(
+                run.contact.felt_stiffness_nm_per_rad,
+                reference.contact.felt_stiffness_nm_per_rad,
+            ),
+            reference_free_space_drag_nm: reference.force.free_space_drag_nm,
+            free_space_drag_ratio: ratio(run.force.free_space_drag_nm, reference.force.free_space_drag_nm),
+            reference_device_energy_final_j: final_j(reference),
+            reference_device_energy_min_j: reference.passivity_energy_min_j(),
+            device_energy_error_j: final_j(run) - final_j(reference),
+        }
+    }
+
+    /// The summary and the classification behind it, judged against `reference` if given.
+    fn finish_parts(
+        &mut self,
+        criteria: &StabilityCriteria,
+        reference: Option<&ReferenceTrace>,
+    ) -> (RunSummary, Stability) {
         self.tail.make_contiguous();
         self.drift.make_contiguous();
         let end = self.end.unwrap_or_default();
-        let mut stability = self.classify(criteria);
+        let mut stability = self.classify(criteria, reference);
         if matches!(end.error, Some(RunError::Tripped { .. })) {
             (stability.stable, stability.verdict) = (false, Verdict::Tripped);
         }
-        RunSummary {
+        let summary = RunSummary {
             rendered: Rendered { scheme: self.scheme, environment: self.environment },
-            judgement: Judgement { stable: stability.stable, verdict: stability.verdict },
+            judgement: Judgement {
+                stable: stability.stable,
+                verdict: stability.verdict,
+                reference: if reference.is_some() { ReferenceKind::SingleRate } else { ReferenceKind::None },
+                prescribed: stability.prescribed.verdicts().collect(),
+            },
             rates: self.rates(),
             contact: self.contact(&stability),
             motion: Motion {
@@ -345,14 +476,36 @@ impl SummarySink {
                 growth_ratio: stability.growth_ratio,
             },
             energy: self.energy(&end, &stability),
+            passivity: self.passivity(),
             drift: self.drift(&end, &stability),
             force: self.force(&stability),
+            fidelity: None,
             end: Ending {
                 interrupted: end.interrupted,
                 fault: end.error.map(|e| e.to_string()),
                 motor_enabled_at_end: None,
                 steps: end.ticks,
             },
+        };
+        (summary, stability)
+    }
+
+    /// What the environment held at the start (≥ 0), J.
+    fn stored_at_start_j(&self) -> f64 {
+        self.stored_j.map_or(0.0, |(first, _)| first).max(0.0)
+    }
+
+    fn passivity_tolerance_j(&self) -> f64 {
+        passivity_tolerance_j(self.count_rad, self.peak_force_nm, self.stiffness)
+    }
+
+    fn passivity(&self) -> Passivity {
+        let tolerance = self.passivity_tolerance_j();
+        let generated = (-self.minima.passivity_j() - self.stored_at_start_j()).max(0.0);
+        Passivity {
+            passivity_tolerance_j: tolerance,
+            generated_energy_j: generated,
+            passive: generated <= tolerance,
         }
     }
 
@@ -362,7 +515,7 @@ impl SummarySink {
     }
 
     /// The verdict, from the steps kept and the run's extremes.
-    fn classify(&self, criteria: &StabilityCriteria) -> Stability {
+    fn classify(&self, criteria: &StabilityCriteria, reference: Option<&ReferenceTrace>) -> Stability {
         classify(
             &Trace {
                 samples: self.samples,
@@ -372,8 +525,11 @@ impl SummarySink {
                 drift: self.drift.as_slices().0,
                 period_s: self.period_s,
                 energy_min_j: self.minima.passivity_j(),
+                energy_allowance_j: self.stored_at_start_j(),
+                passivity_tolerance_j: self.passivity_tolerance_j(),
                 saturated_steps: self.saturated_steps,
                 stiffness_nm_per_rad: self.stiffness,
+                reference,
             },
             criteria,
         )
@@ -471,8 +627,9 @@ fn depth(surface_rad: Option<f64>, angle_rad: f64) -> f64 {
     surface_rad.map_or(0.0, |surface| (angle_rad - surface).max(0.0))
 }
 
-impl TelemetrySink for SummarySink {
-    fn tick(&mut self, sample: &TickSample) {
+impl SummarySink {
+    /// One control step.
+    fn record(&mut self, sample: &TickSample) {
         let angle = sample.angle_rad;
         let force = -sample.torque_nm;
         self.samples += 1;
@@ -488,6 +645,7 @@ impl TelemetrySink for SummarySink {
             saturated: sample.saturated,
             energy_j: sample.energy.passivity_j(),
         });
+        self.peak_force_nm = self.peak_force_nm.max(force.abs());
         let start = *self.start_rad.get_or_insert(angle);
         self.max_excursion_rad = self.max_excursion_rad.max((angle - start).abs());
         self.minima.observe(&sample.energy);
@@ -515,6 +673,12 @@ impl TelemetrySink for SummarySink {
                 None => self.truth_missing = true,
             }
         }
+    }
+}
+
+impl TelemetrySink for SummarySink {
+    fn tick(&mut self, sample: &TickSample) {
+        self.record(sample);
     }
 
     fn ve(&mut self, sample: &VeSample) {
@@ -607,6 +771,61 @@ mod tests {
         let s = summarize(3000, |_| SURFACE + 0.01, |k| SURFACE + 0.03 * k as f64 * 1e-3, |_| None);
         assert!((s.drift.drift_rate_rad_s - 0.03).abs() < 1e-9, "{s:#?}");
         assert_eq!(s.judgement.verdict.name(), "drifting");
+    }
+
+    #[test]
+    fn the_fidelity_figures_are_those_of_the_two_traces() {
+        // the run's hand pushes 0.5 + 0.1·sin(2π·5·t) and rests 1 mrad deeper than the
+        // reference, whose hand pushes 0.5: over whole periods the force error's RMS is
+        // 0.1/√2, its peak 0.1, the position error 1 mrad throughout
+        let ticks = 3000;
+        let wall = VirtualWall::paper();
+        let config = SchemeConfig::paper();
+        let truth = |angle_rad: f64, hand_torque_nm: f64| HandleTruth {
+            angle_rad,
+            velocity_rad_s: 0.0,
+            hand_torque_nm,
+            motor_torque_nm: -0.5,
+        };
+        let mut reference = SummarySink::new(&config, &wall, ticks);
+        let mut run = SummarySink::new(&config, &wall, ticks);
+        for k in 0..ticks {
+            let at = |angle_rad: f64, hand_torque_nm: f64| TickSample {
+                tick: k,
+                time_ns: k * 1_000_000,
+                angle_rad,
+                torque_nm: -0.5,
+                truth: Some(truth(angle_rad, hand_torque_nm)),
+                ..TickSample::default()
+            };
+            let ours = at(SURFACE + 0.005, 0.5);
+            reference.tick(&ours);
+            let wave = 0.1 * (core::f64::consts::TAU * 5.0 * k as f64 * 1e-3).sin();
+            run.tick_against(&at(SURFACE + 0.006, 0.5 + wave), &ReferenceStep::of(&ours));
+        }
+        let end = RunEnd { ticks, final_angle_rad: Some(SURFACE + 0.005), ..RunEnd::default() };
+        reference.end(&end);
+        run.end(&end);
+        let reference = reference.finish_reference(&StabilityCriteria::default());
+        let s = run.finish_against(&StabilityCriteria::default(), Some(&reference));
+        let f = s.fidelity.as_ref().unwrap();
+        assert_eq!(s.judgement.reference, ReferenceKind::SingleRate);
+        assert_eq!(f.compared_steps, ticks);
+        assert!((f.hand_force_error_rms_nm - 0.1 / core::f64::consts::SQRT_2).abs() < 1e-12, "{f:?}");
+        assert!((f.hand_force_error_peak_nm - 0.1).abs() < 1e-12, "{f:?}");
+        assert!(
+            (f.position_error_rms_rad - 0.001).abs() < 1e-12
+                && (f.position_error_peak_rad - 0.001).abs() < 1e-12
+        );
+        // 0.5 N·m over 6 mrad against 0.5 N·m over 5 mrad
+        assert!((f.felt_stiffness_ratio.unwrap() - 5.0 / 6.0).abs() < 1e-9, "{f:?}");
+        // a reference of other steps than the run's is not compared with it
+        let mut short = SummarySink::new(&config, &wall, ticks);
+        short.tick(&TickSample::default());
+        short.end(&RunEnd { ticks: 1, ..RunEnd::default() });
+        let short = short.finish_reference(&StabilityCriteria::default());
+        let alone = run.finish_against(&StabilityCriteria::default(), Some(&short));
+        assert_eq!((alone.fidelity, alone.judgement.reference), (None, ReferenceKind::None));
     }
 
     #[test]
