@@ -89,6 +89,10 @@ fn bad_environments_and_parameters_exit_2_with_one_line() {
         (&["run", "--ve", "rapier-boxes", "--boxes", "0"], "boxes = 0"),
         (&["run", "--ve", "rapier-boxes", "--boxes", "20000"], "boxes = 20000"),
         (&["run", "--ve", "rapier-boxes", "--drift-compensation", "tank"], "off with --ve rapier-boxes"),
+        (
+            &["run", "--ve", "block", "--ve-integration", "explicit", "--drift-compensation", "tank"],
+            "off with --ve block and --ve-integration explicit",
+        ),
     ] {
         assert_bad_input(args, name);
     }
@@ -96,6 +100,9 @@ fn bad_environments_and_parameters_exit_2_with_one_line() {
     assert_bad_input(&["run", "--config", &unknown_kind], "unknown variant `teleporter`");
     let unknown_field = config_file("ve-field.toml", "[ve]\nkind = \"block\"\nmass = 0.1\n");
     assert_bad_input(&["run", "--config", &unknown_field], "unknown field `mass`");
+    let corrected =
+        config_file("ve-tank.toml", "drift_compensation = \"tank\"\n[ve]\nkind = \"rapier-boxes\"\n");
+    assert_bad_input(&["run", "--config", &corrected], "the engine integrates its own lever");
     let bad_value = config_file("ve-value.toml", "[ve]\nkind = \"detents\"\ncount = 0\n");
     assert_bad_input(&["run", "--config", &bad_value], "detents = 0");
 }

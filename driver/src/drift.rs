@@ -94,6 +94,25 @@ impl DriftCompensation {
     }
 }
 
+/// Below this level, J, the tank counts as overdrawn and [`DriftTank::make_up`] acts: 1 pJ,
+/// far above the level's rounding (see the module's notes, "Rounding") and far below any
+/// energy that matters to the hand.
+pub const OVERDRAWN_J: f64 = 1e-12;
+
+/// Halvings of a bisection on a fraction of a move (2⁻⁴⁰ of it: well below a nanoradian).
+const BISECTIONS: u32 = 40;
+
+/// What [`DriftTank::make_up`] did.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct MadeUp {
+    /// The outgoing wave the VE emits, `v_r` shrunk as far as needed.
+    pub v_r: f64,
+    /// The VE's position, rad, moved back along the update's step as far as needed.
+    pub position_rad: f64,
+    /// The energy taken from the outgoing wave, `(v_r² − v_r'²)/2·T_ve`, J.
+    pub absorbed_j: f64,
+}
+
 /// The energy tank's state.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct DriftTank {
@@ -145,6 +164,70 @@ impl DriftTank {
         }
     }
 
+    /// Whether the level is below zero by more than rounding ([`OVERDRAWN_J`]).
+    #[inline]
+    #[must_use]
+    pub fn is_overdrawn(&self) -> bool {
+        self.level.energy_j() < -OVERDRAWN_J
+    }
+
+    /// Makes up an overdrawn level after an update that generated energy: first from the
+    /// outgoing wave `v_r` (shrunk so that the port's `(u_r² − v_r²)/2·T_ve` covers the
+    /// deficit; `half_period_s` is `T_ve/2`), then, if `v_r = 0` is not enough, by moving the
+    /// VE's position from `after_rad` back along the update's step towards `before_rad`, as
+    /// far as the stored energy this releases covers the rest (see the module's notes). An
+    /// update that is not overdrawn is left as it is.
+    pub fn make_up<E: Environment>(
+        &mut self,
+        environment: &E,
+        v_r: f64,
+        half_period_s: f64,
+        before_rad: f64,
+        after_rad: f64,
+    ) -> MadeUp {
+        let mut made = MadeUp { v_r, position_rad: after_rad, absorbed_j: 0.0 };
+        if !self.is_overdrawn() {
+            return made;
+        }
+        let emitted_j = v_r * v_r * half_period_s;
+        if emitted_j.is_finite() && emitted_j > 0.0 {
+            let kept_j = emitted_j + self.level.energy_j();
+            made.v_r =
+                if kept_j > 0.0 { libm::copysign(libm::sqrt(kept_j / half_period_s), v_r) } else { 0.0 };
+            made.absorbed_j = emitted_j - made.v_r * made.v_r * half_period_s;
+            self.level.observe(made.absorbed_j);
+        }
+        if !self.is_overdrawn() || !(before_rad.is_finite() && after_rad.is_finite()) {
+            return made;
+        }
+        let stored_j = environment.stored_energy(after_rad);
+        let step = before_rad - after_rad;
+        let at = |fraction: f64| if fraction >= 1.0 { before_rad } else { after_rad + fraction * step };
+        let released = |fraction: f64| stored_j - environment.stored_energy(at(fraction));
+        let level_j = self.level.energy_j();
+        let enough = |fraction: f64| level_j + released(fraction) >= 0.0;
+        // the least move back that covers the deficit: keep `high` enough, `low` not; all the
+        // way back if even that is not enough (what remains stays owed, paid from `v_r` first
+        // at the next updates)
+        let fraction = if enough(1.0) {
+            let (mut low, mut high) = (0.0, 1.0);
+            for _ in 0..BISECTIONS {
+                let mid = 0.5 * (low + high);
+                if enough(mid) {
+                    high = mid;
+                } else {
+                    low = mid;
+                }
+            }
+            high
+        } else {
+            1.0
+        };
+        self.level.observe(released(fraction));
+        made.position_rad = at(fraction);
+        made
+    }
+
     /// Moves `position_rad` towards `target_rad` by the gain, as far as the tank pays for the
     /// energy the move stores in `environment`.
     pub fn correct<E: Environment>(
@@ -167,7 +250,7 @@ impl DriftTank {
         } else {
             // the largest affordable fraction: keep `low` affordable, `high` not
             let (mut low, mut high) = (0.0, 1.0);
-            for _ in 0..40 {
+            for _ in 0..BISECTIONS {
                 let mid = 0.5 * (low + high);
                 if affordable(cost(mid)) {
                     low = mid;

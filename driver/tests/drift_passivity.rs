@@ -1,72 +1,118 @@
-//! The drift compensation never makes the VE's port active: whatever the waves, the handle
-//! angles it is pulled towards, the messages lost on the way and the integration, the energy
-//! into the port covers the energy the environment stores (`Σ work ≥ E_stored − E_0`), with
-//! the tank's level and what its cap discarded in between. (The VE sees messages in order,
-//! whatever their delay: delay matters to the whole chain, tested below.)
+//! The drift compensation never makes the VE's port active, and its tank is never
+//! overdrawn: whatever the environment of the library, its integration, the waves, the
+//! handle angles it is pulled towards and the messages lost on the way, the tank's level stays
+//! at or above zero (to [`OVERDRAWN_J`]) after every update, and the energy into the port
+//! covers the energy the environment stores (`Σ work ≥ E_stored − E_0`), with the level and
+//! what its cap discarded in between. An environment that refuses a correction under an
+//! integration ([`Environment::drift_correction`]) is left out: a configuration refuses it.
+//! (The VE sees messages in order, whatever their delay: delay matters to the whole chain,
+//! tested below.)
+//!
+//! With the rule before the passivity controller (an update that generated energy credited
+//! as it is, nothing else), the explicit cases fail at once: the level goes negative at the
+//! first update into the wall.
 //!
 //! And the whole wave chain with it: a haptic half with any estimator, a link with delay and
 //! loss, and the compensated VE absorb at the haptic port at least `−(E_0 + credit)`, the
 //! hold's bounded credit of the loss rules, whatever the handle does.
 
-use haptic_driver::drift::DriftCompensation;
+use haptic_driver::drift::{DriftCompensation, OVERDRAWN_J};
 use haptic_driver::link::{Link, LossyDelayLink};
 use haptic_driver::rate::{DownsampleRule, RateRatio, WaveHold};
 use haptic_driver::scheme::wave::{DownWave, UpWave, WaveHaptic, WaveVe};
 use haptic_driver::scheme::{HapticHalf, Port, VeHalf};
 use haptic_driver::velocity::VelocityFilter;
 use haptic_driver::wave::WaveImpedance;
-use haptic_ve::{Environment, Integration, VirtualWall};
+use haptic_ve::{
+    Block, BlockParams, Detents, Environment, FrictionField, Integration, Library, Spring, VirtualWall,
+};
 use proptest::prelude::*;
+
+const SURFACE_RAD: f64 = core::f64::consts::FRAC_PI_2;
+
+/// One of the library's environments, with random parameters around the paper's.
+fn environment() -> impl Strategy<Value = Library> {
+    let stiffness = 10.0..3000.0_f64;
+    let damping = 0.0..2.0_f64;
+    prop_oneof![
+        (stiffness.clone(), damping.clone())
+            .prop_map(|(k, d)| Library::from(VirtualWall::new(SURFACE_RAD, k, d).unwrap())),
+        (stiffness.clone(), damping.clone())
+            .prop_map(|(k, d)| Library::from(Spring::new(SURFACE_RAD, k, d).unwrap())),
+        (1u32..60, 0.01..1.0_f64, damping.clone())
+            .prop_map(|(n, t, d)| Library::from(Detents::new(n, t, SURFACE_RAD, d).unwrap())),
+        (0.0..2.0_f64, 0.0..0.5_f64).prop_map(|(d, c)| Library::from(FrictionField::new(d, c).unwrap())),
+        (0.001..0.1_f64, 0.0..20.0_f64, 0.0..0.3_f64, stiffness, damping).prop_map(|(m, kg, c, k, d)| {
+            Library::from(
+                Block::new(BlockParams {
+                    mass_kg_m2: m,
+                    ground_stiffness_nm_per_rad: kg,
+                    coulomb_nm: c,
+                    contact_stiffness_nm_per_rad: k,
+                    contact_damping_nms_per_rad: d,
+                    ..BlockParams::default()
+                })
+                .unwrap(),
+            )
+        }),
+    ]
+}
 
 /// One message: its wave sample, the handle's angle, and whether it is lost on the way.
 fn message() -> impl Strategy<Value = (f64, f64, bool)> {
-    (-3.0..3.0_f64, 1.45..1.75_f64, prop::bool::weighted(0.25))
+    (-3.0..3.0_f64, 1.45..1.75_f64, prop::bool::weighted(0.2))
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(400))]
+    #![proptest_config(ProptestConfig::with_cases(1500))]
 
     #[test]
-    fn the_compensated_ve_is_passive_at_its_port(
-        messages in prop::collection::vec(message(), 1..120),
+    fn the_tank_is_never_overdrawn(
+        environment in environment(),
+        explicit in any::<bool>(),
+        messages in prop::collection::vec(message(), 1..150),
         b in 0.2..4.0_f64,
-        stiffness in 10.0..3000.0_f64,
-        damping in 0.0..2.0_f64,
+        period_s in prop::sample::select(vec![0.001, 0.01, 0.05, 0.2]),
         gain in 0.0..=1.0_f64,
         capacity_j in 0.0..0.5_f64,
-        explicit in any::<bool>(),
         start in 1.45..1.7_f64,
     ) {
-        let wall = VirtualWall::new(core::f64::consts::FRAC_PI_2, stiffness, damping).unwrap();
-        let integration = if explicit { Integration::Explicit } else { Integration::Implicit };
-        let mut ve = WaveVe::with_integration(WaveImpedance::new(b).unwrap(), 0.05, wall, integration)
+        // (the block refuses compensation when explicit: it runs implicit here, and the test
+        // below shows why it refuses)
+        let integration = if explicit && environment.drift_correction(Integration::Explicit).is_ok() {
+            Integration::Explicit
+        } else {
+            Integration::Implicit
+        };
+        let mut ve = WaveVe::with_integration(WaveImpedance::new(b).unwrap(), period_s, environment, integration)
             .with_drift_compensation(DriftCompensation::Tank { gain, capacity_j });
         ve.start(start);
-        let stored_0 = wall.stored_energy(start);
-        // the explicit spring generates energy by itself: the tank's level then goes below
-        // zero, and no correction may spend it; the identity below still holds
+        let stored_0 = ve.environment().stored_energy(start);
         let (mut work_j, mut sum) = (0.0, 0.0);
         for (seq, &(u, angle, lost)) in messages.iter().enumerate() {
             sum += u;
             if lost {
                 continue;
             }
-            let (_, out) = ve.step(UpWave { u, seq: seq as u64, sum, position_rad: angle });
+            let (down, out) = ve.step(UpWave { u, seq: seq as u64, sum, position_rad: angle });
             work_j += out.work_j;
             let tank_j = out.tank_j.unwrap();
-            // Σ work = ΔE_stored + level + discarded, discarded ≥ 0
-            let slack = 1e-9 * (1.0 + work_j.abs() + out.stored_j);
+            prop_assert!(tank_j >= -OVERDRAWN_J, "update {seq}: tank {tank_j} J, stored {} J", out.stored_j);
+            prop_assert!(tank_j <= capacity_j + 1e-12);
+            // the wave the VE emits carries the port's work: (u_r² − v_r²)/2·T_ve
+            let port_j = 0.5 * (u * u - down.v * down.v) * period_s;
+            if out.replayed == 0 {
+                let tolerance = 1e-9 * (1.0 + u * u * period_s + out.stored_j + out.stored_before_j);
+                prop_assert!((out.work_j - port_j).abs() <= tolerance, "work {} vs port {port_j}", out.work_j);
+            }
+            // Σ work = ΔE_stored + level + discarded, discarded ≥ 0; and so, with the level
+            // never below zero, the port never gives out more than was stored at the start
+            let slack = 1e-9 * (1.0 + work_j.abs() + out.stored_j + stored_0);
             prop_assert!(
                 work_j - (out.stored_j - stored_0) - tank_j >= -slack,
                 "work {work_j} stored {} (from {stored_0}) tank {tank_j}", out.stored_j
             );
-            prop_assert!(tank_j <= capacity_j + 1e-12);
-            if !explicit {
-                // with a passive environment the tank never goes below empty, and the port
-                // never gives out more than was stored at the start
-                prop_assert!(tank_j >= -slack, "tank {tank_j}");
-                prop_assert!(work_j >= -stored_0 - slack, "work {work_j}");
-            }
+            prop_assert!(work_j >= -stored_0 - slack, "work {work_j}, stored at the start {stored_0}");
         }
     }
 }
@@ -107,6 +153,7 @@ proptest! {
         gain in 0.0..=1.0_f64,
         start in 1.5..1.65_f64,
         ve_start in 1.5..1.65_f64,
+        explicit in any::<bool>(),
     ) {
         let period_s = 1e-3;
         let b = WaveImpedance::new(1.5).unwrap();
@@ -118,7 +165,9 @@ proptest! {
         ][estimator];
         let wall = VirtualWall::paper();
         let mut haptic = WaveHaptic::new(b, period_s, ratio, DownsampleRule::Mean).with_velocity(velocity);
-        let mut ve = WaveVe::new(b, period_s * f64::from(n), wall)
+        // an explicit wall generates energy: the tank's controller takes it back at the port
+        let integration = if explicit { Integration::Explicit } else { Integration::Implicit };
+        let mut ve = WaveVe::with_integration(b, period_s * f64::from(n), wall, integration)
             .with_drift_compensation(DriftCompensation::Tank { gain, capacity_j: 0.05 });
         let mut link = LossyDelayLink::new(delay, loss, seed);
         let mut position = start;
@@ -173,4 +222,40 @@ fn the_ve_follows_the_handle_in_free_space_and_into_the_wall_as_far_as_paid() {
     assert!(into_wall > 1e-4, "paid corrections into the wall: {into_wall}");
     let uncompensated = WaveVe::new(b, 0.05, wall);
     assert_eq!(uncompensated.clone().step(UpWave::default()).1.tank_j, None);
+}
+
+/// Why the block refuses compensation when explicit: pressed into it at the start, its
+/// explicit contact kicks the block away with more energy than the port can take back, and
+/// the tank is overdrawn whatever it does. The other environments accept either integration;
+/// the engine-backed `rapier-boxes` refuses (its own crate's tests).
+#[test]
+fn the_explicit_block_would_overdraw_the_tank_and_refuses() {
+    let block = Block::new(BlockParams {
+        mass_kg_m2: 0.001,
+        ground_stiffness_nm_per_rad: 0.0,
+        contact_stiffness_nm_per_rad: 1355.0,
+        contact_damping_nms_per_rad: 0.0,
+        ..BlockParams::default()
+    })
+    .unwrap();
+    assert!(block.drift_correction(Integration::Implicit).is_ok());
+    let refusal = block.drift_correction(Integration::Explicit).unwrap_err();
+    assert!(refusal.starts_with("off with --ve block and --ve-integration explicit"), "{refusal}");
+    let mut ve =
+        WaveVe::with_integration(WaveImpedance::new(0.2).unwrap(), 0.001, block, Integration::Explicit)
+            .with_drift_compensation(DriftCompensation::Tank { gain: 0.0, capacity_j: 0.0 });
+    ve.start(SURFACE_RAD + 0.126);
+    let (_, out) = ve.step(UpWave { u: 0.0, seq: 0, sum: 0.0, position_rad: SURFACE_RAD });
+    assert!(out.tank_j.unwrap() < -1.0, "{out:?}");
+    let accepting: [Library; 4] = [
+        Library::from(VirtualWall::paper()),
+        Library::from(Spring::new(SURFACE_RAD, 100.0, 0.5).unwrap()),
+        Library::from(Detents::new(12, 0.1, SURFACE_RAD, 0.0).unwrap()),
+        Library::from(FrictionField::new(0.1, 0.05).unwrap()),
+    ];
+    for accepting in accepting {
+        for integration in Integration::ALL {
+            assert_eq!(accepting.drift_correction(integration), Ok(()), "{}", accepting.name());
+        }
+    }
 }

@@ -3,7 +3,6 @@
 use crate::environment::{Environment, VeParams, WallParams};
 use crate::limits;
 use crate::render::{DriftChoice, VelocityChoice};
-use haptic_driver::drift::DriftCompensation;
 use haptic_driver::rate::DownsampleRule;
 use haptic_driver::safety::SafetyLimits;
 use haptic_driver::scheme::{SchemeConfig, SchemeKind};
@@ -409,12 +408,7 @@ impl Scenario {
     /// The environment, at rest, if the scheme can drive it.
     fn environment(&self, scheme: &SchemeConfig) -> Result<Environment, OutOfRange> {
         let environment = self.ve.build(&self.wall)?;
-        if let (VeParams::RapierBoxes(_), SchemeKind::Wave, DriftCompensation::Tank { gain, .. }) =
-            (&self.ve, scheme.kind, scheme.drift)
-        {
-            // the tank moves the wave VE's position; the engine's lever would not follow
-            return Err(OutOfRange::new("drift-compensation gain", gain, "off with --ve rapier-boxes"));
-        }
+        scheme.check_drift_compensation(&environment)?;
         Ok(environment)
     }
 

@@ -1,7 +1,7 @@
 //! The lever-and-boxes world and its coupling to the schemes' ports.
 
 use haptic_hal::range::{non_negative, positive, OutOfRange};
-use haptic_ve::{Environment, EnvironmentState, PlanarBody, Step, MAX_BODIES};
+use haptic_ve::{Environment, EnvironmentState, Integration, PlanarBody, Step, MAX_BODIES};
 use rapier2d_f64::prelude::*;
 use serde::{Deserialize, Serialize};
 
@@ -337,6 +337,15 @@ impl Environment for Boxes {
         let force = w - b * velocity;
         self.step_engine(force, step);
         (velocity, force)
+    }
+
+    /// Refused: the wave step drives the engine's lever and ignores the position it is given,
+    /// and the stored energy ignores it too, so a correction would move nothing the hand
+    /// feels and cost nothing (moving the engine's lever instead would push it into the boxes,
+    /// whose contact energy the engine does not report).
+    fn drift_correction(&self, _integration: Integration) -> Result<(), &'static str> {
+        Err("off with --ve rapier-boxes: the engine integrates its own lever, so a correction \
+             of the VE's position would move nothing and cost nothing")
     }
 
     /// Kinetic energy of the lever and the boxes, plus the boxes' potential energy relative

@@ -1,7 +1,7 @@
 //! A movable block the handle pushes: a VE with dynamics of its own.
 
 use super::solve::increasing_root;
-use super::{Environment, EnvironmentState, Step, Tuning};
+use super::{Environment, EnvironmentState, Integration, Step, Tuning};
 use haptic_hal::range::{finite, non_negative, positive, OutOfRange};
 
 /// A block on the handle's arc, pushed by the handle through a unilateral contact
@@ -168,6 +168,17 @@ impl Environment for Block {
         let velocity = self.velocity_under(force_nm, step.duration_s);
         self.face_rad += velocity * step.duration_s;
         self.velocity_rad_s = velocity;
+    }
+
+    /// Implicit only: explicit, the contact's force from the start of the step can drive
+    /// the block (its own velocity and spring) to more energy than anything at the port can
+    /// take back, so a drift tank could be overdrawn.
+    fn drift_correction(&self, integration: Integration) -> Result<(), &'static str> {
+        match integration {
+            Integration::Implicit => Ok(()),
+            Integration::Explicit => Err("off with --ve block and --ve-integration explicit: the block's \
+                 own motion, integrated explicitly, gains energy that no correction of the port takes back"),
+        }
     }
 
     fn stored_energy(&self, position_rad: f64) -> f64 {

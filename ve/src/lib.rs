@@ -215,6 +215,30 @@ pub trait Environment {
         (velocity, force)
     }
 
+    /// Whether a wave VE may correct the port's position towards the handle's with this
+    /// environment evaluated as `integration` says (the driver's drift compensation), and if
+    /// not, why: the requirement a configuration must meet, worded for the command line
+    /// (`off with --ve NAME: reason`).
+    ///
+    /// A correction moves the position the environment is given, and pays the change of
+    /// [`stored_energy`](Self::stored_energy) it causes from what the environment dissipated.
+    /// That is honest only if the environment's answers and stored energy follow that
+    /// position, and if whatever energy an update generates can be taken back at the port (a
+    /// smaller outgoing wave, or the port moved back along the update's step). The default
+    /// accepts: right for an environment whose only state is the port's position (it has no
+    /// [`advance`](Self::advance) of its own: what an update generates is stored at the
+    /// position it reached, and moving back releases it), and for one that is passive under
+    /// `integration`. An environment with state of its own that an update may drive beyond
+    /// that (a body integrated explicitly, a physics engine with its own copy of the port)
+    /// refuses.
+    ///
+    /// # Errors
+    /// The requirement, when the environment cannot be corrected honestly.
+    fn drift_correction(&self, integration: Integration) -> Result<(), &'static str> {
+        let _ = integration;
+        Ok(())
+    }
+
     /// How far the port at `position_rad` is inside the environment's surface, rad (zero
     /// outside, and for environments without one).
     fn penetration(&self, position_rad: f64) -> f64 {

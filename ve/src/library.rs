@@ -1,7 +1,8 @@
 //! Any environment of the library behind one statically dispatched type.
 
 use super::{
-    Block, Detents, Environment, EnvironmentState, FrictionField, Spring, Step, Tuning, VirtualWall,
+    Block, Detents, Environment, EnvironmentState, FrictionField, Integration, Spring, Step, Tuning,
+    VirtualWall,
 };
 use haptic_hal::range::OutOfRange;
 
@@ -77,6 +78,9 @@ impl<X: Environment> Environment for Library<X> {
     }
     fn wave_step(&mut self, position_rad: f64, w: f64, b: f64, step: Step) -> (f64, f64) {
         each!(self, e => e.wave_step(position_rad, w, b, step))
+    }
+    fn drift_correction(&self, integration: Integration) -> Result<(), &'static str> {
+        each!(self, e => e.drift_correction(integration))
     }
     fn penetration(&self, position_rad: f64) -> f64 {
         each!(self, e => e.penetration(position_rad))

@@ -298,6 +298,21 @@ impl SchemeConfig {
         Ok(self)
     }
 
+    /// Checks that `environment` takes this configuration's drift compensation: a wave VE
+    /// with a tank corrects only an environment that accepts a correction under its
+    /// integration ([`Environment::drift_correction`]).
+    ///
+    /// # Errors
+    /// [`OutOfRange`] naming `drift-compensation gain`, with the environment's requirement.
+    pub fn check_drift_compensation<E: Environment>(&self, environment: &E) -> Result<(), OutOfRange> {
+        if let (SchemeKind::Wave, DriftCompensation::Tank { gain, .. }) = (self.kind, self.drift) {
+            environment
+                .drift_correction(self.integration)
+                .map_err(|requirement| OutOfRange::new("drift-compensation gain", gain, requirement))?;
+        }
+        Ok(())
+    }
+
     /// The paper's experiment: wave scheme, T = 1 ms, n = 50, b = 1.5 N·m·s/rad.
     #[must_use]
     pub fn paper() -> Self {

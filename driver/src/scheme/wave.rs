@@ -233,22 +233,53 @@ impl<E: Environment> WaveVe<E> {
         &self.environment
     }
 
-    /// One update with `u_r`: the environment's answer `(ẋ_ve, f_ve, v_r)`, and the position
-    /// advanced (what the environment dissipated credited to the drift tank, if there is one).
+    /// One update with `u_r`, the position advanced. With a drift tank, what the environment
+    /// dissipated is credited to it, and an update that overdraws it is made up (a smaller
+    /// `v_r`, whose absorbed energy the port's work includes, then the position moved back:
+    /// [`DriftTank::make_up`]).
     #[inline]
-    fn advance(&mut self, u_r: f64) -> (f64, f64, f64) {
+    fn advance(&mut self, u_r: f64) -> Update {
         let w = self.b.sqrt_2b() * u_r;
         let before = self.position_rad;
         let stored_before = self.tank.map(|_| self.environment.stored_energy(before));
         let (velocity, force) = self.environment.wave_step(before, w, self.b.b(), self.step);
         let (_, v_r) = self.b.environment_side(u_r, force);
         self.position_rad += velocity * self.step.duration_s;
+        let mut update = Update {
+            velocity,
+            force,
+            v_r,
+            work_j: velocity * force * self.step.duration_s,
+            moved_back_rad: 0.0,
+        };
         if let (Some(tank), Some(stored_before)) = (&mut self.tank, stored_before) {
-            let work_j = velocity * force * self.step.duration_s;
-            tank.credit(work_j, stored_before, self.environment.stored_energy(self.position_rad));
+            tank.credit(update.work_j, stored_before, self.environment.stored_energy(self.position_rad));
+            if tank.is_overdrawn() {
+                let half_period_s = 0.5 * self.step.duration_s;
+                let made = tank.make_up(&self.environment, v_r, half_period_s, before, self.position_rad);
+                update.v_r = made.v_r;
+                update.work_j += made.absorbed_j;
+                update.moved_back_rad = made.position_rad - self.position_rad;
+                self.position_rad = made.position_rad;
+            }
         }
-        (velocity, force, v_r)
+        update
     }
+}
+
+/// What one update of the environment answered.
+#[derive(Clone, Copy, Debug)]
+struct Update {
+    /// `ẋ_ve`, rad/s.
+    velocity: f64,
+    /// `f_ve`, N·m.
+    force: f64,
+    /// The outgoing wave.
+    v_r: f64,
+    /// The energy into the port, J.
+    work_j: f64,
+    /// How far making up an overdrawn tank moved the position back, rad.
+    moved_back_rad: f64,
 }
 
 impl<E: Environment> VeHalf for WaveVe<E> {
@@ -267,14 +298,15 @@ impl<E: Environment> VeHalf for WaveVe<E> {
     fn step(&mut self, up: UpWave) -> (DownWave, VeOutput) {
         let stored_before_j = self.environment.stored_energy(self.position_rad);
         let missed = up.seq.saturating_sub(self.expected);
-        let mut work_j = 0.0;
+        let (mut work_j, mut moved_back_rad) = (0.0, 0.0);
         if missed > 0 {
             let mean = (up.sum - up.u - self.sum) / missed as f64;
             for _ in 0..missed.min(MAX_REPLAY) {
                 // the answer is dropped, as if lost on the way: emitted, never delivered
-                let (velocity, force, dropped) = self.advance(mean);
-                work_j += velocity * force * self.step.duration_s;
-                self.emitted += dropped * dropped;
+                let update = self.advance(mean);
+                work_j += update.work_j;
+                moved_back_rad += update.moved_back_rad;
+                self.emitted += update.v_r * update.v_r;
             }
         }
         if up.seq >= self.expected {
@@ -282,15 +314,16 @@ impl<E: Environment> VeHalf for WaveVe<E> {
             (self.expected, self.sum) = (up.seq + 1, up.sum);
         }
         let u_r = up.u;
-        let (velocity, force, v_r) = self.advance(u_r);
-        work_j += velocity * force * self.step.duration_s;
+        let Update { velocity, force, v_r, work_j: work, moved_back_rad: moved_back } = self.advance(u_r);
+        work_j += work;
+        moved_back_rad += moved_back;
         let down = DownWave { v: v_r, emitted_before: self.emitted };
         self.emitted += v_r * v_r;
         let correction_rad = match &mut self.tank {
             Some(tank) => {
                 let correction = tank.correct(&self.environment, self.position_rad, up.position_rad);
                 self.position_rad = correction.position_rad;
-                correction.moved_rad
+                correction.moved_rad + moved_back_rad
             }
             None => 0.0,
         };
