@@ -32,13 +32,71 @@
 //! VE out of the wall) refills the tank; one that adds is made only as far as the level pays
 //! for it (the largest fraction of the step whose cost fits, by bisection); the level is
 //! capped at `capacity_j` (the excess is simply dissipated), so a long run cannot bank energy
-//! for a large burst later. Hence, with `E_0` the energy stored at the start,
+//! for a large burst later.
 //!
-//! `Σ port work = ΔE_stored + level + discarded ≥ −E_0`:
+//! # When the environment itself generates: a passivity controller on the wave port
+//! The level stays non-negative by the rules above only while every update dissipates. An
+//! update that generates energy (the explicit spring's `K·Δx²/2`, an active environment)
+//! credits a negative amount, and nothing would stop the level from going below zero: the
+//! paper's wall, explicit, with the best configuration, took it to −10.8 J in 5 s, and the
+//! device handed out 2.7 J. So after the credit, an update that leaves the level below zero
+//! ([`DriftTank::is_overdrawn`]) is made up at once, passively ([`DriftTank::make_up`]):
 //!
-//! the VE with its compensation is passive at its port whatever the correction does, and the
-//! rest of the wave channel (mean downsampler, hold on its credit) is passive on its own; the
-//! delay and loss rules are untouched.
+//! 1. **From the outgoing wave.** The VE's port takes in `u_r²/2·T_ve` and gives out
+//!    `v_r²/2·T_ve` over the update (`ẋ·f = (u² − v²)/2`). Emitting `v_r'` with
+//!    `v_r'² = v_r² − 2·d/T_ve` instead (same sign, smaller), for a deficit `d = −level`,
+//!    makes the port's work larger by exactly `d`: the level returns to zero. This is Ryu &
+//!    Hannaford's passivity controller (the observer going negative, a dissipative element
+//!    taking out what it owes in the same step) placed on the wave port, where the energy
+//!    leaving is `v_r²/2·T_ve` and shrinking it is the only way to take energy out without
+//!    looking at what the haptic side does. Everything downstream sees the smaller `v_r`:
+//!    the hold displays it, and the loss rules' account counts it.
+//! 2. **From the position**, if `v_r' = 0` is not enough (an update that stores more than
+//!    the whole incoming wave brought, as the explicit wall does when it first meets the
+//!    surface: the spring at the start of the step is zero, and the end of the step is deep
+//!    inside): the VE's position moves back along the update's step, from where the update
+//!    left it towards where it started, as far as the stored energy this releases covers the
+//!    rest (bisection, the least move that does). For an environment whose only state is the
+//!    port's position, all the way back restores the stored energy it started with, so the
+//!    level is then at least its value before the update plus `u_r²/2·T_ve ≥ 0`: the deficit
+//!    is always covered. An environment with state of its own that an update can drive to
+//!    more energy than this recovers refuses compensation instead
+//!    ([`Environment::drift_correction`]: the block when explicit; the physics engine, whose
+//!    stored energy ignores the position a correction would move, always).
+//!
+//! An update that does not overdraw the tank is left exactly as it was: the rule changes
+//! nothing in a run whose level stays at or above zero.
+//!
+//! # Rounding
+//! The level is a running sum of differences of energies (`work − (E_after − E_before)`), so
+//! an update that dissipates nothing (a detent's energy-conserving discrete gradient, an
+//! update at rest in contact) credits its rounding, a few ulps of the energies involved, and
+//! the sum walks. Measured on the CLI's runs with compensation (implicit; every environment;
+//! with loss, delay and encoder noise), the level's lowest was −9.2·10⁻¹⁶ J at 60 s and
+//! −8.5·10⁻¹⁵ J at 600 s (detents without damping, the worst: about 7·10⁻¹⁹ J per update),
+//! −1.2·10⁻¹⁵ J at 600 s with 20 % loss. The controller acts below [`OVERDRAWN_J`] = 1 nJ: at
+//! that rate rounding reaches it after about 10⁹ updates, more than the longest run the
+//! command line accepts (10⁶ s, 2·10⁷ updates at 20 Hz), so no run that is passive today has
+//! a wave shrunk by rounding (the golden summaries are bit for bit); and 1 nJ is 10⁻⁵ of the
+//! energy of one encoder count under the paper's push (0.5 N·m × 0.16 mrad = 80 µJ) and
+//! 5·10⁻⁸ of the default tank, so a deficit below it matters to nobody. After the controller
+//! acts, the level is zero to the rounding of `v_r'²` (10⁻¹⁷ J).
+//!
+//! # Passivity
+//! Hence, with `E_0` the energy stored at the start and `absorbed` what the controller took
+//! from `v_r` (counted in the port's work),
+//!
+//! `Σ port work = ΔE_stored + level + discarded ≥ −E_0`, with `level ≥ 0`:
+//!
+//! the VE with its compensation is passive at its port whatever the correction and the
+//! environment's integration do, and the rest of the wave channel (mean downsampler, hold
+//! on its credit) is passive on its own; the delay and loss rules are untouched. What it
+//! costs an active environment is fidelity, not safety: the explicit wall through the best
+//! configuration, 5 s, keeps the device's true energy at −16 mJ (−2.7 J without the
+//! controller; 0 with the backward-difference velocity, whose zero-order hold generates
+//! nothing here) but feels 7.7 of 100 N·m/rad and goes through: the controller removes
+//! exactly what the spring generates, so the VE bounces losslessly on its surface and the
+//! handle sinks (README, "Rendering the wall as well as single rate").
 //!
 //! [`UpWave`]: crate::scheme::wave::UpWave
 
@@ -94,10 +152,10 @@ impl DriftCompensation {
     }
 }
 
-/// Below this level, J, the tank counts as overdrawn and [`DriftTank::make_up`] acts: 1 pJ,
-/// far above the level's rounding (see the module's notes, "Rounding") and far below any
-/// energy that matters to the hand.
-pub const OVERDRAWN_J: f64 = 1e-12;
+/// Below this level, J, the tank counts as overdrawn and [`DriftTank::make_up`] acts: 1 nJ,
+/// far above what the level's rounding reaches in any run (see the module's notes,
+/// "Rounding") and far below any energy that matters to the hand.
+pub const OVERDRAWN_J: f64 = 1e-9;
 
 /// Halvings of a bisection on a fraction of a move (2⁻⁴⁰ of it: well below a nanoradian).
 const BISECTIONS: u32 = 40;
@@ -324,6 +382,47 @@ mod tests {
         let moved = t.correct(&wall, 0.0, 0.4);
         assert!((moved.moved_rad - 0.1).abs() < 1e-15, "free space: a quarter of the drift");
         assert_eq!(t.correct(&wall, wall.surface_rad(), f64::NAN).moved_rad, 0.0);
+    }
+
+    #[test]
+    fn an_overdrawn_tank_is_made_up_from_the_outgoing_wave_then_from_the_position() {
+        let wall = VirtualWall::paper();
+        let s = wall.surface_rad();
+        let half_period_s = 0.025;
+        // not overdrawn (rounding): nothing changes
+        let mut t = tank(0.0);
+        t.credit(-1e-15, 0.0, 0.0);
+        let same = t.make_up(&wall, -0.7, half_period_s, s, s + 0.01);
+        assert_eq!(same, MadeUp { v_r: -0.7, position_rad: s + 0.01, absorbed_j: 0.0 });
+        // 1 mJ owed, v_r = −1 emits 25 mJ: v_r'² = 1 − 2·0.001/0.05, the level back to zero
+        let mut t = tank(0.0);
+        t.credit(0.0, 0.0, 0.001);
+        assert!(t.is_overdrawn());
+        let made = t.make_up(&wall, -1.0, half_period_s, s, s + 0.01);
+        assert!((made.v_r + (1.0_f64 - 0.04).sqrt()).abs() < 1e-15, "{made:?}");
+        assert!((made.absorbed_j - 0.001).abs() < 1e-15);
+        assert_eq!(made.position_rad, s + 0.01, "the wave was enough");
+        assert!(t.level_j().abs() < 1e-17 && !t.is_overdrawn(), "{}", t.level_j());
+        // an explicit step from the surface to 10 mrad deep stores 5 mJ; the wave brought
+        // 2.5 mJ (v_r = u_r = √0.025 over T_ve/2 = 0.1 s, f = 0): v_r' = 0, and the VE moves back until the
+        // stored energy covers the rest, K·p²/2 = 2.5 mJ at p = √0.5·10 mrad
+        let mut t = tank(0.0);
+        let v_r = 0.025_f64.sqrt();
+        t.credit(0.0, 0.0, wall.stored_energy(s + 0.01));
+        let made = t.make_up(&wall, v_r, 0.1, s, s + 0.01);
+        assert_eq!(made.v_r, 0.0);
+        assert!((made.absorbed_j - 0.005 / 2.0).abs() < 1e-15, "{made:?}");
+        assert!((made.position_rad - s - 0.01 * 0.5_f64.sqrt()).abs() < 1e-12, "{made:?}");
+        assert!(t.level_j() >= 0.0 && t.level_j() < 1e-12, "{}", t.level_j());
+        // owing more than all the way back releases: back to the start, the rest still owed
+        let mut t = tank(0.0);
+        t.credit(-0.01, 0.0, 0.0);
+        let made = t.make_up(&wall, 0.0, half_period_s, s + 0.002, s + 0.01);
+        assert_eq!(made.position_rad, s + 0.002);
+        assert!(
+            (t.level_j() - (-0.01 + wall.stored_energy(s + 0.01) - wall.stored_energy(s + 0.002))).abs()
+                < 1e-15
+        );
     }
 
     #[test]
