@@ -255,7 +255,7 @@ impl DriftTank {
             made.absorbed_j = emitted_j - made.v_r * made.v_r * half_period_s;
             self.level.observe(made.absorbed_j);
         }
-        if !self.is_overdrawn() || !(before_rad.is_finite() && after_rad.is_finite()) {
+        if !(self.is_overdrawn() && before_rad.is_finite() && after_rad.is_finite()) {
             return made;
         }
         let stored_j = environment.stored_energy(after_rad);
