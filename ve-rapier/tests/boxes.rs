@@ -124,3 +124,18 @@ fn the_virtual_coupling_pulls_the_lever_to_the_sampled_handle() {
         assert!(force.abs() < 0.1, "{integration:?}: at rest the coupling pulls {force}");
     }
 }
+
+#[test]
+fn a_drift_correction_is_refused_the_engine_would_not_follow_it() {
+    let mut world = Boxes::new(BoxesParams::default()).unwrap();
+    // what a correction would move: the wave step and the stored energy ignore the position
+    let step = Step::new(0.05, Integration::Implicit);
+    let (here, there) =
+        (world.clone().wave_step(WALL_RAD, 0.3, 1.5, step), world.wave_step(WALL_RAD - 0.1, 0.3, 1.5, step));
+    assert_eq!(here, there);
+    assert_eq!(world.stored_energy(WALL_RAD), world.stored_energy(WALL_RAD - 0.1));
+    for integration in [Integration::Implicit, Integration::Explicit] {
+        let refusal = world.drift_correction(integration).unwrap_err();
+        assert!(refusal.starts_with("off with --ve rapier-boxes"), "{refusal}");
+    }
+}
