@@ -108,6 +108,54 @@ fn hide(command: clap::Command, path: &[&str], longs: &[&str]) -> clap::Command 
     }
 }
 
+/// Examples for each subcommand's long help (`haptic run --help`), each one line a user can
+/// type (a test parses every one).
+const EXAMPLES: [(&[&str], &[&str]); 14] = [
+    (&["run"], &[
+        "haptic run                                              # the paper's experiment, recorded to run.mcap",
+        "haptic run --config examples/best-wall.toml --duration 60 --json",
+        "haptic run --ve detents --detents 24 --scenario free-space",
+        "haptic run --realtime --duration 600 --live",
+    ]),
+    (&["inspect"], &["haptic inspect run.mcap", "haptic inspect run.mcap --json"]),
+    (&["export"], &["haptic export run.mcap --csv out/"]),
+    (&["plot"], &["haptic plot run.mcap -o fig6.png"]),
+    (&["analyze", "scattering"], &[
+        "haptic analyze scattering --variables wave --n 50 --plot fig2.png",
+        "haptic analyze scattering --variables power --model implemented --downsample first --n 50",
+    ]),
+    (&["analyze", "energy"], &["haptic analyze energy --trials 100 --json"]),
+    (&["analyze", "impedance"], &["haptic analyze impedance --scheme wave,single-rate --plot bode.png"]),
+    (&["sweep", "stability"], &["haptic sweep stability --b 0.5:3:20 --n 5:100:20 --out map.csv --plot map.png"]),
+    (&["sweep", "zwidth"], &["haptic sweep zwidth --scheme wave,conventional --damping 2 --out zwidth.csv --plot zwidth.png"]),
+    (&["sweep", "rendering"], &["haptic sweep rendering --stiffness 1000 --duration 60 --out r.csv --plot r.png"]),
+    (&["serve-ve"], &[
+        "haptic serve-ve --udp 127.0.0.1:47100 &",
+        "haptic run --ve-at udp:127.0.0.1:47100 --config examples/best-wall.toml",
+    ]),
+    (&["device"], &[
+        "haptic device --serial pty &                    # prints serial:/dev/pts/N",
+        "haptic device --udp 127.0.0.1:47200 --once",
+    ]),
+    (&["completions"], &["haptic completions bash > ~/.local/share/bash-completion/completions/haptic"]),
+    (&["man"], &["haptic man > haptic.1 && man ./haptic.1"]),
+];
+
+/// Puts each subcommand's [`EXAMPLES`] after its long help.
+fn with_examples(mut command: clap::Command) -> clap::Command {
+    fn add(command: clap::Command, path: &[&str], text: &str) -> clap::Command {
+        match path.split_first() {
+            Some((name, rest)) => command.mut_subcommand(*name, |sub| add(sub, rest, text)),
+            None => command.after_long_help(text.to_owned()),
+        }
+    }
+    for (path, lines) in EXAMPLES {
+        let text = format!("Examples:\n  {}", lines.join("\n  "));
+        command = add(command, path, &text);
+    }
+    command
+}
+
 /// A JSON value as a flag takes it: strings without quotes.
 fn shown(value: &Value) -> Option<String> {
     match value {
@@ -173,7 +221,7 @@ fn with_defaults(command: clap::Command, defaults: &[(&'static str, String)]) ->
 /// The `haptic` command, its help showing every default.
 #[must_use]
 pub fn command() -> clap::Command {
-    without_refused(with_defaults(Cli::command(), &scenario_defaults()))
+    with_examples(without_refused(with_defaults(Cli::command(), &scenario_defaults())))
 }
 
 /// Writes `bytes` to stdout; a reader that has gone ends the command quietly (exit 141, as
@@ -296,6 +344,39 @@ mod tests {
         let run = help_of(&["run"]);
         for flag in HOSTS_FLAGS.iter().chain(&["inject-fault", "watchdog"]) {
             assert!(run.contains(&format!("--{flag} ")), "run --help lacks --{flag}");
+        }
+    }
+
+    #[test]
+    fn every_subcommand_has_examples_and_every_example_parses() {
+        fn leaves(command: &clap::Command, path: Vec<String>, out: &mut Vec<Vec<String>>) {
+            if command.get_subcommands().next().is_none() {
+                out.push(path.clone());
+            }
+            for sub in command.get_subcommands() {
+                let mut deeper = path.clone();
+                deeper.push(sub.get_name().to_owned());
+                leaves(sub, deeper, out);
+            }
+        }
+        let mut all = Vec::new();
+        leaves(&Cli::command(), Vec::new(), &mut all);
+        for path in all.iter().filter(|p| !p.is_empty()) {
+            let names: Vec<&str> = path.iter().map(String::as_str).collect();
+            assert!(
+                EXAMPLES.iter().any(|(p, _)| *p == names.as_slice()),
+                "no examples for haptic {}",
+                names.join(" ")
+            );
+            assert!(help_of(&names).contains("Examples:\n  haptic "), "{names:?}");
+        }
+        for line in EXAMPLES.iter().flat_map(|(_, lines)| lines.iter()) {
+            let typed = line.split('#').next().unwrap_or_default().split("&&").next().unwrap_or_default();
+            let words: Vec<&str> =
+                typed.split_whitespace().take_while(|w| !matches!(*w, "&" | ">")).collect();
+            if let Err(e) = command().try_get_matches_from(&words) {
+                panic!("{line}: {e}");
+            }
         }
     }
 
