@@ -1,5 +1,13 @@
 //! Figures: line charts (linear or log y) and heat maps, as PNG or SVG by file extension.
-//! The font ships inside the binary, so figures look the same on every machine.
+//! The font ships inside the binary, so figures look the same on every machine. Every line is
+//! clipped to its panel, legends sit in a strip beside the data, and a caption line under a
+//! figure states its scenario.
+
+mod map;
+pub mod units;
+
+pub use map::{cell_colour, heat_map, luminance, Cell, ShadeScale};
+use units::{linear_tick, log_tick, log_ticks};
 
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -14,6 +22,56 @@ pub struct Line {
     pub color: RGBColor,
     /// `(x, y)` points; non-finite ones are skipped.
     pub points: Vec<(f64, f64)>,
+    /// Whether each point is marked (a measured point) as well as joined.
+    pub markers: bool,
+    /// A note written next to each point (empty: none), in the order of `points`.
+    pub notes: Vec<String>,
+}
+
+impl Line {
+    /// A line through `points`, unmarked, without notes.
+    #[must_use]
+    pub fn new(label: impl Into<String>, color: RGBColor, points: Vec<(f64, f64)>) -> Self {
+        Self { label: label.into(), color, points, markers: false, notes: Vec::new() }
+    }
+
+    /// The same line with each point marked.
+    #[must_use]
+    pub fn with_markers(self) -> Self {
+        Self { markers: true, ..self }
+    }
+
+    /// The same line with a note next to each point.
+    #[must_use]
+    pub fn with_notes(self, notes: Vec<String>) -> Self {
+        Self { notes, ..self }
+    }
+}
+
+/// `lines` with each line identical to an earlier one (same points, to 1e-9 relative) folded
+/// into it, its label added below the first (`= …`), so coinciding curves are not mistaken for
+/// one; and whether any were folded.
+#[must_use]
+pub fn merge_coincident(lines: Vec<Line>) -> (Vec<Line>, bool) {
+    let same = |a: &Line, b: &Line| {
+        a.points.len() == b.points.len()
+            && a.points.iter().zip(&b.points).all(|(p, q)| {
+                let close = |x: f64, y: f64| (x - y).abs() <= 1e-9 * x.abs().max(y.abs()).max(1e-300);
+                close(p.0, q.0) && close(p.1, q.1)
+            })
+    };
+    let mut kept: Vec<Line> = Vec::new();
+    let mut merged = false;
+    for line in lines {
+        match kept.iter_mut().find(|k| !k.points.is_empty() && same(k, &line)) {
+            Some(earlier) => {
+                earlier.label = format!("{}\n= {}", earlier.label, line.label);
+                merged = true;
+            }
+            None => kept.push(line),
+        }
+    }
+    (kept, merged)
 }
 
 /// A qualitative palette (matplotlib's tab10).
@@ -94,6 +152,16 @@ pub enum Scale {
     LogLog,
 }
 
+/// How a panel lines up with others in a figure: panels stacked over one time axis share its
+/// range and their legend strips' width, so their plots start and end at the same pixels.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Layout {
+    /// The x range (default: the data's).
+    pub x_range: Option<(f64, f64)>,
+    /// The legend strip's width, px (default: as the labels need; none for a single line).
+    pub legend_px: Option<u32>,
+}
+
 /// A line chart on `area`; on a logarithmic axis non-positive values are skipped.
 ///
 /// # Errors
@@ -106,7 +174,21 @@ pub fn line_chart<DB: DrawingBackend>(
     lines: &[Line],
     scale: Scale,
 ) -> Result<(), String> {
-    chart(area, (title, x_label, y_label), lines, scale, false)
+    chart(area, (title, x_label, y_label), lines, scale, false, Layout::default())
+}
+
+/// [`line_chart`] laid out by `layout`.
+///
+/// # Errors
+/// A drawing failure.
+pub fn line_chart_in<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    (title, x_label, y_label): (&str, &str, &str),
+    lines: &[Line],
+    scale: Scale,
+    layout: Layout,
+) -> Result<(), String> {
+    chart(area, (title, x_label, y_label), lines, scale, false, layout)
 }
 
 /// The same as [`line_chart`], each line's points drawn as dots, unjoined.
@@ -121,7 +203,149 @@ pub fn scatter_chart<DB: DrawingBackend>(
     lines: &[Line],
     scale: Scale,
 ) -> Result<(), String> {
-    chart(area, (title, x_label, y_label), lines, scale, true)
+    chart(area, (title, x_label, y_label), lines, scale, true, Layout::default())
+}
+
+/// Writes `caption` (one line of text per `\n`) under a figure and returns the area above it.
+///
+/// # Errors
+/// A drawing failure.
+pub fn captioned<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    caption: &str,
+) -> Result<DrawingArea<DB, Shift>, String> {
+    let lines: Vec<&str> = caption.lines().collect();
+    let (_, height) = root.dim_in_pixel();
+    let (figure, strip) = root.split_vertically(height.saturating_sub(8 + 18 * lines.len() as u32));
+    let style = ("sans-serif", 14).into_font().color(&RGBColor(60, 60, 60));
+    for (k, line) in lines.iter().enumerate() {
+        strip.draw_text(line, &style, (12, 2 + 18 * k as i32)).map_err(|e| e.to_string())?;
+    }
+    Ok(figure)
+}
+
+/// The pieces of `points` inside `[x, y]` (in the axes' own, possibly logarithmic, coordinates):
+/// each segment cut where it leaves the box (Liang–Barsky), so no line runs outside its panel.
+fn clip(
+    points: &[(f64, f64)],
+    x: (f64, f64),
+    y: (f64, f64),
+    (log_x, log_y): (bool, bool),
+) -> Vec<Vec<(f64, f64)>> {
+    let to =
+        |(px, py): (f64, f64)| (if log_x { px.log10() } else { px }, if log_y { py.log10() } else { py });
+    let from = |(px, py): (f64, f64)| {
+        (if log_x { 10f64.powf(px) } else { px }, if log_y { 10f64.powf(py) } else { py })
+    };
+    let (x0, x1) = (to((x.0, 1.0)).0, to((x.1, 1.0)).0);
+    let (y0, y1) = (to((1.0, y.0)).1, to((1.0, y.1)).1);
+    let mut pieces: Vec<Vec<(f64, f64)>> = Vec::new();
+    let mut current: Vec<(f64, f64)> = Vec::new();
+    for pair in points.windows(2) {
+        let (a, b) = (to(pair[0]), to(pair[1]));
+        let (dx, dy) = (b.0 - a.0, b.1 - a.1);
+        let (mut t0, mut t1) = (0.0_f64, 1.0_f64);
+        let mut visible = true;
+        for (p, q) in [(-dx, a.0 - x0), (dx, x1 - a.0), (-dy, a.1 - y0), (dy, y1 - a.1)] {
+            if p == 0.0 {
+                if q < 0.0 {
+                    visible = false;
+                }
+            } else if p < 0.0 {
+                t0 = t0.max(q / p);
+            } else {
+                t1 = t1.min(q / p);
+            }
+        }
+        if !visible || t0 > t1 {
+            if !current.is_empty() {
+                pieces.push(std::mem::take(&mut current));
+            }
+            continue;
+        }
+        let start = from((a.0 + t0 * dx, a.1 + t0 * dy));
+        let end = from((a.0 + t1 * dx, a.1 + t1 * dy));
+        if t0 > 0.0 && !current.is_empty() {
+            pieces.push(std::mem::take(&mut current));
+        }
+        if current.is_empty() {
+            current.push(start);
+        }
+        current.push(end);
+        if t1 < 1.0 {
+            pieces.push(std::mem::take(&mut current));
+        }
+    }
+    if !current.is_empty() {
+        pieces.push(current);
+    }
+    if points.len() == 1 {
+        let (px, py) = to(points[0]);
+        if (x0..=x1).contains(&px) && (y0..=y1).contains(&py) {
+            pieces.push(vec![points[0]]);
+        }
+    }
+    pieces
+}
+
+/// The range of a logarithmic axis over `[lo, hi]`: at least one whole decade, so the axis
+/// has ticks to read, padded a little otherwise.
+fn log_range(lo: f64, hi: f64) -> std::ops::Range<f64> {
+    let (lo, hi) = (lo * 0.8, hi * 1.25);
+    if hi / lo < 10.0 {
+        10f64.powf(lo.log10().floor())..10f64.powf(hi.log10().ceil())
+    } else {
+        lo..hi
+    }
+}
+
+/// Width of the legend strip for `lines`, px, in an area `area_width` wide: none for a single line (the panel's title names it).
+pub fn legend_width(lines: &[Line], area_width: u32) -> u32 {
+    if lines.iter().filter(|l| !l.label.is_empty()).count()
+        + lines.iter().filter(|l| l.label.contains('\n')).count()
+        < 2
+    {
+        return 0;
+    }
+    let longest = lines.iter().flat_map(|l| l.label.lines()).map(|t| t.chars().count()).max().unwrap_or(0);
+    (44 + 8 * longest as u32).min(area_width * 2 / 5)
+}
+
+/// The legend, one entry a line, top-down from `top` pixels in `strip`.
+fn legend<DB: DrawingBackend>(
+    strip: &DrawingArea<DB, Shift>,
+    lines: &[Line],
+    top: i32,
+    dots: bool,
+) -> Result<(), String> {
+    let style: TextStyle = ("sans-serif", 13).into_font().into();
+    let mut y = top;
+    for line in lines.iter().filter(|l| !l.label.is_empty()) {
+        let color = line.color;
+        if !dots {
+            strip
+                .draw(&PathElement::new(vec![(6, y + 7), (28, y + 7)], color.stroke_width(2)))
+                .map_err(|e| e.to_string())?;
+        }
+        if dots || line.markers {
+            strip.draw(&Circle::new((17, y + 7), 4, color.filled())).map_err(|e| e.to_string())?;
+        }
+        for text in line.label.lines() {
+            strip.draw_text(text, &style, (34, y)).map_err(|e| e.to_string())?;
+            y += 17;
+        }
+        y += 5;
+    }
+    Ok(())
+}
+
+/// Above this many reversals of direction a line is jagged (drawn 1 px wide).
+const JAGGED: usize = 100;
+
+/// How often a line turns from rising to falling or back.
+fn reversals(points: &[(f64, f64)]) -> usize {
+    let slopes: Vec<f64> = points.windows(2).map(|w| w[1].1 - w[0].1).filter(|d| *d != 0.0).collect();
+    slopes.windows(2).filter(|w| w[0].signum() != w[1].signum()).count()
 }
 
 fn chart<DB: DrawingBackend>(
@@ -130,6 +354,7 @@ fn chart<DB: DrawingBackend>(
     lines: &[Line],
     scale: Scale,
     dots: bool,
+    layout: Layout,
 ) -> Result<(), String> {
     let (log_x, log_y) = match scale {
         Scale::Linear => (false, false),
@@ -139,150 +364,157 @@ fn chart<DB: DrawingBackend>(
     };
     let keep =
         |&(x, y): &(f64, f64)| x.is_finite() && y.is_finite() && (!log_y || y > 0.0) && (!log_x || x > 0.0);
-    let (x_lo, x_hi) = range(lines.iter().flat_map(|l| l.points.iter().filter(|p| keep(p)).map(|p| p.0)));
+    let (x_lo, x_hi) = layout.x_range.unwrap_or_else(|| {
+        range(lines.iter().flat_map(|l| l.points.iter().filter(|p| keep(p)).map(|p| p.0)))
+    });
     let (y_lo, y_hi) = range(lines.iter().flat_map(|l| l.points.iter().filter(|p| keep(p)).map(|p| p.1)));
-    let x_range = x_lo..x_hi.max(x_lo + 1e-12);
-    let mut builder = ChartBuilder::on(area);
-    builder.caption(title, ("sans-serif", 18)).margin(8).x_label_area_size(36).y_label_area_size(70);
+    let (width, _) = area.dim_in_pixel();
+    let strip_px = layout.legend_px.unwrap_or_else(|| legend_width(lines, width)).min(width / 2);
+    let (plot_area, strip) = area.split_horizontally(width - strip_px);
+    let mut builder = ChartBuilder::on(&plot_area);
+    // a long title shrinks to fit its panel rather than run off it
+    let title_px =
+        17f64.min(f64::from(width - strip_px) / (0.5 * title.chars().count().max(1) as f64)).max(10.0);
+    builder.caption(title, ("sans-serif", title_px)).margin(8).x_label_area_size(40).y_label_area_size(72);
     macro_rules! draw {
-        ($chart:expr) => {{
+        ($chart:expr, $x:expr, $y:expr) => {{
             let mut chart = $chart;
-            chart
-                .configure_mesh()
-                .x_desc(x_label)
+            let (x_box, y_box) = ($x, $y);
+            let mut mesh = chart.configure_mesh();
+            mesh.x_desc(x_label)
                 .y_desc(y_label)
-                .x_labels(8)
                 .label_style(("sans-serif", 13))
-                .draw()
-                .map_err(|e| e.to_string())?;
+                .axis_desc_style(("sans-serif", 14))
+                .max_light_lines(2);
+            let x_tick = |v: &f64| linear_tick(*v, x_box.1 - x_box.0, 8);
+            let y_tick = |v: &f64| linear_tick(*v, y_box.1 - y_box.0, 6);
+            if log_x {
+                mesh.x_labels(40).x_label_formatter(&|v: &f64| log_tick(*v));
+            } else {
+                mesh.x_labels(8).x_label_formatter(&x_tick);
+            }
+            if log_y {
+                mesh.y_labels(40).y_label_formatter(&|v: &f64| log_tick(*v));
+            } else {
+                mesh.y_labels(6).y_label_formatter(&y_tick);
+            }
+            mesh.draw().map_err(|e| e.to_string())?;
             for line in lines {
                 let color = line.color;
-                let points = line.points.iter().copied().filter(keep);
-                let drawn = if dots {
-                    chart.draw_series(points.map(|p| Circle::new(p, 5, color.filled())))
-                } else {
-                    chart.draw_series(LineSeries::new(points, color.stroke_width(2)))
+                let points: Vec<(f64, f64)> = line.points.iter().copied().filter(keep).collect();
+                if !dots {
+                    // plotters joins wide strokes with unbounded mitres: a dense, jagged series
+                    // drawn 2 px wide grows spikes far outside its panel, so it is drawn 1 px wide
+                    let width = if reversals(&points) > JAGGED { 1 } else { 2 };
+                    for piece in clip(&points, x_box, y_box, (log_x, log_y)) {
+                        chart
+                            .draw_series(LineSeries::new(piece, color.stroke_width(width)))
+                            .map_err(|e| e.to_string())?;
+                    }
+                }
+                let inside = |&(x, y): &(f64, f64)| {
+                    (x_box.0..=x_box.1).contains(&x) && (y_box.0..=y_box.1).contains(&y)
                 };
-                drawn
-                    .map_err(|e| e.to_string())?
-                    .label(line.label.clone())
-                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2)));
+                if dots || line.markers {
+                    chart
+                        .draw_series(
+                            points.iter().filter(|p| inside(p)).map(|&p| Circle::new(p, 4, color.filled())),
+                        )
+                        .map_err(|e| e.to_string())?;
+                }
+                let note_style = ("sans-serif", 12).into_font().color(&color);
+                chart
+                    .draw_series(points.iter().zip(&line.notes).filter(|(p, _)| inside(p)).map(
+                        |(&p, note)| {
+                            EmptyElement::at(p) + Text::new(note.clone(), (7, -15), note_style.clone())
+                        },
+                    ))
+                    .map_err(|e| e.to_string())?;
             }
-            chart
-                .configure_series_labels()
-                .position(if dots {
-                    SeriesLabelPosition::UpperLeft
-                } else {
-                    SeriesLabelPosition::MiddleRight
-                })
-                .background_style(WHITE.mix(0.85))
-                .border_style(BLACK)
-                .label_font(("sans-serif", 13))
-                .draw()
-                .map_err(|e| e.to_string())
+            legend(&strip, lines, 44, dots)
         }};
     }
-    let log_range = |lo: f64, hi: f64| (lo * 0.8)..(hi * 1.25).max(lo * 1.01);
     let pad = ((y_hi - y_lo) * 0.08).max(1e-9);
     let linear_y = (y_lo - pad)..(y_hi + pad);
+    // dots and their notes need room on both sides; a time axis does not
+    let x_pad = if dots && layout.x_range.is_none() { ((x_hi - x_lo) * 0.06).max(1e-9) } else { 0.0 };
+    let linear_x = (x_lo - x_pad)..(x_hi + x_pad).max(x_lo + 1e-12);
+    let bounds = |r: &std::ops::Range<f64>| (r.start, r.end);
+    let (x_range, y_range) = (
+        if log_x { log_range(x_lo, x_hi) } else { linear_x },
+        if log_y { log_range(y_lo, y_hi) } else { linear_y },
+    );
+    let (x_box, y_box) = (bounds(&x_range), bounds(&y_range));
+    // a logarithmic axis with its ticks at 1, 2, 5 of each decade (plotters' own are irregular)
+    let log = |r: std::ops::Range<f64>| {
+        let (bold, light) = log_ticks(r.start, r.end);
+        r.log_scale().with_key_points(bold).with_light_points(light)
+    };
     match (log_x, log_y) {
-        (false, true) => draw!(builder
-            .build_cartesian_2d(x_range, log_range(y_lo, y_hi).log_scale())
-            .map_err(|e| e.to_string())?),
-        (false, false) => draw!(builder.build_cartesian_2d(x_range, linear_y).map_err(|e| e.to_string())?),
-        (true, true) => draw!(builder
-            .build_cartesian_2d(log_range(x_lo, x_hi).log_scale(), log_range(y_lo, y_hi).log_scale())
-            .map_err(|e| e.to_string())?),
-        (true, false) => draw!(builder
-            .build_cartesian_2d(log_range(x_lo, x_hi).log_scale(), linear_y)
-            .map_err(|e| e.to_string())?),
+        (false, true) => {
+            draw!(builder.build_cartesian_2d(x_range, log(y_range)).map_err(|e| e.to_string())?, x_box, y_box)
+        }
+        (false, false) => {
+            draw!(builder.build_cartesian_2d(x_range, y_range).map_err(|e| e.to_string())?, x_box, y_box)
+        }
+        (true, true) => draw!(
+            builder.build_cartesian_2d(log(x_range), log(y_range)).map_err(|e| e.to_string())?,
+            x_box,
+            y_box
+        ),
+        (true, false) => {
+            draw!(builder.build_cartesian_2d(log(x_range), y_range).map_err(|e| e.to_string())?, x_box, y_box)
+        }
     }
 }
 
-/// One cell of a heat map.
-pub struct Cell {
-    /// Column (x index).
-    pub column: usize,
-    /// Row (y index).
-    pub row: usize,
-    /// Colour value, 0 to 1.
-    pub shade: f64,
-    /// Whether the cell belongs to the outlined region.
-    pub inside: bool,
-}
+#[cfg(test)]
+mod tests {
+    use super::*;
 
-/// A heat map over an `x_values × y_values` grid with the `inside` region outlined in black.
-///
-/// # Errors
-/// A drawing failure.
-pub fn heat_map<DB: DrawingBackend>(
-    area: &DrawingArea<DB, Shift>,
-    title: &str,
-    (x_label, x_values): (&str, &[f64]),
-    (y_label, y_values): (&str, &[f64]),
-    cells: &[Cell],
-) -> Result<(), String> {
-    let (columns, rows) = (x_values.len(), y_values.len());
-    let mut chart = ChartBuilder::on(area)
-        .caption(title, ("sans-serif", 18))
-        .margin(10)
-        .x_label_area_size(40)
-        .y_label_area_size(70)
-        .build_cartesian_2d(0.0..columns as f64, 0.0..rows as f64)
-        .map_err(|e| e.to_string())?;
-    let label = |values: &[f64], v: f64| {
-        let i = (v.floor() as usize).min(values.len().saturating_sub(1));
-        values.get(i).map_or_else(String::new, |x| {
-            format!("{x:.4}").trim_end_matches('0').trim_end_matches('.').to_owned()
-        })
-    };
-    chart
-        .configure_mesh()
-        .disable_mesh()
-        .x_desc(x_label)
-        .y_desc(y_label)
-        .x_labels(columns.min(12))
-        .y_labels(rows.min(12))
-        .x_label_formatter(&|v| label(x_values, *v))
-        .y_label_formatter(&|v| label(y_values, *v))
-        .label_style(("sans-serif", 13))
-        .draw()
-        .map_err(|e| e.to_string())?;
-    let color = |shade: f64| {
-        let s = shade.clamp(0.0, 1.0);
-        RGBColor((40.0 + 200.0 * s) as u8, (180.0 - 150.0 * s) as u8, (90.0 - 60.0 * s) as u8)
-    };
-    chart
-        .draw_series(cells.iter().map(|c| {
-            let (x, y) = (c.column as f64, c.row as f64);
-            Rectangle::new([(x, y), (x + 1.0, y + 1.0)], color(c.shade).filled())
-        }))
-        .map_err(|e| e.to_string())?;
-    // outline: every edge between an inside cell and an outside one (or the border)
-    let inside = |column: isize, row: isize| {
-        column >= 0
-            && row >= 0
-            && cells.iter().any(|c| c.column as isize == column && c.row as isize == row && c.inside)
-    };
-    let mut edges = Vec::new();
-    for c in cells.iter().filter(|c| c.inside) {
-        let (i, j) = (c.column as isize, c.row as isize);
-        let (x, y) = (c.column as f64, c.row as f64);
-        if !inside(i - 1, j) {
-            edges.push([(x, y), (x, y + 1.0)]);
+    #[test]
+    fn a_line_leaving_its_panel_is_cut_at_the_border() {
+        // up through the top (y = 1) at x = 0.5 and back down at x = 1.5
+        let points = [(0.0, 0.0), (1.0, 2.0), (2.0, 0.0)];
+        let pieces = clip(&points, (0.0, 2.0), (0.0, 1.0), (false, false));
+        assert_eq!(pieces.len(), 2, "{pieces:?}");
+        assert_eq!(pieces[0], vec![(0.0, 0.0), (0.5, 1.0)]);
+        assert_eq!(pieces[1], vec![(1.5, 1.0), (2.0, 0.0)]);
+        for &(x, y) in pieces.iter().flatten() {
+            assert!((0.0..=2.0).contains(&x) && (0.0..=1.0).contains(&y));
         }
-        if !inside(i + 1, j) {
-            edges.push([(x + 1.0, y), (x + 1.0, y + 1.0)]);
-        }
-        if !inside(i, j - 1) {
-            edges.push([(x, y), (x + 1.0, y)]);
-        }
-        if !inside(i, j + 1) {
-            edges.push([(x, y + 1.0), (x + 1.0, y + 1.0)]);
-        }
+        // wholly inside: one piece, untouched
+        assert_eq!(clip(&points, (0.0, 2.0), (0.0, 2.0), (false, false)), vec![points.to_vec()]);
+        // wholly outside: nothing
+        assert!(clip(&points, (0.0, 2.0), (5.0, 6.0), (false, false)).is_empty());
     }
-    chart
-        .draw_series(edges.into_iter().map(|e| PathElement::new(e.to_vec(), BLACK.stroke_width(3))))
-        .map_err(|e| e.to_string())?;
-    Ok(())
+
+    #[test]
+    fn identical_curves_are_drawn_once_with_both_labels() {
+        let flat = |label: &str| Line::new(label, PALETTE[0], vec![(1.0, 1.0), (2.0, 1.0)]);
+        let other = Line::new("c", PALETTE[1], vec![(1.0, 1.0), (2.0, 0.5)]);
+        let (lines, merged) = merge_coincident(vec![flat("a"), other, flat("b")]);
+        assert!(merged);
+        assert_eq!(lines.len(), 2);
+        assert_eq!(lines[0].label, "a\n= b");
+        assert_eq!(lines[1].label, "c");
+        let (lines, merged) = merge_coincident(vec![
+            flat("a"),
+            Line::new("c", PALETTE[1], vec![(1.0, 1.0), (2.0, 1.0 + 1e-6)]),
+        ]);
+        assert!(!merged && lines.len() == 2);
+    }
+
+    #[test]
+    fn a_log_axis_spans_at_least_a_decade() {
+        let flat = log_range(1.0, 1.0);
+        assert!(flat.start <= 0.1 + 1e-12 && flat.end >= 10.0 - 1e-9, "{flat:?}");
+        // a value just above a decade is not drawn on the axis's edge
+        let edge = log_range(1.000_001, 1.000_001);
+        assert!(edge.start <= 0.1 + 1e-12 && edge.end >= 10.0 - 1e-9, "{edge:?}");
+        let narrow = log_range(2.0, 3.0);
+        assert!(narrow.start <= 1.0 + 1e-12 && narrow.end >= 10.0 - 1e-9, "{narrow:?}");
+        let wide = log_range(0.01, 100.0);
+        assert!(wide.start < 0.01 && wide.end > 100.0 && wide.end < 1000.0, "{wide:?}");
+    }
 }

@@ -2,7 +2,8 @@
 
 use super::Failure;
 use crate::args::{EnergyArgs, ModelArg, ScatteringArgs};
-use crate::figures::{line_chart, render, Figure, Line, Scale, PALETTE};
+use crate::figures::units::significant;
+use crate::figures::{captioned, line_chart, merge_coincident, render, Figure, Line, Scale, PALETTE};
 use haptic_analysis::passivity::energy_audit::{audit, Block};
 use haptic_analysis::passivity::scattering::{Model, Path as Method, Setup, Supremum, Sweep, Variables};
 use haptic_driver::rate::{DownsampleRule, RateRatio};
@@ -70,12 +71,21 @@ impl SupremumReport {
 /// Fig. 2: λ_max against ω for several VE periods.
 struct Fig2 {
     title: String,
+    caption: String,
     lines: Vec<Line>,
 }
 
 impl Figure for Fig2 {
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
-        line_chart(root, &self.title, "ω (rad/s)", "λ_max(S*S)", &self.lines, Scale::LogY)
+        let body = captioned(root, &self.caption)?;
+        line_chart(
+            &body,
+            &self.title,
+            "frequency ω (rad/s)",
+            "λ_max(S*S) (dimensionless)",
+            &self.lines,
+            Scale::LogY,
+        )
     }
 }
 
@@ -197,24 +207,34 @@ fn plot(
             let sweep = Sweep::run(at, args.points, omega_max, Method::Block);
             // each curve up to its first pole: beyond it the grid only samples spikes
             let pole = at.poles(omega_max, 1).first().copied().unwrap_or(f64::INFINITY);
-            Line {
-                label: format!("T_ve = {} ms (n = {ratio})", period * f64::from(ratio) * 1e3),
-                color: PALETTE[k % PALETTE.len()],
-                points: sweep
+            Line::new(
+                format!("T_ve = {} ms (n = {ratio})", period * f64::from(ratio) * 1e3),
+                PALETTE[k % PALETTE.len()],
+                sweep
                     .samples
                     .iter()
                     .filter(|s| s.omega < pole)
                     .filter_map(|s| Some((s.omega, s.lambda?)))
                     .collect(),
-            }
+            )
         })
         .collect();
+    let (lines, merged) = merge_coincident(lines);
     let name = match args.variables {
         Block::Power => "power variables".to_owned(),
-        Block::Wave => format!("wave variables, b = {}", args.b),
+        Block::Wave => format!("wave variables, b = {} N·m·s/rad", args.b),
     };
-    let title = format!("Norm of the scattering matrix, {name}, {model_name} (T = {period} s)");
-    render(path, (1000, 650), &Fig2 { title, lines }).map_err(Failure::Failed)
+    let title = format!("Norm of the scattering matrix, {name}, {model_name}");
+    let mut caption = format!(
+        "T = {} ms, {} points up to ω = {} rad/s; each curve up to its first pole; λ_max ≤ 1: passive",
+        period * 1e3,
+        args.points,
+        significant(omega_max, 4)
+    );
+    if merged {
+        caption += "\ncurves that coincide at every point are drawn once, their labels joined";
+    }
+    render(path, (1100, 700), &Fig2 { title, caption, lines }).map_err(Failure::Failed)
 }
 
 /// `--json`: the report.

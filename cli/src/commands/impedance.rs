@@ -3,7 +3,7 @@
 
 use super::{table, Failure};
 use crate::args::ImpedanceArgs;
-use crate::figures::{line_chart, render, Figure, Line, Scale, PALETTE};
+use crate::figures::{captioned, line_chart, render, Figure, Line, Scale, PALETTE};
 use haptic_lab::axis;
 use haptic_lab::sweep::{impedance as measure, Drive, ImpedancePoint};
 use plotters::coord::Shift;
@@ -15,22 +15,23 @@ fn bad(e: impl ToString) -> Failure {
 
 /// |Z| and its phase against frequency, each scheme and the commanded wall.
 struct Bode {
+    caption: String,
     magnitude: Vec<Line>,
     phase: Vec<Line>,
 }
 
 impl Figure for Bode {
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
-        let areas = root.split_evenly((2, 1));
+        let areas = captioned(root, &self.caption)?.split_evenly((2, 1));
         line_chart(
             &areas[0],
             "rendered impedance |Z| = |F/V| at the handle",
             "frequency (Hz)",
-            "N·m·s/rad",
+            "|Z| (N·m·s/rad)",
             &self.magnitude,
             Scale::LogLog,
         )?;
-        line_chart(&areas[1], "phase of Z", "frequency (Hz)", "degrees", &self.phase, Scale::LogX)
+        line_chart(&areas[1], "phase of Z", "frequency (Hz)", "phase (°)", &self.phase, Scale::LogX)
     }
 }
 
@@ -69,16 +70,23 @@ pub fn impedance(args: &ImpedanceArgs) -> Result<(), Failure> {
             .map_err(|e| bad(format!("cannot write {}: {e}", path.display())))?;
     }
     if let Some(path) = &args.report.plot {
-        let curve =
-            |k: usize, label: String, of: &dyn Fn(&ImpedancePoint) -> f64, scheme: Option<&str>| Line {
+        let curve = |k: usize, label: String, of: &dyn Fn(&ImpedancePoint) -> f64, scheme: Option<&str>| {
+            let line = Line::new(
                 label,
-                color: PALETTE[k % PALETTE.len()],
-                points: points
+                PALETTE[k % PALETTE.len()],
+                points
                     .iter()
                     .filter(|p| scheme.is_none_or(|s| p.scheme == s))
                     .map(|p| (p.frequency_hz, of(p)))
                     .collect(),
-            };
+            );
+            // the schemes are measured at each frequency; the commanded wall is a formula
+            if scheme.is_some() && k > 0 {
+                line.with_markers()
+            } else {
+                line
+            }
+        };
         let first = points.first().map(|p| p.scheme);
         let mut magnitude =
             vec![curve(0, "commanded D + K/(jω)".into(), &|p| p.commanded_magnitude_nms_per_rad, first)];
@@ -92,7 +100,15 @@ pub fn impedance(args: &ImpedanceArgs) -> Result<(), Failure> {
             ));
             phase.push(curve(k + 1, scheme.name().into(), &|p| p.phase_deg, Some(scheme.name())));
         }
-        render(path, (1000, 900), &Bode { magnitude, phase }).map_err(Failure::Failed)?;
+        let caption = format!(
+            "{}\npushed with {} ± {} N·m at each frequency; markers: measured, {} settling and {} cycles a frequency",
+            super::scenario_caption(&base),
+            args.offset_nm,
+            args.amplitude_nm,
+            format_args!("{} s", args.settle_s),
+            args.cycles
+        );
+        render(path, (1100, 960), &Bode { caption, magnitude, phase }).map_err(Failure::Failed)?;
     }
     if args.report.json {
         let report = serde_json::json!({

@@ -55,6 +55,28 @@ pub fn open(path: &std::path::Path) -> Result<haptic_logger::read::Recording, Fa
     haptic_logger::read::Recording::open(path).map_err(|e| Failure::BadInput(e.to_string()))
 }
 
+/// A figure's caption: the scenario a sweep or an analysis starts from (its swept or driven
+/// values replace the matching ones).
+pub fn scenario_caption(base: &haptic_lab::scenario::Scenario) -> String {
+    format!(
+        "base scenario: {}, VE {}, {} s a run, seed {}; {} scheme, T = {} ms, n = {}, b = {} N·m·s/rad, damper B = {} N·m·s/rad;\n\
+         wall K = {} N·m/rad, D = {} N·m·s/rad; velocity estimator {}, drift compensation {} (swept values replace these)",
+        base.scenario.name(),
+        base.ve.name(),
+        base.duration_s,
+        base.seed,
+        base.scheme.name(),
+        base.period_s * 1e3,
+        base.n,
+        base.b,
+        base.damping_nms_per_rad,
+        base.wall.stiffness_nm_per_rad,
+        base.wall.damping_nms_per_rad,
+        base.velocity,
+        base.drift_compensation,
+    )
+}
+
 /// Checks, before any computation, that every output can be written: a figure's name ends in
 /// `.png` or `.svg`, and each file's folder exists and takes a new file (tried, and the trial
 /// file removed).

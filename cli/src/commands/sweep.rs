@@ -2,7 +2,9 @@
 
 use super::Failure;
 use crate::args::{RenderingArgs, StabilityArgs, SweepArgs, SweepOutput, ZwidthArgs};
-use crate::figures::{heat_map, line_chart, render, scatter_chart, Cell, Figure, Line, Scale, PALETTE};
+use crate::figures::{
+    captioned, heat_map, line_chart, render, scatter_chart, Cell, Figure, Line, Scale, ShadeScale, PALETTE,
+};
 use haptic_lab::axis::{self, Axis};
 use haptic_lab::scenario::Scenario;
 use haptic_lab::sweep::{
@@ -46,14 +48,41 @@ fn prepare(args: &SweepArgs) -> Result<(Scenario, Parallelism<'static>), Failure
 /// A heat map of a stability map: stable region outlined, colour by residual oscillation.
 struct MapFigure<'a> {
     title: String,
+    caption: String,
     x: &'a Axis,
     y: &'a Axis,
     cells: Vec<Cell>,
 }
 
+/// The smallest and largest residual oscillation the map's colours tell apart, rad.
+const RESIDUAL_RANGE_RAD: (f64, f64) = (1e-5, 1.0);
+
+/// An axis of a map, named with its unit.
+fn axis_label(axis: &Axis) -> String {
+    match axis.name {
+        "b" => "wave impedance b (N·m·s/rad)".to_owned(),
+        "n" => "rate ratio n = T_ve / T".to_owned(),
+        "period" => "haptic period T (s)".to_owned(),
+        other => other.to_owned(),
+    }
+}
+
 impl Figure for MapFigure<'_> {
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
-        heat_map(root, &self.title, (self.x.name, &self.x.values), (self.y.name, &self.y.values), &self.cells)
+        let body = captioned(root, &self.caption)?;
+        let scale = ShadeScale {
+            label: "residual oscillation (rad)".to_owned(),
+            low: RESIDUAL_RANGE_RAD.0,
+            high: RESIDUAL_RANGE_RAD.1,
+        };
+        heat_map(
+            &body,
+            &self.title,
+            (&axis_label(self.x), &self.x.values),
+            (&axis_label(self.y), &self.y.values),
+            &self.cells,
+            &scale,
+        )
     }
 }
 
@@ -130,16 +159,22 @@ pub fn stability(args: &StabilityArgs) -> Result<(), Failure> {
             .map(|p| Cell {
                 column: coordinate(x, p),
                 row: coordinate(y, p),
-                // log10 residual from 1e-5 rad (0) to 1 rad (1)
-                shade: ((p.summary.summary.motion.residual_oscillation_rad.max(1e-5)).log10() + 5.0) / 5.0,
+                // log10 residual from the range's low end (0) to its high end (1)
+                shade: {
+                    let (low, high) = (RESIDUAL_RANGE_RAD.0.log10(), RESIDUAL_RANGE_RAD.1.log10());
+                    (p.summary.summary.motion.residual_oscillation_rad.max(RESIDUAL_RANGE_RAD.0).log10()
+                        - low)
+                        / (high - low)
+                },
                 inside: p.summary.summary.judgement.stable,
             })
             .collect();
         let title = format!(
-            "{} scheme: stable region outlined; colour: residual oscillation, green 1e-5 rad to red 1 rad (log)",
+            "{} scheme, stability map: stable cells light and outlined, unstable dark",
             base.scheme.name()
         );
-        render(path, (1000, 800), &MapFigure { title, x, y, cells }).map_err(Failure::Failed)?;
+        let caption = super::scenario_caption(&base);
+        render(path, (1100, 820), &MapFigure { title, caption, x, y, cells }).map_err(Failure::Failed)?;
     }
     let stable = points.iter().filter(|p| p.summary.summary.judgement.stable).count();
     if output.json {
@@ -154,13 +189,14 @@ pub fn stability(args: &StabilityArgs) -> Result<(), Failure> {
 /// Z-width curves, one per scheme and VE integration: the stiffest stable wall commanded,
 /// and the stiffest felt.
 struct ZWidthFigure {
+    caption: String,
     commanded: Vec<Line>,
     felt: Vec<Line>,
 }
 
 impl Figure for ZWidthFigure {
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
-        let areas = root.split_evenly((1, 2));
+        let areas = captioned(root, &self.caption)?.split_evenly((1, 2));
         line_chart(
             &areas[0],
             "Z-width: stiffest stable wall, as commanded",
@@ -206,21 +242,27 @@ pub fn zwidth(args: &ZwidthArgs) -> Result<(), Failure> {
                 curves.push((scheme.name(), integration.name()));
             }
         }
-        let line = |k: usize,
-                    &(scheme, integration): &(&str, &str),
-                    value: &dyn Fn(&ZWidthPoint) -> Option<f64>| Line {
-            label: format!("{scheme}, {integration} VE"),
-            color: PALETTE[k % PALETTE.len()],
-            points: points
-                .iter()
-                .filter(|p| p.scheme == scheme && p.ve_integration == integration)
-                .filter_map(|p| Some((p.wall_damping, value(p)?)))
-                .collect(),
-        };
+        let line =
+            |k: usize, &(scheme, integration): &(&str, &str), value: &dyn Fn(&ZWidthPoint) -> Option<f64>| {
+                Line::new(
+                    format!("{scheme}, {integration} VE"),
+                    PALETTE[k % PALETTE.len()],
+                    points
+                        .iter()
+                        .filter(|p| p.scheme == scheme && p.ve_integration == integration)
+                        .filter_map(|p| Some((p.wall_damping, value(p)?)))
+                        .collect(),
+                )
+                .with_markers()
+            };
         let commanded =
             curves.iter().enumerate().map(|(k, c)| line(k, c, &|p| Some(p.max_stable_stiffness))).collect();
         let felt = curves.iter().enumerate().map(|(k, c)| line(k, c, &|p| p.max_felt_stiffness)).collect();
-        render(path, (1400, 600), &ZWidthFigure { commanded, felt }).map_err(Failure::Failed)?;
+        let caption = format!(
+            "{}\nstiffness searched from {min} to {max} N·m/rad; each marker one damping searched",
+            super::scenario_caption(&base)
+        );
+        render(path, (1500, 660), &ZWidthFigure { caption, commanded, felt }).map_err(Failure::Failed)?;
     }
     if args.output.json {
         println!("{}", serde_json::to_string_pretty(&points).map_err(|e| Failure::Failed(e.to_string()))?);
@@ -247,13 +289,14 @@ pub fn zwidth(args: &ZwidthArgs) -> Result<(), Failure> {
 /// estimator (and b), through the drift compensations in the order given.
 struct RenderingFigure {
     title: String,
+    caption: String,
     lines: Vec<Line>,
 }
 
 impl Figure for RenderingFigure {
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
         scatter_chart(
-            root,
+            &captioned(root, &self.caption)?,
             &self.title,
             "felt stiffness (N·m/rad)",
             "torque ripple SD in steady contact (N·m; 1e-4: none)",
@@ -289,26 +332,29 @@ pub fn rendering(args: &RenderingArgs) -> Result<(), Failure> {
         for (k, estimator) in args.estimators.iter().enumerate() {
             for (j, &impedance) in b.values.iter().enumerate() {
                 let label = estimator.to_string();
-                lines.push(Line {
-                    label: if b.values.len() > 1 {
-                        format!("{label}, b = {impedance}")
-                    } else {
-                        label.clone()
-                    },
-                    color: PALETTE[(k * b.values.len() + j) % PALETTE.len()],
-                    points: points
-                        .iter()
-                        .filter(|p| {
-                            p.b == impedance && p.velocity == label && p.summary.summary.judgement.stable
-                        })
-                        .filter_map(|p| {
-                            Some((
+                // each dot named by its drift compensation
+                let (dots, notes): (Vec<(f64, f64)>, Vec<String>) = points
+                    .iter()
+                    .filter(|p| p.b == impedance && p.velocity == label && p.summary.summary.judgement.stable)
+                    .filter_map(|p| {
+                        Some((
+                            (
                                 p.summary.summary.contact.felt_stiffness_nm_per_rad?,
                                 p.summary.summary.force.torque_ripple_sd_nm.max(1e-4),
-                            ))
-                        })
-                        .collect(),
-                });
+                            ),
+                            p.drift_compensation.clone(),
+                        ))
+                    })
+                    .unzip();
+                let name = if b.values.len() > 1 {
+                    format!("{label}, b = {impedance} N·m·s/rad")
+                } else {
+                    label.clone()
+                };
+                lines.push(
+                    Line::new(name, PALETTE[(k * b.values.len() + j) % PALETTE.len()], dots)
+                        .with_notes(notes),
+                );
             }
         }
         let title = format!(
@@ -317,7 +363,11 @@ pub fn rendering(args: &RenderingArgs) -> Result<(), Failure> {
             base.wall.stiffness_nm_per_rad,
             base.duration_s,
         );
-        render(path, (1200, 800), &RenderingFigure { title, lines }).map_err(Failure::Failed)?;
+        let caption = format!(
+            "{}\neach dot one run, named by its drift compensation; unstable runs and runs out of contact left out",
+            super::scenario_caption(&base)
+        );
+        render(path, (1300, 820), &RenderingFigure { title, caption, lines }).map_err(Failure::Failed)?;
     }
     if output.json {
         println!("{}", serde_json::to_string_pretty(&points).map_err(|e| Failure::Failed(e.to_string()))?);
