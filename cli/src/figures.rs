@@ -24,15 +24,16 @@ pub struct Line {
     pub points: Vec<(f64, f64)>,
     /// Whether each point is marked (a measured point) as well as joined.
     pub markers: bool,
-    /// A note written next to each point (empty: none), in the order of `points`.
-    pub notes: Vec<String>,
+    /// The category of each point (empty: none), in the order of `points`: each category is
+    /// drawn as its own marker shape, which the legend names.
+    pub categories: Vec<String>,
 }
 
 impl Line {
-    /// A line through `points`, unmarked, without notes.
+    /// A line through `points`, unmarked, without categories.
     #[must_use]
     pub fn new(label: impl Into<String>, color: RGBColor, points: Vec<(f64, f64)>) -> Self {
-        Self { label: label.into(), color, points, markers: false, notes: Vec::new() }
+        Self { label: label.into(), color, points, markers: false, categories: Vec::new() }
     }
 
     /// The same line with each point marked.
@@ -41,10 +42,10 @@ impl Line {
         Self { markers: true, ..self }
     }
 
-    /// The same line with a note next to each point.
+    /// The same line with a category for each point.
     #[must_use]
-    pub fn with_notes(self, notes: Vec<String>) -> Self {
-        Self { notes, ..self }
+    pub fn with_categories(self, categories: Vec<String>) -> Self {
+        Self { categories, ..self }
     }
 }
 
@@ -307,7 +308,12 @@ pub fn legend_width(lines: &[Line], area_width: u32) -> u32 {
     {
         return 0;
     }
-    let longest = lines.iter().flat_map(|l| l.label.lines()).map(|t| t.chars().count()).max().unwrap_or(0);
+    let longest = lines
+        .iter()
+        .flat_map(|l| l.label.lines().chain(l.categories.iter().map(String::as_str)))
+        .map(|t| t.chars().count())
+        .max()
+        .unwrap_or(0);
     (44 + 8 * longest as u32).min(area_width * 2 / 5)
 }
 
@@ -315,6 +321,7 @@ pub fn legend_width(lines: &[Line], area_width: u32) -> u32 {
 fn legend<DB: DrawingBackend>(
     strip: &DrawingArea<DB, Shift>,
     lines: &[Line],
+    categories: &[String],
     top: i32,
     dots: bool,
 ) -> Result<(), String> {
@@ -328,7 +335,7 @@ fn legend<DB: DrawingBackend>(
                 .map_err(|e| e.to_string())?;
         }
         if dots || line.markers {
-            strip.draw(&Circle::new((17, y + 7), 4, color.filled())).map_err(|e| e.to_string())?;
+            strip.draw(&marker((17, y + 7), 0, color)).map_err(|e| e.to_string())?;
         }
         for text in line.label.lines() {
             strip.draw_text(text, &style, (34, y)).map_err(|e| e.to_string())?;
@@ -336,7 +343,50 @@ fn legend<DB: DrawingBackend>(
         }
         y += 5;
     }
+    // then each category's marker, in grey
+    if !categories.is_empty() {
+        y += 12;
+    }
+    for (shape, category) in categories.iter().enumerate() {
+        strip.draw(&marker((17, y + 7), shape, RGBColor(90, 90, 90))).map_err(|e| e.to_string())?;
+        strip.draw_text(category, &style, (34, y)).map_err(|e| e.to_string())?;
+        y += 20;
+    }
     Ok(())
+}
+
+/// How many marker shapes there are; more categories than this reuse them.
+const SHAPES: usize = 7;
+
+/// The categories of `lines`' points, each once, in the order first met.
+fn categories(lines: &[Line]) -> Vec<String> {
+    let mut seen: Vec<String> = Vec::new();
+    for category in lines.iter().flat_map(|l| &l.categories) {
+        if !seen.contains(category) {
+            seen.push(category.clone());
+        }
+    }
+    seen
+}
+
+/// A marker at `at` of shape `shape` (circle, triangle, square, diamond, cross, ring, hollow
+/// square, then again).
+fn marker<'a, DB: DrawingBackend + 'a, C: Clone + 'a>(
+    at: C,
+    shape: usize,
+    color: RGBColor,
+) -> DynElement<'a, DB, C> {
+    let (fill, stroke) = (color.filled(), color.stroke_width(2));
+    let e = EmptyElement::at(at);
+    match shape % SHAPES {
+        0 => (e + Circle::new((0, 0), 5, fill)).into_dyn(),
+        1 => (e + TriangleMarker::new((0, 0), 7, fill)).into_dyn(),
+        2 => (e + Rectangle::new([(-4, -4), (4, 4)], fill)).into_dyn(),
+        3 => (e + Polygon::new(vec![(0, -6), (6, 0), (0, 6), (-6, 0)], fill)).into_dyn(),
+        4 => (e + Cross::new((0, 0), 5, stroke)).into_dyn(),
+        5 => (e + Circle::new((0, 0), 5, stroke)).into_dyn(),
+        _ => (e + Rectangle::new([(-4, -4), (4, 4)], stroke)).into_dyn(),
+    }
 }
 
 /// Above this many reversals of direction a line is jagged (drawn 1 px wide).
@@ -368,6 +418,7 @@ fn chart<DB: DrawingBackend>(
         range(lines.iter().flat_map(|l| l.points.iter().filter(|p| keep(p)).map(|p| p.0)))
     });
     let (y_lo, y_hi) = range(lines.iter().flat_map(|l| l.points.iter().filter(|p| keep(p)).map(|p| p.1)));
+    let categories = categories(lines);
     let (width, _) = area.dim_in_pixel();
     let strip_px = layout.legend_px.unwrap_or_else(|| legend_width(lines, width)).min(width / 2);
     let (plot_area, strip) = area.split_horizontally(width - strip_px);
@@ -416,27 +467,26 @@ fn chart<DB: DrawingBackend>(
                     (x_box.0..=x_box.1).contains(&x) && (y_box.0..=y_box.1).contains(&y)
                 };
                 if dots || line.markers {
-                    chart
-                        .draw_series(
-                            points.iter().filter(|p| inside(p)).map(|&p| Circle::new(p, 4, color.filled())),
-                        )
-                        .map_err(|e| e.to_string())?;
+                    let shape_of = |k: usize| {
+                        line.categories
+                            .get(k)
+                            .and_then(|c| categories.iter().position(|known| known == c))
+                            .unwrap_or(0)
+                    };
+                    for (k, &p) in points.iter().enumerate().filter(|(_, p)| inside(p)) {
+                        chart
+                            .plotting_area()
+                            .draw(&marker(p, shape_of(k), color))
+                            .map_err(|e| e.to_string())?;
+                    }
                 }
-                let note_style = ("sans-serif", 12).into_font().color(&color);
-                chart
-                    .draw_series(points.iter().zip(&line.notes).filter(|(p, _)| inside(p)).map(
-                        |(&p, note)| {
-                            EmptyElement::at(p) + Text::new(note.clone(), (7, -15), note_style.clone())
-                        },
-                    ))
-                    .map_err(|e| e.to_string())?;
             }
-            legend(&strip, lines, 44, dots)
+            legend(&strip, lines, &categories, 44, dots)
         }};
     }
     let pad = ((y_hi - y_lo) * 0.08).max(1e-9);
     let linear_y = (y_lo - pad)..(y_hi + pad);
-    // dots and their notes need room on both sides; a time axis does not
+    // dots need room on both sides; a time axis does not
     let x_pad = if dots && layout.x_range.is_none() { ((x_hi - x_lo) * 0.06).max(1e-9) } else { 0.0 };
     let linear_x = (x_lo - x_pad)..(x_hi + x_pad).max(x_lo + 1e-12);
     let bounds = |r: &std::ops::Range<f64>| (r.start, r.end);

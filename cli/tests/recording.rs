@@ -194,6 +194,43 @@ fn inspect_export_and_plot_read_a_recording() {
     }
 }
 
+/// The texts of an SVG figure, one a line.
+fn svg_texts(path: &Path) -> Vec<String> {
+    let svg = std::fs::read_to_string(path).unwrap();
+    svg.split("<text")
+        .skip(1)
+        .filter_map(|t| Some(t.split_once('>')?.1.split('<').next()?.trim().to_owned()))
+        .collect()
+}
+
+#[test]
+fn fig6_draws_only_the_recorded_channels_with_units_on_every_axis() {
+    let mut texts = Vec::new();
+    for (name, extra) in [
+        ("fig6-wave", &["--duration", "1"][..]),
+        ("fig6-conventional", &["--duration", "1", "--scheme", "conventional", "--damping", "2"]),
+    ] {
+        let (path, _) = record(&format!("{name}.mcap"), extra);
+        let figure = scratch().join(format!("{name}.svg"));
+        let out = haptic(&["plot", path.to_str().unwrap(), "-o", figure.to_str().unwrap()]);
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        texts.push(svg_texts(&figure));
+    }
+    let (wave, conventional) = (&texts[0], &texts[1]);
+    let has = |texts: &[String], what: &str| texts.iter().any(|t| t.contains(what));
+    assert!(has(wave, "wave variables") && has(wave, "u, v (√W)"), "{wave:?}");
+    assert!(!has(conventional, "wave variables"), "a conventional run records no waves: {conventional:?}");
+    // the title names each scheme's own parameter, with its unit
+    assert!(has(wave, "b = 1.5 N·m·s/rad") && has(wave, "K = 100"), "{wave:?}");
+    assert!(has(conventional, "damper B = 2") && !has(conventional, "b = 1.5"), "{conventional:?}");
+    for texts in [wave, conventional] {
+        // the paper's run puts about 0.1 J into the device: shown in mJ, as 100, not 100000
+        assert!(has(texts, "energy (mJ)") && has(texts, "penetration (mrad)") && has(texts, "torque (N·m)"));
+        assert!(has(texts, "scenario paper-wall"), "the caption states the scenario: {texts:?}");
+        assert!(texts.iter().all(|t| t.parse::<f64>().map_or(true, |v| v.abs() < 1000.0)), "{texts:?}");
+    }
+}
+
 /// Every reader command refuses `file` with one line and exit status 2.
 fn assert_refused(file: &Path, what: &str) {
     let file = file.to_str().unwrap();

@@ -332,8 +332,8 @@ pub fn rendering(args: &RenderingArgs) -> Result<(), Failure> {
         for (k, estimator) in args.estimators.iter().enumerate() {
             for (j, &impedance) in b.values.iter().enumerate() {
                 let label = estimator.to_string();
-                // each dot named by its drift compensation
-                let (dots, notes): (Vec<(f64, f64)>, Vec<String>) = points
+                // each dot's shape names its drift compensation
+                let (dots, compensations): (Vec<(f64, f64)>, Vec<String>) = points
                     .iter()
                     .filter(|p| p.b == impedance && p.velocity == label && p.summary.summary.judgement.stable)
                     .filter_map(|p| {
@@ -353,7 +353,7 @@ pub fn rendering(args: &RenderingArgs) -> Result<(), Failure> {
                 };
                 lines.push(
                     Line::new(name, PALETTE[(k * b.values.len() + j) % PALETTE.len()], dots)
-                        .with_notes(notes),
+                        .with_categories(compensations),
                 );
             }
         }
@@ -364,7 +364,7 @@ pub fn rendering(args: &RenderingArgs) -> Result<(), Failure> {
             base.duration_s,
         );
         let caption = format!(
-            "{}\neach dot one run, named by its drift compensation; unstable runs and runs out of contact left out",
+            "{}\neach dot one run: colour the estimator, shape the drift compensation; unstable runs and runs out of contact left out",
             super::scenario_caption(&base)
         );
         render(path, (1300, 820), &RenderingFigure { title, caption, lines }).map_err(Failure::Failed)?;

@@ -80,10 +80,11 @@ pub fn heat_map<DB: DrawingBackend>(
         .y_label_area_size(if rows > 1 { 70 } else { 10 })
         .build_cartesian_2d(0.0..columns as f64, 0.0..rows as f64)
         .map_err(|e| e.to_string())?;
-    // a label at each cell's centre
+    // a label at a cell's centre: every cell's up to ten cells, every other (third…) beyond
     let label = |values: &[f64], v: f64| {
         let i = v.floor();
-        if (v - i - 0.5).abs() > 1e-6 || i < 0.0 {
+        let every = values.len().div_ceil(10).max(1);
+        if (v - i - 0.5).abs() > 1e-6 || i < 0.0 || !(i as usize).is_multiple_of(every) {
             return String::new();
         }
         values.get(i as usize).map_or_else(String::new, |x| significant(*x, 3))
