@@ -1,4 +1,4 @@
-//! Hardware-abstraction traits for a one-degree-of-freedom haptic device.
+//! Hardware-abstraction traits for a haptic device: one joint, or several.
 //!
 //! The layer is shaped like `embedded-hal` 1.0: every peripheral module pairs an
 //! `ErrorType` supertrait with an `Error` trait whose [`kind`](encoder::Error::kind)
@@ -36,6 +36,10 @@
 //! * [`encoder`]: position sensing, an incremental encoder read in counts ([`Encoder`]);
 //! * [`motor`]: a torque-commanded motor with a hard limit ([`Motor`]);
 //! * [`device`]: an encoder and a motor joined into one value ([`Device`]);
+//! * [`axes`]: devices of `N` joints ([`axes::MultiAxis`]), and `N` encoders and motors
+//!   joined into one ([`axes::Axes`]);
+//! * [`kinematics`]: a multi-axis device's geometry, forward kinematics and Jacobian
+//!   ([`kinematics::Kinematics`]);
 //! * [`clock`]: time as integer nanoseconds through an injected clock ([`Clock`],
 //!   [`VirtualClock`]);
 //! * [`probe`]: ground truth beyond the encoder, from a simulator or a reference rig
@@ -48,9 +52,11 @@
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
+pub mod axes;
 pub mod clock;
 pub mod device;
 pub mod encoder;
+pub mod kinematics;
 pub mod motor;
 pub mod probe;
 pub mod range;

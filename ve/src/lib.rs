@@ -40,6 +40,7 @@ mod detents;
 mod friction;
 mod library;
 pub mod solve;
+pub mod space;
 mod spring;
 mod wall;
 

@@ -1,0 +1,23 @@
+//! A device's geometry: where its end effector is for given joint angles, and how joint
+//! velocities map to its velocity.
+//!
+//! A multi-axis controller working in task space needs both: the end effector's position
+//! `x = fk(q)` for the environment, its velocity `ẋ = J(q)·q̇`, and the joint torques
+//! `τ = J(q)ᵀ·f` that display a task-space force `f`. The map is instantaneous and
+//! lossless (`q̇ᵀ·τ = ẋᵀ·f` exactly, for every `q`), so it adds no energy of its own; what the
+//! discrete-time loop does with it is the controller's business.
+//!
+//! The geometry is the device's, real or simulated: the simulated pantograph and a board
+//! driving a real one share the same implementation.
+
+/// Forward kinematics and Jacobian of a device with `J` joints and a `T`-dimensional task
+/// space (metres).
+pub trait Kinematics<const J: usize, const T: usize> {
+    /// The end effector's position for joint angles `q_rad`, m; `None` where the linkage
+    /// cannot close (outside its workspace).
+    fn forward(&self, q_rad: &[f64; J]) -> Option<[f64; T]>;
+
+    /// The Jacobian `∂x/∂q` at `q_rad`, row `r` the task coordinate, column `c` the joint
+    /// (m/rad); `None` where the linkage cannot close.
+    fn jacobian(&self, q_rad: &[f64; J]) -> Option<[[f64; J]; T]>;
+}
