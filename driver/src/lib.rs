@@ -69,6 +69,7 @@ extern crate alloc;
 #[cfg(test)]
 extern crate std;
 
+pub mod axes;
 pub mod drift;
 pub mod energy;
 pub mod error;

@@ -18,6 +18,28 @@
 use haptic_hal::OutOfRange;
 use libm::{copysign, sqrt};
 
+/// What the plain rate transitions carry: a scalar wave (one axis) or a vector of them (an
+/// `N`-axis port, [`crate::axes`]). For `f64` every operation is the scalar one, so the
+/// one-axis path rounds as it always has.
+pub trait Sample: Copy + core::ops::Add<Output = Self> + core::ops::Mul<f64, Output = Self> {
+    /// The zero sample.
+    fn zero() -> Self;
+}
+
+impl Sample for f64 {
+    #[inline]
+    fn zero() -> Self {
+        0.0
+    }
+}
+
+impl<const N: usize> Sample for nalgebra::SVector<f64, N> {
+    #[inline]
+    fn zero() -> Self {
+        Self::zeros()
+    }
+}
+
 /// Which sample of a slow period the downsampler emits.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
@@ -68,33 +90,42 @@ impl RateRatio {
 /// assert_eq!(out_mean, [None, None, Some(3.0)]);
 /// ```
 #[derive(Clone, Copy, Debug)]
-pub struct Downsampler {
+pub struct Downsampler<S = f64> {
     rule: DownsampleRule,
     n: u32,
     inv_n: f64,
     index: u32,
-    sum: f64,
+    sum: S,
 }
 
 impl Downsampler {
-    /// A downsampler by `n` with the given rule, at the start of a period.
+    /// A downsampler of scalar samples by `n` with the given rule, at the start of a period.
     #[must_use]
     pub fn new(rule: DownsampleRule, n: RateRatio) -> Self {
-        Self { rule, n: n.get(), inv_n: 1.0 / f64::from(n.get()), index: 0, sum: 0.0 }
+        Self::of(rule, n)
+    }
+}
+
+impl<S: Sample> Downsampler<S> {
+    /// A downsampler of samples `S` (a vector of waves: `Downsampler::<Vector<3>>::of`) by
+    /// `n` with the given rule, at the start of a period.
+    #[must_use]
+    pub fn of(rule: DownsampleRule, n: RateRatio) -> Self {
+        Self { rule, n: n.get(), inv_n: 1.0 / f64::from(n.get()), index: 0, sum: S::zero() }
     }
 
     /// Takes one fast sample; returns the slow sample when this one completes it.
     #[inline]
-    pub fn push(&mut self, sample: f64) -> Option<f64> {
+    pub fn push(&mut self, sample: S) -> Option<S> {
         let index = self.index;
         self.index = if index + 1 == self.n { 0 } else { index + 1 };
         match self.rule {
             DownsampleRule::First => (index == 0).then_some(sample),
             DownsampleRule::Mean => {
-                self.sum += sample;
+                self.sum = self.sum + sample;
                 (index + 1 == self.n).then(|| {
                     let mean = self.sum * self.inv_n;
-                    self.sum = 0.0;
+                    self.sum = S::zero();
                     mean
                 })
             }
@@ -118,27 +149,27 @@ impl Downsampler {
 /// assert_eq!(hold.get(), 2.5);
 /// ```
 #[derive(Clone, Copy, Debug, Default)]
-pub struct Hold {
-    value: f64,
+pub struct Hold<S = f64> {
+    value: S,
 }
 
-impl Hold {
+impl<S: Copy> Hold<S> {
     /// A hold starting at `initial`.
     #[must_use]
-    pub const fn new(initial: f64) -> Self {
+    pub const fn new(initial: S) -> Self {
         Self { value: initial }
     }
 
     /// Replaces the held sample.
     #[inline]
-    pub fn set(&mut self, value: f64) {
+    pub fn set(&mut self, value: S) {
         self.value = value;
     }
 
     /// The held sample.
     #[inline]
     #[must_use]
-    pub fn get(&self) -> f64 {
+    pub fn get(&self) -> S {
         self.value
     }
 }

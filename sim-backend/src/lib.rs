@@ -63,7 +63,9 @@ mod forced;
 pub mod hand;
 mod handle;
 mod noise;
+pub mod pantograph;
 pub mod params;
+pub mod task_hand;
 
 pub use hand::Intent;
 pub use handle::{Integrator, SimBuilder, SimHandle};

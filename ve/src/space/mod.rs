@@ -91,3 +91,7 @@ pub trait SpatialEnvironment<const N: usize> {
         None
     }
 }
+
+mod half_space;
+
+pub use half_space::HalfSpace;

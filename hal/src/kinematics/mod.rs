@@ -21,3 +21,7 @@ pub trait Kinematics<const J: usize, const T: usize> {
     /// (m/rad); `None` where the linkage cannot close.
     fn jacobian(&self, q_rad: &[f64; J]) -> Option<[[f64; J]; T]>;
 }
+
+mod five_bar;
+
+pub use five_bar::FiveBar;

@@ -1,0 +1,38 @@
+//! The cost of one task-space control step on a pantograph's geometry: the two joints'
+//! velocity estimates, the five-bar's forward kinematics and Jacobian, transform I at a full
+//! 2×2 impedance, the vector downsampler and hold, and `Jᵀ·f`; the VE half (a half-plane
+//! wall, transform II) runs once every `n = 50` steps, inside the measured step, as in a run.
+//!
+//! Target: under 100 ns per step.
+
+use criterion::{black_box, criterion_group, criterion_main, Criterion};
+use haptic_driver::axes::{AxesConfig, Impedance, Matrix, TaskHaptic, TaskVe, Vector};
+use haptic_hal::kinematics::FiveBar;
+use haptic_ve::space::HalfSpace;
+
+fn pantograph_step(c: &mut Criterion) {
+    let linkage = FiveBar::haply_like();
+    let config = AxesConfig {
+        impedance: Impedance::new(Matrix::<2>::new(10.0, 2.0, 2.0, 8.0)).unwrap(),
+        ..AxesConfig::paper(10.0).unwrap()
+    };
+    let wall = HalfSpace::new(Vector::<2>::new(0.0, 0.11), Vector::<2>::new(0.0, -1.0), 1000.0, 0.0).unwrap();
+    let mut haptic = TaskHaptic::new(linkage, &config);
+    let mut ve = TaskVe::new(wall, &config);
+    let mut q = linkage.home();
+    ve.start(haptic.start(&q).unwrap());
+    c.bench_function("pantograph task-space wave step (n = 50)", |b| {
+        b.iter(|| {
+            // a slow sweep of both joints, one encoder count per step
+            q[0] += 1.5e-4;
+            q[1] -= 1.5e-4;
+            if q[0] > 2.7 {
+                q = linkage.home();
+            }
+            black_box(haptic.step(black_box(&q), |u_r| Some(ve.step(&u_r).v_r)))
+        });
+    });
+}
+
+criterion_group!(benches, pantograph_step);
+criterion_main!(benches);

@@ -1,0 +1,25 @@
+//! The multirate wave transform on an `N`-axis port: a planar or spatial device (a
+//! pantograph, a 3-DOF arm) rendering a task-space environment.
+//!
+//! The one-axis scheme carries over with vectors for scalars: the device's joints are read
+//! and mapped to the end effector's position and velocity by its
+//! [`Kinematics`](haptic_hal::kinematics::Kinematics); the wave transform runs in task space
+//! at an impedance matrix `B` ([`Impedance`]); `u` is downsampled and `v` held, componentwise
+//! ([`Downsampler`](crate::rate::Downsampler) and [`Hold`](crate::rate::Hold) over vectors);
+//! the environment is a [`SpatialEnvironment`](haptic_ve::space::SpatialEnvironment); and the
+//! task-space force reaches the motors as `τ = Jᵀ·f`, saturated joint by joint.
+//!
+//! The energy is accounted joint by joint ([`Ledger`]): the power the transform saw in task
+//! space equals the joints' (`fᵀ·J·q̇ = (Jᵀf)ᵀ·q̇`), so the balance closes as for one axis.
+//!
+//! * [`wave`]: the transform at a matrix impedance;
+//! * [`ledger`]: the energy accounts of the joints;
+//! * [`step`]: the control step, its configuration, and the virtual-time runner.
+
+pub mod ledger;
+pub mod step;
+pub mod wave;
+
+pub use ledger::Ledger;
+pub use step::{AxesConfig, AxesError, AxesOutcome, AxesRunner, AxesTick, TaskHaptic, TaskVe};
+pub use wave::{wave_power, Impedance, Matrix, Vector};

@@ -1,0 +1,440 @@
+//! The task-space wave scheme's control step, its two halves, and the virtual-time runner.
+//!
+//! Each control step (period `T`): read every joint; `q̇` per joint by the velocity
+//! estimators; `x = fk(q)`, `ẋ = J(q)·q̇`; transform I at the held `v_l` gives the force
+//! `f` and `u_l`; `u_l` goes into the downsampler, and once per VE period (`n` steps) the
+//! VE half takes the slow `u_r`, updates the environment by transform II and returns `v_r`,
+//! held from the next step on; the motors get `τ = −Jᵀ·f`, saturated joint by joint. Over an
+//! ideal link (virtual time) the VE half runs within the step that completes its sample, as
+//! the one-axis runner does.
+
+use super::{Impedance, Ledger, Vector};
+use crate::energy::EnergySample;
+use crate::rate::{DownsampleRule, Downsampler, Hold, RateRatio};
+use crate::velocity::{VelocityEstimator, VelocityFilter};
+use haptic_hal::axes::{JointTruth, MultiAxis};
+use haptic_hal::kinematics::Kinematics;
+use haptic_hal::{NewtonMeters, VirtualClock};
+use haptic_ve::space::SpatialEnvironment;
+use haptic_ve::{Integration, Step};
+use nalgebra::SMatrix;
+
+/// What a task-space wave run is configured with.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AxesConfig<const T: usize> {
+    /// The control period `T`, ns.
+    pub period_ns: u64,
+    /// The rate ratio `n` (`T_ve = n·T`).
+    pub n: RateRatio,
+    /// The wave impedance, task space (N·s/m).
+    pub impedance: Impedance<T>,
+    /// Which samples of a VE period the downsampler passes on.
+    pub rule: DownsampleRule,
+    /// How the environment integrates its update.
+    pub integration: Integration,
+    /// The joints' velocity estimator.
+    pub velocity: VelocityFilter,
+}
+
+impl<const T: usize> AxesConfig<T> {
+    /// The paper's rates (1 kHz, `n = 50`, mean downsampling, implicit VE, backward
+    /// difference) at the isotropic impedance `b_ns_per_m`.
+    ///
+    /// # Errors
+    /// [`OutOfRange`](haptic_hal::OutOfRange) unless `b_ns_per_m` is finite and positive.
+    pub fn paper(b_ns_per_m: f64) -> Result<Self, haptic_hal::OutOfRange> {
+        Ok(Self {
+            period_ns: 1_000_000,
+            n: RateRatio::new(50)?,
+            impedance: Impedance::isotropic(b_ns_per_m)?,
+            rule: DownsampleRule::Mean,
+            integration: Integration::Implicit,
+            velocity: VelocityFilter::Backward,
+        })
+    }
+
+    fn period_s(&self) -> f64 {
+        self.period_ns as f64 * 1e-9
+    }
+}
+
+/// Why a multi-axis run stopped.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum AxesError<E> {
+    /// A joint's encoder or motor failed at control step `tick`.
+    Device {
+        /// Control step.
+        tick: u64,
+        /// The device's error (which joint, what).
+        error: E,
+    },
+    /// The measured joint angles are outside the linkage's workspace at step `tick`.
+    Workspace {
+        /// Control step.
+        tick: u64,
+    },
+    /// The controller's force or the VE's answer was not finite at step `tick`.
+    NonFinite {
+        /// Control step.
+        tick: u64,
+    },
+}
+
+impl<E: core::fmt::Display> core::fmt::Display for AxesError<E> {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            Self::Device { tick, error } => write!(f, "step {tick}: {error}"),
+            Self::Workspace { tick } => write!(f, "step {tick}: the joint angles are outside the workspace"),
+            Self::NonFinite { tick } => write!(f, "step {tick}: a non-finite force or wave"),
+        }
+    }
+}
+
+/// One control step's record.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AxesTick<const J: usize, const T: usize> {
+    /// Control step.
+    pub tick: u64,
+    /// Measured joint angles, rad.
+    pub angles_rad: [f64; J],
+    /// The end effector's position from the measured angles, m.
+    pub position_m: Vector<T>,
+    /// Its estimated velocity `J·q̇`, m/s.
+    pub velocity_m_s: Vector<T>,
+    /// The task-space force the controller decided (the port's reaction, `f`), N.
+    pub force_n: Vector<T>,
+    /// The torques commanded, after saturation, N·m.
+    pub torque_nm: [f64; J],
+    /// Whether any joint's torque was clamped.
+    pub saturated: bool,
+    /// The outgoing wave `u_l` and the held `v_l`.
+    pub wave: (Vector<T>, Vector<T>),
+    /// The manipulability `√det(J·Jᵀ)` at the measured angles.
+    pub manipulability: f64,
+    /// The energy accounts after the step.
+    pub energy: EnergySample,
+    /// The device's true state as the torques were applied, if it knows it.
+    pub truth: Option<JointTruth<J>>,
+}
+
+/// The haptic half: joints, kinematics, transform I, the downsampler and the hold.
+#[derive(Clone, Copy, Debug)]
+pub struct TaskHaptic<const J: usize, const T: usize, K> {
+    kinematics: K,
+    impedance: Impedance<T>,
+    velocity: [VelocityEstimator; J],
+    downsampler: Downsampler<Vector<T>>,
+    hold: Hold<Vector<T>>,
+}
+
+/// What the haptic half decided in one step.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TaskOutput<const J: usize, const T: usize> {
+    /// `x = fk(q)`, m.
+    pub position_m: Vector<T>,
+    /// `ẋ = J·q̇`, m/s.
+    pub velocity_m_s: Vector<T>,
+    /// The joint velocities, rad/s.
+    pub joint_velocity_rad_s: [f64; J],
+    /// The force `f`, N.
+    pub force_n: Vector<T>,
+    /// The joints' reactions `Jᵀ·f`, N·m (the torques to apply are their negatives).
+    pub reaction_nm: [f64; J],
+    /// `u_l` and `v_l`.
+    pub wave: (Vector<T>, Vector<T>),
+    /// `√det(J·Jᵀ)`.
+    pub manipulability: f64,
+}
+
+impl<const J: usize, const T: usize, K: Kinematics<J, T>> TaskHaptic<J, T, K> {
+    /// The haptic half of `config` on a device of geometry `kinematics`.
+    #[must_use]
+    pub fn new(kinematics: K, config: &AxesConfig<T>) -> Self {
+        Self {
+            kinematics,
+            impedance: config.impedance,
+            velocity: [VelocityEstimator::new(config.velocity, config.period_s()); J],
+            downsampler: Downsampler::of(config.rule, config.n),
+            hold: Hold::new(Vector::zeros()),
+        }
+    }
+
+    /// Starts at the first measured angles; returns the end effector's position there.
+    pub fn start(&mut self, angles_rad: &[f64; J]) -> Option<Vector<T>> {
+        for (estimator, angle) in self.velocity.iter_mut().zip(angles_rad) {
+            estimator.start(*angle);
+        }
+        self.hold.set(Vector::zeros());
+        self.kinematics.forward(angles_rad).map(Vector::from)
+    }
+
+    /// One step at measured angles; `exchange` is called with each slow `u_r` and answers the
+    /// `v_r` to hold (or `None`: nothing came back). `None` out of the workspace.
+    #[inline]
+    pub fn step<F: FnMut(Vector<T>) -> Option<Vector<T>>>(
+        &mut self,
+        angles_rad: &[f64; J],
+        mut exchange: F,
+    ) -> Option<TaskOutput<J, T>> {
+        let joint_velocity: [f64; J] = core::array::from_fn(|i| self.velocity[i].update(angles_rad[i]));
+        let position_m = Vector::from(self.kinematics.forward(angles_rad)?);
+        let rows = self.kinematics.jacobian(angles_rad)?;
+        let jacobian = SMatrix::<f64, T, J>::from_fn(|r, c| rows[r][c]);
+        let velocity_m_s = jacobian * SMatrix::<f64, J, 1>::from(joint_velocity);
+        let v_l = self.hold.get();
+        let (force_n, u_l) = self.impedance.haptic_side(&velocity_m_s, &v_l);
+        if let Some(u_r) = self.downsampler.push(u_l) {
+            if let Some(v_r) = exchange(u_r) {
+                self.hold.set(v_r);
+            }
+        }
+        let reaction = jacobian.tr_mul(&force_n);
+        Some(TaskOutput {
+            position_m,
+            velocity_m_s,
+            joint_velocity_rad_s: joint_velocity,
+            force_n,
+            reaction_nm: core::array::from_fn(|i| reaction[i]),
+            wave: (u_l, v_l),
+            manipulability: manipulability(&jacobian),
+        })
+    }
+}
+
+/// `√det(J·Jᵀ)` (Yoshikawa's measure), the product of the Cholesky factor's diagonal; zero
+/// where `J·Jᵀ` is singular.
+fn manipulability<const J: usize, const T: usize>(jacobian: &SMatrix<f64, T, J>) -> f64 {
+    (jacobian * jacobian.transpose()).cholesky().map_or(0.0, |c| c.l().diagonal().product())
+}
+
+/// The VE half: transform II around a task-space environment.
+#[derive(Clone, Copy, Debug)]
+pub struct TaskVe<const T: usize, E> {
+    impedance: Impedance<T>,
+    step: Step,
+    environment: E,
+    position_m: Vector<T>,
+}
+
+/// One VE update.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct VeUpdate<const T: usize> {
+    /// The returning wave `v_r`.
+    pub v_r: Vector<T>,
+    /// The environment port's velocity `ẋ_ve`, m/s.
+    pub velocity_m_s: Vector<T>,
+    /// The environment port's force `f_ve`, N.
+    pub force_n: Vector<T>,
+    /// The work into the environment port `ẋ_veᵀ·f_ve·T_ve`, J.
+    pub work_j: f64,
+}
+
+impl<const T: usize, E: SpatialEnvironment<T>> TaskVe<T, E> {
+    /// The VE half of `config` around `environment`.
+    #[must_use]
+    pub fn new(environment: E, config: &AxesConfig<T>) -> Self {
+        let duration_s = config.period_s() * f64::from(config.n.get());
+        Self {
+            impedance: config.impedance,
+            step: Step::new(duration_s, config.integration),
+            environment,
+            position_m: Vector::zeros(),
+        }
+    }
+
+    /// Starts the environment's port at `position_m`.
+    pub fn start(&mut self, position_m: Vector<T>) {
+        self.position_m = position_m;
+    }
+
+    /// The environment.
+    #[must_use]
+    pub fn environment(&self) -> &E {
+        &self.environment
+    }
+
+    /// The environment port's position, m.
+    #[must_use]
+    pub fn position_m(&self) -> &Vector<T> {
+        &self.position_m
+    }
+
+    /// One update from the slow `u_r`.
+    #[inline]
+    pub fn step(&mut self, u_r: &Vector<T>) -> VeUpdate<T> {
+        let w = self.impedance.source(u_r);
+        let (velocity, force) =
+            self.environment.wave_step(&self.position_m, &w, self.impedance.matrix(), self.step);
+        let (_, v_r) = self.impedance.environment_side(u_r, &force);
+        self.position_m += velocity * self.step.duration_s;
+        VeUpdate {
+            v_r,
+            velocity_m_s: velocity,
+            force_n: force,
+            work_j: velocity.dot(&force) * self.step.duration_s,
+        }
+    }
+}
+
+/// What a completed run reports.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AxesOutcome {
+    /// Control steps run.
+    pub ticks: u64,
+    /// The energy totals, including the displacement after the last step.
+    pub energy: EnergySample,
+    /// Steps in which some joint's torque was clamped.
+    pub saturated_ticks: u64,
+    /// The smallest manipulability seen.
+    pub min_manipulability: f64,
+}
+
+/// Runs the task-space wave scheme on a `J`-joint device in virtual time.
+///
+/// ```
+/// use haptic_driver::axes::{AxesConfig, AxesRunner, TaskHaptic, TaskVe, Vector};
+/// use haptic_hal::VirtualClock;
+/// use haptic_sim::pantograph::{PantographParams, SimPantograph};
+/// use haptic_sim::task_hand::TaskHand;
+/// use haptic_ve::space::HalfSpace;
+///
+/// let clock = VirtualClock::new();
+/// let params = PantographParams::default();
+/// let hand = TaskHand::pushing([0.0, 1.0], 0.05, 0.03); // 30 mm along +y at 5 cm/s
+/// let mut device = SimPantograph::new(&clock, params, hand, params.linkage.home()).unwrap();
+/// // the wall beyond y = 0.11 m (home is at 0.096), 1 000 N/m
+/// let wall = HalfSpace::new(Vector::<2>::new(0.0, 0.11), Vector::<2>::new(0.0, -1.0), 1000.0, 0.0).unwrap();
+/// let config = AxesConfig::paper(10.0).unwrap(); // 1 kHz, n = 50, B = 10·I N·s/m
+/// let (mut haptic, mut ve) = (TaskHaptic::new(params.linkage, &config), TaskVe::new(wall, &config));
+/// let mut deepest_m = 0.0_f64;
+/// let outcome = AxesRunner::new(config.period_ns, 5_000)
+///     .run(&mut device, &clock, &mut haptic, &mut ve, |tick| deepest_m = deepest_m.max(tick.position_m.y - 0.11))
+///     .unwrap();
+/// assert_eq!(outcome.ticks, 5_000);
+/// assert!(outcome.energy.true_j.unwrap() >= -1e-9); // passive on the true angles
+/// assert!(deepest_m > 0.0 && deepest_m < 0.015); // in contact, held well short of the hand's 16 mm
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AxesRunner {
+    period_ns: u64,
+    ticks: u64,
+}
+
+impl AxesRunner {
+    /// `ticks` control steps of `period_ns`.
+    #[must_use]
+    pub fn new(period_ns: u64, ticks: u64) -> Self {
+        Self { period_ns, ticks }
+    }
+
+    /// Runs `haptic` and `ve` on `device`, advancing `clock`, each step's record passed to
+    /// `record`. The motors are disabled at the end, whatever happened.
+    ///
+    /// # Errors
+    /// [`AxesError`] naming the step that failed.
+    pub fn run<const J: usize, const T: usize, D, K, E, R>(
+        &self,
+        device: &mut D,
+        clock: &VirtualClock,
+        haptic: &mut TaskHaptic<J, T, K>,
+        ve: &mut TaskVe<T, E>,
+        mut record: R,
+    ) -> Result<AxesOutcome, AxesError<D::Error>>
+    where
+        D: MultiAxis<J>,
+        K: Kinematics<J, T>,
+        E: SpatialEnvironment<T>,
+        R: FnMut(&AxesTick<J, T>),
+    {
+        let result = self.steps(device, clock, haptic, ve, &mut record);
+        let disabled = device.disable();
+        let outcome = result?;
+        disabled.map_err(|error| AxesError::Device { tick: outcome.ticks, error })?;
+        Ok(outcome)
+    }
+
+    fn steps<const J: usize, const T: usize, D, K, E, R>(
+        &self,
+        device: &mut D,
+        clock: &VirtualClock,
+        haptic: &mut TaskHaptic<J, T, K>,
+        ve: &mut TaskVe<T, E>,
+        record: &mut R,
+    ) -> Result<AxesOutcome, AxesError<D::Error>>
+    where
+        D: MultiAxis<J>,
+        K: Kinematics<J, T>,
+        E: SpatialEnvironment<T>,
+        R: FnMut(&AxesTick<J, T>),
+    {
+        let device_error = |tick: u64| move |error| AxesError::Device { tick, error };
+        device.enable().map_err(device_error(0))?;
+        let start = device.read_angles().map_err(device_error(0))?;
+        let position = haptic.start(&start).ok_or(AxesError::Workspace { tick: 0 })?;
+        ve.start(position);
+        let per_rev = device.counts_per_rev();
+        let resolution: [f64; J] =
+            core::array::from_fn(|i| core::f64::consts::TAU / f64::from(per_rev[i].max(1)));
+        let true_angles = |d: &D| d.truth().map(|t| t.angle_rad);
+        let mut ledger = Ledger::new(&start, &resolution, true_angles(device).as_ref());
+        let limits = device.torque_limits();
+        let period_s = self.period_ns as f64 * 1e-9;
+        let mut outcome = AxesOutcome {
+            ticks: 0,
+            energy: EnergySample::default(),
+            saturated_ticks: 0,
+            min_manipulability: f64::INFINITY,
+        };
+        let mut angles = start;
+        for tick in 0..self.ticks {
+            clock.set_ns(tick * self.period_ns);
+            if tick > 0 {
+                angles = device.read_angles().map_err(device_error(tick))?;
+            }
+            ledger.measure(&angles);
+            let mut finite_ve = true;
+            let out = haptic
+                .step(&angles, |u_r| {
+                    let update = ve.step(&u_r);
+                    finite_ve &= update.v_r.iter().all(|x| x.is_finite()) && update.work_j.is_finite();
+                    ledger.add_ve(update.work_j);
+                    Some(update.v_r)
+                })
+                .ok_or(AxesError::Workspace { tick })?;
+            if !finite_ve || out.force_n.iter().any(|x| !x.is_finite()) {
+                let _ = device.set_torques([NewtonMeters(0.0); J]);
+                return Err(AxesError::NonFinite { tick });
+            }
+            let torques: [NewtonMeters; J] =
+                core::array::from_fn(|i| NewtonMeters(-out.reaction_nm[i]).saturate(limits[i]));
+            let saturated = (0..J).any(|i| torques[i].0 != -out.reaction_nm[i]);
+            outcome.saturated_ticks += u64::from(saturated);
+            device.set_torques(torques).map_err(device_error(tick))?;
+            let truth = device.truth();
+            ledger.true_angles(truth.map(|t| t.angle_rad).as_ref());
+            let applied: [f64; J] = core::array::from_fn(|i| -torques[i].0);
+            ledger.apply(&out.reaction_nm, &applied, &out.joint_velocity_rad_s, period_s);
+            outcome.ticks = tick + 1;
+            outcome.min_manipulability = outcome.min_manipulability.min(out.manipulability);
+            record(&AxesTick {
+                tick,
+                angles_rad: angles,
+                position_m: out.position_m,
+                velocity_m_s: out.velocity_m_s,
+                force_n: out.force_n,
+                torque_nm: torques.map(|t| t.0),
+                saturated,
+                wave: out.wave,
+                manipulability: out.manipulability,
+                energy: ledger.sample(),
+                truth,
+            });
+        }
+        clock.set_ns(self.ticks * self.period_ns);
+        let last = device.read_angles().map_err(device_error(self.ticks))?;
+        ledger.measure(&last);
+        ledger.true_angles(true_angles(device).as_ref());
+        outcome.energy = ledger.sample();
+        Ok(outcome)
+    }
+}

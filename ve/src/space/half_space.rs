@@ -1,0 +1,216 @@
+//! A flat wall in the plane or in space: a half-space with normal stiffness and damping.
+
+use super::{Contact, Matrix, SpatialEnvironment, Vector};
+use crate::Step;
+use haptic_hal::range::{finite, non_negative, OutOfRange};
+
+/// The half-space `nᵀ·(x − p) < 0` behind a plane through `p` with unit normal `n` (pointing
+/// out, into free space): inside, at depth `d = −nᵀ·(x − p)`, it pushes back along `n` with
+/// `φ = K·d + D·ḋ` (never pulling, `φ ≥ 0`); the tangent is frictionless. The one-axis
+/// [`VirtualWall`](crate::VirtualWall) is its `N = 1` case with `n = −1`.
+///
+/// ```
+/// use haptic_ve::space::{HalfSpace, SpatialEnvironment, Vector};
+/// use haptic_ve::{Integration, Step};
+/// // the floor y < 0 of the plane, 1000 N/m
+/// let floor = HalfSpace::new(Vector::<2>::zeros(), Vector::<2>::new(0.0, 1.0), 1000.0, 0.0).unwrap();
+/// let step = Step::new(0.05, Integration::Explicit);
+/// let f = floor.force(&Vector::<2>::new(0.3, -0.01), &Vector::<2>::zeros(), step);
+/// assert!((f - Vector::<2>::new(0.0, -10.0)).norm() < 1e-12); // the port pushes down on it
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct HalfSpace<const N: usize> {
+    point: Vector<N>,
+    normal: Vector<N>,
+    stiffness: f64,
+    damping: f64,
+}
+
+impl<const N: usize> HalfSpace<N> {
+    /// The wall through `point_m` with outward `normal` (normalized here), stiffness
+    /// `stiffness_n_per_m` and damping `damping_ns_per_m` along it.
+    ///
+    /// # Errors
+    /// [`OutOfRange`] for a non-finite point, a zero or non-finite normal, or a negative or
+    /// non-finite stiffness or damping.
+    pub fn new(
+        point_m: Vector<N>,
+        normal: Vector<N>,
+        stiffness_n_per_m: f64,
+        damping_ns_per_m: f64,
+    ) -> Result<Self, OutOfRange> {
+        for x in point_m.iter() {
+            finite("wall-point", *x)?;
+        }
+        let norm = normal.norm();
+        if !(norm.is_finite() && norm > 0.0) {
+            return Err(OutOfRange::new("wall-normal", norm, "a finite, non-zero vector"));
+        }
+        Ok(Self {
+            point: point_m,
+            normal: normal / norm,
+            stiffness: non_negative("stiffness", stiffness_n_per_m)?,
+            damping: non_negative("wall-damping", damping_ns_per_m)?,
+        })
+    }
+
+    /// The outward unit normal.
+    #[must_use]
+    pub fn normal(&self) -> &Vector<N> {
+        &self.normal
+    }
+
+    /// How far `position_m` is inside, m (negative outside).
+    #[must_use]
+    pub fn depth(&self, position_m: &Vector<N>) -> f64 {
+        -self.normal.dot(&(position_m - self.point))
+    }
+
+    /// The normal push `φ ≥ 0` at depth `depth` (at the end of the step) and depth rate.
+    fn push(&self, depth: f64, depth_rate: f64) -> f64 {
+        if depth > 0.0 {
+            (self.stiffness * depth + self.damping * depth_rate).max(0.0)
+        } else {
+            0.0
+        }
+    }
+}
+
+impl<const N: usize> SpatialEnvironment<N> for HalfSpace<N> {
+    fn name(&self) -> &'static str {
+        "half-space"
+    }
+
+    fn force(&self, position_m: &Vector<N>, velocity_m_s: &Vector<N>, step: Step) -> Vector<N> {
+        let rate = -self.normal.dot(velocity_m_s);
+        let depth = self.depth(position_m) + rate * step.lookahead_s;
+        // the port pushes into the wall: the force it exerts is −φ·n
+        -self.normal * self.push(depth, rate)
+    }
+
+    fn stored_energy(&self, position_m: &Vector<N>) -> f64 {
+        let depth = self.depth(position_m).max(0.0);
+        0.5 * self.stiffness * depth * depth
+    }
+
+    /// Exact: with `f = −φ·n`, `B·ẋ + f = w` gives `ẋ = B⁻¹(w + φ·n)`, so the depth rate
+    /// `ḋ = ḋ_free − s·φ` with `s = nᵀB⁻¹n` and `ḋ_free = −nᵀB⁻¹w`; in contact
+    /// `φ = K·(d + ḋ·Δt) + D·ḋ`, one linear equation in `φ`. Where its solution would pull
+    /// (or leave the wall within the step), the port ends the step on the surface.
+    fn wave_response(
+        &self,
+        position_m: &Vector<N>,
+        w: &Vector<N>,
+        b: &Matrix<N>,
+        step: Step,
+    ) -> (Vector<N>, Vector<N>) {
+        let dt_s = step.lookahead_s;
+        let Some(b_inverse) = b.try_inverse() else {
+            return (Vector::from_element(f64::NAN), Vector::from_element(f64::NAN));
+        };
+        let free = b_inverse * w;
+        let depth = self.depth(position_m);
+        let free_rate = -self.normal.dot(&free);
+        if self.push(depth + free_rate * dt_s, free_rate) == 0.0 {
+            return (free, Vector::zeros());
+        }
+        let compliance = self.normal.dot(&(b_inverse * self.normal));
+        let solve = |push: f64| {
+            let velocity = free + b_inverse * self.normal * push;
+            (velocity, -self.normal * push)
+        };
+        let a = self.stiffness * depth;
+        let c = self.damping + self.stiffness * dt_s;
+        let push = (a + c * free_rate) / (1.0 + c * compliance);
+        let rate = free_rate - compliance * push;
+        if depth + rate * dt_s > 0.0 && push >= 0.0 {
+            return solve(push);
+        }
+        if dt_s <= 0.0 {
+            return solve(push.max(0.0));
+        }
+        // on the surface at the end of the step: ḋ = −d/Δt
+        solve((free_rate + depth / dt_s) / compliance)
+    }
+
+    fn contact(&self, position_m: &Vector<N>) -> Option<Contact<N>> {
+        let depth_m = self.depth(position_m);
+        (depth_m > 0.0).then_some(Contact { normal: self.normal, depth_m })
+    }
+
+    fn surface_stiffness(&self) -> Option<f64> {
+        Some(self.stiffness)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{Environment, Integration, VirtualWall};
+
+    #[test]
+    fn one_axis_is_the_virtual_wall() {
+        let wall = VirtualWall::paper();
+        let space = HalfSpace::new(
+            Vector::<1>::new(wall.surface_rad()),
+            Vector::<1>::new(-1.0),
+            wall.stiffness(),
+            wall.damping(),
+        )
+        .unwrap();
+        let b = 1.5;
+        for integration in [Integration::Implicit, Integration::Explicit] {
+            let step = Step::new(0.05, integration);
+            for x in [1.5, 1.57, 1.58, 1.6, 1.7] {
+                for w in [-3.0, -0.5, 0.0, 0.2, 1.0, 4.0] {
+                    let (v1, f1) = wall.wave_response(x, w, b, step);
+                    let (v, f) = space.wave_response(
+                        &Vector::<1>::new(x),
+                        &Vector::<1>::new(w),
+                        &Matrix::<1>::new(b),
+                        step,
+                    );
+                    assert!(
+                        (v[0] - v1).abs() < 1e-12 * (1.0 + v1.abs()),
+                        "velocity at x={x} w={w}: {} vs {v1}",
+                        v[0]
+                    );
+                    assert!(
+                        (f[0] - f1).abs() < 1e-12 * (1.0 + f1.abs()),
+                        "force at x={x} w={w}: {} vs {f1}",
+                        f[0]
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn the_wave_response_balances_and_matches_the_force_law_under_a_coupled_impedance() {
+        let wall =
+            HalfSpace::new(Vector::<2>::new(0.0, 0.16), Vector::<2>::new(0.3, -1.0), 2000.0, 3.0).unwrap();
+        let b = Matrix::<2>::new(8.0, 2.5, 2.5, 5.0);
+        let step = Step::new(0.05, Integration::Implicit);
+        for (x, w) in [
+            ([0.0, 0.165], [0.0, 0.0]),
+            ([0.01, 0.17], [1.0, -2.0]),
+            ([0.0, 0.15], [0.5, 3.0]),
+            ([0.0, 0.161], [0.0, -5.0]),
+        ] {
+            let (x, w) = (Vector::<2>::from(x), Vector::<2>::from(w));
+            let (v, f) = wall.wave_response(&x, &w, &b, step);
+            assert!((b * v + f - w).norm() < 1e-9 * (1.0 + w.norm()), "balance at {x:?}, {w:?}");
+            // the force is along the normal, never pulling
+            assert!(f.dot(wall.normal()) <= 1e-12);
+            assert!((f - wall.normal() * f.dot(wall.normal())).norm() < 1e-12);
+            let end_depth = wall.depth(&(x + v * step.lookahead_s));
+            if end_depth.abs() > 1e-12 {
+                let expected = wall.force(&x, &v, step);
+                assert!(
+                    (f - expected).norm() < 1e-9 * (1.0 + f.norm()),
+                    "at {x:?}, {w:?}: {f:?} vs {expected:?}"
+                );
+            }
+        }
+    }
+}
