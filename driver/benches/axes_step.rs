@@ -34,5 +34,21 @@ fn pantograph_step(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, pantograph_step);
+/// The five-bar's share: its pose, the tip and the Jacobian.
+fn five_bar(c: &mut Criterion) {
+    use haptic_hal::kinematics::Kinematics;
+    let linkage = FiveBar::haply_like();
+    let mut q = linkage.home();
+    c.bench_function("five-bar forward kinematics and Jacobian", |b| {
+        b.iter(|| {
+            q[0] += 1.5e-4;
+            if q[0] > 2.7 {
+                q = linkage.home();
+            }
+            black_box(linkage.forward_and_jacobian(black_box(&q)))
+        });
+    });
+}
+
+criterion_group!(benches, pantograph_step, five_bar);
 criterion_main!(benches);

@@ -74,3 +74,29 @@ fn no_scheme_allocates_in_its_steps_with_any_environment() {
         }
     }
 }
+
+#[test]
+fn the_task_space_step_allocates_nothing() {
+    use haptic_driver::axes::{AxesConfig, AxesRunner, TaskHaptic, TaskVe, Vector};
+    use haptic_sim::pantograph::{PantographParams, SimPantograph};
+    use haptic_sim::task_hand::TaskHand;
+    use haptic_ve::space::HalfSpace;
+
+    let clock = VirtualClock::new();
+    let params = PantographParams::default();
+    let hand = TaskHand::pushing([0.0, 1.0], 0.05, 0.03);
+    let mut device = SimPantograph::new(&clock, params, hand, params.kinematics.home()).unwrap();
+    let wall = HalfSpace::new(Vector::<2>::new(0.0, 0.11), Vector::<2>::new(0.0, -1.0), 1000.0, 0.0).unwrap();
+    let config = AxesConfig::paper(10.0).unwrap();
+    let (mut haptic, mut ve) = (TaskHaptic::new(params.kinematics, &config), TaskVe::new(wall, &config));
+    let mut deepest_m = 0.0_f64;
+    ALLOCATIONS.store(0, Ordering::Relaxed);
+    COUNTING.with(|c| c.set(true));
+    let outcome =
+        AxesRunner::new(config.period_ns, 2_000).run(&mut device, &clock, &mut haptic, &mut ve, |tick| {
+            deepest_m = deepest_m.max(tick.position_m.y - 0.11);
+        });
+    COUNTING.with(|c| c.set(false));
+    assert!(outcome.is_ok() && deepest_m > 0.0, "the run reached the wall");
+    assert_eq!(ALLOCATIONS.load(Ordering::Relaxed), 0);
+}

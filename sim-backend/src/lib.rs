@@ -58,10 +58,12 @@
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
+pub mod cartesian;
 mod dynamics;
 mod forced;
 pub mod hand;
 mod handle;
+pub mod linkage;
 mod noise;
 pub mod pantograph;
 pub mod params;

@@ -177,8 +177,8 @@ impl<const J: usize, const T: usize, K: Kinematics<J, T>> TaskHaptic<J, T, K> {
         mut exchange: F,
     ) -> Option<TaskOutput<J, T>> {
         let joint_velocity: [f64; J] = core::array::from_fn(|i| self.velocity[i].update(angles_rad[i]));
-        let position_m = Vector::from(self.kinematics.forward(angles_rad)?);
-        let rows = self.kinematics.jacobian(angles_rad)?;
+        let (position, rows) = self.kinematics.forward_and_jacobian(angles_rad)?;
+        let position_m = Vector::from(position);
         let jacobian = SMatrix::<f64, T, J>::from_fn(|r, c| rows[r][c]);
         let velocity_m_s = jacobian * SMatrix::<f64, J, 1>::from(joint_velocity);
         let v_l = self.hold.get();
@@ -204,7 +204,20 @@ impl<const J: usize, const T: usize, K: Kinematics<J, T>> TaskHaptic<J, T, K> {
 /// `√det(J·Jᵀ)` (Yoshikawa's measure), the product of the Cholesky factor's diagonal; zero
 /// where `J·Jᵀ` is singular.
 fn manipulability<const J: usize, const T: usize>(jacobian: &SMatrix<f64, T, J>) -> f64 {
-    (jacobian * jacobian.transpose()).cholesky().map_or(0.0, |c| c.l().diagonal().product())
+    let j = |r: usize, c: usize| jacobian[(r, c)];
+    match (J, T) {
+        // square: |det J|, in closed form for the devices labs own
+        (2, 2) => (j(0, 0) * j(1, 1) - j(0, 1) * j(1, 0)).abs(),
+        (3, 3) => (j(0, 0) * (j(1, 1) * j(2, 2) - j(1, 2) * j(2, 1))
+            - j(0, 1) * (j(1, 0) * j(2, 2) - j(1, 2) * j(2, 0))
+            + j(0, 2) * (j(1, 0) * j(2, 1) - j(1, 1) * j(2, 0)))
+        .abs(),
+        _ if J >= T => {
+            (jacobian * jacobian.transpose()).cholesky().map_or(0.0, |c| c.l().diagonal().product())
+        }
+        // fewer joints than task coordinates: the volume the joints span, √det(JᵀJ)
+        _ => jacobian.tr_mul(jacobian).cholesky().map_or(0.0, |c| c.l().diagonal().product()),
+    }
 }
 
 /// The VE half: transform II around a task-space environment.
@@ -301,11 +314,11 @@ pub struct AxesOutcome {
 /// let clock = VirtualClock::new();
 /// let params = PantographParams::default();
 /// let hand = TaskHand::pushing([0.0, 1.0], 0.05, 0.03); // 30 mm along +y at 5 cm/s
-/// let mut device = SimPantograph::new(&clock, params, hand, params.linkage.home()).unwrap();
+/// let mut device = SimPantograph::new(&clock, params, hand, params.kinematics.home()).unwrap();
 /// // the wall beyond y = 0.11 m (home is at 0.096), 1 000 N/m
 /// let wall = HalfSpace::new(Vector::<2>::new(0.0, 0.11), Vector::<2>::new(0.0, -1.0), 1000.0, 0.0).unwrap();
 /// let config = AxesConfig::paper(10.0).unwrap(); // 1 kHz, n = 50, B = 10·I N·s/m
-/// let (mut haptic, mut ve) = (TaskHaptic::new(params.linkage, &config), TaskVe::new(wall, &config));
+/// let (mut haptic, mut ve) = (TaskHaptic::new(params.kinematics, &config), TaskVe::new(wall, &config));
 /// let mut deepest_m = 0.0_f64;
 /// let outcome = AxesRunner::new(config.period_ns, 5_000)
 ///     .run(&mut device, &clock, &mut haptic, &mut ve, |tick| deepest_m = deepest_m.max(tick.position_m.y - 0.11))
@@ -436,5 +449,29 @@ impl AxesRunner {
         ledger.true_angles(true_angles(device).as_ref());
         outcome.energy = ledger.sample();
         Ok(outcome)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn gram(jacobian: &SMatrix<f64, 3, 3>) -> f64 {
+        (jacobian * jacobian.transpose()).cholesky().map_or(0.0, |c| c.l().diagonal().product())
+    }
+
+    #[test]
+    fn the_closed_form_manipulabilities_are_the_gram_determinants() {
+        let j3 = SMatrix::<f64, 3, 3>::new(0.3, -0.1, 0.05, 0.02, 0.2, -0.07, 0.1, 0.04, 0.25);
+        assert!((manipulability(&j3) - gram(&j3)).abs() < 1e-15);
+        let j2 = j3.fixed_view::<2, 2>(0, 0).into_owned();
+        let gram2 = (j2 * j2.transpose()).cholesky().unwrap().l().diagonal().product();
+        assert!((manipulability(&j2) - gram2).abs() < 1e-15);
+        // a 2-joint device in 3-D (non-square): the Gram route, zero when the columns align
+        let tall = SMatrix::<f64, 3, 2>::new(0.1, 0.2, 0.0, 0.0, 0.3, 0.6);
+        assert_eq!(manipulability(&tall), 0.0);
+        let tall = SMatrix::<f64, 3, 2>::new(0.1, 0.0, 0.0, 0.1, 0.0, 0.0);
+        assert!((manipulability(&tall) - 0.01).abs() < 1e-15);
+        assert_eq!(manipulability(&SMatrix::<f64, 2, 2>::new(1.0, 2.0, 2.0, 4.0)), 0.0);
     }
 }

@@ -1,7 +1,7 @@
 //! The planar five-bar linkage of a pantograph haptic device.
 
-use super::Kinematics;
-use libm::{cos, sin, sqrt};
+use super::{Kinematics, VelocityProduct};
+use libm::{sincos, sqrt};
 
 /// A symmetric planar five-bar linkage (a pantograph): two motors on the base at
 /// `(∓base/2, 0)`, each turning a proximal link of length `proximal_m` (its angle `q_i` from
@@ -58,9 +58,10 @@ impl FiveBar {
     fn pose(&self, q: &[f64; 2]) -> Option<Pose> {
         let r = self.proximal_m;
         let base = [-0.5 * self.base_m, 0.5 * self.base_m];
-        let elbow = |i: usize| [base[i] + r * cos(q[i]), r * sin(q[i])];
-        let tangent = |i: usize| [-r * sin(q[i]), r * cos(q[i])];
-        let (left, right) = (elbow(0), elbow(1));
+        let (s0, c0) = sincos(q[0]);
+        let (s1, c1) = sincos(q[1]);
+        let (left, right) = ([base[0] + r * c0, r * s0], [base[1] + r * c1, r * s1]);
+        let tangent = |s: f64, c: f64| [-r * s, r * c];
         // the tip is on the perpendicular bisector of the elbows, `h` from their midpoint
         let (dx, dy) = (right[0] - left[0], right[1] - left[1]);
         let d2 = dx * dx + dy * dy;
@@ -72,7 +73,7 @@ impl FiveBar {
         // the working branch: the bisector's direction (−dy, dx), the `+y` side when the
         // right elbow is to the right of the left one
         let tip = [0.5 * (left[0] + right[0]) - scale * dy, 0.5 * (left[1] + right[1]) + scale * dx];
-        Some(Pose { elbows: [left, right], tip, tangents: [tangent(0), tangent(1)] })
+        Some(Pose { elbows: [left, right], tip, tangents: [tangent(s0, c0), tangent(s1, c1)] })
     }
 
     /// The loop-closure constraints `(tip − elbow_i)·(d tip − d elbow_i) = 0` as `A·d tip = c`:
@@ -93,11 +94,9 @@ impl FiveBar {
         [pose.tip[0] - pose.elbows[i][0], pose.tip[1] - pose.elbows[i][1]]
     }
 
-    /// `J̇·q̇`, the end effector's acceleration at joint velocities `q̇` with no joint
-    /// acceleration (the velocity-product term of the dynamics), m/s²; `None` where the
-    /// linkage cannot close or is singular.
-    #[must_use]
-    pub fn velocity_product(&self, q: &[f64; 2], q_dot: &[f64; 2]) -> Option<[f64; 2]> {
+    /// `J̇·q̇` in closed form (the loop-closure constraints differentiated twice); `None`
+    /// where the linkage cannot close or is singular.
+    fn velocity_product_at(&self, q: &[f64; 2], q_dot: &[f64; 2]) -> Option<[f64; 2]> {
         let pose = self.pose(q)?;
         let j = self.jacobian_at(&pose)?;
         let tip_dot = [j[0][0] * q_dot[0] + j[0][1] * q_dot[1], j[1][0] * q_dot[0] + j[1][1] * q_dot[1]];
@@ -114,14 +113,16 @@ impl FiveBar {
     }
 
     fn jacobian_at(&self, pose: &Pose) -> Option<[[f64; 2]; 2]> {
-        // column i: A·∂tip/∂q_i = e_i·(distal_i · tangent_i)
-        let dot = |i: usize| {
-            let d = Self::distal(pose, i);
-            d[0] * pose.tangents[i][0] + d[1] * pose.tangents[i][1]
-        };
-        let c0 = Self::solve(pose, [dot(0), 0.0])?;
-        let c1 = Self::solve(pose, [0.0, dot(1)])?;
-        Some([[c0[0], c1[0]], [c0[1], c1[1]]])
+        // column i: A·∂tip/∂q_i = e_i·(distal_i · tangent_i), with A⁻¹ in closed form
+        let (d0, d1) = (Self::distal(pose, 0), Self::distal(pose, 1));
+        let det = d0[0] * d1[1] - d0[1] * d1[0];
+        if det.is_nan() || det.abs() <= 1e-12 * (d0[0] * d0[0] + d0[1] * d0[1]) {
+            return None;
+        }
+        let inverse = 1.0 / det;
+        let dot0 = (d0[0] * pose.tangents[0][0] + d0[1] * pose.tangents[0][1]) * inverse;
+        let dot1 = (d1[0] * pose.tangents[1][0] + d1[1] * pose.tangents[1][1]) * inverse;
+        Some([[d1[1] * dot0, -d0[1] * dot1], [-d1[0] * dot0, d0[0] * dot1]])
     }
 
     /// The manipulability `|det J|`, m²/rad²: zero at a singular pose.
@@ -129,6 +130,12 @@ impl FiveBar {
     pub fn manipulability(&self, q: &[f64; 2]) -> Option<f64> {
         let j = self.jacobian(q)?;
         Some((j[0][0] * j[1][1] - j[0][1] * j[1][0]).abs())
+    }
+}
+
+impl VelocityProduct<2, 2> for FiveBar {
+    fn velocity_product(&self, q_rad: &[f64; 2], q_dot_rad_s: &[f64; 2]) -> Option<[f64; 2]> {
+        self.velocity_product_at(q_rad, q_dot_rad_s)
     }
 }
 
@@ -140,11 +147,17 @@ impl Kinematics<2, 2> for FiveBar {
     fn jacobian(&self, q_rad: &[f64; 2]) -> Option<[[f64; 2]; 2]> {
         self.jacobian_at(&self.pose(q_rad)?)
     }
+
+    fn forward_and_jacobian(&self, q_rad: &[f64; 2]) -> Option<([f64; 2], [[f64; 2]; 2])> {
+        let pose = self.pose(q_rad)?;
+        Some((pose.tip, self.jacobian_at(&pose)?))
+    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use libm::{cos, sin};
 
     const LINKAGE: FiveBar = FiveBar::haply_like();
 
@@ -168,6 +181,14 @@ mod tests {
         for i in 0..2 {
             let d = FiveBar::distal(&pose, i);
             assert!((sqrt(d[0] * d[0] + d[1] * d[1]) - l).abs() < 1e-15);
+        }
+    }
+
+    #[test]
+    fn both_at_once_are_each_alone() {
+        for q in [[2.1, 0.7], LINKAGE.home(), [1.0, 2.2]] {
+            let separate = LINKAGE.forward(&q).zip(LINKAGE.jacobian(&q));
+            assert_eq!(LINKAGE.forward_and_jacobian(&q), separate);
         }
     }
 

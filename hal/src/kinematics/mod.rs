@@ -20,8 +20,25 @@ pub trait Kinematics<const J: usize, const T: usize> {
     /// The Jacobian `∂x/∂q` at `q_rad`, row `r` the task coordinate, column `c` the joint
     /// (m/rad); `None` where the linkage cannot close.
     fn jacobian(&self, q_rad: &[f64; J]) -> Option<[[f64; J]; T]>;
+
+    /// Both at once, as a control step needs them; a geometry that shares work between them
+    /// (a linkage's pose) overrides it.
+    #[allow(clippy::type_complexity)]
+    fn forward_and_jacobian(&self, q_rad: &[f64; J]) -> Option<([f64; T], [[f64; J]; T])> {
+        Some((self.forward(q_rad)?, self.jacobian(q_rad)?))
+    }
 }
 
+/// The velocity-product term of a device's dynamics: `J̇·q̇`, the end effector's
+/// acceleration at joint velocities `q̇` with no joint acceleration (m/s²). A simulator needs
+/// it for the Coriolis and centripetal forces of a mass carried at the end effector.
+pub trait VelocityProduct<const J: usize, const T: usize>: Kinematics<J, T> {
+    /// `J̇(q)·q̇` at `q_rad` moving at `q_dot_rad_s`; `None` where the linkage cannot close.
+    fn velocity_product(&self, q_rad: &[f64; J], q_dot_rad_s: &[f64; J]) -> Option<[f64; T]>;
+}
+
+mod cartesian;
 mod five_bar;
 
+pub use cartesian::Cartesian;
 pub use five_bar::FiveBar;

@@ -1,6 +1,6 @@
-//! The task-space wave scheme on the simulated pantograph against a planar wall: a hand
-//! pushes the end effector into it and holds, for 60 s, at the paper's rates (`n = 50`) and
-//! at the single-rate reference (`n = 1`).
+//! The task-space wave scheme on the simulated pantograph against a planar wall and on the
+//! simulated 3-DOF Cartesian device against a spatial one: a hand pushes the end effector
+//! into it and holds, for 60 s, at the paper's rates (`n = 50`).
 //!
 //! Judged as a haptics reviewer would: the device stays passive (over the run it takes in at
 //! least the energy it gives back, on the true angles), the end effector does not go through
@@ -9,8 +9,10 @@
 
 use haptic_driver::axes::{AxesConfig, AxesRunner, AxesTick, Impedance, Matrix, TaskHaptic, TaskVe, Vector};
 use haptic_driver::rate::RateRatio;
-use haptic_hal::kinematics::Kinematics;
+use haptic_hal::kinematics::VelocityProduct;
 use haptic_hal::VirtualClock;
+use haptic_sim::cartesian::{CartesianParams, SimCartesian};
+use haptic_sim::linkage::SimLinkage;
 use haptic_sim::pantograph::{PantographParams, SimPantograph};
 use haptic_sim::task_hand::TaskHand;
 use haptic_ve::space::HalfSpace;
@@ -45,37 +47,37 @@ struct Run {
     split_j: (f64, f64),
 }
 
-fn run(n: u32, b: Matrix<2>, stiffness: f64, seconds: u64) -> Run {
-    let clock = VirtualClock::new();
-    let params = PantographParams::default();
-    let wall = wall(stiffness);
+/// A run of the task-space wave scheme on `device` of geometry `params` against `wall`, the
+/// hand (already in `device`) pushing along the wall's inward normal.
+fn run_on<K, const N: usize>(
+    clock: &VirtualClock,
+    mut device: SimLinkage<&VirtualClock, K, N>,
+    wall: HalfSpace<N>,
+    config: &AxesConfig<N>,
+    seconds: u64,
+) -> Run
+where
+    K: VelocityProduct<N, N> + Copy,
+{
+    let kinematics = device.params().kinematics;
     let inward = -*wall.normal();
-    // push 35 mm along the inward normal, from home (14.3 mm from the wall) at 5 cm/s
-    let hand = TaskHand::pushing([inward[0], inward[1]], 0.05, 0.035);
-    let mut device = SimPantograph::new(&clock, params, hand, params.linkage.home()).unwrap();
-    let config = AxesConfig {
-        n: RateRatio::new(n).unwrap(),
-        impedance: Impedance::new(b).unwrap(),
-        ..AxesConfig::paper(1.0).unwrap()
-    };
-    let mut haptic = TaskHaptic::new(params.linkage, &config);
-    let mut ve = TaskVe::new(wall, &config);
+    let mut haptic = TaskHaptic::new(kinematics, config);
+    let mut ve = TaskVe::new(wall, config);
     let ticks = seconds * 1000;
     let settle_from = ticks.saturating_sub(10_000);
     let (mut max_depth_m, mut min_true_j) = (0.0_f64, 0.0_f64);
     let (mut depths, mut pushes) = (Vec::new(), Vec::new());
     let outcome = AxesRunner::new(config.period_ns, ticks)
-        .run(&mut device, &clock, &mut haptic, &mut ve, |tick: &AxesTick<2, 2>| {
+        .run(&mut device, clock, &mut haptic, &mut ve, |tick: &AxesTick<N, N>| {
             let truth = tick.truth.unwrap();
             min_true_j = min_true_j.min(tick.energy.true_j.unwrap());
-            let x = Vector::<2>::from(params.linkage.forward(&truth.angle_rad).unwrap());
-            let depth = wall.depth(&x);
+            let (x, j) = kinematics.forward_and_jacobian(&truth.angle_rad).unwrap();
+            let depth = wall.depth(&Vector::<N>::from(x));
             max_depth_m = max_depth_m.max(depth);
             if tick.tick >= settle_from {
                 // the hand's task-space force from its joint torques, f = J⁻ᵀ·τ_hand
-                let j = params.linkage.jacobian(&truth.angle_rad).unwrap();
-                let jt = Matrix::<2>::new(j[0][0], j[1][0], j[0][1], j[1][1]);
-                let push = jt.try_inverse().unwrap() * Vector::<2>::from(truth.hand_torque_nm);
+                let jt = Matrix::<N>::from_fn(|r, c| j[c][r]);
+                let push = jt.try_inverse().unwrap() * Vector::<N>::from(truth.hand_torque_nm);
                 depths.push(depth);
                 pushes.push(push.dot(&inward));
             }
@@ -94,6 +96,37 @@ fn run(n: u32, b: Matrix<2>, stiffness: f64, seconds: u64) -> Run {
         stops: device.stops(),
         split_j: (outcome.energy.transform_j, outcome.energy.hold_j),
     }
+}
+
+fn config<const N: usize>(n: u32, b: Matrix<N>) -> AxesConfig<N> {
+    AxesConfig {
+        n: RateRatio::new(n).unwrap(),
+        impedance: Impedance::new(b).unwrap(),
+        ..AxesConfig::paper(1.0).unwrap()
+    }
+}
+
+/// The pantograph from home against [`wall`], the hand pushing 35 mm along its inward normal
+/// (home is 14.3 mm from the wall) at 5 cm/s.
+fn run(n: u32, b: Matrix<2>, stiffness: f64, seconds: u64) -> Run {
+    let clock = VirtualClock::new();
+    let params = PantographParams::default();
+    let wall = wall(stiffness);
+    let inward = -*wall.normal();
+    let hand = TaskHand::pushing([inward[0], inward[1]], 0.05, 0.035);
+    let device = SimPantograph::new(&clock, params, hand, params.kinematics.home()).unwrap();
+    run_on(&clock, device, wall, &config(n, b), seconds)
+}
+
+/// The Cartesian device from the origin against a half-space 15 mm away along `(1, 1, 1)`,
+/// the hand pushing 35 mm into it at 5 cm/s.
+fn run_3d(n: u32, b: Matrix<3>, stiffness: f64, seconds: u64) -> Run {
+    let clock = VirtualClock::new();
+    let normal = -Vector::<3>::new(1.0, 1.0, 1.0).normalize();
+    let wall = HalfSpace::new(-normal * 0.015, normal, stiffness, 0.0).unwrap();
+    let hand = TaskHand::pushing([1.0, 1.0, 1.0], 0.05, 0.035);
+    let device = SimCartesian::new(&clock, CartesianParams::default(), hand, [0.0; 3]).unwrap();
+    run_on(&clock, device, wall, &config(n, b), seconds)
 }
 
 /// The stiffness a hand feels through the wave scheme resting against a wall of stiffness
@@ -127,6 +160,26 @@ fn a_planar_wall_at_n_50_is_passive_and_holds_for_60_s() {
     }
 }
 
+#[test]
+fn a_spatial_wall_on_the_3_dof_device_at_n_50_is_passive_and_holds_for_60_s() {
+    let (b, k) = (10.0, 1000.0);
+    let r = run_3d(50, Matrix::<3>::from_diagonal_element(b), k, 60);
+    let expected = felt_closed_form(k, b, 50);
+    eprintln!(
+        "3-DOF, b = {b} N·s/m, K = {k} N/m: felt {:.1} N/m (closed form {expected:.1}), max depth {:.2} mm, settled spread {:.4} mm, true energy in {:.3e} J (lowest {:.3e})",
+        r.felt_stiffness_n_per_m, r.max_depth_m * 1e3, r.settled_spread_m * 1e3, r.true_j, r.min_true_j
+    );
+    assert!(r.min_true_j > -1e-6, "the device gave out {:.3e} J", -r.min_true_j);
+    assert!(r.max_depth_m < 0.012, "through the wall: {:.2} mm", r.max_depth_m * 1e3);
+    assert!(r.settled_spread_m < 1e-4, "still moving: {:.3} mm", r.settled_spread_m * 1e3);
+    assert!(
+        (r.felt_stiffness_n_per_m / expected - 1.0).abs() < 0.01,
+        "felt {} vs {expected}",
+        r.felt_stiffness_n_per_m
+    );
+    assert_eq!((r.saturated_ticks, r.stops), (0, 0));
+}
+
 /// Below `n ≈ 20` the plain multirate wave loop on this device goes unstable at moderate `b`
 /// (the energy is created in the torque's hold, the transform stays passive), as it does on
 /// a bare mass (docs/multi-axis.md): `n = 5` at `b = 10` breaks out, `n = 20` holds.
@@ -141,7 +194,7 @@ fn the_small_n_limit_of_the_wave_loop_shows() {
 }
 
 /// The sweep quoted in docs/multi-axis.md: `cargo test -p haptic-tests --test
-/// pantograph_wall sweep -- --ignored --nocapture`.
+/// multi_axis_walls sweep -- --ignored --nocapture`.
 #[test]
 #[ignore = "a 20-s sweep over n and b for the docs"]
 fn sweep() {
