@@ -9,13 +9,13 @@
 
 use haptic_driver::axes::{AxesConfig, AxesRunner, AxesTick, Impedance, Matrix, TaskHaptic, TaskVe, Vector};
 use haptic_driver::rate::RateRatio;
-use haptic_hal::kinematics::VelocityProduct;
+use haptic_hal::kinematics::{Kinematics, VelocityProduct};
 use haptic_hal::VirtualClock;
 use haptic_sim::cartesian::{CartesianParams, SimCartesian};
 use haptic_sim::linkage::SimLinkage;
 use haptic_sim::pantograph::{PantographParams, SimPantograph};
 use haptic_sim::task_hand::TaskHand;
-use haptic_ve::space::HalfSpace;
+use haptic_ve::space::{Ball, HalfSpace, LineFixture, SpatialEnvironment};
 
 /// The wall: the half-plane beyond `y = 0.11 m`, its normal tilted 15° from `−y`.
 fn wall(stiffness_n_per_m: f64) -> HalfSpace<2> {
@@ -30,6 +30,10 @@ fn wall(stiffness_n_per_m: f64) -> HalfSpace<2> {
 }
 
 struct Run {
+    /// The hand's mean force along the measured direction over the last 10 s, N.
+    push_n: f64,
+    /// The hand's mean force across it (along a wall or a fixture's free line), N.
+    sideways_n: f64,
     /// The hand's force along the wall's inward normal over the true depth, last 10 s, N/m.
     felt_stiffness_n_per_m: f64,
     /// The deepest the end effector went, m.
@@ -47,32 +51,34 @@ struct Run {
     split_j: (f64, f64),
 }
 
-/// A run of the task-space wave scheme on `device` of geometry `params` against `wall`, the
-/// hand (already in `device`) pushing along the wall's inward normal.
-fn run_on<K, const N: usize>(
+/// A run of the task-space wave scheme on `device` against `environment`, the hand (already
+/// in `device`) pushing along `inward`, the direction the felt stiffness is measured in, and
+/// `depth_of` the end effector's depth into the environment along it.
+fn run_on<K, E, const N: usize>(
     clock: &VirtualClock,
     mut device: SimLinkage<&VirtualClock, K, N>,
-    wall: HalfSpace<N>,
+    environment: E,
+    (inward, depth_of): (Vector<N>, impl Fn(&Vector<N>) -> f64),
     config: &AxesConfig<N>,
     seconds: u64,
 ) -> Run
 where
     K: VelocityProduct<N, N> + Copy,
+    E: SpatialEnvironment<N>,
 {
     let kinematics = device.params().kinematics;
-    let inward = -*wall.normal();
     let mut haptic = TaskHaptic::new(kinematics, config);
-    let mut ve = TaskVe::new(wall, config);
+    let mut ve = TaskVe::new(environment, config);
     let ticks = seconds * 1000;
     let settle_from = ticks.saturating_sub(10_000);
     let (mut max_depth_m, mut min_true_j) = (0.0_f64, 0.0_f64);
-    let (mut depths, mut pushes) = (Vec::new(), Vec::new());
+    let (mut depths, mut pushes, mut sideways) = (Vec::new(), Vec::new(), Vec::new());
     let outcome = AxesRunner::new(config.period_ns, ticks)
         .run(&mut device, clock, &mut haptic, &mut ve, |tick: &AxesTick<N, N>| {
             let truth = tick.truth.unwrap();
             min_true_j = min_true_j.min(tick.energy.true_j.unwrap());
             let (x, j) = kinematics.forward_and_jacobian(&truth.angle_rad).unwrap();
-            let depth = wall.depth(&Vector::<N>::from(x));
+            let depth = depth_of(&Vector::<N>::from(x));
             max_depth_m = max_depth_m.max(depth);
             if tick.tick >= settle_from {
                 // the hand's task-space force from its joint torques, f = J⁻ᵀ·τ_hand
@@ -80,6 +86,7 @@ where
                 let push = jt.try_inverse().unwrap() * Vector::<N>::from(truth.hand_torque_nm);
                 depths.push(depth);
                 pushes.push(push.dot(&inward));
+                sideways.push((push - inward * push.dot(&inward)).norm());
             }
         })
         .unwrap();
@@ -88,6 +95,8 @@ where
         - depths.iter().copied().fold(f64::INFINITY, f64::min);
     Run {
         felt_stiffness_n_per_m: mean(&pushes) / mean(&depths),
+        push_n: mean(&pushes),
+        sideways_n: mean(&sideways),
         max_depth_m,
         settled_spread_m: spread,
         true_j: outcome.energy.true_j.unwrap(),
@@ -115,7 +124,7 @@ fn run(n: u32, b: Matrix<2>, stiffness: f64, seconds: u64) -> Run {
     let inward = -*wall.normal();
     let hand = TaskHand::pushing([inward[0], inward[1]], 0.05, 0.035);
     let device = SimPantograph::new(&clock, params, hand, params.kinematics.home()).unwrap();
-    run_on(&clock, device, wall, &config(n, b), seconds)
+    run_on(&clock, device, wall, (inward, |x: &Vector<2>| wall.depth(x)), &config(n, b), seconds)
 }
 
 /// The Cartesian device from the origin against a half-space 15 mm away along `(1, 1, 1)`,
@@ -126,7 +135,7 @@ fn run_3d(n: u32, b: Matrix<3>, stiffness: f64, seconds: u64) -> Run {
     let wall = HalfSpace::new(-normal * 0.015, normal, stiffness, 0.0).unwrap();
     let hand = TaskHand::pushing([1.0, 1.0, 1.0], 0.05, 0.035);
     let device = SimCartesian::new(&clock, CartesianParams::default(), hand, [0.0; 3]).unwrap();
-    run_on(&clock, device, wall, &config(n, b), seconds)
+    run_on(&clock, device, wall, (-normal, |x: &Vector<3>| wall.depth(x)), &config(n, b), seconds)
 }
 
 /// The stiffness a hand feels through the wave scheme resting against a wall of stiffness
@@ -172,6 +181,78 @@ fn a_spatial_wall_on_the_3_dof_device_at_n_50_is_passive_and_holds_for_60_s() {
     assert!(r.min_true_j > -1e-6, "the device gave out {:.3e} J", -r.min_true_j);
     assert!(r.max_depth_m < 0.012, "through the wall: {:.2} mm", r.max_depth_m * 1e3);
     assert!(r.settled_spread_m < 1e-4, "still moving: {:.3} mm", r.settled_spread_m * 1e3);
+    assert!(
+        (r.felt_stiffness_n_per_m / expected - 1.0).abs() < 0.01,
+        "felt {} vs {expected}",
+        r.felt_stiffness_n_per_m
+    );
+    assert_eq!((r.saturated_ticks, r.stops), (0, 0));
+}
+
+/// A sphere (20 mm radius) 15 mm from the 3-DOF device's start along `(1, 1, 1)`, the hand
+/// pushing towards its centre: the round obstacle renders as the flat wall does.
+#[test]
+fn a_sphere_on_the_3_dof_device_renders_like_a_wall() {
+    let (b, k, radius) = (10.0, 1000.0, 0.02);
+    let clock = VirtualClock::new();
+    let towards = Vector::<3>::new(1.0, 1.0, 1.0).normalize();
+    let centre = towards * (0.015 + radius);
+    let sphere = Ball::new(centre, radius, k, 0.0).unwrap();
+    let hand = TaskHand::pushing([1.0, 1.0, 1.0], 0.05, 0.035);
+    let device = SimCartesian::new(&clock, CartesianParams::default(), hand, [0.0; 3]).unwrap();
+    let depth = move |x: &Vector<3>| radius - (x - centre).norm();
+    let r = run_on(
+        &clock,
+        device,
+        sphere,
+        (towards, depth),
+        &config(50, Matrix::<3>::from_diagonal_element(b)),
+        60,
+    );
+    let expected = felt_closed_form(k, b, 50);
+    eprintln!(
+        "sphere, 3-DOF, b = {b}, K = {k}: felt {:.1} N/m (closed form {expected:.1}), {:.4} N sideways, max depth {:.2} mm, true energy in {:.3e} J (lowest {:.3e})",
+        r.felt_stiffness_n_per_m, r.sideways_n, r.max_depth_m * 1e3, r.true_j, r.min_true_j
+    );
+    assert!(r.min_true_j > -1e-6 && r.max_depth_m < 0.012);
+    assert!(
+        (r.felt_stiffness_n_per_m / expected - 1.0).abs() < 0.01,
+        "felt {} vs {expected}",
+        r.felt_stiffness_n_per_m
+    );
+    assert!(r.sideways_n < 0.01 * r.push_n);
+}
+
+/// A line fixture through the pantograph's home, 30° from the `x` axis; the hand's reference
+/// goes 20 mm at 45° to it and holds. Across the line the hand feels the fixture in series with
+/// the wave's drift (the closed form again); along it, nothing once at rest.
+#[test]
+fn a_line_fixture_holds_across_and_lets_go_along() {
+    let (b, k) = (10.0, 1000.0);
+    let clock = VirtualClock::new();
+    let params = PantographParams::default();
+    let home = Vector::<2>::from(params.kinematics.forward(&params.kinematics.home()).unwrap());
+    let along = Vector::<2>::new(30f64.to_radians().cos(), 30f64.to_radians().sin());
+    let across = Vector::<2>::new(-along.y, along.x);
+    let line = LineFixture::new(home, along, k, 0.0).unwrap();
+    let push = (along + across).normalize();
+    let hand = TaskHand::pushing([push.x, push.y], 0.05, 0.02);
+    let device = SimPantograph::new(&clock, params, hand, params.kinematics.home()).unwrap();
+    let offset = move |x: &Vector<2>| line.offset(x).dot(&across);
+    let r = run_on(
+        &clock,
+        device,
+        line,
+        (across, offset),
+        &config(50, Matrix::<2>::from_diagonal_element(b)),
+        60,
+    );
+    let expected = felt_closed_form(k, b, 50);
+    eprintln!(
+        "line fixture, b = {b}, K = {k}: felt across {:.1} N/m (closed form {expected:.1}), {:.4} N along of {:.3} N across, largest offset {:.2} mm, true energy in {:.3e} J (lowest {:.3e})",
+        r.felt_stiffness_n_per_m, r.sideways_n, r.push_n, r.max_depth_m * 1e3, r.true_j, r.min_true_j
+    );
+    assert!(r.min_true_j > -1e-6);
     assert!(
         (r.felt_stiffness_n_per_m / expected - 1.0).abs() < 0.01,
         "felt {} vs {expected}",

@@ -88,6 +88,25 @@ fn the_sample_and_hold_limit_on_b_t_over_j_shows() {
     assert!(!light.summary.summary.judgement.stable, "{:#?}", light.summary);
 }
 
+#[test]
+fn the_small_n_limit_of_the_wave_loop_shows_on_one_axis() {
+    // The plain multirate wave loop has a limit at small n besides b·T/J (see
+    // docs/multi-axis.md, "A limit at small n"): at the paper's b = 1.5 and inertia (b·T/J =
+    // 1), n = 2 loses the wall while n = 3 and n = 50 hold it.
+    let at = |n: u32| {
+        run(&paper_with(SchemeKind::Wave, |s| {
+            s.n = n;
+            s.duration_s = 20.0;
+        }))
+    };
+    let two = at(2);
+    assert!(!two.summary.summary.judgement.stable, "{:#?}", two.summary);
+    for n in [3, 50] {
+        let held = at(n);
+        assert!(held.summary.summary.judgement.stable, "n = {n}: {:#?}", held.summary);
+    }
+}
+
 /// The README's tables at 60 s, row by row: the verdict, and the lowest true device energy
 /// (zero for the passive rows; the damped conventional scheme already about −92 mJ).
 #[test]

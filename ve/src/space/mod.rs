@@ -92,6 +92,10 @@ pub trait SpatialEnvironment<const N: usize> {
     }
 }
 
+mod ball;
+mod fixture;
 mod half_space;
 
+pub use ball::Ball;
+pub use fixture::LineFixture;
 pub use half_space::HalfSpace;
