@@ -145,48 +145,41 @@ fn felt_closed_form(k: f64, b: f64, n: u32) -> f64 {
     1.0 / (1.0 / k + f64::from(n) * 1e-3 / (2.0 * b))
 }
 
+/// Judges a 60-s run at `n = 50` against an environment of stiffness `k` as a reviewer
+/// would, printing what it measured under `name`.
+fn assert_renders(name: &str, r: &Run, b: f64, k: f64) {
+    let expected = felt_closed_form(k, b, 50);
+    eprintln!(
+        "{name}, b = {b} N·s/m, K = {k} N/m: felt {:.1} N/m (closed form {expected:.1}), {:.4} N sideways of {:.3} N, max depth {:.2} mm, settled spread {:.4} mm, true energy in {:.3e} J (lowest {:.3e})",
+        r.felt_stiffness_n_per_m, r.sideways_n, r.push_n, r.max_depth_m * 1e3, r.settled_spread_m * 1e3, r.true_j, r.min_true_j
+    );
+    // passive on the true angles throughout, to rounding
+    assert!(r.min_true_j > -1e-6, "{name}: the device gave out {:.3e} J", -r.min_true_j);
+    // the hand's reference ends 20 mm inside: the environment holds it well short of that
+    assert!(r.max_depth_m < 0.012, "{name}: through: {:.2} mm", r.max_depth_m * 1e3);
+    // settled: the last 10 s rest within a few encoder counts (16 µm at the pantograph's tip)
+    assert!(r.settled_spread_m < 1e-4, "{name}: still moving: {:.3} mm", r.settled_spread_m * 1e3);
+    assert!(
+        (r.felt_stiffness_n_per_m / expected - 1.0).abs() < 0.01,
+        "{name}: felt {} vs {expected}",
+        r.felt_stiffness_n_per_m
+    );
+    // frictionless surfaces, a free line: nothing left across the measured direction at rest
+    assert!(r.sideways_n < 0.01 * r.push_n, "{name}: {:.4} N sideways of {:.3} N", r.sideways_n, r.push_n);
+    assert_eq!((r.saturated_ticks, r.stops), (0, 0), "{name}: saturated steps, stops");
+}
+
 #[test]
 fn a_planar_wall_at_n_50_is_passive_and_holds_for_60_s() {
     for (b, k) in [(10.0, 1000.0), (30.0, 3000.0)] {
-        let r = run(50, Matrix::<2>::from_diagonal_element(b), k, 60);
-        let expected = felt_closed_form(k, b, 50);
-        eprintln!(
-            "b = {b} N·s/m, K = {k} N/m: felt {:.1} N/m (closed form {expected:.1}), max depth {:.2} mm, settled spread {:.3} mm, true energy in {:.3e} J (lowest {:.3e})",
-            r.felt_stiffness_n_per_m, r.max_depth_m * 1e3, r.settled_spread_m * 1e3, r.true_j, r.min_true_j
-        );
-        // passive on the true angles throughout, to rounding
-        assert!(r.min_true_j > -1e-6, "the device gave out {:.3e} J", -r.min_true_j);
-        // the hand's reference ends 20.7 mm inside: the wall holds it well short of that
-        assert!(r.max_depth_m < 0.012, "through the wall: {:.2} mm", r.max_depth_m * 1e3);
-        // settled: the last 10 s rest within a few encoder counts (16 µm at the tip)
-        assert!(r.settled_spread_m < 1e-4, "still moving: {:.3} mm", r.settled_spread_m * 1e3);
-        assert!(
-            (r.felt_stiffness_n_per_m / expected - 1.0).abs() < 0.01,
-            "felt {} vs {expected}",
-            r.felt_stiffness_n_per_m
-        );
-        assert_eq!((r.saturated_ticks, r.stops), (0, 0));
+        assert_renders("pantograph, wall", &run(50, Matrix::<2>::from_diagonal_element(b), k, 60), b, k);
     }
 }
 
 #[test]
 fn a_spatial_wall_on_the_3_dof_device_at_n_50_is_passive_and_holds_for_60_s() {
     let (b, k) = (10.0, 1000.0);
-    let r = run_3d(50, Matrix::<3>::from_diagonal_element(b), k, 60);
-    let expected = felt_closed_form(k, b, 50);
-    eprintln!(
-        "3-DOF, b = {b} N·s/m, K = {k} N/m: felt {:.1} N/m (closed form {expected:.1}), max depth {:.2} mm, settled spread {:.4} mm, true energy in {:.3e} J (lowest {:.3e})",
-        r.felt_stiffness_n_per_m, r.max_depth_m * 1e3, r.settled_spread_m * 1e3, r.true_j, r.min_true_j
-    );
-    assert!(r.min_true_j > -1e-6, "the device gave out {:.3e} J", -r.min_true_j);
-    assert!(r.max_depth_m < 0.012, "through the wall: {:.2} mm", r.max_depth_m * 1e3);
-    assert!(r.settled_spread_m < 1e-4, "still moving: {:.3} mm", r.settled_spread_m * 1e3);
-    assert!(
-        (r.felt_stiffness_n_per_m / expected - 1.0).abs() < 0.01,
-        "felt {} vs {expected}",
-        r.felt_stiffness_n_per_m
-    );
-    assert_eq!((r.saturated_ticks, r.stops), (0, 0));
+    assert_renders("3-DOF, wall", &run_3d(50, Matrix::<3>::from_diagonal_element(b), k, 60), b, k);
 }
 
 /// A sphere (20 mm radius) 15 mm from the 3-DOF device's start along `(1, 1, 1)`, the hand
@@ -201,31 +194,14 @@ fn a_sphere_on_the_3_dof_device_renders_like_a_wall() {
     let hand = TaskHand::pushing([1.0, 1.0, 1.0], 0.05, 0.035);
     let device = SimCartesian::new(&clock, CartesianParams::default(), hand, [0.0; 3]).unwrap();
     let depth = move |x: &Vector<3>| radius - (x - centre).norm();
-    let r = run_on(
-        &clock,
-        device,
-        sphere,
-        (towards, depth),
-        &config(50, Matrix::<3>::from_diagonal_element(b)),
-        60,
-    );
-    let expected = felt_closed_form(k, b, 50);
-    eprintln!(
-        "sphere, 3-DOF, b = {b}, K = {k}: felt {:.1} N/m (closed form {expected:.1}), {:.4} N sideways, max depth {:.2} mm, true energy in {:.3e} J (lowest {:.3e})",
-        r.felt_stiffness_n_per_m, r.sideways_n, r.max_depth_m * 1e3, r.true_j, r.min_true_j
-    );
-    assert!(r.min_true_j > -1e-6 && r.max_depth_m < 0.012);
-    assert!(
-        (r.felt_stiffness_n_per_m / expected - 1.0).abs() < 0.01,
-        "felt {} vs {expected}",
-        r.felt_stiffness_n_per_m
-    );
-    assert!(r.sideways_n < 0.01 * r.push_n);
+    let config = config(50, Matrix::<3>::from_diagonal_element(b));
+    assert_renders("3-DOF, sphere", &run_on(&clock, device, sphere, (towards, depth), &config, 60), b, k);
 }
 
 /// A line fixture through the pantograph's home, 30° from the `x` axis; the hand's reference
 /// goes 20 mm at 45° to it and holds. Across the line the hand feels the fixture in series with
-/// the wave's drift (the closed form again); along it, nothing once at rest.
+/// the wave's drift (the closed form again); along it, nothing once at rest (the end effector
+/// has followed the hand's reference along the line).
 #[test]
 fn a_line_fixture_holds_across_and_lets_go_along() {
     let (b, k) = (10.0, 1000.0);
@@ -239,26 +215,13 @@ fn a_line_fixture_holds_across_and_lets_go_along() {
     let hand = TaskHand::pushing([push.x, push.y], 0.05, 0.02);
     let device = SimPantograph::new(&clock, params, hand, params.kinematics.home()).unwrap();
     let offset = move |x: &Vector<2>| line.offset(x).dot(&across);
-    let r = run_on(
-        &clock,
-        device,
-        line,
-        (across, offset),
-        &config(50, Matrix::<2>::from_diagonal_element(b)),
-        60,
+    let config = config(50, Matrix::<2>::from_diagonal_element(b));
+    assert_renders(
+        "pantograph, line fixture",
+        &run_on(&clock, device, line, (across, offset), &config, 60),
+        b,
+        k,
     );
-    let expected = felt_closed_form(k, b, 50);
-    eprintln!(
-        "line fixture, b = {b}, K = {k}: felt across {:.1} N/m (closed form {expected:.1}), {:.4} N along of {:.3} N across, largest offset {:.2} mm, true energy in {:.3e} J (lowest {:.3e})",
-        r.felt_stiffness_n_per_m, r.sideways_n, r.push_n, r.max_depth_m * 1e3, r.true_j, r.min_true_j
-    );
-    assert!(r.min_true_j > -1e-6);
-    assert!(
-        (r.felt_stiffness_n_per_m / expected - 1.0).abs() < 0.01,
-        "felt {} vs {expected}",
-        r.felt_stiffness_n_per_m
-    );
-    assert_eq!((r.saturated_ticks, r.stops), (0, 0));
 }
 
 /// Below `n ≈ 20` the plain multirate wave loop on this device goes unstable at moderate `b`

@@ -1,8 +1,8 @@
 //! A round obstacle: a disc in the plane, a sphere in space.
 
-use super::{Contact, HalfSpace, Matrix, SpatialEnvironment, Vector};
+use super::{finite_point, Contact, HalfSpace, Matrix, SpatialEnvironment, Vector};
 use crate::Step;
-use haptic_hal::range::{finite, non_negative, positive, OutOfRange};
+use haptic_hal::range::{non_negative, positive, OutOfRange};
 
 /// The ball of radius `R` about `centre`: inside, at depth `d = R − |x − c|`, it pushes the
 /// port out along the radius with `φ = K·d + D·ḋ` (never pulling); the surface is
@@ -38,9 +38,7 @@ impl<const N: usize> Ball<N> {
         stiffness_n_per_m: f64,
         damping_ns_per_m: f64,
     ) -> Result<Self, OutOfRange> {
-        for x in centre_m.iter() {
-            finite("ball-centre", *x)?;
-        }
+        finite_point("ball-centre", &centre_m)?;
         Ok(Self {
             centre: centre_m,
             radius_m: positive("ball-radius", radius_m)?,

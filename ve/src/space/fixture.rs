@@ -1,8 +1,8 @@
 //! A virtual fixture: a line the end effector is held to.
 
-use super::{Matrix, SpatialEnvironment, Vector};
+use super::{finite_point, unit, Matrix, SpatialEnvironment, Vector};
 use crate::Step;
-use haptic_hal::range::{finite, non_negative, OutOfRange};
+use haptic_hal::range::{non_negative, OutOfRange};
 
 /// A spring-damper pulling the port towards the line through `point` along `direction`, free
 /// along it: with `P = I − d·dᵀ` the projection off the line, the port's force is
@@ -39,14 +39,8 @@ impl<const N: usize> LineFixture<N> {
         stiffness_n_per_m: f64,
         damping_ns_per_m: f64,
     ) -> Result<Self, OutOfRange> {
-        for x in point_m.iter() {
-            finite("fixture-point", *x)?;
-        }
-        let norm = direction.norm();
-        if !(norm.is_finite() && norm > 0.0) {
-            return Err(OutOfRange::new("fixture-direction", norm, "a finite, non-zero vector"));
-        }
-        let d = direction / norm;
+        finite_point("fixture-point", &point_m)?;
+        let d = unit("fixture-direction", &direction)?;
         Ok(Self {
             point: point_m,
             projection: Matrix::<N>::identity() - d * d.transpose(),

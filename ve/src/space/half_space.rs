@@ -1,8 +1,8 @@
 //! A flat wall in the plane or in space: a half-space with normal stiffness and damping.
 
-use super::{Contact, Matrix, SpatialEnvironment, Vector};
+use super::{finite_point, unit, Contact, Matrix, SpatialEnvironment, Vector};
 use crate::Step;
-use haptic_hal::range::{finite, non_negative, OutOfRange};
+use haptic_hal::range::{non_negative, OutOfRange};
 
 /// The half-space `nᵀ·(x − p) < 0` behind a plane through `p` with unit normal `n` (pointing
 /// out, into free space): inside, at depth `d = −nᵀ·(x − p)`, it pushes back along `n` with
@@ -39,16 +39,10 @@ impl<const N: usize> HalfSpace<N> {
         stiffness_n_per_m: f64,
         damping_ns_per_m: f64,
     ) -> Result<Self, OutOfRange> {
-        for x in point_m.iter() {
-            finite("wall-point", *x)?;
-        }
-        let norm = normal.norm();
-        if !(norm.is_finite() && norm > 0.0) {
-            return Err(OutOfRange::new("wall-normal", norm, "a finite, non-zero vector"));
-        }
+        finite_point("wall-point", &point_m)?;
         Ok(Self {
             point: point_m,
-            normal: normal / norm,
+            normal: unit("wall-normal", &normal)?,
             stiffness: non_negative("stiffness", stiffness_n_per_m)?,
             damping: non_negative("wall-damping", damping_ns_per_m)?,
         })
@@ -147,6 +141,21 @@ impl<const N: usize> SpatialEnvironment<N> for HalfSpace<N> {
 mod tests {
     use super::*;
     use crate::{Environment, Integration, VirtualWall};
+
+    #[test]
+    fn bad_walls_are_refused_by_name() {
+        extern crate std;
+        use std::string::ToString;
+        let (p, n) = (Vector::<2>::zeros(), Vector::<2>::new(0.0, 1.0));
+        let refused = |r: Result<HalfSpace<2>, OutOfRange>| r.unwrap_err().to_string();
+        assert!(refused(HalfSpace::new(Vector::<2>::new(f64::NAN, 0.0), n, 1.0, 0.0)).contains("wall-point"));
+        assert!(refused(HalfSpace::new(p, Vector::<2>::zeros(), 1.0, 0.0)).contains("wall-normal"));
+        assert!(refused(HalfSpace::new(p, Vector::<2>::new(f64::INFINITY, 0.0), 1.0, 0.0))
+            .contains("wall-normal"));
+        assert!(refused(HalfSpace::new(p, n, -1.0, 0.0)).contains("stiffness"));
+        assert!(refused(HalfSpace::new(p, n, 1.0, f64::NAN)).contains("wall-damping"));
+        assert_eq!(HalfSpace::new(p, Vector::<2>::new(0.0, 3.0), 1.0, 0.0).unwrap().normal(), &n);
+    }
 
     #[test]
     fn one_axis_is_the_virtual_wall() {

@@ -92,6 +92,24 @@ pub trait SpatialEnvironment<const N: usize> {
     }
 }
 
+/// Checks that every coordinate of `point` is finite.
+fn finite_point<const N: usize>(name: &'static str, point: &Vector<N>) -> Result<(), haptic_hal::OutOfRange> {
+    point.iter().try_for_each(|x| haptic_hal::range::finite(name, *x).map(|_| ()))
+}
+
+/// `direction` normalized, or an error naming it if it is zero or not finite.
+fn unit<const N: usize>(
+    name: &'static str,
+    direction: &Vector<N>,
+) -> Result<Vector<N>, haptic_hal::OutOfRange> {
+    let norm = direction.norm();
+    if norm.is_finite() && norm > 0.0 {
+        Ok(direction / norm)
+    } else {
+        Err(haptic_hal::OutOfRange::new(name, norm, "a finite, non-zero vector"))
+    }
+}
+
 mod ball;
 mod fixture;
 mod half_space;
