@@ -3,11 +3,13 @@
 //! 2×2 impedance, the vector downsampler and hold, and `Jᵀ·f`; the VE half (a half-plane
 //! wall, transform II) runs once every `n = 50` steps, inside the measured step, as in a run.
 //!
+//! The same for the 3-DOF Cartesian device against a spatial wall.
+//!
 //! Target: under 100 ns per step.
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use haptic_driver::axes::{AxesConfig, Impedance, Matrix, TaskHaptic, TaskVe, Vector};
-use haptic_hal::kinematics::FiveBar;
+use haptic_hal::kinematics::{Cartesian, FiveBar};
 use haptic_ve::space::HalfSpace;
 
 fn pantograph_step(c: &mut Criterion) {
@@ -34,6 +36,32 @@ fn pantograph_step(c: &mut Criterion) {
     });
 }
 
+/// The 3-DOF Cartesian device's step against a spatial wall, at a full 3×3 `B`.
+fn cartesian_step(c: &mut Criterion) {
+    let device = Cartesian::new([0.01; 3]);
+    let config = AxesConfig {
+        impedance: Impedance::new(Matrix::<3>::new(10.0, 2.0, 1.0, 2.0, 8.0, 0.5, 1.0, 0.5, 9.0)).unwrap(),
+        ..AxesConfig::paper(10.0).unwrap()
+    };
+    let normal = -Vector::<3>::new(1.0, 1.0, 1.0).normalize();
+    let wall = HalfSpace::new(-normal * 0.015, normal, 1000.0, 0.0).unwrap();
+    let mut haptic = TaskHaptic::new(device, &config);
+    let mut ve = TaskVe::new(wall, &config);
+    let mut q = [0.0; 3];
+    ve.start(haptic.start(&q).unwrap());
+    c.bench_function("3-DOF Cartesian task-space wave step (n = 50)", |b| {
+        b.iter(|| {
+            for angle in &mut q {
+                *angle += 1.5e-4;
+            }
+            if q[0] > 3.0 {
+                q = [0.0; 3];
+            }
+            black_box(haptic.step(black_box(&q), |u_r| Some(ve.step(&u_r).v_r)))
+        });
+    });
+}
+
 /// The five-bar's share: its pose, the tip and the Jacobian.
 fn five_bar(c: &mut Criterion) {
     use haptic_hal::kinematics::Kinematics;
@@ -50,5 +78,5 @@ fn five_bar(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, pantograph_step, five_bar);
+criterion_group!(benches, pantograph_step, cartesian_step, five_bar);
 criterion_main!(benches);

@@ -137,6 +137,12 @@ impl<S: Sample> Downsampler<S> {
     pub fn rule(&self) -> DownsampleRule {
         self.rule
     }
+
+    /// Back to the start of a period, nothing accumulated.
+    pub fn reset(&mut self) {
+        self.index = 0;
+        self.sum = S::zero();
+    }
 }
 
 /// Slow-to-fast rate transition: holds the last slow sample (zero-order hold).

@@ -78,6 +78,14 @@ pub enum AxesError<E> {
         /// Control step.
         tick: u64,
     },
+    /// The end effector's estimated speed exceeded the runner's limit at step `tick` (the
+    /// torques were zeroed at once).
+    Watchdog {
+        /// Control step.
+        tick: u64,
+        /// The speed `|J·q̇|` that tripped it, m/s.
+        speed_m_s: f64,
+    },
 }
 
 impl<E: core::fmt::Display> core::fmt::Display for AxesError<E> {
@@ -86,6 +94,12 @@ impl<E: core::fmt::Display> core::fmt::Display for AxesError<E> {
             Self::Device { tick, error } => write!(f, "step {tick}: {error}"),
             Self::Workspace { tick } => write!(f, "step {tick}: the joint angles are outside the workspace"),
             Self::NonFinite { tick } => write!(f, "step {tick}: a non-finite force or wave"),
+            Self::Watchdog { tick, speed_m_s } => {
+                write!(
+                    f,
+                    "step {tick}: the end effector moved at {speed_m_s:.3} m/s, beyond the watchdog's limit"
+                )
+            }
         }
     }
 }
@@ -165,6 +179,7 @@ impl<const J: usize, const T: usize, K: Kinematics<J, T>> TaskHaptic<J, T, K> {
             estimator.start(*angle);
         }
         self.hold.set(Vector::zeros());
+        self.downsampler.reset();
         self.kinematics.forward(angles_rad).map(Vector::from)
     }
 
@@ -331,13 +346,22 @@ pub struct AxesOutcome {
 pub struct AxesRunner {
     period_ns: u64,
     ticks: u64,
+    speed_limit_m_s: f64,
 }
 
 impl AxesRunner {
-    /// `ticks` control steps of `period_ns`.
+    /// `ticks` control steps of `period_ns`, with no speed limit.
     #[must_use]
     pub fn new(period_ns: u64, ticks: u64) -> Self {
-        Self { period_ns, ticks }
+        Self { period_ns, ticks, speed_limit_m_s: f64::INFINITY }
+    }
+
+    /// Stops the run, torques zeroed, the first step the end effector's estimated speed
+    /// exceeds `speed_m_s` (a device's own bound on a runaway).
+    #[must_use]
+    pub fn with_speed_limit(mut self, speed_m_s: f64) -> Self {
+        self.speed_limit_m_s = speed_m_s;
+        self
     }
 
     /// Runs `haptic` and `ve` on `device`, advancing `clock`, each step's record passed to
@@ -418,6 +442,11 @@ impl AxesRunner {
                 let _ = device.set_torques([NewtonMeters(0.0); J]);
                 return Err(AxesError::NonFinite { tick });
             }
+            let speed_m_s = out.velocity_m_s.norm();
+            if speed_m_s > self.speed_limit_m_s {
+                let _ = device.set_torques([NewtonMeters(0.0); J]);
+                return Err(AxesError::Watchdog { tick, speed_m_s });
+            }
             let torques: [NewtonMeters; J] =
                 core::array::from_fn(|i| NewtonMeters(-out.reaction_nm[i]).saturate(limits[i]));
             let saturated = (0..J).any(|i| torques[i].0 != -out.reaction_nm[i]);
@@ -455,6 +484,46 @@ impl AxesRunner {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use haptic_sim::pantograph::{PantographParams, SimPantograph};
+    use haptic_sim::task_hand::TaskHand;
+    use haptic_ve::space::HalfSpace;
+
+    fn pantograph_run(
+        runner: AxesRunner,
+        speed_m_s: f64,
+    ) -> (
+        Result<
+            AxesOutcome,
+            AxesError<
+                haptic_hal::axes::AxisError<haptic_hal::encoder::ErrorKind, haptic_hal::motor::ErrorKind>,
+            >,
+        >,
+        [f64; 2],
+    ) {
+        let clock = VirtualClock::new();
+        let params = PantographParams::default();
+        let hand = TaskHand::pushing([0.0, 1.0], speed_m_s, 0.03);
+        let mut device = SimPantograph::new(&clock, params, hand, params.kinematics.home()).unwrap();
+        let wall =
+            HalfSpace::new(Vector::<2>::new(0.0, 0.11), Vector::<2>::new(0.0, -1.0), 1000.0, 0.0).unwrap();
+        let config = AxesConfig::paper(10.0).unwrap();
+        let (mut haptic, mut ve) = (TaskHaptic::new(params.kinematics, &config), TaskVe::new(wall, &config));
+        let result = runner.run(&mut device, &clock, &mut haptic, &mut ve, |_| {});
+        (result, device.truth().unwrap().motor_torque_nm)
+    }
+
+    #[test]
+    fn the_watchdog_stops_a_fast_hand_and_leaves_the_motors_off() {
+        // the hand's reference at 0.5 m/s: the grasp drags the end effector past 0.1 m/s
+        let runner = AxesRunner::new(1_000_000, 2_000).with_speed_limit(0.1);
+        let (result, torques) = pantograph_run(runner, 0.5);
+        let Err(AxesError::Watchdog { tick, speed_m_s }) = result else { panic!("{result:?}") };
+        assert!(speed_m_s > 0.1 && tick > 0, "tripped at step {tick}, {speed_m_s} m/s");
+        assert_eq!(torques, [0.0; 2]);
+        // at 5 cm/s it runs to the end
+        let (result, _) = pantograph_run(runner, 0.05);
+        assert_eq!(result.unwrap().ticks, 2_000);
+    }
 
     fn gram(jacobian: &SMatrix<f64, 3, 3>) -> f64 {
         (jacobian * jacobian.transpose()).cholesky().map_or(0.0, |c| c.l().diagonal().product())
