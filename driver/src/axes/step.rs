@@ -488,18 +488,14 @@ mod tests {
     use haptic_sim::task_hand::TaskHand;
     use haptic_ve::space::HalfSpace;
 
+    type SimError = haptic_hal::axes::AxisError<haptic_hal::encoder::ErrorKind, haptic_hal::motor::ErrorKind>;
+
+    /// A pantograph run pushed at `speed_m_s` towards a wall; its result and the motors'
+    /// torques after it.
     fn pantograph_run(
         runner: AxesRunner,
         speed_m_s: f64,
-    ) -> (
-        Result<
-            AxesOutcome,
-            AxesError<
-                haptic_hal::axes::AxisError<haptic_hal::encoder::ErrorKind, haptic_hal::motor::ErrorKind>,
-            >,
-        >,
-        [f64; 2],
-    ) {
+    ) -> (Result<AxesOutcome, AxesError<SimError>>, [f64; 2]) {
         let clock = VirtualClock::new();
         let params = PantographParams::default();
         let hand = TaskHand::pushing([0.0, 1.0], speed_m_s, 0.03);
