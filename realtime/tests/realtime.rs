@@ -131,11 +131,31 @@ impl<V: haptic_driver::scheme::VeHalf> haptic_driver::scheme::VeHalf for SlowSta
     }
 }
 
+/// The steps of a real-time run and how late each started.
+#[derive(Default)]
+struct Timed {
+    ticks: Vec<haptic_driver::telemetry::TickSample>,
+    lateness_s: Vec<f64>,
+}
+
+impl haptic_driver::telemetry::TelemetrySink for Timed {
+    fn tick(&mut self, sample: &haptic_driver::telemetry::TickSample) {
+        self.ticks.push(*sample);
+    }
+    fn timing(&mut self, sample: &haptic_driver::telemetry::TimingSample) {
+        self.lateness_s.push(sample.lateness_ns as f64 * 1e-9);
+    }
+}
+
+/// The hand's push over the handle's inertia: the fastest the handle can speed up while the
+/// motor does not push with it (free space, 0.5 N·m on 1.5 g·m²), rad/s².
+const PUSH_RAD_S2: f64 = 0.5 / 1.5e-3;
+
 /// The first 30 steps of the paper's push, in real time behind an 80-ms connection, on
 /// `clock`, with the handle built on it; and in virtual time.
 fn first_steps_behind_a_slow_connection(
     clock: &MonotonicClock,
-) -> (Vec<haptic_driver::telemetry::TickSample>, Vec<haptic_driver::telemetry::TickSample>) {
+) -> (Timed, Vec<haptic_driver::telemetry::TickSample>) {
     use haptic_driver::telemetry::Recorder;
     use haptic_hal::VirtualClock;
     let builder = || {
@@ -146,7 +166,7 @@ fn first_steps_behind_a_slow_connection(
     let mut handle = builder().build(clock);
     let (mut haptic, ve) = paper_halves();
     let mut ve = SlowStart(ve, std::time::Duration::from_millis(80));
-    let mut real = Recorder::default();
+    let mut real = Timed::default();
     RealTimeRunner::new(1_000_000, 30)
         .run(
             &mut handle,
@@ -166,7 +186,7 @@ fn first_steps_behind_a_slow_connection(
     haptic_driver::runner::VirtualTimeRunner::new(1_000_000, 30)
         .run(&mut handle, &virtual_clock, &mut haptic, &mut ve, &mut reference)
         .unwrap();
-    (real.ticks, reference.ticks)
+    (real, reference.ticks)
 }
 
 /// On a simulated device whose clock starts with the loop, nothing moves while the VE
@@ -175,11 +195,16 @@ fn first_steps_behind_a_slow_connection(
 fn a_slow_connection_costs_the_simulated_device_no_motion() {
     let clock = MonotonicClock::at_first_step();
     let (real, reference) = first_steps_behind_a_slow_connection(&clock);
-    let first = real[0].truth.unwrap();
+    let first = real.ticks[0].truth.unwrap();
     assert_eq!(first.angle_rad, 1.3708, "the handle moved before the first step");
     assert_eq!(first.velocity_rad_s, 0.0);
-    for (r, v) in real.iter().zip(&reference) {
-        // a late step moves the handle on a little; 80 ms of pushing would be ~30 mrad
+    // while the loop keeps time it is the virtual-time run, a late step aside: a step that
+    // starts late reads a handle that moved on, and its backward difference over the nominal
+    // period reads that as a fast move the wave damps (saturating the motor on a loaded
+    // machine), so the comparison stops at the first step that started late; 80 ms of
+    // pushing before the first step would be ~1 rad
+    let on_time = real.lateness_s.iter().take_while(|&&late_s| late_s < 1e-4).count();
+    for (r, v) in real.ticks.iter().zip(&reference).take(on_time) {
         assert!(
             (r.angle_rad - v.angle_rad).abs() < 2e-3,
             "step {}: {} vs {}",
@@ -194,19 +219,32 @@ fn a_slow_connection_costs_the_simulated_device_no_motion() {
 /// On hardware the device moves on whatever the loop does (a clock that runs before the
 /// loop): the velocity estimate then starts from a reading taken in the loop, not from one
 /// taken before the connection, so it reads the hand's motion and no jump.
+///
+/// The estimate is the encoder's displacement since the previous step over the nominal
+/// period: it is bounded by how fast the handle moved over the time that really passed
+/// between the two readings (longer than a period when a step starts late on a loaded
+/// machine). A reading from before the connection would put ~80 ms of motion, ~1 rad, into
+/// one step.
 #[test]
 fn a_slow_connection_gives_no_stale_first_reading_on_a_running_device() {
     let clock = MonotonicClock::new();
     let (real, _) = first_steps_behind_a_slow_connection(&clock);
-    // 80 ms of a 0.5 N·m push on 1.5 g·m² (~330 rad/s²): over 10 rad/s by the first step
-    for r in &real[1..5] {
-        let truth = r.truth.unwrap().velocity_rad_s;
-        assert!(truth > 5.0, "the handle was moving: {truth}");
+    // one count of the default 40 000 per revolution
+    let count_rad = std::f64::consts::TAU / 40_000.0;
+    for i in 1..6 {
+        let (before, r) = (real.ticks[i - 1].truth.unwrap(), real.ticks[i].truth.unwrap());
+        // 80 ms of a 0.5 N·m push on 1.5 g·m² (~330 rad/s²): over 10 rad/s by the first step
+        assert!(r.velocity_rad_s > 5.0, "the handle was moving: {}", r.velocity_rad_s);
+        let seen_rad = real.ticks[i].velocity_rad_s * 1e-3;
+        // the time between the two readings, and a margin for the work between a step's
+        // start and its reading (the first step's reading is taken before it starts)
+        let previous_late_s = if i == 1 { 0.0 } else { real.lateness_s[i - 1] };
+        let between_s = 1e-3 + real.lateness_s[i] - previous_late_s + 2e-4;
+        let fastest = before.velocity_rad_s.max(r.velocity_rad_s) + PUSH_RAD_S2 * between_s;
         assert!(
-            (r.velocity_rad_s - truth).abs() < 1.0,
-            "step {}: estimate {} against the true {truth} rad/s",
-            r.tick,
-            r.velocity_rad_s
+            seen_rad > -count_rad && seen_rad < fastest * between_s + count_rad,
+            "step {}: the estimate saw {seen_rad} rad in {between_s} s at under {fastest} rad/s",
+            real.ticks[i].tick
         );
     }
 }
