@@ -142,6 +142,7 @@ fn a_faulted_recording_says_what_happened_and_holds_no_value_past_the_fault() {
 
 #[test]
 fn a_real_time_recording_matches_its_schemas() {
+    let _one = real_time();
     let (_, counts) =
         record_and_validate("realtime", &["--realtime", "--duration", "1", "--rt-priority", "0"]);
     assert!(counts["/timing"] > 500, "{counts:?}");
