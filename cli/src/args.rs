@@ -8,6 +8,7 @@ use haptic_driver::scheme::SchemeKind;
 use haptic_lab::environment::VeParams;
 use haptic_lab::scenario::{Preset, Scenario};
 use haptic_lab::scenario_file::{load_scenario, ConfigFileError};
+use haptic_lab::space::scenario::{SpaceDevice, SpaceVe};
 use haptic_ve::Integration;
 use std::path::PathBuf;
 use std::str::FromStr;
@@ -488,6 +489,14 @@ fn scheme_parser() -> impl TypedValueParser<Value = SchemeKind> {
     })
 }
 
+/// A multi-axis device (`--device`), by its [`SpaceDevice::name`].
+fn device_parser() -> impl TypedValueParser<Value = SpaceDevice> {
+    choice(&SpaceDevice::ALL, SpaceDevice::name, |device| match device {
+        SpaceDevice::Pantograph => "A 2-DOF five-bar pantograph (Haply-2DIY-like)",
+        SpaceDevice::Cartesian => "A 3-DOF Cartesian device",
+    })
+}
+
 /// A downsampling rule (`--downsample`), by its [`DownsampleRule::name`].
 fn downsample_parser() -> impl TypedValueParser<Value = DownsampleRule> {
     choice(&DownsampleRule::ALL, DownsampleRule::name, |rule| match rule {
@@ -587,7 +596,7 @@ pub struct ScenarioArgs {
 #[command(allow_negative_numbers = true)]
 pub struct VeArgs {
     /// The virtual environment: wall (the paper's), detents, block, friction, spring,
-    /// rapier-boxes.
+    /// rapier-boxes; with `--device pantograph|cartesian`: wall, sphere, fixture.
     #[arg(long = "ve", allow_hyphen_values = true, value_name = "NAME", value_parser = parse_name)]
     pub ve: Option<String>,
     /// Detents per revolution (--ve detents).
@@ -623,24 +632,36 @@ pub struct VeArgs {
 }
 
 fn parse_name(name: &str) -> Result<String, String> {
-    VeParams::named(name).map(|_| name.to_owned())
+    match name.parse::<SpaceVe>() {
+        Ok(_) => Ok(name.to_owned()),
+        Err(_) => VeParams::named(name).map(|_| name.to_owned()),
+    }
 }
 
 impl VeArgs {
     /// Whether `--ve` or any environment's flag was given.
     #[must_use]
     pub fn given(&self) -> bool {
-        self.ve.is_some()
-            || self.detents.is_some()
-            || self.detent_torque.is_some()
-            || self.block_mass.is_some()
-            || self.block_spring.is_some()
-            || self.block_coulomb.is_some()
-            || self.viscous.is_some()
-            || self.coulomb.is_some()
-            || self.set_point.is_some()
-            || self.spring_stiffness.is_some()
-            || self.boxes.is_some()
+        self.ve.is_some() || self.environment_flag().is_some()
+    }
+
+    /// The first flag of a one-axis environment given (`--detents`, ...), without its `--`.
+    #[must_use]
+    pub fn environment_flag(&self) -> Option<&'static str> {
+        [
+            ("detents", self.detents.is_some()),
+            ("detent-torque", self.detent_torque.is_some()),
+            ("block-mass", self.block_mass.is_some()),
+            ("block-spring", self.block_spring.is_some()),
+            ("block-coulomb", self.block_coulomb.is_some()),
+            ("viscous", self.viscous.is_some()),
+            ("coulomb", self.coulomb.is_some()),
+            ("set-point", self.set_point.is_some()),
+            ("spring-stiffness", self.spring_stiffness.is_some()),
+            ("boxes", self.boxes.is_some()),
+        ]
+        .into_iter()
+        .find_map(|(flag, given)| given.then_some(flag))
     }
 
     /// Applies `--ve` (keeping the scenario's parameters if it names the same environment),
@@ -772,6 +793,11 @@ impl RateArgs {
 #[derive(Debug, Args)]
 #[command(allow_negative_numbers = true)]
 pub struct RunArgs {
+    /// A multi-axis simulated device instead of the 1-DOF handle: `pantograph` (a 2-DOF
+    /// five-bar, Haply-2DIY-like) or `cartesian` (3-DOF), the wave scheme in task space; with
+    /// `--ve wall|sphere|fixture`, `--b` in N·s/m and `--stiffness` in N/m (docs/multi-axis.md).
+    #[arg(long, value_parser = device_parser())]
+    pub device: Option<SpaceDevice>,
     /// The device to drive: `sim`, or a device on a wire, `udp:ADDR` or `serial:PATH`
     /// (see `haptic device`); the VE and the recording stay here.
     #[arg(long, value_name = "sim|udp:ADDR|serial:PATH")]

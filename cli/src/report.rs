@@ -322,3 +322,61 @@ fn scheduling(report: &SchedulingReport) -> String {
     }
     granted.join(", ")
 }
+
+/// Formats a multi-axis run's summary for people: what was run, the verdict, then what the
+/// hand felt along the direction it pushed.
+#[must_use]
+pub fn space(r: &haptic_lab::space::run::SpaceReport) -> String {
+    let s = &r.scenario;
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        "{} ({} axes), {}: wave scheme in task space, T = {} ms, T_ve = {} ms (n = {}), b = {} N·s/m, downsample = {}, VE {}; K = {} N/m, D = {} N·s/m; {} s",
+        s.device,
+        r.axes,
+        s.ve,
+        s.period_s * 1e3,
+        s.period_s * 1e3 * f64::from(s.n),
+        s.n,
+        s.b_ns_per_m,
+        s.downsample,
+        s.integration,
+        s.stiffness_n_per_m,
+        s.damping_ns_per_m,
+        r.ticks as f64 * s.period_s,
+    );
+    let _ = writeln!(out, "verdict {}", r.verdict);
+    let _ = writeln!(
+        out,
+        "felt stiffness  {:.1} N/m along the push (closed form 1/(1/K + n·T/(2b)) = {:.1} N/m)",
+        r.felt_stiffness_n_per_m, r.closed_form_n_per_m
+    );
+    let _ = writeln!(
+        out,
+        "hand's force    {:.3} N along, {:.4} N across (settled, from {} s)",
+        r.push_n, r.sideways_n, r.settled_from_s
+    );
+    let _ = writeln!(
+        out,
+        "depth           at most {:.2} mm (the hand's reference ends {:.1} mm beyond), settled spread {:.4} mm",
+        r.max_depth_m * 1e3,
+        r.reach_m * 1e3,
+        r.settled_spread_m * 1e3
+    );
+    let e = &r.energy;
+    let _ = writeln!(
+        out,
+        "energy          into the device {:.3} mJ on the true angles (lowest {:.3} mJ; passive: never below 0), estimated {:.3} mJ; rate transitions {:.3} mJ, hold {:.3} mJ",
+        e.true_j.unwrap_or(f64::NAN) * 1e3,
+        r.min_true_energy_j * 1e3,
+        e.estimate_j * 1e3,
+        e.transform_j * 1e3,
+        e.hold_j * 1e3
+    );
+    let _ = writeln!(
+        out,
+        "device          {} saturated steps, {} stopped sub-steps, manipulability at least {:.3e}",
+        r.saturated_ticks, r.stops, r.min_manipulability
+    );
+    out
+}

@@ -165,6 +165,11 @@ impl VeParams {
             "friction" => Self::Friction(FrictionParams::default()),
             "spring" => Self::Spring(SpringParams::default()),
             "rapier-boxes" => Self::RapierBoxes(BoxesParams::default()),
+            other if other.parse::<crate::space::scenario::SpaceVe>().is_ok() => {
+                return Err(format!(
+                    "--ve {other} is an environment of the multi-axis devices (add --device pantograph or --device cartesian)"
+                ))
+            }
             other => return Err(format!("unknown environment '{other}' (one of: {})", NAMES.join(", "))),
         })
     }

@@ -29,6 +29,7 @@ pub mod run_report;
 pub mod scenario;
 pub mod scenario_file;
 pub mod simulate;
+pub mod space;
 pub mod sweep;
 pub mod ve_config;
 pub mod visit;

@@ -8,6 +8,7 @@ pub mod inspect;
 pub mod plot;
 pub mod run;
 pub mod serve_ve;
+pub mod space;
 pub mod sweep;
 
 use haptic_lab::sweep::{Parallelism, Progress};

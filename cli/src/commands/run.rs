@@ -252,6 +252,9 @@ fn link_metadata(outcome: &haptic_remote::HostOutcome, every: u32) -> BTreeMap<S
 /// # Errors
 /// [`Failure`] with the exit status to use.
 pub fn run(args: &RunArgs) -> Result<(), Failure> {
+    if let Some(device) = args.device {
+        return super::space::run_space(args, device);
+    }
     let scenario = args.scenario().map_err(|e| Failure::BadInput(e.to_string()))?;
     let resolved = scenario.resolve().map_err(|e| Failure::BadInput(e.to_string()))?;
     let wire = wire(args, &resolved)?;

@@ -1,0 +1,93 @@
+//! `haptic run --device pantograph|cartesian`: the task-space wave scheme on a multi-axis
+//! simulated device, in virtual time, its summary printed.
+
+use super::Failure;
+use crate::args::{set, RunArgs};
+use crate::report;
+use haptic_driver::scheme::SchemeKind;
+use haptic_lab::space::run::run;
+use haptic_lab::space::scenario::{SpaceDevice, SpaceScenario};
+
+/// Runs `args` on `device`.
+///
+/// # Errors
+/// [`Failure::BadInput`] for a flag the multi-axis runs do not take or a parameter out of
+/// range; [`Failure::Failed`] if the run stopped.
+pub fn run_space(args: &RunArgs, device: SpaceDevice) -> Result<(), Failure> {
+    let scenario = scenario(args, device)?;
+    if !args.no_record {
+        eprintln!("not recorded: multi-axis recordings are not built yet (the summary follows)");
+    }
+    let report = run(&scenario).map_err(|e| match e {
+        haptic_lab::space::run::SpaceError::Run(_) => Failure::Failed(e.to_string()),
+        _ => Failure::BadInput(e.to_string()),
+    })?;
+    if args.json {
+        let json = serde_json::to_string_pretty(&report).map_err(|e| Failure::Failed(e.to_string()))?;
+        println!("{json}");
+    } else {
+        print!("{}", report::space(&report));
+    }
+    Ok(())
+}
+
+/// The scenario the flags describe, or the first flag that does not apply.
+fn scenario(args: &RunArgs, device: SpaceDevice) -> Result<SpaceScenario, Failure> {
+    let c = &args.common;
+    let not_wave = args.model.scheme.filter(|&scheme| scheme != SchemeKind::Wave);
+    let refused = [
+        ("--scheme (other than wave)", not_wave.is_some()),
+        ("--config", c.config.is_some()),
+        ("--scenario", c.scenario.is_some()),
+        ("--backend", args.backend.is_some()),
+        ("--ve-at", args.ve_at.is_some()),
+        ("--realtime", args.realtime),
+        ("--live", args.live.is_some()),
+        ("--delay-ms", c.delay_ms.is_some()),
+        ("--loss", c.loss.is_some()),
+        ("--inject-fault", !c.inject_fault.is_empty()),
+        ("--watchdog", c.watchdog.is_some()),
+        ("--velocity", c.velocity.is_some()),
+        ("--drift-compensation", c.drift_compensation.is_some()),
+        ("--damping", c.damping.is_some()),
+        ("--device-damping", c.device_damping.is_some()),
+        ("--coupling", c.coupling.is_some()),
+        ("--max-pc-damping", c.max_pc_damping.is_some()),
+        ("--seed", c.seed.is_some()),
+        ("--ve-cost-ms", args.ve_cost_ms.is_some()),
+        ("--rt-priority", args.rt_priority.is_some()),
+        ("--cpu", args.cpu.is_some()),
+        ("--link-timeout-ms", args.link_timeout_ms.is_some()),
+        ("--telemetry-every", args.telemetry_every.is_some()),
+        ("--key-file", args.key_file.is_some()),
+        ("--encoding protobuf", args.encoding != haptic_logger::writer::Encoding::Json),
+    ];
+    if let Some((flag, _)) = refused.iter().find(|(_, given)| *given) {
+        return Err(Failure::BadInput(format!(
+            "{flag} does not apply to --device {device}: multi-axis runs are the wave scheme on the simulated device in virtual time, over an ideal link"
+        )));
+    }
+    if let Some(flag) = c.ve.environment_flag() {
+        return Err(Failure::BadInput(format!(
+            "--{flag} is a flag of a 1-DOF environment, and the device is {device}"
+        )));
+    }
+    let mut s = SpaceScenario { device, ..SpaceScenario::default() };
+    if let Some(name) = &c.ve.ve {
+        s.ve = name.parse().map_err(|_| {
+            Failure::BadInput(format!(
+                "--ve {name} is a 1-DOF environment: --device {device} takes wall, sphere or fixture"
+            ))
+        })?;
+    }
+    set(&mut s.b_ns_per_m, args.rates.b);
+    set(&mut s.n, args.rates.n);
+    set(&mut s.period_s, args.rates.period);
+    set(&mut s.stiffness_n_per_m, args.model.wall.stiffness);
+    set(&mut s.damping_ns_per_m, args.model.wall.wall_damping);
+    set(&mut s.integration, args.model.wall.ve_integration);
+    set(&mut s.downsample, c.downsample);
+    set(&mut s.duration_s, c.duration);
+    s.config::<2>().map_err(|e| Failure::BadInput(e.to_string()))?;
+    Ok(s)
+}

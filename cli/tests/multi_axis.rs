@@ -1,0 +1,91 @@
+//! `haptic run --device pantograph|cartesian`, as a user runs it: the summary's figures, the
+//! flags that set the run, and the ones refused.
+
+mod common;
+use common::*;
+
+fn felt_and_closed_form(report: &serde_json::Value) -> (f64, f64) {
+    (report["felt_stiffness_n_per_m"].as_f64().unwrap(), report["closed_form_n_per_m"].as_f64().unwrap())
+}
+
+#[test]
+fn the_pantograph_against_the_default_wall_feels_the_closed_form_and_stays_passive() {
+    let r = json(&["run", "--device", "pantograph", "--no-record", "--json"]);
+    assert_eq!(r["verdict"], "stable", "{r}");
+    assert_eq!((r["axes"].as_u64(), r["ticks"].as_u64()), (Some(2), Some(5000)));
+    let (felt, closed) = felt_and_closed_form(&r);
+    assert!((closed - 2000.0 / 7.0).abs() < 1e-9, "{closed}");
+    assert!((felt / closed - 1.0).abs() < 0.01, "felt {felt} vs {closed}");
+    assert!(r["min_true_energy_j"].as_f64().unwrap() > -1e-6, "{r}");
+    assert!(r["max_depth_m"].as_f64().unwrap() < 0.012, "{r}");
+    assert_eq!((r["saturated_ticks"].as_u64(), r["stops"].as_u64()), (Some(0), Some(0)));
+    // the readable summary says the same
+    let out = haptic(&["run", "--device", "pantograph", "--no-record"]);
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success() && text.contains("verdict stable"), "{text}");
+    assert!(text.contains(&format!("felt stiffness  {felt:.1} N/m")), "{text}");
+}
+
+#[test]
+fn the_flags_set_the_device_the_environment_and_the_wave_loop() {
+    let r = json(&[
+        "run",
+        "--device",
+        "cartesian",
+        "--ve",
+        "sphere",
+        "--b",
+        "30",
+        "--n",
+        "20",
+        "--stiffness",
+        "3000",
+        "--duration",
+        "4",
+        "--no-record",
+        "--json",
+    ]);
+    let s = &r["scenario"];
+    assert_eq!((s["device"].as_str(), s["ve"].as_str()), (Some("cartesian"), Some("sphere")));
+    assert_eq!((s["b_ns_per_m"].as_f64(), s["n"].as_u64()), (Some(30.0), Some(20)));
+    assert_eq!((r["axes"].as_u64(), r["ticks"].as_u64()), (Some(3), Some(4000)));
+    let (felt, closed) = felt_and_closed_form(&r);
+    assert!((closed - 1.0 / (1.0 / 3000.0 + 0.02 / 60.0)).abs() < 1e-9, "{closed}");
+    assert!((felt / closed - 1.0).abs() < 0.01, "felt {felt} vs {closed}");
+    assert_eq!(r["verdict"], "stable", "{r}");
+    // the fixture on the pantograph: held across the line, free along it
+    let r = json(&["run", "--device", "pantograph", "--ve", "fixture", "--no-record", "--json"]);
+    let (felt, closed) = felt_and_closed_form(&r);
+    assert!((felt / closed - 1.0).abs() < 0.01, "felt {felt} vs {closed}");
+    assert!(r["sideways_n"].as_f64().unwrap() < 0.01 * r["push_n"].as_f64().unwrap(), "{r}");
+}
+
+/// Below the stable band (`n = 5` at `b = 10`, docs/multi-axis.md) the verdict says so.
+#[test]
+fn a_small_rate_ratio_is_judged_unstable() {
+    let r = json(&["run", "--device", "pantograph", "--n", "5", "--duration", "20", "--no-record", "--json"]);
+    assert_ne!(r["verdict"], "stable", "{r}");
+    assert!(r["min_true_energy_j"].as_f64().unwrap() < -1e-3, "{r}");
+}
+
+#[test]
+fn what_a_multi_axis_run_does_not_take_is_refused_in_one_line() {
+    for (args, names) in [
+        (&["--realtime"][..], "--realtime does not apply to --device pantograph"),
+        (&["--scheme", "conventional"], "--scheme (other than wave)"),
+        (&["--delay-ms", "10"], "--delay-ms"),
+        (&["--ve", "detents"], "--ve detents is a 1-DOF environment"),
+        (&["--detents", "4"], "--detents is a flag of a 1-DOF environment"),
+        (&["--b", "-1"], "b = -1"),
+        (&["--n", "0"], "n = 0"),
+        (&["--stiffness", "NaN"], "stiffness = NaN"),
+        (&["--duration", "0"], "duration = 0"),
+    ] {
+        let mut all = vec!["run", "--device", "pantograph", "--no-record"];
+        all.extend_from_slice(args);
+        assert_bad_input(&all, names);
+    }
+    // and a multi-axis environment without a multi-axis device
+    assert_bad_input(&["run", "--ve", "sphere", "--no-record"], "--device pantograph or --device cartesian");
+    assert_bad_input(&["run", "--device", "phantom"], "[possible values: pantograph, cartesian]");
+}

@@ -1,0 +1,278 @@
+//! A multi-axis scenario run in virtual time, and what the hand felt.
+//!
+//! The environment is placed ahead of where the end effector starts, along the direction
+//! the hand pushes (its reference travels [`push_m`](SpaceScenario::push_m) and holds, 20 mm
+//! beyond the surface by default). Every step the end effector's true position (forward
+//! kinematics of the true joint angles) gives its depth into the environment along the
+//! measured direction, and the hand's true joint torques its task-space force
+//! (`f = J⁻ᵀ·τ_hand`). Once settled (the last half of the run, at most its last 10 s) the
+//! felt stiffness is the mean force along the direction over the mean depth: what a hand
+//! resting against the surface feels.
+
+use super::scenario::{SpaceDevice, SpaceScenario, SpaceVe};
+use haptic_driver::axes::{AxesError, AxesRunner, AxesTick, Matrix, TaskHaptic, TaskVe, Vector};
+use haptic_driver::energy::{EnergySample, GENERATING_J};
+use haptic_hal::kinematics::VelocityProduct;
+use haptic_hal::VirtualClock;
+use haptic_sim::cartesian::{CartesianParams, SimCartesian};
+use haptic_sim::linkage::SimLinkage;
+use haptic_sim::pantograph::{PantographParams, SimPantograph};
+use haptic_sim::task_hand::TaskHand;
+use haptic_ve::space::{Ball, HalfSpace, LineFixture, SpatialEnvironment};
+use serde::Serialize;
+
+/// The settled part of a run lasts at most this long, s.
+const SETTLED_S: f64 = 10.0;
+
+/// The end effector counts as at rest when its true depth spreads less than this over the
+/// settled part, m (a few encoder counts at the pantograph's tip).
+const AT_REST_M: f64 = 1e-4;
+
+/// What a multi-axis run measured.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct SpaceReport {
+    /// The scenario run.
+    pub scenario: SpaceScenario,
+    /// The device's joints (and task-space directions).
+    pub axes: usize,
+    /// Control steps run.
+    pub ticks: u64,
+    /// `stable` (passive, held short of the hand's reference, at rest once settled), or the
+    /// first that failed: `generating` (the true device energy fell below −1 mJ), `through`
+    /// (the end effector reached the hand's reference beyond the surface), `moving` (not at
+    /// rest once settled).
+    pub verdict: &'static str,
+    /// The hand's settled force along the measured direction over the end effector's
+    /// settled depth, N/m.
+    pub felt_stiffness_n_per_m: f64,
+    /// What a hand resting against the environment feels through the wave scheme,
+    /// [`SpaceScenario::closed_form_n_per_m`], N/m.
+    pub closed_form_n_per_m: f64,
+    /// The hand's mean settled force along the measured direction, N.
+    pub push_n: f64,
+    /// The hand's mean settled force across it (along the wall or the fixture's line), N.
+    pub sideways_n: f64,
+    /// The deepest the end effector went along the measured direction, m.
+    pub max_depth_m: f64,
+    /// How far beyond the surface the hand's reference ends along the measured direction,
+    /// m: an end effector this deep went through.
+    pub reach_m: f64,
+    /// The spread of its settled depth, m.
+    pub settled_spread_m: f64,
+    /// When the settled part starts, s.
+    pub settled_from_s: f64,
+    /// The energy accounts at the end, J (`true_j` on the true joint angles: ≥ 0 is passive).
+    pub energy: EnergySample,
+    /// The lowest true device energy over the run, J.
+    pub min_true_energy_j: f64,
+    /// Steps in which some joint's torque was clamped at its motor's limit.
+    pub saturated_ticks: u64,
+    /// Integrator sub-steps the device's mechanical stops refused.
+    pub stops: u64,
+    /// The smallest manipulability seen (`|det J|`, m² per rad² on the pantograph).
+    pub min_manipulability: f64,
+}
+
+/// Why a multi-axis run could not be made or did not finish (one line).
+#[derive(Debug, thiserror::Error)]
+pub enum SpaceError {
+    /// A parameter is out of range.
+    #[error("{0}")]
+    Parameter(#[from] haptic_hal::OutOfRange),
+    /// The device refused its start.
+    #[error("the device refused its start: {0}")]
+    Start(String),
+    /// The run stopped (motors disabled).
+    #[error("run failed at {0}; motors disabled")]
+    Run(String),
+}
+
+/// Runs `scenario` in virtual time.
+///
+/// # Errors
+/// [`SpaceError`] for a parameter out of range, a start the device refuses, or a run that
+/// stopped (a fault, the workspace left, a non-finite force).
+pub fn run(scenario: &SpaceScenario) -> Result<SpaceReport, SpaceError> {
+    let clock = VirtualClock::new();
+    match scenario.device {
+        SpaceDevice::Pantograph => {
+            let params = PantographParams::default();
+            let tilt = 15f64.to_radians();
+            let push = Vector::<2>::new(-tilt.sin(), tilt.cos());
+            let start = params.kinematics.home();
+            let device = |hand| SimPantograph::new(&clock, params, hand, start);
+            place(&clock, scenario, push, device)
+        }
+        SpaceDevice::Cartesian => {
+            let push = Vector::<3>::new(1.0, 1.0, 1.0).normalize();
+            let device = |hand| SimCartesian::new(&clock, CartesianParams::default(), hand, [0.0; 3]);
+            place(&clock, scenario, push, device)
+        }
+    }
+}
+
+/// The environment of `scenario` placed along `push` ahead of the device's start, and the
+/// run against it.
+fn place<'c, K, S, const N: usize>(
+    clock: &'c VirtualClock,
+    scenario: &SpaceScenario,
+    push: Vector<N>,
+    device: impl Fn(TaskHand<N>) -> Result<SimLinkage<&'c VirtualClock, K, N>, S>,
+) -> Result<SpaceReport, SpaceError>
+where
+    K: VelocityProduct<N, N> + Copy,
+    S: core::fmt::Display,
+{
+    let config = scenario.config::<N>()?;
+    let hand = TaskHand::pushing(push.into(), scenario.push_speed_m_s, scenario.push_m);
+    let device = device(hand).map_err(|e| SpaceError::Start(e.to_string()))?;
+    let start = Vector::<N>::from(
+        device
+            .params()
+            .kinematics
+            .forward(&device_start(&device))
+            .ok_or_else(|| SpaceError::Start("the linkage cannot close at its start".into()))?,
+    );
+    let (k, d) = (scenario.stiffness_n_per_m, scenario.damping_ns_per_m);
+    let surface = start + push * scenario.gap_m;
+    let beyond_m = scenario.push_m - scenario.gap_m;
+    let run = |reach_m| Run { clock, scenario, config: &config, reach_m };
+    match scenario.ve {
+        SpaceVe::Wall => {
+            let wall = HalfSpace::new(surface, -push, k, d)?;
+            run(beyond_m).on(device, wall, push, move |x| wall.depth(x))
+        }
+        SpaceVe::Sphere => {
+            let centre = surface + push * scenario.radius_m;
+            let radius = scenario.radius_m;
+            let ball = Ball::new(centre, radius, k, d)?;
+            run(beyond_m).on(device, ball, push, move |x| radius - (x - centre).norm())
+        }
+        SpaceVe::Fixture => {
+            let side = perpendicular(&push);
+            let (along, across) = ((push - side) / 2f64.sqrt(), (push + side) / 2f64.sqrt());
+            let line = LineFixture::new(start, along, k, d)?;
+            // the line passes through the start: the reference ends its push's share across
+            run(scenario.push_m / 2f64.sqrt()).on(device, line, across, move |x| line.offset(x).dot(&across))
+        }
+    }
+}
+
+/// The joint angles a device starts at (its true ones, before anything moved).
+fn device_start<C: haptic_hal::Clock, K: VelocityProduct<N, N>, const N: usize>(
+    device: &SimLinkage<C, K, N>,
+) -> [f64; N] {
+    use haptic_hal::axes::MultiAxis;
+    device.truth().map_or([0.0; N], |t| t.angle_rad)
+}
+
+/// A unit vector perpendicular to the unit vector `v`: the coordinate axis least aligned
+/// with it, less its component along `v`.
+fn perpendicular<const N: usize>(v: &Vector<N>) -> Vector<N> {
+    let axis = (0..N).min_by(|&a, &b| v[a].abs().total_cmp(&v[b].abs())).unwrap_or(0);
+    let e = Vector::<N>::from_fn(|i, _| f64::from(u8::from(i == axis)));
+    (e - v * v[axis]).normalize()
+}
+
+/// What a run needs besides the device and the environment.
+struct Run<'a, const N: usize> {
+    clock: &'a VirtualClock,
+    scenario: &'a SpaceScenario,
+    config: &'a haptic_driver::axes::AxesConfig<N>,
+    /// See [`SpaceReport::reach_m`].
+    reach_m: f64,
+}
+
+/// Running sums over the settled part of a run.
+#[derive(Default)]
+struct Settled {
+    steps: u64,
+    depth: f64,
+    push: f64,
+    sideways: f64,
+    lowest: f64,
+    highest: f64,
+}
+
+impl<const N: usize> Run<'_, N> {
+    /// Runs against `environment`, measuring the hand's force along `inward` and the end
+    /// effector's depth by `depth_of`.
+    fn on<K, E>(
+        &self,
+        mut device: SimLinkage<&VirtualClock, K, N>,
+        environment: E,
+        inward: Vector<N>,
+        depth_of: impl Fn(&Vector<N>) -> f64,
+    ) -> Result<SpaceReport, SpaceError>
+    where
+        K: VelocityProduct<N, N> + Copy,
+        E: SpatialEnvironment<N>,
+    {
+        let kinematics = device.params().kinematics;
+        let mut haptic = TaskHaptic::new(kinematics, self.config);
+        let mut ve = TaskVe::new(environment, self.config);
+        let ticks = self.scenario.ticks();
+        let settled_ticks = ((SETTLED_S / self.scenario.period_s) as u64).min(ticks / 2);
+        let settle_from = ticks - settled_ticks;
+        let (mut max_depth_m, mut min_true_j) = (f64::NEG_INFINITY, 0.0_f64);
+        let mut settled = Settled { lowest: f64::INFINITY, highest: f64::NEG_INFINITY, ..Settled::default() };
+        let outcome = AxesRunner::new(self.config.period_ns, ticks)
+            .run(&mut device, self.clock, &mut haptic, &mut ve, |tick: &AxesTick<N, N>| {
+                let Some(truth) = tick.truth else { return };
+                min_true_j = min_true_j.min(tick.energy.true_j.unwrap_or(0.0));
+                let Some((x, j)) = kinematics.forward_and_jacobian(&truth.angle_rad) else { return };
+                let depth = depth_of(&Vector::<N>::from(x));
+                max_depth_m = max_depth_m.max(depth);
+                if tick.tick < settle_from {
+                    return;
+                }
+                // the hand's task-space force from its joint torques, f = J⁻ᵀ·τ_hand
+                let jt = Matrix::<N>::from_fn(|r, c| j[c][r]);
+                let Some(inverse) = jt.try_inverse() else { return };
+                let force = inverse * Vector::<N>::from(truth.hand_torque_nm);
+                let along = force.dot(&inward);
+                settled.steps += 1;
+                settled.depth += depth;
+                settled.push += along;
+                settled.sideways += (force - inward * along).norm();
+                settled.lowest = settled.lowest.min(depth);
+                settled.highest = settled.highest.max(depth);
+            })
+            .map_err(|e: AxesError<_>| SpaceError::Run(e.to_string()))?;
+        let steps = settled.steps.max(1) as f64;
+        let (depth, push_n) = (settled.depth / steps, settled.push / steps);
+        let report = SpaceReport {
+            scenario: *self.scenario,
+            axes: N,
+            ticks: outcome.ticks,
+            verdict: "stable",
+            felt_stiffness_n_per_m: push_n / depth,
+            closed_form_n_per_m: self.scenario.closed_form_n_per_m(),
+            push_n,
+            sideways_n: settled.sideways / steps,
+            max_depth_m,
+            reach_m: self.reach_m,
+            settled_spread_m: settled.highest - settled.lowest,
+            settled_from_s: settle_from as f64 * self.scenario.period_s,
+            energy: outcome.energy,
+            min_true_energy_j: min_true_j,
+            saturated_ticks: outcome.saturated_ticks,
+            stops: device.stops(),
+            min_manipulability: outcome.min_manipulability,
+        };
+        Ok(SpaceReport { verdict: verdict(&report), ..report })
+    }
+}
+
+/// The run's verdict (see [`SpaceReport::verdict`]).
+fn verdict(report: &SpaceReport) -> &'static str {
+    if report.min_true_energy_j < GENERATING_J {
+        "generating"
+    } else if report.max_depth_m >= report.reach_m.max(0.0) {
+        "through"
+    } else if report.settled_spread_m.is_nan() || report.settled_spread_m >= AT_REST_M {
+        "moving"
+    } else {
+        "stable"
+    }
+}

@@ -1,0 +1,179 @@
+//! A run on a multi-axis device: which device, which environment where, the rates and the
+//! wave impedance, and the hand's push.
+
+use haptic_driver::axes::{AxesConfig, Impedance};
+use haptic_driver::rate::{DownsampleRule, RateRatio};
+use haptic_hal::range::{non_negative, positive};
+use haptic_hal::OutOfRange;
+use haptic_ve::Integration;
+use serde::Serialize;
+
+/// A multi-axis simulated device.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum SpaceDevice {
+    /// The 2-DOF five-bar pantograph (Haply-2DIY-like, `haptic_sim::pantograph`); the hand
+    /// starts at its home pose and pushes up, 15° left of `+y`.
+    Pantograph,
+    /// The 3-DOF Cartesian device (`haptic_sim::cartesian`); the hand starts at the origin
+    /// and pushes along `(1, 1, 1)`.
+    Cartesian,
+}
+
+haptic_hal::names!(SpaceDevice { Pantograph => "pantograph", Cartesian => "cartesian" });
+
+/// An environment of the multi-axis devices, placed relative to where the end effector
+/// starts and the direction the hand pushes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum SpaceVe {
+    /// A flat wall (half-plane, half-space) across the push, [`SpaceScenario::gap_m`] ahead.
+    Wall,
+    /// A disc (pantograph) or sphere (3-DOF) of radius [`SpaceScenario::radius_m`] whose
+    /// surface is [`SpaceScenario::gap_m`] ahead, the hand pushing at its centre.
+    Sphere,
+    /// A line through the start the end effector is held to, 45° from the push: the hand
+    /// feels the fixture across the line and nothing along it.
+    Fixture,
+}
+
+haptic_hal::names!(SpaceVe { Wall => "wall", Sphere => "sphere", Fixture => "fixture" });
+
+/// Everything a multi-axis run is.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct SpaceScenario {
+    /// The device.
+    pub device: SpaceDevice,
+    /// The environment.
+    pub ve: SpaceVe,
+    /// The wave impedance, the same along every direction, N·s/m (default 10).
+    pub b_ns_per_m: f64,
+    /// The rate ratio `n = T_ve / T` (default 50).
+    pub n: u32,
+    /// The control period `T`, s (default 1 ms).
+    pub period_s: f64,
+    /// The environment's stiffness, N/m (default 1 000).
+    pub stiffness_n_per_m: f64,
+    /// The environment's damping, N·s/m (default 0).
+    pub damping_ns_per_m: f64,
+    /// How the VE integrates its update (default implicit).
+    #[serde(serialize_with = "by_name")]
+    pub integration: Integration,
+    /// The downsampling rule on `u` (default mean).
+    #[serde(serialize_with = "by_name")]
+    pub downsample: DownsampleRule,
+    /// How long the run lasts, s (default 5).
+    pub duration_s: f64,
+    /// How far ahead of the end effector the surface starts, m (default 15 mm).
+    pub gap_m: f64,
+    /// The sphere's radius, m (default 20 mm).
+    pub radius_m: f64,
+    /// How far the hand's reference travels, m (default 35 mm: 20 mm beyond the surface).
+    pub push_m: f64,
+    /// How fast it travels, m/s (default 5 cm/s).
+    pub push_speed_m_s: f64,
+}
+
+fn by_name<T: core::fmt::Display, S: serde::Serializer>(value: &T, s: S) -> Result<S::Ok, S::Error> {
+    s.collect_str(value)
+}
+
+impl Default for SpaceScenario {
+    fn default() -> Self {
+        Self {
+            device: SpaceDevice::Pantograph,
+            ve: SpaceVe::Wall,
+            b_ns_per_m: 10.0,
+            n: 50,
+            period_s: 1e-3,
+            stiffness_n_per_m: 1000.0,
+            damping_ns_per_m: 0.0,
+            integration: Integration::Implicit,
+            downsample: DownsampleRule::Mean,
+            duration_s: 5.0,
+            gap_m: 0.015,
+            radius_m: 0.02,
+            push_m: 0.035,
+            push_speed_m_s: 0.05,
+        }
+    }
+}
+
+impl SpaceScenario {
+    /// The controller's configuration.
+    ///
+    /// # Errors
+    /// [`OutOfRange`] for a parameter that is not a finite positive number (`n` at least 1;
+    /// damping, gap and push may be 0), or a period under 1 µs or over 1 s.
+    pub fn config<const N: usize>(&self) -> Result<AxesConfig<N>, OutOfRange> {
+        self.validate()?;
+        let period_ns = (self.period_s * 1e9).round();
+        if !(1e3..=1e9).contains(&period_ns) {
+            return Err(OutOfRange::new("period", self.period_s, "between 1 µs and 1 s"));
+        }
+        if self.duration_s < 4.0 * self.period_s {
+            return Err(OutOfRange::new("duration", self.duration_s, "at least four control periods"));
+        }
+        Ok(AxesConfig {
+            period_ns: period_ns as u64,
+            n: RateRatio::new(self.n)?,
+            impedance: Impedance::isotropic(self.b_ns_per_m)?,
+            rule: self.downsample,
+            integration: self.integration,
+            ..AxesConfig::paper(self.b_ns_per_m)?
+        })
+    }
+
+    fn validate(&self) -> Result<(), OutOfRange> {
+        positive("b", self.b_ns_per_m)?;
+        positive("period", self.period_s)?;
+        positive("stiffness", self.stiffness_n_per_m)?;
+        non_negative("wall damping", self.damping_ns_per_m)?;
+        if !(self.duration_s.is_finite() && self.duration_s > 0.0 && self.duration_s <= 1e6) {
+            return Err(OutOfRange::new("duration", self.duration_s, "finite, > 0 and <= 1e6 s"));
+        }
+        non_negative("gap_m", self.gap_m)?;
+        positive("radius_m", self.radius_m)?;
+        non_negative("push_m", self.push_m)?;
+        positive("push_speed_m_s", self.push_speed_m_s)?;
+        Ok(())
+    }
+
+    /// Control steps in the run.
+    #[must_use]
+    pub fn ticks(&self) -> u64 {
+        (self.duration_s / self.period_s).round() as u64
+    }
+
+    /// The stiffness a hand resting against the environment feels through the wave scheme:
+    /// the environment in series with the VE's steady drift `F·T_ve/(2b)` (wave variables
+    /// carry no position), `1/(1/K + n·T/(2b))`, N/m.
+    #[must_use]
+    pub fn closed_form_n_per_m(&self) -> f64 {
+        1.0 / (1.0 / self.stiffness_n_per_m + f64::from(self.n) * self.period_s / (2.0 * self.b_ns_per_m))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_bad_parameter_is_named() {
+        let bad = |s: SpaceScenario| s.config::<2>().unwrap_err().to_string();
+        assert!(bad(SpaceScenario { b_ns_per_m: -1.0, ..SpaceScenario::default() }).starts_with("b = -1"));
+        assert!(bad(SpaceScenario { n: 0, ..SpaceScenario::default() }).starts_with("n = 0"));
+        let nan = bad(SpaceScenario { stiffness_n_per_m: f64::NAN, ..SpaceScenario::default() });
+        assert!(nan.starts_with("stiffness = NaN"), "{nan}");
+        assert!(bad(SpaceScenario { period_s: 1e-7, ..SpaceScenario::default() }).starts_with("period"));
+        let short = bad(SpaceScenario { duration_s: 0.003, ..SpaceScenario::default() });
+        assert!(short.ends_with("at least four control periods"), "{short}");
+        assert!(SpaceScenario::default().config::<3>().is_ok());
+    }
+
+    #[test]
+    fn the_closed_form_is_the_wall_in_series_with_the_drift() {
+        // 1/(1/1000 + 0.05/20) = 285.71
+        assert!((SpaceScenario::default().closed_form_n_per_m() - 2000.0 / 7.0).abs() < 1e-9);
+    }
+}
