@@ -358,6 +358,11 @@ pub fn space(r: &haptic_lab::space::run::SpaceReport) -> String {
     );
     let _ = writeln!(
         out,
+        "ripple          {:.4} N standard deviation of the rendered force vector, {:.4} N peak to peak along the push (settled)",
+        r.force_ripple_sd_n, r.force_ripple_peak_to_peak_n
+    );
+    let _ = writeln!(
+        out,
         "depth           at most {:.2} mm (the hand's reference ends {:.1} mm beyond), settled spread {:.4} mm",
         r.max_depth_m * 1e3,
         r.reach_m * 1e3,

@@ -25,6 +25,7 @@ fn record_and_validate(name: &str, args: &[&str]) -> (Recording, BTreeMap<String
     let recording = Recording::open(&path).unwrap_or_else(|e| panic!("{name}: {e}"));
     let schemas: BTreeMap<&str, serde_json::Value> = channels::ALL
         .iter()
+        .chain(&haptic_logger::axes::CHANNELS)
         .map(|spec| (spec.topic, serde_json::from_slice(&(spec.schema)()).unwrap()))
         .collect();
     let mut counts = BTreeMap::new();
@@ -151,4 +152,32 @@ fn a_real_time_recording_matches_its_schemas() {
         &["--realtime", "--duration", "2", "--rt-priority", "0", "--inject-fault", "nan-ve@0.5"],
     );
     assert!(counts["/handle"] < 1500, "stopped at the fault: {counts:?}");
+}
+
+/// A multi-axis run's recording: every message validates against its channel's schema, one
+/// of each channel per step, a vector entry per axis, and the device energy recomputed from
+/// `/axes/joints` is the run's own account.
+#[test]
+fn a_multi_axis_recording_matches_its_schemas_and_its_energy_audit() {
+    for (name, axes, args) in [
+        ("pantograph-fixture", 2, &["--device", "pantograph", "--ve", "fixture"][..]),
+        ("cartesian-sphere", 3, &["--device", "cartesian", "--ve", "sphere"]),
+    ] {
+        let (recording, counts) = record_and_validate(name, args);
+        let expected: BTreeMap<String, usize> =
+            ["/axes/joints", "/axes/task", "/energy"].map(|t| (t.to_owned(), 5000)).into();
+        assert_eq!(counts, expected, "{name}");
+        let step = recording.topic("/axes/task").nth(4000).unwrap().value;
+        for key in ["position_m", "velocity_m_s", "force_n", "u_l", "v_l"] {
+            assert_eq!(step[key].as_array().map(Vec::len), Some(axes), "{name}: {key} in {step}");
+        }
+        let joints = recording.topic("/axes/joints").nth(4000).unwrap().value;
+        assert_eq!(joints["true_angle_rad"].as_array().map(Vec::len), Some(axes), "{name}: {joints}");
+        let audit = recording.energy_audit();
+        assert!(audit.matches && audit.from_topic == "/axes/joints", "{name}: {audit:?}");
+        assert!(audit.device_energy_final_j > 0.0, "{name}: the hand did work on the device: {audit:?}");
+        let summary = &recording.metadata()["summary"];
+        assert_eq!(summary["verdict"], "stable", "{name}");
+        assert_eq!(recording.metadata()["run"]["device"], name.split('-').next().unwrap());
+    }
 }

@@ -10,7 +10,8 @@
 //! - running it: [`simulate`] (the simulated handle in virtual time), [`remote`] (the halves
 //!   across a wire), [`visit`] (a resolved scenario's halves, for the runs that take them),
 //!   [`ve_config`] (one configuration at both ends of a wire), [`sweep`] (many runs in
-//!   parallel: stability maps, Z-width, rendered impedance);
+//!   parallel: stability maps, Z-width, rendered impedance); [`space`] (the multi-axis devices:
+//!   the task-space wave scheme against walls, spheres and line fixtures, measured and judged);
 //! - what it reports: [`run_report`] (a run's summary and its runner's statistics),
 //!   [`judge`] (a recording judged again);
 //! - [`fuzzing`]: what the fuzz targets feed.

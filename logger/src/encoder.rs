@@ -257,7 +257,7 @@ fn next_display(next: u64, period: u64, t: u64) -> u64 {
     periods.checked_mul(period).and_then(|d| next.checked_add(d)).unwrap_or(u64::MAX)
 }
 
-fn energy_message(timestamp: Time, e: &haptic_driver::energy::EnergySample) -> EnergyMessage {
+pub(crate) fn energy_message(timestamp: Time, e: &haptic_driver::energy::EnergySample) -> EnergyMessage {
     EnergyMessage {
         timestamp,
         device_j: e.device_j,

@@ -1,6 +1,7 @@
 //! MCAP recordings of haptic runs, readable by Foxglove and any MCAP reader.
 //!
 //! * [`writer::McapSink`]: a telemetry sink that records on its own thread;
+//! * [`axes`]: the recordings of the multi-axis runs (`/axes/joints`, `/axes/task`, `/energy`);
 //! * [`channels`]: the channels (`/handle`, `/ve`, `/wave`, `/energy`, `/events`, `/tf`,
 //!   `/scene`) and their schemas, derived from [`messages`] by [`schema`];
 //! * [`protobuf`]: the protobuf encoding (`--encoding protobuf`) and its descriptors;
@@ -13,6 +14,7 @@
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
+pub mod axes;
 pub mod channels;
 mod encoder;
 pub mod events;

@@ -1,5 +1,6 @@
 //! Where the writer thread puts the messages it builds: the [`Output`] trait, and
-//! [`ChannelWriter`], the MCAP file with one channel per topic of [`channels::ALL`].
+//! [`ChannelWriter`], the MCAP file with one channel per topic of [`channels::ALL`] (or of
+//! another list: the multi-axis recordings' [`crate::axes::CHANNELS`]).
 
 use crate::channels;
 use crate::json::JsonMessage;
@@ -60,8 +61,9 @@ pub(crate) const TIMING: usize = 7;
 pub struct ChannelWriter<W: std::io::Write + std::io::Seek> {
     writer: mcap::Writer<W>,
     start_epoch_ns: u64,
-    ids: [u16; 8],
-    sequences: [u32; 8],
+    channels: &'static [channels::ChannelSpec],
+    ids: Vec<u16>,
+    sequences: Vec<u32>,
     buffer: Vec<u8>,
     left_out: u64,
     encoding: Encoding,
@@ -84,6 +86,20 @@ impl<W: std::io::Write + std::io::Seek> ChannelWriter<W> {
         options: &RecordingOptions,
         preamble: impl FnOnce(&mut mcap::Writer<W>) -> Result<(), mcap::McapError>,
     ) -> Result<Self, LogError> {
+        Self::with_channels(w, start_epoch_ns, options, &channels::ALL, preamble)
+    }
+
+    /// [`new`](Self::new) with the channels `list` (written to by their index in it).
+    ///
+    /// # Errors
+    /// [`LogError`] if the header cannot be written.
+    pub fn with_channels(
+        w: W,
+        start_epoch_ns: u64,
+        options: &RecordingOptions,
+        list: &'static [channels::ChannelSpec],
+        preamble: impl FnOnce(&mut mcap::Writer<W>) -> Result<(), mcap::McapError>,
+    ) -> Result<Self, LogError> {
         let mut writer = WriteOptions::new()
             .compression(Some(Compression::Zstd))
             .compression_level(options.compression_level)
@@ -93,8 +109,8 @@ impl<W: std::io::Write + std::io::Seek> ChannelWriter<W> {
             .library(concat!("haptic-logger ", env!("CARGO_PKG_VERSION")))
             .create(w)?;
         preamble(&mut writer)?;
-        let mut ids = [0; 8];
-        for (id, spec) in ids.iter_mut().zip(channels::ALL) {
+        let mut ids = vec![0; list.len()];
+        for (id, spec) in ids.iter_mut().zip(list) {
             let encoding = options.encoding;
             let schema = writer.add_schema(
                 spec.schema_name,
@@ -106,8 +122,9 @@ impl<W: std::io::Write + std::io::Seek> ChannelWriter<W> {
         Ok(Self {
             writer,
             start_epoch_ns,
+            channels: list,
             ids,
-            sequences: [0; 8],
+            sequences: vec![0; list.len()],
             buffer: Vec::with_capacity(512),
             left_out: 0,
             encoding: options.encoding,
@@ -120,8 +137,8 @@ impl<W: std::io::Write + std::io::Seek> ChannelWriter<W> {
         Time::from_ns(self.start_epoch_ns.saturating_add(time_ns))
     }
 
-    /// Writes `message` on channel `channel` (an index into [`channels::ALL`]) at run time
-    /// `time_ns`.
+    /// Writes `message` on channel `channel` (an index into the writer's channels) at run
+    /// time `time_ns`.
     ///
     /// In JSON, a message holding a non-finite number (JSON has none, and its schema says
     /// number) is left out and counted in [`left_out`](Self::left_out): a recording always
@@ -141,6 +158,28 @@ impl<W: std::io::Write + std::io::Seek> ChannelWriter<W> {
             }
             Encoding::Protobuf => message.encode_protobuf(&mut self.buffer),
         }
+        self.put(channel, time_ns)
+    }
+
+    /// Writes `message` in JSON, for the channels that have no protobuf encoding (a writer
+    /// made in JSON: the multi-axis recordings).
+    pub(crate) fn write_json<T: JsonMessage>(
+        &mut self,
+        channel: usize,
+        time_ns: u64,
+        message: &T,
+    ) -> Result<(), LogError> {
+        debug_assert_eq!(self.encoding, Encoding::Json);
+        self.buffer.clear();
+        if message.encode(&mut self.buffer) {
+            self.left_out += 1;
+            return Ok(());
+        }
+        self.put(channel, time_ns)
+    }
+
+    /// Writes the encoded message in the buffer on `channel` at run time `time_ns`.
+    fn put(&mut self, channel: usize, time_ns: u64) -> Result<(), LogError> {
         let log_time = self.start_epoch_ns.saturating_add(time_ns);
         self.sequences[channel] += 1;
         let header = MessageHeader {
@@ -160,9 +199,10 @@ impl<W: std::io::Write + std::io::Seek> ChannelWriter<W> {
     pub fn finish(&mut self) -> Result<BTreeMap<String, u64>, LogError> {
         let summary = self.writer.finish()?;
         let stats = summary.stats.unwrap_or_default();
-        Ok(channels::ALL
+        Ok(self
+            .channels
             .iter()
-            .zip(self.ids)
+            .zip(self.ids.iter().copied())
             .map(|(spec, id)| {
                 (spec.topic.to_owned(), stats.channel_message_counts.get(&id).copied().unwrap_or(0))
             })

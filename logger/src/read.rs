@@ -111,6 +111,9 @@ pub struct AttachmentInfo {
 /// The device energy recomputed from `/handle`, against what the run reported.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct EnergyAudit {
+    /// The topic the audit recomputed the device energy from: `/handle`, or `/axes/joints`
+    /// in a multi-axis recording (`Σ` over the joints).
+    pub from_topic: &'static str,
     /// `min Σ f·Δθ` recomputed from the recorded angles and torques, J.
     pub device_energy_min_j: f64,
     /// `Σ f·Δθ` at the end, recomputed, J.
@@ -326,21 +329,35 @@ impl Recording {
             .collect()
     }
 
-    /// Recomputes the device energy from `/handle` and compares it with the run's report.
+    /// Recomputes the device energy from `/handle` (from `/axes/joints`, joint by joint, in a
+    /// multi-axis recording) and compares it with the run's report.
     #[must_use]
     pub fn energy_audit(&self) -> EnergyAudit {
         let mut device = 0.0_f64;
         let mut minimum = 0.0_f64;
-        let mut previous: Option<HandleMessage> = None;
-        for message in self.topic(channels::HANDLE.topic) {
-            let Ok(handle) = serde_json::from_value::<HandleMessage>(message.value) else {
-                continue;
-            };
-            if let Some(p) = previous {
-                device += -p.torque_nm * (handle.angle_rad - p.angle_rad);
+        let multi_axis = self.topic(crate::axes::JOINTS.topic).next().is_some();
+        let from_topic = if multi_axis { crate::axes::JOINTS.topic } else { channels::HANDLE.topic };
+        // each step's angles and the torques then commanded, joint by joint
+        let steps = self.topic(from_topic).filter_map(|message| {
+            if multi_axis {
+                let numbers = |key: &str| -> Option<Vec<f64>> {
+                    message.value.get(key)?.as_array()?.iter().map(serde_json::Value::as_f64).collect()
+                };
+                Some((numbers("angle_rad")?, numbers("torque_nm")?))
+            } else {
+                let handle = serde_json::from_value::<HandleMessage>(message.value).ok()?;
+                Some((vec![handle.angle_rad], vec![handle.torque_nm]))
+            }
+        });
+        let mut previous: Option<(Vec<f64>, Vec<f64>)> = None;
+        for (angles, torques) in steps {
+            if let Some((p_angles, p_torques)) = &previous {
+                for ((q, p), tau) in angles.iter().zip(p_angles).zip(p_torques) {
+                    device += -tau * (q - p);
+                }
                 minimum = minimum.min(device);
             }
-            previous = Some(handle);
+            previous = Some((angles, torques));
         }
         let reported = |key: &str| {
             self.metadata.get("summary").and_then(|m| m.get(key)).and_then(|v| v.parse::<f64>().ok())
@@ -349,6 +366,7 @@ impl Recording {
             (reported("device_energy_min_j"), reported("device_energy_final_j"));
         let close = |a: f64, b: Option<f64>| b.is_some_and(|b| (a - b).abs() <= 1e-12);
         EnergyAudit {
+            from_topic,
             device_energy_min_j: minimum,
             device_energy_final_j: device,
             reported_min_j,

@@ -105,6 +105,50 @@ fn the_small_n_limit_of_the_wave_loop_shows() {
     assert_eq!(stable.verdict, "stable");
 }
 
+/// The rendered force's ripple at rest is the velocity estimate's quantum times `b` (one
+/// encoder count at the tip over one period): with 10 000 counts per revolution at
+/// `b = 30 N·s/m` the contact buzzes (the force swings by more than the push) and the verdict
+/// says so, though the device stays passive; 16 times finer, it is a few per cent of the push.
+#[test]
+fn a_coarse_encoder_at_a_high_impedance_chatters_and_is_judged_so() {
+    let at = |counts_per_rev| {
+        run(&SpaceScenario {
+            counts_per_rev,
+            ..scenario(SpaceDevice::Pantograph, SpaceVe::Wall, (30.0, 1000.0), 50, 20.0)
+        })
+        .unwrap()
+    };
+    let coarse = at(10_000);
+    assert_eq!(coarse.verdict, "chattering", "{coarse:?}");
+    assert!(coarse.force_ripple_peak_to_peak_n > coarse.push_n && coarse.min_true_energy_j > -1e-6);
+    let fine = at(160_000);
+    assert_eq!(fine.verdict, "stable", "{fine:?}");
+    assert!(fine.force_ripple_peak_to_peak_n < 0.1 * fine.push_n, "{fine:?}");
+    assert!(fine.force_ripple_sd_n < coarse.force_ripple_sd_n / 8.0, "{fine:?} {coarse:?}");
+}
+
+/// The ripple of the pantograph's wall against the encoders' resolution and `b`, quoted in
+/// docs/multi-axis.md: `cargo test -p haptic-tests --test multi_axis_walls
+/// ripple_sweep -- --ignored --nocapture`.
+#[test]
+#[ignore = "a sweep over the encoders' resolution and b for the docs"]
+fn ripple_sweep() {
+    for counts_per_rev in [10_000u32, 40_000, 160_000, 640_000] {
+        for b in [3.0, 10.0, 30.0] {
+            let r = run(&SpaceScenario {
+                counts_per_rev,
+                ..scenario(SpaceDevice::Pantograph, SpaceVe::Wall, (b, 1000.0), 50, 60.0)
+            })
+            .unwrap();
+            eprintln!(
+                "counts {counts_per_rev:6} b {b:4}: felt {:6.1} (closed form {:6.1}) ripple sd {:.4} N p-p {:.4} N of {:.3} N, spread {:.4} mm, lowest true {:+.2e} J, {}",
+                r.felt_stiffness_n_per_m, r.closed_form_n_per_m, r.force_ripple_sd_n, r.force_ripple_peak_to_peak_n,
+                r.push_n, r.settled_spread_m * 1e3, r.min_true_energy_j, r.verdict
+            );
+        }
+    }
+}
+
 /// The sweep quoted in docs/multi-axis.md: `cargo test -p haptic-tests --test
 /// multi_axis_walls sweep -- --ignored --nocapture`.
 #[test]

@@ -41,7 +41,7 @@ pub fn inspect(args: &InspectArgs) -> Result<(), Failure> {
     for c in &report.channels {
         let _ = writeln!(
             out,
-            "  {:<10} {:>9} msgs  {} ({}/{})",
+            "  {:<13} {:>9} msgs  {} ({}/{})",
             c.topic, c.messages, c.schema, c.message_encoding, c.schema_encoding
         );
     }
@@ -55,7 +55,7 @@ pub fn inspect(args: &InspectArgs) -> Result<(), Failure> {
     let reported = |x: Option<f64>| {
         x.map_or_else(|| "not reported".to_owned(), |x| format!("{:.6} mJ reported", x * 1e3))
     };
-    let _ = writeln!(out, "energy audit (recomputed from /handle):");
+    let _ = writeln!(out, "energy audit (recomputed from {}):", audit.from_topic);
     let _ = writeln!(
         out,
         "  device energy min    {:.6} mJ   ({})",
@@ -73,7 +73,10 @@ pub fn inspect(args: &InspectArgs) -> Result<(), Failure> {
         (1, true) => "matches the run's report".to_owned(),
         (1, false) => "DOES NOT match the run's report".to_owned(),
         // Σ f·Δθ over every k-th step is not the device's energy: the device's own account is
-        _ => format!("not comparable: /handle holds one control step in {every}; the device's own account is the report"),
+        _ => format!(
+            "not comparable: {} holds one control step in {every}; the device's own account is the report",
+            audit.from_topic
+        ),
     };
     let _ = writeln!(out, "  {verdict}");
     match &judged {

@@ -264,6 +264,13 @@ pub fn plot(args: &PlotArgs) -> Result<(), Failure> {
     }
     let working = Working::start(&format!("plotting {}", args.file.display()));
     let recording = open(&args.file)?;
+    if recording.has_messages(haptic_logger::axes::JOINTS.topic) {
+        working.done();
+        return Err(Failure::BadInput(format!(
+            "{} is a multi-axis recording: `haptic plot` draws one-axis runs only, for now (plot /axes/task.position_m[0], .force_n[0], ... in Foxglove)",
+            args.file.display()
+        )));
+    }
     let figure = Fig6(&recording);
     let height = 120 + 300 * figure.panels().len() as u32;
     render(&args.output, (1100, height), &figure).map_err(Failure::Failed)?;

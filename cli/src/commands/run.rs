@@ -55,6 +55,11 @@ impl Signals {
 }
 
 /// What the recording says about the run: every parameter, and the scenario as a file.
+/// Now, ns since the Unix epoch (at least 1: a recording's log times are never zero).
+pub(crate) fn epoch_ns_now() -> u64 {
+    SystemTime::now().duration_since(UNIX_EPOCH).map_or(1, |d| d.as_nanos() as u64).max(1)
+}
+
 fn run_info(resolved: &Resolved) -> RunInfo {
     let scenario = &resolved.scenario;
     let mut parameters: BTreeMap<String, String> =
@@ -67,10 +72,7 @@ fn run_info(resolved: &Resolved) -> RunInfo {
     }
     let toml = toml::to_string(scenario).unwrap_or_default();
     RunInfo {
-        start_epoch_ns: SystemTime::now()
-            .duration_since(UNIX_EPOCH)
-            .map_or(1, |d| d.as_nanos() as u64)
-            .max(1),
+        start_epoch_ns: epoch_ns_now(),
         scheme: resolved.scheme.kind.name().into(),
         initial_state: resolved.environment.state(),
         marks_rad: haptic_lab::environment::marks(&resolved.environment),

@@ -1,12 +1,17 @@
 //! `haptic run --device pantograph|cartesian`: the task-space wave scheme on a multi-axis
-//! simulated device, in virtual time, its summary printed.
+//! simulated device, in virtual time, recorded (`haptic_logger::axes`) and its summary
+//! printed.
 
+use super::run::epoch_ns_now;
 use super::Failure;
 use crate::args::{set, RunArgs};
 use crate::report;
 use haptic_driver::scheme::SchemeKind;
-use haptic_lab::space::run::run;
+use haptic_lab::space::run::{run_recorded, SpaceError};
 use haptic_lab::space::scenario::{SpaceDevice, SpaceScenario};
+use haptic_logger::axes::AxesRecording;
+use haptic_logger::flat::flatten;
+use std::collections::BTreeMap;
 
 /// Runs `args` on `device`.
 ///
@@ -15,11 +20,23 @@ use haptic_lab::space::scenario::{SpaceDevice, SpaceScenario};
 /// range; [`Failure::Failed`] if the run stopped.
 pub fn run_space(args: &RunArgs, device: SpaceDevice) -> Result<(), Failure> {
     let scenario = scenario(args, device)?;
-    if !args.no_record {
-        eprintln!("not recorded: multi-axis recordings are not built yet (the summary follows)");
-    }
-    let report = run(&scenario).map_err(|e| match e {
-        haptic_lab::space::run::SpaceError::Run(_) => Failure::Failed(e.to_string()),
+    let mut recording = if args.no_record {
+        None
+    } else {
+        let mut parameters = flattened(&scenario);
+        parameters.insert("version".into(), env!("CARGO_PKG_VERSION").into());
+        let recording = AxesRecording::create(&args.out, epoch_ns_now(), scenario.period_ns(), parameters);
+        Some(recording.map_err(|e| Failure::BadInput(e.to_string()))?)
+    };
+    // a run that stopped is recorded up to the stop, and the file finished, before saying so
+    let result = run_recorded(&scenario, recording.as_mut());
+    let summary = result.as_ref().ok().map_or_else(BTreeMap::new, flattened);
+    let stats = recording
+        .map(|recording| recording.finish(summary))
+        .transpose()
+        .map_err(|e| Failure::Failed(e.to_string()))?;
+    let report = result.map_err(|e| match e {
+        SpaceError::Run(_) => Failure::Failed(e.to_string()),
         _ => Failure::BadInput(e.to_string()),
     })?;
     if args.json {
@@ -27,8 +44,17 @@ pub fn run_space(args: &RunArgs, device: SpaceDevice) -> Result<(), Failure> {
         println!("{json}");
     } else {
         print!("{}", report::space(&report));
+        if let Some(stats) = stats {
+            let total: u64 = stats.messages.values().sum();
+            println!("recorded {} ({total} messages)", stats.path.display());
+        }
     }
     Ok(())
+}
+
+/// Every field of `value` by its path (`energy.device_j`), for a recording's metadata.
+fn flattened(value: &impl serde::Serialize) -> BTreeMap<String, String> {
+    serde_json::to_value(value).map(|v| flatten(&v).into_iter().collect()).unwrap_or_default()
 }
 
 /// The scenario the flags describe, or the first flag that does not apply.

@@ -14,6 +14,7 @@ use haptic_driver::axes::{AxesError, AxesRunner, AxesTick, Matrix, TaskHaptic, T
 use haptic_driver::energy::{EnergySample, GENERATING_J};
 use haptic_hal::kinematics::VelocityProduct;
 use haptic_hal::VirtualClock;
+use haptic_logger::axes::AxesRecording;
 use haptic_sim::cartesian::{CartesianParams, SimCartesian};
 use haptic_sim::linkage::SimLinkage;
 use haptic_sim::pantograph::{PantographParams, SimPantograph};
@@ -39,8 +40,9 @@ pub struct SpaceReport {
     pub ticks: u64,
     /// `stable` (passive, held short of the hand's reference, at rest once settled), or the
     /// first that failed: `generating` (the true device energy fell below −1 mJ), `through`
-    /// (the end effector reached the hand's reference beyond the surface), `moving` (not at
-    /// rest once settled).
+    /// (the end effector reached the hand's reference beyond the surface), `chattering` (the
+    /// rendered force swings, settled, by more than the hand's push along the measured
+    /// direction: the contact buzzes), `moving` (not at rest once settled).
     pub verdict: &'static str,
     /// The hand's settled force along the measured direction over the end effector's
     /// settled depth, N/m.
@@ -52,6 +54,11 @@ pub struct SpaceReport {
     pub push_n: f64,
     /// The hand's mean settled force across it (along the wall or the fixture's line), N.
     pub sideways_n: f64,
+    /// The ripple of the force the motors render, settled: the standard deviation of the
+    /// controller's task-space force vector about its mean (`√(mean |f − f̄|²)`), N.
+    pub force_ripple_sd_n: f64,
+    /// Its peak to peak along the measured direction, settled, N.
+    pub force_ripple_peak_to_peak_n: f64,
     /// The deepest the end effector went along the measured direction, m.
     pub max_depth_m: f64,
     /// How far beyond the surface the hand's reference ends along the measured direction,
@@ -93,20 +100,35 @@ pub enum SpaceError {
 /// [`SpaceError`] for a parameter out of range, a start the device refuses, or a run that
 /// stopped (a fault, the workspace left, a non-finite force).
 pub fn run(scenario: &SpaceScenario) -> Result<SpaceReport, SpaceError> {
+    run_recorded(scenario, None)
+}
+
+/// [`run`], every control step recorded in `recording` when there is one (made for the
+/// scenario's period, [`SpaceScenario::period_ns`]).
+///
+/// # Errors
+/// As [`run`]; the recording's own errors are [`AxesRecording::finish`]'s.
+pub fn run_recorded(
+    scenario: &SpaceScenario,
+    recording: Option<&mut AxesRecording>,
+) -> Result<SpaceReport, SpaceError> {
     let clock = VirtualClock::new();
     match scenario.device {
         SpaceDevice::Pantograph => {
-            let params = PantographParams::default();
+            let params =
+                PantographParams { counts_per_rev: scenario.counts_per_rev, ..PantographParams::default() };
             let tilt = 15f64.to_radians();
             let push = Vector::<2>::new(-tilt.sin(), tilt.cos());
             let start = params.kinematics.home();
             let device = |hand| SimPantograph::new(&clock, params, hand, start);
-            place(&clock, scenario, push, device)
+            place(&clock, scenario, recording, push, device)
         }
         SpaceDevice::Cartesian => {
             let push = Vector::<3>::new(1.0, 1.0, 1.0).normalize();
-            let device = |hand| SimCartesian::new(&clock, CartesianParams::default(), hand, [0.0; 3]);
-            place(&clock, scenario, push, device)
+            let params =
+                CartesianParams { counts_per_rev: scenario.counts_per_rev, ..CartesianParams::default() };
+            let device = |hand| SimCartesian::new(&clock, params, hand, [0.0; 3]);
+            place(&clock, scenario, recording, push, device)
         }
     }
 }
@@ -116,6 +138,7 @@ pub fn run(scenario: &SpaceScenario) -> Result<SpaceReport, SpaceError> {
 fn place<'c, K, S, const N: usize>(
     clock: &'c VirtualClock,
     scenario: &SpaceScenario,
+    recording: Option<&mut AxesRecording>,
     push: Vector<N>,
     device: impl Fn(TaskHand<N>) -> Result<SimLinkage<&'c VirtualClock, K, N>, S>,
 ) -> Result<SpaceReport, SpaceError>
@@ -136,7 +159,7 @@ where
     let (k, d) = (scenario.stiffness_n_per_m, scenario.damping_ns_per_m);
     let surface = start + push * scenario.gap_m;
     let beyond_m = scenario.push_m - scenario.gap_m;
-    let run = |reach_m| Run { clock, scenario, config: &config, reach_m };
+    let run = |reach_m| Run { clock, scenario, config: &config, reach_m, recording };
     match scenario.ve {
         SpaceVe::Wall => {
             let wall = HalfSpace::new(surface, -push, k, d)?;
@@ -181,24 +204,48 @@ struct Run<'a, const N: usize> {
     config: &'a haptic_driver::axes::AxesConfig<N>,
     /// See [`SpaceReport::reach_m`].
     reach_m: f64,
+    recording: Option<&'a mut AxesRecording>,
 }
 
 /// Running sums over the settled part of a run.
-#[derive(Default)]
-struct Settled {
+struct Settled<const N: usize> {
     steps: u64,
     depth: f64,
     push: f64,
     sideways: f64,
-    lowest: f64,
-    highest: f64,
+    /// The lowest and highest depth, m.
+    depth_range: (f64, f64),
+    /// `Σ f` and `Σ |f|²` of the controller's force.
+    force: (Vector<N>, f64),
+    /// The lowest and highest controller's force along the measured direction, N.
+    force_range: (f64, f64),
+}
+
+impl<const N: usize> Settled<N> {
+    fn new() -> Self {
+        let empty = (f64::INFINITY, f64::NEG_INFINITY);
+        Self {
+            steps: 0,
+            depth: 0.0,
+            push: 0.0,
+            sideways: 0.0,
+            depth_range: empty,
+            force: (Vector::<N>::zeros(), 0.0),
+            force_range: empty,
+        }
+    }
+}
+
+/// `range` widened to hold `x`.
+fn widen((low, high): (f64, f64), x: f64) -> (f64, f64) {
+    (low.min(x), high.max(x))
 }
 
 impl<const N: usize> Run<'_, N> {
     /// Runs against `environment`, measuring the hand's force along `inward` and the end
     /// effector's depth by `depth_of`.
     fn on<K, E>(
-        &self,
+        mut self,
         mut device: SimLinkage<&VirtualClock, K, N>,
         environment: E,
         inward: Vector<N>,
@@ -215,9 +262,12 @@ impl<const N: usize> Run<'_, N> {
         let settled_ticks = ((SETTLED_S / self.scenario.period_s) as u64).min(ticks / 2);
         let settle_from = ticks - settled_ticks;
         let (mut max_depth_m, mut min_true_j) = (f64::NEG_INFINITY, 0.0_f64);
-        let mut settled = Settled { lowest: f64::INFINITY, highest: f64::NEG_INFINITY, ..Settled::default() };
+        let mut settled = Settled::<N>::new();
         let outcome = AxesRunner::new(self.config.period_ns, ticks)
             .run(&mut device, self.clock, &mut haptic, &mut ve, |tick: &AxesTick<N, N>| {
+                if let Some(recording) = self.recording.as_deref_mut() {
+                    recording.record(tick);
+                }
                 let Some(truth) = tick.truth else { return };
                 min_true_j = min_true_j.min(tick.energy.true_j.unwrap_or(0.0));
                 let Some((x, j)) = kinematics.forward_and_jacobian(&truth.angle_rad) else { return };
@@ -235,12 +285,16 @@ impl<const N: usize> Run<'_, N> {
                 settled.depth += depth;
                 settled.push += along;
                 settled.sideways += (force - inward * along).norm();
-                settled.lowest = settled.lowest.min(depth);
-                settled.highest = settled.highest.max(depth);
+                settled.depth_range = widen(settled.depth_range, depth);
+                settled.force.0 += tick.force_n;
+                settled.force.1 += tick.force_n.norm_squared();
+                settled.force_range = widen(settled.force_range, tick.force_n.dot(&inward));
             })
             .map_err(|e: AxesError<_>| SpaceError::Run(e.to_string()))?;
         let steps = settled.steps.max(1) as f64;
         let (depth, push_n) = (settled.depth / steps, settled.push / steps);
+        let mean_force = settled.force.0 / steps;
+        let force_variance = (settled.force.1 / steps - mean_force.norm_squared()).max(0.0);
         let report = SpaceReport {
             scenario: *self.scenario,
             axes: N,
@@ -250,9 +304,11 @@ impl<const N: usize> Run<'_, N> {
             closed_form_n_per_m: self.scenario.closed_form_n_per_m(),
             push_n,
             sideways_n: settled.sideways / steps,
+            force_ripple_sd_n: force_variance.sqrt(),
+            force_ripple_peak_to_peak_n: settled.force_range.1 - settled.force_range.0,
             max_depth_m,
             reach_m: self.reach_m,
-            settled_spread_m: settled.highest - settled.lowest,
+            settled_spread_m: settled.depth_range.1 - settled.depth_range.0,
             settled_from_s: settle_from as f64 * self.scenario.period_s,
             energy: outcome.energy,
             min_true_energy_j: min_true_j,
@@ -270,6 +326,8 @@ fn verdict(report: &SpaceReport) -> &'static str {
         "generating"
     } else if report.max_depth_m >= report.reach_m.max(0.0) {
         "through"
+    } else if report.force_ripple_peak_to_peak_n > report.push_n.abs() {
+        "chattering"
     } else if report.settled_spread_m.is_nan() || report.settled_spread_m >= AT_REST_M {
         "moving"
     } else {

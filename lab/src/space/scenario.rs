@@ -72,6 +72,8 @@ pub struct SpaceScenario {
     pub push_m: f64,
     /// How fast it travels, m/s (default 5 cm/s).
     pub push_speed_m_s: f64,
+    /// Each joint encoder's counts per revolution (default the device's, 40 000).
+    pub counts_per_rev: u32,
 }
 
 fn by_name<T: core::fmt::Display, S: serde::Serializer>(value: &T, s: S) -> Result<S::Ok, S::Error> {
@@ -95,6 +97,7 @@ impl Default for SpaceScenario {
             radius_m: 0.02,
             push_m: 0.035,
             push_speed_m_s: 0.05,
+            counts_per_rev: 40_000,
         }
     }
 }
@@ -107,15 +110,14 @@ impl SpaceScenario {
     /// damping, gap and push may be 0), or a period under 1 µs or over 1 s.
     pub fn config<const N: usize>(&self) -> Result<AxesConfig<N>, OutOfRange> {
         self.validate()?;
-        let period_ns = (self.period_s * 1e9).round();
-        if !(1e3..=1e9).contains(&period_ns) {
+        if !(1_000..=1_000_000_000).contains(&self.period_ns()) {
             return Err(OutOfRange::new("period", self.period_s, "between 1 µs and 1 s"));
         }
         if self.duration_s < 4.0 * self.period_s {
             return Err(OutOfRange::new("duration", self.duration_s, "at least four control periods"));
         }
         Ok(AxesConfig {
-            period_ns: period_ns as u64,
+            period_ns: self.period_ns(),
             n: RateRatio::new(self.n)?,
             impedance: Impedance::isotropic(self.b_ns_per_m)?,
             rule: self.downsample,
@@ -136,7 +138,14 @@ impl SpaceScenario {
         positive("radius_m", self.radius_m)?;
         non_negative("push_m", self.push_m)?;
         positive("push_speed_m_s", self.push_speed_m_s)?;
+        positive("counts_per_rev", f64::from(self.counts_per_rev))?;
         Ok(())
+    }
+
+    /// The control period, ns (the scenario's period rounded).
+    #[must_use]
+    pub fn period_ns(&self) -> u64 {
+        (self.period_s * 1e9).round() as u64
     }
 
     /// Control steps in the run.
