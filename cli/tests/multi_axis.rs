@@ -89,3 +89,40 @@ fn what_a_multi_axis_run_does_not_take_is_refused_in_one_line() {
     assert_bad_input(&["run", "--ve", "sphere", "--no-record"], "--device pantograph or --device cartesian");
     assert_bad_input(&["run", "--device", "phantom"], "[possible values: pantograph, cartesian]");
 }
+
+/// Every path the multi-axis layout plots (`/topic.field` or `/topic.field[i]`) is a number in
+/// the messages of its topic: all of them on the 3-DOF device, all but the third axis's on
+/// the pantograph.
+#[test]
+fn the_multi_axis_layout_plots_what_the_recordings_hold() {
+    let layout: serde_json::Value =
+        serde_json::from_str(include_str!("../../foxglove/multi-axis-layout.json")).unwrap();
+    for (device, axes) in [("cartesian", 3), ("pantograph", 2)] {
+        let path = scratch().join(format!("layout-{device}.mcap"));
+        let out = haptic(&["run", "--device", device, "--duration", "1", "--out", path.to_str().unwrap()]);
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        let recording = haptic_logger::read::Recording::open(&path).unwrap();
+        let mut plotted = 0;
+        for (panel, config) in layout["configById"].as_object().unwrap() {
+            for path in config["paths"].as_array().into_iter().flatten() {
+                let value = path["value"].as_str().unwrap();
+                let (topic, field) = value.split_once('.').unwrap();
+                let message =
+                    recording.topic(topic).next().unwrap_or_else(|| panic!("{panel}: no {topic}")).value;
+                let found = match field.split_once('[') {
+                    Some((name, index)) => {
+                        let index: usize = index.trim_end_matches(']').parse().unwrap();
+                        if index >= axes {
+                            continue;
+                        }
+                        &message[name][index]
+                    }
+                    None => &message[field],
+                };
+                assert!(found.is_number(), "{device}, {panel}: {value} is not in {topic}: {message}");
+                plotted += 1;
+            }
+        }
+        assert!(plotted >= 15, "{device}: {plotted} paths");
+    }
+}
