@@ -69,12 +69,30 @@ fn a_spatial_wall_on_the_3_dof_device_at_n_50_is_passive_and_holds_for_60_s() {
     assert_renders("3-DOF, wall", &r);
 }
 
-/// A sphere (20 mm radius) 15 mm from the 3-DOF device's start along `(1, 1, 1)`, the hand
-/// pushing towards its centre: the round obstacle renders as the flat wall does.
+/// A sphere (50 mm radius) 15 mm from the 3-DOF device's start along `(1, 1, 1)`, and a
+/// disc as large ahead of the pantograph, the hand pushing towards the centre: the round
+/// obstacle renders as the flat wall does.
 #[test]
-fn a_sphere_on_the_3_dof_device_renders_like_a_wall() {
+fn a_sphere_or_a_disc_renders_like_a_wall() {
     let r = run(&scenario(SpaceDevice::Cartesian, SpaceVe::Sphere, (10.0, 1000.0), 50, 60.0)).unwrap();
     assert_renders("3-DOF, sphere", &r);
+    let r = run(&scenario(SpaceDevice::Pantograph, SpaceVe::Sphere, (10.0, 1000.0), 50, 60.0)).unwrap();
+    assert_renders("pantograph, disc", &r);
+}
+
+/// A disc whose centre the hand's reference reaches (20 mm, the reference 20 mm beyond the
+/// surface): the grasp pulls to the centre from anywhere on the rim, the rest is neutral
+/// around it, and the end effector drifts round the disc, the hand's force turning across
+/// the push (the scenario's physics, which the default radius avoids). Still passive and held.
+#[test]
+fn a_disc_whose_centre_the_hand_reaches_lets_the_end_effector_drift_round_it() {
+    let small = SpaceScenario {
+        radius_m: 0.02,
+        ..scenario(SpaceDevice::Pantograph, SpaceVe::Sphere, (10.0, 1000.0), 50, 60.0)
+    };
+    let r = run(&small).unwrap();
+    assert!(r.sideways_n > 0.1 * r.push_n, "{r:?}");
+    assert!(r.min_true_energy_j > -1e-6 && r.max_depth_m < 0.012, "{r:?}");
 }
 
 /// A line fixture through the pantograph's home, 45° from the hand's push. Across the line

@@ -66,7 +66,9 @@ pub struct SpaceScenario {
     pub duration_s: f64,
     /// How far ahead of the end effector the surface starts, m (default 15 mm).
     pub gap_m: f64,
-    /// The sphere's radius, m (default 20 mm).
+    /// The sphere's radius, m (default 50 mm: the hand's reference ends between the surface and
+    /// the centre, so the rest on the push's line is stable; at or past the centre, it is neutral
+    /// around the surface, and the end effector drifts round it).
     pub radius_m: f64,
     /// How far the hand's reference travels, m (default 35 mm: 20 mm beyond the surface).
     pub push_m: f64,
@@ -94,7 +96,7 @@ impl Default for SpaceScenario {
             downsample: DownsampleRule::Mean,
             duration_s: 5.0,
             gap_m: 0.015,
-            radius_m: 0.02,
+            radius_m: 0.05,
             push_m: 0.035,
             push_speed_m_s: 0.05,
             counts_per_rev: 40_000,
