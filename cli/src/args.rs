@@ -8,7 +8,7 @@ use haptic_driver::scheme::SchemeKind;
 use haptic_lab::environment::VeParams;
 use haptic_lab::scenario::{Preset, Scenario};
 use haptic_lab::scenario_file::{load_scenario, ConfigFileError};
-use haptic_lab::space::scenario::{SpaceDevice, SpaceVe};
+use haptic_lab::space::scenario::{Space, SpaceDevice, SpaceVe};
 use haptic_ve::Integration;
 use std::path::PathBuf;
 use std::str::FromStr;
@@ -497,6 +497,14 @@ fn device_parser() -> impl TypedValueParser<Value = SpaceDevice> {
     })
 }
 
+/// Where the multi-axis transform runs (`--space`), by its [`Space::name`].
+fn space_parser() -> impl TypedValueParser<Value = Space> {
+    choice(&Space::ALL, Space::name, |space| match space {
+        Space::Task => "In task space, through the device's Jacobian",
+        Space::Joint => "Per joint, the environment met through the Jacobian at the VE",
+    })
+}
+
 /// A downsampling rule (`--downsample`), by its [`DownsampleRule::name`].
 fn downsample_parser() -> impl TypedValueParser<Value = DownsampleRule> {
     choice(&DownsampleRule::ALL, DownsampleRule::name, |rule| match rule {
@@ -798,6 +806,10 @@ pub struct RunArgs {
     /// `--ve wall|sphere|fixture`, `--b` in N·s/m and `--stiffness` in N/m (docs/multi-axis.md).
     #[arg(long, value_parser = device_parser())]
     pub device: Option<SpaceDevice>,
+    /// With `--device`: where the wave transform runs, `task` (default) or `joint` (per
+    /// joint, at the joint impedance that is `--b` in task space at the start pose).
+    #[arg(long, value_parser = space_parser())]
+    pub space: Option<Space>,
     /// The device to drive: `sim`, or a device on a wire, `udp:ADDR` or `serial:PATH`
     /// (see `haptic device`); the VE and the recording stay here.
     #[arg(long, value_name = "sim|udp:ADDR|serial:PATH")]

@@ -331,10 +331,11 @@ pub fn space(r: &haptic_lab::space::run::SpaceReport) -> String {
     let mut out = String::new();
     let _ = writeln!(
         out,
-        "{} ({} axes), {}: wave scheme in task space, T = {} ms, T_ve = {} ms (n = {}), b = {} N·s/m, downsample = {}, VE {}; K = {} N/m, D = {} N·s/m; {} s",
+        "{} ({} axes), {}: wave scheme in {} space, T = {} ms, T_ve = {} ms (n = {}), b = {} N·s/m, downsample = {}, VE {}; K = {} N/m, D = {} N·s/m; {} s",
         s.device,
         r.axes,
         s.ve,
+        s.space,
         s.period_s * 1e3,
         s.period_s * 1e3 * f64::from(s.n),
         s.n,

@@ -60,6 +60,22 @@ fn the_flags_set_the_device_the_environment_and_the_wave_loop() {
     assert!(r["sideways_n"].as_f64().unwrap() < 0.01 * r["push_n"].as_f64().unwrap(), "{r}");
 }
 
+/// `--space joint`: the transform per joint, said in the summary; on the Cartesian device the
+/// same figures as in task space (a constant Jacobian).
+#[test]
+fn the_transform_runs_per_joint_when_asked() {
+    let args = |space| ["run", "--device", "cartesian", "--space", space, "--no-record", "--json"];
+    let (task, joint) = (json(&args("task")), json(&args("joint")));
+    assert_eq!(
+        (task["scenario"]["space"].as_str(), joint["scenario"]["space"].as_str()),
+        (Some("task"), Some("joint"))
+    );
+    let felt = |r: &serde_json::Value| r["felt_stiffness_n_per_m"].as_f64().unwrap();
+    assert!((felt(&task) / felt(&joint) - 1.0).abs() < 1e-9, "{task} {joint}");
+    let out = haptic(&["run", "--device", "pantograph", "--space", "joint", "--no-record"]);
+    assert!(String::from_utf8_lossy(&out.stdout).contains("wave scheme in joint space"));
+}
+
 /// Below the stable band (`n = 5` at `b = 10`, docs/multi-axis.md) the verdict says so.
 #[test]
 fn a_small_rate_ratio_is_judged_unstable() {
@@ -85,8 +101,13 @@ fn what_a_multi_axis_run_does_not_take_is_refused_in_one_line() {
         all.extend_from_slice(args);
         assert_bad_input(&all, names);
     }
-    // and a multi-axis environment without a multi-axis device
+    // and a multi-axis environment or transform without a multi-axis device
     assert_bad_input(&["run", "--ve", "sphere", "--no-record"], "--device pantograph or --device cartesian");
+    assert_bad_input(
+        &["run", "--space", "joint", "--no-record"],
+        "--space applies to the multi-axis devices",
+    );
+    assert_bad_input(&["run", "--device", "pantograph", "--space", "both"], "[possible values: task, joint]");
     assert_bad_input(&["run", "--device", "phantom"], "[possible values: pantograph, cartesian]");
 }
 

@@ -3,12 +3,15 @@
 //! 2×2 impedance, the vector downsampler and hold, and `Jᵀ·f`; the VE half (a half-plane
 //! wall, transform II) runs once every `n = 50` steps, inside the measured step, as in a run.
 //!
-//! The same for the 3-DOF Cartesian device against a spatial wall.
+//! The same per joint (transform I on `q̇`, the VE meeting the wall through the Jacobian at
+//! its own joint angles), and for the 3-DOF Cartesian device against a spatial wall.
 //!
 //! Target: under 100 ns per step.
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
-use haptic_driver::axes::{AxesConfig, Impedance, Matrix, TaskHaptic, TaskVe, Vector};
+use haptic_driver::axes::{
+    AxesConfig, AxesHaptic, AxesVe, Impedance, JointHaptic, JointVe, Matrix, TaskHaptic, TaskVe, Vector,
+};
 use haptic_hal::kinematics::{Cartesian, FiveBar};
 use haptic_ve::space::HalfSpace;
 
@@ -19,11 +22,25 @@ fn pantograph_step(c: &mut Criterion) {
         ..AxesConfig::paper(10.0).unwrap()
     };
     let wall = HalfSpace::new(Vector::<2>::new(0.0, 0.11), Vector::<2>::new(0.0, -1.0), 1000.0, 0.0).unwrap();
-    let mut haptic = TaskHaptic::new(linkage, &config);
-    let mut ve = TaskVe::new(wall, &config);
+    sweep(
+        c,
+        "pantograph task-space wave step (n = 50)",
+        TaskHaptic::new(linkage, &config),
+        TaskVe::new(wall, &config),
+    );
+    // per joint, at a joint impedance of the task one's order at home (N·m·s/rad)
+    let joint =
+        AxesConfig { impedance: Impedance::new(Matrix::<2>::new(0.05, 0.01, 0.01, 0.04)).unwrap(), ..config };
+    let halves = (JointHaptic::new(linkage, &joint), JointVe::new(linkage, wall, &joint));
+    sweep(c, "pantograph joint-space wave step (n = 50)", halves.0, halves.1);
+}
+
+/// `haptic` and `ve` stepped along a slow sweep of the pantograph's joints from home.
+fn sweep(c: &mut Criterion, name: &str, mut haptic: impl AxesHaptic<2, 2>, mut ve: impl AxesVe<2>) {
+    let linkage = FiveBar::haply_like();
     let mut q = linkage.home();
     ve.start(haptic.start(&q).unwrap());
-    c.bench_function("pantograph task-space wave step (n = 50)", |b| {
+    c.bench_function(name, |b| {
         b.iter(|| {
             // a slow sweep of both joints, one encoder count per step
             q[0] += 1.5e-4;

@@ -75,20 +75,25 @@ fn no_scheme_allocates_in_its_steps_with_any_environment() {
     }
 }
 
-#[test]
-fn the_task_space_step_allocates_nothing() {
-    use haptic_driver::axes::{AxesConfig, AxesRunner, TaskHaptic, TaskVe, Vector};
+/// A 2-s pantograph run against a wall through `halves`, counting allocations; whether the
+/// run reached the wall, and the count.
+fn pantograph_run_allocations<H, V>(
+    halves: impl FnOnce(&haptic_driver::axes::AxesConfig<2>) -> (H, V),
+) -> (bool, u64)
+where
+    H: haptic_driver::axes::AxesHaptic<2, 2>,
+    V: haptic_driver::axes::AxesVe<2>,
+{
+    use haptic_driver::axes::{AxesConfig, AxesRunner};
     use haptic_sim::pantograph::{PantographParams, SimPantograph};
     use haptic_sim::task_hand::TaskHand;
-    use haptic_ve::space::HalfSpace;
 
     let clock = VirtualClock::new();
     let params = PantographParams::default();
     let hand = TaskHand::pushing([0.0, 1.0], 0.05, 0.03);
     let mut device = SimPantograph::new(&clock, params, hand, params.kinematics.home()).unwrap();
-    let wall = HalfSpace::new(Vector::<2>::new(0.0, 0.11), Vector::<2>::new(0.0, -1.0), 1000.0, 0.0).unwrap();
     let config = AxesConfig::paper(10.0).unwrap();
-    let (mut haptic, mut ve) = (TaskHaptic::new(params.kinematics, &config), TaskVe::new(wall, &config));
+    let (mut haptic, mut ve) = halves(&config);
     let mut deepest_m = 0.0_f64;
     ALLOCATIONS.store(0, Ordering::Relaxed);
     COUNTING.with(|c| c.set(true));
@@ -97,6 +102,36 @@ fn the_task_space_step_allocates_nothing() {
             deepest_m = deepest_m.max(tick.position_m.y - 0.11);
         });
     COUNTING.with(|c| c.set(false));
-    assert!(outcome.is_ok() && deepest_m > 0.0, "the run reached the wall");
-    assert_eq!(ALLOCATIONS.load(Ordering::Relaxed), 0);
+    (outcome.is_ok() && deepest_m > 0.0, ALLOCATIONS.load(Ordering::Relaxed))
+}
+
+fn wall() -> haptic_ve::space::HalfSpace<2> {
+    use haptic_driver::axes::Vector;
+    haptic_ve::space::HalfSpace::new(Vector::<2>::new(0.0, 0.11), Vector::<2>::new(0.0, -1.0), 1000.0, 0.0)
+        .unwrap()
+}
+
+#[test]
+fn the_task_space_step_allocates_nothing() {
+    use haptic_driver::axes::{TaskHaptic, TaskVe};
+    let linkage = haptic_hal::kinematics::FiveBar::haply_like();
+    let (reached, allocations) =
+        pantograph_run_allocations(|config| (TaskHaptic::new(linkage, config), TaskVe::new(wall(), config)));
+    assert!(reached, "the run reached the wall");
+    assert_eq!(allocations, 0);
+}
+
+#[test]
+fn the_joint_space_step_allocates_nothing() {
+    use haptic_driver::axes::{AxesConfig, Impedance, JointHaptic, JointVe, Matrix};
+    let linkage = haptic_hal::kinematics::FiveBar::haply_like();
+    let (reached, allocations) = pantograph_run_allocations(|config| {
+        let joint = AxesConfig {
+            impedance: Impedance::new(Matrix::<2>::new(0.05, 0.01, 0.01, 0.04)).unwrap(),
+            ..*config
+        };
+        (JointHaptic::new(linkage, &joint), JointVe::new(linkage, wall(), &joint))
+    });
+    assert!(reached, "the run reached the wall");
+    assert_eq!(allocations, 0);
 }

@@ -9,7 +9,7 @@
 //! (its force over the end effector's true depth, once settled) is reported beside the wall's.
 
 use haptic_lab::space::run::{run, SpaceReport};
-use haptic_lab::space::scenario::{SpaceDevice, SpaceScenario, SpaceVe};
+use haptic_lab::space::scenario::{Space, SpaceDevice, SpaceScenario, SpaceVe};
 
 /// `device` against `ve` of stiffness `k` at `b` and `n` for `seconds`, the hand pushing
 /// 20 mm beyond the surface 15 mm ahead.
@@ -103,6 +103,37 @@ fn a_disc_whose_centre_the_hand_reaches_lets_the_end_effector_drift_round_it() {
 fn a_line_fixture_holds_across_and_lets_go_along() {
     let r = run(&scenario(SpaceDevice::Pantograph, SpaceVe::Fixture, (10.0, 1000.0), 50, 60.0)).unwrap();
     assert_renders("pantograph, line fixture", &r);
+}
+
+/// Per joint on the Cartesian device (a constant Jacobian, the joint impedance `r²·b` per
+/// drum): the joint scheme is the task scheme, to rounding, over 60 s against the wall.
+#[test]
+fn per_joint_on_a_constant_jacobian_is_the_task_scheme() {
+    let task = scenario(SpaceDevice::Cartesian, SpaceVe::Wall, (10.0, 1000.0), 50, 60.0);
+    let (t, j) = (run(&task).unwrap(), run(&SpaceScenario { space: Space::Joint, ..task }).unwrap());
+    let close = |a: f64, b: f64| (a - b).abs() <= 1e-9 * a.abs().max(b.abs());
+    assert!(close(t.felt_stiffness_n_per_m, j.felt_stiffness_n_per_m), "{t:?}\n{j:?}");
+    assert!(close(t.energy.true_j.unwrap(), j.energy.true_j.unwrap()), "{t:?}\n{j:?}");
+    assert!(close(t.max_depth_m, j.max_depth_m) && close(t.closed_form_n_per_m, j.closed_form_n_per_m));
+}
+
+/// Per joint on the pantograph at the joint impedance that is `b·I` in task space at home:
+/// passive and held as in task space, but the impedance the hand meets is the pose's
+/// (`J⁻ᵀ·B_q·J⁻¹`): at the rest pose, 8 mm from home, the felt stiffness is 8 % above the
+/// task scheme's, as the closed form at that pose says.
+#[test]
+fn per_joint_on_the_pantograph_the_felt_stiffness_is_the_poses() {
+    let task = scenario(SpaceDevice::Pantograph, SpaceVe::Wall, (10.0, 1000.0), 50, 60.0);
+    let joint = run(&SpaceScenario { space: Space::Joint, ..task }).unwrap();
+    eprintln!(
+        "per joint: felt {:.2} N/m (closed form at the rest pose {:.2}), depth {:.2} mm, lowest true energy {:.2e} J",
+        joint.felt_stiffness_n_per_m, joint.closed_form_n_per_m, joint.max_depth_m * 1e3, joint.min_true_energy_j
+    );
+    assert_eq!(joint.verdict, "stable", "{joint:?}");
+    assert!(joint.min_true_energy_j > -1e-6 && joint.max_depth_m < 0.012, "{joint:?}");
+    assert!((joint.felt_stiffness_n_per_m / joint.closed_form_n_per_m - 1.0).abs() < 0.01, "{joint:?}");
+    let task = run(&task).unwrap();
+    assert!(joint.felt_stiffness_n_per_m > 1.05 * task.felt_stiffness_n_per_m, "{joint:?}\n{task:?}");
 }
 
 /// Below `n ≈ 20` the plain multirate wave loop on this device goes unstable at moderate `b`

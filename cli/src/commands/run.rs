@@ -257,6 +257,12 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
     if let Some(device) = args.device {
         return super::space::run_space(args, device);
     }
+    if args.space.is_some() {
+        return Err(Failure::BadInput(
+            "--space applies to the multi-axis devices (add --device pantograph or --device cartesian)"
+                .into(),
+        ));
+    }
     let scenario = args.scenario().map_err(|e| Failure::BadInput(e.to_string()))?;
     let resolved = scenario.resolve().map_err(|e| Failure::BadInput(e.to_string()))?;
     let wire = wire(args, &resolved)?;

@@ -106,6 +106,7 @@ fn scenario(args: &RunArgs, device: SpaceDevice) -> Result<SpaceScenario, Failur
             ))
         })?;
     }
+    set(&mut s.space, args.space);
     set(&mut s.b_ns_per_m, args.rates.b);
     set(&mut s.n, args.rates.n);
     set(&mut s.period_s, args.rates.period);

@@ -14,12 +14,18 @@
 //!
 //! * [`wave`]: the transform at a matrix impedance;
 //! * [`ledger`]: the energy accounts of the joints;
-//! * [`step`]: the control step, its configuration, and the virtual-time runner.
+//! * [`step`]: the control step in task space, its configuration, and the virtual-time runner;
+//! * [`joint`]: the transform per joint instead, the environment still in task space;
+//! * [`halves`]: what the runner drives, either way.
 
+pub mod halves;
+pub mod joint;
 pub mod ledger;
 pub mod step;
 pub mod wave;
 
+pub use halves::{AxesHaptic, AxesVe};
+pub use joint::{JointHaptic, JointVe};
 pub use ledger::Ledger;
 pub use step::{AxesConfig, AxesError, AxesOutcome, AxesRunner, AxesTick, TaskHaptic, TaskVe};
 pub use wave::{wave_power, Impedance, Matrix, Vector};

@@ -8,10 +8,11 @@
 //! ideal link (virtual time) the VE half runs within the step that completes its sample, as
 //! the one-axis runner does.
 
+use super::halves::{AxesHaptic, AxesVe, HapticRates};
 use super::{Impedance, Ledger, Vector};
 use crate::energy::EnergySample;
-use crate::rate::{DownsampleRule, Downsampler, Hold, RateRatio};
-use crate::velocity::{VelocityEstimator, VelocityFilter};
+use crate::rate::{DownsampleRule, RateRatio};
+use crate::velocity::VelocityFilter;
 use haptic_hal::axes::{JointTruth, MultiAxis};
 use haptic_hal::kinematics::Kinematics;
 use haptic_hal::{NewtonMeters, VirtualClock};
@@ -53,7 +54,7 @@ impl<const T: usize> AxesConfig<T> {
         })
     }
 
-    fn period_s(&self) -> f64 {
+    pub(crate) fn period_s(&self) -> f64 {
         self.period_ns as f64 * 1e-9
     }
 }
@@ -136,9 +137,7 @@ pub struct AxesTick<const J: usize, const T: usize> {
 pub struct TaskHaptic<const J: usize, const T: usize, K> {
     kinematics: K,
     impedance: Impedance<T>,
-    velocity: [VelocityEstimator; J],
-    downsampler: Downsampler<Vector<T>>,
-    hold: Hold<Vector<T>>,
+    rates: HapticRates<J, T>,
 }
 
 /// What the haptic half decided in one step.
@@ -164,45 +163,31 @@ impl<const J: usize, const T: usize, K: Kinematics<J, T>> TaskHaptic<J, T, K> {
     /// The haptic half of `config` on a device of geometry `kinematics`.
     #[must_use]
     pub fn new(kinematics: K, config: &AxesConfig<T>) -> Self {
-        Self {
-            kinematics,
-            impedance: config.impedance,
-            velocity: [VelocityEstimator::new(config.velocity, config.period_s()); J],
-            downsampler: Downsampler::of(config.rule, config.n),
-            hold: Hold::new(Vector::zeros()),
-        }
+        Self { kinematics, impedance: config.impedance, rates: HapticRates::new(config) }
     }
+}
 
-    /// Starts at the first measured angles; returns the end effector's position there.
-    pub fn start(&mut self, angles_rad: &[f64; J]) -> Option<Vector<T>> {
-        for (estimator, angle) in self.velocity.iter_mut().zip(angles_rad) {
-            estimator.start(*angle);
-        }
-        self.hold.set(Vector::zeros());
-        self.downsampler.reset();
+/// The end effector's position is where the VE starts.
+impl<const J: usize, const T: usize, K: Kinematics<J, T>> AxesHaptic<J, T> for TaskHaptic<J, T, K> {
+    fn start(&mut self, angles_rad: &[f64; J]) -> Option<Vector<T>> {
+        self.rates.start(angles_rad);
         self.kinematics.forward(angles_rad).map(Vector::from)
     }
 
-    /// One step at measured angles; `exchange` is called with each slow `u_r` and answers the
-    /// `v_r` to hold (or `None`: nothing came back). `None` out of the workspace.
     #[inline]
-    pub fn step<F: FnMut(Vector<T>) -> Option<Vector<T>>>(
+    fn step<F: FnMut(Vector<T>) -> Option<Vector<T>>>(
         &mut self,
         angles_rad: &[f64; J],
-        mut exchange: F,
+        exchange: F,
     ) -> Option<TaskOutput<J, T>> {
-        let joint_velocity: [f64; J] = core::array::from_fn(|i| self.velocity[i].update(angles_rad[i]));
+        let joint_velocity = self.rates.joint_velocity(angles_rad);
         let (position, rows) = self.kinematics.forward_and_jacobian(angles_rad)?;
         let position_m = Vector::from(position);
         let jacobian = SMatrix::<f64, T, J>::from_fn(|r, c| rows[r][c]);
         let velocity_m_s = jacobian * SMatrix::<f64, J, 1>::from(joint_velocity);
-        let v_l = self.hold.get();
+        let v_l = self.rates.held();
         let (force_n, u_l) = self.impedance.haptic_side(&velocity_m_s, &v_l);
-        if let Some(u_r) = self.downsampler.push(u_l) {
-            if let Some(v_r) = exchange(u_r) {
-                self.hold.set(v_r);
-            }
-        }
+        self.rates.send(u_l, exchange);
         let reaction = jacobian.tr_mul(&force_n);
         Some(TaskOutput {
             position_m,
@@ -218,7 +203,7 @@ impl<const J: usize, const T: usize, K: Kinematics<J, T>> TaskHaptic<J, T, K> {
 
 /// `√det(J·Jᵀ)` (Yoshikawa's measure), the product of the Cholesky factor's diagonal; zero
 /// where `J·Jᵀ` is singular.
-fn manipulability<const J: usize, const T: usize>(jacobian: &SMatrix<f64, T, J>) -> f64 {
+pub(crate) fn manipulability<const J: usize, const T: usize>(jacobian: &SMatrix<f64, T, J>) -> f64 {
     let j = |r: usize, c: usize| jacobian[(r, c)];
     match (J, T) {
         // square: |det J|, in closed form for the devices labs own
@@ -270,11 +255,6 @@ impl<const T: usize, E: SpatialEnvironment<T>> TaskVe<T, E> {
         }
     }
 
-    /// Starts the environment's port at `position_m`.
-    pub fn start(&mut self, position_m: Vector<T>) {
-        self.position_m = position_m;
-    }
-
     /// The environment.
     #[must_use]
     pub fn environment(&self) -> &E {
@@ -286,10 +266,16 @@ impl<const T: usize, E: SpatialEnvironment<T>> TaskVe<T, E> {
     pub fn position_m(&self) -> &Vector<T> {
         &self.position_m
     }
+}
 
-    /// One update from the slow `u_r`.
+/// The environment's port starts at the end effector's position.
+impl<const T: usize, E: SpatialEnvironment<T>> AxesVe<T> for TaskVe<T, E> {
+    fn start(&mut self, position_m: Vector<T>) {
+        self.position_m = position_m;
+    }
+
     #[inline]
-    pub fn step(&mut self, u_r: &Vector<T>) -> VeUpdate<T> {
+    fn step(&mut self, u_r: &Vector<T>) -> VeUpdate<T> {
         let w = self.impedance.source(u_r);
         let (velocity, force) =
             self.environment.wave_step(&self.position_m, &w, self.impedance.matrix(), self.step);
@@ -364,23 +350,23 @@ impl AxesRunner {
         self
     }
 
-    /// Runs `haptic` and `ve` on `device`, advancing `clock`, each step's record passed to
-    /// `record`. The motors are disabled at the end, whatever happened.
+    /// Runs `haptic` and `ve` (task space or per joint) on `device`, advancing `clock`, each
+    /// step's record passed to `record`. The motors are disabled at the end, whatever happened.
     ///
     /// # Errors
     /// [`AxesError`] naming the step that failed.
-    pub fn run<const J: usize, const T: usize, D, K, E, R>(
+    pub fn run<const J: usize, const T: usize, D, H, V, R>(
         &self,
         device: &mut D,
         clock: &VirtualClock,
-        haptic: &mut TaskHaptic<J, T, K>,
-        ve: &mut TaskVe<T, E>,
+        haptic: &mut H,
+        ve: &mut V,
         mut record: R,
     ) -> Result<AxesOutcome, AxesError<D::Error>>
     where
         D: MultiAxis<J>,
-        K: Kinematics<J, T>,
-        E: SpatialEnvironment<T>,
+        H: AxesHaptic<J, T>,
+        V: AxesVe<T>,
         R: FnMut(&AxesTick<J, T>),
     {
         let result = self.steps(device, clock, haptic, ve, &mut record);
@@ -390,18 +376,18 @@ impl AxesRunner {
         Ok(outcome)
     }
 
-    fn steps<const J: usize, const T: usize, D, K, E, R>(
+    fn steps<const J: usize, const T: usize, D, H, V, R>(
         &self,
         device: &mut D,
         clock: &VirtualClock,
-        haptic: &mut TaskHaptic<J, T, K>,
-        ve: &mut TaskVe<T, E>,
+        haptic: &mut H,
+        ve: &mut V,
         record: &mut R,
     ) -> Result<AxesOutcome, AxesError<D::Error>>
     where
         D: MultiAxis<J>,
-        K: Kinematics<J, T>,
-        E: SpatialEnvironment<T>,
+        H: AxesHaptic<J, T>,
+        V: AxesVe<T>,
         R: FnMut(&AxesTick<J, T>),
     {
         let device_error = |tick: u64| move |error| AxesError::Device { tick, error };

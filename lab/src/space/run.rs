@@ -9,8 +9,11 @@
 //! felt stiffness is the mean force along the direction over the mean depth: what a hand
 //! resting against the surface feels.
 
-use super::scenario::{SpaceDevice, SpaceScenario, SpaceVe};
-use haptic_driver::axes::{AxesError, AxesRunner, AxesTick, Matrix, TaskHaptic, TaskVe, Vector};
+use super::scenario::{Space, SpaceDevice, SpaceScenario, SpaceVe};
+use haptic_driver::axes::{
+    AxesError, AxesHaptic, AxesRunner, AxesTick, AxesVe, Impedance, JointHaptic, JointVe, Matrix, TaskHaptic,
+    TaskVe, Vector,
+};
 use haptic_driver::energy::{EnergySample, GENERATING_J};
 use haptic_hal::kinematics::VelocityProduct;
 use haptic_hal::VirtualClock;
@@ -47,8 +50,11 @@ pub struct SpaceReport {
     /// The hand's settled force along the measured direction over the end effector's
     /// settled depth, N/m.
     pub felt_stiffness_n_per_m: f64,
-    /// What a hand resting against the environment feels through the wave scheme,
-    /// [`SpaceScenario::closed_form_n_per_m`], N/m.
+    /// What a hand resting against the environment feels through the wave scheme: the
+    /// environment in series with the VE's steady drift, `1/(1/K + T_ve/2·dᵀ·B_x⁻¹·d)` along
+    /// the measured direction `d`, the task-space impedance `B_x` at the pose the end
+    /// effector rests in (`b·I` in task space, [`SpaceScenario::closed_form_n_per_m`];
+    /// `J⁻ᵀ·B_q·J⁻¹` per joint), N/m.
     pub closed_form_n_per_m: f64,
     /// The hand's mean settled force along the measured direction, N.
     pub push_n: f64,
@@ -146,16 +152,19 @@ where
     K: VelocityProduct<N, N> + Copy,
     S: core::fmt::Display,
 {
-    let config = scenario.config::<N>()?;
+    let mut config = scenario.config::<N>()?;
     let hand = TaskHand::pushing(push.into(), scenario.push_speed_m_s, scenario.push_m);
     let device = device(hand).map_err(|e| SpaceError::Start(e.to_string()))?;
-    let start = Vector::<N>::from(
-        device
-            .params()
-            .kinematics
-            .forward(&device_start(&device))
-            .ok_or_else(|| SpaceError::Start("the linkage cannot close at its start".into()))?,
-    );
+    let kinematics = device.params().kinematics;
+    let cannot_close = || SpaceError::Start("the linkage cannot close at its start".into());
+    let (start, jacobian) =
+        kinematics.forward_and_jacobian(&device_start(&device)).ok_or_else(cannot_close)?;
+    let start = Vector::<N>::from(start);
+    if scenario.space == Space::Joint {
+        // the joint impedance that is b·I in task space at the start pose, B_q = Jᵀ·b·J
+        let j = Matrix::<N>::from_fn(|r, c| jacobian[r][c]);
+        config.impedance = Impedance::new(j.transpose() * j * scenario.b_ns_per_m)?;
+    }
     let (k, d) = (scenario.stiffness_n_per_m, scenario.damping_ns_per_m);
     let surface = start + push * scenario.gap_m;
     let beyond_m = scenario.push_m - scenario.gap_m;
@@ -245,8 +254,8 @@ impl<const N: usize> Run<'_, N> {
     /// Runs against `environment`, measuring the hand's force along `inward` and the end
     /// effector's depth by `depth_of`.
     fn on<K, E>(
-        mut self,
-        mut device: SimLinkage<&VirtualClock, K, N>,
+        self,
+        device: SimLinkage<&VirtualClock, K, N>,
         environment: E,
         inward: Vector<N>,
         depth_of: impl Fn(&Vector<N>) -> f64,
@@ -256,13 +265,40 @@ impl<const N: usize> Run<'_, N> {
         E: SpatialEnvironment<N>,
     {
         let kinematics = device.params().kinematics;
-        let mut haptic = TaskHaptic::new(kinematics, self.config);
-        let mut ve = TaskVe::new(environment, self.config);
+        match self.scenario.space {
+            Space::Task => {
+                let halves =
+                    (TaskHaptic::new(kinematics, self.config), TaskVe::new(environment, self.config));
+                self.measure(device, halves, inward, depth_of)
+            }
+            Space::Joint => {
+                let haptic = JointHaptic::new(kinematics, self.config);
+                let halves = (haptic, JointVe::new(kinematics, environment, self.config));
+                self.measure(device, halves, inward, depth_of)
+            }
+        }
+    }
+
+    /// Runs `halves` on `device`, measuring as [`on`](Self::on) says.
+    fn measure<K, H, V>(
+        mut self,
+        mut device: SimLinkage<&VirtualClock, K, N>,
+        (mut haptic, mut ve): (H, V),
+        inward: Vector<N>,
+        depth_of: impl Fn(&Vector<N>) -> f64,
+    ) -> Result<SpaceReport, SpaceError>
+    where
+        K: VelocityProduct<N, N> + Copy,
+        H: AxesHaptic<N, N>,
+        V: AxesVe<N>,
+    {
+        let kinematics = device.params().kinematics;
         let ticks = self.scenario.ticks();
         let settled_ticks = ((SETTLED_S / self.scenario.period_s) as u64).min(ticks / 2);
         let settle_from = ticks - settled_ticks;
         let (mut max_depth_m, mut min_true_j) = (f64::NEG_INFINITY, 0.0_f64);
         let mut settled = Settled::<N>::new();
+        let mut rest_jacobian = Matrix::<N>::identity();
         let outcome = AxesRunner::new(self.config.period_ns, ticks)
             .run(&mut device, self.clock, &mut haptic, &mut ve, |tick: &AxesTick<N, N>| {
                 if let Some(recording) = self.recording.as_deref_mut() {
@@ -278,6 +314,7 @@ impl<const N: usize> Run<'_, N> {
                 }
                 // the hand's task-space force from its joint torques, f = J⁻ᵀ·τ_hand
                 let jt = Matrix::<N>::from_fn(|r, c| j[c][r]);
+                rest_jacobian = jt.transpose();
                 let Some(inverse) = jt.try_inverse() else { return };
                 let force = inverse * Vector::<N>::from(truth.hand_torque_nm);
                 let along = force.dot(&inward);
@@ -295,13 +332,21 @@ impl<const N: usize> Run<'_, N> {
         let (depth, push_n) = (settled.depth / steps, settled.push / steps);
         let mean_force = settled.force.0 / steps;
         let force_variance = (settled.force.1 / steps - mean_force.norm_squared()).max(0.0);
+        // the task-space compliance of the wave's drift at the rest pose, B_x⁻¹
+        let impedance = self.config.impedance.matrix().try_inverse().unwrap_or_else(Matrix::<N>::zeros);
+        let compliance = match self.scenario.space {
+            Space::Task => impedance,
+            Space::Joint => rest_jacobian * impedance * rest_jacobian.transpose(),
+        };
+        let drift_m_per_n =
+            0.5 * self.scenario.period_s * f64::from(self.scenario.n) * inward.dot(&(compliance * inward));
         let report = SpaceReport {
             scenario: *self.scenario,
             axes: N,
             ticks: outcome.ticks,
             verdict: "stable",
             felt_stiffness_n_per_m: push_n / depth,
-            closed_form_n_per_m: self.scenario.closed_form_n_per_m(),
+            closed_form_n_per_m: 1.0 / (1.0 / self.scenario.stiffness_n_per_m + drift_m_per_n),
             push_n,
             sideways_n: settled.sideways / steps,
             force_ripple_sd_n: force_variance.sqrt(),

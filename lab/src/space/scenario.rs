@@ -39,6 +39,19 @@ pub enum SpaceVe {
 
 haptic_hal::names!(SpaceVe { Wall => "wall", Sphere => "sphere", Fixture => "fixture" });
 
+/// Where the wave transform runs (see `haptic_driver::axes::joint` for what each means).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Space {
+    /// In task space, at `b·I` N·s/m.
+    Task,
+    /// Per joint, at the joint impedance that is `b·I` in task space at the start pose
+    /// (`B_q = Jᵀ·b·J` there, N·m·s/rad).
+    Joint,
+}
+
+haptic_hal::names!(Space { Task => "task", Joint => "joint" });
+
 /// Everything a multi-axis run is.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct SpaceScenario {
@@ -46,6 +59,8 @@ pub struct SpaceScenario {
     pub device: SpaceDevice,
     /// The environment.
     pub ve: SpaceVe,
+    /// Where the wave transform runs (default task space).
+    pub space: Space,
     /// The wave impedance, the same along every direction, N·s/m (default 10).
     pub b_ns_per_m: f64,
     /// The rate ratio `n = T_ve / T` (default 50).
@@ -87,6 +102,7 @@ impl Default for SpaceScenario {
         Self {
             device: SpaceDevice::Pantograph,
             ve: SpaceVe::Wall,
+            space: Space::Task,
             b_ns_per_m: 10.0,
             n: 50,
             period_s: 1e-3,
