@@ -349,7 +349,7 @@ pub fn space(r: &haptic_lab::space::run::SpaceReport) -> String {
     let _ = writeln!(out, "verdict {}", r.verdict);
     let _ = writeln!(
         out,
-        "felt stiffness  {:.1} N/m along the push (closed form 1/(1/K + n·T/(2b)) = {:.1} N/m)",
+        "felt stiffness  {:.1} N/m along the push (closed form {:.1} N/m: K in series with the wave's drift at the rest pose)",
         r.felt_stiffness_n_per_m, r.closed_form_n_per_m
     );
     let _ = writeln!(

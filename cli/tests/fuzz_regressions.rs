@@ -47,9 +47,16 @@ fn the_shipped_scenarios_parse_and_resolve() {
         let path = entry.unwrap().path();
         if path.extension().is_some_and(|e| e == "toml") {
             let text = std::fs::read_to_string(&path).unwrap();
-            let scenario = haptic_lab::scenario_file::parse_scenario(&text, path.display().to_string())
-                .unwrap_or_else(|e| panic!("{e}"));
-            scenario.resolve().unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+            let shown = path.display().to_string();
+            match haptic_lab::space::file::parse_space_scenario(&text, shown.clone()).unwrap() {
+                // a multi-axis device's
+                Some(space) => drop(space.config::<2>().unwrap_or_else(|e| panic!("{shown}: {e}"))),
+                None => {
+                    let scenario = haptic_lab::scenario_file::parse_scenario(&text, shown.clone())
+                        .unwrap_or_else(|e| panic!("{e}"));
+                    scenario.resolve().unwrap_or_else(|e| panic!("{shown}: {e}"));
+                }
+            }
             fuzzing::scenario_toml(text.as_bytes());
             tomls += 1;
         }

@@ -60,6 +60,33 @@ fn the_flags_set_the_device_the_environment_and_the_wave_loop() {
     assert!(r["sideways_n"].as_f64().unwrap() < 0.01 * r["push_n"].as_f64().unwrap(), "{r}");
 }
 
+/// A scenario file names its multi-axis device in `[device] kind`; the flags override it;
+/// a one-axis file does not take `--device`, nor the other commands a multi-axis file.
+#[test]
+fn a_scenario_file_names_the_device_and_the_flags_override_it() {
+    let file = concat!(env!("CARGO_MANIFEST_DIR"), "/../examples/pantograph-wall.toml");
+    let r = json(&["run", "--config", file, "--duration", "5", "--no-record", "--json"]);
+    assert_eq!((r["scenario"]["device"].as_str(), r["ticks"].as_u64()), (Some("pantograph"), Some(5000)));
+    assert_eq!(r["verdict"], "stable", "{r}");
+    let r =
+        json(&["run", "--config", file, "--device", "cartesian", "--duration", "2", "--no-record", "--json"]);
+    assert_eq!((r["scenario"]["device"].as_str(), r["axes"].as_u64()), (Some("cartesian"), Some(3)));
+    let paper = concat!(env!("CARGO_MANIFEST_DIR"), "/../examples/paper-wall.toml");
+    assert_bad_input(
+        &["run", "--config", paper, "--device", "pantograph", "--no-record"],
+        "with a one-axis --config",
+    );
+    assert_bad_input(
+        &["sweep", "stability", "--config", file, "--out", "x.csv"],
+        "describes a multi-axis device",
+    );
+    let typo = temp_file("typo.toml", "[device]\nkind = \"pantograph\"\n[ve]\nstiffnes = 1.0\n");
+    assert_bad_input(
+        &["run", "--config", typo.to_str().unwrap(), "--no-record"],
+        "line 4, column 1: unknown field `stiffnes`",
+    );
+}
+
 /// `--space joint`: the transform per joint, said in the summary; on the Cartesian device the
 /// same figures as in task space (a constant Jacobian).
 #[test]

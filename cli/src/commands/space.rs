@@ -8,18 +8,19 @@ use crate::args::{set, RunArgs};
 use crate::report;
 use haptic_driver::scheme::SchemeKind;
 use haptic_lab::space::run::{run_recorded, SpaceError};
-use haptic_lab::space::scenario::{SpaceDevice, SpaceScenario};
+use haptic_lab::space::scenario::SpaceScenario;
 use haptic_logger::axes::AxesRecording;
 use haptic_logger::flat::flatten;
 use std::collections::BTreeMap;
 
-/// Runs `args` on `device`.
+/// Runs `base` (the default scenario of a device, or a scenario file's) with the flags of
+/// `args` over it.
 ///
 /// # Errors
 /// [`Failure::BadInput`] for a flag the multi-axis runs do not take or a parameter out of
 /// range; [`Failure::Failed`] if the run stopped.
-pub fn run_space(args: &RunArgs, device: SpaceDevice) -> Result<(), Failure> {
-    let scenario = scenario(args, device)?;
+pub fn run_space(args: &RunArgs, base: SpaceScenario) -> Result<(), Failure> {
+    let scenario = scenario(args, base)?;
     let mut recording = if args.no_record {
         None
     } else {
@@ -58,12 +59,12 @@ fn flattened(value: &impl serde::Serialize) -> BTreeMap<String, String> {
 }
 
 /// The scenario the flags describe, or the first flag that does not apply.
-fn scenario(args: &RunArgs, device: SpaceDevice) -> Result<SpaceScenario, Failure> {
+fn scenario(args: &RunArgs, base: SpaceScenario) -> Result<SpaceScenario, Failure> {
+    let device = args.device.unwrap_or(base.device);
     let c = &args.common;
     let not_wave = args.model.scheme.filter(|&scheme| scheme != SchemeKind::Wave);
     let refused = [
         ("--scheme (other than wave)", not_wave.is_some()),
-        ("--config", c.config.is_some()),
         ("--scenario", c.scenario.is_some()),
         ("--backend", args.backend.is_some()),
         ("--ve-at", args.ve_at.is_some()),
@@ -98,7 +99,7 @@ fn scenario(args: &RunArgs, device: SpaceDevice) -> Result<SpaceScenario, Failur
             "--{flag} is a flag of a 1-DOF environment, and the device is {device}"
         )));
     }
-    let mut s = SpaceScenario { device, ..SpaceScenario::default() };
+    let mut s = SpaceScenario { device, ..base };
     if let Some(name) = &c.ve.ve {
         s.ve = name.parse().map_err(|_| {
             Failure::BadInput(format!(

@@ -4,6 +4,7 @@
 //! holding; judged along the direction the hand pushes.
 //!
 //! - [`scenario`]: what a run is (device, environment, rates, impedance, the push), validated;
+//! - [`file`](mod@file): a multi-axis scenario file (`[device] kind = "pantograph"`);
 //! - [`run`](mod@run): running it in virtual time and measuring what the hand feels.
 //!
 //! ```
@@ -17,5 +18,6 @@
 //! assert_eq!(report.verdict, "stable");
 //! ```
 
+pub mod file;
 pub mod run;
 pub mod scenario;

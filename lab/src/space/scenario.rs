@@ -6,10 +6,10 @@ use haptic_driver::rate::{DownsampleRule, RateRatio};
 use haptic_hal::range::{non_negative, positive};
 use haptic_hal::OutOfRange;
 use haptic_ve::Integration;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// A multi-axis simulated device.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum SpaceDevice {
     /// The 2-DOF five-bar pantograph (Haply-2DIY-like, `haptic_sim::pantograph`); the hand
@@ -24,7 +24,7 @@ haptic_hal::names!(SpaceDevice { Pantograph => "pantograph", Cartesian => "carte
 
 /// An environment of the multi-axis devices, placed relative to where the end effector
 /// starts and the direction the hand pushes.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum SpaceVe {
     /// A flat wall (half-plane, half-space) across the push, [`SpaceScenario::gap_m`] ahead.
@@ -40,7 +40,7 @@ pub enum SpaceVe {
 haptic_hal::names!(SpaceVe { Wall => "wall", Sphere => "sphere", Fixture => "fixture" });
 
 /// Where the wave transform runs (see `haptic_driver::axes::joint` for what each means).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Space {
     /// In task space, at `b·I` N·s/m.

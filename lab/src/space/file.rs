@@ -1,0 +1,158 @@
+//! A multi-axis scenario file: the TOML of a one-axis scenario's shape, its `[device]`
+//! table naming a multi-axis device (`kind = "pantograph"` or `"cartesian"`); each value
+//! unsaid is [`SpaceScenario::default`]'s.
+//!
+//! ```toml
+//! b_ns_per_m = 10.0      # the wave impedance, N·s/m (per joint at the start pose: space = "joint")
+//! n = 50
+//! period_s = 0.001
+//! duration_s = 60.0
+//! space = "task"         # or "joint"
+//! downsample = "mean"    # or "first"
+//! ve_integration = "implicit"
+//!
+//! [device]
+//! kind = "pantograph"    # or "cartesian"
+//! counts_per_rev = 40000
+//!
+//! [ve]
+//! kind = "wall"          # or "sphere", "fixture"
+//! stiffness_n_per_m = 1000.0
+//! damping_ns_per_m = 0.0
+//! gap_m = 0.015
+//! radius_m = 0.05
+//!
+//! [hand]
+//! push_m = 0.035
+//! push_speed_m_s = 0.05
+//! ```
+
+use super::scenario::{Space, SpaceDevice, SpaceScenario, SpaceVe};
+use crate::scenario_file::{device_kind, parse_error, ConfigFileError};
+use haptic_driver::rate::DownsampleRule;
+use haptic_ve::Integration;
+use serde::Deserialize;
+use std::path::Path;
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SpaceFile {
+    device: DeviceTable,
+    #[serde(default)]
+    ve: VeTable,
+    #[serde(default)]
+    hand: HandTable,
+    space: Option<Space>,
+    b_ns_per_m: Option<f64>,
+    n: Option<u32>,
+    period_s: Option<f64>,
+    duration_s: Option<f64>,
+    downsample: Option<DownsampleRule>,
+    ve_integration: Option<Integration>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct DeviceTable {
+    kind: SpaceDevice,
+    counts_per_rev: Option<u32>,
+}
+
+#[derive(Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct VeTable {
+    kind: Option<SpaceVe>,
+    stiffness_n_per_m: Option<f64>,
+    damping_ns_per_m: Option<f64>,
+    gap_m: Option<f64>,
+    radius_m: Option<f64>,
+}
+
+#[derive(Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct HandTable {
+    push_m: Option<f64>,
+    push_speed_m_s: Option<f64>,
+}
+
+/// The multi-axis scenario of a TOML text (the file `shown` in messages), or `None` when its
+/// `[device]` is not a multi-axis one (a one-axis scenario:
+/// [`parse_scenario`](crate::scenario_file::parse_scenario)'s).
+///
+/// # Errors
+/// [`ConfigFileError::Parse`] with a one-line message at its line and column.
+pub fn parse_space_scenario(text: &str, shown: String) -> Result<Option<SpaceScenario>, ConfigFileError> {
+    let multi_axis = device_kind(text).is_some_and(|kind| kind.get_ref().parse::<SpaceDevice>().is_ok());
+    if !multi_axis {
+        return Ok(None);
+    }
+    let file: SpaceFile = toml::from_str(text).map_err(|e| parse_error(text, shown, &e))?;
+    let mut s = SpaceScenario { device: file.device.kind, ..SpaceScenario::default() };
+    let set = |target: &mut f64, value: Option<f64>| {
+        if let Some(v) = value {
+            *target = v;
+        }
+    };
+    set(&mut s.b_ns_per_m, file.b_ns_per_m);
+    set(&mut s.period_s, file.period_s);
+    set(&mut s.duration_s, file.duration_s);
+    set(&mut s.stiffness_n_per_m, file.ve.stiffness_n_per_m);
+    set(&mut s.damping_ns_per_m, file.ve.damping_ns_per_m);
+    set(&mut s.gap_m, file.ve.gap_m);
+    set(&mut s.radius_m, file.ve.radius_m);
+    set(&mut s.push_m, file.hand.push_m);
+    set(&mut s.push_speed_m_s, file.hand.push_speed_m_s);
+    s.n = file.n.unwrap_or(s.n);
+    s.space = file.space.unwrap_or(s.space);
+    s.ve = file.ve.kind.unwrap_or(s.ve);
+    s.downsample = file.downsample.unwrap_or(s.downsample);
+    s.integration = file.ve_integration.unwrap_or(s.integration);
+    s.counts_per_rev = file.device.counts_per_rev.unwrap_or(s.counts_per_rev);
+    Ok(Some(s))
+}
+
+/// [`parse_space_scenario`] of the file at `path`.
+///
+/// # Errors
+/// [`ConfigFileError::Read`] if it cannot be read, else as [`parse_space_scenario`].
+pub fn load_space_scenario(path: &Path) -> Result<Option<SpaceScenario>, ConfigFileError> {
+    let shown = path.display().to_string();
+    let text = std::fs::read_to_string(path)
+        .map_err(|source| ConfigFileError::Read { path: shown.clone(), source })?;
+    parse_space_scenario(&text, shown)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_file_sets_what_it_says_and_leaves_the_rest_at_the_defaults() {
+        let text = "b_ns_per_m = 30.0\nspace = \"joint\"\n[device]\nkind = \"cartesian\"\ncounts_per_rev = 1000\n[ve]\nkind = \"sphere\"\nradius_m = 0.04\n";
+        let s = parse_space_scenario(text, "f.toml".into()).unwrap().unwrap();
+        let expected = SpaceScenario {
+            device: SpaceDevice::Cartesian,
+            ve: SpaceVe::Sphere,
+            space: Space::Joint,
+            b_ns_per_m: 30.0,
+            radius_m: 0.04,
+            counts_per_rev: 1000,
+            ..SpaceScenario::default()
+        };
+        assert_eq!(s, expected);
+        assert_eq!(parse_space_scenario("n = 50\n", "f.toml".into()).unwrap(), None);
+        assert_eq!(parse_space_scenario("[device]\nkind = \"handle\"\n", "f.toml".into()).unwrap(), None);
+    }
+
+    #[test]
+    fn a_mistake_is_named_at_its_line() {
+        let error = |text: &str| parse_space_scenario(text, "f.toml".into()).unwrap_err().to_string();
+        let unknown = error("[device]\nkind = \"pantograph\"\n[ve]\nstiffnes = 3.0\n");
+        assert!(
+            unknown.starts_with("invalid config f.toml: line 4, column 1: unknown field `stiffnes`"),
+            "{unknown}"
+        );
+        let wrong = error("[device]\nkind = \"pantograph\"\n[ve]\nkind = \"detents\"\n");
+        assert!(wrong.contains("line 4") && wrong.contains("unknown variant `detents`"), "{wrong}");
+    }
+}
