@@ -164,9 +164,26 @@ fn a_multi_axis_recording_matches_its_schemas_and_its_energy_audit() {
         ("cartesian-sphere", 3, &["--device", "cartesian", "--ve", "sphere"]),
     ] {
         let (recording, counts) = record_and_validate(name, args);
-        let expected: BTreeMap<String, usize> =
-            ["/axes/joints", "/axes/task", "/energy"].map(|t| (t.to_owned(), 5000)).into();
+        // every step on the data channels; the scene and the end effector's frame at 60 Hz
+        let expected: BTreeMap<String, usize> = [
+            ("/axes/joints", 5000),
+            ("/axes/task", 5000),
+            ("/energy", 5000),
+            ("/axes/scene", 295),
+            ("/tf", 295),
+        ]
+        .map(|(t, count)| (t.to_owned(), count))
+        .into();
         assert_eq!(counts, expected, "{name}");
+        // the scene draws the device's links, the end effector and the environment
+        let scene = recording.topic("/axes/scene").nth(200).unwrap().value;
+        let entities: Vec<&str> =
+            scene["entities"].as_array().unwrap().iter().filter_map(|e| e["id"].as_str()).collect();
+        assert_eq!(entities, ["device", "force", "environment"], "{name}");
+        assert_eq!(
+            scene["entities"][0]["cubes"].as_array().map(Vec::len),
+            Some(if axes == 2 { 6 } else { 4 })
+        );
         let step = recording.topic("/axes/task").nth(4000).unwrap().value;
         for key in ["position_m", "velocity_m_s", "force_n", "u_l", "v_l"] {
             assert_eq!(step[key].as_array().map(Vec::len), Some(axes), "{name}: {key} in {step}");

@@ -8,7 +8,12 @@
 //!   controller's force in task space, the outgoing wave `u_l` and the held `v_l`, the
 //!   manipulability;
 //! * `/energy` (`haptic.Energy`, as in a one-axis recording): the ledger's totals over the
-//!   joints.
+//!   joints;
+//! * `/axes/scene` (`foxglove.SceneUpdate`, at the display rate): the linkage, the end
+//!   effector (red in contact), the controller's force as a bar (1 cm per newton) and the
+//!   environment (a plate, a sphere, a line), in the frame `world`, for the 3D panel;
+//! * `/tf` (`foxglove.FrameTransform`, with each scene): the frame `end_effector` in
+//!   `world`, at the end effector.
 //!
 //! Vectors are JSON arrays, one entry per joint or task-space direction (Foxglove plots
 //! `/axes/task.position_m[0]`). The writer is synchronous (a virtual-time run waits for it;
@@ -17,7 +22,9 @@
 use crate::channels::{self, ChannelSpec};
 use crate::encoder::energy_message;
 use crate::json::JsonMessage;
-use crate::messages::Time;
+use crate::messages::{
+    Color, CubePrimitive, Duration, FrameTransform, Pose, Quaternion, SceneEntity, SceneUpdate, Time, Vector3,
+};
 use crate::options::{Encoding, LogError, RecordingOptions, WriteStats};
 use crate::output::ChannelWriter;
 use crate::schema::schema_bytes;
@@ -87,8 +94,55 @@ pub const TASK: ChannelSpec = ChannelSpec {
     protobuf_schema: Vec::new,
 };
 
+/// `/axes/scene`.
+pub const SCENE: ChannelSpec = ChannelSpec { topic: "/axes/scene", ..channels::SCENE };
+
 /// The channels of a multi-axis recording, in the order they are created.
-pub static CHANNELS: [ChannelSpec; 3] = [JOINTS, TASK, channels::ENERGY];
+pub static CHANNELS: [ChannelSpec; 5] = [JOINTS, TASK, channels::ENERGY, SCENE, channels::TF];
+
+/// The scene's rate, Hz.
+const DISPLAY_RATE_HZ: f64 = 60.0;
+
+/// What the 3D scene draws at one instant, in metres (`z = 0` for a planar device).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Drawing<'a> {
+    /// The linkage's links, each from one point to another.
+    pub links: &'a [[[f64; 3]; 2]],
+    /// The end effector.
+    pub tip: [f64; 3],
+    /// The controller's task-space force, N.
+    pub force_n: [f64; 3],
+    /// The environment's surface.
+    pub surface: Surface,
+    /// Whether the end effector is in contact (drawn red).
+    pub in_contact: bool,
+}
+
+/// An environment's surface, as the scene draws it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Surface {
+    /// A wall through `point` with the outward `normal` (a plate).
+    Plane {
+        /// A point of the surface.
+        point: [f64; 3],
+        /// Its unit normal, out of the wall.
+        normal: [f64; 3],
+    },
+    /// A ball.
+    Ball {
+        /// Its centre.
+        centre: [f64; 3],
+        /// Its radius, m.
+        radius_m: f64,
+    },
+    /// A line fixture through `point` along the unit `direction` (a rod).
+    Line {
+        /// A point of the line.
+        point: [f64; 3],
+        /// Its unit direction.
+        direction: [f64; 3],
+    },
+}
 
 /// A multi-axis recording being written.
 pub struct AxesRecording {
@@ -97,6 +151,8 @@ pub struct AxesRecording {
     period_ns: u64,
     /// The device energy's lowest and last values so far, J (the ledger's `Σ f·Δθ`).
     device_j: (f64, f64),
+    /// Control steps between two scenes.
+    display_every: u64,
     /// The first error met; nothing more is written after it.
     error: Option<LogError>,
 }
@@ -120,7 +176,15 @@ impl AxesRecording {
         let out = ChannelWriter::with_channels(file, start_epoch_ns, &options, &CHANNELS, |writer| {
             writer.write_metadata(&mcap::records::Metadata { name: "run".into(), metadata: parameters })
         })?;
-        Ok(Self { out, path: path.to_path_buf(), period_ns, device_j: (0.0, 0.0), error: None })
+        let display_every = ((1e9 / DISPLAY_RATE_HZ / period_ns.max(1) as f64).round() as u64).max(1);
+        Ok(Self {
+            out,
+            path: path.to_path_buf(),
+            period_ns,
+            device_j: (0.0, 0.0),
+            display_every,
+            error: None,
+        })
     }
 
     /// Records one control step (after an error, nothing: [`finish`](Self::finish) reports
@@ -160,6 +224,31 @@ impl AxesRecording {
         self.error = written.err();
     }
 
+    /// Whether control step `tick` gets a scene (the display rate's steps).
+    #[must_use]
+    pub fn scene_due(&self, tick: u64) -> bool {
+        tick.is_multiple_of(self.display_every) && self.error.is_none()
+    }
+
+    /// Draws `drawing` on `/axes/scene` at control step `tick`.
+    pub fn scene(&mut self, tick: u64, drawing: &Drawing<'_>) {
+        if self.error.is_some() {
+            return;
+        }
+        let time_ns = tick.saturating_mul(self.period_ns);
+        let timestamp = self.out.stamp(time_ns);
+        let [x, y, z] = drawing.tip;
+        let frame = FrameTransform {
+            timestamp,
+            parent_frame_id: "world".into(),
+            child_frame_id: "end_effector".into(),
+            translation: Vector3 { x, y, z },
+            rotation: Quaternion::about_z(0.0),
+        };
+        let written = self.out.write_json(4, time_ns, &frame);
+        self.error = written.and_then(|()| self.out.write_json(3, time_ns, &scene(timestamp, drawing))).err();
+    }
+
     /// Finalizes the file, with the metadata record `summary`: `summary`'s entries and the
     /// recorded device energy's lowest and last values (`device_energy_min_j`,
     /// `device_energy_final_j`, J), which `haptic inspect`'s audit recomputes from
@@ -181,10 +270,118 @@ impl AxesRecording {
     }
 }
 
+const LINK: Color = Color { r: 0.75, g: 0.77, b: 0.8, a: 1.0 };
+const TIP: Color = Color { r: 0.3, g: 0.5, b: 0.9, a: 1.0 };
+const CONTACT: Color = Color { r: 0.9, g: 0.2, b: 0.15, a: 1.0 };
+const FORCE: Color = Color { r: 0.95, g: 0.75, b: 0.2, a: 0.9 };
+const SURFACE: Color = Color { r: 0.55, g: 0.75, b: 0.45, a: 0.5 };
+
+/// The scene of `drawing` at `timestamp`.
+fn scene(timestamp: Time, drawing: &Drawing<'_>) -> SceneUpdate {
+    let entity = |id: &str, cubes: Vec<CubePrimitive>, spheres: Vec<CubePrimitive>| SceneEntity {
+        timestamp,
+        frame_id: "world".into(),
+        id: id.into(),
+        lifetime: Duration::default(),
+        frame_locked: false,
+        metadata: Vec::new(),
+        arrows: Vec::new(),
+        cubes,
+        spheres,
+        cylinders: Vec::new(),
+        lines: Vec::new(),
+        triangles: Vec::new(),
+        texts: Vec::new(),
+        models: Vec::new(),
+    };
+    let mut device: Vec<CubePrimitive> =
+        drawing.links.iter().map(|[a, b]| bar(*a, *b, 0.005, LINK)).collect();
+    let tip_color = if drawing.in_contact { CONTACT } else { TIP };
+    device.push(cube(drawing.tip, [1.0, 0.0, 0.0], [0.008; 3], tip_color));
+    let mut entities = vec![entity("device", device, Vec::new())];
+    let reach = drawing.force_n.map(|f| f * 0.01);
+    if reach.iter().map(|x| x * x).sum::<f64>() > 1e-10 {
+        let end = core::array::from_fn(|i| drawing.tip[i] + reach[i]);
+        entities.push(entity("force", vec![bar(drawing.tip, end, 0.003, FORCE)], Vec::new()));
+    }
+    let environment = match drawing.surface {
+        Surface::Plane { point, normal } => {
+            entity("environment", vec![cube(point, normal, [0.002, 0.15, 0.15], SURFACE)], Vec::new())
+        }
+        Surface::Ball { centre, radius_m } => entity(
+            "environment",
+            Vec::new(),
+            vec![cube(centre, [1.0, 0.0, 0.0], [2.0 * radius_m; 3], SURFACE)],
+        ),
+        Surface::Line { point, direction } => {
+            let end = |sign: f64| core::array::from_fn(|i| point[i] + sign * 0.1 * direction[i]);
+            entity("environment", vec![bar(end(-1.0), end(1.0), 0.002, SURFACE)], Vec::new())
+        }
+    };
+    entities.push(environment);
+    SceneUpdate { deletions: Vec::new(), entities }
+}
+
+/// A box of `size` centred at `centre`, its `x` axis along `along`.
+fn cube(centre: [f64; 3], along: [f64; 3], size: [f64; 3], color: Color) -> CubePrimitive {
+    let [x, y, z] = centre;
+    let [sx, sy, sz] = size;
+    CubePrimitive {
+        pose: Pose { position: Vector3 { x, y, z }, orientation: turning_x_to(along) },
+        size: Vector3 { x: sx, y: sy, z: sz },
+        color,
+    }
+}
+
+/// A bar of square section `width` from `a` to `b`.
+fn bar(a: [f64; 3], b: [f64; 3], width: f64, color: Color) -> CubePrimitive {
+    let d: [f64; 3] = core::array::from_fn(|i| b[i] - a[i]);
+    let length = d.iter().map(|x| x * x).sum::<f64>().sqrt();
+    let centre = core::array::from_fn(|i| 0.5 * (a[i] + b[i]));
+    cube(centre, d, [length, width, width], color)
+}
+
+/// The rotation that turns the `x` axis to the direction of `v` (the shortest; half a turn
+/// about `z` for `−x`; none for a zero `v`).
+fn turning_x_to(v: [f64; 3]) -> Quaternion {
+    let norm = v.iter().map(|x| x * x).sum::<f64>().sqrt();
+    if norm == 0.0 {
+        return Quaternion::about_z(0.0);
+    }
+    let [x, y, z] = v.map(|c| c / norm);
+    let w = 1.0 + x;
+    if w < 1e-12 {
+        return Quaternion::about_z(core::f64::consts::PI);
+    }
+    // the axis x̂ × v̂ = (0, −z, y), the half-angle's cosine from w = 1 + cos θ
+    let n = (w * w + y * y + z * z).sqrt();
+    Quaternion { x: 0.0, y: -z / n, z: y / n, w: w / n }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::schema::check_foxglove_rules;
+
+    /// The rotation turns `x̂` onto the direction asked for, `−x̂` included.
+    #[test]
+    fn a_bar_points_from_its_start_to_its_end() {
+        for v in [[0.0, 1.0, 0.0], [1.0, 1.0, 1.0], [-1.0, 0.0, 0.0], [0.3, -0.2, 0.9], [1.0, 0.0, 0.0]] {
+            let q = turning_x_to(v);
+            // x̂ rotated by q: the first column of its matrix
+            let x_turned = [
+                1.0 - 2.0 * (q.y * q.y + q.z * q.z),
+                2.0 * (q.x * q.y + q.w * q.z),
+                2.0 * (q.x * q.z - q.w * q.y),
+            ];
+            let norm = v.iter().map(|c| c * c).sum::<f64>().sqrt();
+            for i in 0..3 {
+                assert!((x_turned[i] - v[i] / norm).abs() < 1e-12, "{v:?}: {x_turned:?}");
+            }
+        }
+        let b = bar([0.0; 3], [0.0, 0.02, 0.0], 0.005, LINK);
+        assert!((b.size.x - 0.02).abs() < 1e-15 && (b.pose.position.y - 0.01).abs() < 1e-15);
+    }
 
     #[test]
     fn the_multi_axis_schemas_follow_foxglove_rules() {

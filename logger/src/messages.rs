@@ -362,8 +362,8 @@ pub struct SceneEntity {
     pub arrows: Vec<Unused>,
     /// Boxes.
     pub cubes: Vec<CubePrimitive>,
-    /// Always empty.
-    pub spheres: Vec<Unused>,
+    /// Spheres (Foxglove's `SpherePrimitive` has a cube's fields: pose, size, color).
+    pub spheres: Vec<CubePrimitive>,
     /// Always empty.
     pub cylinders: Vec<Unused>,
     /// Always empty.

@@ -392,6 +392,14 @@ impl ProtobufMessage for FrameTransform {
     }
 }
 
+/// A cube's or sphere's pose, size and colour as Foxglove's messages hold them.
+fn primitive(
+    c: &crate::messages::CubePrimitive,
+) -> (Option<fg::Pose>, Option<fg::Vector3>, Option<fg::Color>) {
+    let pose = fg::Pose { position: vector3(c.pose.position), orientation: quaternion(c.pose.orientation) };
+    (Some(pose), vector3(c.size), Some(fg::Color { r: c.color.r, g: c.color.g, b: c.color.b, a: c.color.a }))
+}
+
 impl ProtobufMessage for SceneUpdate {
     fn encode_protobuf(&self, out: &mut Vec<u8>) {
         let deletions = self
@@ -421,13 +429,17 @@ impl ProtobufMessage for SceneUpdate {
                 cubes: e
                     .cubes
                     .iter()
-                    .map(|c| fg::CubePrimitive {
-                        pose: Some(fg::Pose {
-                            position: vector3(c.pose.position),
-                            orientation: quaternion(c.pose.orientation),
-                        }),
-                        size: vector3(c.size),
-                        color: Some(fg::Color { r: c.color.r, g: c.color.g, b: c.color.b, a: c.color.a }),
+                    .map(|c| {
+                        let (pose, size, color) = primitive(c);
+                        fg::CubePrimitive { pose, size, color }
+                    })
+                    .collect(),
+                spheres: e
+                    .spheres
+                    .iter()
+                    .map(|c| {
+                        let (pose, size, color) = primitive(c);
+                        fg::SpherePrimitive { pose, size, color }
                     })
                     .collect(),
                 ..fg::SceneEntity::default()

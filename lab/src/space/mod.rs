@@ -18,6 +18,7 @@
 //! assert_eq!(report.verdict, "stable");
 //! ```
 
+mod drawing;
 pub mod file;
 pub mod run;
 pub mod scenario;

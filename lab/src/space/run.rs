@@ -9,6 +9,7 @@
 //! felt stiffness is the mean force along the direction over the mean depth: what a hand
 //! resting against the surface feels.
 
+use super::drawing::{self, Draw};
 use super::scenario::{Space, SpaceDevice, SpaceScenario, SpaceVe};
 use haptic_driver::axes::{
     AxesError, AxesHaptic, AxesRunner, AxesTick, AxesVe, Impedance, JointHaptic, JointVe, Matrix, TaskHaptic,
@@ -17,7 +18,7 @@ use haptic_driver::axes::{
 use haptic_driver::energy::{EnergySample, GENERATING_J};
 use haptic_hal::kinematics::VelocityProduct;
 use haptic_hal::VirtualClock;
-use haptic_logger::axes::AxesRecording;
+use haptic_logger::axes::{AxesRecording, Drawing, Surface};
 use haptic_sim::cartesian::{CartesianParams, SimCartesian};
 use haptic_sim::linkage::SimLinkage;
 use haptic_sim::pantograph::{PantographParams, SimPantograph};
@@ -127,24 +128,24 @@ pub fn run_recorded(
             let push = Vector::<2>::new(-tilt.sin(), tilt.cos());
             let start = params.kinematics.home();
             let device = |hand| SimPantograph::new(&clock, params, hand, start);
-            place(&clock, scenario, recording, push, device)
+            place(&clock, scenario, (recording, &drawing::pantograph(params.kinematics)), push, device)
         }
         SpaceDevice::Cartesian => {
             let push = Vector::<3>::new(1.0, 1.0, 1.0).normalize();
             let params =
                 CartesianParams { counts_per_rev: scenario.counts_per_rev, ..CartesianParams::default() };
             let device = |hand| SimCartesian::new(&clock, params, hand, [0.0; 3]);
-            place(&clock, scenario, recording, push, device)
+            place(&clock, scenario, (recording, &drawing::cartesian), push, device)
         }
     }
 }
 
 /// The environment of `scenario` placed along `push` ahead of the device's start, and the
-/// run against it.
+/// run against it, recorded in `recording` (its scene drawn by `draw`) when there is one.
 fn place<'c, K, S, const N: usize>(
     clock: &'c VirtualClock,
     scenario: &SpaceScenario,
-    recording: Option<&mut AxesRecording>,
+    (recording, draw): (Option<&mut AxesRecording>, Draw<'_, N>),
     push: Vector<N>,
     device: impl Fn(TaskHand<N>) -> Result<SimLinkage<&'c VirtualClock, K, N>, S>,
 ) -> Result<SpaceReport, SpaceError>
@@ -168,24 +169,35 @@ where
     let (k, d) = (scenario.stiffness_n_per_m, scenario.damping_ns_per_m);
     let surface = start + push * scenario.gap_m;
     let beyond_m = scenario.push_m - scenario.gap_m;
-    let run = |reach_m| Run { clock, scenario, config: &config, reach_m, recording };
+    let run = |reach_m, surface| Run {
+        clock,
+        scenario,
+        config: &config,
+        reach_m,
+        recording: recording.map(|recording| Recorded { recording, draw, surface }),
+    };
+    let space = |v: &Vector<N>| drawing::in_space(&(*v).into());
     match scenario.ve {
         SpaceVe::Wall => {
             let wall = HalfSpace::new(surface, -push, k, d)?;
-            run(beyond_m).on(device, wall, push, move |x| wall.depth(x))
+            let shown = Surface::Plane { point: space(&surface), normal: space(&-push) };
+            run(beyond_m, shown).on(device, wall, push, move |x| wall.depth(x))
         }
         SpaceVe::Sphere => {
             let centre = surface + push * scenario.radius_m;
             let radius = scenario.radius_m;
             let ball = Ball::new(centre, radius, k, d)?;
-            run(beyond_m).on(device, ball, push, move |x| radius - (x - centre).norm())
+            let shown = Surface::Ball { centre: space(&centre), radius_m: radius };
+            run(beyond_m, shown).on(device, ball, push, move |x| radius - (x - centre).norm())
         }
         SpaceVe::Fixture => {
             let side = perpendicular(&push);
             let (along, across) = ((push - side) / 2f64.sqrt(), (push + side) / 2f64.sqrt());
             let line = LineFixture::new(start, along, k, d)?;
+            let shown = Surface::Line { point: space(&start), direction: space(&along) };
             // the line passes through the start: the reference ends its push's share across
-            run(scenario.push_m / 2f64.sqrt()).on(device, line, across, move |x| line.offset(x).dot(&across))
+            run(scenario.push_m / 2f64.sqrt(), shown)
+                .on(device, line, across, move |x| line.offset(x).dot(&across))
         }
     }
 }
@@ -213,7 +225,14 @@ struct Run<'a, const N: usize> {
     config: &'a haptic_driver::axes::AxesConfig<N>,
     /// See [`SpaceReport::reach_m`].
     reach_m: f64,
-    recording: Option<&'a mut AxesRecording>,
+    recording: Option<Recorded<'a, N>>,
+}
+
+/// A recording, and what its scene draws.
+struct Recorded<'a, const N: usize> {
+    recording: &'a mut AxesRecording,
+    draw: Draw<'a, N>,
+    surface: Surface,
 }
 
 /// Running sums over the settled part of a run.
@@ -301,14 +320,25 @@ impl<const N: usize> Run<'_, N> {
         let mut rest_jacobian = Matrix::<N>::identity();
         let outcome = AxesRunner::new(self.config.period_ns, ticks)
             .run(&mut device, self.clock, &mut haptic, &mut ve, |tick: &AxesTick<N, N>| {
-                if let Some(recording) = self.recording.as_deref_mut() {
-                    recording.record(tick);
+                if let Some(recorded) = self.recording.as_mut() {
+                    recorded.recording.record(tick);
                 }
                 let Some(truth) = tick.truth else { return };
                 min_true_j = min_true_j.min(tick.energy.true_j.unwrap_or(0.0));
                 let Some((x, j)) = kinematics.forward_and_jacobian(&truth.angle_rad) else { return };
                 let depth = depth_of(&Vector::<N>::from(x));
                 max_depth_m = max_depth_m.max(depth);
+                if let Some(recorded) = self.recording.as_mut().filter(|r| r.recording.scene_due(tick.tick)) {
+                    let links = (recorded.draw)(&truth.angle_rad, &x);
+                    let drawing = Drawing {
+                        links: &links,
+                        tip: drawing::in_space(&x),
+                        force_n: drawing::in_space(&tick.force_n.into()),
+                        surface: recorded.surface,
+                        in_contact: depth > 0.0,
+                    };
+                    recorded.recording.scene(tick.tick, &drawing);
+                }
                 if tick.tick < settle_from {
                     return;
                 }
