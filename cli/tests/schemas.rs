@@ -190,6 +190,17 @@ fn a_multi_axis_recording_matches_its_schemas_and_its_energy_audit() {
         }
         let joints = recording.topic("/axes/joints").nth(4000).unwrap().value;
         assert_eq!(joints["true_angle_rad"].as_array().map(Vec::len), Some(axes), "{name}: {joints}");
+        // the energy per joint, which /energy sums
+        let per_joint =
+            |key: &str| -> f64 { joints[key].as_array().unwrap().iter().map(|e| e.as_f64().unwrap()).sum() };
+        let total = recording.topic("/energy").nth(4000).unwrap().value;
+        for (joint_key, total_key) in [("device_j", "device_j"), ("device_true_j", "device_true_j")] {
+            let (sum, whole) = (per_joint(joint_key), total[total_key].as_f64().unwrap());
+            assert!(
+                (sum - whole).abs() <= 1e-12 * whole.abs().max(1e-3),
+                "{name}: {joint_key} {sum} against {whole}"
+            );
+        }
         let audit = recording.energy_audit();
         assert!(audit.matches && audit.from_topic == "/axes/joints", "{name}: {audit:?}");
         assert!(audit.device_energy_final_j > 0.0, "{name}: the hand did work on the device: {audit:?}");

@@ -84,7 +84,10 @@ proptest! {
         drive(eba, &steps, &answers, b, |k, _, work, _, d, h| {
             assert!((h.energy_j() - work).abs() <= 1e-12 * (1.0 + work.abs()), "{k}: {} vs {work}", h.energy_j());
             if d != 0.0 {
-                assert!(h.predicted_j() >= -1e-12, "{k}: {}", h.predicted_j());
+                // to rounding, relative to the energies summed (an absolute 1e-12 J failed on a
+                // random case at −1.8e-12 J)
+                let rounding = 1e-12 * (1.0 + h.energy_j().abs());
+                assert!(h.predicted_j() >= -rounding, "{k}: {} of {}", h.predicted_j(), h.energy_j());
             }
         });
     }

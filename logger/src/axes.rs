@@ -2,8 +2,9 @@
 //! task-space wave scheme's every control step, in JSON.
 //!
 //! Channels ([`CHANNELS`]):
-//! * `/axes/joints` (`haptic.Joints`): per joint, the measured angle, the commanded torque and,
-//!   on a simulated device, the true angle, velocity and the hand's torque;
+//! * `/axes/joints` (`haptic.Joints`): per joint, the measured angle, the commanded torque, the
+//!   energy into it and, on a simulated device, the true angle, velocity, the hand's torque
+//!   and the energy on the true angle;
 //! * `/axes/task` (`haptic.Task`): the end effector's position, estimated velocity and the
 //!   controller's force in task space, the outgoing wave `u_l` and the held `v_l`, the
 //!   manipulability;
@@ -55,6 +56,12 @@ pub struct JointsMessage<'a> {
     /// Torque the hand applies per joint, N·m (simulated devices only).
     #[serde(default, skip_serializing_if = "<[f64]>::is_empty")]
     pub hand_torque_nm: &'a [f64],
+    /// Energy into each joint from its measured angles, `Σ τ·Δq`, J (`/energy`'s `device_j`
+    /// is their sum).
+    pub device_j: &'a [f64],
+    /// The same from the true angles, J (simulated devices only).
+    #[serde(default, skip_serializing_if = "<[f64]>::is_empty")]
+    pub device_true_j: &'a [f64],
 }
 
 /// `/axes/task`: the end effector in task space every control step.
@@ -196,6 +203,12 @@ impl AxesRecording {
         let time_ns = tick.tick.saturating_mul(self.period_ns);
         let timestamp = self.out.stamp(time_ns);
         let truth = tick.truth.as_ref();
+        let device_j: [f64; J] = tick.joint_energy.map(|e| e.device_j);
+        let true_j: Option<[f64; J]> = tick
+            .joint_energy
+            .iter()
+            .all(|e| e.true_j.is_some())
+            .then(|| tick.joint_energy.map(|e| e.true_j.unwrap_or(f64::NAN)));
         let joints = JointsMessage {
             timestamp,
             angle_rad: &tick.angles_rad,
@@ -204,6 +217,8 @@ impl AxesRecording {
             true_angle_rad: truth.map_or(&[][..], |t| &t.angle_rad[..]),
             true_velocity_rad_s: truth.map_or(&[][..], |t| &t.velocity_rad_s[..]),
             hand_torque_nm: truth.map_or(&[][..], |t| &t.hand_torque_nm[..]),
+            device_j: &device_j,
+            device_true_j: true_j.as_ref().map_or(&[][..], |j| &j[..]),
         };
         let task = TaskMessage {
             timestamp,

@@ -128,6 +128,9 @@ pub struct AxesTick<const J: usize, const T: usize> {
     pub manipulability: f64,
     /// The energy accounts after the step.
     pub energy: EnergySample,
+    /// Each joint's own account after the step ([`energy`](Self::energy) is their sum; the
+    /// environment's is in the total only).
+    pub joint_energy: [EnergySample; J],
     /// The device's true state as the torques were applied, if it knows it.
     pub truth: Option<JointTruth<J>>,
 }
@@ -455,6 +458,7 @@ impl AxesRunner {
                 wave: out.wave,
                 manipulability: out.manipulability,
                 energy: ledger.sample(),
+                joint_energy: core::array::from_fn(|i| ledger.joint(i)),
                 truth,
             });
         }
