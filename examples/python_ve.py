@@ -27,7 +27,7 @@ import time
 import tomllib
 import zlib
 
-VERSION = 3
+VERSION = 4
 # body variant indices (docs/wire-protocol.md)
 HELLO, WELCOME, REFUSE, UP, DOWN, HEARTBEAT, TELEMETRY, STOP, CONFIG = range(9)
 # refusal variants and parameters

@@ -9,6 +9,7 @@
 
 use crate::classify::{classify, ReferenceTrace, Stability, StabilityCriteria, Step, Trace, Verdict};
 use crate::fidelity::{passivity_tolerance_j, ratio, Comparison, Fidelity, ReferenceKind, ReferenceStep};
+use crate::scheme_state::{SchemeAccount, SchemeFigures};
 use crate::spectrum::dominant_frequency_hz;
 use haptic_driver::energy::EnergyMinima;
 use haptic_driver::runner::RunError;
@@ -56,6 +57,9 @@ pub struct RunSummary {
     /// How the run ended.
     #[serde(flatten)]
     pub end: Ending,
+    /// What the scheme's own state did (absent for schemes without one).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub scheme_state: Option<SchemeFigures>,
 }
 
 /// What was rendered.
@@ -316,6 +320,7 @@ pub struct SummarySink {
     count_rad: f64,
     peak_force_nm: f64,
     comparison: Comparison,
+    scheme_state: SchemeAccount,
 }
 
 impl SummarySink {
@@ -356,6 +361,7 @@ impl SummarySink {
             count_rad: 0.0,
             peak_force_nm: 0.0,
             comparison: Comparison::default(),
+            scheme_state: SchemeAccount::default(),
         }
     }
 
@@ -483,6 +489,7 @@ impl SummarySink {
                 motor_enabled_at_end: None,
                 steps: end.ticks,
             },
+            scheme_state: self.scheme_state.figures(),
         };
         (summary, stability)
     }
@@ -652,6 +659,7 @@ impl SummarySink {
             && sample.energy.passivity_j().is_finite();
         self.max_penetration_rad = self.max_penetration_rad.max(measured_penetration);
         self.saturated_steps += u64::from(sample.saturated);
+        self.scheme_state.observe(sample.scheme, angle);
         if let Some((tick, position, penetration)) = self.pending_ve.take() {
             if tick == sample.tick {
                 let time_s = sample.time_ns as f64 * 1e-9;

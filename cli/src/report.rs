@@ -1,5 +1,6 @@
 //! The readable summary `haptic run` prints.
 
+use haptic_analysis::scheme_state::SchemeFigures;
 use haptic_analysis::summary::Basis;
 use haptic_driver::scheme::SchemeKind;
 use haptic_lab::run_report::RunReport;
@@ -185,8 +186,44 @@ fn figures(out: &mut String, s: &RunReport) {
     if let Some(drag) = s.summary.force.free_space_drag_nm {
         let _ = writeln!(out, "{:<30}{:>10.4} N·m", "free-space drag", drag);
     }
+    if let Some(f) = &s.summary.scheme_state {
+        let _ = writeln!(out, "{:<30}{}", "scheme's own state", scheme_state(f));
+    }
     if let Some(f) = &s.summary.fidelity {
         fidelity(out, (s.summary.contact.felt_stiffness_nm_per_rad, s.summary.force.free_space_drag_nm), f);
+    }
+}
+
+/// What a scheme's own state did, in one line (the run's summary and `haptic inspect`).
+#[must_use]
+pub fn scheme_state(f: &SchemeFigures) -> String {
+    match *f {
+        SchemeFigures::Tdpa {
+            observer_min_j,
+            controller_acting_fraction,
+            controller_damping_max_nms_per_rad,
+        } => format!(
+            "observer min {:.3} mJ; controller damped {:.1} % of steps, at most {:.3} N·m·s/rad",
+            observer_min_j * 1e3,
+            controller_acting_fraction * 100.0,
+            controller_damping_max_nms_per_rad
+        ),
+        SchemeFigures::Eba { consumable_min_j, predicted_min_j } => format!(
+            "consumable energy min {:.3} mJ; predicted port energy min {:.3} mJ",
+            consumable_min_j * 1e3,
+            predicted_min_j * 1e3
+        ),
+        SchemeFigures::Pspm { reservoir_min_j, reservoir_max_j, coupling_deflection_max_rad } => format!(
+            "reservoir {:.3} to {:.3} mJ; coupling spring deflected at most {:.3} mrad",
+            reservoir_min_j * 1e3,
+            reservoir_max_j * 1e3,
+            coupling_deflection_max_rad * 1e3
+        ),
+        SchemeFigures::WaveFilterBank { local_stored_max_j, local_engaged_fraction } => format!(
+            "local model engaged {:.1} % of steps, stored at most {:.3} mJ",
+            local_engaged_fraction * 100.0,
+            local_stored_max_j * 1e3
+        ),
     }
 }
 

@@ -131,14 +131,14 @@ fn a_compensated_run_records_its_tank_and_the_layout_plots_only_recorded_fields(
             tick.velocity_rad_s.to_bits()
         );
     }
-    // every plotted path, `/topic.field`, is a number in the messages of its topic
-    let layout: serde_json::Value = serde_json::from_str(
-        &std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../foxglove/haptic-layout.json"))
-            .unwrap(),
-    )
-    .unwrap();
+    // every plotted path, `/topic.field`, is a number in the messages of its topic (the
+    // panels of the schemes' own state: `each_schemes_own_state_is_recorded_and_plotted`)
+    let layout = layout();
     let mut plotted = 0;
     for (panel, config) in layout["configById"].as_object().unwrap() {
+        if panel.starts_with("Plot!scheme") {
+            continue;
+        }
         for path in config["paths"].as_array().into_iter().flatten() {
             let value = path["value"].as_str().unwrap();
             let (topic, field) = value.split_once('.').unwrap();
@@ -148,6 +148,111 @@ fn a_compensated_run_records_its_tank_and_the_layout_plots_only_recorded_fields(
         }
     }
     assert!(plotted >= 15, "{plotted} paths");
+}
+
+/// The shipped Foxglove layout.
+fn layout() -> serde_json::Value {
+    let file = concat!(env!("CARGO_MANIFEST_DIR"), "/../foxglove/haptic-layout.json");
+    serde_json::from_str(&std::fs::read_to_string(file).unwrap()).unwrap()
+}
+
+/// The `/energy` fields each scheme records of its own state.
+const SCHEME_FIELDS: [(&str, [&str; 2]); 4] = [
+    ("tdpa", ["tdpa_observer_j", "tdpa_damping_nms_per_rad"]),
+    ("eba", ["eba_consumable_j", "eba_predicted_j"]),
+    ("pspm", ["pspm_reservoir_j", "pspm_set_position_rad"]),
+    ("wave-filter-bank", ["bank_local_stored_j", "bank_engaged"]),
+];
+
+/// Each scheme's own state is on `/energy` at every step, and only its own; the layout's
+/// scheme panels plot them (and nothing else); the run's summary and `inspect` report them.
+#[test]
+fn each_schemes_own_state_is_recorded_and_plotted() {
+    let layout = layout();
+    let mut plotted: Vec<String> = layout["configById"]
+        .as_object()
+        .unwrap()
+        .iter()
+        .filter(|(panel, _)| panel.starts_with("Plot!scheme"))
+        .flat_map(|(_, config)| config["paths"].as_array().unwrap().iter())
+        .map(|p| p["value"].as_str().unwrap().strip_prefix("/energy.").unwrap().to_owned())
+        .collect();
+    plotted.sort();
+    let mut recorded: Vec<String> = SCHEME_FIELDS.iter().flat_map(|(_, f)| f.map(str::to_owned)).collect();
+    recorded.sort();
+    assert_eq!(plotted, recorded, "the scheme panels plot exactly the recorded fields");
+    for (scheme, _) in SCHEME_FIELDS {
+        let (path, summary) =
+            record(&format!("{scheme}-state.mcap"), &["--scheme", scheme, "--duration", "1"]);
+        assert_eq!(summary["scheme_state"]["scheme"], scheme, "{summary}");
+        let recording = Recording::open(&path).unwrap();
+        let energies: Vec<_> = recording.topic("/energy").collect();
+        assert_eq!(energies.len(), 1001);
+        // every step (the last message is the run's end, one period later)
+        for m in &energies[..1000] {
+            for (other, names) in SCHEME_FIELDS {
+                for name in names {
+                    assert_eq!(m.value[name].is_number(), other == scheme, "{scheme}: {name} in {}", m.value);
+                }
+            }
+        }
+        let text = String::from_utf8(haptic(&["inspect", path.to_str().unwrap()]).stdout).unwrap();
+        assert!(text.contains("the scheme's own state: "), "{text}");
+    }
+    let (path, _) = record("wave-state.mcap", &["--duration", "1"]);
+    let recording = Recording::open(&path).unwrap();
+    let energy = recording.topic("/energy").next().unwrap();
+    assert!(
+        SCHEME_FIELDS.iter().all(|(_, f)| f.iter().all(|n| energy.value.get(n).is_none())),
+        "{}",
+        energy.value
+    );
+}
+
+/// The passivity observer `tdpa` records is the sum its own recording gives, step by step:
+/// `W_k + f_k·ẋ_k·T` with `W_k = Σ f_{j−1}·(θ_j − θ_{j−1})`, from `/handle`'s angle, torque
+/// (`f = −τ`: a run that never saturates) and velocity, over a run in which the controller
+/// acts.
+#[test]
+fn the_recorded_passivity_observer_is_the_sum_of_the_recorded_steps() {
+    let config = scratch().join("tdpa-observer.toml");
+    let intent = r#"{ kind = "sinusoid", offset_nm = 0.1, amplitude_nm = 0.1, frequency_hz = 1.0 }"#;
+    std::fs::write(&config, format!("scheme = \"tdpa\"\ninitial_angle_rad = 1.55\nintent = {intent}\n"))
+        .unwrap();
+    let args = [
+        "--config",
+        config.to_str().unwrap(),
+        "--stiffness",
+        "30",
+        "--max-pc-damping",
+        "1",
+        "--duration",
+        "2",
+    ];
+    let (path, summary) = record("tdpa-observer.mcap", &args);
+    assert_eq!(summary["saturated_fraction"], 0.0, "{summary}");
+    let recording = Recording::open(&path).unwrap();
+    let handles: Vec<_> = recording.topic("/handle").collect();
+    let energies: Vec<_> = recording.topic("/energy").collect();
+    let number = |v: &serde_json::Value, key: &str| v[key].as_f64().unwrap_or_else(|| panic!("{key} in {v}"));
+    let (mut measured_j, mut last, mut acting) = (0.0, None, 0);
+    for (handle, energy) in handles.iter().zip(&energies).take(2000) {
+        let (angle, force) = (number(&handle.value, "angle_rad"), -number(&handle.value, "torque_nm"));
+        if let Some((angle_before, force_before)) = last {
+            measured_j += force_before * (angle - angle_before);
+        }
+        last = Some((angle, force));
+        let observed_j = measured_j + force * number(&handle.value, "velocity_rad_s") * 1e-3;
+        let recorded_j = number(&energy.value, "tdpa_observer_j");
+        assert!(
+            (observed_j - recorded_j).abs() <= 1e-12 + 1e-9 * recorded_j.abs(),
+            "at {}: {observed_j} summed, {recorded_j} recorded",
+            handle.log_time_ns
+        );
+        acting += usize::from(number(&energy.value, "tdpa_damping_nms_per_rad") > 0.0);
+    }
+    assert!(acting > 200, "the controller acted in {acting} steps");
+    assert!(summary["scheme_state"]["observer_min_j"].as_f64().unwrap() < 0.0, "a deficit waited: {summary}");
 }
 
 #[test]

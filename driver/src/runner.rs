@@ -340,6 +340,7 @@ impl Core {
             wave: out.wave,
             truth,
             energy: self.energy.sample(),
+            scheme: haptic.state(),
         });
         Ok(())
     }

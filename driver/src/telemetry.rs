@@ -6,7 +6,7 @@
 
 use crate::energy::EnergySample;
 use crate::error::RunError;
-use crate::scheme::VeOutput;
+use crate::scheme::{SchemeState, VeOutput};
 use crate::wave::Wave;
 use haptic_hal::HandleTruth;
 
@@ -33,6 +33,9 @@ pub struct TickSample {
     pub truth: Option<HandleTruth>,
     /// Energy totals after the measurement of this step.
     pub energy: EnergySample,
+    /// The scheme's own state after the step (its observer, reservoir, bound or local
+    /// model), for schemes that have one.
+    pub scheme: Option<SchemeState>,
 }
 
 /// One VE update.

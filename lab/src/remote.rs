@@ -218,6 +218,10 @@ pub fn telemetry_every(peer: &Peer, resolved: &Resolved) -> u32 {
                 },
                 tick: u64::from(u32::MAX),
                 time_ns: u64::MAX,
+                scheme: Some(haptic_driver::scheme::SchemeState::Tdpa {
+                    observer_j: 0.0,
+                    damping_nms_per_rad: 0.0,
+                }),
                 ..haptic_driver::telemetry::TickSample::default()
             };
             let full = haptic_wire::Telemetry { sample, lateness_ns: 0 };

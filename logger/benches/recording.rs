@@ -46,6 +46,7 @@ fn tick(k: u64) -> TickSample {
             transform_j: -2e-9 * k as f64,
             hold_j: 3e-9 * (k as f64).sqrt(),
         },
+        scheme: None,
     }
 }
 

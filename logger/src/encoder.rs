@@ -170,7 +170,7 @@ impl<O: Output> Encoder<O> {
             )?;
         }
         let e = tick.energy;
-        self.write(ENERGY, t, &energy_message(self.stamp(t), &e))?;
+        self.write(ENERGY, t, &energy_message(self.stamp(t), &e).with_scheme(tick.scheme))?;
         if t >= self.next_display_ns {
             self.next_display_ns = next_display(self.next_display_ns, self.display_period_ns, t);
             self.display(t, tick.angle_rad)?;
@@ -267,6 +267,7 @@ pub(crate) fn energy_message(timestamp: Time, e: &haptic_driver::energy::EnergyS
         transform_j: e.transform_j,
         hold_j: e.hold_j,
         passivity_margin_j: e.passivity_j(),
+        ..EnergyMessage::default()
     }
 }
 

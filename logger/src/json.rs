@@ -150,6 +150,14 @@ impl JsonMessage for EnergyMessage {
         o.number("transform_j", self.transform_j);
         o.number("hold_j", self.hold_j);
         o.number("passivity_margin_j", self.passivity_margin_j);
+        o.known("tdpa_observer_j", self.tdpa_observer_j);
+        o.known("tdpa_damping_nms_per_rad", self.tdpa_damping_nms_per_rad);
+        o.known("eba_consumable_j", self.eba_consumable_j);
+        o.known("eba_predicted_j", self.eba_predicted_j);
+        o.known("pspm_reservoir_j", self.pspm_reservoir_j);
+        o.known("pspm_set_position_rad", self.pspm_set_position_rad);
+        o.known("bank_local_stored_j", self.bank_local_stored_j);
+        o.known("bank_engaged", self.bank_engaged);
         o.close()
     }
 }
@@ -190,13 +198,14 @@ mod tests {
         }
 
         #[test]
-        fn wave_and_energy_bytes_match_serde(t in time(), a in value(), b in value(), c in value(), d in value(), e in value(), unknown in any::<bool>()) {
+        fn wave_and_energy_bytes_match_serde(t in time(), a in value(), b in value(), c in value(), d in value(), e in value(), unknown in any::<bool>(), scheme in crate::messages::testing::scheme_state(value)) {
             let w = WaveMessage { timestamp: t, u_l: a, v_l: b, u_r: c, v_r: d };
             prop_assert_eq!(fast_bytes(&w), serde_bytes(&w));
             let m = EnergyMessage {
                 timestamp: t, device_j: a, device_estimate_j: e, device_true_j: if unknown { f64::NAN } else { c },
                 ve_j: b, transform_j: c, hold_j: d, passivity_margin_j: e,
-            };
+                ..EnergyMessage::default()
+            }.with_scheme(scheme);
             prop_assert_eq!(fast_bytes(&m), serde_bytes(&m));
         }
     }

@@ -5,6 +5,7 @@
 //! refused), so a value that is not known is left out of the message (`NaN` in Rust, never
 //! written); times are `{sec, nsec}`; nothing a user may plot is inside an array.
 
+use haptic_driver::scheme::SchemeState;
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
@@ -196,6 +197,116 @@ pub struct EnergyMessage {
     /// the estimate); negative means the interface is active.
     #[serde(deserialize_with = "number_or_nan")]
     pub passivity_margin_j: f64,
+    /// `tdpa`: the passivity observer after the controller, J (absent for other schemes).
+    #[serde(default = "nan", skip_serializing_if = "is_unknown")]
+    pub tdpa_observer_j: f64,
+    /// `tdpa`: the passivity controller's damping, N·m·s/rad (0: not acting).
+    #[serde(default = "nan", skip_serializing_if = "is_unknown")]
+    pub tdpa_damping_nms_per_rad: f64,
+    /// `eba`: the consumable energy the force-change bound spends, J.
+    #[serde(default = "nan", skip_serializing_if = "is_unknown")]
+    pub eba_consumable_j: f64,
+    /// `eba`: the energy bound's prediction of the port's energy, J (never negative).
+    #[serde(default = "nan", skip_serializing_if = "is_unknown")]
+    pub eba_predicted_j: f64,
+    /// `pspm`: the energy reservoir, J.
+    #[serde(default = "nan", skip_serializing_if = "is_unknown")]
+    pub pspm_reservoir_j: f64,
+    /// `pspm`: the set position the coupling spring pulls towards, rad.
+    #[serde(default = "nan", skip_serializing_if = "is_unknown")]
+    pub pspm_set_position_rad: f64,
+    /// `wave-filter-bank`: the energy the local model's spring stores, J.
+    #[serde(default = "nan", skip_serializing_if = "is_unknown")]
+    pub bank_local_stored_j: f64,
+    /// `wave-filter-bank`: 1 while the local model is engaged (the VE renders a force), else 0.
+    #[serde(default = "nan", skip_serializing_if = "is_unknown")]
+    pub bank_engaged: f64,
+}
+
+/// Zero sums at time zero, every value that may be unknown left out (NaN).
+impl Default for EnergyMessage {
+    fn default() -> Self {
+        Self {
+            timestamp: Time::default(),
+            device_j: 0.0,
+            device_estimate_j: f64::NAN,
+            device_true_j: f64::NAN,
+            ve_j: 0.0,
+            transform_j: 0.0,
+            hold_j: 0.0,
+            passivity_margin_j: 0.0,
+            tdpa_observer_j: f64::NAN,
+            tdpa_damping_nms_per_rad: f64::NAN,
+            eba_consumable_j: f64::NAN,
+            eba_predicted_j: f64::NAN,
+            pspm_reservoir_j: f64::NAN,
+            pspm_set_position_rad: f64::NAN,
+            bank_local_stored_j: f64::NAN,
+            bank_engaged: f64::NAN,
+        }
+    }
+}
+
+impl EnergyMessage {
+    /// The scheme-state fields of `state`, the others left out (NaN).
+    #[must_use]
+    pub fn with_scheme(self, state: Option<SchemeState>) -> Self {
+        let unknown = Self::default();
+        let mut m = Self {
+            tdpa_observer_j: unknown.tdpa_observer_j,
+            tdpa_damping_nms_per_rad: unknown.tdpa_damping_nms_per_rad,
+            eba_consumable_j: unknown.eba_consumable_j,
+            eba_predicted_j: unknown.eba_predicted_j,
+            pspm_reservoir_j: unknown.pspm_reservoir_j,
+            pspm_set_position_rad: unknown.pspm_set_position_rad,
+            bank_local_stored_j: unknown.bank_local_stored_j,
+            bank_engaged: unknown.bank_engaged,
+            ..self
+        };
+        match state {
+            None => {}
+            Some(SchemeState::Tdpa { observer_j, damping_nms_per_rad }) => {
+                (m.tdpa_observer_j, m.tdpa_damping_nms_per_rad) = (observer_j, damping_nms_per_rad);
+            }
+            Some(SchemeState::Eba { consumable_j, predicted_j }) => {
+                (m.eba_consumable_j, m.eba_predicted_j) = (consumable_j, predicted_j);
+            }
+            Some(SchemeState::Pspm { reservoir_j, set_position_rad }) => {
+                (m.pspm_reservoir_j, m.pspm_set_position_rad) = (reservoir_j, set_position_rad);
+            }
+            Some(SchemeState::FilterBank { local_stored_j, engaged }) => {
+                (m.bank_local_stored_j, m.bank_engaged) = (local_stored_j, f64::from(u8::from(engaged)));
+            }
+        }
+        m
+    }
+
+    /// The scheme state its fields hold (`None` if it holds none, as for the wave scheme, or
+    /// for a recording made before they were recorded).
+    #[must_use]
+    pub fn scheme(&self) -> Option<SchemeState> {
+        let both = |a: f64, b: f64| !(a.is_nan() || b.is_nan());
+        if both(self.tdpa_observer_j, self.tdpa_damping_nms_per_rad) {
+            Some(SchemeState::Tdpa {
+                observer_j: self.tdpa_observer_j,
+                damping_nms_per_rad: self.tdpa_damping_nms_per_rad,
+            })
+        } else if both(self.eba_consumable_j, self.eba_predicted_j) {
+            Some(SchemeState::Eba { consumable_j: self.eba_consumable_j, predicted_j: self.eba_predicted_j })
+        } else if both(self.pspm_reservoir_j, self.pspm_set_position_rad) {
+            Some(SchemeState::Pspm {
+                reservoir_j: self.pspm_reservoir_j,
+                set_position_rad: self.pspm_set_position_rad,
+            })
+        } else if both(self.bank_local_stored_j, self.bank_engaged) {
+            Some(SchemeState::FilterBank {
+                local_stored_j: self.bank_local_stored_j,
+                engaged: self.bank_engaged != 0.0,
+            })
+        } else {
+            None
+        }
+    }
 }
 
 /// `/timing`: how a real-time step kept time (real-time runs only: the in-process loop's own,
@@ -397,9 +508,53 @@ pub struct SceneUpdate {
     pub entities: Vec<SceneEntity>,
 }
 
+/// Strategies the encodings' tests share.
+#[cfg(test)]
+pub(crate) mod testing {
+    use super::SchemeState;
+    use proptest::prelude::*;
+
+    /// Every scheme's state, or none, with finite numbers from `value`.
+    pub(crate) fn scheme_state<S: Strategy<Value = f64> + 'static>(
+        value: fn() -> S,
+    ) -> impl Strategy<Value = Option<SchemeState>> {
+        let pair = || (value(), value());
+        prop_oneof![
+            Just(None),
+            pair().prop_map(|(a, b)| Some(SchemeState::Tdpa { observer_j: a, damping_nms_per_rad: b })),
+            pair().prop_map(|(a, b)| Some(SchemeState::Eba { consumable_j: a, predicted_j: b })),
+            pair().prop_map(|(a, b)| Some(SchemeState::Pspm { reservoir_j: a, set_position_rad: b })),
+            (value(), any::<bool>())
+                .prop_map(|(a, engaged)| Some(SchemeState::FilterBank { local_stored_j: a, engaged })),
+        ]
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+    use proptest::prelude::*;
+
+    fn energy() -> EnergyMessage {
+        serde_json::from_str(
+            r#"{"timestamp":{"sec":1,"nsec":0},"device_j":0.1,"ve_j":0.1,"transform_j":0.0,"hold_j":0.0,"passivity_margin_j":0.1}"#,
+        )
+        .unwrap()
+    }
+
+    proptest! {
+        #[test]
+        fn a_scheme_state_reads_back_from_its_fields(state in testing::scheme_state(|| -1e3..1e3_f64)) {
+            let message = energy().with_scheme(state);
+            prop_assert_eq!(message.scheme(), state);
+            // and through JSON, which leaves the other schemes' fields out
+            let json = serde_json::to_string(&message).unwrap();
+            let back: EnergyMessage = serde_json::from_str(&json).unwrap();
+            prop_assert_eq!(back.scheme(), state);
+            prop_assert_eq!(json.matches("tdpa_").count() + json.matches("eba_").count()
+                + json.matches("pspm_").count() + json.matches("bank_").count(), if state.is_some() { 2 } else { 0 });
+        }
+    }
 
     #[test]
     fn older_recordings_and_non_finite_numbers_read_back() {
@@ -414,6 +569,7 @@ mod tests {
         )
         .unwrap();
         assert!(energy.device_estimate_j.is_nan() && energy.device_true_j.is_nan());
+        assert_eq!(energy.scheme(), None, "before the schemes' state was recorded");
         // a number the writer had to write as null is NaN, not a failed message
         let ve: VeMessage = serde_json::from_str(
             r#"{"timestamp":{"sec":1,"nsec":0},"tick":3,"position_rad":null,"velocity_rad_s":0.0,"force_nm":null,"penetration_rad":0.0,"drift_rad":0.0}"#,

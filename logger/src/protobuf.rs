@@ -122,6 +122,14 @@ pub const ENERGY: MessageTable = MessageTable {
         ("transform_j", Double),
         ("hold_j", Double),
         ("passivity_margin_j", Double),
+        ("tdpa_observer_j", OptionalDouble),
+        ("tdpa_damping_nms_per_rad", OptionalDouble),
+        ("eba_consumable_j", OptionalDouble),
+        ("eba_predicted_j", OptionalDouble),
+        ("pspm_reservoir_j", OptionalDouble),
+        ("pspm_set_position_rad", OptionalDouble),
+        ("bank_local_stored_j", OptionalDouble),
+        ("bank_engaged", OptionalDouble),
     ],
 };
 /// `haptic.Timing` ([`TimingMessage`]).
@@ -306,6 +314,14 @@ impl ProtobufMessage for EnergyMessage {
         wire::double(out, 6, self.transform_j);
         wire::double(out, 7, self.hold_j);
         wire::double(out, 8, self.passivity_margin_j);
+        wire::known(out, 9, self.tdpa_observer_j);
+        wire::known(out, 10, self.tdpa_damping_nms_per_rad);
+        wire::known(out, 11, self.eba_consumable_j);
+        wire::known(out, 12, self.eba_predicted_j);
+        wire::known(out, 13, self.pspm_reservoir_j);
+        wire::known(out, 14, self.pspm_set_position_rad);
+        wire::known(out, 15, self.bank_local_stored_j);
+        wire::known(out, 16, self.bank_engaged);
     }
 }
 
@@ -485,7 +501,7 @@ mod tests {
 
     proptest! {
         #[test]
-        fn per_step_messages_decode_to_their_json_value(t in time(), a in value(), b in value(), c in value(), d in value(), e in value(), f in value(), saturated in any::<bool>(), n in any::<u64>()) {
+        fn per_step_messages_decode_to_their_json_value(t in time(), a in value(), b in value(), c in value(), d in value(), e in value(), f in value(), saturated in any::<bool>(), n in any::<u64>(), scheme in crate::messages::testing::scheme_state(value)) {
             let handle = HandleMessage {
                 timestamp: t, angle_rad: a, velocity_rad_s: b, torque_nm: c, saturated,
                 true_angle_rad: d, true_velocity_rad_s: e, hand_torque_nm: f,
@@ -496,7 +512,8 @@ mod tests {
             let energy = EnergyMessage {
                 timestamp: t, device_j: a, device_estimate_j: b, device_true_j: c, ve_j: d,
                 transform_j: e, hold_j: f, passivity_margin_j: a,
-            };
+                ..EnergyMessage::default()
+            }.with_scheme(scheme);
             prop_assert_eq!(through_descriptor(channels::ENERGY, &energy), json(&energy));
             let timing = TimingMessage { timestamp: t, lateness_us: a, period_error_us: b, sink_queue: n };
             prop_assert_eq!(through_descriptor(channels::TIMING, &timing), json(&timing));

@@ -4,9 +4,9 @@
 //!
 //! `/handle` and `/energy` give every control step (the last pair, written one period after
 //! the last step with the motor off, is the run's end), `/ve` every VE update, delivered
-//! before the step it happened in, as the runner does. What a recording does not hold is left
-//! at its default: the controller's force before saturation (the applied torque stands for
-//! it) and the waves.
+//! before the step it happened in, as the runner does, with the scheme's own state where
+//! `/energy` holds it. What a recording does not hold is left at its default: the
+//! controller's force before saturation (the applied torque stands for it) and the waves.
 
 use crate::channels;
 use crate::messages::{EnergyMessage, HandleMessage, VeMessage};
@@ -111,6 +111,7 @@ pub fn replay<S: TelemetrySink>(recording: &Recording, sink: &mut S) {
             wave: None,
             truth,
             energy: energy(&energies[k]),
+            scheme: energies[k].scheme(),
         });
     }
     let last = (steps > 0).then(|| steps - 1);

@@ -1,7 +1,7 @@
 //! Write telemetry through the sink, read the file back with the `mcap` crate.
 
 use haptic_driver::energy::EnergySample;
-use haptic_driver::scheme::VeOutput;
+use haptic_driver::scheme::{SchemeState, VeOutput};
 use haptic_driver::telemetry::{EventSample, RunEnd, RunEvent, TelemetrySink, TickSample, VeSample};
 use haptic_driver::wave::Wave;
 use haptic_hal::HandleTruth;
@@ -54,6 +54,11 @@ fn tick(k: u64) -> TickSample {
             transform_j: 0.0,
             hold_j: 0.0,
         },
+        // a scheme's state on some steps (the observer of `tdpa`), none on the others
+        scheme: k.is_multiple_of(3).then_some(SchemeState::Tdpa {
+            observer_j: k as f64 * 1e-5,
+            damping_nms_per_rad: 1.0 / (k as f64 + 3.0),
+        }),
     }
 }
 
@@ -137,6 +142,15 @@ fn messages_come_back_exactly_in(encoding: Encoding) {
         assert_eq!(v["device_estimate_j"].as_f64(), Some(expected.estimate_j), "step {k}: {v}");
         assert_eq!(v["device_true_j"].as_f64(), expected.true_j, "step {k}: {v}");
         assert_eq!(v["passivity_margin_j"].as_f64(), Some(expected.passivity_j()), "step {k}: {v}");
+        let state = tick(k as u64).scheme;
+        let observer = state.map(|s| match s {
+            SchemeState::Tdpa { observer_j, .. } => observer_j,
+            _ => unreachable!(),
+        });
+        assert_eq!(v["tdpa_observer_j"].as_f64(), observer, "step {k}: {v}");
+        assert_eq!(v.get("pspm_reservoir_j"), None, "another scheme's field is absent: {v}");
+        let message: haptic_logger::messages::EnergyMessage = serde_json::from_value(v.clone()).unwrap();
+        assert_eq!(message.scheme(), state, "step {k}");
     }
     let counts: BTreeMap<_, _> = recording.channels().into_iter().map(|c| (c.topic, c.messages)).collect();
     assert_eq!(counts["/ve"], 10);

@@ -283,3 +283,44 @@ fn the_delayed_link_configuration_holds_100_ms_of_delay() {
             >= -long.summary.passivity.passivity_tolerance_j
     );
 }
+
+/// The configuration shipped for a coarse encoder (`examples/coarse-encoder.toml`: 4 000
+/// counts a revolution, b = 0.3, the 20 Hz low-pass and a 50 mJ tank): over 60 s at K = 100
+/// and 1 000, n = 30, 50 and 100, stable and passive in truth at the wall and in free space, the
+/// hand feeling at least 75 % of K = 100 (the single-rate reference at this resolution feels
+/// 85 %); passive at the wall for 600 s. The default rendering at the same resolution is not
+/// (it saturates the motor), and neither is the configuration at n = 10.
+#[test]
+fn the_coarse_encoder_configuration_holds_the_wall_at_a_tenth_of_the_resolution() {
+    use haptic_lab::scenario::Preset;
+    let passive = |s: &RunReport| {
+        s.summary.judgement.stable
+            && s.summary.energy.device_energy_true_min_j.unwrap()
+                >= -s.summary.passivity.passivity_tolerance_j
+    };
+    for stiffness in [100.0, 1000.0] {
+        for n in [30, 50, 100] {
+            for preset in [Preset::PaperWall, Preset::FreeSpace] {
+                let s = summarize(&example("coarse-encoder", |s| {
+                    (s.wall.stiffness_nm_per_rad, s.n, s.scenario, s.duration_s) =
+                        (stiffness, n, preset, 60.0);
+                }));
+                let name = format!("K = {stiffness}, n = {n}, {preset:?}");
+                assert!(passive(&s), "{name}: {s:#?}");
+                if preset == Preset::PaperWall && stiffness == 100.0 {
+                    let felt = s.summary.contact.felt_stiffness_nm_per_rad.unwrap_or(0.0);
+                    assert!(felt >= 75.0, "{name}: felt {felt}");
+                }
+            }
+        }
+    }
+    let long = summarize(&example("coarse-encoder", |s| s.duration_s = 600.0));
+    assert!(passive(&long), "600 s: {long:#?}");
+    let default = summarize(&example("coarse-encoder", |s| {
+        (s.b, s.velocity, s.drift_compensation, s.duration_s) =
+            (1.5, "backward".parse().unwrap(), "off".parse().unwrap(), 60.0);
+    }));
+    assert!(!passive(&default), "the default rendering at 4 000 counts: {default:#?}");
+    let fast = summarize(&example("coarse-encoder", |s| (s.n, s.duration_s) = (10, 60.0)));
+    assert!(!passive(&fast), "n = 10: {fast:#?}");
+}

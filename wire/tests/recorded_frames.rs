@@ -7,7 +7,7 @@
 
 use haptic_driver::energy::EnergySample;
 use haptic_driver::link::{Bytes, Parameter, Refusal};
-use haptic_driver::scheme::{DownMessage, SchemeKind, UpMessage, VeOutput};
+use haptic_driver::scheme::{DownMessage, SchemeKind, SchemeState, UpMessage, VeOutput};
 use haptic_driver::telemetry::TickSample;
 use haptic_driver::wave::Wave;
 use haptic_hal::HandleTruth;
@@ -73,7 +73,7 @@ fn energy(truth: bool) -> EnergySample {
     }
 }
 
-fn telemetry(full: bool) -> Body {
+fn telemetry(full: bool, scheme: Option<SchemeState>) -> Body {
     Body::Telemetry(Telemetry {
         sample: TickSample {
             tick: 1234,
@@ -91,6 +91,7 @@ fn telemetry(full: bool) -> Body {
                 motor_torque_nm: 2.0,
             }),
             energy: energy(full),
+            scheme,
         },
         lateness_ns: 12_345,
     })
@@ -197,8 +198,20 @@ fn frames() -> Vec<(String, Frame)> {
             }),
         ),
         ("heartbeat", Body::Heartbeat(Heartbeat { sent_ns: 5_000_000, echo_ns: 4_000_000 })),
-        ("telemetry-full", telemetry(true)),
-        ("telemetry-bare", telemetry(false)),
+        (
+            "telemetry-full-tdpa",
+            telemetry(true, Some(SchemeState::Tdpa { observer_j: 0.125, damping_nms_per_rad: 2.5 })),
+        ),
+        ("telemetry-eba", telemetry(false, Some(SchemeState::Eba { consumable_j: 0.5, predicted_j: 0.25 }))),
+        (
+            "telemetry-pspm",
+            telemetry(false, Some(SchemeState::Pspm { reservoir_j: 0.0625, set_position_rad: 1.5 })),
+        ),
+        (
+            "telemetry-filter-bank",
+            telemetry(false, Some(SchemeState::FilterBank { local_stored_j: 0.25, engaged: true })),
+        ),
+        ("telemetry-bare", telemetry(false, None)),
         ("stop-finished", stop(StopReason::Finished)),
         ("stop-interrupted", stop(StopReason::Interrupted)),
         ("stop-link-timeout", stop(StopReason::LinkTimeout { tick: 17 })),

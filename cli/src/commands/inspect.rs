@@ -109,6 +109,9 @@ pub fn inspect(args: &InspectArgs) -> Result<(), Failure> {
                 s.summary.passivity.generated_energy_j * 1e3,
                 s.summary.passivity.passivity_tolerance_j * 1e3
             );
+            if let Some(f) = &s.summary.scheme_state {
+                let _ = writeln!(out, "  the scheme's own state: {}", crate::report::scheme_state(f));
+            }
             let _ = match &s.summary.fidelity {
                 Some(f) => writeln!(
                     out,

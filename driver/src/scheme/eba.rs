@@ -37,7 +37,7 @@
 //! [`PassivityObserver`].
 
 use super::conventional::{ForceSample, PowerHaptic, PowerSample};
-use super::{HapticHalf, HapticOutput, Port};
+use super::{HapticHalf, HapticOutput, Port, SchemeState};
 use crate::observer::PassivityObserver;
 use crate::rate::{DownsampleRule, RateRatio};
 use crate::velocity::VelocityFilter;
@@ -148,6 +148,11 @@ impl HapticHalf for EbaHaptic {
         self.force_nm = force;
         output.force_nm = force;
         output
+    }
+
+    #[inline]
+    fn state(&self) -> Option<SchemeState> {
+        Some(SchemeState::Eba { consumable_j: self.consumable.energy_j(), predicted_j: self.predicted_j })
     }
 }
 

@@ -63,7 +63,7 @@
 //! `docs/schemes.md` for the comparison with drift compensation.
 
 use super::wave::{DownWave, UpWave, WaveChannel};
-use super::{HapticHalf, HapticOutput, Port};
+use super::{HapticHalf, HapticOutput, Port, SchemeState};
 use crate::biquad::Biquad;
 use crate::rate::{DownsampleRule, RateRatio};
 use crate::velocity::{VelocityEstimator, VelocityFilter};
@@ -257,6 +257,11 @@ impl HapticHalf for FilterBankHaptic {
     #[inline]
     fn channel_excess_j(&self) -> f64 {
         self.channel.excess_j()
+    }
+
+    #[inline]
+    fn state(&self) -> Option<SchemeState> {
+        Some(SchemeState::FilterBank { local_stored_j: self.local.stored_j(), engaged: self.local.engaged() })
     }
 }
 

@@ -25,10 +25,12 @@ pub mod eba;
 pub mod filter_bank;
 mod messages;
 pub mod pspm;
+mod state;
 pub mod tdpa;
 pub mod wave;
 
 pub use messages::{DownMessage, UpMessage};
+pub use state::SchemeState;
 
 use crate::drift::DriftCompensation;
 use crate::rate::{DownsampleRule, RateRatio};
@@ -177,6 +179,11 @@ pub trait HapticHalf {
     /// variables, whose answers the device energy's observer judges.
     fn channel_excess_j(&self) -> f64 {
         0.0
+    }
+    /// The scheme's own state after the last step (its observer, reservoir, bound or local
+    /// model), for the recording; `None` for schemes that have none beyond the waves.
+    fn state(&self) -> Option<SchemeState> {
+        None
     }
 }
 

@@ -34,7 +34,7 @@
 //! The reservoir is the core's [`PassivityObserver`].
 
 use super::conventional::{ForceSample, PowerHaptic, PowerSample};
-use super::{HapticHalf, HapticOutput, Port};
+use super::{HapticHalf, HapticOutput, Port, SchemeState};
 use crate::observer::PassivityObserver;
 use crate::rate::{DownsampleRule, RateRatio};
 use crate::velocity::VelocityFilter;
@@ -129,6 +129,11 @@ impl HapticHalf for PspmHaptic {
         self.reservoir.observe(-0.5 * k * (after * after - before * before));
         output.force_nm = k * after;
         output
+    }
+
+    #[inline]
+    fn state(&self) -> Option<SchemeState> {
+        Some(SchemeState::Pspm { reservoir_j: self.reservoir.energy_j(), set_position_rad: self.set_rad })
     }
 }
 

@@ -27,7 +27,7 @@
 //! ledger's and the drift tank's.
 
 use super::conventional::{ForceSample, PowerHaptic, PowerSample};
-use super::{HapticHalf, HapticOutput, Port};
+use super::{HapticHalf, HapticOutput, Port, SchemeState};
 use crate::observer::PassivityObserver;
 use crate::rate::{DownsampleRule, RateRatio};
 use crate::velocity::VelocityFilter;
@@ -128,6 +128,11 @@ impl HapticHalf for TdpaHaptic {
         self.observed_j = self.observer.energy_j() + output.force_nm * v * self.period_s;
         self.force_nm = output.force_nm;
         output
+    }
+
+    #[inline]
+    fn state(&self) -> Option<SchemeState> {
+        Some(SchemeState::Tdpa { observer_j: self.observed_j, damping_nms_per_rad: self.alpha_nms_per_rad })
     }
 }
 
