@@ -1,5 +1,8 @@
 //! Second-order sections: the Butterworth low- and high-pass pair, made digital by the
-//! bilinear transform with the cut-off pre-warped, in the transposed direct form II.
+//! bilinear transform with the cut-off pre-warped, in the transposed direct form II with the
+//! output substituted into the state update (`s1 ← (b1 − a1·b0)·x − a1·s1 + s2`), so that the
+//! next state waits on the input only, not on this step's output: the filter bank's loop
+//! runs through two of them every step.
 //!
 //! The pair is power complementary on the unit circle, `|L|² + |H|² = 1` at every frequency
 //! (`|L|² = 1/(1 + Ω⁴)`, `|H|² = Ω⁴/(1 + Ω⁴)` with `Ω` the pre-warped frequency over the
@@ -19,6 +22,9 @@ pub struct Biquad<S = f64> {
     b2: f64,
     a1: f64,
     a2: f64,
+    /// `b1 − a1·b0` and `b2 − a2·b0`: the input's share of the next state.
+    c1: f64,
+    c2: f64,
     s1: S,
     s2: S,
 }
@@ -52,16 +58,24 @@ impl<S: Sample> Biquad<S> {
     }
 
     fn with(b0: f64, b1: f64, b2: f64, (_, a1, a2): (f64, f64, f64)) -> Self {
-        Self { b0, b1, b2, a1, a2, s1: S::zero(), s2: S::zero() }
+        Self { b0, b1, b2, a1, a2, c1: b1 - a1 * b0, c2: b2 - a2 * b0, s1: S::zero(), s2: S::zero() }
     }
 
     /// Filters one sample.
     #[inline]
     pub fn filter(&mut self, x: S) -> S {
         let y = x * self.b0 + self.s1;
-        self.s1 = x * self.b1 + y * -self.a1 + self.s2;
-        self.s2 = x * self.b2 + y * -self.a2;
+        self.advance(x);
         y
+    }
+
+    /// Takes one sample whose output is not needed (its state advances as by
+    /// [`Self::filter`]).
+    #[inline]
+    pub fn advance(&mut self, x: S) {
+        let s1 = self.s1;
+        self.s1 = x * self.c1 + (s1 * -self.a1 + self.s2);
+        self.s2 = x * self.c2 + s1 * -self.a2;
     }
 
     /// Its next output before the next input is known: `feedthrough()·x + pending()`.

@@ -73,18 +73,16 @@ use crate::wave::{Wave, WaveImpedance};
 /// haptic rate (see the module's notes).
 #[derive(Clone, Copy, Debug)]
 pub struct LocalModel {
-    b: WaveImpedance,
     stiffness_nm_per_rad: f64,
-    damping_nms_per_rad: f64,
-    period_s: f64,
-    /// `1/(b + K·T + B_loc + b)`: the implicit step's divisor (the damper `b` included).
-    inv_den: f64,
     /// `α`, the engaged answer's gain on `u`.
     alpha: f64,
     /// `β/x`, the engaged answer's offset per unit of the spring's deflection.
     beta_per_rad: f64,
-    /// `√(2/b)`: a force's share of the answer, `v = u − √(2/b)·f`.
-    root_2_over_b: f64,
+    /// The engaged step's deflection update, `x ← decay·x + per_u·u`: `1 − K·T/den` and
+    /// `√(2b)·T/den`, with `den = b + K·T + B_loc + b` the implicit step's divisor (the
+    /// damper `b` included).
+    decay: f64,
+    per_u_rad: f64,
     deflection_rad: f64,
     engaged: bool,
 }
@@ -97,14 +95,11 @@ impl LocalModel {
         let d = damping_nms_per_rad + b.b();
         let inv_den = 1.0 / (b.b() + stiffness_nm_per_rad * period_s + d);
         Self {
-            b,
             stiffness_nm_per_rad,
-            damping_nms_per_rad,
-            period_s,
-            inv_den,
             alpha: 1.0 - 2.0 * (stiffness_nm_per_rad * period_s + d) * inv_den,
             beta_per_rad: -2.0 / b.sqrt_2b() * stiffness_nm_per_rad * b.b() * inv_den,
-            root_2_over_b: 2.0 / b.sqrt_2b(),
+            decay: 1.0 - stiffness_nm_per_rad * period_s * inv_den,
+            per_u_rad: b.sqrt_2b() * period_s * inv_den,
             deflection_rad: 0.0,
             engaged: false,
         }
@@ -130,14 +125,12 @@ impl LocalModel {
             return 0.0;
         }
         self.engaged = true;
-        let (b, k, t) = (self.b, self.stiffness_nm_per_rad, self.period_s);
-        let d = self.damping_nms_per_rad + b.b();
-        // b·ẋ = √(2b)·u − f with f = K·(x + ẋ·T) + D·ẋ: the spring at the step's end
-        let velocity = (b.sqrt_2b() * u - k * self.deflection_rad) * self.inv_den;
-        let force = k * (self.deflection_rad + velocity * t) + d * velocity;
-        self.deflection_rad += velocity * t;
-        // the environment side of the transform, `v = u − √(2/b)·f`
-        u - self.root_2_over_b * force
+        // b·ẋ = √(2b)·u − f with f = K·(x + ẋ·T) + D·ẋ (the spring at the step's end), and the
+        // environment side of the transform, `v = u − √(2/b)·f`: in closed form
+        // `v = α·u + (β/x)·x` and `x ← x + ẋ·T`, each a multiply-add on `u`
+        let x = self.deflection_rad;
+        self.deflection_rad = x * self.decay + u * self.per_u_rad;
+        u * self.alpha + x * self.beta_per_rad
     }
 
     /// The same model at rest: released, its spring relaxed.
@@ -170,9 +163,27 @@ pub struct FilterBankHaptic {
     split: (Biquad, Biquad),
     join: (Biquad, Biquad),
     local: LocalModel,
-    /// `1/(1 + h²·α)`, the loop's divisor while the local model is engaged (`h` the
-    /// high-pass's direct gain, the same in the split and the join).
-    inv_loop: f64,
+    engaged_loop: EngagedLoop,
+}
+
+/// The solved loop's coefficients while the local model is engaged: with `h` the high-pass's
+/// direct gain (the same in the split and the join), `d = 1/(1 + h²·α)` the loop's divisor,
+/// `v_l = d·(low + p_j) + d·h·β + d·h·α·p_s + d·h²·α·√(2b)·ẋ` (each input one multiply-add
+/// from the output).
+#[derive(Clone, Copy, Debug)]
+struct EngagedLoop {
+    divisor: f64,
+    per_beta: f64,
+    per_split: f64,
+    per_velocity: f64,
+}
+
+impl EngagedLoop {
+    fn new(b: WaveImpedance, h: f64, alpha: f64) -> Self {
+        let divisor = 1.0 / (1.0 + h * alpha * h);
+        let per_split = divisor * h * alpha;
+        Self { divisor, per_beta: divisor * h, per_split, per_velocity: per_split * h * b.sqrt_2b() }
+    }
 }
 
 impl FilterBankHaptic {
@@ -196,7 +207,7 @@ impl FilterBankHaptic {
             channel: WaveChannel::new(period_s, n, rule),
             split: pair(),
             join: pair(),
-            inv_loop: 1.0 / (1.0 + h * local.affine(true).0 * h),
+            engaged_loop: EngagedLoop::new(b, h, local.affine(true).0),
             local,
         }
     }
@@ -239,18 +250,25 @@ impl HapticHalf for FilterBankHaptic {
         let velocity = self.velocity.update(position_rad);
         let low = self.join.0.filter(self.channel.take());
         let engaged = renders_force(self.channel.last());
-        // v_l = low + h·(α·(h·(w − v_l) + p_s) + β) + p_j, solved for v_l
-        let (alpha, beta) = self.local.affine(engaged);
-        let (h, p_s, p_j) = (self.split.1.feedthrough(), self.split.1.pending(), self.join.1.pending());
-        let w = self.b.sqrt_2b() * velocity;
-        let divisor = if engaged { self.inv_loop } else { 1.0 };
-        let v_l = (low + p_j + h * (alpha * (h * w + p_s) + beta)) * divisor;
+        // v_l = low + h·(α·(h·(√(2b)·ẋ − v_l) + p_s) + β) + p_j, solved for v_l (released:
+        // α = β = 0)
+        // (summed in the order the terms become known: the join's state, which waits on the
+        // last step's answer, last)
+        let p_j = self.join.1.pending();
+        let v_l = if engaged {
+            let c = self.engaged_loop;
+            let (_, beta) = self.local.affine(true);
+            let known = velocity * c.per_velocity + beta * c.per_beta + low * c.divisor;
+            known + self.split.1.pending() * c.per_split + p_j * c.divisor
+        } else {
+            low + p_j
+        };
         let (force_nm, u_l) = self.b.haptic_side(velocity, v_l);
         let (u_low, u_high) = (self.split.0.filter(u_l), self.split.1.filter(u_l));
         self.channel.exchange(u_low, position_rad, port);
         let v_high = self.local.answer(u_high, engaged);
         // the join's high branch advances on the answer it was solved with
-        let _ = self.join.1.filter(v_high);
+        self.join.1.advance(v_high);
         HapticOutput { force_nm, velocity_rad_s: velocity, wave: Some(Wave { u: u_l, v: v_l }) }
     }
 
@@ -292,6 +310,26 @@ mod tests {
             );
         }
         assert!(absorbed > 0.0);
+    }
+
+    /// The closed form is the implicit step of the spring, damper and damper `b` it stands
+    /// for: `b·ẋ = √(2b)·u − f`, `f = K·(x + ẋ·T) + (B_loc + b)·ẋ`, `v = u − √(2/b)·f`.
+    #[test]
+    fn the_closed_form_is_the_implicit_spring_and_damper() {
+        let (k, damping, t) = (300.0, 0.25, 1e-3);
+        let mut model = LocalModel::new(b(), k, damping, t);
+        let (root, d) = (b().sqrt_2b(), damping + b().b());
+        let mut x = 0.0;
+        for step in 0..2_000 {
+            let u = (f64::from(step) * 0.013).sin() * 0.7 + 0.1;
+            let velocity = (root * u - k * x) / (b().b() + k * t + d);
+            let force = k * (x + velocity * t) + d * velocity;
+            x += velocity * t;
+            let v = model.answer(u, true);
+            let expected = u - 2.0 / root * force;
+            assert!((v - expected).abs() < 1e-12, "step {step}: {v} against {expected}");
+            assert!((model.stored_j() - 0.5 * k * x * x).abs() < 1e-15, "step {step}");
+        }
     }
 
     #[test]
