@@ -167,22 +167,29 @@ pub struct FilterBankHaptic {
 }
 
 /// The solved loop's coefficients while the local model is engaged: with `h` the high-pass's
-/// direct gain (the same in the split and the join), `d = 1/(1 + h²·α)` the loop's divisor,
-/// `v_l = d·(low + p_j) + d·h·β + d·h·α·p_s + d·h²·α·√(2b)·ẋ` (each input one multiply-add
-/// from the output).
+/// direct gain (the same in the split and the join), `d = 1/(1 + h²·α)` the loop's divisor and
+/// `β = (β/x)·x` the local model's offset, `v_l = d·(low + p_j) + d·h·(β/x)·x + d·h·α·p_s +
+/// d·h²·α·√(2b)·ẋ`: each input one multiply-add from the output, so that the states fed back
+/// from the last step (`p_j`, `x`, `p_s`) wait on nothing else.
 #[derive(Clone, Copy, Debug)]
 struct EngagedLoop {
     divisor: f64,
-    per_beta: f64,
+    per_deflection: f64,
     per_split: f64,
     per_velocity: f64,
 }
 
 impl EngagedLoop {
-    fn new(b: WaveImpedance, h: f64, alpha: f64) -> Self {
+    fn new(b: WaveImpedance, h: f64, local: &LocalModel) -> Self {
+        let alpha = local.alpha;
         let divisor = 1.0 / (1.0 + h * alpha * h);
         let per_split = divisor * h * alpha;
-        Self { divisor, per_beta: divisor * h, per_split, per_velocity: per_split * h * b.sqrt_2b() }
+        Self {
+            divisor,
+            per_deflection: divisor * h * local.beta_per_rad,
+            per_split,
+            per_velocity: per_split * h * b.sqrt_2b(),
+        }
     }
 }
 
@@ -207,7 +214,7 @@ impl FilterBankHaptic {
             channel: WaveChannel::new(period_s, n, rule),
             split: pair(),
             join: pair(),
-            engaged_loop: EngagedLoop::new(b, h, local.affine(true).0),
+            engaged_loop: EngagedLoop::new(b, h, &local),
             local,
         }
     }
@@ -257,9 +264,10 @@ impl HapticHalf for FilterBankHaptic {
         let p_j = self.join.1.pending();
         let v_l = if engaged {
             let c = self.engaged_loop;
-            let (_, beta) = self.local.affine(true);
-            let known = velocity * c.per_velocity + beta * c.per_beta + low * c.divisor;
-            known + self.split.1.pending() * c.per_split + p_j * c.divisor
+            let known = velocity * c.per_velocity + low * c.divisor;
+            let fed_back =
+                self.split.1.pending() * c.per_split + self.local.deflection_rad * c.per_deflection;
+            (known + fed_back) + p_j * c.divisor
         } else {
             low + p_j
         };
