@@ -371,7 +371,7 @@ pub fn space(r: &haptic_lab::space::run::SpaceReport) -> String {
     let mut out = String::new();
     let _ = writeln!(
         out,
-        "{} ({} axes), {}: wave scheme in {} space, T = {} ms, T_ve = {} ms (n = {}), b = {} N·s/m, downsample = {}, VE {}; K = {} N/m, D = {} N·s/m; {} s",
+        "{} ({} axes), {}: wave scheme in {} space, T = {} ms, T_ve = {} ms (n = {}), b = {} N·s/m, downsample = {}, velocity {}, VE {}; K = {} N/m, D = {} N·s/m; {} s",
         s.device,
         r.axes,
         s.ve,
@@ -381,6 +381,7 @@ pub fn space(r: &haptic_lab::space::run::SpaceReport) -> String {
         s.n,
         s.b_ns_per_m,
         s.downsample,
+        s.velocity,
         s.integration,
         s.stiffness_n_per_m,
         s.damping_ns_per_m,

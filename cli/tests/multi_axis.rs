@@ -103,6 +103,60 @@ fn the_transform_runs_per_joint_when_asked() {
     assert!(String::from_utf8_lossy(&out.stdout).contains("wave scheme in joint space"));
 }
 
+/// `--velocity` (or `velocity` in the file) sets every joint's estimator: on a pantograph with
+/// 10 000-count encoders at `b = 30 N·s/m` the backward difference chatters, a 20 Hz low-pass
+/// holds the wall with a tenth of the ripple; the summary says which ran.
+#[test]
+fn the_joints_velocity_estimator_is_chosen_by_flag_or_file() {
+    let file =
+        temp_file("coarse-pantograph.toml", "[device]\nkind = \"pantograph\"\ncounts_per_rev = 10000\n");
+    let run = |velocity: &str| {
+        let config = file.to_str().unwrap();
+        json(&[
+            "run",
+            "--config",
+            config,
+            "--b",
+            "30",
+            "--velocity",
+            velocity,
+            "--duration",
+            "20",
+            "--no-record",
+            "--json",
+        ])
+    };
+    let (backward, lowpass) = (run("backward"), run("lowpass:20"));
+    assert_eq!(lowpass["scenario"]["velocity"], "lowpass:20", "{lowpass}");
+    assert_eq!(backward["verdict"], "chattering", "{backward}");
+    assert_eq!(lowpass["verdict"], "stable", "{lowpass}");
+    let ripple = |r: &serde_json::Value| r["force_ripple_sd_n"].as_f64().unwrap();
+    assert!(ripple(&lowpass) < ripple(&backward) / 5.0, "{lowpass} {backward}");
+    let in_file =
+        temp_file("lowpass-pantograph.toml", "velocity = \"foaw:16\"\n[device]\nkind = \"pantograph\"\n");
+    let r = json(&["run", "--config", in_file.to_str().unwrap(), "--duration", "1", "--no-record", "--json"]);
+    assert_eq!(r["scenario"]["velocity"], "foaw:16", "{r}");
+    let text = String::from_utf8(
+        haptic(&[
+            "run",
+            "--device",
+            "cartesian",
+            "--velocity",
+            "lowpass:40",
+            "--duration",
+            "1",
+            "--no-record",
+        ])
+        .stdout,
+    )
+    .unwrap();
+    assert!(text.contains("velocity lowpass:40"), "{text}");
+    assert_bad_input(
+        &["run", "--device", "pantograph", "--velocity", "lowpass:0", "--no-record"],
+        "velocity cutoff = 0",
+    );
+}
+
 /// Below the stable band (`n = 5` at `b = 10`, docs/multi-axis.md) the verdict says so.
 #[test]
 fn a_small_rate_ratio_is_judged_unstable() {

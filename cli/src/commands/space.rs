@@ -74,7 +74,6 @@ fn scenario(args: &RunArgs, base: SpaceScenario) -> Result<SpaceScenario, Failur
         ("--loss", c.loss.is_some()),
         ("--inject-fault", !c.inject_fault.is_empty()),
         ("--watchdog", c.watchdog.is_some()),
-        ("--velocity", c.velocity.is_some()),
         ("--drift-compensation", c.drift_compensation.is_some()),
         ("--damping", c.damping.is_some()),
         ("--device-damping", c.device_damping.is_some()),
@@ -117,6 +116,7 @@ fn scenario(args: &RunArgs, base: SpaceScenario) -> Result<SpaceScenario, Failur
     set(&mut s.damping_ns_per_m, args.model.wall.wall_damping);
     set(&mut s.integration, args.model.wall.ve_integration);
     set(&mut s.downsample, c.downsample);
+    set(&mut s.velocity, c.velocity);
     set(&mut s.duration_s, c.duration);
     s.config::<2>().map_err(|e| Failure::BadInput(e.to_string()))?;
     Ok(s)

@@ -10,6 +10,7 @@
 //! space = "task"         # or "joint"
 //! downsample = "mean"    # or "first"
 //! ve_integration = "implicit"
+//! velocity = "backward"  # each joint's estimator: backward | lowpass:HZ | foaw[:WINDOW[:NOISE_RAD]]
 //!
 //! [device]
 //! kind = "pantograph"    # or "cartesian"
@@ -28,6 +29,7 @@
 //! ```
 
 use super::scenario::{Space, SpaceDevice, SpaceScenario, SpaceVe};
+use crate::render::VelocityChoice;
 use crate::scenario_file::{device_kind, parse_error, ConfigFileError};
 use haptic_driver::rate::DownsampleRule;
 use haptic_ve::Integration;
@@ -49,6 +51,7 @@ struct SpaceFile {
     duration_s: Option<f64>,
     downsample: Option<DownsampleRule>,
     ve_integration: Option<Integration>,
+    velocity: Option<VelocityChoice>,
 }
 
 #[derive(Deserialize)]
@@ -108,6 +111,7 @@ pub fn parse_space_scenario(text: &str, shown: String) -> Result<Option<SpaceSce
     s.downsample = file.downsample.unwrap_or(s.downsample);
     s.integration = file.ve_integration.unwrap_or(s.integration);
     s.counts_per_rev = file.device.counts_per_rev.unwrap_or(s.counts_per_rev);
+    s.velocity = file.velocity.unwrap_or(s.velocity);
     Ok(Some(s))
 }
 
@@ -128,7 +132,7 @@ mod tests {
 
     #[test]
     fn a_file_sets_what_it_says_and_leaves_the_rest_at_the_defaults() {
-        let text = "b_ns_per_m = 30.0\nspace = \"joint\"\n[device]\nkind = \"cartesian\"\ncounts_per_rev = 1000\n[ve]\nkind = \"sphere\"\nradius_m = 0.04\n";
+        let text = "b_ns_per_m = 30.0\nspace = \"joint\"\nvelocity = \"lowpass:40\"\n[device]\nkind = \"cartesian\"\ncounts_per_rev = 1000\n[ve]\nkind = \"sphere\"\nradius_m = 0.04\n";
         let s = parse_space_scenario(text, "f.toml".into()).unwrap().unwrap();
         let expected = SpaceScenario {
             device: SpaceDevice::Cartesian,
@@ -137,6 +141,7 @@ mod tests {
             b_ns_per_m: 30.0,
             radius_m: 0.04,
             counts_per_rev: 1000,
+            velocity: VelocityChoice::LowPass(40.0),
             ..SpaceScenario::default()
         };
         assert_eq!(s, expected);

@@ -1,6 +1,7 @@
 //! A run on a multi-axis device: which device, which environment where, the rates and the
 //! wave impedance, and the hand's push.
 
+use crate::render::VelocityChoice;
 use haptic_driver::axes::{AxesConfig, Impedance};
 use haptic_driver::rate::{DownsampleRule, RateRatio};
 use haptic_hal::range::{non_negative, positive};
@@ -91,6 +92,9 @@ pub struct SpaceScenario {
     pub push_speed_m_s: f64,
     /// Each joint encoder's counts per revolution (default the device's, 40 000).
     pub counts_per_rev: u32,
+    /// Each joint's velocity estimator (default the backward difference; the adaptive
+    /// window's noise bound defaults to one joint encoder count).
+    pub velocity: VelocityChoice,
 }
 
 fn by_name<T: core::fmt::Display, S: serde::Serializer>(value: &T, s: S) -> Result<S::Ok, S::Error> {
@@ -116,6 +120,7 @@ impl Default for SpaceScenario {
             push_m: 0.035,
             push_speed_m_s: 0.05,
             counts_per_rev: 40_000,
+            velocity: VelocityChoice::Backward,
         }
     }
 }
@@ -140,7 +145,10 @@ impl SpaceScenario {
             impedance: Impedance::isotropic(self.b_ns_per_m)?,
             rule: self.downsample,
             integration: self.integration,
-            ..AxesConfig::paper(self.b_ns_per_m)?
+            velocity: self
+                .velocity
+                .filter(core::f64::consts::TAU / f64::from(self.counts_per_rev))
+                .validate()?,
         })
     }
 
