@@ -199,9 +199,13 @@ fn what_a_multi_axis_run_does_not_take_is_refused_in_one_line() {
 fn the_multi_axis_layout_plots_what_the_recordings_hold() {
     let layout: serde_json::Value =
         serde_json::from_str(include_str!("../../foxglove/multi-axis-layout.json")).unwrap();
-    for (device, axes) in [("cartesian", 3), ("pantograph", 2)] {
-        let path = scratch().join(format!("layout-{device}.mcap"));
-        let out = haptic(&["run", "--device", device, "--duration", "1", "--out", path.to_str().unwrap()]);
+    for (device, axes, encoding) in
+        [("cartesian", 3, "json"), ("pantograph", 2, "json"), ("pantograph", 2, "protobuf")]
+    {
+        let path = scratch().join(format!("layout-{device}.{encoding}.mcap"));
+        let file = path.to_str().unwrap();
+        let out =
+            haptic(&["run", "--device", device, "--duration", "1", "--out", file, "--encoding", encoding]);
         assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
         let recording = haptic_logger::read::Recording::open(&path).unwrap();
         let mut plotted = 0;
@@ -227,4 +231,64 @@ fn the_multi_axis_layout_plots_what_the_recordings_hold() {
         }
         assert!(plotted >= 15, "{device}: {plotted} paths");
     }
+}
+
+/// A multi-axis run recorded in protobuf holds what its JSON recording holds, message for
+/// message (as every reader sees them: the values a JSON message has; a zero without its
+/// sign), and `inspect` reads and audits both.
+#[test]
+fn a_multi_axis_recording_in_protobuf_reads_back_as_in_json() {
+    let record = |encoding: &str| {
+        let path = scratch().join(format!("encodings-cartesian.{encoding}.mcap"));
+        let file = path.to_str().unwrap();
+        let out = haptic(&[
+            "run",
+            "--device",
+            "cartesian",
+            "--ve",
+            "sphere",
+            "--duration",
+            "1",
+            "--out",
+            file,
+            "--encoding",
+            encoding,
+        ]);
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        let inspected = haptic(&["inspect", file]);
+        let text = String::from_utf8_lossy(&inspected.stdout).into_owned();
+        assert!(
+            inspected.status.success() && text.contains("matches the run's report"),
+            "{encoding}: {text}"
+        );
+        let recording = haptic_logger::read::Recording::open(&path).unwrap();
+        let cells: Vec<(String, Vec<(String, String)>)> = recording
+            .messages()
+            .map(|m| {
+                let cells = haptic_logger::flat::flatten(&m.value)
+                    .into_iter()
+                    .filter(|(key, _)| !(key.ends_with("timestamp.sec") || key.ends_with("timestamp.nsec")))
+                    // a zero's sign: protobuf leaves a zero off the wire, and it reads back +0
+                    .map(|(key, cell)| match cell.parse::<f64>() {
+                        Ok(0.0) => (key, "0.0".to_owned()),
+                        _ => (key, cell),
+                    })
+                    .collect();
+                (m.topic.clone(), cells)
+            })
+            .collect();
+        let channels: Vec<_> =
+            recording.channels().into_iter().map(|c| (c.topic, c.schema, c.message_encoding)).collect();
+        (cells, channels)
+    };
+    let ((json, json_channels), (protobuf, protobuf_channels)) = (record("json"), record("protobuf"));
+    assert!(json.len() > 3000, "{} messages", json.len());
+    assert_eq!(json.len(), protobuf.len());
+    for (k, (a, b)) in json.iter().zip(&protobuf).enumerate() {
+        assert_eq!(a, b, "message {k}");
+    }
+    let schemas =
+        |c: &[(String, String, String)]| c.iter().map(|(t, s, _)| (t.clone(), s.clone())).collect::<Vec<_>>();
+    assert_eq!(schemas(&json_channels), schemas(&protobuf_channels));
+    assert!(protobuf_channels.iter().all(|(_, _, e)| e == "protobuf"), "{protobuf_channels:?}");
 }

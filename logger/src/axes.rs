@@ -1,5 +1,5 @@
 //! Recordings of the multi-axis runs (`haptic run --device pantograph|cartesian`): the
-//! task-space wave scheme's every control step, in JSON.
+//! task-space wave scheme's every control step, in JSON or protobuf.
 //!
 //! Channels ([`CHANNELS`]):
 //! * `/axes/joints` (`haptic.Joints`): per joint, the measured angle, the commanded torque, the
@@ -17,8 +17,10 @@
 //!   `world`, at the end effector.
 //!
 //! Vectors are JSON arrays, one entry per joint or task-space direction (Foxglove plots
-//! `/axes/task.position_m[0]`). The writer is synchronous (a virtual-time run waits for it;
-//! nothing is dropped). The protobuf encoding has no multi-axis messages yet.
+//! `/axes/task.position_m[0]`), or packed `repeated double`s in protobuf (`haptic.Joints`,
+//! `haptic.Task` of `haptic.proto`; an empty one, such as the truth of a device without it,
+//! is absent in both). The writer is synchronous (a virtual-time run waits for it; nothing is
+//! dropped).
 
 use crate::channels::{self, ChannelSpec};
 use crate::encoder::energy_message;
@@ -91,14 +93,14 @@ pub const JOINTS: ChannelSpec = ChannelSpec {
     topic: "/axes/joints",
     schema_name: "haptic.Joints",
     schema: || schema_bytes::<JointsMessage<'static>>("haptic.Joints"),
-    protobuf_schema: Vec::new,
+    protobuf_schema: crate::protobuf::haptic_schema,
 };
 /// `/axes/task`.
 pub const TASK: ChannelSpec = ChannelSpec {
     topic: "/axes/task",
     schema_name: "haptic.Task",
     schema: || schema_bytes::<TaskMessage<'static>>("haptic.Task"),
-    protobuf_schema: Vec::new,
+    protobuf_schema: crate::protobuf::haptic_schema,
 };
 
 /// `/axes/scene`.
@@ -165,21 +167,22 @@ pub struct AxesRecording {
 }
 
 impl AxesRecording {
-    /// Creates the file at `path` for a run of control period `period_ns` started at
-    /// `start_epoch_ns` (log times are that plus the run's time), its `parameters` as the
-    /// metadata record `run`.
+    /// Creates the file at `path`, its messages in `encoding`, for a run of control period
+    /// `period_ns` started at `start_epoch_ns` (log times are that plus the run's time), its
+    /// `parameters` as the metadata record `run`.
     ///
     /// # Errors
     /// [`LogError`] if the file cannot be created or its header written.
     pub fn create(
         path: &Path,
+        encoding: Encoding,
         start_epoch_ns: u64,
         period_ns: u64,
         parameters: BTreeMap<String, String>,
     ) -> Result<Self, LogError> {
         let file = File::create(path)
             .map_err(|source| LogError::Create { path: path.display().to_string(), source })?;
-        let options = RecordingOptions { encoding: Encoding::Json, ..RecordingOptions::default() };
+        let options = RecordingOptions { encoding, ..RecordingOptions::default() };
         let out = ChannelWriter::with_channels(file, start_epoch_ns, &options, &CHANNELS, |writer| {
             writer.write_metadata(&mcap::records::Metadata { name: "run".into(), metadata: parameters })
         })?;
@@ -233,9 +236,9 @@ impl AxesRecording {
         self.device_j = (self.device_j.0.min(tick.energy.device_j), tick.energy.device_j);
         let written = self
             .out
-            .write_json(0, time_ns, &joints)
-            .and_then(|()| self.out.write_json(1, time_ns, &task))
-            .and_then(|()| self.out.write_json(2, time_ns, &energy));
+            .write(0, time_ns, &joints)
+            .and_then(|()| self.out.write(1, time_ns, &task))
+            .and_then(|()| self.out.write(2, time_ns, &energy));
         self.error = written.err();
     }
 
@@ -260,8 +263,8 @@ impl AxesRecording {
             translation: Vector3 { x, y, z },
             rotation: Quaternion::about_z(0.0),
         };
-        let written = self.out.write_json(4, time_ns, &frame);
-        self.error = written.and_then(|()| self.out.write_json(3, time_ns, &scene(timestamp, drawing))).err();
+        let written = self.out.write(4, time_ns, &frame);
+        self.error = written.and_then(|()| self.out.write(3, time_ns, &scene(timestamp, drawing))).err();
     }
 
     /// Finalizes the file, with the metadata record `summary`: `summary`'s entries and the

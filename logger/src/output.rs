@@ -161,23 +161,6 @@ impl<W: std::io::Write + std::io::Seek> ChannelWriter<W> {
         self.put(channel, time_ns)
     }
 
-    /// Writes `message` in JSON, for the channels that have no protobuf encoding (a writer
-    /// made in JSON: the multi-axis recordings).
-    pub(crate) fn write_json<T: JsonMessage>(
-        &mut self,
-        channel: usize,
-        time_ns: u64,
-        message: &T,
-    ) -> Result<(), LogError> {
-        debug_assert_eq!(self.encoding, Encoding::Json);
-        self.buffer.clear();
-        if message.encode(&mut self.buffer) {
-            self.left_out += 1;
-            return Ok(());
-        }
-        self.put(channel, time_ns)
-    }
-
     /// Writes the encoded message in the buffer on `channel` at run time `time_ns`.
     fn put(&mut self, channel: usize, time_ns: u64) -> Result<(), LogError> {
         let log_time = self.start_epoch_ns.saturating_add(time_ns);

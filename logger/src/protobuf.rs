@@ -2,7 +2,7 @@
 //!
 //! Foxglove's channels (`/events`, `/tf`, `/scene`) are written with the `foxglove` crate's
 //! prost types and carry its descriptors. The project's own channels (`/handle`, `/ve`,
-//! `/wave`, `/energy`, `/timing`) are messages of the file `haptic.proto` of package `haptic`,
+//! `/wave`, `/energy`, `/timing`, and the multi-axis `/axes/joints`, `/axes/task`) are messages of the file `haptic.proto` of package `haptic`,
 //! whose descriptor is built here from one table per message ([`MESSAGES`]); their wire format
 //! is written directly, field by field, with no intermediate struct (the per-step channels
 //! dominate a recording). Field names, order and meaning are those of the JSON encoding
@@ -13,6 +13,7 @@
 //!
 //! Unlike JSON, protobuf holds non-finite numbers: no message is ever left out.
 
+use crate::axes::{JointsMessage, TaskMessage};
 use crate::messages::{
     BodyMessage, EnergyMessage, FrameTransform, HandleMessage, Log, Quaternion, SceneUpdate, Time,
     TimingMessage, VeMessage, Vector3, WaveMessage,
@@ -46,6 +47,8 @@ pub enum FieldKind {
     Bool,
     /// `repeated haptic.Body`.
     Bodies,
+    /// `repeated double` (packed): a vector, one entry per joint or direction.
+    Doubles,
 }
 
 /// One message of `haptic.proto`: its name in the package and its fields, numbered from 1.
@@ -57,7 +60,7 @@ pub struct MessageTable {
     pub fields: &'static [(&'static str, FieldKind)],
 }
 
-use FieldKind::{Bodies, Bool, Double, OptionalDouble, Timestamp, Uint64};
+use FieldKind::{Bodies, Bool, Double, Doubles, OptionalDouble, Timestamp, Uint64};
 
 /// `haptic.Handle` ([`HandleMessage`]).
 pub const HANDLE: MessageTable = MessageTable {
@@ -143,8 +146,37 @@ pub const TIMING: MessageTable = MessageTable {
     ],
 };
 
+/// `haptic.Joints` ([`JointsMessage`]).
+pub const JOINTS: MessageTable = MessageTable {
+    name: "Joints",
+    fields: &[
+        ("timestamp", Timestamp),
+        ("angle_rad", Doubles),
+        ("torque_nm", Doubles),
+        ("saturated", Bool),
+        ("true_angle_rad", Doubles),
+        ("true_velocity_rad_s", Doubles),
+        ("hand_torque_nm", Doubles),
+        ("device_j", Doubles),
+        ("device_true_j", Doubles),
+    ],
+};
+/// `haptic.Task` ([`TaskMessage`]).
+pub const TASK: MessageTable = MessageTable {
+    name: "Task",
+    fields: &[
+        ("timestamp", Timestamp),
+        ("position_m", Doubles),
+        ("velocity_m_s", Doubles),
+        ("force_n", Doubles),
+        ("u_l", Doubles),
+        ("v_l", Doubles),
+        ("manipulability", Double),
+    ],
+};
+
 /// Every message of `haptic.proto`.
-pub const MESSAGES: [MessageTable; 6] = [HANDLE, VE, BODY, WAVE, ENERGY, TIMING];
+pub const MESSAGES: [MessageTable; 8] = [HANDLE, VE, BODY, WAVE, ENERGY, TIMING, JOINTS, TASK];
 
 const TIMESTAMP_FILE: &str = "google/protobuf/timestamp.proto";
 
@@ -170,7 +202,7 @@ fn message_descriptor(table: &MessageTable) -> DescriptorProto {
         .map(|(&(name, kind), number)| {
             let (kind_type, type_name) = match kind {
                 Timestamp => (Type::Message, Some(".google.protobuf.Timestamp".into())),
-                Double | OptionalDouble => (Type::Double, None),
+                Double | OptionalDouble | Doubles => (Type::Double, None),
                 Uint64 => (Type::Uint64, None),
                 Bool => (Type::Bool, None),
                 Bodies => (Type::Message, Some(".haptic.Body".into())),
@@ -183,7 +215,9 @@ fn message_descriptor(table: &MessageTable) -> DescriptorProto {
             FieldDescriptorProto {
                 name: Some(name.into()),
                 number: Some(number),
-                label: Some(if kind == Bodies { Label::Repeated } else { Label::Optional } as i32),
+                label: Some(
+                    if matches!(kind, Bodies | Doubles) { Label::Repeated } else { Label::Optional } as i32
+                ),
                 r#type: Some(kind_type as i32),
                 type_name,
                 json_name: Some(name.into()),
@@ -251,6 +285,18 @@ mod wire {
     pub(super) fn known(out: &mut Vec<u8>, field: u32, value: f64) {
         if !value.is_nan() {
             double(out, field, value);
+        }
+    }
+
+    /// A packed `repeated double`: absent when empty.
+    pub(super) fn doubles(out: &mut Vec<u8>, field: u32, values: &[f64]) {
+        if values.is_empty() {
+            return;
+        }
+        key(out, field, LENGTH_DELIMITED);
+        encode_varint(8 * values.len() as u64, out);
+        for value in values {
+            out.extend_from_slice(&value.to_le_bytes());
         }
     }
 
@@ -322,6 +368,32 @@ impl ProtobufMessage for EnergyMessage {
         wire::known(out, 14, self.pspm_set_position_rad);
         wire::known(out, 15, self.bank_local_stored_j);
         wire::known(out, 16, self.bank_engaged);
+    }
+}
+
+impl ProtobufMessage for JointsMessage<'_> {
+    fn encode_protobuf(&self, out: &mut Vec<u8>) {
+        wire::timestamp(out, 1, self.timestamp);
+        wire::doubles(out, 2, self.angle_rad);
+        wire::doubles(out, 3, self.torque_nm);
+        wire::boolean(out, 4, self.saturated);
+        wire::doubles(out, 5, self.true_angle_rad);
+        wire::doubles(out, 6, self.true_velocity_rad_s);
+        wire::doubles(out, 7, self.hand_torque_nm);
+        wire::doubles(out, 8, self.device_j);
+        wire::doubles(out, 9, self.device_true_j);
+    }
+}
+
+impl ProtobufMessage for TaskMessage<'_> {
+    fn encode_protobuf(&self, out: &mut Vec<u8>) {
+        wire::timestamp(out, 1, self.timestamp);
+        wire::doubles(out, 2, self.position_m);
+        wire::doubles(out, 3, self.velocity_m_s);
+        wire::doubles(out, 4, self.force_n);
+        wire::doubles(out, 5, self.u_l);
+        wire::doubles(out, 6, self.v_l);
+        wire::double(out, 7, self.manipulability);
     }
 }
 
@@ -529,6 +601,24 @@ mod tests {
                 body_velocity_rad_s: x[11], bodies: (0..bodies).map(body).collect(),
             };
             prop_assert_eq!(through_descriptor(channels::VE, &ve), json(&ve));
+        }
+
+        #[test]
+        fn multi_axis_messages_decode_to_their_json_value(t in time(), x in prop::collection::vec(value(), 3), y in prop::collection::vec(value(), 2), truth in any::<bool>(), saturated in any::<bool>(), m in value()) {
+            let known = |v: &[f64]| if truth { v.to_vec() } else { Vec::new() };
+            let (true_angle, true_j) = (known(&x), known(&y));
+            let joints = JointsMessage {
+                timestamp: t, angle_rad: &x, torque_nm: &y, saturated, true_angle_rad: &true_angle,
+                true_velocity_rad_s: &true_angle, hand_torque_nm: &true_angle, device_j: &x, device_true_j: &true_j,
+            };
+            let mut expected = json(&joints);
+            // an empty vector is left out of JSON and absent from the wire, which reads as []
+            for name in ["true_angle_rad", "true_velocity_rad_s", "hand_torque_nm", "device_true_j"] {
+                expected.as_object_mut().unwrap().entry(name).or_insert_with(|| serde_json::json!([]));
+            }
+            prop_assert_eq!(through_descriptor(crate::axes::JOINTS, &joints), expected);
+            let task = TaskMessage { timestamp: t, position_m: &x, velocity_m_s: &y, force_n: &x, u_l: &y, v_l: &x, manipulability: m };
+            prop_assert_eq!(through_descriptor(crate::axes::TASK, &task), json(&task));
         }
     }
 

@@ -26,7 +26,8 @@ pub fn run_space(args: &RunArgs, base: SpaceScenario) -> Result<(), Failure> {
     } else {
         let mut parameters = flattened(&scenario);
         parameters.insert("version".into(), env!("CARGO_PKG_VERSION").into());
-        let recording = AxesRecording::create(&args.out, epoch_ns_now(), scenario.period_ns(), parameters);
+        let recording =
+            AxesRecording::create(&args.out, args.encoding, epoch_ns_now(), scenario.period_ns(), parameters);
         Some(recording.map_err(|e| Failure::BadInput(e.to_string()))?)
     };
     // a run that stopped is recorded up to the stop, and the file finished, before saying so
@@ -88,7 +89,6 @@ fn scenario(args: &RunArgs, base: SpaceScenario) -> Result<SpaceScenario, Failur
         ("--link-timeout-ms", args.link_timeout_ms.is_some()),
         ("--telemetry-every", args.telemetry_every.is_some()),
         ("--key-file", args.key_file.is_some()),
-        ("--encoding protobuf", args.encoding != haptic_logger::writer::Encoding::Json),
     ];
     if let Some((flag, _)) = refused.iter().find(|(_, given)| *given) {
         return Err(Failure::BadInput(format!(
