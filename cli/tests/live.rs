@@ -168,6 +168,8 @@ fn a_foxglove_client_sees_the_recordings_channels_live_and_can_stop_the_run() {
     let mut penetrations = Vec::new();
     let until = Instant::now() + Duration::from_millis(2500);
     let (mut stiffened, mut asked) = (false, false);
+    // the VE update at which the stiffer wall was asked for
+    let mut stiffened_at = usize::MAX;
     while Instant::now() < until {
         match socket.read().unwrap() {
             Message::Text(text) => {
@@ -202,6 +204,7 @@ fn a_foxglove_client_sees_the_recordings_channels_live_and_can_stop_the_run() {
         {
             socket.send(Message::Text(set(300.0, "stiff").into())).unwrap();
             stiffened = true;
+            stiffened_at = penetrations.len();
         }
         // once the VE said the stiffer wall waits: what is in effect, and what is pending
         if !asked && events.iter().any(|e| e.starts_with("tuning requested: stiffness_nm_per_rad = 300")) {
@@ -228,8 +231,19 @@ fn a_foxglove_client_sees_the_recordings_channels_live_and_can_stop_the_run() {
         events.iter().any(|e| e.starts_with("tuning requested: stiffness_nm_per_rad = 300 waits")),
         "in contact, a stiffer wall waits: {events:?}"
     );
-    let settled = walls.last().copied().unwrap();
-    assert!((settled - 50.0).abs() < 5.0, "the VE's force over its penetration: {walls:?}");
+    // the stiffer wall waits while the handle is in contact: the soft one stays in effect,
+    // unless the handle left the wall (a loaded machine can bounce it off), and then the
+    // stiffer one may apply from the first update out of contact, never before
+    match walls.iter().position(|&k| k > 200.0) {
+        None => {
+            let settled = walls.last().copied().unwrap();
+            assert!((settled - 50.0).abs() < 5.0, "the VE's force over its penetration: {walls:?}");
+        }
+        Some(stiff) => assert!(
+            penetrations[stiffened_at.min(stiff)..stiff].iter().any(|&p| p <= 0.0),
+            "the stiffer wall was applied in contact: walls {walls:?}, penetrations {penetrations:?}"
+        ),
+    }
     // the /stop service ends the run like Ctrl-C
     let mut call = vec![2_u8];
     call.extend_from_slice(&(stop_service.unwrap() as u32).to_le_bytes());
