@@ -861,6 +861,15 @@ pub struct RunArgs {
     /// joint, at the joint impedance that is `--b` in task space at the start pose).
     #[arg(long, value_parser = space_parser())]
     pub space: Option<Space>,
+    /// With `--device` and `--ve wall|sphere`: the coefficient of Coulomb friction along the
+    /// surface (default 0, frictionless).
+    #[arg(long = "surface-friction", value_name = "MU", allow_hyphen_values = true)]
+    pub surface_friction: Option<f64>,
+    /// With `--device`: after the push, the hand's reference slides this far along the
+    /// surface (across the push on a wall or sphere, along the fixture's line), m; the
+    /// summary reports the drag the hand felt (default 0, no slide).
+    #[arg(long = "slide", value_name = "M", allow_hyphen_values = true)]
+    pub slide_m: Option<f64>,
     /// The device to drive: `sim`, or a device on a wire, `udp:ADDR` or `serial:PATH`
     /// (see `haptic device`); the VE and the recording stay here.
     #[arg(long, value_name = "sim|udp:ADDR|serial:PATH")]

@@ -416,6 +416,21 @@ pub fn space(r: &haptic_lab::space::run::SpaceReport) -> String {
         r.reach_m * 1e3,
         r.settled_spread_m * 1e3
     );
+    if let Some(slide) = &r.slide {
+        let felt = slide.felt_friction.map_or_else(String::new, |mu| format!(", felt friction {mu:.3}"));
+        let _ = writeln!(
+            out,
+            "sliding         drag {:.3} N (SD {:.3} N) against {:.3} N into the surface{felt} (friction {}), at {:.1} mm/s, touching {:.0} % of {:.2}–{:.2} s",
+            slide.drag_n,
+            slide.drag_sd_n,
+            slide.normal_n,
+            s.friction,
+            slide.speed_m_s * 1e3,
+            slide.touching * 100.0,
+            slide.from_s,
+            slide.to_s
+        );
+    }
     let e = &r.energy;
     let _ = writeln!(
         out,

@@ -177,6 +177,10 @@ fn what_a_multi_axis_run_does_not_take_is_refused_in_one_line() {
         (&["--n", "0"], "n = 0"),
         (&["--stiffness", "NaN"], "stiffness = NaN"),
         (&["--duration", "0"], "duration = 0"),
+        (&["--surface-friction", "-0.2"], "friction = -0.2"),
+        (&["--ve", "fixture", "--surface-friction", "0.2"], "0 on the fixture"),
+        (&["--slide", "0.1", "--duration", "3"], "duration = 3"),
+        (&["--slide", "NaN"], "slide_m = NaN"),
     ] {
         let mut all = vec!["run", "--device", "pantograph", "--no-record"];
         all.extend_from_slice(args);
@@ -188,8 +192,35 @@ fn what_a_multi_axis_run_does_not_take_is_refused_in_one_line() {
         &["run", "--space", "joint", "--no-record"],
         "--space applies to the multi-axis devices",
     );
+    assert_bad_input(&["run", "--slide", "0.04", "--no-record"], "--slide applies to the multi-axis devices");
+    assert_bad_input(
+        &["run", "--surface-friction", "0.3", "--no-record"],
+        "--surface-friction applies to the multi-axis devices",
+    );
     assert_bad_input(&["run", "--device", "pantograph", "--space", "both"], "[possible values: task, joint]");
     assert_bad_input(&["run", "--device", "phantom"], "[possible values: pantograph, cartesian]");
+}
+
+/// `--surface-friction` and `--slide`: the hand slides the end effector along a rough wall
+/// and feels its friction, said in the summary and in `--json`.
+#[test]
+fn a_slide_along_a_rough_wall_reports_the_friction_the_hand_felt() {
+    let args =
+        ["run", "--device", "pantograph", "--surface-friction", "0.4", "--slide", "0.04", "--no-record"];
+    let r = json(&[&args[..], &["--json"]].concat());
+    assert_eq!(r["scenario"]["friction"].as_f64(), Some(0.4));
+    let felt = r["slide"]["felt_friction"].as_f64().unwrap();
+    assert!((felt - 0.4).abs() < 0.03, "felt {felt}: {r}");
+    assert_eq!((r["verdict"].as_str(), r["slide"]["touching"].as_f64()), (Some("stable"), Some(1.0)));
+    let out = haptic(&args);
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success() && text.contains(&format!("felt friction {felt:.3} (friction 0.4)")),
+        "{text}"
+    );
+    // without a slide, no slide is reported
+    let r = json(&["run", "--device", "pantograph", "--no-record", "--json"]);
+    assert!(r["slide"].is_null(), "{r}");
 }
 
 /// Every path the multi-axis layout plots (`/topic.field` or `/topic.field[i]`) is a number in

@@ -82,16 +82,19 @@ fn a_sphere_or_a_disc_renders_like_a_wall() {
 
 /// A disc whose centre the hand's reference reaches (20 mm, the reference 20 mm beyond the
 /// surface): the grasp pulls to the centre from anywhere on the rim, the rest is neutral
-/// around it, and the end effector drifts round the disc, the hand's force turning across
-/// the push (the scenario's physics, which the default radius avoids). Still passive and held.
+/// around it, and the end effector drifts round the disc (the scenario's physics, which the
+/// default radius avoids). Measured along the surface's normal where it comes to rest, the
+/// hand feels the closed form and nothing across (a frictionless surface holds no tangential
+/// force); passive and held.
 #[test]
-fn a_disc_whose_centre_the_hand_reaches_lets_the_end_effector_drift_round_it() {
+fn a_disc_whose_centre_the_hand_reaches_renders_along_its_normal_wherever_it_rests() {
     let small = SpaceScenario {
         radius_m: 0.02,
         ..scenario(SpaceDevice::Pantograph, SpaceVe::Sphere, (10.0, 1000.0), 50, 60.0)
     };
     let r = run(&small).unwrap();
-    assert!(r.sideways_n > 0.1 * r.push_n, "{r:?}");
+    assert!((r.felt_stiffness_n_per_m / r.closed_form_n_per_m - 1.0).abs() < 0.01, "{r:?}");
+    assert!(r.sideways_n < 1e-3 * r.push_n, "{r:?}");
     assert!(r.min_true_energy_j > -1e-6 && r.max_depth_m < 0.012, "{r:?}");
 }
 

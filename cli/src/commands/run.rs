@@ -274,11 +274,15 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
         }
         (None, None) => {}
     }
-    if args.space.is_some() {
-        return Err(Failure::BadInput(
-            "--space applies to the multi-axis devices (add --device pantograph or --device cartesian)"
-                .into(),
-        ));
+    let multi_axis_only = [
+        ("--space", args.space.is_some()),
+        ("--surface-friction", args.surface_friction.is_some()),
+        ("--slide", args.slide_m.is_some()),
+    ];
+    if let Some((flag, _)) = multi_axis_only.iter().find(|(_, given)| *given) {
+        return Err(Failure::BadInput(format!(
+            "{flag} applies to the multi-axis devices (add --device pantograph or --device cartesian)"
+        )));
     }
     let scenario = args.scenario().map_err(|e| Failure::BadInput(e.to_string()))?;
     let resolved = scenario.resolve().map_err(|e| Failure::BadInput(e.to_string()))?;

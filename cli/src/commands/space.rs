@@ -114,6 +114,8 @@ fn scenario(args: &RunArgs, base: SpaceScenario) -> Result<SpaceScenario, Failur
     set(&mut s.period_s, args.rates.period);
     set(&mut s.stiffness_n_per_m, args.model.wall.stiffness);
     set(&mut s.damping_ns_per_m, args.model.wall.wall_damping);
+    set(&mut s.friction, args.surface_friction);
+    set(&mut s.slide_m, args.slide_m);
     set(&mut s.integration, args.model.wall.ve_integration);
     set(&mut s.downsample, c.downsample);
     set(&mut s.velocity, c.velocity);

@@ -22,10 +22,12 @@
 //! damping_ns_per_m = 0.0
 //! gap_m = 0.015
 //! radius_m = 0.05
+//! friction = 0.0        # Coulomb friction along the wall's or sphere's surface
 //!
 //! [hand]
 //! push_m = 0.035
 //! push_speed_m_s = 0.05
+//! slide_m = 0.0          # then along the surface, 1 s after the push ends
 //! ```
 
 use super::scenario::{Space, SpaceDevice, SpaceScenario, SpaceVe};
@@ -69,6 +71,7 @@ struct VeTable {
     damping_ns_per_m: Option<f64>,
     gap_m: Option<f64>,
     radius_m: Option<f64>,
+    friction: Option<f64>,
 }
 
 #[derive(Default, Deserialize)]
@@ -76,6 +79,7 @@ struct VeTable {
 struct HandTable {
     push_m: Option<f64>,
     push_speed_m_s: Option<f64>,
+    slide_m: Option<f64>,
 }
 
 /// The multi-axis scenario of a TOML text (the file `shown` in messages), or `None` when its
@@ -105,6 +109,8 @@ pub fn parse_space_scenario(text: &str, shown: String) -> Result<Option<SpaceSce
     set(&mut s.radius_m, file.ve.radius_m);
     set(&mut s.push_m, file.hand.push_m);
     set(&mut s.push_speed_m_s, file.hand.push_speed_m_s);
+    set(&mut s.friction, file.ve.friction);
+    set(&mut s.slide_m, file.hand.slide_m);
     s.n = file.n.unwrap_or(s.n);
     s.space = file.space.unwrap_or(s.space);
     s.ve = file.ve.kind.unwrap_or(s.ve);
@@ -132,7 +138,7 @@ mod tests {
 
     #[test]
     fn a_file_sets_what_it_says_and_leaves_the_rest_at_the_defaults() {
-        let text = "b_ns_per_m = 30.0\nspace = \"joint\"\nvelocity = \"lowpass:40\"\n[device]\nkind = \"cartesian\"\ncounts_per_rev = 1000\n[ve]\nkind = \"sphere\"\nradius_m = 0.04\n";
+        let text = "b_ns_per_m = 30.0\nspace = \"joint\"\nvelocity = \"lowpass:40\"\n[device]\nkind = \"cartesian\"\ncounts_per_rev = 1000\n[ve]\nkind = \"sphere\"\nradius_m = 0.04\nfriction = 0.4\n[hand]\nslide_m = 0.02\n";
         let s = parse_space_scenario(text, "f.toml".into()).unwrap().unwrap();
         let expected = SpaceScenario {
             device: SpaceDevice::Cartesian,
@@ -140,6 +146,8 @@ mod tests {
             space: Space::Joint,
             b_ns_per_m: 30.0,
             radius_m: 0.04,
+            friction: 0.4,
+            slide_m: 0.02,
             counts_per_rev: 1000,
             velocity: VelocityChoice::LowPass(40.0),
             ..SpaceScenario::default()

@@ -5,9 +5,12 @@
 //! beyond the surface by default). Every step the end effector's true position (forward
 //! kinematics of the true joint angles) gives its depth into the environment along the
 //! measured direction, and the hand's true joint torques its task-space force
-//! (`f = J⁻ᵀ·τ_hand`). Once settled (the last half of the run, at most its last 10 s) the
-//! felt stiffness is the mean force along the direction over the mean depth: what a hand
-//! resting against the surface feels.
+//! (`f = J⁻ᵀ·τ_hand`). Once settled (the last half of the run, at most its last 10 s, and
+//! after a slide) the felt stiffness is the mean force along the surface's normal where the
+//! end effector touches it (along the push off the surface, across the fixture's line) over
+//! the mean depth: what a hand resting against the surface feels. With a slide
+//! ([`SpaceScenario::slide_m`]), the drag the hand felt along the surface is measured too
+//! ([`SlideReport`]).
 
 use super::drawing::{self, Draw};
 use super::scenario::{Space, SpaceDevice, SpaceScenario, SpaceVe};
@@ -23,7 +26,7 @@ use haptic_sim::cartesian::{CartesianParams, SimCartesian};
 use haptic_sim::linkage::SimLinkage;
 use haptic_sim::pantograph::{PantographParams, SimPantograph};
 use haptic_sim::task_hand::TaskHand;
-use haptic_ve::space::{Ball, HalfSpace, LineFixture, SpatialEnvironment};
+use haptic_ve::space::{Ball, Contact, HalfSpace, LineFixture, SpatialEnvironment};
 use serde::Serialize;
 
 /// The settled part of a run lasts at most this long, s.
@@ -48,8 +51,8 @@ pub struct SpaceReport {
     /// rendered force swings, settled, by more than the hand's push along the measured
     /// direction: the contact buzzes), `moving` (not at rest once settled).
     pub verdict: &'static str,
-    /// The hand's settled force along the measured direction over the end effector's
-    /// settled depth, N/m.
+    /// The hand's settled force along the normal (the surface's where the end effector
+    /// touches it, else the measured direction) over the end effector's settled depth, N/m.
     pub felt_stiffness_n_per_m: f64,
     /// What a hand resting against the environment feels through the wave scheme: the
     /// environment in series with the VE's steady drift, `1/(1/K + T_ve/2·dᵀ·B_x⁻¹·d)` along
@@ -57,9 +60,9 @@ pub struct SpaceReport {
     /// effector rests in (`b·I` in task space, [`SpaceScenario::closed_form_n_per_m`];
     /// `J⁻ᵀ·B_q·J⁻¹` per joint), N/m.
     pub closed_form_n_per_m: f64,
-    /// The hand's mean settled force along the measured direction, N.
+    /// The hand's mean settled force along that normal, N.
     pub push_n: f64,
-    /// The hand's mean settled force across it (along the wall or the fixture's line), N.
+    /// The hand's mean settled force across it (along the surface or the fixture's line), N.
     pub sideways_n: f64,
     /// The ripple of the force the motors render, settled: the standard deviation of the
     /// controller's task-space force vector about its mean (`√(mean |f − f̄|²)`), N.
@@ -85,6 +88,38 @@ pub struct SpaceReport {
     pub stops: u64,
     /// The smallest manipulability seen (`|det J|`, m² per rad² on the pantograph).
     pub min_manipulability: f64,
+    /// What the hand felt sliding the end effector along the surface, with a slide
+    /// ([`SpaceScenario::slide_m`]).
+    pub slide: Option<SlideReport>,
+}
+
+/// What the hand felt while its reference slid along the surface at a steady speed: the
+/// middle half of the slide (the start's and the end's transients left out), on the true
+/// joint angles and the hand's true force, in the steps the end effector touched the
+/// surface. The drag is along the reference's motion in the surface's tangent plane at the
+/// point touched (the sphere's turns with it), the normal force into the surface there.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct SlideReport {
+    /// When the measured part starts and ends, s.
+    pub from_s: f64,
+    /// When it ends, s.
+    pub to_s: f64,
+    /// The share of the measured steps in which the end effector touched the surface (1 on
+    /// the fixture's line).
+    pub touching: f64,
+    /// The end effector's mean speed along the slide, m/s (the reference's: it slid; near 0:
+    /// it stuck).
+    pub speed_m_s: f64,
+    /// The hand's mean force along the slide, N: the drag it feels.
+    pub drag_n: f64,
+    /// Its standard deviation over the measured part, N (stick-slip shows here).
+    pub drag_sd_n: f64,
+    /// The hand's mean force along the measured direction (into the surface), N.
+    pub normal_n: f64,
+    /// The drag over the normal force: the friction coefficient the hand feels (the
+    /// surface's own, [`SpaceScenario::friction`], plus what the scheme adds). `None`
+    /// without a normal force (the fixture's line).
+    pub felt_friction: Option<f64>,
 }
 
 /// Why a multi-axis run could not be made or did not finish (one line).
@@ -154,7 +189,7 @@ where
     S: core::fmt::Display,
 {
     let mut config = scenario.config::<N>()?;
-    let hand = TaskHand::pushing(push.into(), scenario.push_speed_m_s, scenario.push_m);
+    let hand = hand(scenario, &push);
     let device = device(hand).map_err(|e| SpaceError::Start(e.to_string()))?;
     let kinematics = device.params().kinematics;
     let cannot_close = || SpaceError::Start("the linkage cannot close at its start".into());
@@ -174,25 +209,25 @@ where
         scenario,
         config: &config,
         reach_m,
+        hand,
         recording: recording.map(|recording| Recorded { recording, draw, surface }),
     };
     let space = |v: &Vector<N>| drawing::in_space(&(*v).into());
     match scenario.ve {
         SpaceVe::Wall => {
-            let wall = HalfSpace::new(surface, -push, k, d)?;
+            let wall = HalfSpace::new(surface, -push, k, d)?.with_friction(scenario.friction)?;
             let shown = Surface::Plane { point: space(&surface), normal: space(&-push) };
             run(beyond_m, shown).on(device, wall, push, move |x| wall.depth(x))
         }
         SpaceVe::Sphere => {
             let centre = surface + push * scenario.radius_m;
             let radius = scenario.radius_m;
-            let ball = Ball::new(centre, radius, k, d)?;
+            let ball = Ball::new(centre, radius, k, d)?.with_friction(scenario.friction)?;
             let shown = Surface::Ball { centre: space(&centre), radius_m: radius };
             run(beyond_m, shown).on(device, ball, push, move |x| radius - (x - centre).norm())
         }
         SpaceVe::Fixture => {
-            let side = perpendicular(&push);
-            let (along, across) = ((push - side) / 2f64.sqrt(), (push + side) / 2f64.sqrt());
+            let (along, across) = fixture_axes(&push);
             let line = LineFixture::new(start, along, k, d)?;
             let shown = Surface::Line { point: space(&start), direction: space(&along) };
             // the line passes through the start: the reference ends its push's share across
@@ -210,6 +245,42 @@ fn device_start<C: haptic_hal::Clock, K: VelocityProduct<N, N>, const N: usize>(
     device.truth().map_or([0.0; N], |t| t.angle_rad)
 }
 
+/// The fixture's line and the direction across it, 45° either side of `push`.
+fn fixture_axes<const N: usize>(push: &Vector<N>) -> (Vector<N>, Vector<N>) {
+    let side = perpendicular(push);
+    ((push - side) / 2f64.sqrt(), (push + side) / 2f64.sqrt())
+}
+
+/// The hand of `scenario`, pushing along `push`, then sliding, if it does: across the push
+/// on the wall, along the fixture's line, and round the sphere's centre at the distance the
+/// push left its reference from it (straight across, if the push reached the centre), as
+/// fast round it, and as far, as a point of the surface going at the push's speed for
+/// `slide_m`.
+fn hand<const N: usize>(scenario: &SpaceScenario, push: &Vector<N>) -> TaskHand<N> {
+    let pushing = TaskHand::pushing((*push).into(), scenario.push_speed_m_s, scenario.push_m);
+    let Some((from_s, _)) = scenario.slide_window_s() else { return pushing };
+    let (speed, distance) = (scenario.push_speed_m_s, scenario.slide_m);
+    let across = perpendicular(push);
+    let from_centre_m = scenario.gap_m + scenario.radius_m - scenario.push_m;
+    match scenario.ve {
+        SpaceVe::Sphere if from_centre_m > 0.0 => {
+            // as fast round the centre as a point on the surface going at `speed`
+            let scale = from_centre_m / scenario.radius_m;
+            let towards = (*push).into();
+            pushing.then_circling(
+                across.into(),
+                towards,
+                from_centre_m,
+                speed * scale,
+                distance * scale,
+                from_s,
+            )
+        }
+        SpaceVe::Wall | SpaceVe::Sphere => pushing.then_sliding(across.into(), speed, distance, from_s),
+        SpaceVe::Fixture => pushing.then_sliding(fixture_axes(push).0.into(), speed, distance, from_s),
+    }
+}
+
 /// A unit vector perpendicular to the unit vector `v`: the coordinate axis least aligned
 /// with it, less its component along `v`.
 fn perpendicular<const N: usize>(v: &Vector<N>) -> Vector<N> {
@@ -225,6 +296,8 @@ struct Run<'a, const N: usize> {
     config: &'a haptic_driver::axes::AxesConfig<N>,
     /// See [`SpaceReport::reach_m`].
     reach_m: f64,
+    /// The hand, whose reference says which way a slide goes.
+    hand: TaskHand<N>,
     recording: Option<Recorded<'a, N>>,
 }
 
@@ -264,6 +337,56 @@ impl<const N: usize> Settled<N> {
     }
 }
 
+/// How a run measures where the end effector is against the environment.
+struct Probe<D, C, const N: usize> {
+    /// The end effector's depth along the measured direction, m.
+    depth_of: D,
+    /// Where it touches the surface, if it does.
+    contact_of: C,
+    /// The measured direction (into the surface, or across the fixture's line).
+    inward: Vector<N>,
+}
+
+/// Running sums over the measured part of a slide.
+#[derive(Default)]
+struct Sliding {
+    steps: u64,
+    /// Steps on the surface (every step, on the fixture), over which the rest is summed.
+    touching: u64,
+    speed: f64,
+    /// `Σ drag` and `Σ drag²`.
+    drag: (f64, f64),
+    normal: f64,
+}
+
+impl Sliding {
+    /// Adds a step in which the hand's reference moved at `reference`, the end effector at
+    /// `velocity` under the hand's `force`, touching the surface of `ve` at `contact`: the
+    /// drag along the reference's motion in the surface's tangent plane, the normal force
+    /// into the surface.
+    fn add<const N: usize>(
+        &mut self,
+        reference: &Vector<N>,
+        (contact, ve): (Option<Contact<N>>, SpaceVe),
+        force: &Vector<N>,
+        velocity: &Vector<N>,
+    ) {
+        self.steps += 1;
+        let (inward, along) = match contact {
+            Some(c) => (Some(-c.normal), reference - c.normal * c.normal.dot(reference)),
+            None if ve == SpaceVe::Fixture => (None, *reference),
+            None => return,
+        };
+        let Some(along) = along.try_normalize(0.0) else { return };
+        self.touching += 1;
+        self.speed += velocity.dot(&along);
+        let drag = force.dot(&along);
+        self.drag.0 += drag;
+        self.drag.1 += drag * drag;
+        self.normal += inward.map_or(0.0, |n| force.dot(&n));
+    }
+}
+
 /// `range` widened to hold `x`.
 fn widen((low, high): (f64, f64), x: f64) -> (f64, f64) {
     (low.min(x), high.max(x))
@@ -281,43 +404,53 @@ impl<const N: usize> Run<'_, N> {
     ) -> Result<SpaceReport, SpaceError>
     where
         K: VelocityProduct<N, N> + Copy,
-        E: SpatialEnvironment<N>,
+        E: SpatialEnvironment<N> + Copy,
     {
         let kinematics = device.params().kinematics;
+        let probe = Probe { depth_of, contact_of: move |x: &Vector<N>| environment.contact(x), inward };
         match self.scenario.space {
             Space::Task => {
                 let halves =
                     (TaskHaptic::new(kinematics, self.config), TaskVe::new(environment, self.config));
-                self.measure(device, halves, inward, depth_of)
+                self.measure(device, halves, probe)
             }
             Space::Joint => {
                 let haptic = JointHaptic::new(kinematics, self.config);
                 let halves = (haptic, JointVe::new(kinematics, environment, self.config));
-                self.measure(device, halves, inward, depth_of)
+                self.measure(device, halves, probe)
             }
         }
     }
 
     /// Runs `halves` on `device`, measuring as [`on`](Self::on) says.
-    fn measure<K, H, V>(
+    fn measure<K, H, V, D, C>(
         mut self,
         mut device: SimLinkage<&VirtualClock, K, N>,
         (mut haptic, mut ve): (H, V),
-        inward: Vector<N>,
-        depth_of: impl Fn(&Vector<N>) -> f64,
+        probe: Probe<D, C, N>,
     ) -> Result<SpaceReport, SpaceError>
     where
         K: VelocityProduct<N, N> + Copy,
         H: AxesHaptic<N, N>,
         V: AxesVe<N>,
+        D: Fn(&Vector<N>) -> f64,
+        C: Fn(&Vector<N>) -> Option<Contact<N>>,
     {
+        let Probe { depth_of, contact_of, inward } = probe;
         let kinematics = device.params().kinematics;
         let ticks = self.scenario.ticks();
         let settled_ticks = ((SETTLED_S / self.scenario.period_s) as u64).min(ticks / 2);
-        let settle_from = ticks - settled_ticks;
+        let tick_at = |t_s: f64| (t_s / self.scenario.period_s).round() as u64;
+        // the slide's middle half; the settled part starts once the slide is over
+        let slide_window = self.scenario.slide_window_s().map(|(from, to)| {
+            let quarter = 0.25 * (to - from);
+            (tick_at(from + quarter), tick_at(to - quarter), tick_at(to))
+        });
+        let settle_from = (ticks - settled_ticks).max(slide_window.map_or(0, |w| w.2).min(ticks - 1));
+        let mut sliding = Sliding::default();
         let (mut max_depth_m, mut min_true_j) = (f64::NEG_INFINITY, 0.0_f64);
         let mut settled = Settled::<N>::new();
-        let mut rest_jacobian = Matrix::<N>::identity();
+        let (mut rest_jacobian, mut rest_normal) = (Matrix::<N>::identity(), inward);
         let outcome = AxesRunner::new(self.config.period_ns, ticks)
             .run(&mut device, self.clock, &mut haptic, &mut ve, |tick: &AxesTick<N, N>| {
                 if let Some(recorded) = self.recording.as_mut() {
@@ -339,23 +472,43 @@ impl<const N: usize> Run<'_, N> {
                     };
                     recorded.recording.scene(tick.tick, &drawing);
                 }
-                if tick.tick < settle_from {
+                let slid = slide_window.is_some_and(|(from, to, _)| (from..to).contains(&tick.tick));
+                if tick.tick < settle_from && !slid {
                     return;
                 }
                 // the hand's task-space force from its joint torques, f = J⁻ᵀ·τ_hand
                 let jt = Matrix::<N>::from_fn(|r, c| j[c][r]);
-                rest_jacobian = jt.transpose();
                 let Some(inverse) = jt.try_inverse() else { return };
                 let force = inverse * Vector::<N>::from(truth.hand_torque_nm);
-                let along = force.dot(&inward);
+                let x = Vector::<N>::from(x);
+                let contact = contact_of(&x);
+                if slid {
+                    let velocity = jt.transpose() * Vector::<N>::from(truth.velocity_rad_s);
+                    let t_s = tick.tick as f64 * self.scenario.period_s;
+                    sliding.add(
+                        &self.hand.reference(t_s).1.into(),
+                        (contact, self.scenario.ve),
+                        &force,
+                        &velocity,
+                    );
+                }
+                if tick.tick < settle_from {
+                    return;
+                }
+                // into the surface where the end effector touches it (round a sphere, where a
+                // slide left it), else along the measured direction
+                let normal = contact.map_or(inward, |c| -c.normal);
+                let along = force.dot(&normal);
+                rest_jacobian = jt.transpose();
+                rest_normal = normal;
                 settled.steps += 1;
                 settled.depth += depth;
                 settled.push += along;
-                settled.sideways += (force - inward * along).norm();
+                settled.sideways += (force - normal * along).norm();
                 settled.depth_range = widen(settled.depth_range, depth);
                 settled.force.0 += tick.force_n;
                 settled.force.1 += tick.force_n.norm_squared();
-                settled.force_range = widen(settled.force_range, tick.force_n.dot(&inward));
+                settled.force_range = widen(settled.force_range, tick.force_n.dot(&normal));
             })
             .map_err(|e: AxesError<_>| SpaceError::Run(e.to_string()))?;
         let steps = settled.steps.max(1) as f64;
@@ -368,8 +521,10 @@ impl<const N: usize> Run<'_, N> {
             Space::Task => impedance,
             Space::Joint => rest_jacobian * impedance * rest_jacobian.transpose(),
         };
-        let drift_m_per_n =
-            0.5 * self.scenario.period_s * f64::from(self.scenario.n) * inward.dot(&(compliance * inward));
+        let drift_m_per_n = 0.5
+            * self.scenario.period_s
+            * f64::from(self.scenario.n)
+            * rest_normal.dot(&(compliance * rest_normal));
         let report = SpaceReport {
             scenario: *self.scenario,
             axes: N,
@@ -390,6 +545,21 @@ impl<const N: usize> Run<'_, N> {
             saturated_ticks: outcome.saturated_ticks,
             stops: device.stops(),
             min_manipulability: outcome.min_manipulability,
+            slide: slide_window.map(|(from, to, _)| {
+                let steps = sliding.touching.max(1) as f64;
+                let (drag_n, normal_n) = (sliding.drag.0 / steps, sliding.normal / steps);
+                SlideReport {
+                    from_s: from as f64 * self.scenario.period_s,
+                    to_s: to as f64 * self.scenario.period_s,
+                    speed_m_s: sliding.speed / steps,
+                    drag_n,
+                    drag_sd_n: (sliding.drag.1 / steps - drag_n * drag_n).max(0.0).sqrt(),
+                    touching: sliding.touching as f64 / sliding.steps.max(1) as f64,
+                    normal_n,
+                    felt_friction: (self.scenario.ve != SpaceVe::Fixture && normal_n > 0.0)
+                        .then(|| drag_n / normal_n),
+                }
+            }),
         };
         Ok(SpaceReport { verdict: verdict(&report), ..report })
     }

@@ -53,6 +53,10 @@ pub enum Space {
 
 haptic_hal::names!(Space { Task => "task", Joint => "joint" });
 
+/// How long after the push ends the slide ([`SpaceScenario::slide_m`]) starts, s: the
+/// contact has settled by then.
+pub const SLIDE_AFTER_S: f64 = 1.0;
+
 /// Everything a multi-axis run is.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct SpaceScenario {
@@ -72,6 +76,9 @@ pub struct SpaceScenario {
     pub stiffness_n_per_m: f64,
     /// The environment's damping, N·s/m (default 0).
     pub damping_ns_per_m: f64,
+    /// The coefficient of Coulomb friction along the wall's or the sphere's surface (default
+    /// 0, frictionless; the fixture's line takes none).
+    pub friction: f64,
     /// How the VE integrates its update (default implicit).
     #[serde(serialize_with = "by_name")]
     pub integration: Integration,
@@ -90,6 +97,10 @@ pub struct SpaceScenario {
     pub push_m: f64,
     /// How fast it travels, m/s (default 5 cm/s).
     pub push_speed_m_s: f64,
+    /// How far the reference then slides along the surface, m, as fast, starting
+    /// [`SLIDE_AFTER_S`] after the push ends (default 0: no slide). Along the wall or the
+    /// sphere's tangent across the push, along the fixture's line.
+    pub slide_m: f64,
     /// Each joint encoder's counts per revolution (default the device's, 40 000).
     pub counts_per_rev: u32,
     /// Each joint's velocity estimator (default the backward difference; the adaptive
@@ -112,6 +123,7 @@ impl Default for SpaceScenario {
             period_s: 1e-3,
             stiffness_n_per_m: 1000.0,
             damping_ns_per_m: 0.0,
+            friction: 0.0,
             integration: Integration::Implicit,
             downsample: DownsampleRule::Mean,
             duration_s: 5.0,
@@ -119,6 +131,7 @@ impl Default for SpaceScenario {
             radius_m: 0.05,
             push_m: 0.035,
             push_speed_m_s: 0.05,
+            slide_m: 0.0,
             counts_per_rev: 40_000,
             velocity: VelocityChoice::Backward,
         }
@@ -139,6 +152,15 @@ impl SpaceScenario {
         if self.duration_s < 4.0 * self.period_s {
             return Err(OutOfRange::new("duration", self.duration_s, "at least four control periods"));
         }
+        if let Some((_, end_s)) = self.slide_window_s() {
+            if self.duration_s < end_s + SLIDE_AFTER_S {
+                return Err(OutOfRange::new(
+                    "duration",
+                    self.duration_s,
+                    "at least the time push_m and slide_m take at push_speed_m_s, plus 2 s",
+                ));
+            }
+        }
         Ok(AxesConfig {
             period_ns: self.period_ns(),
             n: RateRatio::new(self.n)?,
@@ -157,6 +179,14 @@ impl SpaceScenario {
         positive("period", self.period_s)?;
         positive("stiffness", self.stiffness_n_per_m)?;
         non_negative("wall damping", self.damping_ns_per_m)?;
+        non_negative("friction", self.friction)?;
+        if self.friction > 0.0 && self.ve == SpaceVe::Fixture {
+            return Err(OutOfRange::new(
+                "friction",
+                self.friction,
+                "0 on the fixture (its line is frictionless)",
+            ));
+        }
         if !(self.duration_s.is_finite() && self.duration_s > 0.0 && self.duration_s <= 1e6) {
             return Err(OutOfRange::new("duration", self.duration_s, "finite, > 0 and <= 1e6 s"));
         }
@@ -164,6 +194,7 @@ impl SpaceScenario {
         positive("radius_m", self.radius_m)?;
         non_negative("push_m", self.push_m)?;
         positive("push_speed_m_s", self.push_speed_m_s)?;
+        non_negative("slide_m", self.slide_m)?;
         positive("counts_per_rev", f64::from(self.counts_per_rev))?;
         Ok(())
     }
@@ -172,6 +203,13 @@ impl SpaceScenario {
     #[must_use]
     pub fn period_ns(&self) -> u64 {
         (self.period_s * 1e9).round() as u64
+    }
+
+    /// When the push ends and, with a slide, when the slide starts and ends, s.
+    #[must_use]
+    pub fn slide_window_s(&self) -> Option<(f64, f64)> {
+        let start = self.push_m / self.push_speed_m_s + SLIDE_AFTER_S;
+        (self.slide_m > 0.0).then(|| (start, start + self.slide_m / self.push_speed_m_s))
     }
 
     /// Control steps in the run.

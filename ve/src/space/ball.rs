@@ -1,12 +1,12 @@
 //! A round obstacle: a disc in the plane, a sphere in space.
 
-use super::{finite_point, Contact, HalfSpace, Matrix, SpatialEnvironment, Vector};
+use super::{finite_point, friction, Contact, HalfSpace, Matrix, SpatialEnvironment, Vector};
 use crate::Step;
 use haptic_hal::range::{non_negative, positive, OutOfRange};
 
 /// The ball of radius `R` about `centre`: inside, at depth `d = R − |x − c|`, it pushes the
 /// port out along the radius with `φ = K·d + D·ḋ` (never pulling); the surface is
-/// frictionless. An update solves the wave port against the tangent plane at the point of the
+/// frictionless unless made otherwise by [`with_friction`](Self::with_friction). An update solves the wave port against the tangent plane at the point of the
 /// surface nearest the port (the [`HalfSpace`] there, exactly); the curvature the port meets
 /// within the update is what that plane leaves out, second order in the update's tangential
 /// travel.
@@ -23,6 +23,7 @@ pub struct Ball<const N: usize> {
     radius_m: f64,
     stiffness: f64,
     damping: f64,
+    friction: f64,
 }
 
 impl<const N: usize> Ball<N> {
@@ -44,7 +45,17 @@ impl<const N: usize> Ball<N> {
             radius_m: positive("ball-radius", radius_m)?,
             stiffness: non_negative("stiffness", stiffness_n_per_m)?,
             damping: non_negative("ball-damping", damping_ns_per_m)?,
+            friction: 0.0,
         })
+    }
+
+    /// The same ball with Coulomb friction of coefficient `coefficient` along its surface, as
+    /// [`HalfSpace::with_friction`]'s on the tangent plane.
+    ///
+    /// # Errors
+    /// [`OutOfRange`] for a negative or non-finite coefficient.
+    pub fn with_friction(self, coefficient: f64) -> Result<Self, OutOfRange> {
+        Ok(Self { friction: non_negative("friction", coefficient)?, ..self })
     }
 
     /// The outward unit normal at the surface point nearest `position_m` (any direction at
@@ -65,6 +76,7 @@ impl<const N: usize> Ball<N> {
     fn tangent(&self, position_m: &Vector<N>) -> HalfSpace<N> {
         let normal = self.normal(position_m);
         HalfSpace::new(self.centre + normal * self.radius_m, normal, self.stiffness, self.damping)
+            .and_then(|plane| plane.with_friction(self.friction))
             .unwrap_or_else(|_| unreachable!("checked at construction"))
     }
 
@@ -86,7 +98,7 @@ impl<const N: usize> SpatialEnvironment<N> for Ball<N> {
             return Vector::zeros();
         }
         let push = (self.stiffness * depth - self.damping * normal.dot(velocity_m_s)).max(0.0);
-        -normal * push
+        friction::sliding(&normal, velocity_m_s, self.friction * push) - normal * push
     }
 
     fn stored_energy(&self, position_m: &Vector<N>) -> f64 {

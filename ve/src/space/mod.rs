@@ -112,6 +112,7 @@ fn unit<const N: usize>(
 
 mod ball;
 mod fixture;
+mod friction;
 mod half_space;
 
 pub use ball::Ball;
