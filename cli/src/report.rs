@@ -377,7 +377,7 @@ pub fn space(r: &haptic_lab::space::run::SpaceReport) -> String {
     let mut out = String::new();
     let _ = writeln!(
         out,
-        "{} ({} axes), {}: wave scheme in {} space, T = {} ms, T_ve = {} ms (n = {}), b = {} N·s/m, downsample = {}, velocity {}, VE {}; K = {} N/m, D = {} N·s/m; {} s",
+        "{} ({} axes), {}: wave scheme in {} space, T = {} ms, T_ve = {} ms (n = {}), b = {} N·s/m, downsample = {}, velocity {}, drift compensation {}, VE {}; K = {} N/m, D = {} N·s/m; {} s",
         s.device,
         r.axes,
         s.ve,
@@ -388,17 +388,26 @@ pub fn space(r: &haptic_lab::space::run::SpaceReport) -> String {
         s.b_ns_per_m,
         s.downsample,
         s.velocity,
+        s.drift,
         s.integration,
         s.stiffness_n_per_m,
         s.damping_ns_per_m,
         r.ticks as f64 * s.period_s,
     );
     let _ = writeln!(out, "verdict {}", r.verdict);
-    let _ = writeln!(
-        out,
-        "felt stiffness  {:.1} N/m along the push (closed form {:.1} N/m: K in series with the wave's drift at the rest pose)",
-        r.felt_stiffness_n_per_m, r.closed_form_n_per_m
-    );
+    if s.drift.0 == haptic_driver::drift::DriftCompensation::Off {
+        let _ = writeln!(
+            out,
+            "felt stiffness  {:.1} N/m along the push (closed form {:.1} N/m: K in series with the wave's drift at the rest pose)",
+            r.felt_stiffness_n_per_m, r.closed_form_n_per_m
+        );
+    } else {
+        let _ = writeln!(
+            out,
+            "felt stiffness  {:.1} N/m along the push (K = {} N/m; {:.1} N/m without drift compensation {})",
+            r.felt_stiffness_n_per_m, s.stiffness_n_per_m, r.closed_form_n_per_m, s.drift
+        );
+    }
     let _ = writeln!(
         out,
         "hand's force    {:.3} N along, {:.4} N across (settled, from {} s)",

@@ -221,6 +221,17 @@ fn a_slide_along_a_rough_wall_reports_the_friction_the_hand_felt() {
     // without a slide, no slide is reported
     let r = json(&["run", "--device", "pantograph", "--no-record", "--json"]);
     assert!(r["slide"].is_null(), "{r}");
+    // the friction pays the drift compensation: the hand then feels the wall's own stiffness
+    let out = haptic(&[&args[..], &["--drift-compensation", "tank", "--duration", "10"]].concat());
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success() && text.contains("drift compensation tank:0.15:0.02"), "{text}");
+    let felt: f64 = text
+        .split("felt stiffness")
+        .nth(1)
+        .and_then(|rest| rest.split_whitespace().next())
+        .and_then(|number| number.parse().ok())
+        .unwrap_or_else(|| panic!("{text}"));
+    assert!((felt / 1000.0 - 1.0).abs() < 0.01 && text.contains("(K = 1000 N/m;"), "{text}");
 }
 
 /// Every path the multi-axis layout plots (`/topic.field` or `/topic.field[i]`) is a number in

@@ -48,7 +48,7 @@ fn sweep(c: &mut Criterion, name: &str, mut haptic: impl AxesHaptic<2, 2>, mut v
             if q[0] > 2.7 {
                 q = linkage.home();
             }
-            black_box(haptic.step(black_box(&q), |u_r| Some(ve.step(&u_r).v_r)))
+            black_box(haptic.step(black_box(&q), |u_r, at| Some(ve.step(&u_r, at).v_r)))
         });
     });
 }
@@ -74,7 +74,7 @@ fn cartesian_step(c: &mut Criterion) {
             if q[0] > 3.0 {
                 q = [0.0; 3];
             }
-            black_box(haptic.step(black_box(&q), |u_r| Some(ve.step(&u_r).v_r)))
+            black_box(haptic.step(black_box(&q), |u_r, at| Some(ve.step(&u_r, at).v_r)))
         });
     });
 }

@@ -99,6 +99,9 @@
 //! exactly what the spring generates, so the VE bounces losslessly on its surface and the
 //! handle sinks (docs/results.md, "Rendering the wall as well as single rate").
 //!
+//! The same tank serves an `N`-axis port ([`crate::axes::drift`]: the positions vectors, the
+//! outgoing wave shrunk along itself).
+//!
 //! [`UpWave`]: crate::scheme::wave::UpWave
 
 use crate::observer::PassivityObserver;
@@ -262,12 +265,19 @@ impl DriftTank {
         let stored_j = environment.stored_energy(after_rad);
         let step = before_rad - after_rad;
         let at = |fraction: f64| if fraction >= 1.0 { before_rad } else { after_rad + fraction * step };
-        let released = |fraction: f64| stored_j - environment.stored_energy(at(fraction));
+        let fraction = self.release(|fraction| stored_j - environment.stored_energy(at(fraction)));
+        made.position_rad = at(fraction);
+        made
+    }
+
+    /// The least fraction of a move back, 0 to 1, whose release of stored energy
+    /// (`released(fraction)`, J) covers the level's deficit (all of it if even that is not
+    /// enough: what remains stays owed, paid from `v_r` first at the next updates); what it
+    /// releases is credited.
+    pub(crate) fn release(&mut self, released: impl Fn(f64) -> f64) -> f64 {
         let level_j = self.level.energy_j();
         let enough = |fraction: f64| level_j + released(fraction) >= 0.0;
-        // the least move back that covers the deficit: keep `high` enough, `low` not; all the
-        // way back if even that is not enough (what remains stays owed, paid from `v_r` first
-        // at the next updates)
+        // the least move back that covers the deficit: keep `high` enough, `low` not
         let fraction = if enough(1.0) {
             let (mut low, mut high) = (0.0, 1.0);
             for _ in 0..BISECTIONS {
@@ -283,25 +293,12 @@ impl DriftTank {
             1.0
         };
         self.level.observe(released(fraction));
-        made.position_rad = at(fraction);
-        made
+        fraction
     }
 
-    /// Moves `position_rad` towards `target_rad` by the gain, as far as the tank pays for the
-    /// energy the move stores in `environment`.
-    pub fn correct<E: Environment>(
-        &mut self,
-        environment: &E,
-        position_rad: f64,
-        target_rad: f64,
-    ) -> Correction {
-        let unchanged = Correction { position_rad, moved_rad: 0.0 };
-        let step = self.gain * (target_rad - position_rad);
-        if !(step.is_finite() && position_rad.is_finite()) || step == 0.0 {
-            return unchanged;
-        }
-        let before = environment.stored_energy(position_rad);
-        let cost = |fraction: f64| environment.stored_energy(position_rad + fraction * step) - before;
+    /// The largest fraction of a move, 0 to 1, whose cost (`cost(fraction)`, the energy it
+    /// stores, J; negative if it releases) the level pays; that cost is spent.
+    pub(crate) fn afford(&mut self, cost: impl Fn(f64) -> f64) -> f64 {
         let level_j = self.level.energy_j();
         let affordable = |c: f64| c <= 0.0 || c <= level_j;
         let fraction = if affordable(cost(1.0)) {
@@ -319,11 +316,41 @@ impl DriftTank {
             }
             low
         };
+        if fraction > 0.0 {
+            self.level.observe(-cost(fraction));
+        }
+        fraction
+    }
+
+    /// The gain: the fraction of the drift corrected per update.
+    pub(crate) fn gain(&self) -> f64 {
+        self.gain
+    }
+
+    /// Takes `absorbed_j` out of the outgoing wave into the level.
+    pub(crate) fn absorb(&mut self, absorbed_j: f64) {
+        self.level.observe(absorbed_j);
+    }
+
+    /// Moves `position_rad` towards `target_rad` by the gain, as far as the tank pays for the
+    /// energy the move stores in `environment`.
+    pub fn correct<E: Environment>(
+        &mut self,
+        environment: &E,
+        position_rad: f64,
+        target_rad: f64,
+    ) -> Correction {
+        let unchanged = Correction { position_rad, moved_rad: 0.0 };
+        let step = self.gain * (target_rad - position_rad);
+        if !(step.is_finite() && position_rad.is_finite()) || step == 0.0 {
+            return unchanged;
+        }
+        let before = environment.stored_energy(position_rad);
+        let fraction =
+            self.afford(|fraction| environment.stored_energy(position_rad + fraction * step) - before);
         if fraction == 0.0 {
             return unchanged;
         }
-        let spent = cost(fraction);
-        self.level.observe(-spent);
         let moved_rad = fraction * step;
         Correction { position_rad: position_rad + moved_rad, moved_rad }
     }

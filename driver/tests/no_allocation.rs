@@ -105,20 +105,26 @@ where
     (outcome.is_ok() && deepest_m > 0.0, ALLOCATIONS.load(Ordering::Relaxed))
 }
 
+/// A rough wall 10 mm above the pantograph's home.
 fn wall() -> haptic_ve::space::HalfSpace<2> {
     use haptic_driver::axes::Vector;
     haptic_ve::space::HalfSpace::new(Vector::<2>::new(0.0, 0.11), Vector::<2>::new(0.0, -1.0), 1000.0, 0.0)
+        .and_then(|wall| wall.with_friction(0.3))
         .unwrap()
 }
 
 #[test]
 fn the_task_space_step_allocates_nothing() {
     use haptic_driver::axes::{TaskHaptic, TaskVe};
+    use haptic_driver::drift::DriftCompensation;
     let linkage = haptic_hal::kinematics::FiveBar::haply_like();
-    let (reached, allocations) =
-        pantograph_run_allocations(|config| (TaskHaptic::new(linkage, config), TaskVe::new(wall(), config)));
-    assert!(reached, "the run reached the wall");
-    assert_eq!(allocations, 0);
+    for drift in [DriftCompensation::Off, DriftCompensation::TANK] {
+        let (reached, allocations) = pantograph_run_allocations(|config| {
+            (TaskHaptic::new(linkage, config), TaskVe::new(wall(), config).with_drift_compensation(drift))
+        });
+        assert!(reached, "the run reached the wall");
+        assert_eq!(allocations, 0, "{drift:?}");
+    }
 }
 
 #[test]
@@ -130,7 +136,11 @@ fn the_joint_space_step_allocates_nothing() {
             impedance: Impedance::new(Matrix::<2>::new(0.05, 0.01, 0.01, 0.04)).unwrap(),
             ..*config
         };
-        (JointHaptic::new(linkage, &joint), JointVe::new(linkage, wall(), &joint))
+        let ve = JointVe::new(linkage, wall(), &joint);
+        (
+            JointHaptic::new(linkage, &joint),
+            ve.with_drift_compensation(haptic_driver::drift::DriftCompensation::TANK),
+        )
     });
     assert!(reached, "the run reached the wall");
     assert_eq!(allocations, 0);

@@ -111,3 +111,46 @@ fn friction_on_the_fixture_and_a_run_shorter_than_its_slide_are_refused() {
         .config::<2>()
         .is_ok());
 }
+
+/// With drift compensation (the default tank, `--drift-compensation tank`), the VE's port is
+/// pulled towards the end effector as far as the energy the VE dissipated pays. Pushed into a
+/// frictionless wall, the implicit spring dissipates too little for that (the tank is spent
+/// as it fills, during the impact), and the felt stiffness stays the uncompensated closed
+/// form's, within 5 %. A slide along a rough wall (`μ = 0.3`) fills the tank with friction's
+/// dissipation, and after it the hand feels the wall's own stiffness, within 1 %; passive
+/// throughout, in task space and per joint.
+#[test]
+fn friction_pays_the_drift_compensation_and_the_hand_then_feels_the_walls_stiffness() {
+    use haptic_driver::drift::DriftCompensation;
+    use haptic_lab::render::DriftChoice;
+    use haptic_lab::space::scenario::Space;
+    for device in [SpaceDevice::Pantograph, SpaceDevice::Cartesian] {
+        for space in [Space::Task, Space::Joint] {
+            let tank = |friction, slide_m| SpaceScenario {
+                device,
+                space,
+                friction,
+                slide_m,
+                drift: DriftChoice(DriftCompensation::TANK),
+                duration_s: 20.0,
+                ..SpaceScenario::default()
+            };
+            let name = format!("{device}, {space}");
+            let pushed = run(&tank(0.0, 0.0)).unwrap();
+            let ratio = pushed.felt_stiffness_n_per_m / pushed.closed_form_n_per_m;
+            eprintln!(
+                "{name}, pushed: felt {:.1} N/m ({ratio:.3} of the closed form)",
+                pushed.felt_stiffness_n_per_m
+            );
+            assert!((ratio - 1.0).abs() < 0.05 && pushed.min_true_energy_j > -1e-6, "{name}: {pushed:?}");
+            let slid = run(&tank(0.3, slide_of(device))).unwrap();
+            assert_slid(&format!("{name}, slid with the tank"), &slid);
+            let felt = slid.felt_stiffness_n_per_m;
+            eprintln!(
+                "{name}, slid: felt {felt:.1} N/m of K = 1000 (closed form without the tank {:.1})",
+                slid.closed_form_n_per_m
+            );
+            assert!((felt / 1000.0 - 1.0).abs() < 0.01, "{name}: felt {felt}");
+        }
+    }
+}

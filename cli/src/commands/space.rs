@@ -75,7 +75,6 @@ fn scenario(args: &RunArgs, base: SpaceScenario) -> Result<SpaceScenario, Failur
         ("--loss", c.loss.is_some()),
         ("--inject-fault", !c.inject_fault.is_empty()),
         ("--watchdog", c.watchdog.is_some()),
-        ("--drift-compensation", c.drift_compensation.is_some()),
         ("--damping", c.damping.is_some()),
         ("--device-damping", c.device_damping.is_some()),
         ("--coupling", c.coupling.is_some()),
@@ -119,6 +118,7 @@ fn scenario(args: &RunArgs, base: SpaceScenario) -> Result<SpaceScenario, Failur
     set(&mut s.integration, args.model.wall.ve_integration);
     set(&mut s.downsample, c.downsample);
     set(&mut s.velocity, c.velocity);
+    set(&mut s.drift, c.drift_compensation);
     set(&mut s.duration_s, c.duration);
     s.config::<2>().map_err(|e| Failure::BadInput(e.to_string()))?;
     Ok(s)

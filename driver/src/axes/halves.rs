@@ -17,9 +17,11 @@ pub trait AxesHaptic<const J: usize, const T: usize> {
     /// the workspace).
     fn start(&mut self, angles_rad: &[f64; J]) -> Option<Vector<T>>;
 
-    /// One step at measured angles; `exchange` is called with each slow `u_r` and answers the
-    /// `v_r` to hold (or `None`: nothing came back). `None` out of the workspace.
-    fn step<F: FnMut(Vector<T>) -> Option<Vector<T>>>(
+    /// One step at measured angles; `exchange` is called with each slow `u_r` and the port's
+    /// measured position when it was sent (the end effector's in task space, the joint angles
+    /// per joint: what the VE's drift compensation pulls towards), and answers the `v_r` to
+    /// hold (or `None`: nothing came back). `None` out of the workspace.
+    fn step<F: FnMut(Vector<T>, &Vector<T>) -> Option<Vector<T>>>(
         &mut self,
         angles_rad: &[f64; J],
         exchange: F,
@@ -31,8 +33,9 @@ pub trait AxesVe<const T: usize> {
     /// Starts the environment's port where the haptic half starts it.
     fn start(&mut self, at: Vector<T>);
 
-    /// One update from the slow `u_r`.
-    fn step(&mut self, u_r: &Vector<T>) -> VeUpdate<T>;
+    /// One update from the slow `u_r`, sent with the device's port at `sent_at` (see
+    /// [`AxesHaptic::step`]).
+    fn step(&mut self, u_r: &Vector<T>, sent_at: &Vector<T>) -> VeUpdate<T>;
 }
 
 /// What both haptic halves keep between steps: a velocity estimator per joint, the
@@ -74,11 +77,17 @@ impl<const J: usize, const T: usize> HapticRates<J, T> {
         self.hold.get()
     }
 
-    /// `u_l` into the downsampler; with each slow `u_r`, `exchange` answers the `v_r` to hold.
+    /// `u_l` into the downsampler, the port at `position`; with each slow `u_r`, `exchange`
+    /// answers the `v_r` to hold.
     #[inline]
-    pub(crate) fn send<F: FnMut(Vector<T>) -> Option<Vector<T>>>(&mut self, u_l: Vector<T>, mut exchange: F) {
+    pub(crate) fn send<F: FnMut(Vector<T>, &Vector<T>) -> Option<Vector<T>>>(
+        &mut self,
+        u_l: Vector<T>,
+        position: &Vector<T>,
+        mut exchange: F,
+    ) {
         if let Some(u_r) = self.downsampler.push(u_l) {
-            if let Some(v_r) = exchange(u_r) {
+            if let Some(v_r) = exchange(u_r, position) {
                 self.hold.set(v_r);
             }
         }

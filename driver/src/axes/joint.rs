@@ -58,8 +58,9 @@
 //! ```
 
 use super::halves::{AxesHaptic, AxesVe, HapticRates};
-use super::step::{manipulability, AxesConfig, TaskOutput, VeUpdate};
+use super::step::{compensate, manipulability, AxesConfig, TaskOutput, VeUpdate};
 use super::{Impedance, Vector};
+use crate::drift::{DriftCompensation, DriftTank};
 use haptic_hal::kinematics::Kinematics;
 use haptic_ve::space::SpatialEnvironment;
 use haptic_ve::Step;
@@ -101,7 +102,7 @@ impl<const N: usize, K: Kinematics<N, N>> AxesHaptic<N, N> for JointHaptic<N, K>
     }
 
     #[inline]
-    fn step<F: FnMut(Vector<N>) -> Option<Vector<N>>>(
+    fn step<F: FnMut(Vector<N>, &Vector<N>) -> Option<Vector<N>>>(
         &mut self,
         angles_rad: &[f64; N],
         exchange: F,
@@ -111,7 +112,7 @@ impl<const N: usize, K: Kinematics<N, N>> AxesHaptic<N, N> for JointHaptic<N, K>
         let q_dot = Vector::from(joint_velocity);
         let v_l = self.rates.held();
         let (reaction, u_l) = self.impedance.haptic_side(&q_dot, &v_l);
-        self.rates.send(u_l, exchange);
+        self.rates.send(u_l, &Vector::from(*angles_rad), exchange);
         // the task-space force the reaction is, f = J⁻ᵀ·τ (telemetry; zero at a singularity)
         let force_n =
             jacobian.transpose().try_inverse().map_or_else(Vector::zeros, |inverse| inverse * reaction);
@@ -136,6 +137,7 @@ pub struct JointVe<const N: usize, K, E> {
     step: Step,
     environment: E,
     angles_rad: Vector<N>,
+    tank: Option<DriftTank>,
 }
 
 impl<const N: usize, K: Kinematics<N, N>, E: SpatialEnvironment<N>> JointVe<N, K, E> {
@@ -150,7 +152,17 @@ impl<const N: usize, K: Kinematics<N, N>, E: SpatialEnvironment<N>> JointVe<N, K
             step: Step::new(duration_s, config.integration),
             environment,
             angles_rad: Vector::zeros(),
+            tank: None,
         }
+    }
+
+    /// The same VE half, correcting its joint angles' drift from the device's as `drift`
+    /// says, paid from an energy tank ([`super::drift`]; the energy stored at joint angles
+    /// `q` is the environment's at `fk(q)`).
+    #[must_use]
+    pub fn with_drift_compensation(mut self, drift: DriftCompensation) -> Self {
+        self.tank = DriftTank::new(drift);
+        self
     }
 
     /// The VE's joint angles, rad.
@@ -158,16 +170,25 @@ impl<const N: usize, K: Kinematics<N, N>, E: SpatialEnvironment<N>> JointVe<N, K
     pub fn angles_rad(&self) -> &Vector<N> {
         &self.angles_rad
     }
+
+    /// The drift tank's level, J, with drift compensation.
+    #[must_use]
+    pub fn tank_level_j(&self) -> Option<f64> {
+        self.tank.as_ref().map(DriftTank::level_j)
+    }
 }
 
 /// The VE's joints start at the device's.
 impl<const N: usize, K: Kinematics<N, N>, E: SpatialEnvironment<N>> AxesVe<N> for JointVe<N, K, E> {
     fn start(&mut self, angles_rad: Vector<N>) {
         self.angles_rad = angles_rad;
+        if let Some(tank) = &mut self.tank {
+            tank.reset();
+        }
     }
 
     #[inline]
-    fn step(&mut self, u_r: &Vector<N>) -> VeUpdate<N> {
+    fn step(&mut self, u_r: &Vector<N>, sent_at: &Vector<N>) -> VeUpdate<N> {
         let reflect =
             VeUpdate { v_r: *u_r, velocity_m_s: Vector::zeros(), force_n: Vector::zeros(), work_j: 0.0 };
         let Some((position, jacobian)) = pose(&self.kinematics, &self.angles_rad.into()) else {
@@ -181,13 +202,28 @@ impl<const N: usize, K: Kinematics<N, N>, E: SpatialEnvironment<N>> AxesVe<N> fo
         let (velocity, force) = self.environment.wave_step(&position, &w_x, &b_x, self.step);
         let torque = jacobian.transpose() * force;
         let (_, v_r) = self.impedance.environment_side(u_r, &torque);
+        let before = self.angles_rad;
         self.angles_rad += inverse * velocity * self.step.duration_s;
-        VeUpdate {
+        let mut update = VeUpdate {
             v_r,
             velocity_m_s: velocity,
             force_n: force,
             work_j: velocity.dot(&force) * self.step.duration_s,
+        };
+        if let Some(tank) = &mut self.tank {
+            let (kinematics, environment) = (&self.kinematics, &self.environment);
+            // none where the linkage cannot close: a move there is never affordable
+            let stored = |q: &Vector<N>| {
+                kinematics
+                    .forward(&(*q).into())
+                    .map_or(f64::INFINITY, |x| environment.stored_energy(&x.into()))
+            };
+            let half_period_s = 0.5 * self.step.duration_s;
+            let after = self.angles_rad;
+            self.angles_rad =
+                compensate(tank, stored, &mut update, half_period_s, (&before, &after), sent_at);
         }
+        update
     }
 }
 
@@ -213,9 +249,10 @@ mod tests {
             let x = f64::from(k);
             let mut ve = JointVe::new(linkage, wall, &config);
             let home = linkage.home();
-            ve.start(Vector::<2>::new(home[0] + 0.3 * (0.37 * x).sin(), home[1] + 0.3 * (0.53 * x).cos()));
+            let start = Vector::<2>::new(home[0] + 0.3 * (0.37 * x).sin(), home[1] + 0.3 * (0.53 * x).cos());
+            ve.start(start);
             let u_r = Vector::<2>::new((1.3 * x).sin(), (0.7 * x).cos()) * 0.5;
-            let update = ve.step(&u_r);
+            let update = ve.step(&u_r, &start);
             let carried = wave_power(&u_r, &update.v_r) * 0.05;
             worst = worst.max((carried - update.work_j).abs() / carried.abs().max(1e-12));
             assert!(update.work_j.is_finite());
@@ -233,7 +270,7 @@ mod tests {
         let crossed = Vector::<2>::new(1.0, 2.2);
         ve.start(crossed);
         let u_r = Vector::<2>::new(0.3, -0.2);
-        let update = ve.step(&u_r);
+        let update = ve.step(&u_r, &crossed);
         assert_eq!((update.v_r, update.work_j), (u_r, 0.0));
         assert_eq!(ve.angles_rad(), &crossed);
     }

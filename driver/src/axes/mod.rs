@@ -16,8 +16,10 @@
 //! * [`ledger`]: the energy accounts of the joints;
 //! * [`step`]: the control step in task space, its configuration, and the virtual-time runner;
 //! * [`joint`]: the transform per joint instead, the environment still in task space;
+//! * [`drift`]: the VE's drift compensation, paid from an energy tank;
 //! * [`halves`]: what the runner drives, either way.
 
+pub mod drift;
 pub mod halves;
 pub mod joint;
 pub mod ledger;

@@ -10,6 +10,7 @@
 
 use super::halves::{AxesHaptic, AxesVe, HapticRates};
 use super::{Impedance, Ledger, Vector};
+use crate::drift::{DriftCompensation, DriftTank};
 use crate::energy::EnergySample;
 use crate::rate::{DownsampleRule, RateRatio};
 use crate::velocity::VelocityFilter;
@@ -178,7 +179,7 @@ impl<const J: usize, const T: usize, K: Kinematics<J, T>> AxesHaptic<J, T> for T
     }
 
     #[inline]
-    fn step<F: FnMut(Vector<T>) -> Option<Vector<T>>>(
+    fn step<F: FnMut(Vector<T>, &Vector<T>) -> Option<Vector<T>>>(
         &mut self,
         angles_rad: &[f64; J],
         exchange: F,
@@ -190,7 +191,7 @@ impl<const J: usize, const T: usize, K: Kinematics<J, T>> AxesHaptic<J, T> for T
         let velocity_m_s = jacobian * SMatrix::<f64, J, 1>::from(joint_velocity);
         let v_l = self.rates.held();
         let (force_n, u_l) = self.impedance.haptic_side(&velocity_m_s, &v_l);
-        self.rates.send(u_l, exchange);
+        self.rates.send(u_l, &position_m, exchange);
         let reaction = jacobian.tr_mul(&force_n);
         Some(TaskOutput {
             position_m,
@@ -230,6 +231,7 @@ pub struct TaskVe<const T: usize, E> {
     step: Step,
     environment: E,
     position_m: Vector<T>,
+    tank: Option<DriftTank>,
 }
 
 /// One VE update.
@@ -255,7 +257,22 @@ impl<const T: usize, E: SpatialEnvironment<T>> TaskVe<T, E> {
             step: Step::new(duration_s, config.integration),
             environment,
             position_m: Vector::zeros(),
+            tank: None,
         }
+    }
+
+    /// The same VE half, correcting its port's drift from the end effector's position as
+    /// `drift` says, paid from an energy tank ([`super::drift`]).
+    #[must_use]
+    pub fn with_drift_compensation(mut self, drift: DriftCompensation) -> Self {
+        self.tank = DriftTank::new(drift);
+        self
+    }
+
+    /// The drift tank's level, J, with drift compensation.
+    #[must_use]
+    pub fn tank_level_j(&self) -> Option<f64> {
+        self.tank.as_ref().map(DriftTank::level_j)
     }
 
     /// The environment.
@@ -275,22 +292,52 @@ impl<const T: usize, E: SpatialEnvironment<T>> TaskVe<T, E> {
 impl<const T: usize, E: SpatialEnvironment<T>> AxesVe<T> for TaskVe<T, E> {
     fn start(&mut self, position_m: Vector<T>) {
         self.position_m = position_m;
+        if let Some(tank) = &mut self.tank {
+            tank.reset();
+        }
     }
 
     #[inline]
-    fn step(&mut self, u_r: &Vector<T>) -> VeUpdate<T> {
+    fn step(&mut self, u_r: &Vector<T>, sent_at: &Vector<T>) -> VeUpdate<T> {
         let w = self.impedance.source(u_r);
-        let (velocity, force) =
-            self.environment.wave_step(&self.position_m, &w, self.impedance.matrix(), self.step);
+        let before = self.position_m;
+        let (velocity, force) = self.environment.wave_step(&before, &w, self.impedance.matrix(), self.step);
         let (_, v_r) = self.impedance.environment_side(u_r, &force);
         self.position_m += velocity * self.step.duration_s;
-        VeUpdate {
+        let mut update = VeUpdate {
             v_r,
             velocity_m_s: velocity,
             force_n: force,
             work_j: velocity.dot(&force) * self.step.duration_s,
+        };
+        if let Some(tank) = &mut self.tank {
+            let stored = |x: &Vector<T>| self.environment.stored_energy(x);
+            let half_period_s = 0.5 * self.step.duration_s;
+            let after = self.position_m;
+            self.position_m =
+                compensate(tank, stored, &mut update, half_period_s, (&before, &after), sent_at);
         }
+        update
     }
+}
+
+/// The drift compensation of one VE update (`before` and `after` the update's step, the
+/// device's port at `sent_at`): the environment's dissipation credited, an overdrawn level
+/// made up (`update`'s `v_r` shrunk, the absorbed energy in its work), and the port moved
+/// towards the device's as far as the tank pays; the port's new position.
+pub(crate) fn compensate<const T: usize>(
+    tank: &mut DriftTank,
+    stored: impl Fn(&Vector<T>) -> f64,
+    update: &mut VeUpdate<T>,
+    half_period_s: f64,
+    (before, after): (&Vector<T>, &Vector<T>),
+    sent_at: &Vector<T>,
+) -> Vector<T> {
+    tank.credit(update.work_j, stored(before), stored(after));
+    let made = tank.make_up_axes(&stored, update.v_r, half_period_s, (before, after));
+    update.v_r = made.v_r;
+    update.work_j += made.absorbed_j;
+    tank.correct_axes(&stored, &made.position, sent_at)
 }
 
 /// What a completed run reports.
@@ -420,8 +467,8 @@ impl AxesRunner {
             ledger.measure(&angles);
             let mut finite_ve = true;
             let out = haptic
-                .step(&angles, |u_r| {
-                    let update = ve.step(&u_r);
+                .step(&angles, |u_r, sent_at| {
+                    let update = ve.step(&u_r, sent_at);
                     finite_ve &= update.v_r.iter().all(|x| x.is_finite()) && update.work_j.is_finite();
                     ledger.add_ve(update.work_j);
                     Some(update.v_r)

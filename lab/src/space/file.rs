@@ -11,6 +11,7 @@
 //! downsample = "mean"    # or "first"
 //! ve_integration = "implicit"
 //! velocity = "backward"  # each joint's estimator: backward | lowpass:HZ | foaw[:WINDOW[:NOISE_RAD]]
+//! drift_compensation = "off"  # or "tank[:GAIN[:CAPACITY_J]]": the VE's port pulled to the device's
 //!
 //! [device]
 //! kind = "pantograph"    # or "cartesian"
@@ -31,7 +32,7 @@
 //! ```
 
 use super::scenario::{Space, SpaceDevice, SpaceScenario, SpaceVe};
-use crate::render::VelocityChoice;
+use crate::render::{DriftChoice, VelocityChoice};
 use crate::scenario_file::{device_kind, parse_error, ConfigFileError};
 use haptic_driver::rate::DownsampleRule;
 use haptic_ve::Integration;
@@ -54,6 +55,7 @@ struct SpaceFile {
     downsample: Option<DownsampleRule>,
     ve_integration: Option<Integration>,
     velocity: Option<VelocityChoice>,
+    drift_compensation: Option<DriftChoice>,
 }
 
 #[derive(Deserialize)]
@@ -118,6 +120,7 @@ pub fn parse_space_scenario(text: &str, shown: String) -> Result<Option<SpaceSce
     s.integration = file.ve_integration.unwrap_or(s.integration);
     s.counts_per_rev = file.device.counts_per_rev.unwrap_or(s.counts_per_rev);
     s.velocity = file.velocity.unwrap_or(s.velocity);
+    s.drift = file.drift_compensation.unwrap_or(s.drift);
     Ok(Some(s))
 }
 
@@ -138,7 +141,7 @@ mod tests {
 
     #[test]
     fn a_file_sets_what_it_says_and_leaves_the_rest_at_the_defaults() {
-        let text = "b_ns_per_m = 30.0\nspace = \"joint\"\nvelocity = \"lowpass:40\"\n[device]\nkind = \"cartesian\"\ncounts_per_rev = 1000\n[ve]\nkind = \"sphere\"\nradius_m = 0.04\nfriction = 0.4\n[hand]\nslide_m = 0.02\n";
+        let text = "b_ns_per_m = 30.0\nspace = \"joint\"\nvelocity = \"lowpass:40\"\ndrift_compensation = \"tank:0.3:0.05\"\n[device]\nkind = \"cartesian\"\ncounts_per_rev = 1000\n[ve]\nkind = \"sphere\"\nradius_m = 0.04\nfriction = 0.4\n[hand]\nslide_m = 0.02\n";
         let s = parse_space_scenario(text, "f.toml".into()).unwrap().unwrap();
         let expected = SpaceScenario {
             device: SpaceDevice::Cartesian,
@@ -150,6 +153,7 @@ mod tests {
             slide_m: 0.02,
             counts_per_rev: 1000,
             velocity: VelocityChoice::LowPass(40.0),
+            drift: "tank:0.3:0.05".parse().unwrap(),
             ..SpaceScenario::default()
         };
         assert_eq!(s, expected);

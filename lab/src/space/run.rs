@@ -54,8 +54,8 @@ pub struct SpaceReport {
     /// The hand's settled force along the normal (the surface's where the end effector
     /// touches it, else the measured direction) over the end effector's settled depth, N/m.
     pub felt_stiffness_n_per_m: f64,
-    /// What a hand resting against the environment feels through the wave scheme: the
-    /// environment in series with the VE's steady drift, `1/(1/K + T_ve/2·dᵀ·B_x⁻¹·d)` along
+    /// What a hand resting against the environment feels through the wave scheme without
+    /// drift compensation: the environment in series with the VE's steady drift, `1/(1/K + T_ve/2·dᵀ·B_x⁻¹·d)` along
     /// the measured direction `d`, the task-space impedance `B_x` at the pose the end
     /// effector rests in (`b·I` in task space, [`SpaceScenario::closed_form_n_per_m`];
     /// `J⁻ᵀ·B_q·J⁻¹` per joint), N/m.
@@ -408,16 +408,17 @@ impl<const N: usize> Run<'_, N> {
     {
         let kinematics = device.params().kinematics;
         let probe = Probe { depth_of, contact_of: move |x: &Vector<N>| environment.contact(x), inward };
+        let drift = self.scenario.drift.0;
         match self.scenario.space {
             Space::Task => {
-                let halves =
-                    (TaskHaptic::new(kinematics, self.config), TaskVe::new(environment, self.config));
-                self.measure(device, halves, probe)
+                let haptic = TaskHaptic::new(kinematics, self.config);
+                let ve = TaskVe::new(environment, self.config).with_drift_compensation(drift);
+                self.measure(device, (haptic, ve), probe)
             }
             Space::Joint => {
                 let haptic = JointHaptic::new(kinematics, self.config);
-                let halves = (haptic, JointVe::new(kinematics, environment, self.config));
-                self.measure(device, halves, probe)
+                let ve = JointVe::new(kinematics, environment, self.config).with_drift_compensation(drift);
+                self.measure(device, (haptic, ve), probe)
             }
         }
     }

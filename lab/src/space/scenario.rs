@@ -1,7 +1,7 @@
 //! A run on a multi-axis device: which device, which environment where, the rates and the
 //! wave impedance, and the hand's push.
 
-use crate::render::VelocityChoice;
+use crate::render::{DriftChoice, VelocityChoice};
 use haptic_driver::axes::{AxesConfig, Impedance};
 use haptic_driver::rate::{DownsampleRule, RateRatio};
 use haptic_hal::range::{non_negative, positive};
@@ -106,6 +106,9 @@ pub struct SpaceScenario {
     /// Each joint's velocity estimator (default the backward difference; the adaptive
     /// window's noise bound defaults to one joint encoder count).
     pub velocity: VelocityChoice,
+    /// The VE's drift compensation (default off): its port pulled towards the device's
+    /// (`haptic_driver::axes::drift`), in metres in task space, in radians per joint.
+    pub drift: DriftChoice,
 }
 
 fn by_name<T: core::fmt::Display, S: serde::Serializer>(value: &T, s: S) -> Result<S::Ok, S::Error> {
@@ -134,6 +137,7 @@ impl Default for SpaceScenario {
             slide_m: 0.0,
             counts_per_rev: 40_000,
             velocity: VelocityChoice::Backward,
+            drift: DriftChoice::default(),
         }
     }
 }
@@ -180,6 +184,7 @@ impl SpaceScenario {
         positive("stiffness", self.stiffness_n_per_m)?;
         non_negative("wall damping", self.damping_ns_per_m)?;
         non_negative("friction", self.friction)?;
+        self.drift.0.validate()?;
         if self.friction > 0.0 && self.ve == SpaceVe::Fixture {
             return Err(OutOfRange::new(
                 "friction",
@@ -218,9 +223,9 @@ impl SpaceScenario {
         (self.duration_s / self.period_s).round() as u64
     }
 
-    /// The stiffness a hand resting against the environment feels through the wave scheme:
-    /// the environment in series with the VE's steady drift `F·T_ve/(2b)` (wave variables
-    /// carry no position), `1/(1/K + n·T/(2b))`, N/m.
+    /// The stiffness a hand resting against the environment feels through the wave scheme
+    /// without drift compensation: the environment in series with the VE's steady drift
+    /// `F·T_ve/(2b)` (wave variables carry no position), `1/(1/K + n·T/(2b))`, N/m.
     #[must_use]
     pub fn closed_form_n_per_m(&self) -> f64 {
         1.0 / (1.0 / self.stiffness_n_per_m + f64::from(self.n) * self.period_s / (2.0 * self.b_ns_per_m))
