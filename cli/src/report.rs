@@ -404,8 +404,8 @@ pub fn space(r: &haptic_lab::space::run::SpaceReport) -> String {
     } else {
         let _ = writeln!(
             out,
-            "felt stiffness  {:.1} N/m along the push (K = {} N/m; {:.1} N/m without drift compensation {})",
-            r.felt_stiffness_n_per_m, s.stiffness_n_per_m, r.closed_form_n_per_m, s.drift
+            "felt stiffness  {:.1} N/m along the push (K = {} N/m, drift compensation {}; the closed form without it {:.1} N/m)",
+            r.felt_stiffness_n_per_m, s.stiffness_n_per_m, s.drift, r.closed_form_n_per_m
         );
     }
     let _ = writeln!(

@@ -231,7 +231,63 @@ fn a_slide_along_a_rough_wall_reports_the_friction_the_hand_felt() {
         .and_then(|rest| rest.split_whitespace().next())
         .and_then(|number| number.parse().ok())
         .unwrap_or_else(|| panic!("{text}"));
-    assert!((felt / 1000.0 - 1.0).abs() < 0.01 && text.contains("(K = 1000 N/m;"), "{text}");
+    assert!(
+        (felt / 1000.0 - 1.0).abs() < 0.01
+            && text.contains("(K = 1000 N/m, drift compensation tank:0.15:0.02;"),
+        "{text}"
+    );
+}
+
+/// A multi-axis recording carries its scenario, and `inspect` judges it again from its steps:
+/// every figure the steps hold (the felt stiffness, the ripple, the slide's drag, the
+/// verdict…) is the run's own, in JSON and in protobuf, in task space and per joint.
+#[test]
+fn inspect_judges_a_multi_axis_recording_again_to_the_runs_own_figures() {
+    let dir = scratch();
+    for (device, space, encoding) in [
+        ("pantograph", "task", "json"),
+        ("pantograph", "joint", "protobuf"),
+        ("cartesian", "task", "protobuf"),
+    ] {
+        let out = dir.join(format!("{device}-{space}.mcap"));
+        let out = out.to_str().unwrap();
+        let ran = haptic(&[
+            "run",
+            "--device",
+            device,
+            "--space",
+            space,
+            "--surface-friction",
+            "0.3",
+            "--slide",
+            "0.03",
+            "--drift-compensation",
+            "tank",
+            "--encoding",
+            encoding,
+            "--out",
+            out,
+        ]);
+        assert!(ran.status.success(), "{}", String::from_utf8_lossy(&ran.stderr));
+        let r = json(&["inspect", out, "--json"]);
+        let name = format!("{device}, {space}, {encoding}");
+        assert_eq!(r["judged_agrees"].as_bool(), Some(true), "{name}: {}", r["judged"]);
+        assert_eq!(r["judged_differs"], serde_json::json!([]), "{name}");
+        let summary = &r["metadata"]["summary"];
+        for key in ["felt_stiffness_n_per_m", "force_ripple_sd_n", "min_true_energy_j", "max_depth_m"] {
+            let judged = r["judged"][key].as_f64().unwrap();
+            assert_eq!(
+                summary[key].as_str().map(|s| s.parse::<f64>().unwrap()),
+                Some(judged),
+                "{name}: {key}"
+            );
+        }
+        let drag = r["judged"]["slide"]["drag_n"].as_f64().unwrap();
+        assert_eq!(summary["slide.drag_n"].as_str().map(|s| s.parse::<f64>().unwrap()), Some(drag), "{name}");
+        let text = haptic(&["inspect", out]);
+        let text = String::from_utf8_lossy(&text.stdout);
+        assert!(text.contains("every figure the steps hold is the run's own"), "{name}: {text}");
+    }
 }
 
 /// Every path the multi-axis layout plots (`/topic.field` or `/topic.field[i]`) is a number in

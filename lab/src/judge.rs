@@ -34,7 +34,7 @@ pub fn steps_per_record(recording: &Recording) -> u32 {
 /// A one-line message when the recording carries no scenario, or one that is not valid.
 pub fn judge(recording: &Recording) -> Result<RunReport, String> {
     if recording.topic(haptic_logger::axes::JOINTS.topic).next().is_some() {
-        return Err("a multi-axis recording: judging it again is not built yet (the run's own figures are its metadata `summary`)".into());
+        return Err("a multi-axis recording: judged by haptic_lab::space::judge".into());
     }
     let every = steps_per_record(recording);
     if every > 1 {

@@ -28,7 +28,7 @@ use crate::json::JsonMessage;
 use crate::messages::{
     Color, CubePrimitive, Duration, FrameTransform, Pose, Quaternion, SceneEntity, SceneUpdate, Time, Vector3,
 };
-use crate::options::{Encoding, LogError, RecordingOptions, WriteStats};
+use crate::options::{AttachedFile, Encoding, LogError, RecordingOptions, WriteStats};
 use crate::output::ChannelWriter;
 use crate::schema::schema_bytes;
 use haptic_driver::axes::AxesTick;
@@ -169,22 +169,33 @@ pub struct AxesRecording {
 impl AxesRecording {
     /// Creates the file at `path`, its messages in `encoding`, for a run of control period
     /// `period_ns` started at `start_epoch_ns` (log times are that plus the run's time), its
-    /// `parameters` as the metadata record `run`.
+    /// `parameters` as the metadata record `run`, and `attachments` attached (the scenario,
+    /// to judge the recording by).
     ///
     /// # Errors
     /// [`LogError`] if the file cannot be created or its header written.
     pub fn create(
         path: &Path,
         encoding: Encoding,
-        start_epoch_ns: u64,
-        period_ns: u64,
+        (start_epoch_ns, period_ns): (u64, u64),
         parameters: BTreeMap<String, String>,
+        attachments: &[AttachedFile],
     ) -> Result<Self, LogError> {
         let file = File::create(path)
             .map_err(|source| LogError::Create { path: path.display().to_string(), source })?;
         let options = RecordingOptions { encoding, ..RecordingOptions::default() };
         let out = ChannelWriter::with_channels(file, start_epoch_ns, &options, &CHANNELS, |writer| {
-            writer.write_metadata(&mcap::records::Metadata { name: "run".into(), metadata: parameters })
+            writer.write_metadata(&mcap::records::Metadata { name: "run".into(), metadata: parameters })?;
+            for attached in attachments {
+                writer.attach(&mcap::Attachment {
+                    log_time: start_epoch_ns,
+                    create_time: start_epoch_ns,
+                    name: attached.name.clone(),
+                    media_type: attached.media_type.clone(),
+                    data: std::borrow::Cow::Borrowed(&attached.data),
+                })?;
+            }
+            Ok(())
         })?;
         let display_every = ((1e9 / DISPLAY_RATE_HZ / period_ns.max(1) as f64).round() as u64).max(1);
         Ok(Self {

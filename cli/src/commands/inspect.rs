@@ -15,6 +15,11 @@ use std::fmt::Write;
 pub fn inspect(args: &InspectArgs) -> Result<(), Failure> {
     let working = Working::start(&format!("reading and judging {}", args.file.display()));
     let recording = open(&args.file)?;
+    if haptic_lab::space::judge::is_multi_axis(&recording) {
+        let judged = haptic_lab::space::judge::judge(&recording);
+        working.done();
+        return inspect_multi_axis(args, &recording, judged);
+    }
     let report = recording.inspect();
     let judged = judge(&recording);
     working.done();
@@ -35,50 +40,8 @@ pub fn inspect(args: &InspectArgs) -> Result<(), Failure> {
         println!("{}", serde_json::to_string_pretty(&value).map_err(|e| Failure::Failed(e.to_string()))?);
         return Ok(());
     }
-    let mut out = String::new();
-    let _ =
-        writeln!(out, "{}: {} messages over {:.3} s", report.path, report.message_count, report.duration_s);
-    for c in &report.channels {
-        let _ = writeln!(
-            out,
-            "  {:<13} {:>9} msgs  {} ({}/{})",
-            c.topic, c.messages, c.schema, c.message_encoding, c.schema_encoding
-        );
-    }
-    for (name, values) in &report.metadata {
-        let _ = writeln!(out, "metadata {name}: {} entries", values.len());
-    }
-    for a in &report.attachments {
-        let _ = writeln!(out, "attachment {} ({}, {} bytes)", a.name, a.media_type, a.bytes);
-    }
-    let audit = &report.energy_audit;
-    let reported = |x: Option<f64>| {
-        x.map_or_else(|| "not reported".to_owned(), |x| format!("{:.6} mJ reported", x * 1e3))
-    };
-    let _ = writeln!(out, "energy audit (recomputed from {}):", audit.from_topic);
-    let _ = writeln!(
-        out,
-        "  device energy min    {:.6} mJ   ({})",
-        audit.device_energy_min_j * 1e3,
-        reported(audit.reported_min_j)
-    );
-    let _ = writeln!(
-        out,
-        "  device energy final  {:.6} mJ   ({})",
-        audit.device_energy_final_j * 1e3,
-        reported(audit.reported_final_j)
-    );
-    let every = haptic_lab::judge::steps_per_record(&recording);
-    let verdict = match (every, audit.matches) {
-        (1, true) => "matches the run's report".to_owned(),
-        (1, false) => "DOES NOT match the run's report".to_owned(),
-        // Σ f·Δθ over every k-th step is not the device's energy: the device's own account is
-        _ => format!(
-            "not comparable: {} holds one control step in {every}; the device's own account is the report",
-            audit.from_topic
-        ),
-    };
-    let _ = writeln!(out, "  {verdict}");
+    let mut out = contents(&report);
+    out.push_str(&audit(&report.energy_audit, haptic_lab::judge::steps_per_record(&recording)));
     match &judged {
         Ok(s) => {
             let felt = s
@@ -134,4 +97,113 @@ pub fn inspect(args: &InspectArgs) -> Result<(), Failure> {
     }
     print!("{out}");
     Ok(())
+}
+
+/// [`inspect`] of a multi-axis recording, `judged` again from its steps.
+fn inspect_multi_axis(
+    args: &InspectArgs,
+    recording: &haptic_logger::read::Recording,
+    judged: Result<haptic_lab::space::run::SpaceReport, String>,
+) -> Result<(), Failure> {
+    let report = recording.inspect();
+    let empty = std::collections::BTreeMap::new();
+    let summary = report.metadata.get("summary").unwrap_or(&empty);
+    let differences = |r| haptic_lab::space::judge::differences(r, summary);
+    if args.json {
+        let mut value = serde_json::to_value(&report).map_err(|e| Failure::Failed(e.to_string()))?;
+        value["steps_per_record"] = serde_json::json!(1);
+        match &judged {
+            Ok(r) => {
+                value["judged"] = serde_json::to_value(r).map_err(|e| Failure::Failed(e.to_string()))?;
+                value["judged_agrees"] = serde_json::json!(summary.get("verdict").map(|v| v == r.verdict));
+                let differ: Vec<String> = differences(r).into_iter().map(|d| d.0).collect();
+                value["judged_differs"] = serde_json::json!(differ);
+            }
+            Err(why) => value["judged"] = serde_json::json!({ "error": why }),
+        }
+        println!("{}", serde_json::to_string_pretty(&value).map_err(|e| Failure::Failed(e.to_string()))?);
+        return Ok(());
+    }
+    let mut out = contents(&report);
+    out.push_str(&audit(&report.energy_audit, 1));
+    match &judged {
+        Ok(r) => {
+            let differ = differences(r);
+            let _ = writeln!(out, "judged from the recording:");
+            for line in crate::report::space(r).lines() {
+                let _ = writeln!(out, "  {line}");
+            }
+            if let Some(verdict) = summary.get("verdict") {
+                let agrees = if *verdict == r.verdict { "agrees" } else { "DISAGREES" };
+                let _ = writeln!(out, "  the run itself said: {verdict} ({agrees})");
+            }
+            if summary.is_empty() {
+                let _ = writeln!(out, "  the recording holds no summary of the run to compare with");
+            } else if differ.is_empty() {
+                let _ = writeln!(out, "  every figure the steps hold is the run's own");
+            } else {
+                for (key, figure, said) in &differ {
+                    let _ = writeln!(out, "  DIFFERS from the run's: {key} = {figure} (the run said {said})");
+                }
+            }
+        }
+        Err(why) => {
+            let _ = writeln!(out, "not judged: {why}");
+        }
+    }
+    print!("{out}");
+    Ok(())
+}
+
+/// What `report` says the recording holds: its messages, channels, metadata and attachments.
+fn contents(report: &haptic_logger::read::Inspection) -> String {
+    let mut out = String::new();
+    let _ =
+        writeln!(out, "{}: {} messages over {:.3} s", report.path, report.message_count, report.duration_s);
+    for c in &report.channels {
+        let _ = writeln!(
+            out,
+            "  {:<13} {:>9} msgs  {} ({}/{})",
+            c.topic, c.messages, c.schema, c.message_encoding, c.schema_encoding
+        );
+    }
+    for (name, values) in &report.metadata {
+        let _ = writeln!(out, "metadata {name}: {} entries", values.len());
+    }
+    for a in &report.attachments {
+        let _ = writeln!(out, "attachment {} ({}, {} bytes)", a.name, a.media_type, a.bytes);
+    }
+    out
+}
+
+/// The energy audit's lines, for a recording that holds one control step in `every`.
+fn audit(audit: &haptic_logger::read::EnergyAudit, every: u32) -> String {
+    let mut out = String::new();
+    let reported = |x: Option<f64>| {
+        x.map_or_else(|| "not reported".to_owned(), |x| format!("{:.6} mJ reported", x * 1e3))
+    };
+    let _ = writeln!(out, "energy audit (recomputed from {}):", audit.from_topic);
+    let _ = writeln!(
+        out,
+        "  device energy min    {:.6} mJ   ({})",
+        audit.device_energy_min_j * 1e3,
+        reported(audit.reported_min_j)
+    );
+    let _ = writeln!(
+        out,
+        "  device energy final  {:.6} mJ   ({})",
+        audit.device_energy_final_j * 1e3,
+        reported(audit.reported_final_j)
+    );
+    let verdict = match (every, audit.matches) {
+        (1, true) => "matches the run's report".to_owned(),
+        (1, false) => "DOES NOT match the run's report".to_owned(),
+        // Σ f·Δθ over every k-th step is not the device's energy: the device's own account is
+        _ => format!(
+            "not comparable: {} holds one control step in {every}; the device's own account is the report",
+            audit.from_topic
+        ),
+    };
+    let _ = writeln!(out, "  {verdict}");
+    out
 }

@@ -11,6 +11,7 @@ use haptic_lab::space::run::{run_recorded, SpaceError};
 use haptic_lab::space::scenario::SpaceScenario;
 use haptic_logger::axes::AxesRecording;
 use haptic_logger::flat::flatten;
+use haptic_logger::writer::AttachedFile;
 use std::collections::BTreeMap;
 
 /// Runs `base` (the default scenario of a device, or a scenario file's) with the flags of
@@ -26,8 +27,18 @@ pub fn run_space(args: &RunArgs, base: SpaceScenario) -> Result<(), Failure> {
     } else {
         let mut parameters = flattened(&scenario);
         parameters.insert("version".into(), env!("CARGO_PKG_VERSION").into());
-        let recording =
-            AxesRecording::create(&args.out, args.encoding, epoch_ns_now(), scenario.period_ns(), parameters);
+        let attached = AttachedFile {
+            name: haptic_lab::judge::SCENARIO_ATTACHMENT.into(),
+            media_type: "application/toml".into(),
+            data: haptic_lab::space::file::to_toml(&scenario).into_bytes(),
+        };
+        let recording = AxesRecording::create(
+            &args.out,
+            args.encoding,
+            (epoch_ns_now(), scenario.period_ns()),
+            parameters,
+            &[attached],
+        );
         Some(recording.map_err(|e| Failure::BadInput(e.to_string()))?)
     };
     // a run that stopped is recorded up to the stop, and the file finished, before saying so

@@ -124,6 +124,36 @@ pub fn parse_space_scenario(text: &str, shown: String) -> Result<Option<SpaceSce
     Ok(Some(s))
 }
 
+/// `scenario` as a scenario file ([`parse_space_scenario`] reads it back, equal): every
+/// value said, for a recording to carry the run it holds.
+#[must_use]
+pub fn to_toml(scenario: &SpaceScenario) -> String {
+    let s = scenario;
+    format!(
+        "b_ns_per_m = {:?}\nn = {}\nperiod_s = {:?}\nduration_s = {:?}\nspace = \"{}\"\ndownsample = \"{}\"\nve_integration = \"{}\"\nvelocity = \"{}\"\ndrift_compensation = \"{}\"\n\n[device]\nkind = \"{}\"\ncounts_per_rev = {}\n\n[ve]\nkind = \"{}\"\nstiffness_n_per_m = {:?}\ndamping_ns_per_m = {:?}\ngap_m = {:?}\nradius_m = {:?}\nfriction = {:?}\n\n[hand]\npush_m = {:?}\npush_speed_m_s = {:?}\nslide_m = {:?}\n",
+        s.b_ns_per_m,
+        s.n,
+        s.period_s,
+        s.duration_s,
+        s.space,
+        s.downsample,
+        s.integration,
+        s.velocity,
+        s.drift,
+        s.device,
+        s.counts_per_rev,
+        s.ve,
+        s.stiffness_n_per_m,
+        s.damping_ns_per_m,
+        s.gap_m,
+        s.radius_m,
+        s.friction,
+        s.push_m,
+        s.push_speed_m_s,
+        s.slide_m,
+    )
+}
+
 /// [`parse_space_scenario`] of the file at `path`.
 ///
 /// # Errors
@@ -159,6 +189,39 @@ mod tests {
         assert_eq!(s, expected);
         assert_eq!(parse_space_scenario("n = 50\n", "f.toml".into()).unwrap(), None);
         assert_eq!(parse_space_scenario("[device]\nkind = \"handle\"\n", "f.toml".into()).unwrap(), None);
+    }
+
+    #[test]
+    fn a_scenario_written_out_reads_back_equal() {
+        let scenarios = [
+            SpaceScenario::default(),
+            SpaceScenario {
+                device: SpaceDevice::Cartesian,
+                ve: SpaceVe::Sphere,
+                space: Space::Joint,
+                b_ns_per_m: 1.0 / 3.0,
+                n: 17,
+                period_s: 5e-4,
+                stiffness_n_per_m: 2500.5,
+                damping_ns_per_m: 0.1,
+                friction: 0.35,
+                downsample: DownsampleRule::First,
+                integration: Integration::Explicit,
+                duration_s: 12.25,
+                gap_m: 0.01,
+                radius_m: 0.03,
+                push_m: 0.02,
+                push_speed_m_s: 0.04,
+                slide_m: 0.015,
+                counts_per_rev: 4096,
+                velocity: VelocityChoice::LowPass(25.0),
+                drift: "tank:0.3:0.05".parse().unwrap(),
+            },
+        ];
+        for s in scenarios {
+            let text = to_toml(&s);
+            assert_eq!(parse_space_scenario(&text, "f.toml".into()).unwrap(), Some(s), "{text}");
+        }
     }
 
     #[test]

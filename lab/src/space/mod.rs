@@ -5,7 +5,8 @@
 //!
 //! - [`scenario`]: what a run is (device, environment, rates, impedance, the push), validated;
 //! - [`file`](mod@file): a multi-axis scenario file (`[device] kind = "pantograph"`);
-//! - [`run`](mod@run): running it in virtual time and measuring what the hand feels.
+//! - [`run`](mod@run): running it in virtual time and measuring what the hand feels;
+//! - [`judge`](mod@judge): its recording judged again, step by step, as the run was.
 //!
 //! ```
 //! use haptic_lab::space::scenario::{SpaceDevice, SpaceScenario};
@@ -20,5 +21,8 @@
 
 mod drawing;
 pub mod file;
+pub mod judge;
+mod layout;
+mod meter;
 pub mod run;
 pub mod scenario;
