@@ -356,6 +356,13 @@ pub struct StabilityArgs {
     /// Control period, s: T or LO:HI:COUNT.
     #[arg(long, allow_hyphen_values = true, value_name = "T|LO:HI:COUNT")]
     pub period: Option<String>,
+    /// A map of a multi-axis device instead (`pantograph`, `cartesian`; or a multi-axis
+    /// `--config`): `--b` in N·s/m, `--stiffness` in N/m (docs/multi-axis.md).
+    #[arg(long, value_parser = device_parser())]
+    pub device: Option<SpaceDevice>,
+    /// With `--device`: where the wave transform runs, `task` (default) or `joint`.
+    #[arg(long, value_parser = space_parser())]
+    pub space: Option<Space>,
     /// Scheme, wall, every shared parameter, output and threads.
     #[command(flatten)]
     pub sweep: SweepArgs,

@@ -77,7 +77,7 @@ fn a_scenario_file_names_the_device_and_the_flags_override_it() {
         "with a one-axis --config",
     );
     assert_bad_input(
-        &["sweep", "stability", "--config", file, "--out", "x.csv"],
+        &["sweep", "zwidth", "--config", file, "--out", "x.csv"],
         "describes a multi-axis device",
     );
     let typo = temp_file("typo.toml", "[device]\nkind = \"pantograph\"\n[ve]\nstiffnes = 1.0\n");
@@ -288,6 +288,78 @@ fn inspect_judges_a_multi_axis_recording_again_to_the_runs_own_figures() {
         let text = String::from_utf8_lossy(&text.stdout);
         assert!(text.contains("every figure the steps hold is the run's own"), "{name}: {text}");
     }
+}
+
+/// `haptic sweep stability --device`: a map of the multi-axis runs, each point the run
+/// `haptic run --device` makes of it; a multi-axis scenario file sweeps too; what does not
+/// apply is refused in one line.
+#[test]
+fn a_multi_axis_stability_map_is_made_of_the_runs_it_names() {
+    let dir = scratch();
+    let csv = dir.join("axes-map.csv");
+    let png = dir.join("axes-map.png");
+    let (csv, png) = (csv.to_str().unwrap(), png.to_str().unwrap());
+    let args =
+        ["sweep", "stability", "--device", "pantograph", "--b", "10", "--n", "5:50:2", "--duration", "3"];
+    let out = haptic(&[&args[..], &["--out", csv, "--plot", png]].concat());
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success() && text.contains("1 of 2 points stable"),
+        "{text}{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(std::fs::metadata(png).unwrap().len() > 10_000);
+    let table = std::fs::read_to_string(csv).unwrap();
+    let rows: Vec<Vec<&str>> = table.lines().skip(1).map(|l| l.split(',').collect()).collect();
+    let header: Vec<&str> = table.lines().next().unwrap().split(',').collect();
+    let column = |name| header.iter().position(|h| *h == name).unwrap();
+    assert_eq!(rows.len(), 2);
+    assert!(rows.iter().all(|r| r.len() == header.len()), "{table}");
+    assert_eq!((rows[0][column("n")], rows[0][column("verdict")]), ("5", "generating"), "{table}");
+    assert_eq!((rows[1][column("n")], rows[1][column("verdict")]), ("50", "stable"), "{table}");
+    let run = json(&[
+        "run",
+        "--device",
+        "pantograph",
+        "--b",
+        "10",
+        "--n",
+        "50",
+        "--duration",
+        "3",
+        "--no-record",
+        "--json",
+    ]);
+    let felt: f64 = rows[1][column("felt_stiffness_n_per_m")].parse().unwrap();
+    assert_eq!(Some(felt), run["felt_stiffness_n_per_m"].as_f64(), "{table}");
+    // a multi-axis scenario file, per joint
+    let file = concat!(env!("CARGO_MANIFEST_DIR"), "/../examples/pantograph-wall.toml");
+    let out = haptic(&[
+        "sweep",
+        "stability",
+        "--config",
+        file,
+        "--space",
+        "joint",
+        "--n",
+        "50",
+        "--duration",
+        "2",
+        "--out",
+        csv,
+    ]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(std::fs::read_to_string(csv).unwrap().contains("pantograph,wall,joint,0.001,50,10,"));
+    assert_bad_input(
+        &["sweep", "stability", "--space", "joint", "--out", csv],
+        "--space applies to the multi-axis devices",
+    );
+    assert_bad_input(
+        &["sweep", "stability", "--device", "cartesian", "--delay-ms", "10", "--out", csv],
+        "--delay-ms does not apply to --device cartesian",
+    );
+    assert_bad_input(&["sweep", "stability", "--device", "cartesian", "--n", "0", "--out", csv], "n: 0 is not an integer");
+    assert_bad_input(&["sweep", "stability", "--device", "cartesian", "--b", "-1", "--out", csv], "b = -1");
 }
 
 /// Every path the multi-axis layout plots (`/topic.field` or `/topic.field[i]`) is a number in

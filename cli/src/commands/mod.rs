@@ -11,6 +11,7 @@ pub mod serve_ve;
 pub mod shootout;
 pub mod space;
 pub mod sweep;
+pub mod sweep_space;
 
 use haptic_lab::sweep::{Parallelism, Progress};
 use indicatif::{ProgressBar, ProgressStyle};

@@ -9,8 +9,6 @@ use haptic_lab::remote::{self, AnyTransport};
 use haptic_lab::run_report::RunReport;
 use haptic_lab::scenario::{Resolved, Scenario};
 use haptic_lab::simulate::run_tuned;
-use haptic_lab::space::file::load_space_scenario;
-use haptic_lab::space::scenario::SpaceScenario;
 use haptic_logger::flat::flatten;
 use haptic_logger::messages::level;
 use haptic_logger::writer::{AttachedFile, McapSink, RecordSink, RecordingOptions, RunInfo, WriteStats};
@@ -258,21 +256,8 @@ fn link_metadata(outcome: &haptic_remote::HostOutcome, every: u32) -> BTreeMap<S
 /// [`Failure`] with the exit status to use.
 pub fn run(args: &RunArgs) -> Result<(), Failure> {
     // a multi-axis scenario file, or a multi-axis device on the command line
-    let file = match &args.common.config {
-        Some(path) => load_space_scenario(path).map_err(|e| Failure::BadInput(e.to_string()))?,
-        None => None,
-    };
-    match (file, args.device) {
-        (Some(base), _) => return super::space::run_space(args, base),
-        (None, Some(device)) if args.common.config.is_none() => {
-            return super::space::run_space(args, SpaceScenario { device, ..SpaceScenario::default() })
-        }
-        (None, Some(device)) => {
-            return Err(Failure::BadInput(format!(
-                "--device {device} with a one-axis --config: give the device in the file ([device] kind = \"{device}\") or leave --config out"
-            )))
-        }
-        (None, None) => {}
+    if let Some(base) = super::space::base(args.common.config.as_deref(), args.device)? {
+        return super::space::run_space(args, base);
     }
     let multi_axis_only = [
         ("--space", args.space.is_some()),

@@ -4,11 +4,12 @@
 
 use super::run::epoch_ns_now;
 use super::Failure;
-use crate::args::{set, RunArgs};
+use crate::args::{set, ModelArgs, RunArgs, ScenarioArgs};
 use crate::report;
 use haptic_driver::scheme::SchemeKind;
+use haptic_lab::space::file::load_space_scenario;
 use haptic_lab::space::run::{run_recorded, SpaceError};
-use haptic_lab::space::scenario::SpaceScenario;
+use haptic_lab::space::scenario::{SpaceDevice, SpaceScenario};
 use haptic_logger::axes::AxesRecording;
 use haptic_logger::flat::flatten;
 use haptic_logger::writer::AttachedFile;
@@ -73,15 +74,46 @@ fn flattened(value: &impl serde::Serialize) -> BTreeMap<String, String> {
 /// The scenario the flags describe, or the first flag that does not apply.
 fn scenario(args: &RunArgs, base: SpaceScenario) -> Result<SpaceScenario, Failure> {
     let device = args.device.unwrap_or(base.device);
-    let c = &args.common;
-    let not_wave = args.model.scheme.filter(|&scheme| scheme != SchemeKind::Wave);
-    let refused = [
-        ("--scheme (other than wave)", not_wave.is_some()),
-        ("--scenario", c.scenario.is_some()),
+    let run_only = [
         ("--backend", args.backend.is_some()),
         ("--ve-at", args.ve_at.is_some()),
         ("--realtime", args.realtime),
         ("--live", args.live.is_some()),
+        ("--ve-cost-ms", args.ve_cost_ms.is_some()),
+        ("--rt-priority", args.rt_priority.is_some()),
+        ("--cpu", args.cpu.is_some()),
+        ("--link-timeout-ms", args.link_timeout_ms.is_some()),
+        ("--telemetry-every", args.telemetry_every.is_some()),
+        ("--key-file", args.key_file.is_some()),
+    ];
+    let mut s = with_flags(SpaceScenario { device, ..base }, (&args.model, &args.common), &run_only)?;
+    set(&mut s.space, args.space);
+    set(&mut s.b_ns_per_m, args.rates.b);
+    set(&mut s.n, args.rates.n);
+    set(&mut s.period_s, args.rates.period);
+    set(&mut s.friction, args.surface_friction);
+    set(&mut s.slide_m, args.slide_m);
+    s.config::<2>().map_err(|e| Failure::BadInput(e.to_string()))?;
+    Ok(s)
+}
+
+/// `base` with the flags every multi-axis command shares set over it (the environment, the
+/// wall's flags, the downsampling, the velocity estimator, the drift compensation, the
+/// duration), or the first flag of `model`, `common` or `refused` (the command's own) that
+/// does not apply.
+///
+/// # Errors
+/// [`Failure::BadInput`] naming it.
+pub(crate) fn with_flags(
+    base: SpaceScenario,
+    (model, common): (&ModelArgs, &ScenarioArgs),
+    refused: &[(&str, bool)],
+) -> Result<SpaceScenario, Failure> {
+    let (device, c) = (base.device, common);
+    let not_wave = model.scheme.filter(|&scheme| scheme != SchemeKind::Wave);
+    let shared = [
+        ("--scheme (other than wave)", not_wave.is_some()),
+        ("--scenario", c.scenario.is_some()),
         ("--delay-ms", c.delay_ms.is_some()),
         ("--loss", c.loss.is_some()),
         ("--inject-fault", !c.inject_fault.is_empty()),
@@ -93,14 +125,8 @@ fn scenario(args: &RunArgs, base: SpaceScenario) -> Result<SpaceScenario, Failur
         ("--local-damping", c.local_damping.is_some()),
         ("--max-pc-damping", c.max_pc_damping.is_some()),
         ("--seed", c.seed.is_some()),
-        ("--ve-cost-ms", args.ve_cost_ms.is_some()),
-        ("--rt-priority", args.rt_priority.is_some()),
-        ("--cpu", args.cpu.is_some()),
-        ("--link-timeout-ms", args.link_timeout_ms.is_some()),
-        ("--telemetry-every", args.telemetry_every.is_some()),
-        ("--key-file", args.key_file.is_some()),
     ];
-    if let Some((flag, _)) = refused.iter().find(|(_, given)| *given) {
+    if let Some((flag, _)) = shared.iter().chain(refused).find(|(_, given)| *given) {
         return Err(Failure::BadInput(format!(
             "{flag} does not apply to --device {device}: multi-axis runs are the wave scheme on the simulated device in virtual time, over an ideal link"
         )));
@@ -110,7 +136,7 @@ fn scenario(args: &RunArgs, base: SpaceScenario) -> Result<SpaceScenario, Failur
             "--{flag} is a flag of a 1-DOF environment, and the device is {device}"
         )));
     }
-    let mut s = SpaceScenario { device, ..base };
+    let mut s = base;
     if let Some(name) = &c.ve.ve {
         s.ve = name.parse().map_err(|_| {
             Failure::BadInput(format!(
@@ -118,19 +144,36 @@ fn scenario(args: &RunArgs, base: SpaceScenario) -> Result<SpaceScenario, Failur
             ))
         })?;
     }
-    set(&mut s.space, args.space);
-    set(&mut s.b_ns_per_m, args.rates.b);
-    set(&mut s.n, args.rates.n);
-    set(&mut s.period_s, args.rates.period);
-    set(&mut s.stiffness_n_per_m, args.model.wall.stiffness);
-    set(&mut s.damping_ns_per_m, args.model.wall.wall_damping);
-    set(&mut s.friction, args.surface_friction);
-    set(&mut s.slide_m, args.slide_m);
-    set(&mut s.integration, args.model.wall.ve_integration);
+    set(&mut s.stiffness_n_per_m, model.wall.stiffness);
+    set(&mut s.damping_ns_per_m, model.wall.wall_damping);
+    set(&mut s.integration, model.wall.ve_integration);
     set(&mut s.downsample, c.downsample);
     set(&mut s.velocity, c.velocity);
     set(&mut s.drift, c.drift_compensation);
     set(&mut s.duration_s, c.duration);
-    s.config::<2>().map_err(|e| Failure::BadInput(e.to_string()))?;
     Ok(s)
+}
+
+/// The multi-axis scenario a command's `--config` and `--device` describe: the file's, if it
+/// names a multi-axis device (`--device` then overrides it), or the device's defaults;
+/// `None` for a one-axis command.
+///
+/// # Errors
+/// [`Failure::BadInput`] for a file that cannot be read, or `--device` with a one-axis file.
+pub(crate) fn base(
+    config: Option<&std::path::Path>,
+    device: Option<SpaceDevice>,
+) -> Result<Option<SpaceScenario>, Failure> {
+    let file = match config {
+        Some(path) => load_space_scenario(path).map_err(|e| Failure::BadInput(e.to_string()))?,
+        None => None,
+    };
+    match (file, device, config) {
+        (Some(base), device, _) => Ok(Some(SpaceScenario { device: device.unwrap_or(base.device), ..base })),
+        (None, Some(device), None) => Ok(Some(SpaceScenario { device, ..SpaceScenario::default() })),
+        (None, Some(device), Some(_)) => Err(Failure::BadInput(format!(
+            "--device {device} with a one-axis --config: give the device in the file ([device] kind = \"{device}\") or leave --config out"
+        ))),
+        (None, None, _) => Ok(None),
+    }
 }

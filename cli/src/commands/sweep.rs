@@ -7,9 +7,7 @@ use crate::figures::{
 };
 use haptic_lab::axis::{self, Axis};
 use haptic_lab::scenario::Scenario;
-use haptic_lab::sweep::{
-    rendering_map, stability_map, z_width, MapPoint, Parallelism, ZWidthPoint, ZWidthSearch,
-};
+use haptic_lab::sweep::{rendering_map, stability_map, z_width, Parallelism, ZWidthPoint, ZWidthSearch};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::fmt::Write as _;
@@ -18,7 +16,7 @@ pub(crate) fn bad(e: impl ToString) -> Failure {
     Failure::BadInput(e.to_string())
 }
 
-fn check_output(output: &SweepOutput) -> Result<Parallelism<'static>, Failure> {
+pub(crate) fn check_output(output: &SweepOutput) -> Result<Parallelism<'static>, Failure> {
     super::check_outputs([output.out.as_path()], output.plot.as_deref())?;
     let threads = haptic_lab::limits::threads(output.threads).map_err(bad)?;
     Ok(super::parallelism(threads))
@@ -45,22 +43,25 @@ pub(crate) fn prepare(args: &SweepArgs) -> Result<(Scenario, Parallelism<'static
     Ok((base, how))
 }
 
-/// A heat map of a stability map: stable region outlined, colour by residual oscillation.
-struct MapFigure<'a> {
-    title: String,
-    caption: String,
-    x: &'a Axis,
-    y: &'a Axis,
-    cells: Vec<Cell>,
+/// A heat map of a stability map: stable region outlined, coloured on `scale`.
+pub(crate) struct MapFigure<'a> {
+    pub(crate) title: String,
+    pub(crate) caption: String,
+    pub(crate) x: &'a Axis,
+    pub(crate) y: &'a Axis,
+    /// The unit of `b` on its axis.
+    pub(crate) b_unit: &'static str,
+    pub(crate) scale: ShadeScale,
+    pub(crate) cells: Vec<Cell>,
 }
 
 /// The smallest and largest residual oscillation the map's colours tell apart, rad.
 const RESIDUAL_RANGE_RAD: (f64, f64) = (1e-5, 1.0);
 
-/// An axis of a map, named with its unit.
-fn axis_label(axis: &Axis) -> String {
+/// An axis of a map, named with its unit (`b`'s `b_unit`).
+fn axis_label(axis: &Axis, b_unit: &str) -> String {
     match axis.name {
-        "b" => "wave impedance b (N·m·s/rad)".to_owned(),
+        "b" => format!("wave impedance b ({b_unit})"),
         "n" => "rate ratio n = T_ve / T".to_owned(),
         "period" => "haptic period T (s)".to_owned(),
         other => other.to_owned(),
@@ -70,29 +71,83 @@ fn axis_label(axis: &Axis) -> String {
 impl Figure for MapFigure<'_> {
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
         let body = captioned(root, &self.caption)?;
-        let scale = ShadeScale {
-            label: "residual oscillation (rad)".to_owned(),
-            low: RESIDUAL_RANGE_RAD.0,
-            high: RESIDUAL_RANGE_RAD.1,
-        };
         heat_map(
             &body,
             &self.title,
-            (&axis_label(self.x), &self.x.values),
-            (&axis_label(self.y), &self.y.values),
+            (&axis_label(self.x, self.b_unit), &self.x.values),
+            (&axis_label(self.y, self.b_unit), &self.y.values),
             &self.cells,
-            &scale,
+            &self.scale,
         )
     }
 }
 
-/// Runs a stability map.
+/// The axes a stability map is drawn on: x the last range axis (`b` before `n` before the
+/// period), y the other (or a single row).
+pub(crate) struct MapGrid<'a> {
+    x: &'a Axis,
+    y: Option<&'a Axis>,
+}
+
+/// The one row of a map over a single axis.
+static SINGLE_ROW: std::sync::LazyLock<Axis> =
+    std::sync::LazyLock::new(|| Axis { name: "", values: vec![0.0] });
+
+impl<'a> MapGrid<'a> {
+    /// The grid of a map over `period × n × b`.
+    ///
+    /// # Errors
+    /// [`Failure::BadInput`] if more than two of the axes are ranges.
+    pub(crate) fn of(period: &'a Axis, n: &'a Axis, b: &'a Axis) -> Result<Self, Failure> {
+        let ranges: Vec<&Axis> = [period, n, b].into_iter().filter(|a| a.is_range()).collect();
+        match ranges.as_slice() {
+            [] => Ok(Self { x: b, y: None }),
+            [only] => Ok(Self { x: only, y: None }),
+            [first, second] => Ok(Self { x: second, y: Some(first) }),
+            _ => Err(bad("sweep over at most two of --b, --n, --period at once")),
+        }
+    }
+
+    /// The x and y axes.
+    pub(crate) fn axes(&self) -> (&'a Axis, &'a Axis) {
+        (self.x, self.y.unwrap_or(&SINGLE_ROW))
+    }
+
+    /// The cell of the point at `(period, n, b)`, shaded by `value` on the log scale `range`.
+    pub(crate) fn cell(
+        &self,
+        (period_s, n, b): (f64, u32, f64),
+        value: f64,
+        range: (f64, f64),
+        inside: bool,
+    ) -> Cell {
+        let index = |axis: &Axis, v: f64| axis.values.iter().position(|&x| x == v).unwrap_or(0);
+        let coordinate = |axis: Option<&Axis>| match axis {
+            Some(axis) if axis.name == "period" => index(axis, period_s),
+            Some(axis) if axis.name == "n" => index(axis, f64::from(n)),
+            Some(axis) if axis.name == "b" => index(axis, b),
+            _ => 0,
+        };
+        let (low, high) = (range.0.log10(), range.1.log10());
+        Cell {
+            column: coordinate(Some(self.x)),
+            row: coordinate(self.y),
+            // log10 of the value from the range's low end (0) to its high end (1)
+            shade: (value.max(range.0).log10() - low) / (high - low),
+            inside,
+        }
+    }
+}
+
+/// The period, `n` and `b` axes of a stability map, each its flag's or the base's
+/// `defaults` alone.
 ///
 /// # Errors
-/// [`Failure::BadInput`] for an invalid axis or parameter.
-pub fn stability(args: &StabilityArgs) -> Result<(), Failure> {
-    let (base, how) = prepare(&args.sweep)?;
-    let output = &args.sweep.output;
+/// [`Failure::BadInput`] for an axis that does not parse.
+pub(crate) fn map_axes(
+    args: &StabilityArgs,
+    defaults: (f64, u32, f64),
+) -> Result<(Axis, Axis, Axis), Failure> {
     let axis_or = |name, text: &Option<String>, default: f64, integers: bool| -> Result<Axis, Failure> {
         match text {
             Some(text) if integers => axis::parse_integers(name, text).map_err(bad),
@@ -100,13 +155,30 @@ pub fn stability(args: &StabilityArgs) -> Result<(), Failure> {
             None => Ok(Axis { name, values: vec![default] }),
         }
     };
-    let period = axis_or("period", &args.period, base.period_s, false)?;
-    let n = axis_or("n", &args.n, f64::from(base.n), true)?;
-    let b = axis_or("b", &args.b, base.b, false)?;
-    let ranges: Vec<&Axis> = [&period, &n, &b].into_iter().filter(|a| a.is_range()).collect();
-    if ranges.len() > 2 {
-        return Err(bad("sweep over at most two of --b, --n, --period at once"));
+    Ok((
+        axis_or("period", &args.period, defaults.0, false)?,
+        axis_or("n", &args.n, f64::from(defaults.1), true)?,
+        axis_or("b", &args.b, defaults.2, false)?,
+    ))
+}
+
+/// Runs a stability map.
+///
+/// # Errors
+/// [`Failure::BadInput`] for an invalid axis or parameter.
+pub fn stability(args: &StabilityArgs) -> Result<(), Failure> {
+    if let Some(base) = super::space::base(args.sweep.common.config.as_deref(), args.device)? {
+        return super::sweep_space::stability(args, base);
     }
+    if args.space.is_some() {
+        return Err(bad(
+            "--space applies to the multi-axis devices (add --device pantograph or --device cartesian)",
+        ));
+    }
+    let (base, how) = prepare(&args.sweep)?;
+    let output = &args.sweep.output;
+    let (period, n, b) = map_axes(args, (base.period_s, base.n, base.b))?;
+    let grid = MapGrid::of(&period, &n, &b)?;
     runs(period.values.len() * n.values.len() * b.values.len())?;
     let points = stability_map(&base, &period, &n, &b, how).map_err(bad)?;
     let mut csv = String::from(
@@ -149,33 +221,15 @@ pub fn stability(args: &StabilityArgs) -> Result<(), Failure> {
     }
     write(&output.out, &csv)?;
     if let Some(path) = &output.plot {
-        // x: the last range axis (b before n before period), y: the other (or a single row)
-        let single = Axis { name: "", values: vec![0.0] };
-        let (x, y) = match ranges.as_slice() {
-            [only] => (*only, &single),
-            [first, second] => (*second, *first),
-            _ => (&b, &single),
-        };
-        let index = |axis: &Axis, value: f64| axis.values.iter().position(|&v| v == value).unwrap_or(0);
-        let coordinate = |axis: &Axis, p: &MapPoint| match axis.name {
-            "period" => index(axis, p.period_s),
-            "n" => index(axis, f64::from(p.n)),
-            "b" => index(axis, p.b),
-            _ => 0,
-        };
         let cells = points
             .iter()
-            .map(|p| Cell {
-                column: coordinate(x, p),
-                row: coordinate(y, p),
-                // log10 residual from the range's low end (0) to its high end (1)
-                shade: {
-                    let (low, high) = (RESIDUAL_RANGE_RAD.0.log10(), RESIDUAL_RANGE_RAD.1.log10());
-                    (p.summary.summary.motion.residual_oscillation_rad.max(RESIDUAL_RANGE_RAD.0).log10()
-                        - low)
-                        / (high - low)
-                },
-                inside: p.summary.summary.judgement.stable,
+            .map(|p| {
+                grid.cell(
+                    (p.period_s, p.n, p.b),
+                    p.summary.summary.motion.residual_oscillation_rad,
+                    RESIDUAL_RANGE_RAD,
+                    p.summary.summary.judgement.stable,
+                )
             })
             .collect();
         let title = format!(
@@ -183,7 +237,14 @@ pub fn stability(args: &StabilityArgs) -> Result<(), Failure> {
             base.scheme.name()
         );
         let caption = super::scenario_caption(&base);
-        render(path, (1100, 820), &MapFigure { title, caption, x, y, cells }).map_err(Failure::Failed)?;
+        let scale = ShadeScale {
+            label: "residual oscillation (rad)".to_owned(),
+            low: RESIDUAL_RANGE_RAD.0,
+            high: RESIDUAL_RANGE_RAD.1,
+        };
+        let (x, y) = grid.axes();
+        let figure = MapFigure { title, caption, x, y, b_unit: "N·m·s/rad", scale, cells };
+        render(path, (1100, 820), &figure).map_err(Failure::Failed)?;
     }
     let stable = points.iter().filter(|p| p.summary.summary.judgement.stable).count();
     if output.json {

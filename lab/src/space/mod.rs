@@ -6,7 +6,8 @@
 //! - [`scenario`]: what a run is (device, environment, rates, impedance, the push), validated;
 //! - [`file`](mod@file): a multi-axis scenario file (`[device] kind = "pantograph"`);
 //! - [`run`](mod@run): running it in virtual time and measuring what the hand feels;
-//! - [`judge`](mod@judge): its recording judged again, step by step, as the run was.
+//! - [`judge`](mod@judge): its recording judged again, step by step, as the run was;
+//! - [`sweep`](mod@sweep): a stability map over the period, the rate ratio and `b`.
 //!
 //! ```
 //! use haptic_lab::space::scenario::{SpaceDevice, SpaceScenario};
@@ -26,3 +27,4 @@ mod layout;
 mod meter;
 pub mod run;
 pub mod scenario;
+pub mod sweep;

@@ -1,0 +1,132 @@
+//! `haptic sweep stability --device pantograph|cartesian`: the stability map of a multi-axis
+//! scenario over the period, `n` and `b` (N·s/m), each point judged as `haptic run --device`
+//! judges it.
+
+use super::space::with_flags;
+use super::sweep::{bad, check_output, map_axes, runs, write, MapFigure, MapGrid};
+use super::Failure;
+use crate::args::{set, StabilityArgs};
+use crate::figures::{render, ShadeScale};
+use haptic_lab::space::scenario::{SpaceDevice, SpaceScenario};
+use haptic_lab::space::sweep::{stability_map, SpaceMapPoint};
+use std::fmt::Write as _;
+
+/// The smallest and largest settled spread of the end effector's depth the map's colours
+/// tell apart, m (the verdict's `moving` starts at 0.1 mm).
+const SPREAD_RANGE_M: (f64, f64) = (1e-6, 1e-2);
+
+/// Runs the multi-axis stability map `args` describe over `base`.
+///
+/// # Errors
+/// [`Failure::BadInput`] for a flag that does not apply, an invalid axis or parameter.
+pub fn stability(args: &StabilityArgs, base: SpaceScenario) -> Result<(), Failure> {
+    let sweep = &args.sweep;
+    let how = check_output(&sweep.output)?;
+    let refused = [("--scheme (other than wave)", false)];
+    let mut base = with_flags(base, (&sweep.model, &sweep.common), &refused)?;
+    set(&mut base.space, args.space);
+    match base.device {
+        SpaceDevice::Pantograph => base.config::<2>().map(drop),
+        SpaceDevice::Cartesian => base.config::<3>().map(drop),
+    }
+    .map_err(bad)?;
+    let (period, n, b) = map_axes(args, (base.period_s, base.n, base.b_ns_per_m))?;
+    let grid = MapGrid::of(&period, &n, &b)?;
+    runs(period.values.len() * n.values.len() * b.values.len())?;
+    let points = stability_map(&base, (&period, &n, &b), how).map_err(bad)?;
+    write(&sweep.output.out, &csv(&base, &points))?;
+    if let Some(path) = &sweep.output.plot {
+        let cells = points
+            .iter()
+            .map(|p| {
+                let spread = p.report.as_ref().map_or(f64::INFINITY, |r| r.settled_spread_m);
+                grid.cell((p.period_s, p.n, p.b_ns_per_m), spread, SPREAD_RANGE_M, p.verdict() == "stable")
+            })
+            .collect();
+        let title = format!(
+            "{} against a {}, {} space: stable cells light and outlined, the others dark",
+            base.device, base.ve, base.space
+        );
+        let caption = format!(
+            "wave scheme, K = {} N/m, D = {} N·s/m, friction {}, {} s; the hand pushes {} mm at {} mm/s, slides {} mm; velocity {}, drift compensation {}",
+            base.stiffness_n_per_m,
+            base.damping_ns_per_m,
+            base.friction,
+            base.duration_s,
+            base.push_m * 1e3,
+            base.push_speed_m_s * 1e3,
+            base.slide_m * 1e3,
+            base.velocity,
+            base.drift
+        );
+        let scale = ShadeScale {
+            label: "settled spread of the depth (m)".to_owned(),
+            low: SPREAD_RANGE_M.0,
+            high: SPREAD_RANGE_M.1,
+        };
+        let (x, y) = grid.axes();
+        let figure = MapFigure { title, caption, x, y, b_unit: "N·s/m", scale, cells };
+        render(path, (1100, 820), &figure).map_err(Failure::Failed)?;
+    }
+    let stable = points.iter().filter(|p| p.verdict() == "stable").count();
+    if sweep.output.json {
+        let report = serde_json::json!({ "points": points, "stable": stable, "total": points.len() });
+        println!("{}", serde_json::to_string_pretty(&report).map_err(|e| Failure::Failed(e.to_string()))?);
+    } else {
+        println!("{stable} of {} points stable; wrote {}", points.len(), sweep.output.out.display());
+    }
+    Ok(())
+}
+
+/// The map of `base` as CSV, a row per point (a failed run's figures empty, its reason in
+/// the last column).
+fn csv(base: &SpaceScenario, points: &[SpaceMapPoint]) -> String {
+    let mut out = String::from(
+        "device,ve,space,period_s,n,b_ns_per_m,stiffness_n_per_m,verdict,felt_stiffness_n_per_m,closed_form_n_per_m,push_n,sideways_n,force_ripple_sd_n,force_ripple_peak_to_peak_n,max_depth_m,settled_spread_m,min_true_energy_j,saturated_ticks,stops,min_manipulability,felt_friction,failure\n",
+    );
+    for p in points {
+        let mut row = vec![
+            base.device.to_string(),
+            base.ve.to_string(),
+            base.space.to_string(),
+            p.period_s.to_string(),
+            p.n.to_string(),
+            p.b_ns_per_m.to_string(),
+            base.stiffness_n_per_m.to_string(),
+            p.verdict().to_owned(),
+        ];
+        match &p.report {
+            Ok(r) => {
+                let figures = [
+                    r.felt_stiffness_n_per_m,
+                    r.closed_form_n_per_m,
+                    r.push_n,
+                    r.sideways_n,
+                    r.force_ripple_sd_n,
+                    r.force_ripple_peak_to_peak_n,
+                    r.max_depth_m,
+                    r.settled_spread_m,
+                    r.min_true_energy_j,
+                ];
+                row.extend(figures.iter().map(f64::to_string));
+                row.extend([
+                    r.saturated_ticks.to_string(),
+                    r.stops.to_string(),
+                    r.min_manipulability.to_string(),
+                ]);
+                row.push(
+                    r.slide
+                        .and_then(|slide| slide.felt_friction)
+                        .map_or_else(String::new, |mu| mu.to_string()),
+                );
+                row.push(String::new());
+            }
+            Err(why) => {
+                row.extend(std::iter::repeat_n(String::new(), 13));
+                row.push(format!("\"{}\"", why.replace('"', "'")));
+            }
+        }
+        let _ = writeln!(out, "{}", row.join(","));
+    }
+    out
+}
