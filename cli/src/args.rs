@@ -372,6 +372,13 @@ pub struct StabilityArgs {
 #[derive(Debug, Args)]
 #[command(allow_negative_numbers = true)]
 pub struct ZwidthArgs {
+    /// The Z-width of a multi-axis device instead (`pantograph`, `cartesian`; or a multi-axis
+    /// `--config`): stiffness in N/m, damping in N·s/m, the wave scheme only.
+    #[arg(long, value_parser = device_parser())]
+    pub device: Option<SpaceDevice>,
+    /// With `--device`: where the wave transform runs, `task` (default) or `joint`.
+    #[arg(long, value_parser = space_parser())]
+    pub space: Option<Space>,
     /// Schemes to compare (comma-separated).
     #[arg(long, value_parser = scheme_parser(), value_delimiter = ',', default_value = "wave")]
     pub scheme: Vec<SchemeKind>,
@@ -392,12 +399,13 @@ pub struct ZwidthArgs {
         default_value = "0:2:9"
     )]
     pub wall_damping: String,
-    /// Lowest stiffness searched, N·m/rad (softer walls take longer than a run to settle).
-    #[arg(long, allow_hyphen_values = true, default_value_t = 10.0)]
-    pub min_stiffness: f64,
-    /// Highest stiffness searched, N·m/rad.
-    #[arg(long, allow_hyphen_values = true, default_value_t = 1e4)]
-    pub max_stiffness: f64,
+    /// Lowest stiffness searched, N·m/rad, default 10 (softer walls take longer than a run
+    /// to settle); with `--device`, N/m, default 100 (softer ones let the hand through).
+    #[arg(long, allow_hyphen_values = true)]
+    pub min_stiffness: Option<f64>,
+    /// Highest stiffness searched, N·m/rad, default 10 000; with `--device`, N/m, default 100 000.
+    #[arg(long, allow_hyphen_values = true)]
+    pub max_stiffness: Option<f64>,
     /// Impedance, rate ratio and period.
     #[command(flatten)]
     pub rates: RateArgs,

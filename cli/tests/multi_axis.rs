@@ -358,8 +358,54 @@ fn a_multi_axis_stability_map_is_made_of_the_runs_it_names() {
         &["sweep", "stability", "--device", "cartesian", "--delay-ms", "10", "--out", csv],
         "--delay-ms does not apply to --device cartesian",
     );
-    assert_bad_input(&["sweep", "stability", "--device", "cartesian", "--n", "0", "--out", csv], "n: 0 is not an integer");
+    assert_bad_input(
+        &["sweep", "stability", "--device", "cartesian", "--n", "0", "--out", csv],
+        "n: 0 is not an integer",
+    );
     assert_bad_input(&["sweep", "stability", "--device", "cartesian", "--b", "-1", "--out", csv], "b = -1");
+}
+
+/// `haptic sweep zwidth --device`: the implicit VE renders every wall searched stably, and the
+/// stiffest the hand feels is bounded by the wave's drift, `2b/T_ve` (400 N/m at b = 10 and
+/// n = 50); the explicit VE's limit is inside the search.
+#[test]
+fn a_multi_axis_z_width_is_searched_in_newtons_per_metre() {
+    let csv = scratch().join("axes-zwidth.csv");
+    let csv = csv.to_str().unwrap();
+    let out = haptic(&[
+        "sweep",
+        "zwidth",
+        "--device",
+        "pantograph",
+        "--wall-damping",
+        "0",
+        "--duration",
+        "10",
+        "--out",
+        csv,
+        "--json",
+    ]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let points: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let (implicit, explicit) = (&points[0], &points[1]);
+    assert_eq!(
+        (implicit["ve_integration"].as_str(), implicit["at_search_limit"].as_bool()),
+        (Some("implicit"), Some(true))
+    );
+    assert_eq!(implicit["max_stable_stiffness_n_per_m"].as_f64(), Some(1e5));
+    let felt = implicit["max_felt_stiffness_n_per_m"].as_f64().unwrap();
+    assert!(felt < 400.0 && felt > 390.0, "{felt}");
+    let limit = explicit["max_stable_stiffness_n_per_m"].as_f64().unwrap();
+    assert!(explicit["at_search_limit"] == false && (100.0..300.0).contains(&limit), "{explicit}");
+    assert!(std::fs::read_to_string(csv).unwrap().starts_with("ve_integration,wall_damping_ns_per_m,"));
+    assert_bad_input(
+        &["sweep", "zwidth", "--device", "pantograph", "--scheme", "tdpa", "--out", csv],
+        "--scheme (other than wave)",
+    );
+    assert_bad_input(
+        &["sweep", "zwidth", "--space", "joint", "--out", csv],
+        "--space applies to the multi-axis devices",
+    );
 }
 
 /// Every path the multi-axis layout plots (`/topic.field` or `/topic.field[i]`) is a number in

@@ -334,28 +334,7 @@ pub fn z_width(
             }
             summary.summary.judgement.stable
         };
-        let (mut lo, mut hi) = (search.min_stiffness.ln(), search.max_stiffness.ln());
-        let (limit, at_search_limit) = if stable(search.max_stiffness) {
-            (search.max_stiffness, true)
-        } else if !stable(search.min_stiffness) {
-            (0.0, false)
-        } else {
-            for _ in 0..search.steps {
-                let mid = 0.5 * (lo + hi);
-                if stable(mid.exp()) {
-                    lo = mid;
-                } else {
-                    hi = mid;
-                }
-            }
-            (lo.exp(), false)
-        };
-        if limit > 0.0 && search.felt_points > 1 {
-            let (a, b) = (search.min_stiffness.ln(), limit.ln());
-            for k in 0..search.felt_points {
-                stable((a + (b - a) * f64::from(k) / f64::from(search.felt_points - 1)).exp());
-            }
-        }
+        let (limit, at_search_limit) = stiffest_stable(search, &mut stable);
         let best = felt.iter().copied().max_by(|x, y| x.0.total_cmp(&y.0));
         ZWidthPoint {
             scheme: scheme.name(),
@@ -373,6 +352,36 @@ pub fn z_width(
             commanded_at_max_felt: best.map(|b| b.1),
         }
     }))
+}
+
+/// The largest stiffness `stable` says is, by bisection on `log K` between the search's
+/// bounds (assuming stability is lost once, as K grows), then `stable` asked again on a log
+/// grid of the search's felt points below it (for the felt stiffness its caller keeps); 0 if
+/// even the lowest is not, and whether the highest still was.
+pub(crate) fn stiffest_stable(search: ZWidthSearch, mut stable: impl FnMut(f64) -> bool) -> (f64, bool) {
+    let (mut lo, mut hi) = (search.min_stiffness.ln(), search.max_stiffness.ln());
+    let (limit, at_search_limit) = if stable(search.max_stiffness) {
+        (search.max_stiffness, true)
+    } else if !stable(search.min_stiffness) {
+        (0.0, false)
+    } else {
+        for _ in 0..search.steps {
+            let mid = 0.5 * (lo + hi);
+            if stable(mid.exp()) {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        (lo.exp(), false)
+    };
+    if limit > 0.0 && search.felt_points > 1 {
+        let (a, b) = (search.min_stiffness.ln(), limit.ln());
+        for k in 0..search.felt_points {
+            stable((a + (b - a) * f64::from(k) / f64::from(search.felt_points - 1)).exp());
+        }
+    }
+    (limit, at_search_limit)
 }
 
 /// How the hand drives the handle for an impedance measurement: it pushes with

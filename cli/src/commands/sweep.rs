@@ -258,32 +258,70 @@ pub fn stability(args: &StabilityArgs) -> Result<(), Failure> {
 
 /// Z-width curves, one per scheme and VE integration: the stiffest stable wall commanded,
 /// and the stiffest felt.
-struct ZWidthFigure {
-    caption: String,
-    commanded: Vec<Line>,
-    felt: Vec<Line>,
+pub(crate) struct ZWidthFigure {
+    pub(crate) caption: String,
+    pub(crate) commanded: Vec<Line>,
+    pub(crate) felt: Vec<Line>,
+    /// The units of the damping and of the stiffness.
+    pub(crate) units: (&'static str, &'static str),
 }
 
 impl Figure for ZWidthFigure {
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
         let areas = captioned(root, &self.caption)?.split_evenly((1, 2));
+        let (damping, stiffness) = self.units;
+        let damping_label = format!("wall damping D ({damping})");
         line_chart(
             &areas[0],
             "Z-width: stiffest stable wall, as commanded",
-            "wall damping D (N·m·s/rad)",
-            "K (N·m/rad)",
+            &damping_label,
+            &format!("K ({stiffness})"),
             &self.commanded,
             Scale::LogY,
         )?;
         line_chart(
             &areas[1],
             "stiffest wall felt in a stable run",
-            "wall damping D (N·m·s/rad)",
-            "felt stiffness (N·m/rad)",
+            &damping_label,
+            &format!("felt stiffness ({stiffness})"),
             &self.felt,
             Scale::LogY,
         )
     }
+}
+
+/// The damping axis and the stiffness search of a Z-width command, its bounds the flags' or
+/// `defaults`.
+///
+/// # Errors
+/// [`Failure::BadInput`] for an axis that does not parse or bounds out of order.
+pub(crate) fn z_search(args: &ZwidthArgs, defaults: (f64, f64)) -> Result<(Axis, ZWidthSearch), Failure> {
+    let damping = axis::parse("wall-damping", &args.wall_damping).map_err(bad)?;
+    let min = args.min_stiffness.unwrap_or(defaults.0);
+    let max = args.max_stiffness.unwrap_or(defaults.1);
+    let min = haptic_hal::range::positive("min-stiffness", min).map_err(bad)?;
+    let max = haptic_hal::range::positive("max-stiffness", max).map_err(bad)?;
+    if min >= max {
+        return Err(bad(format!("min-stiffness = {min} is invalid: must be < max-stiffness = {max}")));
+    }
+    Ok((damping, ZWidthSearch { min_stiffness: min, max_stiffness: max, ..ZWidthSearch::default() }))
+}
+
+/// A Z-width point's figures in words: the stiffest stable `limit` (and whether it is the
+/// search's), the stiffest `felt` (at the commanded stiffness), in `unit`.
+pub(crate) fn z_limit(
+    (limit, at_search_limit): (f64, bool),
+    felt: (Option<f64>, Option<f64>),
+    unit: &str,
+) -> String {
+    format!(
+        "K_max = {limit:>9.2}{unit}{}  felt up to {}",
+        if at_search_limit { " (search limit)" } else { "" },
+        match felt {
+            (Some(felt), Some(k)) => format!("{felt:.1}{unit} (at K = {k:.1})"),
+            _ => "—".to_owned(),
+        }
+    )
 }
 
 /// Runs the Z-width search.
@@ -291,17 +329,21 @@ impl Figure for ZWidthFigure {
 /// # Errors
 /// [`Failure::BadInput`] for an invalid axis or parameter.
 pub fn zwidth(args: &ZwidthArgs) -> Result<(), Failure> {
+    if let Some(base) = super::space::base(args.common.config.as_deref(), args.device)? {
+        return super::sweep_space::zwidth(args, base);
+    }
+    if args.space.is_some() {
+        return Err(bad(
+            "--space applies to the multi-axis devices (add --device pantograph or --device cartesian)",
+        ));
+    }
     let how = check_output(&args.output)?;
     let mut base = args.common.scenario().map_err(bad)?;
     args.rates.apply(&mut base);
-    let damping = axis::parse("wall-damping", &args.wall_damping).map_err(bad)?;
-    let min = haptic_hal::range::positive("min-stiffness", args.min_stiffness).map_err(bad)?;
-    let max = haptic_hal::range::positive("max-stiffness", args.max_stiffness).map_err(bad)?;
-    if min >= max {
-        return Err(bad(format!("min-stiffness = {min} is invalid: must be < max-stiffness = {max}")));
-    }
+    let defaults = ZWidthSearch::default();
+    let (damping, search) = z_search(args, (defaults.min_stiffness, defaults.max_stiffness))?;
+    let (min, max) = (search.min_stiffness, search.max_stiffness);
     let (schemes, integrations) = (&args.scheme, &args.ve_integration);
-    let search = ZWidthSearch { min_stiffness: min, max_stiffness: max, ..ZWidthSearch::default() };
     let points = z_width(&base, schemes, integrations, &damping, search, how).map_err(bad)?;
     let csv = super::table(&points)?;
     write(&args.output.out, &csv)?;
@@ -332,24 +374,16 @@ pub fn zwidth(args: &ZwidthArgs) -> Result<(), Failure> {
             "{}\nstiffness searched from {min} to {max} N·m/rad; each marker one damping searched",
             super::scenario_caption(&base)
         );
-        render(path, (1500, 660), &ZWidthFigure { caption, commanded, felt }).map_err(Failure::Failed)?;
+        let figure = ZWidthFigure { caption, commanded, felt, units: ("N·m·s/rad", "N·m/rad") };
+        render(path, (1500, 660), &figure).map_err(Failure::Failed)?;
     }
     if args.output.json {
         println!("{}", serde_json::to_string_pretty(&points).map_err(|e| Failure::Failed(e.to_string()))?);
     } else {
         for p in &points {
-            println!(
-                "{:<13} {:<9} D = {:<6} K_max = {:>9.2}{}  felt up to {}",
-                p.scheme,
-                p.ve_integration,
-                p.wall_damping,
-                p.max_stable_stiffness,
-                if p.at_search_limit { " (search limit)" } else { "" },
-                match (p.max_felt_stiffness, p.commanded_at_max_felt) {
-                    (Some(felt), Some(k)) => format!("{felt:.1} (at K = {k:.1})"),
-                    _ => "—".to_owned(),
-                }
-            );
+            let limit = (p.max_stable_stiffness, p.at_search_limit);
+            let felt = z_limit(limit, (p.max_felt_stiffness, p.commanded_at_max_felt), "");
+            println!("{:<13} {:<9} D = {:<6} {felt}", p.scheme, p.ve_integration, p.wall_damping);
         }
     }
     Ok(())

@@ -3,12 +3,15 @@
 //! judges it.
 
 use super::space::with_flags;
-use super::sweep::{bad, check_output, map_axes, runs, write, MapFigure, MapGrid};
+use super::sweep::{
+    bad, check_output, map_axes, runs, write, z_limit, z_search, MapFigure, MapGrid, ZWidthFigure,
+};
 use super::Failure;
-use crate::args::{set, StabilityArgs};
-use crate::figures::{render, ShadeScale};
+use crate::args::{set, ModelArgs, StabilityArgs, ZwidthArgs};
+use crate::figures::{render, Line, ShadeScale, PALETTE};
+use haptic_driver::scheme::SchemeKind;
 use haptic_lab::space::scenario::{SpaceDevice, SpaceScenario};
-use haptic_lab::space::sweep::{stability_map, SpaceMapPoint};
+use haptic_lab::space::sweep::{stability_map, z_width, SpaceMapPoint, SpaceZWidthPoint};
 use std::fmt::Write as _;
 
 /// The smallest and largest settled spread of the end effector's depth the map's colours
@@ -74,6 +77,67 @@ pub fn stability(args: &StabilityArgs, base: SpaceScenario) -> Result<(), Failur
         println!("{}", serde_json::to_string_pretty(&report).map_err(|e| Failure::Failed(e.to_string()))?);
     } else {
         println!("{stable} of {} points stable; wrote {}", points.len(), sweep.output.out.display());
+    }
+    Ok(())
+}
+
+/// Runs the multi-axis Z-width search `args` describe over `base`.
+///
+/// # Errors
+/// [`Failure::BadInput`] for a flag that does not apply, an invalid axis or parameter.
+pub fn zwidth(args: &ZwidthArgs, base: SpaceScenario) -> Result<(), Failure> {
+    let how = check_output(&args.output)?;
+    let other_scheme = args.scheme.iter().any(|&scheme| scheme != SchemeKind::Wave);
+    let refused = [("--scheme (other than wave)", other_scheme)];
+    let mut base = with_flags(base, (&ModelArgs::default(), &args.common), &refused)?;
+    set(&mut base.space, args.space);
+    set(&mut base.b_ns_per_m, args.rates.b);
+    set(&mut base.n, args.rates.n);
+    set(&mut base.period_s, args.rates.period);
+    let (damping, search) = z_search(args, (100.0, 1e5))?;
+    let points = z_width(&base, &args.ve_integration, &damping, search, how).map_err(bad)?;
+    write(&args.output.out, &super::table(&points)?)?;
+    if let Some(path) = &args.output.plot {
+        let line = |k: usize, integration: &str, value: &dyn Fn(&SpaceZWidthPoint) -> Option<f64>| {
+            Line::new(
+                format!("wave, {integration} VE"),
+                PALETTE[k % PALETTE.len()],
+                points
+                    .iter()
+                    .filter(|p| p.ve_integration == integration)
+                    .filter_map(|p| Some((p.wall_damping_ns_per_m, value(p)?)))
+                    .collect(),
+            )
+            .with_markers()
+        };
+        let names: Vec<&str> = args.ve_integration.iter().map(|i| i.name()).collect();
+        let commanded = names
+            .iter()
+            .enumerate()
+            .map(|(k, i)| line(k, i, &|p| Some(p.max_stable_stiffness_n_per_m)))
+            .collect();
+        let felt =
+            names.iter().enumerate().map(|(k, i)| line(k, i, &|p| p.max_felt_stiffness_n_per_m)).collect();
+        let caption = format!(
+            "{} against a {}, {} space, b = {} N·s/m, n = {}, {} s\nstiffness searched from {} to {} N/m; each marker one damping searched",
+            base.device, base.ve, base.space, base.b_ns_per_m, base.n, base.duration_s, search.min_stiffness, search.max_stiffness
+        );
+        let figure = ZWidthFigure { caption, commanded, felt, units: ("N·s/m", "N/m") };
+        render(path, (1500, 660), &figure).map_err(Failure::Failed)?;
+    }
+    if args.output.json {
+        println!("{}", serde_json::to_string_pretty(&points).map_err(|e| Failure::Failed(e.to_string()))?);
+    } else {
+        for p in &points {
+            let limit = (p.max_stable_stiffness_n_per_m, p.at_search_limit);
+            let felt = (p.max_felt_stiffness_n_per_m, p.commanded_at_max_felt_n_per_m);
+            println!(
+                "{:<9} D = {:<6} {}",
+                p.ve_integration,
+                p.wall_damping_ns_per_m,
+                z_limit(limit, felt, " N/m")
+            );
+        }
     }
     Ok(())
 }

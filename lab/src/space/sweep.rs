@@ -5,7 +5,8 @@
 use super::run::{run, SpaceReport};
 use super::scenario::{SpaceDevice, SpaceScenario};
 use crate::axis::Axis;
-use crate::sweep::{parallel, Parallelism};
+use crate::sweep::{parallel, stiffest_stable, Parallelism, ZWidthSearch};
+use haptic_ve::Integration;
 use serde::Serialize;
 
 /// One point of a multi-axis stability map.
@@ -62,6 +63,81 @@ pub fn stability_map(
         .collect())
 }
 
+/// One point of a multi-axis Z-width curve.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct SpaceZWidthPoint {
+    /// Where the VE evaluated its spring: `implicit` or `explicit`.
+    pub ve_integration: &'static str,
+    /// The environment's damping, N·s/m.
+    pub wall_damping_ns_per_m: f64,
+    /// The largest stiffness found `stable`, N/m (0 if even the lowest is not).
+    pub max_stable_stiffness_n_per_m: f64,
+    /// Whether the highest stiffness tried was still stable (the true limit is above).
+    pub at_search_limit: bool,
+    /// The highest stiffness the hand felt in a stable run, N/m.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub max_felt_stiffness_n_per_m: Option<f64>,
+    /// The stiffness of that run, N/m.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub commanded_at_max_felt_n_per_m: Option<f64>,
+}
+
+/// The stiffest environment of `base` (its wall, sphere or fixture) the multi-axis scheme
+/// renders `stable`, for each VE integration and environment damping, by bisection on
+/// `log K` (the search's bounds in N/m), and the stiffest felt in a stable run.
+///
+/// # Errors
+/// A one-line message if the scenario is invalid at the search's bounds.
+pub fn z_width(
+    base: &SpaceScenario,
+    integrations: &[Integration],
+    wall_damping: &Axis,
+    search: ZWidthSearch,
+    how: Parallelism<'_>,
+) -> Result<Vec<SpaceZWidthPoint>, String> {
+    let at = |integration, damping_ns_per_m, stiffness_n_per_m| SpaceScenario {
+        integration,
+        damping_ns_per_m,
+        stiffness_n_per_m,
+        ..*base
+    };
+    let mut jobs = Vec::new();
+    for &integration in integrations {
+        for &damping in &wall_damping.values {
+            for stiffness in [search.min_stiffness, search.max_stiffness] {
+                let s = at(integration, damping, stiffness);
+                match s.device {
+                    SpaceDevice::Pantograph => s.config::<2>().map(drop),
+                    SpaceDevice::Cartesian => s.config::<3>().map(drop),
+                }
+                .map_err(|e| e.to_string())?;
+            }
+            jobs.push((integration, damping));
+        }
+    }
+    Ok(parallel(&jobs, how, |&(integration, damping)| {
+        // every stable run's felt stiffness, with its commanded one
+        let mut felt: Vec<(f64, f64)> = Vec::new();
+        let stable = |stiffness: f64| {
+            let stable = run(&at(integration, damping, stiffness)).ok().filter(|r| r.verdict == "stable");
+            if let Some(r) = &stable {
+                felt.push((r.felt_stiffness_n_per_m, stiffness));
+            }
+            stable.is_some()
+        };
+        let (limit, at_search_limit) = stiffest_stable(search, stable);
+        let best = felt.iter().copied().max_by(|x, y| x.0.total_cmp(&y.0));
+        SpaceZWidthPoint {
+            ve_integration: integration.name(),
+            wall_damping_ns_per_m: damping,
+            max_stable_stiffness_n_per_m: limit,
+            at_search_limit,
+            max_felt_stiffness_n_per_m: best.map(|b| b.0),
+            commanded_at_max_felt_n_per_m: best.map(|b| b.1),
+        }
+    }))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -78,5 +154,31 @@ mod tests {
         assert_eq!(points[1].report.as_ref().unwrap(), &alone);
         let bad = stability_map(&base, (&period, &axis("n", &[0.0]), &b), Parallelism::default());
         assert!(bad.unwrap_err().starts_with("n = 0"));
+    }
+
+    #[test]
+    fn the_z_width_is_where_the_runs_stop_being_stable() {
+        // an explicit VE on the pantograph at the paper's rates generates energy above a
+        // stiffness (measured over 10 s: stable 25–100 N/m, moving at 150, generating from 300):
+        // the limit the search finds is a stable run's, and 300 N/m is not
+        let base = SpaceScenario {
+            integration: Integration::Explicit,
+            duration_s: 10.0,
+            ..SpaceScenario::default()
+        };
+        let search = ZWidthSearch { min_stiffness: 25.0, max_stiffness: 1e4, steps: 8, felt_points: 3 };
+        let damping = Axis { name: "wall-damping", values: vec![0.0] };
+        let points =
+            z_width(&base, &[Integration::Explicit], &damping, search, Parallelism::default()).unwrap();
+        let p = &points[0];
+        let stable = |k: f64| {
+            run(&SpaceScenario { stiffness_n_per_m: k, ..base }).is_ok_and(|r| r.verdict == "stable")
+        };
+        let limit = p.max_stable_stiffness_n_per_m;
+        assert!(!p.at_search_limit && (100.0..300.0).contains(&limit), "{p:?}");
+        assert!(stable(limit) && !stable(300.0), "{p:?}");
+        // the stiffest felt is a stable run's, at or below the limit
+        let (felt, at) = (p.max_felt_stiffness_n_per_m.unwrap(), p.commanded_at_max_felt_n_per_m.unwrap());
+        assert!(at <= limit && felt > 0.0, "{p:?}");
     }
 }
