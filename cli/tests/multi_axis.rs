@@ -77,7 +77,7 @@ fn a_scenario_file_names_the_device_and_the_flags_override_it() {
         "with a one-axis --config",
     );
     assert_bad_input(
-        &["sweep", "zwidth", "--config", file, "--out", "x.csv"],
+        &["sweep", "rendering", "--config", file, "--out", "x.csv"],
         "describes a multi-axis device",
     );
     let typo = temp_file("typo.toml", "[device]\nkind = \"pantograph\"\n[ve]\nstiffnes = 1.0\n");
