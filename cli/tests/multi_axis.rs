@@ -408,6 +408,41 @@ fn a_multi_axis_z_width_is_searched_in_newtons_per_metre() {
     );
 }
 
+/// A multi-axis scenario file's `[safety]` budgets hold: the explicit VE, which generates
+/// energy, trips the wave channel's budget; the run stops with one line, its recording
+/// finished up to the trip.
+#[test]
+fn a_multi_axis_run_beyond_its_safety_budget_trips_and_its_recording_is_kept() {
+    let file = temp_file(
+        "axes-budget.toml",
+        "ve_integration = \"explicit\"\n[device]\nkind = \"pantograph\"\n[safety]\nchannel_budget_j = 0.002\n",
+    );
+    let out = scratch().join("axes-tripped.mcap");
+    let (file, out) = (file.to_str().unwrap(), out.to_str().unwrap());
+    let ran = haptic(&["run", "--config", file, "--out", out]);
+    let stderr = String::from_utf8_lossy(&ran.stderr);
+    assert_eq!(ran.status.code(), Some(1), "{stderr}");
+    assert_one_error(&stderr, "a trip");
+    assert!(stderr.contains("tripped: the VE returned") && stderr.contains("(budget 0.002 J)"), "{stderr}");
+    let r = json(&["inspect", out, "--json"]);
+    let steps = r["channels"].as_array().unwrap().iter().find(|c| c["topic"] == "/axes/joints").unwrap()
+        ["messages"]
+        .as_u64()
+        .unwrap();
+    assert!(steps > 0 && steps < 5_000, "{steps} steps recorded");
+    // the default budget (50 J) stops it later (its wave energy grows without bound: no budget
+    // lets it run to the end)
+    let step = |stderr: &str| -> u64 {
+        let after = stderr.split("run failed at step ").nth(1).unwrap_or_else(|| panic!("{stderr}"));
+        after.split(':').next().unwrap().parse().unwrap()
+    };
+    let plain =
+        temp_file("axes-explicit.toml", "ve_integration = \"explicit\"\n[device]\nkind = \"pantograph\"\n");
+    let later = haptic(&["run", "--config", plain.to_str().unwrap(), "--no-record"]);
+    let later = String::from_utf8_lossy(&later.stderr);
+    assert!(later.contains("(budget 50 J)") && step(&later) > step(&stderr), "{later}\n{stderr}");
+}
+
 /// Every path the multi-axis layout plots (`/topic.field` or `/topic.field[i]`) is a number in
 /// the messages of its topic: all of them on the 3-DOF device, all but the third axis's on
 /// the pantograph.

@@ -13,6 +13,7 @@ use super::{Impedance, Ledger, Vector};
 use crate::drift::{DriftCompensation, DriftTank};
 use crate::energy::EnergySample;
 use crate::rate::{DownsampleRule, RateRatio};
+use crate::safety::{Safety, SafetyLimits, SafetyMargins, Trip};
 use crate::velocity::VelocityFilter;
 use haptic_hal::axes::{JointTruth, MultiAxis};
 use haptic_hal::kinematics::Kinematics;
@@ -88,6 +89,14 @@ pub enum AxesError<E> {
         /// The speed `|J·q̇|` that tripped it, m/s.
         speed_m_s: f64,
     },
+    /// The safety layer's energy or wave-channel budget was breached at step `tick`
+    /// ([`AxesRunner::with_budgets`]; the torques were zeroed before any reached the motors).
+    Tripped {
+        /// Control step.
+        tick: u64,
+        /// The breach ([`Trip::Energy`] or [`Trip::Channel`]).
+        trip: Trip,
+    },
 }
 
 impl<E: core::fmt::Display> core::fmt::Display for AxesError<E> {
@@ -102,6 +111,7 @@ impl<E: core::fmt::Display> core::fmt::Display for AxesError<E> {
                     "step {tick}: the end effector moved at {speed_m_s:.3} m/s, beyond the watchdog's limit"
                 )
             }
+            Self::Tripped { tick, trip } => write!(f, "step {tick}: tripped: {trip}"),
         }
     }
 }
@@ -351,6 +361,8 @@ pub struct AxesOutcome {
     pub saturated_ticks: u64,
     /// The smallest manipulability seen.
     pub min_manipulability: f64,
+    /// How close the run came to the safety layer's budgets.
+    pub safety: SafetyMargins,
 }
 
 /// Runs the task-space wave scheme on a `J`-joint device in virtual time.
@@ -383,13 +395,28 @@ pub struct AxesRunner {
     period_ns: u64,
     ticks: u64,
     speed_limit_m_s: f64,
+    budgets: SafetyLimits,
 }
 
 impl AxesRunner {
-    /// `ticks` control steps of `period_ns`, with no speed limit.
+    /// `ticks` control steps of `period_ns`, with no speed limit and the safety layer's
+    /// default budgets ([`with_budgets`](Self::with_budgets)).
     #[must_use]
     pub fn new(period_ns: u64, ticks: u64) -> Self {
-        Self { period_ns, ticks, speed_limit_m_s: f64::INFINITY }
+        Self { period_ns, ticks, speed_limit_m_s: f64::INFINITY, budgets: SafetyLimits::default() }
+    }
+
+    /// The one-axis safety layer's budgets ([`crate::safety`]), over the joints: the run
+    /// trips (torques zeroed in that step, the motors disabled) when the device has handed
+    /// out `energy_budget_j` more than it took in over about the last second, on the joints'
+    /// summed quantization-aware estimate, or when the VE has returned `channel_budget_j` more
+    /// wave energy than it was sent (`Σ (|v_r|² − |u_r|²)/2·T_ve`, the negative of its port's
+    /// work), at the step its answer arrives. The speed is [`with_speed_limit`](Self::with_speed_limit)'s,
+    /// in m/s: `limits.velocity_rad_s` is not used.
+    #[must_use]
+    pub fn with_budgets(mut self, limits: SafetyLimits) -> Self {
+        self.budgets = limits;
+        self
     }
 
     /// Stops the run, torques zeroed, the first step the end effector's estimated speed
@@ -457,8 +484,11 @@ impl AxesRunner {
             energy: EnergySample::default(),
             saturated_ticks: 0,
             min_manipulability: f64::INFINITY,
+            safety: SafetyMargins::default(),
         };
         let mut angles = start;
+        let mut safety =
+            Safety::new(SafetyLimits { velocity_rad_s: f64::INFINITY, ..self.budgets }, period_s);
         for tick in 0..self.ticks {
             clock.set_ns(tick * self.period_ns);
             if tick > 0 {
@@ -482,6 +512,13 @@ impl AxesRunner {
             if speed_m_s > self.speed_limit_m_s {
                 let _ = device.set_torques([NewtonMeters(0.0); J]);
                 return Err(AxesError::Watchdog { tick, speed_m_s });
+            }
+            // the device's energy so far (the torque of this step not yet applied) and the
+            // wave energy the VE has returned beyond what it was sent
+            let energy = ledger.sample();
+            if let Err(trip) = safety.check(0.0, energy.estimate_j, -energy.ve_j) {
+                let _ = device.set_torques([NewtonMeters(0.0); J]);
+                return Err(AxesError::Tripped { tick, trip });
             }
             let torques: [NewtonMeters; J] =
                 core::array::from_fn(|i| NewtonMeters(-out.reaction_nm[i]).saturate(limits[i]));
@@ -514,6 +551,7 @@ impl AxesRunner {
         ledger.measure(&last);
         ledger.true_angles(true_angles(device).as_ref());
         outcome.energy = ledger.sample();
+        outcome.safety = safety.margins();
         Ok(outcome)
     }
 }
@@ -556,6 +594,77 @@ mod tests {
         // at 5 cm/s it runs to the end
         let (result, _) = pantograph_run(runner, 0.05);
         assert_eq!(result.unwrap().ticks, 2_000);
+    }
+
+    /// An environment that pushes its port along `+y` with 2 N whatever it does: it hands
+    /// out energy as the port moves along the push.
+    #[derive(Clone, Copy)]
+    struct Pusher;
+
+    impl SpatialEnvironment<2> for Pusher {
+        fn force(&self, _: &Vector<2>, _: &Vector<2>, _: haptic_ve::Step) -> Vector<2> {
+            Vector::<2>::new(0.0, -2.0)
+        }
+        fn stored_energy(&self, _: &Vector<2>) -> f64 {
+            0.0
+        }
+        fn wave_response(
+            &self,
+            _: &Vector<2>,
+            w: &Vector<2>,
+            b: &super::super::Matrix<2>,
+            _: haptic_ve::Step,
+        ) -> (Vector<2>, Vector<2>) {
+            let force = Vector::<2>::new(0.0, -2.0);
+            (b.try_inverse().unwrap() * (w - force), force)
+        }
+    }
+
+    /// `runner` on the pantograph held by the hand against the [`Pusher`].
+    fn pushed(runner: AxesRunner) -> (Result<AxesOutcome, AxesError<SimError>>, [f64; 2]) {
+        let clock = VirtualClock::new();
+        let params = PantographParams::default();
+        let mut device =
+            SimPantograph::new(&clock, params, TaskHand::holding(), params.kinematics.home()).unwrap();
+        let config = AxesConfig::paper(10.0).unwrap();
+        let (mut haptic, mut ve) =
+            (TaskHaptic::new(params.kinematics, &config), TaskVe::new(Pusher, &config));
+        let result = runner.run(&mut device, &clock, &mut haptic, &mut ve, |_| {});
+        (result, device.truth().unwrap().motor_torque_nm)
+    }
+
+    #[test]
+    fn an_environment_handing_out_energy_trips_the_budgets_and_leaves_the_motors_off() {
+        let runner = AxesRunner::new(1_000_000, 5_000);
+        let budgets = |energy_budget_j, channel_budget_j| SafetyLimits {
+            energy_budget_j,
+            channel_budget_j,
+            ..SafetyLimits::default()
+        };
+        // the device's budget: it hands the hand 5 mJ more than it took in
+        let (result, torques) = pushed(runner.with_budgets(budgets(0.005, 1e3)));
+        let Err(AxesError::Tripped { tick, trip: Trip::Energy { energy_j, budget_j } }) = result else {
+            panic!("{result:?}")
+        };
+        assert!(energy_j < -budget_j && tick > 0, "step {tick}: {energy_j} J");
+        assert_eq!(torques, [0.0; 2]);
+        // the channel's: the VE returns 5 mJ more wave energy than it was sent
+        let (result, torques) = pushed(runner.with_budgets(budgets(1e3, 0.005)));
+        let Err(AxesError::Tripped { trip: Trip::Channel { excess_j, .. }, .. }) = result else {
+            panic!("{result:?}")
+        };
+        assert!(excess_j > 0.005);
+        assert_eq!(torques, [0.0; 2]);
+        // with the default budgets it runs on, the margins saying how much it handed out
+        let (result, _) = pushed(runner);
+        let outcome = result.unwrap();
+        assert!(
+            outcome.safety.peak_channel_excess_j > 0.005 && outcome.safety.lowest_recent_energy_j < -0.005
+        );
+        // a passive wall under the tight budgets runs to the end
+        let (result, _) =
+            pantograph_run(AxesRunner::new(1_000_000, 5_000).with_budgets(budgets(0.005, 0.005)), 0.05);
+        assert_eq!(result.unwrap().ticks, 5_000);
     }
 
     fn gram(jacobian: &SMatrix<f64, 3, 3>) -> f64 {

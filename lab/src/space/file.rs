@@ -29,6 +29,10 @@
 //! push_m = 0.035
 //! push_speed_m_s = 0.05
 //! slide_m = 0.0          # then along the surface, 1 s after the push ends
+//!
+//! [safety]               # the run trips beyond these (defaults 200 J and 50 J)
+//! energy_budget_j = 200.0
+//! channel_budget_j = 50.0
 //! ```
 
 use super::scenario::{Space, SpaceDevice, SpaceScenario, SpaceVe};
@@ -47,6 +51,8 @@ struct SpaceFile {
     ve: VeTable,
     #[serde(default)]
     hand: HandTable,
+    #[serde(default)]
+    safety: SafetyTable,
     space: Option<Space>,
     b_ns_per_m: Option<f64>,
     n: Option<u32>,
@@ -84,6 +90,13 @@ struct HandTable {
     slide_m: Option<f64>,
 }
 
+#[derive(Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SafetyTable {
+    energy_budget_j: Option<f64>,
+    channel_budget_j: Option<f64>,
+}
+
 /// The multi-axis scenario of a TOML text (the file `shown` in messages), or `None` when its
 /// `[device]` is not a multi-axis one (a one-axis scenario:
 /// [`parse_scenario`](crate::scenario_file::parse_scenario)'s).
@@ -113,6 +126,8 @@ pub fn parse_space_scenario(text: &str, shown: String) -> Result<Option<SpaceSce
     set(&mut s.push_speed_m_s, file.hand.push_speed_m_s);
     set(&mut s.friction, file.ve.friction);
     set(&mut s.slide_m, file.hand.slide_m);
+    set(&mut s.safety.energy_budget_j, file.safety.energy_budget_j);
+    set(&mut s.safety.channel_budget_j, file.safety.channel_budget_j);
     s.n = file.n.unwrap_or(s.n);
     s.space = file.space.unwrap_or(s.space);
     s.ve = file.ve.kind.unwrap_or(s.ve);
@@ -130,7 +145,7 @@ pub fn parse_space_scenario(text: &str, shown: String) -> Result<Option<SpaceSce
 pub fn to_toml(scenario: &SpaceScenario) -> String {
     let s = scenario;
     format!(
-        "b_ns_per_m = {:?}\nn = {}\nperiod_s = {:?}\nduration_s = {:?}\nspace = \"{}\"\ndownsample = \"{}\"\nve_integration = \"{}\"\nvelocity = \"{}\"\ndrift_compensation = \"{}\"\n\n[device]\nkind = \"{}\"\ncounts_per_rev = {}\n\n[ve]\nkind = \"{}\"\nstiffness_n_per_m = {:?}\ndamping_ns_per_m = {:?}\ngap_m = {:?}\nradius_m = {:?}\nfriction = {:?}\n\n[hand]\npush_m = {:?}\npush_speed_m_s = {:?}\nslide_m = {:?}\n",
+        "b_ns_per_m = {:?}\nn = {}\nperiod_s = {:?}\nduration_s = {:?}\nspace = \"{}\"\ndownsample = \"{}\"\nve_integration = \"{}\"\nvelocity = \"{}\"\ndrift_compensation = \"{}\"\n\n[device]\nkind = \"{}\"\ncounts_per_rev = {}\n\n[ve]\nkind = \"{}\"\nstiffness_n_per_m = {:?}\ndamping_ns_per_m = {:?}\ngap_m = {:?}\nradius_m = {:?}\nfriction = {:?}\n\n[hand]\npush_m = {:?}\npush_speed_m_s = {:?}\nslide_m = {:?}\n\n[safety]\nenergy_budget_j = {:?}\nchannel_budget_j = {:?}\n",
         s.b_ns_per_m,
         s.n,
         s.period_s,
@@ -151,6 +166,8 @@ pub fn to_toml(scenario: &SpaceScenario) -> String {
         s.push_m,
         s.push_speed_m_s,
         s.slide_m,
+        s.safety.energy_budget_j,
+        s.safety.channel_budget_j,
     )
 }
 
@@ -216,6 +233,11 @@ mod tests {
                 counts_per_rev: 4096,
                 velocity: VelocityChoice::LowPass(25.0),
                 drift: "tank:0.3:0.05".parse().unwrap(),
+                safety: haptic_driver::safety::SafetyLimits {
+                    energy_budget_j: 0.5,
+                    channel_budget_j: 2.0,
+                    ..haptic_driver::safety::SafetyLimits::default()
+                },
             },
         ];
         for s in scenarios {

@@ -156,6 +156,7 @@ impl<K: VelocityProduct<N, N> + Copy, const N: usize> Run<'_, '_, K, N> {
     {
         let ticks = self.scenario.ticks();
         let outcome = AxesRunner::new(self.placed.config.period_ns, ticks)
+            .with_budgets(self.scenario.safety)
             .run(&mut self.device, self.clock, &mut haptic, &mut ve, |tick: &AxesTick<N, N>| {
                 if let Some((recording, _)) = self.recording.as_mut() {
                     recording.record(tick);

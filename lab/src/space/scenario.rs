@@ -4,6 +4,7 @@
 use crate::render::{DriftChoice, VelocityChoice};
 use haptic_driver::axes::{AxesConfig, Impedance};
 use haptic_driver::rate::{DownsampleRule, RateRatio};
+use haptic_driver::safety::SafetyLimits;
 use haptic_hal::range::{non_negative, positive};
 use haptic_hal::OutOfRange;
 use haptic_ve::Integration;
@@ -109,6 +110,9 @@ pub struct SpaceScenario {
     /// The VE's drift compensation (default off): its port pulled towards the device's
     /// (`haptic_driver::axes::drift`), in metres in task space, in radians per joint.
     pub drift: DriftChoice,
+    /// The safety layer's energy and wave-channel budgets over the joints (default the
+    /// one-axis defaults; `AxesRunner::with_budgets`): a breach trips the run.
+    pub safety: SafetyLimits,
 }
 
 fn by_name<T: core::fmt::Display, S: serde::Serializer>(value: &T, s: S) -> Result<S::Ok, S::Error> {
@@ -138,6 +142,7 @@ impl Default for SpaceScenario {
             counts_per_rev: 40_000,
             velocity: VelocityChoice::Backward,
             drift: DriftChoice::default(),
+            safety: SafetyLimits::default(),
         }
     }
 }
@@ -185,6 +190,7 @@ impl SpaceScenario {
         non_negative("wall damping", self.damping_ns_per_m)?;
         non_negative("friction", self.friction)?;
         self.drift.0.validate()?;
+        self.safety.validate()?;
         if self.friction > 0.0 && self.ve == SpaceVe::Fixture {
             return Err(OutOfRange::new(
                 "friction",
