@@ -670,7 +670,8 @@ pub struct ScenarioArgs {
 #[command(allow_negative_numbers = true)]
 pub struct VeArgs {
     /// The virtual environment: wall (the paper's), detents, block, friction, spring,
-    /// rapier-boxes; with `--device pantograph|cartesian`: wall, sphere, fixture.
+    /// rapier-boxes; with `--device pantograph|cartesian`: wall, sphere, fixture, and boxes
+    /// (a rapier2d table top, the pantograph only).
     #[arg(long = "ve", allow_hyphen_values = true, value_name = "NAME", value_parser = parse_name)]
     pub ve: Option<String>,
     /// Detents per revolution (--ve detents).
@@ -700,7 +701,8 @@ pub struct VeArgs {
     /// The spring's stiffness, N·m/rad (--ve spring).
     #[arg(long = "spring-stiffness", allow_hyphen_values = true)]
     pub spring_stiffness: Option<f64>,
-    /// Boxes in the rapier world (--ve rapier-boxes).
+    /// Boxes in the rapier world (--ve rapier-boxes; with --device pantograph, --ve boxes:
+    /// the table's row).
     #[arg(long)]
     pub boxes: Option<u32>,
 }
@@ -877,7 +879,8 @@ pub struct RunArgs {
     #[arg(long, value_parser = space_parser())]
     pub space: Option<Space>,
     /// With `--device` and `--ve wall|sphere`: the coefficient of Coulomb friction along the
-    /// surface (default 0, frictionless).
+    /// surface (default 0, frictionless); with `--ve boxes`, of every contact on the table
+    /// (default 0.3).
     #[arg(long = "surface-friction", value_name = "MU", allow_hyphen_values = true)]
     pub surface_friction: Option<f64>,
     /// With `--device`: after the push, the hand's reference slides this far along the

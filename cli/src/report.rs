@@ -4,6 +4,7 @@ use haptic_analysis::scheme_state::SchemeFigures;
 use haptic_analysis::summary::Basis;
 use haptic_driver::scheme::SchemeKind;
 use haptic_lab::run_report::RunReport;
+use haptic_lab::space::scenario::SpaceVe;
 use haptic_realtime::{Grant, Percentiles, SchedulingReport, TimingStats};
 use std::fmt::Write;
 
@@ -375,9 +376,14 @@ fn scheduling(report: &SchedulingReport) -> String {
 pub fn space(r: &haptic_lab::space::run::SpaceReport) -> String {
     let s = &r.scenario;
     let mut out = String::new();
+    let environment = if s.ve == SpaceVe::Boxes {
+        format!("{} boxes of {} kg, contact friction {}", s.boxes, s.box_mass_kg, s.box_friction)
+    } else {
+        format!("K = {} N/m, D = {} N·s/m", s.stiffness_n_per_m, s.damping_ns_per_m)
+    };
     let _ = writeln!(
         out,
-        "{} ({} axes), {}: wave scheme in {} space, T = {} ms, T_ve = {} ms (n = {}), b = {} N·s/m, downsample = {}, velocity {}, drift compensation {}, VE {}; K = {} N/m, D = {} N·s/m; {} s",
+        "{} ({} axes), {}: wave scheme in {} space, T = {} ms, T_ve = {} ms (n = {}), b = {} N·s/m, downsample = {}, velocity {}, drift compensation {}, VE {}; {environment}; {} s",
         s.device,
         r.axes,
         s.ve,
@@ -390,15 +396,14 @@ pub fn space(r: &haptic_lab::space::run::SpaceReport) -> String {
         s.velocity,
         s.drift,
         s.integration,
-        s.stiffness_n_per_m,
-        s.damping_ns_per_m,
         r.ticks as f64 * s.period_s,
     );
     let _ = writeln!(out, "verdict {}", r.verdict);
     if s.drift.0 == haptic_driver::drift::DriftCompensation::Off {
+        let surface = if s.ve == SpaceVe::Boxes { "a rigid contact behind" } else { "K in series with" };
         let _ = writeln!(
             out,
-            "felt stiffness  {:.1} N/m along the push (closed form {:.1} N/m: K in series with the wave's drift at the rest pose)",
+            "felt stiffness  {:.1} N/m along the push (closed form {:.1} N/m: {surface} the wave's drift at the rest pose)",
             r.felt_stiffness_n_per_m, r.closed_form_n_per_m
         );
     } else {

@@ -157,6 +157,32 @@ fn the_joints_velocity_estimator_is_chosen_by_flag_or_file() {
     );
 }
 
+/// The table of boxes takes its own flags: how many boxes, and the friction of its contacts.
+#[test]
+fn the_pantograph_pushes_boxes_on_a_table() {
+    let r = json(&[
+        "run",
+        "--device",
+        "pantograph",
+        "--ve",
+        "boxes",
+        "--boxes",
+        "1",
+        "--surface-friction",
+        "0.5",
+        "--duration",
+        "8",
+        "--no-record",
+        "--json",
+    ]);
+    assert_eq!(
+        (r["scenario"]["boxes"].as_u64(), r["scenario"]["box_friction"].as_f64()),
+        (Some(1), Some(0.5))
+    );
+    assert_eq!(r["verdict"], "stable", "{r}");
+    assert!(r["push_n"].as_f64().unwrap() > 0.5, "{r}");
+}
+
 /// Below the stable band (`n = 5` at `b = 10`, docs/multi-axis.md) the verdict says so.
 #[test]
 fn a_small_rate_ratio_is_judged_unstable() {
@@ -181,11 +207,19 @@ fn what_a_multi_axis_run_does_not_take_is_refused_in_one_line() {
         (&["--ve", "fixture", "--surface-friction", "0.2"], "0 on the fixture"),
         (&["--slide", "0.1", "--duration", "3"], "duration = 3"),
         (&["--slide", "NaN"], "slide_m = NaN"),
+        (&["--ve", "boxes", "--stiffness", "500"], "--stiffness applies to the wall, sphere and fixture"),
+        (&["--ve", "boxes", "--drift-compensation", "tank"], "off with boxes"),
+        (&["--ve", "boxes", "--boxes", "0"], "boxes = 0"),
+        (&["--ve", "boxes", "--surface-friction", "-1"], "friction = -1"),
     ] {
         let mut all = vec!["run", "--device", "pantograph", "--no-record"];
         all.extend_from_slice(args);
         assert_bad_input(&all, names);
     }
+    assert_bad_input(
+        &["run", "--device", "cartesian", "--ve", "boxes", "--no-record"],
+        "on the pantograph only",
+    );
     // and a multi-axis environment or transform without a multi-axis device
     assert_bad_input(&["run", "--ve", "sphere", "--no-record"], "--device pantograph or --device cartesian");
     assert_bad_input(

@@ -32,6 +32,7 @@ use crate::options::{AttachedFile, Encoding, LogError, RecordingOptions, WriteSt
 use crate::output::ChannelWriter;
 use crate::schema::schema_bytes;
 use haptic_driver::axes::AxesTick;
+use haptic_ve::PlanarBody;
 use schemars::JsonSchema;
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -123,6 +124,9 @@ pub struct Drawing<'a> {
     pub force_n: [f64; 3],
     /// The environment's surface.
     pub surface: Surface,
+    /// The environment's moving bodies in the device's plane (a physics engine's boxes),
+    /// drawn as slabs at `z = 0`.
+    pub bodies: &'a [PlanarBody],
     /// Whether the end effector is in contact (drawn red).
     pub in_contact: bool,
 }
@@ -151,6 +155,8 @@ pub enum Surface {
         /// Its unit direction.
         direction: [f64; 3],
     },
+    /// No fixed surface: the environment is its bodies ([`Drawing::bodies`]).
+    Bodies,
 }
 
 /// A multi-axis recording being written.
@@ -305,6 +311,9 @@ const CONTACT: Color = Color { r: 0.9, g: 0.2, b: 0.15, a: 1.0 };
 const FORCE: Color = Color { r: 0.95, g: 0.75, b: 0.2, a: 0.9 };
 const SURFACE: Color = Color { r: 0.55, g: 0.75, b: 0.45, a: 0.5 };
 
+/// How thick the scene draws a planar body, m.
+const BODY_THICKNESS_M: f64 = 0.02;
+
 /// The scene of `drawing` at `timestamp`.
 fn scene(timestamp: Time, drawing: &Drawing<'_>) -> SceneUpdate {
     let entity = |id: &str, cubes: Vec<CubePrimitive>, spheres: Vec<CubePrimitive>| SceneEntity {
@@ -333,7 +342,7 @@ fn scene(timestamp: Time, drawing: &Drawing<'_>) -> SceneUpdate {
         let end = core::array::from_fn(|i| drawing.tip[i] + reach[i]);
         entities.push(entity("force", vec![bar(drawing.tip, end, 0.003, FORCE)], Vec::new()));
     }
-    let environment = match drawing.surface {
+    let mut environment = match drawing.surface {
         Surface::Plane { point, normal } => {
             entity("environment", vec![cube(point, normal, [0.002, 0.15, 0.15], SURFACE)], Vec::new())
         }
@@ -346,7 +355,14 @@ fn scene(timestamp: Time, drawing: &Drawing<'_>) -> SceneUpdate {
             let end = |sign: f64| core::array::from_fn(|i| point[i] + sign * 0.1 * direction[i]);
             entity("environment", vec![bar(end(-1.0), end(1.0), 0.002, SURFACE)], Vec::new())
         }
+        Surface::Bodies => entity("environment", Vec::new(), Vec::new()),
     };
+    environment.cubes.extend(drawing.bodies.iter().map(|body| {
+        let angle = f64::from(body.angle_rad);
+        let size =
+            [2.0 * f64::from(body.half_width_m), 2.0 * f64::from(body.half_height_m), BODY_THICKNESS_M];
+        cube([f64::from(body.x_m), f64::from(body.y_m), 0.0], [angle.cos(), angle.sin(), 0.0], size, SURFACE)
+    }));
     entities.push(environment);
     SceneUpdate { deletions: Vec::new(), entities }
 }

@@ -58,11 +58,41 @@
 //! assert!(velocity > 0.0 && (b * velocity + force - w).abs() < 1e-12);
 //! ```
 //!
+//! # A table top for the planar devices
+//! [`Table`] is the multi-axis counterpart, a [`SpatialEnvironment<2>`] for the pantograph:
+//! seen from above, the end effector's proxy is a puck (a light disc, 50 g) on a table,
+//! before a row of boxes and, beyond them, a fixed rail. The hand pushes the puck into the
+//! first box, the row slides (against the table's drag) until it rests on the rail, and the
+//! hand then presses against a wall made of the row and the rail.
+//!
+//! The wave port couples as the lever's does: the force source `w = M·u_r` behind the
+//! impedance matrix `B` drives the puck with `f = w − B·v'`, `v'` the puck's velocity at the
+//! end of the engine's step, found on trial steps of copies of the world (the free puck's
+//! answer first, exact away from the boxes; Newton's method in contact). The loop equation
+//! `B·ẋ + f = w` holds by construction, and the stored energy is the bodies' kinetic energy:
+//! a top-down table stores no other, so `E_ve − ΔE_stored` is what friction, the drag and
+//! the inelastic contacts took (or, negative, what the solver's penetration correction
+//! added).
+//!
+//! ```
+//! use haptic_ve::space::{Matrix, SpatialEnvironment, Vector};
+//! use haptic_ve::{Integration, Step};
+//! use haptic_ve_rapier::{Table, TableParams};
+//! let mut table = Table::new(TableParams::default(), [0.0, 0.1], [0.0, 1.0], 0.015).unwrap();
+//! let (w, b) = (Vector::<2>::new(0.0, 0.5), Matrix::<2>::identity() * 10.0);
+//! let (velocity, force) = table.wave_step(&table.puck_m(), &w, &b, Step::new(0.05, Integration::Implicit));
+//! assert!(velocity.y > 0.0 && (b * velocity + force - w).norm() < 1e-12);
+//! ```
+//!
+//! [`SpatialEnvironment<2>`]: haptic_ve::space::SpatialEnvironment
 //! [rapier2d]: https://rapier.rs
 
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
+mod engine;
+mod table;
 mod world;
 
+pub use table::{Table, TableParams};
 pub use world::{Boxes, BoxesParams};

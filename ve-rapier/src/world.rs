@@ -1,5 +1,6 @@
 //! The lever-and-boxes world and its coupling to the schemes' ports.
 
+use crate::engine::{self, wrap};
 use haptic_hal::range::{non_negative, positive, OutOfRange};
 use haptic_ve::{Environment, EnvironmentState, Integration, PlanarBodies, PlanarBody, Step};
 use rapier2d_f64::prelude::*;
@@ -106,25 +107,9 @@ impl core::fmt::Debug for Boxes {
 
 impl Clone for Boxes {
     fn clone(&self) -> Self {
-        let w = &self.world;
-        let world = PhysicsWorld {
-            gravity: w.gravity,
-            integration_parameters: w.integration_parameters,
-            physics_pipeline: PhysicsPipeline::new(),
-            collision_pipeline: CollisionPipeline::new(),
-            islands: w.islands.clone(),
-            broad_phase: w.broad_phase.clone(),
-            narrow_phase: w.narrow_phase.clone(),
-            bodies: w.bodies.clone(),
-            colliders: w.colliders.clone(),
-            impulse_joints: w.impulse_joints.clone(),
-            multibody_joints: w.multibody_joints.clone(),
-            soft_bodies: w.soft_bodies.clone(),
-            ccd_solver: w.ccd_solver.clone(),
-        };
         Self {
             params: self.params,
-            world,
+            world: engine::copy(&self.world),
             lever: self.lever,
             boxes: self.boxes.clone(),
             lever_rad: self.lever_rad,
@@ -303,12 +288,6 @@ impl Boxes {
 /// Most trial steps one port solution takes (each is a copy and a step of the world).
 const MAX_PORT_ITERATIONS: u32 = 60;
 
-/// `angle` wrapped into `(−π, π]`.
-fn wrap(angle: f64) -> f64 {
-    let tau = core::f64::consts::TAU;
-    angle - tau * ((angle + core::f64::consts::PI) / tau).floor()
-}
-
 impl Environment for Boxes {
     fn name(&self) -> &'static str {
         "rapier-boxes"
@@ -376,23 +355,7 @@ impl Environment for Boxes {
     }
 
     fn bodies(&self, bodies: &mut PlanarBodies) {
-        bodies.clear();
-        bodies.push(self.shelf);
-        let half = (self.params.box_size_m / 2.0) as f32;
-        for &h in &self.boxes {
-            let body = &self.world.bodies[h];
-            let t = body.translation();
-            let planar = PlanarBody {
-                x_m: t.x as f32,
-                y_m: t.y as f32,
-                angle_rad: body.rotation().angle() as f32,
-                half_width_m: half,
-                half_height_m: half,
-            };
-            if !bodies.push(planar) {
-                break;
-            }
-        }
+        engine::show(&self.world, self.shelf, &self.boxes, self.params.box_size_m, bodies);
     }
 
     /// Rebuilds the world at rest, the lever at `position_rad`.

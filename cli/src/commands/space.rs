@@ -9,7 +9,7 @@ use crate::report;
 use haptic_driver::scheme::SchemeKind;
 use haptic_lab::space::file::load_space_scenario;
 use haptic_lab::space::run::{run_recorded, SpaceError};
-use haptic_lab::space::scenario::{SpaceDevice, SpaceScenario};
+use haptic_lab::space::scenario::{SpaceDevice, SpaceScenario, SpaceVe};
 use haptic_logger::axes::AxesRecording;
 use haptic_logger::flat::flatten;
 use haptic_logger::writer::AttachedFile;
@@ -91,7 +91,9 @@ fn scenario(args: &RunArgs, base: SpaceScenario) -> Result<SpaceScenario, Failur
     set(&mut s.b_ns_per_m, args.rates.b);
     set(&mut s.n, args.rates.n);
     set(&mut s.period_s, args.rates.period);
-    set(&mut s.friction, args.surface_friction);
+    // on the table, the friction of its contacts
+    let friction = if s.ve == SpaceVe::Boxes { &mut s.box_friction } else { &mut s.friction };
+    set(friction, args.surface_friction);
     set(&mut s.slide_m, args.slide_m);
     s.config::<2>().map_err(|e| Failure::BadInput(e.to_string()))?;
     Ok(s)
@@ -131,18 +133,32 @@ pub(crate) fn with_flags(
             "{flag} does not apply to --device {device}: multi-axis runs are the wave scheme on the simulated device in virtual time, over an ideal link"
         )));
     }
-    if let Some(flag) = c.ve.environment_flag() {
-        return Err(Failure::BadInput(format!(
-            "--{flag} is a flag of a 1-DOF environment, and the device is {device}"
-        )));
-    }
     let mut s = base;
     if let Some(name) = &c.ve.ve {
         s.ve = name.parse().map_err(|_| {
             Failure::BadInput(format!(
-                "--ve {name} is a 1-DOF environment: --device {device} takes wall, sphere or fixture"
+                "--ve {name} is a 1-DOF environment: --device {device} takes wall, sphere, fixture or boxes"
             ))
         })?;
+    }
+    // --boxes is the table's too
+    let boxes = c.ve.boxes.filter(|_| s.ve == SpaceVe::Boxes);
+    // (`environment_flag` names --boxes last: any other flag given is found first)
+    let one_axis = c.ve.environment_flag().filter(|&flag| !(flag == "boxes" && boxes.is_some()));
+    if let Some(flag) = one_axis {
+        return Err(Failure::BadInput(format!(
+            "--{flag} is a flag of a 1-DOF environment, and the device is {device}"
+        )));
+    }
+    set(&mut s.boxes, boxes);
+    let springy = [
+        ("--stiffness", model.wall.stiffness.is_some()),
+        ("--wall-damping", model.wall.wall_damping.is_some()),
+    ];
+    if let Some((flag, _)) = springy.iter().find(|(_, given)| s.ve == SpaceVe::Boxes && *given) {
+        return Err(Failure::BadInput(format!(
+            "{flag} applies to the wall, sphere and fixture: the boxes' contacts are the engine's (rigid)"
+        )));
     }
     set(&mut s.stiffness_n_per_m, model.wall.stiffness);
     set(&mut s.damping_ns_per_m, model.wall.wall_damping);

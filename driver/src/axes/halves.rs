@@ -10,6 +10,7 @@ use super::step::{AxesConfig, TaskOutput, VeUpdate};
 use super::Vector;
 use crate::rate::{Downsampler, Hold};
 use crate::velocity::VelocityEstimator;
+use haptic_ve::PlanarBodies;
 
 /// A haptic half of a `J`-joint device whose waves are `T`-vectors.
 pub trait AxesHaptic<const J: usize, const T: usize> {
@@ -36,6 +37,13 @@ pub trait AxesVe<const T: usize> {
     /// One update from the slow `u_r`, sent with the device's port at `sent_at` (see
     /// [`AxesHaptic::step`]).
     fn step(&mut self, u_r: &Vector<T>, sent_at: &Vector<T>) -> VeUpdate<T>;
+
+    /// The environment's moving bodies, for the scene
+    /// ([`SpatialEnvironment::bodies`](haptic_ve::space::SpatialEnvironment::bodies)). The
+    /// default holds none.
+    fn bodies(&self, bodies: &mut PlanarBodies) {
+        bodies.clear();
+    }
 }
 
 /// What both haptic halves keep between steps: a velocity estimator per joint, the

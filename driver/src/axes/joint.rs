@@ -63,7 +63,7 @@ use super::{Impedance, Vector};
 use crate::drift::{DriftCompensation, DriftTank};
 use haptic_hal::kinematics::Kinematics;
 use haptic_ve::space::SpatialEnvironment;
-use haptic_ve::Step;
+use haptic_ve::{PlanarBodies, Step};
 use nalgebra::SMatrix;
 
 /// The Jacobian `J(q)` of `kinematics` and the end effector's position, or `None` out of the
@@ -224,6 +224,10 @@ impl<const N: usize, K: Kinematics<N, N>, E: SpatialEnvironment<N>> AxesVe<N> fo
                 compensate(tank, stored, &mut update, half_period_s, (&before, &after), sent_at);
         }
         update
+    }
+
+    fn bodies(&self, bodies: &mut PlanarBodies) {
+        self.environment.bodies(bodies);
     }
 }
 

@@ -19,7 +19,7 @@ use haptic_hal::axes::{JointTruth, MultiAxis};
 use haptic_hal::kinematics::Kinematics;
 use haptic_hal::{NewtonMeters, VirtualClock};
 use haptic_ve::space::SpatialEnvironment;
-use haptic_ve::{Integration, Step};
+use haptic_ve::{Integration, PlanarBodies, Step};
 use nalgebra::SMatrix;
 
 /// What a task-space wave run is configured with.
@@ -329,6 +329,10 @@ impl<const T: usize, E: SpatialEnvironment<T>> AxesVe<T> for TaskVe<T, E> {
         }
         update
     }
+
+    fn bodies(&self, bodies: &mut PlanarBodies) {
+        self.environment.bodies(bodies);
+    }
 }
 
 /// The drift compensation of one VE update (`before` and `after` the update's step, the
@@ -446,6 +450,28 @@ impl AxesRunner {
         V: AxesVe<T>,
         R: FnMut(&AxesTick<J, T>),
     {
+        self.run_watching(device, clock, haptic, ve, |tick, _| record(tick))
+    }
+
+    /// [`run`](Self::run), each step's record passed to `record` with the VE half as it is
+    /// after the step (its environment's bodies for the scene, [`AxesVe::bodies`]).
+    ///
+    /// # Errors
+    /// [`AxesError`] naming the step that failed.
+    pub fn run_watching<const J: usize, const T: usize, D, H, V, R>(
+        &self,
+        device: &mut D,
+        clock: &VirtualClock,
+        haptic: &mut H,
+        ve: &mut V,
+        mut record: R,
+    ) -> Result<AxesOutcome, AxesError<D::Error>>
+    where
+        D: MultiAxis<J>,
+        H: AxesHaptic<J, T>,
+        V: AxesVe<T>,
+        R: FnMut(&AxesTick<J, T>, &V),
+    {
         let result = self.steps(device, clock, haptic, ve, &mut record);
         let disabled = device.disable();
         let outcome = result?;
@@ -465,7 +491,7 @@ impl AxesRunner {
         D: MultiAxis<J>,
         H: AxesHaptic<J, T>,
         V: AxesVe<T>,
-        R: FnMut(&AxesTick<J, T>),
+        R: FnMut(&AxesTick<J, T>, &V),
     {
         let device_error = |tick: u64| move |error| AxesError::Device { tick, error };
         device.enable().map_err(device_error(0))?;
@@ -531,20 +557,23 @@ impl AxesRunner {
             ledger.apply(&out.reaction_nm, &applied, &out.joint_velocity_rad_s, period_s);
             outcome.ticks = tick + 1;
             outcome.min_manipulability = outcome.min_manipulability.min(out.manipulability);
-            record(&AxesTick {
-                tick,
-                angles_rad: angles,
-                position_m: out.position_m,
-                velocity_m_s: out.velocity_m_s,
-                force_n: out.force_n,
-                torque_nm: torques.map(|t| t.0),
-                saturated,
-                wave: out.wave,
-                manipulability: out.manipulability,
-                energy: ledger.sample(),
-                joint_energy: core::array::from_fn(|i| ledger.joint(i)),
-                truth,
-            });
+            record(
+                &AxesTick {
+                    tick,
+                    angles_rad: angles,
+                    position_m: out.position_m,
+                    velocity_m_s: out.velocity_m_s,
+                    force_n: out.force_n,
+                    torque_nm: torques.map(|t| t.0),
+                    saturated,
+                    wave: out.wave,
+                    manipulability: out.manipulability,
+                    energy: ledger.sample(),
+                    joint_energy: core::array::from_fn(|i| ledger.joint(i)),
+                    truth,
+                },
+                ve,
+            );
         }
         clock.set_ns(self.ticks * self.period_ns);
         let last = device.read_angles().map_err(device_error(self.ticks))?;

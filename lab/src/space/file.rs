@@ -18,12 +18,14 @@
 //! counts_per_rev = 40000
 //!
 //! [ve]
-//! kind = "wall"          # or "sphere", "fixture"
+//! kind = "wall"          # or "sphere", "fixture", "boxes" (a rapier2d table, the pantograph's)
 //! stiffness_n_per_m = 1000.0
 //! damping_ns_per_m = 0.0
 //! gap_m = 0.015
 //! radius_m = 0.05
-//! friction = 0.0        # Coulomb friction along the wall's or sphere's surface
+//! friction = 0.0        # Coulomb friction along the wall's or sphere's surface (the boxes' contacts: default 0.3)
+//! boxes = 2             # the table's row (kind = "boxes")
+//! box_mass_kg = 0.2
 //!
 //! [hand]
 //! push_m = 0.035
@@ -80,6 +82,8 @@ struct VeTable {
     gap_m: Option<f64>,
     radius_m: Option<f64>,
     friction: Option<f64>,
+    boxes: Option<u32>,
+    box_mass_kg: Option<f64>,
 }
 
 #[derive(Default, Deserialize)]
@@ -110,6 +114,7 @@ pub fn parse_space_scenario(text: &str, shown: String) -> Result<Option<SpaceSce
     }
     let file: SpaceFile = toml::from_str(text).map_err(|e| parse_error(text, shown, &e))?;
     let mut s = SpaceScenario { device: file.device.kind, ..SpaceScenario::default() };
+    s.ve = file.ve.kind.unwrap_or(s.ve);
     let set = |target: &mut f64, value: Option<f64>| {
         if let Some(v) = value {
             *target = v;
@@ -124,13 +129,16 @@ pub fn parse_space_scenario(text: &str, shown: String) -> Result<Option<SpaceSce
     set(&mut s.radius_m, file.ve.radius_m);
     set(&mut s.push_m, file.hand.push_m);
     set(&mut s.push_speed_m_s, file.hand.push_speed_m_s);
-    set(&mut s.friction, file.ve.friction);
+    // the boxes' contacts take the table's friction
+    let friction = if s.ve == SpaceVe::Boxes { &mut s.box_friction } else { &mut s.friction };
+    set(friction, file.ve.friction);
     set(&mut s.slide_m, file.hand.slide_m);
     set(&mut s.safety.energy_budget_j, file.safety.energy_budget_j);
     set(&mut s.safety.channel_budget_j, file.safety.channel_budget_j);
+    set(&mut s.box_mass_kg, file.ve.box_mass_kg);
+    s.boxes = file.ve.boxes.unwrap_or(s.boxes);
     s.n = file.n.unwrap_or(s.n);
     s.space = file.space.unwrap_or(s.space);
-    s.ve = file.ve.kind.unwrap_or(s.ve);
     s.downsample = file.downsample.unwrap_or(s.downsample);
     s.integration = file.ve_integration.unwrap_or(s.integration);
     s.counts_per_rev = file.device.counts_per_rev.unwrap_or(s.counts_per_rev);
@@ -145,7 +153,7 @@ pub fn parse_space_scenario(text: &str, shown: String) -> Result<Option<SpaceSce
 pub fn to_toml(scenario: &SpaceScenario) -> String {
     let s = scenario;
     format!(
-        "b_ns_per_m = {:?}\nn = {}\nperiod_s = {:?}\nduration_s = {:?}\nspace = \"{}\"\ndownsample = \"{}\"\nve_integration = \"{}\"\nvelocity = \"{}\"\ndrift_compensation = \"{}\"\n\n[device]\nkind = \"{}\"\ncounts_per_rev = {}\n\n[ve]\nkind = \"{}\"\nstiffness_n_per_m = {:?}\ndamping_ns_per_m = {:?}\ngap_m = {:?}\nradius_m = {:?}\nfriction = {:?}\n\n[hand]\npush_m = {:?}\npush_speed_m_s = {:?}\nslide_m = {:?}\n\n[safety]\nenergy_budget_j = {:?}\nchannel_budget_j = {:?}\n",
+        "b_ns_per_m = {:?}\nn = {}\nperiod_s = {:?}\nduration_s = {:?}\nspace = \"{}\"\ndownsample = \"{}\"\nve_integration = \"{}\"\nvelocity = \"{}\"\ndrift_compensation = \"{}\"\n\n[device]\nkind = \"{}\"\ncounts_per_rev = {}\n\n[ve]\nkind = \"{}\"\nstiffness_n_per_m = {:?}\ndamping_ns_per_m = {:?}\ngap_m = {:?}\nradius_m = {:?}\nfriction = {:?}\nboxes = {}\nbox_mass_kg = {:?}\n\n[hand]\npush_m = {:?}\npush_speed_m_s = {:?}\nslide_m = {:?}\n\n[safety]\nenergy_budget_j = {:?}\nchannel_budget_j = {:?}\n",
         s.b_ns_per_m,
         s.n,
         s.period_s,
@@ -162,7 +170,9 @@ pub fn to_toml(scenario: &SpaceScenario) -> String {
         s.damping_ns_per_m,
         s.gap_m,
         s.radius_m,
-        s.friction,
+        if s.ve == SpaceVe::Boxes { s.box_friction } else { s.friction },
+        s.boxes,
+        s.box_mass_kg,
         s.push_m,
         s.push_speed_m_s,
         s.slide_m,
@@ -222,6 +232,9 @@ mod tests {
                 stiffness_n_per_m: 2500.5,
                 damping_ns_per_m: 0.1,
                 friction: 0.35,
+                box_friction: 0.3,
+                boxes: 3,
+                box_mass_kg: 0.125,
                 downsample: DownsampleRule::First,
                 integration: Integration::Explicit,
                 duration_s: 12.25,
@@ -239,6 +252,7 @@ mod tests {
                     ..haptic_driver::safety::SafetyLimits::default()
                 },
             },
+            SpaceScenario { ve: SpaceVe::Boxes, box_friction: 0.45, boxes: 4, ..SpaceScenario::default() },
         ];
         for s in scenarios {
             let text = to_toml(&s);

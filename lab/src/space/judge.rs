@@ -118,7 +118,7 @@ impl<K: Kinematics<N, N> + Copy, const N: usize> Place<N> for Replay<'_, K, N> {
         reach_m: f64,
     ) -> Self::Out
     where
-        E: SpatialEnvironment<N> + Copy,
+        E: SpatialEnvironment<N>,
         D: Fn(&Vector<N>) -> f64,
         C: Fn(&Vector<N>) -> Option<Contact<N>>,
     {

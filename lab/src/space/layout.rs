@@ -7,6 +7,7 @@ use super::drawing;
 use super::meter::Probe;
 use super::run::SpaceError;
 use super::scenario::{Space, SpaceScenario, SpaceVe};
+use super::table::OnTable;
 use haptic_driver::axes::{AxesConfig, Impedance, Matrix, Vector};
 use haptic_hal::kinematics::Kinematics;
 use haptic_logger::axes::Surface;
@@ -14,6 +15,7 @@ use haptic_sim::cartesian::CartesianParams;
 use haptic_sim::pantograph::PantographParams;
 use haptic_sim::task_hand::TaskHand;
 use haptic_ve::space::{Ball, Contact, HalfSpace, LineFixture, SpatialEnvironment};
+use haptic_ve_rapier::Table;
 
 /// The pantograph of `scenario`, the joint angles it starts at (its home pose) and the
 /// direction the hand pushes (up, 15° left of `+y`).
@@ -84,7 +86,7 @@ pub(crate) trait Place<const N: usize> {
         reach_m: f64,
     ) -> Self::Out
     where
-        E: SpatialEnvironment<N> + Copy,
+        E: SpatialEnvironment<N>,
         D: Fn(&Vector<N>) -> f64,
         C: Fn(&Vector<N>) -> Option<Contact<N>>;
 }
@@ -124,6 +126,20 @@ pub(crate) fn environment<P: Place<N>, const N: usize>(
             // the line passes through the start: the reference ends its push's share across
             let probe = probe(line, across, move |x| line.offset(x).dot(&across));
             then.place(line, probe, shown, scenario.push_m / 2f64.sqrt())
+        }
+        SpaceVe::Boxes => {
+            let table = scenario.table();
+            let puck = [start[0], start[1]];
+            let world = Table::new(table, puck, [push[0], push[1]], scenario.gap_m)?;
+            // measured from where the puck rests once the row is up against the rail
+            let rest_m = table.rest_m(scenario.gap_m);
+            let rest = start + push * rest_m;
+            let probe = Probe {
+                depth_of: move |x: &Vector<N>| (x - rest).dot(&push),
+                contact_of: |_: &Vector<N>| None,
+                inward: push,
+            };
+            then.place(OnTable(world), probe, Surface::Bodies, scenario.push_m - rest_m)
         }
     })
 }
@@ -172,7 +188,9 @@ pub(crate) fn hand<const N: usize>(scenario: &SpaceScenario, push: &Vector<N>) -
                 from_s,
             )
         }
-        SpaceVe::Wall | SpaceVe::Sphere => pushing.then_sliding(across.into(), speed, distance, from_s),
+        SpaceVe::Wall | SpaceVe::Sphere | SpaceVe::Boxes => {
+            pushing.then_sliding(across.into(), speed, distance, from_s)
+        }
         SpaceVe::Fixture => pushing.then_sliding(fixture_axes(push).0.into(), speed, distance, from_s),
     }
 }

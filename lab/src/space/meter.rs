@@ -263,7 +263,7 @@ where
             ticks: ended.ticks,
             verdict: "stable",
             felt_stiffness_n_per_m: push_n / depth,
-            closed_form_n_per_m: 1.0 / (1.0 / scenario.stiffness_n_per_m + drift_m_per_n),
+            closed_form_n_per_m: 1.0 / (scenario.surface_compliance_m_per_n() + drift_m_per_n),
             push_n,
             sideways_n: settled.sideways / steps,
             force_ripple_sd_n: force_variance.sqrt(),

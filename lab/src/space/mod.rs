@@ -28,3 +28,4 @@ mod meter;
 pub mod run;
 pub mod scenario;
 pub mod sweep;
+mod table;

@@ -20,6 +20,7 @@ use haptic_sim::cartesian::SimCartesian;
 use haptic_sim::linkage::SimLinkage;
 use haptic_sim::pantograph::SimPantograph;
 use haptic_ve::space::{Contact, SpatialEnvironment};
+use haptic_ve::PlanarBodies;
 
 pub use super::meter::{SlideReport, SpaceReport};
 
@@ -112,7 +113,7 @@ impl<K: VelocityProduct<N, N> + Copy, const N: usize> Place<N> for Run<'_, '_, K
         reach_m: f64,
     ) -> Self::Out
     where
-        E: SpatialEnvironment<N> + Copy,
+        E: SpatialEnvironment<N>,
         D: Fn(&Vector<N>) -> f64,
         C: Fn(&Vector<N>) -> Option<Contact<N>>,
     {
@@ -155,29 +156,40 @@ impl<K: VelocityProduct<N, N> + Copy, const N: usize> Run<'_, '_, K, N> {
         C: Fn(&Vector<N>) -> Option<Contact<N>>,
     {
         let ticks = self.scenario.ticks();
+        let mut bodies = PlanarBodies::new();
         let outcome = AxesRunner::new(self.placed.config.period_ns, ticks)
             .with_budgets(self.scenario.safety)
-            .run(&mut self.device, self.clock, &mut haptic, &mut ve, |tick: &AxesTick<N, N>| {
-                if let Some((recording, _)) = self.recording.as_mut() {
-                    recording.record(tick);
-                }
-                let Some(truth) = tick.truth else { return };
-                let Some((x, depth)) = meter.add(tick.tick, &truth, &tick.force_n, tick.energy.true_j) else {
-                    return;
-                };
-                if let Some((recording, draw)) = self.recording.as_mut().filter(|r| r.0.scene_due(tick.tick))
-                {
-                    let links = draw(&truth.angle_rad, &x);
-                    let drawing = Drawing {
-                        links: &links,
-                        tip: drawing::in_space(&x),
-                        force_n: drawing::in_space(&tick.force_n.into()),
-                        surface,
-                        in_contact: depth > 0.0,
+            .run_watching(
+                &mut self.device,
+                self.clock,
+                &mut haptic,
+                &mut ve,
+                |tick: &AxesTick<N, N>, ve: &V| {
+                    if let Some((recording, _)) = self.recording.as_mut() {
+                        recording.record(tick);
+                    }
+                    let Some(truth) = tick.truth else { return };
+                    let Some((x, depth)) = meter.add(tick.tick, &truth, &tick.force_n, tick.energy.true_j)
+                    else {
+                        return;
                     };
-                    recording.scene(tick.tick, &drawing);
-                }
-            })
+                    if let Some((recording, draw)) =
+                        self.recording.as_mut().filter(|r| r.0.scene_due(tick.tick))
+                    {
+                        let links = draw(&truth.angle_rad, &x);
+                        ve.bodies(&mut bodies);
+                        let drawing = Drawing {
+                            links: &links,
+                            tip: drawing::in_space(&x),
+                            force_n: drawing::in_space(&tick.force_n.into()),
+                            surface,
+                            bodies: bodies.as_slice(),
+                            in_contact: depth > 0.0,
+                        };
+                        recording.scene(tick.tick, &drawing);
+                    }
+                },
+            )
             .map_err(|e: AxesError<_>| SpaceError::Run(e.to_string()))?;
         Ok(meter.finish(Ended {
             ticks: outcome.ticks,

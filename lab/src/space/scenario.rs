@@ -3,11 +3,13 @@
 
 use crate::render::{DriftChoice, VelocityChoice};
 use haptic_driver::axes::{AxesConfig, Impedance};
+use haptic_driver::drift::DriftCompensation;
 use haptic_driver::rate::{DownsampleRule, RateRatio};
 use haptic_driver::safety::SafetyLimits;
 use haptic_hal::range::{non_negative, positive};
 use haptic_hal::OutOfRange;
 use haptic_ve::Integration;
+use haptic_ve_rapier::TableParams;
 use serde::{Deserialize, Serialize};
 
 /// A multi-axis simulated device.
@@ -37,9 +39,13 @@ pub enum SpaceVe {
     /// A line through the start the end effector is held to, 45° from the push: the hand
     /// feels the fixture across the line and nothing along it.
     Fixture,
+    /// A rapier2d table top (the pantograph's only): the end effector's puck pushes a row of
+    /// [`SpaceScenario::boxes`] boxes, the first [`SpaceScenario::gap_m`] ahead, along the
+    /// table against a fixed rail, and rests against them (`haptic_ve_rapier::Table`).
+    Boxes,
 }
 
-haptic_hal::names!(SpaceVe { Wall => "wall", Sphere => "sphere", Fixture => "fixture" });
+haptic_hal::names!(SpaceVe { Wall => "wall", Sphere => "sphere", Fixture => "fixture", Boxes => "boxes" });
 
 /// Where the wave transform runs (see `haptic_driver::axes::joint` for what each means).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -78,8 +84,15 @@ pub struct SpaceScenario {
     /// The environment's damping, N·s/m (default 0).
     pub damping_ns_per_m: f64,
     /// The coefficient of Coulomb friction along the wall's or the sphere's surface (default
-    /// 0, frictionless; the fixture's line takes none).
+    /// 0, frictionless; the fixture's line takes none; the boxes take [`box_friction`](Self::box_friction)).
     pub friction: f64,
+    /// The coefficient of friction of every contact on the table (`boxes` only; default 0.3:
+    /// frictionless, a row pushed by a round puck buckles sideways and the puck goes round it).
+    pub box_friction: f64,
+    /// How many boxes the table's row holds (`boxes` only; default 2).
+    pub boxes: u32,
+    /// Each box's mass, kg (`boxes` only; default 0.2).
+    pub box_mass_kg: f64,
     /// How the VE integrates its update (default implicit).
     #[serde(serialize_with = "by_name")]
     pub integration: Integration,
@@ -131,6 +144,9 @@ impl Default for SpaceScenario {
             stiffness_n_per_m: 1000.0,
             damping_ns_per_m: 0.0,
             friction: 0.0,
+            box_friction: TableParams::default().friction,
+            boxes: TableParams::default().boxes,
+            box_mass_kg: TableParams::default().box_mass_kg,
             integration: Integration::Implicit,
             downsample: DownsampleRule::Mean,
             duration_s: 5.0,
@@ -191,6 +207,31 @@ impl SpaceScenario {
         non_negative("friction", self.friction)?;
         self.drift.0.validate()?;
         self.safety.validate()?;
+        if self.ve == SpaceVe::Boxes {
+            self.table().validate()?;
+            if self.friction > 0.0 {
+                return Err(OutOfRange::new(
+                    "friction",
+                    self.friction,
+                    "0 with boxes (their contacts' friction is box_friction)",
+                ));
+            }
+            if self.device != SpaceDevice::Pantograph {
+                return Err(OutOfRange::new(
+                    "ve boxes",
+                    f64::from(self.boxes),
+                    "on the pantograph only (a planar rapier2d world)",
+                ));
+            }
+            if self.drift.0 != DriftCompensation::Off {
+                return Err(OutOfRange::new(
+                    "drift compensation",
+                    1.0,
+                    "off with boxes (the engine integrates its own puck: a correction of the VE's \
+                     position would move nothing and cost nothing)",
+                ));
+            }
+        }
         if self.friction > 0.0 && self.ve == SpaceVe::Fixture {
             return Err(OutOfRange::new(
                 "friction",
@@ -234,7 +275,31 @@ impl SpaceScenario {
     /// `F·T_ve/(2b)` (wave variables carry no position), `1/(1/K + n·T/(2b))`, N/m.
     #[must_use]
     pub fn closed_form_n_per_m(&self) -> f64 {
-        1.0 / (1.0 / self.stiffness_n_per_m + f64::from(self.n) * self.period_s / (2.0 * self.b_ns_per_m))
+        1.0 / (self.surface_compliance_m_per_n()
+            + f64::from(self.n) * self.period_s / (2.0 * self.b_ns_per_m))
+    }
+
+    /// The environment's own compliance along its normal, `1/K`, m/N: 0 for the boxes, whose
+    /// contacts the engine keeps rigid.
+    #[must_use]
+    pub fn surface_compliance_m_per_n(&self) -> f64 {
+        if self.ve == SpaceVe::Boxes {
+            0.0
+        } else {
+            1.0 / self.stiffness_n_per_m
+        }
+    }
+
+    /// The table of a `boxes` run: the defaults, with the scenario's box count, box mass and
+    /// box friction.
+    #[must_use]
+    pub fn table(&self) -> TableParams {
+        TableParams {
+            boxes: self.boxes,
+            box_mass_kg: self.box_mass_kg,
+            friction: self.box_friction,
+            ..TableParams::default()
+        }
     }
 }
 

@@ -9,7 +9,7 @@
 //! An environment is passive at its port when, over any sequence of updates, the work into
 //! the port `Σ ẋᵀ·f·T_ve` is at least the change of its stored energy.
 
-use crate::Step;
+use crate::{PlanarBodies, Step};
 
 /// A vector of the task space, `N` coordinates (m, m/s or N).
 pub type Vector<const N: usize> = nalgebra::SVector<f64, N>;
@@ -89,6 +89,12 @@ pub trait SpatialEnvironment<const N: usize> {
     /// The stiffness of the environment's surface along its normal, N/m, if it has one.
     fn surface_stiffness(&self) -> Option<f64> {
         None
+    }
+
+    /// The environment's moving bodies in the plane of the first two coordinates, for the
+    /// scene (a physics engine's boxes). The default holds none.
+    fn bodies(&self, bodies: &mut PlanarBodies) {
+        bodies.clear();
     }
 }
 
