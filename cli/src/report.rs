@@ -376,11 +376,14 @@ fn scheduling(report: &SchedulingReport) -> String {
 pub fn space(r: &haptic_lab::space::run::SpaceReport) -> String {
     let s = &r.scenario;
     let mut out = String::new();
-    let environment = if s.ve == SpaceVe::Boxes {
+    let mut environment = if s.ve == SpaceVe::Boxes {
         format!("{} boxes of {} kg, contact friction {}", s.boxes, s.box_mass_kg, s.box_friction)
     } else {
         format!("K = {} N/m, D = {} N·s/m", s.stiffness_n_per_m, s.damping_ns_per_m)
     };
+    if s.delay_ms > 0.0 || s.loss > 0.0 {
+        let _ = write!(environment, "; link {} ms each way, loss {} (seed {})", s.delay_ms, s.loss, s.seed);
+    }
     let _ = writeln!(
         out,
         "{} ({} axes), {}: wave scheme in {} space, T = {} ms, T_ve = {} ms (n = {}), b = {} N·s/m, downsample = {}, velocity {}, drift compensation {}, VE {}; {environment}; {} s",

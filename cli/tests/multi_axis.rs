@@ -157,6 +157,40 @@ fn the_joints_velocity_estimator_is_chosen_by_flag_or_file() {
     );
 }
 
+/// Over a delayed, lossy link: the summary names it, and the closed form has the round trip.
+#[test]
+fn a_multi_axis_run_crosses_a_delayed_lossy_link() {
+    let r = json(&[
+        "run",
+        "--device",
+        "pantograph",
+        "--delay-ms",
+        "100",
+        "--duration",
+        "20",
+        "--no-record",
+        "--json",
+    ]);
+    // 1/(1/1000 + (0.05 + 0.2)/20)
+    assert!((r["closed_form_n_per_m"].as_f64().unwrap() - 1.0 / 0.0135).abs() < 1e-9, "{r}");
+    assert_eq!(r["verdict"], "stable", "{r}");
+    let out = haptic(&[
+        "run",
+        "--device",
+        "pantograph",
+        "--loss",
+        "0.2",
+        "--seed",
+        "3",
+        "--duration",
+        "3",
+        "--no-record",
+    ]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.contains("link 0 ms each way, loss 0.2 (seed 3)"), "{text}");
+}
+
 /// The table of boxes takes its own flags: how many boxes, and the friction of its contacts.
 #[test]
 fn the_pantograph_pushes_boxes_on_a_table() {
@@ -196,7 +230,8 @@ fn what_a_multi_axis_run_does_not_take_is_refused_in_one_line() {
     for (args, names) in [
         (&["--realtime"][..], "--realtime does not apply to --device pantograph"),
         (&["--scheme", "conventional"], "--scheme (other than wave)"),
-        (&["--delay-ms", "10"], "--delay-ms"),
+        (&["--delay-ms", "-10"], "delay-ms = -10"),
+        (&["--loss", "1"], "loss = 1"),
         (&["--ve", "detents"], "--ve detents is a 1-DOF environment"),
         (&["--detents", "4"], "--detents is a flag of a 1-DOF environment"),
         (&["--b", "-1"], "b = -1"),
@@ -389,8 +424,8 @@ fn a_multi_axis_stability_map_is_made_of_the_runs_it_names() {
         "--space applies to the multi-axis devices",
     );
     assert_bad_input(
-        &["sweep", "stability", "--device", "cartesian", "--delay-ms", "10", "--out", csv],
-        "--delay-ms does not apply to --device cartesian",
+        &["sweep", "stability", "--device", "cartesian", "--watchdog", "10", "--out", csv],
+        "--watchdog does not apply to --device cartesian",
     );
     assert_bad_input(
         &["sweep", "stability", "--device", "cartesian", "--n", "0", "--out", csv],

@@ -10,7 +10,8 @@
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use haptic_driver::axes::{
-    AxesConfig, AxesHaptic, AxesVe, Impedance, JointHaptic, JointVe, Matrix, TaskHaptic, TaskVe, Vector,
+    AxesConfig, AxesHaptic, AxesVe, DownAxes, Impedance, JointHaptic, JointVe, Matrix, TaskHaptic, TaskVe,
+    Vector,
 };
 use haptic_hal::kinematics::{Cartesian, FiveBar};
 use haptic_ve::space::HalfSpace;
@@ -40,6 +41,7 @@ fn sweep(c: &mut Criterion, name: &str, mut haptic: impl AxesHaptic<2, 2>, mut v
     let linkage = FiveBar::haply_like();
     let mut q = linkage.home();
     ve.start(haptic.start(&q).unwrap());
+    let mut emitted = 0.0;
     c.bench_function(name, |b| {
         b.iter(|| {
             // a slow sweep of both joints, one encoder count per step
@@ -48,7 +50,7 @@ fn sweep(c: &mut Criterion, name: &str, mut haptic: impl AxesHaptic<2, 2>, mut v
             if q[0] > 2.7 {
                 q = linkage.home();
             }
-            black_box(haptic.step(black_box(&q), |u_r, at| Some(ve.step(&u_r, at).v_r)))
+            black_box(haptic.step(black_box(&q), |u_r, at| answer(&mut ve, &mut emitted, u_r, at)))
         });
     });
 }
@@ -66,6 +68,7 @@ fn cartesian_step(c: &mut Criterion) {
     let mut ve = TaskVe::new(wall, &config);
     let mut q = [0.0; 3];
     ve.start(haptic.start(&q).unwrap());
+    let mut emitted = 0.0;
     c.bench_function("3-DOF Cartesian task-space wave step (n = 50)", |b| {
         b.iter(|| {
             for angle in &mut q {
@@ -74,7 +77,7 @@ fn cartesian_step(c: &mut Criterion) {
             if q[0] > 3.0 {
                 q = [0.0; 3];
             }
-            black_box(haptic.step(black_box(&q), |u_r, at| Some(ve.step(&u_r, at).v_r)))
+            black_box(haptic.step(black_box(&q), |u_r, at| answer(&mut ve, &mut emitted, u_r, at)))
         });
     });
 }
@@ -97,3 +100,16 @@ fn five_bar(c: &mut Criterion) {
 
 criterion_group!(benches, pantograph_step, cartesian_step, five_bar);
 criterion_main!(benches);
+
+/// The VE's answer to `u_r`, if one is due, with its account, as over an ideal link.
+fn answer<const T: usize, V: AxesVe<T>>(
+    ve: &mut V,
+    emitted: &mut f64,
+    u_r: Option<Vector<T>>,
+    at: &Vector<T>,
+) -> Option<DownAxes<T>> {
+    let v = ve.step(&u_r?, at).v_r;
+    let down = DownAxes { v, emitted_before: *emitted };
+    *emitted += v.norm_squared();
+    Some(down)
+}

@@ -260,8 +260,8 @@ impl<S: Copy> Hold<S> {
 /// assert_eq!(hold.take(), 1.0);
 /// ```
 #[derive(Clone, Copy, Debug)]
-pub struct WaveHold {
-    value: f64,
+pub struct WaveHold<S = f64> {
+    value: S,
     /// Steps of its own period the held sample has left.
     remaining: u32,
     n: u32,
@@ -274,6 +274,48 @@ pub struct WaveHold {
     credit_cap: f64,
     /// The most the balance keeps, `Σ v²` (units of `T/2`).
     savings: f64,
+}
+
+/// A sample [`WaveHold`] holds: a wave variable, one (`f64`) or a vector of them, whose
+/// energy is its square (in units of `T/2` per step) and which the hold shrinks along itself.
+pub trait HeldWave: Copy {
+    /// The zero sample.
+    fn zero() -> Self;
+    /// `k` times its square (`k·v·v`, in that order for `f64`).
+    fn scaled_square(&self, k: f64) -> f64;
+    /// The sample along itself with the square `square` (`< ` its own, `> 0`).
+    #[must_use]
+    fn shrunk_to(&self, square: f64) -> Self;
+}
+
+impl HeldWave for f64 {
+    #[inline]
+    fn zero() -> Self {
+        0.0
+    }
+    #[inline]
+    fn scaled_square(&self, k: f64) -> f64 {
+        k * self * self
+    }
+    #[inline]
+    fn shrunk_to(&self, square: f64) -> Self {
+        copysign(sqrt(square), *self)
+    }
+}
+
+impl<const N: usize> HeldWave for nalgebra::SVector<f64, N> {
+    #[inline]
+    fn zero() -> Self {
+        Self::zeros()
+    }
+    #[inline]
+    fn scaled_square(&self, k: f64) -> f64 {
+        k * self.norm_squared()
+    }
+    #[inline]
+    fn shrunk_to(&self, square: f64) -> Self {
+        self * sqrt(square / self.norm_squared())
+    }
 }
 
 impl WaveHold {
@@ -291,12 +333,14 @@ impl WaveHold {
     /// burst later. In steady contact under 0.5 N·m at `b = 1.5`, `T_ve = 50 ms`, it bridges a
     /// gap of about 24 VE periods.
     pub const SAVINGS_J: f64 = 0.05;
+}
 
+impl<S: HeldWave> WaveHold<S> {
     /// A hold for VE periods of `n` steps, starting at zero.
     #[must_use]
     pub fn new(n: RateRatio) -> Self {
         Self {
-            value: 0.0,
+            value: S::zero(),
             remaining: 0,
             n: n.get(),
             received: 0.0,
@@ -318,39 +362,39 @@ impl WaveHold {
     /// A new sample `value`, to be held for the next `n` steps, from a sender that had emitted
     /// samples whose squares sum to `emitted_before` before it.
     #[inline]
-    pub fn set(&mut self, value: f64, emitted_before: f64) {
+    pub fn set(&mut self, value: S, emitted_before: f64) {
         let n = f64::from(self.n);
         // the steps of its own period the last sample did not get to were paid for, and so
         // were the samples lost since it (a NaN passes through: never a quiet zero)
-        let unused = f64::from(self.remaining) * self.value * self.value;
+        let unused = self.value.scaled_square(f64::from(self.remaining));
         self.balance += unused + n * (emitted_before - self.received);
         // savings are capped, so that a long run cannot bank energy for a large burst later
         if self.balance > self.savings {
             self.balance = self.savings;
         }
-        self.received = emitted_before + value * value;
+        self.received = emitted_before + value.scaled_square(1.0);
         self.value = value;
         self.remaining = self.n;
     }
 
     /// The sample for this step: the held one, or less where the credit is spent.
     #[inline]
-    pub fn take(&mut self) -> f64 {
-        let (value, v2) = (self.value, self.value * self.value);
+    pub fn take(&mut self) -> S {
+        let (value, v2) = (self.value, self.value.scaled_square(1.0));
         let own = if self.remaining > 0 { v2 } else { 0.0 };
-        let credit = (f64::from(Self::CREDIT_PERIODS) * f64::from(self.n) * v2).min(self.credit_cap);
+        let credit = (f64::from(WaveHold::CREDIT_PERIODS) * f64::from(self.n) * v2).min(self.credit_cap);
         let available = self.balance + credit + own;
         // in full unless the account is short (a NaN passes through: never a quiet zero)
         let short = v2.partial_cmp(&available) == Some(core::cmp::Ordering::Greater);
         let taken = if !short {
             value
         } else if available > 0.0 {
-            copysign(sqrt(available), value)
+            value.shrunk_to(available)
         } else {
-            0.0
+            S::zero()
         };
         self.remaining = self.remaining.saturating_sub(1);
-        self.balance -= taken * taken - own;
+        self.balance -= taken.scaled_square(1.0) - own;
         taken
     }
 }

@@ -116,8 +116,6 @@ pub(crate) fn with_flags(
     let shared = [
         ("--scheme (other than wave)", not_wave.is_some()),
         ("--scenario", c.scenario.is_some()),
-        ("--delay-ms", c.delay_ms.is_some()),
-        ("--loss", c.loss.is_some()),
         ("--inject-fault", !c.inject_fault.is_empty()),
         ("--watchdog", c.watchdog.is_some()),
         ("--damping", c.damping.is_some()),
@@ -126,11 +124,10 @@ pub(crate) fn with_flags(
         ("--local-stiffness", c.local_stiffness.is_some()),
         ("--local-damping", c.local_damping.is_some()),
         ("--max-pc-damping", c.max_pc_damping.is_some()),
-        ("--seed", c.seed.is_some()),
     ];
     if let Some((flag, _)) = shared.iter().chain(refused).find(|(_, given)| *given) {
         return Err(Failure::BadInput(format!(
-            "{flag} does not apply to --device {device}: multi-axis runs are the wave scheme on the simulated device in virtual time, over an ideal link"
+            "{flag} does not apply to --device {device}: multi-axis runs are the wave scheme on the simulated device in virtual time"
         )));
     }
     let mut s = base;
@@ -167,6 +164,9 @@ pub(crate) fn with_flags(
     set(&mut s.velocity, c.velocity);
     set(&mut s.drift, c.drift_compensation);
     set(&mut s.duration_s, c.duration);
+    set(&mut s.delay_ms, c.delay_ms);
+    set(&mut s.loss, c.loss);
+    set(&mut s.seed, c.seed);
     Ok(s)
 }
 

@@ -6,9 +6,10 @@
 //! joint space, which needs a square device), and the haptic half starts the VE where it
 //! starts: the end effector's position, or the joint angles.
 
+use super::link::DownAxes;
 use super::step::{AxesConfig, TaskOutput, VeUpdate};
 use super::Vector;
-use crate::rate::{Downsampler, Hold};
+use crate::rate::{Downsampler, WaveHold};
 use crate::velocity::VelocityEstimator;
 use haptic_ve::PlanarBodies;
 
@@ -18,11 +19,12 @@ pub trait AxesHaptic<const J: usize, const T: usize> {
     /// the workspace).
     fn start(&mut self, angles_rad: &[f64; J]) -> Option<Vector<T>>;
 
-    /// One step at measured angles; `exchange` is called with each slow `u_r` and the port's
-    /// measured position when it was sent (the end effector's in task space, the joint angles
-    /// per joint: what the VE's drift compensation pulls towards), and answers the `v_r` to
-    /// hold (or `None`: nothing came back). `None` out of the workspace.
-    fn step<F: FnMut(Vector<T>, &Vector<T>) -> Option<Vector<T>>>(
+    /// One step at measured angles; `exchange` is called every step with the slow `u_r` when
+    /// one is due (else `None`) and the port's measured position (the end effector's in task
+    /// space, the joint angles per joint: what the VE's drift compensation pulls towards), and
+    /// answers the `v_r` that arrived, with its account, for the hold (or `None`: nothing
+    /// came). `None` out of the workspace.
+    fn step<F: FnMut(Option<Vector<T>>, &Vector<T>) -> Option<DownAxes<T>>>(
         &mut self,
         angles_rad: &[f64; J],
         exchange: F,
@@ -38,6 +40,16 @@ pub trait AxesVe<const T: usize> {
     /// [`AxesHaptic::step`]).
     fn step(&mut self, u_r: &Vector<T>, sent_at: &Vector<T>) -> VeUpdate<T>;
 
+    /// The VE period, s.
+    fn period_s(&self) -> f64;
+
+    /// The energy the environment stores now, J, for the channel's grants
+    /// ([`super::link`]: what it dissipated, paid into the hold's savings); `None` grants
+    /// nothing (the default, and a VE half whose drift tank banks the dissipation itself).
+    fn stored_energy_j(&self) -> Option<f64> {
+        None
+    }
+
     /// The environment's moving bodies, for the scene
     /// ([`SpatialEnvironment::bodies`](haptic_ve::space::SpatialEnvironment::bodies)). The
     /// default holds none.
@@ -47,20 +59,28 @@ pub trait AxesVe<const T: usize> {
 }
 
 /// What both haptic halves keep between steps: a velocity estimator per joint, the
-/// downsampler of `u_l` and the hold of `v_l` (`T`-vectors).
+/// downsampler of `u_l` and the energy-supervised hold of `v_l` (`T`-vectors; see
+/// [`super::link`]).
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct HapticRates<const J: usize, const T: usize> {
     velocity: [VelocityEstimator; J],
     downsampler: Downsampler<Vector<T>>,
-    hold: Hold<Vector<T>>,
+    hold: WaveHold<Vector<T>>,
+    fresh_hold: WaveHold<Vector<T>>,
 }
 
 impl<const J: usize, const T: usize> HapticRates<J, T> {
     pub(crate) fn new(config: &AxesConfig<T>) -> Self {
+        let hold = WaveHold::new(config.n).with_energy_limits(
+            config.period_s(),
+            WaveHold::CREDIT_J,
+            WaveHold::SAVINGS_J,
+        );
         Self {
             velocity: [VelocityEstimator::new(config.velocity, config.period_s()); J],
             downsampler: Downsampler::of(config.rule, config.n),
-            hold: Hold::new(Vector::zeros()),
+            hold,
+            fresh_hold: hold,
         }
     }
 
@@ -69,7 +89,7 @@ impl<const J: usize, const T: usize> HapticRates<J, T> {
         for (estimator, angle) in self.velocity.iter_mut().zip(angles_rad) {
             estimator.start(*angle);
         }
-        self.hold.set(Vector::zeros());
+        self.hold = self.fresh_hold;
         self.downsampler.reset();
     }
 
@@ -79,25 +99,23 @@ impl<const J: usize, const T: usize> HapticRates<J, T> {
         core::array::from_fn(|i| self.velocity[i].update(angles_rad[i]))
     }
 
-    /// The held `v_l`.
+    /// The held `v_l` for this step (once per step: the hold spends its account).
     #[inline]
-    pub(crate) fn held(&self) -> Vector<T> {
-        self.hold.get()
+    pub(crate) fn held(&mut self) -> Vector<T> {
+        self.hold.take()
     }
 
-    /// `u_l` into the downsampler, the port at `position`; with each slow `u_r`, `exchange`
-    /// answers the `v_r` to hold.
+    /// `u_l` into the downsampler, the port at `position`; `exchange` sends the slow `u_r`
+    /// when one is due and answers the `v_r` that arrived, for the hold.
     #[inline]
-    pub(crate) fn send<F: FnMut(Vector<T>, &Vector<T>) -> Option<Vector<T>>>(
+    pub(crate) fn send<F: FnMut(Option<Vector<T>>, &Vector<T>) -> Option<DownAxes<T>>>(
         &mut self,
         u_l: Vector<T>,
         position: &Vector<T>,
         mut exchange: F,
     ) {
-        if let Some(u_r) = self.downsampler.push(u_l) {
-            if let Some(v_r) = exchange(u_r, position) {
-                self.hold.set(v_r);
-            }
+        if let Some(down) = exchange(self.downsampler.push(u_l), position) {
+            self.hold.set(down.v, down.emitted_before);
         }
     }
 }

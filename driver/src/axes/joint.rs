@@ -58,6 +58,7 @@
 //! ```
 
 use super::halves::{AxesHaptic, AxesVe, HapticRates};
+use super::link::DownAxes;
 use super::step::{compensate, manipulability, AxesConfig, TaskOutput, VeUpdate};
 use super::{Impedance, Vector};
 use crate::drift::{DriftCompensation, DriftTank};
@@ -102,7 +103,7 @@ impl<const N: usize, K: Kinematics<N, N>> AxesHaptic<N, N> for JointHaptic<N, K>
     }
 
     #[inline]
-    fn step<F: FnMut(Vector<N>, &Vector<N>) -> Option<Vector<N>>>(
+    fn step<F: FnMut(Option<Vector<N>>, &Vector<N>) -> Option<DownAxes<N>>>(
         &mut self,
         angles_rad: &[f64; N],
         exchange: F,
@@ -224,6 +225,17 @@ impl<const N: usize, K: Kinematics<N, N>, E: SpatialEnvironment<N>> AxesVe<N> fo
                 compensate(tank, stored, &mut update, half_period_s, (&before, &after), sent_at);
         }
         update
+    }
+
+    fn period_s(&self) -> f64 {
+        self.step.duration_s
+    }
+
+    /// The environment's, at the port's joint angles (none where the linkage cannot close);
+    /// none with a drift tank (it banks the dissipation).
+    fn stored_energy_j(&self) -> Option<f64> {
+        let at = self.kinematics.forward(&self.angles_rad.into())?;
+        self.tank.is_none().then(|| self.environment.stored_energy(&at.into()))
     }
 
     fn bodies(&self, bodies: &mut PlanarBodies) {

@@ -5,7 +5,8 @@
 //! and mapped to the end effector's position and velocity by its
 //! [`Kinematics`](haptic_hal::kinematics::Kinematics); the wave transform runs in task space
 //! at an impedance matrix `B` ([`Impedance`]); `u` is downsampled and `v` held, componentwise
-//! ([`Downsampler`](crate::rate::Downsampler) and [`Hold`](crate::rate::Hold) over vectors);
+//! ([`Downsampler`](crate::rate::Downsampler) and the energy-supervised
+//! [`WaveHold`](crate::rate::WaveHold) over vectors);
 //! the environment is a [`SpatialEnvironment`](haptic_ve::space::SpatialEnvironment); and the
 //! task-space force reaches the motors as `τ = Jᵀ·f`, saturated joint by joint.
 //!
@@ -17,17 +18,20 @@
 //! * [`step`]: the control step in task space, its configuration, and the virtual-time runner;
 //! * [`joint`]: the transform per joint instead, the environment still in task space;
 //! * [`drift`]: the VE's drift compensation, paid from an energy tank;
-//! * [`halves`]: what the runner drives, either way.
+//! * [`halves`]: what the runner drives, either way;
+//! * [`link`]: the channel across a link with delay and loss.
 
 pub mod drift;
 pub mod halves;
 pub mod joint;
 pub mod ledger;
+pub mod link;
 pub mod step;
 pub mod wave;
 
 pub use halves::{AxesHaptic, AxesVe};
 pub use joint::{JointHaptic, JointVe};
 pub use ledger::Ledger;
+pub use link::{DownAxes, UpAxes};
 pub use step::{AxesConfig, AxesError, AxesOutcome, AxesRunner, AxesTick, TaskHaptic, TaskVe};
 pub use wave::{wave_power, Impedance, Matrix, Vector};

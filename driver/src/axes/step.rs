@@ -9,9 +9,11 @@
 //! the one-axis runner does.
 
 use super::halves::{AxesHaptic, AxesVe, HapticRates};
+use super::link::{DownAxes, Receiver, Sender, UpAxes};
 use super::{Impedance, Ledger, Vector};
 use crate::drift::{DriftCompensation, DriftTank};
 use crate::energy::EnergySample;
+use crate::link::{IdealLink, Link};
 use crate::rate::{DownsampleRule, RateRatio};
 use crate::safety::{Safety, SafetyLimits, SafetyMargins, Trip};
 use crate::velocity::VelocityFilter;
@@ -189,7 +191,7 @@ impl<const J: usize, const T: usize, K: Kinematics<J, T>> AxesHaptic<J, T> for T
     }
 
     #[inline]
-    fn step<F: FnMut(Vector<T>, &Vector<T>) -> Option<Vector<T>>>(
+    fn step<F: FnMut(Option<Vector<T>>, &Vector<T>) -> Option<DownAxes<T>>>(
         &mut self,
         angles_rad: &[f64; J],
         exchange: F,
@@ -330,6 +332,15 @@ impl<const T: usize, E: SpatialEnvironment<T>> AxesVe<T> for TaskVe<T, E> {
         update
     }
 
+    fn period_s(&self) -> f64 {
+        self.step.duration_s
+    }
+
+    /// The environment's, at the port; none with a drift tank (it banks the dissipation).
+    fn stored_energy_j(&self) -> Option<f64> {
+        self.tank.is_none().then(|| self.environment.stored_energy(&self.position_m))
+    }
+
     fn bodies(&self, bodies: &mut PlanarBodies) {
         self.environment.bodies(bodies);
     }
@@ -450,47 +461,51 @@ impl AxesRunner {
         V: AxesVe<T>,
         R: FnMut(&AxesTick<J, T>),
     {
-        self.run_watching(device, clock, haptic, ve, |tick, _| record(tick))
+        let mut link = IdealLink::default();
+        self.run_linked(device, clock, (haptic, ve), &mut link, |tick, _| record(tick))
     }
 
-    /// [`run`](Self::run), each step's record passed to `record` with the VE half as it is
-    /// after the step (its environment's bodies for the scene, [`AxesVe::bodies`]).
+    /// [`run`](Self::run) with the halves talking across `link` (delay and loss: see
+    /// [`super::link`]), each step's record passed to `record` with the VE half as it is after
+    /// the step (its environment's bodies for the scene, [`AxesVe::bodies`]).
     ///
     /// # Errors
     /// [`AxesError`] naming the step that failed.
-    pub fn run_watching<const J: usize, const T: usize, D, H, V, R>(
+    pub fn run_linked<const J: usize, const T: usize, D, H, V, L, R>(
         &self,
         device: &mut D,
         clock: &VirtualClock,
-        haptic: &mut H,
-        ve: &mut V,
+        (haptic, ve): (&mut H, &mut V),
+        link: &mut L,
         mut record: R,
     ) -> Result<AxesOutcome, AxesError<D::Error>>
     where
         D: MultiAxis<J>,
         H: AxesHaptic<J, T>,
         V: AxesVe<T>,
+        L: Link<UpAxes<T>, DownAxes<T>>,
         R: FnMut(&AxesTick<J, T>, &V),
     {
-        let result = self.steps(device, clock, haptic, ve, &mut record);
+        let result = self.steps(device, clock, (haptic, ve), link, &mut record);
         let disabled = device.disable();
         let outcome = result?;
         disabled.map_err(|error| AxesError::Device { tick: outcome.ticks, error })?;
         Ok(outcome)
     }
 
-    fn steps<const J: usize, const T: usize, D, H, V, R>(
+    fn steps<const J: usize, const T: usize, D, H, V, L, R>(
         &self,
         device: &mut D,
         clock: &VirtualClock,
-        haptic: &mut H,
-        ve: &mut V,
+        (haptic, ve): (&mut H, &mut V),
+        link: &mut L,
         record: &mut R,
     ) -> Result<AxesOutcome, AxesError<D::Error>>
     where
         D: MultiAxis<J>,
         H: AxesHaptic<J, T>,
         V: AxesVe<T>,
+        L: Link<UpAxes<T>, DownAxes<T>>,
         R: FnMut(&AxesTick<J, T>, &V),
     {
         let device_error = |tick: u64| move |error| AxesError::Device { tick, error };
@@ -513,6 +528,7 @@ impl AxesRunner {
             safety: SafetyMargins::default(),
         };
         let mut angles = start;
+        let (mut sender, mut receiver) = (Sender::new(), Receiver::new());
         let mut safety =
             Safety::new(SafetyLimits { velocity_rad_s: f64::INFINITY, ..self.budgets }, period_s);
         for tick in 0..self.ticks {
@@ -524,10 +540,16 @@ impl AxesRunner {
             let mut finite_ve = true;
             let out = haptic
                 .step(&angles, |u_r, sent_at| {
-                    let update = ve.step(&u_r, sent_at);
-                    finite_ve &= update.v_r.iter().all(|x| x.is_finite()) && update.work_j.is_finite();
-                    ledger.add_ve(update.work_j);
-                    Some(update.v_r)
+                    if let Some(u_r) = u_r {
+                        link.send_up(tick, sender.message(u_r, sent_at));
+                    }
+                    while let Some(up) = link.take_up(tick) {
+                        let answer = receiver.answer(ve, &up);
+                        finite_ve &= answer.finite;
+                        ledger.add_ve(answer.work_j);
+                        link.send_down(tick, answer.down);
+                    }
+                    link.take_down(tick)
                 })
                 .ok_or(AxesError::Workspace { tick })?;
             if !finite_ve || out.force_n.iter().any(|x| !x.is_finite()) {

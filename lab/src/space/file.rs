@@ -32,6 +32,10 @@
 //! push_speed_m_s = 0.05
 //! slide_m = 0.0          # then along the surface, 1 s after the push ends
 //!
+//! [link]                 # between the haptic side and the VE (seeded by a top-level `seed`)
+//! delay_ms = 0.0         # one-way, each direction
+//! loss = 0.0             # the probability a message is lost
+//!
 //! [safety]               # the run trips beyond these (defaults 200 J and 50 J)
 //! energy_budget_j = 200.0
 //! channel_budget_j = 50.0
@@ -55,6 +59,9 @@ struct SpaceFile {
     hand: HandTable,
     #[serde(default)]
     safety: SafetyTable,
+    #[serde(default)]
+    link: LinkTable,
+    seed: Option<u64>,
     space: Option<Space>,
     b_ns_per_m: Option<f64>,
     n: Option<u32>,
@@ -92,6 +99,13 @@ struct HandTable {
     push_m: Option<f64>,
     push_speed_m_s: Option<f64>,
     slide_m: Option<f64>,
+}
+
+#[derive(Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct LinkTable {
+    delay_ms: Option<f64>,
+    loss: Option<f64>,
 }
 
 #[derive(Default, Deserialize)]
@@ -136,6 +150,9 @@ pub fn parse_space_scenario(text: &str, shown: String) -> Result<Option<SpaceSce
     set(&mut s.safety.energy_budget_j, file.safety.energy_budget_j);
     set(&mut s.safety.channel_budget_j, file.safety.channel_budget_j);
     set(&mut s.box_mass_kg, file.ve.box_mass_kg);
+    set(&mut s.delay_ms, file.link.delay_ms);
+    set(&mut s.loss, file.link.loss);
+    s.seed = file.seed.unwrap_or(s.seed);
     s.boxes = file.ve.boxes.unwrap_or(s.boxes);
     s.n = file.n.unwrap_or(s.n);
     s.space = file.space.unwrap_or(s.space);
@@ -153,7 +170,7 @@ pub fn parse_space_scenario(text: &str, shown: String) -> Result<Option<SpaceSce
 pub fn to_toml(scenario: &SpaceScenario) -> String {
     let s = scenario;
     format!(
-        "b_ns_per_m = {:?}\nn = {}\nperiod_s = {:?}\nduration_s = {:?}\nspace = \"{}\"\ndownsample = \"{}\"\nve_integration = \"{}\"\nvelocity = \"{}\"\ndrift_compensation = \"{}\"\n\n[device]\nkind = \"{}\"\ncounts_per_rev = {}\n\n[ve]\nkind = \"{}\"\nstiffness_n_per_m = {:?}\ndamping_ns_per_m = {:?}\ngap_m = {:?}\nradius_m = {:?}\nfriction = {:?}\nboxes = {}\nbox_mass_kg = {:?}\n\n[hand]\npush_m = {:?}\npush_speed_m_s = {:?}\nslide_m = {:?}\n\n[safety]\nenergy_budget_j = {:?}\nchannel_budget_j = {:?}\n",
+        "b_ns_per_m = {:?}\nn = {}\nperiod_s = {:?}\nduration_s = {:?}\nspace = \"{}\"\ndownsample = \"{}\"\nve_integration = \"{}\"\nvelocity = \"{}\"\ndrift_compensation = \"{}\"\nseed = {}\n\n[device]\nkind = \"{}\"\ncounts_per_rev = {}\n\n[ve]\nkind = \"{}\"\nstiffness_n_per_m = {:?}\ndamping_ns_per_m = {:?}\ngap_m = {:?}\nradius_m = {:?}\nfriction = {:?}\nboxes = {}\nbox_mass_kg = {:?}\n\n[hand]\npush_m = {:?}\npush_speed_m_s = {:?}\nslide_m = {:?}\n\n[safety]\nenergy_budget_j = {:?}\nchannel_budget_j = {:?}\n\n[link]\ndelay_ms = {:?}\nloss = {:?}\n",
         s.b_ns_per_m,
         s.n,
         s.period_s,
@@ -163,6 +180,7 @@ pub fn to_toml(scenario: &SpaceScenario) -> String {
         s.integration,
         s.velocity,
         s.drift,
+        s.seed,
         s.device,
         s.counts_per_rev,
         s.ve,
@@ -178,6 +196,8 @@ pub fn to_toml(scenario: &SpaceScenario) -> String {
         s.slide_m,
         s.safety.energy_budget_j,
         s.safety.channel_budget_j,
+        s.delay_ms,
+        s.loss,
     )
 }
 
@@ -235,6 +255,9 @@ mod tests {
                 box_friction: 0.3,
                 boxes: 3,
                 box_mass_kg: 0.125,
+                delay_ms: 3.0,
+                loss: 0.01,
+                seed: 11,
                 downsample: DownsampleRule::First,
                 integration: Integration::Explicit,
                 duration_s: 12.25,
@@ -253,6 +276,7 @@ mod tests {
                 },
             },
             SpaceScenario { ve: SpaceVe::Boxes, box_friction: 0.45, boxes: 4, ..SpaceScenario::default() },
+            SpaceScenario { delay_ms: 12.5, loss: 0.125, seed: 7, ..SpaceScenario::default() },
         ];
         for s in scenarios {
             let text = to_toml(&s);

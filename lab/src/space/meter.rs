@@ -46,7 +46,7 @@ pub struct SpaceReport {
     /// touches it, else the measured direction) over the end effector's settled depth, N/m.
     pub felt_stiffness_n_per_m: f64,
     /// What a hand resting against the environment feels through the wave scheme without
-    /// drift compensation: the environment in series with the VE's steady drift, `1/(1/K + T_ve/2·dᵀ·B_x⁻¹·d)` along
+    /// drift compensation: the environment in series with the VE's steady drift, `1/(1/K + (T_ve + 2·delay)/2·dᵀ·B_x⁻¹·d)` along
     /// the measured direction `d`, the task-space impedance `B_x` at the pose the end
     /// effector rests in (`b·I` in task space, [`SpaceScenario::closed_form_n_per_m`];
     /// `J⁻ᵀ·B_q·J⁻¹` per joint), N/m.
@@ -255,8 +255,7 @@ where
             Space::Task => impedance,
             Space::Joint => rest_jacobian * impedance * rest_jacobian.transpose(),
         };
-        let drift_m_per_n =
-            0.5 * scenario.period_s * f64::from(scenario.n) * rest_normal.dot(&(compliance * rest_normal));
+        let drift_m_per_n = 0.5 * scenario.drift_window_s() * rest_normal.dot(&(compliance * rest_normal));
         let report = SpaceReport {
             scenario: *scenario,
             axes: N,

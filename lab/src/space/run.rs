@@ -13,6 +13,7 @@ use super::scenario::{Space, SpaceDevice, SpaceScenario};
 use haptic_driver::axes::{
     AxesError, AxesHaptic, AxesRunner, AxesTick, AxesVe, JointHaptic, JointVe, TaskHaptic, TaskVe, Vector,
 };
+use haptic_driver::link::LossyDelayLink;
 use haptic_hal::kinematics::VelocityProduct;
 use haptic_hal::VirtualClock;
 use haptic_logger::axes::{AxesRecording, Drawing, Surface};
@@ -157,13 +158,15 @@ impl<K: VelocityProduct<N, N> + Copy, const N: usize> Run<'_, '_, K, N> {
     {
         let ticks = self.scenario.ticks();
         let mut bodies = PlanarBodies::new();
+        let s = self.scenario;
+        let mut link = LossyDelayLink::new(s.delay_ticks(), s.loss, s.seed);
         let outcome = AxesRunner::new(self.placed.config.period_ns, ticks)
             .with_budgets(self.scenario.safety)
-            .run_watching(
+            .run_linked(
                 &mut self.device,
                 self.clock,
-                &mut haptic,
-                &mut ve,
+                (&mut haptic, &mut ve),
+                &mut link,
                 |tick: &AxesTick<N, N>, ve: &V| {
                     if let Some((recording, _)) = self.recording.as_mut() {
                         recording.record(tick);

@@ -126,6 +126,13 @@ pub struct SpaceScenario {
     /// The safety layer's energy and wave-channel budgets over the joints (default the
     /// one-axis defaults; `AxesRunner::with_budgets`): a breach trips the run.
     pub safety: SafetyLimits,
+    /// The link's one-way delay between the haptic side and the VE, each direction, ms,
+    /// rounded to whole control periods (default 0; `haptic_driver::axes::link`).
+    pub delay_ms: f64,
+    /// The probability that a message on the link is lost, each direction (default 0).
+    pub loss: f64,
+    /// The seed of the link's losses (default 0).
+    pub seed: u64,
 }
 
 fn by_name<T: core::fmt::Display, S: serde::Serializer>(value: &T, s: S) -> Result<S::Ok, S::Error> {
@@ -159,6 +166,9 @@ impl Default for SpaceScenario {
             velocity: VelocityChoice::Backward,
             drift: DriftChoice::default(),
             safety: SafetyLimits::default(),
+            delay_ms: 0.0,
+            loss: 0.0,
+            seed: 0,
         }
     }
 }
@@ -247,6 +257,12 @@ impl SpaceScenario {
         non_negative("push_m", self.push_m)?;
         positive("push_speed_m_s", self.push_speed_m_s)?;
         non_negative("slide_m", self.slide_m)?;
+        if !(self.delay_ms.is_finite() && (0.0..=10_000.0).contains(&self.delay_ms)) {
+            return Err(OutOfRange::new("delay-ms", self.delay_ms, "from 0 to 10000 ms"));
+        }
+        if !(0.0..1.0).contains(&self.loss) {
+            return Err(OutOfRange::new("loss", self.loss, "from 0 to below 1"));
+        }
         positive("counts_per_rev", f64::from(self.counts_per_rev))?;
         Ok(())
     }
@@ -264,6 +280,12 @@ impl SpaceScenario {
         (self.slide_m > 0.0).then(|| (start, start + self.slide_m / self.push_speed_m_s))
     }
 
+    /// The link's one-way delay, control steps.
+    #[must_use]
+    pub fn delay_ticks(&self) -> u64 {
+        (self.delay_ms * 1e-3 / self.period_s).round() as u64
+    }
+
     /// Control steps in the run.
     #[must_use]
     pub fn ticks(&self) -> u64 {
@@ -272,11 +294,18 @@ impl SpaceScenario {
 
     /// The stiffness a hand resting against the environment feels through the wave scheme
     /// without drift compensation: the environment in series with the VE's steady drift
-    /// `F·T_ve/(2b)` (wave variables carry no position), `1/(1/K + n·T/(2b))`, N/m.
+    /// `F·(T_ve + 2·delay)/(2b)` (wave variables carry no position; the round trip of a
+    /// delayed link drifts as a VE period does), `1/(1/K + (n·T + 2·delay)/(2b))`, N/m.
     #[must_use]
     pub fn closed_form_n_per_m(&self) -> f64 {
-        1.0 / (self.surface_compliance_m_per_n()
-            + f64::from(self.n) * self.period_s / (2.0 * self.b_ns_per_m))
+        1.0 / (self.surface_compliance_m_per_n() + self.drift_window_s() / (2.0 * self.b_ns_per_m))
+    }
+
+    /// The time over which the wave's drift builds up in steady contact, s: the VE period and
+    /// the link's round trip, `n·T + 2·delay` (the delay rounded to control periods).
+    #[must_use]
+    pub fn drift_window_s(&self) -> f64 {
+        (f64::from(self.n) + 2.0 * self.delay_ticks() as f64) * self.period_s
     }
 
     /// The environment's own compliance along its normal, `1/K`, m/N: 0 for the boxes, whose
