@@ -246,6 +246,9 @@ fn what_a_multi_axis_run_does_not_take_is_refused_in_one_line() {
         (&["--ve", "boxes", "--drift-compensation", "tank"], "off with boxes"),
         (&["--ve", "boxes", "--boxes", "0"], "boxes = 0"),
         (&["--ve", "boxes", "--surface-friction", "-1"], "friction = -1"),
+        (&["--ve", "boxes", "--boxes", "5"], "push_m = 0.035"),
+        (&["--ve", "boxes", "--ve-integration", "explicit"], "implicit with boxes"),
+        (&["--delay-ms", "2000", "--period", "0.000001"], "at most a million control periods"),
     ] {
         let mut all = vec!["run", "--device", "pantograph", "--no-record"];
         all.extend_from_slice(args);
@@ -423,6 +426,12 @@ fn a_multi_axis_stability_map_is_made_of_the_runs_it_names() {
         &["sweep", "stability", "--space", "joint", "--out", csv],
         "--space applies to the multi-axis devices",
     );
+    for sweep in ["stability", "zwidth"] {
+        assert_bad_input(
+            &["sweep", sweep, "--device", "pantograph", "--ve", "boxes", "--out", csv],
+            "--ve boxes is not swept",
+        );
+    }
     assert_bad_input(
         &["sweep", "stability", "--device", "cartesian", "--watchdog", "10", "--out", csv],
         "--watchdog does not apply to --device cartesian",

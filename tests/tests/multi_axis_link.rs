@@ -45,6 +45,7 @@ fn a_delayed_link_feels_the_wall_in_series_with_the_round_trips_drift_for_60_s()
 
 #[test]
 fn a_lossy_link_keeps_the_device_passive_for_60_s() {
+    let lossless = linked(SpaceDevice::Pantograph, 0.0, 0.0, 0).felt_stiffness_n_per_m;
     for (loss, delay_ms) in [(0.05, 0.0), (0.2, 0.0), (0.2, 100.0)] {
         for seed in 0..3 {
             let r = linked(SpaceDevice::Pantograph, delay_ms, loss, seed);
@@ -59,6 +60,13 @@ fn a_lossy_link_keeps_the_device_passive_for_60_s() {
             assert!(r.energy.true_j.is_some_and(f64::is_finite), "{name}");
             // the hand's reference ends 20 mm in: nothing pushes the end effector beyond it
             assert!(r.max_depth_m < r.reach_m + 1e-3, "{name}: {:.2} mm deep", r.max_depth_m * 1e3);
+            // the losses happened, and cost what the notes say: the hold's shrunk bridges sink
+            // the end effector (docs/multi-axis.md, "Delay and loss")
+            assert!(
+                r.felt_stiffness_n_per_m < 0.9 * lossless,
+                "{name}: felt {:.1} of {lossless:.1}",
+                r.felt_stiffness_n_per_m
+            );
         }
     }
 }

@@ -270,7 +270,10 @@ impl Table {
     /// The guess is the free puck's answer, `(I + T/m·C)⁻¹·(v₀ + T/m·a)`, exact away from the
     /// boxes (one trial step); in contact, Newton's method on a finite-difference Jacobian,
     /// each step halved until `|g|` falls. `g` falls with slope at most `−I` wherever the
-    /// engine answers more force with no less velocity along it, so its root is unique.
+    /// engine answers more force with no less velocity along it, so its root is unique. A
+    /// solve that stops short (a singular Jacobian, 60 trial steps spent) answers its best
+    /// `v`, and the port's velocity then differs from the puck's by its residual (not seen in
+    /// the runs measured: the tests hold it under 1e-9).
     fn driven_velocity(&self, a: &Vector<2>, c: &Matrix<2>, step: Step) -> Vector<2> {
         let g = |v: &Vector<2>| self.trial_velocity(&(a - c * v), step) - v;
         let compliance = step.duration_s / self.params.puck_mass_kg;

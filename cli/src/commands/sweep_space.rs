@@ -10,13 +10,25 @@ use super::Failure;
 use crate::args::{set, ModelArgs, StabilityArgs, ZwidthArgs};
 use crate::figures::{render, Line, ShadeScale, PALETTE};
 use haptic_driver::scheme::SchemeKind;
-use haptic_lab::space::scenario::{SpaceDevice, SpaceScenario};
+use haptic_lab::space::scenario::{SpaceDevice, SpaceScenario, SpaceVe};
 use haptic_lab::space::sweep::{stability_map, z_width, SpaceMapPoint, SpaceZWidthPoint};
 use std::fmt::Write as _;
 
 /// The smallest and largest settled spread of the end effector's depth the map's colours
 /// tell apart, m (the verdict's `moving` starts at 0.1 mm).
 const SPREAD_RANGE_M: (f64, f64) = (1e-6, 1e-2);
+
+/// Refuses the rapier table: its engine's contacts have no stiffness to search, and a map of
+/// its runs would step the engine a hundred times per point.
+fn not_boxes(base: &SpaceScenario) -> Result<(), Failure> {
+    if base.ve == SpaceVe::Boxes {
+        return Err(Failure::BadInput(
+            "--ve boxes is not swept: the engine's contacts have no stiffness to search (run it with haptic run)"
+                .into(),
+        ));
+    }
+    Ok(())
+}
 
 /// Runs the multi-axis stability map `args` describe over `base`.
 ///
@@ -27,6 +39,7 @@ pub fn stability(args: &StabilityArgs, base: SpaceScenario) -> Result<(), Failur
     let how = check_output(&sweep.output)?;
     let refused = [("--scheme (other than wave)", false)];
     let mut base = with_flags(base, (&sweep.model, &sweep.common), &refused)?;
+    not_boxes(&base)?;
     set(&mut base.space, args.space);
     match base.device {
         SpaceDevice::Pantograph => base.config::<2>().map(drop),
@@ -90,6 +103,7 @@ pub fn zwidth(args: &ZwidthArgs, base: SpaceScenario) -> Result<(), Failure> {
     let other_scheme = args.scheme.iter().any(|&scheme| scheme != SchemeKind::Wave);
     let refused = [("--scheme (other than wave)", other_scheme)];
     let mut base = with_flags(base, (&ModelArgs::default(), &args.common), &refused)?;
+    not_boxes(&base)?;
     set(&mut base.space, args.space);
     set(&mut base.b_ns_per_m, args.rates.b);
     set(&mut base.n, args.rates.n);

@@ -13,7 +13,9 @@
 //! * Grants: what the environment dissipated (the port's work less the change of its stored
 //!   energy, [`AxesVe::stored_energy_j`]) is paid down as if emitted, `2·E/T_ve` into
 //!   `Σ |v_r|²`: the hold's savings. A VE half with a drift tank banks that energy itself and
-//!   grants none.
+//!   grants none (the one-axis VE grants what a full tank cannot bank: here that is left out,
+//!   the conservative side). A replayed update pulls the port towards the newest message's
+//!   `sent_at` (the one-axis VE corrects once per message).
 //!
 //! The interface is then passive up to the hold's credit (at most
 //! [`WaveHold::CREDIT_J`](crate::rate::WaveHold::CREDIT_J)). Over an ideal link every answer
@@ -146,6 +148,16 @@ mod tests {
     use haptic_ve::space::HalfSpace;
     use proptest::prelude::*;
 
+    /// Whether `taken` is `c·v` with `0 ≤ c ≤ 1` for a `v` of `samples` (zero included).
+    fn lossy_held(samples: &[([f64; 2], bool)], taken: &Vector<2>) -> bool {
+        taken.norm() == 0.0
+            || samples.iter().any(|(v, _)| {
+                let v = Vector::<2>::from(*v);
+                let c = taken.dot(&v) / v.norm_squared();
+                (0.0..=1.0 + 1e-12).contains(&c) && (taken - v * c).norm() <= 1e-12 * v.norm()
+            })
+    }
+
     fn wall() -> HalfSpace<2> {
         HalfSpace::new(Vector::<2>::new(0.0, 0.01), Vector::<2>::new(0.0, -1.0), 1000.0, 2.0).unwrap()
     }
@@ -182,6 +194,32 @@ mod tests {
         assert!(relative < 1e-12, "the account: {relative:.3e}");
     }
 
+    /// With a varying `u_r` in free space (the port's path linear in the sum of what was sent),
+    /// the replay's mean puts the port exactly where every message would have: a replay of the
+    /// newest sample instead would not.
+    #[test]
+    fn the_replay_uses_the_mean_of_what_was_lost() {
+        let config = AxesConfig::paper(10.0).unwrap();
+        let far =
+            HalfSpace::new(Vector::<2>::new(0.0, 10.0), Vector::<2>::new(0.0, -1.0), 1000.0, 0.0).unwrap();
+        let (mut all, mut some) = (TaskVe::new(far, &config), TaskVe::new(far, &config));
+        all.start(Vector::zeros());
+        some.start(Vector::zeros());
+        let (mut sender, mut every, mut gappy) = (Sender::new(), Receiver::new(), Receiver::new());
+        for k in 0..30 {
+            let x = f64::from(k);
+            let up = sender.message(Vector::<2>::new(0.1 * x, (0.3 * x).sin()), &Vector::zeros());
+            every.answer(&mut all, &up);
+            // two in every five lost on the way up
+            if k % 5 > 1 {
+                gappy.answer(&mut some, &up);
+            }
+        }
+        let gap = (all.position_m() - some.position_m()).norm();
+        assert!(gap < 1e-12 * all.position_m().norm(), "{gap:.3e} m apart");
+        assert!(all.position_m().norm() > 1e-3, "the port moved");
+    }
+
     proptest! {
         /// Over an ideal channel the vector hold displays each sample for its period, as a
         /// plain hold would; whatever is lost, it never delivers more than its sender paid
@@ -203,7 +241,11 @@ mod tests {
                 emitted += v.norm_squared();
                 for _ in 0..n {
                     prop_assert_eq!(ideal.take(), v);
-                    delivered += lossy.take().norm_squared();
+                    let taken = lossy.take();
+                    delivered += taken.norm_squared();
+                    // the held sample in full or shrunk along itself, never turned or grown
+                    let held = lossy_held(&samples, &taken);
+                    prop_assert!(held, "{} is no share of a sample sent", taken);
                 }
             }
             // units of T/2: the credit cap is 1e-3 J / (1e-3 s / 2) = 2

@@ -60,6 +60,9 @@ pub enum Space {
 
 haptic_hal::names!(Space { Task => "task", Joint => "joint" });
 
+/// The longest delay, control periods (the link reserves room for every message in flight).
+const MAX_DELAY_PERIODS: f64 = 1e6;
+
 /// How long after the push ends the slide ([`SpaceScenario::slide_m`]) starts, s: the
 /// contact has settled by then.
 pub const SLIDE_AFTER_S: f64 = 1.0;
@@ -226,6 +229,21 @@ impl SpaceScenario {
                     "0 with boxes (their contacts' friction is box_friction)",
                 ));
             }
+            if self.integration != Integration::Implicit {
+                return Err(OutOfRange::new(
+                    "ve integration explicit",
+                    1.0,
+                    "implicit with boxes (the engine's step answers the port at its end)",
+                ));
+            }
+            let rest_m = self.table().rest_m(self.gap_m);
+            if self.push_m <= rest_m {
+                return Err(OutOfRange::new(
+                    "push_m",
+                    self.push_m,
+                    "beyond where the row rests on the rail (gap_m + boxes × 5 mm)",
+                ));
+            }
             if self.device != SpaceDevice::Pantograph {
                 return Err(OutOfRange::new(
                     "ve boxes",
@@ -259,6 +277,9 @@ impl SpaceScenario {
         non_negative("slide_m", self.slide_m)?;
         if !(self.delay_ms.is_finite() && (0.0..=10_000.0).contains(&self.delay_ms)) {
             return Err(OutOfRange::new("delay-ms", self.delay_ms, "from 0 to 10000 ms"));
+        }
+        if self.delay_ms * 1e-3 > MAX_DELAY_PERIODS * self.period_s {
+            return Err(OutOfRange::new("delay-ms", self.delay_ms, "at most a million control periods"));
         }
         if !(0.0..1.0).contains(&self.loss) {
             return Err(OutOfRange::new("loss", self.loss, "from 0 to below 1"));
