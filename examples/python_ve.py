@@ -27,13 +27,13 @@ import time
 import tomllib
 import zlib
 
-VERSION = 4
+VERSION = 5
 # body variant indices (docs/wire-protocol.md)
-HELLO, WELCOME, REFUSE, UP, DOWN, HEARTBEAT, TELEMETRY, STOP, CONFIG = range(9)
+HELLO, WELCOME, REFUSE, UP, DOWN, HEARTBEAT, TELEMETRY, STOP, CONFIG, AXES_HELLO = range(10)
 # refusal variants and parameters
 R_VERSION, R_BUSY, R_MISMATCH, R_INVALID, R_CONFIG = range(5)
 P_SCHEME, P_PERIOD, P_RATIO, P_IMPEDANCE = range(4)
-P_POSITION, P_TIMEOUT = 5, 6
+P_POSITION, P_TIMEOUT, P_AXES = 5, 6, 10
 WAVE_SCHEME = 0
 
 
@@ -322,6 +322,10 @@ def serve(args):
                 if len(chunks) > 16:
                     chunks.clear()  # stale hellos' chunks
                 chunks.setdefault(nonce, {})[offset] = r.bytes()
+                continue
+            if body == AXES_HELLO:
+                # a multi-axis hello (its nonce first): this VE renders one axis
+                refuse(sock, sender, r.varint(), varint(R_MISMATCH) + varint(P_AXES) + f64(1.0))
                 continue
             if body == HELLO:
                 hello = parse_hello(r)

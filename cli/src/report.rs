@@ -401,11 +401,19 @@ pub fn space(r: &haptic_lab::space::run::SpaceReport) -> String {
         s.integration,
         r.ticks as f64 * s.period_s,
     );
-    if s.realtime {
+    if r.timing.as_ref().is_some_and(|t| t.link.is_some()) {
+        let _ = writeln!(
+            out,
+            "in real time (the loop at deadlines, the VE in another process across the wire, the recorder on a thread of its own)"
+        );
+    } else if s.realtime && r.timing.is_some() {
         let _ = writeln!(
             out,
             "in real time (the loop at deadlines, the VE and the recorder on threads of their own)"
         );
+    } else if s.realtime {
+        // judged from a recording, which says where its VE was in its metadata (`link.ve_at`)
+        let _ = writeln!(out, "in real time (the loop at deadlines)");
     }
     let _ = writeln!(out, "verdict {}", r.verdict);
     if s.drift.0 == haptic_driver::drift::DriftCompensation::Off {

@@ -4,20 +4,10 @@
 
 mod common;
 
-use common::{assert_one_error, haptic, real_time, scratch, Peer};
+use common::{a_vanished_peer_ends_the_run, assert_one_error, haptic, real_time, scratch, summary, Peer};
 use std::process::{Child, Command, Stdio};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
-
-fn summary(out: &std::process::Output) -> serde_json::Value {
-    assert!(
-        out.status.success(),
-        "{}\n{}",
-        String::from_utf8_lossy(&out.stderr),
-        String::from_utf8_lossy(&out.stdout)
-    );
-    serde_json::from_slice(&out.stdout).expect("one JSON object")
-}
 
 /// Stable, passive (the true device energy never below −1 mJ), felt stiffness near the
 /// in-process run's 36–38 N·m/rad, and the recording's audit matching the run.
@@ -212,30 +202,10 @@ fn a_device_whose_host_vanishes_drops_torque_within_its_timeout() {
 fn a_run_whose_ve_vanishes_stops_safely_and_its_recording_stays_valid() {
     let _one = real_time();
     let mut ve = Peer::start(env!("CARGO_BIN_EXE_haptic"), &["serve-ve", "--udp", "127.0.0.1:0"]);
-    let out = scratch().join("wire-ve-killed.mcap");
-    let run = Command::new(env!("CARGO_BIN_EXE_haptic"))
-        .args(["run", "--ve-at", &ve.address, "--duration", "30", "--rt-priority", "0", "--out"])
-        .arg(&out)
-        .current_dir(scratch())
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    std::thread::sleep(Duration::from_millis(1500));
-    ve.child.kill().unwrap();
-    let killed = Instant::now();
-    let result = run.wait_with_output().unwrap();
-    assert!(killed.elapsed() < Duration::from_secs(3), "ended {:?} after the VE vanished", killed.elapsed());
-    let stderr = String::from_utf8_lossy(&result.stderr);
-    assert_eq!(result.status.code(), Some(1), "{stderr}");
-    assert_one_error(&stderr, "one error");
-    assert!(
-        stderr.contains("link lost: no valid frame from the peer") && stderr.contains("motor disabled"),
-        "{stderr}"
-    );
-    let inspected = haptic(&["inspect", out.to_str().unwrap()]);
-    let text = String::from_utf8_lossy(&inspected.stdout);
-    assert!(inspected.status.success() && text.contains("matches the run's report"), "{text}");
+    let address = ve.address.clone();
+    let run = ["run", "--ve-at", &address, "--duration", "30", "--rt-priority", "0"];
+    let says = ["link lost: no valid frame from the peer", "motor disabled"];
+    a_vanished_peer_ends_the_run(&run, &mut ve, &scratch().join("wire-ve-killed.mcap"), &says);
 }
 
 /// `haptic run --ve-at ADDR` with `flags`, one second: its exit status and stderr, and whether

@@ -245,7 +245,12 @@ pub const HELLO_WAIT: Duration = Duration::from_secs(3);
 /// 20 Hz, and a VE stopped for 150 ms (a paused process, a page-in) is silent for ~200 ms.
 #[must_use]
 pub fn default_timeout_ms(resolved: &Resolved) -> u32 {
-    let ve_period_ms = resolved.scheme.period_s() * 1e3 * f64::from(resolved.scheme.effective_n());
+    timeout_for_ve_period(resolved.scheme.period_s() * 1e3 * f64::from(resolved.scheme.effective_n()))
+}
+
+/// [`default_timeout_ms`] of a VE period of `ve_period_ms`.
+#[must_use]
+pub fn timeout_for_ve_period(ve_period_ms: f64) -> u32 {
     (4.0 * ve_period_ms).clamp(500.0, 60_000.0).round() as u32
 }
 

@@ -184,7 +184,7 @@ impl RealTimeRunner {
         clock: &MonotonicClock,
         (haptic, ve): (&mut H, &mut V),
         link: &mut L,
-        mut record: R,
+        record: R,
         stop: &AtomicBool,
     ) -> AxesRealTimeOutcome<D::Error>
     where
@@ -194,21 +194,13 @@ impl RealTimeRunner {
         L: Link<UpAxes<T>, DownAxes<T>>,
         R: FnMut(&AxesTick<J, T>, &PlanarBodies),
     {
-        let runner =
-            AxesRunner::new(self.period_ns, self.ticks).with_budgets(self.safety.unwrap_or_default());
-        let mut timing = LoopTiming::new(self.period_ns);
         let mut counts = AnswerCounts::new();
-        let mut scheduling = SchedulingReport::default();
-        let mut steps = 0;
-        let outcome = std::thread::scope(|scope| {
+        let (outcome, timing, steps, scheduling) = std::thread::scope(|scope| {
             let (to_ve, inbox) = bounded::<ToVe<T>>(4);
             let (outbox, from_ve) = bounded::<FromVe<T>>(4);
             let (running, loop_ended) = bounded::<()>(0);
             let cost = self.ve_cost;
             let serving = scope.spawn(move || serve(ve, &inbox, &outbox, (cost, &loop_ended)));
-            // after the VE thread is spawned, so that it does not inherit the policy
-            let elevated = Elevated::new(self.scheduling);
-            scheduling = elevated.report();
             let mut end = ThreadVe {
                 to_ve,
                 from_ve,
@@ -217,28 +209,86 @@ impl RealTimeRunner {
                 gone: false,
                 _running: running,
             };
-            let mut pace =
-                Deadlines { clock, origin_ns: 0, spin: self.spin, timing: &mut timing, stop, steps: 0 };
-            let outcome = runner.run_with(device, &mut pace, haptic, &mut end, link, |tick, end| {
-                let mut bodies = PlanarBodies::new();
-                end.bodies(&mut bodies);
-                record(tick, &bodies);
-            });
-            steps = pace.steps;
+            // (after the VE thread is spawned, so that it does not inherit the policy)
+            let paced = self.paced(device, clock, haptic, &mut end, link, record, stop);
             // the endpoint is dropped here, before the VE thread is waited for: it sees no more
             // messages, and wakes from an emulated cost at once; a VE that panicked has ended
             // the run already (`AxesError::VeStopped`), and its panic is not the caller's; one
             // the run did not see (after the last step's check) is raised here, the motors off
             drop(end);
             if let Err(panic) = serving.join() {
-                if outcome.is_ok() {
+                if paced.0.is_ok() {
                     std::panic::resume_unwind(panic);
                 }
             }
-            outcome
+            paced
         });
         let timing = timing.finish(steps, &counts, scheduling, None);
         AxesRealTimeOutcome { outcome, timing }
+    }
+
+    /// [`run_axes`](Self::run_axes) with the VE half behind `end`, wherever it is (another
+    /// process: `haptic_remote::RemoteAxesVe`), in this thread: the end's
+    /// [`start`](VeEnd::start) before the first deadline, its answers taken step by step.
+    /// The report's answer latencies and link figures are the end's to give (none here).
+    #[allow(clippy::too_many_arguments)]
+    pub fn run_axes_at<const J: usize, const T: usize, D, H, E, L, R>(
+        &self,
+        device: &mut D,
+        clock: &MonotonicClock,
+        haptic: &mut H,
+        end: &mut E,
+        link: &mut L,
+        record: R,
+        stop: &AtomicBool,
+    ) -> AxesRealTimeOutcome<D::Error>
+    where
+        D: MultiAxis<J>,
+        H: AxesHaptic<J, T>,
+        E: VeEnd<T>,
+        L: Link<UpAxes<T>, DownAxes<T>>,
+        R: FnMut(&AxesTick<J, T>, &PlanarBodies),
+    {
+        let (outcome, timing, steps, scheduling) = self.paced(device, clock, haptic, end, link, record, stop);
+        let timing = timing.finish(steps, &AnswerCounts::new(), scheduling, None);
+        AxesRealTimeOutcome { outcome, timing }
+    }
+
+    /// The loop at deadlines, the VE half behind `end`, at the scheduling asked for: the
+    /// outcome, the loop's timing so far, the steps it made and the scheduling it got.
+    #[allow(clippy::too_many_arguments, clippy::type_complexity)]
+    fn paced<const J: usize, const T: usize, D, H, E, L, R>(
+        &self,
+        device: &mut D,
+        clock: &MonotonicClock,
+        haptic: &mut H,
+        end: &mut E,
+        link: &mut L,
+        mut record: R,
+        stop: &AtomicBool,
+    ) -> (Result<AxesOutcome, AxesError<D::Error>>, LoopTiming, u64, SchedulingReport)
+    where
+        D: MultiAxis<J>,
+        H: AxesHaptic<J, T>,
+        E: VeEnd<T>,
+        L: Link<UpAxes<T>, DownAxes<T>>,
+        R: FnMut(&AxesTick<J, T>, &PlanarBodies),
+    {
+        let runner =
+            AxesRunner::new(self.period_ns, self.ticks).with_budgets(self.safety.unwrap_or_default());
+        let mut timing = LoopTiming::new(self.period_ns);
+        let elevated = Elevated::new(self.scheduling);
+        let scheduling = elevated.report();
+        let mut pace =
+            Deadlines { clock, origin_ns: 0, spin: self.spin, timing: &mut timing, stop, steps: 0 };
+        let outcome = runner.run_with(device, &mut pace, haptic, end, link, |tick, end| {
+            let mut bodies = PlanarBodies::new();
+            end.bodies(&mut bodies);
+            record(tick, &bodies);
+        });
+        let steps = pace.steps;
+        drop(elevated);
+        (outcome, timing, steps, scheduling)
     }
 }
 

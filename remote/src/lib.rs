@@ -6,7 +6,10 @@
 //!   drops torque and disables the motor when the host falls silent.
 //! * [`RemoteVe`] (std): the haptic side's endpoint to a VE half in another process, for the
 //!   real-time runner ([`haptic_realtime::RealTimeRunner::run_remote`]).
-//! * [`VeService`] (std): a VE half answering one haptic side at a time.
+//! * [`VeService`] (std): a VE half answering one haptic side at a time, of one axis
+//!   ([`OneAxis`]) or of several ([`Axes`]).
+//! * [`RemoteAxesVe`] (std): the haptic side's end of a multi-axis VE in another process, for
+//!   the multi-axis runner ([`axes_protocol`]: its messages on the wire).
 //! * [`DeviceHost`] (std): the VE half and the recording on a host, for a device streaming
 //!   its telemetry.
 //!
@@ -18,6 +21,11 @@
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
+#[cfg(feature = "std")]
+mod axes_client;
+pub mod axes_protocol;
+#[cfg(feature = "std")]
+mod connection;
 mod device;
 #[cfg(feature = "std")]
 mod host;
@@ -29,12 +37,14 @@ mod service;
 #[cfg(feature = "std")]
 mod ve_client;
 
+#[cfg(feature = "std")]
+pub use axes_client::RemoteAxesVe;
 pub use device::{DeviceConfig, DeviceCore};
 #[cfg(feature = "std")]
 pub use host::{DeviceHost, HostOutcome};
 pub use protocol::{haptic_options, run_error, scheme_config, stop_reason, velocity_filter};
 #[cfg(feature = "std")]
-pub use service::{check_hello, ServiceEnd, VeService};
+pub use service::{check_hello, Answers, Axes, OneAxis, ServiceEnd, VeService};
 #[cfg(feature = "std")]
 pub use ve_client::{probe, RemoteVe};
 

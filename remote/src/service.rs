@@ -1,12 +1,63 @@
-//! A VE half answering one haptic side over a wire.
+//! A VE half answering one haptic side over a wire: a one-axis scheme's ([`OneAxis`]) or a
+//! multi-axis one's ([`Axes`]).
 
+use super::axes_protocol::{down_frame, from_wire, up_message};
 use super::protocol::scheme_config;
 use super::scheme_index;
+use haptic_driver::axes::{AxesVe, Receiver};
 use haptic_driver::energy::EnergySample;
 use haptic_driver::link::{Parameter, Refusal};
 use haptic_driver::scheme::{Message, SchemeConfig, VeHalf};
-use haptic_wire::{Body, Down, Frame, Heartbeat, Hello, Session, Stop, StopReason, Transport, Welcome};
+use haptic_ve::PlanarBodies;
+use haptic_wire::{
+    AxesHello, Body, Down, Frame, Heartbeat, Hello, Session, Stop, StopReason, Transport, Welcome,
+};
 use std::time::{Duration, Instant};
+
+/// What a VE service answers the haptic side's messages with.
+pub trait Answers {
+    /// The answer to `body` from the haptic side (`None`: no message of this VE's).
+    fn answer(&mut self, body: &Body) -> Option<Body>;
+}
+
+/// A one-axis VE half: `Up` answered with `Down` and the VE's report.
+#[derive(Debug)]
+pub struct OneAxis<V>(pub V);
+
+impl<V: VeHalf> Answers for OneAxis<V> {
+    fn answer(&mut self, body: &Body) -> Option<Body> {
+        let Body::Up(up) = body else { return None };
+        let message = V::Up::from_wire(up.message)?;
+        let (down, report) = self.0.step(message);
+        Some(Body::Down(Down { echo_ns: up.sent_ns, message: down.to_wire(), report }))
+    }
+}
+
+/// A multi-axis VE half on a `T`-dimensional port: `AxesUp` answered with `AxesDown`, the
+/// lost messages replayed by its [`Receiver`], the environment's bodies after each update
+/// carried for the scene.
+#[derive(Debug)]
+pub struct Axes<V, const T: usize> {
+    ve: V,
+    receiver: Receiver<T>,
+    bodies: PlanarBodies,
+}
+
+impl<V: AxesVe<T>, const T: usize> Axes<V, T> {
+    /// `ve`, nothing received yet.
+    pub fn new(ve: V) -> Self {
+        Self { ve, receiver: Receiver::new(), bodies: PlanarBodies::new() }
+    }
+}
+
+impl<V: AxesVe<T>, const T: usize> Answers for Axes<V, T> {
+    fn answer(&mut self, body: &Body) -> Option<Body> {
+        let Body::AxesUp(up) = body else { return None };
+        let answer = self.receiver.answer(&mut self.ve, &up_message(up));
+        self.ve.bodies(&mut self.bodies);
+        Some(Body::AxesDown(down_frame(&answer, up.sent_ns, &self.bodies)))
+    }
+}
 
 /// How a VE service's connection ended.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -19,8 +70,8 @@ pub enum ServiceEnd {
 
 /// A VE half serving the haptic side that opened connection `conn`.
 #[derive(Debug)]
-pub struct VeService<V> {
-    ve: V,
+pub struct VeService<A> {
+    answers: A,
     session: Session,
     welcome: Welcome,
     timeout: Duration,
@@ -58,21 +109,44 @@ pub fn check_hello(hello: &Hello, ours: &SchemeConfig) -> Result<(), Refusal> {
     Ok(())
 }
 
-impl<V: VeHalf> VeService<V> {
+impl<V: VeHalf> VeService<OneAxis<V>> {
     /// Accepts `hello` (checked with [`check_hello`]) as connection `conn`: starts `ve` at
     /// the hello's position and welcomes the haptic side on `transport`.
     pub fn accept<T: Transport>(mut ve: V, hello: &Hello, conn: u32, transport: &mut T) -> Self {
         let position_rad = hello.position_rad.unwrap_or(0.0);
         ve.start(position_rad);
-        let welcome = Welcome { nonce: hello.nonce, position_rad, counts_per_rev: 0, torque_limit_nm: 0.0 };
+        Self::open(OneAxis(ve), (hello.nonce, position_rad, hello.timeout_ms), conn, transport)
+    }
+}
+
+impl<V: AxesVe<T>, const T: usize> VeService<Axes<V, T>> {
+    /// Accepts a multi-axis `hello` (checked by the caller: its axes `T`) as connection
+    /// `conn`: starts `ve`'s port at the hello's start and welcomes the haptic side on
+    /// `transport`.
+    pub fn accept_axes<Tr: Transport>(mut ve: V, hello: &AxesHello, conn: u32, transport: &mut Tr) -> Self {
+        ve.start(from_wire(&hello.start.unwrap_or_default()));
+        Self::open(Axes::new(ve), (hello.nonce, 0.0, hello.timeout_ms), conn, transport)
+    }
+}
+
+impl<A: Answers> VeService<A> {
+    /// Serves `answers` on connection `conn`, welcoming the hello of `nonce` (the welcome
+    /// saying `position_rad`), ending the service after `timeout_ms` of silence.
+    fn open<T: Transport>(
+        answers: A,
+        (nonce, position_rad, timeout_ms): (u32, f64, u32),
+        conn: u32,
+        transport: &mut T,
+    ) -> Self {
+        let welcome = Welcome { nonce, position_rad, counts_per_rev: 0, torque_limit_nm: 0.0 };
         let mut session = Session::new(conn);
         session.send(transport, Body::Welcome(welcome));
         let now = Instant::now();
         Self {
-            ve,
+            answers,
             session,
             welcome,
-            timeout: Duration::from_millis(u64::from(hello.timeout_ms)),
+            timeout: Duration::from_millis(u64::from(timeout_ms)),
             heard: now,
             last_sent: now,
             updates: 0,
@@ -94,20 +168,22 @@ impl<V: VeHalf> VeService<V> {
     /// Handles a frame from the haptic side: an up message is answered at once; a repeated
     /// hello gets the welcome again; a stop ends the service.
     pub fn handle<T: Transport>(&mut self, transport: &mut T, frame: Frame) -> Option<ServiceEnd> {
-        if let Body::Hello(hello) = frame.body {
-            if frame.conn == 0 && hello.nonce == self.welcome.nonce {
+        let nonce = match frame.body {
+            Body::Hello(Hello { nonce, .. }) | Body::AxesHello(AxesHello { nonce, .. }) => Some(nonce),
+            _ => None,
+        };
+        if let Some(nonce) = nonce {
+            if frame.conn == 0 && nonce == self.welcome.nonce {
                 self.send(transport, Body::Welcome(self.welcome));
             }
             return None;
         }
         match self.session.accept(frame)? {
-            Body::Up(up) => {
+            body @ (Body::Up(_) | Body::AxesUp(_)) => {
                 self.heard = Instant::now();
-                if let Some(message) = V::Up::from_wire(up.message) {
-                    let (down, out) = self.ve.step(message);
+                if let Some(answer) = self.answers.answer(&body) {
                     self.updates += 1;
-                    let body = Body::Down(Down { echo_ns: up.sent_ns, message: down.to_wire(), report: out });
-                    self.send(transport, body);
+                    self.send(transport, answer);
                 }
                 None
             }

@@ -1,12 +1,13 @@
 //! The haptic side's endpoint to a VE half in another process.
 
+use super::connection::Connection;
 use super::protocol::report_is_finite;
 use super::LinkFault;
 use haptic_driver::energy::EnergySample;
 use haptic_driver::link::{Bytes, Parameter, Refusal};
 use haptic_driver::scheme::{DownMessage, Message, UpMessage, VeOutput};
 use haptic_realtime::{Durations, LinkStats, VeEndpoint};
-use haptic_wire::{Body, Frame, Heartbeat, Hello, Session, Stop, StopReason, Transport, Welcome};
+use haptic_wire::{Body, Frame, Hello, Opening, Session, Stop, StopReason, Transport, Welcome};
 use std::marker::PhantomData;
 use std::time::{Duration, Instant};
 
@@ -21,10 +22,10 @@ const HELLO_EVERY: Duration = Duration::from_millis(100);
 ///
 /// # Errors
 /// [`LinkFault::Refused`] or [`LinkFault::NoAnswer`].
-pub(crate) fn handshake<T: Transport>(
+pub(crate) fn handshake<T: Transport, O: Opening>(
     transport: &mut T,
     session: &mut Session,
-    hello: Hello,
+    hello: O,
     config: &[u8],
     wait: Duration,
 ) -> Result<Welcome, LinkFault> {
@@ -33,22 +34,22 @@ pub(crate) fn handshake<T: Transport>(
 
 /// [`handshake`], keeping in `after` the frames that arrived behind the welcome in the same
 /// poll (a device starts streaming at once).
-pub(crate) fn handshake_keeping<T: Transport>(
+pub(crate) fn handshake_keeping<T: Transport, O: Opening>(
     transport: &mut T,
     session: &mut Session,
-    hello: Hello,
+    hello: O,
     config: &[u8],
     wait: Duration,
     after: &mut Vec<Frame>,
 ) -> Result<Welcome, LinkFault> {
     let too_long =
         || LinkFault::Refused(Refusal::Config { reason: Bytes::truncated("longer than 4096 bytes") });
-    let chunks: Vec<_> = haptic_wire::config::chunks(config, hello.nonce).ok_or_else(too_long)?.collect();
-    let hello = Hello {
-        config_len: u16::try_from(config.len()).map_err(|_| too_long())?,
-        config_crc: if config.is_empty() { 0 } else { haptic_wire::config::checksum(config) },
-        ..hello
-    };
+    let nonce = hello.nonce();
+    let chunks: Vec<_> = haptic_wire::config::chunks(config, nonce).ok_or_else(too_long)?.collect();
+    let hello = hello.with_config(
+        u16::try_from(config.len()).map_err(|_| too_long())?,
+        if config.is_empty() { 0 } else { haptic_wire::config::checksum(config) },
+    );
     let started = Instant::now();
     let mut sent: Option<Instant> = None;
     // a peer busy with another connection (this side's previous one, before a restart, say)
@@ -59,17 +60,15 @@ pub(crate) fn handshake_keeping<T: Transport>(
             for chunk in &chunks {
                 session.send(transport, Body::Config(*chunk));
             }
-            session.send(transport, Body::Hello(hello));
+            session.send(transport, hello.body());
             sent = Some(Instant::now());
         }
         let mut answer = None;
         transport.poll(|result| match result {
-            Ok(frame @ Frame { body: Body::Welcome(w), .. })
-                if w.nonce == hello.nonce && answer.is_none() =>
-            {
+            Ok(frame @ Frame { body: Body::Welcome(w), .. }) if w.nonce == nonce && answer.is_none() => {
                 answer = Some(Ok((frame, w)));
             }
-            Ok(Frame { body: Body::Refuse(r), .. }) if r.nonce == hello.nonce => {
+            Ok(Frame { body: Body::Refuse(r), .. }) if r.nonce == nonce => {
                 busy = r.reason == Refusal::Busy;
                 if !busy {
                     answer = Some(Err(LinkFault::Refused(r.reason)));
@@ -104,8 +103,8 @@ pub(crate) fn handshake_keeping<T: Transport>(
     }
 }
 
-/// Asks the VE at the other end of `transport` whether it would take `hello` now, without
-/// opening a connection: a hello without a start position, which a VE refuses as
+/// Asks the VE at the other end of `transport` whether it would take `hello` (of either
+/// kind) now, without opening a connection: a hello without a start, which a VE refuses as
 /// `Invalid { position }` when everything else suits it, with its reason when not, and
 /// answers `Busy` while it serves another haptic side (asked again until `wait` is over).
 /// A run probes before it enables its motor, so that it neither waits with the motor on
@@ -113,14 +112,14 @@ pub(crate) fn handshake_keeping<T: Transport>(
 ///
 /// # Errors
 /// [`LinkFault::Refused`] with the VE's reason, or [`LinkFault::NoAnswer`].
-pub fn probe<T: Transport>(
+pub fn probe<T: Transport, O: Opening>(
     transport: &mut T,
-    hello: Hello,
+    hello: O,
     config: &[u8],
     wait: Duration,
 ) -> Result<(), LinkFault> {
     let mut session = Session::new(0);
-    match handshake(transport, &mut session, Hello { position_rad: None, ..hello }, config, wait) {
+    match handshake(transport, &mut session, hello.probe(), config, wait) {
         Err(LinkFault::Refused(Refusal::Invalid { parameter: Parameter::Position })) => Ok(()),
         // a VE that needs no position opened a connection: close it
         Ok(_) => {
@@ -132,7 +131,7 @@ pub fn probe<T: Transport>(
 }
 
 /// The stop of a side going away.
-fn leaving() -> Stop {
+pub(crate) fn leaving() -> Stop {
     Stop {
         reason: StopReason::Leaving,
         ticks: 0,
@@ -148,16 +147,7 @@ fn leaving() -> Stop {
 /// timeout ends the run ([`LinkFault::Timeout`]), and so does a stop from the VE.
 #[derive(Debug)]
 pub struct RemoteVe<T, Up, Down> {
-    transport: T,
-    session: Session,
-    timeout: Duration,
-    origin: Instant,
-    heard: Instant,
-    last_sent: Instant,
-    last_up_ns: u64,
-    round_trip: Box<Durations>,
-    late: u64,
-    longest_silence: Duration,
+    connection: Connection<T>,
     fault: Option<LinkFault>,
     _messages: PhantomData<fn(Up) -> Down>,
 }
@@ -172,30 +162,12 @@ impl<T: Transport, Up, Down> RemoteVe<T, Up, Down> {
     pub fn connect(mut transport: T, hello: Hello, config: &[u8], wait: Duration) -> Result<Self, LinkFault> {
         let mut session = Session::new(0);
         handshake(&mut transport, &mut session, hello, config, wait)?;
-        let now = Instant::now();
+        let timeout = Duration::from_millis(u64::from(hello.timeout_ms));
         Ok(Self {
-            transport,
-            session,
-            timeout: Duration::from_millis(u64::from(hello.timeout_ms)),
-            origin: now,
-            heard: now,
-            last_sent: now,
-            last_up_ns: 0,
-            round_trip: Box::new(Durations::new()),
-            late: 0,
-            longest_silence: Duration::ZERO,
+            connection: Connection::new(transport, session, timeout),
             fault: None,
             _messages: PhantomData,
         })
-    }
-
-    fn now_ns(&self) -> u64 {
-        u64::try_from(self.origin.elapsed().as_nanos()).unwrap_or(u64::MAX)
-    }
-
-    fn send(&mut self, body: Body) {
-        self.session.send(&mut self.transport, body);
-        self.last_sent = Instant::now();
     }
 }
 
@@ -206,73 +178,44 @@ where
     Down: Message<Wire = DownMessage>,
 {
     fn offer(&mut self, message: Up, tick: u64) -> bool {
-        let sent_ns = self.now_ns();
-        self.last_up_ns = sent_ns;
-        let sent = self.session.send(
-            &mut self.transport,
-            Body::Up(haptic_wire::Up { tick, sent_ns, message: message.to_wire() }),
-        );
-        self.last_sent = Instant::now();
-        sent
+        let message = message.to_wire();
+        self.connection.send_up(|sent_ns| Body::Up(haptic_wire::Up { tick, sent_ns, message }))
     }
 
     fn answers<F: FnMut(Down, VeOutput, Duration)>(&mut self, mut each: F) {
-        let now_ns = self.now_ns();
-        let (session, fault, round_trip, late, last_up_ns) =
-            (&mut self.session, &mut self.fault, &mut self.round_trip, &mut self.late, self.last_up_ns);
-        let mut heard = false;
-        session.poll(&mut self.transport, |body| {
-            heard = true;
-            match body {
-                Body::Down(down) => {
-                    let Some(message) = Down::from_wire(down.message) else {
-                        *fault = Some(LinkFault::WrongScheme);
-                        return;
-                    };
-                    let trip = now_ns.saturating_sub(down.echo_ns);
-                    round_trip.record(trip);
-                    *late += u64::from(down.echo_ns < last_up_ns);
-                    let mut ve = down.report;
-                    if !report_is_finite(&down) {
-                        ve.force_nm = f64::NAN; // refused by the runner, which stops
-                    }
-                    each(message, ve, Duration::from_nanos(trip));
+        let fault = &mut self.fault;
+        self.connection.poll(|body, tally, now_ns| match body {
+            Body::Down(down) => {
+                let Some(message) = Down::from_wire(down.message) else {
+                    *fault = Some(LinkFault::WrongScheme);
+                    return;
+                };
+                let trip = tally.answer(down.echo_ns, now_ns);
+                let mut ve = down.report;
+                if !report_is_finite(&down) {
+                    ve.force_nm = f64::NAN; // refused by the runner, which stops
                 }
-                Body::Stop(_) => *fault = Some(LinkFault::PeerLeft),
-                _ => {}
+                each(message, ve, Duration::from_nanos(trip));
             }
+            Body::Stop(_) => *fault = Some(LinkFault::PeerLeft),
+            _ => {}
         });
-        if heard {
-            let now = Instant::now();
-            self.longest_silence = self.longest_silence.max(now - self.heard);
-            self.heard = now;
-        }
     }
 
     fn check(&mut self) -> Result<(), LinkFault> {
-        if let Some(fault) = self.fault {
+        if let Some(fault) = self.fault.or_else(|| self.connection.silent()) {
             return Err(fault);
         }
-        if self.heard.elapsed() > self.timeout {
-            let timeout_ms = u32::try_from(self.timeout.as_millis()).unwrap_or(u32::MAX);
-            return Err(LinkFault::Timeout { timeout_ms });
-        }
-        if self.last_sent.elapsed() > self.timeout / 4 {
-            let sent_ns = self.now_ns();
-            self.send(Body::Heartbeat(Heartbeat { sent_ns, echo_ns: 0 }));
-        }
+        self.connection.keep_alive();
         Ok(())
     }
 
     fn link_stats(&self) -> Option<LinkStats> {
-        let silence = self.longest_silence.max(self.heard.elapsed());
-        Some(link_stats(&self.session.counters, &self.round_trip, self.late, silence))
+        Some(self.connection.link_stats())
     }
 
     fn close(&mut self) {
-        for _ in 0..3 {
-            self.send(Body::Stop(leaving()));
-        }
+        self.connection.close();
     }
 }
 
@@ -301,7 +244,7 @@ pub(crate) fn link_stats(
 mod tests {
     use super::*;
     use haptic_driver::scheme::SchemeKind;
-    use haptic_wire::{FrameError, Refuse};
+    use haptic_wire::{FrameError, Heartbeat, Refuse};
     use std::collections::VecDeque;
 
     /// Answers each poll with the next batch, then nothing; counts the hellos sent.

@@ -14,7 +14,7 @@ use haptic_hal::clock::MonotonicClock;
 use haptic_live::{LiveOutput, LiveParameters};
 use haptic_logger::writer::{RecordSink, RecordingOptions, RunInfo};
 use haptic_realtime::{RealTimeRunner, TimingStats};
-use haptic_remote::{RemoteVe, ServiceEnd, VeService};
+use haptic_remote::{OneAxis, RemoteVe, ServiceEnd, VeService};
 use haptic_sim::SimHandle;
 use haptic_transport::UdpTransport;
 use haptic_ve::Environment as _;
@@ -87,7 +87,7 @@ impl SchemeVisitor for Run {
         std::thread::scope(|scope| {
             scope.spawn(move || {
                 // one connection: the hello, then every frame until the haptic side stops
-                let (mut service, mut ve) = (None::<VeService<V>>, Some(ve));
+                let (mut service, mut ve) = (None::<VeService<OneAxis<V>>>, Some(ve));
                 loop {
                     let mut frames = Vec::new();
                     server.poll_from(|from, r| frames.extend(r.ok().map(|f: Frame| (from, f))));

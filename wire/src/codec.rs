@@ -234,6 +234,7 @@ impl StreamDecoder {
 mod tests {
     use super::*;
     use crate::frame::{Body, Heartbeat};
+    use crate::Opening as _;
 
     fn heartbeat(seq: u32) -> Frame {
         Frame {
@@ -323,7 +324,7 @@ mod tests {
             (FrameError::TooLong, "frame longer than 259 bytes"),
             (FrameError::Framing, "bad COBS framing"),
             (FrameError::Checksum, "checksum mismatch"),
-            (FrameError::Version(9), "protocol version 9, this side speaks 4"),
+            (FrameError::Version(9), "protocol version 9, this side speaks 5"),
             (FrameError::Malformed, "malformed frame"),
             (FrameError::Keyed, "a keyed frame, and this side has no key"),
             (FrameError::Unkeyed, "an unkeyed frame, and this side requires a key"),
@@ -358,6 +359,54 @@ mod tests {
         assert_eq!(decode(&mut { copy }[..len]), Err(FrameError::Keyed));
         encode(&heartbeat(3), &mut out).unwrap();
         assert_eq!(decode_with(&mut out[..plain], Some(&acceptor)), Err(FrameError::Unkeyed));
+    }
+
+    /// The multi-axis frames at their longest (every number at its widest varint, every
+    /// body carried) fit a keyed frame, and come back as they went.
+    #[test]
+    fn the_longest_multi_axis_frames_fit_a_keyed_frame() {
+        use crate::frame::{AxesDown, AxesHello, AxesUp, WIRE_BODIES};
+        let (opener, acceptor) = keys();
+        let wide = [f64::MIN_POSITIVE, -f64::MAX, f64::NAN];
+        let bodies = [
+            AxesHello {
+                nonce: u32::MAX,
+                axes: 3,
+                period_ns: u64::MAX,
+                n: u32::MAX,
+                b: f64::MAX,
+                start: Some(wide),
+                timeout_ms: u32::MAX,
+                config_len: u16::MAX,
+                config_crc: u32::MAX,
+            }
+            .body(),
+            Body::AxesUp(AxesUp {
+                tick: u64::MAX,
+                sent_ns: u64::MAX,
+                u: wide,
+                seq: u64::MAX,
+                sum: wide,
+                sent_at: wide,
+            }),
+            Body::AxesDown(AxesDown {
+                echo_ns: u64::MAX,
+                v: wide,
+                emitted_before: f64::MAX,
+                work_j: -f64::MAX,
+                finite: true,
+                body_count: WIRE_BODIES as u8,
+                bodies: [[f32::MAX; 5]; WIRE_BODIES],
+            }),
+        ];
+        for body in bodies {
+            let frame = Frame { version: crate::VERSION, conn: u32::MAX, seq: u32::MAX, body };
+            let mut out = [0; MAX_ENCODED];
+            let len = encode_with(&frame, Some(&opener), &mut out).unwrap_or_else(|_| panic!("{body:?}"));
+            let back = decode_with(&mut out[..len], Some(&acceptor)).unwrap();
+            // (NaN is not equal to itself: compare the bytes)
+            assert_eq!(format!("{back:?}"), format!("{frame:?}"));
+        }
     }
 
     #[test]

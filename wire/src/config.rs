@@ -6,8 +6,8 @@
 //!
 //! [`Refusal::Config`]: haptic_driver::link::Refusal::Config
 
-use crate::frame::Hello;
 pub use crate::frame::{Config, CONFIG_CHUNK};
+use crate::opening::Opening;
 use haptic_driver::link::Bytes;
 
 /// The longest configuration, bytes.
@@ -71,22 +71,24 @@ impl ConfigBuffer {
     /// The configuration `hello` names, once every chunk of it has arrived and its checksum
     /// matches (an empty one at once); `None` until then.
     #[must_use]
-    pub fn complete(&self, hello: &Hello) -> Option<&[u8]> {
-        if hello.config_len == 0 {
+    pub fn complete<O: Opening>(&self, hello: &O) -> Option<&[u8]> {
+        let (len, crc) = hello.config();
+        if len == 0 {
             return Some(&[]);
         }
-        let total = usize::from(hello.config_len);
+        let total = usize::from(len);
         let chunks = total.div_ceil(CONFIG_CHUNK);
         let all = if chunks >= 32 { u32::MAX } else { (1 << chunks) - 1 };
-        let ours = (self.nonce, self.total) == (hello.nonce, hello.config_len);
+        let ours = (self.nonce, self.total) == (hello.nonce(), len);
         let config = self.data.get(..total)?;
-        (ours && self.received & all == all && checksum(config) == hello.config_crc).then_some(config)
+        (ours && self.received & all == all && checksum(config) == crc).then_some(config)
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::frame::Hello;
     use crate::frame::{Downsample, Velocity};
     use haptic_driver::link::Bytes;
     use haptic_driver::scheme::SchemeKind;

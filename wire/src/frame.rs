@@ -73,6 +73,12 @@ pub enum Body {
     /// Index 8: A chunk of the VE's configuration, sent ahead of the hello that names it
     /// (see [`crate::config`]).
     Config(Config),
+    /// Index 9: Opens a connection to a multi-axis VE (since protocol version 5).
+    AxesHello(AxesHello),
+    /// Index 10: A multi-axis message from the haptic half to the VE half.
+    AxesUp(AxesUp),
+    /// Index 11: A multi-axis message from the VE half to the haptic half.
+    AxesDown(AxesDown),
 }
 
 /// Opens a connection. Sent by the side that connects (the haptic side to a VE server, the
@@ -113,6 +119,88 @@ pub struct Hello {
     pub config_len: u16,
     /// Its CRC-32 ([`crate::config::checksum`]; 0 when empty).
     pub config_crc: u32,
+}
+
+/// The most axes a multi-axis conversation carries: a vector on the wire is this many
+/// numbers, the first [`AxesHello::axes`] of them the port's, the rest 0.
+pub const MAX_AXES: usize = 3;
+
+/// A task-space (or joint-space) vector on the wire.
+pub type AxesVector = [f64; MAX_AXES];
+
+/// The moving bodies a multi-axis answer carries for the scene (a VE with more shows its
+/// first ones).
+pub const WIRE_BODIES: usize = 6;
+
+/// A moving body of the VE's, for the scene: centre `x`, `y` (m), orientation (rad), half
+/// width and half height (m), as the VE's `PlanarBody` holds them (`f32`, 4 bytes each).
+pub type WireBody = [f32; 5];
+
+/// Opens a connection to a multi-axis VE: the task-space wave scheme (or the per-joint one)
+/// on an `axes`-dimensional port. Sent by the haptic side, repeated until answered, behind
+/// the chunks of its configuration (for `haptic serve-ve`, the whole multi-axis scenario
+/// file: what the VE renders, where, and how the port maps to it). A hello without a start
+/// asks whether the VE would take it (a probe), as a one-axis hello without a position does.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct AxesHello {
+    /// A number the welcome or refusal echoes.
+    pub nonce: u32,
+    /// The port's dimension, 1 to [`MAX_AXES`].
+    pub axes: u8,
+    /// Control period T, ns.
+    pub period_ns: u64,
+    /// Rate ratio `n = T_ve / T`.
+    pub n: u32,
+    /// The scenario's wave impedance b, the same along every direction, N·s/m (per joint, the
+    /// task-space impedance the joints' one is made from at the start pose).
+    pub b: f64,
+    /// Where the VE's port starts (the haptic half's first measured port), or `None` (a
+    /// probe).
+    pub start: Option<AxesVector>,
+    /// The receiver stops when no valid frame has arrived for this long, ms.
+    pub timeout_ms: u32,
+    /// The length of the VE's configuration sent ahead in [`Config`] chunks, bytes.
+    pub config_len: u16,
+    /// Its CRC-32 ([`crate::config::checksum`]; 0 when empty).
+    pub config_crc: u32,
+}
+
+/// `u_r` on its way to a multi-axis VE, with what the VE needs to rebuild lost ones (the
+/// driver's `UpAxes`).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct AxesUp {
+    /// The sender's control step.
+    pub tick: u64,
+    /// When it was sent, ns on the sender's clock (echoed by the answer).
+    pub sent_ns: u64,
+    /// The sample `u_r`.
+    pub u: AxesVector,
+    /// Its sequence number, from 0.
+    pub seq: u64,
+    /// The sum of every `u_r` sent so far, this one included.
+    pub sum: AxesVector,
+    /// The haptic side's port when it was sent.
+    pub sent_at: AxesVector,
+}
+
+/// `v_r` from a multi-axis VE, with its account and its report of the update (the driver's
+/// `Answer`).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct AxesDown {
+    /// The `sent_ns` of the up message it answers.
+    pub echo_ns: u64,
+    /// The sample `v_r`.
+    pub v: AxesVector,
+    /// `Σ |v_r|²` of every answer the VE emitted before this one, and of its grants.
+    pub emitted_before: f64,
+    /// The work into the environment's port over the update and its replays, J.
+    pub work_j: f64,
+    /// Whether every wave the VE returned was finite.
+    pub finite: bool,
+    /// How many of [`bodies`](Self::bodies) are the VE's.
+    pub body_count: u8,
+    /// The environment's moving bodies after the update (the first `body_count`).
+    pub bodies: [WireBody; WIRE_BODIES],
 }
 
 /// A downsampling rule (see the driver's [`DownsampleRule`](haptic_driver::rate::DownsampleRule)).

@@ -6,7 +6,9 @@
 //! * [`frame`]: what crosses the link: a hello with the parameters both halves must agree
 //!   on (protocol version, scheme, T, n, b), the schemes' up and down messages with the
 //!   sequence numbers and energy accounts their loss rules need, heartbeats, a device's
-//!   telemetry, a stop.
+//!   telemetry, a stop; and the multi-axis conversation (a hello of the port's dimension,
+//!   the wave pair as vectors of up to [`MAX_AXES`]);
+//! * [`opening`]: a hello of either kind, to the handshake.
 //! * [`codec`]: postcard, a CRC-32 and COBS framing: one frame per UDP datagram, or
 //!   zero-delimited on a byte stream ([`StreamDecoder`]).
 //! * [`session`]: connection ids and sequence numbers: every frame is validated (length,
@@ -36,12 +38,14 @@ pub mod codec;
 pub mod config;
 pub mod frame;
 pub mod key;
+pub mod opening;
 pub mod session;
 
 pub use codec::{FrameError, StreamDecoder, MAX_ENCODED, MAX_PAYLOAD};
 pub use config::{ConfigBuffer, MAX_CONFIG};
 pub use frame::*;
 pub use key::{End, Key, KeyError, KEY_LEN, TAG_LEN};
+pub use opening::Opening;
 pub use session::{Counters, Session, Transport};
 
 /// The protocol version this crate speaks: the driver's

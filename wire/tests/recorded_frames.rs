@@ -13,8 +13,8 @@ use haptic_driver::wave::Wave;
 use haptic_hal::HandleTruth;
 use haptic_ve::EnvironmentState;
 use haptic_wire::{
-    codec, Body, Config, Down, Downsample, Frame, Heartbeat, Hello, Refuse, Stop, StopReason, Telemetry, Up,
-    Velocity, Welcome, MAX_ENCODED, VERSION,
+    codec, AxesDown, AxesHello, AxesUp, Body, Config, Down, Downsample, Frame, Heartbeat, Hello, Refuse,
+    Stop, StopReason, Telemetry, Up, Velocity, Welcome, MAX_ENCODED, VERSION, WIRE_BODIES,
 };
 
 const RECORDED: &str = include_str!("recorded_frames.txt");
@@ -225,6 +225,52 @@ fn frames() -> Vec<(String, Frame)> {
     let text = b"[ve]\nkind = \"wall\"\n";
     let chunk = haptic_wire::config::chunks(text, 7).unwrap().next().unwrap();
     bodies.push(("config", Body::Config(Config { ..chunk })));
+    let axes_hello = |start| AxesHello {
+        nonce: 0xfeed_f00d,
+        axes: 2,
+        period_ns: 1_000_000,
+        n: 50,
+        b: 10.0,
+        start,
+        timeout_ms: 500,
+        config_len: 590,
+        config_crc: 0x0bad_cafe,
+    };
+    bodies.push(("axes-hello", Body::AxesHello(axes_hello(Some([0.0, 0.096, 0.0])))));
+    bodies.push(("axes-hello-probe", Body::AxesHello(axes_hello(None))));
+    bodies.push((
+        "axes-up",
+        Body::AxesUp(AxesUp {
+            tick: 350,
+            sent_ns: 350_000_000,
+            u: [0.5, -0.25, 0.0],
+            seq: 7,
+            sum: [3.5, -1.75, 0.0],
+            sent_at: [0.001, 0.1, 0.0],
+        }),
+    ));
+    let mut boxes = [[0.0_f32; 5]; WIRE_BODIES];
+    boxes[0] = [0.02, 0.12, 0.5, 0.0025, 0.0025];
+    boxes[1] = [0.02, 0.125, -0.25, 0.0025, 0.0025];
+    bodies.push((
+        "axes-down",
+        Body::AxesDown(AxesDown {
+            echo_ns: 350_000_000,
+            v: [-0.5, 0.75, 0.0],
+            emitted_before: 12.5,
+            work_j: -1e-3,
+            finite: true,
+            body_count: 2,
+            bodies: boxes,
+        }),
+    ));
+    bodies.push((
+        "refuse-mismatch-axes",
+        Body::Refuse(Refuse {
+            nonce: 9,
+            reason: Refusal::Mismatch { parameter: Parameter::Axes, ours: 1.0 },
+        }),
+    ));
     bodies
         .into_iter()
         .enumerate()

@@ -1,13 +1,15 @@
 //! `haptic run --device pantograph|cartesian`: the task-space wave scheme on a multi-axis
-//! simulated device, in virtual time (or in real time with `--realtime`), recorded
-//! (`haptic_logger::axes`) and its summary printed.
+//! simulated device, in virtual time (or in real time with `--realtime`; against a VE in
+//! another process with `--ve-at`), recorded (`haptic_logger::axes`) and its summary printed.
 
 use super::run::{epoch_ns_now, Signals};
 use super::Failure;
 use crate::args::{set, ModelArgs, RunArgs, ScenarioArgs};
 use crate::report;
 use haptic_driver::scheme::SchemeKind;
+use haptic_lab::remote::{self, AnyTransport};
 use haptic_lab::space::file::load_space_scenario;
+use haptic_lab::space::remote::{default_timeout_ms, probe, run_remote, VeAt};
 use haptic_lab::space::run::{run_live, Recorders, SpaceError};
 use haptic_lab::space::scenario::{SpaceDevice, SpaceScenario, SpaceVe};
 use haptic_live::{LiveOutput, LiveParameters};
@@ -30,6 +32,9 @@ pub fn run_space(args: &RunArgs, base: SpaceScenario) -> Result<(), Failure> {
     // a signal ends a real-time run as a run of the steps it made (a virtual-time run, over in
     // moments, keeps the signals' default actions)
     let signals = scenario.realtime.then(Signals::register).transpose()?;
+    // before anything starts: a refusal leaves no recording, and a busy VE is waited for with
+    // the motors off
+    let ve_at = ve_at(args, &scenario)?;
     let epoch_ns = epoch_ns_now();
     // the live view first: a taken address must not leave an empty recording behind
     let mut live = live_view(args, &scenario, signals.as_ref(), epoch_ns)?;
@@ -38,6 +43,9 @@ pub fn run_space(args: &RunArgs, base: SpaceScenario) -> Result<(), Failure> {
     } else {
         let mut parameters = flattened(&scenario);
         parameters.insert("version".into(), env!("CARGO_PKG_VERSION").into());
+        if let Some(peer) = &args.ve_at {
+            parameters.insert("link.ve_at".into(), peer.to_string());
+        }
         let attached = AttachedFile {
             name: haptic_lab::judge::SCENARIO_ATTACHMENT.into(),
             media_type: "application/toml".into(),
@@ -54,7 +62,11 @@ pub fn run_space(args: &RunArgs, base: SpaceScenario) -> Result<(), Failure> {
     };
     let never = std::sync::atomic::AtomicBool::new(false);
     let stop = signals.as_ref().map_or(&never, |s| &*s.stop);
-    let result = run_live(&scenario, Recorders { file: recording.as_mut(), live: live.as_mut() }, stop);
+    let recorders = Recorders { file: recording.as_mut(), live: live.as_mut() };
+    let result = match ve_at {
+        Some(ve) => run_remote(&scenario, ve, recorders, stop),
+        None => run_live(&scenario, recorders, stop),
+    };
     let live_closed = live.map(|mut live| {
         let (level, said) = match &result {
             Ok(report) => {
@@ -116,6 +128,32 @@ pub fn run_space(args: &RunArgs, base: SpaceScenario) -> Result<(), Failure> {
     interrupted.map_or(Ok(()), |code| Err(Failure::Interrupted(code)))
 }
 
+/// The VE `--ve-at` names, probed with the scenario (`None` without `--ve-at`).
+fn ve_at(args: &RunArgs, scenario: &SpaceScenario) -> Result<Option<VeAt>, Failure> {
+    let Some(peer) = &args.ve_at else {
+        let wire_only =
+            [("--key-file", args.key_file.is_some()), ("--link-timeout-ms", args.link_timeout_ms.is_some())];
+        if let Some((flag, _)) = wire_only.iter().find(|(_, given)| *given) {
+            return Err(Failure::BadInput(format!("{flag} applies to a wire: give it with --ve-at")));
+        }
+        return Ok(None);
+    };
+    if let Some(ms) = args.link_timeout_ms.filter(|ms| !(1..=60_000).contains(ms)) {
+        return Err(Failure::BadInput(format!("link-timeout-ms = {ms} is invalid: must be 1 to 60000 ms")));
+    }
+    let key = match &args.key_file {
+        Some(path) => Some(remote::read_key(path, haptic_wire::End::Opener).map_err(Failure::BadInput)?),
+        None => None,
+    };
+    let transport = AnyTransport::open_keyed(peer, key).map_err(Failure::BadInput)?;
+    let timeout_ms = args.link_timeout_ms.unwrap_or_else(|| default_timeout_ms(scenario));
+    match probe(scenario, transport, timeout_ms) {
+        Ok(ve) => Ok(Some(ve)),
+        Err(SpaceError::Link(fault)) => Err(Failure::Failed(format!("the VE at {peer}: {fault}"))),
+        Err(e) => Err(Failure::BadInput(e.to_string())),
+    }
+}
+
 /// The live view `--live` asks for: the recording's channels and `/events` served to
 /// Foxglove, the per-step ones at `--live-rate`, from a writer thread of their own.
 fn live_view(
@@ -154,13 +192,8 @@ fn flattened(value: &impl serde::Serialize) -> BTreeMap<String, String> {
 /// The scenario the flags describe, or the first flag that does not apply.
 fn scenario(args: &RunArgs, base: SpaceScenario) -> Result<SpaceScenario, Failure> {
     let device = args.device.unwrap_or(base.device);
-    let run_only = [
-        ("--backend", args.backend.is_some()),
-        ("--ve-at", args.ve_at.is_some()),
-        ("--link-timeout-ms", args.link_timeout_ms.is_some()),
-        ("--telemetry-every", args.telemetry_every.is_some()),
-        ("--key-file", args.key_file.is_some()),
-    ];
+    let run_only =
+        [("--backend", args.backend.is_some()), ("--telemetry-every", args.telemetry_every.is_some())];
     let mut s = with_flags(SpaceScenario { device, ..base }, (&args.model, &args.common), &run_only)?;
     set(&mut s.space, args.space);
     set(&mut s.b_ns_per_m, args.rates.b);
@@ -170,7 +203,7 @@ fn scenario(args: &RunArgs, base: SpaceScenario) -> Result<SpaceScenario, Failur
     let friction = if s.ve == SpaceVe::Boxes { &mut s.box_friction } else { &mut s.friction };
     set(friction, args.surface_friction);
     set(&mut s.slide_m, args.slide_m);
-    s.realtime |= args.realtime;
+    s.realtime |= args.realtime || args.ve_at.is_some();
     set(&mut s.ve_cost_ms, args.ve_cost_ms);
     set(&mut s.rt_priority, args.rt_priority);
     set(&mut s.cpu, args.cpu);
@@ -206,7 +239,7 @@ pub(crate) fn with_flags(
     ];
     if let Some((flag, _)) = shared.iter().chain(refused).find(|(_, given)| *given) {
         return Err(Failure::BadInput(format!(
-            "{flag} does not apply to --device {device}: multi-axis runs are the wave scheme on the simulated device, in this process"
+            "{flag} does not apply to --device {device}: multi-axis runs are the wave scheme on the simulated device"
         )));
     }
     let mut s = base;

@@ -207,6 +207,49 @@ pub fn spawn_haptic(args: &[&str]) -> Child {
         .unwrap()
 }
 
+/// The one JSON object a successful command printed (the failure's output otherwise).
+pub fn summary(out: &Output) -> serde_json::Value {
+    assert!(
+        out.status.success(),
+        "{}\n{}",
+        String::from_utf8_lossy(&out.stderr),
+        String::from_utf8_lossy(&out.stdout)
+    );
+    serde_json::from_slice(&out.stdout).expect("one JSON object")
+}
+
+/// Runs `haptic args` (recording into `recording`), kills `peer` 1.5 s in, and checks that
+/// the run ended within 3 s of it, exit 1, in one error line that says each of `says`, its
+/// recording valid.
+pub fn a_vanished_peer_ends_the_run(
+    args: &[&str],
+    peer: &mut Peer,
+    recording: &std::path::Path,
+    says: &[&str],
+) {
+    let mut args = args.to_vec();
+    args.extend(["--out", recording.to_str().unwrap()]);
+    let run = spawn_haptic(&args);
+    std::thread::sleep(Duration::from_millis(1500));
+    peer.child.kill().unwrap();
+    let killed = Instant::now();
+    let result = run.wait_with_output().unwrap();
+    assert!(
+        killed.elapsed() < Duration::from_secs(3),
+        "ended {:?} after the peer vanished",
+        killed.elapsed()
+    );
+    let stderr = String::from_utf8_lossy(&result.stderr);
+    assert_eq!(result.status.code(), Some(1), "{stderr}");
+    assert_one_error(&stderr, "one error");
+    for said in says {
+        assert!(stderr.contains(said), "{said}: {stderr}");
+    }
+    let inspected = haptic(&["inspect", recording.to_str().unwrap()]);
+    let text = String::from_utf8_lossy(&inspected.stdout);
+    assert!(inspected.status.success() && text.contains("matches the run's report"), "{text}");
+}
+
 /// Waits at most `limit` for the process to exit; kills it if it has not.
 pub fn exited_within(child: &mut Child, limit: Duration) -> Option<(std::process::ExitStatus, Instant)> {
     let started = Instant::now();

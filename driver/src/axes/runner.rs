@@ -309,6 +309,12 @@ impl AxesRunner {
                     link.take_down(tick)
                 })
                 .ok_or(AxesError::Workspace { tick })?;
+            if !ve.alive() {
+                // it failed in this step's exchange (a link's fault found as it polled): no
+                // torque of this step
+                let _ = device.set_torques([NewtonMeters(0.0); J]);
+                return Err(AxesError::VeStopped { tick });
+            }
             if !finite_ve || out.force_n.iter().any(|x| !x.is_finite()) {
                 let _ = device.set_torques([NewtonMeters(0.0); J]);
                 return Err(AxesError::NonFinite { tick });
@@ -606,5 +612,57 @@ mod tests {
             "and no more than a step's delay: {late_deepest} vs {inline_deepest} m"
         );
         assert!(inline.energy.true_j.unwrap() >= -1e-9);
+    }
+
+    /// A VE half that fails in step `dies_at`'s exchange (a link's fault found as it polls).
+    struct DiesAt<'v, V> {
+        inline: InlineVe<'v, V, 2>,
+        dies_at: u64,
+        step: u64,
+    }
+
+    impl<V: AxesVe<2>> VeEnd<2> for DiesAt<'_, V> {
+        fn start(&mut self, at: Vector<2>) {
+            self.inline.start(at);
+        }
+        fn deliver<F: FnMut(Answer<2>)>(&mut self, up: &UpAxes<2>, answered: F) {
+            self.inline.deliver(up, answered);
+        }
+        fn arrived<F: FnMut(Answer<2>)>(&mut self, _answered: F) {
+            self.step += 1;
+        }
+        fn bodies(&self, bodies: &mut PlanarBodies) {
+            self.inline.bodies(bodies);
+        }
+        fn alive(&self) -> bool {
+            self.step <= self.dies_at
+        }
+    }
+
+    /// A VE end that fails during a step's exchange ends the run in that step: no torque of
+    /// it is applied, the motors are off, and the step is not recorded.
+    #[test]
+    fn a_ve_that_fails_in_the_exchange_ends_the_run_in_that_step() {
+        let clock = VirtualClock::new();
+        let params = PantographParams::default();
+        let hand = TaskHand::pushing([0.0, 1.0], 0.05, 0.03);
+        let mut device = SimPantograph::new(&clock, params, hand, params.kinematics.home()).unwrap();
+        let wall =
+            HalfSpace::new(Vector::<2>::new(0.0, 0.11), Vector::<2>::new(0.0, -1.0), 1000.0, 0.0).unwrap();
+        let config = AxesConfig::paper(10.0).unwrap();
+        let (mut haptic, mut ve) = (TaskHaptic::new(params.kinematics, &config), TaskVe::new(wall, &config));
+        let mut end = DiesAt { inline: InlineVe::new(&mut ve), dies_at: 700, step: 0 };
+        let mut recorded = 0;
+        let result = AxesRunner::new(config.period_ns, 2_000).run_with(
+            &mut device,
+            &clock,
+            &mut haptic,
+            &mut end,
+            &mut IdealLink::default(),
+            |_, _| recorded += 1,
+        );
+        assert_eq!(result, Err(AxesError::VeStopped { tick: 700 }));
+        assert_eq!(recorded, 700, "steps 0 to 699");
+        assert_eq!(device.truth().unwrap().motor_torque_nm, [0.0; 2]);
     }
 }

@@ -64,6 +64,8 @@ pub enum Parameter {
     Duration,
     /// Index 9: Velocity estimator.
     Velocity,
+    /// Index 10: The port's dimension (a multi-axis hello's `axes`; since version 5).
+    Axes,
 }
 
 impl Parameter {
@@ -79,6 +81,7 @@ impl Parameter {
             Self::VelocityLimit => " rad/s",
             Self::Duration => " steps",
             Self::Scheme | Self::Ratio | Self::Velocity => "",
+            Self::Axes => " axes",
         }
     }
 
@@ -96,6 +99,7 @@ impl Parameter {
             Self::VelocityLimit => "watchdog",
             Self::Duration => "duration",
             Self::Velocity => "velocity",
+            Self::Axes => "axes",
         }
     }
 }
@@ -145,13 +149,14 @@ mod tests {
             Parameter::VelocityLimit,
             Parameter::Duration,
             Parameter::Velocity,
+            Parameter::Axes,
         ];
         let names = all.map(Parameter::name);
         assert_eq!(
             names,
             [
                 "scheme", "period", "n", "b", "damping", "position", "timeout", "watchdog", "duration",
-                "velocity"
+                "velocity", "axes"
             ]
         );
     }

@@ -6,6 +6,8 @@
 //! - [`scenario`]: what a run is (device, environment, rates, impedance, the push), validated;
 //! - [`file`](mod@file): a multi-axis scenario file (`[device] kind = "pantograph"`);
 //! - [`run`](mod@run): running it, in virtual or real time, and measuring what the hand feels;
+//! - [`remote`](mod@remote): running it against its VE half in another process, and that
+//!   VE half;
 //! - [`judge`](mod@judge): its recording judged again, step by step, as the run was;
 //! - [`sweep`](mod@sweep): a stability map over the period, the rate ratio and `b`.
 //!
@@ -25,6 +27,7 @@ pub mod file;
 pub mod judge;
 mod layout;
 mod meter;
+pub mod remote;
 pub mod run;
 pub mod scenario;
 pub mod sweep;

@@ -52,6 +52,10 @@ pub enum SpaceError {
     /// The run stopped (motors disabled).
     #[error("run failed at {0}; motors disabled")]
     Run(String),
+    /// The VE across the wire refused the run or did not answer (before the motors were
+    /// enabled).
+    #[error("the VE across the wire: {0}")]
+    Link(String),
 }
 
 /// Runs `scenario` (in virtual time, or in real time if it says so).
@@ -116,7 +120,7 @@ pub fn run_live<L: Output>(
 }
 
 /// The run on the scenario's device, its time kept by `time`.
-fn on_device<C: Timekeeper, L: Output>(
+pub(super) fn on_device<C: Timekeeper, L: Output>(
     time: &C,
     scenario: &SpaceScenario,
     recording: Recorders<'_, L>,
@@ -149,7 +153,7 @@ struct RealTime<'s> {
 
 /// How a multi-axis run keeps time: virtual (the clock set step by step, the VE half in the
 /// step) or real (deadlines, the VE half on a thread of its own).
-trait Timekeeper {
+pub(super) trait Timekeeper {
     /// The clock the device runs on.
     type Clock: Clock;
 

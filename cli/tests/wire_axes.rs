@@ -1,0 +1,140 @@
+//! Multi-axis runs with their VE in another process (`haptic serve-ve` over loopback UDP,
+//! each test bounded in time): rendered as in one process, the VE's vanishing ending the run
+//! with the motors off, a one-axis VE refusing the hello, the flags that cannot work refused.
+
+mod common;
+
+use common::{a_vanished_peer_ends_the_run, assert_one_error, haptic, real_time, scratch, summary, Peer};
+use std::time::Duration;
+
+/// A recorded 5-s run of `flags` against the VE at `address`: its summary, the recording's
+/// audit checked.
+fn run_against(address: &str, name: &str, flags: &[&str]) -> serde_json::Value {
+    let out = scratch().join(format!("{name}.mcap"));
+    let mut args =
+        vec!["run", "--ve-at", address, "--duration", "5", "--json", "--out", out.to_str().unwrap()];
+    args.extend_from_slice(flags);
+    let s = summary(&haptic(&args));
+    let inspected = haptic(&["inspect", out.to_str().unwrap()]);
+    let text = String::from_utf8_lossy(&inspected.stdout);
+    assert!(inspected.status.success() && text.contains("matches the run's report"), "{text}");
+    s
+}
+
+/// Stable, passive on the true angles, the felt stiffness the in-process run's (the wall in
+/// series with the wave's drift over `n·T` and the step the answer waits for), every VE period
+/// answered.
+fn assert_rendered_as_in_one_process(s: &serde_json::Value) {
+    assert_eq!(s["verdict"], "stable", "{s:#}");
+    assert!(s["min_true_energy_j"].as_f64().unwrap() >= -1e-3, "{s:#}");
+    let (felt, closed) =
+        (s["felt_stiffness_n_per_m"].as_f64().unwrap(), s["closed_form_n_per_m"].as_f64().unwrap());
+    assert!((felt / closed - 1.0).abs() < 0.01, "felt {felt} N/m, closed form {closed} N/m");
+    assert!(s["max_depth_m"].as_f64().unwrap() > 1e-3, "in contact: {s:#}");
+    let link = &s["timing"]["link"];
+    assert!(link["received"].as_u64().unwrap() >= 100, "{link}");
+    assert_eq!((link["lost"].as_u64(), link["invalid"].as_u64()), (Some(0), Some(0)), "{link}");
+    // the answer is taken in the step after it was sent: one control period's round trip
+    let round_trip_us = link["round_trip"]["p50_us"].as_f64().unwrap();
+    assert!((500.0..5_000.0).contains(&round_trip_us), "{link}");
+}
+
+#[test]
+fn a_pantograph_and_a_cartesian_device_render_their_environments_across_the_wire_as_in_one_process() {
+    let _one = real_time();
+    let ve = Peer::start(env!("CARGO_BIN_EXE_haptic"), &["serve-ve", "--udp", "127.0.0.1:0"]);
+    let s = run_against(&ve.address, "axes-pantograph", &["--device", "pantograph"]);
+    assert_rendered_as_in_one_process(&s);
+    assert_eq!(s["axes"], 2);
+    // per joint on the 3-DOF device, a sphere: the joint-space VE built from the same file
+    let s = run_against(
+        &ve.address,
+        "axes-cartesian",
+        &["--device", "cartesian", "--ve", "sphere", "--space", "joint"],
+    );
+    assert_rendered_as_in_one_process(&s);
+    assert_eq!(s["axes"], 3);
+    let mut ve = ve;
+    ve.child.kill().unwrap();
+    let (_, said) = ve.wait(Duration::from_secs(5));
+    for line in [
+        "the wall VE of the pantograph (2 axes, wave scheme in task space",
+        "the sphere VE of the cartesian (3 axes, wave scheme in joint space",
+    ] {
+        assert!(said.contains(line), "{said}");
+    }
+    assert_eq!(said.matches("100 VE updates; the haptic side stopped").count(), 2, "{said}");
+}
+
+#[test]
+fn a_run_whose_multi_axis_ve_vanishes_stops_with_the_motors_off_and_its_recording_stays_valid() {
+    let _one = real_time();
+    let mut ve = Peer::start(env!("CARGO_BIN_EXE_haptic"), &["serve-ve", "--udp", "127.0.0.1:0"]);
+    let address = ve.address.clone();
+    let run =
+        ["run", "--device", "pantograph", "--ve-at", &address, "--duration", "30", "--rt-priority", "0"];
+    let says =
+        ["the VE across the wire: link lost: no valid frame from the peer for 500 ms", "motors disabled"];
+    a_vanished_peer_ends_the_run(&run, &mut ve, &scratch().join("axes-ve-killed.mcap"), &says);
+}
+
+#[test]
+fn a_one_axis_ve_refuses_a_multi_axis_hello_before_the_motors_start() {
+    let _one = real_time();
+    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/../examples/python_ve.py");
+    let ve = Peer::start("python3", &[script, "--udp", "127.0.0.1:0"]);
+    let out = scratch().join("axes-refused.mcap");
+    let _ = std::fs::remove_file(&out);
+    let run = haptic(&[
+        "run",
+        "--device",
+        "pantograph",
+        "--ve-at",
+        &ve.address,
+        "--duration",
+        "1",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert_eq!(run.status.code(), Some(1), "{stderr}");
+    assert_one_error(&stderr, "one error");
+    assert!(stderr.contains("the peer runs axes = 1 axes"), "{stderr}");
+    assert!(!out.exists(), "a refused run leaves no recording");
+    let mut ve = ve;
+    let _ = ve.child.kill();
+}
+
+#[test]
+fn multi_axis_wire_flags_that_cannot_work_are_refused_before_anything_starts() {
+    for (args, says) in [
+        (
+            &["run", "--device", "pantograph", "--ve-at", "udp:127.0.0.1:9", "--delay-ms", "5"][..],
+            "a wire: it has its own delay and loss",
+        ),
+        (&["run", "--device", "cartesian", "--ve-at", "udp:127.0.0.1:9", "--loss", "0.1"][..], "loss = 0.1"),
+        (
+            &["run", "--device", "pantograph", "--ve-at", "udp:127.0.0.1:9", "--ve-cost-ms", "5"][..],
+            "0 across a wire: the VE's cost is its own",
+        ),
+        (&["run", "--device", "pantograph", "--key-file", "k"][..], "--key-file applies to a wire"),
+        (
+            &["run", "--device", "pantograph", "--link-timeout-ms", "100"][..],
+            "--link-timeout-ms applies to a wire",
+        ),
+        (
+            &["run", "--device", "pantograph", "--ve-at", "udp:127.0.0.1:9", "--link-timeout-ms", "0"][..],
+            "link-timeout-ms = 0",
+        ),
+        (
+            &["run", "--device", "pantograph", "--ve-at", "tcp:1.2.3.4:5"][..],
+            "is not udp:IP:PORT or serial:PATH",
+        ),
+    ] {
+        let out = haptic(args);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {stderr}");
+        assert_one_error(&stderr, "one error");
+        assert!(stderr.contains(says), "{args:?}: {stderr}");
+    }
+}
