@@ -42,7 +42,8 @@ pub enum Command {
     /// against ripple), `shootout` (every scheme over stiffness, rate, delay and loss).
     #[command(subcommand)]
     Sweep(SweepCommand),
-    /// Serve the VE half over UDP to one haptic side at a time (`run --ve-at udp:ADDR`).
+    /// Serve the VE half over UDP to one haptic side at a time (`run --ve-at udp:ADDR`; a
+    /// multi-axis run's too).
     ServeVe(ServeVeArgs),
     /// Run the device side (haptic half, simulated handle, safety) as a separate real-time
     /// process, standing in for a board, for `run --backend udp:ADDR|serial:PATH`.
@@ -892,8 +893,9 @@ pub struct RunArgs {
     /// (see `haptic device`); the VE and the recording stay here.
     #[arg(long, value_name = "sim|udp:ADDR|serial:PATH")]
     pub backend: Option<BackendChoice>,
-    /// Run the haptic half here (simulated handle, real time) against the VE half at
-    /// `udp:ADDR` (`haptic serve-ve`, or any program speaking the wire protocol).
+    /// Run the haptic half here (simulated handle or multi-axis device, real time) against
+    /// the VE half at `udp:ADDR` (`haptic serve-ve`, or any program speaking the wire
+    /// protocol).
     #[arg(long = "ve-at", value_name = "udp:ADDR")]
     pub ve_at: Option<haptic_lab::remote::Peer>,
     /// With `--ve-at` or a wire backend: the run stops (motor disabled) when no valid frame

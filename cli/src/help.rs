@@ -139,6 +139,7 @@ const EXAMPLES: [(&[&str], &[&str]); 15] = [
     (&["serve-ve"], &[
         "haptic serve-ve --udp 127.0.0.1:47100 &",
         "haptic run --ve-at udp:127.0.0.1:47100 --config examples/best-wall.toml",
+        "haptic run --ve-at udp:127.0.0.1:47100 --device pantograph --ve boxes",
     ]),
     (&["device"], &[
         "haptic device --serial pty &                    # prints serial:/dev/pts/N",
