@@ -441,6 +441,13 @@ pub struct RenderingArgs {
     /// Wave impedance: B or LO:HI:COUNT.
     #[arg(long, allow_hyphen_values = true, value_name = "B|LO:HI:COUNT")]
     pub b: Option<String>,
+    /// The trade-off on a multi-axis device instead (`pantograph`, `cartesian`; or a
+    /// multi-axis `--config`): `--b` in N·s/m, felt stiffness in N/m, ripple in N.
+    #[arg(long, value_parser = device_parser())]
+    pub device: Option<SpaceDevice>,
+    /// With `--device`: where the wave transform runs, `task` (default) or `joint`.
+    #[arg(long, value_parser = space_parser())]
+    pub space: Option<Space>,
     /// Scheme, wall, every shared parameter, output and threads.
     #[command(flatten)]
     pub sweep: SweepArgs,

@@ -77,7 +77,7 @@ fn a_scenario_file_names_the_device_and_the_flags_override_it() {
         "with a one-axis --config",
     );
     assert_bad_input(
-        &["sweep", "rendering", "--config", file, "--out", "x.csv"],
+        &["sweep", "shootout", "--config", file, "--out", "x.csv"],
         "describes a multi-axis device",
     );
     let typo = temp_file("typo.toml", "[device]\nkind = \"pantograph\"\n[ve]\nstiffnes = 1.0\n");
@@ -228,7 +228,7 @@ fn a_small_rate_ratio_is_judged_unstable() {
 #[test]
 fn what_a_multi_axis_run_does_not_take_is_refused_in_one_line() {
     for (args, names) in [
-        (&["--ve-at", "udp:127.0.0.1:9"][..], "--ve-at does not apply to --device pantograph"),
+        (&["--backend", "udp:127.0.0.1:9"][..], "--backend does not apply to --device pantograph"),
         (&["--scheme", "conventional"], "--scheme (other than wave)"),
         (&["--delay-ms", "-10"], "delay-ms = -10"),
         (&["--loss", "1"], "loss = 1"),
@@ -441,6 +441,62 @@ fn a_multi_axis_stability_map_is_made_of_the_runs_it_names() {
         "n: 0 is not an integer",
     );
     assert_bad_input(&["sweep", "stability", "--device", "cartesian", "--b", "-1", "--out", csv], "b = -1");
+}
+
+/// `haptic sweep rendering --device`: each point the run `haptic run --device` makes of it;
+/// sliding along a rough wall, drift compensation stiffens what the hand feels (friction pays
+/// for it); the figure drawn; what does not apply refused.
+#[test]
+fn a_multi_axis_rendering_sweep_is_made_of_the_runs_it_names() {
+    let dir = scratch();
+    let (csv, png) = (dir.join("axes-rendering.csv"), dir.join("axes-rendering.png"));
+    let (csv, png) = (csv.to_str().unwrap(), png.to_str().unwrap());
+    let sliding = temp_file(
+        "sliding.toml",
+        "[device]\nkind = \"pantograph\"\n[ve]\nfriction = 0.3\n[hand]\nslide_m = 0.04\n",
+    );
+    let sliding = sliding.to_str().unwrap();
+    let out = haptic(&[
+        "sweep",
+        "rendering",
+        "--config",
+        sliding,
+        "--estimators",
+        "backward,lowpass:50",
+        "--compensations",
+        "off,tank",
+        "--duration",
+        "8",
+        "--out",
+        csv,
+        "--plot",
+        png,
+    ]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(std::fs::metadata(png).unwrap().len() > 10_000);
+    let table = std::fs::read_to_string(csv).unwrap();
+    let header: Vec<&str> = table.lines().next().unwrap().split(',').collect();
+    let rows: Vec<Vec<&str>> = table.lines().skip(1).map(|l| l.split(',').collect()).collect();
+    let column = |name| header.iter().position(|h| *h == name).unwrap();
+    assert_eq!(rows.len(), 4, "{table}");
+    assert!(rows.iter().all(|r| r.len() == header.len() && r[column("verdict")] == "stable"), "{table}");
+    let felt = |k: usize| rows[k][column("felt_stiffness_n_per_m")].parse::<f64>().unwrap();
+    let run = json(&["run", "--config", sliding, "--duration", "8", "--no-record", "--json"]);
+    assert_eq!(Some(felt(0)), run["felt_stiffness_n_per_m"].as_f64(), "backward, off: {table}");
+    // (measured: 285.2 without, 997.5 N/m with the tank, K = 1 000)
+    assert!(felt(1) > 3.0 * felt(0), "the tank stiffens the wall: {table}");
+    assert_bad_input(
+        &["sweep", "rendering", "--space", "joint", "--out", csv],
+        "--space applies to the multi-axis devices",
+    );
+    assert_bad_input(
+        &["sweep", "rendering", "--device", "pantograph", "--ve", "boxes", "--out", csv],
+        "--ve boxes is not swept",
+    );
+    assert_bad_input(
+        &["sweep", "rendering", "--device", "pantograph", "--velocity", "foaw", "--out", csv],
+        "takes --estimators and --compensations",
+    );
 }
 
 /// `haptic sweep zwidth --device`: the implicit VE renders every wall searched stably, and the

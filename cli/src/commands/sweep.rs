@@ -389,12 +389,14 @@ pub fn zwidth(args: &ZwidthArgs) -> Result<(), Failure> {
     Ok(())
 }
 
-/// The rendering trade-off: torque ripple against felt stiffness, one line per velocity
-/// estimator (and b), through the drift compensations in the order given.
-struct RenderingFigure {
-    title: String,
-    caption: String,
-    lines: Vec<Line>,
+/// The rendering trade-off: ripple against felt stiffness, one line per velocity estimator
+/// (and b), through the drift compensations in the order given.
+pub(crate) struct RenderingFigure {
+    pub(crate) title: String,
+    pub(crate) caption: String,
+    /// The axes' labels (felt stiffness, ripple), with their units.
+    pub(crate) labels: (&'static str, &'static str),
+    pub(crate) lines: Vec<Line>,
 }
 
 impl Figure for RenderingFigure {
@@ -402,12 +404,69 @@ impl Figure for RenderingFigure {
         scatter_chart(
             &captioned(root, &self.caption)?,
             &self.title,
-            "felt stiffness (N·m/rad)",
-            "torque ripple SD in steady contact (N·m; 1e-4: none)",
+            self.labels.0,
+            self.labels.1,
             &self.lines,
             Scale::LogY,
         )
     }
+}
+
+/// A rendering sweep's run, as its figure shows it.
+pub(crate) struct RenderedRun<'a> {
+    /// The velocity estimator, as given.
+    pub(crate) estimator: &'a str,
+    /// The wave impedance.
+    pub(crate) b: f64,
+    /// The drift compensation, as given.
+    pub(crate) compensation: &'a str,
+    /// Felt stiffness and ripple, for a stable run in contact (`None`: left out).
+    pub(crate) felt_and_ripple: Option<(f64, f64)>,
+}
+
+/// The rendering figure's lines: one per estimator (and `b`, if more than one, in
+/// `b_unit`), a dot per stable run, its shape the run's drift compensation.
+pub(crate) fn rendering_lines(
+    runs: &[RenderedRun<'_>],
+    estimators: &[String],
+    b: &[f64],
+    b_unit: &str,
+) -> Vec<Line> {
+    let mut lines = Vec::new();
+    for (k, estimator) in estimators.iter().enumerate() {
+        for (j, &impedance) in b.iter().enumerate() {
+            let (dots, compensations): (Vec<(f64, f64)>, Vec<String>) = runs
+                .iter()
+                .filter(|r| r.b == impedance && r.estimator == estimator)
+                .filter_map(|r| {
+                    Some(((r.felt_and_ripple?.0, r.felt_and_ripple?.1.max(1e-4)), r.compensation.to_owned()))
+                })
+                .unzip();
+            let name = if b.len() > 1 {
+                format!("{estimator}, b = {impedance} {b_unit}")
+            } else {
+                estimator.clone()
+            };
+            lines.push(
+                Line::new(name, PALETTE[(k * b.len() + j) % PALETTE.len()], dots)
+                    .with_categories(compensations),
+            );
+        }
+    }
+    lines
+}
+
+/// Refuses `--velocity` and `--drift-compensation` (a rendering sweep takes lists), and empty
+/// lists.
+fn rendering_lists(args: &RenderingArgs) -> Result<(), Failure> {
+    let common = &args.sweep.common;
+    if common.velocity.is_some() || common.drift_compensation.is_some() {
+        return Err(bad("sweep rendering takes --estimators and --compensations (lists), not --velocity or --drift-compensation"));
+    }
+    if args.estimators.is_empty() || args.compensations.is_empty() {
+        return Err(bad("estimators and compensations must each name at least one"));
+    }
+    Ok(())
 }
 
 /// Runs the rendering sweep.
@@ -415,12 +474,14 @@ impl Figure for RenderingFigure {
 /// # Errors
 /// [`Failure::BadInput`] for an invalid list, axis or parameter.
 pub fn rendering(args: &RenderingArgs) -> Result<(), Failure> {
-    let common = &args.sweep.common;
-    if common.velocity.is_some() || common.drift_compensation.is_some() {
-        return Err(bad("sweep rendering takes --estimators and --compensations (lists), not --velocity or --drift-compensation"));
+    rendering_lists(args)?;
+    if let Some(base) = super::space::base(args.sweep.common.config.as_deref(), args.device)? {
+        return super::sweep_space::rendering(args, base);
     }
-    if args.estimators.is_empty() || args.compensations.is_empty() {
-        return Err(bad("estimators and compensations must each name at least one"));
+    if args.space.is_some() {
+        return Err(bad(
+            "--space applies to the multi-axis devices (add --device pantograph or --device cartesian)",
+        ));
     }
     let (base, how) = prepare(&args.sweep)?;
     let output = &args.sweep.output;
@@ -432,35 +493,21 @@ pub fn rendering(args: &RenderingArgs) -> Result<(), Failure> {
     let points = rendering_map(&base, &args.estimators, &args.compensations, &b, how).map_err(bad)?;
     write(&output.out, &super::table(&points)?)?;
     if let Some(path) = &output.plot {
-        let mut lines = Vec::new();
-        for (k, estimator) in args.estimators.iter().enumerate() {
-            for (j, &impedance) in b.values.iter().enumerate() {
-                let label = estimator.to_string();
-                // each dot's shape names its drift compensation
-                let (dots, compensations): (Vec<(f64, f64)>, Vec<String>) = points
-                    .iter()
-                    .filter(|p| p.b == impedance && p.velocity == label && p.summary.summary.judgement.stable)
-                    .filter_map(|p| {
-                        Some((
-                            (
-                                p.summary.summary.contact.felt_stiffness_nm_per_rad?,
-                                p.summary.summary.force.torque_ripple_sd_nm.max(1e-4),
-                            ),
-                            p.drift_compensation.clone(),
-                        ))
-                    })
-                    .unzip();
-                let name = if b.values.len() > 1 {
-                    format!("{label}, b = {impedance} N·m·s/rad")
-                } else {
-                    label.clone()
-                };
-                lines.push(
-                    Line::new(name, PALETTE[(k * b.values.len() + j) % PALETTE.len()], dots)
-                        .with_categories(compensations),
-                );
-            }
-        }
+        let rendered: Vec<RenderedRun<'_>> = points
+            .iter()
+            .map(|p| {
+                let summary = &p.summary.summary;
+                let felt = summary.contact.felt_stiffness_nm_per_rad.filter(|_| summary.judgement.stable);
+                RenderedRun {
+                    estimator: &p.velocity,
+                    b: p.b,
+                    compensation: &p.drift_compensation,
+                    felt_and_ripple: felt.map(|k| (k, summary.force.torque_ripple_sd_nm)),
+                }
+            })
+            .collect();
+        let estimators: Vec<String> = args.estimators.iter().map(ToString::to_string).collect();
+        let lines = rendering_lines(&rendered, &estimators, &b.values, "N·m·s/rad");
         let title = format!(
             "{} scheme, K = {} N·m/rad, {} s: what the hand feels, each drift compensation (stable runs in contact)",
             base.scheme.name(),
@@ -471,7 +518,9 @@ pub fn rendering(args: &RenderingArgs) -> Result<(), Failure> {
             "{}\neach dot one run: colour the estimator, shape the drift compensation; unstable runs and runs out of contact left out",
             super::scenario_caption(&base)
         );
-        render(path, (1300, 820), &RenderingFigure { title, caption, lines }).map_err(Failure::Failed)?;
+        let labels = ("felt stiffness (N·m/rad)", "torque ripple SD in steady contact (N·m; 1e-4: none)");
+        render(path, (1300, 820), &RenderingFigure { title, caption, labels, lines })
+            .map_err(Failure::Failed)?;
     }
     if output.json {
         println!("{}", serde_json::to_string_pretty(&points).map_err(|e| Failure::Failed(e.to_string()))?);

@@ -1,17 +1,21 @@
-//! `haptic sweep stability --device pantograph|cartesian`: the stability map of a multi-axis
-//! scenario over the period, `n` and `b` (N·s/m), each point judged as `haptic run --device`
-//! judges it.
+//! `haptic sweep stability|zwidth|rendering --device pantograph|cartesian`: the stability map
+//! of a multi-axis scenario over the period, `n` and `b` (N·s/m), its Z-width, and its
+//! rendering trade-off over the velocity estimators, drift compensations and `b`, each run
+//! judged as `haptic run --device` judges it.
 
 use super::space::with_flags;
 use super::sweep::{
-    bad, check_output, map_axes, runs, write, z_limit, z_search, MapFigure, MapGrid, ZWidthFigure,
+    bad, check_output, map_axes, rendering_lines, runs, write, z_limit, z_search, MapFigure, MapGrid,
+    RenderedRun, RenderingFigure, ZWidthFigure,
 };
 use super::Failure;
-use crate::args::{set, ModelArgs, StabilityArgs, ZwidthArgs};
+use crate::args::{set, ModelArgs, RenderingArgs, StabilityArgs, SweepArgs, ZwidthArgs};
 use crate::figures::{render, Line, ShadeScale, PALETTE};
 use haptic_driver::scheme::SchemeKind;
-use haptic_lab::space::scenario::{SpaceDevice, SpaceScenario, SpaceVe};
-use haptic_lab::space::sweep::{stability_map, z_width, SpaceMapPoint, SpaceZWidthPoint};
+use haptic_lab::axis::{self, Axis};
+use haptic_lab::space::scenario::{Space, SpaceDevice, SpaceScenario, SpaceVe};
+use haptic_lab::space::sweep::{rendering_map, stability_map, z_width, SpaceMapPoint, SpaceZWidthPoint};
+use haptic_lab::sweep::Parallelism;
 use std::fmt::Write as _;
 
 /// The smallest and largest settled spread of the end effector's depth the map's colours
@@ -30,17 +34,28 @@ fn not_boxes(base: &SpaceScenario) -> Result<(), Failure> {
     Ok(())
 }
 
+/// `base` with a sweep's flags and `--space` over it (not the table), and how to run its
+/// points.
+fn swept(
+    sweep: &SweepArgs,
+    space: Option<Space>,
+    base: SpaceScenario,
+) -> Result<(SpaceScenario, Parallelism<'static>), Failure> {
+    let how = check_output(&sweep.output)?;
+    let refused = [("--scheme (other than wave)", false)];
+    let mut base = with_flags(base, (&sweep.model, &sweep.common), &refused)?;
+    not_boxes(&base)?;
+    set(&mut base.space, space);
+    Ok((base, how))
+}
+
 /// Runs the multi-axis stability map `args` describe over `base`.
 ///
 /// # Errors
 /// [`Failure::BadInput`] for a flag that does not apply, an invalid axis or parameter.
 pub fn stability(args: &StabilityArgs, base: SpaceScenario) -> Result<(), Failure> {
     let sweep = &args.sweep;
-    let how = check_output(&sweep.output)?;
-    let refused = [("--scheme (other than wave)", false)];
-    let mut base = with_flags(base, (&sweep.model, &sweep.common), &refused)?;
-    not_boxes(&base)?;
-    set(&mut base.space, args.space);
+    let (base, how) = swept(sweep, args.space, base)?;
     match base.device {
         SpaceDevice::Pantograph => base.config::<2>().map(drop),
         SpaceDevice::Cartesian => base.config::<3>().map(drop),
@@ -207,4 +222,100 @@ fn csv(base: &SpaceScenario, points: &[SpaceMapPoint]) -> String {
         let _ = writeln!(out, "{}", row.join(","));
     }
     out
+}
+
+/// Runs the multi-axis rendering sweep `args` describe over `base` (the lists checked by the
+/// caller).
+///
+/// # Errors
+/// [`Failure::BadInput`] for a flag that does not apply, an invalid axis or parameter.
+pub fn rendering(args: &RenderingArgs, base: SpaceScenario) -> Result<(), Failure> {
+    let sweep = &args.sweep;
+    let (base, how) = swept(sweep, args.space, base)?;
+    let b = match &args.b {
+        Some(text) => axis::parse("b", text).map_err(bad)?,
+        None => Axis { name: "b", values: vec![base.b_ns_per_m] },
+    };
+    runs(args.estimators.len() * args.compensations.len() * b.values.len())?;
+    let points = rendering_map(&base, &args.estimators, &args.compensations, &b, how).map_err(bad)?;
+    let mut csv = String::from(
+        "velocity,drift_compensation,b_ns_per_m,verdict,felt_stiffness_n_per_m,closed_form_n_per_m,force_ripple_sd_n,force_ripple_peak_to_peak_n,max_depth_m,min_true_energy_j\n",
+    );
+    for p in &points {
+        let _ = write!(csv, "{},{},{},", p.velocity, p.drift_compensation, p.b_ns_per_m);
+        let _ = match &p.report {
+            Ok(r) => writeln!(
+                csv,
+                "{},{},{},{},{},{},{}",
+                r.verdict,
+                r.felt_stiffness_n_per_m,
+                r.closed_form_n_per_m,
+                r.force_ripple_sd_n,
+                r.force_ripple_peak_to_peak_n,
+                r.max_depth_m,
+                r.min_true_energy_j
+            ),
+            Err(_) => writeln!(csv, "failed,,,,,,"),
+        };
+    }
+    write(&sweep.output.out, &csv)?;
+    if let Some(path) = &sweep.output.plot {
+        let rendered: Vec<RenderedRun<'_>> = points
+            .iter()
+            .map(|p| RenderedRun {
+                estimator: &p.velocity,
+                b: p.b_ns_per_m,
+                compensation: &p.drift_compensation,
+                felt_and_ripple: p
+                    .report
+                    .as_ref()
+                    .ok()
+                    .filter(|r| r.verdict == "stable" && r.max_depth_m > 0.0)
+                    .map(|r| (r.felt_stiffness_n_per_m, r.force_ripple_sd_n)),
+            })
+            .collect();
+        let estimators: Vec<String> = args.estimators.iter().map(ToString::to_string).collect();
+        let lines = rendering_lines(&rendered, &estimators, &b.values, "N·s/m");
+        let title = format!(
+            "{} against a {}, {} space, K = {} N/m, {} s: what the hand feels, each drift compensation (stable runs)",
+            base.device, base.ve, base.space, base.stiffness_n_per_m, base.duration_s
+        );
+        let caption = format!(
+            "wave scheme, T = {} ms, n = {}, b = {} N·s/m unless swept; surface friction {}; the hand pushes {} mm at {} mm/s, slides {} mm\neach dot one run: colour the estimator, shape the drift compensation; unstable runs left out",
+            base.period_s * 1e3,
+            base.n,
+            base.b_ns_per_m,
+            base.friction,
+            base.push_m * 1e3,
+            base.push_speed_m_s * 1e3,
+            base.slide_m * 1e3
+        );
+        let labels = ("felt stiffness along the push (N/m)", "force ripple SD, settled (N; 1e-4: none)");
+        render(path, (1300, 820), &RenderingFigure { title, caption, labels, lines })
+            .map_err(Failure::Failed)?;
+    }
+    if sweep.output.json {
+        println!("{}", serde_json::to_string_pretty(&points).map_err(|e| Failure::Failed(e.to_string()))?);
+    } else {
+        println!(
+            "{:<22} {:<16} {:>5} {:<12} {:>9} {:>9} {:>10}",
+            "velocity", "compensation", "b", "verdict", "felt N/m", "ripple N", "E_true min"
+        );
+        for p in &points {
+            let (verdict, felt, ripple, energy) = match &p.report {
+                Ok(r) => (
+                    r.verdict,
+                    format!("{:.1}", r.felt_stiffness_n_per_m),
+                    format!("{:.4}", r.force_ripple_sd_n),
+                    format!("{:.4}", r.min_true_energy_j),
+                ),
+                Err(_) => ("failed", "—".into(), "—".into(), "—".into()),
+            };
+            println!(
+                "{:<22} {:<16} {:>5} {:<12} {:>9} {:>9} {:>10}",
+                p.velocity, p.drift_compensation, p.b_ns_per_m, verdict, felt, ripple, energy
+            );
+        }
+    }
+    Ok(())
 }

@@ -1,10 +1,12 @@
-//! A stability map of a multi-axis scenario: its runs over a grid of the control period, the
-//! rate ratio and the wave impedance, in parallel, each judged as `haptic run --device`
-//! judges it ([`super::run`]).
+//! Sweeps of a multi-axis scenario, in parallel, each run judged as `haptic run --device`
+//! judges it ([`super::run`]): a stability map over the control period, the rate ratio and
+//! the wave impedance; the Z-width; and the rendering trade-off (felt stiffness against
+//! ripple) over the velocity estimators, the drift compensations and `b`.
 
 use super::run::{run, SpaceReport};
 use super::scenario::{SpaceDevice, SpaceScenario};
 use crate::axis::Axis;
+use crate::render::{DriftChoice, VelocityChoice};
 use crate::sweep::{parallel, stiffest_stable, Parallelism, ZWidthSearch};
 use haptic_ve::Integration;
 use serde::Serialize;
@@ -59,18 +61,76 @@ pub fn stability_map(
             }
         }
     }
-    for s in &scenarios {
-        let valid = match s.device {
-            SpaceDevice::Pantograph => s.config::<2>().map(drop),
-            SpaceDevice::Cartesian => s.config::<3>().map(drop),
-        };
-        valid.map_err(|e| e.to_string())?;
-    }
-    let reports = parallel(&scenarios, how, |s| run(s).map_err(|e| e.to_string()));
+    let reports = run_all(&scenarios, how)?;
     Ok(scenarios
         .iter()
         .zip(reports)
         .map(|(s, report)| SpaceMapPoint { period_s: s.period_s, n: s.n, b_ns_per_m: s.b_ns_per_m, report })
+        .collect())
+}
+
+/// Whether `s` is a valid scenario of its device (the first parameter out of range, named).
+fn valid(s: &SpaceScenario) -> Result<(), String> {
+    match s.device {
+        SpaceDevice::Pantograph => s.config::<2>().map(drop),
+        SpaceDevice::Cartesian => s.config::<3>().map(drop),
+    }
+    .map_err(|e| e.to_string())
+}
+
+/// Every one of `scenarios` run, once all are checked valid.
+fn run_all(
+    scenarios: &[SpaceScenario],
+    how: Parallelism<'_>,
+) -> Result<Vec<Result<SpaceReport, String>>, String> {
+    scenarios.iter().try_for_each(valid)?;
+    Ok(parallel(scenarios, how, |s| run(s).map_err(|e| e.to_string())))
+}
+
+/// One point of a multi-axis rendering sweep.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct SpaceRenderingPoint {
+    /// Each joint's velocity estimator, as given.
+    pub velocity: String,
+    /// The VE's drift compensation, as given.
+    pub drift_compensation: String,
+    /// The wave impedance, N·s/m.
+    pub b_ns_per_m: f64,
+    /// The run's report, or why it stopped.
+    pub report: Result<SpaceReport, String>,
+}
+
+/// `base` run with every velocity estimator × drift compensation × `b` (N·s/m).
+///
+/// # Errors
+/// A one-line message if a point is not a valid scenario (checked before any run), or if
+/// `base` is a real-time run.
+pub fn rendering_map(
+    base: &SpaceScenario,
+    estimators: &[VelocityChoice],
+    compensations: &[DriftChoice],
+    b: &Axis,
+    how: Parallelism<'_>,
+) -> Result<Vec<SpaceRenderingPoint>, String> {
+    in_virtual_time(base)?;
+    let mut scenarios = Vec::new();
+    for &velocity in estimators {
+        for &drift in compensations {
+            for &b_ns_per_m in &b.values {
+                scenarios.push(SpaceScenario { velocity, drift, b_ns_per_m, ..*base });
+            }
+        }
+    }
+    let reports = run_all(&scenarios, how)?;
+    Ok(scenarios
+        .iter()
+        .zip(reports)
+        .map(|(s, report)| SpaceRenderingPoint {
+            velocity: s.velocity.to_string(),
+            drift_compensation: s.drift.to_string(),
+            b_ns_per_m: s.b_ns_per_m,
+            report,
+        })
         .collect())
 }
 
@@ -117,12 +177,7 @@ pub fn z_width(
     for &integration in integrations {
         for &damping in &wall_damping.values {
             for stiffness in [search.min_stiffness, search.max_stiffness] {
-                let s = at(integration, damping, stiffness);
-                match s.device {
-                    SpaceDevice::Pantograph => s.config::<2>().map(drop),
-                    SpaceDevice::Cartesian => s.config::<3>().map(drop),
-                }
-                .map_err(|e| e.to_string())?;
+                valid(&at(integration, damping, stiffness))?;
             }
             jobs.push((integration, damping));
         }
@@ -169,6 +224,38 @@ mod tests {
         assert_eq!(points[1].report.as_ref().unwrap(), &alone);
         let bad = stability_map(&base, (&period, &axis("n", &[0.0]), &b), Parallelism::default());
         assert!(bad.unwrap_err().starts_with("n = 0"));
+    }
+
+    /// Each point is the run it names; sliding along a rough wall (friction pays for the
+    /// correction), drift compensation pulls the VE's port to the device's and the hand feels
+    /// the wall stiffer than the wave's drift alone lets it.
+    #[test]
+    fn a_rendering_sweep_runs_every_configuration_and_compensation_stiffens_the_wall() {
+        let base =
+            SpaceScenario { duration_s: 8.0, friction: 0.3, slide_m: 0.04, ..SpaceScenario::default() };
+        let estimators = ["backward".parse().unwrap()];
+        let compensations = ["off".parse().unwrap(), "tank".parse().unwrap()];
+        let b = Axis { name: "b", values: vec![10.0] };
+        let points = rendering_map(&base, &estimators, &compensations, &b, Parallelism::default()).unwrap();
+        let names: Vec<_> =
+            points.iter().map(|p| (p.velocity.clone(), p.drift_compensation.clone())).collect();
+        let named = |k: usize| ("backward".to_owned(), compensations[k].to_string());
+        assert_eq!(names, [named(0), named(1)]);
+        let (off, tank) = (points[0].report.as_ref().unwrap(), points[1].report.as_ref().unwrap());
+        assert_eq!(off, &run(&base).unwrap());
+        assert!((off.felt_stiffness_n_per_m / off.closed_form_n_per_m - 1.0).abs() < 0.01, "{off:?}");
+        // (measured: 285.2 without, 997.5 N/m with the tank, K = 1 000)
+        assert!(
+            tank.felt_stiffness_n_per_m > 3.0 * off.felt_stiffness_n_per_m,
+            "{} vs {} N/m",
+            tank.felt_stiffness_n_per_m,
+            off.felt_stiffness_n_per_m
+        );
+        let realtime = SpaceScenario { realtime: true, ..base };
+        assert!(rendering_map(&realtime, &estimators, &compensations, &b, Parallelism::default()).is_err());
+        let bad = Axis { name: "b", values: vec![-1.0] };
+        let refused = rendering_map(&base, &estimators, &compensations, &bad, Parallelism::default());
+        assert!(refused.unwrap_err().starts_with("b = -1"));
     }
 
     #[test]
