@@ -15,10 +15,11 @@ use std::time::Duration;
 /// ([`AxesRunner::run_with`](haptic_driver::axes::AxesRunner::run_with), in real time
 /// `haptic_realtime::RealTimeRunner::run_axes_at`).
 ///
-/// The connection opens with [`connect`](Self::connect), the hello carrying the haptic half's
-/// first measured port, read with the motors off (probe the VE first with
-/// [`probe`](super::probe), and give the connection a hello of its own nonce); a run that
-/// starts without it connects in [`VeEnd::start`]. Each `u_r` goes out as a frame at once; the answers are
+/// The connection opens with [`connect`](Self::connect), before the run, the hello carrying
+/// the haptic half's first measured port, read with the motors off (probe the VE first with
+/// [`probe`](super::probe), and give the connection a hello of its own nonce); a run started
+/// without it ends at its first step ([`LinkFault::NotConnected`]), no torque commanded.
+/// Each `u_r` goes out as a frame at once; the answers are
 /// taken in the first step after they arrive, and until then the hold bridges on its
 /// account, as across any link. A refusal, no valid frame for the hello's timeout, or a
 /// stop from the VE ends the run ([`alive`](VeEnd::alive) turns `false`;
@@ -107,11 +108,12 @@ impl<Tr: Transport, const T: usize> RemoteAxesVe<Tr, T> {
 }
 
 impl<Tr: Transport, const T: usize> VeEnd<T> for RemoteAxesVe<Tr, T> {
-    /// Connects, if [`connect`](RemoteAxesVe::connect) has not (a failure ends the run at its
-    /// first step).
-    fn start(&mut self, at: Vector<T>) {
-        if self.connection.session.conn() == 0 && self.fault.is_none() {
-            let _ = self.connect(at);
+    /// Nothing to do once [`connect`](RemoteAxesVe::connect) has opened the connection (the
+    /// VE's port started where it said); without it the run ends at its first step: a
+    /// handshake here would wait with the motors enabled.
+    fn start(&mut self, _at: Vector<T>) {
+        if self.connection.session.conn() == 0 {
+            self.fault = self.fault.or(Some(LinkFault::NotConnected));
         }
     }
 

@@ -6,9 +6,11 @@
 //! leaves or falls silent ends the run, and says why.
 
 use haptic_driver::axes::{
-    AxesConfig, AxesRunner, DownAxes, InlineVe, TaskHaptic, TaskVe, UpAxes, VeEnd, Vector,
+    AxesConfig, AxesHaptic, AxesRunner, DownAxes, InlineVe, TaskHaptic, TaskVe, UpAxes, VeEnd, Vector,
 };
 use haptic_driver::link::{IdealLink, Link};
+use haptic_hal::axes::MultiAxis;
+use haptic_hal::kinematics::Kinematics;
 use haptic_hal::VirtualClock;
 use haptic_remote::{Axes, RemoteAxesVe, ServiceEnd, VeService};
 use haptic_sim::pantograph::{PantographParams, SimPantograph};
@@ -97,15 +99,22 @@ impl Link<UpAxes<2>, DownAxes<2>> for Losing {
     }
 }
 
-/// A 3-s push into the wall on the pantograph, the VE half behind `end`, across `link`:
-/// every step's record and the outcome.
-fn run<E: VeEnd<2>, L: Link<UpAxes<2>, DownAxes<2>>>(end: &mut E, link: &mut L) -> (Vec<String>, String) {
+/// A 3-s push into the wall on the pantograph, the VE half behind `end` (`open` given the
+/// port the device is first read at, motors off, before the run: a wire connects there),
+/// across `link`: every step's record and the outcome.
+fn run<E: VeEnd<2>, L: Link<UpAxes<2>, DownAxes<2>>>(
+    end: &mut E,
+    open: fn(&mut E, Vector<2>),
+    link: &mut L,
+) -> (Vec<String>, String) {
     let clock = VirtualClock::new();
     let params = PantographParams::default();
     let hand = TaskHand::pushing([0.0, 1.0], 0.05, 0.03);
     let mut device = SimPantograph::new(&clock, params, hand, params.kinematics.home()).unwrap();
     let config = AxesConfig::paper(10.0).unwrap();
     let mut haptic = TaskHaptic::new(params.kinematics, &config);
+    let first = haptic.start(&device.read_angles().unwrap()).unwrap();
+    open(end, first);
     let mut steps = Vec::new();
     let outcome = AxesRunner::new(config.period_ns, 3_000)
         .run_with(&mut device, &clock, &mut haptic, end, link, |tick, _| {
@@ -121,6 +130,36 @@ fn remote(inbox: &Queue, lost: fn(u64) -> bool) -> RemoteAxesVe<Wire, 2> {
     let ve = Some(TaskVe::new(wall(), &config));
     let wire = Wire { inbox: Rc::clone(inbox), service: None, ve, ended: None, lost };
     RemoteAxesVe::new(wire, hello(), b"", Duration::from_secs(1))
+}
+
+/// Where the pantograph's end effector starts, m (its home pose).
+fn home() -> Vector<2> {
+    let kinematics = PantographParams::default().kinematics;
+    Vector::<2>::from(kinematics.forward(&kinematics.home()).unwrap())
+}
+
+/// A run started without the connection ends at its first step, no torque commanded.
+#[test]
+fn a_run_started_before_the_connection_ends_at_its_first_step() {
+    let mut remote = remote(&Queue::default(), |_| false);
+    let clock = VirtualClock::new();
+    let params = PantographParams::default();
+    let hand = TaskHand::pushing([0.0, 1.0], 0.05, 0.03);
+    let mut device = SimPantograph::new(&clock, params, hand, params.kinematics.home()).unwrap();
+    let config = AxesConfig::paper(10.0).unwrap();
+    let mut haptic = TaskHaptic::new(params.kinematics, &config);
+    let mut link = IdealLink::default();
+    let result = AxesRunner::new(config.period_ns, 100).run_with(
+        &mut device,
+        &clock,
+        &mut haptic,
+        &mut remote,
+        &mut link,
+        |_, _| panic!("no step recorded"),
+    );
+    assert_eq!(result, Err(haptic_driver::axes::AxesError::VeStopped { tick: 0 }));
+    assert_eq!(remote.fault(), Some(haptic_remote::LinkFault::NotConnected));
+    assert_eq!(remote.link_stats().sent, 0, "no hello sent with the motors on");
 }
 
 /// The pantograph's hello (its start set by the connection).
@@ -144,10 +183,11 @@ fn across_the_wire_as_in_process(lost: fn(u64) -> bool) -> haptic_realtime::Link
     let config = AxesConfig::paper(10.0).unwrap();
     let mut inline_ve = TaskVe::new(wall(), &config);
     let mut link = Losing { lost, up: None, down: None };
-    let (inline_steps, inline_outcome) = run(&mut InlineVe::new(&mut inline_ve), &mut link);
+    let (inline_steps, inline_outcome) = run(&mut InlineVe::new(&mut inline_ve), |_, _| {}, &mut link);
 
     let mut remote = remote(&Queue::default(), lost);
-    let (steps, outcome) = run(&mut remote, &mut IdealLink::default());
+    let connect = |remote: &mut RemoteAxesVe<Wire, 2>, at| assert_eq!(remote.connect(at), Ok(()));
+    let (steps, outcome) = run(&mut remote, connect, &mut IdealLink::default());
     assert_eq!(remote.fault(), None);
     assert_eq!(outcome, inline_outcome);
     assert_eq!(steps.len(), inline_steps.len());
@@ -225,7 +265,8 @@ fn a_ve_that_falls_silent_ends_the_run_within_its_timeout_kept_alive_until_then(
 fn a_ve_that_leaves_ends_the_run_and_says_why() {
     let inbox = Queue::default();
     let mut remote = remote(&inbox, |_| false);
-    remote.start(Vector::<2>::zeros());
+    assert_eq!(remote.connect(home()), Ok(()));
+    remote.start(home());
     assert!(remote.alive());
     // the VE says it is going away
     {

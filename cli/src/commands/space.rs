@@ -88,7 +88,7 @@ pub fn run_space(args: &RunArgs, base: SpaceScenario) -> Result<(), Failure> {
         .map_err(|e| Failure::Failed(e.to_string()))?;
     let live_stats = live_closed.transpose().map_err(|e| Failure::Failed(e.to_string()))?;
     let report = result.map_err(|e| match e {
-        SpaceError::Run(_) => Failure::Failed(e.to_string()),
+        SpaceError::Run(_) | SpaceError::Link(_) => Failure::Failed(e.to_string()),
         _ => Failure::BadInput(e.to_string()),
     })?;
     if args.json {

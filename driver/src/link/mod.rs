@@ -63,6 +63,9 @@ pub enum LinkFault {
     },
     /// The VE half of this process (a thread of its own) ended mid-run: it panicked.
     VeStopped,
+    /// The run started before the connection to the VE was opened (a caller's mistake: the
+    /// connection opens with the motors off, before the run).
+    NotConnected,
 }
 
 impl core::fmt::Display for LinkFault {
@@ -87,6 +90,7 @@ impl core::fmt::Display for LinkFault {
                 write!(f, "the peer did not say it had stopped within {waited_ms} ms of being asked")
             }
             Self::VeStopped => f.write_str("the VE half stopped (its thread ended)"),
+            Self::NotConnected => f.write_str("the run started before the connection to the VE was opened"),
         }
     }
 }

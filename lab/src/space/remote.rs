@@ -161,7 +161,7 @@ impl Timekeeper for Wire<'_> {
         (haptic, _): (&mut H, &mut V),
         link: &mut L,
         mut record: R,
-    ) -> (Result<AxesOutcome, String>, Option<TimingStats>)
+    ) -> (Result<AxesOutcome, SpaceError>, Option<TimingStats>)
     where
         D: MultiAxis<N>,
         D::Error: core::fmt::Display,
@@ -171,19 +171,21 @@ impl Timekeeper for Wire<'_> {
         R: FnMut(&AxesTick<N, N>, &dyn Fn(&mut PlanarBodies)),
     {
         let Some(transport) = self.transport.borrow_mut().take() else {
-            return (Err("the wire was used by an earlier run".into()), None);
+            return (Err(SpaceError::Link("the wire was used by an earlier run".into())), None);
         };
         let mut end = RemoteAxesVe::<_, N>::new(transport, self.hello, &self.config, HELLO_WAIT);
         // the VE starts where the port is, read with the motors off (the device's time stands
         // still until the first step): nothing is enabled while the handshake waits
-        let start = device.read_angles().map_err(|e| format!("step 0: {e}"));
-        let at = start.and_then(|angles| {
-            haptic.start(&angles).ok_or_else(|| "step 0: the joint angles are outside the workspace".into())
-        });
-        if let Err(e) = at.and_then(|at| {
-            end.connect(at).map_err(|fault| format!("step 0: the VE across the wire: {fault}"))
-        }) {
-            return (Err(e), None);
+        let at = match device.read_angles() {
+            Ok(angles) => haptic.start(&angles),
+            Err(e) => return (Err(SpaceError::Start(format!("the device's first reading: {e}"))), None),
+        };
+        let Some(at) = at else {
+            return (Err(SpaceError::Start("the joint angles are outside the workspace".into())), None);
+        };
+        if let Err(fault) = end.connect(at) {
+            // (the motors were never enabled)
+            return (Err(SpaceError::Link(fault.to_string())), None);
         }
         let run = RealTimeRunner::new(scenario.period_ns(), scenario.ticks())
             .with_safety(scenario.safety)
@@ -204,9 +206,9 @@ impl Timekeeper for Wire<'_> {
         (timing.ve_latency, timing.ve_stalls, timing.link) = (link.round_trip, end.stalls(), Some(link));
         let outcome = match (run.outcome, end.fault()) {
             (Err(AxesError::VeStopped { tick }), Some(fault)) => {
-                Err(format!("step {tick}: the VE across the wire: {fault}"))
+                Err(SpaceError::Run(format!("step {tick}: the VE across the wire: {fault}")))
             }
-            (outcome, _) => outcome.map_err(|e| e.to_string()),
+            (outcome, _) => outcome.map_err(|e| SpaceError::Run(e.to_string())),
         };
         (outcome, Some(timing))
     }

@@ -161,8 +161,8 @@ pub(super) trait Timekeeper {
     fn clock(&self) -> &Self::Clock;
 
     /// Runs `halves` on `device` for `scenario` across `link`, each step into `record` with
-    /// a way to read the environment's bodies; the outcome (or why it stopped, one line) and,
-    /// in real time, how the loop kept time.
+    /// a way to read the environment's bodies; the outcome (or why it stopped or could not
+    /// start) and, in real time, how the loop kept time.
     fn drive<const N: usize, D, H, V, L, R>(
         &self,
         scenario: &SpaceScenario,
@@ -170,7 +170,7 @@ pub(super) trait Timekeeper {
         halves: (&mut H, &mut V),
         link: &mut L,
         record: R,
-    ) -> (Result<AxesOutcome, String>, Option<TimingStats>)
+    ) -> (Result<AxesOutcome, SpaceError>, Option<TimingStats>)
     where
         D: MultiAxis<N>,
         D::Error: core::fmt::Display,
@@ -194,7 +194,7 @@ impl Timekeeper for VirtualClock {
         halves: (&mut H, &mut V),
         link: &mut L,
         mut record: R,
-    ) -> (Result<AxesOutcome, String>, Option<TimingStats>)
+    ) -> (Result<AxesOutcome, SpaceError>, Option<TimingStats>)
     where
         D: MultiAxis<N>,
         D::Error: core::fmt::Display,
@@ -206,7 +206,7 @@ impl Timekeeper for VirtualClock {
         let outcome = AxesRunner::new(scenario.period_ns(), scenario.ticks())
             .with_budgets(scenario.safety)
             .run_linked(device, self, halves, link, |tick, ve: &V| record(tick, &|b| ve.bodies(b)));
-        (outcome.map_err(|e| e.to_string()), None)
+        (outcome.map_err(|e| SpaceError::Run(e.to_string())), None)
     }
 }
 
@@ -224,7 +224,7 @@ impl Timekeeper for RealTime<'_> {
         halves: (&mut H, &mut V),
         link: &mut L,
         mut record: R,
-    ) -> (Result<AxesOutcome, String>, Option<TimingStats>)
+    ) -> (Result<AxesOutcome, SpaceError>, Option<TimingStats>)
     where
         D: MultiAxis<N>,
         D::Error: core::fmt::Display,
@@ -245,7 +245,7 @@ impl Timekeeper for RealTime<'_> {
                 |tick, bodies: &PlanarBodies| record(tick, &|b| *b = *bodies),
                 self.stop,
             );
-        (run.outcome.map_err(|e| e.to_string()), Some(run.timing))
+        (run.outcome.map_err(|e| SpaceError::Run(e.to_string())), Some(run.timing))
     }
 }
 
@@ -390,7 +390,7 @@ impl<C: Timekeeper, L: Output, K: VelocityProduct<N, N> + Copy + Send, const N: 
                 }
             },
         );
-        let outcome = outcome.map_err(SpaceError::Run)?;
+        let outcome = outcome?;
         let report = meter.finish(Ended {
             ticks: outcome.ticks,
             energy: outcome.energy,
