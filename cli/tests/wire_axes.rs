@@ -21,22 +21,24 @@ fn run_against(address: &str, name: &str, flags: &[&str]) -> serde_json::Value {
     s
 }
 
-/// Stable, passive on the true angles, the felt stiffness the in-process run's (the wall in
-/// series with the wave's drift over `n·T` and the step the answer waits for), every VE period
-/// answered.
+/// Stable, passive on the true angles, the felt stiffness the in-process real-time run's (the
+/// wall in series with the wave's drift over `n·T` and the step the answer waits for; within
+/// 5 % as `multi_axis_realtime.rs` holds it: missed deadlines on a loaded machine soften it),
+/// every VE period answered, each answer taken by the step after it was sent.
 fn assert_rendered_as_in_one_process(s: &serde_json::Value) {
     assert_eq!(s["verdict"], "stable", "{s:#}");
     assert!(s["min_true_energy_j"].as_f64().unwrap() >= -1e-3, "{s:#}");
     let (felt, closed) =
         (s["felt_stiffness_n_per_m"].as_f64().unwrap(), s["closed_form_n_per_m"].as_f64().unwrap());
-    assert!((felt / closed - 1.0).abs() < 0.01, "felt {felt} N/m, closed form {closed} N/m");
+    assert!((felt / closed - 1.0).abs() < 0.05, "felt {felt} N/m, closed form {closed} N/m");
     assert!(s["max_depth_m"].as_f64().unwrap() > 1e-3, "in contact: {s:#}");
     let link = &s["timing"]["link"];
     assert!(link["received"].as_u64().unwrap() >= 100, "{link}");
     assert_eq!((link["lost"].as_u64(), link["invalid"].as_u64()), (Some(0), Some(0)), "{link}");
-    // the answer is taken in the step after it was sent: one control period's round trip
+    // the answer is taken in the step after it was sent: one control period's round trip (a
+    // step more would be 2 ms)
     let round_trip_us = link["round_trip"]["p50_us"].as_f64().unwrap();
-    assert!((500.0..5_000.0).contains(&round_trip_us), "{link}");
+    assert!((900.0..1_500.0).contains(&round_trip_us), "{link}");
 }
 
 #[test]
