@@ -416,37 +416,23 @@ pub fn space(r: &haptic_lab::space::run::SpaceReport) -> String {
         let _ = writeln!(out, "in real time (the loop at deadlines)");
     }
     let _ = writeln!(out, "verdict {}", r.verdict);
-    if s.drift.0 == haptic_driver::drift::DriftCompensation::Off {
-        let surface = if s.ve == SpaceVe::Boxes { "a rigid contact behind" } else { "K in series with" };
+    let ended_s = r.ticks as f64 * s.period_s;
+    if ended_s <= r.settled_from_s {
+        // (a run that stopped, or was stopped, early)
         let _ = writeln!(
             out,
-            "felt stiffness  {:.1} N/m along the push (closed form {:.1} N/m: {surface} the wave's drift at the rest pose)",
-            r.felt_stiffness_n_per_m, r.closed_form_n_per_m
+            "settled part    not measured: the run ended at {ended_s} s, before it (from {} s); no felt stiffness, force or ripple",
+            r.settled_from_s
+        );
+        let _ = writeln!(
+            out,
+            "depth           at most {:.2} mm (the hand's reference ends {:.1} mm beyond)",
+            r.max_depth_m * 1e3,
+            r.reach_m * 1e3
         );
     } else {
-        let _ = writeln!(
-            out,
-            "felt stiffness  {:.1} N/m along the push (K = {} N/m, drift compensation {}; the closed form without it {:.1} N/m)",
-            r.felt_stiffness_n_per_m, s.stiffness_n_per_m, s.drift, r.closed_form_n_per_m
-        );
+        settled(&mut out, r);
     }
-    let _ = writeln!(
-        out,
-        "hand's force    {:.3} N along, {:.4} N across (settled, from {} s)",
-        r.push_n, r.sideways_n, r.settled_from_s
-    );
-    let _ = writeln!(
-        out,
-        "ripple          {:.4} N standard deviation of the rendered force vector, {:.4} N peak to peak along the push (settled)",
-        r.force_ripple_sd_n, r.force_ripple_peak_to_peak_n
-    );
-    let _ = writeln!(
-        out,
-        "depth           at most {:.2} mm (the hand's reference ends {:.1} mm beyond), settled spread {:.4} mm",
-        r.max_depth_m * 1e3,
-        r.reach_m * 1e3,
-        r.settled_spread_m * 1e3
-    );
     if let Some(slide) = &r.slide {
         let felt = slide.felt_friction.map_or_else(String::new, |mu| format!(", felt friction {mu:.3}"));
         let _ = writeln!(
@@ -481,4 +467,41 @@ pub fn space(r: &haptic_lab::space::run::SpaceReport) -> String {
         timing(&mut out, t);
     }
     out
+}
+
+/// The lines of a multi-axis run's settled part: the felt stiffness, the hand's force, the
+/// ripple, the depth.
+fn settled(out: &mut String, r: &haptic_lab::space::run::SpaceReport) {
+    let s = &r.scenario;
+    if s.drift.0 == haptic_driver::drift::DriftCompensation::Off {
+        let surface = if s.ve == SpaceVe::Boxes { "a rigid contact behind" } else { "K in series with" };
+        let _ = writeln!(
+            out,
+            "felt stiffness  {:.1} N/m along the push (closed form {:.1} N/m: {surface} the wave's drift at the rest pose)",
+            r.felt_stiffness_n_per_m, r.closed_form_n_per_m
+        );
+    } else {
+        let _ = writeln!(
+            out,
+            "felt stiffness  {:.1} N/m along the push (K = {} N/m, drift compensation {}; the closed form without it {:.1} N/m)",
+            r.felt_stiffness_n_per_m, s.stiffness_n_per_m, s.drift, r.closed_form_n_per_m
+        );
+    }
+    let _ = writeln!(
+        out,
+        "hand's force    {:.3} N along, {:.4} N across (settled, from {} s)",
+        r.push_n, r.sideways_n, r.settled_from_s
+    );
+    let _ = writeln!(
+        out,
+        "ripple          {:.4} N standard deviation of the rendered force vector, {:.4} N peak to peak along the push (settled)",
+        r.force_ripple_sd_n, r.force_ripple_peak_to_peak_n
+    );
+    let _ = writeln!(
+        out,
+        "depth           at most {:.2} mm (the hand's reference ends {:.1} mm beyond), settled spread {:.4} mm",
+        r.max_depth_m * 1e3,
+        r.reach_m * 1e3,
+        r.settled_spread_m * 1e3
+    );
 }

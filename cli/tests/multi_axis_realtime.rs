@@ -6,9 +6,6 @@ mod common;
 use common::*;
 use std::time::Duration;
 
-/// How many times a real-time run is tried for one that kept its deadlines.
-const ATTEMPTS: usize = 6;
-
 /// A real-time run of the pantograph against the default wall renders it as the same run
 /// in virtual time does: the VE's answers come back from its thread a step later than in
 /// virtual time (about 1.4 % softer at b = 10, n = 50, as the closed form with that step
@@ -31,31 +28,26 @@ fn a_real_time_multi_axis_run_renders_as_in_virtual_time() {
             "--json",
         ])
     };
-    let mut r = run();
-    for attempt in 1..ATTEMPTS {
-        let missed = r["timing"]["deadline_misses"].as_u64().unwrap();
-        if missed < 30 {
-            break;
+    let felt = |v: &serde_json::Value| v["felt_stiffness_n_per_m"].as_f64().unwrap();
+    let rendered = |r: &serde_json::Value| -> Result<(), String> {
+        let ratio = felt(r) / felt(&virtual_time);
+        if r["verdict"] != "stable" {
+            Err(format!("verdict {}", r["verdict"]))
+        } else if !(0.95..1.0).contains(&ratio) {
+            Err(format!("felt {} against {} in virtual time", felt(r), felt(&virtual_time)))
+        } else if r["min_true_energy_j"].as_f64().unwrap() < -1e-9 {
+            Err("not passive".into())
+        } else {
+            Ok(())
         }
-        eprintln!("run {attempt}: {missed} deadline misses: run again");
-        r = run();
-    }
-    assert_eq!(r["verdict"], "stable", "{r}");
+    };
+    let (r, ()) = judged_on_time(|| (run(), ()), rendered);
     assert_eq!((r["ticks"].as_u64(), r["timing"]["steps"].as_u64()), (Some(3000), Some(3000)), "{r}");
     assert_eq!(r["scenario"]["realtime"], true);
     assert!(
         r["timing"]["ve_latency"]["p50_us"].as_f64().unwrap() > 0.0,
         "the VE answered from its thread: {r}"
     );
-    let felt = |v: &serde_json::Value| v["felt_stiffness_n_per_m"].as_f64().unwrap();
-    let ratio = felt(&r) / felt(&virtual_time);
-    assert!(
-        (0.95..1.0).contains(&ratio),
-        "felt {} against {} in virtual time",
-        felt(&r),
-        felt(&virtual_time)
-    );
-    assert!(r["min_true_energy_j"].as_f64().unwrap() >= -1e-9, "passive: {r}");
     assert!(virtual_time.get("timing").is_none(), "virtual time reports no timing: {virtual_time}");
     // recorded from a writer thread's queue, every step of it
     assert!(r["timing"]["max_sink_queue"].as_u64().unwrap() >= 1, "through the queue: {r}");

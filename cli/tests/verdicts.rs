@@ -1,6 +1,10 @@
 //! The verdict judges the controller, not the wall: every run is judged against its
 //! single-rate reference, what the environment prescribes is not held against the scheme,
 //! and passivity is judged with a tolerance derived from the encoder's count.
+//!
+//! Every test here holds the real-time lock, the virtual-time ones too: a real-time run
+//! judged on keeping every deadline must not share the two cores with ten minutes of
+//! simulation.
 
 mod common;
 use common::*;
@@ -19,6 +23,7 @@ fn prescribed(s: &serde_json::Value) -> Vec<&str> {
 
 #[test]
 fn a_detent_knob_turned_is_stable_and_one_rendered_at_the_motors_limit_is_not() {
+    let _quiet = real_time();
     // the README's knob: 24 detents turned at 0.5 rad/s; its stick and slip wobbles 33 mrad
     // about the line (the reference's 14 mrad), passively
     let knob = run(&["--ve", "detents", "--detents", "24", "--scenario", "free-space"]);
@@ -37,6 +42,7 @@ fn a_detent_knob_turned_is_stable_and_one_rendered_at_the_motors_limit_is_not() 
 
 #[test]
 fn a_push_through_a_friction_field_is_stable_and_the_undamped_conventional_scheme_is_not() {
+    let _quiet = real_time();
     let push = run(&["--ve", "friction"]);
     assert_eq!(push["verdict"], "stable", "{push}");
     assert_eq!(prescribed(&push), ["runaway"], "{push}");
@@ -54,6 +60,7 @@ fn a_push_through_a_friction_field_is_stable_and_the_undamped_conventional_schem
 
 #[test]
 fn a_spring_pulled_to_saturation_is_stable_and_the_undamped_conventional_scheme_is_not() {
+    let _quiet = real_time();
     let pull = run(&["--ve", "spring", "--scenario", "free-space"]);
     assert_eq!(pull["verdict"], "stable", "{pull}");
     assert!(prescribed(&pull).contains(&"saturated"), "{pull}");
@@ -65,6 +72,7 @@ fn a_spring_pulled_to_saturation_is_stable_and_the_undamped_conventional_scheme_
 
 #[test]
 fn a_single_rate_run_is_its_own_reference_to_the_last_bit() {
+    let _quiet = real_time();
     // the reference of a single-rate run is the same run: a closed form, zero error
     for ve in ["wall", "spring", "detents"] {
         let s = run(&["--ve", ve, "--scheme", "single-rate"]);
@@ -94,6 +102,7 @@ fn a_single_rate_run_is_its_own_reference_to_the_last_bit() {
 
 #[test]
 fn one_count_of_encoder_noise_is_flagged_as_generating_energy_in_ten_minutes() {
+    let _quiet = real_time();
     let best = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/best-wall.toml");
     let text = std::fs::read_to_string(&best).unwrap();
     let noisy = temp_file(
@@ -175,6 +184,7 @@ fn a_live_run_has_no_reference_and_says_so() {
 /// energy, and is `active`.
 #[test]
 fn a_run_without_a_reference_is_judged_on_passivity_and_boundedness_alone() {
+    let _quiet = real_time();
     let knob = ["run", "--ve", "detents", "--detents", "24", "--scenario", "free-space", "--no-record"];
     let faulted = |extra: &[&str]| {
         let out = haptic(&[&knob[..], &["--inject-fault", "motor@4.9"], extra].concat());

@@ -4,50 +4,79 @@
 
 mod common;
 
-use common::{a_vanished_peer_ends_the_run, assert_one_error, haptic, real_time, scratch, summary, Peer};
+use common::{
+    a_vanished_peer_ends_the_run, assert_one_error, haptic, judged_on_time, real_time, scratch, summary, Peer,
+};
 use std::process::{Child, Command, Stdio};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 /// Stable, passive (the true device energy never below −1 mJ), felt stiffness near the
-/// in-process run's 36–38 N·m/rad, and the recording's audit matching the run.
-fn assert_stable_and_passive(summary: &serde_json::Value, recording: &std::path::Path) {
-    assert_eq!(summary["verdict"], "stable", "{summary:#}");
+/// in-process run's 36–38 N·m/rad.
+fn stable_and_passive(summary: &serde_json::Value) -> Result<(), String> {
+    if summary["verdict"] != "stable" {
+        return Err(format!("verdict {}", summary["verdict"]));
+    }
     let minimum = summary["device_energy_true_min_j"].as_f64().unwrap();
-    assert!(minimum > -1e-3, "device energy minimum {minimum} J");
-    let felt = summary["felt_stiffness_nm_per_rad"].as_f64().unwrap();
-    assert!((25.0..50.0).contains(&felt), "felt stiffness {felt}");
+    if minimum <= -1e-3 {
+        return Err(format!("device energy minimum {minimum} J"));
+    }
+    match summary["felt_stiffness_nm_per_rad"].as_f64() {
+        Some(felt) if (25.0..50.0).contains(&felt) => Ok(()),
+        felt => Err(format!("felt stiffness {felt:?}")),
+    }
+}
+
+/// [`stable_and_passive`], and the recording's audit matching the run.
+fn assert_stable_and_passive(summary: &serde_json::Value, recording: &std::path::Path) {
+    if let Err(why) = stable_and_passive(summary) {
+        panic!("{why}: {summary:#}");
+    }
     let inspected = haptic(&["inspect", recording.to_str().unwrap()]);
     let text = String::from_utf8_lossy(&inspected.stdout);
     assert!(inspected.status.success() && text.contains("matches the run's report"), "{text}");
     assert!(text.contains("judged from the recording: stable"), "{text}");
 }
 
-/// A recorded real-time run of `seconds` against the VE at `address` (the haptic loop at its
-/// default real-time priority: a loaded machine must not decide the verdict), checked stable
-/// and passive; its summary.
-fn stable_run_against(address: &str, name: &str, seconds: u32) -> serde_json::Value {
+/// A recorded real-time run of `seconds` against the VE `ve` gives (its address, and the
+/// peer if it is one), the haptic loop at its default real-time priority, checked stable and
+/// passive (a run that was not and missed deadlines is tried again, against a fresh `ve()`);
+/// its summary and its VE.
+fn stable_run_against<T>(
+    mut ve: impl FnMut() -> (String, T),
+    name: &str,
+    seconds: u32,
+) -> (serde_json::Value, T) {
     let out = scratch().join(format!("{name}.mcap"));
-    let run = haptic(&[
-        "run",
-        "--ve-at",
-        address,
-        "--duration",
-        &seconds.to_string(),
-        "--json",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    let s = summary(&run);
+    let attempt = || {
+        let (address, peer) = ve();
+        let run = haptic(&[
+            "run",
+            "--ve-at",
+            &address,
+            "--duration",
+            &seconds.to_string(),
+            "--json",
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        (summary(&run), peer)
+    };
+    let (s, peer) = judged_on_time(attempt, stable_and_passive);
     assert_stable_and_passive(&s, &out);
-    s
+    (s, peer)
+}
+
+/// A `haptic serve-ve` for one connection over loopback UDP: its address, and it.
+fn serve_ve_once() -> (String, Peer) {
+    let ve = Peer::start(env!("CARGO_BIN_EXE_haptic"), &["serve-ve", "--udp", "127.0.0.1:0", "--once"]);
+    (ve.address.clone(), ve)
 }
 
 #[test]
 fn a_five_second_run_against_serve_ve_over_udp_is_stable_and_passive() {
     let _one = real_time();
-    let ve = Peer::start(env!("CARGO_BIN_EXE_haptic"), &["serve-ve", "--udp", "127.0.0.1:0", "--once"]);
-    let s = stable_run_against(&ve.address, "wire-serve-ve", 5);
+    let (s, ve) = stable_run_against(serve_ve_once, "wire-serve-ve", 5);
     let link = &s["timing"]["link"];
     // 100 up messages, each answered (heartbeats besides, as timing goes)
     assert!(link["sent"].as_u64().unwrap() >= 100 && link["received"].as_u64().unwrap() >= 100, "{link}");
@@ -62,8 +91,11 @@ fn a_five_second_run_against_serve_ve_over_udp_is_stable_and_passive() {
 fn the_python_ve_renders_the_wall_as_well() {
     let _one = real_time();
     let script = concat!(env!("CARGO_MANIFEST_DIR"), "/../examples/python_ve.py");
-    let ve = Peer::start("python3", &[script, "--udp", "127.0.0.1:0", "--once"]);
-    stable_run_against(&ve.address, "wire-python", 5);
+    let python_ve = || {
+        let ve = Peer::start("python3", &[script, "--udp", "127.0.0.1:0", "--once"]);
+        (ve.address.clone(), ve)
+    };
+    let (_, ve) = stable_run_against(python_ve, "wire-python", 5);
     let (status, said) = ve.wait(Duration::from_secs(5));
     assert_eq!(status, Some(0), "{said}");
 }
@@ -72,19 +104,22 @@ fn the_python_ve_renders_the_wall_as_well() {
 fn device_run(how: &str) {
     let _one = real_time();
     let link = if how == "udp" { ["--udp", "127.0.0.1:0"] } else { ["--serial", "pty"] };
-    let device = Peer::start(env!("CARGO_BIN_EXE_haptic"), &["device", link[0], link[1], "--once"]);
     let out = scratch().join(format!("wire-device-{how}.mcap"));
-    let run = haptic(&[
-        "run",
-        "--backend",
-        &device.address,
-        "--duration",
-        "4",
-        "--json",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    let s = summary(&run);
+    let attempt = || {
+        let device = Peer::start(env!("CARGO_BIN_EXE_haptic"), &["device", link[0], link[1], "--once"]);
+        let run = haptic(&[
+            "run",
+            "--backend",
+            &device.address,
+            "--duration",
+            "4",
+            "--json",
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        (summary(&run), device)
+    };
+    let (s, device) = judged_on_time(attempt, stable_and_passive);
     assert_stable_and_passive(&s, &out);
     assert!((s["sim_seconds"].as_f64().unwrap() - 4.0).abs() < 1e-9, "every step recorded: {s:#}");
     assert_eq!(s["motor_enabled_at_end"], false);
@@ -238,8 +273,6 @@ fn a_ve_refuses_what_it_cannot_render_naming_the_key_before_the_motor_starts() {
         assert!(stderr.contains(says), "{flags:?}: {stderr}");
         assert!(!recorded, "{flags:?}: a refused run leaves no recording");
     }
-    let mut ve = ve;
-    let _ = ve.child.kill();
 }
 
 /// What a run asks for is what the VE renders: a stiffer wall is felt stiffer, and the run's
@@ -327,8 +360,6 @@ fn a_hello_of_another_version_or_with_a_configuration_the_ve_cannot_read_is_refu
         },
         other => panic!("{other:?}"),
     }
-    let mut ve = ve;
-    let _ = ve.child.kill();
 }
 
 #[test]
@@ -421,23 +452,16 @@ fn duplicated_replayed_and_flooded_garbage_frames_are_dropped_and_counted_and_th
     // energy (a torque held through a stall of several ms: the hold term), which is the
     // machine's; such a run is reported and tried again, one that kept time is judged at once
     let out = scratch().join("wire-hostile.mcap");
-    let mut attempt = 0;
-    let (s, ve, repeated, garbage) = loop {
-        attempt += 1;
+    let attempt = || {
         let ve = Peer::start(env!("CARGO_BIN_EXE_haptic"), &["serve-ve", "--udp", "127.0.0.1:0", "--once"]);
         let (relay, stop, counts) = hostile_relay(ve.address.trim_start_matches("udp:").parse().unwrap());
         let run =
             haptic(&["run", "--ve-at", &relay, "--duration", "5", "--json", "--out", out.to_str().unwrap()]);
         stop.store(true, std::sync::atomic::Ordering::Relaxed);
         let (repeated, garbage) = counts.join().unwrap();
-        let s = summary(&run);
-        let missed = s["timing"]["deadline_misses"].as_u64().unwrap();
-        let judged = s["verdict"] == "stable" && s["device_energy_true_min_j"].as_f64().unwrap() > -1e-3;
-        if judged || missed == 0 || attempt == 4 {
-            break (s, ve, repeated, garbage);
-        }
-        eprintln!("run {attempt}: {} after {missed} deadline misses: run again", s["verdict"]);
+        (summary(&run), (ve, repeated, garbage))
     };
+    let (s, (ve, repeated, garbage)) = judged_on_time(attempt, stable_and_passive);
     assert_stable_and_passive(&s, &out);
     let link = &s["timing"]["link"];
     let count = |k: &str| link[k].as_u64().unwrap();
@@ -547,18 +571,16 @@ fn a_haptic_side_that_restarts_gets_a_new_connection_once_the_old_one_times_out(
     first.kill().unwrap();
     let _ = first.wait();
     // at once: the VE is still in the old connection (busy) until its 500-ms timeout
-    stable_run_against(&ve.address, "wire-restarted", 3);
+    stable_run_against(|| (ve.address.clone(), ()), "wire-restarted", 3);
     let mut ve = ve;
     let _ = ve.child.kill();
     let said = ve.said.lock().unwrap().clone();
     let connections: Vec<&str> =
         said.lines().filter(|l| l.starts_with("connection ") && l.contains("VE updates")).collect();
-    assert_eq!(connections.len(), 2, "{said}");
-    assert!(
-        connections[0].contains("fell silent (timeout)")
-            && connections[1].contains("the haptic side stopped"),
-        "{said}"
-    );
+    // (a run tried again after missed deadlines is one more connection, ended the same way)
+    assert!(connections.len() >= 2, "{said}");
+    assert!(connections[0].contains("fell silent (timeout)"), "{said}");
+    assert!(connections[1..].iter().all(|c| c.contains("the haptic side stopped")), "{said}");
     let id = |line: &str| line.split_whitespace().nth(1).unwrap().to_owned();
     assert_ne!(id(connections[0]), id(connections[1]), "a new connection id");
 }

@@ -4,17 +4,20 @@
 
 mod common;
 
-use common::{a_vanished_peer_ends_the_run, assert_one_error, haptic, real_time, scratch, summary, Peer};
+use common::{
+    a_vanished_peer_ends_the_run, assert_one_error, haptic, judged_on_time, real_time, scratch, summary, Peer,
+};
 use std::time::Duration;
 
-/// A recorded 5-s run of `flags` against the VE at `address`: its summary, the recording's
-/// audit checked.
+/// A recorded 5-s run of `flags` against the VE at `address`, rendered as in one process
+/// (tried again if it was not and missed deadlines); its summary, the recording's audit
+/// checked.
 fn run_against(address: &str, name: &str, flags: &[&str]) -> serde_json::Value {
     let out = scratch().join(format!("{name}.mcap"));
     let mut args =
         vec!["run", "--ve-at", address, "--duration", "5", "--json", "--out", out.to_str().unwrap()];
     args.extend_from_slice(flags);
-    let s = summary(&haptic(&args));
+    let (s, ()) = judged_on_time(|| (summary(&haptic(&args)), ()), rendered_as_in_one_process);
     let inspected = haptic(&["inspect", out.to_str().unwrap()]);
     let text = String::from_utf8_lossy(&inspected.stdout);
     assert!(inspected.status.success() && text.contains("matches the run's report"), "{text}");
@@ -25,20 +28,21 @@ fn run_against(address: &str, name: &str, flags: &[&str]) -> serde_json::Value {
 /// wall in series with the wave's drift over `n·T` and the step the answer waits for; within
 /// 5 % as `multi_axis_realtime.rs` holds it: missed deadlines on a loaded machine soften it),
 /// every VE period answered, each answer taken by the step after it was sent.
-fn assert_rendered_as_in_one_process(s: &serde_json::Value) {
-    assert_eq!(s["verdict"], "stable", "{s:#}");
-    assert!(s["min_true_energy_j"].as_f64().unwrap() >= -1e-3, "{s:#}");
+fn rendered_as_in_one_process(s: &serde_json::Value) -> Result<(), String> {
+    let check = |holds: bool, what: &str| if holds { Ok(()) } else { Err(what.to_owned()) };
+    check(s["verdict"] == "stable", "not stable")?;
+    check(s["min_true_energy_j"].as_f64().unwrap() >= -1e-3, "generated energy")?;
     let (felt, closed) =
         (s["felt_stiffness_n_per_m"].as_f64().unwrap(), s["closed_form_n_per_m"].as_f64().unwrap());
-    assert!((felt / closed - 1.0).abs() < 0.05, "felt {felt} N/m, closed form {closed} N/m");
-    assert!(s["max_depth_m"].as_f64().unwrap() > 1e-3, "in contact: {s:#}");
+    check((felt / closed - 1.0).abs() < 0.05, &format!("felt {felt} N/m, closed form {closed} N/m"))?;
+    check(s["max_depth_m"].as_f64().unwrap() > 1e-3, "not in contact")?;
     let link = &s["timing"]["link"];
-    assert!(link["received"].as_u64().unwrap() >= 100, "{link}");
-    assert_eq!((link["lost"].as_u64(), link["invalid"].as_u64()), (Some(0), Some(0)), "{link}");
+    check(link["received"].as_u64().unwrap() >= 100, "fewer than 100 answers")?;
+    check(link["lost"].as_u64() == Some(0) && link["invalid"].as_u64() == Some(0), "frames lost or invalid")?;
     // the answer is taken in the step after it was sent: one control period's round trip (a
     // step more would be 2 ms)
     let round_trip_us = link["round_trip"]["p50_us"].as_f64().unwrap();
-    assert!((900.0..1_500.0).contains(&round_trip_us), "{link}");
+    check((900.0..1_500.0).contains(&round_trip_us), &format!("round trip p50 {round_trip_us} µs"))
 }
 
 #[test]
@@ -46,7 +50,6 @@ fn a_pantograph_and_a_cartesian_device_render_their_environments_across_the_wire
     let _one = real_time();
     let ve = Peer::start(env!("CARGO_BIN_EXE_haptic"), &["serve-ve", "--udp", "127.0.0.1:0"]);
     let s = run_against(&ve.address, "axes-pantograph", &["--device", "pantograph"]);
-    assert_rendered_as_in_one_process(&s);
     assert_eq!(s["axes"], 2);
     // per joint on the 3-DOF device, a sphere: the joint-space VE built from the same file
     let s = run_against(
@@ -54,7 +57,6 @@ fn a_pantograph_and_a_cartesian_device_render_their_environments_across_the_wire
         "axes-cartesian",
         &["--device", "cartesian", "--ve", "sphere", "--space", "joint"],
     );
-    assert_rendered_as_in_one_process(&s);
     assert_eq!(s["axes"], 3);
     let mut ve = ve;
     ve.child.kill().unwrap();
@@ -65,7 +67,8 @@ fn a_pantograph_and_a_cartesian_device_render_their_environments_across_the_wire
     ] {
         assert!(said.contains(line), "{said}");
     }
-    assert_eq!(said.matches("100 VE updates; the haptic side stopped").count(), 2, "{said}");
+    // (two runs, and any run again after missed deadlines)
+    assert!(said.matches("100 VE updates; the haptic side stopped").count() >= 2, "{said}");
 }
 
 #[test]
@@ -77,7 +80,27 @@ fn a_run_whose_multi_axis_ve_vanishes_stops_with_the_motors_off_and_its_recordin
         ["run", "--device", "pantograph", "--ve-at", &address, "--duration", "30", "--rt-priority", "0"];
     let says =
         ["the VE across the wire: link lost: no valid frame from the peer for 500 ms", "motors disabled"];
-    a_vanished_peer_ends_the_run(&run, &mut ve, &scratch().join("axes-ve-killed.mcap"), &says);
+    let out = scratch().join("axes-ve-killed.mcap");
+    let printed = a_vanished_peer_ends_the_run(&run, &mut ve, &out, &says);
+    // the steps before the fault are summarized, as a one-axis run's are: printed, and in the
+    // recording with the fault and the link's figures; judged on its energy and depth alone
+    // (`unsettled`: it stopped before its settled part), or `through` if the hand pushed the
+    // end effector through the wall in the link's 500 ms of silence before the run stopped
+    assert!(printed.contains("settled part    not measured") && printed.contains("link "), "{printed}");
+    let inspected = haptic(&["inspect", out.to_str().unwrap(), "--json"]);
+    let inspected: serde_json::Value = serde_json::from_slice(&inspected.stdout).unwrap();
+    let summary = &inspected["metadata"]["summary"];
+    assert!(summary["fault"].as_str().unwrap().contains("link lost"), "{summary}");
+    let ticks: u64 = summary["ticks"].as_str().unwrap().parse().unwrap();
+    assert!((1000..30_000).contains(&ticks), "{summary}");
+    assert!(summary["timing.link.received"].as_str().unwrap().parse::<u64>().unwrap() >= 10, "{summary}");
+    let verdict = summary["verdict"].as_str().unwrap();
+    assert!(["unsettled", "through"].contains(&verdict), "{summary}");
+    assert_eq!(inspected["judged"]["verdict"], verdict, "{inspected}");
+    assert_eq!(inspected["judged_differs"], serde_json::json!([]), "{inspected}");
+    let text = String::from_utf8_lossy(&haptic(&["inspect", out.to_str().unwrap()]).stdout).into_owned();
+    assert!(text.contains("the VE ran in another process, across the wire at udp:"), "{text}");
+    assert!(text.contains("judged from the recording (up to the fault)"), "{text}");
 }
 
 #[test]
@@ -103,8 +126,6 @@ fn a_one_axis_ve_refuses_a_multi_axis_hello_before_the_motors_start() {
     assert_one_error(&stderr, "one error");
     assert!(stderr.contains("the peer runs axes = 1 axes"), "{stderr}");
     assert!(!out.exists(), "a refused run leaves no recording");
-    let mut ve = ve;
-    let _ = ve.child.kill();
 }
 
 #[test]

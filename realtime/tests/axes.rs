@@ -3,6 +3,9 @@
 //! loop, a stop ends the run, and the motors are off at the end.
 #![cfg(target_os = "linux")]
 
+mod common;
+
+use common::one_at_a_time;
 use haptic_driver::axes::{AxesConfig, AxesError, AxesVe, TaskHaptic, TaskVe, Vector};
 use haptic_driver::link::IdealLink;
 use haptic_hal::axes::MultiAxis;
@@ -13,12 +16,6 @@ use haptic_sim::task_hand::TaskHand;
 use haptic_ve::space::HalfSpace;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
-
-/// One real-time run at a time: two at once on two cores would each miss the other's deadlines.
-fn one_at_a_time() -> std::sync::MutexGuard<'static, ()> {
-    static REAL_TIME: std::sync::Mutex<()> = std::sync::Mutex::new(());
-    REAL_TIME.lock().unwrap_or_else(std::sync::PoisonError::into_inner)
-}
 
 type SimError = haptic_hal::axes::AxisError<haptic_hal::encoder::ErrorKind, haptic_hal::motor::ErrorKind>;
 

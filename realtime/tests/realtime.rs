@@ -2,6 +2,9 @@
 //! real-time service it asked for, and gives the calling thread back as it found it.
 #![cfg(target_os = "linux")]
 
+mod common;
+
+use common::one_at_a_time;
 use haptic_driver::link::{IdealLink, LinkFault};
 use haptic_driver::rate::{DownsampleRule, RateRatio};
 use haptic_driver::runner::RunError;
@@ -25,6 +28,7 @@ fn paper_halves() -> (WaveHaptic, WaveVe<VirtualWall>) {
 
 #[test]
 fn a_short_run_reports_its_scheduling_and_restores_the_thread() {
+    let _one = one_at_a_time();
     let before = thread_schedule_policy().unwrap();
     let cpus_before = rustix::thread::sched_getaffinity(None).unwrap();
     let clock = MonotonicClock::at_first_step();
@@ -89,6 +93,7 @@ impl haptic_driver::telemetry::TelemetrySink for EndedAt {
 /// with a long update of its own returns: the runner waits for the VE thread only after.
 #[test]
 fn the_motor_is_off_when_the_loop_ends_whatever_the_ve_is_doing() {
+    let _one = one_at_a_time();
     let clock = MonotonicClock::at_first_step();
     let mut handle = SimHandle::builder().initial_angle_rad(1.4).build(&clock);
     let (mut haptic, ve) = paper_halves();
@@ -138,6 +143,7 @@ impl<V: haptic_driver::scheme::VeHalf> haptic_driver::scheme::VeHalf for FailsTh
 /// returns).
 #[test]
 fn a_ve_thread_that_dies_ends_the_run_with_the_motor_off() {
+    let _one = one_at_a_time();
     let clock = MonotonicClock::at_first_step();
     let mut handle = SimHandle::builder().initial_angle_rad(1.4).build(&clock);
     let (mut haptic, ve) = paper_halves();
@@ -172,6 +178,7 @@ impl haptic_driver::telemetry::TelemetrySink for FailsAt {
 /// motor switched off on the way, and the VE thread ended.
 #[test]
 fn a_recorder_that_panics_leaves_the_motor_off() {
+    let _one = one_at_a_time();
     let clock = MonotonicClock::at_first_step();
     let mut handle = SimHandle::builder().initial_angle_rad(1.4).build(&clock);
     let (mut haptic, mut ve) = paper_halves();
@@ -270,11 +277,15 @@ fn first_steps_behind_a_slow_connection(
 /// connects: the first step sees the handle where the virtual-time run's does, at rest.
 #[test]
 fn a_slow_connection_costs_the_simulated_device_no_motion() {
+    let _one = one_at_a_time();
     let clock = MonotonicClock::at_first_step();
     let (real, reference) = first_steps_behind_a_slow_connection(&clock);
     let first = real.ticks[0].truth.unwrap();
-    assert_eq!(first.angle_rad, 1.3708, "the handle moved before the first step");
-    assert_eq!(first.velocity_rad_s, 0.0);
+    // (its truth is read after the step's torque command: a preemption of a 100-µs sub-step
+    // or more between the clock's start and that read moves it by a few µrad and ~0.03 rad/s
+    // a sub-step; 80 ms of pushing would be ~1 rad and ~26 rad/s)
+    assert!((first.angle_rad - 1.3708).abs() < 1e-4, "the handle moved before the first step: {first:?}");
+    assert!(first.velocity_rad_s.abs() < 0.5, "the handle moved before the first step: {first:?}");
     // while the loop keeps time it is the virtual-time run, a late step aside: a step that
     // starts late reads a handle that moved on, and its backward difference over the nominal
     // period reads that as a fast move the wave damps (saturating the motor on a loaded
@@ -304,6 +315,7 @@ fn a_slow_connection_costs_the_simulated_device_no_motion() {
 /// one step.
 #[test]
 fn a_slow_connection_gives_no_stale_first_reading_on_a_running_device() {
+    let _one = one_at_a_time();
     let clock = MonotonicClock::new();
     let (real, _) = first_steps_behind_a_slow_connection(&clock);
     // one count of the default 40 000 per revolution
@@ -311,12 +323,18 @@ fn a_slow_connection_gives_no_stale_first_reading_on_a_running_device() {
     for i in 1..6 {
         let (before, r) = (real.ticks[i - 1].truth.unwrap(), real.ticks[i].truth.unwrap());
         // 80 ms of a 0.5 N·m push on 1.5 g·m² (~330 rad/s²): over 10 rad/s by the first step
-        assert!(r.velocity_rad_s > 5.0, "the handle was moving: {}", r.velocity_rad_s);
+        assert!(
+            r.velocity_rad_s > 5.0,
+            "step {i}: the handle was moving: {r:?}, steps late by {:?} s",
+            real.lateness_s
+        );
         let seen_rad = real.ticks[i].velocity_rad_s * 1e-3;
         // the time between the two readings, and a margin for the work between a step's
-        // start and its reading (the first step's reading is taken before it starts)
+        // start and its reading (the first step's reading is taken before it starts), for the
+        // device's whole 100-µs sub-steps, and for a preemption between the two (1 ms in all:
+        // a stale first reading would be some 20 times over it)
         let previous_late_s = if i == 1 { 0.0 } else { real.lateness_s[i - 1] };
-        let between_s = 1e-3 + real.lateness_s[i] - previous_late_s + 2e-4;
+        let between_s = 1e-3 + real.lateness_s[i] - previous_late_s + 1e-3;
         let fastest = before.velocity_rad_s.max(r.velocity_rad_s) + PUSH_RAD_S2 * between_s;
         assert!(
             seen_rad > -count_rad && seen_rad < fastest * between_s + count_rad,

@@ -129,7 +129,15 @@ fn inspect_multi_axis(
     match &judged {
         Ok(r) => {
             let differ = differences(r);
-            let _ = writeln!(out, "judged from the recording:");
+            match summary.get("fault") {
+                Some(fault) => {
+                    let _ = writeln!(out, "the run stopped: {fault}");
+                    let _ = writeln!(out, "judged from the recording (up to the fault):");
+                }
+                None => {
+                    let _ = writeln!(out, "judged from the recording:");
+                }
+            }
             for line in crate::report::space(r).lines() {
                 let _ = writeln!(out, "  {line}");
             }
@@ -169,6 +177,12 @@ fn contents(report: &haptic_logger::read::Inspection) -> String {
     }
     for (name, values) in &report.metadata {
         let _ = writeln!(out, "metadata {name}: {} entries", values.len());
+    }
+    let run = report.metadata.get("run");
+    for (key, half) in [("link.ve_at", "the VE"), ("link.device_at", "the device")] {
+        if let Some(peer) = run.and_then(|r| r.get(key)) {
+            let _ = writeln!(out, "{half} ran in another process, across the wire at {peer}");
+        }
     }
     for a in &report.attachments {
         let _ = writeln!(out, "attachment {} ({}, {} bytes)", a.name, a.media_type, a.bytes);

@@ -10,13 +10,13 @@ use haptic_driver::scheme::SchemeKind;
 use haptic_lab::remote::{self, AnyTransport};
 use haptic_lab::space::file::load_space_scenario;
 use haptic_lab::space::remote::{default_timeout_ms, probe, run_remote, VeAt};
-use haptic_lab::space::run::{run_live, Recorders, SpaceError};
+use haptic_lab::space::run::{run_live, Recorders, SpaceError, SpaceReport};
 use haptic_lab::space::scenario::{SpaceDevice, SpaceScenario, SpaceVe};
 use haptic_live::{LiveOutput, LiveParameters};
 use haptic_logger::axes::{AxesRecording, LIVE_CHANNELS};
 use haptic_logger::flat::flatten;
 use haptic_logger::messages::level;
-use haptic_logger::writer::AttachedFile;
+use haptic_logger::writer::{AttachedFile, WriteStats};
 use std::collections::BTreeMap;
 use std::sync::Arc;
 
@@ -81,42 +81,28 @@ pub fn run_space(args: &RunArgs, base: SpaceScenario) -> Result<(), Failure> {
         live.output().log(ended_ns, level, said);
         live.finish(BTreeMap::new())
     });
-    let summary = result.as_ref().ok().map_or_else(BTreeMap::new, flattened);
+    // a run that stopped is summarized too: its figures up to the fault, and the fault
+    let measured = match &result {
+        Ok(report) => Some(report),
+        Err(SpaceError::Run { report, .. }) => report.as_deref(),
+        Err(_) => None,
+    };
+    let mut summary = measured.map_or_else(BTreeMap::new, flattened);
+    if let (Some(_), Err(e)) = (measured, &result) {
+        summary.insert("fault".into(), e.to_string());
+    }
     let stats = recording
         .map(|recording| recording.finish(summary))
         .transpose()
         .map_err(|e| Failure::Failed(e.to_string()))?;
     let live_stats = live_closed.transpose().map_err(|e| Failure::Failed(e.to_string()))?;
+    if let Some(report) = measured {
+        print_summary(args, report, stats.as_ref(), live_stats.as_ref())?;
+    }
     let report = result.map_err(|e| match e {
-        SpaceError::Run(_) | SpaceError::Link(_) => Failure::Failed(e.to_string()),
+        SpaceError::Run { .. } | SpaceError::Link(_) => Failure::Failed(e.to_string()),
         _ => Failure::BadInput(e.to_string()),
     })?;
-    if args.json {
-        let mut json = serde_json::to_value(report).map_err(|e| Failure::Failed(e.to_string()))?;
-        // as a one-axis run's summary says them
-        let mut io = serde_json::Map::new();
-        if let Some(stats) = &stats {
-            io.insert("recording_dropped".into(), stats.dropped.into());
-        }
-        if let Some(live) = &live_stats {
-            io.insert("live_dropped".into(), live.dropped.into());
-        }
-        if let (false, Some(object)) = (io.is_empty(), json.as_object_mut()) {
-            object.insert("io".into(), io.into());
-        }
-        let json = serde_json::to_string_pretty(&json).map_err(|e| Failure::Failed(e.to_string()))?;
-        println!("{json}");
-    } else {
-        print!("{}", report::space(&report));
-        if let Some(stats) = stats {
-            let total: u64 = stats.messages.values().sum();
-            let dropped = match stats.dropped {
-                0 => String::new(),
-                n => format!("; {n} records dropped: the writer fell behind"),
-            };
-            println!("recorded {} ({total} messages{dropped})", stats.path.display());
-        }
-    }
     let interrupted = signals.and_then(|s| s.exit_code());
     if !args.json {
         if interrupted.is_some() {
@@ -126,6 +112,43 @@ pub fn run_space(args: &RunArgs, base: SpaceScenario) -> Result<(), Failure> {
         }
     }
     interrupted.map_or(Ok(()), |code| Err(Failure::Interrupted(code)))
+}
+
+/// Prints what `report` says (as JSON with `--json`), with what the recording and the live
+/// view wrote.
+fn print_summary(
+    args: &RunArgs,
+    report: &SpaceReport,
+    stats: Option<&WriteStats>,
+    live: Option<&WriteStats>,
+) -> Result<(), Failure> {
+    if args.json {
+        let mut json = serde_json::to_value(report).map_err(|e| Failure::Failed(e.to_string()))?;
+        // as a one-axis run's summary says them
+        let mut io = serde_json::Map::new();
+        if let Some(stats) = stats {
+            io.insert("recording_dropped".into(), stats.dropped.into());
+        }
+        if let Some(live) = live {
+            io.insert("live_dropped".into(), live.dropped.into());
+        }
+        if let (false, Some(object)) = (io.is_empty(), json.as_object_mut()) {
+            object.insert("io".into(), io.into());
+        }
+        let json = serde_json::to_string_pretty(&json).map_err(|e| Failure::Failed(e.to_string()))?;
+        println!("{json}");
+    } else {
+        print!("{}", report::space(report));
+        if let Some(stats) = stats {
+            let total: u64 = stats.messages.values().sum();
+            let dropped = match stats.dropped {
+                0 => String::new(),
+                n => format!("; {n} records dropped: the writer fell behind"),
+            };
+            println!("recorded {} ({total} messages{dropped})", stats.path.display());
+        }
+    }
+    Ok(())
 }
 
 /// The VE `--ve-at` names, probed with the scenario (`None` without `--ve-at`).

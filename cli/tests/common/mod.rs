@@ -144,6 +144,34 @@ pub fn real_time() -> std::sync::MutexGuard<'static, ()> {
     REAL_TIME.lock().unwrap_or_else(std::sync::PoisonError::into_inner)
 }
 
+/// How many times [`judged_on_time`] tries a real-time run.
+pub const ATTEMPTS_ON_TIME: usize = 6;
+
+/// Runs `attempt` (a real-time run's summary, and what came with it: its peer, say) until
+/// the summary `holds`, or the run missed no deadline, at most [`ATTEMPTS_ON_TIME`] times,
+/// and panics with the last run's failure if it does not hold. On a loaded two-core machine
+/// a step that begins several ms late reads a velocity several times the true one and the
+/// motor saturates for a few steps, as on any device: a run that missed deadlines and fails
+/// is the machine's, reported and tried again; one that kept every deadline is judged at once.
+pub fn judged_on_time<T>(
+    mut attempt: impl FnMut() -> (serde_json::Value, T),
+    holds: impl Fn(&serde_json::Value) -> Result<(), String>,
+) -> (serde_json::Value, T) {
+    let mut run = attempt();
+    for k in 1..ATTEMPTS_ON_TIME {
+        let missed = run.0["timing"]["deadline_misses"].as_u64().unwrap_or(0);
+        match holds(&run.0) {
+            Err(why) if missed > 0 => eprintln!("run {k}: {why}, after {missed} deadline misses: run again"),
+            _ => break,
+        }
+        run = attempt();
+    }
+    if let Err(why) = holds(&run.0) {
+        panic!("{why}\n{:#}", run.0);
+    }
+    run
+}
+
 /// A peer process, the address it said it listens on, and what it has printed since.
 pub struct Peer {
     /// The process.
@@ -196,6 +224,16 @@ impl Peer {
     }
 }
 
+impl Drop for Peer {
+    /// A test that failed (or finished) with its peer still running does not leave it behind.
+    fn drop(&mut self) {
+        if matches!(self.child.try_wait(), Ok(None)) {
+            let _ = self.child.kill();
+        }
+        let _ = self.child.wait();
+    }
+}
+
 /// Starts `haptic args` in the scratch folder, its output piped.
 pub fn spawn_haptic(args: &[&str]) -> Child {
     Command::new(env!("CARGO_BIN_EXE_haptic"))
@@ -220,13 +258,13 @@ pub fn summary(out: &Output) -> serde_json::Value {
 
 /// Runs `haptic args` (recording into `recording`), kills `peer` 1.5 s in, and checks that
 /// the run ended within 3 s of it, exit 1, in one error line that says each of `says`, its
-/// recording valid.
+/// recording valid. What the run printed on stdout.
 pub fn a_vanished_peer_ends_the_run(
     args: &[&str],
     peer: &mut Peer,
     recording: &std::path::Path,
     says: &[&str],
-) {
+) -> String {
     let mut args = args.to_vec();
     args.extend(["--out", recording.to_str().unwrap()]);
     let run = spawn_haptic(&args);
@@ -248,6 +286,7 @@ pub fn a_vanished_peer_ends_the_run(
     let inspected = haptic(&["inspect", recording.to_str().unwrap()]);
     let text = String::from_utf8_lossy(&inspected.stdout);
     assert!(inspected.status.success() && text.contains("matches the run's report"), "{text}");
+    String::from_utf8_lossy(&result.stdout).into_owned()
 }
 
 /// Waits at most `limit` for the process to exit; kills it if it has not.

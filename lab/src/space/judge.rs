@@ -126,13 +126,7 @@ impl<K: Kinematics<N, N> + Copy, const N: usize> Place<N> for Replay<'_, K, N> {
         let impedance = *placed.config.impedance.matrix();
         let mut meter =
             Meter::new((placed.kinematics, self.scenario, placed.hand), probe, reach_m, impedance);
-        let mut ended = Ended {
-            ticks: 0,
-            energy: EnergySample::default(),
-            saturated_ticks: 0,
-            stops: self.stops,
-            min_manipulability: f64::INFINITY,
-        };
+        let mut ended = Ended::before_start(self.stops);
         let steps = self.recording.topic(JOINTS.topic).zip(self.recording.topic(TASK.topic));
         for (tick, ((joints, task), energy)) in steps.zip(self.recording.topic(ENERGY.topic)).enumerate() {
             let tick = tick as u64;
@@ -152,12 +146,9 @@ impl<K: Kinematics<N, N> + Copy, const N: usize> Place<N> for Replay<'_, K, N> {
                 serde_json::from_value(energy.value).map_err(|e| at(&format!("/energy: {e}")))?;
             let true_j = Some(energy.device_true_j).filter(|j| j.is_finite());
             meter.add(tick, &truth, &force_n, true_j);
-            ended.ticks = tick + 1;
-            ended.saturated_ticks +=
-                u64::from(joints.value.get("saturated").and_then(Value::as_bool) == Some(true));
+            let saturated = joints.value.get("saturated").and_then(Value::as_bool) == Some(true);
             let manipulability = task.value.get("manipulability").and_then(Value::as_f64).unwrap_or(f64::NAN);
-            ended.min_manipulability = ended.min_manipulability.min(manipulability);
-            ended.energy = EnergySample {
+            let energy = EnergySample {
                 device_j: energy.device_j,
                 estimate_j: energy.device_estimate_j,
                 true_j,
@@ -165,6 +156,7 @@ impl<K: Kinematics<N, N> + Copy, const N: usize> Place<N> for Replay<'_, K, N> {
                 transform_j: energy.transform_j,
                 hold_j: energy.hold_j,
             };
+            ended.after(tick, saturated, manipulability, energy);
         }
         if ended.ticks == 0 {
             return Err("the recording holds no control step".into());

@@ -38,9 +38,10 @@ pub struct SpaceReport {
     pub ticks: u64,
     /// `stable` (passive, held short of the hand's reference, at rest once settled), or the
     /// first that failed: `generating` (the true device energy fell below −1 mJ), `through`
-    /// (the end effector reached the hand's reference beyond the surface), `chattering` (the
-    /// rendered force swings, settled, by more than the hand's push along the measured
-    /// direction: the contact buzzes), `moving` (not at rest once settled).
+    /// (the end effector reached the hand's reference beyond the surface), `unsettled` (the
+    /// run stopped, or was stopped, before its settled part: judged on its energy and depth
+    /// alone), `chattering` (the rendered force swings, settled, by more than the hand's push
+    /// along the measured direction: the contact buzzes), `moving` (not at rest once settled).
     pub verdict: &'static str,
     /// The hand's settled force along the normal (the surface's where the end effector
     /// touches it, else the measured direction) over the end effector's settled depth, N/m.
@@ -129,6 +130,28 @@ pub(crate) struct Ended {
     pub(crate) stops: u64,
     /// The smallest manipulability seen.
     pub(crate) min_manipulability: f64,
+}
+
+impl Ended {
+    /// Before the first step, with `stops` refused so far.
+    pub(crate) fn before_start(stops: u64) -> Self {
+        Self {
+            ticks: 0,
+            energy: EnergySample::default(),
+            saturated_ticks: 0,
+            stops,
+            min_manipulability: f64::INFINITY,
+        }
+    }
+
+    /// After step `tick`: whether a torque was clamped in it, its manipulability, its energy
+    /// accounts.
+    pub(crate) fn after(&mut self, tick: u64, saturated: bool, manipulability: f64, energy: EnergySample) {
+        self.ticks = tick + 1;
+        self.saturated_ticks += u64::from(saturated);
+        self.min_manipulability = self.min_manipulability.min(manipulability);
+        self.energy = energy;
+    }
 }
 
 /// The running measurement of a multi-axis run (see the module's notes).
@@ -392,6 +415,8 @@ fn verdict(report: &SpaceReport) -> &'static str {
         "generating"
     } else if report.max_depth_m >= report.reach_m.max(0.0) {
         "through"
+    } else if report.ticks as f64 * report.scenario.period_s <= report.settled_from_s {
+        "unsettled"
     } else if report.force_ripple_peak_to_peak_n > report.push_n.abs() {
         "chattering"
     } else if report.settled_spread_m.is_nan() || report.settled_spread_m >= AT_REST_M {

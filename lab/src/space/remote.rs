@@ -206,9 +206,9 @@ impl Timekeeper for Wire<'_> {
         (timing.ve_latency, timing.ve_stalls, timing.link) = (link.round_trip, end.stalls(), Some(link));
         let outcome = match (run.outcome, end.fault()) {
             (Err(AxesError::VeStopped { tick }), Some(fault)) => {
-                Err(SpaceError::Run(format!("step {tick}: the VE across the wire: {fault}")))
+                Err(SpaceError::stopped(format!("step {tick}: the VE across the wire: {fault}")))
             }
-            (outcome, _) => outcome.map_err(|e| SpaceError::Run(e.to_string())),
+            (outcome, _) => outcome.map_err(SpaceError::stopped),
         };
         (outcome, Some(timing))
     }

@@ -49,13 +49,26 @@ pub enum SpaceError {
     /// The device refused its start.
     #[error("the device refused its start: {0}")]
     Start(String),
-    /// The run stopped (motors disabled).
-    #[error("run failed at {0}; motors disabled")]
-    Run(String),
+    /// The run stopped (motors disabled): at which step and why, and what it measured up to
+    /// then (`None` if it stopped before anything was measured).
+    #[error("run failed at {why}; motors disabled")]
+    Run {
+        /// The step and the fault.
+        why: String,
+        /// The figures of the steps before the fault.
+        report: Option<Box<SpaceReport>>,
+    },
     /// The VE across the wire refused the run or did not answer (before the motors were
     /// enabled).
     #[error("the VE across the wire: {0}")]
     Link(String),
+}
+
+impl SpaceError {
+    /// The run stopped for `why`, nothing measured yet.
+    pub(super) fn stopped(why: impl core::fmt::Display) -> Self {
+        Self::Run { why: why.to_string(), report: None }
+    }
 }
 
 /// Runs `scenario` (in virtual time, or in real time if it says so).
@@ -206,7 +219,7 @@ impl Timekeeper for VirtualClock {
         let outcome = AxesRunner::new(scenario.period_ns(), scenario.ticks())
             .with_budgets(scenario.safety)
             .run_linked(device, self, halves, link, |tick, ve: &V| record(tick, &|b| ve.bodies(b)));
-        (outcome.map_err(|e| SpaceError::Run(e.to_string())), None)
+        (outcome.map_err(SpaceError::stopped), None)
     }
 }
 
@@ -245,7 +258,7 @@ impl Timekeeper for RealTime<'_> {
                 |tick, bodies: &PlanarBodies| record(tick, &|b| *b = *bodies),
                 self.stop,
             );
-        (run.outcome.map_err(|e| SpaceError::Run(e.to_string())), Some(run.timing))
+        (run.outcome.map_err(SpaceError::stopped), Some(run.timing))
     }
 }
 
@@ -340,7 +353,12 @@ impl<C: Timekeeper, L: Output, K: VelocityProduct<N, N> + Copy + Send, const N: 
         let ((mut report, live_queue), file_queue) = threaded(file, |file| {
             threaded(live, |live| self.measure_into(halves, meter, surface, (file, live)))
         });
-        if let Some(timing) = report.as_mut().ok().and_then(|r| r.timing.as_mut()) {
+        let measured = match &mut report {
+            Ok(report) => Some(report),
+            Err(SpaceError::Run { report, .. }) => report.as_deref_mut(),
+            Err(_) => None,
+        };
+        if let Some(timing) = measured.and_then(|r| r.timing.as_mut()) {
             timing.max_sink_queue = file_queue.max_queued.max(live_queue.max_queued);
         }
         report
@@ -362,6 +380,8 @@ impl<C: Timekeeper, L: Output, K: VelocityProduct<N, N> + Copy + Send, const N: 
         P: Fn(&Vector<N>) -> Option<Contact<N>>,
     {
         let mut bodies = PlanarBodies::new();
+        // how far the run got, for the report of one that stops
+        let mut so_far = Ended::before_start(0);
         let (s, draw) = (self.scenario, self.draw);
         let mut link = LossyDelayLink::new(s.delay_ticks(), s.loss, s.seed);
         let (outcome, timing) = self.time.drive(
@@ -371,6 +391,7 @@ impl<C: Timekeeper, L: Output, K: VelocityProduct<N, N> + Copy + Send, const N: 
             &mut link,
             |tick: &AxesTick<N, N>, ve_bodies: &dyn Fn(&mut PlanarBodies)| {
                 sink.record(tick);
+                so_far.after(tick.tick, tick.saturated, tick.manipulability, tick.energy);
                 let Some(truth) = tick.truth else { return };
                 let Some((x, depth)) = meter.add(tick.tick, &truth, &tick.force_n, tick.energy.true_j) else {
                     return;
@@ -390,12 +411,24 @@ impl<C: Timekeeper, L: Output, K: VelocityProduct<N, N> + Copy + Send, const N: 
                 }
             },
         );
-        let outcome = outcome?;
+        let stops = self.device.stops();
+        let outcome = match outcome {
+            Ok(outcome) => outcome,
+            // a run that stopped is judged on the steps it made, as its recording would be
+            Err(SpaceError::Run { why, report: None }) if so_far.ticks > 0 => {
+                let report = meter.finish(Ended { stops, ..so_far });
+                return Err(SpaceError::Run {
+                    why,
+                    report: Some(Box::new(SpaceReport { timing, ..report })),
+                });
+            }
+            Err(e) => return Err(e),
+        };
         let report = meter.finish(Ended {
             ticks: outcome.ticks,
             energy: outcome.energy,
             saturated_ticks: outcome.saturated_ticks,
-            stops: self.device.stops(),
+            stops,
             min_manipulability: outcome.min_manipulability,
         });
         Ok(SpaceReport { timing, ..report })
