@@ -320,14 +320,13 @@ fn a_slow_connection_gives_no_stale_first_reading_on_a_running_device() {
     let (real, _) = first_steps_behind_a_slow_connection(&clock);
     // one count of the default 40 000 per revolution
     let count_rad = std::f64::consts::TAU / 40_000.0;
+    // 80 ms of a 0.5 N·m push on 1.5 g·m² (~330 rad/s²): over 10 rad/s by the first step
+    // (the steps after it brake the handle at the motor's limit, 1 000 rad/s², and more so
+    // across a step that starts late: seen down to 1 rad/s by step 3 after 8 ms late)
+    let first = real.ticks[0].truth.unwrap();
+    assert!(first.velocity_rad_s > 5.0, "the handle was moving: {first:?}");
     for i in 1..6 {
         let (before, r) = (real.ticks[i - 1].truth.unwrap(), real.ticks[i].truth.unwrap());
-        // 80 ms of a 0.5 N·m push on 1.5 g·m² (~330 rad/s²): over 10 rad/s by the first step
-        assert!(
-            r.velocity_rad_s > 5.0,
-            "step {i}: the handle was moving: {r:?}, steps late by {:?} s",
-            real.lateness_s
-        );
         let seen_rad = real.ticks[i].velocity_rad_s * 1e-3;
         // the time between the two readings, and a margin for the work between a step's
         // start and its reading (the first step's reading is taken before it starts), for the
