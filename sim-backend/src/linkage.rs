@@ -227,11 +227,11 @@ impl<C: Clock, K: VelocityProduct<N, N>, const N: usize> SimLinkage<C, K, N> {
     /// Joint accelerations at `state` and time `t_s`, or `None` out of the workspace.
     fn acceleration(&self, state: &State<N>, t_s: f64) -> Option<SVector<f64, N>> {
         let p = &self.params;
-        let (x, rows) = p.kinematics.forward_and_jacobian(&state.q)?;
+        let (x, rows, bias) = p.kinematics.with_velocity_product(&state.q, &state.q_dot)?;
         let j = matrix(&rows);
         let q_dot = SVector::from(state.q_dot);
         let x_dot: [f64; N] = (j * q_dot).into();
-        let bias = SVector::from(p.kinematics.velocity_product(&state.q, &state.q_dot)?);
+        let bias = SVector::from(bias);
         let m = p.tip_mass_kg + self.hand.mass_kg;
         let hand = SVector::from(self.hand.force(t_s, &self.start_tip, &x, &x_dot));
         // the task-space force on the mass besides the linkage's: the hand's, less m·J̇q̇

@@ -96,12 +96,10 @@ impl FiveBar {
 
     /// `J̇·q̇` in closed form (the loop-closure constraints differentiated twice); `None`
     /// where the linkage cannot close or is singular.
-    fn velocity_product_at(&self, q: &[f64; 2], q_dot: &[f64; 2]) -> Option<[f64; 2]> {
-        let pose = self.pose(q)?;
-        let j = self.jacobian_at(&pose)?;
+    fn velocity_product_at(pose: &Pose, j: &[[f64; 2]; 2], q_dot: &[f64; 2]) -> Option<[f64; 2]> {
         let tip_dot = [j[0][0] * q_dot[0] + j[0][1] * q_dot[1], j[1][0] * q_dot[0] + j[1][1] * q_dot[1]];
         let rhs = core::array::from_fn(|i| {
-            let d = Self::distal(&pose, i);
+            let d = Self::distal(pose, i);
             let t = pose.tangents[i];
             // the elbow's centripetal acceleration, −r·(cos q, sin q)·q̇², and the distal
             // link's relative velocity squared
@@ -109,7 +107,7 @@ impl FiveBar {
             let rel = [tip_dot[0] - t[0] * q_dot[i], tip_dot[1] - t[1] * q_dot[i]];
             d[0] * centripetal[0] + d[1] * centripetal[1] - (rel[0] * rel[0] + rel[1] * rel[1])
         });
-        Self::solve(&pose, rhs)
+        Self::solve(pose, rhs)
     }
 
     fn jacobian_at(&self, pose: &Pose) -> Option<[[f64; 2]; 2]> {
@@ -135,7 +133,19 @@ impl FiveBar {
 
 impl VelocityProduct<2, 2> for FiveBar {
     fn velocity_product(&self, q_rad: &[f64; 2], q_dot_rad_s: &[f64; 2]) -> Option<[f64; 2]> {
-        self.velocity_product_at(q_rad, q_dot_rad_s)
+        let pose = self.pose(q_rad)?;
+        Self::velocity_product_at(&pose, &self.jacobian_at(&pose)?, q_dot_rad_s)
+    }
+
+    /// One pose for all three.
+    fn with_velocity_product(
+        &self,
+        q_rad: &[f64; 2],
+        q_dot_rad_s: &[f64; 2],
+    ) -> Option<([f64; 2], [[f64; 2]; 2], [f64; 2])> {
+        let pose = self.pose(q_rad)?;
+        let j = self.jacobian_at(&pose)?;
+        Some((pose.tip, j, Self::velocity_product_at(&pose, &j, q_dot_rad_s)?))
     }
 }
 
@@ -186,9 +196,12 @@ mod tests {
 
     #[test]
     fn both_at_once_are_each_alone() {
+        let q_dot = [0.7, -1.3];
         for q in [[2.1, 0.7], LINKAGE.home(), [1.0, 2.2]] {
             let separate = LINKAGE.forward(&q).zip(LINKAGE.jacobian(&q));
             assert_eq!(LINKAGE.forward_and_jacobian(&q), separate);
+            let all = separate.zip(LINKAGE.velocity_product(&q, &q_dot)).map(|((x, j), a)| (x, j, a));
+            assert_eq!(LINKAGE.with_velocity_product(&q, &q_dot), all);
         }
     }
 

@@ -35,6 +35,20 @@ pub trait Kinematics<const J: usize, const T: usize> {
 pub trait VelocityProduct<const J: usize, const T: usize>: Kinematics<J, T> {
     /// `J̇(q)·q̇` at `q_rad` moving at `q_dot_rad_s`; `None` where the linkage cannot close.
     fn velocity_product(&self, q_rad: &[f64; J], q_dot_rad_s: &[f64; J]) -> Option<[f64; T]>;
+
+    /// The position, the Jacobian and `J̇·q̇` at once, as a simulator's step needs them (the
+    /// same values as [`forward_and_jacobian`](Kinematics::forward_and_jacobian) and
+    /// [`velocity_product`](Self::velocity_product)); a geometry that shares work between
+    /// them (a linkage's pose) overrides it.
+    #[allow(clippy::type_complexity)]
+    fn with_velocity_product(
+        &self,
+        q_rad: &[f64; J],
+        q_dot_rad_s: &[f64; J],
+    ) -> Option<([f64; T], [[f64; J]; T], [f64; T])> {
+        let (x, j) = self.forward_and_jacobian(q_rad)?;
+        Some((x, j, self.velocity_product(q_rad, q_dot_rad_s)?))
+    }
 }
 
 mod cartesian;
