@@ -246,7 +246,9 @@ fn a_ve_that_falls_silent_ends_the_run_within_its_timeout_kept_alive_until_then(
     }
     let heartbeats = Rc::default();
     let silent = Silent { inbox: VecDeque::new(), heartbeats: Rc::clone(&heartbeats) };
-    let hello = AxesHello { timeout_ms: 40, ..hello() };
+    // (long enough that a stall of the test's thread of a few tens of ms, seen on a loaded
+    // machine, cannot leave fewer than two quarters of it)
+    let hello = AxesHello { timeout_ms: 400, ..hello() };
     let mut remote = RemoteAxesVe::<_, 2>::new(silent, hello, b"", Duration::from_secs(1));
     assert_eq!(remote.connect(Vector::<2>::zeros()), Ok(()));
     let started = std::time::Instant::now();
@@ -255,8 +257,8 @@ fn a_ve_that_falls_silent_ends_the_run_within_its_timeout_kept_alive_until_then(
         std::thread::sleep(Duration::from_millis(1));
     }
     let took = started.elapsed();
-    assert_eq!(remote.fault(), Some(haptic_remote::LinkFault::Timeout { timeout_ms: 40 }));
-    assert!(took >= Duration::from_millis(40) && took < Duration::from_millis(400), "{took:?}");
+    assert_eq!(remote.fault(), Some(haptic_remote::LinkFault::Timeout { timeout_ms: 400 }));
+    assert!(took >= Duration::from_millis(400) && took < Duration::from_millis(1500), "{took:?}");
     // a heartbeat every quarter of the timeout while nothing else was sent
     assert!(*heartbeats.borrow() >= 2, "{} heartbeats", heartbeats.borrow());
 }
