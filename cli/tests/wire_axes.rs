@@ -5,7 +5,8 @@
 mod common;
 
 use common::{
-    a_vanished_peer_ends_the_run, assert_one_error, haptic, judged_on_time, real_time, scratch, summary, Peer,
+    a_vanished_peer_ends_the_run, assert_one_error, exited_within, haptic, judged_on_time, real_time,
+    scratch, signal_pid, spawn_haptic, summary, Peer,
 };
 use std::time::Duration;
 
@@ -159,5 +160,28 @@ fn multi_axis_wire_flags_that_cannot_work_are_refused_before_anything_starts() {
         assert_eq!(out.status.code(), Some(2), "{args:?}: {stderr}");
         assert_one_error(&stderr, "one error");
         assert!(stderr.contains(says), "{args:?}: {stderr}");
+    }
+}
+
+/// A signal while the run waits for a VE that does not answer ends it at once, one axis or
+/// several: nothing has started (no recording, the motors never enabled), so nothing waits
+/// for the hello's 3 s.
+#[test]
+fn a_signal_while_a_silent_ve_is_asked_ends_the_run_at_once() {
+    let silent = std::net::UdpSocket::bind("127.0.0.1:0").unwrap();
+    let address = format!("udp:{}", silent.local_addr().unwrap());
+    for device in [&[][..], &["--device", "pantograph"]] {
+        let out = scratch().join("axes-asked-silent.mcap");
+        let mut args = vec!["run", "--ve-at", &address, "--duration", "5", "--out", out.to_str().unwrap()];
+        args.extend_from_slice(device);
+        let mut run = spawn_haptic(&args);
+        std::thread::sleep(Duration::from_millis(500));
+        signal_pid(run.id(), "TERM");
+        let ended = exited_within(&mut run, Duration::from_secs(2));
+        assert!(
+            ended.is_some_and(|(status, _)| !status.success()),
+            "{device:?}: still asking after the signal"
+        );
+        assert!(!out.exists(), "{device:?}: no recording");
     }
 }

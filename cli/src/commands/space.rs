@@ -28,13 +28,13 @@ use std::sync::Arc;
 /// range; [`Failure::Failed`] if the run stopped.
 pub fn run_space(args: &RunArgs, base: SpaceScenario) -> Result<(), Failure> {
     let scenario = scenario(args, base)?;
+    // before anything starts: a refusal leaves no recording, and a busy VE is waited for with
+    // the motors off (a signal meanwhile ends the process at once: nothing has started)
+    let ve_at = ve_at(args, &scenario)?;
     // a run that stopped is recorded up to the stop, and the file finished, before saying so;
     // a signal ends a real-time run as a run of the steps it made (a virtual-time run, over in
     // moments, keeps the signals' default actions)
     let signals = scenario.realtime.then(Signals::register).transpose()?;
-    // before anything starts: a refusal leaves no recording, and a busy VE is waited for with
-    // the motors off
-    let ve_at = ve_at(args, &scenario)?;
     let epoch_ns = epoch_ns_now();
     // the live view first: a taken address must not leave an empty recording behind
     let mut live = live_view(args, &scenario, signals.as_ref(), epoch_ns)?;
