@@ -605,7 +605,11 @@ fn a_client_that_joins_late_gets_the_runs_start_configuration_and_events_so_far(
     }
     // the events so far, each once, in order, with the times they happened
     assert_eq!(texts[..seen.len()], seen.iter().map(String::as_str).collect::<Vec<_>>()[..], "{texts:?}");
-    assert_eq!(texts.iter().filter(|t| **t == "contact begin").count(), 1, "{texts:?}");
+    // (each once: a replayed event would repeat one; a bounce off the wall, seen on a loaded
+    // machine, is an end and a new begin)
+    let contacts: Vec<&str> = texts.iter().copied().filter(|t| t.starts_with("contact ")).collect();
+    let alternate = |k: usize| if k.is_multiple_of(2) { "contact begin" } else { "contact end" };
+    assert!(contacts.iter().enumerate().all(|(k, t)| *t == alternate(k)), "{texts:?}");
     assert!(got.windows(2).all(|w| w[0].0 <= w[1].0), "log times in order: {got:?}");
     call_stop(&mut late, advertised_late.stop, "json", b"{}");
     assert!(exited_within(&mut child, Duration::from_secs(5)).is_some_and(|(s, _)| s.success()));

@@ -575,6 +575,12 @@ fn a_multi_axis_run_beyond_its_safety_budget_trips_and_its_recording_is_kept() {
     let later = haptic(&["run", "--config", plain.to_str().unwrap(), "--no-record"]);
     let later = String::from_utf8_lossy(&later.stderr);
     assert!(later.contains("(budget 50 J)") && step(&later) > step(&stderr), "{later}\n{stderr}");
+    // the summary of the steps before the trip, with the fault, as `--json` prints it
+    let tripped = haptic(&["run", "--config", file, "--no-record", "--json"]);
+    assert_eq!(tripped.status.code(), Some(1));
+    let s: serde_json::Value = serde_json::from_slice(&tripped.stdout).expect("the summary");
+    assert!(s["fault"].as_str().unwrap().contains("tripped: the VE returned"), "{s}");
+    assert_eq!(s["ticks"].as_u64(), Some(step(&stderr)), "the steps before the trip: {s}");
 }
 
 /// Every path the multi-axis layout plots (`/topic.field` or `/topic.field[i]`) is a number in

@@ -88,6 +88,7 @@ fn a_run_whose_multi_axis_ve_vanishes_stops_with_the_motors_off_and_its_recordin
     // (`unsettled`: it stopped before its settled part), or `through` if the hand pushed the
     // end effector through the wall in the link's 500 ms of silence before the run stopped
     assert!(printed.contains("settled part    not measured") && printed.contains("link "), "{printed}");
+    assert!(printed.contains("steps the run made before it stopped"), "{printed}");
     let inspected = haptic(&["inspect", out.to_str().unwrap(), "--json"]);
     let inspected: serde_json::Value = serde_json::from_slice(&inspected.stdout).unwrap();
     let summary = &inspected["metadata"]["summary"];

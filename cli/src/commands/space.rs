@@ -87,9 +87,10 @@ pub fn run_space(args: &RunArgs, base: SpaceScenario) -> Result<(), Failure> {
         Err(SpaceError::Run { report, .. }) => report.as_deref(),
         Err(_) => None,
     };
+    let fault = result.as_ref().err().filter(|_| measured.is_some()).map(ToString::to_string);
     let mut summary = measured.map_or_else(BTreeMap::new, flattened);
-    if let (Some(_), Err(e)) = (measured, &result) {
-        summary.insert("fault".into(), e.to_string());
+    if let Some(fault) = &fault {
+        summary.insert("fault".into(), fault.clone());
     }
     let stats = recording
         .map(|recording| recording.finish(summary))
@@ -97,7 +98,7 @@ pub fn run_space(args: &RunArgs, base: SpaceScenario) -> Result<(), Failure> {
         .map_err(|e| Failure::Failed(e.to_string()))?;
     let live_stats = live_closed.transpose().map_err(|e| Failure::Failed(e.to_string()))?;
     if let Some(report) = measured {
-        print_summary(args, report, stats.as_ref(), live_stats.as_ref())?;
+        print_summary(args, (report, fault.as_deref()), stats.as_ref(), live_stats.as_ref())?;
     }
     let report = result.map_err(|e| match e {
         SpaceError::Run { .. } | SpaceError::Link(_) => Failure::Failed(e.to_string()),
@@ -114,16 +115,19 @@ pub fn run_space(args: &RunArgs, base: SpaceScenario) -> Result<(), Failure> {
     interrupted.map_or(Ok(()), |code| Err(Failure::Interrupted(code)))
 }
 
-/// Prints what `report` says (as JSON with `--json`), with what the recording and the live
-/// view wrote.
+/// Prints what `report` says (as JSON with `--json`), with the fault that stopped the run if
+/// one did, and what the recording and the live view wrote.
 fn print_summary(
     args: &RunArgs,
-    report: &SpaceReport,
+    (report, fault): (&SpaceReport, Option<&str>),
     stats: Option<&WriteStats>,
     live: Option<&WriteStats>,
 ) -> Result<(), Failure> {
     if args.json {
         let mut json = serde_json::to_value(report).map_err(|e| Failure::Failed(e.to_string()))?;
+        if let (Some(fault), Some(object)) = (fault, json.as_object_mut()) {
+            object.insert("fault".into(), fault.into());
+        }
         // as a one-axis run's summary says them
         let mut io = serde_json::Map::new();
         if let Some(stats) = stats {
@@ -139,6 +143,9 @@ fn print_summary(
         println!("{json}");
     } else {
         print!("{}", report::space(report));
+        if fault.is_some() {
+            println!("judged on the {} steps the run made before it stopped", report.ticks);
+        }
         if let Some(stats) = stats {
             let total: u64 = stats.messages.values().sum();
             let dropped = match stats.dropped {

@@ -148,8 +148,9 @@ pub fn real_time() -> std::sync::MutexGuard<'static, ()> {
 pub const ATTEMPTS_ON_TIME: usize = 6;
 
 /// Runs `attempt` (a real-time run's summary, and what came with it: its peer, say) until
-/// the summary `holds`, or the run missed no deadline, at most [`ATTEMPTS_ON_TIME`] times,
-/// and panics with the last run's failure if it does not hold. On a loaded two-core machine
+/// the summary `holds`, or the run missed no deadline, at most [`ATTEMPTS_ON_TIME`] runs in
+/// all, and panics with the last run's failure if it does not hold. (A run that fails to
+/// finish, `attempt`'s own assertion, is not tried again.) On a loaded two-core machine
 /// a step that begins several ms late reads a velocity several times the true one and the
 /// motor saturates for a few steps, as on any device: a run that missed deadlines and fails
 /// is the machine's, reported and tried again; one that kept every deadline is judged at once.
@@ -164,6 +165,7 @@ pub fn judged_on_time<T>(
             Err(why) if missed > 0 => eprintln!("run {k}: {why}, after {missed} deadline misses: run again"),
             _ => break,
         }
+        drop(run); // (its peer gone before the next run starts)
         run = attempt();
     }
     if let Err(why) = holds(&run.0) {
