@@ -125,9 +125,6 @@ fn one_count_of_encoder_noise_is_flagged_as_generating_energy_in_ten_minutes() {
     );
 }
 
-/// How many times a real-time run is tried for one that kept every deadline.
-const ATTEMPTS: usize = 6;
-
 #[test]
 fn a_real_time_run_is_judged_against_the_virtual_time_reference() {
     let _one_at_a_time = real_time();
@@ -135,30 +132,28 @@ fn a_real_time_run_is_judged_against_the_virtual_time_reference() {
     // virtual time (without the reference the wall's criteria call it oscillating)
     let knob = ["--ve", "detents", "--detents", "24", "--scenario", "free-space", "--duration", "5"];
     let virtual_time = run(&knob);
-    let real_time_args: Vec<&str> = knob.iter().copied().chain(["--realtime"]).collect();
-    // a step read a period late has a velocity several times the true one, and the wave's
-    // damping then saturates the motor for a few steps, as on any device: only a run that kept
-    // every deadline is judged on its figures (a loaded machine may need a few tries)
-    let mut s = run(&real_time_args);
-    for attempt in 1..ATTEMPTS {
-        let missed = s["timing"]["deadline_misses"].as_u64().unwrap();
-        if missed == 0 {
-            break;
-        }
-        eprintln!("run {attempt}: {missed} deadline misses: run again");
-        s = run(&real_time_args);
-    }
-    // the reference is the scenario's, whatever the machine did
-    assert_eq!(s["reference"], virtual_time["reference"], "{s}");
-    assert_eq!(s["reference_verdict"], "oscillating", "{s}");
     assert_eq!(virtual_time["verdict"], "stable", "{virtual_time}");
-    let missed = s["timing"]["deadline_misses"].as_u64().unwrap();
-    assert_eq!(missed, 0, "no run of {ATTEMPTS} kept every deadline: the machine is too loaded to judge by");
-    assert_eq!(s["verdict"], "stable", "{s}");
+    let real_time_args: Vec<&str> = knob.iter().copied().chain(["--realtime"]).collect();
     // the fidelity figures say how far real time is from virtual time's reference: about as
     // far as the virtual-time run (a late step adds little)
     let error = |v: &serde_json::Value| v["hand_force_error_rms_nm"].as_f64().unwrap();
-    assert!(error(&s) < 1.5 * error(&virtual_time) + 0.01, "{} against {}", error(&s), error(&virtual_time));
+    let judged = |s: &serde_json::Value| -> Result<(), String> {
+        if s["verdict"] != "stable" {
+            Err(format!("verdict {}", s["verdict"]))
+        } else if error(s) >= 1.5 * error(&virtual_time) + 0.01 {
+            Err(format!("hand force error {} against {}", error(s), error(&virtual_time)))
+        } else {
+            Ok(())
+        }
+    };
+    // a step read a period late has a velocity several times the true one, and the wave's
+    // damping then saturates the motor for a few steps, as on any device: a run that missed
+    // deadlines and fails is run again (this VM misses 5–270 of 5 000 in a run now and then,
+    // idle; before, the test asked for a run with none, and six in a row missed some on CI)
+    let (s, ()) = judged_on_time(|| (run(&real_time_args), ()), judged);
+    // the reference is the scenario's, whatever the machine did
+    assert_eq!(s["reference"], virtual_time["reference"], "{s}");
+    assert_eq!(s["reference_verdict"], "oscillating", "{s}");
 }
 
 #[test]
