@@ -4,11 +4,12 @@
 Each ```sh block of README.md and docs/*.md runs as one bash script (`set -euo pipefail`), in
 a scratch folder that holds the repository's files (examples/, foxglove/, ...) and with the
 release `haptic` first on the PATH; background jobs (`&`) are waited for at the block's end,
-or killed after the time limit. A block marked ```sh no-run is not run (set-up commands CI
+or killed after the time limit; whatever a block leaves running (a failed block's server) is
+killed with it. A block marked ```sh no-run is not run (set-up commands CI
 runs anyway, commands that serve until stopped, placeholders a reader fills in); every other
 block must exit 0. Usage: doc_commands.py REPO_ROOT [PAGE ...]
 """
-import os, pathlib, re, shutil, subprocess, sys, tempfile, time
+import os, pathlib, re, shutil, signal, subprocess, sys, tempfile, time
 
 LIMIT_S = 600
 
@@ -55,12 +56,22 @@ def main():
                     (scratch / entry.name).symlink_to(entry)
             script = "set -euo pipefail\n" + text + "\nwait\n"
             t0 = time.monotonic()
-            try:
-                run = subprocess.run(["bash", "-c", script], cwd=scratch, env=env, capture_output=True,
-                                     text=True, timeout=LIMIT_S, start_new_session=True)
-                status, said = run.returncode, run.stderr
-            except subprocess.TimeoutExpired as e:
-                status, said = "timeout", (e.stderr or b"").decode(errors="replace") if isinstance(e.stderr, bytes) else (e.stderr or "")
+            # output to files, not pipes: a background job left behind by a failed block must
+            # not hold the block open; the block's whole process group is killed at its end
+            with tempfile.TemporaryFile() as out, tempfile.TemporaryFile() as err:
+                shell = subprocess.Popen(["bash", "-c", script], cwd=scratch, env=env, stdout=out,
+                                         stderr=err, start_new_session=True)
+                try:
+                    status = shell.wait(timeout=LIMIT_S)
+                except subprocess.TimeoutExpired:
+                    status = "timeout"
+                try:
+                    os.killpg(shell.pid, signal.SIGKILL)
+                except ProcessLookupError:
+                    pass
+                shell.wait()
+                err.seek(0)
+                said = err.read().decode(errors="replace")
             elapsed = time.monotonic() - t0
             ran += 1
             if status == 0:

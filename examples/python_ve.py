@@ -27,7 +27,7 @@ import time
 import tomllib
 import zlib
 
-VERSION = 5
+VERSION = 6
 # body variant indices (docs/wire-protocol.md)
 HELLO, WELCOME, REFUSE, UP, DOWN, HEARTBEAT, TELEMETRY, STOP, CONFIG, AXES_HELLO = range(10)
 # refusal variants and parameters
@@ -235,7 +235,8 @@ def parse_velocity(r):
 
 def parse_hello(r):
     return {"nonce": r.varint(), "scheme": r.varint(), "period_ns": r.varint(), "n": r.varint(),
-            "b": r.f64(), "damping": r.f64(), "downsample": r.varint(), "velocity": parse_velocity(r),
+            "b": r.f64(), "damping": r.f64(), "tuning": [r.f64() for _ in range(5)],
+            "downsample": r.varint(), "velocity": parse_velocity(r),
             "position": r.option(r.f64), "ticks": r.varint(), "timeout_ms": r.varint(),
             "telemetry_every": r.varint(), "velocity_limit": r.f64(), "config_len": r.varint(),
             "config_crc": r.varint()}

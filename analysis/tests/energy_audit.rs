@@ -41,3 +41,12 @@ fn audits_are_reproducible_from_their_seed() {
     assert_eq!(a, audit(Block::Power, DownsampleRule::Mean, n(20), 50, 3));
     assert_ne!(a.min_absorbed, audit(Block::Power, DownsampleRule::Mean, n(20), 50, 4).min_absorbed);
 }
+
+#[test]
+fn a_counted_audit_calls_back_once_an_input_and_finds_what_the_plain_one_does() {
+    use haptic_analysis::passivity::energy_audit::{audit_counted, inputs_of};
+    let mut calls = 0;
+    let counted = audit_counted(Block::Wave, DownsampleRule::First, n(10), 40, 3, || calls += 1);
+    assert_eq!((calls, counted.inputs), (inputs_of(40), inputs_of(40)));
+    assert_eq!(counted, audit(Block::Wave, DownsampleRule::First, n(10), 40, 3));
+}

@@ -85,7 +85,7 @@ pub struct ServeVeArgs {
 }
 
 /// `haptic device` options.
-#[derive(Debug, Args)]
+#[derive(Clone, Debug, Args)]
 #[command(allow_negative_numbers = true)]
 #[command(group(clap::ArgGroup::new("link").required(true).args(["udp", "serial"])))]
 pub struct DeviceArgs {
@@ -194,8 +194,8 @@ pub enum SweepCommand {
 #[derive(Debug, Args)]
 #[command(allow_negative_numbers = true)]
 pub struct ScatteringArgs {
-    /// Which variables pass the rate transitions (`--scheme` is an old name of it).
-    #[arg(long, alias = "scheme", value_parser = variables_parser())]
+    /// Which variables pass the rate transitions.
+    #[arg(long, value_parser = variables_parser())]
     pub variables: Block,
     /// Rate ratio n.
     #[arg(long, default_value_t = 50)]
@@ -203,16 +203,16 @@ pub struct ScatteringArgs {
     /// Control period T, s.
     #[arg(long, allow_hyphen_values = true, default_value_t = 1e-3)]
     pub period: f64,
-    /// Wave impedance b, N·m·s/rad (wave only).
-    #[arg(long, allow_hyphen_values = true, default_value_t = 1.5)]
-    pub b: f64,
+    /// Wave impedance b, N·m·s/rad (`--variables wave` only) [default: 1.5].
+    #[arg(long, allow_hyphen_values = true)]
+    pub b: Option<f64>,
     /// Which map: the paper's lifted model (eqs. 5, 23), or the downsampler and hold as the
     /// schemes implement them (`--downsample`).
     #[arg(long, value_enum, default_value = "paper")]
     pub model: ModelArg,
-    /// Downsampling rule of the implemented map.
-    #[arg(long, value_parser = downsample_parser(), default_value = "mean")]
-    pub downsample: DownsampleRule,
+    /// Downsampling rule of the implemented map (`--model implemented` only) [default: mean].
+    #[arg(long, value_parser = downsample_parser())]
+    pub downsample: Option<DownsampleRule>,
     /// Frequencies evaluated, evenly spaced on (0, ω_max]; the supremum is refined between
     /// them.
     #[arg(long, default_value_t = 2000)]
@@ -227,6 +227,14 @@ pub struct ScatteringArgs {
     /// CSV, figure and JSON.
     #[command(flatten)]
     pub report: Report,
+}
+
+impl ScatteringArgs {
+    /// The wave impedance, N·m·s/rad: `--b`, else 1.5 (the paper's).
+    #[must_use]
+    pub fn b(&self) -> f64 {
+        self.b.unwrap_or(1.5)
+    }
 }
 
 /// What an analysis writes besides its readable summary.
@@ -255,7 +263,7 @@ pub enum ModelArg {
 /// `haptic analyze energy` options.
 #[derive(Debug, Args)]
 pub struct EnergyArgs {
-    /// Downsampling rule [default: both].
+    /// Downsampling rule [default: mean and first, each audited].
     #[arg(long, value_parser = downsample_parser())]
     pub downsample: Option<DownsampleRule>,
     /// Rate ratio n.
@@ -432,12 +440,7 @@ pub struct RenderingArgs {
     )]
     pub estimators: Vec<haptic_lab::render::VelocityChoice>,
     /// Drift compensations to compare (comma-separated; replaces `--drift-compensation`).
-    #[arg(
-        long,
-        value_delimiter = ',',
-        value_name = "LIST",
-        default_value = "off,tank:0.05:0.02,tank:0.1:0.02,tank:0.15:0.02,tank:0.3:0.02,tank:1:0.02"
-    )]
+    #[arg(long, value_delimiter = ',', value_name = "LIST")]
     pub compensations: Vec<haptic_lab::render::DriftChoice>,
     /// Wave impedance: B or LO:HI:COUNT.
     #[arg(long, allow_hyphen_values = true, value_name = "B|LO:HI:COUNT")]
@@ -452,6 +455,29 @@ pub struct RenderingArgs {
     /// Scheme, wall, every shared parameter, output and threads.
     #[command(flatten)]
     pub sweep: SweepArgs,
+}
+
+/// The drift compensations a rendering sweep of a wave scheme compares unless told.
+pub const DEFAULT_COMPENSATIONS: &str =
+    "off,tank:0.05:0.02,tank:0.1:0.02,tank:0.15:0.02,tank:0.3:0.02,tank:1:0.02";
+
+impl RenderingArgs {
+    /// The drift compensations to compare: those given, else [`DEFAULT_COMPENSATIONS`] for a
+    /// scheme with the wave VE (`wave_ve`) and `off` alone for the others.
+    ///
+    /// # Errors
+    /// A one-line message for a compensation given to a scheme without the wave VE.
+    pub fn compensations(&self, scheme: SchemeKind) -> Result<Vec<haptic_lab::render::DriftChoice>, String> {
+        let off = haptic_lab::render::DriftChoice(haptic_driver::drift::DriftCompensation::Off);
+        match (self.compensations.as_slice(), scheme.is_wave()) {
+            ([], true) => DEFAULT_COMPENSATIONS.split(',').map(str::parse).collect(),
+            ([], false) => Ok(vec![off]),
+            (given, false) if given.iter().any(|c| *c != off) => Err(format!(
+                "--compensations: a drift compensation is the wave VE's, and the scheme is {scheme} (give --compensations off)"
+            )),
+            (given, _) => Ok(given.to_vec()),
+        }
+    }
 }
 
 /// `haptic sweep shootout` options.
@@ -612,7 +638,7 @@ fn preset_parser() -> impl TypedValueParser<Value = Preset> {
 
 /// Parameters every simulating command shares. Each overrides the same parameter of
 /// `--config`.
-#[derive(Debug, Args, Default)]
+#[derive(Clone, Debug, Args, Default)]
 #[command(allow_negative_numbers = true)]
 pub struct ScenarioArgs {
     /// Built-in experiment.
@@ -676,7 +702,7 @@ pub struct ScenarioArgs {
 
 /// `--ve NAME` and each environment's parameters as flags. A flag of another environment
 /// than the one selected is refused, naming both.
-#[derive(Debug, Args, Default)]
+#[derive(Clone, Debug, Args, Default)]
 #[command(allow_negative_numbers = true)]
 pub struct VeArgs {
     /// The virtual environment: wall (the paper's), detents, block, friction, spring,
@@ -790,7 +816,7 @@ impl VeArgs {
 }
 
 /// The scheme and the wall, for commands that run one of each.
-#[derive(Debug, Args, Default)]
+#[derive(Clone, Debug, Args, Default)]
 #[command(allow_negative_numbers = true)]
 pub struct ModelArgs {
     /// Control scheme.
@@ -810,7 +836,7 @@ impl ModelArgs {
 }
 
 /// The wall and how the VE integrates it.
-#[derive(Debug, Args, Default)]
+#[derive(Clone, Debug, Args, Default)]
 #[command(allow_negative_numbers = true)]
 pub struct WallArgs {
     /// Wall stiffness K, N·m/rad.
@@ -852,7 +878,7 @@ impl WallArgs {
 }
 
 /// The wave impedance, rate ratio and control period, as single values.
-#[derive(Debug, Args, Default)]
+#[derive(Clone, Debug, Args, Default)]
 #[command(allow_negative_numbers = true)]
 pub struct RateArgs {
     /// Wave impedance b, N·m·s/rad (> 0).
@@ -876,7 +902,7 @@ impl RateArgs {
 }
 
 /// `haptic run` options. Every option overrides the same parameter of `--config`.
-#[derive(Debug, Args)]
+#[derive(Clone, Debug, Args)]
 #[command(allow_negative_numbers = true)]
 pub struct RunArgs {
     /// A multi-axis simulated device instead of the 1-DOF handle: `pantograph` (a 2-DOF
@@ -990,6 +1016,107 @@ pub fn set<T: Copy>(target: &mut T, value: Option<T>) {
     if let Some(v) = value {
         *target = v;
     }
+}
+
+/// Refuses `--cpu N` for a CPU this process may not run on (known before anything starts).
+///
+/// # Errors
+/// A one-line message naming the CPU and those it may run on.
+pub fn check_cpu_flag(cpu: Option<haptic_lab::scenario::CpuChoice>) -> Result<(), String> {
+    match cpu {
+        Some(haptic_lab::scenario::CpuChoice::Index(cpu)) => haptic_realtime::check_cpu(cpu)
+            .map_err(|allowed| format!("--cpu {cpu}: this process may run on CPUs {allowed} only")),
+        _ => Ok(()),
+    }
+}
+
+/// Which of the flags a scheme may not use were given (to a run or a sweep).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct GivenRates {
+    /// `--b` (a sweep: as an axis).
+    pub b: bool,
+    /// `--damping`.
+    pub damping: bool,
+    /// `--drift-compensation` (a rendering sweep: a compensation other than `off`).
+    pub drift_compensation: bool,
+    /// `--n` (a sweep: as an axis).
+    pub n: bool,
+    /// `--downsample`.
+    pub downsample: bool,
+}
+
+/// Refuses `--b` for a scheme without waves (the power-variable schemes and the single-rate
+/// reference), `--damping` for one without the controller damper (the wave schemes and the
+/// single-rate reference), `--drift-compensation` for one without the wave VE, and `--n`
+/// and `--downsample` for the single-rate reference: given as flags, each would be ignored
+/// (a run would run as without it, a sweep's rows would be the same). A config file may
+/// hold them all: it may be run with any scheme.
+///
+/// # Errors
+/// A one-line message naming the flag, the schemes it applies to and the run's.
+pub fn refuse_ignored_rates(scheme: SchemeKind, given: GivenRates) -> Result<(), String> {
+    use SchemeKind::{Conventional, Eba, Pspm, Tdpa};
+    let damped = matches!(scheme, Conventional | Tdpa | Eba | Pspm);
+    if given.b && !scheme.is_wave() {
+        return Err(format!(
+            "--b (the wave impedance) applies to --scheme wave and wave-filter-bank, and the scheme is {scheme}"
+        ));
+    }
+    if given.damping && !damped {
+        return Err(format!(
+            "--damping (the controller's damper) applies to --scheme conventional, tdpa, eba and pspm, and the scheme is {scheme}"
+        ));
+    }
+    if given.drift_compensation && !scheme.is_wave() {
+        return Err(format!(
+            "--drift-compensation is the wave VE's: it applies to --scheme wave and wave-filter-bank, and the scheme is {scheme}"
+        ));
+    }
+    let rate_flags = [("n", given.n), ("downsample", given.downsample)];
+    match rate_flags.iter().find(|(_, given)| *given) {
+        Some((flag, _)) if scheme == SchemeKind::SingleRate => Err(format!(
+            "--{flag} is a rate transition's, and --scheme single-rate has none (its VE runs every control period)"
+        )),
+        _ => Ok(()),
+    }
+}
+
+/// The rate flags given to a command of `rates` and the shared `common` flags.
+#[must_use]
+pub fn given_rates(rates: &RateArgs, common: &ScenarioArgs) -> GivenRates {
+    GivenRates {
+        b: rates.b.is_some(),
+        damping: common.damping.is_some(),
+        drift_compensation: common.drift_compensation.is_some(),
+        n: rates.n.is_some(),
+        downsample: common.downsample.is_some(),
+    }
+}
+
+/// [`refuse_ignored_rates`] for a command that compares `schemes`: a flag is refused when
+/// none of them uses it.
+///
+/// # Errors
+/// The first scheme's message for a flag every scheme of the list would ignore.
+pub fn refuse_ignored_by_all(schemes: &[SchemeKind], given: GivenRates) -> Result<(), String> {
+    let none = GivenRates::default();
+    let each = [
+        GivenRates { b: given.b, ..none },
+        GivenRates { damping: given.damping, ..none },
+        GivenRates { drift_compensation: given.drift_compensation, ..none },
+        GivenRates { n: given.n, ..none },
+        GivenRates { downsample: given.downsample, ..none },
+    ];
+    for flag in each {
+        let refusals: Vec<String> =
+            schemes.iter().filter_map(|&s| refuse_ignored_rates(s, flag).err()).collect();
+        if refusals.len() == schemes.len() {
+            if let Some(first) = refusals.into_iter().next() {
+                return Err(first);
+            }
+        }
+    }
+    Ok(())
 }
 
 impl ScenarioArgs {
@@ -1118,40 +1245,12 @@ impl RunArgs {
         self.live_rate.unwrap_or(DEFAULT_LIVE_RATE_HZ)
     }
 
-    /// Refuses `--b` for a scheme without waves (the power-variable schemes and the
-    /// single-rate reference), `--damping` for one without the controller damper (the
-    /// wave schemes and the single-rate reference), `--drift-compensation` for one without
-    /// the wave VE, and `--n` and `--downsample` for the single-rate reference: given as
-    /// flags, each would be ignored. (A config file may hold them all: it may be run with
-    /// any scheme.)
+    /// Refuses the rate flags a run of `scheme` would ignore ([`refuse_ignored_rates`]).
     ///
     /// # Errors
     /// A one-line message naming the flag, the schemes it applies to and the run's.
     pub fn check_rates_apply(&self, scheme: SchemeKind) -> Result<(), String> {
-        use SchemeKind::{Conventional, Eba, Pspm, Tdpa};
-        let damped = matches!(scheme, Conventional | Tdpa | Eba | Pspm);
-        if self.rates.b.is_some() && !scheme.is_wave() {
-            return Err(format!(
-                "--b (the wave impedance) applies to --scheme wave and wave-filter-bank, and the scheme is {scheme}"
-            ));
-        }
-        if self.common.damping.is_some() && !damped {
-            return Err(format!(
-                "--damping (the controller's damper) applies to --scheme conventional, tdpa, eba and pspm, and the scheme is {scheme}"
-            ));
-        }
-        if self.common.drift_compensation.is_some() && !scheme.is_wave() {
-            return Err(format!(
-                "--drift-compensation is the wave VE's: it applies to --scheme wave and wave-filter-bank, and the scheme is {scheme}"
-            ));
-        }
-        let rate_flags = [("n", self.rates.n.is_some()), ("downsample", self.common.downsample.is_some())];
-        match rate_flags.iter().find(|(_, given)| *given) {
-            Some((flag, _)) if scheme == SchemeKind::SingleRate => Err(format!(
-                "--{flag} is a rate transition's, and --scheme single-rate has none (its VE runs every control period)"
-            )),
-            _ => Ok(()),
-        }
+        refuse_ignored_rates(scheme, given_rates(&self.rates, &self.common))
     }
 
     /// Refuses the real-time loop's options (`--cpu`, `--rt-priority`) on a run in virtual
@@ -1166,7 +1265,7 @@ impl RunArgs {
             Some((flag, _)) if !realtime => Err(format!(
                 "--{flag} applies to a run in real time (--realtime or --ve-at), and this one is in virtual time"
             )),
-            _ => Ok(()),
+            _ => check_cpu_flag(self.cpu),
         }
     }
 
@@ -1340,10 +1439,8 @@ mod tests {
         let cli = Cli::try_parse_from(["haptic", "analyze", "scattering", "--variables", "power"]).unwrap();
         let Command::Analyze(AnalyzeCommand::Scattering(scattering)) = cli.command else { panic!("{cli:?}") };
         assert_eq!(scattering.variables, Block::Power);
-        // the old name still works
-        let cli = Cli::try_parse_from(["haptic", "analyze", "scattering", "--scheme", "wave"]).unwrap();
-        let Command::Analyze(AnalyzeCommand::Scattering(scattering)) = cli.command else { panic!("{cli:?}") };
-        assert_eq!(scattering.variables, Block::Wave);
+        // `--scheme` names a scheme, and the analysis chooses variables
+        assert!(Cli::try_parse_from(["haptic", "analyze", "scattering", "--scheme", "wave"]).is_err());
     }
 
     #[test]

@@ -9,6 +9,7 @@ pub mod units;
 pub use map::{cell_colour, heat_map, luminance, Cell, ShadeScale};
 use units::{linear_tick, log_tick, log_ticks};
 
+use crate::commands::Failure;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::FontStyle;
@@ -99,27 +100,31 @@ pub trait Figure {
 /// Renders `figure` into `path` (`.png` or `.svg`) at `size` pixels.
 ///
 /// # Errors
-/// A one-line message for another extension or a drawing failure.
-pub fn render(path: &Path, size: (u32, u32), figure: &impl Figure) -> Result<(), String> {
+/// [`Failure::BadInput`] for another extension or a file that cannot be created (the
+/// user's to fix), [`Failure::Failed`] for a drawing failure.
+pub fn render(path: &Path, size: (u32, u32), figure: &impl Figure) -> Result<(), Failure> {
     let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, dejavu::sans::regular());
-    if is_figure(path) {
-        // the backends report a file they cannot create only as a debug string, after drawing
-        std::fs::File::create(path).map_err(|e| format!("cannot create {}: {e}", path.display()))?;
+    if !is_figure(path) {
+        return Err(Failure::BadInput(format!("{}: a figure must end in .png or .svg", path.display())));
     }
-    let drawn = match path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref() {
-        Some("png") => {
-            let root = BitMapBackend::new(path, size).into_drawing_area();
-            root.fill(&WHITE).map_err(|e| e.to_string())?;
-            figure.draw(&root).and_then(|()| root.present().map_err(|e| e.to_string()))
-        }
-        Some("svg") => {
-            let root = SVGBackend::new(path, size).into_drawing_area();
-            root.fill(&WHITE).map_err(|e| e.to_string())?;
-            figure.draw(&root).and_then(|()| root.present().map_err(|e| e.to_string()))
-        }
-        _ => return Err(format!("{}: a figure must end in .png or .svg", path.display())),
+    // the backends report a file they cannot create only as a debug string, after drawing
+    std::fs::File::create(path)
+        .map_err(|e| Failure::BadInput(format!("cannot create {}: {e}", path.display())))?;
+    let svg = path.extension().and_then(|e| e.to_str()).is_some_and(|e| e.eq_ignore_ascii_case("svg"));
+    let drawn = if svg {
+        let root = SVGBackend::new(path, size).into_drawing_area();
+        root.fill(&WHITE)
+            .map_err(|e| e.to_string())
+            .and_then(|()| figure.draw(&root))
+            .and_then(|()| root.present().map_err(|e| e.to_string()))
+    } else {
+        let root = BitMapBackend::new(path, size).into_drawing_area();
+        root.fill(&WHITE)
+            .map_err(|e| e.to_string())
+            .and_then(|()| figure.draw(&root))
+            .and_then(|()| root.present().map_err(|e| e.to_string()))
     };
-    drawn.map_err(|e| format!("cannot draw {}: {e}", path.display()))
+    drawn.map_err(|e| Failure::Failed(format!("cannot draw {}: {e}", path.display())))
 }
 
 /// Whether `path` names a figure this module can draw.

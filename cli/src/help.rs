@@ -52,8 +52,9 @@ const ENVIRONMENT_DEFAULTS: [(&str, &str, &str); 10] = [
 
 /// The defaults of options that are not a scenario's (optional so that a flag given where
 /// it cannot take effect is refused), as a run without them uses them.
-const COMMAND_DEFAULTS: [(&str, &str); 5] = [
+const COMMAND_DEFAULTS: [(&str, &str); 6] = [
     ("encoding", "json"),
+    ("compensations", "off,tank:0.05:0.02,tank:0.1:0.02,tank:0.15:0.02,tank:0.3:0.02,tank:1:0.02; off for a scheme without the wave VE"),
     ("backend", "sim"),
     ("device", "none, the 1-DOF handle"),
     ("space", "task"),
@@ -100,7 +101,10 @@ const REFUSED: [(&[&str], &[&str]); 6] = [
     (&["sweep", "stability"], &["inject-fault", "watchdog"]),
     (&["sweep", "zwidth"], &["inject-fault", "watchdog"]),
     (&["sweep", "rendering"], &["inject-fault", "watchdog", "velocity", "drift-compensation"]),
-    (&["sweep", "shootout"], &["inject-fault", "watchdog", "delay-ms", "loss", "scheme", "stiffness"]),
+    (
+        &["sweep", "shootout"],
+        &["inject-fault", "watchdog", "delay-ms", "loss", "scheme", "stiffness", "scenario"],
+    ),
 ];
 
 /// Hides each flag of [`REFUSED`] from its command's help.
@@ -164,7 +168,8 @@ const EXAMPLES: [(&[&str], &[&str]); 15] = [
     (&["man"], &["haptic man > haptic.1 && man ./haptic.1"]),
 ];
 
-/// Puts each subcommand's [`EXAMPLES`] after its long help.
+/// Puts each subcommand's [`EXAMPLES`] after its long help, and a few of them after its
+/// parent's.
 fn with_examples(mut command: clap::Command) -> clap::Command {
     fn add(command: clap::Command, path: &[&str], text: &str) -> clap::Command {
         match path.split_first() {
@@ -175,6 +180,22 @@ fn with_examples(mut command: clap::Command) -> clap::Command {
     for (path, lines) in EXAMPLES {
         let text = format!("Examples:\n  {}", lines.join("\n  "));
         command = add(command, path, &text);
+    }
+    // a command of subcommands shows the first example of each (of its first subcommand's,
+    // for one with subcommands of its own)
+    for parent in [&[][..], &["analyze"], &["sweep"]] {
+        let mut firsts: Vec<&str> = Vec::new();
+        let mut children: Vec<&str> = Vec::new();
+        for (path, lines) in EXAMPLES {
+            if let Some(child) = path.strip_prefix(parent).and_then(|rest| rest.first()) {
+                if !children.contains(child) {
+                    children.push(child);
+                    firsts.extend(lines.first());
+                }
+            }
+        }
+        let text = format!("Examples (each subcommand's help has more):\n  {}", firsts.join("\n  "));
+        command = add(command, parent, &text);
     }
     command
 }
@@ -200,12 +221,17 @@ pub fn scenario_defaults() -> Vec<(&'static str, String)> {
         .collect();
     defaults.push(("ve", VeParams::default().name().to_owned()));
     for (long, environment, pointer) in ENVIRONMENT_DEFAULTS {
-        let params = VeParams::named(environment).ok().and_then(|p| serde_json::to_value(p).ok());
-        if let Some(value) = params.as_ref().and_then(|p| p.pointer(pointer)).and_then(shown) {
+        if let Some(value) = environment_default(environment, pointer) {
             defaults.push((long, value));
         }
     }
     defaults
+}
+
+/// The default of an environment's parameter at `pointer` (JSON) of its `[ve]` table.
+fn environment_default(environment: &str, pointer: &str) -> Option<String> {
+    let params = VeParams::named(environment).ok().and_then(|p| serde_json::to_value(p).ok())?;
+    params.pointer(pointer).and_then(shown)
 }
 
 /// Appends `[default: …]` to the help of every option of `command` and its subcommands that
@@ -257,13 +283,31 @@ fn with_own_defaults(command: clap::Command) -> clap::Command {
         format!("{}; with --device: {} N/m", one.wall.stiffness_nm_per_rad, space.stiffness_n_per_m);
     let wall_damping =
         format!("{}; with --device: {} N·s/m", one.wall.damping_nms_per_rad, space.damping_ns_per_m);
+    let boxes = format!(
+        "{}; with --device: {}",
+        environment_default("rapier-boxes", "/boxes").unwrap_or_default(),
+        space.boxes
+    );
+    // (on the commands that take --device, where each of these options is one of theirs
+    // without a default of clap's own)
+    let device_defaults = |command: clap::Command| {
+        [("b", &b), ("stiffness", &stiffness), ("wall_damping", &wall_damping), ("boxes", &boxes)]
+            .into_iter()
+            .fold(command, |command, (id, default)| {
+                if command.get_arguments().any(|a| a.get_id() == id && a.get_default_values().is_empty()) {
+                    command.mut_arg(id, |arg| said(arg, default))
+                } else {
+                    command
+                }
+            })
+    };
     let command = command.mut_subcommand("run", |run| {
-        run.mut_arg("out", |arg| said(arg, crate::args::DEFAULT_OUT))
-            .mut_arg("b", |arg| said(arg, &b))
-            .mut_arg("stiffness", |arg| said(arg, &stiffness))
-            .mut_arg("wall_damping", |arg| said(arg, &wall_damping))
+        device_defaults(run.mut_arg("out", |arg| said(arg, crate::args::DEFAULT_OUT)))
     });
     command.mut_subcommand("sweep", |sweep| {
+        let sweep = ["stability", "zwidth", "rendering"]
+            .into_iter()
+            .fold(sweep, |sweep, name| sweep.mut_subcommand(name, device_defaults));
         sweep.mut_subcommand("shootout", |shootout| {
             shootout.mut_arg("damping", |arg| {
                 let help = arg.get_help().map(ToString::to_string).unwrap_or_default();
@@ -309,13 +353,24 @@ pub fn completions(shell: clap_complete::Shell) -> Result<(), String> {
 /// A one-line message if stdout cannot be written.
 pub fn man() -> Result<(), String> {
     let mut page = Vec::new();
-    let top = command();
-    clap_mangen::Man::new(top.clone()).render(&mut page).map_err(|e| e.to_string())?;
-    for sub in top.get_subcommands().filter(|s| s.get_name() != "help") {
-        let title = format!("haptic-{}", sub.get_name());
-        clap_mangen::Man::new(sub.clone()).title(title).render(&mut page).map_err(|e| e.to_string())?;
-    }
+    man_pages(command(), &mut page)?;
     print_bytes(&page)
+}
+
+/// Renders `command`'s page into `page`, then each of its subcommands' (theirs too), each
+/// named by its path (`haptic-analyze-scattering`) so that the pages' references to one
+/// another name pages that exist.
+fn man_pages(command: clap::Command, page: &mut Vec<u8>) -> Result<(), String> {
+    let command = command.disable_help_subcommand(true);
+    let name = command.get_name().to_owned();
+    clap_mangen::Man::new(command.clone()).title(name.clone()).render(page).map_err(|e| e.to_string())?;
+    for sub in command.get_subcommands() {
+        let path = format!("{name}-{}", sub.get_name());
+        // the synopsis as one types it: `haptic analyze scattering`
+        let typed = format!("{} {}", command.get_bin_name().unwrap_or(&name), sub.get_name());
+        man_pages(sub.clone().name(path).bin_name(typed), page)?;
+    }
+    Ok(())
 }
 
 #[cfg(test)]
@@ -429,6 +484,19 @@ mod tests {
             );
             assert!(help_of(&names).contains("Examples:\n  haptic "), "{names:?}");
         }
+        // the commands of subcommands show one of each's
+        for (parent, child) in [
+            (&[][..], "haptic sweep stability"),
+            (&["analyze"], "haptic analyze energy"),
+            (&["sweep"], "haptic sweep shootout"),
+        ] {
+            let help = help_of(parent);
+            assert!(
+                help.contains("Examples (each subcommand's help has more):\n  haptic ")
+                    && help.contains(child),
+                "{parent:?}: {help}"
+            );
+        }
         for line in EXAMPLES.iter().flat_map(|(_, lines)| lines.iter()) {
             let typed = line.split('#').next().unwrap_or_default().split("&&").next().unwrap_or_default();
             let words: Vec<&str> =
@@ -482,7 +550,10 @@ mod tests {
         let help = help_of(&["sweep", "shootout"]);
         assert!(help.contains("N·m·s/rad [default: 2, the paper's comparison]\n"), "{help}");
         let energy = help_of(&["analyze", "energy"]);
-        assert!(energy.contains("[default: both]") && !energy.contains("[default: mean]"), "{energy}");
+        assert!(
+            energy.contains("[default: mean and first, each audited]") && !energy.contains("[default: mean]"),
+            "{energy}"
+        );
     }
 
     #[test]

@@ -2,11 +2,13 @@
 //! [`SHOWN_AFTER`] of wall time (a default 5-s run ends long before, and prints nothing more
 //! than it did):
 //!
-//! * [`RunProgress`]: a long simulated run's bar. Virtual time only: a real-time run's steps
-//!   run on the haptic thread, which draws nothing.
+//! * [`RunProgress`]: a long simulated run's bar, in virtual time (the run's own thread
+//!   draws it). A run in real time or across a wire counts its steps with [`StepCount`] for
+//!   a [`Working::counting`] bar on a thread of its own.
 //! * [`Working`]: work of no known length (reading and judging a recording, exporting or
-//!   plotting it, an analysis): a spinner with what is being done and the time it has taken,
-//!   cleared before the command prints its result.
+//!   plotting it): a spinner with what is being done and the time it has taken, cleared
+//!   before the command prints its result; or, [`counting`](Working::counting), a bar of
+//!   work whose count another thread keeps (a multi-axis run, an analysis).
 
 use haptic_driver::telemetry::{RunEnd, TelemetrySink, TickSample};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
@@ -78,6 +80,18 @@ impl TelemetrySink for RunProgress {
         if let Some(bar) = self.bar.take() {
             bar.finish_and_clear();
         }
+    }
+}
+
+/// A sink that counts the steps it sees into an atomic that a [`Working::counting`] bar
+/// reads: the progress of a run in real time or across a wire, whose sinks run on threads
+/// that draw nothing (one relaxed increment a step).
+pub struct StepCount(pub Arc<AtomicU64>);
+
+impl TelemetrySink for StepCount {
+    #[inline]
+    fn tick(&mut self, _sample: &TickSample) {
+        self.0.fetch_add(1, Ordering::Relaxed);
     }
 }
 
@@ -191,6 +205,17 @@ impl Drop for Working {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_step_count_counts_every_step_its_sink_sees() {
+        let count = Arc::new(AtomicU64::new(0));
+        let mut sink = StepCount(Arc::clone(&count));
+        for _ in 0..1234 {
+            sink.tick(&TickSample::default());
+        }
+        sink.end(&RunEnd::default());
+        assert_eq!(count.load(Ordering::Relaxed), 1234);
+    }
 
     fn run(progress: &mut RunProgress, steps: u64) {
         for _ in 0..steps {

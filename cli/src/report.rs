@@ -93,7 +93,7 @@ fn what_ran(out: &mut String, s: &RunReport, downsample: &str, b: f64, damping: 
 }
 
 /// Why a run had no reference.
-fn no_reference_because(s: &RunReport) -> &'static str {
+pub(crate) fn no_reference_because(s: &RunReport) -> &'static str {
     if s.summary.end.fault.is_some() || s.summary.end.interrupted {
         "the run ended early"
     } else if let Some(timing) = &s.timing {

@@ -58,7 +58,7 @@ fn scattering_of_the_rules_as_implemented_agrees_with_the_energy_audit() {
         json(&[
             "analyze",
             "scattering",
-            "--scheme",
+            "--variables",
             "wave",
             "--model",
             "implemented",
@@ -90,7 +90,7 @@ fn scattering_writes_csv_and_fig2() {
     let out = haptic(&[
         "analyze",
         "scattering",
-        "--scheme",
+        "--variables",
         "power",
         "--n",
         "10",

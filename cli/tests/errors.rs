@@ -52,7 +52,7 @@ fn an_io_error_names_the_file_and_what_was_tried_in_plain_words() {
     for (args, says) in cases {
         let out = haptic(args);
         let stderr = String::from_utf8_lossy(&out.stderr);
-        assert!(!out.status.success(), "{args:?}: {stderr}");
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {stderr}");
         assert_one_error(&stderr, &format!("{args:?}"));
         assert!(stderr.contains(says), "{args:?} does not say {says:?}: {stderr}");
         assert!(!stderr.contains("Error(") && !stderr.contains("Os {"), "{args:?}: a debug string: {stderr}");
@@ -61,24 +61,31 @@ fn an_io_error_names_the_file_and_what_was_tried_in_plain_words() {
 
 #[test]
 fn a_flag_that_cannot_take_effect_is_refused_with_the_reason() {
-    let cases: [(&[&str], &str); 28] = [
+    let cases: [(&[&str], &str); 38] = [
+        (&["sweep", "zwidth", "--scheme", "conventional", "--b", "2", "--out", "x.csv"], "--b (the wave impedance) applies"),
+        (&["analyze", "impedance", "--scheme", "wave", "--damping", "2"], "--damping (the controller's damper) applies"),
+        (&["analyze", "impedance", "--amplitude-nm", "0"], "amplitude-nm = 0 is invalid"),
+        (&["analyze", "impedance", "--ve", "spring"], "ve = spring: analyze impedance measures the rendering against the commanded wall"),
+        (&["sweep", "zwidth", "--ve", "detents", "--out", "x.csv"], "ve = detents: sweep zwidth searches the wall's stiffness"),
+        (&["sweep", "shootout", "--scenario", "push-release", "--out", "x.csv"], "--scenario: sweep shootout runs each condition twice"),
+        (&["analyze", "impedance", "--frequencies", "1000"], "1000 Hz is at or above the control loop's Nyquist frequency, 500 Hz"),
+        (&["analyze", "scattering", "--variables", "power", "--b", "2"], "--b is the wave impedance: it applies to --variables wave"),
+        (&["analyze", "scattering", "--variables", "wave", "--downsample", "first"], "--downsample applies to --model implemented"),
+        (
+            &["sweep", "stability", "--scheme", "tdpa", "--b", "0.5:3:3", "--out", "x.csv"],
+            "--b (the wave impedance) applies to --scheme wave and wave-filter-bank, and the scheme is tdpa",
+        ),
+        (&["sweep", "stability", "--damping", "2", "--out", "x.csv"], "--damping (the controller's damper) applies"),
+        (&["sweep", "stability", "--scheme", "single-rate", "--n", "10:50:3", "--out", "x.csv"], "--n is a rate transition's"),
+        (
+            &["sweep", "rendering", "--scheme", "tdpa", "--compensations", "off,tank", "--out", "x.csv"],
+            "a drift compensation is the wave VE's, and the scheme is tdpa",
+        ),
         (&["run", "--backend", "udp:127.0.0.1:9", "--cpu", "1"], "--cpu is for a haptic loop here"),
         (&["run", "--backend", "udp:127.0.0.1:9", "--ve-cost-ms", "5"], "the loop runs on the device"),
         (&["run", "--scheme", "single-rate", "--n", "10"], "--n is a rate transition's, and --scheme single-rate has none"),
         (&["run", "--scheme", "single-rate", "--downsample", "first"], "--downsample is a rate transition's"),
         (&["run", "--scheme", "conventional", "--damping", "2", "--drift-compensation", "tank"], "--drift-compensation is the wave VE's"),
-        (
-            &["run", "--backend", "udp:127.0.0.1:9", "--scheme", "pspm"],
-            "--scheme pspm with a device on a wire: the hello does not carry its device damping and coupling spring",
-        ),
-        (
-            &["run", "--backend", "udp:127.0.0.1:9", "--scheme", "tdpa", "--max-pc-damping", "5"],
-            "the hello does not carry --max-pc-damping",
-        ),
-        (
-            &["run", "--backend", "udp:127.0.0.1:9", "--scheme", "wave-filter-bank", "--local-stiffness", "50"],
-            "the hello does not carry --local-stiffness and --local-damping",
-        ),
         (
             &["analyze", "impedance", "--scenario", "free-space"],
             "--scenario: analyze impedance drives the handle itself",
@@ -109,7 +116,7 @@ fn a_flag_that_cannot_take_effect_is_refused_with_the_reason() {
         ),
         (
             &["run", "--inject-fault", "motor@9", "--duration", "1"],
-            "inject-fault time = 9 is invalid: must be before the run ends",
+            "fault time = 9 is invalid: must be before the run ends",
         ),
         (
             &["run", "--ve-cost-ms", "5", "--duration", "1"],
@@ -282,4 +289,26 @@ fn a_reader_that_closes_early_ends_every_command_quietly() {
         assert!(matches!(status, Some(0 | 141)), "{args:?}: exit {status:?}: {stderr}");
         assert!(!stderr.contains("panicked"), "{args:?}: {stderr}");
     }
+}
+
+#[test]
+fn a_bad_value_in_a_configuration_file_names_the_file_and_one_a_flag_overrides_does_not_stop_the_run() {
+    let config = temp_file("bad-b.toml", "b = nan\n");
+    let path = config.to_str().unwrap();
+    let out = haptic(&["run", "--config", path, "--no-record"]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert_one_error(&stderr, "b = nan in a file");
+    assert!(stderr.contains(&format!("{path}: b = NaN is invalid: must be finite and > 0")), "{stderr}");
+    // the same mistake as a flag is the flag's, not the file's, with the file or without
+    for flag in
+        [&["run", "--b", "nan", "--no-record"][..], &["run", "--config", path, "--b", "nan", "--no-record"]]
+    {
+        let out = haptic(flag);
+        let said = String::from_utf8_lossy(&out.stderr);
+        assert!(said.starts_with("error: b = NaN is invalid"), "{flag:?}: {said}");
+    }
+    // and a flag that overrides the file's bad value leaves nothing to refuse
+    let fixed = haptic(&["run", "--config", path, "--b", "2", "--duration", "0.1", "--no-record"]);
+    assert!(fixed.status.success(), "{}", String::from_utf8_lossy(&fixed.stderr));
 }

@@ -47,4 +47,16 @@ fn the_manual_page_has_a_page_for_haptic_and_each_subcommand() {
         assert!(page.contains(&format!(".TH {title}")), "no page {title}");
     }
     assert!(page.contains("default: 1.5"), "the defaults are in the page too");
+    // every page one names exists (the nested subcommands' too), and no `help` pseudo-command
+    let titles: Vec<&str> = page.lines().filter_map(|l| l.strip_prefix(".TH ")?.split(' ').next()).collect();
+    for named in page.lines().filter_map(|l| l.strip_suffix("(1)")) {
+        let named = named.replace("\\-", "-");
+        assert!(titles.contains(&named.as_str()), "{named}(1) is named, and the pages are {titles:?}");
+    }
+    for nested in ["haptic-analyze-scattering", "haptic-sweep-shootout"] {
+        assert!(titles.contains(&nested), "no page {nested}: {titles:?}");
+    }
+    assert!(!titles.iter().any(|t| t.ends_with("-help")), "{titles:?}");
+    // a page's synopsis is the command as one types it
+    assert!(page.contains("\\fBhaptic analyze scattering\\fR"), "the synopsis of haptic-analyze-scattering");
 }

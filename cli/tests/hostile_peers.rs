@@ -273,6 +273,7 @@ fn hello_datagram(version: u16, period_ns: u64) -> Vec<u8> {
         n: 50,
         b: 1.5,
         damping_nms_per_rad: 0.0,
+        tuning: haptic_wire::Tuning::DEFAULT,
         downsample: haptic_wire::Downsample::Mean,
         velocity: haptic_wire::Velocity::Backward,
         position_rad: Some(0.0),

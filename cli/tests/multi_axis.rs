@@ -260,7 +260,7 @@ fn the_device_starts_where_it_is_told_unless_it_cannot() {
     for (start, names) in [
         ("1.0,2.2", "cannot close at joint angles [1.0000, 2.2000] rad"),
         ("1.3,1.204745297343303", "joint angles [1.3000, 1.2047] rad are too near a singular pose"),
-        ("2.5", "start_rad = 1 is invalid: must be 2 joint angles on the pantograph"),
+        ("2.5", "start_rad's count of angles = 1 is invalid: must be 2 joint angles on the pantograph"),
         ("2.5,nan", "start_rad = NaN"),
     ] {
         assert_bad_input(&["run", "--device", "pantograph", "--start-rad", start, "--no-record"], names);
@@ -330,11 +330,17 @@ fn what_a_multi_axis_run_does_not_take_is_refused_in_one_line() {
         (&["--slide", "0.1", "--duration", "3"], "duration = 3"),
         (&["--slide", "NaN"], "slide_m = NaN"),
         (&["--ve", "boxes", "--stiffness", "500"], "--stiffness applies to the wall, sphere and fixture"),
-        (&["--ve", "boxes", "--drift-compensation", "tank"], "off with boxes"),
+        (
+            &["--ve", "boxes", "--drift-compensation", "tank"],
+            "a drift compensation is invalid: must be off with boxes",
+        ),
         (&["--ve", "boxes", "--boxes", "0"], "boxes = 0"),
         (&["--ve", "boxes", "--surface-friction", "-1"], "friction = -1"),
-        (&["--ve", "boxes", "--boxes", "5"], "push_m = 0.035"),
-        (&["--ve", "boxes", "--ve-integration", "explicit"], "implicit with boxes"),
+        (&["--ve", "boxes", "--boxes", "5"], "push_m (how far the hand pushes) = 0.035"),
+        (
+            &["--ve", "boxes", "--ve-integration", "explicit"],
+            "ve_integration = \"explicit\" is invalid: must be implicit with boxes",
+        ),
         (&["--delay-ms", "2000", "--period", "0.000001"], "at most a million control periods"),
     ] {
         let mut all = vec!["run", "--device", "pantograph", "--no-record"];

@@ -80,11 +80,26 @@ fn a_realtime_fault_exits_1_with_the_motor_disabled_and_its_timing_reported() {
 }
 
 /// What the haptic thread asked the OS for is reported; what it could not have is a warning,
-/// and the run goes on. (A CPU that does not exist is refused whatever the privileges.)
+/// and the run goes on. (A CPU that does not exist is refused whatever the privileges: as a
+/// flag before the run, from a configuration file by the system, with a warning.)
 #[test]
 fn real_time_scheduling_is_reported_and_a_refusal_is_only_a_warning() {
     let _one = real_time();
-    let out = haptic(&["run", "--realtime", "--duration", "0.5", "--cpu", "100000", "--no-record", "--json"]);
+    let flag = haptic(&["run", "--realtime", "--duration", "0.5", "--cpu", "100000", "--no-record"]);
+    let said = String::from_utf8_lossy(&flag.stderr);
+    assert_eq!(flag.status.code(), Some(2), "{said}");
+    assert!(said.starts_with("error: --cpu 100000: this process may run on CPUs "), "{said}");
+    let config = temp_file("cpu-100000.toml", "cpu = 100000\n");
+    let out = haptic(&[
+        "run",
+        "--config",
+        config.to_str().unwrap(),
+        "--realtime",
+        "--duration",
+        "0.5",
+        "--no-record",
+        "--json",
+    ]);
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(0), "{stderr}");
     assert!(

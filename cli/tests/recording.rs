@@ -477,6 +477,11 @@ fn interrupt(signal: &str, expected_code: i32) {
         recording.topic("/events").filter_map(|m| m.value["message"].as_str().map(str::to_owned)).collect();
     assert!(events.iter().any(|e| e.starts_with("run interrupted")), "{events:?}");
     assert!(recording.energy_audit().matches);
+    // and so does `inspect`, with the reason it has no reference
+    let inspected = haptic(&["inspect", path.to_str().unwrap()]);
+    let text = String::from_utf8_lossy(&inspected.stdout);
+    assert!(text.contains("judged from the recording (up to its interruption)"), "{signal}: {text}");
+    assert!(text.contains("no reference (the run ended early)"), "{signal}: {text}");
 }
 
 #[cfg(unix)]

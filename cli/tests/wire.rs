@@ -154,6 +154,34 @@ fn a_device_over_a_pseudo_terminal_is_recorded_inspected_and_stable() {
 }
 
 #[test]
+fn a_device_runs_the_scheme_parameters_the_hosts_hello_carries() {
+    let _one = real_time();
+    // one file at both ends; pspm's coupling spring: the device's own default (1000 N·m/rad)
+    // runs the handle 28.8 rad through the wall in 2 s, the file's 30 N·m/rad holds it at 0.16
+    let config = scratch().join("wire-pspm.toml");
+    std::fs::write(&config, "scheme = \"pspm\"\ncoupling_nm_per_rad = 30.0\nduration_s = 2.0\n").unwrap();
+    let run = ["run", "--config", config.to_str().unwrap(), "--no-record", "--json"];
+    let penetration = |s: &serde_json::Value| s["max_penetration_rad"].as_f64().unwrap();
+    let here = penetration(&summary(&haptic(&run)));
+    let device = Peer::start(
+        env!("CARGO_BIN_EXE_haptic"),
+        &["device", "--udp", "127.0.0.1:0", "--once", "--config", config.to_str().unwrap()],
+    );
+    let warned = device.said.lock().unwrap().clone();
+    assert!(
+        warned.contains(
+            "device: scheme, coupling_nm_per_rad, duration_s in the configuration file are the host's"
+        ),
+        "{warned}"
+    );
+    let there = summary(&haptic(&[&run[..], &["--backend", &device.address]].concat()));
+    assert_eq!(there["timing"]["from_device"], true, "{there:#}");
+    assert!((0.1..0.3).contains(&here), "{here} rad here");
+    let there = penetration(&there);
+    assert!((there - here).abs() < 0.2 * here, "{there} rad on the device, {here} rad here");
+}
+
+#[test]
 fn decimated_telemetry_is_said_in_the_recording_and_not_audited_as_if_it_were_every_step() {
     let _one = real_time();
     let device = Peer::start(env!("CARGO_BIN_EXE_haptic"), &["device", "--udp", "127.0.0.1:0", "--once"]);
@@ -319,6 +347,7 @@ fn a_hello_of_another_version_or_with_a_configuration_the_ve_cannot_read_is_refu
         n: 50,
         b: 1.5,
         damping_nms_per_rad: 0.0,
+        tuning: haptic_wire::Tuning::DEFAULT,
         downsample: haptic_wire::Downsample::Mean,
         velocity: haptic_wire::Velocity::Backward,
         position_rad: Some(0.0),

@@ -2,6 +2,8 @@
 //! (haptic half, link, VE half with the generic solver, energy ledger) under a counting
 //! allocator, once the halves and the device are built.
 
+use haptic_driver::drift::DriftCompensation;
+use haptic_driver::rate::DownsampleRule;
 use haptic_driver::runner::VirtualTimeRunner;
 use haptic_driver::scheme::{HapticHalf, SchemeConfig, SchemeKind, SchemeVisitor, VeHalf};
 use haptic_driver::telemetry::NullSink;
@@ -64,13 +66,21 @@ fn no_scheme_allocates_in_its_steps_with_any_environment() {
         FrictionField::new(0.2, 0.1).unwrap().into(),
         Spring::new(1.6, 5.0, 0.05).unwrap().into(),
     ];
-    for kind in [SchemeKind::Wave, SchemeKind::Conventional, SchemeKind::SingleRate] {
-        let mut config = SchemeConfig::paper();
-        config.kind = kind;
+    let mut configs: Vec<SchemeConfig> =
+        SchemeKind::ALL.iter().map(|&kind| SchemeConfig { kind, ..SchemeConfig::paper() }).collect();
+    // each scheme's options that add state to the step: tdpa's cap, the low-pass rule, the tank
+    let tdpa = SchemeConfig { kind: SchemeKind::Tdpa, ..SchemeConfig::paper() };
+    configs.push(tdpa.with_max_pc_damping(1.0).unwrap());
+    configs.push(SchemeConfig { downsample: DownsampleRule::Lowpass, ..SchemeConfig::paper() });
+    configs.push(SchemeConfig::paper().with_drift_compensation(DriftCompensation::TANK).unwrap());
+    for config in configs {
         for environment in environments {
+            if config.check_drift_compensation(&environment).is_err() {
+                continue;
+            }
             let clock = VirtualClock::new();
             let allocations = config.build(environment, Counted(&clock));
-            assert_eq!(allocations, 0, "{kind:?} with {environment:?}");
+            assert_eq!(allocations, 0, "{config:?} with {environment:?}");
         }
     }
 }

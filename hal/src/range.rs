@@ -15,18 +15,31 @@ pub struct OutOfRange {
     pub value: f64,
     /// What the value must be.
     pub requirement: &'static str,
+    /// Whether `value` is the parameter's (false: a setting that is not a number, such as an
+    /// integration or a compensation, whose name says what was chosen; `value` is then 0).
+    pub numeric: bool,
 }
 
 impl OutOfRange {
     /// An error for parameter `name` with `value`, which must be `requirement`.
     #[must_use]
     pub const fn new(name: &'static str, value: f64, requirement: &'static str) -> Self {
-        Self { name, value, requirement }
+        Self { name, value, requirement, numeric: true }
+    }
+
+    /// An error for a setting that is not a number, `name` saying what was chosen
+    /// (`ve_integration = "explicit"`), which must be `requirement`.
+    #[must_use]
+    pub const fn setting(name: &'static str, requirement: &'static str) -> Self {
+        Self { name, value: 0.0, requirement, numeric: false }
     }
 }
 
 impl core::fmt::Display for OutOfRange {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        if !self.numeric {
+            return write!(f, "{} is invalid: must be {}", self.name, self.requirement);
+        }
         write!(f, "{} = ", self.name)?;
         let magnitude = self.value.abs();
         if magnitude.is_finite() && magnitude != 0.0 && !(1e-4..1e6).contains(&magnitude) {
@@ -187,4 +200,28 @@ macro_rules! names {
             }
         }
     };
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    extern crate std;
+    use std::string::ToString;
+
+    #[test]
+    fn a_number_and_a_setting_read_as_what_was_given() {
+        assert_eq!(
+            OutOfRange::new("b", -1.5, "finite and > 0").to_string(),
+            "b = -1.5 is invalid: must be finite and > 0"
+        );
+        assert_eq!(
+            OutOfRange::new("b", f64::NAN, "finite").to_string(),
+            "b = NaN is invalid: must be finite"
+        );
+        assert_eq!(
+            OutOfRange::setting("ve_integration = \"explicit\"", "implicit here").to_string(),
+            "ve_integration = \"explicit\" is invalid: must be implicit here"
+        );
+        assert_eq!(OutOfRange::setting("a", "b"), OutOfRange::setting("a", "b"));
+    }
 }

@@ -61,6 +61,7 @@ pub fn wire(data: &[u8]) {
         n: 5,
         b: 1.5,
         damping_nms_per_rad: 0.0,
+        tuning: haptic_wire::Tuning::DEFAULT,
         downsample: haptic_wire::Downsample::Mean,
         velocity: haptic_wire::Velocity::Backward,
         position_rad: None,

@@ -287,6 +287,7 @@ pub fn hello(
         n: scheme.effective_n(),
         b: scheme.b.b(),
         damping_nms_per_rad: scheme.damping_nms_per_rad,
+        tuning: haptic_remote::tuning(scheme),
         downsample,
         velocity,
         position_rad,

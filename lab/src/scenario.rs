@@ -567,11 +567,11 @@ impl Scenario {
     /// The faults' times, the watchdog, and the real-time options.
     fn check_run_options(&self) -> Result<(), OutOfRange> {
         for fault in &self.faults {
-            if haptic_hal::range::non_negative("inject-fault time", fault.at_s)? >= self.duration_s {
+            if haptic_hal::range::non_negative("fault time", fault.at_s)? >= self.duration_s {
                 return Err(OutOfRange::new(
-                    "inject-fault time",
+                    "fault time",
                     fault.at_s,
-                    "before the run ends (duration)",
+                    "before the run ends (its duration: --duration, `duration_s`)",
                 ));
             }
         }

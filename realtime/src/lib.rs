@@ -45,7 +45,7 @@ mod sched;
 mod stats;
 
 pub use axes::AxesRealTimeOutcome;
-pub use sched::{last_allowed_cpu, Elevated, Grant, Scheduling, SchedulingReport};
+pub use sched::{check_cpu, last_allowed_cpu, Elevated, Grant, Scheduling, SchedulingReport};
 pub use stats::{Durations, LinkStats, Percentiles, TimingStats};
 
 /// Runs a scheme's halves against a device in real time.

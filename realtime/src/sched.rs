@@ -112,6 +112,27 @@ fn allowed_cpus() -> Option<String> {
     }
 }
 
+/// Whether this thread may run on `cpu`, with the CPUs it may run on when it may not
+/// (`Ok` off Linux, where nothing is pinned).
+///
+/// # Errors
+/// The CPUs it may run on, as ranges (`0–1`).
+pub fn check_cpu(cpu: usize) -> Result<(), String> {
+    #[cfg(target_os = "linux")]
+    {
+        let Ok(allowed) = rustix::thread::sched_getaffinity(None) else { return Ok(()) };
+        if cpu < rustix::thread::CpuSet::MAX_CPU && allowed.is_set(cpu) {
+            return Ok(());
+        }
+        Err(allowed_cpus().unwrap_or_default())
+    }
+    #[cfg(not(target_os = "linux"))]
+    {
+        let _ = cpu;
+        Ok(())
+    }
+}
+
 /// The last CPU this thread may run on, when it may run on two or more: a CPU for the haptic
 /// thread away from CPU 0, where interrupts usually land. `None` on one CPU, or off Linux.
 #[must_use]

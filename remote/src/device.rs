@@ -413,6 +413,7 @@ mod tests {
             n: 10,
             b: 1.5,
             damping_nms_per_rad: 0.0,
+            tuning: haptic_wire::Tuning::DEFAULT,
             downsample: haptic_wire::Downsample::Mean,
             velocity: haptic_wire::Velocity::Backward,
             position_rad: None,

@@ -42,7 +42,7 @@ pub use axes_client::RemoteAxesVe;
 pub use device::{DeviceConfig, DeviceCore};
 #[cfg(feature = "std")]
 pub use host::{DeviceHost, HostOutcome};
-pub use protocol::{haptic_options, run_error, scheme_config, stop_reason, velocity_filter};
+pub use protocol::{haptic_options, run_error, scheme_config, stop_reason, tuning, velocity_filter};
 #[cfg(feature = "std")]
 pub use service::{check_hello, Answers, Axes, OneAxis, ServiceEnd, VeService};
 #[cfg(feature = "std")]

@@ -4,7 +4,7 @@
 
 use haptic_driver::link::Parameter;
 use haptic_driver::runner::RunError;
-use haptic_driver::scheme::{DownMessage, SchemeConfig};
+use haptic_driver::scheme::{DownMessage, SchemeConfig, SchemeKind};
 use haptic_hal::{encoder, motor};
 use haptic_wire::StopReason;
 
@@ -95,15 +95,46 @@ pub fn scheme_config(hello: &haptic_wire::Hello) -> Result<SchemeConfig, Paramet
         haptic_wire::Downsample::First => haptic_driver::rate::DownsampleRule::First,
         haptic_wire::Downsample::Lowpass => haptic_driver::rate::DownsampleRule::Lowpass,
     };
-    SchemeConfig::new(hello.scheme, period_s, hello.n, hello.b, hello.damping_nms_per_rad, downsample)
-        .map_err(|e| match e.name {
-            "period" => Parameter::Period,
-            "n" => Parameter::Ratio,
-            "b" => Parameter::Impedance,
-            _ => Parameter::Damping,
-        })?
-        .with_velocity(velocity_filter(hello.velocity))
-        .map_err(|_| Parameter::Velocity)
+    let tuning = &hello.tuning;
+    // each scheme takes (and checks) its own parameters; the others' are carried unread
+    let scheme =
+        SchemeConfig::new(hello.scheme, period_s, hello.n, hello.b, hello.damping_nms_per_rad, downsample)
+            .and_then(|s| match s.kind {
+                SchemeKind::Eba | SchemeKind::Pspm => {
+                    s.with_energy_bounds(tuning.device_damping_nms_per_rad, tuning.coupling_nm_per_rad)
+                }
+                SchemeKind::WaveFilterBank => {
+                    s.with_local_model(tuning.local_stiffness_nm_per_rad, tuning.local_damping_nms_per_rad)
+                }
+                SchemeKind::Tdpa if tuning.max_pc_damping_nms_per_rad != f64::INFINITY => {
+                    s.with_max_pc_damping(tuning.max_pc_damping_nms_per_rad)
+                }
+                _ => Ok(s),
+            })
+            .map_err(|e| match e.name {
+                "period" => Parameter::Period,
+                "n" => Parameter::Ratio,
+                "b" => Parameter::Impedance,
+                "device-damping" => Parameter::DeviceDamping,
+                "coupling" => Parameter::Coupling,
+                "local-stiffness" => Parameter::LocalStiffness,
+                "local-damping" => Parameter::LocalDamping,
+                "max-pc-damping" => Parameter::MaxPcDamping,
+                _ => Parameter::Damping,
+            })?;
+    scheme.with_velocity(velocity_filter(hello.velocity)).map_err(|_| Parameter::Velocity)
+}
+
+/// The parameters of `eba`, `pspm`, `tdpa` and the filter bank a hello carries for `scheme`.
+#[must_use]
+pub fn tuning(scheme: &SchemeConfig) -> haptic_wire::Tuning {
+    haptic_wire::Tuning {
+        device_damping_nms_per_rad: scheme.device_damping_nms_per_rad,
+        coupling_nm_per_rad: scheme.coupling_nm_per_rad,
+        max_pc_damping_nms_per_rad: scheme.max_pc_damping_nms_per_rad,
+        local_stiffness_nm_per_rad: scheme.local_model.0,
+        local_damping_nms_per_rad: scheme.local_model.1,
+    }
 }
 
 /// The velocity estimator a hello names.
@@ -141,6 +172,88 @@ pub fn haptic_options(scheme: &SchemeConfig) -> (haptic_wire::Downsample, haptic
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_schemes_parameters_survive_the_hello_and_bad_ones_are_named() {
+        use haptic_driver::rate::DownsampleRule;
+        let hello_of = |scheme: &SchemeConfig| haptic_wire::Hello {
+            nonce: 1,
+            scheme: scheme.kind,
+            period_ns: scheme.period_ns,
+            n: scheme.effective_n(),
+            b: scheme.b.b(),
+            damping_nms_per_rad: scheme.damping_nms_per_rad,
+            tuning: tuning(scheme),
+            downsample: haptic_options(scheme).0,
+            velocity: haptic_options(scheme).1,
+            position_rad: None,
+            ticks: 1,
+            timeout_ms: 100,
+            telemetry_every: 0,
+            velocity_limit_rad_s: f64::INFINITY,
+            config_len: 0,
+            config_crc: 0,
+        };
+        let base = |kind| SchemeConfig::new(kind, 1e-3, 50, 1.5, 0.5, DownsampleRule::Mean).unwrap();
+        let tuned = [
+            base(SchemeKind::Pspm).with_energy_bounds(0.02, 30.0).unwrap(),
+            base(SchemeKind::Eba).with_energy_bounds(0.3, 1000.0).unwrap(),
+            base(SchemeKind::Tdpa).with_max_pc_damping(5.0).unwrap(),
+            base(SchemeKind::Tdpa),
+            base(SchemeKind::WaveFilterBank).with_local_model(50.0, 0.25).unwrap(),
+        ];
+        for scheme in tuned {
+            assert_eq!(scheme_config(&hello_of(&scheme)), Ok(scheme), "{scheme:?}");
+        }
+        let t = haptic_wire::Tuning::DEFAULT;
+        let cases = [
+            (
+                SchemeKind::Pspm,
+                haptic_wire::Tuning { device_damping_nms_per_rad: -1.0, ..t },
+                Parameter::DeviceDamping,
+            ),
+            (SchemeKind::Eba, haptic_wire::Tuning { coupling_nm_per_rad: 0.0, ..t }, Parameter::Coupling),
+            (
+                SchemeKind::Tdpa,
+                haptic_wire::Tuning { max_pc_damping_nms_per_rad: f64::NAN, ..t },
+                Parameter::MaxPcDamping,
+            ),
+            (
+                SchemeKind::Tdpa,
+                haptic_wire::Tuning { max_pc_damping_nms_per_rad: 0.0, ..t },
+                Parameter::MaxPcDamping,
+            ),
+            (
+                SchemeKind::WaveFilterBank,
+                haptic_wire::Tuning { local_stiffness_nm_per_rad: f64::NAN, ..t },
+                Parameter::LocalStiffness,
+            ),
+            (
+                SchemeKind::WaveFilterBank,
+                haptic_wire::Tuning { local_damping_nms_per_rad: -0.5, ..t },
+                Parameter::LocalDamping,
+            ),
+        ];
+        for (kind, tuning, parameter) in cases {
+            let hello = haptic_wire::Hello { tuning, ..hello_of(&base(kind)) };
+            assert_eq!(scheme_config(&hello), Err(parameter), "{kind} {tuning:?}");
+        }
+        // a scheme does not read (or refuse) the others' parameters: zeros from a host that
+        // leaves them unset
+        let zeros = haptic_wire::Tuning {
+            device_damping_nms_per_rad: 0.0,
+            coupling_nm_per_rad: 0.0,
+            max_pc_damping_nms_per_rad: 0.0,
+            local_stiffness_nm_per_rad: f64::NAN,
+            local_damping_nms_per_rad: 0.0,
+        };
+        for kind in [SchemeKind::Wave, SchemeKind::Conventional, SchemeKind::SingleRate] {
+            let plain = hello_of(&base(kind));
+            let hello = haptic_wire::Hello { tuning: zeros, ..plain };
+            assert!(scheme_config(&hello).is_ok(), "{kind}");
+            assert_eq!(scheme_config(&hello), scheme_config(&plain), "{kind}");
+        }
+    }
 
     #[test]
     fn every_run_error_survives_the_wire() {

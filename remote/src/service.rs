@@ -241,6 +241,7 @@ mod tests {
             n: 50,
             b: 1.5,
             damping_nms_per_rad: 0.0,
+            tuning: haptic_wire::Tuning::DEFAULT,
             downsample: haptic_wire::Downsample::Mean,
             velocity: haptic_wire::Velocity::Backward,
             position_rad: Some(0.0),

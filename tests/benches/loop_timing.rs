@@ -112,6 +112,7 @@ impl SchemeVisitor for Run {
                 n: 50,
                 b: 1.5,
                 damping_nms_per_rad: 0.0,
+                tuning: haptic_wire::Tuning::DEFAULT,
                 downsample: haptic_wire::Downsample::Mean,
                 velocity: haptic_wire::Velocity::Backward,
                 position_rad: None,

@@ -10,7 +10,7 @@ const ENERGY_ROUNDING_J: f64 = 1e-12;
 
 #[test]
 fn the_wave_scheme_renders_the_wall_stably_and_passively() {
-    for rule in [DownsampleRule::Mean, DownsampleRule::First] {
+    for rule in [DownsampleRule::Mean, DownsampleRule::First, DownsampleRule::Lowpass] {
         let e = run(&paper_with(SchemeKind::Wave, |s| s.downsample = rule));
         let s = &e.summary;
         assert!(s.summary.judgement.stable, "{rule:?}: {s:#?}");

@@ -324,7 +324,7 @@ mod tests {
             (FrameError::TooLong, "frame longer than 259 bytes"),
             (FrameError::Framing, "bad COBS framing"),
             (FrameError::Checksum, "checksum mismatch"),
-            (FrameError::Version(9), "protocol version 9, this side speaks 5"),
+            (FrameError::Version(9), "protocol version 9, this side speaks 6"),
             (FrameError::Malformed, "malformed frame"),
             (FrameError::Keyed, "a keyed frame, and this side has no key"),
             (FrameError::Unkeyed, "an unkeyed frame, and this side requires a key"),

@@ -101,6 +101,7 @@ mod tests {
             n: 50,
             b: 1.5,
             damping_nms_per_rad: 0.0,
+            tuning: crate::Tuning::DEFAULT,
             downsample: Downsample::Mean,
             velocity: Velocity::Backward,
             position_rad: None,

@@ -98,6 +98,8 @@ pub struct Hello {
     pub b: f64,
     /// Controller damper of the conventional scheme, N·m·s/rad.
     pub damping_nms_per_rad: f64,
+    /// The parameters of `eba`, `pspm`, `tdpa` and the filter bank (since version 6).
+    pub tuning: Tuning,
     /// The haptic side's downsampling rule (what the VE receives depends on it).
     pub downsample: Downsample,
     /// The haptic side's velocity estimator (a device runs it).
@@ -119,6 +121,38 @@ pub struct Hello {
     pub config_len: u16,
     /// Its CRC-32 ([`crate::config::checksum`]; 0 when empty).
     pub config_crc: u32,
+}
+
+/// The parameters of the schemes beyond the paper's two (the wave impedance and the
+/// conventional scheme's damper, in [`Hello`] itself): what the haptic halves of `eba`,
+/// `pspm`, `tdpa` and `wave-filter-bank` run with. Each scheme reads its own; the others
+/// carry them unread. On the wire, its fields in order.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Tuning {
+    /// The device's physical damping the energy bounds count on (`eba`, `pspm`), N·m·s/rad.
+    pub device_damping_nms_per_rad: f64,
+    /// The coupling spring of set-position modulation (`pspm`), N·m/rad.
+    pub coupling_nm_per_rad: f64,
+    /// The passivity controller's largest damping (`tdpa`), N·m·s/rad; infinite: no cap.
+    pub max_pc_damping_nms_per_rad: f64,
+    /// The filter bank's local spring, N·m/rad.
+    pub local_stiffness_nm_per_rad: f64,
+    /// The filter bank's local damper, N·m·s/rad.
+    pub local_damping_nms_per_rad: f64,
+}
+
+impl Tuning {
+    /// A scheme configuration's defaults ([`SchemeConfig::new`](haptic_driver::scheme::SchemeConfig::new)):
+    /// no device damping, the coupling spring
+    /// [`COUPLING_NM_PER_RAD`](haptic_driver::scheme::SchemeConfig::COUPLING_NM_PER_RAD), no cap,
+    /// the local model [`LOCAL_MODEL`](haptic_driver::scheme::SchemeConfig::LOCAL_MODEL).
+    pub const DEFAULT: Self = Self {
+        device_damping_nms_per_rad: 0.0,
+        coupling_nm_per_rad: haptic_driver::scheme::SchemeConfig::COUPLING_NM_PER_RAD,
+        max_pc_damping_nms_per_rad: f64::INFINITY,
+        local_stiffness_nm_per_rad: haptic_driver::scheme::SchemeConfig::LOCAL_MODEL.0,
+        local_damping_nms_per_rad: haptic_driver::scheme::SchemeConfig::LOCAL_MODEL.1,
+    };
 }
 
 /// The most axes a multi-axis conversation carries: a vector on the wire is this many

@@ -71,6 +71,7 @@ fn largest() -> [Frame; 5] {
         n: u32::MAX,
         b: 1.0,
         damping_nms_per_rad: 1.0,
+        tuning: haptic_wire::Tuning::DEFAULT,
         downsample: haptic_wire::Downsample::First,
         velocity: haptic_wire::Velocity::AdaptiveWindow { max_window: u32::MAX, noise_rad: 1.0 },
         position_rad: Some(1.0),

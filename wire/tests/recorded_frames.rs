@@ -27,6 +27,13 @@ fn hello(scheme: SchemeKind, downsample: Downsample, velocity: Velocity, positio
         n: 50,
         b: 1.5,
         damping_nms_per_rad: 2.0,
+        tuning: haptic_wire::Tuning {
+            device_damping_nms_per_rad: 0.25,
+            coupling_nm_per_rad: 30.0,
+            max_pc_damping_nms_per_rad: 5.0,
+            local_stiffness_nm_per_rad: 50.0,
+            local_damping_nms_per_rad: 0.125,
+        },
         downsample,
         velocity,
         position_rad,
@@ -270,6 +277,10 @@ fn frames() -> Vec<(String, Frame)> {
             nonce: 9,
             reason: Refusal::Mismatch { parameter: Parameter::Axes, ours: 1.0 },
         }),
+    ));
+    bodies.push((
+        "refuse-invalid-local-damping",
+        Body::Refuse(Refuse { nonce: 10, reason: Refusal::Invalid { parameter: Parameter::LocalDamping } }),
     ));
     bodies
         .into_iter()

@@ -29,6 +29,7 @@ fn examples() -> Vec<(&'static str, Frame)> {
         n: 50,
         b: 1.5,
         damping_nms_per_rad: 0.0,
+        tuning: haptic_wire::Tuning::DEFAULT,
         downsample: Downsample::Mean,
         velocity: Velocity::Backward,
         position_rad: Some(1.375),

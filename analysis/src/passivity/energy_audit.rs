@@ -81,6 +81,29 @@ pub struct Finding {
 /// over-sends), a pulse on the last step, a sign that alternates every step, and a ramp.
 #[must_use]
 pub fn audit(block: Block, rule: DownsampleRule, n: RateRatio, trials: usize, seed: u64) -> Finding {
+    audit_counted(block, rule, n, trials, seed, || {})
+}
+
+/// The inputs of an [`audit`] of `trials` random ones: the adversarial ones and those.
+#[must_use]
+pub fn inputs_of(trials: usize) -> usize {
+    ADVERSARIAL + trials
+}
+
+/// How many adversarial inputs an [`audit`] tries.
+const ADVERSARIAL: usize = 5;
+
+/// As [`audit`], calling `evaluated` after each input (a progress bar's count; there are
+/// [`inputs_of`]`(trials)`).
+#[must_use]
+pub fn audit_counted(
+    block: Block,
+    rule: DownsampleRule,
+    n: RateRatio,
+    trials: usize,
+    seed: u64,
+    mut evaluated: impl FnMut(),
+) -> Finding {
     let len = 20 * n.get() as usize;
     let periods = 20;
     let pulse = |at: usize| (0..len).map(move |k| f64::from(u8::from(k % n.get() as usize == at))).collect();
@@ -104,7 +127,11 @@ pub fn audit(block: Block, rule: DownsampleRule, n: RateRatio, trials: usize, se
     let count = inputs.len();
     let (input, min_absorbed) = inputs
         .into_iter()
-        .map(|(name, fast, slow)| (name, min_absorbed(block, rule, n, &fast, &slow)))
+        .map(|(name, fast, slow)| {
+            let absorbed = min_absorbed(block, rule, n, &fast, &slow);
+            evaluated();
+            (name, absorbed)
+        })
         .fold((String::new(), f64::INFINITY), |best, next| if next.1 < best.1 { next } else { best });
     Finding { min_absorbed, input, inputs: count }
 }

@@ -333,11 +333,27 @@ impl Sweep {
     /// (so two sweeps of different strides meet at the frequencies they share).
     #[must_use]
     pub fn run_every(setup: Setup, points: usize, omega_max: f64, path: Path, stride: usize) -> Self {
+        Self::run_every_counted(setup, points, omega_max, path, stride, || {})
+    }
+
+    /// As [`run_every`](Self::run_every), calling `evaluated` after each frequency (a
+    /// progress bar's count).
+    #[must_use]
+    pub fn run_every_counted(
+        setup: Setup,
+        points: usize,
+        omega_max: f64,
+        path: Path,
+        stride: usize,
+        mut evaluated: impl FnMut(),
+    ) -> Self {
         let samples = (1..=points)
             .step_by(stride.max(1))
             .map(|k| {
                 let omega = omega_max * k as f64 / points as f64;
-                Sample { omega, lambda: setup.lambda(omega, path) }
+                let sample = Sample { omega, lambda: setup.lambda(omega, path) };
+                evaluated();
+                sample
             })
             .collect();
         Self { setup, path, omega_max, samples }
@@ -417,6 +433,18 @@ mod tests {
         // n = 1 is no rate transition at all: S*S = I.
         let l = lambda_block(Variables::Wave { b: 2.0 }, 1, 1e-3, 123.0).unwrap();
         assert!((l - 1.0).abs() < 1e-12, "{l}");
+    }
+
+    #[test]
+    fn a_counted_sweep_calls_back_once_a_frequency_and_finds_what_the_plain_one_does() {
+        let setup =
+            Setup { variables: Variables::Wave { b: 1.5 }, model: Model::Paper, n: 10, period_s: 1e-3 };
+        for stride in [1, 3, 7] {
+            let mut calls = 0;
+            let counted = Sweep::run_every_counted(setup, 100, 300.0, Path::Block, stride, || calls += 1);
+            assert_eq!(calls, 100_usize.div_ceil(stride), "stride {stride}");
+            assert_eq!(counted, Sweep::run_every(setup, 100, 300.0, Path::Block, stride));
+        }
     }
 
     #[test]

@@ -5,7 +5,7 @@ use crate::args::{EnergyArgs, ModelArg, ScatteringArgs};
 use crate::figures::units::significant;
 use crate::figures::{captioned, line_chart, merge_coincident, render, Figure, Line, Scale, PALETTE};
 use crate::progress::Working;
-use haptic_analysis::passivity::energy_audit::{audit, Block};
+use haptic_analysis::passivity::energy_audit::{audit_counted, inputs_of, Block};
 use haptic_analysis::passivity::scattering::{Model, Path as Method, Setup, Supremum, Sweep, Variables};
 use haptic_driver::rate::{DownsampleRule, RateRatio};
 use haptic_driver::wave::WaveImpedance;
@@ -16,6 +16,8 @@ use serde::Serialize;
 use serde_json::json;
 use std::fmt::Write as _;
 use std::path::Path;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::Arc;
 
 /// `sup λ_max ≤ 1 + TOLERANCE` counts as passive.
 const TOLERANCE: f64 = 1e-9;
@@ -96,14 +98,25 @@ impl Figure for Fig2 {
 /// [`Failure::BadInput`] for an invalid parameter or output path.
 pub fn scattering(args: &ScatteringArgs) -> Result<(), Failure> {
     let (setup, omega_max) = scattering_setup(args)?;
-    let working = Working::start("evaluating the scattering matrices");
-    let found = Findings::sweep(setup, args, omega_max);
+    let ratios = plotted_ratios(args.n);
+    // the bar counts the frequencies evaluated (the sweep's, the cross-check's weighed by
+    // their cost, the figure's)
+    let points = args.points as u64;
+    let dense = Findings::dense_stride(args).map_or(0, |stride| points.div_ceil(stride as u64));
+    let plotted = if args.report.plot.is_some() { ratios.len() as u64 * points } else { 0 };
+    let total = points + dense * Findings::dense_weight(args.n) + plotted;
+    let count = Arc::new(AtomicU64::new(0));
+    let working = Working::counting("the frequencies", total, Arc::clone(&count));
+    let evaluated = |weight| {
+        count.fetch_add(weight, Ordering::Relaxed);
+    };
+    let found = Findings::sweep(setup, args, omega_max, &evaluated);
     if let Some(path) = &args.report.csv {
         write_csv(path, &found)?;
     }
     let model_name = model_name(setup.model);
     if let Some(path) = &args.report.plot {
-        plot(path, args, setup, omega_max, model_name)?;
+        plot(path, args, (setup, omega_max), &ratios, model_name, &evaluated)?;
     }
     working.done();
     if args.report.json {
@@ -120,9 +133,14 @@ fn scattering_setup(args: &ScatteringArgs) -> Result<(Setup, f64), Failure> {
     let bad = |e: String| Failure::BadInput(e);
     let n = RateRatio::new(args.n).map_err(|e| bad(e.to_string()))?;
     let period = haptic_hal::range::positive("period", args.period).map_err(|e| bad(e.to_string()))?;
-    let variables = match args.variables {
-        Block::Power => Variables::Power,
-        Block::Wave => Variables::Wave { b: WaveImpedance::new(args.b).map_err(|e| bad(e.to_string()))?.b() },
+    let variables = match (args.variables, args.b) {
+        (Block::Power, Some(_)) => {
+            return Err(bad("--b is the wave impedance: it applies to --variables wave".into()))
+        }
+        (Block::Power, None) => Variables::Power,
+        (Block::Wave, _) => {
+            Variables::Wave { b: WaveImpedance::new(args.b()).map_err(|e| bad(e.to_string()))?.b() }
+        }
     };
     if args.points == 0 {
         return Err(bad("points = 0 is invalid: must be >= 1".into()));
@@ -131,9 +149,15 @@ fn scattering_setup(args: &ScatteringArgs) -> Result<(Setup, f64), Failure> {
     limits::at_most("n", args.n, limits::MAX_ANALYSIS_N, " for the analysis").map_err(bad)?;
     let work = args.points as u64 * u64::from(args.n);
     limits::at_most("points × n", work, limits::MAX_ANALYSIS_WORK, " (about a minute)").map_err(bad)?;
-    let model = match args.model {
-        ModelArg::Paper => Model::Paper,
-        ModelArg::Implemented => Model::Implemented(args.downsample),
+    let model = match (args.model, args.downsample) {
+        (ModelArg::Paper, Some(_)) => {
+            return Err(bad(
+                "--downsample applies to --model implemented (the paper's lifted model has its own rule)"
+                    .into(),
+            ))
+        }
+        (ModelArg::Paper, None) => Model::Paper,
+        (ModelArg::Implemented, rule) => Model::Implemented(rule.unwrap_or(DownsampleRule::Mean)),
     };
     let omega_max = args.omega_max.unwrap_or(std::f64::consts::PI / (period * f64::from(args.n)));
     haptic_hal::range::positive("omega-max", omega_max).map_err(|e| bad(e.to_string()))?;
@@ -155,11 +179,30 @@ struct Findings {
 }
 
 impl Findings {
-    fn sweep(setup: Setup, args: &ScatteringArgs, omega_max: f64) -> Self {
-        let block = Sweep::run(setup, args.points, omega_max, Method::Block);
+    /// Whether the dense cross-check runs, and on every how many frequencies.
+    fn dense_stride(args: &ScatteringArgs) -> Option<usize> {
+        (!args.no_dense && args.n <= DENSE_MAX_N).then(|| args.points.div_ceil(DENSE_POINTS))
+    }
+
+    /// What one frequency of the dense cross-check costs in the block path's: O(n³)
+    /// against O(n), measured about 0.4 n² (n = 50: 6.7 µs a block frequency, n = 64: 13 ms a
+    /// dense one, release build).
+    fn dense_weight(n: u32) -> u64 {
+        (u64::from(n).pow(2) * 2 / 5).max(1)
+    }
+
+    /// The sweeps of `args`, `evaluated(w)` called after each frequency with its weight in
+    /// block frequencies.
+    fn sweep(setup: Setup, args: &ScatteringArgs, omega_max: f64, evaluated: &impl Fn(u64)) -> Self {
+        let block =
+            Sweep::run_every_counted(setup, args.points, omega_max, Method::Block, 1, || evaluated(1));
         let stride = args.points.div_ceil(DENSE_POINTS);
-        let dense = (!args.no_dense && args.n <= DENSE_MAX_N)
-            .then(|| Sweep::run_every(setup, args.points, omega_max, Method::Dense, stride));
+        let weight = Self::dense_weight(args.n);
+        let dense = Self::dense_stride(args).map(|stride| {
+            Sweep::run_every_counted(setup, args.points, omega_max, Method::Dense, stride, || {
+                evaluated(weight)
+            })
+        });
         let sup = block.supremum();
         let passive = sup.value.is_some_and(|v| v <= 1.0 + TOLERANCE);
         let disagreement = dense.as_ref().map(|d| block.max_disagreement(d));
@@ -190,25 +233,33 @@ fn model_name(model: Model) -> &'static str {
 }
 
 /// The variables' name in the summary and the report.
-/// `--plot`: Fig. 2, λ_max against ω for n = 2, 5, 10, 50 and the one asked for.
+/// The rate ratios Fig. 2 draws: 2, 5, 10, 50 and `n`.
+fn plotted_ratios(n: u32) -> Vec<u32> {
+    let mut ratios = vec![2, 5, 10, 50];
+    if !ratios.contains(&n) {
+        ratios.push(n);
+    }
+    ratios
+}
+
+/// `--plot`: Fig. 2, λ_max against ω (up to `omega_max`) for each of `ratios`, `evaluated(1)`
+/// called after each frequency.
 fn plot(
     path: &Path,
     args: &ScatteringArgs,
-    setup: Setup,
-    omega_max: f64,
+    (setup, omega_max): (Setup, f64),
+    ratios: &[u32],
     model_name: &str,
+    evaluated: &impl Fn(u64),
 ) -> Result<(), Failure> {
     let period = setup.period_s;
-    let mut ratios = vec![2, 5, 10, 50];
-    if !ratios.contains(&args.n) {
-        ratios.push(args.n);
-    }
     let lines = ratios
         .iter()
         .enumerate()
         .map(|(k, &ratio)| {
             let at = Setup { n: ratio as usize, ..setup };
-            let sweep = Sweep::run(at, args.points, omega_max, Method::Block);
+            let sweep =
+                Sweep::run_every_counted(at, args.points, omega_max, Method::Block, 1, || evaluated(1));
             // each curve up to its first pole: beyond it the grid only samples spikes
             let pole = at.poles(omega_max, 1).first().copied().unwrap_or(f64::INFINITY);
             Line::new(
@@ -226,7 +277,7 @@ fn plot(
     let (lines, merged) = merge_coincident(lines);
     let name = match args.variables {
         Block::Power => "power variables".to_owned(),
-        Block::Wave => format!("wave variables, b = {} N·m·s/rad", args.b),
+        Block::Wave => format!("wave variables, b = {} N·m·s/rad", args.b()),
     };
     let title = format!("Norm of the scattering matrix, {name}, {model_name}");
     let mut caption = format!(
@@ -238,7 +289,7 @@ fn plot(
     if merged {
         caption += "\ncurves that coincide at every point are drawn once, their labels joined";
     }
-    render(path, (1100, 700), &Fig2 { title, caption, lines }).map_err(Failure::Failed)
+    render(path, (1100, 700), &Fig2 { title, caption, lines })
 }
 
 /// `--json`: the report.
@@ -255,7 +306,7 @@ fn json_report(args: &ScatteringArgs, setup: Setup, omega_max: f64, found: &Find
         n: args.n,
         period_s: period,
         ve_period_s: period * f64::from(args.n),
-        b: (args.variables == Block::Wave).then_some(args.b),
+        b: (args.variables == Block::Wave).then_some(args.b()),
         points: args.points,
         omega_max_rad_s: omega_max,
         tolerance: TOLERANCE,
@@ -307,11 +358,15 @@ pub fn energy(args: &EnergyArgs) -> Result<(), Failure> {
         Some(rule) => vec![rule],
         None => vec![DownsampleRule::Mean, DownsampleRule::First],
     };
-    let working = Working::start("searching for the worst inputs");
+    let count = Arc::new(AtomicU64::new(0));
+    let total = (2 * rules.len() * inputs_of(args.trials)) as u64;
+    let working = Working::counting("the inputs", total, Arc::clone(&count));
     let mut rows = Vec::new();
     for block in [Block::Wave, Block::Power] {
         for &rule in &rules {
-            let finding = audit(block, rule, n, args.trials, args.seed);
+            let finding = audit_counted(block, rule, n, args.trials, args.seed, || {
+                count.fetch_add(1, Ordering::Relaxed);
+            });
             rows.push(json!({
                 "variables": block.name(),
                 "downsample": rule.name(),

@@ -12,7 +12,7 @@ use haptic_driver::scheme::SchemeConfig;
 use haptic_hal::clock::MonotonicClock;
 use haptic_hal::Clock;
 use haptic_lab::remote::AnyTransport;
-use haptic_lab::scenario::Resolved;
+use haptic_lab::scenario::{Resolved, Scenario};
 use haptic_lab::visit::{self, Halves, Haptic, ScenarioVisitor, Ve};
 use haptic_realtime::wait_until;
 use haptic_remote::{DeviceConfig, DeviceCore};
@@ -52,14 +52,6 @@ pub fn device(args: &DeviceArgs) -> Result<(), Failure> {
         (c.loss.is_some(), "--loss"),
         (c.drift_compensation.is_some(), "--drift-compensation"),
         (c.ve.given(), "--ve (or an environment's flag)"),
-    ] {
-        if given {
-            return Err(Failure::BadInput(format!(
-                "{flag} is the host's: its hello sets it for each run (give it to `haptic run --backend`)"
-            )));
-        }
-    }
-    for (given, flag) in [
         (c.device_damping.is_some(), "--device-damping"),
         (c.coupling.is_some(), "--coupling"),
         (c.max_pc_damping.is_some(), "--max-pc-damping"),
@@ -68,10 +60,11 @@ pub fn device(args: &DeviceArgs) -> Result<(), Failure> {
     ] {
         if given {
             return Err(Failure::BadInput(format!(
-                "{flag} is the host's: the scheme comes with its hello (which carries no such parameter: a host refuses to run a scheme that needs one across a wire)"
+                "{flag} is the host's: its hello sets it for each run (give it to `haptic run --backend`)"
             )));
         }
     }
+    crate::args::check_cpu_flag(args.cpu).map_err(Failure::BadInput)?;
     let max_timeout_ms = args.max_link_timeout_ms;
     if !(1..=60_000).contains(&max_timeout_ms) {
         return Err(Failure::BadInput(format!(
@@ -83,7 +76,19 @@ pub fn device(args: &DeviceArgs) -> Result<(), Failure> {
         None => None,
     };
     let scenario = args.scenario().map_err(|e| Failure::BadInput(e.to_string()))?;
-    let resolved = scenario.resolve().map_err(|e| Failure::BadInput(e.to_string()))?;
+    let hosts = hosts_keys_set(&scenario);
+    if !hosts.is_empty() {
+        eprintln!(
+            "device: {} in the configuration file {} the host's: each run takes them from the host's hello (give the file to `haptic run --backend` too)",
+            hosts.join(", "),
+            if hosts.len() == 1 { "is" } else { "are" }
+        );
+    }
+    let resolved = super::resolve(&scenario, args.common.config.as_deref(), || {
+        let mut flags = args.clone();
+        flags.common.config = None;
+        flags.scenario().ok()
+    })?;
     let mut transport = match (&args.udp, &args.serial) {
         (Some(address), _) => {
             let udp = UdpTransport::bind(*address)
@@ -160,6 +165,36 @@ pub fn device(args: &DeviceArgs) -> Result<(), Failure> {
         }
     }
     signals.exit_code().map_or(Ok(()), |code| Err(Failure::Interrupted(code)))
+}
+
+/// The keys of a configuration file the device does not use, set to other than their
+/// defaults: the scheme and its parameters, the run's length and watchdog, the link and the
+/// VE come with each host's hello.
+fn hosts_keys_set(scenario: &Scenario) -> Vec<&'static str> {
+    let d = Scenario::default();
+    let s = scenario;
+    [
+        (s.scheme != d.scheme, "scheme"),
+        (s.n != d.n, "n"),
+        (s.b != d.b, "b"),
+        (s.damping_nms_per_rad != d.damping_nms_per_rad, "damping_nms_per_rad"),
+        (s.device_damping_nms_per_rad != d.device_damping_nms_per_rad, "device_damping_nms_per_rad"),
+        (s.coupling_nm_per_rad != d.coupling_nm_per_rad, "coupling_nm_per_rad"),
+        (s.max_pc_damping_nms_per_rad != d.max_pc_damping_nms_per_rad, "max_pc_damping_nms_per_rad"),
+        (s.local_stiffness_nm_per_rad != d.local_stiffness_nm_per_rad, "local_stiffness_nm_per_rad"),
+        (s.local_damping_nms_per_rad != d.local_damping_nms_per_rad, "local_damping_nms_per_rad"),
+        (s.downsample != d.downsample, "downsample"),
+        (s.ve_integration != d.ve_integration, "ve_integration"),
+        (s.velocity != d.velocity, "velocity"),
+        (s.drift_compensation != d.drift_compensation, "drift_compensation"),
+        (s.duration_s != d.duration_s, "duration_s"),
+        (s.watchdog_rad_s != d.watchdog_rad_s, "watchdog_rad_s"),
+        (s.link != d.link, "[link]"),
+        (s.ve != d.ve, "[ve]"),
+    ]
+    .into_iter()
+    .filter_map(|(set, key)| set.then_some(key))
+    .collect()
 }
 
 /// The next hello the device accepts and the scheme it asks for, refusing the others with

@@ -49,12 +49,27 @@ pub fn impedance(args: &ImpedanceArgs) -> Result<(), Failure> {
         ));
     }
     args.report.check()?;
+    crate::args::refuse_ignored_by_all(&args.scheme, crate::args::given_rates(&args.rates, &args.common))
+        .map_err(bad)?;
     let threads = haptic_lab::limits::threads(args.threads).map_err(bad)?;
     let mut base = args.common.scenario().map_err(bad)?;
+    if base.ve.name() != "wall" {
+        return Err(bad(format!(
+            "ve = {}: analyze impedance measures the rendering against the commanded wall, K + D·s (--ve wall)",
+            base.ve.name()
+        )));
+    }
     args.wall.apply(&mut base);
     args.rates.apply(&mut base);
     let frequencies = axis::parse_log("frequencies", &args.frequencies).map_err(bad)?;
-    haptic_hal::range::non_negative("amplitude-nm", args.amplitude_nm).map_err(bad)?;
+    let nyquist_hz = 0.5 / base.period_s;
+    if let Some(&above) = frequencies.values.iter().find(|&&f| f >= nyquist_hz) {
+        return Err(bad(format!(
+            "frequencies: {above} Hz is at or above the control loop's Nyquist frequency, {nyquist_hz} Hz (T = {} s): nothing to measure there",
+            base.period_s
+        )));
+    }
+    haptic_hal::range::positive("amplitude-nm", args.amplitude_nm).map_err(bad)?;
     haptic_hal::range::finite("offset-nm", args.offset_nm).map_err(bad)?;
     haptic_hal::range::non_negative("settle-s", args.settle_s).map_err(bad)?;
     if args.cycles == 0 {
@@ -113,7 +128,7 @@ pub fn impedance(args: &ImpedanceArgs) -> Result<(), Failure> {
             format_args!("{} s", args.settle_s),
             args.cycles
         );
-        render(path, (1100, 960), &Bode { caption, magnitude, phase }).map_err(Failure::Failed)?;
+        render(path, (1100, 960), &Bode { caption, magnitude, phase })?;
     }
     if args.report.json {
         let report = serde_json::json!({

@@ -49,7 +49,13 @@ pub fn inspect(args: &InspectArgs) -> Result<(), Failure> {
                 .contact
                 .felt_stiffness_nm_per_rad
                 .map_or_else(|| "—".to_owned(), |k| format!("{k:.1}"));
-            let until = if ended_in_fault(&recording) { " (up to the fault)" } else { "" };
+            let until = if ended_in_fault(&recording) {
+                " (up to the fault)"
+            } else if s.summary.end.interrupted {
+                " (up to its interruption)"
+            } else {
+                ""
+            };
             let _ = writeln!(out, "judged from the recording{until}: {}", s.summary.judgement.verdict);
             let commanded = s
                 .summary
@@ -83,7 +89,11 @@ pub fn inspect(args: &InspectArgs) -> Result<(), Failure> {
                     f.hand_force_error_rms_nm,
                     f.position_error_rms_rad * 1e3
                 ),
-                None => writeln!(out, "  no reference (no ground truth): judged on passivity and boundedness alone"),
+                None => writeln!(
+                    out,
+                    "  no reference ({}): judged on passivity and boundedness alone",
+                    crate::report::no_reference_because(s)
+                ),
             };
             if let Some(verdict) = &reported_verdict {
                 let agrees =

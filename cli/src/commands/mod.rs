@@ -58,6 +58,31 @@ pub fn open(path: &std::path::Path) -> Result<haptic_logger::read::Recording, Fa
     haptic_logger::read::Recording::open(path).map_err(|e| Failure::BadInput(e.to_string()))
 }
 
+/// Resolves `scenario` (the file `config`, if one was given, under the flags): an error that
+/// the file alone makes, and the flags alone (`flags_alone`: the same flags over the
+/// defaults) do not, names the file.
+///
+/// # Errors
+/// [`Failure::BadInput`] with the reason, in one line.
+pub fn resolve(
+    scenario: &haptic_lab::scenario::Scenario,
+    config: Option<&std::path::Path>,
+    flags_alone: impl FnOnce() -> Option<haptic_lab::scenario::Scenario>,
+) -> Result<haptic_lab::scenario::Resolved, Failure> {
+    scenario.clone().resolve().map_err(|error| {
+        let said = error.to_string();
+        let says =
+            |s: haptic_lab::scenario::Scenario| s.resolve().err().is_some_and(|e| e.to_string() == said);
+        let from_file = config
+            .and_then(|path| Some((path, haptic_lab::scenario_file::load_scenario(path).ok()?)))
+            .filter(|(_, alone)| says(alone.clone()) && !flags_alone().is_some_and(says));
+        Failure::BadInput(match from_file {
+            Some((path, _)) => format!("{}: {said}", path.display()),
+            None => said,
+        })
+    })
+}
+
 /// A figure's caption: the scenario a sweep or an analysis starts from (its swept or driven
 /// values replace the matching ones).
 pub fn scenario_caption(base: &haptic_lab::scenario::Scenario) -> String {

@@ -2,7 +2,7 @@
 
 use super::Failure;
 use crate::args::{BackendChoice, RunArgs};
-use crate::progress::RunProgress;
+use crate::progress::{RunProgress, StepCount, Working};
 use crate::report;
 use haptic_driver::runner::RunError;
 use haptic_lab::remote::{self, AnyTransport};
@@ -14,7 +14,7 @@ use haptic_logger::messages::level;
 use haptic_logger::writer::{AttachedFile, McapSink, RecordSink, RecordingOptions, RunInfo, WriteStats};
 use haptic_ve::Environment as _;
 use std::collections::BTreeMap;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::Arc;
 use std::time::{SystemTime, UNIX_EPOCH};
 
@@ -172,31 +172,6 @@ enum Wire {
     Device(AnyTransport),
 }
 
-/// Refuses a scheme whose parameters a device across a wire would not get: the hello
-/// carries the scheme, the rates, `b`, the damper, the downsampling and the velocity
-/// estimator, not the energy bounds of `eba` and `pspm` (the device damping and the coupling
-/// spring), `tdpa`'s cap or the filter bank's local model, so a device would run them at its
-/// own defaults. Those that equal a run's here (`tdpa` uncapped, the filter bank's default
-/// local model) are let through.
-fn refuse_unsent_scheme_parameters(scheme: &haptic_driver::scheme::SchemeConfig) -> Result<(), String> {
-    use haptic_driver::scheme::{SchemeConfig, SchemeKind};
-    let unsent = match scheme.kind {
-        SchemeKind::Eba | SchemeKind::Pspm => Some("its device damping and coupling spring"),
-        SchemeKind::Tdpa if scheme.max_pc_damping_nms_per_rad.is_finite() => Some("--max-pc-damping"),
-        SchemeKind::WaveFilterBank if scheme.local_model != SchemeConfig::LOCAL_MODEL => {
-            Some("--local-stiffness and --local-damping")
-        }
-        _ => None,
-    };
-    match unsent {
-        Some(what) => Err(format!(
-            "--scheme {} with a device on a wire: the hello does not carry {what}, so the device would run other values than this run's (run it here with --backend sim, or across the wire without them)",
-            scheme.kind
-        )),
-        None => Ok(()),
-    }
-}
-
 /// The transport `--ve-at` or a wire `--backend` asks for, opened, or why it cannot be.
 fn wire(args: &RunArgs, resolved: &Resolved) -> Result<Wire, Failure> {
     let remote_device = match &args.backend {
@@ -217,9 +192,6 @@ fn wire(args: &RunArgs, resolved: &Resolved) -> Result<Wire, Failure> {
             "--delay-ms and --loss simulate a link within one process; a wire has its own delay and loss"
                 .into(),
         ));
-    }
-    if remote_device.is_some() {
-        refuse_unsent_scheme_parameters(&resolved.scheme).map_err(Failure::BadInput)?;
     }
     if args.telemetry_every == Some(0) {
         return Err(Failure::BadInput("telemetry-every = 0 is invalid: must be at least 1 step".into()));
@@ -301,7 +273,11 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
         )));
     }
     let scenario = args.scenario().map_err(|e| Failure::BadInput(e.to_string()))?;
-    let resolved = scenario.resolve().map_err(|e| Failure::BadInput(e.to_string()))?;
+    let resolved = super::resolve(&scenario, args.common.config.as_deref(), || {
+        let mut flags = args.clone();
+        flags.common.config = None;
+        flags.scenario().ok()
+    })?;
     let wire = wire(args, &resolved)?;
     let timeout_ms = args.link_timeout_ms.unwrap_or_else(|| remote::default_timeout_ms(&resolved));
     let telemetry_every = telemetry_every(args, &resolved);
@@ -318,21 +294,32 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
     };
     let sinks = (&mut recording, &mut live);
     let mut device_outcome = None;
+    let steps = haptic_lab::simulate::runner(&resolved).ticks();
+    // off virtual time, the steps are counted for a bar drawn by a thread of its own (a
+    // device's telemetry: one step in `telemetry_every`)
+    let counted = Arc::new(AtomicU64::new(0));
+    let off_virtual_time = resolved.scenario.realtime || !matches!(wire, Wire::None);
+    let shown =
+        if matches!(wire, Wire::Device(_)) { steps / u64::from(telemetry_every.max(1)) } else { steps };
+    let bar = off_virtual_time.then(|| Working::counting("the run", shown, Arc::clone(&counted)));
+    let count = StepCount(counted);
     let result = match wire {
+        Wire::None if off_virtual_time => {
+            run_tuned(&resolved, (sinks, count), &signals.stop, tuning).map(|(_, summary)| summary)
+        }
         Wire::None => {
-            let steps = haptic_lab::simulate::runner(&resolved).ticks();
-            let progress = RunProgress::on_stderr(steps, resolved.scenario.realtime);
+            let progress = RunProgress::on_stderr(steps, false);
             run_tuned(&resolved, (sinks, progress), &signals.stop, tuning).map(|(_, summary)| summary)
         }
         Wire::VeAt(transport) => {
-            remote::run_against_remote_ve(&resolved, transport, timeout_ms, sinks, &signals.stop)
+            remote::run_against_remote_ve(&resolved, transport, timeout_ms, (sinks, count), &signals.stop)
         }
         Wire::Device(transport) => remote::run_on_remote_device(
             &resolved,
             transport,
             timeout_ms,
             telemetry_every,
-            sinks,
+            (sinks, count),
             &signals.stop,
         )
         .map(|(summary, outcome)| {
@@ -340,6 +327,7 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
             summary
         }),
     };
+    drop(bar);
     // a faulted run is summarized too: its figures up to the fault, and the fault
     let (mut summary, fault) = match result {
         Ok(summary) => (summary, None),

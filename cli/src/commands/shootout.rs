@@ -100,6 +100,11 @@ pub fn shootout(args: &ShootoutArgs) -> Result<(), Failure> {
     if let Some((flag, list, _)) = replaced.iter().find(|(_, _, given)| *given) {
         return Err(bad(format!("sweep shootout takes {list} (a list), not {flag}")));
     }
+    if common.scenario.is_some() {
+        return Err(bad(
+            "--scenario: sweep shootout runs each condition twice, the paper's push and free space",
+        ));
+    }
     let grid = Grid {
         schemes: args.schemes.clone(),
         stiffness_nm_per_rad: args.stiffnesses.clone(),
@@ -128,17 +133,16 @@ pub fn shootout(args: &ShootoutArgs) -> Result<(), Failure> {
             .iter()
             .enumerate()
             .map(|(k, &scheme)| {
-                let dots = points
+                let held_runs: Vec<_> = points.iter().filter(|p| p.scheme == scheme && held(p)).collect();
+                let dots = held_runs
                     .iter()
-                    .filter(|p| p.scheme == scheme && held(p))
                     .filter_map(|p| Some((p.felt_nm_per_rad()?, p.drag_nm()?.max(1e-4))))
                     .collect::<Vec<_>>();
-                // a scheme none of whose runs held is named so, not left as a legend entry
-                // without dots
-                let label = if dots.is_empty() {
-                    format!("{} (no run held)", scheme.name())
-                } else {
-                    scheme.name().to_owned()
+                // a scheme without a dot says why, not left as a legend entry without dots
+                let label = match (held_runs.len(), dots.len()) {
+                    (0, _) => format!("{} (no run held)", scheme.name()),
+                    (held, 0) => format!("{} ({held} held, no stiffness measured)", scheme.name()),
+                    _ => scheme.name().to_owned(),
                 };
                 Line::new(label, PALETTE[k % PALETTE.len()], dots)
             })
@@ -152,7 +156,7 @@ pub fn shootout(args: &ShootoutArgs) -> Result<(), Failure> {
             super::scenario_caption(&base),
             base.damping_nms_per_rad
         );
-        render(path, (1300, 820), &ShootoutFigure { title, caption, lines }).map_err(Failure::Failed)?;
+        render(path, (1300, 820), &ShootoutFigure { title, caption, lines })?;
     }
     if output.json {
         println!("{}", serde_json::to_string_pretty(&points).map_err(|e| Failure::Failed(e.to_string()))?);
@@ -160,7 +164,7 @@ pub fn shootout(args: &ShootoutArgs) -> Result<(), Failure> {
     }
     let conditions = points.len() / grid.schemes.len().max(1);
     println!(
-        "{:<18} {:>9} {:>12} {:>12} {:>12} {:>12} {:>12}",
+        "{:<18} {:>9}  {:>12}  {:>12}  {:>12}  {:>12}  {:>12}",
         "scheme", "held", "felt median", "felt max", "spike median", "drag median", "lowest E mJ"
     );
     for &scheme in &grid.schemes {
@@ -170,7 +174,7 @@ pub fn shootout(args: &ShootoutArgs) -> Result<(), Failure> {
         let felt_max = felt.iter().copied().fold(None, |m: Option<f64>, k| Some(m.map_or(k, |m| m.max(k))));
         let lowest = own.iter().filter_map(|p| p.lowest_true_j()).fold(f64::INFINITY, f64::min);
         println!(
-            "{:<18} {:>9} {:>12} {:>12} {:>12} {:>12} {:>12}",
+            "{:<18} {:>9}  {:>12}  {:>12}  {:>12}  {:>12}  {:>12}",
             scheme.name(),
             format!("{}/{conditions}", good.len()),
             cell(median(felt), 1),

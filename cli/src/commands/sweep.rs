@@ -1,7 +1,10 @@
 //! `haptic sweep stability` and `haptic sweep zwidth`.
 
 use super::Failure;
-use crate::args::{RenderingArgs, StabilityArgs, SweepArgs, SweepOutput, ZwidthArgs};
+use crate::args::{
+    given_rates, refuse_ignored_by_all, refuse_ignored_rates, GivenRates, RenderingArgs, StabilityArgs,
+    SweepArgs, SweepOutput, ZwidthArgs,
+};
 use crate::figures::{
     captioned, heat_map, line_chart, render, scatter_chart, Cell, Figure, Line, Scale, ShadeScale, PALETTE,
 };
@@ -58,27 +61,23 @@ pub(crate) struct MapFigure<'a> {
 /// The smallest and largest residual oscillation the map's colours tell apart, rad.
 const RESIDUAL_RANGE_RAD: (f64, f64) = (1e-5, 1.0);
 
-/// An axis of a map, named with its unit (`b`'s `b_unit`).
-fn axis_label(axis: &Axis, b_unit: &str) -> String {
+/// An axis of a map, named with its unit (`b`'s `b_unit`), and its values in that unit (the
+/// period in ms).
+fn axis_shown(axis: &Axis, b_unit: &str) -> (String, Vec<f64>) {
     match axis.name {
-        "b" => format!("wave impedance b ({b_unit})"),
-        "n" => "rate ratio n = T_ve / T".to_owned(),
-        "period" => "haptic period T (s)".to_owned(),
-        other => other.to_owned(),
+        "b" => (format!("wave impedance b ({b_unit})"), axis.values.clone()),
+        "n" => ("rate ratio n = T_ve / T".to_owned(), axis.values.clone()),
+        "period" => ("haptic period T (ms)".to_owned(), axis.values.iter().map(|t| t * 1e3).collect()),
+        other => (other.to_owned(), axis.values.clone()),
     }
 }
 
 impl Figure for MapFigure<'_> {
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
         let body = captioned(root, &self.caption)?;
-        heat_map(
-            &body,
-            &self.title,
-            (&axis_label(self.x, self.b_unit), &self.x.values),
-            (&axis_label(self.y, self.b_unit), &self.y.values),
-            &self.cells,
-            &self.scale,
-        )
+        let ((x_label, x_values), (y_label, y_values)) =
+            (axis_shown(self.x, self.b_unit), axis_shown(self.y, self.b_unit));
+        heat_map(&body, &self.title, (&x_label, &x_values), (&y_label, &y_values), &self.cells, &self.scale)
     }
 }
 
@@ -176,6 +175,15 @@ pub fn stability(args: &StabilityArgs) -> Result<(), Failure> {
         ));
     }
     let (base, how) = prepare(&args.sweep)?;
+    let common = &args.sweep.common;
+    let given = GivenRates {
+        b: args.b.is_some(),
+        damping: common.damping.is_some(),
+        drift_compensation: common.drift_compensation.is_some(),
+        n: args.n.is_some(),
+        downsample: common.downsample.is_some(),
+    };
+    refuse_ignored_rates(base.scheme, given).map_err(bad)?;
     let output = &args.sweep.output;
     let (period, n, b) = map_axes(args, (base.period_s, base.n, base.b))?;
     let grid = MapGrid::of(&period, &n, &b)?;
@@ -244,7 +252,7 @@ pub fn stability(args: &StabilityArgs) -> Result<(), Failure> {
         };
         let (x, y) = grid.axes();
         let figure = MapFigure { title, caption, x, y, b_unit: "N·m·s/rad", scale, cells };
-        render(path, (1100, 820), &figure).map_err(Failure::Failed)?;
+        render(path, (1100, 820), &figure)?;
     }
     let stable = points.iter().filter(|p| p.summary.summary.judgement.stable).count();
     if output.json {
@@ -338,7 +346,14 @@ pub fn zwidth(args: &ZwidthArgs) -> Result<(), Failure> {
         ));
     }
     let how = check_output(&args.output)?;
+    refuse_ignored_by_all(&args.scheme, given_rates(&args.rates, &args.common)).map_err(bad)?;
     let mut base = args.common.scenario().map_err(bad)?;
+    if base.ve.name() != "wall" {
+        return Err(bad(format!(
+            "ve = {}: sweep zwidth searches the wall's stiffness (--ve wall)",
+            base.ve.name()
+        )));
+    }
     args.rates.apply(&mut base);
     let defaults = ZWidthSearch::default();
     let (damping, search) = z_search(args, (defaults.min_stiffness, defaults.max_stiffness))?;
@@ -375,7 +390,7 @@ pub fn zwidth(args: &ZwidthArgs) -> Result<(), Failure> {
             super::scenario_caption(&base)
         );
         let figure = ZWidthFigure { caption, commanded, felt, units: ("N·m·s/rad", "N·m/rad") };
-        render(path, (1500, 660), &figure).map_err(Failure::Failed)?;
+        render(path, (1500, 660), &figure)?;
     }
     if args.output.json {
         println!("{}", serde_json::to_string_pretty(&points).map_err(|e| Failure::Failed(e.to_string()))?);
@@ -463,8 +478,8 @@ fn rendering_lists(args: &RenderingArgs) -> Result<(), Failure> {
     if common.velocity.is_some() || common.drift_compensation.is_some() {
         return Err(bad("sweep rendering takes --estimators and --compensations (lists), not --velocity or --drift-compensation"));
     }
-    if args.estimators.is_empty() || args.compensations.is_empty() {
-        return Err(bad("estimators and compensations must each name at least one"));
+    if args.estimators.is_empty() {
+        return Err(bad("--estimators must name at least one"));
     }
     Ok(())
 }
@@ -484,13 +499,22 @@ pub fn rendering(args: &RenderingArgs) -> Result<(), Failure> {
         ));
     }
     let (base, how) = prepare(&args.sweep)?;
+    let compensations = args.compensations(base.scheme).map_err(bad)?;
+    let common = &args.sweep.common;
+    let given = GivenRates {
+        b: args.b.is_some(),
+        damping: common.damping.is_some(),
+        downsample: common.downsample.is_some(),
+        ..GivenRates::default()
+    };
+    refuse_ignored_rates(base.scheme, given).map_err(bad)?;
     let output = &args.sweep.output;
     let b = match &args.b {
         Some(text) => axis::parse("b", text).map_err(bad)?,
         None => Axis { name: "b", values: vec![base.b] },
     };
-    runs(args.estimators.len() * args.compensations.len() * b.values.len())?;
-    let points = rendering_map(&base, &args.estimators, &args.compensations, &b, how).map_err(bad)?;
+    runs(args.estimators.len() * compensations.len() * b.values.len())?;
+    let points = rendering_map(&base, &args.estimators, &compensations, &b, how).map_err(bad)?;
     write(&output.out, &super::table(&points)?)?;
     if let Some(path) = &output.plot {
         let rendered: Vec<RenderedRun<'_>> = points
@@ -519,8 +543,7 @@ pub fn rendering(args: &RenderingArgs) -> Result<(), Failure> {
             super::scenario_caption(&base)
         );
         let labels = ("felt stiffness (N·m/rad)", "torque ripple SD in steady contact (N·m; 1e-4: none)");
-        render(path, (1300, 820), &RenderingFigure { title, caption, labels, lines })
-            .map_err(Failure::Failed)?;
+        render(path, (1300, 820), &RenderingFigure { title, caption, labels, lines })?;
     }
     if output.json {
         println!("{}", serde_json::to_string_pretty(&points).map_err(|e| Failure::Failed(e.to_string()))?);

@@ -97,7 +97,7 @@ pub fn stability(args: &StabilityArgs, base: SpaceScenario) -> Result<(), Failur
         };
         let (x, y) = grid.axes();
         let figure = MapFigure { title, caption, x, y, b_unit: "N·s/m", scale, cells };
-        render(path, (1100, 820), &figure).map_err(Failure::Failed)?;
+        render(path, (1100, 820), &figure)?;
     }
     let stable = points.iter().filter(|p| p.verdict() == "stable").count();
     if sweep.output.json {
@@ -152,7 +152,7 @@ pub fn zwidth(args: &ZwidthArgs, base: SpaceScenario) -> Result<(), Failure> {
             base.device, base.ve, base.space, base.b_ns_per_m, base.n, base.duration_s, search.min_stiffness, search.max_stiffness
         );
         let figure = ZWidthFigure { caption, commanded, felt, units: ("N·s/m", "N/m") };
-        render(path, (1500, 660), &figure).map_err(Failure::Failed)?;
+        render(path, (1500, 660), &figure)?;
     }
     if args.output.json {
         println!("{}", serde_json::to_string_pretty(&points).map_err(|e| Failure::Failed(e.to_string()))?);
@@ -236,8 +236,9 @@ pub fn rendering(args: &RenderingArgs, base: SpaceScenario) -> Result<(), Failur
         Some(text) => axis::parse("b", text).map_err(bad)?,
         None => Axis { name: "b", values: vec![base.b_ns_per_m] },
     };
-    runs(args.estimators.len() * args.compensations.len() * b.values.len())?;
-    let points = rendering_map(&base, &args.estimators, &args.compensations, &b, how).map_err(bad)?;
+    let compensations = args.compensations(SchemeKind::Wave).map_err(bad)?;
+    runs(args.estimators.len() * compensations.len() * b.values.len())?;
+    let points = rendering_map(&base, &args.estimators, &compensations, &b, how).map_err(bad)?;
     let mut csv = String::from(
         "velocity,drift_compensation,b_ns_per_m,verdict,felt_stiffness_n_per_m,closed_form_n_per_m,force_ripple_sd_n,force_ripple_peak_to_peak_n,max_depth_m,min_true_energy_j\n",
     );
@@ -291,8 +292,7 @@ pub fn rendering(args: &RenderingArgs, base: SpaceScenario) -> Result<(), Failur
             base.slide_m * 1e3
         );
         let labels = ("felt stiffness along the push (N/m)", "force ripple SD, settled (N; 1e-4: none)");
-        render(path, (1300, 820), &RenderingFigure { title, caption, labels, lines })
-            .map_err(Failure::Failed)?;
+        render(path, (1300, 820), &RenderingFigure { title, caption, labels, lines })?;
     }
     if sweep.output.json {
         println!("{}", serde_json::to_string_pretty(&points).map_err(|e| Failure::Failed(e.to_string()))?);

@@ -88,17 +88,33 @@ pub fn log_tick(value: f64) -> String {
     if !(value.is_finite() && value > 0.0) {
         return String::new();
     }
-    let mantissa = value / 10f64.powf(value.log10().floor());
-    if [1.0, 2.0, 5.0, 10.0].iter().any(|m| (mantissa - m).abs() < 1e-6 * m) {
+    let exponent = value.log10().floor();
+    let mantissa = value / 10f64.powf(exponent);
+    if ![1.0, 2.0, 5.0, 10.0].iter().any(|m| (mantissa - m).abs() < 1e-6 * m) {
+        return String::new();
+    }
+    if (1e-3..1e5).contains(&value) {
         significant(value, 3)
     } else {
-        String::new()
+        // far from 1, a power of ten reads better than its zeros: 1e-13, 2e6
+        let (mantissa, exponent) = if mantissa > 9.5 { (1.0, exponent + 1.0) } else { (mantissa, exponent) };
+        format!("{}e{}", mantissa.round(), exponent)
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_log_tick_far_from_one_is_a_power_of_ten() {
+        assert_eq!(log_tick(1e-13), "1e-13");
+        assert_eq!(log_tick(2e6), "2e6");
+        assert_eq!(log_tick(5e-4), "5e-4");
+        assert_eq!(log_tick(0.01), "0.01");
+        assert_eq!(log_tick(20_000.0), "20000");
+        assert_eq!(log_tick(3e-7), "");
+    }
 
     #[test]
     fn a_prefix_shows_the_range_as_one_to_999() {

@@ -20,7 +20,7 @@ pub use refusal::{Parameter, Refusal, REASON_LEN};
 /// Its frames carry the driver's own types (the schemes' messages, the VE's report, a
 /// control step, the energy accounts, the refusals): a change to any of them is a change of
 /// protocol, and of this number.
-pub const PROTOCOL_VERSION: u16 = 5;
+pub const PROTOCOL_VERSION: u16 = 6;
 
 /// How the link to the other half failed.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -66,6 +66,17 @@ pub enum Parameter {
     Velocity,
     /// Index 10: The port's dimension (a multi-axis hello's `axes`; since version 5).
     Axes,
+    /// Index 11: The device damping the energy bounds of `eba` and `pspm` count on (since
+    /// version 6).
+    DeviceDamping,
+    /// Index 12: The coupling spring of `pspm` (since version 6).
+    Coupling,
+    /// Index 13: The cap on `tdpa`'s passivity controller's damping (since version 6).
+    MaxPcDamping,
+    /// Index 14: The filter bank's local spring (since version 6).
+    LocalStiffness,
+    /// Index 15: The filter bank's local damper (since version 6).
+    LocalDamping,
 }
 
 impl Parameter {
@@ -75,7 +86,12 @@ impl Parameter {
     pub fn unit(self) -> &'static str {
         match self {
             Self::Period => " s",
-            Self::Impedance | Self::Damping => " N·m·s/rad",
+            Self::Impedance
+            | Self::Damping
+            | Self::DeviceDamping
+            | Self::MaxPcDamping
+            | Self::LocalDamping => " N·m·s/rad",
+            Self::Coupling | Self::LocalStiffness => " N·m/rad",
             Self::Position => " rad",
             Self::Timeout => " ms",
             Self::VelocityLimit => " rad/s",
@@ -100,6 +116,11 @@ impl Parameter {
             Self::Duration => "duration",
             Self::Velocity => "velocity",
             Self::Axes => "axes",
+            Self::DeviceDamping => "device-damping",
+            Self::Coupling => "coupling",
+            Self::MaxPcDamping => "max-pc-damping",
+            Self::LocalStiffness => "local-stiffness",
+            Self::LocalDamping => "local-damping",
         }
     }
 }
@@ -150,13 +171,32 @@ mod tests {
             Parameter::Duration,
             Parameter::Velocity,
             Parameter::Axes,
+            Parameter::DeviceDamping,
+            Parameter::Coupling,
+            Parameter::MaxPcDamping,
+            Parameter::LocalStiffness,
+            Parameter::LocalDamping,
         ];
         let names = all.map(Parameter::name);
         assert_eq!(
             names,
             [
-                "scheme", "period", "n", "b", "damping", "position", "timeout", "watchdog", "duration",
-                "velocity", "axes"
+                "scheme",
+                "period",
+                "n",
+                "b",
+                "damping",
+                "position",
+                "timeout",
+                "watchdog",
+                "duration",
+                "velocity",
+                "axes",
+                "device-damping",
+                "coupling",
+                "max-pc-damping",
+                "local-stiffness",
+                "local-damping"
             ]
         );
     }

@@ -426,12 +426,12 @@ impl SchemeConfig {
     /// integration ([`Environment::drift_correction`]).
     ///
     /// # Errors
-    /// [`OutOfRange`] naming `drift-compensation gain`, with the environment's requirement.
+    /// [`OutOfRange`] naming `a drift compensation`, with the environment's requirement.
     pub fn check_drift_compensation<E: Environment>(&self, environment: &E) -> Result<(), OutOfRange> {
-        if let (true, DriftCompensation::Tank { gain, .. }) = (self.kind.is_wave(), self.drift) {
+        if let (true, DriftCompensation::Tank { .. }) = (self.kind.is_wave(), self.drift) {
             environment
                 .drift_correction(self.integration)
-                .map_err(|requirement| OutOfRange::new("drift-compensation gain", gain, requirement))?;
+                .map_err(|requirement| OutOfRange::setting("a drift compensation", requirement))?;
         }
         Ok(())
     }

@@ -334,6 +334,9 @@ mod tests {
         let wrong = error("[device]\nkind = \"pantograph\"\n[ve]\nkind = \"detents\"\n");
         assert!(wrong.contains("line 4") && wrong.contains("unknown variant `detents`"), "{wrong}");
         let start = error("[device]\nkind = \"pantograph\"\nstart_rad = [1.0, 2.0, 3.0, 4.0]\n");
-        assert_eq!(start, "invalid config f.toml: start_rad = 4 is invalid: must be 1 to 3 joint angles");
+        assert_eq!(
+            start,
+            "invalid config f.toml: start_rad's count of angles = 4 is invalid: must be 1 to 3 joint angles"
+        );
     }
 }

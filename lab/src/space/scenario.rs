@@ -87,7 +87,11 @@ impl JointStart {
     /// [`OutOfRange`] for none, more than three, or one that is not finite.
     pub fn new(rad: &[f64]) -> Result<Self, OutOfRange> {
         let Some(joints) = u8::try_from(rad.len()).ok().filter(|j| (1..=3).contains(j)) else {
-            return Err(OutOfRange::new("start_rad", rad.len() as f64, "1 to 3 joint angles"));
+            return Err(OutOfRange::new(
+                "start_rad's count of angles",
+                rad.len() as f64,
+                "1 to 3 joint angles",
+            ));
         };
         for &angle in rad {
             haptic_hal::range::finite("start_rad", angle)?;
@@ -297,24 +301,22 @@ impl SpaceScenario {
                 ));
             }
             if self.integration != Integration::Implicit {
-                return Err(OutOfRange::new(
-                    "ve integration explicit",
-                    1.0,
+                return Err(OutOfRange::setting(
+                    "ve_integration = \"explicit\"",
                     "implicit with boxes (the engine's step answers the port at its end)",
                 ));
             }
             let rest_m = self.table().rest_m(self.gap_m);
             if self.push_m <= rest_m {
                 return Err(OutOfRange::new(
-                    "push_m",
+                    "push_m (how far the hand pushes)",
                     self.push_m,
-                    "beyond where the row rests on the rail (gap_m + boxes × 5 mm)",
+                    "beyond where the row rests on the rail (gap_m + boxes × 5 mm: more boxes need a longer push)",
                 ));
             }
             if self.drift.0 != DriftCompensation::Off {
-                return Err(OutOfRange::new(
-                    "drift compensation",
-                    1.0,
+                return Err(OutOfRange::setting(
+                    "a drift compensation",
                     "off with boxes (the engine integrates its own puck: a correction of the VE's \
                      position would move nothing and cost nothing)",
                 ));
@@ -341,7 +343,11 @@ impl SpaceScenario {
                 SpaceDevice::Cartesian => (3, "3 joint angles on the Cartesian device"),
             };
             if start.as_slice().len() != joints {
-                return Err(OutOfRange::new("start_rad", start.as_slice().len() as f64, what));
+                return Err(OutOfRange::new(
+                    "start_rad's count of angles",
+                    start.as_slice().len() as f64,
+                    what,
+                ));
             }
         }
         if !(self.delay_ms.is_finite() && (0.0..=10_000.0).contains(&self.delay_ms)) {

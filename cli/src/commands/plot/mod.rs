@@ -165,17 +165,28 @@ impl Fig6<'_> {
             ),
             Err(_) => format!("T = {} ms", ms("period_s")),
         };
-        let coupling = if p("scheme") == "wave" {
+        let coupling = if p("scheme").starts_with("wave") {
             format!("b = {} N·m·s/rad", p("b"))
         } else {
             format!("damper B = {} N·m·s/rad", p("damping_nms_per_rad"))
         };
-        format!(
-            "{} scheme: {rates}, {coupling}; wall K = {} N·m/rad, D = {} N·m·s/rad",
-            p("scheme"),
-            p("wall.stiffness_nm_per_rad"),
-            p("wall.damping_nms_per_rad"),
-        )
+        let environment = if self.has_surface() {
+            format!(
+                "wall K = {} N·m/rad, D = {} N·m·s/rad",
+                p("wall.stiffness_nm_per_rad"),
+                p("wall.damping_nms_per_rad")
+            )
+        } else {
+            format!("VE {}", p("ve.kind"))
+        };
+        format!("{} scheme: {rates}, {coupling}; {environment}", p("scheme"))
+    }
+
+    /// Whether the run's environment has the wall's surface to measure a penetration from
+    /// (the wall, and the block's face; a recording that does not name its environment is
+    /// of the wall).
+    fn has_surface(&self) -> bool {
+        matches!(self.parameter("ve.kind").as_str(), "" | "wall" | "block")
     }
 
     /// The caption: the scenario the run is.
@@ -218,6 +229,11 @@ impl Fig6<'_> {
 impl Figure for Fig6<'_> {
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
         let surface: f64 = self.parameter("wall.surface_rad").parse().unwrap_or(core::f64::consts::FRAC_PI_2);
+        let (position_title, position, offset) = if self.has_surface() {
+            ("penetration into the wall θ − θ_w", "penetration", surface)
+        } else {
+            ("the handle's angle θ", "angle", 0.0)
+        };
         let t0 = self.0.log_times_ns().min().unwrap_or(0);
         let titled = root.titled(&self.title(), ("sans-serif", 19)).map_err(|e| e.to_string())?;
         let body = captioned(&titled, &self.caption())?;
@@ -228,12 +244,12 @@ impl Figure for Fig6<'_> {
             let keep = |lines: Vec<Option<Line>>| lines.into_iter().flatten().collect::<Vec<_>>();
             let (title, quantity, unit, lines) = match panel {
                 Panel::Penetration => (
-                    "penetration into the wall θ − θ_w",
-                    "penetration",
+                    position_title,
+                    position,
                     "rad",
                     keep(vec![
-                        self.line("handle (encoder)", 0, ("/handle", "angle_rad"), surface, 1.0, t0),
-                        self.line("VE", 1, ("/ve", "position_rad"), surface, 1.0, t0),
+                        self.line("handle (encoder)", 0, ("/handle", "angle_rad"), offset, 1.0, t0),
+                        self.line("VE", 1, ("/ve", "position_rad"), offset, 1.0, t0),
                     ]),
                 ),
                 Panel::Energy => {
@@ -290,11 +306,11 @@ pub fn plot(args: &PlotArgs) -> Result<(), Failure> {
     if recording.has_messages(haptic_logger::axes::JOINTS.topic) {
         let figure = axes::AxesFigure::of(&recording);
         let height = 120 + 300 * figure.panels() as u32;
-        render(&args.output, (1100, height), &figure).map_err(Failure::Failed)?;
+        render(&args.output, (1100, height), &figure)?;
     } else {
         let figure = Fig6(&recording);
         let height = 120 + 300 * figure.panels().len() as u32;
-        render(&args.output, (1100, height), &figure).map_err(Failure::Failed)?;
+        render(&args.output, (1100, height), &figure)?;
     }
     working.done();
     println!("{}", args.output.display());
