@@ -852,11 +852,17 @@ pub struct WallArgs {
 
 impl WallArgs {
     /// Refuses a wall flag for an environment that has no use for it (only the wall and the
-    /// block, whose contact is the wall's, take `[wall]`'s stiffness and damping).
+    /// block, whose contact is the wall's, take `[wall]`'s stiffness and damping; friction,
+    /// without a spring, no `--ve-integration`).
     ///
     /// # Errors
     /// A one-line message naming the flag and the environment.
     pub fn check_applies(&self, ve: &VeParams) -> Result<(), String> {
+        if self.ve_integration.is_some() && matches!(ve, VeParams::Friction(_)) {
+            return Err("--ve-integration says where an environment evaluates its spring, and friction has \
+                        none (its force is the same under either)"
+                .to_owned());
+        }
         let given = [("stiffness", self.stiffness.is_some()), ("wall-damping", self.wall_damping.is_some())];
         match given.iter().find(|(_, given)| *given) {
             Some((flag, _)) if !matches!(ve, VeParams::Wall | VeParams::Block(_)) => Err(format!(
@@ -1167,7 +1173,7 @@ impl ScenarioArgs {
     ///
     /// # Errors
     /// A one-line message naming the flag (and the file's key) and the schemes it applies to.
-    pub fn check_scheme_applies(&self, s: &Scenario) -> Result<(), String> {
+    pub fn check_scheme_applies(&self, s: &Scenario, schemes: &[SchemeKind]) -> Result<(), String> {
         use SchemeKind::{Eba, Pspm, Tdpa, WaveFilterBank};
         let given: [(&str, &str, bool, &[SchemeKind], &str); 5] = [
             ("device-damping", "", self.device_damping.is_some(), &[Eba, Pspm], "eba and pspm"),
@@ -1194,14 +1200,45 @@ impl ScenarioArgs {
                 "wave-filter-bank",
             ),
         ];
-        let scheme = s.scheme;
-        match given.iter().find(|(_, _, given, owners, _)| *given && !owners.contains(&scheme)) {
+        let ignored = |owners: &[SchemeKind]| !schemes.iter().any(|scheme| owners.contains(scheme));
+        match given.iter().find(|(_, _, given, owners, _)| *given && ignored(owners)) {
             Some((flag, key, _, _, owners)) => {
                 let key = if key.is_empty() { String::new() } else { format!(" (`{key}` in a file)") };
-                Err(format!("--{flag}{key} applies to --scheme {owners}, and the scheme is {scheme}"))
+                let names: Vec<&str> = schemes.iter().map(|scheme| scheme.name()).collect();
+                let run = match names.as_slice() {
+                    [one] => format!("the scheme is {one}"),
+                    many => format!("the schemes are {}", many.join(", ")),
+                };
+                Err(format!("--{flag}{key} applies to --scheme {owners}, and {run}"))
             }
             None => Ok(()),
         }
+    }
+
+    /// Refuses `--seed` when nothing is random: no encoder noise in `s`'s device and no loss
+    /// on its link nor among `grid_losses` (the losses a sweep's grid adds): the seed would
+    /// change nothing.
+    ///
+    /// # Errors
+    /// A one-line message naming what the seed seeds.
+    pub fn check_seed_applies(&self, s: &Scenario, grid_losses: &[f64]) -> Result<(), String> {
+        let loss = grid_losses.iter().copied().fold(s.link.loss, f64::max);
+        refuse_unused_seed(self.seed, s.device.encoder_noise_counts, loss)
+    }
+}
+
+/// Refuses `--seed` for a run with no encoder noise (`noise_counts`) and no loss on its link
+/// (`loss`): nothing else is random, so the seed would change nothing.
+///
+/// # Errors
+/// A one-line message naming what the seed seeds.
+pub fn refuse_unused_seed(seed: Option<u64>, noise_counts: f64, loss: f64) -> Result<(), String> {
+    match seed {
+        Some(seed) if noise_counts <= 0.0 && loss <= 0.0 => Err(format!(
+            "--seed {seed} seeds the encoder's noise and the link's losses, and this run has neither \
+             (--loss, or `encoder_noise_counts` in a --config file's [device] table)"
+        )),
+        _ => Ok(()),
     }
 }
 
@@ -1215,7 +1252,8 @@ impl RunArgs {
         s.realtime |= self.ve_at.is_some() || matches!(self.backend, Some(BackendChoice::Remote(_)));
         self.model.wall.check_applies(&s.ve).map_err(ConfigFileError::Flag)?;
         self.model.apply(&mut s);
-        self.common.check_scheme_applies(&s).map_err(ConfigFileError::Flag)?;
+        self.common.check_scheme_applies(&s, &[s.scheme]).map_err(ConfigFileError::Flag)?;
+        self.common.check_seed_applies(&s, &[]).map_err(ConfigFileError::Flag)?;
         self.rates.apply(&mut s);
         self.check_rates_apply(s.scheme).map_err(ConfigFileError::Flag)?;
         s.realtime |= self.realtime;

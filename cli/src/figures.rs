@@ -50,11 +50,30 @@ impl Line {
     }
 }
 
+/// The padding each side of a linear axis whose data are one value (`lo` ≈ `hi`), so that its
+/// range and ticks read as numbers: a tenth of the value (1 for zero); `None` for a range.
+fn single_value_padding(lo: f64, hi: f64) -> Option<f64> {
+    let size = lo.abs().max(hi.abs());
+    (hi - lo <= 1e-9 * size).then_some(if size > 0.0 { 0.1 * size } else { 1.0 })
+}
+
+/// What a caption says when [`merge_coincident`] folded curves.
+pub const MERGED_NOTE: &str = "curves that coincide at every point are drawn once, their labels joined";
+
 /// `lines` with each line identical to an earlier one (same points, to 1e-9 relative) folded
 /// into it, its label added below the first (`= …`), so coinciding curves are not mistaken for
 /// one; and whether any were folded.
 #[must_use]
 pub fn merge_coincident(lines: Vec<Line>) -> (Vec<Line>, bool) {
+    let (mut panels, merged) = merge_coincident_panels(vec![lines]);
+    (panels.pop().unwrap_or_default(), merged)
+}
+
+/// [`merge_coincident`] over panels that draw the same curves (one line each, in the same
+/// order): the `k`-th curve is folded into an earlier one where it coincides with it in every
+/// panel (and is drawn in one at least), so the panels' legends stay the same.
+#[must_use]
+pub fn merge_coincident_panels(panels: Vec<Vec<Line>>) -> (Vec<Vec<Line>>, bool) {
     let same = |a: &Line, b: &Line| {
         a.points.len() == b.points.len()
             && a.points.iter().zip(&b.points).all(|(p, q)| {
@@ -62,18 +81,35 @@ pub fn merge_coincident(lines: Vec<Line>) -> (Vec<Line>, bool) {
                 close(p.0, q.0) && close(p.1, q.1)
             })
     };
-    let mut kept: Vec<Line> = Vec::new();
-    let mut merged = false;
-    for line in lines {
-        match kept.iter_mut().find(|k| !k.points.is_empty() && same(k, &line)) {
-            Some(earlier) => {
-                earlier.label = format!("{}\n= {}", earlier.label, line.label);
-                merged = true;
-            }
-            None => kept.push(line),
-        }
+    let curves = panels.iter().map(Vec::len).min().unwrap_or(0);
+    // the earlier curve each one folds into, if any
+    let mut into: Vec<Option<usize>> = vec![None; curves];
+    for k in 0..curves {
+        into[k] = (0..k).find(|&j| {
+            into[j].is_none()
+                && panels.iter().all(|lines| same(&lines[j], &lines[k]))
+                && panels.iter().any(|lines| !lines[k].points.is_empty())
+        });
     }
-    (kept, merged)
+    let merged = into.iter().any(Option::is_some);
+    let panels = panels
+        .into_iter()
+        .map(|lines| {
+            let mut kept: Vec<(usize, Line)> = Vec::new();
+            for (k, line) in lines.into_iter().enumerate() {
+                match into.get(k).copied().flatten() {
+                    Some(j) => {
+                        if let Some((_, earlier)) = kept.iter_mut().find(|(i, _)| *i == j) {
+                            earlier.label = format!("{}\n= {}", earlier.label, line.label);
+                        }
+                    }
+                    None => kept.push((k, line)),
+                }
+            }
+            kept.into_iter().map(|(_, line)| line).collect()
+        })
+        .collect();
+    (panels, merged)
 }
 
 /// A qualitative palette (matplotlib's tab10).
@@ -491,10 +527,14 @@ fn chart<DB: DrawingBackend>(
             legend(&strip, lines, &categories, 44, dots)
         }};
     }
-    let pad = ((y_hi - y_lo) * 0.08).max(1e-9);
+    let pad = single_value_padding(y_lo, y_hi).unwrap_or_else(|| ((y_hi - y_lo) * 0.08).max(1e-9));
     let linear_y = (y_lo - pad)..(y_hi + pad);
-    // dots need room on both sides; a time axis does not
-    let x_pad = if dots && layout.x_range.is_none() { ((x_hi - x_lo) * 0.06).max(1e-9) } else { 0.0 };
+    // dots need room on both sides; a time axis does not; one value, room to read its ticks
+    let x_pad = match single_value_padding(x_lo, x_hi) {
+        Some(pad) if layout.x_range.is_none() => pad,
+        _ if dots && layout.x_range.is_none() => ((x_hi - x_lo) * 0.06).max(1e-9),
+        _ => 0.0,
+    };
     let linear_x = (x_lo - x_pad)..(x_hi + x_pad).max(x_lo + 1e-12);
     let bounds = |r: &std::ops::Range<f64>| (r.start, r.end);
     let (x_range, y_range) = (
@@ -560,6 +600,32 @@ mod tests {
             Line::new("c", PALETTE[1], vec![(1.0, 1.0), (2.0, 1.0 + 1e-6)]),
         ]);
         assert!(!merged && lines.len() == 2);
+    }
+
+    #[test]
+    fn curves_fold_only_where_they_coincide_in_every_panel() {
+        let line = |label: &str, points: &[(f64, f64)]| Line::new(label, PALETTE[0], points.to_vec());
+        let up = [(0.0, 1.0), (1.0, 2.0)];
+        // a and b coincide in both panels (b's second one empty like a's); c only in the first
+        let first = vec![line("a", &up), line("b", &up), line("c", &up)];
+        let second = vec![line("a", &[]), line("b", &[]), line("c", &up)];
+        let (panels, merged) = merge_coincident_panels(vec![first, second]);
+        assert!(merged);
+        for lines in &panels {
+            let labels: Vec<&str> = lines.iter().map(|l| l.label.as_str()).collect();
+            assert_eq!(labels, ["a\n= b", "c"]);
+        }
+        // curves drawn in no panel are not folded (nothing would show they coincide)
+        let (panels, merged) = merge_coincident_panels(vec![vec![line("a", &[]), line("b", &[])]]);
+        assert!(!merged && panels[0].len() == 2);
+    }
+
+    #[test]
+    fn an_axis_over_one_value_is_widened_to_read_its_ticks() {
+        assert_eq!(single_value_padding(1.0, 1.0), Some(0.1));
+        assert_eq!(single_value_padding(0.0, 0.0), Some(1.0));
+        assert_eq!(single_value_padding(-2.0, -2.0 + 1e-12), Some(0.2));
+        assert_eq!(single_value_padding(0.0, 1.0), None);
     }
 
     #[test]

@@ -62,8 +62,8 @@ const COMMAND_DEFAULTS: [(&str, &str); 6] = [
 ];
 
 /// The host's flags, which `haptic device` refuses (the host's hello sets them for each
-/// run): hidden from its help.
-pub const HOSTS_FLAGS: [&str; 26] = [
+/// run): hidden from its help, with the environment's ([`ENVIRONMENT_FLAGS`]).
+pub const HOSTS_FLAGS: [&str; 17] = [
     "b",
     "n",
     "damping",
@@ -80,6 +80,13 @@ pub const HOSTS_FLAGS: [&str; 26] = [
     "velocity",
     "drift-compensation",
     "ve",
+    "boxes",
+];
+
+/// The parameters of the 1-DOF environments other than the wall (but `--boxes`, which the
+/// multi-axis table takes too), which the commands that measure the wall (`analyze
+/// impedance`, `sweep zwidth`) refuse as `haptic device` does.
+pub const ENVIRONMENT_FLAGS: [&str; 9] = [
     "detents",
     "detent-torque",
     "block-mass",
@@ -89,17 +96,21 @@ pub const HOSTS_FLAGS: [&str; 26] = [
     "coulomb",
     "set-point",
     "spring-stiffness",
-    "boxes",
 ];
 
 /// Flags a command shares with the others but refuses, each with its reason (a fault or a
 /// watchdog would stop a sweep's runs early; an impedance measurement sets each run's
-/// length): hidden from its help, still parsed so the refusal can say why.
-const REFUSED: [(&[&str], &[&str]); 6] = [
+/// length and, as the Z-width, measures the wall): hidden from its help, still parsed so
+/// the refusal can say why. (`sweep zwidth` keeps `--ve`: a multi-axis device's search takes
+/// its wall, sphere or fixture, and refuses the table.)
+const REFUSED: [(&[&str], &[&str]); 9] = [
     (&["device"], &HOSTS_FLAGS),
-    (&["analyze", "impedance"], &["duration", "scenario", "inject-fault", "watchdog"]),
+    (&["device"], &ENVIRONMENT_FLAGS),
+    (&["analyze", "impedance"], &["duration", "scenario", "inject-fault", "watchdog", "ve", "boxes"]),
+    (&["analyze", "impedance"], &ENVIRONMENT_FLAGS),
     (&["sweep", "stability"], &["inject-fault", "watchdog"]),
-    (&["sweep", "zwidth"], &["inject-fault", "watchdog"]),
+    (&["sweep", "zwidth"], &["inject-fault", "watchdog", "boxes"]),
+    (&["sweep", "zwidth"], &ENVIRONMENT_FLAGS),
     (&["sweep", "rendering"], &["inject-fault", "watchdog", "velocity", "drift-compensation"]),
     (
         &["sweep", "shootout"],
@@ -444,7 +455,7 @@ mod tests {
         ] {
             assert!(device.contains(used), "device --help lacks {used}:\n{device}");
         }
-        for host in HOSTS_FLAGS {
+        for host in HOSTS_FLAGS.iter().chain(&ENVIRONMENT_FLAGS) {
             assert!(
                 !device.contains(&format!("--{host} ")),
                 "device --help lists the host's --{host}:\n{device}"
@@ -452,11 +463,18 @@ mod tests {
         }
         let impedance = help_of(&["analyze", "impedance"]);
         assert!(!impedance.contains("--duration") && !impedance.contains("--inject-fault"), "{impedance}");
+        let zwidth = help_of(&["sweep", "zwidth"]);
+        for flag in ENVIRONMENT_FLAGS {
+            let flag = format!("--{flag} ");
+            assert!(!impedance.contains(&flag) && !zwidth.contains(&flag), "{flag}: {impedance}\n{zwidth}");
+        }
+        assert!(!impedance.contains("--ve ") && zwidth.contains("--ve "), "{impedance}\n{zwidth}");
+        assert!(!impedance.contains("--boxes ") && !zwidth.contains("--boxes "), "{impedance}\n{zwidth}");
         let sweep = help_of(&["sweep", "stability"]);
         assert!(!sweep.contains("--watchdog") && sweep.contains("--duration"), "{sweep}");
         // the run takes them all
         let run = help_of(&["run"]);
-        for flag in HOSTS_FLAGS.iter().chain(&["inject-fault", "watchdog"]) {
+        for flag in HOSTS_FLAGS.iter().chain(&ENVIRONMENT_FLAGS).chain(&["inject-fault", "watchdog"]) {
             assert!(run.contains(&format!("--{flag} ")), "run --help lacks --{flag}");
         }
     }

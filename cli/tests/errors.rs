@@ -40,7 +40,11 @@ fn an_io_error_names_the_file_and_what_was_tried_in_plain_words() {
     let existing = temp_file("io-errors-existing.png", "");
     let existing = existing.to_str().unwrap();
     let config = temp_file("io-errors.toml", "scheme = \"wave\"\nn = 50\nbogus = 3\n");
-    let cases: [(&[&str], &str); 4] = [
+    let cases: [(&[&str], &str); 5] = [
+        (
+            &["run", "--duration", "0.2", "--out", "/dev/full"],
+            "/dev/full: writing the recording failed: No space left on device",
+        ),
         (
             &["plot", recording, "-o", "no-such-folder/x.png"],
             "cannot create no-such-folder/x.png: No such file",
@@ -56,12 +60,22 @@ fn an_io_error_names_the_file_and_what_was_tried_in_plain_words() {
         assert_one_error(&stderr, &format!("{args:?}"));
         assert!(stderr.contains(says), "{args:?} does not say {says:?}: {stderr}");
         assert!(!stderr.contains("Error(") && !stderr.contains("Os {"), "{args:?}: a debug string: {stderr}");
+        assert!(!stderr.contains("os error"), "{args:?}: a programmer's error code: {stderr}");
     }
 }
 
 #[test]
 fn a_flag_that_cannot_take_effect_is_refused_with_the_reason() {
-    let cases: [(&[&str], &str); 38] = [
+    let cases: [(&[&str], &str); 47] = [
+        (&["run", "--seed", "3"], "--seed 3 seeds the encoder's noise and the link's losses, and this run has neither"),
+        (&["run", "--device", "pantograph", "--seed", "3"], "--seed 3 seeds"),
+        (&["sweep", "stability", "--seed", "3", "--out", "x.csv"], "--seed 3 seeds"),
+        (&["run", "--ve", "friction", "--ve-integration", "explicit"], "--ve-integration says where an environment evaluates its spring, and friction has none"),
+        (&["sweep", "stability", "--coupling", "300", "--out", "x.csv"], "--coupling (`coupling_nm_per_rad` in a file) applies to --scheme pspm, and the scheme is wave"),
+        (&["analyze", "impedance", "--local-stiffness", "50"], "applies to --scheme wave-filter-bank, and the schemes are wave, conventional, single-rate"),
+        (&["sweep", "shootout", "--schemes", "wave", "--damping", "3", "--out", "x.csv"], "--damping (the controller's damper) applies"),
+        (&["analyze", "scattering", "--variables", "wave", "--n", "100", "--no-dense"], "n = 100 skips it already"),
+        (&["run", "--ve-at", "udp:127.0.0.1:9", "--ve-cost-ms", "5"], "across --ve-at the VE's cost is its own"),
         (&["sweep", "zwidth", "--scheme", "conventional", "--b", "2", "--out", "x.csv"], "--b (the wave impedance) applies"),
         (&["analyze", "impedance", "--scheme", "wave", "--damping", "2"], "--damping (the controller's damper) applies"),
         (&["analyze", "impedance", "--amplitude-nm", "0"], "amplitude-nm = 0 is invalid"),
@@ -141,6 +155,8 @@ fn a_flag_that_cannot_take_effect_is_refused_with_the_reason() {
         &["run", "--scheme", "tdpa", "--damping", "2", "--duration", "0.2", "--no-record"],
         &["run", "--scheme", "wave-filter-bank", "--b", "2", "--duration", "0.2", "--no-record"],
         &["run", "--duration", "0.2", "--out", "takes-effect.mcap", "--encoding", "protobuf"],
+        &["run", "--loss", "0.1", "--seed", "3", "--duration", "0.2", "--no-record"],
+        &["run", "--ve", "spring", "--ve-integration", "explicit", "--duration", "0.2", "--no-record"],
     ] {
         let out = haptic(args);
         assert!(out.status.success(), "{args:?}: {}", String::from_utf8_lossy(&out.stderr));
@@ -221,7 +237,9 @@ fn a_reader_that_closes_early_ends_every_command_quietly() {
     let out = out.to_str().unwrap();
     let figure = scratch().join("closed-stdout.png");
     let figure = figure.to_str().unwrap();
-    let cases: [&[&str]; 19] = [
+    let cases: [&[&str]; 21] = [
+        &["analyze", "scattering", "--variables", "power", "--points", "50"],
+        &["sweep", "stability", "--b", "1.5", "--n", "10:50:2", "--duration", "0.5", "--out", csv],
         &["run", "--duration", "0.5", "--no-record"],
         &["run", "--device", "pantograph", "--duration", "0.5", "--no-record"],
         &["run", "--device", "cartesian", "--duration", "0.5", "--no-record", "--json"],

@@ -233,6 +233,22 @@ fn a_device_that_faults_ends_the_hosts_run_with_its_timing_reported() {
     assert_eq!(status, Some(1), "{said}");
 }
 
+/// The run's length is the host's: a fault after the device's own 5-s default is taken, and
+/// one after the host's run ends is said not to happen (the run finishes).
+#[test]
+fn a_devices_fault_is_judged_against_the_hosts_run_length() {
+    let _one = real_time();
+    let device = Peer::start(
+        env!("CARGO_BIN_EXE_haptic"),
+        &["device", "--udp", "127.0.0.1:0", "--once", "--inject-fault", "motor@9"],
+    );
+    let run = haptic(&["run", "--backend", &device.address, "--duration", "1", "--no-record"]);
+    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    let (status, said) = device.wait(Duration::from_secs(5));
+    assert_eq!(status, Some(0), "{said}");
+    assert!(said.contains("the fault at 9 s will not happen: the host's run lasts 1 s"), "{said}");
+}
+
 #[test]
 fn a_device_whose_host_vanishes_drops_torque_within_its_timeout() {
     let _one = real_time();

@@ -21,7 +21,7 @@ pub enum LogError {
         source: std::io::Error,
     },
     /// Writing failed (disk full, ...).
-    #[error("writing the recording failed: {0}")]
+    #[error("writing the recording failed: {}", cause(.0))]
     Write(#[from] mcap::McapError),
     /// The writer thread died.
     #[error("the recording's writer thread panicked")]
@@ -29,6 +29,15 @@ pub enum LogError {
     /// The writer thread could not be started.
     #[error("the recording's writer thread could not be started: {0}")]
     WriterNotStarted(std::io::Error),
+}
+
+/// What went wrong in `error`: the system's words for an I/O error (which the mcap crate's
+/// own message leaves out), its message otherwise.
+fn cause(error: &mcap::McapError) -> String {
+    match error {
+        mcap::McapError::Io(io) => io.to_string(),
+        other => other.to_string(),
+    }
 }
 
 /// How the file is written. Defaults chosen by measurement (`cargo bench -p haptic-logger`).

@@ -3,7 +3,9 @@
 use super::Failure;
 use crate::args::{EnergyArgs, ModelArg, ScatteringArgs};
 use crate::figures::units::significant;
-use crate::figures::{captioned, line_chart, merge_coincident, render, Figure, Line, Scale, PALETTE};
+use crate::figures::{
+    captioned, line_chart, merge_coincident, render, Figure, Line, Scale, MERGED_NOTE, PALETTE,
+};
 use crate::progress::Working;
 use haptic_analysis::passivity::energy_audit::{audit_counted, inputs_of, Block};
 use haptic_analysis::passivity::scattering::{Model, Path as Method, Setup, Supremum, Sweep, Variables};
@@ -132,6 +134,12 @@ pub fn scattering(args: &ScatteringArgs) -> Result<(), Failure> {
 fn scattering_setup(args: &ScatteringArgs) -> Result<(Setup, f64), Failure> {
     let bad = |e: String| Failure::BadInput(e);
     let n = RateRatio::new(args.n).map_err(|e| bad(e.to_string()))?;
+    if args.no_dense && args.n > DENSE_MAX_N {
+        return Err(bad(format!(
+            "--no-dense: the dense cross-check is done for n <= {DENSE_MAX_N} only, and n = {} skips it already",
+            args.n
+        )));
+    }
     let period = haptic_hal::range::positive("period", args.period).map_err(|e| bad(e.to_string()))?;
     let variables = match (args.variables, args.b) {
         (Block::Power, Some(_)) => {
@@ -287,7 +295,7 @@ fn plot(
         significant(omega_max, 4)
     );
     if merged {
-        caption += "\ncurves that coincide at every point are drawn once, their labels joined";
+        caption = format!("{caption}\n{MERGED_NOTE}");
     }
     render(path, (1100, 700), &Fig2 { title, caption, lines })
 }

@@ -75,8 +75,19 @@ pub fn device(args: &DeviceArgs) -> Result<(), Failure> {
         Some(path) => Some(haptic_lab::remote::read_key(path, End::Acceptor).map_err(Failure::BadInput)?),
         None => None,
     };
-    let scenario = args.scenario().map_err(|e| Failure::BadInput(e.to_string()))?;
+    let mut scenario = args.scenario().map_err(|e| Failure::BadInput(e.to_string()))?;
     let hosts = hosts_keys_set(&scenario);
+    // the run's length is the host's: a fault is judged against each hello's (below), not
+    // against the device's own default
+    let last_fault_s = scenario.faults.iter().map(|f| f.at_s).fold(0.0, f64::max);
+    if last_fault_s / scenario.period_s >= MAX_TICKS as f64 {
+        return Err(Failure::BadInput(format!(
+            "fault time = {last_fault_s} is invalid: must be within the longest run a device accepts, {MAX_TICKS} steps"
+        )));
+    }
+    if last_fault_s >= scenario.duration_s {
+        scenario.duration_s = last_fault_s + scenario.period_s;
+    }
     if !hosts.is_empty() {
         eprintln!(
             "device: {} in the configuration file {} the host's: each run takes them from the host's hello (give the file to `haptic run --backend` too)",
@@ -120,6 +131,13 @@ pub fn device(args: &DeviceArgs) -> Result<(), Failure> {
     while let Some((hello, mut scheme)) = wait_for_hello(&mut transport, &config, &signals.stop) {
         // random: one connection's id tells nothing of the next
         let conn = haptic_lab::remote::connection_id();
+        let run_s = hello.ticks as f64 * hello.period_ns as f64 * 1e-9;
+        for fault in scenario.faults.iter().filter(|f| f.at_s >= run_s) {
+            eprintln!(
+                "warning: device run {conn}: the fault at {} s will not happen: the host's run lasts {run_s} s",
+                fault.at_s
+            );
+        }
         // the host has the line open (its hello came through it): no one else may open it now
         let exclusive = match &mut transport {
             AnyTransport::Serial(serial) => serial
@@ -296,7 +314,7 @@ impl ScenarioVisitor for RunOnce<'_> {
             // the control loop's real-time service, as the in-process runner's
             let elevated = haptic_realtime::Elevated::new(scheduling);
             for refusal in elevated.report().refusals() {
-                eprintln!("warning: {refusal}");
+                eprintln!("warning: {}", super::in_plain_words(&refusal));
             }
             clock.start();
             core.begin(&mut *handle, transport, clock.now_ns())?;

@@ -53,6 +53,8 @@ pub fn impedance(args: &ImpedanceArgs) -> Result<(), Failure> {
         .map_err(bad)?;
     let threads = haptic_lab::limits::threads(args.threads).map_err(bad)?;
     let mut base = args.common.scenario().map_err(bad)?;
+    args.common.check_scheme_applies(&base, &args.scheme).map_err(bad)?;
+    args.common.check_seed_applies(&base, &[]).map_err(bad)?;
     if base.ve.name() != "wall" {
         return Err(bad(format!(
             "ve = {}: analyze impedance measures the rendering against the commanded wall, K + D·s (--ve wall)",
@@ -120,14 +122,11 @@ pub fn impedance(args: &ImpedanceArgs) -> Result<(), Failure> {
             ));
             phase.push(curve(k + 1, scheme.name().into(), &|p| p.phase_deg, Some(scheme.name())));
         }
-        let caption = format!(
-            "{}\npushed with {} ± {} N·m at each frequency; markers: measured, {} settling and {} cycles a frequency",
-            super::scenario_caption(&base),
-            args.offset_nm,
-            args.amplitude_nm,
-            format_args!("{} s", args.settle_s),
-            args.cycles
+        let driven = format!(
+            "the handle pushed with {} ± {} N·m at each frequency, {} s settling and {} cycles a run",
+            args.offset_nm, args.amplitude_nm, args.settle_s, args.cycles
         );
+        let caption = super::scenario_caption(&base, Some(&format!("{driven}; markers: measured")));
         render(path, (1100, 960), &Bode { caption, magnitude, phase })?;
     }
     if args.report.json {

@@ -40,14 +40,37 @@ impl Failure {
         }
     }
 
-    /// The one-line message for stderr, if any.
+    /// The one-line message for stderr, if any, [in plain words](in_plain_words).
     #[must_use]
-    pub fn message(&self) -> Option<&str> {
+    pub fn message(&self) -> Option<String> {
         match self {
-            Self::BadInput(m) | Self::Failed(m) => Some(m),
+            Self::BadInput(m) | Self::Failed(m) => Some(in_plain_words(m)),
             Self::Interrupted(_) => None,
         }
     }
+}
+
+/// `message` as a user reads it: the ` (os error N)` that Rust appends to the system's
+/// description of an I/O error dropped (the description says what happened; the number is
+/// for a programmer, who has the library's error).
+#[must_use]
+pub fn in_plain_words(message: &str) -> String {
+    const CODE: &str = " (os error ";
+    let mut words = String::with_capacity(message.len());
+    let mut rest = message;
+    while let Some(at) = rest.find(CODE) {
+        let after = &rest[at + CODE.len()..];
+        let digits = after.bytes().take_while(u8::is_ascii_digit).count();
+        if digits > 0 && after[digits..].starts_with(')') {
+            words.push_str(&rest[..at]);
+            rest = &after[digits + 1..];
+        } else {
+            words.push_str(&rest[..at + CODE.len()]);
+            rest = after;
+        }
+    }
+    words.push_str(rest);
+    words
 }
 
 /// Opens a recording, or says in one line why not.
@@ -84,14 +107,17 @@ pub fn resolve(
 }
 
 /// A figure's caption: the scenario a sweep or an analysis starts from (its swept or driven
-/// values replace the matching ones).
-pub fn scenario_caption(base: &haptic_lab::scenario::Scenario) -> String {
-    format!(
-        "base scenario: {}, VE {}, {} s a run, seed {}; {} scheme, T = {} ms, n = {}, b = {} N·m·s/rad, damper B = {} N·m·s/rad;\n\
+/// values replace the matching ones). `driven`: how a command that drives the handle itself
+/// does it and for how long (the scenario and its duration without it).
+pub fn scenario_caption(base: &haptic_lab::scenario::Scenario, driven: Option<&str>) -> String {
+    let ve = base.ve.name();
+    let run = match driven {
+        None => format!("{}, VE {ve}, {} s a run", base.scenario.name(), base.duration_s),
+        Some(_) => format!("VE {ve}"),
+    };
+    let caption = format!(
+        "base scenario: {run}, seed {}; {} scheme, T = {} ms, n = {}, b = {} N·m·s/rad, damper B = {} N·m·s/rad;\n\
          wall K = {} N·m/rad, D = {} N·m·s/rad; velocity estimator {}, drift compensation {} (swept values replace these)",
-        base.scenario.name(),
-        base.ve.name(),
-        base.duration_s,
         base.seed,
         base.scheme.name(),
         base.period_s * 1e3,
@@ -102,7 +128,11 @@ pub fn scenario_caption(base: &haptic_lab::scenario::Scenario) -> String {
         base.wall.damping_nms_per_rad,
         base.velocity,
         base.drift_compensation,
-    )
+    );
+    match driven {
+        Some(driven) => format!("{caption}\n{driven}"),
+        None => caption,
+    }
 }
 
 /// Checks, before any computation, that every output can be written: a figure's name ends in
@@ -202,4 +232,24 @@ pub fn parallelism(threads: Option<usize>) -> Parallelism<'static> {
     let progress: Option<&'static dyn Progress> =
         if std::io::stderr().is_terminal() { Some(&BAR) } else { None };
     Parallelism { threads, progress }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::in_plain_words;
+
+    #[test]
+    fn an_io_errors_code_is_dropped_and_nothing_else() {
+        assert_eq!(
+            in_plain_words("cannot read a.toml: No such file or directory (os error 2)"),
+            "cannot read a.toml: No such file or directory"
+        );
+        assert_eq!(
+            in_plain_words("x: Invalid argument (os error 22); y: Busy (os error 16)"),
+            "x: Invalid argument; y: Busy"
+        );
+        for kept in ["no code here", "a (os error x) stays", "(os error 2 unclosed", "ends with (os error "] {
+            assert_eq!(in_plain_words(kept), kept);
+        }
+    }
 }

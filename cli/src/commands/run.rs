@@ -107,10 +107,14 @@ fn end_with_verdict<O>(sink: &RecordSink<O>, summary: &RunReport) {
     sink.metadata("summary", values);
 }
 
-/// Ends the recording with the verdict and the summary, and finalizes it.
-fn close_recording(sink: McapSink, summary: &RunReport) -> Result<WriteStats, Failure> {
+/// Ends the recording at `path` with the verdict and the summary, and finalizes it.
+fn close_recording(
+    sink: McapSink,
+    summary: &RunReport,
+    path: &std::path::Path,
+) -> Result<WriteStats, Failure> {
     end_with_verdict(&sink, summary);
-    sink.finish().map_err(|e| Failure::Failed(e.to_string()))
+    sink.finish().map_err(|e| Failure::Failed(format!("{}: {e}", path.display())))
 }
 
 /// The live view's sink: the recording's messages to Foxglove clients.
@@ -190,6 +194,12 @@ fn wire(args: &RunArgs, resolved: &Resolved) -> Result<Wire, Failure> {
     if link.delay_ms != 0.0 || link.loss != 0.0 {
         return Err(Failure::BadInput(
             "--delay-ms and --loss simulate a link within one process; a wire has its own delay and loss"
+                .into(),
+        ));
+    }
+    if args.ve_at.is_some() && resolved.scenario.ve_cost_ms != 0.0 {
+        return Err(Failure::BadInput(
+            "--ve-cost-ms simulates the VE's computing time in this process; across --ve-at the VE's cost is its own"
                 .into(),
         ));
     }
@@ -343,7 +353,7 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
         }
         None => None,
     };
-    let stats = recording.map(|sink| close_recording(sink, &summary)).transpose()?;
+    let stats = recording.map(|sink| close_recording(sink, &summary, args.out())).transpose()?;
     summary.io.recording_dropped = stats.as_ref().map_or(0, |s| s.dropped);
     summary.io.live_dropped = live_dropped;
     print_report(args, &scenario, &summary, stats.as_ref())?;
@@ -393,7 +403,13 @@ fn recording(
     if !matches!(wire, Wire::None) {
         info.parameters.insert("link.timeout_ms".into(), timeout_ms.to_string());
     }
-    McapSink::create(args.out(), info, options).map_err(|e| Failure::BadInput(e.to_string()))
+    McapSink::create(args.out(), info, options).map_err(|e| match e {
+        // the header written at once: a file that takes no bytes (a full disk)
+        haptic_logger::writer::LogError::Write(_) => {
+            Failure::BadInput(format!("{}: {e}", args.out().display()))
+        }
+        e => Failure::BadInput(e.to_string()),
+    })
 }
 
 /// The report on stdout (JSON or readable), after the scheduling's refusals on stderr.
@@ -404,7 +420,7 @@ fn print_report(
     stats: Option<&WriteStats>,
 ) -> Result<(), Failure> {
     for refused in summary.timing.iter().flat_map(|t| t.scheduling.refusals()) {
-        eprintln!("warning: {refused} (the loop ran without it)");
+        eprintln!("warning: {} (the loop ran without it)", super::in_plain_words(&refused));
     }
     if args.json {
         let json = serde_json::to_string_pretty(summary).map_err(|e| Failure::Failed(e.to_string()))?;

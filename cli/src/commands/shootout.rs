@@ -2,7 +2,7 @@
 
 use super::sweep::{bad, prepare, runs, write};
 use super::Failure;
-use crate::args::ShootoutArgs;
+use crate::args::{refuse_ignored_by_all, GivenRates, ShootoutArgs};
 use crate::figures::{captioned, render, scatter_chart, Figure, Line, Scale, PALETTE};
 use haptic_lab::shootout::{shootout as run_grid, Grid, Point};
 use plotters::coord::Shift;
@@ -116,7 +116,14 @@ pub fn shootout(args: &ShootoutArgs) -> Result<(), Failure> {
         return Err(bad("schemes, stiffnesses, ratios, delays-ms and losses must each name at least one"));
     }
     super::check_outputs(args.markdown.as_deref(), None)?;
-    let (mut base, how) = prepare(&args.sweep)?;
+    let given = GivenRates {
+        damping: common.damping.is_some(),
+        drift_compensation: common.drift_compensation.is_some(),
+        downsample: common.downsample.is_some(),
+        ..GivenRates::default()
+    };
+    refuse_ignored_by_all(&grid.schemes, given).map_err(bad)?;
+    let (mut base, how) = prepare(&args.sweep, Some(&grid.schemes), &grid.loss)?;
     if common.damping.is_none() {
         base.damping_nms_per_rad = DAMPING_NMS_PER_RAD;
     }
@@ -153,7 +160,7 @@ pub fn shootout(args: &ShootoutArgs) -> Result<(), Failure> {
         );
         let caption = format!(
             "{}\neach dot one condition (K × n × delay × loss) a scheme held stable and passive; the power-path schemes over B = {} N·m·s/rad",
-            super::scenario_caption(&base),
+            super::scenario_caption(&base, None),
             base.damping_nms_per_rad
         );
         render(path, (1300, 820), &ShootoutFigure { title, caption, lines })?;

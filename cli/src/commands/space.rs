@@ -323,6 +323,8 @@ pub(crate) fn with_flags(
     set(&mut s.delay_ms, c.delay_ms);
     set(&mut s.loss, c.loss);
     set(&mut s.seed, c.seed);
+    // the multi-axis devices' encoders are noiseless: the link's losses are all it seeds
+    crate::args::refuse_unused_seed(c.seed, 0.0, s.loss).map_err(Failure::BadInput)?;
     Ok(s)
 }
 

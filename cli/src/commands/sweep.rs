@@ -6,8 +6,10 @@ use crate::args::{
     SweepArgs, SweepOutput, ZwidthArgs,
 };
 use crate::figures::{
-    captioned, heat_map, line_chart, render, scatter_chart, Cell, Figure, Line, Scale, ShadeScale, PALETTE,
+    captioned, heat_map, line_chart, merge_coincident_panels, render, scatter_chart, Cell, Figure, Line,
+    Scale, ShadeScale, MERGED_NOTE, PALETTE,
 };
+use haptic_driver::scheme::SchemeKind;
 use haptic_lab::axis::{self, Axis};
 use haptic_lab::scenario::Scenario;
 use haptic_lab::sweep::{rendering_map, stability_map, z_width, Parallelism, ZWidthPoint, ZWidthSearch};
@@ -37,12 +39,20 @@ pub(crate) fn write(path: &std::path::Path, text: &str) -> Result<(), Failure> {
 }
 
 /// The base scenario of a sweep (the config file, the shared flags, the scheme and wall
-/// flags) and how to run it.
-pub(crate) fn prepare(args: &SweepArgs) -> Result<(Scenario, Parallelism<'static>), Failure> {
+/// flags) and how to run it, after refusing the flags none of its runs would use: a scheme's
+/// own for none of `schemes` (`None`: the base's scheme), `--seed` where neither the base
+/// nor `grid_losses` (the losses the grid adds) has anything random.
+pub(crate) fn prepare(
+    args: &SweepArgs,
+    schemes: Option<&[SchemeKind]>,
+    grid_losses: &[f64],
+) -> Result<(Scenario, Parallelism<'static>), Failure> {
     let how = check_output(&args.output)?;
     let mut base = args.common.scenario().map_err(bad)?;
     args.model.wall.check_applies(&base.ve).map_err(bad)?;
     args.model.apply(&mut base);
+    args.common.check_scheme_applies(&base, schemes.unwrap_or(&[base.scheme])).map_err(bad)?;
+    args.common.check_seed_applies(&base, grid_losses).map_err(bad)?;
     Ok((base, how))
 }
 
@@ -174,7 +184,7 @@ pub fn stability(args: &StabilityArgs) -> Result<(), Failure> {
             "--space applies to the multi-axis devices (add --device pantograph or --device cartesian)",
         ));
     }
-    let (base, how) = prepare(&args.sweep)?;
+    let (base, how) = prepare(&args.sweep, None, &[])?;
     let common = &args.sweep.common;
     let given = GivenRates {
         b: args.b.is_some(),
@@ -244,7 +254,7 @@ pub fn stability(args: &StabilityArgs) -> Result<(), Failure> {
             "{} scheme, stability map: stable cells light and outlined, unstable dark",
             base.scheme.name()
         );
-        let caption = super::scenario_caption(&base);
+        let caption = super::scenario_caption(&base, None);
         let scale = ShadeScale {
             label: "residual oscillation (rad)".to_owned(),
             low: RESIDUAL_RANGE_RAD.0,
@@ -272,6 +282,25 @@ pub(crate) struct ZWidthFigure {
     pub(crate) felt: Vec<Line>,
     /// The units of the damping and of the stiffness.
     pub(crate) units: (&'static str, &'static str),
+}
+
+impl ZWidthFigure {
+    /// The figure of `commanded` and `felt`, curves that coincide in both panels drawn once
+    /// (their labels joined, and the caption says so).
+    pub(crate) fn new(
+        mut caption: String,
+        commanded: Vec<Line>,
+        felt: Vec<Line>,
+        units: (&'static str, &'static str),
+    ) -> Self {
+        let (mut panels, folded) = merge_coincident_panels(vec![commanded, felt]);
+        if folded {
+            caption = format!("{caption}\n{MERGED_NOTE}");
+        }
+        let felt = panels.pop().unwrap_or_default();
+        let commanded = panels.pop().unwrap_or_default();
+        Self { caption, commanded, felt, units }
+    }
 }
 
 impl Figure for ZWidthFigure {
@@ -348,6 +377,8 @@ pub fn zwidth(args: &ZwidthArgs) -> Result<(), Failure> {
     let how = check_output(&args.output)?;
     refuse_ignored_by_all(&args.scheme, given_rates(&args.rates, &args.common)).map_err(bad)?;
     let mut base = args.common.scenario().map_err(bad)?;
+    args.common.check_scheme_applies(&base, &args.scheme).map_err(bad)?;
+    args.common.check_seed_applies(&base, &[]).map_err(bad)?;
     if base.ve.name() != "wall" {
         return Err(bad(format!(
             "ve = {}: sweep zwidth searches the wall's stiffness (--ve wall)",
@@ -387,9 +418,9 @@ pub fn zwidth(args: &ZwidthArgs) -> Result<(), Failure> {
         let felt = curves.iter().enumerate().map(|(k, c)| line(k, c, &|p| p.max_felt_stiffness)).collect();
         let caption = format!(
             "{}\nstiffness searched from {min} to {max} N·m/rad; each marker one damping searched",
-            super::scenario_caption(&base)
+            super::scenario_caption(&base, None)
         );
-        let figure = ZWidthFigure { caption, commanded, felt, units: ("N·m·s/rad", "N·m/rad") };
+        let figure = ZWidthFigure::new(caption, commanded, felt, ("N·m·s/rad", "N·m/rad"));
         render(path, (1500, 660), &figure)?;
     }
     if args.output.json {
@@ -498,7 +529,7 @@ pub fn rendering(args: &RenderingArgs) -> Result<(), Failure> {
             "--space applies to the multi-axis devices (add --device pantograph or --device cartesian)",
         ));
     }
-    let (base, how) = prepare(&args.sweep)?;
+    let (base, how) = prepare(&args.sweep, None, &[])?;
     let compensations = args.compensations(base.scheme).map_err(bad)?;
     let common = &args.sweep.common;
     let given = GivenRates {
@@ -540,7 +571,7 @@ pub fn rendering(args: &RenderingArgs) -> Result<(), Failure> {
         );
         let caption = format!(
             "{}\neach dot one run: colour the estimator, shape the drift compensation; unstable runs and runs out of contact left out",
-            super::scenario_caption(&base)
+            super::scenario_caption(&base, None)
         );
         let labels = ("felt stiffness (N·m/rad)", "torque ripple SD in steady contact (N·m; 1e-4: none)");
         render(path, (1300, 820), &RenderingFigure { title, caption, labels, lines })?;

@@ -151,7 +151,7 @@ pub fn zwidth(args: &ZwidthArgs, base: SpaceScenario) -> Result<(), Failure> {
             "{} against a {}, {} space, b = {} N·s/m, n = {}, {} s\nstiffness searched from {} to {} N/m; each marker one damping searched",
             base.device, base.ve, base.space, base.b_ns_per_m, base.n, base.duration_s, search.min_stiffness, search.max_stiffness
         );
-        let figure = ZWidthFigure { caption, commanded, felt, units: ("N·s/m", "N/m") };
+        let figure = ZWidthFigure::new(caption, commanded, felt, ("N·s/m", "N/m"));
         render(path, (1500, 660), &figure)?;
     }
     if args.output.json {
