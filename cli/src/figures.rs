@@ -57,6 +57,26 @@ fn single_value_padding(lo: f64, hi: f64) -> Option<f64> {
     (hi - lo <= 1e-9 * size).then_some(if size > 0.0 { 0.1 * size } else { 1.0 })
 }
 
+/// Where a figure on a logarithmic axis draws a run whose value is zero (no ripple, no drag),
+/// in the quantity's base unit: the axis's label says so.
+pub const NONE_AT: f64 = 1e-4;
+
+/// `lines`' y values (in `unit`, [`NONE_AT`] standing for none) rescaled to the SI prefix
+/// their largest reads best in (0.1 N·m: mN·m), and the axis's label for them:
+/// `"{quantity} ({prefix}{unit}; {NONE_AT in it}: none)"`.
+pub fn y_in_prefixed_unit(lines: &mut [Line], quantity: &str, unit: &str) -> String {
+    let largest =
+        lines.iter().flat_map(|l| &l.points).map(|p| p.1.abs()).filter(|y| y.is_finite()).fold(0.0, f64::max);
+    let prefix = units::si_prefix(largest);
+    for line in lines.iter_mut() {
+        for point in &mut line.points {
+            point.1 *= prefix.factor;
+        }
+    }
+    let none = log_tick(NONE_AT * prefix.factor);
+    format!("{quantity} ({}{unit}; {none}: none)", prefix.symbol)
+}
+
 /// What a caption says when [`merge_coincident`] folded curves.
 pub const MERGED_NOTE: &str = "curves that coincide at every point are drawn once, their labels joined";
 
@@ -618,6 +638,17 @@ mod tests {
         // curves drawn in no panel are not folded (nothing would show they coincide)
         let (panels, merged) = merge_coincident_panels(vec![vec![line("a", &[]), line("b", &[])]]);
         assert!(!merged && panels[0].len() == 2);
+    }
+
+    #[test]
+    fn values_are_shown_in_the_prefix_their_largest_reads_best_in() {
+        let mut lines = vec![Line::new("a", PALETTE[0], vec![(1.0, 0.02), (2.0, NONE_AT)])];
+        let label = y_in_prefixed_unit(&mut lines, "ripple", "N·m");
+        assert_eq!(label, "ripple (mN·m; 0.1: none)");
+        assert!((lines[0].points[0].1 - 20.0).abs() < 1e-12 && (lines[0].points[1].1 - 0.1).abs() < 1e-12);
+        let mut lines = vec![Line::new("a", PALETTE[0], vec![(1.0, 2.0)])];
+        assert_eq!(y_in_prefixed_unit(&mut lines, "drag", "N·m"), "drag (N·m; 1e-4: none)");
+        assert_eq!(lines[0].points[0].1, 2.0);
     }
 
     #[test]

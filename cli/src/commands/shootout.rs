@@ -3,7 +3,9 @@
 use super::sweep::{bad, prepare, runs, write};
 use super::Failure;
 use crate::args::{refuse_ignored_by_all, GivenRates, ShootoutArgs};
-use crate::figures::{captioned, render, scatter_chart, Figure, Line, Scale, PALETTE};
+use crate::figures::{
+    captioned, render, scatter_chart, y_in_prefixed_unit, Figure, Line, Scale, NONE_AT, PALETTE,
+};
 use haptic_lab::shootout::{shootout as run_grid, Grid, Point};
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -17,6 +19,8 @@ pub(crate) const DAMPING_NMS_PER_RAD: f64 = 2.0;
 struct ShootoutFigure {
     title: String,
     caption: String,
+    /// The drag axis's label, in the lines' unit.
+    drag: String,
     lines: Vec<Line>,
 }
 
@@ -26,7 +30,7 @@ impl Figure for ShootoutFigure {
             &captioned(root, &self.caption)?,
             &self.title,
             "felt stiffness (N·m/rad)",
-            "drag in free space at 0.5 rad/s (N·m; 1e-4: none)",
+            &self.drag,
             &self.lines,
             Scale::LogLog,
         )
@@ -143,7 +147,7 @@ pub fn shootout(args: &ShootoutArgs) -> Result<(), Failure> {
                 let held_runs: Vec<_> = points.iter().filter(|p| p.scheme == scheme && held(p)).collect();
                 let dots = held_runs
                     .iter()
-                    .filter_map(|p| Some((p.felt_nm_per_rad()?, p.drag_nm()?.max(1e-4))))
+                    .filter_map(|p| Some((p.felt_nm_per_rad()?, p.drag_nm()?.max(NONE_AT))))
                     .collect::<Vec<_>>();
                 // a scheme without a dot says why, not left as a legend entry without dots
                 let label = match (held_runs.len(), dots.len()) {
@@ -163,7 +167,9 @@ pub fn shootout(args: &ShootoutArgs) -> Result<(), Failure> {
             super::scenario_caption(&base, None),
             base.damping_nms_per_rad
         );
-        render(path, (1300, 820), &ShootoutFigure { title, caption, lines })?;
+        let mut lines: Vec<Line> = lines;
+        let drag = y_in_prefixed_unit(&mut lines, "drag in free space at 0.5 rad/s", "N·m");
+        render(path, (1300, 820), &ShootoutFigure { title, caption, drag, lines })?;
     }
     if output.json {
         println!("{}", serde_json::to_string_pretty(&points).map_err(|e| Failure::Failed(e.to_string()))?);

@@ -6,8 +6,8 @@ use crate::args::{
     SweepArgs, SweepOutput, ZwidthArgs,
 };
 use crate::figures::{
-    captioned, heat_map, line_chart, merge_coincident_panels, render, scatter_chart, Cell, Figure, Line,
-    Scale, ShadeScale, MERGED_NOTE, PALETTE,
+    captioned, heat_map, line_chart, merge_coincident_panels, render, scatter_chart, y_in_prefixed_unit,
+    Cell, Figure, Line, Scale, ShadeScale, MERGED_NOTE, NONE_AT, PALETTE,
 };
 use haptic_driver::scheme::SchemeKind;
 use haptic_lab::axis::{self, Axis};
@@ -256,7 +256,8 @@ pub fn stability(args: &StabilityArgs) -> Result<(), Failure> {
         );
         let caption = super::scenario_caption(&base, None);
         let scale = ShadeScale {
-            label: "residual oscillation (rad)".to_owned(),
+            label: "residual oscillation".to_owned(),
+            unit: "rad",
             low: RESIDUAL_RANGE_RAD.0,
             high: RESIDUAL_RANGE_RAD.1,
         };
@@ -441,7 +442,7 @@ pub(crate) struct RenderingFigure {
     pub(crate) title: String,
     pub(crate) caption: String,
     /// The axes' labels (felt stiffness, ripple), with their units.
-    pub(crate) labels: (&'static str, &'static str),
+    pub(crate) labels: (String, String),
     pub(crate) lines: Vec<Line>,
 }
 
@@ -450,8 +451,8 @@ impl Figure for RenderingFigure {
         scatter_chart(
             &captioned(root, &self.caption)?,
             &self.title,
-            self.labels.0,
-            self.labels.1,
+            &self.labels.0,
+            &self.labels.1,
             &self.lines,
             Scale::LogY,
         )
@@ -485,7 +486,10 @@ pub(crate) fn rendering_lines(
                 .iter()
                 .filter(|r| r.b == impedance && r.estimator == estimator)
                 .filter_map(|r| {
-                    Some(((r.felt_and_ripple?.0, r.felt_and_ripple?.1.max(1e-4)), r.compensation.to_owned()))
+                    Some((
+                        (r.felt_and_ripple?.0, r.felt_and_ripple?.1.max(NONE_AT)),
+                        r.compensation.to_owned(),
+                    ))
                 })
                 .unzip();
             let name = if b.len() > 1 {
@@ -562,7 +566,8 @@ pub fn rendering(args: &RenderingArgs) -> Result<(), Failure> {
             })
             .collect();
         let estimators: Vec<String> = args.estimators.iter().map(ToString::to_string).collect();
-        let lines = rendering_lines(&rendered, &estimators, &b.values, "N·m·s/rad");
+        let mut lines = rendering_lines(&rendered, &estimators, &b.values, "N·m·s/rad");
+        let ripple = y_in_prefixed_unit(&mut lines, "torque ripple SD in steady contact", "N·m");
         let title = format!(
             "{} scheme, K = {} N·m/rad, {} s: what the hand feels, each drift compensation (stable runs in contact)",
             base.scheme.name(),
@@ -573,7 +578,7 @@ pub fn rendering(args: &RenderingArgs) -> Result<(), Failure> {
             "{}\neach dot one run: colour the estimator, shape the drift compensation; unstable runs and runs out of contact left out",
             super::scenario_caption(&base, None)
         );
-        let labels = ("felt stiffness (N·m/rad)", "torque ripple SD in steady contact (N·m; 1e-4: none)");
+        let labels = ("felt stiffness (N·m/rad)".to_owned(), ripple);
         render(path, (1300, 820), &RenderingFigure { title, caption, labels, lines })?;
     }
     if output.json {

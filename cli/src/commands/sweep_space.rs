@@ -10,7 +10,7 @@ use super::sweep::{
 };
 use super::Failure;
 use crate::args::{set, ModelArgs, RenderingArgs, StabilityArgs, SweepArgs, ZwidthArgs};
-use crate::figures::{render, Line, ShadeScale, PALETTE};
+use crate::figures::{render, y_in_prefixed_unit, Line, ShadeScale, PALETTE};
 use haptic_driver::scheme::SchemeKind;
 use haptic_lab::axis::{self, Axis};
 use haptic_lab::space::scenario::{Space, SpaceDevice, SpaceScenario, SpaceVe};
@@ -91,7 +91,8 @@ pub fn stability(args: &StabilityArgs, base: SpaceScenario) -> Result<(), Failur
             base.drift
         );
         let scale = ShadeScale {
-            label: "settled spread of the depth (m)".to_owned(),
+            label: "settled spread of the depth".to_owned(),
+            unit: "m",
             low: SPREAD_RANGE_M.0,
             high: SPREAD_RANGE_M.1,
         };
@@ -276,7 +277,7 @@ pub fn rendering(args: &RenderingArgs, base: SpaceScenario) -> Result<(), Failur
             })
             .collect();
         let estimators: Vec<String> = args.estimators.iter().map(ToString::to_string).collect();
-        let lines = rendering_lines(&rendered, &estimators, &b.values, "N·s/m");
+        let mut lines = rendering_lines(&rendered, &estimators, &b.values, "N·s/m");
         let title = format!(
             "{} against a {}, {} space, K = {} N/m, {} s: what the hand feels, each drift compensation (stable runs)",
             base.device, base.ve, base.space, base.stiffness_n_per_m, base.duration_s
@@ -291,7 +292,8 @@ pub fn rendering(args: &RenderingArgs, base: SpaceScenario) -> Result<(), Failur
             base.push_speed_m_s * 1e3,
             base.slide_m * 1e3
         );
-        let labels = ("felt stiffness along the push (N/m)", "force ripple SD, settled (N; 1e-4: none)");
+        let ripple = y_in_prefixed_unit(&mut lines, "force ripple SD, settled", "N");
+        let labels = ("felt stiffness along the push (N/m)".to_owned(), ripple);
         render(path, (1300, 820), &RenderingFigure { title, caption, labels, lines })?;
     }
     if sweep.output.json {

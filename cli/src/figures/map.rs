@@ -1,7 +1,7 @@
 //! Heat maps of a stable/unstable grid: a palette that tells the two apart in greyscale, and
 //! its colour bar.
 
-use super::units::significant;
+use super::units::{linear_tick, prefixed, significant};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
@@ -19,8 +19,10 @@ pub struct Cell {
 
 /// The colour bar's scale: what a shade of 0 and of 1 stand for, logarithmically.
 pub struct ShadeScale {
-    /// What the bar measures, with its unit.
+    /// What the bar measures.
     pub label: String,
+    /// Its unit, which each tick shows with the SI prefix it needs (10 µrad, 1 mrad).
+    pub unit: &'static str,
     /// The value at shade 0.
     pub low: f64,
     /// The value at shade 1.
@@ -72,40 +74,35 @@ pub fn heat_map<DB: DrawingBackend>(
 ) -> Result<(), String> {
     let (width, _) = area.dim_in_pixel();
     let (map_area, bar_area) = area.split_horizontally(width.saturating_sub(190));
-    let (columns, rows) = (x_values.len(), y_values.len());
+    let (x, y) = (CellAxis::of(x_values), CellAxis::of(y_values));
+    let rows = y_values.len();
     let mut chart = ChartBuilder::on(&map_area)
         .caption(title, ("sans-serif", 18))
         .margin(10)
         .x_label_area_size(44)
         .y_label_area_size(if rows > 1 { 70 } else { 10 })
-        .build_cartesian_2d(0.0..columns as f64, 0.0..rows as f64)
+        .build_cartesian_2d(x.range(), y.range())
         .map_err(|e| e.to_string())?;
-    // a label at a cell's centre: every cell's up to ten cells, every other (third…) beyond
-    let label = |values: &[f64], v: f64| {
-        let i = v.floor();
-        let every = values.len().div_ceil(10).max(1);
-        if (v - i - 0.5).abs() > 1e-6 || i < 0.0 || !(i as usize).is_multiple_of(every) {
-            return String::new();
-        }
-        values.get(i as usize).map_or_else(String::new, |x| significant(*x, 3))
-    };
     chart
         .configure_mesh()
         .disable_mesh()
         .x_desc(x_label)
         .y_desc(y_label)
-        .x_labels(2 * columns + 1)
-        .y_labels(2 * rows + 1)
-        .x_label_formatter(&|v| label(x_values, *v))
-        .y_label_formatter(&|v| label(y_values, *v))
+        .x_labels(x.labels())
+        .y_labels(y.labels())
+        .x_label_formatter(&|v| x.label(*v))
+        .y_label_formatter(&|v| y.label(*v))
         .label_style(("sans-serif", 13))
         .axis_desc_style(("sans-serif", 15))
         .draw()
         .map_err(|e| e.to_string())?;
+    let corner = |column: usize, row: usize| (x.edge(column), y.edge(row));
     chart
         .draw_series(cells.iter().map(|c| {
-            let (x, y) = (c.column as f64, c.row as f64);
-            Rectangle::new([(x, y), (x + 1.0, y + 1.0)], cell_colour(c.shade, c.inside).filled())
+            Rectangle::new(
+                [corner(c.column, c.row), corner(c.column + 1, c.row + 1)],
+                cell_colour(c.shade, c.inside).filled(),
+            )
         }))
         .map_err(|e| e.to_string())?;
     // outline: every edge between a stable cell and an unstable one (or the border)
@@ -117,24 +114,93 @@ pub fn heat_map<DB: DrawingBackend>(
     let mut edges = Vec::new();
     for c in cells.iter().filter(|c| c.inside) {
         let (i, j) = (c.column as isize, c.row as isize);
-        let (x, y) = (c.column as f64, c.row as f64);
+        let (left, right, bottom, top) =
+            (x.edge(c.column), x.edge(c.column + 1), y.edge(c.row), y.edge(c.row + 1));
         if !inside(i - 1, j) {
-            edges.push([(x, y), (x, y + 1.0)]);
+            edges.push([(left, bottom), (left, top)]);
         }
         if !inside(i + 1, j) {
-            edges.push([(x + 1.0, y), (x + 1.0, y + 1.0)]);
+            edges.push([(right, bottom), (right, top)]);
         }
         if !inside(i, j - 1) {
-            edges.push([(x, y), (x + 1.0, y)]);
+            edges.push([(left, bottom), (right, bottom)]);
         }
         if !inside(i, j + 1) {
-            edges.push([(x, y + 1.0), (x + 1.0, y + 1.0)]);
+            edges.push([(left, top), (right, top)]);
         }
     }
     chart
         .draw_series(edges.into_iter().map(|e| PathElement::new(e.to_vec(), BLACK.stroke_width(3))))
         .map_err(|e| e.to_string())?;
     colour_bar(&bar_area, scale)
+}
+
+/// A map's axis over its cells' values: for evenly spaced values, the values themselves (a
+/// cell spans half a step each side of its own, and the ticks are round numbers wherever they
+/// fall); otherwise the cells' indices, each labelled with its value (every other, third…
+/// past ten cells).
+enum CellAxis<'a> {
+    /// Evenly spaced: the first value and the step.
+    Even { first: f64, step: f64, cells: usize },
+    /// Any other: by index.
+    Indexed(&'a [f64]),
+}
+
+impl<'a> CellAxis<'a> {
+    fn of(values: &'a [f64]) -> Self {
+        let (first, last) = (values.first().copied().unwrap_or(0.0), values.last().copied().unwrap_or(0.0));
+        let step = if values.len() > 1 { (last - first) / (values.len() - 1) as f64 } else { 0.0 };
+        let even = values
+            .iter()
+            .enumerate()
+            .all(|(i, v)| (v - (first + step * i as f64)).abs() <= 1e-9 * step.abs());
+        if even && step > 0.0 && step.is_finite() {
+            Self::Even { first, step, cells: values.len() }
+        } else {
+            Self::Indexed(values)
+        }
+    }
+
+    /// Where cell `i` begins (cell `i - 1` ends).
+    fn edge(&self, i: usize) -> f64 {
+        match *self {
+            Self::Even { first, step, .. } => first + step * (i as f64 - 0.5),
+            Self::Indexed(_) => i as f64,
+        }
+    }
+
+    fn range(&self) -> std::ops::Range<f64> {
+        match *self {
+            Self::Even { cells, .. } => self.edge(0)..self.edge(cells),
+            Self::Indexed(values) => 0.0..values.len() as f64,
+        }
+    }
+
+    /// How many labels to ask for: round numbers, about seven; or one a cell (half-cells
+    /// asked for, so the cells' centres are among them).
+    fn labels(&self) -> usize {
+        match *self {
+            Self::Even { .. } => 7,
+            Self::Indexed(values) => 2 * values.len() + 1,
+        }
+    }
+
+    fn label(&self, v: f64) -> String {
+        match *self {
+            Self::Even { .. } => {
+                let span = self.range().end - self.range().start;
+                linear_tick(v, span, self.labels())
+            }
+            Self::Indexed(values) => {
+                let i = v.floor();
+                let every = values.len().div_ceil(10).max(1);
+                if (v - i - 0.5).abs() > 1e-6 || i < 0.0 || !(i as usize).is_multiple_of(every) {
+                    return String::new();
+                }
+                values.get(i as usize).map_or_else(String::new, |x| significant(*x, 3))
+            }
+        }
+    }
 }
 
 /// Two bars side by side, stable and unstable, shaded along the scale with decade ticks.
@@ -144,7 +210,7 @@ fn colour_bar<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, scale: &ShadeSc
         .margin_bottom(54)
         .margin_right(10)
         .caption(&scale.label, ("sans-serif", 14))
-        .y_label_area_size(52)
+        .y_label_area_size(72)
         .x_label_area_size(24)
         .build_cartesian_2d(0.0..2.0, (scale.low..scale.high).log_scale())
         .map_err(|e| e.to_string())?;
@@ -160,7 +226,7 @@ fn colour_bar<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, scale: &ShadeSc
         .y_label_formatter(&|v| {
             let decade = v.log10();
             if (decade - decade.round()).abs() < 1e-6 {
-                format!("1e{}", decade.round())
+                prefixed(10f64.powf(decade.round()), scale.unit)
             } else {
                 String::new()
             }
@@ -204,6 +270,21 @@ mod tests {
         for stable in [true, false] {
             assert_ne!(cell_colour(0.0, stable), cell_colour(1.0, stable));
         }
+    }
+
+    #[test]
+    fn an_evenly_spaced_axis_is_drawn_in_its_values_and_another_by_index() {
+        let even = [0.5, 0.75, 1.0, 1.25];
+        let axis = CellAxis::of(&even);
+        // each cell spans half a step each side of its value; ticks read as round numbers
+        assert!((axis.edge(0) - 0.375).abs() < 1e-12 && (axis.edge(4) - 1.375).abs() < 1e-12);
+        assert_eq!(axis.label(1.0), "1.0");
+        let uneven = [1.0, 2.0, 4.0];
+        let axis = CellAxis::of(&uneven);
+        assert_eq!((axis.edge(0), axis.edge(3)), (0.0, 3.0));
+        assert_eq!([axis.label(0.5), axis.label(2.5), axis.label(1.0)], ["1", "4", ""]);
+        assert_eq!(prefixed(1e-5, "rad"), "10 µrad");
+        assert_eq!(prefixed(1.0, "rad"), "1 rad");
     }
 
     #[test]

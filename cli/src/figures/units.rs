@@ -26,6 +26,14 @@ pub fn si_prefix(largest: f64) -> Prefix {
     Prefix { factor: 10f64.powi(-exponent), symbol }
 }
 
+/// `value` in `unit` with the SI prefix that reads it best, to three significant digits:
+/// 1e-5 rad → "10 µrad", 0.1 → "100 mrad", 1 → "1 rad".
+#[must_use]
+pub fn prefixed(value: f64, unit: &str) -> String {
+    let prefix = si_prefix(value);
+    format!("{} {}{unit}", significant(value * prefix.factor, 3), prefix.symbol)
+}
+
 /// `value` to `digits` significant digits, trailing zeros dropped: 0.763_157 → "0.763",
 /// 2.5 → "2.5", 100 → "100".
 #[must_use]
