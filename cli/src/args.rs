@@ -1214,29 +1214,26 @@ impl ScenarioArgs {
             None => Ok(()),
         }
     }
-
-    /// Refuses `--seed` when nothing is random: no encoder noise in `s`'s device and no loss
-    /// on its link nor among `grid_losses` (the losses a sweep's grid adds): the seed would
-    /// change nothing.
-    ///
-    /// # Errors
-    /// A one-line message naming what the seed seeds.
-    pub fn check_seed_applies(&self, s: &Scenario, grid_losses: &[f64]) -> Result<(), String> {
-        let loss = grid_losses.iter().copied().fold(s.link.loss, f64::max);
-        refuse_unused_seed(self.seed, s.device.encoder_noise_counts, loss)
-    }
 }
 
+/// What gives a 1-DOF run in this process something random, for [`refuse_unused_seed`].
+pub const SEEDED_BY: &str = "--loss, or `encoder_noise_counts` in a --config file's [device] table";
+
 /// Refuses `--seed` for a run with no encoder noise (`noise_counts`) and no loss on its link
-/// (`loss`): nothing else is random, so the seed would change nothing.
+/// (`loss`): nothing else is random, so the seed would change nothing. `seeded_by` says what
+/// would give the command's runs something random.
 ///
 /// # Errors
 /// A one-line message naming what the seed seeds.
-pub fn refuse_unused_seed(seed: Option<u64>, noise_counts: f64, loss: f64) -> Result<(), String> {
+pub fn refuse_unused_seed(
+    seed: Option<u64>,
+    noise_counts: f64,
+    loss: f64,
+    seeded_by: &str,
+) -> Result<(), String> {
     match seed {
         Some(seed) if noise_counts <= 0.0 && loss <= 0.0 => Err(format!(
-            "--seed {seed} seeds the encoder's noise and the link's losses, and this run has neither \
-             (--loss, or `encoder_noise_counts` in a --config file's [device] table)"
+            "--seed {seed} seeds the encoder's noise and the link's losses, and this run has neither ({seeded_by})"
         )),
         _ => Ok(()),
     }
@@ -1253,7 +1250,14 @@ impl RunArgs {
         self.model.wall.check_applies(&s.ve).map_err(ConfigFileError::Flag)?;
         self.model.apply(&mut s);
         self.common.check_scheme_applies(&s, &[s.scheme]).map_err(ConfigFileError::Flag)?;
-        self.common.check_seed_applies(&s, &[]).map_err(ConfigFileError::Flag)?;
+        // a device on a wire simulates its own encoder: its `haptic device` takes the seed
+        let (noise, seeded_by) = match self.backend {
+            Some(BackendChoice::Remote(_)) => {
+                (0.0, "the device's encoder is its own: give `haptic device` the seed")
+            }
+            _ => (s.device.encoder_noise_counts, SEEDED_BY),
+        };
+        refuse_unused_seed(self.common.seed, noise, s.link.loss, seeded_by).map_err(ConfigFileError::Flag)?;
         self.rates.apply(&mut s);
         self.check_rates_apply(s.scheme).map_err(ConfigFileError::Flag)?;
         s.realtime |= self.realtime;

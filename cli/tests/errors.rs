@@ -40,9 +40,13 @@ fn an_io_error_names_the_file_and_what_was_tried_in_plain_words() {
     let existing = temp_file("io-errors-existing.png", "");
     let existing = existing.to_str().unwrap();
     let config = temp_file("io-errors.toml", "scheme = \"wave\"\nn = 50\nbogus = 3\n");
-    let cases: [(&[&str], &str); 5] = [
+    let cases: [(&[&str], &str); 6] = [
         (
             &["run", "--duration", "0.2", "--out", "/dev/full"],
+            "/dev/full: writing the recording failed: No space left on device",
+        ),
+        (
+            &["run", "--device", "pantograph", "--duration", "0.2", "--out", "/dev/full"],
             "/dev/full: writing the recording failed: No space left on device",
         ),
         (
@@ -66,9 +70,16 @@ fn an_io_error_names_the_file_and_what_was_tried_in_plain_words() {
 
 #[test]
 fn a_flag_that_cannot_take_effect_is_refused_with_the_reason() {
-    let cases: [(&[&str], &str); 47] = [
+    let cases: [(&[&str], &str); 51] = [
         (&["run", "--seed", "3"], "--seed 3 seeds the encoder's noise and the link's losses, and this run has neither"),
-        (&["run", "--device", "pantograph", "--seed", "3"], "--seed 3 seeds"),
+        (&["run", "--device", "pantograph", "--seed", "3"], "this run has neither (--loss)"),
+        (&["run", "--backend", "udp:127.0.0.1:9", "--seed", "3"], "give `haptic device` the seed"),
+        (&["device", "--udp", "127.0.0.1:0", "--seed", "3"], "the link's losses are the host's"),
+        (
+            &["sweep", "shootout", "--losses", "0", "--seed", "3", "--out", "x.csv"],
+            "this run has neither (--losses, or",
+        ),
+        (&["analyze", "impedance", "--seed", "3"], "--seed 3 seeds"),
         (&["sweep", "stability", "--seed", "3", "--out", "x.csv"], "--seed 3 seeds"),
         (&["run", "--ve", "friction", "--ve-integration", "explicit"], "--ve-integration says where an environment evaluates its spring, and friction has none"),
         (&["sweep", "stability", "--coupling", "300", "--out", "x.csv"], "--coupling (`coupling_nm_per_rad` in a file) applies to --scheme pspm, and the scheme is wave"),

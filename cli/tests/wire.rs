@@ -178,7 +178,10 @@ fn a_device_runs_the_scheme_parameters_the_hosts_hello_carries() {
     assert_eq!(there["timing"]["from_device"], true, "{there:#}");
     assert!((0.1..0.3).contains(&here), "{here} rad here");
     let there = penetration(&there);
-    assert!((there - here).abs() < 0.2 * here, "{there} rad on the device, {here} rad here");
+    // the device's default coupling would go 28.8 rad deep: within half of the virtual-time
+    // run tells the two apart by 100×, and holds on a loaded machine, where the device's
+    // real-time run has gone 0.17–0.19 rad deep against 0.159 here (20 % was too tight)
+    assert!((there - here).abs() < 0.5 * here, "{there} rad on the device, {here} rad here");
 }
 
 #[test]

@@ -134,12 +134,6 @@ pub fn scattering(args: &ScatteringArgs) -> Result<(), Failure> {
 fn scattering_setup(args: &ScatteringArgs) -> Result<(Setup, f64), Failure> {
     let bad = |e: String| Failure::BadInput(e);
     let n = RateRatio::new(args.n).map_err(|e| bad(e.to_string()))?;
-    if args.no_dense && args.n > DENSE_MAX_N {
-        return Err(bad(format!(
-            "--no-dense: the dense cross-check is done for n <= {DENSE_MAX_N} only, and n = {} skips it already",
-            args.n
-        )));
-    }
     let period = haptic_hal::range::positive("period", args.period).map_err(|e| bad(e.to_string()))?;
     let variables = match (args.variables, args.b) {
         (Block::Power, Some(_)) => {
@@ -157,6 +151,12 @@ fn scattering_setup(args: &ScatteringArgs) -> Result<(Setup, f64), Failure> {
     limits::at_most("n", args.n, limits::MAX_ANALYSIS_N, " for the analysis").map_err(bad)?;
     let work = args.points as u64 * u64::from(args.n);
     limits::at_most("points × n", work, limits::MAX_ANALYSIS_WORK, " (about a minute)").map_err(bad)?;
+    if args.no_dense && args.n > DENSE_MAX_N {
+        return Err(bad(format!(
+            "--no-dense: the dense cross-check is done for n <= {DENSE_MAX_N} only, and n = {} skips it already",
+            args.n
+        )));
+    }
     let model = match (args.model, args.downsample) {
         (ModelArg::Paper, Some(_)) => {
             return Err(bad(

@@ -33,6 +33,9 @@ const MAX_LINGER: Duration = Duration::from_secs(2);
 /// The longest run a device accepts: a day at 1 kHz.
 const MAX_TICKS: u64 = 86_400_000;
 
+/// The longest run a scenario may describe, s (its duration's bound).
+const MAX_RUN_S: f64 = 1e6;
+
 /// Waits for hosts and runs what they ask, until a signal (or, with `--once`, one run).
 ///
 /// # Errors
@@ -79,15 +82,24 @@ pub fn device(args: &DeviceArgs) -> Result<(), Failure> {
     let hosts = hosts_keys_set(&scenario);
     // the run's length is the host's: a fault is judged against each hello's (below), not
     // against the device's own default
+    // (a bad period is the period's error, below)
     let last_fault_s = scenario.faults.iter().map(|f| f.at_s).fold(0.0, f64::max);
-    if last_fault_s / scenario.period_s >= MAX_TICKS as f64 {
+    let longest_s = (MAX_TICKS as f64 * scenario.period_s).min(MAX_RUN_S);
+    if scenario.period_s > 0.0 && last_fault_s >= longest_s {
         return Err(Failure::BadInput(format!(
-            "fault time = {last_fault_s} is invalid: must be within the longest run a device accepts, {MAX_TICKS} steps"
+            "fault time = {last_fault_s} is invalid: must be before the end of the longest run a device accepts, {longest_s} s"
         )));
     }
-    if last_fault_s >= scenario.duration_s {
-        scenario.duration_s = last_fault_s + scenario.period_s;
+    if scenario.period_s > 0.0 && last_fault_s >= scenario.duration_s {
+        scenario.duration_s = (last_fault_s + scenario.period_s).min(longest_s);
     }
+    crate::args::refuse_unused_seed(
+        args.common.seed,
+        scenario.device.encoder_noise_counts,
+        0.0,
+        "`encoder_noise_counts` in a --config file's [device] table: the link's losses are the host's",
+    )
+    .map_err(Failure::BadInput)?;
     if !hosts.is_empty() {
         eprintln!(
             "device: {} in the configuration file {} the host's: each run takes them from the host's hello (give the file to `haptic run --backend` too)",
@@ -131,7 +143,7 @@ pub fn device(args: &DeviceArgs) -> Result<(), Failure> {
     while let Some((hello, mut scheme)) = wait_for_hello(&mut transport, &config, &signals.stop) {
         // random: one connection's id tells nothing of the next
         let conn = haptic_lab::remote::connection_id();
-        let run_s = hello.ticks as f64 * hello.period_ns as f64 * 1e-9;
+        let run_s = hello.ticks as f64 * hello.period_ns as f64 / 1e9;
         for fault in scenario.faults.iter().filter(|f| f.at_s >= run_s) {
             eprintln!(
                 "warning: device run {conn}: the fault at {} s will not happen: the host's run lasts {run_s} s",
@@ -142,7 +154,12 @@ pub fn device(args: &DeviceArgs) -> Result<(), Failure> {
         let exclusive = match &mut transport {
             AnyTransport::Serial(serial) => serial
                 .set_exclusive(true)
-                .map_err(|e| eprintln!("warning: the serial line cannot be made exclusive: {e}"))
+                .map_err(|e| {
+                    eprintln!(
+                        "warning: the serial line cannot be made exclusive: {}",
+                        super::in_plain_words(&e.to_string())
+                    )
+                })
                 .is_ok(),
             AnyTransport::Udp(_) => false,
         };

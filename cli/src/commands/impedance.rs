@@ -54,10 +54,16 @@ pub fn impedance(args: &ImpedanceArgs) -> Result<(), Failure> {
     let threads = haptic_lab::limits::threads(args.threads).map_err(bad)?;
     let mut base = args.common.scenario().map_err(bad)?;
     args.common.check_scheme_applies(&base, &args.scheme).map_err(bad)?;
-    args.common.check_seed_applies(&base, &[]).map_err(bad)?;
+    crate::args::refuse_unused_seed(
+        args.common.seed,
+        base.device.encoder_noise_counts,
+        base.link.loss,
+        crate::args::SEEDED_BY,
+    )
+    .map_err(bad)?;
     if base.ve.name() != "wall" {
         return Err(bad(format!(
-            "ve = {}: analyze impedance measures the rendering against the commanded wall, K + D·s (--ve wall)",
+            "ve = {}: analyze impedance measures the rendering against the commanded wall, K + D·s: it takes the wall only",
             base.ve.name()
         )));
     }

@@ -73,6 +73,16 @@ pub fn in_plain_words(message: &str) -> String {
     words
 }
 
+/// What went wrong writing the recording at `path`, naming the file (an error creating it
+/// names it already).
+#[must_use]
+pub fn recording_error(path: &std::path::Path, error: &haptic_logger::writer::LogError) -> String {
+    match error {
+        haptic_logger::writer::LogError::Create { .. } => error.to_string(),
+        other => format!("{}: {other}", path.display()),
+    }
+}
+
 /// Opens a recording, or says in one line why not.
 ///
 /// # Errors

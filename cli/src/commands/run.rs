@@ -114,7 +114,7 @@ fn close_recording(
     path: &std::path::Path,
 ) -> Result<WriteStats, Failure> {
     end_with_verdict(&sink, summary);
-    sink.finish().map_err(|e| Failure::Failed(format!("{}: {e}", path.display())))
+    sink.finish().map_err(|e| Failure::Failed(super::recording_error(path, &e)))
 }
 
 /// The live view's sink: the recording's messages to Foxglove clients.
@@ -199,7 +199,7 @@ fn wire(args: &RunArgs, resolved: &Resolved) -> Result<Wire, Failure> {
     }
     if args.ve_at.is_some() && resolved.scenario.ve_cost_ms != 0.0 {
         return Err(Failure::BadInput(
-            "--ve-cost-ms simulates the VE's computing time in this process; across --ve-at the VE's cost is its own"
+            "--ve-cost-ms (`ve_cost_ms` in a file) simulates the VE's computing time in this process; across --ve-at the VE's cost is its own"
                 .into(),
         ));
     }
@@ -403,13 +403,8 @@ fn recording(
     if !matches!(wire, Wire::None) {
         info.parameters.insert("link.timeout_ms".into(), timeout_ms.to_string());
     }
-    McapSink::create(args.out(), info, options).map_err(|e| match e {
-        // the header written at once: a file that takes no bytes (a full disk)
-        haptic_logger::writer::LogError::Write(_) => {
-            Failure::BadInput(format!("{}: {e}", args.out().display()))
-        }
-        e => Failure::BadInput(e.to_string()),
-    })
+    McapSink::create(args.out(), info, options)
+        .map_err(|e| Failure::BadInput(super::recording_error(args.out(), &e)))
 }
 
 /// The report on stdout (JSON or readable), after the scheduling's refusals on stderr.

@@ -72,7 +72,7 @@ pub fn serve_ve(args: &ServeVeArgs) -> Result<(), Failure> {
                 let visitor = ServeAxes { socket: &mut socket, hello, conn, stop: &signals.stop };
                 // (built once already, when the hello was judged)
                 build_ve(&scenario, visitor).unwrap_or_else(|e| {
-                    eprintln!("connection {conn} from {peer}: {e}");
+                    eprintln!("connection {conn} from {peer}: {}", super::in_plain_words(&e.to_string()));
                     (None, 0, Dropped::default())
                 })
             }

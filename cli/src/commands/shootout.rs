@@ -127,7 +127,7 @@ pub fn shootout(args: &ShootoutArgs) -> Result<(), Failure> {
         ..GivenRates::default()
     };
     refuse_ignored_by_all(&grid.schemes, given).map_err(bad)?;
-    let (mut base, how) = prepare(&args.sweep, Some(&grid.schemes), &grid.loss)?;
+    let (mut base, how) = prepare(&args.sweep, Some(&grid.schemes), Some(&grid.loss))?;
     if common.damping.is_none() {
         base.damping_nms_per_rad = DAMPING_NMS_PER_RAD;
     }

@@ -60,7 +60,7 @@ pub fn run_space(args: &RunArgs, base: SpaceScenario) -> Result<(), Failure> {
             parameters,
             &[attached],
         );
-        Some(recording.map_err(|e| Failure::BadInput(e.to_string()))?)
+        Some(recording.map_err(|e| Failure::BadInput(super::recording_error(args.out(), &e)))?)
     };
     let never = std::sync::atomic::AtomicBool::new(false);
     let stop = signals.as_ref().map_or(&never, |s| &*s.stop);
@@ -103,7 +103,7 @@ pub fn run_space(args: &RunArgs, base: SpaceScenario) -> Result<(), Failure> {
     let stats = recording
         .map(|recording| recording.finish(summary))
         .transpose()
-        .map_err(|e| Failure::Failed(e.to_string()))?;
+        .map_err(|e| Failure::Failed(super::recording_error(args.out(), &e)))?;
     let live_stats = live_closed.transpose().map_err(|e| Failure::Failed(e.to_string()))?;
     if let Some(report) = measured {
         print_summary(args, (report, fault.as_deref()), stats.as_ref(), live_stats.as_ref())?;
@@ -324,7 +324,7 @@ pub(crate) fn with_flags(
     set(&mut s.loss, c.loss);
     set(&mut s.seed, c.seed);
     // the multi-axis devices' encoders are noiseless: the link's losses are all it seeds
-    crate::args::refuse_unused_seed(c.seed, 0.0, s.loss).map_err(Failure::BadInput)?;
+    crate::args::refuse_unused_seed(c.seed, 0.0, s.loss, "--loss").map_err(Failure::BadInput)?;
     Ok(s)
 }
 

@@ -2,8 +2,8 @@
 
 use super::Failure;
 use crate::args::{
-    given_rates, refuse_ignored_by_all, refuse_ignored_rates, GivenRates, RenderingArgs, StabilityArgs,
-    SweepArgs, SweepOutput, ZwidthArgs,
+    given_rates, refuse_ignored_by_all, refuse_ignored_rates, refuse_unused_seed, GivenRates, RenderingArgs,
+    StabilityArgs, SweepArgs, SweepOutput, ZwidthArgs, SEEDED_BY,
 };
 use crate::figures::{
     captioned, heat_map, line_chart, merge_coincident_panels, render, scatter_chart, y_in_prefixed_unit,
@@ -40,19 +40,26 @@ pub(crate) fn write(path: &std::path::Path, text: &str) -> Result<(), Failure> {
 
 /// The base scenario of a sweep (the config file, the shared flags, the scheme and wall
 /// flags) and how to run it, after refusing the flags none of its runs would use: a scheme's
-/// own for none of `schemes` (`None`: the base's scheme), `--seed` where neither the base
-/// nor `grid_losses` (the losses the grid adds) has anything random.
+/// own for none of `schemes` (`None`: the base's scheme), `--seed` where neither the base's
+/// encoder nor its link's loss (replaced by `grid_losses`, a grid's `--losses`) is random.
 pub(crate) fn prepare(
     args: &SweepArgs,
     schemes: Option<&[SchemeKind]>,
-    grid_losses: &[f64],
+    grid_losses: Option<&[f64]>,
 ) -> Result<(Scenario, Parallelism<'static>), Failure> {
     let how = check_output(&args.output)?;
     let mut base = args.common.scenario().map_err(bad)?;
     args.model.wall.check_applies(&base.ve).map_err(bad)?;
     args.model.apply(&mut base);
     args.common.check_scheme_applies(&base, schemes.unwrap_or(&[base.scheme])).map_err(bad)?;
-    args.common.check_seed_applies(&base, grid_losses).map_err(bad)?;
+    let (loss, seeded_by) = match grid_losses {
+        Some(losses) => (
+            losses.iter().copied().fold(0.0, f64::max),
+            "--losses, or `encoder_noise_counts` in a --config file's [device] table",
+        ),
+        None => (base.link.loss, SEEDED_BY),
+    };
+    refuse_unused_seed(args.common.seed, base.device.encoder_noise_counts, loss, seeded_by).map_err(bad)?;
     Ok((base, how))
 }
 
@@ -184,7 +191,7 @@ pub fn stability(args: &StabilityArgs) -> Result<(), Failure> {
             "--space applies to the multi-axis devices (add --device pantograph or --device cartesian)",
         ));
     }
-    let (base, how) = prepare(&args.sweep, None, &[])?;
+    let (base, how) = prepare(&args.sweep, None, None)?;
     let common = &args.sweep.common;
     let given = GivenRates {
         b: args.b.is_some(),
@@ -379,7 +386,8 @@ pub fn zwidth(args: &ZwidthArgs) -> Result<(), Failure> {
     refuse_ignored_by_all(&args.scheme, given_rates(&args.rates, &args.common)).map_err(bad)?;
     let mut base = args.common.scenario().map_err(bad)?;
     args.common.check_scheme_applies(&base, &args.scheme).map_err(bad)?;
-    args.common.check_seed_applies(&base, &[]).map_err(bad)?;
+    refuse_unused_seed(args.common.seed, base.device.encoder_noise_counts, base.link.loss, SEEDED_BY)
+        .map_err(bad)?;
     if base.ve.name() != "wall" {
         return Err(bad(format!(
             "ve = {}: sweep zwidth searches the wall's stiffness (--ve wall)",
@@ -533,7 +541,7 @@ pub fn rendering(args: &RenderingArgs) -> Result<(), Failure> {
             "--space applies to the multi-axis devices (add --device pantograph or --device cartesian)",
         ));
     }
-    let (base, how) = prepare(&args.sweep, None, &[])?;
+    let (base, how) = prepare(&args.sweep, None, None)?;
     let compensations = args.compensations(base.scheme).map_err(bad)?;
     let common = &args.sweep.common;
     let given = GivenRates {

@@ -147,6 +147,9 @@ enum CellAxis<'a> {
 }
 
 impl<'a> CellAxis<'a> {
+    /// The fewest evenly spaced cells drawn in their values.
+    const FEWEST_EVEN: usize = 5;
+
     fn of(values: &'a [f64]) -> Self {
         let (first, last) = (values.first().copied().unwrap_or(0.0), values.last().copied().unwrap_or(0.0));
         let step = if values.len() > 1 { (last - first) / (values.len() - 1) as f64 } else { 0.0 };
@@ -154,7 +157,9 @@ impl<'a> CellAxis<'a> {
             .iter()
             .enumerate()
             .all(|(i, v)| (v - (first + step * i as f64)).abs() <= 1e-9 * step.abs());
-        if even && step > 0.0 && step.is_finite() {
+        // a few cells read best labelled each with its value (round ticks over two cells
+        // would name values the sweep never ran, n = 0 among them)
+        if even && step > 0.0 && step.is_finite() && values.len() >= Self::FEWEST_EVEN {
             Self::Even { first, step, cells: values.len() }
         } else {
             Self::Indexed(values)
@@ -274,15 +279,21 @@ mod tests {
 
     #[test]
     fn an_evenly_spaced_axis_is_drawn_in_its_values_and_another_by_index() {
-        let even = [0.5, 0.75, 1.0, 1.25];
+        let even = [0.5, 0.75, 1.0, 1.25, 1.5];
         let axis = CellAxis::of(&even);
         // each cell spans half a step each side of its value; ticks read as round numbers
-        assert!((axis.edge(0) - 0.375).abs() < 1e-12 && (axis.edge(4) - 1.375).abs() < 1e-12);
+        assert!((axis.edge(0) - 0.375).abs() < 1e-12 && (axis.edge(5) - 1.625).abs() < 1e-12);
         assert_eq!(axis.label(1.0), "1.0");
-        let uneven = [1.0, 2.0, 4.0];
-        let axis = CellAxis::of(&uneven);
-        assert_eq!((axis.edge(0), axis.edge(3)), (0.0, 3.0));
-        assert_eq!([axis.label(0.5), axis.label(2.5), axis.label(1.0)], ["1", "4", ""]);
+        // uneven, or too few to be read as a scale: each cell its own value
+        for values in [&[1.0, 2.0, 4.0][..], &[10.0, 50.0]] {
+            let axis = CellAxis::of(values);
+            assert_eq!((axis.edge(0), axis.edge(values.len())), (0.0, values.len() as f64));
+            let last = values.len() as f64 - 0.5;
+            assert_eq!(
+                [axis.label(0.5), axis.label(last), axis.label(1.0)],
+                [significant(values[0], 3), significant(values[values.len() - 1], 3), String::new()]
+            );
+        }
         assert_eq!(prefixed(1e-5, "rad"), "10 µrad");
         assert_eq!(prefixed(1.0, "rad"), "1 rad");
     }
