@@ -104,6 +104,10 @@ fn recording(c: &mut Criterion) {
         group.bench_with_input(BenchmarkId::new("default_channels", encoding), &options, |b, &o| {
             b.iter(|| record(o))
         });
+        let threaded = RecordingOptions { compression_threads: 1, ..options };
+        group.bench_with_input(BenchmarkId::new("compression_thread", encoding), &threaded, |b, &o| {
+            b.iter(|| record(o))
+        });
     }
     group.finish();
 }

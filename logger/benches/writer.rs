@@ -2,11 +2,14 @@
 //! zstd-chunked, indexed MCAP file, on one thread. Target: at least 1 000 000 messages/s.
 //!
 //! Also the options the defaults were chosen from: zstd level, chunk size, compression
-//! threads; and the `mcap` crate's own writer alone (`mcap_crate`: 60-byte messages made
-//! beforehand, no encoding, uncompressed and zstd level 1), the ceiling of any recording
-//! through it.
+//! threads; and the MCAP writers alone, 60-byte messages made beforehand, nothing encoded: the
+//! `mcap` crate's (`mcap_crate`, uncompressed and zstd level 1), which the recordings used
+//! until its ceiling stood below issue 26's target, and the recording's own
+//! [`McapFile`] (`mcap_file`, zstd level 1, each chunk compressed whole, on the writer thread
+//! and on a thread of its own).
 
 use criterion::{black_box, criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
+use haptic_logger::mcap_file::{ChunkOptions, McapFile};
 use haptic_logger::messages::HandleMessage;
 use haptic_logger::writer::{ChannelWriter, RecordingOptions, HANDLE};
 use std::io::Cursor;
@@ -73,9 +76,7 @@ fn writer(c: &mut Criterion) {
 /// `MESSAGES` messages of 60 bytes (made beforehand) through `mcap::Writer` alone, 1-MiB
 /// chunks compressed with `compression`.
 fn mcap_alone(compression: Option<mcap::Compression>) -> usize {
-    let payloads: Vec<Vec<u8>> = (0..1024_usize)
-        .map(|k| (0..60).map(|i| b'0' + ((k * 7 + i * 13 + k * k % 17) % 10) as u8).collect())
-        .collect();
+    let payloads = payloads();
     let mut writer = mcap::WriteOptions::new()
         .compression(compression)
         .compression_level(1)
@@ -98,12 +99,40 @@ fn mcap_alone(compression: Option<mcap::Compression>) -> usize {
     black_box(writer.into_inner().into_inner().len())
 }
 
+/// 1 024 payloads of 60 digits.
+fn payloads() -> Vec<Vec<u8>> {
+    (0..1024_usize)
+        .map(|k| (0..60).map(|i| b'0' + ((k * 7 + i * 13 + k * k % 17) % 10) as u8).collect())
+        .collect()
+}
+
+/// The same messages through the recording's own [`McapFile`], compressed on `threads`.
+fn mcap_file_alone(threads: u32) -> usize {
+    let payloads = payloads();
+    let options = ChunkOptions { chunk_bytes: 1 << 20, level: 1, threads };
+    let mut file = McapFile::new(Vec::with_capacity(64 << 20), "", "bench", options).expect("header");
+    let schema = file.add_schema("haptic.Handle", "jsonschema", b"{}").expect("schema");
+    let channel = file.add_channel(schema, "/handle", "json").expect("channel");
+    for k in 0..MESSAGES {
+        file.write_message(channel, k as u32, k, k, &payloads[(k as usize * 31) % payloads.len()])
+            .expect("write");
+    }
+    file.finish().expect("finish");
+    black_box(file.into_inner().map_or(0, |bytes| bytes.len()))
+}
+
 fn mcap_crate(c: &mut Criterion) {
     let mut group = c.benchmark_group("mcap_crate");
     group.throughput(Throughput::Elements(MESSAGES));
     group.sample_size(10);
     group.bench_function("uncompressed", |b| b.iter(|| mcap_alone(None)));
     group.bench_function("zstd_1", |b| b.iter(|| mcap_alone(Some(mcap::Compression::Zstd))));
+    group.finish();
+    let mut group = c.benchmark_group("mcap_file");
+    group.throughput(Throughput::Elements(MESSAGES));
+    group.sample_size(10);
+    group.bench_function("zstd_1_on_the_writer_thread", |b| b.iter(|| mcap_file_alone(0)));
+    group.bench_function("zstd_1_on_a_thread_of_its_own", |b| b.iter(|| mcap_file_alone(1)));
     group.finish();
 }
 

@@ -7,6 +7,7 @@
 //! * [`protobuf`]: the protobuf encoding (`--encoding protobuf`) and its descriptors;
 //!   [`protobuf_read`]: any protobuf message decoded through its descriptors into the value
 //!   its JSON encoding holds;
+//! * [`mcap_file`]: the MCAP file itself, each chunk compressed once, whole;
 //! * [`read`]: opening, checking and auditing a recording (either encoding), and exporting it
 //!   to CSV;
 //! * [`replay`]: a recording fed back to any telemetry sink, so a recorded run is judged as a
@@ -20,6 +21,7 @@ mod encoder;
 pub mod events;
 pub mod flat;
 pub mod json;
+pub mod mcap_file;
 pub mod messages;
 mod options;
 pub mod output;

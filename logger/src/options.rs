@@ -48,7 +48,9 @@ pub struct RecordingOptions {
     pub compression_level: u32,
     /// Uncompressed chunk size that closes a chunk, bytes. Default 1 MiB.
     pub chunk_size: u64,
-    /// zstd worker threads (0: compress on the writer thread). Default 0.
+    /// Where the chunks are compressed: 0 on the writer thread; 1 on a thread of their own,
+    /// which writes them too, while the writer thread frames the next chunk; more, that
+    /// thread and `compression_threads - 1` zstd workers. Default 1.
     pub compression_threads: u32,
     /// Records the control loop may queue ahead of the writer. Default 16 384.
     pub queue_capacity: usize,
@@ -122,7 +124,7 @@ impl Default for RecordingOptions {
         Self {
             compression_level: 1,
             chunk_size: 1 << 20,
-            compression_threads: 0,
+            compression_threads: 1,
             queue_capacity: 16_384,
             display_rate_hz: 60.0,
             drop_when_full: false,

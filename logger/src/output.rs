@@ -4,12 +4,11 @@
 
 use crate::channels;
 use crate::json::JsonMessage;
+use crate::mcap_file::{ChunkOptions, McapFile};
 use crate::messages::Time;
 use crate::options::Encoding;
 use crate::options::{LogError, RecordingOptions};
 use crate::protobuf::ProtobufMessage;
-use mcap::records::MessageHeader;
-use mcap::{Compression, WriteOptions};
 use std::collections::BTreeMap;
 
 /// A message of a recording: it encodes itself in either [`Encoding`].
@@ -58,8 +57,8 @@ pub(crate) const TIMING: usize = 7;
 
 /// Messages onto the recording's channels in one [`Encoding`]: the MCAP writer, channel ids,
 /// sequence numbers and a reused serialization buffer. Public for the writer benchmark.
-pub struct ChannelWriter<W: std::io::Write + std::io::Seek> {
-    writer: mcap::Writer<W>,
+pub struct ChannelWriter<W: std::io::Write + Send + 'static> {
+    writer: McapFile<W>,
     start_epoch_ns: u64,
     channels: &'static [channels::ChannelSpec],
     ids: Vec<u16>,
@@ -69,7 +68,7 @@ pub struct ChannelWriter<W: std::io::Write + std::io::Seek> {
     encoding: Encoding,
 }
 
-impl<W: std::io::Write + std::io::Seek> ChannelWriter<W> {
+impl<W: std::io::Write + Send + 'static> ChannelWriter<W> {
     /// Starts a recording on `w`: `preamble` writes what precedes the messages (metadata,
     /// attachments), then every channel of [`channels::ALL`] is added, with its schema in
     /// `options.encoding`.
@@ -84,7 +83,7 @@ impl<W: std::io::Write + std::io::Seek> ChannelWriter<W> {
         w: W,
         start_epoch_ns: u64,
         options: &RecordingOptions,
-        preamble: impl FnOnce(&mut mcap::Writer<W>) -> Result<(), mcap::McapError>,
+        preamble: impl FnOnce(&mut McapFile<W>) -> Result<(), mcap::McapError>,
     ) -> Result<Self, LogError> {
         Self::with_channels(w, start_epoch_ns, options, &channels::ALL, preamble)
     }
@@ -98,16 +97,15 @@ impl<W: std::io::Write + std::io::Seek> ChannelWriter<W> {
         start_epoch_ns: u64,
         options: &RecordingOptions,
         list: &'static [channels::ChannelSpec],
-        preamble: impl FnOnce(&mut mcap::Writer<W>) -> Result<(), mcap::McapError>,
+        preamble: impl FnOnce(&mut McapFile<W>) -> Result<(), mcap::McapError>,
     ) -> Result<Self, LogError> {
-        let mut writer = WriteOptions::new()
-            .compression(Some(Compression::Zstd))
-            .compression_level(options.compression_level)
-            .compression_threads(options.compression_threads)
-            .chunk_size(Some(options.chunk_size))
-            .profile("")
-            .library(concat!("haptic-logger ", env!("CARGO_PKG_VERSION")))
-            .create(w)?;
+        let chunks = ChunkOptions {
+            chunk_bytes: usize::try_from(options.chunk_size).unwrap_or(usize::MAX),
+            level: i32::try_from(options.compression_level).unwrap_or(i32::MAX),
+            threads: options.compression_threads,
+        };
+        let library = concat!("haptic-logger ", env!("CARGO_PKG_VERSION"));
+        let mut writer = McapFile::new(w, "", library, chunks)?;
         preamble(&mut writer)?;
         let mut ids = vec![0; list.len()];
         for (id, spec) in ids.iter_mut().zip(list) {
@@ -117,7 +115,7 @@ impl<W: std::io::Write + std::io::Seek> ChannelWriter<W> {
                 encoding.schema_encoding(),
                 &spec.schema_data(encoding),
             )?;
-            *id = writer.add_channel(schema, spec.topic, encoding.name(), &BTreeMap::new())?;
+            *id = writer.add_channel(schema, spec.topic, encoding.name())?;
         }
         Ok(Self {
             writer,
@@ -165,13 +163,13 @@ impl<W: std::io::Write + std::io::Seek> ChannelWriter<W> {
     fn put(&mut self, channel: usize, time_ns: u64) -> Result<(), LogError> {
         let log_time = self.start_epoch_ns.saturating_add(time_ns);
         self.sequences[channel] += 1;
-        let header = MessageHeader {
-            channel_id: self.ids[channel],
-            sequence: self.sequences[channel],
+        self.writer.write_message(
+            self.ids[channel],
+            self.sequences[channel],
             log_time,
-            publish_time: log_time,
-        };
-        self.writer.write_to_known_channel(&header, &self.buffer)?;
+            log_time,
+            &self.buffer,
+        )?;
         Ok(())
     }
 
@@ -180,15 +178,12 @@ impl<W: std::io::Write + std::io::Seek> ChannelWriter<W> {
     /// # Errors
     /// [`LogError`] if writing the summary fails.
     pub fn finish(&mut self) -> Result<BTreeMap<String, u64>, LogError> {
-        let summary = self.writer.finish()?;
-        let stats = summary.stats.unwrap_or_default();
+        let counts = self.writer.finish()?;
         Ok(self
             .channels
             .iter()
             .zip(self.ids.iter().copied())
-            .map(|(spec, id)| {
-                (spec.topic.to_owned(), stats.channel_message_counts.get(&id).copied().unwrap_or(0))
-            })
+            .map(|(spec, id)| (spec.topic.to_owned(), counts.get(&id).copied().unwrap_or(0)))
             .collect())
     }
 
@@ -198,13 +193,13 @@ impl<W: std::io::Write + std::io::Seek> ChannelWriter<W> {
         self.left_out
     }
 
-    /// The underlying MCAP writer, for metadata and attachments.
-    pub fn mcap(&mut self) -> &mut mcap::Writer<W> {
+    /// The underlying MCAP file, for metadata and attachments.
+    pub fn mcap(&mut self) -> &mut McapFile<W> {
         &mut self.writer
     }
 }
 
-impl<W: std::io::Write + std::io::Seek + Send + 'static> Output for ChannelWriter<W> {
+impl<W: std::io::Write + Send + 'static> Output for ChannelWriter<W> {
     fn write<T: Message>(&mut self, channel: usize, time_ns: u64, message: &T) -> Result<(), LogError> {
         ChannelWriter::write(self, channel, time_ns, message)
     }

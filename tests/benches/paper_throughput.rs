@@ -3,12 +3,12 @@
 //! Criterion reports control steps per second; divided by 1 000 (steps per simulated second
 //! at T = 1 ms) that is the real-time factor. Target: at least 20 000× for the wave scheme.
 
-use criterion::{black_box, criterion_group, criterion_main, Criterion, Throughput};
+use criterion::{black_box, criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use haptic_driver::rate::DownsampleRule;
 use haptic_driver::scheme::SchemeKind;
 use haptic_driver::telemetry::NullSink;
 use haptic_lab::simulate::{run_into, run_summarized};
-use haptic_logger::writer::{McapSink, RecordingOptions, RunInfo};
+use haptic_logger::writer::{Encoding, McapSink, RecordingOptions, RunInfo};
 use haptic_tests::paper_with;
 use std::collections::BTreeMap;
 use std::sync::atomic::AtomicBool;
@@ -56,34 +56,46 @@ fn summarized(c: &mut Criterion) {
 }
 
 /// The paper's experiment recorded with the default options (`/handle`, `/wave`, `/energy` at
-/// 1 kHz, `/tf` and `/scene` at 60 Hz), file finalized. Target: at least 250× real time.
+/// 1 kHz, `/tf` and `/scene` at 60 Hz), file finalized: 5 s in JSON (target: at least 250×
+/// real time), and 60 s in each encoding, in messages per second (issue 26's target: at least
+/// 3 000 000 in protobuf, the encoding the README recommends for speed).
 fn recorded(c: &mut Criterion) {
+    let path = std::env::temp_dir().join(format!("haptic-bench-{}.mcap", std::process::id()));
+    let record = |resolved: &haptic_lab::scenario::Resolved, options: RecordingOptions| {
+        let info = RunInfo {
+            start_epoch_ns: 1_700_000_000_000_000_000,
+            scheme: "wave".into(),
+            initial_state: haptic_ve::Environment::state(&resolved.environment),
+            initial_bodies: haptic_ve::PlanarBodies::of(&resolved.environment),
+            marks_rad: haptic_lab::environment::marks(&resolved.environment),
+            parameters: BTreeMap::new(),
+            attachments: Vec::new(),
+        };
+        let mut sink = McapSink::create(&path, info, options).expect("create");
+        run_into(resolved, &mut sink).expect("run");
+        sink.finish().expect("finish").messages.values().sum::<u64>()
+    };
     let scenario = paper_with(SchemeKind::Wave, |_| {});
     let resolved = scenario.resolve().expect("valid scenario");
-    let path = std::env::temp_dir().join(format!("haptic-bench-{}.mcap", std::process::id()));
     let mut group = c.benchmark_group("paper_experiment_5s_recorded");
     group.sample_size(20);
     group.throughput(Throughput::Elements((scenario.duration_s / scenario.period_s).round() as u64));
-    group.bench_function("wave_mean_mcap", |b| {
-        b.iter(|| {
-            let info = RunInfo {
-                start_epoch_ns: 1_700_000_000_000_000_000,
-                scheme: "wave".into(),
-                initial_state: haptic_ve::Environment::state(&resolved.environment),
-                initial_bodies: haptic_ve::PlanarBodies::of(&resolved.environment),
-                marks_rad: haptic_lab::environment::marks(&resolved.environment),
-                parameters: BTreeMap::new(),
-                attachments: Vec::new(),
-            };
-            let mut sink = McapSink::create(&path, info, RecordingOptions::default()).expect("create");
-            run_into(&resolved, &mut sink).expect("run");
-            sink.finish().expect("finish")
-        });
-    });
+    group.bench_function("wave_mean_mcap", |b| b.iter(|| record(&resolved, RecordingOptions::default())));
     group.finish();
     if let Ok(meta) = std::fs::metadata(&path) {
         println!("recording size: {} bytes for {} simulated s", meta.len(), scenario.duration_s);
     }
+    let resolved = paper_with(SchemeKind::Wave, |s| s.duration_s = 60.0).resolve().expect("valid scenario");
+    let mut group = c.benchmark_group("paper_experiment_60s_recorded");
+    group.sample_size(10);
+    for encoding in Encoding::ALL {
+        let options = RecordingOptions { encoding, ..RecordingOptions::default() };
+        group.throughput(Throughput::Elements(record(&resolved, options)));
+        group.bench_function(BenchmarkId::new("messages", encoding), |b| {
+            b.iter(|| record(&resolved, options))
+        });
+    }
+    group.finish();
     let _ = std::fs::remove_file(&path);
 }
 
