@@ -104,10 +104,12 @@ fn recording(c: &mut Criterion) {
         group.bench_with_input(BenchmarkId::new("default_channels", encoding), &options, |b, &o| {
             b.iter(|| record(o))
         });
-        let threaded = RecordingOptions { compression_threads: 1, ..options };
-        group.bench_with_input(BenchmarkId::new("compression_thread", encoding), &threaded, |b, &o| {
-            b.iter(|| record(o))
-        });
+        let here = RecordingOptions { compression_threads: 0, ..options };
+        group.bench_with_input(
+            BenchmarkId::new("compressed_on_the_writer_thread", encoding),
+            &here,
+            |b, &o| b.iter(|| record(o)),
+        );
     }
     group.finish();
 }

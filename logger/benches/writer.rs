@@ -1,5 +1,6 @@
 //! Raw writer throughput: `/handle`-kind JSON messages (six numbers and a timestamp) into a
-//! zstd-chunked, indexed MCAP file, on one thread. Target: at least 1 000 000 messages/s.
+//! zstd-chunked, indexed MCAP file, encoded on one thread (compressed on a thread of its own
+//! by default). Target: at least 1 000 000 messages/s.
 //!
 //! Also the options the defaults were chosen from: zstd level, chunk size, compression
 //! threads; and the MCAP writers alone, 60-byte messages made beforehand, nothing encoded: the
@@ -61,7 +62,7 @@ fn writer(c: &mut Criterion) {
             b.iter(|| write_handles(o))
         });
     }
-    for (threads, chunk) in [(1, 1 << 20), (1, 8 << 20), (2, 8 << 20)] {
+    for (threads, chunk) in [(0, 1 << 20), (0, 8 << 20), (1, 8 << 20)] {
         let options = RecordingOptions {
             compression_threads: threads,
             chunk_size: chunk,
@@ -109,7 +110,7 @@ fn payloads() -> Vec<Vec<u8>> {
 /// The same messages through the recording's own [`McapFile`], compressed on `threads`.
 fn mcap_file_alone(threads: u32) -> usize {
     let payloads = payloads();
-    let options = ChunkOptions { chunk_bytes: 1 << 20, level: 1, threads };
+    let options = ChunkOptions { chunk_bytes: 1 << 20, level: 1, own_thread: threads > 0 };
     let mut file = McapFile::new(Vec::with_capacity(64 << 20), "", "bench", options).expect("header");
     let schema = file.add_schema("haptic.Handle", "jsonschema", b"{}").expect("schema");
     let channel = file.add_channel(schema, "/handle", "json").expect("channel");

@@ -48,9 +48,9 @@ pub struct RecordingOptions {
     pub compression_level: u32,
     /// Uncompressed chunk size that closes a chunk, bytes. Default 1 MiB.
     pub chunk_size: u64,
-    /// Where the chunks are compressed: 0 on the writer thread; 1 on a thread of their own,
-    /// which writes them too, while the writer thread frames the next chunk; more, that
-    /// thread and `compression_threads - 1` zstd workers. Default 1.
+    /// Where the chunks are compressed: 0 on the writer thread; any other number, on a
+    /// thread of their own, which writes them too, while the writer thread frames the next
+    /// chunk (one thread: zstd's workers would not help, a chunk is one zstd job). Default 1.
     pub compression_threads: u32,
     /// Records the control loop may queue ahead of the writer. Default 16 384.
     pub queue_capacity: usize,

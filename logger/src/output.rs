@@ -73,9 +73,9 @@ impl<W: std::io::Write + Send + 'static> ChannelWriter<W> {
     /// attachments), then every channel of [`channels::ALL`] is added, with its schema in
     /// `options.encoding`.
     ///
-    /// The order matters: metadata and attachments close the current chunk, and a chunk that
-    /// held only schema and channel records would have no messages, no time range and no
-    /// message index, which Foxglove refuses.
+    /// Metadata and attachments are written between chunks (each closes the open one), the
+    /// schemas and channels outside chunks too: no chunk is ever without messages, which
+    /// Foxglove refuses.
     ///
     /// # Errors
     /// [`LogError`] if the header cannot be written.
@@ -102,7 +102,7 @@ impl<W: std::io::Write + Send + 'static> ChannelWriter<W> {
         let chunks = ChunkOptions {
             chunk_bytes: usize::try_from(options.chunk_size).unwrap_or(usize::MAX),
             level: i32::try_from(options.compression_level).unwrap_or(i32::MAX),
-            threads: options.compression_threads,
+            own_thread: options.compression_threads > 0,
         };
         let library = concat!("haptic-logger ", env!("CARGO_PKG_VERSION"));
         let mut writer = McapFile::new(w, "", library, chunks)?;

@@ -4,8 +4,10 @@
 //! In virtual time the channel applies backpressure (a full queue blocks the runner, nothing
 //! is dropped). The file is chunked, zstd-compressed, indexed, with summary and statistics.
 //! It is finalized when the sink is [finished](McapSink::finish) or dropped (an error, a
-//! panic unwinding through the run): either way a reader gets a complete file. Completed
-//! chunks go straight to the file, so a killed process leaves every one of them recoverable.
+//! panic unwinding through the run): either way a reader gets a complete file. A chunk goes
+//! to the file once compressed, so a killed process leaves every chunk written so far
+//! recoverable; it loses the one being filled and the one being compressed (a few seconds of
+//! a 1-kHz run each).
 //!
 //! The recording's configuration, records and errors are in the `options` module (re-exported
 //! here); the thread's work, each record turned into messages, is in the `encoder` module;

@@ -15,10 +15,15 @@
 //! * every CRC the format has: each chunk's uncompressed records, each attachment, the data
 //!   section, the summary.
 //!
-//! The chunks are compressed on the calling thread, or ([`ChunkOptions::threads`] ≥ 1) on a
+//! The chunks are compressed on the calling thread, or ([`ChunkOptions::own_thread`]) on a
 //! thread of their own, which writes them too: the next chunk is framed while the last is
-//! compressed. The file is finished when [`finish`](McapFile::finish) is called or, failing
-//! that, when it is dropped, so a run that ends in an error or a panic still leaves a
+//! compressed. A chunk is written once compressed: a killed process leaves every chunk
+//! written so far readable (`mcap recover`), and loses the one being framed (and, on the
+//! thread, the one being compressed). Errors of the thread's writes come back with the next
+//! chunk handed to it, or from [`finish`](McapFile::finish).
+//!
+//! The file is finished when [`finish`](McapFile::finish) is called or, failing that, when it
+//! is dropped (errors then unseen), so a run that ends in an error or a panic still leaves a
 //! complete file. Only [`Write`] is needed (no seeking): the file can go to a pipe.
 //!
 //! Read back in the tests by the `mcap` crate's reader (and in CI by the PyPI `mcap` reader).
@@ -38,14 +43,22 @@ use std::thread::JoinHandle;
 /// How the chunks are made.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct ChunkOptions {
-    /// Uncompressed bytes that close a chunk.
+    /// Uncompressed bytes that close a chunk (at most [`MAX_CHUNK_BYTES`]: more is taken as
+    /// that).
     pub chunk_bytes: usize,
     /// zstd level.
     pub level: i32,
-    /// 0: chunks compressed and written on the calling thread; 1: on a thread of their own;
-    /// more: that thread and `threads - 1` zstd workers.
-    pub threads: u32,
+    /// Chunks compressed and written on a thread of their own (else on the calling thread).
+    /// zstd's own workers are not offered: a chunk of a few MiB is one zstd job.
+    pub own_thread: bool,
 }
+
+/// The largest chunk size [`ChunkOptions::chunk_bytes`] takes: a chunk closes at its first
+/// message past it, and the project's reader refuses chunks of more than 256 MiB.
+pub const MAX_CHUNK_BYTES: usize = 64 << 20;
+
+/// Bytes of a chunk buffer reserved up front (a larger chunk grows its buffer).
+const RESERVED_CHUNK_BYTES: usize = 4 << 20;
 
 /// An MCAP file being written: schemas and channels added, messages written into chunks,
 /// metadata and attachments between them; see the [module](self) for the layout.
@@ -93,8 +106,7 @@ impl<W: Write + Send + 'static> McapFile<W> {
     /// # Errors
     /// [`McapError`] if writing fails, zstd refuses `options`, or the thread cannot start.
     pub fn new(out: W, profile: &str, library: &str, options: ChunkOptions) -> Result<Self, McapError> {
-        let level = options.level;
-        let mut sink = Box::new(Sink::new(out, level, options.threads.saturating_sub(1))?);
+        let mut sink = Box::new(Sink::new(out, options.level)?);
         sink.emit(mcap::MAGIC)?;
         let mut header = Vec::new();
         frame(&mut header, op::HEADER, |b| {
@@ -102,11 +114,12 @@ impl<W: Write + Send + 'static> McapFile<W> {
             string(b, library);
         });
         sink.emit(&header)?;
-        let back = if options.threads == 0 { Back::Here(sink) } else { Back::Thread(Worker::start(sink)?) };
+        let back = if options.own_thread { Back::Thread(Worker::start(sink)?) } else { Back::Here(sink) };
+        let chunk_bytes = options.chunk_bytes.clamp(1, MAX_CHUNK_BYTES);
         Ok(Self {
             back,
-            chunk_bytes: options.chunk_bytes,
-            chunk: Chunk::with_capacity(options.chunk_bytes + 4096, 1),
+            chunk_bytes,
+            chunk: Chunk::with_capacity(reserved(chunk_bytes), 1),
             chunk_times: None,
             totals: Totals {
                 schemas: Vec::new(),
@@ -139,12 +152,15 @@ impl<W: Write + Send + 'static> McapFile<W> {
         Ok(id)
     }
 
-    /// Adds a channel on topic `topic` with schema `schema_id`, its messages encoded as
-    /// `encoding`; returns its id (1, 2, …).
+    /// Adds a channel on topic `topic` with schema `schema_id` (0: none), its messages
+    /// encoded as `encoding`; returns its id (1, 2, …).
     ///
     /// # Errors
-    /// [`McapError`] if writing fails.
+    /// [`McapError`] if writing fails, or `schema_id` was not added.
     pub fn add_channel(&mut self, schema_id: u16, topic: &str, encoding: &str) -> Result<u16, McapError> {
+        if schema_id > self.totals.schema_count {
+            return Err(McapError::UnknownSchema(topic.to_owned(), schema_id));
+        }
         let id = self.totals.channel_count.checked_add(1).ok_or(McapError::TooManyChannels)?;
         let mut record = Vec::new();
         frame(&mut record, op::CHANNEL, |b| {
@@ -285,12 +301,9 @@ impl<W: Write + Send + 'static> McapFile<W> {
         }
     }
 
-    /// A schema or channel record, straight to the data section (no chunk is open yet: they
-    /// are added before the messages).
+    /// A schema or channel record, to the data section between chunks (the spec asks only
+    /// that it come before the messages that use it).
     fn outside_chunks(&mut self, record: &[u8]) -> Result<(), McapError> {
-        if self.chunk_times.is_some() || self.closed {
-            return Err(McapError::AttemptedWriteAfterFailure);
-        }
         self.between_chunks(record.to_vec(), Indexed::Not)
     }
 
@@ -330,7 +343,7 @@ impl<W: Write + Send + 'static> McapFile<W> {
                 let fresh = worker
                     .spare
                     .try_recv()
-                    .unwrap_or_else(|_| Chunk::with_capacity(self.chunk_bytes + 4096, channels));
+                    .unwrap_or_else(|_| Chunk::with_capacity(reserved(self.chunk_bytes), channels));
                 let full = std::mem::replace(&mut self.chunk, fresh);
                 self.chunk.entries.resize_with(channels, Vec::new);
                 if worker.jobs.send(Job::Chunk(full)).is_ok() {
@@ -378,10 +391,12 @@ impl<W: Write + Send + 'static> McapFile<W> {
 }
 
 impl<W: Write + Send + 'static> Worker<W> {
-    /// Starts the thread on `sink`.
+    /// Starts the thread on `sink`. A job is handed over only when the thread takes it (no
+    /// queue): one chunk is compressed while the next is framed, and one emptied chunk waits
+    /// to be reused, so three chunk buffers at most.
     fn start(sink: Box<Sink<W>>) -> Result<Self, McapError> {
-        let (jobs, inbox) = bounded::<Job>(1);
-        let (give_back, spare) = bounded::<Chunk>(2);
+        let (jobs, inbox) = bounded::<Job>(0);
+        let (give_back, spare) = bounded::<Chunk>(1);
         let handle = std::thread::Builder::new().name("mcap-compress".into()).spawn(move || {
             let mut sink = sink;
             let result = run(&mut sink, &inbox, &give_back);
@@ -411,6 +426,11 @@ fn run<W: Write>(
         }
     }
     Ok(())
+}
+
+/// The bytes reserved for a chunk buffer that closes at `chunk_bytes`.
+fn reserved(chunk_bytes: usize) -> usize {
+    chunk_bytes.min(RESERVED_CHUNK_BYTES) + 4096
 }
 
 impl<W: Write + Send + 'static> Drop for McapFile<W> {

@@ -73,12 +73,9 @@ pub(super) struct Sink<W: Write> {
 }
 
 impl<W: Write> Sink<W> {
-    /// A sink on `out` compressing at zstd `level` with `workers` zstd worker threads.
-    pub fn new(out: W, level: i32, workers: u32) -> Result<Self, McapError> {
-        let mut compressor = zstd::bulk::Compressor::new(level)?;
-        if workers > 0 {
-            compressor.set_parameter(zstd::zstd_safe::CParameter::NbWorkers(workers))?;
-        }
+    /// A sink on `out` compressing at zstd `level`.
+    pub fn new(out: W, level: i32) -> Result<Self, McapError> {
+        let compressor = zstd::bulk::Compressor::new(level)?;
         Ok(Self {
             out,
             position: 0,
