@@ -424,6 +424,15 @@ fn truncated_corrupt_empty_and_foreign_files_are_refused() {
         let truncated = dir.join(format!("truncated-{cut}.mcap"));
         std::fs::write(&truncated, &bytes[..cut]).unwrap();
         assert_refused(&truncated, &format!("truncated at {cut}"));
+        if cut >= 8 {
+            // An MCAP file cut short (a writer killed) is named so, with what to do about it.
+            let out = haptic(&["inspect", truncated.to_str().unwrap()]);
+            let stderr = String::from_utf8_lossy(&out.stderr);
+            assert!(
+                stderr.contains("ends before its footer") && stderr.contains("mcap recover"),
+                "{cut}: {stderr}"
+            );
+        }
     }
     let mut flipped = bytes.clone();
     let middle = flipped.len() / 2;

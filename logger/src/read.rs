@@ -204,6 +204,10 @@ impl Recording {
             return Err(ReadError::NotMcap { path: path.into() });
         }
         let corrupt = |detail: String| ReadError::Corrupt { path: path.into(), detail };
+        if bytes.len() < 2 * mcap::MAGIC.len() || !bytes.ends_with(mcap::MAGIC) {
+            let detail = "it ends before its footer (was the writer killed? `mcap recover` salvages the chunks written)";
+            return Err(corrupt(detail.into()));
+        }
         let summary = Summary::read(bytes).map_err(|e| corrupt(e.to_string()))?.ok_or_else(|| {
             corrupt("no summary section (was the writer killed? `mcap recover` salvages its chunks)".into())
         })?;
