@@ -46,7 +46,8 @@ fn cause(error: &mcap::McapError) -> String {
 pub struct RecordingOptions {
     /// zstd level. Default 1.
     pub compression_level: u32,
-    /// Uncompressed chunk size that closes a chunk, bytes. Default 1 MiB.
+    /// Uncompressed chunk size that closes a chunk, bytes (1 B to 64 MiB: 0 is taken as 1,
+    /// more as 64 MiB). Default 1 MiB.
     pub chunk_size: u64,
     /// Where the chunks are compressed: 0 on the writer thread; any other number, on a
     /// thread of their own, which writes them too, while the writer thread frames the next

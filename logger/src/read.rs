@@ -209,7 +209,10 @@ impl Recording {
             return Err(corrupt(detail.into()));
         }
         let summary = Summary::read(bytes).map_err(|e| corrupt(e.to_string()))?.ok_or_else(|| {
-            corrupt("no summary section (was the writer killed? `mcap recover` salvages its chunks)".into())
+            corrupt(
+                "no summary section (its writer wrote none; `mcap recover` rewrites the file with one)"
+                    .into(),
+            )
         })?;
         check_chunks(bytes).map_err(corrupt)?;
         let mut message_count = 0_u64;

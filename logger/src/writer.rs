@@ -7,7 +7,7 @@
 //! panic unwinding through the run): either way a reader gets a complete file. A chunk goes
 //! to the file once compressed, so a killed process leaves every chunk written so far
 //! recoverable; it loses the one being filled and the one being compressed (a few seconds of
-//! a 1-kHz run each).
+//! a 1-kHz run each), and the records still queued for the writer thread.
 //!
 //! The recording's configuration, records and errors are in the `options` module (re-exported
 //! here); the thread's work, each record turned into messages, is in the `encoder` module;

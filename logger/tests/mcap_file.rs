@@ -18,10 +18,9 @@ fn options(chunk_bytes: usize, threads: u32) -> ChunkOptions {
     ChunkOptions { chunk_bytes, level: 1, own_thread: threads > 0 }
 }
 
-/// A file of two schemas, three channels, `messages`, with a metadata record and an
-/// attachment written after the first half of them.
-/// Chunks compressed on the calling thread (`threads` 0) or on a thread of their own. The
-/// third channel is added halfway, after the metadata and the attachment.
+/// A file of two schemas, three channels, `messages`, and halfway through them the third
+/// channel, a metadata record and an attachment; its chunks compressed on the calling thread
+/// (`threads` 0) or on a thread of their own.
 fn write_file(messages: &[Written], chunk_bytes: usize, threads: u32) -> Vec<u8> {
     let mut file = McapFile::new(Vec::new(), "", "test", options(chunk_bytes, threads)).expect("header");
     let a = file.add_schema("A", "jsonschema", b"{\"type\":\"object\"}").expect("schema");

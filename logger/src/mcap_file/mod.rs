@@ -20,7 +20,7 @@
 //! compressed. A chunk is written once compressed: a killed process leaves every chunk
 //! written so far readable (`mcap recover`), and loses the one being framed (and, on the
 //! thread, the one being compressed). Errors of the thread's writes come back with the next
-//! chunk handed to it, or from [`finish`](McapFile::finish).
+//! chunk or record handed to it, or from [`finish`](McapFile::finish).
 //!
 //! The file is finished when [`finish`](McapFile::finish) is called or, failing that, when it
 //! is dropped (errors then unseen), so a run that ends in an error or a panic still leaves a
@@ -43,8 +43,8 @@ use std::thread::JoinHandle;
 /// How the chunks are made.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct ChunkOptions {
-    /// Uncompressed bytes that close a chunk (at most [`MAX_CHUNK_BYTES`]: more is taken as
-    /// that).
+    /// Uncompressed bytes that close a chunk (1 to [`MAX_CHUNK_BYTES`]: 0 is taken as 1, more
+    /// as the maximum).
     pub chunk_bytes: usize,
     /// zstd level.
     pub level: i32,
