@@ -490,7 +490,7 @@ pub struct ShootoutArgs {
         value_delimiter = ',',
         value_name = "LIST",
         value_parser = scheme_parser(),
-        default_value = "wave,wave-filter-bank,conventional,single-rate,tdpa,eba,pspm"
+        default_value = "wave,wave-filter-bank,conventional,single-rate,tdpa,eba,pspm,model-mediated"
     )]
     pub schemes: Vec<SchemeKind>,
     /// Wall stiffnesses K, N·m/rad (comma-separated; replaces `--stiffness`).
@@ -578,6 +578,9 @@ fn scheme_parser() -> impl TypedValueParser<Value = SchemeKind> {
         }
         SchemeKind::WaveFilterBank => {
             "The wave scheme, its low band to the VE and its high band to a local model (Yasrebi & Constantinescu)"
+        }
+        SchemeKind::ModelMediated => {
+            "The VE's contact sent as a model and rendered at the haptic rate, moved as an energy reservoir allows"
         }
     }
     })
@@ -1396,7 +1399,16 @@ mod tests {
         let schemes = names(&SchemeKind::ALL);
         assert_eq!(
             schemes,
-            ["wave", "conventional", "single-rate", "tdpa", "eba", "pspm", "wave-filter-bank"]
+            [
+                "wave",
+                "conventional",
+                "single-rate",
+                "tdpa",
+                "eba",
+                "pspm",
+                "wave-filter-bank",
+                "model-mediated"
+            ]
         );
         for path in [
             &["run"][..],
@@ -1492,7 +1504,7 @@ mod tests {
         assert!(wrong.starts_with("error: invalid value 'wavee' for '--scheme <SCHEME>'\n"), "{wrong}");
         assert!(
             wrong.contains(
-                "[possible values: wave, conventional, single-rate, tdpa, eba, pspm, wave-filter-bank]"
+                "[possible values: wave, conventional, single-rate, tdpa, eba, pspm, wave-filter-bank, model-mediated]"
             ),
             "{wrong}"
         );

@@ -33,6 +33,9 @@ fn what_ran(out: &mut String, s: &RunReport, downsample: &str, b: f64, damping: 
         SchemeKind::Tdpa => {
             format!("passivity controller over damping B = {damping} N·m·s/rad, downsample = {downsample}")
         }
+        SchemeKind::ModelMediated => {
+            format!("the VE's contact model rendered locally, downsample = {downsample}")
+        }
         SchemeKind::Eba | SchemeKind::Pspm => {
             format!("energy bounds over damping B = {damping} N·m·s/rad, downsample = {downsample}")
         }
@@ -221,7 +224,7 @@ pub fn scheme_state(f: &SchemeFigures) -> String {
             predicted_min_j * 1e3
         ),
         SchemeFigures::Pspm { reservoir_min_j, reservoir_max_j, coupling_deflection_max_rad } => format!(
-            "reservoir {:.3} to {:.3} mJ; coupling spring deflected at most {:.3} mrad",
+            "reservoir {:.3} to {:.3} mJ; set position (pspm's coupling spring, the model-mediated surface) at most {:.3} mrad from the handle",
             reservoir_min_j * 1e3,
             reservoir_max_j * 1e3,
             coupling_deflection_max_rad * 1e3

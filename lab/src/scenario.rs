@@ -490,6 +490,7 @@ impl Scenario {
                         self.local_damping_nms_per_rad.unwrap_or(damping),
                     )
                 }
+                SchemeKind::ModelMediated => scheme.with_force_limit(self.device.torque_limit_nm),
                 SchemeKind::Tdpa => match self.max_pc_damping_nms_per_rad {
                     Some(cap) => scheme.with_max_pc_damping(cap),
                     None => Ok(scheme),
@@ -502,6 +503,7 @@ impl Scenario {
     fn environment(&self, scheme: &SchemeConfig) -> Result<Environment, OutOfRange> {
         let environment = self.ve.build(&self.wall)?;
         scheme.check_drift_compensation(&environment)?;
+        scheme.check_contact_model(&environment)?;
         Ok(environment)
     }
 

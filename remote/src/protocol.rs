@@ -14,6 +14,9 @@ pub fn report_is_finite(down: &haptic_wire::Down) -> bool {
     let message = match down.message {
         DownMessage::Wave { v, emitted_before } => v.is_finite() && emitted_before.is_finite(),
         DownMessage::Power { force_nm } => force_nm.is_finite(),
+        DownMessage::Model { surface_rad, stiffness_nm_per_rad, damping_nms_per_rad } => {
+            surface_rad.is_finite() && stiffness_nm_per_rad.is_finite() && damping_nms_per_rad.is_finite()
+        }
     };
     message && down.report.is_finite()
 }

@@ -214,6 +214,19 @@ pub struct EnvironmentState {
     pub body_velocity_rad_s: Option<f64>,
 }
 
+/// A surface the handle meets from below, as an environment describes its contact for a
+/// local rendering ([`Environment::contact_model`]): with `p = θ − surface_rad` the
+/// penetration and `θ̇` the velocity, the force is `max(0, K·p + D·θ̇)` for `p > 0`, else 0.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ContactModel {
+    /// The surface's angle, rad.
+    pub surface_rad: f64,
+    /// Its spring `K`, N·m/rad.
+    pub stiffness_nm_per_rad: f64,
+    /// Its damper `D`, N·m·s/rad.
+    pub damping_nms_per_rad: f64,
+}
+
 /// A virtual environment, as both kinds of rate-transition scheme see it.
 ///
 /// Implement [`force`](Self::force) (a trial step), [`stored_energy`](Self::stored_energy),
@@ -300,6 +313,14 @@ pub trait Environment {
     fn penetration(&self, position_rad: f64) -> f64 {
         let _ = position_rad;
         0.0
+    }
+
+    /// The environment's contact as a model the haptic side can render at its own rate (the
+    /// model-mediated scheme), if it can be described so: a surface the handle meets from
+    /// below, with the spring and damper it pushes back with. `None` (the default) for an
+    /// environment whose force is not that (a field, a body of its own, a physics engine).
+    fn contact_model(&self) -> Option<ContactModel> {
+        None
     }
 
     /// The stiffness of the environment's surface, N·m/rad, if it has one (for the felt

@@ -1,8 +1,8 @@
 //! Any environment of the library behind one statically dispatched type.
 
 use super::{
-    Block, Detents, Environment, EnvironmentState, FrictionField, Integration, PlanarBodies, Spring, Step,
-    Tuning, VirtualWall,
+    Block, ContactModel, Detents, Environment, EnvironmentState, FrictionField, Integration, PlanarBodies,
+    Spring, Step, Tuning, VirtualWall,
 };
 use haptic_hal::range::OutOfRange;
 
@@ -87,6 +87,9 @@ impl<X: Environment> Environment for Library<X> {
     }
     fn surface_stiffness(&self) -> Option<f64> {
         each!(self, e => e.surface_stiffness())
+    }
+    fn contact_model(&self) -> Option<ContactModel> {
+        each!(self, e => e.contact_model())
     }
     fn state(&self) -> EnvironmentState {
         each!(self, e => e.state())

@@ -1,6 +1,6 @@
 //! The paper's wall (Sec. V-A): a unilateral spring-damper.
 
-use super::{Environment, EnvironmentState, Step, Tuning};
+use super::{ContactModel, Environment, EnvironmentState, Step, Tuning};
 use haptic_hal::range::{finite, non_negative, OutOfRange};
 
 /// A unilateral spring-damper wall: `f = K·(θ − θ_w) + D·θ̇` while `θ > θ_w`, else 0.
@@ -131,6 +131,14 @@ impl Environment for VirtualWall {
 
     fn surface_stiffness(&self) -> Option<f64> {
         Some(self.stiffness)
+    }
+
+    fn contact_model(&self) -> Option<ContactModel> {
+        Some(ContactModel {
+            surface_rad: self.surface_rad,
+            stiffness_nm_per_rad: self.stiffness,
+            damping_nms_per_rad: self.damping,
+        })
     }
 
     fn state(&self) -> EnvironmentState {

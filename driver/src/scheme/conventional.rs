@@ -58,7 +58,7 @@ impl Message for ForceSample {
     fn from_wire(wire: DownMessage) -> Option<Self> {
         match wire {
             DownMessage::Power { force_nm } => Some(Self(force_nm)),
-            DownMessage::Wave { .. } => None,
+            DownMessage::Wave { .. } | DownMessage::Model { .. } => None,
         }
     }
 }

@@ -44,4 +44,14 @@ pub enum DownMessage {
         /// Force, N·m.
         force_nm: f64,
     },
+    /// Index 2: Model-mediated scheme: the VE's contact as a surface with a spring and a
+    /// damper, rendered at the haptic rate.
+    Model {
+        /// The surface's angle, rad.
+        surface_rad: f64,
+        /// Its spring, N·m/rad.
+        stiffness_nm_per_rad: f64,
+        /// Its damper, N·m·s/rad.
+        damping_nms_per_rad: f64,
+    },
 }

@@ -13,6 +13,9 @@
 //!   controller damper; with `n = 1` and no damper it is the single-rate ideal reference.
 //! * [`filter_bank`]: the wave filter bank of the paper's successors (the low band to the
 //!   VE, the high band to a local model), over the wave scheme's VE half.
+//! * [`model_mediated`]: the VE's contact sent as a model (a surface, its spring and damper)
+//!   and rendered locally at the haptic rate, the surface moved only as an energy reservoir
+//!   allows.
 //! * [`tdpa`], [`eba`], [`pspm`]: the methods labs use instead, each a haptic half over the
 //!   conventional path (the same messages and VE half): the time-domain passivity observer
 //!   and controller, the energy-bounding algorithm, passive set-position modulation.
@@ -24,6 +27,7 @@ pub mod conventional;
 pub mod eba;
 pub mod filter_bank;
 mod messages;
+pub mod model_mediated;
 pub mod pspm;
 mod state;
 pub mod tdpa;
@@ -223,7 +227,7 @@ pub trait VeHalf {
 /// Which scheme to run.
 ///
 /// Serialized by name (`wave`, `conventional`, `single-rate`, `tdpa`, `eba`, `pspm`,
-/// `wave-filter-bank`) in text formats, by variant index (in this order) on the wire.
+/// `wave-filter-bank`, `model-mediated`) in text formats, by variant index (in this order) on the wire.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum SchemeKind {
@@ -243,6 +247,9 @@ pub enum SchemeKind {
     /// The wave scheme with its outgoing wave split: the low band to the VE, the high band to
     /// a local model ([`filter_bank`]).
     WaveFilterBank,
+    /// The VE's contact sent as a model and rendered at the haptic rate, the surface moved
+    /// as an energy reservoir allows ([`model_mediated`]).
+    ModelMediated,
 }
 
 haptic_hal::names!(SchemeKind {
@@ -253,6 +260,7 @@ haptic_hal::names!(SchemeKind {
     Eba => "eba",
     Pspm => "pspm",
     WaveFilterBank => "wave-filter-bank",
+    ModelMediated => "model-mediated",
 });
 
 impl SchemeKind {
@@ -297,6 +305,9 @@ pub struct SchemeConfig {
     /// The filter bank's local model: its spring, N·m/rad, and damper, N·m·s/rad
     /// (`wave-filter-bank`; default the paper's wall, 100 and 0.5).
     pub local_model: (f64, f64),
+    /// The largest force the device displays, N·m, which the model-mediated scheme's
+    /// reservoir counts (default infinite: no limit).
+    pub force_limit_nm: f64,
 }
 
 impl SchemeConfig {
@@ -331,6 +342,7 @@ impl SchemeConfig {
             coupling_nm_per_rad: Self::COUPLING_NM_PER_RAD,
             max_pc_damping_nms_per_rad: f64::INFINITY,
             local_model: Self::LOCAL_MODEL,
+            force_limit_nm: f64::INFINITY,
         })
     }
 
@@ -352,6 +364,19 @@ impl SchemeConfig {
             non_negative("local-stiffness", stiffness_nm_per_rad)?,
             non_negative("local-damping", damping_nms_per_rad)?,
         );
+        Ok(self)
+    }
+
+    /// The same configuration with the device's largest force, N·m: what the model-mediated
+    /// scheme commands at most, so that its reservoir counts the force the motor applies.
+    ///
+    /// # Errors
+    /// [`OutOfRange`] naming `force-limit` (> 0; infinite for none).
+    pub fn with_force_limit(mut self, force_limit_nm: f64) -> Result<Self, OutOfRange> {
+        if force_limit_nm.is_nan() || force_limit_nm <= 0.0 {
+            return Err(OutOfRange::new("force-limit", force_limit_nm, "> 0 N·m"));
+        }
+        self.force_limit_nm = force_limit_nm;
         Ok(self)
     }
 
@@ -392,7 +417,8 @@ impl SchemeConfig {
             | SchemeKind::SingleRate
             | SchemeKind::Tdpa
             | SchemeKind::Eba
-            | SchemeKind::Pspm => Integration::Explicit,
+            | SchemeKind::Pspm
+            | SchemeKind::ModelMediated => Integration::Explicit,
         }
     }
 
@@ -432,6 +458,21 @@ impl SchemeConfig {
             environment
                 .drift_correction(self.integration)
                 .map_err(|requirement| OutOfRange::setting("a drift compensation", requirement))?;
+        }
+        Ok(())
+    }
+
+    /// Checks that `environment` can run under this scheme: the model-mediated scheme needs
+    /// an environment that describes its contact as a model ([`Environment::contact_model`]).
+    ///
+    /// # Errors
+    /// [`OutOfRange`] naming `the model-mediated scheme`, with what it needs.
+    pub fn check_contact_model<E: Environment>(&self, environment: &E) -> Result<(), OutOfRange> {
+        if self.kind == SchemeKind::ModelMediated && environment.contact_model().is_none() {
+            return Err(OutOfRange::setting(
+                "the model-mediated scheme",
+                "run with an environment that describes its contact as a surface (--ve wall)",
+            ));
         }
         Ok(())
     }
@@ -527,6 +568,13 @@ impl SchemeConfig {
                 .with_velocity(self.velocity),
                 self.power_ve(environment),
             ),
+            SchemeKind::ModelMediated => visitor.visit(
+                model_mediated::ModelMediatedHaptic::new(t, n, rule)
+                    .with_initial_model(environment.contact_model())
+                    .with_force_limit(self.force_limit_nm)
+                    .with_velocity(self.velocity),
+                model_mediated::ModelVe::new(self.power_ve(environment)),
+            ),
             SchemeKind::SingleRate => {
                 let one = RateRatio::new(1).unwrap_or_else(|_| unreachable!("1 is a valid ratio"));
                 visitor.visit(
@@ -565,12 +613,24 @@ mod tests {
             assert_eq!(kind.name().parse::<SchemeKind>(), Ok(kind));
         }
         let names = SchemeKind::ALL.map(SchemeKind::name);
-        assert_eq!(names, ["wave", "conventional", "single-rate", "tdpa", "eba", "pspm", "wave-filter-bank"]);
+        assert_eq!(
+            names,
+            [
+                "wave",
+                "conventional",
+                "single-rate",
+                "tdpa",
+                "eba",
+                "pspm",
+                "wave-filter-bank",
+                "model-mediated"
+            ]
+        );
         for wrong in ["", "wavee", "Wave", "single_rate", " wave"] {
             let error = wrong.parse::<SchemeKind>().unwrap_err();
             assert_eq!(
                 error.to_string(),
-                "expected one of: wave, conventional, single-rate, tdpa, eba, pspm, wave-filter-bank",
+                "expected one of: wave, conventional, single-rate, tdpa, eba, pspm, wave-filter-bank, model-mediated",
                 "{wrong:?}"
             );
             assert_eq!(error.expected(), &SchemeKind::ALL);

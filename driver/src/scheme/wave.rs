@@ -89,7 +89,7 @@ impl Message for DownWave {
     fn from_wire(wire: DownMessage) -> Option<Self> {
         match wire {
             DownMessage::Wave { v, emitted_before } => Some(Self { v, emitted_before }),
-            DownMessage::Power { .. } => None,
+            DownMessage::Power { .. } | DownMessage::Model { .. } => None,
         }
     }
 }
