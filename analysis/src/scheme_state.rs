@@ -1,6 +1,6 @@
 //! What a scheme's own state did over a run: the account that makes it passive (the
 //! observer of `tdpa`, the consumable energy of `eba`, the reservoir of `pspm`, the filter
-//! bank's local model) at its lowest, and how often and how hard the scheme acted. Gathered
+//! bank's local model, the model-mediated scheme's reservoir) at its lowest, and how often and how hard the scheme acted. Gathered
 //! from each step's [`SchemeState`] by the run's summary, live or from a recording.
 
 use haptic_driver::scheme::SchemeState;
@@ -42,6 +42,17 @@ pub enum SchemeFigures {
         /// The fraction of steps the local model was engaged.
         local_engaged_fraction: f64,
     },
+    /// The model-mediated scheme (over the steps after its first model).
+    ModelMediated {
+        /// The reservoir's lowest value, J (never below zero but by rounding).
+        reservoir_min_j: f64,
+        /// Its highest, J.
+        reservoir_max_j: f64,
+        /// The farthest the rendered surface was short of the model's, rad.
+        shortfall_max_rad: f64,
+        /// The fraction of steps it was short (the surface being moved in).
+        short_fraction: f64,
+    },
 }
 
 /// Running extremes and counts of a run's [`SchemeState`]s, in constant memory.
@@ -69,6 +80,9 @@ impl SchemeAccount {
                 (reservoir_j, (angle_rad - set_position_rad).abs(), false)
             }
             SchemeState::FilterBank { local_stored_j, engaged } => (local_stored_j, 0.0, engaged),
+            SchemeState::ModelMediated { reservoir_j, shortfall_rad } => {
+                (reservoir_j, shortfall_rad, shortfall_rad > 0.0)
+            }
         };
         if self.kind.is_none() {
             (self.kind, self.a, self.b) = (Some(state), (a, a), (b, b));
@@ -99,6 +113,12 @@ impl SchemeAccount {
             SchemeState::FilterBank { .. } => SchemeFigures::WaveFilterBank {
                 local_stored_max_j: self.a.1,
                 local_engaged_fraction: fraction,
+            },
+            SchemeState::ModelMediated { .. } => SchemeFigures::ModelMediated {
+                reservoir_min_j: self.a.0,
+                reservoir_max_j: self.a.1,
+                shortfall_max_rad: self.b.1,
+                short_fraction: fraction,
             },
         })
     }

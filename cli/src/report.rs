@@ -224,11 +224,25 @@ pub fn scheme_state(f: &SchemeFigures) -> String {
             predicted_min_j * 1e3
         ),
         SchemeFigures::Pspm { reservoir_min_j, reservoir_max_j, coupling_deflection_max_rad } => format!(
-            "reservoir {:.3} to {:.3} mJ; set position (pspm's coupling spring, the model-mediated surface) at most {:.3} mrad from the handle",
+            "reservoir {:.3} to {:.3} mJ; coupling spring deflected at most {:.3} mrad",
             reservoir_min_j * 1e3,
             reservoir_max_j * 1e3,
             coupling_deflection_max_rad * 1e3
         ),
+        SchemeFigures::ModelMediated {
+            reservoir_min_j,
+            reservoir_max_j,
+            shortfall_max_rad,
+            short_fraction,
+        } => {
+            format!(
+                "reservoir {:.3} to {:.3} mJ; surface short of the model's at most {:.3} mrad, {:.1} % of steps",
+                reservoir_min_j * 1e3,
+                reservoir_max_j * 1e3,
+                shortfall_max_rad * 1e3,
+                short_fraction * 100.0
+            )
+        }
         SchemeFigures::WaveFilterBank { local_stored_max_j, local_engaged_fraction } => format!(
             "local model engaged {:.1} % of steps, stored at most {:.3} mJ",
             local_engaged_fraction * 100.0,

@@ -157,11 +157,12 @@ fn layout() -> serde_json::Value {
 }
 
 /// The `/energy` fields each scheme records of its own state.
-const SCHEME_FIELDS: [(&str, [&str; 2]); 4] = [
+const SCHEME_FIELDS: [(&str, [&str; 2]); 5] = [
     ("tdpa", ["tdpa_observer_j", "tdpa_damping_nms_per_rad"]),
     ("eba", ["eba_consumable_j", "eba_predicted_j"]),
     ("pspm", ["pspm_reservoir_j", "pspm_set_position_rad"]),
     ("wave-filter-bank", ["bank_local_stored_j", "bank_engaged"]),
+    ("model-mediated", ["model_reservoir_j", "model_shortfall_rad"]),
 ];
 
 /// Each scheme's own state is on `/energy` at every step, and only its own; the layout's

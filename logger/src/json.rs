@@ -158,6 +158,8 @@ impl JsonMessage for EnergyMessage {
         o.known("pspm_set_position_rad", self.pspm_set_position_rad);
         o.known("bank_local_stored_j", self.bank_local_stored_j);
         o.known("bank_engaged", self.bank_engaged);
+        o.known("model_reservoir_j", self.model_reservoir_j);
+        o.known("model_shortfall_rad", self.model_shortfall_rad);
         o.close()
     }
 }

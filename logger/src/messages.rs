@@ -221,6 +221,12 @@ pub struct EnergyMessage {
     /// `wave-filter-bank`: 1 while the local model is engaged (the VE renders a force), else 0.
     #[serde(default = "nan", skip_serializing_if = "is_unknown")]
     pub bank_engaged: f64,
+    /// `model-mediated`: the energy reservoir that pays for moving the rendered surface, J.
+    #[serde(default = "nan", skip_serializing_if = "is_unknown")]
+    pub model_reservoir_j: f64,
+    /// `model-mediated`: how far the rendered surface is short of the model's, rad.
+    #[serde(default = "nan", skip_serializing_if = "is_unknown")]
+    pub model_shortfall_rad: f64,
 }
 
 /// Zero sums at time zero, every value that may be unknown left out (NaN).
@@ -243,6 +249,8 @@ impl Default for EnergyMessage {
             pspm_set_position_rad: f64::NAN,
             bank_local_stored_j: f64::NAN,
             bank_engaged: f64::NAN,
+            model_reservoir_j: f64::NAN,
+            model_shortfall_rad: f64::NAN,
         }
     }
 }
@@ -261,6 +269,8 @@ impl EnergyMessage {
             pspm_set_position_rad: unknown.pspm_set_position_rad,
             bank_local_stored_j: unknown.bank_local_stored_j,
             bank_engaged: unknown.bank_engaged,
+            model_reservoir_j: unknown.model_reservoir_j,
+            model_shortfall_rad: unknown.model_shortfall_rad,
             ..self
         };
         match state {
@@ -276,6 +286,9 @@ impl EnergyMessage {
             }
             Some(SchemeState::FilterBank { local_stored_j, engaged }) => {
                 (m.bank_local_stored_j, m.bank_engaged) = (local_stored_j, f64::from(u8::from(engaged)));
+            }
+            Some(SchemeState::ModelMediated { reservoir_j, shortfall_rad }) => {
+                (m.model_reservoir_j, m.model_shortfall_rad) = (reservoir_j, shortfall_rad);
             }
         }
         m
@@ -302,6 +315,11 @@ impl EnergyMessage {
             Some(SchemeState::FilterBank {
                 local_stored_j: self.bank_local_stored_j,
                 engaged: self.bank_engaged != 0.0,
+            })
+        } else if both(self.model_reservoir_j, self.model_shortfall_rad) {
+            Some(SchemeState::ModelMediated {
+                reservoir_j: self.model_reservoir_j,
+                shortfall_rad: self.model_shortfall_rad,
             })
         } else {
             None
@@ -543,6 +561,7 @@ pub(crate) mod testing {
             pair().prop_map(|(a, b)| Some(SchemeState::Pspm { reservoir_j: a, set_position_rad: b })),
             (value(), any::<bool>())
                 .prop_map(|(a, engaged)| Some(SchemeState::FilterBank { local_stored_j: a, engaged })),
+            pair().prop_map(|(a, b)| Some(SchemeState::ModelMediated { reservoir_j: a, shortfall_rad: b })),
         ]
     }
 }
@@ -569,7 +588,8 @@ mod tests {
             let back: EnergyMessage = serde_json::from_str(&json).unwrap();
             prop_assert_eq!(back.scheme(), state);
             prop_assert_eq!(json.matches("tdpa_").count() + json.matches("eba_").count()
-                + json.matches("pspm_").count() + json.matches("bank_").count(), if state.is_some() { 2 } else { 0 });
+                + json.matches("pspm_").count() + json.matches("bank_").count()
+                + json.matches("model_").count(), if state.is_some() { 2 } else { 0 });
         }
     }
 

@@ -133,6 +133,8 @@ pub const ENERGY: MessageTable = MessageTable {
         ("pspm_set_position_rad", OptionalDouble),
         ("bank_local_stored_j", OptionalDouble),
         ("bank_engaged", OptionalDouble),
+        ("model_reservoir_j", OptionalDouble),
+        ("model_shortfall_rad", OptionalDouble),
     ],
 };
 /// `haptic.Timing` ([`TimingMessage`]).
@@ -370,6 +372,8 @@ impl ProtobufMessage for EnergyMessage {
         wire::known(out, 14, self.pspm_set_position_rad);
         wire::known(out, 15, self.bank_local_stored_j);
         wire::known(out, 16, self.bank_engaged);
+        wire::known(out, 17, self.model_reservoir_j);
+        wire::known(out, 18, self.model_shortfall_rad);
     }
 }
 

@@ -233,9 +233,9 @@ impl HapticHalf for ModelMediatedHaptic {
 
     #[inline]
     fn state(&self) -> Option<SchemeState> {
-        Some(SchemeState::Pspm {
+        self.model.map(|model| SchemeState::ModelMediated {
             reservoir_j: self.reservoir.energy_j(),
-            set_position_rad: if self.model.is_some() { self.surface_rad } else { self.position_rad },
+            shortfall_rad: self.surface_rad - model.surface_rad,
         })
     }
 }

@@ -38,4 +38,12 @@ pub enum SchemeState {
         /// Whether the local model was engaged (the VE's last answer rendered a force).
         engaged: bool,
     },
+    /// Index 4: the model-mediated scheme ([`super::model_mediated`]).
+    ModelMediated {
+        /// The energy reservoir that pays for moving the rendered surface, J
+        /// ([`ModelMediatedHaptic::reservoir_j`](super::model_mediated::ModelMediatedHaptic::reservoir_j)).
+        reservoir_j: f64,
+        /// How far the rendered surface is short of the model's, rad (0: the model rendered).
+        shortfall_rad: f64,
+    },
 }
