@@ -10,13 +10,20 @@
 //!   that moved;
 //! * `pspm`: `W + Σ b·Δθ²/T = ½K_c·(θ − y)² + R`, and the reservoir owes at most one
 //!   crossing's `½K_c·Δθ²` (of the widest step so far: a debt waits for the damping).
+//! * `model-mediated`, whatever models arrive (random surfaces, springs, dampers, some
+//!   unusable, some periods without one): the reservoir is what the model's damper banked
+//!   less what the moves of the rendered surface put into the spring, `Σ D·θ̇²·T − Σ ΔP`,
+//!   and never negative (to rounding); the force is never negative, never above the limit,
+//!   and zero outside the model's surface.
 
 use haptic_driver::rate::{DownsampleRule, RateRatio};
 use haptic_driver::scheme::conventional::{ForceSample, PowerSample};
 use haptic_driver::scheme::eba::EbaHaptic;
+use haptic_driver::scheme::model_mediated::ModelMediatedHaptic;
 use haptic_driver::scheme::pspm::PspmHaptic;
 use haptic_driver::scheme::tdpa::TdpaHaptic;
 use haptic_driver::scheme::{HapticHalf, Port};
+use haptic_ve::ContactModel;
 use proptest::prelude::*;
 
 const T: f64 = 1e-3;
@@ -103,5 +110,76 @@ proptest! {
             assert!((work + dissipated - sum).abs() <= 1e-9 * (1.0 + sum.abs()), "{k}: {work} + {dissipated} vs {sum}");
             assert!(h.reservoir_j() >= -0.5 * k_c * widest * (1.0 + 1e-9) - 1e-15, "{k}: {}", h.reservoir_j());
         });
+    }
+}
+
+/// A VE answering each period with the next model of a list (or nothing).
+struct Models<'a>(&'a [Option<ContactModel>], usize);
+
+impl Port<PowerSample, ContactModel> for Models<'_> {
+    fn send(&mut self, _: PowerSample) {}
+    fn recv(&mut self) -> Option<ContactModel> {
+        self.1 += 1;
+        self.0[(self.1 - 1) % self.0.len()]
+    }
+}
+
+/// Walls near the handle's path (it starts at 1.5 rad), stiff and soft, some unusable.
+fn models() -> impl Strategy<Value = Vec<Option<ContactModel>>> {
+    let model =
+        (1.49..1.51_f64, prop_oneof![Just(-1.0), 0.0..3000.0_f64], 0.0..2.0_f64).prop_map(|(s, k, d)| {
+            ContactModel { surface_rad: s, stiffness_nm_per_rad: k, damping_nms_per_rad: d }
+        });
+    prop::collection::vec(prop::option::weighted(0.3, model), 1..40)
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(600))]
+
+    #[test]
+    fn model_mediated_pays_every_move_of_its_surface_from_its_reservoir(
+        steps in steps(),
+        models in models(),
+        initial in prop::option::of((1.49..1.51_f64, 0.0..3000.0_f64, 0.0..2.0_f64)),
+        n in 1u32..60,
+        limit in 0.5..5.0_f64,
+    ) {
+        let initial = initial.map(|(s, k, d)| ContactModel { surface_rad: s, stiffness_nm_per_rad: k, damping_nms_per_rad: d });
+        let mut h = ModelMediatedHaptic::new(T, RateRatio::new(n).unwrap(), DownsampleRule::Mean)
+            .with_initial_model(initial)
+            .with_force_limit(limit);
+        h.start(1.5);
+        let mut port = Models(&models, 0);
+        let spring = |m: Option<ContactModel>, theta: f64, y: f64| {
+            m.map_or(0.0, |m| 0.5 * m.stiffness_nm_per_rad * (theta - y).max(0.0).powi(2))
+        };
+        let (mut theta, mut banked, mut moved_in) = (1.5, 0.0, 0.0);
+        for (k, step) in steps.iter().enumerate() {
+            let (before, surface_before) = (h.model(), h.surface_rad());
+            theta += step;
+            let out = h.step(theta, &mut port);
+            let Some(model) = h.model() else {
+                prop_assert_eq!(out.force_nm, 0.0, "{}: no model, no force", k);
+                continue;
+            };
+            prop_assert!(model.stiffness_nm_per_rad >= 0.0, "{}: an unusable model was taken", k);
+            let inside = theta > model.surface_rad;
+            if inside {
+                banked += model.damping_nms_per_rad * out.velocity_rad_s.powi(2) * T;
+            }
+            let surface = h.surface_rad().unwrap();
+            // a first model starts with its surface on the handle (or its own, if outside)
+            let from = surface_before.unwrap_or(theta.max(model.surface_rad));
+            moved_in += spring(Some(model), theta, surface) - spring(before.or(Some(model)), theta, from);
+            let scale = 1.0 + banked.abs() + moved_in.abs();
+            prop_assert!(h.reservoir_j() >= -1e-12 * scale, "{}: reservoir {}", k, h.reservoir_j());
+            prop_assert!((banked - moved_in - h.reservoir_j()).abs() <= 1e-9 * scale,
+                "{}: banked {} − moved {} vs {}", k, banked, moved_in, h.reservoir_j());
+            prop_assert!((0.0..=limit).contains(&out.force_nm), "{}: force {}", k, out.force_nm);
+            if !inside {
+                prop_assert_eq!(out.force_nm, 0.0, "{}: outside the model's surface", k);
+            }
+            prop_assert!(surface >= model.surface_rad || surface == theta.max(model.surface_rad), "{}", k);
+        }
     }
 }
