@@ -44,7 +44,8 @@ pub enum SchemeFigures {
     },
     /// The model-mediated scheme (over the steps after its first model).
     ModelMediated {
-        /// The reservoir's lowest value, J (never below zero but by rounding).
+        /// The reservoir's lowest value, J (below zero when the rendering handed out more
+        /// than the rendered spring held).
         reservoir_min_j: f64,
         /// Its highest, J.
         reservoir_max_j: f64,

@@ -11,10 +11,11 @@
 //! * `pspm`: `W + Σ b·Δθ²/T = ½K_c·(θ − y)² + R`, and the reservoir owes at most one
 //!   crossing's `½K_c·Δθ²` (of the widest step so far: a debt waits for the damping).
 //! * `model-mediated`, whatever models arrive (random surfaces, springs, dampers, some
-//!   unusable, some periods without one): the reservoir is what the model's damper banked
-//!   less what the moves of the rendered surface put into the spring, `Σ D·θ̇²·T − Σ ΔP`,
-//!   and never negative (to rounding); the force is never negative, never above the limit,
-//!   and zero outside the model's surface.
+//!   unusable, some periods without one): its reservoir is the port's work less what the
+//!   rendered spring holds, `W − ½K·max(0, θ − y)²`; a move of the rendered surface that
+//!   stores energy is made only on a positive surplus and stores no more than it; the force
+//!   is the model's at the rendered surface, within [0, limit], and zero outside the model's
+//!   surface.
 
 use haptic_driver::rate::{DownsampleRule, RateRatio};
 use haptic_driver::scheme::conventional::{ForceSample, PowerSample};
@@ -137,7 +138,7 @@ proptest! {
     #![proptest_config(ProptestConfig::with_cases(600))]
 
     #[test]
-    fn model_mediated_pays_every_move_of_its_surface_from_its_reservoir(
+    fn model_mediated_pays_every_move_of_its_surface_from_the_ports_surplus(
         steps in steps(),
         models in models(),
         initial in prop::option::of((1.49..1.51_f64, 0.0..3000.0_f64, 0.0..2.0_f64)),
@@ -150,36 +151,42 @@ proptest! {
             .with_force_limit(limit);
         h.start(1.5);
         let mut port = Models(&models, 0);
-        let spring = |m: Option<ContactModel>, theta: f64, y: f64| {
-            m.map_or(0.0, |m| 0.5 * m.stiffness_nm_per_rad * (theta - y).max(0.0).powi(2))
+        let spring = |m: Option<ContactModel>, theta: f64, y: Option<f64>| match (m, y) {
+            (Some(m), Some(y)) => 0.5 * m.stiffness_nm_per_rad * (theta - y).max(0.0).powi(2),
+            _ => 0.0,
         };
-        let (mut theta, mut banked, mut moved_in) = (1.5, 0.0, 0.0);
+        let (mut theta, mut work, mut force) = (1.5, 0.0, 0.0);
         for (k, step) in steps.iter().enumerate() {
             let (before, surface_before) = (h.model(), h.surface_rad());
+            let previous = theta;
             theta += step;
+            let d = theta - previous;
+            work += force * d;
+            let surplus = work - spring(before, theta, surface_before);
             let out = h.step(theta, &mut port);
+            force = out.force_nm;
+            let scale = 1e-9 * (1.0 + work.abs());
             let Some(model) = h.model() else {
-                prop_assert_eq!(out.force_nm, 0.0, "{}: no model, no force", k);
+                prop_assert_eq!(force, 0.0, "{}: no model, no force", k);
                 continue;
             };
             prop_assert!(model.stiffness_nm_per_rad >= 0.0, "{}: an unusable model was taken", k);
-            let inside = theta > model.surface_rad;
-            if inside {
-                banked += model.damping_nms_per_rad * out.velocity_rad_s.powi(2) * T;
-            }
             let surface = h.surface_rad().unwrap();
-            // a first model starts with its surface on the handle (or its own, if outside)
-            let from = surface_before.unwrap_or(theta.max(model.surface_rad));
-            moved_in += spring(Some(model), theta, surface) - spring(before.or(Some(model)), theta, from);
-            let scale = 1.0 + banked.abs() + moved_in.abs();
-            prop_assert!(h.reservoir_j() >= -1e-12 * scale, "{}: reservoir {}", k, h.reservoir_j());
-            prop_assert!((banked - moved_in - h.reservoir_j()).abs() <= 1e-9 * scale,
-                "{}: banked {} − moved {} vs {}", k, banked, moved_in, h.reservoir_j());
-            prop_assert!((0.0..=limit).contains(&out.force_nm), "{}: force {}", k, out.force_nm);
-            if !inside {
-                prop_assert_eq!(out.force_nm, 0.0, "{}: outside the model's surface", k);
+            let now = spring(Some(model), theta, Some(surface));
+            let stored_by_move = now - spring(before, theta, surface_before);
+            if stored_by_move > scale {
+                prop_assert!(surplus > 0.0, "{}: a move stored {} on a surplus of {}", k, stored_by_move, surplus);
+                prop_assert!(stored_by_move <= surplus + scale, "{}: {} beyond the surplus {}", k, stored_by_move, surplus);
             }
-            prop_assert!(surface >= model.surface_rad || surface == theta.max(model.surface_rad), "{}", k);
+            prop_assert!((h.reservoir_j() - (work - now)).abs() <= scale, "{}: {} vs {}", k, h.reservoir_j(), work - now);
+            prop_assert!(surface >= model.surface_rad, "{}: the surface rendered beyond the model's", k);
+            let expected = if theta > model.surface_rad {
+                let v = d / T;
+                (model.stiffness_nm_per_rad * (theta - surface).max(0.0) + model.damping_nms_per_rad * v).clamp(0.0, limit)
+            } else {
+                0.0
+            };
+            prop_assert!((force - expected).abs() <= 1e-9 * (1.0 + expected.abs()), "{}: force {} vs {}", k, force, expected);
         }
     }
 }

@@ -165,6 +165,10 @@ pub fn device(args: &DeviceArgs) -> Result<(), Failure> {
         };
         // the VE's integration is the host's business; the haptic half runs the hello's
         scheme.integration = resolved.scheme.integration;
+        // the model-mediated half: this device's torque limit, and no model until the VE's
+        // first (the hello does not carry the host's environment)
+        scheme.force_limit_nm = resolved.scenario.device.torque_limit_nm;
+        scheme.model_at_start = false;
         let foreign_before = transport.foreign();
         let visitor =
             RunOnce { transport: &mut transport, hello, conn, resolved: &resolved, stop: &signals.stop };

@@ -308,6 +308,11 @@ pub struct SchemeConfig {
     /// The largest force the device displays, N·m, which the model-mediated scheme's
     /// reservoir counts (default infinite: no limit).
     pub force_limit_nm: f64,
+    /// Whether the model-mediated haptic half starts with the environment's model as it is
+    /// at the start (default true: both ends run one configuration); false where the haptic
+    /// half cannot know the VE's environment (a device process: it starts in free space and
+    /// takes the first model that arrives).
+    pub model_at_start: bool,
 }
 
 impl SchemeConfig {
@@ -343,6 +348,7 @@ impl SchemeConfig {
             max_pc_damping_nms_per_rad: f64::INFINITY,
             local_model: Self::LOCAL_MODEL,
             force_limit_nm: f64::INFINITY,
+            model_at_start: true,
         })
     }
 
@@ -570,7 +576,7 @@ impl SchemeConfig {
             ),
             SchemeKind::ModelMediated => visitor.visit(
                 model_mediated::ModelMediatedHaptic::new(t, n, rule)
-                    .with_initial_model(environment.contact_model())
+                    .with_initial_model(if self.model_at_start { environment.contact_model() } else { None })
                     .with_force_limit(self.force_limit_nm)
                     .with_velocity(self.velocity),
                 model_mediated::ModelVe::new(self.power_ve(environment)),

@@ -23,23 +23,37 @@
 //!
 //! * *The rendering*: the model's spring and damper evaluated every control period at the
 //!   measured angle is the single-rate rendering of that contact, exactly (with the model
-//!   from the start and a wall that does not change, a run is the single-rate reference's,
-//!   bit for bit, whatever the link's delay and loss). It is as passive as that reference,
-//!   and not by construction: a spring sampled at `T` hands out up to `½K·Δθ²` a period
-//!   more than it stores (Colgate), which the device's and the hand's damping must absorb.
-//!   Measured on the true device energy, not assumed.
-//! * *The model's changes* are passive by construction. A model that arrives, or changes,
-//!   with the handle already inside its surface would push the handle out with energy the
-//!   port never took in. So the surface rendered, `y`, moves towards the model's only as
-//!   far as an energy reservoir pays: the rule of passive set-position modulation (Lee &
-//!   Huang, IEEE T-RO 26(2), 2010, Sec. III, eq. (8)–(10)) on a one-sided spring. Each step
-//!   `R ← R + D·θ̇²·T` while the handle is inside the model's surface (the model damper's
-//!   dissipation at the estimated velocity: the Lee & Huang dissipation estimate), then
-//!   `y ← argmin |y − s|` subject to `ΔP = ½K·(max(0, θ − y)² − max(0, θ − y_old)²) ≤ R`
-//!   (in closed form: `s` if affordable, else `θ − √(2·(R + ½K·max(0, θ − y_old)²)/K)`),
-//!   and `R ← R − ΔP ≥ 0`. A first model that finds the handle inside starts with the
-//!   surface on the handle; while the surface is short of the model's, the damper alone
-//!   acts and fills the reservoir.
+//!   from the start, a wall that does not change and the handle starting outside it, a run
+//!   is the single-rate reference's, bit for bit, whatever the link's delay and loss). It is
+//!   as passive as that reference,
+//!   not by construction: a spring sampled at `T` hands out up to `½K·Δθ²` a period more
+//!   than it stores (Colgate), and a damper on a backward-difference velocity hands out
+//!   work when the velocity reverses within a period (on encoder noise, `D·σ²/T` a period on
+//!   average), which the device's and the hand's damping must absorb. Measured on the true
+//!   device energy, not assumed. (A rule that also withheld the force whenever the port's
+//!   surplus went below zero was tried: with one count of encoder noise the surplus drifts
+//!   down at rest, and the handle went through the wall.)
+//! * *The model's changes* are paid for. A model that arrives, or changes, with the handle
+//!   inside its surface would push the handle out with energy the port never took in (a
+//!   stiffness tuned up in contact; a surface moved into the handle; a first model over a
+//!   link that did not exchange one). So the surface rendered, `y`, moves towards the model's
+//!   `s` only as far as the port's surplus pays: the rule of passive set-position modulation
+//!   (Lee & Huang, IEEE T-RO 26(2), 2010, Sec. III, eq. (8)–(10)) on a one-sided spring, with
+//!   the port's observed energy as the reservoir (as [`pspm`](super::pspm) keeps it):
+//!   `R = W − E`, `W = Σ f_{j−1}·(θ_j − θ_{j−1})` the work the displayed force (after the
+//!   limit) did on the port through the zero-order hold, `E = ½K·max(0, θ − y)²` what the
+//!   rendered spring holds. Each step, at the new angle, a move from `y_old` (under the old
+//!   model's `K_old`) to `y` (under the new `K`) changes the spring's energy by
+//!   `ΔP = ½K·max(0, θ − y)² − ½K_old·max(0, θ − y_old)²`; `y` is `s` if
+//!   `½K·max(0, θ − s)² ≤ E_old + max(0, R)`, else `max(s, θ − √(2·(E_old + max(0, R))/K))`,
+//!   and `R ← R − ΔP`. So a move that stores energy is made only while the port has taken in
+//!   more than the spring holds, and only as far as that surplus: every joule a move puts
+//!   into the spring is one the port took in and had not got back. A move that stores
+//!   nothing (the handle outside the surface) is free. `R` can go below zero by the
+//!   rendering's own doing (the sampled spring's and damper's, below); the surface then
+//!   stays where it is until the port's surplus is back. A first model that finds the handle
+//!   inside starts with the surface on the handle; the damper alone then acts and its work
+//!   makes the surplus that moves the surface out.
 //!
 //! Before the first model arrives the handle is in free space (no force); a lost update
 //! keeps the last model (a wall that does not move loses nothing). The VE half runs the
@@ -152,7 +166,9 @@ impl ModelMediatedHaptic {
         self
     }
 
-    /// The energy reservoir, J (negative only by the debt of a crossing).
+    /// The reservoir, J: the energy the port took in beyond what the rendered spring holds,
+    /// `W − ½K·max(0, θ − y)²` (below zero when the rendering handed out more, as a sampled
+    /// spring and damper can; the surface then does not move out).
     #[must_use]
     pub fn reservoir_j(&self) -> f64 {
         self.reservoir.energy_j()
@@ -192,42 +208,42 @@ impl HapticHalf for ModelMediatedHaptic {
             port.send(PowerSample { position_rad, velocity_rad_s });
         }
         let before = self.model;
+        let old_k = before.map_or(0.0, |m| m.stiffness_nm_per_rad);
+        // R = W − E: the force held over the period did work on the port, and the motion
+        // stretched (or relaxed) the spring at the old surface
+        let d = position_rad - self.position_rad;
+        let e_old = stored(old_k, position_rad, self.surface_rad);
+        self.reservoir
+            .observe(self.force_nm * d - (e_old - stored(old_k, self.position_rad, self.surface_rad)));
+        self.position_rad = position_rad;
         if let Some(model) = port.recv().filter(usable) {
-            if before.is_none() {
-                self.surface_rad = position_rad.max(model.surface_rad);
-            }
             self.model = Some(model);
         }
         let Some(model) = self.model else {
+            self.force_nm = 0.0;
             return HapticOutput { force_nm: 0.0, velocity_rad_s: velocity, wave: None };
         };
-        let inside = position_rad > model.surface_rad;
-        if inside {
-            // what the model's damper dissipates at this velocity over the period
-            self.reservoir.observe(model.damping_nms_per_rad * velocity * velocity * self.period_s);
-        }
-        // the surface as close to the model's as the reservoir pays for (Lee & Huang): the
-        // spring's energy at the new surface less at the old, at the current angle
+        // the surface as close to the model's as the port's surplus pays for (Lee & Huang):
+        // a move may store at most what the spring held plus a positive surplus
         let k = model.stiffness_nm_per_rad;
-        let old_k = before.map_or(k, |m| m.stiffness_nm_per_rad);
-        let budget = self.reservoir.energy_j() + stored(old_k, position_rad, self.surface_rad);
+        let allowed = e_old + self.reservoir.energy_j().max(0.0);
         let target = model.surface_rad;
-        let surface = if stored(k, position_rad, target) <= budget {
+        let surface = if stored(k, position_rad, target) <= allowed {
             target
         } else if k > 0.0 {
-            // reach what the budget pays, on the handle's side of the target
-            (position_rad - libm::sqrt(2.0 * budget.max(0.0) / k)).max(target)
+            (position_rad - libm::sqrt(2.0 * allowed / k)).max(target)
         } else {
             target
         };
-        self.reservoir
-            .observe(stored(old_k, position_rad, self.surface_rad) - stored(k, position_rad, surface));
+        self.reservoir.observe(e_old - stored(k, position_rad, surface));
         self.surface_rad = surface;
-        self.position_rad = position_rad;
         let depth = position_rad - surface;
         let damper = model.damping_nms_per_rad * velocity;
-        self.force_nm =
-            if inside { (k * depth.max(0.0) + damper).clamp(0.0, self.force_limit_nm) } else { 0.0 };
+        self.force_nm = if position_rad > target {
+            (k * depth.max(0.0) + damper).clamp(0.0, self.force_limit_nm)
+        } else {
+            0.0
+        };
         HapticOutput { force_nm: self.force_nm, velocity_rad_s: velocity, wave: None }
     }
 
@@ -319,33 +335,47 @@ mod tests {
     }
 
     #[test]
-    fn a_model_that_arrives_with_the_handle_inside_pushes_only_with_what_its_damper_banked() {
-        // in free space (no model) the handle went 0.15 rad into a wall it did not know of
-        let mut h = half(None, 0.15);
-        assert_eq!(h.step(0.15, &mut Answer(None)).force_nm, 0.0);
+    fn a_model_that_arrives_with_the_handle_inside_moves_its_surface_out_only_with_the_ports_surplus() {
+        // in free space (no model) the handle went from outside to 0.15 rad into a wall it
+        // did not know of
+        let mut h = half(None, -0.05);
+        for k in 1..=20 {
+            assert_eq!(h.step(-0.05 + 0.01 * f64::from(k), &mut Answer(None)).force_nm, 0.0);
+        }
         // held still, the model arrives: the surface is put on the handle, nothing pushes
         for _ in 0..100 {
             assert_eq!(h.step(0.15, &mut Answer(Some(WALL))).force_nm, 0.0);
         }
         assert_eq!(h.surface_rad(), Some(0.15));
-        // pressed on at 1 rad/s the damper banks D·θ̇²·T a period, and the surface moves out
-        // only by what that pays for: Σ ΔP, the energy its moves put into the spring at the
-        // angle of the move, is what was banked less what the reservoir holds
-        let (mut banked, mut moved_in, mut theta) = (0.0, 0.0, 0.15);
+        // pressed on at 1 rad/s: the damper's work is the port's surplus, and the surface
+        // moves out only by what that pays for; the force is the model's at the surface
+        // rendered, and the reservoir the port's work less what the spring holds
+        let (mut work, mut force, mut theta) = (0.0, 0.0, 0.15);
+        let spring = |theta: f64, y: f64| 0.5 * 100.0 * (theta - y).max(0.0).powi(2);
         for k in 0..200 {
             let surface_before = h.surface_rad().unwrap();
+            let previous = theta;
             theta += 1e-3;
-            let out = h.step(theta, &mut Answer(Some(WALL)));
-            banked += 0.5 * 1.0 * 1.0 * T;
+            work += force * (theta - previous); // the step as the half sees it, rounded
+            let surplus_before_move = work - spring(theta, surface_before);
+            force = h.step(theta, &mut Answer(Some(WALL))).force_nm;
             let surface = h.surface_rad().unwrap();
-            let spring = |y: f64| 0.5 * 100.0 * (theta - y).max(0.0).powi(2);
-            moved_in += spring(surface) - spring(surface_before);
-            assert!(h.reservoir_j() >= -1e-15, "{k}: never negative but by rounding: {}", h.reservoir_j());
-            assert!((banked - moved_in - h.reservoir_j()).abs() < 1e-12, "{k}: accounted");
             assert!((0.0..=surface_before).contains(&surface), "{k}: {surface}");
-            assert!(out.force_nm >= 0.5 - 1e-9, "{k}: the damper acts at once: {}", out.force_nm);
+            let stored_by_move = spring(theta, surface) - spring(theta, surface_before);
+            if stored_by_move > 0.0 {
+                assert!(surplus_before_move > 0.0, "{k}: moved on a surplus of {surplus_before_move}");
+                assert!(
+                    stored_by_move <= surplus_before_move + 1e-13 * (1.0 + work.abs()),
+                    "{k}: no further than it pays: {stored_by_move} > {surplus_before_move}"
+                );
+            }
+            let expected = 100.0 * (theta - surface).max(0.0) + 0.5 * 1.0;
+            assert!((force - expected).abs() < 1e-9, "{k}: {force} vs {expected}");
+            let reservoir = work - spring(theta, surface);
+            assert!((h.reservoir_j() - reservoir).abs() < 1e-12, "{k}: {} vs {reservoir}", h.reservoir_j());
         }
         assert!(h.surface_rad().unwrap() < 0.35 - 0.01, "the surface moved out");
+        assert!(h.surface_rad().unwrap() > 0.0, "but not all the way: the damper's work is small");
     }
 
     #[test]
