@@ -386,6 +386,7 @@ mod tests {
             ContactModel { surface_rad: f64::NAN, ..WALL },
             ContactModel { stiffness_nm_per_rad: -1.0, ..WALL },
             ContactModel { damping_nms_per_rad: f64::INFINITY, ..WALL },
+            ContactModel { stiffness_nm_per_rad: f64::INFINITY, ..WALL },
             ContactModel::poisoned(),
         ] {
             let out = h.step(0.05, &mut Answer(Some(broken)));
