@@ -228,12 +228,11 @@ impl HapticHalf for ModelMediatedHaptic {
         let k = model.stiffness_nm_per_rad;
         let allowed = e_old + self.reservoir.energy_j().max(0.0);
         let target = model.surface_rad;
+        // (with K = 0 the spring stores nothing and the first branch is taken: allowed ≥ 0)
         let surface = if stored(k, position_rad, target) <= allowed {
             target
-        } else if k > 0.0 {
-            (position_rad - libm::sqrt(2.0 * allowed / k)).max(target)
         } else {
-            target
+            (position_rad - libm::sqrt(2.0 * allowed / k)).max(target)
         };
         self.reservoir.observe(e_old - stored(k, position_rad, surface));
         self.surface_rad = surface;
@@ -394,5 +393,52 @@ mod tests {
             assert_eq!(out.force_nm, 1.0, "5 N·m limited to 1");
         }
         assert!(half(Some(ContactModel::poisoned()), 0.0).model().is_none(), "no unusable initial model");
+    }
+
+    #[test]
+    fn a_model_crosses_the_wire_as_itself_and_only_as_a_model() {
+        assert_eq!(ContactModel::from_wire(WALL.to_wire()), Some(WALL));
+        assert_eq!(ContactModel::from_wire(DownMessage::Power { force_nm: 1.0 }), None);
+        assert_eq!(ContactModel::from_wire(DownMessage::Wave { v: 1.0, emitted_before: 0.0 }), None);
+        let poisoned = ContactModel::poisoned();
+        assert!(poisoned.surface_rad.is_nan() && poisoned.stiffness_nm_per_rad.is_nan());
+        assert!(poisoned.damping_nms_per_rad.is_nan());
+    }
+
+    #[test]
+    fn its_state_is_the_reservoir_and_how_far_the_surface_is_short_of_the_models() {
+        let mut h = half(None, 0.15);
+        h.step(0.15, &mut Answer(None));
+        assert_eq!(h.state(), None, "no model, no state");
+        h.step(0.15, &mut Answer(Some(ContactModel { surface_rad: 0.05, ..WALL })));
+        let Some(SchemeState::ModelMediated { reservoir_j, shortfall_rad }) = h.state() else {
+            panic!("the model-mediated state: {:?}", h.state())
+        };
+        assert_eq!(reservoir_j, 0.0);
+        assert!(
+            (shortfall_rad - 0.1).abs() < 1e-15,
+            "the surface on the handle, 0.1 rad short: {shortfall_rad}"
+        );
+    }
+
+    #[test]
+    fn the_ve_half_sends_its_environments_model_and_runs_it_as_the_conventional_half_does() {
+        use haptic_ve::VirtualWall;
+        let wall = VirtualWall::new(0.1, 300.0, 0.2).unwrap();
+        let mut ve = ModelVe::new(PowerVe::new(0.05, wall));
+        let mut power = PowerVe::new(0.05, wall);
+        ve.start(0.3);
+        power.start(0.3);
+        assert_eq!(ve.period_s(), 0.05);
+        let sample = PowerSample { position_rad: 0.12, velocity_rad_s: 0.5 };
+        let (model, out) = ve.step(sample);
+        let (_, expected) = power.step(sample);
+        assert_eq!(
+            model,
+            ContactModel { surface_rad: 0.1, stiffness_nm_per_rad: 300.0, damping_nms_per_rad: 0.2 }
+        );
+        assert_eq!(out, expected, "its recorded output is the conventional VE's");
+        let (_, position) = ve.tunable_environment().expect("tunable");
+        assert_eq!(position, 0.12);
     }
 }
